@@ -1,0 +1,221 @@
+"""Parameters of IndoorNav-v0: every number of the environment contract, validated.
+
+Both dataclasses are frozen; a bad value raises ``ValueError`` whose message starts with the
+parameter's name and says what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any, Literal
+
+ActionFault = Literal["none", "delay", "runaway"]
+ACTION_FAULTS: tuple[str, ...] = ("none", "delay", "runaway")
+
+
+def _require(ok: bool, name: str, message: str) -> None:
+    if not ok:
+        raise ValueError(f"{name}: {message}")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of navbench's shaped reward (see :mod:`navbench.envs.indoor` for the terms).
+
+    Attributes:
+        progress: reward per metre of distance to the goal gained in a step.
+        proximity: weight of the proximity penalty, ``-proximity * (1 - c / proximity_distance)``
+            while the clearance ``c`` (robot surface to the nearest obstacle or wall surface) is
+            below ``proximity_distance``.
+        proximity_distance: clearance (m) under which the proximity penalty starts.
+        success: bonus on reaching the goal.
+        collision: penalty (a positive number, subtracted) on contact.
+        time: cost (a positive number, subtracted) paid every step.
+    """
+
+    progress: float = 1.0
+    proximity: float = 0.5
+    proximity_distance: float = 1.0
+    success: float = 100.0
+    collision: float = 100.0
+    time: float = 0.05
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            _require(
+                _non_negative(value),
+                f"reward.{f.name}",
+                f"must be a finite number >= 0, got {value!r}",
+            )
+        _require(
+            self.proximity_distance > 0,
+            "reward.proximity_distance",
+            f"must be > 0, got {self.proximity_distance!r}",
+        )
+
+
+@dataclass(frozen=True)
+class IndoorNavConfig:
+    """The environment contract's parameters (defaults = the contract's numbers).
+
+    Units: metres, seconds, radians. ``n_obstacles`` is an int or an inclusive ``(low, high)``
+    range drawn uniformly per episode.
+    """
+
+    arena_size: tuple[float, float] = (60.0, 60.0)
+    obstacle_radius: float = 1.0
+    lattice_pitch: float = 3.0
+    n_obstacles: int | tuple[int, int] = 150
+    robot_radius: float = 0.25
+    max_speed: float = 2.0
+    dt: float = 1.0
+    max_accel: float = 1.0
+    max_turn: float = math.pi / 4
+    spawn_clearance: float = 0.5
+    min_start_goal_distance: float = 50.0
+    goal_tolerance: float = 1.0
+    max_steps: int = 300
+    n_rays: int = 12
+    sensor_range: float = 10.0
+    sensor_noise_std: float = 0.0
+    action_fault: ActionFault = "none"
+    action_fault_prob: float = 0.0
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.reward, dict):
+            object.__setattr__(self, "reward", RewardConfig(**self.reward))
+        _require(
+            isinstance(self.reward, RewardConfig), "reward", "must be a RewardConfig or a dict"
+        )
+        size = tuple(self.arena_size)
+        _require(
+            len(size) == 2 and all(_positive(v) for v in size),
+            "arena_size",
+            f"must be two numbers > 0 (width, height in m), got {self.arena_size!r}",
+        )
+        object.__setattr__(self, "arena_size", (float(size[0]), float(size[1])))
+        for name in (
+            "obstacle_radius",
+            "lattice_pitch",
+            "robot_radius",
+            "max_speed",
+            "dt",
+            "max_accel",
+            "max_turn",
+            "goal_tolerance",
+            "sensor_range",
+        ):
+            value = getattr(self, name)
+            _require(_positive(value), name, f"must be a finite number > 0, got {value!r}")
+        for name in ("spawn_clearance", "min_start_goal_distance", "sensor_noise_std"):
+            value = getattr(self, name)
+            _require(_non_negative(value), name, f"must be a finite number >= 0, got {value!r}")
+        _require(
+            _is_int(self.max_steps) and self.max_steps >= 1,
+            "max_steps",
+            f"must be an integer >= 1, got {self.max_steps!r}",
+        )
+        _require(
+            _is_int(self.n_rays) and self.n_rays >= 2,
+            "n_rays",
+            f"must be an integer >= 2, got {self.n_rays!r}",
+        )
+        _require(
+            self.action_fault in ACTION_FAULTS,
+            "action_fault",
+            f"must be one of {', '.join(ACTION_FAULTS)}, got {self.action_fault!r}",
+        )
+        _require(
+            _non_negative(self.action_fault_prob) and self.action_fault_prob <= 1.0,
+            "action_fault_prob",
+            f"must be a probability in [0, 1], got {self.action_fault_prob!r}",
+        )
+        self._check_obstacle_count()
+        width, height = self.arena_size
+        margin = self.robot_radius + self.spawn_clearance
+        reach = math.hypot(width - 2 * margin, height - 2 * margin)
+        _require(
+            self.min_start_goal_distance < reach,
+            "min_start_goal_distance",
+            f"{self.min_start_goal_distance} m cannot fit in a {width:g}x{height:g} m arena "
+            f"(the farthest two spawn points are {reach:.1f} m apart)",
+        )
+
+    def _check_obstacle_count(self) -> None:
+        count = self.n_obstacles
+        if isinstance(count, (list, tuple)):
+            _require(
+                len(count) == 2 and all(_is_int(c) for c in count) and 0 <= count[0] <= count[1],
+                "n_obstacles",
+                f"a range must be two integers (low, high) with 0 <= low <= high, got {count!r}",
+            )
+            object.__setattr__(self, "n_obstacles", (int(count[0]), int(count[1])))
+            high = int(count[1])
+        else:
+            _require(
+                _is_int(count) and count >= 0,
+                "n_obstacles",
+                f"must be an integer >= 0 or a (low, high) range, got {count!r}",
+            )
+            object.__setattr__(self, "n_obstacles", int(count))
+            high = int(count)
+        _require(
+            high <= self.n_sites,
+            "n_obstacles",
+            f"{high} exceeds the {self.n_sites} lattice sites of a {self.arena_size[0]:g}x"
+            f"{self.arena_size[1]:g} m arena at pitch {self.lattice_pitch:g} m; "
+            f"use at most {self.n_sites}",
+        )
+
+    @property
+    def sites_per_axis(self) -> tuple[int, int]:
+        """Lattice sites along x and y: sites sit at ``pitch/2 + k*pitch`` inside the arena."""
+        return (
+            int(self.arena_size[0] // self.lattice_pitch),
+            int(self.arena_size[1] // self.lattice_pitch),
+        )
+
+    @property
+    def n_sites(self) -> int:
+        """Number of lattice sites where a cylinder can be placed."""
+        nx, ny = self.sites_per_axis
+        return nx * ny
+
+    @property
+    def arena_diagonal(self) -> float:
+        """Length (m) of the arena's diagonal, the normaliser of the goal distance."""
+        return math.hypot(*self.arena_size)
+
+    @property
+    def ray_angles(self) -> tuple[float, ...]:
+        """Sensor ray angles (rad, relative to the heading), evenly over [-pi/2, pi/2]."""
+        n = self.n_rays
+        return tuple(-math.pi / 2 + math.pi * i / (n - 1) for i in range(n))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The parameters as plain Python values (for logging and specs)."""
+        return asdict(self)
+
+
+def _is_number(value: Any) -> bool:
+    return (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    )
+
+
+def _positive(value: Any) -> bool:
+    return _is_number(value) and value > 0
+
+
+def _non_negative(value: Any) -> bool:
+    return _is_number(value) and value >= 0
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)

@@ -1,0 +1,355 @@
+"""The vectorised IndoorNav simulator: N robots, each in its own world, stepped as arrays.
+
+This is the one implementation of the environment contract (``shared/DESIGN.md``); the
+single-robot ``gymnasium.Env`` and the native ``gymnasium.vector.VectorEnv`` both drive it.
+
+One step of robot ``n`` with action ``a`` (clipped to [-1, 1]^2):
+
+1. Actuation fault: with probability ``action_fault_prob`` the command is replaced by the
+   previously executed action (``"delay"``; zero at an episode's start) or by a uniform random
+   action in [-1, 1]^2 (``"runaway"``). ``info["executed_action"]`` is what was executed and
+   ``info["action_replaced"]`` says whether it was replaced.
+2. Kinematics, turn first then move straight::
+
+       psi' = wrap(psi + a[1] * max_turn)            wrap to [-pi, pi)
+       v'   = clip(v + a[0] * max_accel * dt, 0, max_speed)
+       p'   = p + v' * dt * (cos psi', sin psi')
+
+3. Continuous events along the segment p -> p' (length ``v' * dt``): the robot's disc
+   (``robot_radius``) swept against every cylinder and the four walls gives the first contact
+   distance; the segment's first point within ``goal_tolerance`` of the goal gives the goal
+   distance. If the goal comes first (or at the same distance) the step is a success
+   (``info["is_success"]``, terminated); otherwise a contact is a collision
+   (``info["collision"]``, terminated). The robot never passes through a surface: its final
+   position is p' cut at the contact point when there is one, and after a collision its speed is
+   0. A success keeps the robot where the step ends (it may overshoot the goal zone's edge).
+4. ``max_steps`` steps without either event truncate the episode.
+
+Observation (float32, ``n_rays + 4`` values, 16 by default):
+``readings / sensor_range`` (each reading the distance from the robot centre along
+``heading + ray_angles[i]`` to the nearest cylinder or wall surface, capped at
+``sensor_range``), then ``min(distance_to_goal / arena_diagonal, 1)``, ``sin`` and ``cos`` of the
+goal bearing relative to the heading, and ``speed / max_speed``. With ``sensor_noise_std > 0``,
+Gaussian noise of that standard deviation is added to the normalised readings, which are then
+clipped to [0, 1] (the reward and ``info`` use the true values).
+
+Reward (weights in :class:`~navbench.envs.config.RewardConfig`), each term in
+``info["reward_terms"]``:
+
+* ``progress``  = ``reward.progress * (d_before - d_after)``, d the distance to the goal (m);
+* ``proximity`` = ``-reward.proximity * max(0, 1 - c / reward.proximity_distance)``, c the
+  clearance (robot surface to the nearest cylinder or wall surface, m) after the step;
+* ``terminal``  = ``+reward.success`` on success, ``-reward.collision`` on collision, else 0;
+* ``time``      = ``-reward.time`` every step.
+
+``info["clearance"]`` is that clearance (m), exact below :data:`CLEARANCE_CAP` and capped there.
+
+Randomness: each robot owns two generators built from its seed ``s``: the scenario generator
+``np.random.default_rng(s)`` (gymnasium's ``np_random``) and a noise generator from the first
+child of ``SeedSequence(s)``, which feeds the faults and the sensor noise (drawn
+:data:`DRAW_BLOCK` steps at a time). Scenarios therefore do not depend on the noise settings.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navbench.envs.config import IndoorNavConfig
+from navbench.envs.geometry import ObstacleCells, ray_box_exit, ray_circle_entry
+from navbench.envs.scenario import Scenario, ScenarioSampler
+
+#: Clearance (m) above which ``info["clearance"]`` is capped.
+CLEARANCE_CAP = 2.0
+#: Steps of fault and sensor-noise random numbers drawn per call to a robot's generator.
+DRAW_BLOCK = 64
+REWARD_TERMS = ("progress", "proximity", "terminal", "time")
+
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+
+
+def make_generators(seed: int | None) -> tuple[np.random.Generator, np.random.Generator, int]:
+    """The (scenario, noise) generators of a robot seeded with ``seed`` (fresh entropy if None),
+    and the integer seed actually used."""
+    if seed is None:
+        seed = int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> 1)
+    sequence = np.random.SeedSequence(seed)
+    scenario = np.random.Generator(np.random.PCG64(sequence))
+    noise = np.random.Generator(np.random.PCG64(sequence.spawn(1)[0]))
+    return scenario, noise, int(seed)
+
+
+class _BlockDraws:
+    """Per-robot random rows drawn ``DRAW_BLOCK`` at a time from each robot's own generator,
+    so that N robots cost N/``DRAW_BLOCK`` generator calls per step instead of N."""
+
+    def __init__(self, num_robots: int, width: int, normal: bool) -> None:
+        self.normal = normal
+        self.buffer = np.zeros((num_robots, DRAW_BLOCK, width))
+        self.cursor = np.full(num_robots, DRAW_BLOCK, dtype=np.int64)
+
+    def restart(self, robots: IntArray) -> None:
+        self.cursor[robots] = DRAW_BLOCK
+
+    def take(self, robots: IntArray, rngs: Sequence[np.random.Generator]) -> FloatArray:
+        shape = self.buffer.shape[1:]
+        for r in robots[self.cursor[robots] >= DRAW_BLOCK]:
+            rng = rngs[r]
+            self.buffer[r] = rng.standard_normal(shape) if self.normal else rng.random(shape)
+            self.cursor[r] = 0
+        rows = self.buffer[robots, self.cursor[robots]]
+        self.cursor[robots] += 1
+        return rows
+
+
+class IndoorNavCore:
+    """State and dynamics of ``num_robots`` independent IndoorNav robots.
+
+    Positions ``(N, 2)`` in m, headings ``(N,)`` in rad, speeds ``(N,)`` in m/s. Use
+    :meth:`reset` then :meth:`step`; :attr:`obs` holds the latest observation of every robot and
+    :meth:`info` the per-robot info arrays. No autoreset happens here.
+    """
+
+    def __init__(self, num_robots: int, config: IndoorNavConfig) -> None:
+        if num_robots < 1:
+            raise ValueError(f"num_envs: must be >= 1, got {num_robots}")
+        self.config = config
+        self.num_robots = n = num_robots
+        self.ray_angles = np.asarray(config.ray_angles, dtype=np.float64)
+        width, height = config.arena_size
+        self.cells = ObstacleCells(
+            n,
+            width,
+            height,
+            config.lattice_pitch,
+            config.obstacle_radius,
+            reach=max(config.sensor_range, CLEARANCE_CAP + config.robot_radius)
+            + config.max_speed * config.dt,
+        )
+        self.sampler = ScenarioSampler(config, self.cells)
+        self.obstacles: list[FloatArray] = [np.zeros((0, 2)) for _ in range(n)]
+        self.position = np.zeros((n, 2))
+        self.heading = np.zeros(n)
+        self.speed = np.zeros(n)
+        self.goal = np.zeros((n, 2))
+        self.start = np.zeros((n, 2))
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.distance = np.zeros(n)
+        self.clearance = np.zeros(n)
+        self.readings = np.zeros((n, config.n_rays))
+        self.executed_action = np.zeros((n, 2))
+        self.action_replaced = np.zeros(n, dtype=bool)
+        self.is_success = np.zeros(n, dtype=bool)
+        self.collision = np.zeros(n, dtype=bool)
+        self.reward_terms = {k: np.zeros(n) for k in REWARD_TERMS}
+        self.obs = np.zeros((n, config.n_rays + 4), dtype=np.float32)
+        self.seeds = np.zeros(n, dtype=np.int64)
+        # Replaced by each robot's own generators at its first reset.
+        unseeded = np.random.default_rng(0)
+        self.scenario_rngs: list[np.random.Generator] = [unseeded] * n
+        self.noise_rngs: list[np.random.Generator] = [unseeded] * n
+        self._seeded = np.zeros(n, dtype=bool)
+        self._fault_draws = _BlockDraws(n, 3, normal=False)
+        self._sensor_draws = _BlockDraws(n, config.n_rays, normal=True)
+        self._faults_on = config.action_fault != "none" and config.action_fault_prob > 0
+        self._max_step = config.max_speed * config.dt
+
+    # -------------------------------------------------------------------------------- reset
+    def reset(
+        self,
+        robots: IntArray,
+        seeds: Sequence[int | None] | None = None,
+        options: Sequence[Mapping[str, Any] | None] | None = None,
+    ) -> None:
+        """Start a new episode for each robot in ``robots``.
+
+        ``seeds[i]`` (if not None) reseeds robot ``robots[i]``; an unseeded robot continues its
+        generators (a robot never seeded draws fresh entropy). ``options[i]`` is an explicit,
+        possibly partial scenario (see :mod:`navbench.envs.scenario`).
+        """
+        robots = np.asarray(robots, dtype=np.int64)
+        seeds = list(seeds) if seeds is not None else [None] * len(robots)
+        options = list(options) if options is not None else [None] * len(robots)
+        for robot, seed in zip(robots, seeds, strict=True):
+            if seed is not None or not self._seeded[robot]:
+                scenario_rng, noise_rng, used = make_generators(seed)
+                self.scenario_rngs[robot] = scenario_rng
+                self.noise_rngs[robot] = noise_rng
+                self.seeds[robot] = used
+                self._seeded[robot] = True
+                self._fault_draws.restart(np.array([robot]))
+                self._sensor_draws.restart(np.array([robot]))
+        scenarios = self.sampler.sample(
+            robots, [self.scenario_rngs[r] for r in robots], options
+        )
+        self._load(robots, scenarios)
+
+    def _load(self, robots: IntArray, scenarios: list[Scenario]) -> None:
+        for robot, scenario in zip(robots, scenarios, strict=True):
+            self.obstacles[robot] = scenario.obstacles
+        self.position[robots] = np.stack([s.start for s in scenarios])
+        self.start[robots] = self.position[robots]
+        self.goal[robots] = np.stack([s.goal for s in scenarios])
+        heading = np.array([s.heading for s in scenarios])
+        self.heading[robots] = (heading + math.pi) % (2 * math.pi) - math.pi
+        self.speed[robots] = [s.speed for s in scenarios]
+        self.steps[robots] = 0
+        self.executed_action[robots] = 0.0
+        self.action_replaced[robots] = False
+        self.is_success[robots] = False
+        self.collision[robots] = False
+        for term in self.reward_terms.values():
+            term[robots] = 0.0
+        self._sense(robots)
+
+    # --------------------------------------------------------------------------------- step
+    def step(
+        self, actions: NDArray[Any], robots: IntArray | None = None
+    ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]]:
+        """Advance ``robots`` (default: all) by one step with ``actions`` of shape ``(N, 2)``
+        (rows of other robots are ignored).
+
+        Returns ``(reward, terminated, truncated)``, arrays of shape ``(N,)`` whose entries for
+        robots not stepped are 0 / False.
+        """
+        cfg = self.config
+        n = self.num_robots
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (n, 2):
+            raise ValueError(f"action: expected shape ({n}, 2), got {actions.shape}")
+        idx = np.arange(n) if robots is None else np.asarray(robots, dtype=np.int64)
+        if idx.size == 0:
+            return np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        a = actions[idx]
+        if not np.isfinite(a).all():
+            raise ValueError("action: contains NaN or infinite values")
+        a = np.clip(a, -1.0, 1.0)
+        if self._faults_on:
+            draws = self._fault_draws.take(idx, self.noise_rngs)
+            replaced = draws[:, 0] < cfg.action_fault_prob
+            if cfg.action_fault == "delay":
+                substitute = self.executed_action[idx]
+            else:
+                substitute = 2.0 * draws[:, 1:3] - 1.0
+            a = np.where(replaced[:, None], substitute, a)
+            self.action_replaced[idx] = replaced
+        self.executed_action[idx] = a
+
+        # Kinematics: turn, then move straight.
+        psi = (self.heading[idx] + a[:, 1] * cfg.max_turn + math.pi) % (2 * math.pi) - math.pi
+        v = np.clip(self.speed[idx] + a[:, 0] * cfg.max_accel * cfg.dt, 0.0, cfg.max_speed)
+        ux, uy = np.cos(psi), np.sin(psi)
+        length = v * cfg.dt
+        px, py = self.position[idx, 0], self.position[idx, 1]
+
+        # Continuous events along the step.
+        width, height = cfg.arena_size
+        rr = cfg.robot_radius
+        contact = np.minimum(
+            self.cells.swept_contact(idx, px, py, ux, uy, length, rr, self._max_step),
+            ray_box_exit(px, py, ux, uy, rr, width - rr, rr, height - rr),
+        )
+        gx, gy = self.goal[idx, 0], self.goal[idx, 1]
+        reach = ray_circle_entry(px, py, ux, uy, gx, gy, cfg.goal_tolerance)
+        success = (reach <= length) & (reach <= contact)
+        collision = (contact <= length) & ~success
+        travel = np.minimum(length, contact)
+        self.position[idx, 0] = px + travel * ux
+        self.position[idx, 1] = py + travel * uy
+        self.heading[idx] = psi
+        self.speed[idx] = np.where(collision, 0.0, v)
+        self.steps[idx] += 1
+        self.is_success[idx] = success
+        self.collision[idx] = collision
+        terminated = success | collision
+        truncated = (self.steps[idx] >= cfg.max_steps) & ~terminated
+
+        before = self.distance[idx]
+        self._sense(idx)
+        w = cfg.reward
+        terms = {
+            "progress": w.progress * (before - self.distance[idx]),
+            "proximity": -w.proximity
+            * np.clip(1.0 - self.clearance[idx] / w.proximity_distance, 0.0, 1.0),
+            "terminal": w.success * success - w.collision * collision,
+            "time": np.full(len(idx), -w.time),
+        }
+        reward = np.zeros(n)
+        for name, value in terms.items():
+            self.reward_terms[name][idx] = value
+            reward[idx] += value
+        term_out = np.zeros(n, dtype=bool)
+        trunc_out = np.zeros(n, dtype=bool)
+        term_out[idx] = terminated
+        trunc_out[idx] = truncated
+        return reward, term_out, trunc_out
+
+    # ------------------------------------------------------------------------------ sensing
+    def _sense(self, idx: IntArray) -> None:
+        """Recompute readings, clearance, goal distance and observation of ``idx``."""
+        cfg = self.config
+        width, height = cfg.arena_size
+        x, y = self.position[idx, 0], self.position[idx, 1]
+        psi = self.heading[idx]
+        angles = psi[:, None] + self.ray_angles[None, :]
+        dx, dy = np.cos(angles), np.sin(angles)
+        xs, ys = x[:, None], y[:, None]
+        to_cylinder = self.cells.cast_rays(idx[:, None], xs, ys, dx, dy, cfg.sensor_range)
+        to_wall = ray_box_exit(xs, ys, dx, dy, 0.0, width, 0.0, height)
+        readings = np.minimum(np.minimum(to_cylinder, to_wall), cfg.sensor_range)
+        self.readings[idx] = readings
+
+        rr = cfg.robot_radius
+        to_cylinders = self.cells.clearance(idx, x, y, CLEARANCE_CAP + rr)
+        to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
+        self.clearance[idx] = np.clip(
+            np.minimum(to_cylinders, to_walls) - rr, 0.0, CLEARANCE_CAP
+        )
+
+        gdx, gdy = self.goal[idx, 0] - x, self.goal[idx, 1] - y
+        dist = np.hypot(gdx, gdy)
+        self.distance[idx] = dist
+        c, s = np.cos(psi), np.sin(psi)
+        forward = c * gdx + s * gdy
+        left = c * gdy - s * gdx
+        safe = np.where(dist > 0.0, dist, 1.0)
+        sin_b = np.where(dist > 0.0, left / safe, 0.0)
+        cos_b = np.where(dist > 0.0, forward / safe, 1.0)
+
+        normalised = readings / cfg.sensor_range
+        if cfg.sensor_noise_std > 0:
+            noise = self._sensor_draws.take(idx, self.noise_rngs)
+            normalised = np.clip(normalised + cfg.sensor_noise_std * noise, 0.0, 1.0)
+        r = cfg.n_rays
+        obs = self.obs
+        obs[idx, :r] = normalised
+        obs[idx, r] = np.minimum(dist / cfg.arena_diagonal, 1.0)
+        obs[idx, r + 1] = sin_b
+        obs[idx, r + 2] = cos_b
+        obs[idx, r + 3] = self.speed[idx] / cfg.max_speed
+
+    # --------------------------------------------------------------------------------- info
+    def info(self, robots: IntArray | None = None) -> dict[str, Any]:
+        """Per-robot info arrays (first axis = robots): ``position`` (m), ``heading`` (rad),
+        ``speed`` (m/s), ``distance_to_goal`` (m), ``clearance`` (m), ``is_success``,
+        ``collision``, ``executed_action``, ``action_replaced``, ``steps`` and
+        ``reward_terms`` (a dict of arrays)."""
+        idx = slice(None) if robots is None else np.asarray(robots, dtype=np.int64)
+        return {
+            "position": self.position[idx].copy(),
+            "heading": self.heading[idx].copy(),
+            "speed": self.speed[idx].copy(),
+            "distance_to_goal": self.distance[idx].copy(),
+            "clearance": self.clearance[idx].copy(),
+            "is_success": self.is_success[idx].copy(),
+            "collision": self.collision[idx].copy(),
+            "executed_action": self.executed_action[idx].copy(),
+            "action_replaced": self.action_replaced[idx].copy(),
+            "steps": self.steps[idx].copy(),
+            "reward_terms": {k: v[idx].copy() for k, v in self.reward_terms.items()},
+        }

@@ -1,0 +1,235 @@
+"""Scenarios of IndoorNav: obstacle layout, start, goal and initial heading/speed of an episode.
+
+A scenario is drawn from one robot's ``numpy.random.Generator`` as one vector of uniforms
+(``rng.random(2 + n_sites + 4 * SPAWN_PAIRS)``), so the same seed always gives the same scenario
+whether the robot runs alone or among many:
+
+1. ``u[0]``: the obstacle count, if ``n_obstacles`` is a range (inclusive, uniform);
+2. ``u[1 : 1 + n_sites]``: one key per lattice site; the cylinders occupy the sites with the
+   smallest keys (a uniform draw without replacement);
+3. ``u[1 + n_sites]``: the heading, uniform in [-pi, pi). The initial speed is 0;
+4. the rest: :data:`SPAWN_PAIRS` candidate (start, goal) pairs, uniform over the arena shrunk
+   by ``robot_radius + spawn_clearance``; the first pair whose two points lie at least
+   ``min_start_goal_distance`` apart and both clear every cylinder by ``robot_radius +
+   spawn_clearance`` (robot centre to cylinder surface) is used -- rejection sampling, so
+   uniform over valid pairs; if none is valid, another batch is drawn.
+
+``reset(options=...)`` may fix any of ``obstacles``, ``start``, ``goal``, ``heading`` and
+``speed``; what is not fixed is drawn as above (a given start or goal is kept and only its
+partner is drawn).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navbench.envs.config import IndoorNavConfig
+from navbench.envs.geometry import ObstacleCells
+
+#: Candidate (start, goal) pairs drawn per batch of the rejection sampler.
+SPAWN_PAIRS = 256
+#: Batches tried before giving up on a layout (practically unreachable for the paper's settings).
+MAX_SPAWN_BATCHES = 64
+SCENARIO_KEYS = ("obstacles", "start", "goal", "heading", "speed")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One episode's world. Positions in metres, heading in radians, speed in m/s."""
+
+    obstacles: NDArray[np.float64]  # (M, 2) cylinder centres
+    start: NDArray[np.float64]  # (2,)
+    goal: NDArray[np.float64]  # (2,)
+    heading: float
+    speed: float = 0.0
+
+
+def lattice_sites(config: IndoorNavConfig) -> NDArray[np.float64]:
+    """Centres ``(n_sites, 2)`` of the obstacle lattice: ``pitch/2 + k*pitch`` on each axis,
+    ordered x-major."""
+    nx, ny = config.sites_per_axis
+    pitch = config.lattice_pitch
+    xs = pitch / 2 + pitch * np.arange(nx)
+    ys = pitch / 2 + pitch * np.arange(ny)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    return np.stack([gx.ravel(), gy.ravel()], axis=1)
+
+
+def check_scenario_options(options: Mapping[str, Any], config: IndoorNavConfig) -> dict[str, Any]:
+    """Validate an explicit (possibly partial) scenario; returns it as numpy values.
+
+    Raises ``ValueError`` naming the option for an unknown key, a wrong shape, a point outside
+    the arena, a non-finite number or a negative speed.
+    """
+    unknown = sorted(set(options) - set(SCENARIO_KEYS))
+    if unknown:
+        raise ValueError(
+            f"options: unknown scenario key(s) {', '.join(unknown)}; "
+            f"allowed: {', '.join(SCENARIO_KEYS)}"
+        )
+    width, height = config.arena_size
+    out: dict[str, Any] = {}
+    if "obstacles" in options:
+        obstacles = np.asarray(options["obstacles"], dtype=np.float64)
+        if obstacles.size == 0:
+            obstacles = obstacles.reshape(0, 2)
+        if obstacles.ndim != 2 or obstacles.shape[1] != 2 or not np.isfinite(obstacles).all():
+            raise ValueError("options.obstacles: must be a list of finite [x, y] centres")
+        out["obstacles"] = obstacles
+    for key in ("start", "goal"):
+        if key in options:
+            point = np.asarray(options[key], dtype=np.float64)
+            if point.shape != (2,) or not np.isfinite(point).all():
+                raise ValueError(f"options.{key}: must be a finite [x, y] point")
+            if not (0.0 <= point[0] <= width and 0.0 <= point[1] <= height):
+                raise ValueError(
+                    f"options.{key}: {point.tolist()} lies outside the {width:g}x{height:g} m arena"
+                )
+            out[key] = point
+    if "heading" in options:
+        heading = float(options["heading"])
+        if not math.isfinite(heading):
+            raise ValueError("options.heading: must be a finite angle in radians")
+        out["heading"] = heading
+    if "speed" in options:
+        speed = float(options["speed"])
+        if not (0.0 <= speed <= config.max_speed):
+            raise ValueError(f"options.speed: must be in [0, max_speed={config.max_speed}]")
+        out["speed"] = speed
+    return out
+
+
+class ScenarioSampler:
+    """Draws scenarios for a batch of robots and loads their layouts into ``cells``.
+
+    Args:
+        config: the environment parameters.
+        cells: the per-robot obstacle grid that the drawn layouts are written into.
+    """
+
+    def __init__(self, config: IndoorNavConfig, cells: ObstacleCells) -> None:
+        self.config = config
+        self.cells = cells
+        self.sites = lattice_sites(config)
+        self.margin = config.robot_radius + config.spawn_clearance
+
+    def sample(
+        self,
+        robots: NDArray[np.int64],
+        rngs: Sequence[np.random.Generator],
+        options: Sequence[Mapping[str, Any] | None],
+    ) -> list[Scenario]:
+        """One scenario per robot (``rngs[i]`` and ``options[i]`` belong to ``robots[i]``)."""
+        cfg = self.config
+        fixed = [check_scenario_options(o, cfg) if o else {} for o in options]
+        n_sites = len(self.sites)
+        draws = np.stack([rng.random(2 + n_sites + 4 * SPAWN_PAIRS) for rng in rngs])
+        count = cfg.n_obstacles
+        if isinstance(count, tuple):
+            counts = count[0] + np.floor(draws[:, 0] * (count[1] - count[0] + 1)).astype(int)
+        else:
+            counts = np.full(len(rngs), count)
+        keys = draws[:, 1 : 1 + n_sites]
+        if n_sites:
+            # a site is occupied when its key is among the robot's `count` smallest
+            threshold = np.sort(keys, axis=1)[np.arange(len(rngs)), np.maximum(counts - 1, 0)]
+            occupied = (keys <= threshold[:, None]) & (counts[:, None] > 0)
+        else:
+            occupied = np.zeros(keys.shape, dtype=bool)
+        explicit = np.array(["obstacles" in f for f in fixed], dtype=bool)
+        owner, site = np.nonzero(occupied)
+        drawn = np.split(self.sites[site], np.cumsum(np.bincount(owner, minlength=len(rngs)))[:-1])
+        layouts = [f["obstacles"] if "obstacles" in f else drawn[i] for i, f in enumerate(fixed)]
+        if explicit.any() or not self.cells.set_lattice(robots, occupied, self.sites):
+            self.cells.set_obstacles(robots, layouts)
+        for robot, f in zip(robots, fixed, strict=True):
+            if "start" in f:
+                self._check_start(int(robot), f["start"])
+        headings = -math.pi + 2.0 * math.pi * draws[:, 1 + n_sites]
+        chosen = self._first_valid_pairs(robots, draws[:, 2 + n_sites :], fixed)
+        scenarios = []
+        for i, robot in enumerate(robots):
+            batches = 1
+            while chosen[i] is None:
+                if batches >= MAX_SPAWN_BATCHES:
+                    raise RuntimeError(
+                        "could not place a start and goal "
+                        f"{cfg.min_start_goal_distance} m apart in free space after "
+                        f"{batches * SPAWN_PAIRS} tries; lower n_obstacles or "
+                        "min_start_goal_distance"
+                    )
+                extra = rngs[i].random((1, 4 * SPAWN_PAIRS))
+                chosen[i] = self._first_valid_pairs(robot[None], extra, [fixed[i]])[0]
+                batches += 1
+            start, goal = chosen[i]
+            scenarios.append(
+                Scenario(
+                    obstacles=layouts[i],
+                    start=start,
+                    goal=goal,
+                    heading=fixed[i].get("heading", float(headings[i])),
+                    speed=fixed[i].get("speed", 0.0),
+                )
+            )
+        return scenarios
+
+    def _first_valid_pairs(
+        self,
+        robots: NDArray[np.int64],
+        uniforms: NDArray[np.float64],
+        fixed: Sequence[Mapping[str, Any]],
+    ) -> list[tuple[NDArray[np.float64], NDArray[np.float64]] | None]:
+        """The first valid (start, goal) among each robot's candidate pairs (``uniforms`` holds
+        ``4 * SPAWN_PAIRS`` uniforms per robot: x, y of the start, x, y of the goal)."""
+        width, height = self.config.arena_size
+        m = self.margin
+        low = np.array([m, m, m, m])
+        span = np.array([width, height, width, height]) - 2 * m
+        pairs = low + span * uniforms.reshape(len(robots), SPAWN_PAIRS, 4)
+        for i, f in enumerate(fixed):
+            if "start" in f:
+                pairs[i, :, 0:2] = f["start"]
+            if "goal" in f:
+                pairs[i, :, 2:4] = f["goal"]
+        ex, ey = pairs[..., 0] - pairs[..., 2], pairs[..., 1] - pairs[..., 3]
+        apart = ex * ex + ey * ey >= self.config.min_start_goal_distance**2
+        # Only pairs far enough apart are checked against the cylinders.
+        ib, ip = np.nonzero(apart)
+        owner = np.asarray(robots, dtype=np.int64)[ib]
+        valid = np.zeros(apart.shape, dtype=bool)
+        ok = np.ones(ib.size, dtype=bool)
+        for k, key in ((0, "start"), (2, "goal")):
+            needs = ~np.array([key in f for f in fixed], dtype=bool)[ib]
+            if needs.any():
+                px, py = pairs[ib[needs], ip[needs], k], pairs[ib[needs], ip[needs], k + 1]
+                ok[needs] &= self.cells.clearance(owner[needs], px, py, m) >= m
+        valid[ib, ip] = ok
+        has_valid = valid.any(axis=1)
+        first = pairs[np.arange(len(robots)), np.argmax(valid, axis=1)]
+        out: list[tuple[NDArray[np.float64], NDArray[np.float64]] | None] = []
+        for i, f in enumerate(fixed):
+            if "start" in f and "goal" in f:
+                out.append((f["start"].copy(), f["goal"].copy()))
+            else:
+                out.append((first[i, :2], first[i, 2:]) if has_valid[i] else None)
+        return out
+
+    def _check_start(self, robot: int, point: NDArray[np.float64]) -> None:
+        """A given start must leave the robot's disc clear of every cylinder and wall."""
+        r = self.config.robot_radius
+        width, height = self.config.arena_size
+        clear = self.cells.clearance(
+            np.array([robot]), point[:1].copy(), point[1:].copy(), r
+        )[0]
+        inside = r <= point[0] <= width - r and r <= point[1] <= height - r
+        if clear < r or not inside:
+            raise ValueError(
+                f"options.start: the robot (radius {r} m) at {point.tolist()} overlaps an "
+                "obstacle or a wall; move it into free space"
+            )

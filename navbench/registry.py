@@ -1,0 +1,89 @@
+"""One small registry, used for environments and algorithms, open to plugins.
+
+A plugin package adds an entry without touching navbench by declaring an entry point in the
+registry's group (``navbench.envs`` or ``navbench.algos``): the entry point's object is
+registered under the entry point's name, described by the first line of its docstring. Entry
+points are loaded lazily, the first time a name is looked up or listed.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from typing import Generic, TypeVar
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Entry(Generic[T]):
+    """A registered object with its name and a one-line description."""
+
+    name: str
+    value: T
+    description: str = ""
+
+
+class Registry(Generic[T]):
+    """Named objects of one kind (``kind`` is used in error messages, e.g. ``"env"``)."""
+
+    def __init__(self, kind: str, group: str) -> None:
+        self.kind = kind
+        self.group = group
+        self._entries: dict[str, Entry[T]] = {}
+        self._plugins_loaded = False
+
+    def register(self, name: str, value: T, description: str = "", *, replace: bool = False) -> T:
+        """Register ``value`` under ``name``; returns ``value``. Re-registering a name raises
+        ``ValueError`` unless ``replace=True``."""
+        if not name or not isinstance(name, str):
+            raise ValueError(f"{self.kind} name: must be a non-empty string, got {name!r}")
+        if name in self._entries and not replace:
+            raise ValueError(f"{self.kind} {name!r} is already registered")
+        self._entries[name] = Entry(name, value, description)
+        return value
+
+    def get(self, name: str) -> T:
+        """The object registered as ``name``; ``KeyError`` listing the known names otherwise."""
+        return self.entry(name).value
+
+    def entry(self, name: str) -> Entry[T]:
+        """The :class:`Entry` registered as ``name``."""
+        self._load_plugins()
+        try:
+            return self._entries[name]
+        except KeyError:
+            known = ", ".join(sorted(self._entries)) or "none"
+            raise KeyError(f"unknown {self.kind} {name!r}; known: {known}") from None
+
+    def __contains__(self, name: object) -> bool:
+        self._load_plugins()
+        return name in self._entries
+
+    def __iter__(self) -> Iterator[Entry[T]]:
+        self._load_plugins()
+        return iter(sorted(self._entries.values(), key=lambda e: e.name))
+
+    def names(self) -> list[str]:
+        """Registered names, sorted."""
+        return [e.name for e in self]
+
+    def _load_plugins(self) -> None:
+        if self._plugins_loaded:
+            return
+        self._plugins_loaded = True
+        for point in entry_points(group=self.group):
+            if point.name in self._entries:
+                continue
+            try:
+                value = point.load()
+            except Exception as error:  # a broken plugin must not break navbench
+                warnings.warn(
+                    f"skipping {self.kind} plugin {point.name!r} ({point.value}): {error}",
+                    stacklevel=2,
+                )
+                continue
+            doc = (getattr(value, "__doc__", None) or "").strip().splitlines()
+            self.register(point.name, value, doc[0] if doc else f"plugin {point.value}")
