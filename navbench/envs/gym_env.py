@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.scenario import Scenario
+from navbench.plots import EpisodeTrace
 
 ENV_ID = "navbench/IndoorNav-v0"
 
@@ -154,15 +155,23 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             return None
         from navbench.plots import render_scene
 
-        path = np.asarray(self._trajectory)
-        return render_scene(
-            self.config,
-            self.obstacles,
-            self.start,
-            self.goal,
-            path[:, :2],
-            path[:, 2],
-            heading=float(self._core.heading[0]),
+        return render_scene(self.config, self.trace(), heading=float(self._core.heading[0]))
+
+    def trace(self) -> EpisodeTrace:
+        """The current episode so far: its world, path (m) and speeds (m/s)."""
+        path = np.asarray(self._trajectory, dtype=np.float64).reshape(-1, 3)
+        core = self._core
+        outcome = (
+            "success" if core.is_success[0] else "collision" if core.collision[0] else ""
+        )
+        return EpisodeTrace(
+            obstacles=self.obstacles.copy(),
+            start=self.start,
+            goal=self.goal,
+            path=path[:, :2],
+            speeds=path[:, 2],
+            outcome=outcome,
+            dt=self.config.dt,
         )
 
 

@@ -1,0 +1,1 @@
+"""Navigation agents: learning algorithms and non-learning baselines."""

@@ -1,0 +1,106 @@
+"""The ``navbench`` command line: parse, call the library, print with rich.
+
+Heavy libraries (torch, mlflow, gymnasium, matplotlib) are imported inside the commands, so
+``navbench --help`` starts fast.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+app = typer.Typer(
+    name="navbench",
+    help="Train, evaluate, tune and compare deep-RL agents for indoor robot navigation.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+list_app = typer.Typer(help="List what is registered.", no_args_is_help=True)
+bench_app = typer.Typer(help="Measure throughput (medians of repeated runs).", no_args_is_help=True)
+app.add_typer(list_app, name="list")
+app.add_typer(bench_app, name="bench")
+
+console = Console()
+errors = Console(stderr=True)
+
+
+def fail(message: str, code: int = 2) -> typer.Exit:
+    """Print one error line to stderr and return the Exit to raise (exit code 2 = bad input)."""
+    errors.print(f"[bold red]error:[/] {message}", highlight=False)
+    return typer.Exit(code)
+
+
+@app.callback()
+def main(
+    version: Annotated[bool, typer.Option("--version", help="Print the version and exit.")] = False,
+) -> None:
+    """navbench: DDPG, DL-DDPG and TD3 for indoor robot navigation, tracked in MLflow."""
+    if version:
+        from navbench import __version__
+
+        console.print(f"navbench {__version__}")
+        raise typer.Exit()
+
+
+@list_app.command("envs")
+def list_envs() -> None:
+    """Environments registered with navbench (including plugins)."""
+    from navbench.envs import ENVS
+
+    table = Table("name", "description", title="environments")
+    for entry in ENVS:
+        table.add_row(entry.name, entry.description)
+    console.print(table)
+
+
+@app.command()
+def demo(
+    obstacles: Annotated[
+        int, typer.Option(help="Number of cylinders (0 to the lattice's 400 sites).")
+    ] = 150,
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    out: Annotated[Path, typer.Option(help="Where to write the PNG.")] = Path("runs/demo.png"),
+) -> None:
+    """Drive one episode with the reactive controller and draw it (map + speed profile)."""
+    from navbench.demo import run_demo
+
+    try:
+        result = run_demo(obstacles=obstacles, seed=seed, out=out)
+    except ValueError as error:
+        raise fail(str(error)) from None
+    console.print(
+        f"{result.outcome} after {result.steps} steps ({result.time_s:g} s, "
+        f"{result.path_length_m:.1f} m driven); picture: [bold]{result.picture}[/]"
+    )
+
+
+@bench_app.command("env")
+def bench_env_command(
+    obstacles: Annotated[int, typer.Option(help="Cylinders per world.")] = 200,
+    repeats: Annotated[int, typer.Option(min=1, help="Timed repeats (median reported).")] = 5,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
+) -> None:
+    """Robot-steps per second of the native vector env (N = 1, 64, 1024) and the single env."""
+    from navbench.bench import bench_env
+
+    if not as_json:
+        console.print(f"[dim]timing IndoorNav at {obstacles} obstacles, {repeats} repeats...[/]")
+    result = bench_env(obstacles=obstacles, repeats=repeats)
+    if as_json:
+        print(json.dumps(result))
+        return
+    table = Table("env", "robots", "robot-steps/s", title=f"IndoorNav-v0, {obstacles} obstacles")
+    for n, sps in result["vector"].items():  # type: ignore[union-attr]
+        table.add_row("vector (native)", n, f"{sps:,.0f}")
+    table.add_row("single (gymnasium.make)", "1", f"{result['single']:,.0f}")
+    console.print(table)
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,44 @@
+"""``navbench demo``: one IndoorNav episode driven by the reactive controller, drawn to PNG."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DemoResult:
+    """Outcome of a demo episode: ``outcome`` is success, collision or timeout; ``steps`` the
+    episode length, ``time_s`` its duration (s), ``path_length_m`` the distance driven (m)."""
+
+    outcome: str
+    steps: int
+    time_s: float
+    path_length_m: float
+    picture: Path
+
+
+def run_demo(obstacles: int = 150, seed: int = 0, out: str | Path = "runs/demo.png") -> DemoResult:
+    """Run one episode of ``navbench/IndoorNav-v0`` with ``obstacles`` cylinders (scenario seed
+    ``seed``) under :class:`~navbench.algos.reactive.ReactiveController` and save its picture."""
+    from navbench.algos.reactive import ReactiveController
+    from navbench.envs import IndoorNavEnv
+    from navbench.plots import save_episode_png
+
+    env = IndoorNavEnv(n_obstacles=obstacles)
+    controller = ReactiveController(env.config)
+    obs, info = env.reset(seed=seed)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action = controller(obs[None])[0]
+        obs, _, terminated, truncated, info = env.step(action)
+    trace = env.trace()
+    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    trace = replace(trace, outcome=outcome)
+    title = f"IndoorNav-v0, {obstacles} obstacles, scenario seed {seed}, reactive controller"
+    picture = save_episode_png(out, env.config, trace, title=title)
+    length = float(np.linalg.norm(np.diff(trace.path, axis=0), axis=1).sum())
+    steps = int(info["steps"])
+    return DemoResult(outcome, steps, steps * env.config.dt, length, picture)

@@ -1,0 +1,131 @@
+"""Pictures of IndoorNav episodes (the style of the paper's Figure 9), drawn with matplotlib.
+
+Matplotlib is imported inside the functions and only its object-oriented API is used (no
+pyplot state), so drawing works headless and in threads.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navbench.atomic import atomic_write_bytes
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from navbench.envs.config import IndoorNavConfig
+
+
+@dataclass(frozen=True)
+class EpisodeTrace:
+    """What one episode looked like: its world and the robot's path.
+
+    Positions in m, speeds in m/s (``path[k]``, ``speeds[k]`` after ``k`` steps), ``dt`` in s.
+    """
+
+    obstacles: NDArray[np.float64]
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    path: NDArray[np.float64]
+    speeds: NDArray[np.float64]
+    outcome: str = ""
+    dt: float = 1.0
+
+
+def draw_scene(
+    ax: Axes,
+    config: IndoorNavConfig,
+    trace: EpisodeTrace,
+    heading: float | None = None,
+    colorbar: bool = True,
+) -> None:
+    """Draw walls, cylinders, start, goal (with its tolerance) and the path coloured by speed."""
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.patches import Circle, Rectangle
+
+    width, height = config.arena_size
+    ax.add_patch(Rectangle((0, 0), width, height, fill=False, linewidth=2.0, edgecolor="black"))
+    cylinders = [Circle((x, y), config.obstacle_radius) for x, y in trace.obstacles]
+    ax.add_collection(
+        PatchCollection(cylinders, facecolor="#9a9a9a", edgecolor="#555555", linewidth=0.5)
+    )
+    ax.add_patch(
+        Circle(tuple(trace.goal), config.goal_tolerance, facecolor="#f4c430", alpha=0.5, zorder=3)
+    )
+    ax.plot(*trace.goal, marker="*", color="#d62728", markersize=14, zorder=4, label="goal")
+    ax.plot(*trace.start, marker="o", color="#1f77b4", markersize=8, zorder=4, label="start")
+    path = np.asarray(trace.path, dtype=np.float64)
+    if len(path) >= 2:
+        segments = np.stack([path[:-1], path[1:]], axis=1)
+        lines = LineCollection(segments, cmap="viridis", linewidth=2.5, zorder=5)
+        lines.set_array(np.asarray(trace.speeds[1:], dtype=np.float64))
+        lines.set_clim(0.0, config.max_speed)
+        ax.add_collection(lines)
+        if colorbar:
+            ax.figure.colorbar(lines, ax=ax, fraction=0.046, pad=0.04, label="speed (m/s)")
+    if heading is not None and len(path):
+        x, y = path[-1]
+        ax.add_patch(Circle((x, y), config.robot_radius, color="#2ca02c", zorder=6))
+        ax.arrow(
+            x, y, 1.5 * np.cos(heading), 1.5 * np.sin(heading), width=0.15, color="#2ca02c",
+            zorder=6,
+        )
+    ax.set_xlim(-1, width + 1)
+    ax.set_ylim(-1, height + 1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def render_scene(
+    config: IndoorNavConfig, trace: EpisodeTrace, heading: float | None = None, size_px: int = 480
+) -> NDArray[np.uint8]:
+    """The scene as an RGB image ``(size_px, size_px, 3)`` (uint8)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.08, 0.08, 0.9, 0.9))
+    draw_scene(ax, config, trace, heading=heading, colorbar=False)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def episode_figure(config: IndoorNavConfig, trace: EpisodeTrace, title: str = "") -> Any:
+    """A two-panel figure: the map with the path coloured by speed, and speed versus time."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11.5, 5.0), dpi=110, layout="constrained")
+    grid = fig.add_gridspec(1, 2, width_ratios=[1.25, 1.0])
+    ax_map = fig.add_subplot(grid[0])
+    draw_scene(ax_map, config, trace)
+    ax_map.legend(loc="upper right", fontsize=8)
+    ax_speed = fig.add_subplot(grid[1])
+    times = np.arange(len(trace.speeds)) * trace.dt
+    ax_speed.plot(times, trace.speeds, color="#1f77b4")
+    ax_speed.set_xlabel("time (s)")
+    ax_speed.set_ylabel("speed (m/s)")
+    ax_speed.set_ylim(0, config.max_speed * 1.05)
+    ax_speed.grid(alpha=0.3)
+    ax_speed.set_title("speed profile")
+    if title or trace.outcome:
+        fig.suptitle(" - ".join(t for t in (title, trace.outcome) if t))
+    return fig
+
+
+def save_episode_png(
+    path: str | Path, config: IndoorNavConfig, trace: EpisodeTrace, title: str = ""
+) -> Path:
+    """Write :func:`episode_figure` to ``path`` as a PNG (atomically); returns the path."""
+    import io
+
+    fig = episode_figure(config, trace, title)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    return atomic_write_bytes(path, buffer.getvalue())
