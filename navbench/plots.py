@@ -72,7 +72,12 @@ def draw_scene(
         x, y = path[-1]
         ax.add_patch(Circle((x, y), config.robot_radius, color="#2ca02c", zorder=6))
         ax.arrow(
-            x, y, 1.5 * np.cos(heading), 1.5 * np.sin(heading), width=0.15, color="#2ca02c",
+            x,
+            y,
+            1.5 * np.cos(heading),
+            1.5 * np.sin(heading),
+            width=0.15,
+            color="#2ca02c",
             zorder=6,
         )
     ax.set_xlim(-1, width + 1)

@@ -20,8 +20,8 @@ from navbench.envs.scenario import Scenario, lattice_sites
 from navbench.registry import Registry
 
 __all__ = [
-    "ENV_ID",
     "ENVS",
+    "ENV_ID",
     "IndoorNavConfig",
     "IndoorNavCore",
     "IndoorNavEnv",

@@ -70,12 +70,8 @@ def ray_box_exit(
     dx = np.asarray(dx, dtype=np.float64)
     dy = np.asarray(dy, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        tx = np.where(
-            dx > 0.0, (x_max - ox) / dx, np.where(dx < 0.0, (x_min - ox) / dx, np.inf)
-        )
-        ty = np.where(
-            dy > 0.0, (y_max - oy) / dy, np.where(dy < 0.0, (y_min - oy) / dy, np.inf)
-        )
+        tx = np.where(dx > 0.0, (x_max - ox) / dx, np.where(dx < 0.0, (x_min - ox) / dx, np.inf))
+        ty = np.where(dy > 0.0, (y_max - oy) / dy, np.where(dy < 0.0, (y_min - oy) / dy, np.inf))
     return np.maximum(np.minimum(tx, ty), 0.0)
 
 
@@ -164,7 +160,7 @@ class ObstacleCells:
         in cell ``(i, j)`` with its whole cylinder (``occupied`` is ``(B, n_sites)``, sites
         x-major). Returns False, doing nothing, when the lattice does not fit the grid."""
         n_sites = len(sites)
-        sx = int(round(sites[-1, 0] / self.cell_size - 0.5)) + 1 if n_sites else 0
+        sx = round(sites[-1, 0] / self.cell_size - 0.5) + 1 if n_sites else 0
         sy = n_sites // sx if sx else 0
         lo = np.floor((sites - self.radius) / self.cell_size)
         hi = np.floor((sites + self.radius) / self.cell_size)

@@ -9,7 +9,7 @@ trajectories for robot ``i``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, SupportsFloat
+from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -56,7 +56,7 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     the trajectory so far, coloured by speed.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -161,9 +161,7 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """The current episode so far: its world, path (m) and speeds (m/s)."""
         path = np.asarray(self._trajectory, dtype=np.float64).reshape(-1, 3)
         core = self._core
-        outcome = (
-            "success" if core.is_success[0] else "collision" if core.collision[0] else ""
-        )
+        outcome = "success" if core.is_success[0] else "collision" if core.collision[0] else ""
         return EpisodeTrace(
             obstacles=self.obstacles.copy(),
             start=self.start,
@@ -188,7 +186,10 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
     ``"scenarios"``: a list of ``num_envs`` scenario dicts (or None).
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
 
     def __init__(
         self,

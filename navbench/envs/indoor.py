@@ -184,9 +184,7 @@ class IndoorNavCore:
                 self._seeded[robot] = True
                 self._fault_draws.restart(np.array([robot]))
                 self._sensor_draws.restart(np.array([robot]))
-        scenarios = self.sampler.sample(
-            robots, [self.scenario_rngs[r] for r in robots], options
-        )
+        scenarios = self.sampler.sample(robots, [self.scenario_rngs[r] for r in robots], options)
         self._load(robots, scenarios)
 
     def _load(self, robots: IntArray, scenarios: list[Scenario]) -> None:
@@ -307,9 +305,7 @@ class IndoorNavCore:
         rr = cfg.robot_radius
         to_cylinders = self.cells.clearance(idx, x, y, CLEARANCE_CAP + rr)
         to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
-        self.clearance[idx] = np.clip(
-            np.minimum(to_cylinders, to_walls) - rr, 0.0, CLEARANCE_CAP
-        )
+        self.clearance[idx] = np.clip(np.minimum(to_cylinders, to_walls) - rr, 0.0, CLEARANCE_CAP)
 
         gdx, gdy = self.goal[idx, 0] - x, self.goal[idx, 1] - y
         dist = np.hypot(gdx, gdy)

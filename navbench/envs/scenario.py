@@ -224,9 +224,7 @@ class ScenarioSampler:
         """A given start must leave the robot's disc clear of every cylinder and wall."""
         r = self.config.robot_radius
         width, height = self.config.arena_size
-        clear = self.cells.clearance(
-            np.array([robot]), point[:1].copy(), point[1:].copy(), r
-        )[0]
+        clear = self.cells.clearance(np.array([robot]), point[:1].copy(), point[1:].copy(), r)[0]
         inside = r <= point[0] <= width - r and r <= point[1] <= height - r
         if clear < r or not inside:
             raise ValueError(

@@ -1,0 +1,88 @@
+"""Scenario draws: determinism, the lattice, start/goal distance and clearance."""
+
+import math
+
+import numpy as np
+import pytest
+
+from navbench.envs import IndoorNavConfig, IndoorNavEnv, IndoorNavVectorEnv, lattice_sites
+
+
+def _scenario(env):
+    u = env.unwrapped
+    return u.obstacles.copy(), u.start.copy(), u.goal.copy(), u.scenario.heading
+
+
+def test_lattice_sites_match_the_contract():
+    sites = lattice_sites(IndoorNavConfig())
+    assert sites.shape == (400, 2)
+    np.testing.assert_array_equal(np.unique(sites[:, 0]), 1.5 + 3.0 * np.arange(20))
+    assert sites.max() == 58.5
+
+
+def test_same_seed_same_scenario_different_seeds_different_layouts():
+    env = IndoorNavEnv(n_obstacles=150)
+    env.reset(seed=11)
+    first = _scenario(env)
+    env.reset(seed=12)
+    other = _scenario(env)
+    env.reset(seed=11)
+    again = _scenario(env)
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(first[0], other[0])
+
+
+def test_unseeded_resets_continue_the_stream_deterministically():
+    env = IndoorNavEnv()
+    env.reset(seed=4)
+    env.reset()
+    a = _scenario(env)
+    env.reset(seed=4)
+    env.reset()
+    b = _scenario(env)
+    np.testing.assert_array_equal(a[0], b[0])
+
+
+@pytest.mark.parametrize("count", [0, 100, 150, 200, 400])
+def test_layouts_sit_on_the_lattice_with_the_requested_count(count):
+    env = IndoorNavEnv(n_obstacles=count)
+    sites = {tuple(s) for s in lattice_sites(env.config)}
+    for seed in range(5):
+        env.reset(seed=seed)
+        centres = env.unwrapped.obstacles
+        assert centres.shape == (count, 2)
+        assert len({tuple(c) for c in centres}) == count
+        assert {tuple(c) for c in centres} <= sites
+
+
+def test_a_count_range_is_drawn_per_episode():
+    env = IndoorNavEnv(n_obstacles=(100, 200))
+    counts = set()
+    for seed in range(40):
+        env.reset(seed=seed)
+        counts.add(len(env.unwrapped.obstacles))
+    assert min(counts) >= 100 and max(counts) <= 200
+    assert len(counts) > 10
+
+
+def test_start_and_goal_are_far_apart_and_clear():
+    vec = IndoorNavVectorEnv(num_envs=300, n_obstacles=200)
+    vec.reset(seed=0)
+    core = vec.core
+    margin = 0.25 + 0.5
+    for i in range(vec.num_envs):
+        start, goal = core.start[i], core.goal[i]
+        assert np.linalg.norm(goal - start) >= 50.0
+        for p in (start, goal):
+            assert margin <= p[0] <= 60.0 - margin and margin <= p[1] <= 60.0 - margin
+            d = np.linalg.norm(core.obstacles[i] - p, axis=1).min()
+            assert d >= 1.0 + margin
+    assert (core.speed == 0).all()
+    assert (core.heading >= -math.pi).all() and (core.heading < math.pi).all()
+    assert np.ptp(core.heading) > 5.0  # headings spread over the circle
+
+
+def test_impossible_distance_is_refused_up_front():
+    with pytest.raises(ValueError, match="min_start_goal_distance"):
+        IndoorNavConfig(min_start_goal_distance=90.0)
