@@ -28,6 +28,8 @@ FloatArray = NDArray[np.float64]
 
 #: Coordinate of the empty-slot sentinel: a cylinder this far away is never hit within range.
 EMPTY_SLOT = 1.0e6
+#: Length standing in for "never" along an axis a ray does not move on (finite, so 0 * it = 0).
+NEVER = 1.0e300
 
 
 def ray_circle_entry(
@@ -131,6 +133,7 @@ class ObstacleCells:
         self.nx = max(1, math.ceil(width / h))
         self.ny = max(1, math.ceil(height / h))
         #: cells a ray may step through (Amanatides-Woo) before passing ``reach``
+        self.reach = float(reach)
         self.max_ray_cells = 2 * (math.ceil(reach / h) + 1) + 1
         self.pad = self.max_ray_cells + 1
         self.nx_padded = self.nx + 2 * self.pad
@@ -153,32 +156,41 @@ class ObstacleCells:
         inner_y = slice(self.pad, self.pad + self.ny)
         return (robots, inner_x, inner_y)
 
-    def set_lattice(
-        self, robots: NDArray[np.int64], occupied: NDArray[np.bool_], sites: FloatArray
-    ) -> bool:
-        """Fast path of :meth:`set_obstacles` for layouts on a lattice whose site ``(i, j)`` lies
-        in cell ``(i, j)`` with its whole cylinder (``occupied`` is ``(B, n_sites)``, sites
-        x-major). Returns False, doing nothing, when the lattice does not fit the grid."""
+    def lattice_shape(self, sites: FloatArray) -> tuple[int, int] | None:
+        """``(sites_x, sites_y)`` if the x-major lattice ``sites`` puts site ``(i, j)`` and its
+        whole cylinder inside cell ``(i, j)`` (so :meth:`set_lattice` applies), else None."""
         n_sites = len(sites)
-        sx = round(sites[-1, 0] / self.cell_size - 0.5) + 1 if n_sites else 0
-        sy = n_sites // sx if sx else 0
-        lo = np.floor((sites - self.radius) / self.cell_size)
-        hi = np.floor((sites + self.radius) / self.cell_size)
+        if n_sites == 0:
+            return None
+        sx = round(sites[-1, 0] / self.cell_size - 0.5) + 1
+        sy = n_sites // sx
+        if sx > self.nx or sy > self.ny or sx * sy != n_sites:
+            return None
         expected = np.stack(
             np.meshgrid(np.arange(sx), np.arange(sy), indexing="ij"), axis=-1
         ).reshape(-1, 2)
-        if (
-            n_sites == 0
-            or sx > self.nx
-            or sy > self.ny
-            or not (np.array_equal(lo, expected) and np.array_equal(hi, expected))
-        ):
-            return False
+        lo = np.floor((sites - self.radius) / self.cell_size)
+        hi = np.floor((sites + self.radius) / self.cell_size)
+        if np.array_equal(lo, expected) and np.array_equal(hi, expected):
+            return sx, sy
+        return None
+
+    def set_lattice(
+        self, robots: NDArray[np.int64], occupied: NDArray[np.bool_], sites: FloatArray,
+        shape: tuple[int, int],
+    ) -> None:
+        """Fast path of :meth:`set_obstacles` for layouts on a lattice that fits the grid
+        (``shape`` from :meth:`lattice_shape`); ``occupied`` is ``(B, n_sites)``."""
         robots = np.asarray(robots, dtype=np.int64)
         self._cells[self._inner(robots)] = EMPTY_SLOT
-        block = np.where(occupied[..., None], sites, EMPTY_SLOT).reshape(len(robots), sx, sy, 2)
-        self._cells[robots, self.pad : self.pad + sx, self.pad : self.pad + sy, 0] = block
-        return True
+        sx, sy = shape
+        # x * 1 + E * 0 == x and x * 0 + E * 1 == E exactly, without a branch per site
+        full = occupied.astype(np.float64)
+        empty = EMPTY_SLOT * (1.0 - full)
+        inner = (robots, slice(self.pad, self.pad + sx), slice(self.pad, self.pad + sy), 0)
+        for axis in (0, 1):
+            plane = (sites[:, axis] * full + empty).reshape(len(robots), sx, sy)
+            self._cells[(*inner, axis)] = plane
 
     def set_obstacles(self, robots: NDArray[np.int64], centres: list[FloatArray]) -> None:
         """Replace the cylinders of each robot in ``robots`` by the matching ``(M_i, 2)`` array."""
@@ -242,8 +254,8 @@ class ObstacleCells:
         dy: FloatArray,
         max_range: float,
     ) -> FloatArray:
-        """Distance (m) along each ray to the first cylinder surface, ``inf`` if none is within
-        ``max_range`` (at most the grid's ``reach``).
+        """Distance (m) along each ray to the first cylinder surface; a value above
+        ``max_range`` (at most the grid's ``reach``) means none is within it.
 
         ``robots``, ``ox``, ``oy``, ``dx``, ``dy`` broadcast to one shape (e.g. ``(B, 1)``
         origins inside the arena and ``(B, R)`` unit directions). The cells each ray crosses
@@ -258,46 +270,54 @@ class ObstacleCells:
         )
         ix = np.floor(ox / h).astype(np.int64)
         iy = np.floor(oy / h).astype(np.int64)
-        row = self.cell_row(robots, ix, iy)
-        move_x = np.where(dx > 0.0, self.ny_padded, -self.ny_padded)
-        move_y = np.where(dy > 0.0, 1, -1)
+        # Working set, one row per quantity so that dropping finished rays is one take each.
+        # Steps along an axis the ray does not move on get a huge finite length (never taken,
+        # and 0 * length stays 0).
+        state = np.empty((9, ox.size))
+        state[0], state[1], state[2], state[3] = ox, oy, dx, dy
         with np.errstate(divide="ignore", invalid="ignore"):
-            next_x = np.where(dx != 0.0, ((ix + (dx > 0.0)) * h - ox) / dx, np.inf)
-            next_y = np.where(dy != 0.0, ((iy + (dy > 0.0)) * h - oy) / dy, np.inf)
-            delta_x = np.where(dx != 0.0, h / np.abs(dx), np.inf)
-            delta_y = np.where(dy != 0.0, h / np.abs(dy), np.inf)
-        result = np.full(ox.shape, np.inf)
-        best = result.copy()
-        alive = np.arange(ox.size)
+            state[4] = np.where(dx != 0.0, ((ix + (dx > 0.0)) * h - ox) / dx, np.inf)
+            state[5] = np.where(dy != 0.0, ((iy + (dy > 0.0)) * h - oy) / dy, np.inf)
+            state[6] = np.where(dx != 0.0, h / np.abs(dx), NEVER)
+            state[7] = np.where(dy != 0.0, h / np.abs(dy), NEVER)
+        state[8] = np.inf  # nearest hit so far
+        moves = np.empty((4, ox.size), dtype=np.int64)
+        moves[0] = np.arange(ox.size)  # which ray
+        moves[1] = self.cell_row(robots, ix, iy)  # current cell
+        moves[3] = np.where(dy > 0.0, 1, -1)  # row change for a step along y
+        moves[2] = np.where(dx > 0.0, self.ny_padded, -self.ny_padded) - moves[3]
+        result = np.full(ox.size, np.inf)
         slots = np.arange(self.slots)
         table = self.table
         r2 = self.radius * self.radius
-        oxc, oyc, dxc, dyc = ox[:, None], oy[:, None], dx[:, None], dy[:, None]
-        for _ in range(self.max_ray_cells):
-            centres = np.take(table, (row * self.slots)[:, None] + slots, axis=0)
-            ocx = centres[..., 0] - oxc
-            ocy = centres[..., 1] - oyc
-            b = ocx * dxc + ocy * dyc
-            disc = b * b - (ocx * ocx + ocy * ocy - r2)
-            t = np.where((disc >= 0.0) & (b >= 0.0), b - np.sqrt(np.abs(disc)), np.inf)
-            np.minimum(best, t.min(axis=1), out=best)
-            go_x = next_x < next_y
-            going = np.where(go_x, next_x, next_y) <= np.minimum(best, max_range)
-            n_going = int(np.count_nonzero(going))
-            if n_going == 0:
-                break
-            if n_going < 0.7 * going.size:
-                result[alive] = best
-                alive, row, best, go_x = alive[going], row[going], best[going], go_x[going]
-                next_x, next_y = next_x[going], next_y[going]
-                delta_x, delta_y = delta_x[going], delta_y[going]
-                move_x, move_y = move_x[going], move_y[going]
-                oxc, oyc, dxc, dyc = oxc[going], oyc[going], dxc[going], dyc[going]
-            row += np.where(go_x, move_x, move_y)
-            next_x = np.where(go_x, next_x + delta_x, next_x)
-            next_y = np.where(go_x, next_y, next_y + delta_y)
-        result[alive] = best
-        return np.where(result <= max_range, result, np.inf).reshape(shape)
+        limit = min(max_range, self.reach)
+        with np.errstate(invalid="ignore"):
+            for _ in range(self.max_ray_cells):
+                ox, oy, dx, dy, next_x, next_y, delta_x, delta_y, best = state
+                alive, row, move_x_minus_y, move_y = moves
+                centres = np.take(table, (row * self.slots)[:, None] + slots, axis=0)
+                ocx = centres[..., 0] - ox[:, None]
+                ocy = centres[..., 1] - oy[:, None]
+                b = ocx * dx[:, None] + ocy * dy[:, None]
+                # origin outside every cylinder: a hit has t >= 0; a miss gives NaN (skipped)
+                t = b - np.sqrt(b * b - (ocx * ocx + ocy * ocy - r2))
+                t += NEVER * (t < 0.0)  # arithmetic, not a mask: random masks branch badly
+                np.fmin(best, np.fmin.reduce(t, axis=1), out=best)
+                go_x = next_x < next_y
+                going = np.minimum(next_x, next_y) <= np.minimum(best, limit)
+                n_going = int(np.count_nonzero(going))
+                if n_going == 0:
+                    break
+                row += move_y + go_x * move_x_minus_y
+                next_x += go_x * delta_x
+                next_y += ~go_x * delta_y
+                if n_going < 0.6 * going.size:
+                    result[alive] = best
+                    keep = np.flatnonzero(going)
+                    state = np.take(state, keep, axis=1)
+                    moves = np.take(moves, keep, axis=1)
+        result[moves[0]] = state[8]
+        return result.reshape(shape)
 
     def swept_contact(
         self,

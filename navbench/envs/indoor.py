@@ -121,6 +121,8 @@ class IndoorNavCore:
         self.config = config
         self.num_robots = n = num_robots
         self.ray_angles = np.asarray(config.ray_angles, dtype=np.float64)
+        self._ray_cos = np.cos(self.ray_angles)[None, :]
+        self._ray_sin = np.sin(self.ray_angles)[None, :]
         width, height = config.arena_size
         self.cells = ObstacleCells(
             n,
@@ -294,8 +296,10 @@ class IndoorNavCore:
         width, height = cfg.arena_size
         x, y = self.position[idx, 0], self.position[idx, 1]
         psi = self.heading[idx]
-        angles = psi[:, None] + self.ray_angles[None, :]
-        dx, dy = np.cos(angles), np.sin(angles)
+        c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
+        # ray directions: the heading rotated by each ray angle
+        dx = c * self._ray_cos - s * self._ray_sin
+        dy = s * self._ray_cos + c * self._ray_sin
         xs, ys = x[:, None], y[:, None]
         to_cylinder = self.cells.cast_rays(idx[:, None], xs, ys, dx, dy, cfg.sensor_range)
         to_wall = ray_box_exit(xs, ys, dx, dy, 0.0, width, 0.0, height)
@@ -310,7 +314,7 @@ class IndoorNavCore:
         gdx, gdy = self.goal[idx, 0] - x, self.goal[idx, 1] - y
         dist = np.hypot(gdx, gdy)
         self.distance[idx] = dist
-        c, s = np.cos(psi), np.sin(psi)
+        c, s = c[:, 0], s[:, 0]
         forward = c * gdx + s * gdy
         left = c * gdy - s * gdx
         safe = np.where(dist > 0.0, dist, 1.0)

@@ -118,6 +118,7 @@ class ScenarioSampler:
         self.cells = cells
         self.sites = lattice_sites(config)
         self.margin = config.robot_radius + config.spawn_clearance
+        self._lattice_shape = cells.lattice_shape(self.sites)
 
     def sample(
         self,
@@ -129,7 +130,9 @@ class ScenarioSampler:
         cfg = self.config
         fixed = [check_scenario_options(o, cfg) if o else {} for o in options]
         n_sites = len(self.sites)
-        draws = np.stack([rng.random(2 + n_sites + 4 * SPAWN_PAIRS) for rng in rngs])
+        draws = np.empty((len(rngs), 2 + n_sites + 4 * SPAWN_PAIRS))
+        for rng, row in zip(rngs, draws, strict=True):
+            rng.random(out=row)
         count = cfg.n_obstacles
         if isinstance(count, tuple):
             counts = count[0] + np.floor(draws[:, 0] * (count[1] - count[0] + 1)).astype(int)
@@ -144,10 +147,16 @@ class ScenarioSampler:
             occupied = np.zeros(keys.shape, dtype=bool)
         explicit = np.array(["obstacles" in f for f in fixed], dtype=bool)
         owner, site = np.nonzero(occupied)
-        drawn = np.split(self.sites[site], np.cumsum(np.bincount(owner, minlength=len(rngs)))[:-1])
-        layouts = [f["obstacles"] if "obstacles" in f else drawn[i] for i, f in enumerate(fixed)]
-        if explicit.any() or not self.cells.set_lattice(robots, occupied, self.sites):
+        drawn = np.take(self.sites, site, axis=0)
+        ends = np.cumsum(np.bincount(owner, minlength=len(rngs))).tolist()
+        layouts = [
+            f["obstacles"] if "obstacles" in f else drawn[end - n : end]
+            for f, end, n in zip(fixed, ends, counts.tolist(), strict=True)
+        ]
+        if explicit.any() or self._lattice_shape is None:
             self.cells.set_obstacles(robots, layouts)
+        else:
+            self.cells.set_lattice(robots, occupied, self.sites, self._lattice_shape)
         for robot, f in zip(robots, fixed, strict=True):
             if "start" in f:
                 self._check_start(int(robot), f["start"])
@@ -189,29 +198,28 @@ class ScenarioSampler:
         ``4 * SPAWN_PAIRS`` uniforms per robot: x, y of the start, x, y of the goal)."""
         width, height = self.config.arena_size
         m = self.margin
-        low = np.array([m, m, m, m])
-        span = np.array([width, height, width, height]) - 2 * m
-        pairs = low + span * uniforms.reshape(len(robots), SPAWN_PAIRS, 4)
+        u = uniforms.reshape(len(robots), SPAWN_PAIRS, 4)
+        # planes (B, P) of start x, start y, goal x, goal y (whole planes: fast broadcasting)
+        pairs = np.empty((4, len(robots), SPAWN_PAIRS))
+        for k, extent in enumerate((width, height, width, height)):
+            pairs[k] = m + (extent - 2 * m) * u[..., k]
         for i, f in enumerate(fixed):
             if "start" in f:
-                pairs[i, :, 0:2] = f["start"]
+                pairs[0:2, i, :] = f["start"][:, None]
             if "goal" in f:
-                pairs[i, :, 2:4] = f["goal"]
-        ex, ey = pairs[..., 0] - pairs[..., 2], pairs[..., 1] - pairs[..., 3]
+                pairs[2:4, i, :] = f["goal"][:, None]
+        ex, ey = pairs[0] - pairs[2], pairs[1] - pairs[3]
         apart = ex * ex + ey * ey >= self.config.min_start_goal_distance**2
-        # Only pairs far enough apart are checked against the cylinders.
-        ib, ip = np.nonzero(apart)
-        owner = np.asarray(robots, dtype=np.int64)[ib]
-        valid = np.zeros(apart.shape, dtype=bool)
-        ok = np.ones(ib.size, dtype=bool)
-        for k, key in ((0, "start"), (2, "goal")):
-            needs = ~np.array([key in f for f in fixed], dtype=bool)[ib]
-            if needs.any():
-                px, py = pairs[ib[needs], ip[needs], k], pairs[ib[needs], ip[needs], k + 1]
-                ok[needs] &= self.cells.clearance(owner[needs], px, py, m) >= m
-        valid[ib, ip] = ok
+        # Only pairs far enough apart are checked against the cylinders: first the leading few
+        # of each robot (enough almost always), then, for robots without a valid one, the rest.
+        rank = np.cumsum(apart, axis=1)
+        valid = self._clear_pairs(robots, pairs, apart & (rank <= 8), fixed)
+        retry = ~valid.any(axis=1)
+        if retry.any():
+            later = apart & (rank > 8) & retry[:, None]
+            valid |= self._clear_pairs(robots, pairs, later, fixed)
         has_valid = valid.any(axis=1)
-        first = pairs[np.arange(len(robots)), np.argmax(valid, axis=1)]
+        first = pairs[:, np.arange(len(robots)), np.argmax(valid, axis=1)].T
         out: list[tuple[NDArray[np.float64], NDArray[np.float64]] | None] = []
         for i, f in enumerate(fixed):
             if "start" in f and "goal" in f:
@@ -219,6 +227,28 @@ class ScenarioSampler:
             else:
                 out.append((first[i, :2], first[i, 2:]) if has_valid[i] else None)
         return out
+
+    def _clear_pairs(
+        self,
+        robots: NDArray[np.int64],
+        pairs: NDArray[np.float64],
+        candidates: NDArray[np.bool_],
+        fixed: Sequence[Mapping[str, Any]],
+    ) -> NDArray[np.bool_]:
+        """Which ``candidates`` (B, P) of the pairs (planes ``(4, B, P)``) have both drawn points
+        clear of the cylinders."""
+        m = self.margin
+        ib, ip = np.nonzero(candidates)
+        owner = np.asarray(robots, dtype=np.int64)[ib]
+        valid = np.zeros(candidates.shape, dtype=bool)
+        ok = np.ones(ib.size, dtype=bool)
+        for k, key in ((0, "start"), (2, "goal")):
+            needs = ~np.array([key in f for f in fixed], dtype=bool)[ib]
+            if needs.any():
+                px, py = pairs[k, ib[needs], ip[needs]], pairs[k + 1, ib[needs], ip[needs]]
+                ok[needs] &= self.cells.clearance(owner[needs], px, py, m) >= m
+        valid[ib, ip] = ok
+        return valid
 
     def _check_start(self, robot: int, point: NDArray[np.float64]) -> None:
         """A given start must leave the robot's disc clear of every cylinder and wall."""

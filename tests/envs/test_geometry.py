@@ -109,10 +109,11 @@ def test_cast_rays_matches_brute_force_on_random_layouts():
     # what a sensor reads: the nearer of cylinder and wall (parts of cylinders beyond a wall
     # may be skipped by the grid: nothing inside can see them)
     walls = ray_box_exit(ox, oy, dx, dy, 0, 60, 0, 60)
-    got = np.minimum(cells.cast_rays(np.arange(n)[:, None], ox, oy, dx, dy, 10.0), walls)
+    cast = cells.cast_rays(np.arange(n)[:, None], ox, oy, dx, dy, 10.0)
+    got = np.minimum(np.minimum(cast, walls), 10.0)
     for i, centres in enumerate(layouts):
         if len(centres) == 0:
-            assert np.isinf(got[i]).all()
+            assert (cast[i] > 10.0).all()
             continue
         brute = ray_circle_entry(
             ox[i, :, None],
@@ -123,7 +124,7 @@ def test_cast_rays_matches_brute_force_on_random_layouts():
             centres[:, 1],
             1.0,
         ).min(axis=1)
-        brute = np.minimum(np.where(brute <= 10.0, brute, np.inf), walls[i])
+        brute = np.minimum(np.minimum(brute, walls[i]), 10.0)
         inside = ~(brute == 0.0)  # skip rays whose origin lies inside a random cylinder
         np.testing.assert_allclose(got[i][inside], brute[inside], rtol=0, atol=1e-12)
 
