@@ -176,14 +176,18 @@ class ObstacleCells:
         return None
 
     def set_lattice(
-        self, robots: NDArray[np.int64], occupied: NDArray[np.bool_], sites: FloatArray,
+        self,
+        robots: NDArray[np.int64],
+        occupied: NDArray[np.bool_],
+        sites: FloatArray,
         shape: tuple[int, int],
     ) -> None:
         """Fast path of :meth:`set_obstacles` for layouts on a lattice that fits the grid
         (``shape`` from :meth:`lattice_shape`); ``occupied`` is ``(B, n_sites)``."""
         robots = np.asarray(robots, dtype=np.int64)
-        self._cells[self._inner(robots)] = EMPTY_SLOT
         sx, sy = shape
+        if self.slots > 1 or (sx, sy) != (self.nx, self.ny):  # else every inner cell is rewritten
+            self._cells[self._inner(robots)] = EMPTY_SLOT
         # x * 1 + E * 0 == x and x * 0 + E * 1 == E exactly, without a branch per site
         full = occupied.astype(np.float64)
         empty = EMPTY_SLOT * (1.0 - full)
@@ -241,8 +245,9 @@ class ObstacleCells:
         ix = np.clip(np.floor(x_lo / h).astype(np.int64), -self.pad, lim_x)[:, None] + off
         iy = np.clip(np.floor(y_lo / h).astype(np.int64), -self.pad, lim_y)[:, None] + off
         rows = self.cell_row(robots[:, None, None], ix[:, :, None], iy[:, None, :])
-        rows = (rows.reshape(len(robots), -1) * self.slots)[..., None] + np.arange(self.slots)
-        centres = np.take(self.table, rows.reshape(len(robots), -1), axis=0)
+        k2 = off.size * off.size
+        rows = (rows.reshape(len(robots), k2) * self.slots)[..., None] + np.arange(self.slots)
+        centres = np.take(self.table, rows.reshape(len(robots), k2 * self.slots), axis=0)
         return centres[..., 0], centres[..., 1]
 
     def cast_rays(

@@ -270,8 +270,7 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
         if self.autoreset_mode is AutoresetMode.NEXT_STEP and self._pending.any():
             waiting = np.flatnonzero(self._pending)
             stepping = np.flatnonzero(~self._pending)
-            reward, terminated, truncated = self.core.step(actions, stepping)
-            self.core.reset(waiting)
+            reward, terminated, truncated = self.core.step(actions, stepping, restart=waiting)
         else:
             if self.autoreset_mode is AutoresetMode.DISABLED and self._pending.any():
                 raise RuntimeError(

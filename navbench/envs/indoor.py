@@ -42,7 +42,8 @@ Reward (weights in :class:`~navbench.envs.config.RewardConfig`), each term in
 * ``terminal``  = ``+reward.success`` on success, ``-reward.collision`` on collision, else 0;
 * ``time``      = ``-reward.time`` every step.
 
-``info["clearance"]`` is that clearance (m), exact below :data:`CLEARANCE_CAP` and capped there.
+``info["clearance"]`` is that clearance (m), exact up to ``max(CLEARANCE_CAP,
+reward.proximity_distance)`` and capped there (:data:`CLEARANCE_CAP` = 1 m).
 
 Randomness: each robot owns two generators built from its seed ``s``: the scenario generator
 ``np.random.default_rng(s)`` (gymnasium's ``np_random``) and a noise generator from the first
@@ -61,10 +62,10 @@ from numpy.typing import NDArray
 
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.geometry import ObstacleCells, ray_box_exit, ray_circle_entry
-from navbench.envs.scenario import Scenario, ScenarioSampler
+from navbench.envs.scenario import ScenarioBatch, ScenarioSampler
 
-#: Clearance (m) above which ``info["clearance"]`` is capped.
-CLEARANCE_CAP = 2.0
+#: Smallest clearance (m) above which ``info["clearance"]`` is capped.
+CLEARANCE_CAP = 1.0
 #: Steps of fault and sensor-noise random numbers drawn per call to a robot's generator.
 DRAW_BLOCK = 64
 REWARD_TERMS = ("progress", "proximity", "terminal", "time")
@@ -130,8 +131,7 @@ class IndoorNavCore:
             height,
             config.lattice_pitch,
             config.obstacle_radius,
-            reach=max(config.sensor_range, CLEARANCE_CAP + config.robot_radius)
-            + config.max_speed * config.dt,
+            reach=max(config.sensor_range, 2 * config.lattice_pitch) + config.max_speed * config.dt,
         )
         self.sampler = ScenarioSampler(config, self.cells)
         self.obstacles: list[FloatArray] = [np.zeros((0, 2)) for _ in range(n)]
@@ -160,6 +160,7 @@ class IndoorNavCore:
         self._sensor_draws = _BlockDraws(n, config.n_rays, normal=True)
         self._faults_on = config.action_fault != "none" and config.action_fault_prob > 0
         self._max_step = config.max_speed * config.dt
+        self.clearance_cap = max(CLEARANCE_CAP, config.reward.proximity_distance)
 
     # -------------------------------------------------------------------------------- reset
     def reset(
@@ -175,6 +176,16 @@ class IndoorNavCore:
         possibly partial scenario (see :mod:`navbench.envs.scenario`).
         """
         robots = np.asarray(robots, dtype=np.int64)
+        self._begin(robots, seeds, options)
+        self._sense(robots)
+
+    def _begin(
+        self,
+        robots: IntArray,
+        seeds: Sequence[int | None] | None,
+        options: Sequence[Mapping[str, Any] | None] | None,
+    ) -> None:
+        """Draw and load new episodes for ``robots`` (their observations are not updated)."""
         seeds = list(seeds) if seeds is not None else [None] * len(robots)
         options = list(options) if options is not None else [None] * len(robots)
         for robot, seed in zip(robots, seeds, strict=True):
@@ -189,15 +200,14 @@ class IndoorNavCore:
         scenarios = self.sampler.sample(robots, [self.scenario_rngs[r] for r in robots], options)
         self._load(robots, scenarios)
 
-    def _load(self, robots: IntArray, scenarios: list[Scenario]) -> None:
-        for robot, scenario in zip(robots, scenarios, strict=True):
-            self.obstacles[robot] = scenario.obstacles
-        self.position[robots] = np.stack([s.start for s in scenarios])
-        self.start[robots] = self.position[robots]
-        self.goal[robots] = np.stack([s.goal for s in scenarios])
-        heading = np.array([s.heading for s in scenarios])
-        self.heading[robots] = (heading + math.pi) % (2 * math.pi) - math.pi
-        self.speed[robots] = [s.speed for s in scenarios]
+    def _load(self, robots: IntArray, batch: ScenarioBatch) -> None:
+        for robot, obstacles in zip(robots, batch.obstacles, strict=True):
+            self.obstacles[robot] = obstacles
+        self.position[robots] = batch.start
+        self.start[robots] = batch.start
+        self.goal[robots] = batch.goal
+        self.heading[robots] = (batch.heading + math.pi) % (2 * math.pi) - math.pi
+        self.speed[robots] = batch.speed
         self.steps[robots] = 0
         self.executed_action[robots] = 0.0
         self.action_replaced[robots] = False
@@ -205,14 +215,17 @@ class IndoorNavCore:
         self.collision[robots] = False
         for term in self.reward_terms.values():
             term[robots] = 0.0
-        self._sense(robots)
 
     # --------------------------------------------------------------------------------- step
     def step(
-        self, actions: NDArray[Any], robots: IntArray | None = None
+        self,
+        actions: NDArray[Any],
+        robots: IntArray | None = None,
+        restart: IntArray | None = None,
     ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]]:
         """Advance ``robots`` (default: all) by one step with ``actions`` of shape ``(N, 2)``
-        (rows of other robots are ignored).
+        (rows of other robots are ignored), and start a new episode for the robots in
+        ``restart`` (disjoint from ``robots``; like :meth:`reset` without seeds).
 
         Returns ``(reward, terminated, truncated)``, arrays of shape ``(N,)`` whose entries for
         robots not stepped are 0 / False.
@@ -223,7 +236,12 @@ class IndoorNavCore:
         if actions.shape != (n, 2):
             raise ValueError(f"action: expected shape ({n}, 2), got {actions.shape}")
         idx = np.arange(n) if robots is None else np.asarray(robots, dtype=np.int64)
+        restart = np.zeros(0, dtype=np.int64) if restart is None else np.asarray(restart)
+        if restart.size:
+            self._begin(restart, None, None)
         if idx.size == 0:
+            if restart.size:
+                self._sense(restart)
             return np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
         a = actions[idx]
         if not np.isfinite(a).all():
@@ -270,7 +288,7 @@ class IndoorNavCore:
         truncated = (self.steps[idx] >= cfg.max_steps) & ~terminated
 
         before = self.distance[idx]
-        self._sense(idx)
+        self._sense(np.concatenate([idx, restart]) if restart.size else idx)
         w = cfg.reward
         terms = {
             "progress": w.progress * (before - self.distance[idx]),
@@ -307,9 +325,10 @@ class IndoorNavCore:
         self.readings[idx] = readings
 
         rr = cfg.robot_radius
-        to_cylinders = self.cells.clearance(idx, x, y, CLEARANCE_CAP + rr)
+        cap = self.clearance_cap
+        to_cylinders = self.cells.clearance(idx, x, y, cap + rr)
         to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
-        self.clearance[idx] = np.clip(np.minimum(to_cylinders, to_walls) - rr, 0.0, CLEARANCE_CAP)
+        self.clearance[idx] = np.clip(np.minimum(to_cylinders, to_walls) - rr, 0.0, cap)
 
         gdx, gdy = self.goal[idx, 0] - x, self.goal[idx, 1] - y
         dist = np.hypot(gdx, gdy)

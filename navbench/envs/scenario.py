@@ -36,6 +36,8 @@ from navbench.envs.geometry import ObstacleCells
 SPAWN_PAIRS = 256
 #: Batches tried before giving up on a layout (practically unreachable for the paper's settings).
 MAX_SPAWN_BATCHES = 64
+#: Pairs far enough apart checked first (one batch); the rest only for robots still without one.
+LEADING_PAIRS = 16
 SCENARIO_KEYS = ("obstacles", "start", "goal", "heading", "speed")
 
 
@@ -48,6 +50,18 @@ class Scenario:
     goal: NDArray[np.float64]  # (2,)
     heading: float
     speed: float = 0.0
+
+
+@dataclass(frozen=True)
+class ScenarioBatch:
+    """Scenarios of B robots as arrays: ``obstacles[i]`` is ``(M_i, 2)``; ``start`` and
+    ``goal`` are ``(B, 2)`` (m), ``heading`` ``(B,)`` (rad), ``speed`` ``(B,)`` (m/s)."""
+
+    obstacles: list[NDArray[np.float64]]
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    heading: NDArray[np.float64]
+    speed: NDArray[np.float64]
 
 
 def lattice_sites(config: IndoorNavConfig) -> NDArray[np.float64]:
@@ -125,7 +139,7 @@ class ScenarioSampler:
         robots: NDArray[np.int64],
         rngs: Sequence[np.random.Generator],
         options: Sequence[Mapping[str, Any] | None],
-    ) -> list[Scenario]:
+    ) -> ScenarioBatch:
         """One scenario per robot (``rngs[i]`` and ``options[i]`` belong to ``robots[i]``)."""
         cfg = self.config
         fixed = [check_scenario_options(o, cfg) if o else {} for o in options]
@@ -161,11 +175,10 @@ class ScenarioSampler:
             if "start" in f:
                 self._check_start(int(robot), f["start"])
         headings = -math.pi + 2.0 * math.pi * draws[:, 1 + n_sites]
-        chosen = self._first_valid_pairs(robots, draws[:, 2 + n_sites :], fixed)
-        scenarios = []
-        for i, robot in enumerate(robots):
+        found, starts, goals = self._first_valid_pairs(robots, draws[:, 2 + n_sites :], fixed)
+        for i in np.flatnonzero(~found):
             batches = 1
-            while chosen[i] is None:
+            while not found[i]:
                 if batches >= MAX_SPAWN_BATCHES:
                     raise RuntimeError(
                         "could not place a start and goal "
@@ -174,28 +187,29 @@ class ScenarioSampler:
                         "min_start_goal_distance"
                     )
                 extra = rngs[i].random((1, 4 * SPAWN_PAIRS))
-                chosen[i] = self._first_valid_pairs(robot[None], extra, [fixed[i]])[0]
-                batches += 1
-            start, goal = chosen[i]
-            scenarios.append(
-                Scenario(
-                    obstacles=layouts[i],
-                    start=start,
-                    goal=goal,
-                    heading=fixed[i].get("heading", float(headings[i])),
-                    speed=fixed[i].get("speed", 0.0),
+                ok, start, goal = self._first_valid_pairs(
+                    robots[i : i + 1], extra, fixed[i : i + 1]
                 )
-            )
-        return scenarios
+                found[i], starts[i], goals[i] = ok[0], start[0], goal[0]
+                batches += 1
+        speeds = np.zeros(len(robots))
+        for i, f in enumerate(fixed):
+            if f:
+                headings[i] = f.get("heading", headings[i])
+                speeds[i] = f.get("speed", 0.0)
+        return ScenarioBatch(layouts, starts, goals, headings, speeds)
 
     def _first_valid_pairs(
         self,
         robots: NDArray[np.int64],
         uniforms: NDArray[np.float64],
         fixed: Sequence[Mapping[str, Any]],
-    ) -> list[tuple[NDArray[np.float64], NDArray[np.float64]] | None]:
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
         """The first valid (start, goal) among each robot's candidate pairs (``uniforms`` holds
-        ``4 * SPAWN_PAIRS`` uniforms per robot: x, y of the start, x, y of the goal)."""
+        ``4 * SPAWN_PAIRS`` uniforms per robot: x, y of the start, x, y of the goal).
+
+        Returns ``(found (B,), starts (B, 2), goals (B, 2))``; rows not found are meaningless.
+        """
         width, height = self.config.arena_size
         m = self.margin
         u = uniforms.reshape(len(robots), SPAWN_PAIRS, 4)
@@ -213,20 +227,17 @@ class ScenarioSampler:
         # Only pairs far enough apart are checked against the cylinders: first the leading few
         # of each robot (enough almost always), then, for robots without a valid one, the rest.
         rank = np.cumsum(apart, axis=1)
-        valid = self._clear_pairs(robots, pairs, apart & (rank <= 8), fixed)
+        valid = self._clear_pairs(robots, pairs, apart & (rank <= LEADING_PAIRS), fixed)
         retry = ~valid.any(axis=1)
         if retry.any():
-            later = apart & (rank > 8) & retry[:, None]
+            later = apart & (rank > LEADING_PAIRS) & retry[:, None]
             valid |= self._clear_pairs(robots, pairs, later, fixed)
-        has_valid = valid.any(axis=1)
         first = pairs[:, np.arange(len(robots)), np.argmax(valid, axis=1)].T
-        out: list[tuple[NDArray[np.float64], NDArray[np.float64]] | None] = []
+        found = valid.any(axis=1)
         for i, f in enumerate(fixed):
             if "start" in f and "goal" in f:
-                out.append((f["start"].copy(), f["goal"].copy()))
-            else:
-                out.append((first[i, :2], first[i, 2:]) if has_valid[i] else None)
-        return out
+                found[i] = True
+        return found, first[:, :2].copy(), first[:, 2:].copy()
 
     def _clear_pairs(
         self,
@@ -240,14 +251,14 @@ class ScenarioSampler:
         m = self.margin
         ib, ip = np.nonzero(candidates)
         owner = np.asarray(robots, dtype=np.int64)[ib]
+        # one clearance query for the starts and the goals together (given points pass)
+        px = np.concatenate([pairs[0, ib, ip], pairs[2, ib, ip]])
+        py = np.concatenate([pairs[1, ib, ip], pairs[3, ib, ip]])
+        clear = self.cells.clearance(np.concatenate([owner, owner]), px, py, m) >= m
+        given_start = np.array(["start" in f for f in fixed], dtype=bool)[ib]
+        given_goal = np.array(["goal" in f for f in fixed], dtype=bool)[ib]
         valid = np.zeros(candidates.shape, dtype=bool)
-        ok = np.ones(ib.size, dtype=bool)
-        for k, key in ((0, "start"), (2, "goal")):
-            needs = ~np.array([key in f for f in fixed], dtype=bool)[ib]
-            if needs.any():
-                px, py = pairs[k, ib[needs], ip[needs]], pairs[k + 1, ib[needs], ip[needs]]
-                ok[needs] &= self.cells.clearance(owner[needs], px, py, m) >= m
-        valid[ib, ip] = ok
+        valid[ib, ip] = (clear[: ib.size] | given_start) & (clear[ib.size :] | given_goal)
         return valid
 
     def _check_start(self, robot: int, point: NDArray[np.float64]) -> None:
