@@ -97,6 +97,25 @@ def point_segment_distance(
     return np.hypot(wx - s * ux, wy - s * uy)
 
 
+def _ray_hits(
+    cx: FloatArray,
+    cy: FloatArray,
+    ox: FloatArray,
+    oy: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    r2: float,
+) -> FloatArray:
+    """Ray-circle entry distances for origins outside every circle (radius**2 = ``r2``): a hit
+    has t >= 0; a miss gives NaN (skipped by ``np.fmin``), a circle behind a huge t."""
+    ocx = cx - ox
+    ocy = cy - oy
+    b = ocx * dx + ocy * dy
+    t = b - np.sqrt(b * b - (ocx * ocx + ocy * ocy - r2))
+    t += NEVER * (t < 0.0)  # arithmetic, not a mask: random masks branch badly
+    return t
+
+
 class ObstacleCells:
     """Per-robot buckets of cylinder centres on a uniform grid of square cells.
 
@@ -300,14 +319,22 @@ class ObstacleCells:
             for _ in range(self.max_ray_cells):
                 ox, oy, dx, dy, next_x, next_y, delta_x, delta_y, best = state
                 alive, row, move_x_minus_y, move_y = moves
-                centres = np.take(table, (row * self.slots)[:, None] + slots, axis=0)
-                ocx = centres[..., 0] - ox[:, None]
-                ocy = centres[..., 1] - oy[:, None]
-                b = ocx * dx[:, None] + ocy * dy[:, None]
-                # origin outside every cylinder: a hit has t >= 0; a miss gives NaN (skipped)
-                t = b - np.sqrt(b * b - (ocx * ocx + ocy * ocy - r2))
-                t += NEVER * (t < 0.0)  # arithmetic, not a mask: random masks branch badly
-                np.fmin(best, np.fmin.reduce(t, axis=1), out=best)
+                if self.slots == 1:
+                    centres = np.take(table, row, axis=0)  # (A, 2)
+                    t = _ray_hits(centres[:, 0], centres[:, 1], ox, oy, dx, dy, r2)
+                else:
+                    centres = np.take(table, (row * self.slots)[:, None] + slots, axis=0)
+                    t = _ray_hits(
+                        centres[..., 0],
+                        centres[..., 1],
+                        ox[:, None],
+                        oy[:, None],
+                        dx[:, None],
+                        dy[:, None],
+                        r2,
+                    )
+                    t = np.fmin.reduce(t, axis=1)
+                np.fmin(best, t, out=best)
                 go_x = next_x < next_y
                 going = np.minimum(next_x, next_y) <= np.minimum(best, limit)
                 n_going = int(np.count_nonzero(going))

@@ -85,6 +85,34 @@ def make_generators(seed: int | None) -> tuple[np.random.Generator, np.random.Ge
     return scenario, noise, int(seed)
 
 
+class Layouts(Sequence[FloatArray]):
+    """The obstacle centres of each robot's episode: ``layouts[i]`` is an ``(M_i, 2)`` array
+    (m), built on demand from the lattice occupancy (or the explicit centres given)."""
+
+    def __init__(self, sites: FloatArray, num_robots: int) -> None:
+        self.sites = sites
+        self.occupied = np.zeros((num_robots, len(sites)), dtype=bool)
+        self.explicit: dict[int, FloatArray] = {}
+
+    def assign(self, robots: IntArray, batch: ScenarioBatch) -> None:
+        """Take the layouts of ``batch`` for ``robots``."""
+        self.occupied[robots] = batch.occupied
+        if self.explicit:
+            for robot in robots.tolist():
+                self.explicit.pop(robot, None)
+        for i, centres in batch.explicit.items():
+            self.explicit[int(robots[i])] = centres
+
+    def __getitem__(self, robot: int) -> FloatArray:  # type: ignore[override]
+        robot = int(robot)
+        if robot in self.explicit:
+            return self.explicit[robot]
+        return self.sites[self.occupied[robot]]
+
+    def __len__(self) -> int:
+        return len(self.occupied)
+
+
 class _BlockDraws:
     """Per-robot random rows drawn ``DRAW_BLOCK`` at a time from each robot's own generator,
     so that N robots cost N/``DRAW_BLOCK`` generator calls per step instead of N."""
@@ -134,7 +162,7 @@ class IndoorNavCore:
             reach=max(config.sensor_range, 2 * config.lattice_pitch) + config.max_speed * config.dt,
         )
         self.sampler = ScenarioSampler(config, self.cells)
-        self.obstacles: list[FloatArray] = [np.zeros((0, 2)) for _ in range(n)]
+        self.obstacles = Layouts(self.sampler.sites, n)
         self.position = np.zeros((n, 2))
         self.heading = np.zeros(n)
         self.speed = np.zeros(n)
@@ -201,8 +229,7 @@ class IndoorNavCore:
         self._load(robots, scenarios)
 
     def _load(self, robots: IntArray, batch: ScenarioBatch) -> None:
-        for robot, obstacles in zip(robots, batch.obstacles, strict=True):
-            self.obstacles[robot] = obstacles
+        self.obstacles.assign(robots, batch)
         self.position[robots] = batch.start
         self.start[robots] = batch.start
         self.goal[robots] = batch.goal

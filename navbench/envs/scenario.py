@@ -54,10 +54,13 @@ class Scenario:
 
 @dataclass(frozen=True)
 class ScenarioBatch:
-    """Scenarios of B robots as arrays: ``obstacles[i]`` is ``(M_i, 2)``; ``start`` and
-    ``goal`` are ``(B, 2)`` (m), ``heading`` ``(B,)`` (rad), ``speed`` ``(B,)`` (m/s)."""
+    """Scenarios of B robots as arrays. Layouts drawn on the lattice are the rows of
+    ``occupied`` (B, n_sites); ``explicit`` maps a batch index to the ``(M, 2)`` centres given
+    through ``reset(options=...)``. ``start`` and ``goal`` are ``(B, 2)`` (m), ``heading``
+    ``(B,)`` (rad), ``speed`` ``(B,)`` (m/s)."""
 
-    obstacles: list[NDArray[np.float64]]
+    occupied: NDArray[np.bool_]
+    explicit: dict[int, NDArray[np.float64]]
     start: NDArray[np.float64]
     goal: NDArray[np.float64]
     heading: NDArray[np.float64]
@@ -159,15 +162,11 @@ class ScenarioSampler:
             occupied = (keys <= threshold[:, None]) & (counts[:, None] > 0)
         else:
             occupied = np.zeros(keys.shape, dtype=bool)
-        explicit = np.array(["obstacles" in f for f in fixed], dtype=bool)
-        owner, site = np.nonzero(occupied)
-        drawn = np.take(self.sites, site, axis=0)
-        ends = np.cumsum(np.bincount(owner, minlength=len(rngs))).tolist()
-        layouts = [
-            f["obstacles"] if "obstacles" in f else drawn[end - n : end]
-            for f, end, n in zip(fixed, ends, counts.tolist(), strict=True)
-        ]
-        if explicit.any() or self._lattice_shape is None:
+        explicit = {i: f["obstacles"] for i, f in enumerate(fixed) if "obstacles" in f}
+        if explicit or self._lattice_shape is None:
+            layouts = [
+                explicit[i] if i in explicit else self.sites[row] for i, row in enumerate(occupied)
+            ]
             self.cells.set_obstacles(robots, layouts)
         else:
             self.cells.set_lattice(robots, occupied, self.sites, self._lattice_shape)
@@ -197,7 +196,7 @@ class ScenarioSampler:
             if f:
                 headings[i] = f.get("heading", headings[i])
                 speeds[i] = f.get("speed", 0.0)
-        return ScenarioBatch(layouts, starts, goals, headings, speeds)
+        return ScenarioBatch(occupied, explicit, starts, goals, headings, speeds)
 
     def _first_valid_pairs(
         self,
