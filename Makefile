@@ -23,8 +23,8 @@ test: install
 	$(BIN)/python -m pytest -q
 
 lint: install
-	$(BIN)/ruff check navbench tests
-	$(BIN)/ruff format --check navbench tests
+	$(BIN)/ruff check navbench tests examples
+	$(BIN)/ruff format --check navbench tests examples
 
 bench: install
 	$(BIN)/navbench bench env

@@ -36,6 +36,17 @@ def fail(message: str, code: int = 2) -> typer.Exit:
     return typer.Exit(code)
 
 
+def parse_counts(text: str, option: str) -> list[int]:
+    """``"1,64,1024"`` -> ``[1, 64, 1024]``; a bad list exits with one error line."""
+    try:
+        counts = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        counts = []
+    if not counts or min(counts) < 1:
+        raise fail(f"{option}: expected comma-separated integers >= 1, got {text!r}")
+    return counts
+
+
 @app.callback()
 def main(
     version: Annotated[bool, typer.Option("--version", help="Print the version and exit.")] = False,
@@ -84,14 +95,21 @@ def demo(
 def bench_env_command(
     obstacles: Annotated[int, typer.Option(help="Cylinders per world.")] = 200,
     repeats: Annotated[int, typer.Option(min=1, help="Timed repeats (median reported).")] = 5,
+    sizes: Annotated[
+        str, typer.Option(help="Comma-separated robot counts N of the vector env.")
+    ] = "1,64,1024",
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
 ) -> None:
     """Robot-steps per second of the native vector env (N = 1, 64, 1024) and the single env."""
     from navbench.bench import bench_env
 
+    counts = parse_counts(sizes, "--sizes")
     if not as_json:
         console.print(f"[dim]timing IndoorNav at {obstacles} obstacles, {repeats} repeats...[/]")
-    result = bench_env(obstacles=obstacles, repeats=repeats)
+    try:
+        result = bench_env(sizes=counts, obstacles=obstacles, repeats=repeats)
+    except ValueError as error:
+        raise fail(str(error)) from None
     if as_json:
         print(json.dumps(result))
         return

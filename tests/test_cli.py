@@ -1,0 +1,59 @@
+"""The command line as a user runs it (typer's CliRunner)."""
+
+import json
+import subprocess
+import sys
+
+from typer.testing import CliRunner
+
+from navbench.cli import app
+
+runner = CliRunner()
+
+
+def test_list_envs_shows_indoornav():
+    result = runner.invoke(app, ["list", "envs"])
+    assert result.exit_code == 0
+    assert "IndoorNav-v0" in result.output
+
+
+def test_demo_writes_a_png(tmp_path):
+    out = tmp_path / "pics" / "demo.png"
+    result = runner.invoke(app, ["demo", "--obstacles", "100", "--seed", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    assert any(word in result.output for word in ("success", "collision", "timeout"))
+
+
+def test_demo_rejects_too_many_obstacles(tmp_path):
+    out = tmp_path / "demo.png"
+    result = runner.invoke(app, ["demo", "--obstacles", "999", "--out", str(out)])
+    assert result.exit_code == 2
+    assert "n_obstacles" in result.output and "at most 400" in result.output
+    assert not out.exists()
+
+
+def test_bench_env_json_shape():
+    result = runner.invoke(app, ["bench", "env", "--json", "--repeats", "1", "--sizes", "1,4"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert set(data) == {"vector", "single"}
+    assert set(data["vector"]) == {"1", "4"}
+    assert all(v > 0 for v in data["vector"].values()) and data["single"] > 0
+
+
+def test_bench_env_rejects_bad_sizes():
+    result = runner.invoke(app, ["bench", "env", "--sizes", "1,x"])
+    assert result.exit_code == 2 and "--sizes" in result.output
+
+
+def test_help_does_not_import_heavy_libraries():
+    code = (
+        "import sys; from typer.testing import CliRunner; from navbench.cli import app; "
+        "r = CliRunner().invoke(app, ['--help']); assert r.exit_code == 0; "
+        "heavy = [m for m in ('torch', 'mlflow', 'gymnasium', 'matplotlib', 'optuna') "
+        "if m in sys.modules]; print(heavy)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
