@@ -290,3 +290,12 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
             self._pending = done
         infos.update(self.core.info())
         return self.core.obs.copy(), reward, terminated, truncated, infos
+
+    def state_dict(self) -> dict[str, Any]:
+        """The complete state of all robots (see :meth:`IndoorNavCore.state_dict`)."""
+        return {"core": self.core.state_dict(), "pending": self._pending.copy()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.core.load_state_dict(state["core"])
+        self._pending[...] = state["pending"]

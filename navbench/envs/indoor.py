@@ -399,3 +399,72 @@ class IndoorNavCore:
             "steps": self.steps[idx].copy(),
             "reward_terms": {k: v[idx].copy() for k, v in self.reward_terms.items()},
         }
+
+    # -------------------------------------------------------------------------------- state
+    _ARRAYS = (
+        "position",
+        "heading",
+        "speed",
+        "goal",
+        "start",
+        "steps",
+        "distance",
+        "clearance",
+        "readings",
+        "executed_action",
+        "action_replaced",
+        "is_success",
+        "collision",
+        "obs",
+        "seeds",
+        "_seeded",
+    )
+
+    def state_dict(self) -> dict[str, Any]:
+        """The complete simulator state (numpy arrays, generator states and plain values), so
+        that :meth:`load_state_dict` continues with exactly the same numbers."""
+        return {
+            "arrays": {name: getattr(self, name).copy() for name in self._ARRAYS},
+            "reward_terms": {k: v.copy() for k, v in self.reward_terms.items()},
+            "occupied": self.obstacles.occupied.copy(),
+            "explicit": {r: c.copy() for r, c in self.obstacles.explicit.items()},
+            "cells": self.cells._cells.copy(),
+            "scenario_rngs": [g.bit_generator.state for g in self.scenario_rngs],
+            "noise_rngs": [g.bit_generator.state for g in self.noise_rngs],
+            "draws": {
+                name: (d.buffer.copy(), d.cursor.copy())
+                for name, d in (("fault", self._fault_draws), ("sensor", self._sensor_draws))
+            },
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned (same number of robots and config)."""
+        arrays = state["arrays"]
+        if arrays["position"].shape != self.position.shape:
+            raise ValueError(
+                f"state: saved for {len(arrays['position'])} robots, this env has {self.num_robots}"
+            )
+        for name in self._ARRAYS:
+            getattr(self, name)[...] = arrays[name]
+        for k, v in state["reward_terms"].items():
+            self.reward_terms[k][...] = v
+        self.obstacles.occupied[...] = state["occupied"]
+        self.obstacles.explicit = {int(r): np.asarray(c) for r, c in state["explicit"].items()}
+        cells = np.asarray(state["cells"])
+        self.cells._cells = cells.copy()
+        self.cells.slots = cells.shape[3]
+        self.scenario_rngs = _generators(state["scenario_rngs"])
+        self.noise_rngs = _generators(state["noise_rngs"])
+        for name, draws in (("fault", self._fault_draws), ("sensor", self._sensor_draws)):
+            buffer, cursor = state["draws"][name]
+            draws.buffer[...] = buffer
+            draws.cursor[...] = cursor
+
+
+def _generators(states: Sequence[dict[str, Any]]) -> list[np.random.Generator]:
+    out = []
+    for s in states:
+        g = np.random.Generator(np.random.PCG64())
+        g.bit_generator.state = s
+        out.append(g)
+    return out

@@ -1,0 +1,112 @@
+"""Replay buffers of K agents in one set of tensors, with DL-DDPG's perturbing insert.
+
+Agent ``k``'s buffer is row ``k`` of every tensor. All agents store the same number of
+transitions per step, so they share the write position. Agent ``k`` draws its perturbation
+noise and its minibatch indices from its own generator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import Tensor
+
+
+class PopulationReplay:
+    """Circular replay of ``capacity`` transitions per agent.
+
+    Args:
+        agents: K.
+        capacity: transitions kept per agent (oldest overwritten first).
+        obs_dim, act_dim: sizes of s and a.
+        generators: one per agent (perturbation noise, then minibatch indices).
+        perturb_std: per agent, the std of the Gaussian noise added to s and s' *when a
+            transition is stored* (DL-DDPG); 0 stores transitions unchanged (DDPG, TD3). Actions,
+            rewards and done flags are always stored untouched.
+    """
+
+    def __init__(
+        self,
+        agents: int,
+        capacity: int,
+        obs_dim: int,
+        act_dim: int,
+        generators: Sequence[torch.Generator],
+        perturb_std: Sequence[float],
+    ) -> None:
+        self.agents = agents
+        self.capacity = capacity
+        self.generators = list(generators)
+        self.perturb_std = [float(s) for s in perturb_std]
+        self.obs = torch.zeros(agents, capacity, obs_dim)
+        self.next_obs = torch.zeros(agents, capacity, obs_dim)
+        self.action = torch.zeros(agents, capacity, act_dim)
+        self.reward = torch.zeros(agents, capacity)
+        self.done = torch.zeros(agents, capacity)
+        self.position = 0
+        self.size = 0
+        self._rows = torch.arange(agents)[:, None]
+
+    def add(
+        self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
+    ) -> None:
+        """Store M transitions per agent: ``obs`` and ``next_obs`` ``(K, M, obs_dim)``,
+        ``action`` ``(K, M, act_dim)``, ``reward`` and ``done`` (terminated, not truncated)
+        ``(K, M)``."""
+        m = obs.shape[1]
+        if m > self.capacity:
+            raise ValueError(
+                f"buffer_size: {self.capacity} is smaller than one step's {m} transitions"
+            )
+        obs, next_obs = obs.clone(), next_obs.clone()
+        for k, std in enumerate(self.perturb_std):
+            if std > 0.0:
+                g = self.generators[k]
+                obs[k] += std * torch.randn(obs.shape[1:], generator=g)
+                next_obs[k] += std * torch.randn(next_obs.shape[1:], generator=g)
+        slots = (self.position + torch.arange(m)) % self.capacity
+        self.obs[:, slots] = obs
+        self.next_obs[:, slots] = next_obs
+        self.action[:, slots] = action
+        self.reward[:, slots] = reward
+        self.done[:, slots] = done
+        self.position = (self.position + m) % self.capacity
+        self.size = min(self.size + m, self.capacity)
+
+    def sample(self, batch_size: int) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
+        """``batch_size`` transitions per agent, uniformly with replacement from its own buffer:
+        ``(obs, action, reward, next_obs, done)`` with shapes ``(K, B, ...)``."""
+        if self.size == 0:
+            raise RuntimeError("sample: the replay buffer is empty")
+        index = torch.stack(
+            [torch.randint(self.size, (batch_size,), generator=g) for g in self.generators]
+        )
+        rows = self._rows
+        return (
+            self.obs[rows, index],
+            self.action[rows, index],
+            self.reward[rows, index],
+            self.next_obs[rows, index],
+            self.done[rows, index],
+        )
+
+    def state_dict(self) -> dict[str, object]:
+        """Contents and write position (tensors and ints)."""
+        n = self.size
+        return {
+            "position": self.position,
+            "size": n,
+            "obs": self.obs[:, :n].clone(),
+            "next_obs": self.next_obs[:, :n].clone(),
+            "action": self.action[:, :n].clone(),
+            "reward": self.reward[:, :n].clone(),
+            "done": self.done[:, :n].clone(),
+        }
+
+    def load_state_dict(self, state: dict[str, object]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        n = int(state["size"])  # type: ignore[call-overload]
+        self.position, self.size = int(state["position"]), n  # type: ignore[call-overload]
+        for name in ("obs", "next_obs", "action", "reward", "done"):
+            getattr(self, name)[:, :n] = state[name]
