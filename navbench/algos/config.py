@@ -117,10 +117,11 @@ def _check_int(name: str, value: Any, minimum: int) -> None:
 #: The paper's stated hyperparameters with the usual values for the rest (TD3 defaults).
 PAPER = AgentConfig()
 
-#: The settings of TD3's update (twin critics, target smoothing, delayed actor).
-TD3_SETTINGS: dict[str, Any] = {"n_critics": 2, "policy_delay": 2}
+#: TD3's defining settings: twin critics (the delay and smoothing defaults are PAPER's).
+TD3_SETTINGS: dict[str, Any] = {"n_critics": 2}
 
 
 def td3_config(base: AgentConfig = PAPER, **changes: Any) -> AgentConfig:
-    """``base`` turned into a TD3 agent (plus ``changes``); no replay perturbation."""
+    """``base`` turned into a TD3 agent with ``changes`` (any field but ``n_critics``; no
+    replay perturbation unless asked)."""
     return base.with_(**{"replay_noise_std": 0.0, **changes, **TD3_SETTINGS})
