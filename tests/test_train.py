@@ -67,9 +67,10 @@ def test_an_agent_learns_the_same_alone_or_in_a_population():
     alone = _trainer([7])
     rec_together = [r for r in _steps(together, 150) if r.seed == 7]
     rec_alone = _steps(alone, 150)
-    strip = lambda recs: [
-        (r.episode, r.length, r.success, round(r.episode_return, 9)) for r in recs
-    ]  # noqa: E731
+
+    def strip(recs):
+        return [(r.episode, r.length, r.success, round(r.episode_return, 9)) for r in recs]
+
     assert strip(rec_together) == strip(rec_alone) and len(rec_alone) > 5
     assert together.population.updates > 50
     for a, b in zip(

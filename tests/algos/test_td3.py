@@ -70,9 +70,10 @@ class Reference:
             actor_loss.backward()
             self.actor_opt.step()
             with torch.no_grad():
-                nets = [(self.actor_target, self.actor)] + list(
-                    zip(self.critic_targets, self.critics, strict=True)
-                )
+                nets = [
+                    (self.actor_target, self.actor),
+                    *zip(self.critic_targets, self.critics, strict=True),
+                ]
                 for target, online in nets:
                     for t, p in zip(target.parameters(), online.parameters(), strict=True):
                         t.mul_(1 - cfg.tau).add_(cfg.tau * p)
