@@ -71,3 +71,91 @@ def bench_env(
         return len(single_actions)
 
     return {"vector": vector, "single": _median_rate(run_single, repeats)}
+
+
+def bench_train(
+    sizes: Sequence[int] = (1, 4, 8, 16),
+    obstacles: int = 150,
+    steps: int = 300,
+    repeats: int = 3,
+    include_sb3: bool = True,
+    seed: int = 0,
+) -> dict[str, object]:
+    """Agent-steps per second of TD3 training with one gradient update per env step.
+
+    Paper hyperparameters (2 x 128 networks, batch 32, a 100 000-transition buffer) except that
+    learning starts after 256 transitions, so that every timed step includes an update; one
+    robot per agent; ``obstacles`` cylinders; torch threads by
+    :func:`~navbench.train.configure_torch_threads` (one for K < 4, all cores above) and one
+    thread for Stable-Baselines3 (its fastest setting here). Returns
+    ``{"navbench": {str(K): sps, ...}, "sb3_td3": sps}`` where ``sps`` sums agent-steps over
+    the population; Stable-Baselines3's TD3 uses the same networks, batch, buffer, noise and
+    update schedule on the same env (``gymnasium.make("navbench/IndoorNav-v0")``).
+    """
+    import torch
+
+    from navbench.algos.config import PAPER, td3_config
+    from navbench.train import PopulationTrainer, configure_torch_threads
+
+    warmup = 256
+    config = td3_config(PAPER, learning_starts=warmup)
+    env_params = {"n_obstacles": obstacles}
+    result: dict[str, object] = {}
+    navbench: dict[str, float] = {}
+    for k in sizes:
+        configure_torch_threads(k)
+        trainer = PopulationTrainer(
+            [config] * k, [seed + i for i in range(k)], env_params, algo="td3"
+        )
+        for _ in range(warmup + 10):
+            trainer.step()
+
+        def run(trainer: PopulationTrainer = trainer, k: int = k) -> int:
+            for _ in range(steps):
+                trainer.step()
+            return steps * k
+
+        navbench[str(k)] = _median_rate(run, repeats)
+    result["navbench"] = navbench
+    if include_sb3:
+        torch.set_num_threads(1)
+        result["sb3_td3"] = _bench_sb3_td3(obstacles, steps, repeats, warmup, seed)
+    return result
+
+
+def _bench_sb3_td3(obstacles: int, steps: int, repeats: int, warmup: int, seed: int) -> float:
+    """Env-steps per second of Stable-Baselines3's TD3 learning on IndoorNav (see bench_train)."""
+    import gymnasium as gym
+    from stable_baselines3 import TD3
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    from navbench.envs import ENV_ID
+
+    env = gym.make(ENV_ID, n_obstacles=obstacles)
+    model = TD3(
+        "MlpPolicy",
+        env,
+        learning_rate=1e-4,
+        buffer_size=100_000,
+        learning_starts=warmup,
+        batch_size=32,
+        tau=0.005,
+        gamma=0.99,
+        train_freq=1,
+        gradient_steps=1,
+        action_noise=NormalActionNoise(np.zeros(2), 0.1 * np.ones(2)),
+        policy_delay=2,
+        target_policy_noise=0.2,
+        target_noise_clip=0.5,
+        policy_kwargs={"net_arch": [128, 128]},
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
+    model.learn(total_timesteps=warmup + 10)
+
+    def run() -> int:
+        model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        return steps
+
+    return _median_rate(run, repeats)

@@ -120,5 +120,57 @@ def bench_env_command(
     console.print(table)
 
 
+@bench_app.command("train")
+def bench_train_command(
+    obstacles: Annotated[int, typer.Option(help="Cylinders per world.")] = 150,
+    steps: Annotated[int, typer.Option(min=10, help="Timed env steps per repeat.")] = 300,
+    repeats: Annotated[int, typer.Option(min=1, help="Timed repeats (median reported).")] = 3,
+    sizes: Annotated[str, typer.Option(help="Comma-separated population sizes K.")] = "1,4,8,16",
+    sb3: Annotated[bool, typer.Option(help="Also time Stable-Baselines3's TD3.")] = True,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
+) -> None:
+    """Agent-steps per second of TD3 training (one update per step) for populations of K
+    agents, against Stable-Baselines3's TD3 on the same env."""
+    from navbench.bench import bench_train
+
+    counts = parse_counts(sizes, "--sizes")
+    if not as_json:
+        console.print(f"[dim]timing TD3 training at {obstacles} obstacles, {repeats} repeats...[/]")
+    result = bench_train(
+        sizes=counts, obstacles=obstacles, steps=steps, repeats=repeats, include_sb3=sb3
+    )
+    if as_json:
+        print(json.dumps(result))
+        return
+    sb3_sps = result.get("sb3_td3")
+    table = Table(
+        "trainer",
+        "agents",
+        "agent-steps/s",
+        "per agent",
+        "vs SB3 TD3",
+        title=f"TD3 training, {obstacles} obstacles",
+    )
+    for k, sps in result["navbench"].items():  # type: ignore[union-attr]
+        ratio = f"{sps / sb3_sps:.2f}x" if sb3_sps else "-"
+        table.add_row("navbench population", k, f"{sps:,.0f}", f"{sps / int(k):,.0f}", ratio)
+    if sb3_sps:
+        table.add_row("stable-baselines3 TD3", "1", f"{sb3_sps:,.0f}", f"{sb3_sps:,.0f}", "1.00x")
+    console.print(table)
+
+
+@list_app.command("algos")
+def list_algos() -> None:
+    """Algorithms registered with navbench (learning ones and baselines, including plugins)."""
+    from navbench.algos import ALGOS
+
+    table = Table("name", "kind", "description", title="algorithms")
+    for entry in ALGOS:
+        table.add_row(
+            entry.name, "learning" if entry.value.learning else "baseline", entry.description
+        )
+    console.print(table)
+
+
 if __name__ == "__main__":
     app()

@@ -36,6 +36,20 @@ from navbench.envs.indoor import REWARD_TERMS
 from navbench.policy import Policy
 
 CHECKPOINT_FORMAT = "navbench-trainer/1"
+#: Populations at least this large get all CPU cores for torch; smaller ones one thread
+#: (measured with ``navbench bench train``: 2 threads slow K = 1 down and speed K >= 8 up).
+MULTITHREAD_AGENTS = 4
+
+
+def configure_torch_threads(agents: int, threads: int | None = None) -> int:
+    """Set torch's intra-op threads for a population of ``agents`` (``threads`` overrides the
+    rule above); returns the number set."""
+    import os
+
+    if threads is None:
+        threads = (os.cpu_count() or 1) if agents >= MULTITHREAD_AGENTS else 1
+    torch.set_num_threads(max(1, int(threads)))
+    return torch.get_num_threads()
 
 
 @dataclass(frozen=True)

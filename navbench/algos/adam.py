@@ -40,17 +40,29 @@ class StackedAdam:
 
     @torch.no_grad()
     def step(self, grads: Sequence[Tensor]) -> None:
-        """Apply one Adam step with ``grads`` (matching ``params``)."""
+        """Apply one Adam step with ``grads`` (matching ``params``), as multi-tensor ops."""
         beta1, beta2 = self.betas
         self.step_count += 1
         bias1 = 1.0 - beta1**self.step_count
         bias2_sqrt = math.sqrt(1.0 - beta2**self.step_count)
-        for p, g, m, v in zip(self.params, grads, self.exp_avg, self.exp_avg_sq, strict=True):
-            m.lerp_(g, 1.0 - beta1)
-            v.mul_(beta2).addcmul_(g, g, value=1.0 - beta2)
-            denom = (v.sqrt() / bias2_sqrt).add_(self.eps)
-            step_size = (self.lr / bias1).view(-1, *([1] * (p.dim() - 1)))
-            p.sub_(step_size * (m / denom))
+        grads = list(grads)
+        torch._foreach_lerp_(self.exp_avg, grads, 1.0 - beta1)
+        torch._foreach_mul_(self.exp_avg_sq, beta2)
+        torch._foreach_addcmul_(self.exp_avg_sq, grads, grads, value=1.0 - beta2)
+        denom = torch._foreach_sqrt(self.exp_avg_sq)
+        torch._foreach_div_(denom, bias2_sqrt)
+        torch._foreach_add_(denom, self.eps)
+        ratio = torch._foreach_div(self.exp_avg, denom)
+        torch._foreach_mul_(ratio, self._lr_views)
+        torch._foreach_add_(self.params, ratio, alpha=-1.0 / bias1)
+
+    @property
+    def _lr_views(self) -> list[Tensor]:
+        """The per-member learning rate shaped to broadcast against each parameter."""
+        if getattr(self, "_views_of", None) is not self.lr:
+            self._views = [self.lr.view(-1, *([1] * (p.dim() - 1))) for p in self.params]
+            self._views_of = self.lr
+        return self._views
 
     def state_dict(self) -> dict[str, object]:
         """Moments, step count and learning rates (tensors and ints only)."""

@@ -55,9 +55,13 @@ class StackedMLP:
         """Weights and biases, layer by layer: ``[W0, b0, W1, b1, ...]``."""
         return [p for pair in zip(self.weights, self.biases, strict=True) for p in pair]
 
-    def __call__(self, x: Tensor) -> Tensor:
+    def __call__(self, x: Tensor, first: int | None = None) -> Tensor:
+        """Outputs ``(members, batch, sizes[-1])``; with ``first``, only members
+        ``0 .. first - 1`` are evaluated (``x`` then holds ``first`` members)."""
         last = len(self.weights) - 1
         for layer, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            if first is not None:
+                w, b = w[:first], b[:first]
             x = torch.baddbmm(b, x, w)
             if layer < last:
                 x = torch.relu(x)

@@ -94,6 +94,8 @@ class TD3Population:
             [c.replay_noise_std for c in self.configs],
         )
         self.updates = 0
+        self._same_tau = len({c.tau for c in self.configs}) == 1
+        self._tau_scalar = float(self.configs[0].tau)
         self._tau_actor = per_agent["tau"].view(k, 1, 1)
         self._tau_critic = per_agent["tau"].repeat(nc).view(nc * k, 1, 1)
         self._gamma = per_agent["gamma"].view(k, 1)
@@ -161,7 +163,8 @@ class TD3Population:
 
         self.updates += 1
         if self.updates % self.config.policy_delay == 0:
-            q_pi = self.critic_values(self.critic, obs, self.actor(obs))[0]  # critic 1 only
+            # critic 1 only: members 0 .. K-1 of the stacked critics
+            q_pi = self.critic(critic_input(obs, self.actor(obs), 1), first=self.agents)[..., 0]
             actor_loss = -q_pi.mean(dim=1)  # (K,)
             grads = torch.autograd.grad(actor_loss.sum(), self.actor.parameters())
             self.actor_opt.step(grads)
@@ -177,8 +180,14 @@ class TD3Population:
             (self.critic_target, self.critic, self._tau_critic),
         )
         for target, online, tau in pairs:
-            for t, p in zip(target.parameters(), online.parameters(), strict=True):
-                t.lerp_(p, tau.view(-1, *([1] * (p.dim() - 1))))
+            targets, params = target.parameters(), online.parameters()
+            if self._same_tau:
+                torch._foreach_lerp_(targets, params, self._tau_scalar)
+            else:
+                step = torch._foreach_sub(params, targets)
+                views = [tau.view(-1, *([1] * (p.dim() - 1))) for p in params]
+                torch._foreach_mul_(step, views)
+                torch._foreach_add_(targets, step)
 
     def learn(self) -> dict[str, Tensor] | None:
         """``updates_per_step`` updates on fresh minibatches, if learning has started; returns

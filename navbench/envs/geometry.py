@@ -28,6 +28,8 @@ FloatArray = NDArray[np.float64]
 
 #: Coordinate of the empty-slot sentinel: a cylinder this far away is never hit within range.
 EMPTY_SLOT = 1.0e6
+#: Ray-cylinder tests below which a ray is tested against all of its robot's cells at once.
+BRUTE_FORCE_TESTS = 20_000
 #: Length standing in for "never" along an axis a ray does not move on (finite, so 0 * it = 0).
 NEVER = 1.0e300
 
@@ -292,6 +294,8 @@ class ObstacleCells:
         robots, ox, oy, dx, dy = (
             np.broadcast_to(a, shape).ravel() for a in (robots, ox, oy, dx, dy)
         )
+        if ox.size * self.nx * self.ny * self.slots <= BRUTE_FORCE_TESTS:
+            return self._cast_rays_all_cells(robots, ox, oy, dx, dy).reshape(shape)
         ix = np.floor(ox / h).astype(np.int64)
         iy = np.floor(oy / h).astype(np.int64)
         # Working set, one row per quantity so that dropping finished rays is one take each.
@@ -350,6 +354,32 @@ class ObstacleCells:
                     moves = np.take(moves, keep, axis=1)
         result[moves[0]] = state[8]
         return result.reshape(shape)
+
+    def _cast_rays_all_cells(
+        self,
+        robots: NDArray[np.int64],
+        ox: FloatArray,
+        oy: FloatArray,
+        dx: FloatArray,
+        dy: FloatArray,
+    ) -> FloatArray:
+        """:meth:`cast_rays` for few rays: every ray against every slot of its robot's arena
+        cells (fewer numpy calls than the traversal; same hits)."""
+        pad = self.pad
+        owners, first = np.unique(robots, return_inverse=True)
+        inner = self._cells[owners, pad : pad + self.nx, pad : pad + self.ny]
+        centres = inner.reshape(len(owners), -1, 2)[first]  # (A, C*S, 2)
+        with np.errstate(invalid="ignore"):
+            t = _ray_hits(
+                centres[..., 0],
+                centres[..., 1],
+                ox[:, None],
+                oy[:, None],
+                dx[:, None],
+                dy[:, None],
+                self.radius * self.radius,
+            )
+            return np.fmin.reduce(t, axis=1, initial=np.inf)
 
     def swept_contact(
         self,

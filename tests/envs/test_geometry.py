@@ -160,3 +160,22 @@ def test_many_cylinders_in_one_cell_grow_the_slots():
         10.0,
     )
     assert got[0, 0] == pytest.approx(4.9)
+
+
+def test_few_rays_take_the_all_cells_path_with_the_same_results(monkeypatch):
+    import navbench.envs.geometry as geometry
+
+    rng = np.random.default_rng(8)
+    layouts = [rng.uniform(0.0, 60.0, size=(150, 2)) for _ in range(3)]
+    cells = _cells(layouts, n=3)
+    ox, oy = rng.uniform(1, 59, (3, 1)), rng.uniform(1, 59, (3, 1))
+    angles = rng.uniform(-math.pi, math.pi, (3, 12))
+    args = (np.arange(3)[:, None], ox, oy, np.cos(angles), np.sin(angles), 10.0)
+    monkeypatch.setattr(geometry, "BRUTE_FORCE_TESTS", 10**9)
+    everything = cells.cast_rays(*args)
+    monkeypatch.setattr(geometry, "BRUTE_FORCE_TESTS", 0)
+    traversal = cells.cast_rays(*args)
+    np.testing.assert_allclose(
+        np.minimum(everything, 10.0), np.minimum(traversal, 10.0), rtol=0, atol=1e-12
+    )
+    assert (everything < 10.0).sum() > 5
