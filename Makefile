@@ -28,6 +28,7 @@ lint: install
 
 bench: install
 	$(BIN)/navbench bench env
+	$(BIN)/navbench bench train
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from navbench.algos.config import AgentConfig
-from navbench.algos.seeding import ENV_BASE, derived_seed
+from navbench.algos.seeding import training_env_seed
 from navbench.algos.td3 import TD3Population
 from navbench.checkpoint import load_checkpoint, save_checkpoint
 from navbench.envs.indoor import REWARD_TERMS
@@ -118,7 +118,7 @@ class PopulationTrainer:
         obs_dim = self.env.single_observation_space.shape[0]
         act_dim = self.env.single_action_space.shape[0]
         self.population = TD3Population(configs, self.seeds, obs_dim, act_dim)
-        robot_seeds = [derived_seed(s, ENV_BASE + j) for s in self.seeds for j in range(m)]
+        robot_seeds = [training_env_seed(s, j) for s in self.seeds for j in range(m)]
         self.obs, _ = self.env.reset(seed=robot_seeds)
         n = k * m
         self._return = np.zeros(n)

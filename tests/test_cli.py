@@ -57,3 +57,20 @@ def test_help_does_not_import_heavy_libraries():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_bench_train_json_shape():
+    result = runner.invoke(
+        app, ["bench", "train", "--json", "--sizes", "1,2", "--steps", "10", "--repeats", "1"]
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert set(data) == {"navbench", "sb3_td3"}
+    assert set(data["navbench"]) == {"1", "2"} and data["sb3_td3"] > 0
+
+
+def test_list_algos():
+    result = runner.invoke(app, ["list", "algos"])
+    assert result.exit_code == 0
+    for name in ("ddpg", "dl-ddpg", "td3", "reactive"):
+        assert name in result.output
