@@ -59,13 +59,19 @@ class PopulationReplay:
             raise ValueError(
                 f"buffer_size: {self.capacity} is smaller than one step's {m} transitions"
             )
-        obs, next_obs = obs.clone(), next_obs.clone()
-        for k, std in enumerate(self.perturb_std):
-            if std > 0.0:
-                g = self.generators[k]
-                obs[k] += std * torch.randn(obs.shape[1:], generator=g)
-                next_obs[k] += std * torch.randn(next_obs.shape[1:], generator=g)
-        slots = (self.position + torch.arange(m)) % self.capacity
+        if any(std > 0.0 for std in self.perturb_std):
+            obs, next_obs = obs.clone(), next_obs.clone()
+            for k, std in enumerate(self.perturb_std):
+                if std > 0.0:
+                    g = self.generators[k]
+                    obs[k] += std * torch.randn(obs.shape[1:], generator=g)
+                    next_obs[k] += std * torch.randn(next_obs.shape[1:], generator=g)
+        end = self.position + m
+        slots: slice | Tensor = (
+            slice(self.position, end)
+            if end <= self.capacity
+            else torch.arange(self.position, end) % self.capacity
+        )
         self.obs[:, slots] = obs
         self.next_obs[:, slots] = next_obs
         self.action[:, slots] = action

@@ -135,8 +135,8 @@ class TD3Population:
     def update(self, batch: tuple[Tensor, Tensor, Tensor, Tensor, Tensor]) -> dict[str, Tensor]:
         """One TD3 update of every agent on ``batch = (s, a, r, s', done)`` (``(K, B, ...)``).
 
-        Returns per-agent diagnostics ``(K,)``: ``critic_loss``, ``q_mean`` and, on delayed
-        steps, ``actor_loss``.
+        Returns per-agent diagnostics ``(K,)``: ``critic_loss`` (summed over the critics) and, on
+        delayed steps, ``actor_loss``.
         """
         obs, action, reward, next_obs, done = batch
         with torch.no_grad():
@@ -148,9 +148,7 @@ class TD3Population:
                         for g in self.target_generators
                     ]
                 )
-                noise = torch.maximum(
-                    torch.minimum(noise * self._policy_noise, self._noise_clip), -self._noise_clip
-                )
+                noise = torch.clamp(noise * self._policy_noise, -self._noise_clip, self._noise_clip)
                 next_action = (next_action + noise).clamp(-1.0, 1.0)
             next_q = self.critic_values(self.critic_target, next_obs, next_action).min(dim=0).values
             target = reward + self._gamma * (1.0 - done) * next_q
@@ -159,7 +157,7 @@ class TD3Population:
         critic_loss = ((q - target) ** 2).mean(dim=2)  # (n_critics, K)
         grads = torch.autograd.grad(critic_loss.sum(), self.critic.parameters())
         self.critic_opt.step(grads)
-        stats = {"critic_loss": critic_loss.detach().sum(dim=0), "q_mean": q.detach()[0].mean(1)}
+        stats = {"critic_loss": critic_loss.detach().sum(dim=0)}
 
         self.updates += 1
         if self.updates % self.config.policy_delay == 0:

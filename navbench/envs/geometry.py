@@ -34,6 +34,11 @@ BRUTE_FORCE_TESTS = 20_000
 NEVER = 1.0e300
 
 
+def clamp(x: Any, low: Any, high: Any) -> Any:
+    """``np.clip`` without its Python-level overhead (two ufunc calls)."""
+    return np.minimum(np.maximum(x, low), high)
+
+
 def ray_circle_entry(
     ox: FloatArray | float,
     oy: FloatArray | float,
@@ -95,7 +100,7 @@ def point_segment_distance(
     length2 = ux * ux + uy * uy
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(length2 > 0.0, (wx * ux + wy * uy) / length2, 0.0)
-    s = np.clip(s, 0.0, 1.0)
+    s = clamp(s, 0.0, 1.0)
     return np.hypot(wx - s * ux, wy - s * uy)
 
 
@@ -227,10 +232,10 @@ class ObstacleCells:
         pts = np.concatenate([np.asarray(c, dtype=np.float64).reshape(-1, 2) for c in centres])
         owner = np.repeat(robots, counts)
         h, r = self.cell_size, self.radius
-        ix_lo = np.clip(np.floor((pts[:, 0] - r) / h).astype(np.int64), 0, self.nx - 1)
-        ix_hi = np.clip(np.floor((pts[:, 0] + r) / h).astype(np.int64), 0, self.nx - 1)
-        iy_lo = np.clip(np.floor((pts[:, 1] - r) / h).astype(np.int64), 0, self.ny - 1)
-        iy_hi = np.clip(np.floor((pts[:, 1] + r) / h).astype(np.int64), 0, self.ny - 1)
+        ix_lo = clamp(np.floor((pts[:, 0] - r) / h).astype(np.int64), 0, self.nx - 1)
+        ix_hi = clamp(np.floor((pts[:, 0] + r) / h).astype(np.int64), 0, self.nx - 1)
+        iy_lo = clamp(np.floor((pts[:, 1] - r) / h).astype(np.int64), 0, self.ny - 1)
+        iy_hi = clamp(np.floor((pts[:, 1] + r) / h).astype(np.int64), 0, self.ny - 1)
         inside = (pts[:, 0] + r >= 0) & (pts[:, 1] + r >= 0)
         inside &= (pts[:, 0] - r < self.nx * h) & (pts[:, 1] - r < self.ny * h)
         keys, members = [], []
@@ -263,8 +268,8 @@ class ObstacleCells:
         h = self.cell_size
         off = np.arange(math.floor(span / h) + 2)
         lim_x, lim_y = self.nx + self.pad - off.size, self.ny + self.pad - off.size
-        ix = np.clip(np.floor(x_lo / h).astype(np.int64), -self.pad, lim_x)[:, None] + off
-        iy = np.clip(np.floor(y_lo / h).astype(np.int64), -self.pad, lim_y)[:, None] + off
+        ix = clamp(np.floor(x_lo / h).astype(np.int64), -self.pad, lim_x)[:, None] + off
+        iy = clamp(np.floor(y_lo / h).astype(np.int64), -self.pad, lim_y)[:, None] + off
         rows = self.cell_row(robots[:, None, None], ix[:, :, None], iy[:, None, :])
         k2 = off.size * off.size
         rows = (rows.reshape(len(robots), k2) * self.slots)[..., None] + np.arange(self.slots)
@@ -366,9 +371,8 @@ class ObstacleCells:
         """:meth:`cast_rays` for few rays: every ray against every slot of its robot's arena
         cells (fewer numpy calls than the traversal; same hits)."""
         pad = self.pad
-        owners, first = np.unique(robots, return_inverse=True)
-        inner = self._cells[owners, pad : pad + self.nx, pad : pad + self.ny]
-        centres = inner.reshape(len(owners), -1, 2)[first]  # (A, C*S, 2)
+        inner = self._cells[robots, pad : pad + self.nx, pad : pad + self.ny]
+        centres = inner.reshape(len(robots), -1, 2)  # (A, C*S, 2)
         with np.errstate(invalid="ignore"):
             t = _ray_hits(
                 centres[..., 0],

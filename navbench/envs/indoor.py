@@ -61,7 +61,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navbench.envs.config import IndoorNavConfig
-from navbench.envs.geometry import ObstacleCells, ray_box_exit, ray_circle_entry
+from navbench.envs.geometry import ObstacleCells, clamp, ray_box_exit, ray_circle_entry
 from navbench.envs.scenario import ScenarioBatch, ScenarioSampler
 
 #: Smallest clearance (m) above which ``info["clearance"]`` is capped.
@@ -273,7 +273,7 @@ class IndoorNavCore:
         a = actions[idx]
         if not np.isfinite(a).all():
             raise ValueError("action: contains NaN or infinite values")
-        a = np.clip(a, -1.0, 1.0)
+        a = clamp(a, -1.0, 1.0)
         if self._faults_on:
             draws = self._fault_draws.take(idx, self.noise_rngs)
             replaced = draws[:, 0] < cfg.action_fault_prob
@@ -287,7 +287,7 @@ class IndoorNavCore:
 
         # Kinematics: turn, then move straight.
         psi = (self.heading[idx] + a[:, 1] * cfg.max_turn + math.pi) % (2 * math.pi) - math.pi
-        v = np.clip(self.speed[idx] + a[:, 0] * cfg.max_accel * cfg.dt, 0.0, cfg.max_speed)
+        v = clamp(self.speed[idx] + a[:, 0] * cfg.max_accel * cfg.dt, 0.0, cfg.max_speed)
         ux, uy = np.cos(psi), np.sin(psi)
         length = v * cfg.dt
         px, py = self.position[idx, 0], self.position[idx, 1]
@@ -320,7 +320,7 @@ class IndoorNavCore:
         terms = {
             "progress": w.progress * (before - self.distance[idx]),
             "proximity": -w.proximity
-            * np.clip(1.0 - self.clearance[idx] / w.proximity_distance, 0.0, 1.0),
+            * clamp(1.0 - self.clearance[idx] / w.proximity_distance, 0.0, 1.0),
             "terminal": w.success * success - w.collision * collision,
             "time": np.full(len(idx), -w.time),
         }
@@ -355,7 +355,7 @@ class IndoorNavCore:
         cap = self.clearance_cap
         to_cylinders = self.cells.clearance(idx, x, y, cap + rr)
         to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
-        self.clearance[idx] = np.clip(np.minimum(to_cylinders, to_walls) - rr, 0.0, cap)
+        self.clearance[idx] = clamp(np.minimum(to_cylinders, to_walls) - rr, 0.0, cap)
 
         gdx, gdy = self.goal[idx, 0] - x, self.goal[idx, 1] - y
         dist = np.hypot(gdx, gdy)
@@ -370,7 +370,7 @@ class IndoorNavCore:
         normalised = readings / cfg.sensor_range
         if cfg.sensor_noise_std > 0:
             noise = self._sensor_draws.take(idx, self.noise_rngs)
-            normalised = np.clip(normalised + cfg.sensor_noise_std * noise, 0.0, 1.0)
+            normalised = clamp(normalised + cfg.sensor_noise_std * noise, 0.0, 1.0)
         r = cfg.n_rays
         obs = self.obs
         obs[idx, :r] = normalised
