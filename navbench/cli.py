@@ -6,7 +6,9 @@ Heavy libraries (torch, mlflow, gymnasium, matplotlib) are imported inside the c
 
 from __future__ import annotations
 
+import contextlib
 import json
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
@@ -170,6 +172,261 @@ def list_algos() -> None:
             entry.name, "learning" if entry.value.learning else "baseline", entry.description
         )
     console.print(table)
+
+
+# ---------------------------------------------------------------------------- specs, train
+spec_app = typer.Typer(help="Show, check or describe run specs.", no_args_is_help=True)
+app.add_typer(spec_app, name="spec")
+
+SpecFile = Annotated[
+    Path | None, typer.Argument(help="YAML or TOML spec file (default: built-in defaults).")
+]
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a field: section.field=value (repeatable)."),
+]
+
+
+@contextlib.contextmanager
+def bad_input() -> Iterator[None]:
+    """Turn spec, tracking and parameter errors into a few lines on stderr and exit code 2."""
+    from navbench.spec import SpecError
+    from navbench.tracking import TrackingError
+
+    try:
+        yield
+    except SpecError as error:
+        for line in error.lines:
+            errors.print(f"[bold red]error:[/] {line}", highlight=False)
+        raise typer.Exit(2) from None
+    except (TrackingError, ValueError, KeyError) as error:
+        message = error.args[0] if isinstance(error, KeyError) and error.args else error
+        raise fail(str(message)) from None
+
+
+def _shortcuts(
+    algo: str | None,
+    noise_std: float | None,
+    episodes: int | None,
+    seeds: str | None,
+    obstacles: str | None,
+    experiment: str | None,
+    tracking_uri: str | None,
+    out: Path | None,
+) -> dict[str, object]:
+    from navbench.spec import parse_int_list, parse_obstacles
+
+    return {
+        "algo.name": algo,
+        "algo.noise_std": noise_std,
+        "train.episodes": episodes,
+        "train.seeds": parse_int_list(seeds, "--seeds") if seeds is not None else None,
+        "env.n_obstacles": parse_obstacles(obstacles) if obstacles is not None else None,
+        "tracking.experiment": experiment,
+        "tracking.tracking_uri": tracking_uri,
+        "tracking.out": str(out) if out is not None else None,
+    }
+
+
+@spec_app.command("show")
+def spec_show(spec_file: SpecFile = None, set_: SetOption = None) -> None:
+    """Print the resolved spec (file + overrides + defaults) as YAML."""
+    from navbench.spec import load_spec
+
+    with bad_input():
+        spec = load_spec(spec_file, set_ or [])
+    print(spec.to_yaml(), end="")
+
+
+@spec_app.command("validate")
+def spec_validate(
+    spec_file: Annotated[Path, typer.Argument(help="Spec file to check.")], set_: SetOption = None
+) -> None:
+    """Check a spec; exit 0 if valid, 2 with one line per problem otherwise."""
+    from navbench.spec import load_spec
+
+    with bad_input():
+        spec = load_spec(spec_file, set_ or [])
+    console.print(
+        f"[green]valid[/]: {spec_file} ({spec.algo.name}, {spec.train.episodes} episodes "
+        f"x {len(spec.train.seeds)} seeds)"
+    )
+
+
+@spec_app.command("schema")
+def spec_schema(
+    out: Annotated[Path | None, typer.Option(help="Write the JSON schema here.")] = None,
+) -> None:
+    """The RunSpec JSON schema (for editors and validators)."""
+    from navbench.atomic import atomic_write_text
+    from navbench.spec import RunSpec
+
+    text = json.dumps(RunSpec.model_json_schema(), indent=2)
+    if out is None:
+        print(text)
+    else:
+        atomic_write_text(out, text + "\n")
+        console.print(f"schema written to {out}")
+
+
+@app.command()
+def train(
+    spec_file: SpecFile = None,
+    algo: Annotated[str | None, typer.Option(help="Algorithm (navbench list algos).")] = None,
+    noise_std: Annotated[
+        float | None, typer.Option(help="DL-DDPG replay noise std (algo.noise_std).")
+    ] = None,
+    episodes: Annotated[int | None, typer.Option(help="Training episodes per seed.")] = None,
+    seeds: Annotated[str | None, typer.Option(help="Seeds, e.g. 0,1,2 (one agent each).")] = None,
+    obstacles: Annotated[
+        str | None, typer.Option(help="Obstacle count (150) or range (100-200).")
+    ] = None,
+    experiment: Annotated[str | None, typer.Option(help="MLflow experiment.")] = None,
+    tracking_uri: Annotated[
+        str | None, typer.Option(help="MLflow tracking URI (default: sqlite under --out).")
+    ] = None,
+    out: Annotated[Path | None, typer.Option(help="Folder for runs (default: runs).")] = None,
+    set_: SetOption = None,
+    resume: Annotated[
+        str | None, typer.Option(help="Continue the training run with this MLflow run id.")
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+) -> None:
+    """Train a population (one agent per seed) and track it in MLflow."""
+    from navbench import experiment as exp
+    from navbench.display import TrainDisplay, stop_on_interrupt
+    from navbench.spec import DEFAULT_RUNS_DIR, load_spec
+
+    display = TrainDisplay(console, quiet=quiet)
+    with bad_input():
+        if resume is not None:
+            if (
+                spec_file is not None
+                or set_
+                or any(
+                    v is not None for v in (algo, noise_std, episodes, seeds, obstacles, experiment)
+                )
+            ):
+                raise ValueError(
+                    "--resume: continues a run as it was specified; drop the other options"
+                )
+            root = out or DEFAULT_RUNS_DIR
+            uri = tracking_uri
+            with stop_on_interrupt(display) as stop, display:
+                outcome = exp.resume(resume, uri, root, observer=display, should_stop=stop)
+        else:
+            shortcuts = _shortcuts(
+                algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out
+            )
+            spec = load_spec(spec_file, set_ or [], shortcuts)
+            exp.check_trainable(spec)
+            from navbench.tracking import Tracker
+
+            tracker = Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
+            with stop_on_interrupt(display) as stop, display:
+                outcome = exp.train(spec, observer=display, should_stop=stop, tracker=tracker)
+    display.summary(outcome)
+
+
+@app.command()
+def ui(
+    port: Annotated[int, typer.Option(help="Port on localhost.")] = 5000,
+    tracking_uri: Annotated[str | None, typer.Option(help="Store to browse.")] = None,
+    out: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
+) -> None:
+    """Start the MLflow UI on the same store, bound to 127.0.0.1."""
+    import os
+    import subprocess
+    import sys
+
+    from navbench.tracking import default_tracking_uri
+
+    uri = tracking_uri or default_tracking_uri(out)
+    console.print(f"MLflow UI for {uri} at http://127.0.0.1:{port} (Ctrl-C to stop)")
+    command = [
+        sys.executable,
+        "-m",
+        "mlflow",
+        "ui",
+        "--backend-store-uri",
+        uri,
+        "--host",
+        "127.0.0.1",
+        "--port",
+        str(port),
+    ]
+    if uri.startswith("sqlite:///"):
+        command += ["--default-artifact-root", (out / "mlartifacts").resolve().as_uri()]
+    with contextlib.suppress(KeyboardInterrupt):
+        raise typer.Exit(subprocess.call(command, env=os.environ.copy()))
+
+
+@app.command()
+def evaluate(
+    target: Annotated[
+        str, typer.Argument(help="Training run id, trainer checkpoint or policy file.")
+    ],
+    episodes: Annotated[int, typer.Option(min=1, help="Episodes per scenario.")] = 1000,
+    obstacles: Annotated[
+        str, typer.Option(help="Obstacle counts, e.g. 100,150,200.")
+    ] = "100,150,200",
+    fault: Annotated[str, typer.Option(help="Fault mode: none, delay or runaway.")] = "none",
+    fault_prob: Annotated[str, typer.Option(help="Fault probabilities, e.g. 0,0.1,0.2.")] = "0",
+    sensor_noise: Annotated[str, typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1.")] = "0",
+    out: Annotated[
+        Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")
+    ] = None,
+    tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
+    runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the table.")] = False,
+) -> None:
+    """Evaluate the deterministic policies on held-out scenarios (the same for every
+    algorithm), with 95 % intervals; logs to the training run when given one."""
+    from navbench import experiment as exp
+    from navbench.evaluate import conditions, evaluate_agents
+    from navbench.spec import parse_float_list, parse_int_list
+
+    with bad_input():
+        if fault not in ("none", "delay", "runaway"):
+            raise ValueError(f"--fault: must be none, delay or runaway, got {fault!r}")
+        counts = parse_int_list(obstacles, "--obstacles")
+        probs = parse_float_list(fault_prob, "--fault-prob")
+        noises = parse_float_list(sensor_noise, "--sensor-noise")
+        if any(not 0 <= p <= 1 for p in probs):
+            raise ValueError(f"--fault-prob: probabilities must be in [0, 1], got {fault_prob}")
+        if any(p > 0 for p in probs) and fault == "none":
+            raise ValueError("--fault-prob: give --fault delay or --fault runaway with it")
+        if any(s < 0 for s in noises):
+            raise ValueError(f"--sensor-noise: must be >= 0, got {sensor_noise}")
+        conds = conditions(counts, fault, probs, noises)
+        from navbench.envs import IndoorNavConfig
+
+        resolved = exp.resolve_target(target, tracking_uri, runs)
+        for cond in conds:  # every condition must be a valid env before anything runs
+            IndoorNavConfig(**cond.env_params(resolved.env_params))
+
+    def note(agent, cond) -> None:
+        if not quiet:
+            console.print(f"[dim]{agent.algo} seed {agent.seed}: {cond.key}[/]")
+
+    episode_rows, summary_rows = evaluate_agents(
+        resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note
+    )
+    from navbench.display import evaluation_table
+    from navbench.evaluate import write_csvs
+
+    table = evaluation_table(summary_rows)
+    (console if console.is_terminal else Console(width=160)).print(table)
+    files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
+    if resolved.tracker is not None:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            logged = files or write_csvs(Path(tmp), episode_rows, summary_rows)
+            exp.log_evaluation(resolved, summary_rows, logged)
+        console.print(f"logged to MLflow run {resolved.parent_run_id}")
+    for file in files:
+        console.print(f"wrote {file}")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -105,3 +106,146 @@ def run_episodes(
 def success_rate(results: Sequence[EpisodeResult]) -> float:
     """Fraction of successful episodes (0 for no episodes)."""
     return float(np.mean([r.success for r in results])) if results else 0.0
+
+
+# --------------------------------------------------------------------------- the command
+@dataclass(frozen=True)
+class Condition:
+    """One evaluation scenario family: obstacle count, fault mode/probability, sensor noise."""
+
+    obstacles: int
+    fault: str
+    fault_prob: float
+    sensor_noise: float
+
+    @property
+    def key(self) -> str:
+        """A metric-name-safe label, e.g. ``obstacles_150/delay_0.1/noise_0``."""
+        fault = f"{self.fault}_{self.fault_prob:g}"
+        return f"obstacles_{self.obstacles}/{fault}/noise_{self.sensor_noise:g}"
+
+    def env_params(self, base: dict[str, Any]) -> dict[str, Any]:
+        """``base`` env parameters with this condition applied."""
+        fault = self.fault if self.fault_prob > 0 else "none"
+        return {
+            **base,
+            "n_obstacles": self.obstacles,
+            "action_fault": fault,
+            "action_fault_prob": self.fault_prob if fault != "none" else 0.0,
+            "sensor_noise_std": self.sensor_noise,
+        }
+
+
+def conditions(
+    obstacles: Sequence[int],
+    fault: str,
+    fault_probs: Sequence[float],
+    sensor_noise: Sequence[float],
+) -> list[Condition]:
+    """Every combination of the given obstacle counts, fault probabilities and noise levels."""
+    return [
+        Condition(int(n), fault, float(p), float(s))
+        for n in obstacles
+        for p in fault_probs
+        for s in sensor_noise
+    ]
+
+
+@dataclass(frozen=True)
+class Agent:
+    """Something to evaluate: a controller with its algorithm, seed and MLflow run (if any)."""
+
+    algo: str
+    seed: int | None
+    controller: Controller
+    run_id: str | None = None
+
+
+def summarize(results: Sequence[EpisodeResult]) -> dict[str, float]:
+    """Per-condition statistics: success rate with its Wilson 95 % interval, collision and
+    timeout rates, mean completion time (s) of successful episodes with a 95 % interval, mean
+    path length (m) of successful episodes, mean and smallest per-episode minimum clearance
+    (m)."""
+    from navbench.stats import mean_interval, wilson_interval
+
+    n = len(results)
+    wins = [r for r in results if r.success]
+    low, high = wilson_interval(len(wins), n)
+    time_mean, time_low, time_high = mean_interval([r.time_s for r in wins])
+    path_mean = float(np.mean([r.path_length_m for r in wins])) if wins else float("nan")
+    clearances = [r.min_clearance_m for r in results]
+    return {
+        "episodes": n,
+        "success_rate": len(wins) / n if n else float("nan"),
+        "success_low": low,
+        "success_high": high,
+        "collision_rate": sum(r.collision for r in results) / n if n else float("nan"),
+        "timeout_rate": sum(r.timeout for r in results) / n if n else float("nan"),
+        "mean_time_s": time_mean,
+        "time_low_s": time_low,
+        "time_high_s": time_high,
+        "mean_path_length_m": path_mean,
+        "mean_min_clearance_m": float(np.mean(clearances)) if clearances else float("nan"),
+        "min_clearance_m": float(np.min(clearances)) if clearances else float("nan"),
+    }
+
+
+def evaluate_agents(
+    agents: Sequence[Agent],
+    conds: Sequence[Condition],
+    episodes: int,
+    base_env: dict[str, Any],
+    env_name: str = "IndoorNav-v0",
+    progress: Callable[[Agent, Condition], None] | None = None,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Evaluate every agent on every condition with the same held-out seeds; returns
+    ``(episode_rows, summary_rows)`` (one row per episode / per agent and condition)."""
+    seeds = evaluation_seeds(episodes)
+    episode_rows: list[dict[str, Any]] = []
+    summary_rows: list[dict[str, Any]] = []
+    for agent in agents:
+        for cond in conds:
+            if progress is not None:
+                progress(agent, cond)
+            results = run_episodes(agent.controller, seeds, cond.env_params(base_env), env_name)
+            ident = {
+                "algo": agent.algo,
+                "seed": agent.seed,
+                "run_id": agent.run_id,
+                "obstacles": cond.obstacles,
+                "fault": cond.fault,
+                "fault_prob": cond.fault_prob,
+                "sensor_noise": cond.sensor_noise,
+            }
+            for r in results:
+                episode_rows.append(
+                    {
+                        **ident,
+                        "scenario_seed": r.seed,
+                        "success": r.success,
+                        "collision": r.collision,
+                        "timeout": r.timeout,
+                        "steps": r.steps,
+                        "time_s": r.time_s,
+                        "path_length_m": r.path_length_m,
+                        "start_goal_distance_m": r.start_goal_distance_m,
+                        "min_clearance_m": r.min_clearance_m,
+                        "return": r.episode_return,
+                    }
+                )
+            summary_rows.append({**ident, **summarize(results)})
+    return episode_rows, summary_rows
+
+
+def write_csvs(
+    folder: Path, episode_rows: list[dict[str, Any]], summary_rows: list[dict[str, Any]]
+) -> list[Path]:
+    """Write ``episodes.csv`` and ``summary.csv`` into ``folder`` (atomically); returns paths."""
+    import pandas as pd
+
+    from navbench.atomic import atomic_write_text
+
+    return [
+        atomic_write_text(folder / "episodes.csv", pd.DataFrame(episode_rows).to_csv(index=False)),
+        atomic_write_text(folder / "summary.csv", pd.DataFrame(summary_rows).to_csv(index=False)),
+    ]

@@ -1,0 +1,239 @@
+"""MLflow, the navbench way: a local sqlite store by default, batched metrics, quiet logs.
+
+The default store is ``sqlite:///<abs out>/mlflow.db`` with artifacts under ``<out>/mlartifacts``
+(no server to start); ``MLFLOW_TRACKING_URI`` or an explicit URI (``http://host:5000``, any
+database URL) points elsewhere. An HTTP server is probed before anything is created, so an
+unreachable one fails fast with one line.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import subprocess
+import time
+import urllib.error
+import urllib.request
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+PARENT_TAG = "mlflow.parentRunId"
+KIND_TAG = "navbench.kind"
+MAX_BATCH = 1000  # MLflow's limit of metrics per log_batch call
+
+
+class TrackingError(RuntimeError):
+    """A tracking problem phrased as one line for the user."""
+
+
+def quiet_mlflow() -> None:
+    """Keep MLflow's, alembic's and SQLAlchemy's logging off the terminal (errors only)."""
+    os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "ERROR")
+    for name in ("mlflow", "alembic", "sqlalchemy", "urllib3"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+
+
+def default_tracking_uri(out: Path) -> str:
+    """``MLFLOW_TRACKING_URI`` if set, else the sqlite file under ``out``."""
+    env = os.environ.get("MLFLOW_TRACKING_URI")
+    if env:
+        return env
+    return f"sqlite:///{(out / 'mlflow.db').resolve()}"
+
+
+def sqlite_path(uri: str) -> Path | None:
+    """The database file of a ``sqlite:///`` URI, else None."""
+    prefix = "sqlite:///"
+    return Path(uri[len(prefix) :]) if uri.startswith(prefix) else None
+
+
+def check_reachable(uri: str, timeout_s: float = 3.0) -> None:
+    """Raise :class:`TrackingError` if an HTTP(S) tracking server does not answer."""
+    if not uri.startswith(("http://", "https://")):
+        return
+    try:
+        with urllib.request.urlopen(uri.rstrip("/") + "/health", timeout=timeout_s):
+            return
+    except urllib.error.HTTPError:
+        return  # it answered
+    except (urllib.error.URLError, OSError, ValueError) as error:
+        reason = getattr(error, "reason", error)
+        raise TrackingError(
+            f"tracking.tracking_uri: cannot reach the MLflow server at {uri} ({reason}); "
+            "start it, fix the URI, or leave it unset for the local store"
+        ) from None
+
+
+def git_commit() -> str:
+    """The git commit of the navbench source tree, or ``"unknown"``."""
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        )
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        ).stdout.strip()
+        return out.stdout.strip() + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+class Tracker:
+    """An ``MlflowClient`` bound to one store, with navbench's conventions.
+
+    Args:
+        uri: the tracking URI.
+        artifact_root: where new experiments keep artifacts (local stores only).
+    """
+
+    def __init__(self, uri: str, artifact_root: Path | None = None) -> None:
+        quiet_mlflow()
+        from mlflow.tracking import MlflowClient
+
+        self.uri = uri
+        self.artifact_root = artifact_root
+        self.client = MlflowClient(tracking_uri=uri)
+
+    @classmethod
+    def connect(cls, tracking_uri: str | None, out: Path, create: bool = True) -> Tracker:
+        """The tracker for ``tracking_uri`` (default: see :func:`default_tracking_uri`).
+
+        Probes HTTP servers first. With ``create=False`` a local sqlite store that does not
+        exist yet raises :class:`TrackingError` instead of being created.
+        """
+        uri = tracking_uri or default_tracking_uri(out)
+        check_reachable(uri)
+        db = sqlite_path(uri)
+        if db is not None:
+            if not create and not db.exists():
+                raise TrackingError(
+                    f"tracking: no MLflow store at {db} (nothing was recorded there)"
+                )
+            db.parent.mkdir(parents=True, exist_ok=True)
+        root = (out / "mlartifacts").resolve() if db is not None else None
+        return cls(uri, root)
+
+    # ------------------------------------------------------------------------------- runs
+    def experiment_id(self, name: str) -> str:
+        """The id of experiment ``name``, created if missing."""
+        found = self.client.get_experiment_by_name(name)
+        if found is not None:
+            return found.experiment_id
+        location = None
+        if self.artifact_root is not None:
+            location = (self.artifact_root / name).as_uri()
+        return self.client.create_experiment(name, artifact_location=location)
+
+    def start_run(
+        self,
+        experiment_id: str,
+        name: str | None,
+        tags: Mapping[str, str],
+        params: Mapping[str, str],
+        parent: str | None = None,
+    ) -> str:
+        """Create a run (a child of ``parent`` if given) with tags and params; returns its id."""
+        from mlflow.entities import Param
+
+        all_tags = dict(tags)
+        if parent is not None:
+            all_tags[PARENT_TAG] = parent
+        run = self.client.create_run(experiment_id, tags=all_tags, run_name=name)
+        run_id = run.info.run_id
+        items = [Param(k[:250], str(v)[:6000]) for k, v in params.items()]
+        for i in range(0, len(items), 100):
+            self.client.log_batch(run_id, params=items[i : i + 100])
+        return run_id
+
+    def get_run(self, run_id: str) -> Any:
+        """The MLflow run ``run_id``; :class:`TrackingError` if there is none."""
+        from mlflow.exceptions import MlflowException
+
+        try:
+            return self.client.get_run(run_id)
+        except MlflowException:
+            raise TrackingError(f"no run {run_id!r} in {self.uri}") from None
+
+    def children(self, parent_id: str, experiment_id: str) -> list[Any]:
+        """The child runs of ``parent_id``."""
+        return self.client.search_runs(
+            [experiment_id], filter_string=f"tags.`{PARENT_TAG}` = '{parent_id}'", max_results=1000
+        )
+
+    def set_status(self, run_id: str, status: str) -> None:
+        """Mark a run FINISHED, KILLED, FAILED or RUNNING."""
+        if status == "RUNNING":
+            self.client.update_run(run_id, status="RUNNING")
+        else:
+            self.client.set_terminated(run_id, status=status)
+
+    def log_artifact(self, run_id: str, path: Path, artifact_path: str | None = None) -> None:
+        """Copy a local file into the run's artifacts."""
+        self.client.log_artifact(run_id, str(path), artifact_path)
+
+    def log_text(self, run_id: str, text: str, artifact_file: str) -> None:
+        """Store ``text`` as an artifact file of the run."""
+        self.client.log_text(run_id, text, artifact_file)
+
+    def download(self, run_id: str, path: str, dst: Path) -> Path:
+        """Download artifact ``path`` of the run into ``dst``; returns the local path."""
+        dst.mkdir(parents=True, exist_ok=True)
+        return Path(self.client.download_artifacts(run_id, path, str(dst)))
+
+    def last_step(self, run_id: str, key: str) -> int:
+        """The largest step logged for metric ``key`` (-1 if none)."""
+        history = self.client.get_metric_history(run_id, key)
+        return max((m.step for m in history), default=-1)
+
+    def log_metrics(self, run_id: str, rows: Iterable[tuple[str, float, int]]) -> None:
+        """Log ``(key, value, step)`` rows in batches."""
+        from mlflow.entities import Metric
+
+        now = int(time.time() * 1000)
+        items = [Metric(k, float(v), now, int(s)) for k, v, s in rows]
+        for i in range(0, len(items), MAX_BATCH):
+            self.client.log_batch(run_id, metrics=items[i : i + MAX_BATCH])
+
+
+class MetricBuffer:
+    """Per-run metric rows, sent to MLflow in batches (one call per run per flush).
+
+    A flush happens when ``flush_every`` seconds have passed since the last one or more than
+    ``max_rows`` rows wait, and on :meth:`flush`.
+    """
+
+    def __init__(self, tracker: Tracker, flush_every: float = 5.0, max_rows: int = 5000) -> None:
+        self.tracker = tracker
+        self.flush_every = flush_every
+        self.max_rows = max_rows
+        self.rows: dict[str, list[tuple[str, float, int]]] = {}
+        self.count = 0
+        self.last = time.monotonic()
+
+    def add(self, run_id: str, rows: Iterable[tuple[str, float, int]]) -> None:
+        """Queue rows for ``run_id``; flushes if due."""
+        batch = self.rows.setdefault(run_id, [])
+        before = len(batch)
+        batch.extend(rows)
+        self.count += len(batch) - before
+        if self.count > self.max_rows or time.monotonic() - self.last > self.flush_every:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send everything queued."""
+        for run_id, rows in self.rows.items():
+            if rows:
+                self.tracker.log_metrics(run_id, rows)
+        self.rows = {}
+        self.count = 0
+        self.last = time.monotonic()
