@@ -28,8 +28,8 @@ bench_app = typer.Typer(help="Measure throughput (medians of repeated runs).", n
 app.add_typer(list_app, name="list")
 app.add_typer(bench_app, name="bench")
 
-console = Console()
-errors = Console(stderr=True)
+console = Console(soft_wrap=True)
+errors = Console(stderr=True, soft_wrap=True)
 
 
 def fail(message: str, code: int = 2) -> typer.Exit:
