@@ -17,6 +17,8 @@ $(STAMP): pyproject.toml constraints.txt
 install: $(STAMP)
 
 run: install
+	$(BIN)/navbench train examples/quick.yaml
+	$(BIN)/navbench evaluate latest --episodes 200 --obstacles 0,6,12 --out runs/quick-evaluation
 	$(BIN)/navbench demo --obstacles 150 --out runs/demo.png
 
 test: install

@@ -315,8 +315,9 @@ class EvaluationTarget:
 
 
 def resolve_target(target: str, tracking_uri: str | None, out: Path) -> EvaluationTarget:
-    """A policy file, a trainer checkpoint (all its agents), or an MLflow training run id
-    (parent: every seed; child: that seed). Raises :class:`TrackingError` if it is none."""
+    """A policy file, a trainer checkpoint (all its agents), an MLflow training run id (parent:
+    every seed; child: that seed), or ``latest`` (the newest finished training run). Raises
+    :class:`TrackingError` if it is none."""
     from navbench.evaluate import Agent
     from navbench.policy import load_policy
 
@@ -341,6 +342,8 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
     if path.suffix in (".pt", ".pth") or "/" in target:
         raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no file {target}")
     tracker = Tracker.connect(tracking_uri, out, create=False)
+    if target == "latest":
+        target = latest_training_run(tracker)
     run = tracker.get_run(target)
     kind = run.data.tags.get(KIND_TAG)
     if kind == "seed":
@@ -372,6 +375,20 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
                 ) from None
             agents.append(Agent(spec.algo.name, seed, load_policy(file), child.info.run_id))
     return EvaluationTarget(agents, spec.env.params(), spec.env.name, parent_id, tracker)
+
+
+def latest_training_run(tracker: Tracker) -> str:
+    """The id of the most recently started finished training run in the store."""
+    experiments = [e.experiment_id for e in tracker.client.search_experiments()]
+    runs = tracker.client.search_runs(
+        experiments,
+        filter_string=f"tags.`{KIND_TAG}` = 'train' and attributes.status = 'FINISHED'",
+        order_by=["attributes.start_time DESC"],
+        max_results=1,
+    )
+    if not runs:
+        raise TrackingError("RUN_ID_OR_CHECKPOINT: no finished training run in the store yet")
+    return runs[0].info.run_id
 
 
 def log_evaluation(

@@ -157,7 +157,7 @@ def test_evaluate_a_run_writes_csvs_and_metrics(trained):
 
 
 def test_evaluate_a_policy_file_with_faults(trained, tmp_path):
-    folder, out, run_id, _ = trained
+    _folder, out, run_id, _ = trained
     policy = out / "checkpoints" / run_id / "policies" / "td3_seed1.pt"
     result = runner.invoke(
         app,

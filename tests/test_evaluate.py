@@ -22,7 +22,7 @@ def test_each_seed_plays_exactly_its_own_scenario_and_results_are_paired():
             # at least the straight line, minus the goal tolerance at both ends of the count
             assert r.path_length_m >= r.start_goal_distance_m - 1.0 - 2.0
             assert r.time_s == r.steps * 1.0
-        assert 0.0 <= r.min_clearance_m
+        assert r.min_clearance_m >= 0.0
     assert 0.3 < success_rate(a) < 1.0
 
 
