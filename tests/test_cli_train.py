@@ -360,3 +360,29 @@ def test_paper_spec_is_the_papers_setup():
     )
     assert config.buffer_size == config.learning_starts == 100_000
     assert config.hidden == (128, 128)
+
+
+def test_progress_lines_when_not_on_a_terminal(trained):
+    output = trained[3]
+    assert "training td3 on IndoorNav-v0: 2 seed(s) x 12 episodes" in output
+    assert "seed 0: 12/12 episodes" in output and "validation success" in output
+    assert "mlflow" not in output.lower().replace("mlflow run", "")  # no MLflow chatter
+
+
+def test_ui_serves_the_same_store_on_localhost(monkeypatch, tmp_path):
+    import subprocess
+
+    seen = {}
+
+    def fake_call(command, env=None):
+        seen["command"] = command
+        return 0
+
+    monkeypatch.setattr(subprocess, "call", fake_call)
+    result = runner.invoke(app, ["ui", "--out", str(tmp_path / "runs"), "--port", "5055"])
+    assert result.exit_code == 0, result.output
+    command = seen["command"]
+    assert command[command.index("--host") + 1] == "127.0.0.1"
+    assert command[command.index("--port") + 1] == "5055"
+    store = command[command.index("--backend-store-uri") + 1]
+    assert store == f"sqlite:///{(tmp_path / 'runs' / 'mlflow.db').resolve()}"
