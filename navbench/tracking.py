@@ -30,6 +30,7 @@ class TrackingError(RuntimeError):
 def quiet_mlflow() -> None:
     """Keep MLflow's, alembic's and SQLAlchemy's logging off the terminal (errors only)."""
     os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "ERROR")
+    os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
     for name in ("mlflow", "alembic", "sqlalchemy", "urllib3"):
         logging.getLogger(name).setLevel(logging.ERROR)
 

@@ -124,6 +124,7 @@ def test_evaluate_a_run_writes_csvs_and_metrics(trained):
         ],
     )
     assert result.exit_code == 0, result.output
+    assert "Downloading artifacts" not in result.output  # MLflow's progress bars stay off
     summary = pd.read_csv(csv_dir / "summary.csv")
     for column in (
         "algo",
