@@ -124,7 +124,8 @@ class TrainDisplay:
             )
         else:
             self.console.print(
-                f"[yellow]stopped[/] after {outcome.episodes} episodes; checkpoint saved. "
+                f"[yellow]stopped[/] (episodes per seed: {', '.join(map(str, outcome.episodes))}); "
+                "checkpoint saved. "
                 f"Continue with: navbench train --resume {run}",
                 highlight=False,
                 soft_wrap=True,
