@@ -364,8 +364,15 @@ def ui(
 @app.command()
 def evaluate(
     target: Annotated[
-        str, typer.Argument(help="Training run id, trainer checkpoint or policy file.")
-    ],
+        str | None,
+        typer.Argument(help="Training run id, 'latest', a trainer checkpoint or a policy file."),
+    ] = None,
+    algo: Annotated[
+        str | None, typer.Option(help="Evaluate a baseline instead (e.g. reactive).")
+    ] = None,
+    experiment: Annotated[
+        str, typer.Option(help="MLflow experiment of a baseline's evaluation run.")
+    ] = "navbench",
     episodes: Annotated[int, typer.Option(min=1, help="Episodes per scenario.")] = 1000,
     obstacles: Annotated[
         str, typer.Option(help="Obstacle counts, e.g. 100,150,200.")
@@ -401,9 +408,16 @@ def evaluate(
         conds = conditions(counts, fault, probs, noises)
         from navbench.envs import IndoorNavConfig
 
-        resolved = exp.resolve_target(target, tracking_uri, runs)
+        if (target is None) == (algo is None):
+            raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
+        if algo is not None:
+            resolved = exp.baseline_target(algo)
+        else:
+            resolved = exp.resolve_target(target, tracking_uri, runs)
         for cond in conds:  # every condition must be a valid env before anything runs
             IndoorNavConfig(**cond.env_params(resolved.env_params))
+        if algo is not None:
+            exp.attach_baseline_run(resolved, tracking_uri, runs, experiment, conds, episodes)
 
     def note(agent, cond) -> None:
         if not quiet:
@@ -424,6 +438,8 @@ def evaluate(
         with tempfile.TemporaryDirectory() as tmp:
             logged = files or write_csvs(Path(tmp), episode_rows, summary_rows)
             exp.log_evaluation(resolved, summary_rows, logged)
+        if algo is not None:
+            resolved.tracker.set_status(resolved.parent_run_id, "FINISHED")
         console.print(f"logged to MLflow run {resolved.parent_run_id}")
     for file in files:
         console.print(f"wrote {file}")

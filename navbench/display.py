@@ -192,7 +192,7 @@ def evaluation_table(rows: list[dict[str, Any]]) -> Table:
         timed = r["mean_time_s"] == r["mean_time_s"]  # NaN without successes
         table.add_row(
             r["algo"],
-            str(r["seed"]),
+            "-" if r["seed"] is None else str(r["seed"]),
             str(r["obstacles"]),
             f"{r['fault']} {r['fault_prob']:g}" if r["fault"] != "none" else "none",
             f"{r['sensor_noise']:g}",

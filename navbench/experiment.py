@@ -87,7 +87,7 @@ def check_trainable(spec: RunSpec) -> None:
         raise SpecError(
             [
                 f"algo.name: {spec.algo.name} is a baseline and does not train; "
-                f"evaluate it with navbench evaluate --algo {spec.algo.name}"
+                f"evaluate it with: navbench evaluate --algo {spec.algo.name}"
             ]
         )
 
@@ -375,6 +375,53 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
                 ) from None
             agents.append(Agent(spec.algo.name, seed, load_policy(file), child.info.run_id))
     return EvaluationTarget(agents, spec.env.params(), spec.env.name, parent_id, tracker)
+
+
+def baseline_target(algo: str) -> EvaluationTarget:
+    """A registered non-learning controller on the default environment."""
+    from navbench.algos import ALGOS
+    from navbench.envs.config import IndoorNavConfig
+    from navbench.evaluate import Agent
+
+    if algo not in ALGOS:
+        raise ValueError(f"--algo: unknown algorithm {algo!r}; known: {', '.join(ALGOS.names())}")
+    spec = ALGOS.get(algo)
+    if spec.make_controller is None:
+        raise ValueError(
+            f"--algo: {algo} learns; train it (navbench train --algo {algo}) and evaluate the run"
+        )
+    # the conditions change counts, faults and noise only, never what the controller reads
+    controller = spec.make_controller(IndoorNavConfig())
+    return EvaluationTarget([Agent(algo, None, controller)], {}, "IndoorNav-v0", None, None)
+
+
+def attach_baseline_run(
+    target: EvaluationTarget,
+    tracking_uri: str | None,
+    out: Path,
+    experiment_name: str,
+    conds: list[Any],
+    episodes: int,
+) -> None:
+    """Create the MLflow run that records a baseline's evaluation (kind ``baseline``)."""
+    from dataclasses import replace
+
+    from navbench import __version__
+
+    tracker = Tracker.connect(tracking_uri, out)
+    experiment = tracker.experiment_id(experiment_name)
+    algo = target.agents[0].algo
+    tags = {
+        KIND_TAG: "baseline",
+        "algo": algo,
+        "navbench.version": __version__,
+        "navbench.git_commit": git_commit(),
+    }
+    params = {"algo": algo, "episodes": str(episodes), "conditions": ";".join(c.key for c in conds)}
+    run_id = tracker.start_run(experiment, f"{algo}-evaluate", tags, params)
+    target.agents[:] = [replace(a, run_id=run_id) for a in target.agents]
+    target.parent_run_id = run_id
+    target.tracker = tracker
 
 
 def latest_training_run(tracker: Tracker) -> str:

@@ -387,3 +387,33 @@ def test_ui_serves_the_same_store_on_localhost(monkeypatch, tmp_path):
     assert command[command.index("--port") + 1] == "5055"
     store = command[command.index("--backend-store-uri") + 1]
     assert store == f"sqlite:///{(tmp_path / 'runs' / 'mlflow.db').resolve()}"
+
+
+def test_evaluate_a_baseline_records_its_own_run(tmp_path):
+    out = tmp_path / "runs"
+    result = runner.invoke(
+        app,
+        [
+            "evaluate",
+            "--algo",
+            "reactive",
+            "--episodes",
+            "6",
+            "--obstacles",
+            "50",
+            "--runs",
+            str(out),
+            "--experiment",
+            "b",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    tracker = _tracker(out)
+    experiment = tracker.client.get_experiment_by_name("b")
+    (run,) = tracker.client.search_runs([experiment.experiment_id])
+    assert run.data.tags["navbench.kind"] == "baseline" and run.data.tags["algo"] == "reactive"
+    assert "eval/obstacles_50/none_0/noise_0/success_rate" in run.data.metrics
+    assert run.info.status == "FINISHED"
+    refused = runner.invoke(app, ["evaluate", "--algo", "td3", "--runs", str(tmp_path / "x")])
+    assert refused.exit_code == 2 and "learns" in refused.output
+    assert not (tmp_path / "x").exists()
