@@ -123,6 +123,17 @@ def _ray_hits(
     return t
 
 
+def _nearest_hit(
+    centres: FloatArray, ox: FloatArray, oy: FloatArray, dx: FloatArray, dy: FloatArray, r2: float
+) -> FloatArray:
+    """For rays ``(A,)`` and candidate centres ``(A, K, 2)``: the nearest hit of each ray
+    (``inf`` if none), as :func:`_ray_hits` over the candidates."""
+    t = _ray_hits(
+        centres[..., 0], centres[..., 1], ox[:, None], oy[:, None], dx[:, None], dy[:, None], r2
+    )
+    return np.fmin.reduce(t, axis=1, initial=np.inf)
+
+
 class ObstacleCells:
     """Per-robot buckets of cylinder centres on a uniform grid of square cells.
 
@@ -333,16 +344,7 @@ class ObstacleCells:
                     t = _ray_hits(centres[:, 0], centres[:, 1], ox, oy, dx, dy, r2)
                 else:
                     centres = np.take(table, (row * self.slots)[:, None] + slots, axis=0)
-                    t = _ray_hits(
-                        centres[..., 0],
-                        centres[..., 1],
-                        ox[:, None],
-                        oy[:, None],
-                        dx[:, None],
-                        dy[:, None],
-                        r2,
-                    )
-                    t = np.fmin.reduce(t, axis=1)
+                    t = _nearest_hit(centres, ox, oy, dx, dy, r2)
                 np.fmin(best, t, out=best)
                 go_x = next_x < next_y
                 going = np.minimum(next_x, next_y) <= np.minimum(best, limit)
@@ -374,16 +376,7 @@ class ObstacleCells:
         inner = self._cells[robots, pad : pad + self.nx, pad : pad + self.ny]
         centres = inner.reshape(len(robots), -1, 2)  # (A, C*S, 2)
         with np.errstate(invalid="ignore"):
-            t = _ray_hits(
-                centres[..., 0],
-                centres[..., 1],
-                ox[:, None],
-                oy[:, None],
-                dx[:, None],
-                dy[:, None],
-                self.radius * self.radius,
-            )
-            return np.fmin.reduce(t, axis=1, initial=np.inf)
+            return _nearest_hit(centres, ox, oy, dx, dy, self.radius * self.radius)
 
     def swept_contact(
         self,
