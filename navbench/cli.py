@@ -298,7 +298,7 @@ def train(
     from navbench.spec import DEFAULT_RUNS_DIR, load_spec
 
     display = TrainDisplay(console, quiet=quiet)
-    with bad_input():
+    with bad_input():  # everything that can be wrong with the input is checked here
         if resume is not None:
             if (
                 spec_file is not None
@@ -310,10 +310,7 @@ def train(
                 raise ValueError(
                     "--resume: continues a run as it was specified; drop the other options"
                 )
-            root = out or DEFAULT_RUNS_DIR
-            uri = tracking_uri
-            with stop_on_interrupt(display) as stop, display:
-                outcome = exp.resume(resume, uri, root, observer=display, should_stop=stop)
+            stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR)
         else:
             shortcuts = _shortcuts(
                 algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out
@@ -323,8 +320,11 @@ def train(
             from navbench.tracking import Tracker
 
             tracker = Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
-            with stop_on_interrupt(display) as stop, display:
-                outcome = exp.train(spec, observer=display, should_stop=stop, tracker=tracker)
+    with stop_on_interrupt(display) as stop, display:
+        if resume is not None:
+            outcome = exp.resume(stopped, observer=display, should_stop=stop)
+        else:
+            outcome = exp.train(spec, observer=display, should_stop=stop, tracker=tracker)
     display.summary(outcome)
 
 

@@ -144,14 +144,20 @@ def train(
     return _loop(spec, tracker, parent, children, trainer, observer or _Silent(), should_stop)
 
 
-def resume(
-    run_id: str,
-    tracking_uri: str | None,
-    out: Path,
-    observer: TrainObserver | None = None,
-    should_stop: Callable[[], bool] | None = None,
-) -> TrainOutcome:
-    """Continue the training run ``run_id`` (its parent run id) from its last checkpoint."""
+@dataclass
+class Resumable:
+    """A stopped training run, checked and loaded, ready to continue."""
+
+    spec: RunSpec
+    tracker: Tracker
+    parent_run_id: str
+    children: dict[int, str]
+    trainer: Any
+
+
+def open_resume(run_id: str, tracking_uri: str | None, out: Path) -> Resumable:
+    """Check that ``run_id`` is a stopped training run with a checkpoint and load it; raises
+    :class:`TrackingError` (unknown run, finished run, no checkpoint) before changing anything."""
     tracker = Tracker.connect(tracking_uri, out, create=False)
     run = tracker.get_run(run_id)
     if run.data.tags.get(KIND_TAG) != "train":
@@ -176,12 +182,30 @@ def resume(
             atomic_write_bytes(local, fetched.read_bytes())
     configure_torch_threads(len(spec.train.seeds), spec.train.threads)
     trainer = PopulationTrainer.from_checkpoint(local)
-    children = {}
-    for child in tracker.children(run_id, run.info.experiment_id):
-        children[int(child.data.tags["agent"])] = child.info.run_id
-    for child_id in [run_id, *children.values()]:
-        tracker.set_status(child_id, "RUNNING")
-    return _loop(spec, tracker, run_id, children, trainer, observer or _Silent(), should_stop)
+    children = {
+        int(child.data.tags["agent"]): child.info.run_id
+        for child in tracker.children(run_id, run.info.experiment_id)
+    }
+    return Resumable(spec, tracker, run_id, children, trainer)
+
+
+def resume(
+    run: Resumable,
+    observer: TrainObserver | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> TrainOutcome:
+    """Continue a run opened with :func:`open_resume` (same numbers as never stopping)."""
+    for run_id in [run.parent_run_id, *run.children.values()]:
+        run.tracker.set_status(run_id, "RUNNING")
+    return _loop(
+        run.spec,
+        run.tracker,
+        run.parent_run_id,
+        run.children,
+        run.trainer,
+        observer or _Silent(),
+        should_stop,
+    )
 
 
 def _loop(
