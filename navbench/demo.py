@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,21 +24,14 @@ def run_demo(obstacles: int = 150, seed: int = 0, out: str | Path = "runs/demo.p
     """Run one episode of ``navbench/IndoorNav-v0`` with ``obstacles`` cylinders (scenario seed
     ``seed``) under :class:`~navbench.algos.reactive.ReactiveController` and save its picture."""
     from navbench.algos.reactive import ReactiveController
-    from navbench.envs import IndoorNavEnv
+    from navbench.envs import IndoorNavConfig
+    from navbench.evaluate import trace_episode
     from navbench.plots import save_episode_png
 
-    env = IndoorNavEnv(n_obstacles=obstacles)
-    controller = ReactiveController(env.config)
-    obs, info = env.reset(seed=seed)
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action = controller(obs[None])[0]
-        obs, _, terminated, truncated, info = env.step(action)
-    trace = env.trace()
-    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
-    trace = replace(trace, outcome=outcome)
+    config = IndoorNavConfig(n_obstacles=obstacles)
+    trace = trace_episode(ReactiveController(config), seed, {"n_obstacles": obstacles})
     title = f"IndoorNav-v0, {obstacles} obstacles, scenario seed {seed}, reactive controller"
-    picture = save_episode_png(out, env.config, trace, title=title)
+    picture = save_episode_png(out, config, trace, title=title)
     length = float(np.linalg.norm(np.diff(trace.path, axis=0), axis=1).sum())
-    steps = int(info["steps"])
-    return DemoResult(outcome, steps, steps * env.config.dt, length, picture)
+    steps = len(trace.path) - 1
+    return DemoResult(trace.outcome, steps, steps * config.dt, length, picture)

@@ -249,3 +249,21 @@ def write_csvs(
         atomic_write_text(folder / "episodes.csv", pd.DataFrame(episode_rows).to_csv(index=False)),
         atomic_write_text(folder / "summary.csv", pd.DataFrame(summary_rows).to_csv(index=False)),
     ]
+
+
+def trace_episode(
+    controller: Controller, seed: int, env_params: dict[str, Any] | None = None
+) -> Any:
+    """Play scenario ``seed`` once with ``controller`` on the single env and return its
+    :class:`~navbench.plots.EpisodeTrace` (outcome filled in)."""
+    from dataclasses import replace
+
+    from navbench.envs import IndoorNavEnv
+
+    env = IndoorNavEnv(**(env_params or {}))
+    obs, info = env.reset(seed=seed)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, _, terminated, truncated, info = env.step(controller(obs[None])[0])
+    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    return replace(env.trace(), outcome=outcome)

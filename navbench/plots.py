@@ -128,9 +128,64 @@ def save_episode_png(
     path: str | Path, config: IndoorNavConfig, trace: EpisodeTrace, title: str = ""
 ) -> Path:
     """Write :func:`episode_figure` to ``path`` as a PNG (atomically); returns the path."""
+    return save_figure(episode_figure(config, trace, title), path)
+
+
+def rolling_mean(values: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    """Trailing mean over up to ``window`` values (shorter at the start)."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.size == 0:
+        return values
+    sums = np.cumsum(np.concatenate([[0.0], values]))
+    idx = np.arange(1, values.size + 1)
+    start = np.maximum(idx - window, 0)
+    return (sums[idx] - sums[start]) / (idx - start)
+
+
+def training_curves_figure(
+    curves: dict[str, list[tuple[NDArray[np.float64], NDArray[np.float64]]]],
+    ylabel: str,
+    title: str,
+    window: int = 100,
+    scale: float = 1.0,
+) -> Any:
+    """Mean (line) and min-max band (shade) over seeds of each run's rolling-mean curve.
+
+    ``curves[label]`` holds one ``(episodes, values)`` pair per seed; curves are cut to the
+    shortest seed so that the mean is over all seeds at every episode.
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.0, 4.5), dpi=110, layout="constrained")
+    ax = fig.add_subplot()
+    for label, seeds in curves.items():
+        length = min(len(v) for _, v in seeds)
+        if length == 0:
+            continue
+        smooth = np.stack([rolling_mean(v[:length], window) * scale for _, v in seeds])
+        episodes = seeds[0][0][:length]
+        seeds_text = f"{len(seeds)} seed" + ("s" if len(seeds) > 1 else "")
+        line = ax.plot(episodes, smooth.mean(axis=0), label=f"{label} ({seeds_text})")[0]
+        ax.fill_between(
+            episodes,
+            smooth.min(axis=0),
+            smooth.max(axis=0),
+            color=line.get_color(),
+            alpha=0.2,
+            linewidth=0,
+        )
+    ax.set_xlabel("training episode")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def save_figure(fig: Any, path: str | Path) -> Path:
+    """Write a matplotlib figure to ``path`` as PNG, atomically; returns the path."""
     import io
 
-    fig = episode_figure(config, trace, title)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
     return atomic_write_bytes(path, buffer.getvalue())

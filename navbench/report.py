@@ -1,0 +1,424 @@
+"""``navbench report``: the paper's Tables 2-4 and a robustness table, from what MLflow holds.
+
+Rows are the training runs of an experiment (one row per parent run, labelled by its run name;
+its seeds are the child runs) and the baselines evaluated there. Every cell comes from the
+``eval/obstacles_<n>/<fault>_<p>/noise_<s>/<statistic>`` metrics that ``navbench evaluate``
+logged to each seed's run. A cell is the mean over seeds with a 95 % interval: a stratified
+bootstrap across seeds (seeds resampled, then each resampled seed's episodes resampled from
+its own success count) when there are several seeds, the Wilson interval of the single seed
+otherwise. The number of seeds and episodes behind each cell and the paper's number stand
+beside it. Every run id used is listed at the bottom.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from navbench.atomic import atomic_write_text
+from navbench.stats import wilson_interval
+from navbench.tracking import KIND_TAG, Tracker, TrackingError
+
+METRIC = re.compile(
+    r"^eval/obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
+    r"/noise_(?P<noise>[0-9.e+-]+)/(?P<stat>[a-z_]+)$"
+)
+PAPER_ROWS = {"dl-ddpg": "DL-DDPG", "ddpg": "DDPG", "td3": "TD3"}
+BOOTSTRAP = 2000
+
+
+@dataclass(frozen=True)
+class SeedResult:
+    """One seed's evaluation of one condition (from MLflow)."""
+
+    run_id: str
+    seed: str
+    stats: dict[str, float]
+
+
+@dataclass
+class ReportRow:
+    """A training run (or baseline evaluation) and its seeds' results per condition."""
+
+    label: str
+    algo: str
+    run_id: str
+    kind: str
+    conditions: dict[tuple[int, str, float, float], list[SeedResult]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A table cell: mean over seeds with its 95 % interval and what stands behind it."""
+
+    mean: float
+    low: float
+    high: float
+    seeds: int
+    episodes: int
+    paper: float | None = None
+
+
+def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
+    """The experiment's training runs and baselines with their evaluation metrics."""
+    found = tracker.client.get_experiment_by_name(experiment)
+    if found is None:
+        raise TrackingError(f"--experiment: no experiment {experiment!r} in {tracker.uri}")
+    runs = tracker.client.search_runs([found.experiment_id], max_results=5000)
+    rows: dict[str, ReportRow] = {}
+    for run in runs:
+        kind = run.data.tags.get(KIND_TAG)
+        if kind in ("train", "baseline"):
+            rows.setdefault(
+                run.info.run_id,
+                ReportRow(
+                    run.info.run_name or run.info.run_id,
+                    run.data.tags.get("algo", "?"),
+                    run.info.run_id,
+                    kind,
+                ),
+            )
+    for run in runs:
+        kind = run.data.tags.get(KIND_TAG)
+        owner = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
+        if kind not in ("seed", "baseline") or owner not in rows:
+            continue
+        seed = run.data.tags.get("seed", "-")
+        per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
+        for key, value in run.data.metrics.items():
+            match = METRIC.match(key)
+            if match is None:
+                continue
+            cond = (
+                int(match["obstacles"]),
+                match["fault"],
+                float(match["prob"]),
+                float(match["noise"]),
+            )
+            per_condition.setdefault(cond, {})[match["stat"]] = value
+        for cond, stats in per_condition.items():
+            rows[owner].conditions.setdefault(cond, []).append(
+                SeedResult(run.info.run_id, seed, stats)
+            )
+    return sorted((r for r in rows.values() if r.conditions), key=lambda r: (r.algo, r.label))
+
+
+def success_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cell:
+    """Success rate (%) over seeds: stratified bootstrap across seeds, Wilson for one seed."""
+    rates = np.array([r.stats["success_rate"] for r in results])
+    counts = np.array([int(r.stats["episodes"]) for r in results])
+    wins = np.round(rates * counts).astype(int)
+    mean = float(rates.mean())
+    if len(results) == 1:
+        low, high = wilson_interval(int(wins[0]), int(counts[0]))
+    else:
+        picks = rng.integers(0, len(results), size=(BOOTSTRAP, len(results)))
+        resampled = rng.binomial(counts[picks], rates[picks]) / counts[picks]
+        low, high = np.quantile(resampled.mean(axis=1), [0.025, 0.975])
+    return Cell(100 * mean, 100 * float(low), 100 * float(high), len(results), int(counts.sum()))
+
+
+def time_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cell | None:
+    """Mean completion time (s) of successful episodes over seeds: bootstrap across seeds,
+    the seed's own interval for one seed."""
+    timed = [r for r in results if "mean_time_s" in r.stats]
+    if not timed:
+        return None
+    means = np.array([r.stats["mean_time_s"] for r in timed])
+    episodes = int(sum(r.stats["episodes"] for r in timed))
+    if len(timed) == 1:
+        low = timed[0].stats.get("time_low_s", means[0])
+        high = timed[0].stats.get("time_high_s", means[0])
+    else:
+        picks = rng.integers(0, len(timed), size=(BOOTSTRAP, len(timed)))
+        low, high = np.quantile(means[picks].mean(axis=1), [0.025, 0.975])
+    return Cell(float(means.mean()), float(low), float(high), len(timed), episodes)
+
+
+def paper_table(name: str) -> dict[str, dict[str, float]]:
+    """A table of the paper (shipped with navbench): ``{algorithm: {column: value}}``."""
+    text = (resources.files("navbench") / "data" / "paper" / name).read_text()
+    out: dict[str, dict[str, float]] = {}
+    for row in csv.DictReader(io.StringIO(text)):
+        algorithm = row.pop("algorithm")
+        out[algorithm] = {k: float(v) for k, v in row.items()}
+    return out
+
+
+@dataclass
+class Table:
+    """A report table: row labels x column labels of cells (None where nothing was measured)."""
+
+    key: str
+    title: str
+    unit: str
+    columns: list[str]
+    cells: dict[str, dict[str, Cell | None]]
+
+
+def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0) -> list[Table]:
+    """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at
+    150 obstacles per ``fault`` probability) and robustness (success at 150 vs sensor noise)."""
+    rng = np.random.default_rng(seed)
+    paper2 = paper_table("table2_success.csv")
+    paper3 = paper_table("table3_completion_time_s.csv")
+    paper4 = paper_table("table4_runaway_success.csv")
+    # the paper's 100/150/200, plus whatever else was evaluated without faults or noise
+    measured = {c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0}
+    counts = sorted(measured | {100, 150, 200}) if measured & {100, 150, 200} else sorted(measured)
+    counts = counts or [100, 150, 200]
+    t2 = Table(
+        "table2_success",
+        "Table 2: success rate (%) without faults or noise",
+        "%",
+        [f"{n} obstacles" for n in counts],
+        {},
+    )
+    t3 = Table(
+        "table3_completion_time",
+        "Table 3: mean completion time (s) of successful episodes",
+        "s",
+        [f"{n} obstacles" for n in counts],
+        {},
+    )
+    probs = sorted(
+        {
+            c[2]
+            for r in rows
+            for c in r.conditions
+            if c[0] == 150 and c[3] == 0.0 and (c[1] == fault or c[2] == 0.0)
+        }
+    )
+    t4 = Table(
+        "table4_fault_success",
+        f"Table 4: success rate (%) at 150 obstacles under '{fault}' faults (per-step probability)",
+        "%",
+        [f"p = {p:g}" for p in probs],
+        {},
+    )
+    noises = sorted({c[3] for r in rows for c in r.conditions if c[0] == 150 and c[2] == 0.0})
+    robust = Table(
+        "robustness_sensor_noise",
+        "Robustness: success rate (%) at 150 obstacles versus sensor-noise std",
+        "%",
+        [f"std {s:g}" for s in noises],
+        {},
+    )
+    for row in rows:
+        paper_name = PAPER_ROWS.get(row.algo)
+        clean = {c[0]: res for c, res in row.conditions.items() if c[2] == 0.0 and c[3] == 0.0}
+        t2.cells[row.label] = {}
+        t3.cells[row.label] = {}
+        for n in counts:
+            col = f"{n} obstacles"
+            res = clean.get(n)
+            p2 = paper2.get(paper_name or "", {}).get(f"obstacles_{n}")
+            p3 = paper3.get(paper_name or "", {}).get(f"obstacles_{n}")
+            t2.cells[row.label][col] = _with_paper(success_cell(res, rng), p2) if res else None
+            cell = time_cell(res, rng) if res else None
+            t3.cells[row.label][col] = _with_paper(cell, p3) if cell else None
+        t4.cells[row.label] = {}
+        for i, p in enumerate(probs):
+            res = next(
+                (
+                    r
+                    for c, r in row.conditions.items()
+                    if c[0] == 150 and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
+                ),
+                None,
+            )
+            p4 = paper4.get(paper_name or "", {}).get(f"runaway_p{i + 1}")
+            t4.cells[row.label][f"p = {p:g}"] = (
+                _with_paper(success_cell(res, rng), p4) if res else None
+            )
+        robust.cells[row.label] = {}
+        for s in noises:
+            res = next(
+                (r for c, r in row.conditions.items() if c[0] == 150 and c[2] == 0.0 and c[3] == s),
+                None,
+            )
+            robust.cells[row.label][f"std {s:g}"] = success_cell(res, rng) if res else None
+    return [t2, t3, t4, robust]
+
+
+def _with_paper(cell: Cell, paper: float | None) -> Cell:
+    return Cell(cell.mean, cell.low, cell.high, cell.seeds, cell.episodes, paper)
+
+
+def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
+    """The report as Markdown: one table per paper table, then the run ids."""
+    out = ["# navbench report", ""]
+    for table in tables:
+        out += [f"## {table.title}", ""]
+        header = ["run"] + [f"{c} (95 % CI; seeds, episodes) | paper" for c in table.columns]
+        out.append("| " + " | ".join(header) + " |")
+        out.append("|" + "---|" * (1 + 2 * len(table.columns)))
+        for label, cells in table.cells.items():
+            line = [label]
+            for col in table.columns:
+                cell = cells.get(col)
+                if cell is None:
+                    line += ["-", "-"]
+                    continue
+                line.append(
+                    f"{cell.mean:.1f} [{cell.low:.1f}, {cell.high:.1f}]; "
+                    f"{cell.seeds}, {cell.episodes}"
+                )
+                line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
+            out.append("| " + " | ".join(line) + " |")
+        out.append("")
+    out += ["## Runs behind these numbers", ""]
+    for row in rows:
+        seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})
+        listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
+        out.append(f"- {row.label} ({row.algo}): `{row.run_id}`; {listed}")
+    return "\n".join(out) + "\n"
+
+
+def to_csv(tables: Sequence[Table]) -> str:
+    """The same numbers as the Markdown, one row per cell."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(
+        ["table", "run", "column", "unit", "mean", "low", "high", "seeds", "episodes", "paper"]
+    )
+    for table in tables:
+        for label, cells in table.cells.items():
+            for col in table.columns:
+                cell = cells.get(col)
+                if cell is None:
+                    continue
+                writer.writerow(
+                    [
+                        table.key,
+                        label,
+                        col,
+                        table.unit,
+                        f"{cell.mean:.4f}",
+                        f"{cell.low:.4f}",
+                        f"{cell.high:.4f}",
+                        cell.seeds,
+                        cell.episodes,
+                        "" if cell.paper is None else cell.paper,
+                    ]
+                )
+    return buffer.getvalue()
+
+
+def write_report(
+    tracker: Tracker,
+    experiment: str,
+    out: Path,
+    formats: Sequence[str] = ("md", "csv"),
+    fault: str = "delay",
+    figures: bool = True,
+) -> list[Path]:
+    """Collect, build and write the report (and its figures) into ``out``; returns the files
+    written."""
+    rows = collect(tracker, experiment)
+    if not rows:
+        raise TrackingError(
+            f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
+        )
+    tables = build_tables(rows, fault=fault)
+    files = write_figures(tracker, rows, out) if figures else []
+    if "md" in formats:
+        text = to_markdown(tables, rows)
+        pictures = [f for f in files if f.suffix == ".png"]
+        if pictures:
+            text += "\n## Figures\n\n" + "".join(f"![{p.stem}]({p.name})\n" for p in pictures)
+        files.append(atomic_write_text(out / "report.md", text))
+    if "csv" in formats:
+        files.append(atomic_write_text(out / "tables.csv", to_csv(tables)))
+    return files
+
+
+def _history(tracker: Tracker, run_id: str, key: str) -> tuple[np.ndarray, np.ndarray]:
+    points = sorted((m.step, m.value) for m in tracker.client.get_metric_history(run_id, key))
+    if not points:
+        return np.zeros(0), np.zeros(0)
+    steps, values = zip(*points, strict=True)
+    return np.asarray(steps, dtype=float), np.asarray(values, dtype=float)
+
+
+def write_figures(tracker: Tracker, rows: Sequence[ReportRow], out: Path) -> list[Path]:
+    """Training reward and success curves (mean and band over seeds, the paper's Figures 7-8)
+    and one trajectory with its speed profile at 100, 150 and 200 obstacles (Figure 9), drawn
+    with the first training run's first seed on the first held-out scenario (at the obstacle
+    counts evaluated, where the room is too small for 100-200)."""
+    import tempfile
+
+    import yaml
+
+    from navbench.algos.seeding import EVALUATION_SEED_BASE
+    from navbench.evaluate import trace_episode
+    from navbench.plots import save_episode_png, save_figure, training_curves_figure
+    from navbench.policy import load_policy
+    from navbench.spec import build_spec
+
+    trained = [r for r in rows if r.kind == "train" and _seed_runs(r)]
+    files: list[Path] = []
+    if not trained:
+        return files
+    returns: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    success: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for row in trained:
+        for _, run_id in _seed_runs(row):
+            returns.setdefault(row.label, []).append(_history(tracker, run_id, "episode_return"))
+            success.setdefault(row.label, []).append(_history(tracker, run_id, "success"))
+    files.append(
+        save_figure(
+            training_curves_figure(
+                returns, "episode reward (rolling mean of 100)", "Training reward"
+            ),
+            out / "training_reward.png",
+        )
+    )
+    files.append(
+        save_figure(
+            training_curves_figure(
+                success,
+                "success rate (%, rolling mean of 100)",
+                "Training success rate",
+                scale=100.0,
+            ),
+            out / "training_success.png",
+        )
+    )
+    row = trained[0]
+    seed, run_id = _seed_runs(row)[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = build_spec(
+            yaml.safe_load(tracker.download(row.run_id, "spec.yaml", Path(tmp)).read_text())
+        )
+        policy = load_policy(
+            tracker.download(run_id, f"policy/{spec.algo.name}_seed{seed}.pt", Path(tmp) / "policy")
+        )
+    from navbench.envs.config import IndoorNavConfig
+
+    sites = IndoorNavConfig(**{**spec.env.params(), "n_obstacles": 0}).n_sites
+    counts = [n for n in (100, 150, 200) if n <= sites]
+    counts = counts or sorted({c[0] for c in row.conditions})[-3:]  # a smaller room
+    for n in counts:
+        params = {**spec.env.params(), "n_obstacles": n}
+        trace = trace_episode(policy, EVALUATION_SEED_BASE, params)
+        title = f"{row.label} seed {seed}, {n} obstacles, held-out scenario {EVALUATION_SEED_BASE}"
+        files.append(
+            save_episode_png(
+                out / f"trajectory_{n}.png", IndoorNavConfig(**params), trace, title=title
+            )
+        )
+    return files
+
+
+def _seed_runs(row: ReportRow) -> list[tuple[str, str]]:
+    """(seed, run id) of a training row's seeds, sorted by seed."""
+    seeds = {(s.seed, s.run_id) for res in row.conditions.values() for s in res if s.seed != "-"}
+    return sorted(seeds, key=lambda p: int(p[0]))
