@@ -97,11 +97,14 @@ def train(
     observer: TrainObserver | None = None,
     should_stop: Callable[[], bool] | None = None,
     tracker: Tracker | None = None,
+    parent_run_id: str | None = None,
+    extra_tags: dict[str, str] | None = None,
 ) -> TrainOutcome:
     """Train ``spec`` from scratch (see the module docstring); returns the outcome.
 
     Raises :class:`SpecError` / :class:`TrackingError` before creating anything when the spec
-    cannot be trained or the tracking store cannot be reached.
+    cannot be trained or the tracking store cannot be reached. ``parent_run_id`` nests the
+    training run under another run (a sweep's study run); ``extra_tags`` are added to it.
     """
     check_trainable(spec)
     tracker = tracker or Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
@@ -118,7 +121,11 @@ def train(
     }
     params = spec.flat()
     parent = tracker.start_run(
-        experiment, spec.tracking.run_name or f"{spec.algo.name}-train", base_tags, params
+        experiment,
+        spec.tracking.run_name or f"{spec.algo.name}-train",
+        {**base_tags, **(extra_tags or {})},
+        params,
+        parent=parent_run_id,
     )
     tracker.log_text(parent, spec.to_yaml(), "spec.yaml")
     children = {}

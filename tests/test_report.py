@@ -67,7 +67,7 @@ def store(tmp_path_factory):
 
 
 def test_tables_match_the_evaluation_csvs(store):
-    folder, _, run_id, report_dir = store
+    folder, _, _, report_dir = store
     tables = pd.read_csv(report_dir / "tables.csv")
     summary = pd.read_csv(folder / "e1" / "summary.csv")
     baseline = pd.read_csv(folder / "e2" / "summary.csv")
