@@ -446,6 +446,62 @@ def evaluate(
 
 
 @app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(help="Sweep file (base spec, space, budget).")],
+    trials: Annotated[int, typer.Option(min=1, help="Finished trials the study should hold.")] = 20,
+    workers: Annotated[int, typer.Option(min=1, help="Worker processes on this machine.")] = 1,
+    storage: Annotated[
+        str | None, typer.Option(help="optuna storage URL (default: sqlite under --out).")
+    ] = None,
+    study: Annotated[str | None, typer.Option(help="Study name (overrides the file's).")] = None,
+    episodes: Annotated[int | None, typer.Option(help="Training episodes per trial.")] = None,
+    experiment: Annotated[str | None, typer.Option(help="MLflow experiment.")] = None,
+    tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
+    out: Annotated[Path, typer.Option(help="Folder for stores and results.")] = Path("runs"),
+) -> None:
+    """Tune a run spec with optuna (TPE, median pruning); re-run the same command to resume."""
+    import yaml
+
+    from navbench.sweep import load_sweep, run_sweep
+    from navbench.tracking import check_reachable
+
+    with bad_input():
+        load_sweep(sweep_file)
+        if study is not None or episodes is not None:
+            # the overrides go into a copy of the sweep file next to the original's base
+            from navbench.spec import read_spec_file
+
+            data = read_spec_file(sweep_file)
+            if study is not None:
+                data["study"] = study
+            if episodes is not None:
+                data["episodes"] = episodes
+            if data.get("base") and not Path(data["base"]).is_absolute():
+                data["base"] = str((sweep_file.parent / data["base"]).resolve())
+            from navbench.atomic import atomic_write_text
+
+            sweep_file = atomic_write_text(
+                out / "sweeps" / f".{sweep_file.stem}-{data.get('study', 'study')}.yaml",
+                yaml.safe_dump(data),
+            )
+            load_sweep(sweep_file)
+        check_reachable(tracking_uri or "")
+    result = run_sweep(sweep_file, trials, workers, storage, out, tracking_uri, experiment)
+    from navbench.sweep import finished_trials
+
+    name = result.study_name
+    console.print(
+        f"study {name}: {finished_trials(result)} finished trials ({len(result.trials)} in all)"
+    )
+    folder = out / "sweeps" / name
+    for file in sorted(folder.glob("*")):
+        console.print(f"wrote {file}")
+    console.print(
+        f"dashboard: optuna-dashboard {storage or 'sqlite:///' + str((out / 'optuna.db').resolve())}"
+    )
+
+
+@app.command()
 def report(
     experiment: Annotated[str, typer.Option(help="MLflow experiment to report on.")] = "navbench",
     out: Annotated[Path, typer.Option(help="Folder for the tables and figures.")] = Path(

@@ -1,0 +1,152 @@
+"""navbench sweep: optuna over run specs, shared by workers, resumable, tracked in MLflow."""
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from navbench.cli import app
+from navbench.sweep import _Pruning
+from navbench.tracking import Tracker
+
+runner = CliRunner()
+
+BASE = {
+    "env": {
+        "arena_size": [24.0, 24.0],
+        "n_obstacles": [0, 5],
+        "min_start_goal_distance": 10.0,
+        "max_steps": 30,
+    },
+    "algo": {
+        "name": "td3",
+        "learning_starts": 100,
+        "batch_size": 16,
+        "buffer_size": 2000,
+        "hidden": [16, 16],
+    },
+    "train": {
+        "episodes": 10,
+        "seeds": [0, 1],
+        "robots_per_agent": 2,
+        "validate_every": 5,
+        "validation_episodes": 4,
+    },
+    "tracking": {"experiment": "sweeps"},
+}
+SWEEP = {
+    "base": "base.yaml",
+    "study": "tiny",
+    "n_startup_trials": 2,
+    "space": {
+        "algo.actor_lr": {"type": "float", "low": 1e-4, "high": 1e-2, "log": True},
+        "algo.batch_size": {"type": "categorical", "choices": [16, 32]},
+    },
+}
+
+
+@pytest.fixture(autouse=True)
+def _no_ambient_tracking(monkeypatch):
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+
+
+def _files(folder, sweep=None):
+    (folder / "base.yaml").write_text(yaml.safe_dump(BASE))
+    path = folder / "sweep.yaml"
+    path.write_text(yaml.safe_dump(sweep or SWEEP))
+    return path
+
+
+def test_two_workers_then_a_resume(tmp_path):
+    sweep_file = _files(tmp_path)
+    out = tmp_path / "runs"
+    first = runner.invoke(
+        app, ["sweep", str(sweep_file), "--trials", "3", "--workers", "2", "--out", str(out)]
+    )
+    assert first.exit_code == 0, first.output
+    trials = pd.read_csv(out / "sweeps" / "tiny" / "trials.csv")
+    assert len(trials) == 3 and set(trials["state"]) == {"COMPLETE"}
+    params = trials[["param.algo.actor_lr", "param.algo.batch_size"]]
+    assert not params.duplicated().any()
+    # re-running the same command with a larger budget keeps the finished trials
+    again = runner.invoke(app, ["sweep", str(sweep_file), "--trials", "4", "--out", str(out)])
+    assert again.exit_code == 0, again.output
+    more = pd.read_csv(out / "sweeps" / "tiny" / "trials.csv")
+    assert sorted(more["trial"]) == [0, 1, 2, 3]
+    pd.testing.assert_frame_equal(more.iloc[:3].reset_index(drop=True), trials)
+    assert not more[["param.algo.actor_lr", "param.algo.batch_size"]].duplicated().any()
+    # every trial is an MLflow training run under the study's run
+    tracker = Tracker.connect(None, out, create=False)
+    experiment = tracker.client.get_experiment_by_name("sweeps")
+    runs = tracker.client.search_runs([experiment.experiment_id], max_results=500)
+    (study,) = [r for r in runs if r.data.tags.get("navbench.kind") == "sweep"]
+    trial_runs = [r for r in runs if r.data.tags.get("navbench.trial") is not None]
+    assert len(trial_runs) == 4
+    for run in trial_runs:
+        assert run.data.tags["mlflow.parentRunId"] == study.info.run_id
+        assert run.data.tags["navbench.trial_state"] == "COMPLETE"
+        assert "objective" in run.data.metrics and "intermediate_value" in run.data.metrics
+    # the best spec is one that navbench train accepts
+    best = out / "sweeps" / "tiny" / "best.yaml"
+    assert runner.invoke(app, ["spec", "validate", str(best)]).exit_code == 0
+
+
+def test_a_bad_search_dimension_is_refused(tmp_path):
+    bad = {**SWEEP, "space": {"algo.actr_lr": {"type": "float", "low": 0.1, "high": 0.2}}}
+    result = runner.invoke(
+        app, ["sweep", str(_files(tmp_path, bad)), "--out", str(tmp_path / "runs")]
+    )
+    assert result.exit_code == 2 and "sweep.space.algo.actr_lr" in result.output
+    assert "unknown key" in result.output and not (tmp_path / "runs").exists()
+    inverted = {**SWEEP, "space": {"algo.tau": {"type": "float", "low": 0.5, "high": 0.1}}}
+    result = runner.invoke(
+        app, ["sweep", str(_files(tmp_path, inverted)), "--out", str(tmp_path / "runs")]
+    )
+    assert result.exit_code == 2 and "low <= high" in result.output
+
+
+class _FakeTrial:
+    def __init__(self, prune_below):
+        self.reported = []
+        self.prune_below = prune_below
+        self.user_attrs = {}
+
+    def set_user_attr(self, key, value):
+        self.user_attrs[key] = value
+
+    def report(self, value, step):
+        self.reported.append((step, value))
+
+    def should_prune(self):
+        return self.reported[-1][1] < self.prune_below
+
+
+class _FakeTracker:
+    def __init__(self):
+        self.rows = []
+
+    def log_metrics(self, run_id, rows):
+        self.rows.extend(rows)
+
+
+def test_pruning_reports_the_mean_over_seeds_once_all_seeds_validated():
+    trial = _FakeTrial(prune_below=0.5)
+    pruning = _Pruning(trial, seeds=2, tracker=_FakeTracker())
+    pruning.started(None, "run", [0, 0])
+    pruning.validated(0, 100, 0.9)
+    assert trial.reported == [] and not pruning.pruned
+    pruning.validated(1, 100, 0.7)
+    assert trial.reported == [(100, pytest.approx(0.8))] and not pruning.pruned
+    pruning.validated(1, 200, 0.2)
+    pruning.validated(0, 200, 0.4)
+    assert trial.reported[-1] == (200, pytest.approx(0.3)) and pruning.pruned
+
+
+def test_the_example_sweep_is_valid():
+    from pathlib import Path
+
+    from navbench.sweep import load_sweep
+
+    sweep, base = load_sweep(Path(__file__).resolve().parents[1] / "examples" / "sweep.yaml")
+    assert sweep.episodes == 1000 and base.train.episodes == 1000
+    assert "algo.noise_std" in sweep.space
