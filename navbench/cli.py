@@ -496,9 +496,9 @@ def sweep(
     folder = out / "sweeps" / name
     for file in sorted(folder.glob("*")):
         console.print(f"wrote {file}")
-    console.print(
-        f"dashboard: optuna-dashboard {storage or 'sqlite:///' + str((out / 'optuna.db').resolve())}"
-    )
+    from navbench.sweep import default_storage
+
+    console.print(f"dashboard: optuna-dashboard {storage or default_storage(out)}")
 
 
 @app.command()
