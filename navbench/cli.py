@@ -385,6 +385,9 @@ def evaluate(
     ] = None,
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
     runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
+    spl: Annotated[
+        bool, typer.Option(help="Plan every scenario with the oracle for SPL (slower).")
+    ] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the table.")] = False,
 ) -> None:
     """Evaluate the deterministic policies on held-out scenarios (the same for every
@@ -424,7 +427,7 @@ def evaluate(
             console.print(f"[dim]{agent.algo} seed {agent.seed}: {cond.key}[/]")
 
     episode_rows, summary_rows = evaluate_agents(
-        resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note
+        resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note, spl=spl
     )
     from navbench.display import evaluation_table
     from navbench.evaluate import write_csvs

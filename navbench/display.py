@@ -8,6 +8,7 @@ time another tenth of the run is done; ``quiet`` shows nothing but the final sum
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import time
 from collections.abc import Callable, Iterator
@@ -183,6 +184,7 @@ def evaluation_table(rows: list[dict[str, Any]]) -> Table:
         "collision",
         "timeout",
         "time s",
+        "SPL",
         "min clear. m",
     ):
         table.add_column(
@@ -203,6 +205,7 @@ def evaluation_table(rows: list[dict[str, Any]]) -> Table:
             f"{r['mean_time_s']:.1f} ({r['time_low_s']:.1f}-{r['time_high_s']:.1f})"
             if timed
             else "-",
+            f"{r['spl']:.3f}" if r.get("spl", math.nan) == r.get("spl", math.nan) else "-",
             f"{r['min_clearance_m']:.2f}",
         )
     return table

@@ -7,6 +7,7 @@ controllers evaluated with the same seeds face the same scenarios (paired compar
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,7 @@ class EpisodeResult:
     start_goal_distance_m: float
     min_clearance_m: float
     episode_return: float
+    shortest_path_m: float = float("nan")  # the oracle's plan (inf: unsolvable; nan: not planned)
 
 
 def evaluation_seeds(episodes: int, base: int = EVALUATION_SEED_BASE) -> list[int]:
@@ -57,6 +59,9 @@ def run_episodes(
         return []
     env = make(env_name, num_envs=n, autoreset_mode="Disabled", **(env_params or {}))
     obs, info = env.reset(seed=[int(s) for s in seeds])
+    begin = getattr(controller, "begin", None)  # map-aware controllers (the oracle) plan here
+    if begin is not None:
+        begin(env.core)
     start = info["position"].copy()
     goal = env.core.goal.copy()
     position = start.copy()
@@ -165,7 +170,8 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, float]:
     """Per-condition statistics: success rate with its Wilson 95 % interval, collision and
     timeout rates, mean completion time (s) of successful episodes with a 95 % interval, mean
     path length (m) of successful episodes, mean and smallest per-episode minimum clearance
-    (m)."""
+    (m), and, where the oracle planned the scenarios, the solvable fraction and SPL (success
+    weighted by the oracle's shortest path over the path driven, over solvable scenarios)."""
     from navbench.stats import mean_interval, wilson_interval
 
     n = len(results)
@@ -174,6 +180,12 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, float]:
     time_mean, time_low, time_high = mean_interval([r.time_s for r in wins])
     path_mean = float(np.mean([r.path_length_m for r in wins])) if wins else float("nan")
     clearances = [r.min_clearance_m for r in results]
+    planned = [r for r in results if not math.isnan(r.shortest_path_m)]
+    solvable = [r for r in planned if math.isfinite(r.shortest_path_m)]
+    spl = [
+        (r.shortest_path_m / max(r.path_length_m, r.shortest_path_m)) if r.success else 0.0
+        for r in solvable
+    ]
     return {
         "episodes": n,
         "success_rate": len(wins) / n if n else float("nan"),
@@ -187,6 +199,8 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, float]:
         "mean_path_length_m": path_mean,
         "mean_min_clearance_m": float(np.mean(clearances)) if clearances else float("nan"),
         "min_clearance_m": float(np.min(clearances)) if clearances else float("nan"),
+        "solvable_rate": len(solvable) / len(planned) if planned else float("nan"),
+        "spl": float(np.mean(spl)) if spl else float("nan"),
     }
 
 
@@ -197,17 +211,30 @@ def evaluate_agents(
     base_env: dict[str, Any],
     env_name: str = "IndoorNav-v0",
     progress: Callable[[Agent, Condition], None] | None = None,
+    spl: bool = True,
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Evaluate every agent on every condition with the same held-out seeds; returns
-    ``(episode_rows, summary_rows)`` (one row per episode / per agent and condition)."""
+    ``(episode_rows, summary_rows)`` (one row per episode / per agent and condition). With
+    ``spl``, the oracle plans every scenario once (faults and noise do not change scenarios)."""
+    from dataclasses import replace
+
     seeds = evaluation_seeds(episodes)
     episode_rows: list[dict[str, Any]] = []
     summary_rows: list[dict[str, Any]] = []
+    shortest: dict[int, list[float]] = {}
     for agent in agents:
         for cond in conds:
             if progress is not None:
                 progress(agent, cond)
-            results = run_episodes(agent.controller, seeds, cond.env_params(base_env), env_name)
+            params = cond.env_params(base_env)
+            results = run_episodes(agent.controller, seeds, params, env_name)
+            if spl and env_name == "IndoorNav-v0":
+                if cond.obstacles not in shortest:
+                    shortest[cond.obstacles] = shortest_paths(seeds, params)
+                results = [
+                    replace(r, shortest_path_m=d)
+                    for r, d in zip(results, shortest[cond.obstacles], strict=True)
+                ]
             ident = {
                 "algo": agent.algo,
                 "seed": agent.seed,
@@ -230,11 +257,27 @@ def evaluate_agents(
                         "path_length_m": r.path_length_m,
                         "start_goal_distance_m": r.start_goal_distance_m,
                         "min_clearance_m": r.min_clearance_m,
+                        "shortest_path_m": r.shortest_path_m,
                         "return": r.episode_return,
                     }
                 )
             summary_rows.append({**ident, **summarize(results)})
     return episode_rows, summary_rows
+
+
+def shortest_paths(seeds: Sequence[int], env_params: dict[str, Any]) -> list[float]:
+    """The oracle's shortest path length (m) of each seeded scenario (inf: unsolvable)."""
+    from navbench.algos.oracle import plan_path
+    from navbench.envs import IndoorNavConfig, IndoorNavVectorEnv
+
+    env = IndoorNavVectorEnv(num_envs=len(seeds), **env_params)
+    env.reset(seed=[int(s) for s in seeds])
+    config = IndoorNavConfig(**env_params)
+    core = env.core
+    return [
+        plan_path(core.obstacles[i], core.start[i], core.goal[i], config).length_m
+        for i in range(len(seeds))
+    ]
 
 
 def write_csvs(

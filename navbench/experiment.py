@@ -481,6 +481,8 @@ def log_evaluation(
     from navbench.evaluate import Condition
 
     stats = (
+        "spl",
+        "solvable_rate",
         "success_rate",
         "success_low",
         "success_high",

@@ -65,6 +65,19 @@ register(
     AlgoSpec(make_config=td3_config),
     "TD3: twin critics, clipped target smoothing, delayed actor",
 )
+
+
+def _oracle(env_config: Any) -> Callable[[Any], Any]:
+    from navbench.algos.oracle import OracleController
+
+    return OracleController(env_config)
+
+
+register(
+    "oracle",
+    AlgoSpec(make_controller=_oracle),
+    "baseline: sees the whole map; follows the shortest collision-free path (grid Dijkstra)",
+)
 register(
     "reactive",
     AlgoSpec(make_controller=_reactive),
