@@ -150,3 +150,23 @@ def test_the_example_sweep_is_valid():
     sweep, base = load_sweep(Path(__file__).resolve().parents[1] / "examples" / "sweep.yaml")
     assert sweep.episodes == 1000 and base.train.episodes == 1000
     assert "algo.noise_std" in sweep.space
+
+
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
+def test_a_killed_trial_is_replaced_not_counted(tmp_path):
+    import optuna
+
+    from navbench.sweep import create_study, default_storage, load_sweep
+
+    sweep_file = _files(tmp_path, {**SWEEP, "study": "killed"})
+    out = tmp_path / "runs"
+    out.mkdir()
+    sweep, _ = load_sweep(sweep_file)
+    study = create_study(sweep, default_storage(out))
+    study.ask()  # a worker took this trial and was killed: it never reports back
+    result = runner.invoke(app, ["sweep", str(sweep_file), "--trials", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    study = optuna.load_study(study_name="killed", storage=default_storage(out))
+    states = [t.state.name for t in study.trials]
+    assert states.count("COMPLETE") == 2 and len(states) == 3
+    assert "2 finished trials" in result.output

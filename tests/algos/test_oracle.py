@@ -45,8 +45,10 @@ def test_a_closed_wall_is_unsolvable_and_the_oracle_waits():
     from navbench.envs import IndoorNavVectorEnv
 
     env = IndoorNavVectorEnv(num_envs=1, autoreset_mode="Disabled", **params)
-    obs, _ = env.reset(seed=0, options={"obstacles": wall, "start": [10.0, 30.0],
-                                        "goal": [50.0, 30.0], "heading": 0.0})
+    obs, _ = env.reset(
+        seed=0,
+        options={"obstacles": wall, "start": [10.0, 30.0], "goal": [50.0, 30.0], "heading": 0.0},
+    )
     controller.begin(env.core)
     for _ in range(5):
         obs, *_ = env.step(controller(obs))
@@ -55,20 +57,24 @@ def test_a_closed_wall_is_unsolvable_and_the_oracle_waits():
 
 def test_the_oracle_reaches_almost_every_goal_without_touching_anything():
     params = {"n_obstacles": 150}
-    results = run_episodes(OracleController(IndoorNavConfig(**params)), evaluation_seeds(40),
-                           params)
+    results = run_episodes(
+        OracleController(IndoorNavConfig(**params)), evaluation_seeds(40), params
+    )
     assert sum(r.success for r in results) >= 38  # measured 99 % on 100 episodes
     assert sum(r.collision for r in results) <= 1
 
 
 def _result(success, path, shortest):
-    return EpisodeResult(0, success, not success, False, 10, 10.0, path, 50.0, 0.5, 0.0,
-                         shortest)
+    return EpisodeResult(0, success, not success, False, 10, 10.0, path, 50.0, 0.5, 0.0, shortest)
 
 
 def test_spl_weights_success_by_the_shortest_path():
-    results = [_result(True, 60.0, 60.0), _result(True, 80.0, 60.0), _result(False, 20.0, 60.0),
-               _result(False, 5.0, math.inf)]
+    results = [
+        _result(True, 60.0, 60.0),
+        _result(True, 80.0, 60.0),
+        _result(False, 20.0, 60.0),
+        _result(False, 5.0, math.inf),
+    ]
     stats = summarize(results)
     assert stats["spl"] == pytest.approx((1.0 + 60.0 / 80.0 + 0.0) / 3)
     assert stats["solvable_rate"] == pytest.approx(0.75)
