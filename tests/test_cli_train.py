@@ -13,33 +13,12 @@ from navbench import experiment
 from navbench.cli import app
 from navbench.spec import load_spec
 from navbench.tracking import Tracker
+from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
 
-TINY = {
-    "env": {
-        "arena_size": [24.0, 24.0],
-        "n_obstacles": [0, 5],
-        "min_start_goal_distance": 10.0,
-        "max_steps": 30,
-    },
-    "algo": {
-        "name": "td3",
-        "learning_starts": 100,
-        "batch_size": 16,
-        "buffer_size": 2000,
-        "hidden": [16, 16],
-    },
-    "train": {
-        "episodes": 12,
-        "seeds": [0, 1],
-        "robots_per_agent": 2,
-        "validate_every": 6,
-        "validation_episodes": 5,
-        "checkpoint_every": 50,
-    },
-    "tracking": {"experiment": "tests"},
-}
+TINY = tiny_spec(episodes=12, validate_every=6, validation_episodes=5, experiment="tests")
+TINY["train"]["checkpoint_every"] = 50
 
 
 @pytest.fixture(autouse=True)

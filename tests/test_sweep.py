@@ -8,32 +8,11 @@ from typer.testing import CliRunner
 from navbench.cli import app
 from navbench.sweep import _Pruning
 from navbench.tracking import Tracker
+from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
 
-BASE = {
-    "env": {
-        "arena_size": [24.0, 24.0],
-        "n_obstacles": [0, 5],
-        "min_start_goal_distance": 10.0,
-        "max_steps": 30,
-    },
-    "algo": {
-        "name": "td3",
-        "learning_starts": 100,
-        "batch_size": 16,
-        "buffer_size": 2000,
-        "hidden": [16, 16],
-    },
-    "train": {
-        "episodes": 10,
-        "seeds": [0, 1],
-        "robots_per_agent": 2,
-        "validate_every": 5,
-        "validation_episodes": 4,
-    },
-    "tracking": {"experiment": "sweeps"},
-}
+BASE = tiny_spec(episodes=10, validate_every=5, validation_episodes=4, experiment="sweeps")
 SWEEP = {
     "base": "base.yaml",
     "study": "tiny",
