@@ -131,8 +131,10 @@ def bench_train_command(
     sb3: Annotated[bool, typer.Option(help="Also time Stable-Baselines3's TD3.")] = True,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
 ) -> None:
-    """Agent-steps per second of TD3 training (one update per step) for populations of K
-    agents, against Stable-Baselines3's TD3 on the same env."""
+    """Agent-steps per second of TD3 training for populations of K agents, against SB3.
+
+    One update per step; Stable-Baselines3's TD3 runs on the same env in the same run.
+    """
     from navbench.bench import bench_train
 
     counts = parse_counts(sizes, "--sizes")
@@ -390,8 +392,11 @@ def evaluate(
     ] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the table.")] = False,
 ) -> None:
-    """Evaluate the deterministic policies on held-out scenarios (the same for every
-    algorithm), with 95 % intervals; logs to the training run when given one."""
+    """Evaluate policies or a baseline on held-out scenarios, with 95 % intervals.
+
+    The scenarios are the same for every algorithm; results go to the training run when given
+    one (or to a run of their own for a baseline).
+    """
     from navbench import experiment as exp
     from navbench.evaluate import conditions, evaluate_agents
     from navbench.spec import parse_float_list, parse_int_list
@@ -516,8 +521,10 @@ def report(
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
     runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
 ) -> None:
-    """The paper's Tables 2-4 and a sensor-noise robustness table (Markdown and CSV, the
-    paper's numbers beside), and its figures, from the evaluations logged in MLflow."""
+    """The paper's Tables 2-4, a robustness table and the figures, from MLflow.
+
+    Markdown and CSV with the paper's numbers beside, from the evaluations logged in MLflow.
+    """
     from navbench.report import write_report
     from navbench.tracking import Tracker
 
