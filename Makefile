@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.navbench-installed
 
-.PHONY: install run test lint bench clean
+.PHONY: install run paper test lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ run: install
 	$(BIN)/navbench train examples/quick.yaml
 	$(BIN)/navbench evaluate latest --episodes 200 --obstacles 0,6,12 --out runs/quick-evaluation
 	$(BIN)/navbench demo --obstacles 150 --out runs/demo.png
+
+# The paper's full setup on the built-in defaults (DL-DDPG, 3 seeds x 10 000 episodes): hours.
+paper: install
+	$(BIN)/navbench train --algo dl-ddpg --noise-std 0.05
 
 test: install
 	$(BIN)/python -m pytest -q
