@@ -462,39 +462,23 @@ def sweep(
         str | None, typer.Option(help="optuna storage URL (default: sqlite under --out).")
     ] = None,
     study: Annotated[str | None, typer.Option(help="Study name (overrides the file's).")] = None,
-    episodes: Annotated[int | None, typer.Option(help="Training episodes per trial.")] = None,
+    episodes: Annotated[
+        int | None, typer.Option(min=1, help="Training episodes per trial.")
+    ] = None,
     experiment: Annotated[str | None, typer.Option(help="MLflow experiment.")] = None,
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
     out: Annotated[Path, typer.Option(help="Folder for stores and results.")] = Path("runs"),
 ) -> None:
     """Tune a run spec with optuna (TPE, median pruning); re-run the same command to resume."""
-    import yaml
-
     from navbench.sweep import load_sweep, run_sweep
     from navbench.tracking import check_reachable
 
     with bad_input():
-        load_sweep(sweep_file)
-        if study is not None or episodes is not None:
-            # the overrides go into a copy of the sweep file next to the original's base
-            from navbench.spec import read_spec_file
-
-            data = read_spec_file(sweep_file)
-            if study is not None:
-                data["study"] = study
-            if episodes is not None:
-                data["episodes"] = episodes
-            if data.get("base") and not Path(data["base"]).is_absolute():
-                data["base"] = str((sweep_file.parent / data["base"]).resolve())
-            from navbench.atomic import atomic_write_text
-
-            sweep_file = atomic_write_text(
-                out / "sweeps" / f".{sweep_file.stem}-{data.get('study', 'study')}.yaml",
-                yaml.safe_dump(data),
-            )
-            load_sweep(sweep_file)
+        load_sweep(sweep_file, study, episodes)
         check_reachable(tracking_uri or "")
-    result = run_sweep(sweep_file, trials, workers, storage, out, tracking_uri, experiment)
+    result = run_sweep(
+        sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
+    )
     from navbench.sweep import finished_trials
 
     name = result.study_name

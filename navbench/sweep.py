@@ -82,10 +82,17 @@ class SweepSpec(BaseModel):
     prune: Annotated[bool, Field(description="median pruning on the validation curve")] = True
 
 
-def load_sweep(path: str | Path) -> tuple[SweepSpec, RunSpec]:
-    """The sweep in ``path`` and its base spec; every search dimension is checked against the
-    spec (both ends of each range must validate). Raises :class:`SpecError`."""
+def load_sweep(
+    path: str | Path, study: str | None = None, episodes: int | None = None
+) -> tuple[SweepSpec, RunSpec]:
+    """The sweep in ``path`` (``study`` and ``episodes`` override the file's) and its base
+    spec; every search dimension is checked against the spec (both ends of each range must
+    validate). Raises :class:`SpecError`."""
     raw = read_spec_file(path)
+    if study is not None:
+        raw["study"] = study
+    if episodes is not None:
+        raw["episodes"] = episodes
     try:
         sweep = SweepSpec.model_validate(raw)
     except ValidationError as error:
@@ -233,6 +240,8 @@ def run_worker(
     tracking_uri: str | None,
     experiment: str | None,
     sampler_seed: int,
+    study_name: str | None = None,
+    episodes: int | None = None,
 ) -> None:
     """One worker: run ``trials`` trials of the study (a process of ``--workers``)."""
     import optuna
@@ -241,7 +250,7 @@ def run_worker(
     from navbench.tracking import Tracker
 
     _quiet_optuna()
-    sweep, base = load_sweep(sweep_path)
+    sweep, base = load_sweep(sweep_path, study_name, episodes)
     out_path = Path(out)
     base = base.model_copy(
         update={
@@ -309,23 +318,25 @@ def run_sweep(
     out: Path = Path("runs"),
     tracking_uri: str | None = None,
     experiment: str | None = None,
+    study: str | None = None,
+    episodes: int | None = None,
 ) -> Any:
-    """Run the study in ``sweep_path`` until it holds ``trials`` finished trials, on
-    ``workers`` processes; returns the study. Writes ``best.yaml`` (a spec ``navbench train``
-    accepts) and the trials table (``trials.md``, ``trials.csv``) under
-    ``<out>/sweeps/<study>/``."""
+    """Run the study in ``sweep_path`` (``study`` and ``episodes`` override the file's) until
+    it holds ``trials`` finished trials, on ``workers`` processes; returns the study. Writes
+    ``best.yaml`` (a spec ``navbench train`` accepts) and the trials table (``trials.md``,
+    ``trials.csv``) under ``<out>/sweeps/<study>/``."""
     from navbench.tracking import Tracker
 
-    sweep, base = load_sweep(sweep_path)
+    sweep, base = load_sweep(sweep_path, study, episodes)
     url = storage or default_storage(out)
     out.mkdir(parents=True, exist_ok=True)
-    study = create_study(sweep, url)
+    optuna_study = create_study(sweep, url)
     # create the MLflow store, experiment and study run before any worker starts
     tracker = Tracker.connect(tracking_uri, out)
     study_run(tracker, tracker.experiment_id(experiment or base.tracking.experiment), sweep, url)
-    remaining = max(0, trials - finished_trials(study))
+    remaining = max(0, trials - finished_trials(optuna_study))
     shares = [remaining // workers + (1 if i < remaining % workers else 0) for i in range(workers)]
-    started = len(study.get_trials(deepcopy=False))  # a resumed study samples afresh
+    started = len(optuna_study.get_trials(deepcopy=False))  # a resumed study samples afresh
     args = [
         (
             str(sweep_path),
@@ -335,6 +346,8 @@ def run_sweep(
             tracking_uri,
             experiment,
             sweep.sampler_seed + 7919 * started + i,
+            sweep.study,
+            episodes,
         )
         for i, n in enumerate(shares)
         if n
@@ -348,9 +361,9 @@ def run_sweep(
             p.start()
         for p in processes:
             p.join()
-    study = create_study(sweep, url)
-    write_results(study, sweep, base, out / "sweeps" / sweep.study)
-    return study
+    optuna_study = create_study(sweep, url)
+    write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
+    return optuna_study
 
 
 def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> list[Path]:

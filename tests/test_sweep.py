@@ -149,3 +149,33 @@ def test_a_killed_trial_is_replaced_not_counted(tmp_path):
     states = [t.state.name for t in study.trials]
     assert states.count("COMPLETE") == 2 and len(states) == 3
     assert "2 finished trials" in result.output
+
+
+def test_study_and_episodes_flags_override_the_file(tmp_path):
+    sweep_file = _files(tmp_path)
+    out = tmp_path / "runs"
+    result = runner.invoke(
+        app,
+        [
+            "sweep",
+            str(sweep_file),
+            "--trials",
+            "1",
+            "--study",
+            "other",
+            "--episodes",
+            "4",
+            "--out",
+            str(out),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    trials = pd.read_csv(out / "sweeps" / "other" / "trials.csv")
+    assert len(trials) == 1
+    tracker = Tracker.connect(None, out, create=False)
+    run = tracker.get_run(trials["mlflow_run_id"][0])
+    assert run.data.params["train.episodes"] == "4"
+    refused = runner.invoke(
+        app, ["sweep", str(sweep_file), "--episodes", "0", "--out", str(tmp_path / "none")]
+    )
+    assert refused.exit_code == 2 and not (tmp_path / "none").exists()
