@@ -79,8 +79,10 @@ def ray_box_exit(
     dx = np.asarray(dx, dtype=np.float64)
     dy = np.asarray(dy, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        tx = np.where(dx > 0.0, (x_max - ox) / dx, np.where(dx < 0.0, (x_min - ox) / dx, np.inf))
-        ty = np.where(dy > 0.0, (y_max - oy) / dy, np.where(dy < 0.0, (y_min - oy) / dy, np.inf))
+        # of the two walls of an axis the one ahead gives the positive distance; a ray along
+        # the other axis gives +-inf (fmax skips the NaN of 0/0 on a wall)
+        tx = np.fmax((x_max - ox) / dx, (x_min - ox) / dx)
+        ty = np.fmax((y_max - oy) / dy, (y_min - oy) / dy)
     return np.maximum(np.minimum(tx, ty), 0.0)
 
 
@@ -283,8 +285,11 @@ class ObstacleCells:
         iy = clamp(np.floor(y_lo / h).astype(np.int64), -self.pad, lim_y)[:, None] + off
         rows = self.cell_row(robots[:, None, None], ix[:, :, None], iy[:, None, :])
         k2 = off.size * off.size
-        rows = (rows.reshape(len(robots), k2) * self.slots)[..., None] + np.arange(self.slots)
-        centres = np.take(self.table, rows.reshape(len(robots), k2 * self.slots), axis=0)
+        rows = rows.reshape(len(robots), k2)
+        if self.slots > 1:
+            rows = (rows * self.slots)[..., None] + np.arange(self.slots)
+            rows = rows.reshape(len(robots), k2 * self.slots)
+        centres = np.take(self.table, rows, axis=0)
         return centres[..., 0], centres[..., 1]
 
     def cast_rays(
