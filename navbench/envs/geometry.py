@@ -86,26 +86,6 @@ def ray_box_exit(
     return np.maximum(np.minimum(tx, ty), 0.0)
 
 
-def point_segment_distance(
-    px: FloatArray | float,
-    py: FloatArray | float,
-    ax: FloatArray | float,
-    ay: FloatArray | float,
-    bx: FloatArray | float,
-    by: FloatArray | float,
-) -> FloatArray:
-    """Distance (m) from the point ``(px, py)`` to the segment ``(ax, ay)-(bx, by)``."""
-    ux = np.subtract(bx, ax)
-    uy = np.subtract(by, ay)
-    wx = np.subtract(px, ax)
-    wy = np.subtract(py, ay)
-    length2 = ux * ux + uy * uy
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(length2 > 0.0, (wx * ux + wy * uy) / length2, 0.0)
-    s = clamp(s, 0.0, 1.0)
-    return np.hypot(wx - s * ux, wy - s * uy)
-
-
 def _ray_hits(
     cx: FloatArray,
     cy: FloatArray,

@@ -7,7 +7,6 @@ import pytest
 
 from navbench.envs.geometry import (
     ObstacleCells,
-    point_segment_distance,
     ray_box_exit,
     ray_circle_entry,
 )
@@ -46,11 +45,6 @@ def test_ray_starting_next_to_a_wall():
 def test_ray_into_a_corner_takes_the_nearer_wall():
     d = math.sqrt(0.5)
     assert ray_box_exit(59.0, 58.0, d, d, 0, 60, 0, 60) == pytest.approx(1.0 / d)
-
-
-def test_point_segment_distance():
-    assert point_segment_distance(1.0, 1.0, 0.0, 0.0, 2.0, 0.0) == pytest.approx(1.0)
-    assert point_segment_distance(3.0, 0.0, 0.0, 0.0, 2.0, 0.0) == pytest.approx(1.0)
 
 
 def _cells(centres, n=1, radius=1.0):
