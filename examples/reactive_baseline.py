@@ -2,39 +2,29 @@
 
     python examples/reactive_baseline.py [--robots 500] [--seed 10000]
 
-All robots of one obstacle count run as one native vector env (one episode each, autoreset
-disabled); the scenario seeds are seed, seed + 1, ...
+All episodes of one obstacle count run as one batch (navbench.evaluate.run_episodes); the
+scenario seeds are seed, seed + 1, ...
 """
 
 from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from navbench.algos.reactive import ReactiveController
-from navbench.envs import IndoorNavVectorEnv
+from navbench.envs import IndoorNavConfig
+from navbench.evaluate import run_episodes
 
 
 def success_rate(obstacles: int, robots: int, seed: int) -> tuple[float, float]:
-    """(success rate, collision rate) over one episode per robot."""
-    env = IndoorNavVectorEnv(num_envs=robots, n_obstacles=obstacles, autoreset_mode="Disabled")
-    controller = ReactiveController(env.config)
-    obs, _ = env.reset(seed=seed)
-    active = np.ones(robots, dtype=bool)
-    success = np.zeros(robots, dtype=bool)
-    collision = np.zeros(robots, dtype=bool)
-    while active.any():
-        obs, _, terminated, truncated, info = env.step(controller(obs))
-        finished = terminated | truncated
-        done = finished & active
-        success |= done & info["is_success"]
-        collision |= done & info["collision"]
-        active &= ~done
-        if active.any() and finished.any():
-            # park finished robots on a fresh episode; only first episodes are counted
-            obs, _ = env.reset(options={"reset_mask": finished})
-    return float(success.mean()), float(collision.mean())
+    """(success rate, collision rate) over one episode per scenario seed."""
+    params = {"n_obstacles": obstacles}
+    results = run_episodes(
+        ReactiveController(IndoorNavConfig(**params)), range(seed, seed + robots), params
+    )
+    return (
+        sum(r.success for r in results) / len(results),
+        sum(r.collision for r in results) / len(results),
+    )
 
 
 def main() -> None:
