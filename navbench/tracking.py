@@ -8,13 +8,14 @@ unreachable one fails fast with one line.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import subprocess
 import time
 import urllib.error
 import urllib.request
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -89,6 +90,19 @@ def git_commit() -> str:
         return "unknown"
 
 
+@contextlib.contextmanager
+def _exclusive_lock(path: Path) -> Iterator[None]:
+    """Hold an exclusive ``flock`` on ``path`` (created if missing) for the block."""
+    import fcntl
+
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 class Tracker:
     """An ``MlflowClient`` bound to one store, with navbench's conventions.
 
@@ -122,7 +136,15 @@ class Tracker:
                 )
             db.parent.mkdir(parents=True, exist_ok=True)
         root = (out / "mlartifacts").resolve() if db is not None else None
-        return cls(uri, root)
+        if db is None:
+            return cls(uri, root)
+        # MLflow creates and migrates a new sqlite store on first use; two processes doing it
+        # at once (two `navbench train` started together) corrupt the migration, so the first
+        # use happens under an exclusive lock on a file beside the database.
+        with _exclusive_lock(db.with_name(db.name + ".lock")):
+            tracker = cls(uri, root)
+            tracker.client.search_experiments(max_results=1)
+        return tracker
 
     # ------------------------------------------------------------------------------- runs
     def experiment_id(self, name: str) -> str:
@@ -133,7 +155,13 @@ class Tracker:
         location = None
         if self.artifact_root is not None:
             location = (self.artifact_root / name).as_uri()
-        return self.client.create_experiment(name, artifact_location=location)
+        try:
+            return self.client.create_experiment(name, artifact_location=location)
+        except Exception:
+            found = self.client.get_experiment_by_name(name)  # another process created it
+            if found is None:
+                raise
+            return found.experiment_id
 
     def start_run(
         self,
