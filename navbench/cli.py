@@ -367,7 +367,10 @@ def ui(
 def evaluate(
     target: Annotated[
         str | None,
-        typer.Argument(help="Training run id, 'latest', a trainer checkpoint or a policy file."),
+        typer.Argument(
+            help="Training run id, 'latest', 'latest:<run name>', a trainer checkpoint or a "
+            "policy file."
+        ),
     ] = None,
     algo: Annotated[
         str | None, typer.Option(help="Evaluate a baseline instead (e.g. reactive).")

@@ -347,7 +347,8 @@ class EvaluationTarget:
 
 def resolve_target(target: str, tracking_uri: str | None, out: Path) -> EvaluationTarget:
     """A policy file, a trainer checkpoint (all its agents), an MLflow training run id (parent:
-    every seed; child: that seed), or ``latest`` (the newest finished training run). Raises
+    every seed; child: that seed), ``latest`` (the newest finished training run) or
+    ``latest:<run name>`` (the newest finished training run of that name). Raises
     :class:`TrackingError` if it is none."""
     from navbench.evaluate import Agent
     from navbench.policy import load_policy
@@ -375,6 +376,8 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
     tracker = Tracker.connect(tracking_uri, out, create=False)
     if target == "latest":
         target = latest_training_run(tracker)
+    elif target.startswith("latest:"):
+        target = latest_training_run(tracker, target.removeprefix("latest:"))
     run = tracker.get_run(target)
     kind = run.data.tags.get(KIND_TAG)
     if kind == "seed":
@@ -455,17 +458,19 @@ def attach_baseline_run(
     target.tracker = tracker
 
 
-def latest_training_run(tracker: Tracker) -> str:
-    """The id of the most recently started finished training run in the store."""
+def latest_training_run(tracker: Tracker, run_name: str | None = None) -> str:
+    """The id of the most recently started finished training run in the store (of that
+    ``run_name`` if given)."""
     experiments = [e.experiment_id for e in tracker.client.search_experiments()]
+    query = f"tags.`{KIND_TAG}` = 'train' and attributes.status = 'FINISHED'"
+    if run_name is not None:
+        query += f" and attributes.run_name = '{run_name}'"
     runs = tracker.client.search_runs(
-        experiments,
-        filter_string=f"tags.`{KIND_TAG}` = 'train' and attributes.status = 'FINISHED'",
-        order_by=["attributes.start_time DESC"],
-        max_results=1,
+        experiments, filter_string=query, order_by=["attributes.start_time DESC"], max_results=1
     )
     if not runs:
-        raise TrackingError("RUN_ID_OR_CHECKPOINT: no finished training run in the store yet")
+        which = "training run" if run_name is None else f"training run named {run_name!r}"
+        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no finished {which} in the store yet")
     return runs[0].info.run_id
 
 

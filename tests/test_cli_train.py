@@ -136,6 +136,12 @@ def test_evaluate_a_run_writes_csvs_and_metrics(trained):
     assert logged  # the CSVs are in the training run too
 
 
+def test_latest_and_a_run_name_resolve_to_the_newest_finished_training_run(trained):
+    _, out, run_id, _ = trained
+    for target in ("latest", "latest:td3-train"):
+        assert experiment.resolve_target(target, None, out).parent_run_id == run_id
+
+
 def test_evaluate_a_policy_file_with_faults(trained, tmp_path):
     _folder, out, run_id, _ = trained
     policy = out / "checkpoints" / run_id / "policies" / "td3_seed1.pt"
@@ -293,6 +299,7 @@ def test_bad_evaluate_input_is_refused(trained, tmp_path):
         ),
         (["evaluate", run_id, "--runs", str(out), "--obstacles", "999"], "n_obstacles"),
         (["evaluate", "f" * 32, "--runs", str(out)], "no run"),
+        (["evaluate", "latest:nosuch", "--runs", str(out)], "named 'nosuch'"),
     ]
     for args, needle in cases:
         result = runner.invoke(app, args)
@@ -321,7 +328,10 @@ def test_toml_specs_load(tmp_path):
     assert spec.algo.name == "ddpg" and spec.train.seeds == [4]
 
 
-@pytest.mark.parametrize("name", ["paper.yaml", "quick.yaml"])
+@pytest.mark.parametrize(
+    "name",
+    ["paper.yaml", "quick.yaml", "paper/dl-ddpg.yaml", "paper/ddpg.yaml", "paper/td3.yaml"],
+)
 def test_example_specs_are_valid(name):
     path = Path(__file__).resolve().parents[1] / "examples" / name
     result = runner.invoke(app, ["spec", "validate", str(path)])
