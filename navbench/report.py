@@ -67,29 +67,35 @@ class Cell:
 
 
 def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
-    """The experiment's training runs and baselines with their evaluation metrics."""
+    """The experiment's training runs and baselines with their evaluation metrics.
+
+    A training run is a row (its seeds' runs hold the metrics). A baseline is deterministic
+    given the scenarios, so all evaluation runs of one baseline algorithm form one row: each
+    ``navbench evaluate --algo X`` adds its conditions, and a condition evaluated twice keeps
+    the newest numbers."""
     found = tracker.client.get_experiment_by_name(experiment)
     if found is None:
         raise TrackingError(f"--experiment: no experiment {experiment!r} in {tracker.uri}")
-    runs = tracker.client.search_runs([found.experiment_id], max_results=5000)
+    runs = tracker.client.search_runs(
+        [found.experiment_id], max_results=5000, order_by=["attributes.start_time ASC"]
+    )
     rows: dict[str, ReportRow] = {}
+    owners: dict[str, str] = {}  # run id -> row key
     for run in runs:
         kind = run.data.tags.get(KIND_TAG)
-        if kind in ("train", "baseline"):
-            rows.setdefault(
-                run.info.run_id,
-                ReportRow(
-                    run.info.run_name or run.info.run_id,
-                    run.data.tags.get("algo", "?"),
-                    run.info.run_id,
-                    kind,
-                ),
-            )
-    for run in runs:
-        kind = run.data.tags.get(KIND_TAG)
-        owner = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
-        if kind not in ("seed", "baseline") or owner not in rows:
+        algo = run.data.tags.get("algo", "?")
+        if kind not in ("train", "baseline"):
             continue
+        key = run.info.run_id if kind == "train" else f"baseline:{algo}"
+        owners[run.info.run_id] = key
+        label = run.info.run_name or run.info.run_id
+        rows.setdefault(key, ReportRow(label, algo, run.info.run_id, kind))
+    for run in runs:
+        kind = run.data.tags.get(KIND_TAG)
+        parent = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
+        if kind not in ("seed", "baseline") or parent not in owners:
+            continue
+        row = rows[owners[parent]]
         seed = run.data.tags.get("seed", "-")
         per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
         for key, value in run.data.metrics.items():
@@ -104,9 +110,11 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
             )
             per_condition.setdefault(cond, {})[match["stat"]] = value
         for cond, stats in per_condition.items():
-            rows[owner].conditions.setdefault(cond, []).append(
-                SeedResult(run.info.run_id, seed, stats)
-            )
+            result = SeedResult(run.info.run_id, seed, stats)
+            if kind == "baseline":
+                row.conditions[cond] = [result]  # runs come oldest first: the newest stays
+            else:
+                row.conditions.setdefault(cond, []).append(result)
     return sorted((r for r in rows.values() if r.conditions), key=lambda r: (r.algo, r.label))
 
 

@@ -54,6 +54,18 @@ def store(tmp_path_factory):
             "--out",
             str(folder / "e2"),
         ],
+        # a second evaluation of the same baseline adds its condition to the same row
+        [
+            "evaluate",
+            "--algo",
+            "reactive",
+            "--obstacles",
+            "150",
+            "--sensor-noise",
+            "0.1",
+            "--experiment",
+            "report-test",
+        ],
     ]
     for args in evaluations:
         result = runner.invoke(app, args + common)
@@ -96,7 +108,9 @@ def test_tables_match_the_evaluation_csvs(store):
     table4 = tables[tables["table"] == "table4_fault_success"]
     assert set(table4["column"]) == {"p = 0", "p = 0.2"}
     robust = tables[tables["table"] == "robustness_sensor_noise"]
-    assert set(robust[robust["run"] == "td3-train"]["column"]) == {"std 0", "std 0.1"}
+    for run in ("td3-train", "reactive-evaluate"):
+        assert set(robust[robust["run"] == run]["column"]) == {"std 0", "std 0.1"}
+    assert (tables[tables["table"] == "table2_success"]["run"] == "reactive-evaluate").sum() == 3
 
 
 def test_markdown_has_every_table_the_paper_and_the_run_ids(store):
