@@ -21,9 +21,10 @@ run: install
 	$(BIN)/navbench evaluate latest --episodes 200 --obstacles 0,6,12 --out runs/quick-evaluation
 	$(BIN)/navbench demo --obstacles 150 --out runs/demo.png
 
-# The paper's full setup on the built-in defaults (DL-DDPG, 3 seeds x 10 000 episodes): hours.
+# The whole reproduction behind examples/paper/ (train, sweep, evaluate, report): ~2 hours on
+# 2 cores. examples/paper/reproduce.sh lists the exact commands.
 paper: install
-	$(BIN)/navbench train --algo dl-ddpg --noise-std 0.05
+	bash examples/paper/reproduce.sh
 
 test: install
 	$(BIN)/python -m pytest -q

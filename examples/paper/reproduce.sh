@@ -17,7 +17,10 @@ mkdir -p "$LOGS" "$EVAL"
 $NB train $HERE/dl-ddpg.yaml >"$LOGS/dl-ddpg.log" 2>&1 &
 $NB train $HERE/ddpg.yaml >"$LOGS/ddpg.log" 2>&1 &
 $NB sweep $HERE/sweep.yaml --trials 6 >"$LOGS/sweep.log" 2>&1 &
-wait
+# ... and DL-DDPG for the paper's full 10 000 episodes (same seeds: its first 4 000 episodes
+# are dl-ddpg.yaml's, step for step); it runs on through step 2 (the `wait` there).
+$NB train $HERE/dl-ddpg-10k.yaml >"$LOGS/dl-ddpg-10k.log" 2>&1 &
+wait %1 %2 %3
 
 # 2. TD3, and DL-DDPG with the sweep's best parameters (dl-ddpg-swept.yaml copies them from
 #    runs/sweeps/paper-dl-ddpg/best.yaml onto dl-ddpg.yaml, seeds 0-2 and 4 000 episodes).
@@ -39,7 +42,7 @@ evaluate_all() { # name, then what to evaluate (a run, or --algo X --experiment 
   $NB evaluate "$@" -q --obstacles 150 --sensor-noise 0.05,0.1,0.2 \
     --no-spl --out "$EVAL/$name/noise"
 }
-for name in dl-ddpg ddpg td3 dl-ddpg-swept; do
+for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k; do
   evaluate_all "$name" "latest:$name-train" --episodes 1000
 done
 for algo in oracle reactive; do
@@ -50,14 +53,16 @@ done
 #    the evaluation summaries and the trained policies, into examples/paper/.
 $NB report --experiment paper-reproduction --fault runaway --out $HERE/report
 $NB report --experiment paper-reproduction --fault delay --no-figures --out $HERE/report/delay
-for name in dl-ddpg ddpg td3 dl-ddpg-swept oracle reactive; do
+for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k oracle reactive; do
   for part in clean runaway delay noise; do
     mkdir -p "$HERE/evaluation/$name"
     cp "$EVAL/$name/$part/summary.csv" "$HERE/evaluation/$name/$part.csv"
   done
 done
+mkdir -p $HERE/sweep
+cp runs/sweeps/paper-dl-ddpg/{best.yaml,trials.md,trials.csv} $HERE/sweep/
 mkdir -p $HERE/policies
-for name in dl-ddpg ddpg td3 dl-ddpg-swept; do
+for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k; do
   for policy in $(sed -n 's/^policy: //p' "$LOGS/$name.log"); do
     cp "$policy" "$HERE/policies/${name}_${policy##*_}" # <algo>_seed<k>.pt -> <name>_seed<k>.pt
   done
