@@ -90,6 +90,9 @@ def git_commit() -> str:
         return "unknown"
 
 
+SQLITE_BUSY_RETRIES = 8  # about a minute of retries on top of sqlite's own waits
+
+
 @contextlib.contextmanager
 def _exclusive_lock(path: Path) -> Iterator[None]:
     """Hold an exclusive ``flock`` on ``path`` (created if missing) for the block."""
@@ -140,11 +143,19 @@ class Tracker:
             return cls(uri, root)
         # MLflow creates and migrates a new sqlite store on first use; two processes doing it
         # at once (two `navbench train` started together) corrupt the migration, so the first
-        # use happens under an exclusive lock on a file beside the database.
-        with _exclusive_lock(db.with_name(db.name + ".lock")):
-            tracker = cls(uri, root)
-            tracker.client.search_experiments(max_results=1)
-        return tracker
+        # use happens under an exclusive lock on a file beside the database. A store busy with
+        # other writers ("database is locked" after sqlite's 5 s wait) is retried for a while.
+        for attempt in range(SQLITE_BUSY_RETRIES + 1):
+            try:
+                with _exclusive_lock(db.with_name(db.name + ".lock")):
+                    tracker = cls(uri, root)
+                    tracker.client.search_experiments(max_results=1)
+                return tracker
+            except Exception as error:
+                if "database is locked" not in str(error) or attempt == SQLITE_BUSY_RETRIES:
+                    raise
+                time.sleep(1.0 + attempt)
+        raise AssertionError("unreachable")
 
     # ------------------------------------------------------------------------------- runs
     def experiment_id(self, name: str) -> str:
