@@ -31,4 +31,3 @@ def test_processes_started_together_share_one_new_store(tmp_path: Path) -> None:
     assert all(not str(r).startswith("error") for r in results), results
     assert len(set(results)) == 1  # one experiment, found by all
     assert (tmp_path / "mlflow.db").exists()
-
