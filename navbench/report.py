@@ -285,6 +285,10 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
     out += ["## Runs behind these numbers", ""]
     for row in rows:
         seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})
+        if row.kind == "baseline":  # one row made of several evaluation runs
+            listed = "evaluation runs " + ", ".join(f"`{rid}`" for _, rid in seeds)
+            out.append(f"- {row.label} ({row.algo}, baseline): {listed}")
+            continue
         listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
         out.append(f"- {row.label} ({row.algo}): `{row.run_id}`; {listed}")
     return "\n".join(out) + "\n"

@@ -35,7 +35,7 @@ evaluate_all() { # name, then what to evaluate (a run, or --algo X --experiment 
   local name=$1
   shift
   $NB evaluate "$@" -q --obstacles 100,150,200 --out "$EVAL/$name/clean"
-  $NB evaluate "$@" -q --obstacles 150 --fault runaway --fault-prob 0.1,0.2,0.3 \
+  $NB evaluate "$@" -q --obstacles 150 --fault runaway --fault-prob 0.02,0.05,0.1,0.2,0.3 \
     --no-spl --out "$EVAL/$name/runaway"
   $NB evaluate "$@" -q --obstacles 150 --fault delay --fault-prob 0.1,0.2,0.3 \
     --no-spl --out "$EVAL/$name/delay"
