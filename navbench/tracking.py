@@ -15,9 +15,12 @@ import subprocess
 import time
 import urllib.error
 import urllib.request
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 PARENT_TAG = "mlflow.parentRunId"
 KIND_TAG = "navbench.kind"
@@ -90,7 +93,21 @@ def git_commit() -> str:
         return "unknown"
 
 
-SQLITE_BUSY_RETRIES = 8  # about a minute of retries on top of sqlite's own waits
+SQLITE_BUSY_RETRIES = 12  # about 1.5 minutes of retries on top of sqlite's own waits
+
+
+def when_unlocked(call: Callable[[], T]) -> T:
+    """``call()``, retried while a local sqlite store reports "database is locked" (other
+    processes writing to it longer than sqlite's own wait). A failed write was rolled back, so
+    retrying it is safe. Returns what ``call`` returns."""
+    for attempt in range(SQLITE_BUSY_RETRIES):
+        try:
+            return call()
+        except Exception as error:
+            if "database is locked" not in str(error):
+                raise
+            time.sleep(min(1.0 + attempt, 10.0))
+    return call()
 
 
 @contextlib.contextmanager
@@ -141,21 +158,18 @@ class Tracker:
         root = (out / "mlartifacts").resolve() if db is not None else None
         if db is None:
             return cls(uri, root)
+
         # MLflow creates and migrates a new sqlite store on first use; two processes doing it
         # at once (two `navbench train` started together) corrupt the migration, so the first
         # use happens under an exclusive lock on a file beside the database. A store busy with
         # other writers ("database is locked" after sqlite's 5 s wait) is retried for a while.
-        for attempt in range(SQLITE_BUSY_RETRIES + 1):
-            try:
-                with _exclusive_lock(db.with_name(db.name + ".lock")):
-                    tracker = cls(uri, root)
-                    tracker.client.search_experiments(max_results=1)
-                return tracker
-            except Exception as error:
-                if "database is locked" not in str(error) or attempt == SQLITE_BUSY_RETRIES:
-                    raise
-                time.sleep(1.0 + attempt)
-        raise AssertionError("unreachable")
+        def first_use() -> Tracker:
+            with _exclusive_lock(db.with_name(db.name + ".lock")):
+                tracker = cls(uri, root)
+                tracker.client.search_experiments(max_results=1)
+            return tracker
+
+        return when_unlocked(first_use)
 
     # ------------------------------------------------------------------------------- runs
     def experiment_id(self, name: str) -> str:
@@ -188,11 +202,13 @@ class Tracker:
         all_tags = dict(tags)
         if parent is not None:
             all_tags[PARENT_TAG] = parent
-        run = self.client.create_run(experiment_id, tags=all_tags, run_name=name)
+        run = when_unlocked(
+            lambda: self.client.create_run(experiment_id, tags=all_tags, run_name=name)
+        )
         run_id = run.info.run_id
         items = [Param(k[:250], str(v)[:6000]) for k, v in params.items()]
         for i in range(0, len(items), 100):
-            self.client.log_batch(run_id, params=items[i : i + 100])
+            when_unlocked(partial(self.client.log_batch, run_id, params=items[i : i + 100]))
         return run_id
 
     def get_run(self, run_id: str) -> Any:
@@ -213,9 +229,9 @@ class Tracker:
     def set_status(self, run_id: str, status: str) -> None:
         """Mark a run FINISHED, KILLED, FAILED or RUNNING."""
         if status == "RUNNING":
-            self.client.update_run(run_id, status="RUNNING")
+            when_unlocked(lambda: self.client.update_run(run_id, status="RUNNING"))
         else:
-            self.client.set_terminated(run_id, status=status)
+            when_unlocked(lambda: self.client.set_terminated(run_id, status=status))
 
     def log_artifact(self, run_id: str, path: Path, artifact_path: str | None = None) -> None:
         """Copy a local file into the run's artifacts."""
@@ -242,7 +258,7 @@ class Tracker:
         now = int(time.time() * 1000)
         items = [Metric(k, float(v), now, int(s)) for k, v, s in rows]
         for i in range(0, len(items), MAX_BATCH):
-            self.client.log_batch(run_id, metrics=items[i : i + MAX_BATCH])
+            when_unlocked(partial(self.client.log_batch, run_id, metrics=items[i : i + MAX_BATCH]))
 
 
 class MetricBuffer:

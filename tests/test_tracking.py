@@ -31,3 +31,35 @@ def test_processes_started_together_share_one_new_store(tmp_path: Path) -> None:
     assert all(not str(r).startswith("error") for r in results), results
     assert len(set(results)) == 1  # one experiment, found by all
     assert (tmp_path / "mlflow.db").exists()
+
+
+def test_writes_to_a_locked_store_are_retried_other_errors_are_not(monkeypatch) -> None:
+    import pytest
+
+    from navbench import tracking
+
+    monkeypatch.setattr(tracking.time, "sleep", lambda seconds: None)
+    calls = []
+
+    def busy_twice() -> str:
+        calls.append(1)
+        if len(calls) <= 2:
+            raise RuntimeError("(sqlite3.OperationalError) database is locked")
+        return "written"
+
+    assert tracking.when_unlocked(busy_twice) == "written" and len(calls) == 3
+
+    def broken() -> None:
+        calls.append(1)
+        raise ValueError("no such table: runs")
+
+    calls.clear()
+    with pytest.raises(ValueError, match="no such table"):
+        tracking.when_unlocked(broken)
+    assert len(calls) == 1
+
+    def always_busy() -> None:
+        raise RuntimeError("database is locked")
+
+    with pytest.raises(RuntimeError, match="locked"):  # gives up in the end
+        tracking.when_unlocked(always_busy)
