@@ -26,7 +26,9 @@ wait %1 %2 %3
 #    runs/sweeps/paper-dl-ddpg/best.yaml onto dl-ddpg.yaml, seeds 0-2 and 4 000 episodes).
 $NB train $HERE/td3.yaml >"$LOGS/td3.log" 2>&1 &
 $NB train $HERE/dl-ddpg-swept.yaml >"$LOGS/dl-ddpg-swept.log" 2>&1 &
-wait
+wait %1 %2
+# ... then TD3 (the best learner at 4 000 episodes) for 10 000 episodes, same seeds.
+$NB train $HERE/td3-10k.yaml >"$LOGS/td3-10k.log" 2>&1
 
 # 3. Evaluation on the held-out scenarios, 1 000 episodes per condition: Tables 2-3 (100, 150
 #    and 200 obstacles, with SPL), Table 4 (150 obstacles, runaway and delay faults) and the
@@ -42,7 +44,7 @@ evaluate_all() { # name, then what to evaluate (a run, or --algo X --experiment 
   $NB evaluate "$@" -q --obstacles 150 --sensor-noise 0.05,0.1,0.2 \
     --no-spl --out "$EVAL/$name/noise"
 }
-for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k; do
+for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k td3-10k; do
   evaluate_all "$name" "latest:$name-train" --episodes 1000
 done
 for algo in oracle reactive; do
@@ -53,7 +55,7 @@ done
 #    the evaluation summaries and the trained policies, into examples/paper/.
 $NB report --experiment paper-reproduction --fault runaway --out $HERE/report
 $NB report --experiment paper-reproduction --fault delay --no-figures --out $HERE/report/delay
-for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k oracle reactive; do
+for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k td3-10k oracle reactive; do
   for part in clean runaway delay noise; do
     mkdir -p "$HERE/evaluation/$name"
     cp "$EVAL/$name/$part/summary.csv" "$HERE/evaluation/$name/$part.csv"
@@ -62,7 +64,7 @@ done
 mkdir -p $HERE/sweep
 cp runs/sweeps/paper-dl-ddpg/{best.yaml,trials.md,trials.csv} $HERE/sweep/
 mkdir -p $HERE/policies
-for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k; do
+for name in dl-ddpg ddpg td3 dl-ddpg-swept dl-ddpg-10k td3-10k; do
   for policy in $(sed -n 's/^policy: //p' "$LOGS/$name.log"); do
     cp "$policy" "$HERE/policies/${name}_${policy##*_}" # <algo>_seed<k>.pt -> <name>_seed<k>.pt
   done
