@@ -2,7 +2,9 @@
 # The exact commands behind examples/paper/ (README, "Reproducing the paper"). Run from the
 # repository root after `make install`; everything is recorded in MLflow under runs/ (experiment
 # paper-reproduction; the sweep in paper-sweep). On the 2-core machine of the README this took
-# about two hours: two trainings at a time, one per core.
+# about two and a half hours. Every run is deterministic given its spec (checked: a run's
+# numbers do not depend on what runs beside it), so the order and overlap below only set the
+# wall time.
 # An interrupted training continues with `navbench train --resume RUN_ID` (the id is printed at
 # the start); an interrupted sweep by re-running the same sweep command.
 set -euo pipefail
@@ -15,20 +17,26 @@ mkdir -p "$LOGS" "$EVAL"
 # 1. DL-DDPG (replay noise 0.05) and DDPG, 3 seeds x 4 000 episodes each, and a sweep of
 #    DL-DDPG's replay noise and learning rates on tuning seeds 10-11, side by side.
 $NB train $HERE/dl-ddpg.yaml >"$LOGS/dl-ddpg.log" 2>&1 &
+first=($!)
 $NB train $HERE/ddpg.yaml >"$LOGS/ddpg.log" 2>&1 &
+first+=($!)
 $NB sweep $HERE/sweep.yaml --trials 6 >"$LOGS/sweep.log" 2>&1 &
+first+=($!)
 # ... and DL-DDPG for the paper's full 10 000 episodes (same seeds: its first 4 000 episodes
-# are dl-ddpg.yaml's, step for step); it runs on through step 2 (the `wait` there).
+# are dl-ddpg.yaml's, step for step); it runs on through step 2.
 $NB train $HERE/dl-ddpg-10k.yaml >"$LOGS/dl-ddpg-10k.log" 2>&1 &
-wait %1 %2 %3
+wait "${first[@]}"
 
 # 2. TD3, and DL-DDPG with the sweep's best parameters (dl-ddpg-swept.yaml copies them from
 #    runs/sweeps/paper-dl-ddpg/best.yaml onto dl-ddpg.yaml, seeds 0-2 and 4 000 episodes).
 $NB train $HERE/td3.yaml >"$LOGS/td3.log" 2>&1 &
+second=($!)
 $NB train $HERE/dl-ddpg-swept.yaml >"$LOGS/dl-ddpg-swept.log" 2>&1 &
-wait %1 %2
+second+=($!)
+wait "${second[@]}"
 # ... then TD3 (the best learner at 4 000 episodes) for 10 000 episodes, same seeds.
 $NB train $HERE/td3-10k.yaml >"$LOGS/td3-10k.log" 2>&1
+wait # the 10 000-episode DL-DDPG too
 
 # 3. Evaluation on the held-out scenarios, 1 000 episodes per condition: Tables 2-3 (100, 150
 #    and 200 obstacles, with SPL), Table 4 (150 obstacles, runaway and delay faults) and the
