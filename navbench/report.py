@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import re
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -118,6 +119,15 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     return sorted((r for r in rows.values() if r.conditions), key=lambda r: (r.algo, r.label))
 
 
+def results_rng(results: Sequence[SeedResult], seed: int = 0) -> np.random.Generator:
+    """The bootstrap generator of one cell, derived from the numbers behind it: the same
+    results get the same interval in every table and whatever else the report holds."""
+    key = "|".join(
+        f"{r.run_id}:{r.stats.get('success_rate')}:{r.stats.get('episodes')}" for r in results
+    )
+    return np.random.default_rng([seed, zlib.crc32(key.encode())])
+
+
 def success_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cell:
     """Success rate (%) over seeds: stratified bootstrap across seeds, Wilson for one seed."""
     rates = np.array([r.stats["success_rate"] for r in results])
@@ -174,7 +184,10 @@ class Table:
 def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0) -> list[Table]:
     """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at
     150 obstacles per ``fault`` probability) and robustness (success at 150 vs sensor noise)."""
-    rng = np.random.default_rng(seed)
+
+    def rng(results: Sequence[SeedResult]) -> np.random.Generator:
+        return results_rng(results, seed)
+
     paper2 = paper_table("table2_success.csv")
     paper3 = paper_table("table3_completion_time_s.csv")
     paper4 = paper_table("table4_runaway_success.csv")
@@ -229,8 +242,8 @@ def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0)
             res = clean.get(n)
             p2 = paper2.get(paper_name or "", {}).get(f"obstacles_{n}")
             p3 = paper3.get(paper_name or "", {}).get(f"obstacles_{n}")
-            t2.cells[row.label][col] = _with_paper(success_cell(res, rng), p2) if res else None
-            cell = time_cell(res, rng) if res else None
+            t2.cells[row.label][col] = _with_paper(success_cell(res, rng(res)), p2) if res else None
+            cell = time_cell(res, rng(res)) if res else None
             t3.cells[row.label][col] = _with_paper(cell, p3) if cell else None
         t4.cells[row.label] = {}
         for i, p in enumerate(probs):
@@ -244,7 +257,7 @@ def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0)
             )
             p4 = paper4.get(paper_name or "", {}).get(f"runaway_p{i + 1}")
             t4.cells[row.label][f"p = {p:g}"] = (
-                _with_paper(success_cell(res, rng), p4) if res else None
+                _with_paper(success_cell(res, rng(res)), p4) if res else None
             )
         robust.cells[row.label] = {}
         for s in noises:
@@ -252,7 +265,7 @@ def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0)
                 (r for c, r in row.conditions.items() if c[0] == 150 and c[2] == 0.0 and c[3] == s),
                 None,
             )
-            robust.cells[row.label][f"std {s:g}"] = success_cell(res, rng) if res else None
+            robust.cells[row.label][f"std {s:g}"] = success_cell(res, rng(res)) if res else None
     return [t2, t3, t4, robust]
 
 

@@ -179,3 +179,29 @@ def test_success_cells_bootstrap_across_seeds_and_wilson_for_one():
     assert cell.mean == pytest.approx(80.0) and cell.seeds == 3 and cell.episodes == 3000
     # the seed-to-seed spread dominates: far wider than one seed's binomial noise
     assert 70.0 <= cell.low < 76.0 and 84.0 < cell.high <= 90.0
+
+
+def test_the_same_results_get_the_same_interval_in_every_table():
+    from navbench.report import ReportRow, build_tables
+
+    def seed(run: str, rate: float) -> SeedResult:
+        return SeedResult(run, run[-1], {"success_rate": rate, "episodes": 1000.0})
+
+    clean = [seed("s0", 0.81), seed("s1", 0.62), seed("s2", 0.74)]
+    row = ReportRow("a-train", "dl-ddpg", "p", "train")
+    row.conditions = {
+        (100, "none", 0.0, 0.0): [seed("s0", 0.9), seed("s1", 0.85), seed("s2", 0.95)],
+        (150, "none", 0.0, 0.0): clean,
+        (150, "runaway", 0.1, 0.0): [seed("s0", 0.5), seed("s1", 0.4), seed("s2", 0.45)],
+        (150, "none", 0.0, 0.1): [seed("s0", 0.6), seed("s1", 0.3), seed("s2", 0.5)],
+    }
+    t2, _, t4, robust = build_tables([row], fault="runaway")
+    cell = t2.cells["a-train"]["150 obstacles"]
+    assert cell.low < cell.mean < cell.high  # a real bootstrap interval, not a point
+    for other in (t4.cells["a-train"]["p = 0"], robust.cells["a-train"]["std 0"]):
+        assert (other.mean, other.low, other.high) == (cell.mean, cell.low, cell.high)
+    # and adding another row to the report does not move this row's intervals
+    extra = ReportRow("b-train", "ddpg", "q", "train")
+    extra.conditions = {(150, "none", 0.0, 0.0): [seed("t0", 0.5), seed("t1", 0.7)]}
+    again = build_tables([extra, row], fault="runaway")[0].cells["a-train"]["150 obstacles"]
+    assert (again.low, again.high) == (cell.low, cell.high)
