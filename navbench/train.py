@@ -221,11 +221,13 @@ class PopulationTrainer:
     def policy(self, agent: int) -> Policy:
         """Agent ``agent``'s deterministic policy (its snapshot at its budget if it reached
         it)."""
-        weights = self.final_actor.get(agent) or self.population.actor.member(agent)
+        snapshot = self.final_actor.get(agent)
+        weights = snapshot or self.population.actor.member(agent)
         metadata = {
             "seed": self.seeds[agent],
             "agent": agent,
-            "episodes": self.progress.episodes[agent],
+            # the episodes behind these weights (the budget for a snapshot)
+            "episodes": self.budget if snapshot else self.progress.episodes[agent],
             "env": self.env_name,
             "config": self.population.configs[agent].to_dict(),
         }

@@ -95,6 +95,9 @@ def test_budget_snapshot_and_policies(tmp_path):
     assert np.array_equal(loaded(obs), policy(obs))
     assert loaded(obs).shape == (5, 2) and np.abs(loaded(obs)).max() <= 1.0
     assert loaded.algo == "td3" and loaded.metadata["seed"] == 2
+    # its metadata counts the episodes behind the weights, not the steps taken after the budget
+    assert max(trainer.progress.episodes) > 6
+    assert [trainer.policy(a).metadata["episodes"] for a in (0, 1)] == [6, 6]
     # the same policy straight from a trainer checkpoint
     ckpt = trainer.save(tmp_path / "trainer.pt")
     assert np.array_equal(navbench.load_policy(ckpt, agent=0)(obs), policy(obs))
