@@ -2,7 +2,7 @@
 # The exact commands behind examples/paper/ (README, "Reproducing the paper"). Run from the
 # repository root after `make install`; everything is recorded in MLflow under runs/ (experiment
 # paper-reproduction; the sweep in paper-sweep). On the 2-core machine of the README this took
-# about two and a half hours. Every run is deterministic given its spec (checked: a run's
+# about two hours. Every run is deterministic given its spec (checked: a run's
 # numbers do not depend on what runs beside it), so the order and overlap below only set the
 # wall time.
 # An interrupted training continues with `navbench train --resume RUN_ID` (the id is printed at
