@@ -300,6 +300,7 @@ def test_bad_evaluate_input_is_refused(trained, tmp_path):
         (["evaluate", run_id, "--runs", str(out), "--obstacles", "999"], "n_obstacles"),
         (["evaluate", "f" * 32, "--runs", str(out)], "no run"),
         (["evaluate", "latest:nosuch", "--runs", str(out)], "named 'nosuch'"),
+        (["evaluate", "latest:it's", "--runs", str(out)], "with a quote"),
     ]
     for args, needle in cases:
         result = runner.invoke(app, args)
