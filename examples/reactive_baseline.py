@@ -2,7 +2,7 @@
 
     python examples/reactive_baseline.py [--robots 500] [--seed 10000]
 
-All episodes of one obstacle count run as one batch (navbench.evaluate.run_episodes); the
+All episodes of one obstacle count run as one batch (navbench.evaluation.episodes.run_episodes); the
 scenario seeds are seed, seed + 1, ...
 """
 
@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import argparse
 
-from navbench.algos.reactive import ReactiveController
+from navbench.agents.baselines.reactive import ReactiveController
 from navbench.envs import IndoorNavConfig
-from navbench.evaluate import run_episodes
+from navbench.evaluation.episodes import run_episodes
 
 
 def success_rate(obstacles: int, robots: int, seed: int) -> tuple[float, float]:

@@ -11,12 +11,12 @@ __version__ = "0.1.0"
 __all__ = ["__version__", "load_policy"]
 
 if TYPE_CHECKING:
-    from navbench.policy import load_policy
+    from navbench.training.checkpoints import load_policy
 
 
 def __getattr__(name: str) -> Any:
     if name == "load_policy":
-        from navbench.policy import load_policy
+        from navbench.training.checkpoints import load_policy
 
         return load_policy
     raise AttributeError(f"module 'navbench' has no attribute {name!r}")

@@ -86,19 +86,19 @@ def bench_train(
     Paper hyperparameters (2 x 128 networks, batch 32, a 100 000-transition buffer) except that
     learning starts after 256 transitions, so that every timed step includes an update; one
     robot per agent; ``obstacles`` cylinders; torch threads by
-    :func:`~navbench.train.configure_torch_threads` (one for K < 4, all cores above) and one
-    thread for Stable-Baselines3 (its fastest setting here). Returns
+    :func:`~navbench.training.trainer.configure_torch_threads` (one for K < 4, all cores
+    above) and one thread for Stable-Baselines3 (its fastest setting here). Returns
     ``{"navbench": {str(K): sps, ...}, "sb3_td3": sps}`` where ``sps`` sums agent-steps over
     the population; Stable-Baselines3's TD3 uses the same networks, batch, buffer, noise and
     update schedule on the same env (``gymnasium.make("navbench/IndoorNav-v0")``).
     """
     import torch
 
-    from navbench.algos.config import PAPER, td3_config
-    from navbench.train import PopulationTrainer, configure_torch_threads
+    from navbench.agents import ALGOS
+    from navbench.training.trainer import PopulationTrainer, configure_torch_threads
 
     warmup = 256
-    config = td3_config(PAPER, learning_starts=warmup)
+    config = ALGOS.get("td3").make_config(learning_starts=warmup)
     env_params = {"n_obstacles": obstacles}
     result: dict[str, object] = {}
     navbench: dict[str, float] = {}

@@ -2,8 +2,9 @@
 
 A plugin package adds an entry without touching navbench by declaring an entry point in the
 registry's group (``navbench.envs`` or ``navbench.algos``): the entry point's object is
-registered under the entry point's name, described by the first line of its docstring. Entry
-points are loaded lazily, the first time a name is looked up or listed.
+registered under the entry point's name, described by its ``description`` attribute (an
+algorithm's :class:`~navbench.agents.registry.AlgoSpec`) or else the first line of its
+docstring. Entry points are loaded lazily, the first time a name is looked up or listed.
 """
 
 from __future__ import annotations
@@ -85,5 +86,15 @@ class Registry(Generic[T]):
                     stacklevel=2,
                 )
                 continue
-            doc = (getattr(value, "__doc__", None) or "").strip().splitlines()
-            self.register(point.name, value, doc[0] if doc else f"plugin {point.value}")
+            self.register(point.name, value, _describe(value, point.value))
+
+
+def _describe(value: object, where: str) -> str:
+    """A plugin's one-line description: its own ``description``, else its docstring's first
+    line (a class's docstring only if the object is that class), else where it came from."""
+    own = getattr(value, "description", None)
+    if isinstance(own, str) and own.strip():
+        return own.strip().splitlines()[0]
+    doc = (value.__doc__ or "") if isinstance(value, type) or callable(value) else ""
+    lines = doc.strip().splitlines()
+    return lines[0] if lines else f"plugin {where}"

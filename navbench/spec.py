@@ -132,7 +132,11 @@ class EnvSection(_Section):
 
 
 class AlgoSection(_Section):
-    """The algorithm and its hyperparameters (unset fields take the preset's values)."""
+    """The algorithm and its hyperparameters. ``name`` picks a registered algorithm whose own
+    config validates every other key (``navbench spec schema`` lists each algorithm's); a key
+    left out or set to null takes the preset's value."""
+
+    model_config = ConfigDict(extra="allow", validate_assignment=True)
 
     name: Annotated[str, Field(description="registered algorithm (navbench list algos)")] = (
         "dl-ddpg"
@@ -140,77 +144,77 @@ class AlgoSection(_Section):
     preset: Annotated[Literal["paper"], Field(description="base hyperparameters")] = "paper"
     noise_std: Annotated[
         float | None,
-        Field(ge=0, description="DL-DDPG: std of the noise added to s and s' in the replay"),
-    ] = None
-    actor_lr: Annotated[float | None, Field(gt=0, le=1, description="actor Adam learning rate")] = (
-        None
-    )
-    critic_lr: Annotated[
-        float | None, Field(gt=0, le=1, description="critic Adam learning rate")
-    ] = None
-    gamma: Annotated[float | None, Field(ge=0, le=1, description="discount factor")] = None
-    tau: Annotated[float | None, Field(gt=0, le=1, description="soft target-update rate")] = None
-    batch_size: Annotated[int | None, Field(ge=1, description="minibatch size")] = None
-    buffer_size: Annotated[int | None, Field(ge=1, description="replay capacity (transitions)")] = (
-        None
-    )
-    learning_starts: Annotated[
-        int | None, Field(ge=0, description="transitions stored before learning starts")
-    ] = None
-    exploration_std: Annotated[
-        float | None, Field(ge=0, description="Gaussian exploration std")
-    ] = None
-    policy_noise: Annotated[float | None, Field(ge=0, description="TD3 target smoothing std")] = (
-        None
-    )
-    noise_clip: Annotated[float | None, Field(ge=0, description="TD3 target smoothing clip")] = None
-    policy_delay: Annotated[
-        int | None, Field(ge=1, description="TD3 critic updates per actor update")
-    ] = None
-    hidden: Annotated[
-        tuple[int, ...] | None, Field(description="hidden layer widths of actor and critics")
-    ] = None
-    updates_per_step: Annotated[
-        int | None, Field(ge=1, description="gradient updates per env step")
+        Field(
+            ge=0,
+            description="replay noise: std of the Gaussian noise added to s and s' as they are "
+            "stored (any off-policy learner; DL-* default 0.05)",
+        ),
     ] = None
 
     @field_validator("name")
     @classmethod
     def _known_algo(cls, name: str) -> str:
-        from navbench.algos import ALGOS
+        from navbench.agents import ALGOS
 
         if name not in ALGOS:
             raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(ALGOS.names())}")
         return name
 
     def overrides(self) -> dict[str, Any]:
-        """The hyperparameters set in the spec, as AgentConfig fields."""
-        data = self.model_dump(exclude={"name", "preset", "noise_std"}, exclude_none=True)
+        """The hyperparameters set in the spec (non-null keys), as config fields (``noise_std``
+        becomes ``replay_noise_std``)."""
+        data = {k: v for k, v in (self.model_extra or {}).items() if v is not None}
         if self.noise_std is not None:
             data["replay_noise_std"] = self.noise_std
-        if "hidden" in data:
-            data["hidden"] = tuple(data["hidden"])
         return data
 
     @model_validator(mode="after")
     def _buildable(self) -> AlgoSection:
-        from navbench.algos import ALGOS
+        from navbench.agents import ALGOS
 
-        spec = ALGOS.get(self.name)
-        if spec.learning:
+        if ALGOS.get(self.name).learning:
             self.agent_config()
-        elif self.overrides() or self.noise_std is not None:
+        elif self.overrides():
             raise ValueError(f"{self.name} is a baseline and takes no hyperparameters")
         return self
 
     def agent_config(self) -> Any:
-        """The resolved :class:`~navbench.algos.config.AgentConfig` of a learning algorithm."""
-        from navbench.algos import ALGOS, PAPER
+        """The resolved config of a learning algorithm (an instance of its config class);
+        ``ValueError`` naming the field and the algorithm otherwise."""
+        from navbench.agents import ALGOS
+        from navbench.agents.registry import NOISE_FIELD, NOISE_KEY
 
-        make = ALGOS.get(self.name).make_config
-        if make is None:
+        algo = ALGOS.get(self.name)
+        if algo.config is None:
             raise ValueError(f"{self.name} does not learn")
-        return make(PAPER, **self.overrides())
+        fields = algo.config.model_fields
+        overrides = self.overrides()
+        for key in overrides:
+            if key == NOISE_FIELD and key not in fields:
+                raise ValueError(f"{NOISE_KEY}: {self.name} has no replay to add noise to")
+            if key not in fields:
+                raise ValueError(
+                    f"{key}: unknown key for {self.name} (its keys: {', '.join(fields)}; "
+                    "see navbench spec schema)"
+                )
+        try:
+            return algo.make_config(**overrides)
+        except ValidationError as error:
+            item = error.errors()[0]
+            where = ".".join(str(p) for p in item["loc"])
+            message = item["msg"].removeprefix("Value error, ")
+            raise ValueError(f"{where + ': ' if where else ''}{message} ({self.name})") from None
+        except ValueError as error:
+            raise ValueError(f"{error} ({self.name})") from None
+
+    def variant(self) -> str:
+        """What runs of this section are called, e.g. ``dl-td3`` for ``td3`` with replay noise
+        (see :func:`~navbench.agents.registry.variant_label`)."""
+        from navbench.agents import ALGOS, variant_label
+
+        if not ALGOS.get(self.name).learning:
+            return self.name
+        return variant_label(self.name, self.agent_config())
 
 
 class TrainSection(_Section):
@@ -313,6 +317,49 @@ class RunSpec(_Section):
 
         walk("", self.model_dump(mode="json"))
         return out
+
+
+def spec_json_schema() -> dict[str, Any]:
+    """The JSON schema of a run spec, with ``algo`` as one alternative per registered
+    algorithm (``name`` fixed, its config's own fields with the values it starts from;
+    ``noise_std`` for replay noise; fields the algorithm fixes left out)."""
+    from navbench.agents import ALGOS
+    from navbench.agents.registry import NOISE_FIELD, NOISE_KEY
+
+    schema = RunSpec.model_json_schema()
+    defs = schema.setdefault("$defs", {})
+    common = AlgoSection.model_json_schema()["properties"]
+    choices = []
+    for entry in ALGOS:
+        props: dict[str, Any] = {
+            "name": {"const": entry.name, "description": entry.description},
+            "preset": common["preset"],
+        }
+        algo = entry.value
+        if algo.config is not None:
+            config_schema = algo.config.model_json_schema()
+            defs.update(config_schema.pop("$defs", {}))
+            start = algo.make_config().model_dump(mode="json")
+            for field, field_schema in config_schema["properties"].items():
+                if field in algo.fixed:
+                    continue
+                key = NOISE_KEY if field == NOISE_FIELD else field
+                props[key] = {**field_schema, "default": start[field]}
+        choices.append(
+            {
+                "title": entry.name,
+                "description": entry.description,
+                "type": "object",
+                "properties": props,
+                "additionalProperties": False,
+            }
+        )
+    defs["AlgoSection"] = {
+        "title": "AlgoSection",
+        "description": AlgoSection.__doc__,
+        "oneOf": choices,
+    }
+    return schema
 
 
 # ----------------------------------------------------------------------------------- loading

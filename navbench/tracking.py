@@ -24,6 +24,8 @@ T = TypeVar("T")
 
 PARENT_TAG = "mlflow.parentRunId"
 KIND_TAG = "navbench.kind"
+#: What a training run is called in report rows, e.g. ``dl-td3`` (see ``variant_label``).
+VARIANT_TAG = "navbench.variant"
 MAX_BATCH = 1000  # MLflow's limit of metrics per log_batch call
 
 

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from navbench import load_policy
-from navbench.evaluate import evaluation_seeds, run_episodes, success_rate
+from navbench.evaluation.episodes import evaluation_seeds, run_episodes, success_rate
 
 PAPER = Path(__file__).resolve().parents[1] / "examples" / "paper"
 # scenarios used by no training, validation or evaluation run (those start at 1e9 and 2e9)

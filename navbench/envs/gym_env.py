@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.scenario import Scenario
-from navbench.plots import EpisodeTrace
+from navbench.reporting.plots import EpisodeTrace
 
 ENV_ID = "navbench/IndoorNav-v0"
 
@@ -153,7 +153,7 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
-        from navbench.plots import render_scene
+        from navbench.reporting.plots import render_scene
 
         return render_scene(self.config, self.trace(), heading=float(self._core.heading[0]))
 

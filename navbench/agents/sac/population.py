@@ -1,0 +1,259 @@
+"""Soft Actor-Critic (Haarnoja et al., 2018) for a population of K agents.
+
+The actor outputs a Gaussian ``N(mu(s), sigma(s)^2)`` over pre-squash actions ``u``
+(``log sigma`` clipped to [-20, 2], as Stable-Baselines3); the action is ``a = tanh(u)``, whose
+log-density carries the change-of-variables correction. Twin critics with target networks and
+a learned temperature alpha per agent. The networks of the K agents are stacked like TD3's
+(:class:`~navbench.agents.common.networks.StackedMLP`); every loss is a sum over agents of
+per-agent means, so agent k's gradients, Adam moments, targets and temperature are its own.
+One update, for every agent k at once, reads:
+
+    log pi(a|s) = sum_i [ log N(u_i; mu_i, sigma_i) - log(1 - tanh(u_i)^2) ],  a = tanh(u)
+    a' ~ pi(.|s'),  y = r + gamma * (1 - done) * (min_j Q_target_j(s', a') - alpha * log pi(a'|s'))
+    L_Q     = sum_j mean_batch (Q_j(s, a) - y)^2                              -> Adam on critics
+    a~ ~ pi(.|s) (reparameterised), with the critics just updated:
+    L_pi    = mean_batch (alpha * log pi(a~|s) - min_j Q_j(s, a~))           -> Adam on actor
+    L_alpha = -mean_batch log(alpha) * (log pi(a~|s) + target_entropy)       -> Adam on log alpha
+    Q_target <- (1 - tau) * Q_target + tau * Q        (every update; the actor has no target)
+
+alpha is read once at the start of an update (the critic target and the actor loss use the
+same value). ``log(1 - tanh(u)^2)`` is computed as ``2 (log 2 - u - softplus(-2u))``, which is
+exact and does not underflow for large ``|u|``. The deterministic policy is ``tanh(mu(s))``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import torch
+from torch import Tensor
+from torch.nn.functional import softplus
+
+from navbench.agents.common.adam import StackedAdam
+from navbench.agents.common.config import shared_config
+from navbench.agents.common.networks import StackedMLP, critic_values, soft_update
+from navbench.agents.common.replay import PopulationReplay
+from navbench.agents.common.seeding import ACT, INIT, REPLAY, TARGET, torch_generator
+from navbench.agents.interface import ActorArchitecture, check_population_args
+from navbench.agents.sac.config import SACConfig
+
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
+N_CRITICS = 2
+_LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
+
+
+def squashed_log_prob(u: Tensor, mean: Tensor, log_std: Tensor) -> Tensor:
+    """log pi(tanh(u)) summed over the last axis: the Gaussian log-density of ``u`` minus the
+    tanh correction ``sum log(1 - tanh(u)^2)`` (nats)."""
+    gaussian = -0.5 * ((u - mean) / log_std.exp()) ** 2 - log_std - _LOG_SQRT_2PI
+    correction = 2.0 * (math.log(2.0) - u - softplus(-2.0 * u))
+    return (gaussian - correction).sum(dim=-1)
+
+
+class SACPopulation:
+    """K SAC agents trained side by side; a :class:`~navbench.agents.interface.Population`.
+
+    Args:
+        configs: one :class:`SACConfig` per agent (shared fields must agree).
+        seeds: one integer seed per agent; agent ``k`` draws everything from streams derived
+            from ``seeds[k]`` (network init, exploration, replay, the update's samples).
+        obs_dim, act_dim: observation and action sizes (actions live in [-1, 1]).
+    """
+
+    config_class: ClassVar[type[SACConfig]] = SACConfig
+
+    def __init__(
+        self, configs: Sequence[SACConfig], seeds: Sequence[int], obs_dim: int, act_dim: int
+    ) -> None:
+        check_population_args(configs, seeds)
+        self.configs = list(configs)
+        self.seeds = [int(s) for s in seeds]
+        self.config = shared = shared_config(self.configs)
+        self.agents = k = len(configs)
+        self.obs_dim, self.act_dim = obs_dim, act_dim
+
+        def per_agent(name: str) -> Tensor:
+            return torch.tensor([float(getattr(c, name)) for c in self.configs])
+
+        init = [torch_generator(s, INIT) for s in self.seeds]
+        hidden = list(shared.hidden)
+        self.actor = StackedMLP(k, [obs_dim, *hidden, 2 * act_dim], init)
+        # critic j of agent k is member j * K + k, initialised from agent k's stream after its
+        # actor (critic 0 before critic 1), as a lone agent would
+        self.critic = StackedMLP(
+            N_CRITICS * k,
+            [obs_dim + act_dim, *hidden, 1],
+            [init[m % k] for m in range(N_CRITICS * k)],
+        )
+        self.critic_target = self.critic.clone()
+        self.log_alpha = torch.log(per_agent("initial_alpha")).requires_grad_(True)
+        self.actor_opt = StackedAdam(self.actor.parameters(), per_agent("actor_lr"))
+        self.critic_opt = StackedAdam(
+            self.critic.parameters(), per_agent("critic_lr").repeat(N_CRITICS)
+        )
+        self.alpha_opt = StackedAdam([self.log_alpha], per_agent("alpha_lr"))
+        self.act_generators = [torch_generator(s, ACT) for s in self.seeds]
+        self.update_generators = [torch_generator(s, TARGET) for s in self.seeds]
+        self.replay = PopulationReplay(
+            k,
+            shared.buffer_size,
+            obs_dim,
+            act_dim,
+            [torch_generator(s, REPLAY) for s in self.seeds],
+            [c.replay_noise_std for c in self.configs],
+        )
+        self.updates = 0
+        self._gamma = per_agent("gamma").view(k, 1)
+        self._tau = per_agent("tau")
+        self._target_entropy = torch.tensor(
+            [
+                -float(act_dim) if c.target_entropy is None else float(c.target_entropy)
+                for c in self.configs
+            ]
+        ).view(k, 1)
+
+    # ------------------------------------------------------------------------------ acting
+    def gaussian(self, obs: Tensor) -> tuple[Tensor, Tensor]:
+        """The actor's ``(mean, log_std)``, each ``(K, B, act_dim)``, log_std clipped."""
+        out = self.actor(obs)
+        mean, log_std = out[..., : self.act_dim], out[..., self.act_dim :]
+        return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+
+    def sample(self, obs: Tensor, generators: Sequence[torch.Generator]) -> tuple[Tensor, Tensor]:
+        """A reparameterised action ``tanh(mean + std * eps)`` ``(K, B, act_dim)`` and its
+        log-probability ``(K, B)``; agent k's ``eps`` comes from ``generators[k]``."""
+        mean, log_std = self.gaussian(obs)
+        eps = torch.stack([torch.randn(mean.shape[1:], generator=g) for g in generators])
+        u = mean + log_std.exp() * eps
+        return torch.tanh(u), squashed_log_prob(u, mean, log_std)
+
+    @torch.no_grad()
+    def act(self, obs: Tensor, explore: bool) -> Tensor:
+        """Actions ``(K, M, act_dim)``: sampled from the policy when ``explore`` (uniformly
+        random before learning starts), ``tanh(mean)`` otherwise."""
+        if explore and self.replay.size < self.config.learning_starts:
+            shape = (obs.shape[1], self.act_dim)
+            return torch.stack(
+                [2.0 * torch.rand(shape, generator=g) - 1.0 for g in self.act_generators]
+            )
+        if explore:
+            return self.sample(obs, self.act_generators)[0]
+        return torch.tanh(self.gaussian(obs)[0])
+
+    def store(
+        self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, terminated: Tensor
+    ) -> None:
+        """Store one step's transitions (the replay perturbs s and s' for DL-SAC agents)."""
+        self.replay.add(obs, action, reward, next_obs, terminated)
+
+    def ready(self) -> bool:
+        """Whether enough transitions are stored for learning to start."""
+        return self.replay.size >= max(self.config.learning_starts, 1)
+
+    @property
+    def alpha(self) -> Tensor:
+        """Each agent's temperature ``(K,)`` (detached)."""
+        return self.log_alpha.detach().exp()
+
+    # ------------------------------------------------------------------------------ update
+    def update(self, batch: tuple[Tensor, Tensor, Tensor, Tensor, Tensor]) -> dict[str, Tensor]:
+        """One SAC update of every agent on ``batch = (s, a, r, s', done)`` (``(K, B, ...)``).
+
+        Returns per-agent diagnostics ``(K,)``: ``critic_loss`` (summed over the critics),
+        ``actor_loss``, ``alpha_loss`` and ``alpha`` (the value used in this update)."""
+        obs, action, reward, next_obs, done = batch
+        alpha = self.alpha.view(-1, 1)
+        with torch.no_grad():
+            next_action, next_log_prob = self.sample(next_obs, self.update_generators)
+            next_q = critic_values(self.critic_target, next_obs, next_action, N_CRITICS)
+            soft_value = next_q.min(dim=0).values - alpha * next_log_prob
+            target = reward + self._gamma * (1.0 - done) * soft_value
+
+        q = critic_values(self.critic, obs, action, N_CRITICS)
+        critic_loss = ((q - target) ** 2).mean(dim=2)  # (N_CRITICS, K)
+        grads = torch.autograd.grad(critic_loss.sum(), self.critic.parameters())
+        self.critic_opt.step(grads)
+
+        new_action, log_prob = self.sample(obs, self.update_generators)
+        q_pi = critic_values(self.critic, obs, new_action, N_CRITICS).min(dim=0).values
+        actor_loss = (alpha * log_prob - q_pi).mean(dim=1)  # (K,)
+        grads = torch.autograd.grad(actor_loss.sum(), self.actor.parameters())
+        self.actor_opt.step(grads)
+
+        entropy_gap = (log_prob.detach() + self._target_entropy).mean(dim=1)
+        alpha_loss = -self.log_alpha * entropy_gap  # (K,)
+        (grad,) = torch.autograd.grad(alpha_loss.sum(), [self.log_alpha])
+        self.alpha_opt.step([grad])
+
+        soft_update(self.critic_target, self.critic, self._tau.repeat(N_CRITICS))
+        self.updates += 1
+        return {
+            "critic_loss": critic_loss.detach().sum(dim=0),
+            "actor_loss": actor_loss.detach(),
+            "alpha_loss": alpha_loss.detach(),
+            "alpha": alpha.view(-1),
+        }
+
+    def learn(self) -> dict[str, Tensor] | None:
+        """``updates_per_step`` updates on fresh minibatches, if learning has started; returns
+        the last update's diagnostics (None before learning starts)."""
+        if not self.ready():
+            return None
+        stats = None
+        for _ in range(self.config.updates_per_step):
+            stats = self.update(self.replay.sample(self.config.batch_size))
+        return stats
+
+    # ------------------------------------------------------------------------------ policy
+    @property
+    def architecture(self) -> ActorArchitecture:
+        """ReLU MLP with a Gaussian head; the policy acts on ``tanh(mean)``."""
+        return ActorArchitecture(self.actor.sizes, head="gaussian")
+
+    def actor_weights(self, agent: int) -> list[Tensor]:
+        """Copies of agent ``agent``'s actor weights ``[W0, b0, ...]``."""
+        return self.actor.member(agent)
+
+    # ------------------------------------------------------------------------------- state
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue exactly: weights, targets, temperatures, Adam
+        moments, replay, generator states and the update counter."""
+        return {
+            "actor": [p.detach().clone() for p in self.actor.parameters()],
+            "critic": [p.detach().clone() for p in self.critic.parameters()],
+            "critic_target": [p.clone() for p in self.critic_target.parameters()],
+            "log_alpha": self.log_alpha.detach().clone(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "alpha_opt": self.alpha_opt.state_dict(),
+            "replay": self.replay.state_dict(),
+            "generators": {
+                "act": [g.get_state() for g in self.act_generators],
+                "update": [g.get_state() for g in self.update_generators],
+                "replay": [g.get_state() for g in self.replay.generators],
+            },
+            "updates": self.updates,
+        }
+
+    @torch.no_grad()
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        for name in ("actor", "critic", "critic_target"):
+            for dst, src in zip(getattr(self, name).parameters(), state[name], strict=True):
+                dst.copy_(src)
+        self.log_alpha.copy_(state["log_alpha"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.alpha_opt.load_state_dict(state["alpha_opt"])
+        self.replay.load_state_dict(state["replay"])
+        gens = state["generators"]
+        for name, generators in (
+            ("act", self.act_generators),
+            ("update", self.update_generators),
+            ("replay", self.replay.generators),
+        ):
+            for g, s in zip(generators, gens[name], strict=True):
+                g.set_state(s)
+        self.updates = int(state["updates"])

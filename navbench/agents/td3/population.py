@@ -1,0 +1,231 @@
+"""TD3 for a population of K agents -- and, as its special case, DDPG.
+
+TD3 (Fujimoto et al., 2018): twin critics whose minimum forms the target, clipped Gaussian
+smoothing of the target policy, and an actor (plus all targets) updated every ``policy_delay``
+critic updates. DDPG is this same code path with one critic, no smoothing and no delay
+(``DDPG_SETTINGS`` in :mod:`navbench.agents.td3.config`); DL-DDPG is DDPG whose replay buffer
+perturbs s and s' as they are stored (``replay_noise_std``, an option of every off-policy
+learner's :class:`~navbench.agents.common.replay.PopulationReplay`).
+
+The K agents' networks are stacked (:class:`~navbench.agents.common.networks.StackedMLP`);
+every loss is a sum over agents of per-agent means, so each agent's gradients, Adam moments and
+targets are its own. One update, for every agent k at once, reads:
+
+    a'    = clip(actor_target(s') + clip(N(0, policy_noise), -noise_clip, noise_clip), -1, 1)
+    y     = r + gamma * (1 - done) * min_j critic_target_j(s', a')
+    L_Q   = sum_j mean_batch (critic_j(s, a) - y)^2                      -> Adam on the critics
+    every policy_delay updates:
+    L_pi  = -mean_batch critic_1(s, actor(s))                            -> Adam on the actor
+    target <- (1 - tau) * target + tau * online      (actor and every critic)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import torch
+from torch import Tensor
+
+from navbench.agents.common.adam import StackedAdam
+from navbench.agents.common.config import shared_config
+from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
+from navbench.agents.common.replay import PopulationReplay
+from navbench.agents.common.seeding import ACT, INIT, REPLAY, TARGET, torch_generator
+from navbench.agents.interface import ActorArchitecture, check_population_args
+from navbench.agents.td3.config import TD3Config
+
+
+class TD3Population:
+    """K TD3-family agents trained side by side (one per seed or per configuration); a
+    :class:`~navbench.agents.interface.Population`.
+
+    Args:
+        configs: one :class:`TD3Config` per agent (shared fields must agree).
+        seeds: one integer seed per agent; agent ``k`` draws everything from streams derived
+            from ``seeds[k]`` (network init, exploration, replay, target smoothing).
+        obs_dim, act_dim: observation and action sizes (actions live in [-1, 1]).
+    """
+
+    config_class: ClassVar[type[TD3Config]] = TD3Config
+
+    def __init__(
+        self, configs: Sequence[TD3Config], seeds: Sequence[int], obs_dim: int, act_dim: int
+    ) -> None:
+        check_population_args(configs, seeds)
+        self.configs = list(configs)
+        self.seeds = [int(s) for s in seeds]
+        self.config = shared = shared_config(self.configs)
+        self.agents = k = len(configs)
+        self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.n_critics = nc = shared.n_critics
+        self.smoothing = any(c.policy_noise > 0 for c in self.configs)
+        per_agent = {
+            name: torch.tensor([float(getattr(c, name)) for c in self.configs])
+            for name in TD3Config.per_agent_fields()
+        }
+        self.hp = per_agent
+
+        init = [torch_generator(s, INIT) for s in self.seeds]
+        hidden = list(shared.hidden)
+        self.actor = StackedMLP(k, [obs_dim, *hidden, act_dim], init, tanh=True)
+        # critic j of agent k is member j * K + k, initialised from agent k's stream (after
+        # its actor, critic 0 before critic 1 -- as a lone agent would)
+        self.critic = StackedMLP(
+            nc * k, [obs_dim + act_dim, *hidden, 1], [init[m % k] for m in range(nc * k)]
+        )
+        self.actor_target = self.actor.clone()
+        self.critic_target = self.critic.clone()
+        self.actor_opt = StackedAdam(self.actor.parameters(), per_agent["actor_lr"])
+        self.critic_opt = StackedAdam(self.critic.parameters(), per_agent["critic_lr"].repeat(nc))
+        self.act_generators = [torch_generator(s, ACT) for s in self.seeds]
+        self.target_generators = [torch_generator(s, TARGET) for s in self.seeds]
+        self.replay = PopulationReplay(
+            k,
+            shared.buffer_size,
+            obs_dim,
+            act_dim,
+            [torch_generator(s, REPLAY) for s in self.seeds],
+            [c.replay_noise_std for c in self.configs],
+        )
+        self.updates = 0
+        self._tau = per_agent["tau"]
+        self._gamma = per_agent["gamma"].view(k, 1)
+        self._policy_noise = per_agent["policy_noise"].view(k, 1, 1)
+        self._noise_clip = per_agent["noise_clip"].view(k, 1, 1)
+        self._exploration = per_agent["exploration_std"].view(k, 1, 1)
+
+    # ------------------------------------------------------------------------------ acting
+    @torch.no_grad()
+    def act(self, obs: Tensor, explore: bool) -> Tensor:
+        """Actions ``(K, M, act_dim)`` for observations ``(K, M, obs_dim)``: the actor's, plus
+        Gaussian exploration noise (clipped to [-1, 1]) when ``explore``; uniformly random
+        before learning starts when exploring."""
+        if explore and self.replay.size < self.config.learning_starts:
+            shape = (obs.shape[1], self.act_dim)
+            return torch.stack(
+                [2.0 * torch.rand(shape, generator=g) - 1.0 for g in self.act_generators]
+            )
+        action = self.actor(obs)
+        if explore:
+            noise = torch.stack(
+                [torch.randn(action.shape[1:], generator=g) for g in self.act_generators]
+            )
+            action = (action + self._exploration * noise).clamp(-1.0, 1.0)
+        return action
+
+    def ready(self) -> bool:
+        """Whether enough transitions are stored for learning to start."""
+        return self.replay.size >= max(self.config.learning_starts, 1)
+
+    def store(
+        self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, terminated: Tensor
+    ) -> None:
+        """Store one step's transitions (the replay perturbs s and s' for DL-* agents)."""
+        self.replay.add(obs, action, reward, next_obs, terminated)
+
+    @property
+    def architecture(self) -> ActorArchitecture:
+        """ReLU MLP with a tanh output: ``obs_dim, *hidden, act_dim``."""
+        return ActorArchitecture(self.actor.sizes)
+
+    def actor_weights(self, agent: int) -> list[Tensor]:
+        """Copies of agent ``agent``'s actor weights ``[W0, b0, ...]``."""
+        return self.actor.member(agent)
+
+    # ------------------------------------------------------------------------------ update
+    def critic_values(self, critic: StackedMLP, obs: Tensor, action: Tensor) -> Tensor:
+        """Q-values ``(n_critics, K, B)`` of ``critic`` for ``(K, B, ...)`` inputs."""
+        return critic_values(critic, obs, action, self.n_critics)
+
+    def update(self, batch: tuple[Tensor, Tensor, Tensor, Tensor, Tensor]) -> dict[str, Tensor]:
+        """One TD3 update of every agent on ``batch = (s, a, r, s', done)`` (``(K, B, ...)``).
+
+        Returns per-agent diagnostics ``(K,)``: ``critic_loss`` (summed over the critics) and, on
+        delayed steps, ``actor_loss``.
+        """
+        obs, action, reward, next_obs, done = batch
+        with torch.no_grad():
+            next_action = self.actor_target(next_obs)
+            if self.smoothing:
+                noise = torch.stack(
+                    [
+                        torch.randn(next_action.shape[1:], generator=g)
+                        for g in self.target_generators
+                    ]
+                )
+                noise = torch.clamp(noise * self._policy_noise, -self._noise_clip, self._noise_clip)
+                next_action = (next_action + noise).clamp(-1.0, 1.0)
+            next_q = self.critic_values(self.critic_target, next_obs, next_action).min(dim=0).values
+            target = reward + self._gamma * (1.0 - done) * next_q
+
+        q = self.critic_values(self.critic, obs, action)
+        critic_loss = ((q - target) ** 2).mean(dim=2)  # (n_critics, K)
+        grads = torch.autograd.grad(critic_loss.sum(), self.critic.parameters())
+        self.critic_opt.step(grads)
+        stats = {"critic_loss": critic_loss.detach().sum(dim=0)}
+
+        self.updates += 1
+        if self.updates % self.config.policy_delay == 0:
+            # critic 1 only: members 0 .. K-1 of the stacked critics
+            q_pi = self.critic(critic_input(obs, self.actor(obs), 1), first=self.agents)[..., 0]
+            actor_loss = -q_pi.mean(dim=1)  # (K,)
+            grads = torch.autograd.grad(actor_loss.sum(), self.actor.parameters())
+            self.actor_opt.step(grads)
+            self.soft_update()
+            stats["actor_loss"] = actor_loss.detach()
+        return stats
+
+    def soft_update(self) -> None:
+        """target <- (1 - tau) * target + tau * online, for the actor and every critic."""
+        soft_update(self.actor_target, self.actor, self._tau)
+        soft_update(self.critic_target, self.critic, self._tau.repeat(self.n_critics))
+
+    def learn(self) -> dict[str, Tensor] | None:
+        """``updates_per_step`` updates on fresh minibatches, if learning has started; returns
+        the last update's diagnostics (None before learning starts)."""
+        if not self.ready():
+            return None
+        stats = None
+        for _ in range(self.config.updates_per_step):
+            stats = self.update(self.replay.sample(self.config.batch_size))
+        return stats
+
+    # ------------------------------------------------------------------------------- state
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue exactly: weights, targets, Adam moments, replay,
+        generator states and the update counter (tensors, ints and lists only)."""
+        return {
+            "actor": [p.detach().clone() for p in self.actor.parameters()],
+            "critic": [p.detach().clone() for p in self.critic.parameters()],
+            "actor_target": [p.clone() for p in self.actor_target.parameters()],
+            "critic_target": [p.clone() for p in self.critic_target.parameters()],
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "replay": self.replay.state_dict(),
+            "generators": {
+                "act": [g.get_state() for g in self.act_generators],
+                "target": [g.get_state() for g in self.target_generators],
+                "replay": [g.get_state() for g in self.replay.generators],
+            },
+            "updates": self.updates,
+        }
+
+    @torch.no_grad()
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        for name in ("actor", "critic", "actor_target", "critic_target"):
+            for dst, src in zip(getattr(self, name).parameters(), state[name], strict=True):
+                dst.copy_(src)
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.replay.load_state_dict(state["replay"])
+        gens = state["generators"]
+        for name, generators in (
+            ("act", self.act_generators),
+            ("target", self.target_generators),
+            ("replay", self.replay.generators),
+        ):
+            for g, s in zip(generators, gens[name], strict=True):
+                g.set_state(s)
+        self.updates = int(state["updates"])

@@ -1,0 +1,84 @@
+"""The typer app, its sub-apps, the consoles and what every command shares: one-line errors
+(exit code 2 for bad input), the spec-file and ``--set`` options."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+app = typer.Typer(
+    name="navbench",
+    help="Train, evaluate, tune and compare deep-RL agents for indoor robot navigation.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+list_app = typer.Typer(help="List what is registered.", no_args_is_help=True)
+bench_app = typer.Typer(help="Measure throughput (medians of repeated runs).", no_args_is_help=True)
+app.add_typer(list_app, name="list")
+app.add_typer(bench_app, name="bench")
+spec_app = typer.Typer(help="Show, check or describe run specs.", no_args_is_help=True)
+app.add_typer(spec_app, name="spec")
+
+console = Console(soft_wrap=True)
+errors = Console(stderr=True, soft_wrap=True)
+
+
+def fail(message: str, code: int = 2) -> typer.Exit:
+    """Print one error line to stderr and return the Exit to raise (exit code 2 = bad input)."""
+    errors.print(f"[bold red]error:[/] {message}", highlight=False)
+    return typer.Exit(code)
+
+
+def parse_counts(text: str, option: str) -> list[int]:
+    """``"1,64,1024"`` -> ``[1, 64, 1024]``; a bad list exits with one error line."""
+    try:
+        counts = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        counts = []
+    if not counts or min(counts) < 1:
+        raise fail(f"{option}: expected comma-separated integers >= 1, got {text!r}")
+    return counts
+
+
+@app.callback()
+def main(
+    version: Annotated[bool, typer.Option("--version", help="Print the version and exit.")] = False,
+) -> None:
+    """navbench: DDPG, DL-DDPG, TD3, SAC and plugins for indoor robot navigation, in MLflow."""
+    if version:
+        from navbench import __version__
+
+        console.print(f"navbench {__version__}")
+        raise typer.Exit()
+
+
+SpecFile = Annotated[
+    Path | None, typer.Argument(help="YAML or TOML spec file (default: built-in defaults).")
+]
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a field: section.field=value (repeatable)."),
+]
+
+
+@contextlib.contextmanager
+def bad_input() -> Iterator[None]:
+    """Turn spec, tracking and parameter errors into a few lines on stderr and exit code 2."""
+    from navbench.spec import SpecError
+    from navbench.tracking import TrackingError
+
+    try:
+        yield
+    except SpecError as error:
+        for line in error.lines:
+            errors.print(f"[bold red]error:[/] {line}", highlight=False)
+        raise typer.Exit(2) from None
+    except (TrackingError, ValueError, KeyError) as error:
+        message = error.args[0] if isinstance(error, KeyError) and error.args else error
+        raise fail(str(message)) from None

@@ -1,0 +1,65 @@
+"""``navbench demo`` (one drawn episode) and ``navbench ui`` (the MLflow UI on the same store)."""
+
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from navbench.cli.app import app, console, fail
+
+
+@app.command()
+def demo(
+    obstacles: Annotated[
+        int, typer.Option(help="Number of cylinders (0 to the lattice's 400 sites).")
+    ] = 150,
+    seed: Annotated[int, typer.Option(help="Scenario seed.")] = 0,
+    out: Annotated[Path, typer.Option(help="Where to write the PNG.")] = Path("runs/demo.png"),
+) -> None:
+    """Drive one episode with the reactive controller and draw it (map + speed profile)."""
+    from navbench.reporting.demo import run_demo
+
+    try:
+        result = run_demo(obstacles=obstacles, seed=seed, out=out)
+    except ValueError as error:
+        raise fail(str(error)) from None
+    console.print(
+        f"{result.outcome} after {result.steps} steps ({result.time_s:g} s, "
+        f"{result.path_length_m:.1f} m driven); picture: [bold]{result.picture}[/]"
+    )
+
+
+@app.command()
+def ui(
+    port: Annotated[int, typer.Option(help="Port on localhost.")] = 5000,
+    tracking_uri: Annotated[str | None, typer.Option(help="Store to browse.")] = None,
+    out: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
+) -> None:
+    """Start the MLflow UI on the same store, bound to 127.0.0.1."""
+    import os
+    import subprocess
+    import sys
+
+    from navbench.tracking import default_tracking_uri
+
+    uri = tracking_uri or default_tracking_uri(out)
+    console.print(f"MLflow UI for {uri} at http://127.0.0.1:{port} (Ctrl-C to stop)")
+    command = [
+        sys.executable,
+        "-m",
+        "mlflow",
+        "ui",
+        "--backend-store-uri",
+        uri,
+        "--host",
+        "127.0.0.1",
+        "--port",
+        str(port),
+    ]
+    if uri.startswith("sqlite:///"):
+        command += ["--default-artifact-root", (out / "mlartifacts").resolve().as_uri()]
+    with contextlib.suppress(KeyboardInterrupt):
+        raise typer.Exit(subprocess.call(command, env=os.environ.copy()))

@@ -1,0 +1,211 @@
+"""What the terminal shows: the training progress display and the evaluation table (rich).
+
+On a terminal the trainer shows one live bar per seed (episodes done / total, recent success
+rate and return, steps/s, time left); elsewhere (logs, CI) it prints a plain line per seed each
+time another tenth of the run is done; ``quiet`` shows nothing but the final summary.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import signal
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeRemainingColumn,
+)
+from rich.table import Table
+
+
+class TrainDisplay:
+    """A :class:`~navbench.training.run.TrainObserver` that draws with rich."""
+
+    def __init__(self, console: Console, quiet: bool = False) -> None:
+        self.console = console
+        self.quiet = quiet
+        self.live = console.is_terminal and not quiet
+        self.progress: Progress | None = None
+        self.tasks: dict[int, Any] = {}
+        self.total = 0
+        self.seeds: list[int] = []
+        self.next_line: dict[int, int] = {}
+        self.started_at = time.monotonic()
+
+    # context manager: the live display exists only while training runs
+    def __enter__(self) -> TrainDisplay:
+        if self.live:
+            self.progress = Progress(
+                TextColumn("[bold]seed {task.fields[seed]}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("success {task.fields[success]:>4.0%}"),
+                TextColumn("return {task.fields[ret]:>7.1f}"),
+                TextColumn("{task.fields[sps]:>6.0f} steps/s"),
+                TimeRemainingColumn(),
+                console=self.console,
+                transient=False,
+            )
+            self.progress.start()
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        error: BaseException | None,
+        trace: TracebackType | None,
+    ) -> None:
+        if self.progress is not None:
+            self.progress.stop()
+            self.progress = None
+
+    # observer
+    def started(self, spec: Any, parent_id: str, episodes_done: list[int]) -> None:
+        self.total = spec.train.episodes
+        self.seeds = list(spec.train.seeds)
+        resumed = any(episodes_done)
+        if not self.quiet:
+            verb = "resuming" if resumed else "training"
+            self.console.print(
+                f"{verb} {spec.algo.name} on {spec.env.name}: {len(self.seeds)} seed(s) x "
+                f"{self.total} episodes; MLflow run [bold]{parent_id}[/] "
+                f"(experiment {spec.tracking.experiment})",
+                highlight=False,
+                soft_wrap=True,
+            )
+        for agent, seed in enumerate(self.seeds):
+            done = min(episodes_done[agent], self.total)
+            self.next_line[agent] = (done * 10 // self.total + 1) * self.total // 10
+            if self.progress is not None:
+                self.tasks[agent] = self.progress.add_task(
+                    "", total=self.total, completed=done, seed=seed, success=0.0, ret=0.0, sps=0.0
+                )
+
+    def progressed(self, agent: int, episodes: int, success: float, ret: float, sps: float) -> None:
+        if self.progress is not None:
+            self.progress.update(
+                self.tasks[agent], completed=episodes, success=success, ret=ret, sps=sps
+            )
+        elif not self.quiet and episodes >= self.next_line.get(agent, 0):
+            self.console.print(
+                f"seed {self.seeds[agent]}: {episodes}/{self.total} episodes, recent success "
+                f"{success:.0%}, return {ret:.1f}, {sps:.0f} steps/s",
+                highlight=False,
+                soft_wrap=True,
+            )
+            self.next_line[agent] = episodes + max(1, self.total // 10)
+
+    def validated(self, agent: int, episode: int, success_rate: float) -> None:
+        if not self.quiet:
+            self.console.print(
+                f"seed {self.seeds[agent]}: validation success {success_rate:.0%} "
+                f"after {episode} episodes",
+                highlight=False,
+                soft_wrap=True,
+            )
+
+    def checkpointed(self, path: Path) -> None:
+        pass
+
+    def summary(self, outcome: Any) -> None:
+        """The closing lines: run id, where things are, what to run next."""
+        run = outcome.parent_run_id
+        if outcome.finished:
+            self.console.print(
+                f"[green]finished[/] MLflow run [bold]{run}[/]", highlight=False, soft_wrap=True
+            )
+        else:
+            self.console.print(
+                f"[yellow]stopped[/] (episodes per seed: {', '.join(map(str, outcome.episodes))}); "
+                "checkpoint saved. "
+                f"Continue with: navbench train --resume {run}",
+                highlight=False,
+                soft_wrap=True,
+            )
+        self.console.print(f"artifacts: {outcome.artifact_uri}", highlight=False, soft_wrap=True)
+        self.console.print(f"checkpoint: {outcome.checkpoint}", highlight=False, soft_wrap=True)
+        for path in outcome.policies.values():
+            self.console.print(f"policy: {path}", highlight=False, soft_wrap=True)
+        if outcome.finished:
+            self.console.print(
+                f"next: navbench evaluate {run} --episodes 1000 --obstacles 100,150,200",
+                highlight=False,
+                soft_wrap=True,
+            )
+
+
+@contextlib.contextmanager
+def stop_on_interrupt(display: TrainDisplay) -> Iterator[Callable[[], bool]]:
+    """A ``should_stop`` flag raised by the first Ctrl-C (or SIGTERM): training stops at the
+    next step and saves a checkpoint. A second Ctrl-C interrupts at once."""
+    requested = {"stop": False}
+    previous = {}
+
+    def handler(signum: int, frame: Any) -> None:
+        if requested["stop"]:
+            raise KeyboardInterrupt
+        requested["stop"] = True
+        display.console.print("[yellow]stopping after this step (Ctrl-C again to abort)...[/]")
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(ValueError):  # not the main thread: no handler
+            previous[sig] = signal.signal(sig, handler)
+    try:
+        yield lambda: requested["stop"]
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def _pct_ci(rate: float, low: float, high: float) -> str:
+    return f"{rate:.1%} ({low:.1%}-{high:.1%})"
+
+
+def evaluation_table(rows: list[dict[str, Any]]) -> Table:
+    """Summary rows as a rich table: rates in %, 95 % intervals in brackets."""
+    table = Table(title="evaluation on held-out scenarios (95 % intervals)")
+    for name in (
+        "algo",
+        "seed",
+        "obst.",
+        "fault",
+        "noise",
+        "n",
+        "success",
+        "collision",
+        "timeout",
+        "time s",
+        "SPL",
+        "min clear. m",
+    ):
+        table.add_column(
+            name, justify="left" if name in ("algo", "fault") else "right", no_wrap=True
+        )
+    for r in rows:
+        timed = r["mean_time_s"] == r["mean_time_s"]  # NaN without successes
+        table.add_row(
+            r["algo"],
+            "-" if r["seed"] is None else str(r["seed"]),
+            str(r["obstacles"]),
+            f"{r['fault']} {r['fault_prob']:g}" if r["fault"] != "none" else "none",
+            f"{r['sensor_noise']:g}",
+            str(r["episodes"]),
+            _pct_ci(r["success_rate"], r["success_low"], r["success_high"]),
+            f"{r['collision_rate']:.1%}",
+            f"{r['timeout_rate']:.1%}",
+            f"{r['mean_time_s']:.1f} ({r['time_low_s']:.1f}-{r['time_high_s']:.1f})"
+            if timed
+            else "-",
+            f"{r['spl']:.3f}" if r.get("spl", math.nan) == r.get("spl", math.nan) else "-",
+            f"{r['min_clearance_m']:.2f}",
+        )
+    return table

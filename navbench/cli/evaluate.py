@@ -1,0 +1,104 @@
+"""``navbench evaluate``: policies, runs or a baseline on held-out scenarios."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from navbench.cli.app import app, bad_input, console
+
+
+@app.command()
+def evaluate(
+    target: Annotated[
+        str | None,
+        typer.Argument(
+            help="Training run id, 'latest', 'latest:<run name>', a trainer checkpoint or a "
+            "policy file."
+        ),
+    ] = None,
+    algo: Annotated[
+        str | None, typer.Option(help="Evaluate a baseline instead (e.g. reactive).")
+    ] = None,
+    experiment: Annotated[
+        str, typer.Option(help="MLflow experiment of a baseline's evaluation run.")
+    ] = "navbench",
+    episodes: Annotated[int, typer.Option(min=1, help="Episodes per scenario.")] = 1000,
+    obstacles: Annotated[
+        str, typer.Option(help="Obstacle counts, e.g. 100,150,200.")
+    ] = "100,150,200",
+    fault: Annotated[str, typer.Option(help="Fault mode: none, delay or runaway.")] = "none",
+    fault_prob: Annotated[str, typer.Option(help="Fault probabilities, e.g. 0,0.1,0.2.")] = "0",
+    sensor_noise: Annotated[str, typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1.")] = "0",
+    out: Annotated[
+        Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")
+    ] = None,
+    tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
+    runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
+    spl: Annotated[
+        bool, typer.Option(help="Plan every scenario with the oracle for SPL (slower).")
+    ] = True,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the table.")] = False,
+) -> None:
+    """Evaluate policies or a baseline on held-out scenarios, with 95 % intervals.
+
+    The scenarios are the same for every algorithm; results go to the training run when given
+    one (or to a run of their own for a baseline).
+    """
+    from navbench.evaluation import targets as exp
+    from navbench.evaluation.conditions import conditions, evaluate_agents
+    from navbench.spec import parse_float_list, parse_int_list
+
+    with bad_input():
+        if fault not in ("none", "delay", "runaway"):
+            raise ValueError(f"--fault: must be none, delay or runaway, got {fault!r}")
+        counts = parse_int_list(obstacles, "--obstacles")
+        probs = parse_float_list(fault_prob, "--fault-prob")
+        noises = parse_float_list(sensor_noise, "--sensor-noise")
+        if any(not 0 <= p <= 1 for p in probs):
+            raise ValueError(f"--fault-prob: probabilities must be in [0, 1], got {fault_prob}")
+        if any(p > 0 for p in probs) and fault == "none":
+            raise ValueError("--fault-prob: give --fault delay or --fault runaway with it")
+        if any(s < 0 for s in noises):
+            raise ValueError(f"--sensor-noise: must be >= 0, got {sensor_noise}")
+        conds = conditions(counts, fault, probs, noises)
+        from navbench.envs import IndoorNavConfig
+
+        if (target is None) == (algo is None):
+            raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
+        if algo is not None:
+            resolved = exp.baseline_target(algo)
+        else:
+            resolved = exp.resolve_target(target, tracking_uri, runs)
+        for cond in conds:  # every condition must be a valid env before anything runs
+            IndoorNavConfig(**cond.env_params(resolved.env_params))
+        if algo is not None:
+            exp.attach_baseline_run(resolved, tracking_uri, runs, experiment, conds, episodes)
+
+    def note(agent, cond) -> None:
+        if not quiet:
+            console.print(f"[dim]{agent.algo} seed {agent.seed}: {cond.key}[/]")
+
+    episode_rows, summary_rows = evaluate_agents(
+        resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note, spl=spl
+    )
+    from navbench.cli.display import evaluation_table
+    from navbench.evaluation.conditions import write_csvs
+
+    table = evaluation_table(summary_rows)
+    (console if console.is_terminal else Console(width=160)).print(table)
+    files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
+    if resolved.tracker is not None:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            logged = files or write_csvs(Path(tmp), episode_rows, summary_rows)
+            exp.log_evaluation(resolved, summary_rows, logged)
+        if algo is not None:
+            resolved.tracker.set_status(resolved.parent_run_id, "FINISHED")
+        console.print(f"logged to MLflow run {resolved.parent_run_id}")
+    for file in files:
+        console.print(f"wrote {file}")

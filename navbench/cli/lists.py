@@ -1,0 +1,39 @@
+"""``navbench list envs`` and ``navbench list algos``."""
+
+from __future__ import annotations
+
+from rich.table import Table
+
+from navbench.cli.app import console, list_app
+
+
+@list_app.command("envs")
+def list_envs() -> None:
+    """Environments registered with navbench (including plugins)."""
+    from navbench.envs import ENVS
+
+    table = Table("name", "description", title="environments")
+    for entry in ENVS:
+        table.add_row(entry.name, entry.description)
+    console.print(table)
+
+
+@list_app.command("algos")
+def list_algos() -> None:
+    """Algorithms registered with navbench (learning ones and baselines, including plugins).
+
+    "replay noise" is the default std of the noise added to s and s' in the replay
+    (``--noise-std`` changes it for any off-policy learner; "-": no replay)."""
+    from navbench.agents import ALGOS
+
+    table = Table("name", "kind", "replay noise", "description", title="algorithms")
+    for entry in ALGOS:
+        algo = entry.value
+        noise = algo.replay_noise
+        table.add_row(
+            entry.name,
+            "learning" if algo.learning else "baseline",
+            "-" if noise is None else f"{noise:g}",
+            entry.description,
+        )
+    console.print(table)

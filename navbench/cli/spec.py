@@ -1,0 +1,52 @@
+"""``navbench spec show | validate | schema``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from navbench.cli.app import SetOption, SpecFile, bad_input, console, spec_app
+
+
+@spec_app.command("show")
+def spec_show(spec_file: SpecFile = None, set_: SetOption = None) -> None:
+    """Print the resolved spec (file + overrides + defaults) as YAML."""
+    from navbench.spec import load_spec
+
+    with bad_input():
+        spec = load_spec(spec_file, set_ or [])
+    print(spec.to_yaml(), end="")
+
+
+@spec_app.command("validate")
+def spec_validate(
+    spec_file: Annotated[Path, typer.Argument(help="Spec file to check.")], set_: SetOption = None
+) -> None:
+    """Check a spec; exit 0 if valid, 2 with one line per problem otherwise."""
+    from navbench.spec import load_spec
+
+    with bad_input():
+        spec = load_spec(spec_file, set_ or [])
+    console.print(
+        f"[green]valid[/]: {spec_file} ({spec.algo.name}, {spec.train.episodes} episodes "
+        f"x {len(spec.train.seeds)} seeds)"
+    )
+
+
+@spec_app.command("schema")
+def spec_schema(
+    out: Annotated[Path | None, typer.Option(help="Write the JSON schema here.")] = None,
+) -> None:
+    """The RunSpec JSON schema (for editors and validators), each algorithm's fields included."""
+    from navbench.atomic import atomic_write_text
+    from navbench.spec import spec_json_schema
+
+    text = json.dumps(spec_json_schema(), indent=2)
+    if out is None:
+        print(text)
+    else:
+        atomic_write_text(out, text + "\n")
+        console.print(f"schema written to {out}")

@@ -1,0 +1,50 @@
+"""``navbench sweep``: an optuna study over a run spec."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from navbench.cli.app import app, bad_input, console
+
+
+@app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(help="Sweep file (base spec, space, budget).")],
+    trials: Annotated[int, typer.Option(min=1, help="Finished trials the study should hold.")] = 20,
+    workers: Annotated[int, typer.Option(min=1, help="Worker processes on this machine.")] = 1,
+    storage: Annotated[
+        str | None, typer.Option(help="optuna storage URL (default: sqlite under --out).")
+    ] = None,
+    study: Annotated[str | None, typer.Option(help="Study name (overrides the file's).")] = None,
+    episodes: Annotated[
+        int | None, typer.Option(min=1, help="Training episodes per trial.")
+    ] = None,
+    experiment: Annotated[str | None, typer.Option(help="MLflow experiment.")] = None,
+    tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
+    out: Annotated[Path, typer.Option(help="Folder for stores and results.")] = Path("runs"),
+) -> None:
+    """Tune a run spec with optuna (TPE, median pruning); re-run the same command to resume."""
+    from navbench.tracking import check_reachable
+    from navbench.tuning.sweep import load_sweep, run_sweep
+
+    with bad_input():
+        load_sweep(sweep_file, study, episodes)
+        check_reachable(tracking_uri or "")
+    result = run_sweep(
+        sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
+    )
+    from navbench.tuning.sweep import finished_trials
+
+    name = result.study_name
+    console.print(
+        f"study {name}: {finished_trials(result)} finished trials ({len(result.trials)} in all)"
+    )
+    folder = out / "sweeps" / name
+    for file in sorted(folder.glob("*")):
+        console.print(f"wrote {file}")
+    from navbench.tuning.sweep import default_storage
+
+    console.print(f"dashboard: optuna-dashboard {storage or default_storage(out)}")

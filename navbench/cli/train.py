@@ -1,0 +1,97 @@
+"""``navbench train``: a spec (file, ``--set``, shortcut flags) trained and tracked, or a
+stopped run resumed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from navbench.cli.app import SetOption, SpecFile, app, bad_input, console
+
+
+def _shortcuts(
+    algo: str | None,
+    noise_std: float | None,
+    episodes: int | None,
+    seeds: str | None,
+    obstacles: str | None,
+    experiment: str | None,
+    tracking_uri: str | None,
+    out: Path | None,
+) -> dict[str, object]:
+    from navbench.spec import parse_int_list, parse_obstacles
+
+    return {
+        "algo.name": algo,
+        "algo.noise_std": noise_std,
+        "train.episodes": episodes,
+        "train.seeds": parse_int_list(seeds, "--seeds") if seeds is not None else None,
+        "env.n_obstacles": parse_obstacles(obstacles) if obstacles is not None else None,
+        "tracking.experiment": experiment,
+        "tracking.tracking_uri": tracking_uri,
+        "tracking.out": str(out) if out is not None else None,
+    }
+
+
+@app.command()
+def train(
+    spec_file: SpecFile = None,
+    algo: Annotated[str | None, typer.Option(help="Algorithm (navbench list algos).")] = None,
+    noise_std: Annotated[
+        float | None,
+        typer.Option(
+            help="Replay noise std of any off-policy learner (algo.noise_std; td3 -> dl-td3)."
+        ),
+    ] = None,
+    episodes: Annotated[int | None, typer.Option(help="Training episodes per seed.")] = None,
+    seeds: Annotated[str | None, typer.Option(help="Seeds, e.g. 0,1,2 (one agent each).")] = None,
+    obstacles: Annotated[
+        str | None, typer.Option(help="Obstacle count (150) or range (100-200).")
+    ] = None,
+    experiment: Annotated[str | None, typer.Option(help="MLflow experiment.")] = None,
+    tracking_uri: Annotated[
+        str | None, typer.Option(help="MLflow tracking URI (default: sqlite under --out).")
+    ] = None,
+    out: Annotated[Path | None, typer.Option(help="Folder for runs (default: runs).")] = None,
+    set_: SetOption = None,
+    resume: Annotated[
+        str | None, typer.Option(help="Continue the training run with this MLflow run id.")
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+) -> None:
+    """Train a population (one agent per seed) and track it in MLflow."""
+    from navbench.cli.display import TrainDisplay, stop_on_interrupt
+    from navbench.spec import DEFAULT_RUNS_DIR, load_spec
+    from navbench.training import run as exp
+
+    display = TrainDisplay(console, quiet=quiet)
+    with bad_input():  # everything that can be wrong with the input is checked here
+        if resume is not None:
+            if (
+                spec_file is not None
+                or set_
+                or any(
+                    v is not None for v in (algo, noise_std, episodes, seeds, obstacles, experiment)
+                )
+            ):
+                raise ValueError(
+                    "--resume: continues a run as it was specified; drop the other options"
+                )
+            stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR)
+        else:
+            shortcuts = _shortcuts(
+                algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out
+            )
+            spec = load_spec(spec_file, set_ or [], shortcuts)
+            exp.check_trainable(spec)
+            from navbench.tracking import Tracker
+
+            tracker = Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
+    with stop_on_interrupt(display) as stop, display:
+        if resume is not None:
+            outcome = exp.resume(stopped, observer=display, should_stop=stop)
+        else:
+            outcome = exp.train(spec, observer=display, should_stop=stop, tracker=tracker)
+    display.summary(outcome)

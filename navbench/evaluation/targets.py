@@ -1,0 +1,196 @@
+"""What ``navbench evaluate TARGET`` evaluates: policy files, checkpoints, training runs
+(by id, ``latest`` or ``latest:<run name>``) and baselines, and where their results go in
+MLflow (each seed's run for a training run, a run of its own for a baseline).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from navbench.spec import build_spec
+from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
+
+
+@dataclass
+class EvaluationTarget:
+    """What ``navbench evaluate TARGET`` resolved to."""
+
+    agents: list[Any]
+    env_params: dict[str, Any]
+    env_name: str
+    parent_run_id: str | None
+    tracker: Tracker | None
+
+
+def resolve_target(target: str, tracking_uri: str | None, out: Path) -> EvaluationTarget:
+    """A policy file, a trainer checkpoint (all its agents), an MLflow training run id (parent:
+    every seed; child: that seed), ``latest`` (the newest finished training run) or
+    ``latest:<run name>`` (the newest finished training run of that name). Raises
+    :class:`TrackingError` if it is none."""
+    from navbench.evaluation.conditions import Agent
+    from navbench.training.checkpoints import load_policy
+    from navbench.training.tracked_loop import policy_file_name
+
+    path = Path(target)
+    if path.is_file():
+        from navbench.training.checkpoints import is_trainer_state, load_checkpoint
+
+        state = load_checkpoint(path)
+        if is_trainer_state(state):
+            env = {
+                k: tuple(v) if isinstance(v, list) else v for k, v in state["env_params"].items()
+            }
+            agents = [
+                Agent(state["algo"], seed, load_policy(path, agent=i))
+                for i, seed in enumerate(state["seeds"])
+            ]
+            return EvaluationTarget(agents, env, state.get("env_name", "IndoorNav-v0"), None, None)
+        policy = load_policy(path)
+        seed = policy.metadata.get("seed")
+        return EvaluationTarget([Agent(policy.algo, seed, policy)], {}, "IndoorNav-v0", None, None)
+    if path.suffix in (".pt", ".pth") or "/" in target:
+        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no file {target}")
+    tracker = Tracker.connect(tracking_uri, out, create=False)
+    if target == "latest":
+        target = latest_training_run(tracker)
+    elif target.startswith("latest:"):
+        target = latest_training_run(tracker, target.removeprefix("latest:"))
+    run = tracker.get_run(target)
+    kind = run.data.tags.get(KIND_TAG)
+    if kind == "seed":
+        parent_id = run.data.tags["mlflow.parentRunId"]
+        runs = [run]
+    elif kind == "train":
+        parent_id = target
+        runs = sorted(
+            tracker.children(target, run.info.experiment_id),
+            key=lambda r: int(r.data.tags["agent"]),
+        )
+    else:
+        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: run {target} is not a navbench training run")
+    with tempfile.TemporaryDirectory() as tmp:
+        spec_text = tracker.download(parent_id, "spec.yaml", Path(tmp)).read_text()
+        import yaml
+
+        spec = build_spec(yaml.safe_load(spec_text))
+        agents = []
+        for child in runs:
+            seed = int(child.data.tags["seed"])
+            name = f"policy/{policy_file_name(spec.algo.name, seed)}"
+            try:
+                file = tracker.download(child.info.run_id, name, Path(tmp) / child.info.run_id)
+            except Exception:
+                raise TrackingError(
+                    f"RUN_ID_OR_CHECKPOINT: run {child.info.run_id} has no trained policy yet "
+                    "(unfinished? resume it with navbench train --resume)"
+                ) from None
+            agents.append(Agent(spec.algo.name, seed, load_policy(file), child.info.run_id))
+    return EvaluationTarget(agents, spec.env.params(), spec.env.name, parent_id, tracker)
+
+
+def baseline_target(algo: str) -> EvaluationTarget:
+    """A registered non-learning controller on the default environment."""
+    from navbench.agents import ALGOS
+    from navbench.envs.config import IndoorNavConfig
+    from navbench.evaluation.conditions import Agent
+
+    if algo not in ALGOS:
+        raise ValueError(f"--algo: unknown algorithm {algo!r}; known: {', '.join(ALGOS.names())}")
+    spec = ALGOS.get(algo)
+    if spec.make_controller is None:
+        raise ValueError(
+            f"--algo: {algo} learns; train it (navbench train --algo {algo}) and evaluate the run"
+        )
+    # the conditions change counts, faults and noise only, never what the controller reads
+    controller = spec.make_controller(IndoorNavConfig())
+    return EvaluationTarget([Agent(algo, None, controller)], {}, "IndoorNav-v0", None, None)
+
+
+def attach_baseline_run(
+    target: EvaluationTarget,
+    tracking_uri: str | None,
+    out: Path,
+    experiment_name: str,
+    conds: list[Any],
+    episodes: int,
+) -> None:
+    """Create the MLflow run that records a baseline's evaluation (kind ``baseline``)."""
+    from dataclasses import replace
+
+    from navbench import __version__
+
+    tracker = Tracker.connect(tracking_uri, out)
+    experiment = tracker.experiment_id(experiment_name)
+    algo = target.agents[0].algo
+    tags = {
+        KIND_TAG: "baseline",
+        "algo": algo,
+        "navbench.version": __version__,
+        "navbench.git_commit": git_commit(),
+    }
+    params = {"algo": algo, "episodes": str(episodes), "conditions": ";".join(c.key for c in conds)}
+    run_id = tracker.start_run(experiment, f"{algo}-evaluate", tags, params)
+    target.agents[:] = [replace(a, run_id=run_id) for a in target.agents]
+    target.parent_run_id = run_id
+    target.tracker = tracker
+
+
+def latest_training_run(tracker: Tracker, run_name: str | None = None) -> str:
+    """The id of the most recently started finished training run in the store (of that
+    ``run_name`` if given)."""
+    experiments = [e.experiment_id for e in tracker.client.search_experiments()]
+    query = f"tags.`{KIND_TAG}` = 'train' and attributes.status = 'FINISHED'"
+    if run_name is not None:
+        if "'" in run_name:
+            raise TrackingError(f"RUN_ID_OR_CHECKPOINT: a run name with a quote: {run_name}")
+        query += f" and attributes.run_name = '{run_name}'"
+    runs = tracker.client.search_runs(
+        experiments, filter_string=query, order_by=["attributes.start_time DESC"], max_results=1
+    )
+    if not runs:
+        which = "training run" if run_name is None else f"training run named {run_name!r}"
+        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no finished {which} in the store yet")
+    return runs[0].info.run_id
+
+
+def log_evaluation(
+    target: EvaluationTarget,
+    summary_rows: list[dict[str, Any]],
+    files: list[Path],
+) -> None:
+    """Log evaluation metrics to each seed's run (``eval/<condition>/<statistic>``) and the
+    CSV files to the parent run (``evaluation/<UTC time>/``)."""
+    if target.tracker is None or target.parent_run_id is None:
+        return
+    from navbench.evaluation.conditions import Condition
+
+    stats = (
+        "spl",
+        "solvable_rate",
+        "success_rate",
+        "success_low",
+        "success_high",
+        "collision_rate",
+        "timeout_rate",
+        "mean_time_s",
+        "mean_path_length_m",
+        "min_clearance_m",
+        "episodes",
+    )
+    for row in summary_rows:
+        if row["run_id"] is None:
+            continue
+        cond = Condition(row["obstacles"], row["fault"], row["fault_prob"], row["sensor_noise"])
+        metrics = [
+            (f"eval/{cond.key}/{name}", float(row[name]), 0)
+            for name in stats
+            if row[name] == row[name]  # skip NaN (no successful episode)
+        ]
+        target.tracker.log_metrics(row["run_id"], metrics)
+    label = time.strftime("evaluation/%Y%m%dT%H%M%SZ", time.gmtime())
+    for file in files:
+        target.tracker.log_artifact(target.parent_run_id, file, label)

@@ -1,0 +1,111 @@
+"""``navbench report``: the paper's Tables 2-4 and a robustness table as Markdown and CSV,
+plus the figures (:mod:`navbench.reporting.figures`); the numbers come from
+:mod:`navbench.reporting.tables`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+from navbench.atomic import atomic_write_text
+from navbench.reporting.figures import write_figures
+from navbench.reporting.tables import ReportRow, Table, build_tables, collect
+from navbench.tracking import Tracker, TrackingError
+
+__all__ = ["build_tables", "collect", "to_csv", "to_markdown", "write_report"]
+
+
+def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
+    """The report as Markdown: one table per paper table, then the run ids."""
+    out = ["# navbench report", ""]
+    for table in tables:
+        out += [f"## {table.title}", ""]
+        header = ["run"] + [f"{c} (95 % CI; seeds, episodes) | paper" for c in table.columns]
+        out.append("| " + " | ".join(header) + " |")
+        out.append("|" + "---|" * (1 + 2 * len(table.columns)))
+        for label, cells in table.cells.items():
+            line = [label]
+            for col in table.columns:
+                cell = cells.get(col)
+                if cell is None:
+                    line += ["-", "-"]
+                    continue
+                line.append(
+                    f"{cell.mean:.1f} [{cell.low:.1f}, {cell.high:.1f}]; "
+                    f"{cell.seeds}, {cell.episodes}"
+                )
+                line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
+            out.append("| " + " | ".join(line) + " |")
+        out.append("")
+    out += ["## Runs behind these numbers", ""]
+    for row in rows:
+        seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})
+        if row.kind == "baseline":  # one row made of several evaluation runs
+            listed = "evaluation runs " + ", ".join(f"`{rid}`" for _, rid in seeds)
+            out.append(f"- {row.label} ({row.algo}, baseline): {listed}")
+            continue
+        listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
+        what = row.algo if row.variant in ("", row.algo) else f"{row.algo} as {row.variant}"
+        out.append(f"- {row.label} ({what}): `{row.run_id}`; {listed}")
+    return "\n".join(out) + "\n"
+
+
+def to_csv(tables: Sequence[Table]) -> str:
+    """The same numbers as the Markdown, one row per cell."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(
+        ["table", "run", "column", "unit", "mean", "low", "high", "seeds", "episodes", "paper"]
+    )
+    for table in tables:
+        for label, cells in table.cells.items():
+            for col in table.columns:
+                cell = cells.get(col)
+                if cell is None:
+                    continue
+                writer.writerow(
+                    [
+                        table.key,
+                        label,
+                        col,
+                        table.unit,
+                        f"{cell.mean:.4f}",
+                        f"{cell.low:.4f}",
+                        f"{cell.high:.4f}",
+                        cell.seeds,
+                        cell.episodes,
+                        "" if cell.paper is None else cell.paper,
+                    ]
+                )
+    return buffer.getvalue()
+
+
+def write_report(
+    tracker: Tracker,
+    experiment: str,
+    out: Path,
+    formats: Sequence[str] = ("md", "csv"),
+    fault: str = "delay",
+    figures: bool = True,
+) -> list[Path]:
+    """Collect, build and write the report (and its figures) into ``out``; returns the files
+    written."""
+    rows = collect(tracker, experiment)
+    if not rows:
+        raise TrackingError(
+            f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
+        )
+    tables = build_tables(rows, fault=fault)
+    files = write_figures(tracker, rows, out) if figures else []
+    if "md" in formats:
+        text = to_markdown(tables, rows)
+        pictures = [f for f in files if f.suffix == ".png"]
+        if pictures:
+            text += "\n## Figures\n\n" + "".join(f"![{p.stem}]({p.name})\n" for p in pictures)
+        files.append(atomic_write_text(out / "report.md", text))
+    if "csv" in formats:
+        files.append(atomic_write_text(out / "tables.csv", to_csv(tables)))
+    return files

@@ -1,0 +1,274 @@
+"""The report's rows, cells and tables, from what MLflow holds.
+
+Rows are the training runs of an experiment (one row per parent run, labelled by its run name;
+its seeds are the child runs; its variant, e.g. ``dl-td3`` for TD3 with replay noise, picks
+the paper's row beside it) and the baselines evaluated there. Every cell comes from the
+``eval/obstacles_<n>/<fault>_<p>/noise_<s>/<statistic>`` metrics that ``navbench evaluate``
+logged to each seed's run. A cell is the mean over seeds with a 95 % interval: a stratified
+bootstrap across seeds (seeds resampled, then each resampled seed's episodes resampled from
+its own success count) when there are several seeds, the Wilson interval of the single seed
+otherwise. The number of seeds and episodes behind each cell and the paper's number stand
+beside it. Every run id used is listed at the bottom.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+
+import numpy as np
+
+from navbench.evaluation.stats import wilson_interval
+from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
+
+METRIC = re.compile(
+    r"^eval/obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
+    r"/noise_(?P<noise>[0-9.e+-]+)/(?P<stat>[a-z_]+)$"
+)
+PAPER_ROWS = {"dl-ddpg": "DL-DDPG", "ddpg": "DDPG", "td3": "TD3"}
+BOOTSTRAP = 2000
+
+
+@dataclass(frozen=True)
+class SeedResult:
+    """One seed's evaluation of one condition (from MLflow)."""
+
+    run_id: str
+    seed: str
+    stats: dict[str, float]
+
+
+@dataclass
+class ReportRow:
+    """A training run (or baseline evaluation) and its seeds' results per condition."""
+
+    label: str
+    algo: str
+    run_id: str
+    kind: str
+    variant: str = ""
+    conditions: dict[tuple[int, str, float, float], list[SeedResult]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A table cell: mean over seeds with its 95 % interval and what stands behind it."""
+
+    mean: float
+    low: float
+    high: float
+    seeds: int
+    episodes: int
+    paper: float | None = None
+
+
+def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
+    """The experiment's training runs and baselines with their evaluation metrics.
+
+    A training run is a row (its seeds' runs hold the metrics). A baseline is deterministic
+    given the scenarios, so all evaluation runs of one baseline algorithm form one row: each
+    ``navbench evaluate --algo X`` adds its conditions, and a condition evaluated twice keeps
+    the newest numbers."""
+    found = tracker.client.get_experiment_by_name(experiment)
+    if found is None:
+        raise TrackingError(f"--experiment: no experiment {experiment!r} in {tracker.uri}")
+    runs = tracker.client.search_runs(
+        [found.experiment_id], max_results=5000, order_by=["attributes.start_time ASC"]
+    )
+    rows: dict[str, ReportRow] = {}
+    owners: dict[str, str] = {}  # run id -> row key
+    for run in runs:
+        kind = run.data.tags.get(KIND_TAG)
+        algo = run.data.tags.get("algo", "?")
+        if kind not in ("train", "baseline"):
+            continue
+        key = run.info.run_id if kind == "train" else f"baseline:{algo}"
+        owners[run.info.run_id] = key
+        label = run.info.run_name or run.info.run_id
+        variant = run.data.tags.get(VARIANT_TAG, algo)  # runs before navbench 0.2: the algo
+        rows.setdefault(key, ReportRow(label, algo, run.info.run_id, kind, variant))
+    for run in runs:
+        kind = run.data.tags.get(KIND_TAG)
+        parent = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
+        if kind not in ("seed", "baseline") or parent not in owners:
+            continue
+        row = rows[owners[parent]]
+        seed = run.data.tags.get("seed", "-")
+        per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
+        for key, value in run.data.metrics.items():
+            match = METRIC.match(key)
+            if match is None:
+                continue
+            cond = (
+                int(match["obstacles"]),
+                match["fault"],
+                float(match["prob"]),
+                float(match["noise"]),
+            )
+            per_condition.setdefault(cond, {})[match["stat"]] = value
+        for cond, stats in per_condition.items():
+            result = SeedResult(run.info.run_id, seed, stats)
+            if kind == "baseline":
+                row.conditions[cond] = [result]  # runs come oldest first: the newest stays
+            else:
+                row.conditions.setdefault(cond, []).append(result)
+    return sorted((r for r in rows.values() if r.conditions), key=lambda r: (r.algo, r.label))
+
+
+def results_rng(results: Sequence[SeedResult], seed: int = 0) -> np.random.Generator:
+    """The bootstrap generator of one cell, derived from the numbers behind it: the same
+    results get the same interval in every table and whatever else the report holds."""
+    key = "|".join(
+        f"{r.run_id}:{r.stats.get('success_rate')}:{r.stats.get('episodes')}" for r in results
+    )
+    return np.random.default_rng([seed, zlib.crc32(key.encode())])
+
+
+def success_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cell:
+    """Success rate (%) over seeds: stratified bootstrap across seeds, Wilson for one seed."""
+    rates = np.array([r.stats["success_rate"] for r in results])
+    counts = np.array([int(r.stats["episodes"]) for r in results])
+    wins = np.round(rates * counts).astype(int)
+    mean = float(rates.mean())
+    if len(results) == 1:
+        low, high = wilson_interval(int(wins[0]), int(counts[0]))
+    else:
+        picks = rng.integers(0, len(results), size=(BOOTSTRAP, len(results)))
+        resampled = rng.binomial(counts[picks], rates[picks]) / counts[picks]
+        low, high = np.quantile(resampled.mean(axis=1), [0.025, 0.975])
+    return Cell(100 * mean, 100 * float(low), 100 * float(high), len(results), int(counts.sum()))
+
+
+def time_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cell | None:
+    """Mean completion time (s) of successful episodes over seeds: bootstrap across seeds,
+    the seed's own interval for one seed."""
+    timed = [r for r in results if "mean_time_s" in r.stats]
+    if not timed:
+        return None
+    means = np.array([r.stats["mean_time_s"] for r in timed])
+    episodes = int(sum(r.stats["episodes"] for r in timed))
+    if len(timed) == 1:
+        low = timed[0].stats.get("time_low_s", means[0])
+        high = timed[0].stats.get("time_high_s", means[0])
+    else:
+        picks = rng.integers(0, len(timed), size=(BOOTSTRAP, len(timed)))
+        low, high = np.quantile(means[picks].mean(axis=1), [0.025, 0.975])
+    return Cell(float(means.mean()), float(low), float(high), len(timed), episodes)
+
+
+def paper_table(name: str) -> dict[str, dict[str, float]]:
+    """A table of the paper (shipped with navbench): ``{algorithm: {column: value}}``."""
+    text = (resources.files("navbench") / "data" / "paper" / name).read_text()
+    out: dict[str, dict[str, float]] = {}
+    for row in csv.DictReader(io.StringIO(text)):
+        algorithm = row.pop("algorithm")
+        out[algorithm] = {k: float(v) for k, v in row.items()}
+    return out
+
+
+@dataclass
+class Table:
+    """A report table: row labels x column labels of cells (None where nothing was measured)."""
+
+    key: str
+    title: str
+    unit: str
+    columns: list[str]
+    cells: dict[str, dict[str, Cell | None]]
+
+
+def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0) -> list[Table]:
+    """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at
+    150 obstacles per ``fault`` probability) and robustness (success at 150 vs sensor noise)."""
+
+    def rng(results: Sequence[SeedResult]) -> np.random.Generator:
+        return results_rng(results, seed)
+
+    paper2 = paper_table("table2_success.csv")
+    paper3 = paper_table("table3_completion_time_s.csv")
+    paper4 = paper_table("table4_runaway_success.csv")
+    # the paper's 100/150/200, plus whatever else was evaluated without faults or noise
+    measured = {c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0}
+    counts = sorted(measured | {100, 150, 200}) if measured & {100, 150, 200} else sorted(measured)
+    counts = counts or [100, 150, 200]
+    t2 = Table(
+        "table2_success",
+        "Table 2: success rate (%) without faults or noise",
+        "%",
+        [f"{n} obstacles" for n in counts],
+        {},
+    )
+    t3 = Table(
+        "table3_completion_time",
+        "Table 3: mean completion time (s) of successful episodes",
+        "s",
+        [f"{n} obstacles" for n in counts],
+        {},
+    )
+    probs = sorted(
+        {
+            c[2]
+            for r in rows
+            for c in r.conditions
+            if c[0] == 150 and c[3] == 0.0 and (c[1] == fault or c[2] == 0.0)
+        }
+    )
+    t4 = Table(
+        "table4_fault_success",
+        f"Table 4: success rate (%) at 150 obstacles under '{fault}' faults (per-step probability)",
+        "%",
+        [f"p = {p:g}" for p in probs],
+        {},
+    )
+    noises = sorted({c[3] for r in rows for c in r.conditions if c[0] == 150 and c[2] == 0.0})
+    robust = Table(
+        "robustness_sensor_noise",
+        "Robustness: success rate (%) at 150 obstacles versus sensor-noise std",
+        "%",
+        [f"std {s:g}" for s in noises],
+        {},
+    )
+    for row in rows:
+        paper_name = PAPER_ROWS.get(row.variant or row.algo)
+        clean = {c[0]: res for c, res in row.conditions.items() if c[2] == 0.0 and c[3] == 0.0}
+        t2.cells[row.label] = {}
+        t3.cells[row.label] = {}
+        for n in counts:
+            col = f"{n} obstacles"
+            res = clean.get(n)
+            p2 = paper2.get(paper_name or "", {}).get(f"obstacles_{n}")
+            p3 = paper3.get(paper_name or "", {}).get(f"obstacles_{n}")
+            t2.cells[row.label][col] = _with_paper(success_cell(res, rng(res)), p2) if res else None
+            cell = time_cell(res, rng(res)) if res else None
+            t3.cells[row.label][col] = _with_paper(cell, p3) if cell else None
+        t4.cells[row.label] = {}
+        for i, p in enumerate(probs):
+            res = next(
+                (
+                    r
+                    for c, r in row.conditions.items()
+                    if c[0] == 150 and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
+                ),
+                None,
+            )
+            p4 = paper4.get(paper_name or "", {}).get(f"runaway_p{i + 1}")
+            t4.cells[row.label][f"p = {p:g}"] = (
+                _with_paper(success_cell(res, rng(res)), p4) if res else None
+            )
+        robust.cells[row.label] = {}
+        for s in noises:
+            res = next(
+                (r for c, r in row.conditions.items() if c[0] == 150 and c[2] == 0.0 and c[3] == s),
+                None,
+            )
+            robust.cells[row.label][f"std {s:g}"] = success_cell(res, rng(res)) if res else None
+    return [t2, t3, t4, robust]
+
+
+def _with_paper(cell: Cell, paper: float | None) -> Cell:
+    return Cell(cell.mean, cell.low, cell.high, cell.seeds, cell.episodes, paper)

@@ -1,0 +1,187 @@
+"""``navbench train`` as a library call: a RunSpec trained as one population, tracked in MLflow.
+
+One MLflow parent run per invocation (tags: algo, ``navbench.variant`` such as ``dl-td3``, the
+replay noise, git commit, version; the resolved spec as ``spec.yaml``, the checkpoint and the
+policies as artifacts) and one child run per seed (per-episode metrics, periodic validation
+success rate, its policy). Checkpoints are written atomically to
+``<out>/checkpoints/<parent run id>/trainer.pt`` (see
+:mod:`navbench.training.tracked_loop`). Resuming continues from that checkpoint with exactly
+the numbers of an uninterrupted run, and never logs a metric step twice.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+from navbench.agents.registry import NOISE_FIELD
+from navbench.atomic import atomic_write_bytes
+from navbench.spec import RunSpec, SpecError, build_spec
+from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError, git_commit
+from navbench.training.tracked_loop import CHECKPOINT_NAME, TrackedLoop, TrainOutcome, run_dir
+
+
+class TrainObserver(Protocol):
+    """What a front end (the CLI's progress display) hears about a training run."""
+
+    def started(self, spec: RunSpec, parent_id: str, episodes_done: list[int]) -> None: ...
+
+    def progressed(
+        self, agent: int, episodes: int, success: float, ret: float, sps: float
+    ) -> None: ...
+
+    def validated(self, agent: int, episode: int, success_rate: float) -> None: ...
+
+    def checkpointed(self, path: Path) -> None: ...
+
+
+class _Silent:
+    def started(self, spec: RunSpec, parent_id: str, episodes_done: list[int]) -> None:
+        pass
+
+    def progressed(self, agent: int, episodes: int, success: float, ret: float, sps: float) -> None:
+        pass
+
+    def validated(self, agent: int, episode: int, success_rate: float) -> None:
+        pass
+
+    def checkpointed(self, path: Path) -> None:
+        pass
+
+
+def check_trainable(spec: RunSpec) -> None:
+    """Raise :class:`SpecError` if ``spec``'s algorithm cannot be trained."""
+    from navbench.agents import ALGOS
+
+    if not ALGOS.get(spec.algo.name).learning:
+        raise SpecError(
+            [
+                f"algo.name: {spec.algo.name} is a baseline and does not train; "
+                f"evaluate it with: navbench evaluate --algo {spec.algo.name}"
+            ]
+        )
+
+
+def train(
+    spec: RunSpec,
+    observer: TrainObserver | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    tracker: Tracker | None = None,
+    parent_run_id: str | None = None,
+    extra_tags: dict[str, str] | None = None,
+) -> TrainOutcome:
+    """Train ``spec`` from scratch (see the module docstring); returns the outcome.
+
+    Raises :class:`SpecError` / :class:`TrackingError` before creating anything when the spec
+    cannot be trained or the tracking store cannot be reached. ``parent_run_id`` nests the
+    training run under another run (a sweep's study run); ``extra_tags`` are added to it.
+    """
+    check_trainable(spec)
+    tracker = tracker or Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
+    from navbench import __version__
+    from navbench.training.trainer import PopulationTrainer, configure_torch_threads
+
+    experiment = tracker.experiment_id(spec.tracking.experiment)
+    config = spec.algo.agent_config()
+    variant = spec.algo.variant()
+    base_tags = {
+        KIND_TAG: "train",
+        "navbench.version": __version__,
+        "navbench.git_commit": git_commit(),
+        "algo": spec.algo.name,
+        VARIANT_TAG: variant,
+    }
+    if hasattr(config, NOISE_FIELD):
+        base_tags[NOISE_FIELD] = f"{getattr(config, NOISE_FIELD):g}"
+    params = spec.flat()
+    parent = tracker.start_run(
+        experiment,
+        spec.tracking.run_name or f"{variant}-train",
+        {**base_tags, **(extra_tags or {})},
+        params,
+        parent=parent_run_id,
+    )
+    tracker.log_text(parent, spec.to_yaml(), "spec.yaml")
+    children = {}
+    for agent, seed in enumerate(spec.train.seeds):
+        tags = {**base_tags, KIND_TAG: "seed", "seed": str(seed), "agent": str(agent)}
+        children[agent] = tracker.start_run(
+            experiment,
+            f"{variant}-seed{seed}",
+            tags,
+            {**params, "seed": str(seed)},
+            parent=parent,
+        )
+    configure_torch_threads(len(spec.train.seeds), spec.train.threads)
+    trainer = PopulationTrainer(
+        [config] * len(spec.train.seeds),
+        spec.train.seeds,
+        spec.env.params(),
+        spec.train.robots_per_agent,
+        env_name=spec.env.name,
+        algo=spec.algo.name,
+    )
+    loop = TrackedLoop(spec, tracker, parent, children, trainer, observer or _Silent())
+    return loop.run(should_stop)
+
+
+@dataclass
+class Resumable:
+    """A stopped training run, checked and loaded, ready to continue."""
+
+    spec: RunSpec
+    tracker: Tracker
+    parent_run_id: str
+    children: dict[int, str]
+    trainer: Any
+
+
+def open_resume(run_id: str, tracking_uri: str | None, out: Path) -> Resumable:
+    """Check that ``run_id`` is a stopped training run with a checkpoint and load it; raises
+    :class:`TrackingError` (unknown run, finished run, no checkpoint) before changing anything."""
+    tracker = Tracker.connect(tracking_uri, out, create=False)
+    run = tracker.get_run(run_id)
+    if run.data.tags.get(KIND_TAG) != "train":
+        raise TrackingError(f"--resume: run {run_id} is not a navbench training run")
+    if run.info.status == "FINISHED":
+        raise TrackingError(f"--resume: run {run_id} already finished; nothing to resume")
+    with tempfile.TemporaryDirectory() as tmp:
+        text = tracker.download(run_id, "spec.yaml", Path(tmp)).read_text()
+    import yaml
+
+    spec = build_spec(yaml.safe_load(text))
+    spec = spec.model_copy(update={"tracking": spec.tracking.model_copy(update={"out": out})})
+    from navbench.training.trainer import PopulationTrainer, configure_torch_threads
+
+    local = run_dir(spec, run_id) / CHECKPOINT_NAME
+    if not local.exists():  # another machine's run: fetch the checkpoint from the store
+        with tempfile.TemporaryDirectory() as tmp:
+            try:
+                fetched = tracker.download(run_id, f"checkpoints/{CHECKPOINT_NAME}", Path(tmp))
+            except Exception:
+                raise TrackingError(f"--resume: run {run_id} has no checkpoint yet") from None
+            atomic_write_bytes(local, fetched.read_bytes())
+    configure_torch_threads(len(spec.train.seeds), spec.train.threads)
+    trainer = PopulationTrainer.from_checkpoint(local)
+    children = {
+        int(child.data.tags["agent"]): child.info.run_id
+        for child in tracker.children(run_id, run.info.experiment_id)
+    }
+    return Resumable(spec, tracker, run_id, children, trainer)
+
+
+def resume(
+    run: Resumable,
+    observer: TrainObserver | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> TrainOutcome:
+    """Continue a run opened with :func:`open_resume` (same numbers as never stopping)."""
+    for run_id in [run.parent_run_id, *run.children.values()]:
+        run.tracker.set_status(run_id, "RUNNING")
+    loop = TrackedLoop(
+        run.spec, run.tracker, run.parent_run_id, run.children, run.trainer, observer or _Silent()
+    )
+    return loop.run(should_stop)

@@ -1,0 +1,188 @@
+"""The training loop of a tracked run: metrics to MLflow, validation, checkpoints, policies.
+
+Each seed's child run gets per-episode metrics (batched), ``val_success_rate`` every
+``train.validate_every`` episodes on fixed validation scenarios, and its policy at the end;
+the parent run gets the checkpoint (written atomically every ``train.checkpoint_every``
+vector-env steps, at the end and when stopped) and every policy. A resumed run logs no metric
+step twice: it starts from the last step MLflow already holds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from navbench.spec import RunSpec
+from navbench.tracking import MetricBuffer, Tracker
+
+CHECKPOINT_NAME = "trainer.pt"
+RECENT = 100  # episodes behind the "recent" success rate and return
+
+
+@dataclass
+class TrainOutcome:
+    """What a training invocation left behind."""
+
+    parent_run_id: str
+    child_run_ids: dict[int, str]
+    finished: bool
+    checkpoint: Path
+    policies: dict[int, Path] = field(default_factory=dict)
+    artifact_uri: str = ""
+    tracking_uri: str = ""
+    episodes: list[int] = field(default_factory=list)
+
+
+def run_dir(spec: RunSpec, parent_id: str) -> Path:
+    """The local folder of a run's checkpoints and policies."""
+    return spec.tracking.out / "checkpoints" / parent_id
+
+
+def policy_file_name(algo: str, seed: int) -> str:
+    """The file name of a seed's policy, e.g. ``dl-ddpg_seed0.pt``."""
+    return f"{algo}_seed{seed}.pt"
+
+
+class TrackedLoop:
+    """Runs a :class:`~navbench.training.trainer.PopulationTrainer` to the spec's budget while
+    recording it (see the module docstring). ``observer`` is a front end's
+    :class:`~navbench.training.run.TrainObserver`."""
+
+    def __init__(
+        self,
+        spec: RunSpec,
+        tracker: Tracker,
+        parent: str,
+        children: dict[int, str],
+        trainer: Any,
+        observer: Any,
+    ) -> None:
+        from navbench.evaluation.seeds import VALIDATION_SEED_BASE, evaluation_seeds
+
+        self.spec, self.tracker, self.parent, self.children = spec, tracker, parent, children
+        self.trainer, self.observer = trainer, observer
+        self.checkpoint = run_dir(spec, parent) / CHECKPOINT_NAME
+        self.buffer = MetricBuffer(tracker)
+        # steps already in MLflow (a resumed run logged some after its last checkpoint)
+        self.logged = {a: tracker.last_step(r, "episode_return") for a, r in children.items()}
+        self.validated = {a: tracker.last_step(r, "val_success_rate") for a, r in children.items()}
+        self.recent: dict[int, deque[bool]] = {a: deque(maxlen=RECENT) for a in children}
+        self.returns: dict[int, deque[float]] = {a: deque(maxlen=RECENT) for a in children}
+        self.validation_seeds = evaluation_seeds(
+            spec.train.validation_episodes, VALIDATION_SEED_BASE
+        )
+        self.last_save = trainer.progress.vector_steps
+        self.clock = (time.perf_counter(), trainer.progress.vector_steps)
+
+    def run(self, should_stop: Callable[[], bool] | None) -> TrainOutcome:
+        """Train until the budget or ``should_stop``; returns the outcome. An exception
+        mid-step marks the runs KILLED and keeps the last checkpoint (the state in memory
+        is not consistent)."""
+        total = self.spec.train.episodes
+        self.observer.started(self.spec, self.parent, list(self.trainer.progress.episodes))
+        try:
+            finished = self.trainer.run(total, callback=self.on_records, should_stop=should_stop)
+        except BaseException:
+            self.buffer.flush()
+            self._set_status("KILLED")
+            raise
+        if finished:
+            for agent in self.children:
+                self.validate(agent, total)
+        self.save()
+        policies = self.save_policies() if finished else {}
+        self.buffer.flush()
+        self._set_status("FINISHED" if finished else "KILLED")
+        return TrainOutcome(
+            parent_run_id=self.parent,
+            child_run_ids=dict(self.children),
+            finished=finished,
+            checkpoint=self.checkpoint,
+            policies=policies,
+            artifact_uri=self.tracker.get_run(self.parent).info.artifact_uri,
+            tracking_uri=self.tracker.uri,
+            episodes=[min(e, total) for e in self.trainer.progress.episodes],
+        )
+
+    def on_records(self, records: list[Any]) -> None:
+        """Log finished episodes, validate on schedule, report progress, checkpoint."""
+        now, steps = time.perf_counter(), self.trainer.progress.vector_steps
+        sps = (
+            (steps - self.clock[1]) * self.trainer.robots_per_agent / max(now - self.clock[0], 1e-9)
+        )
+        self.clock = (now, steps)
+        every = self.spec.train.validate_every
+        for r in records:
+            a = r.agent
+            self.recent[a].append(r.success)
+            self.returns[a].append(r.episode_return)
+            if r.episode > self.logged[a]:
+                self.buffer.add(self.children[a], episode_metrics(r, sps))
+                self.logged[a] = r.episode
+            if every and r.episode % every == 0:
+                self.validate(a, r.episode)
+            recent, returns = self.recent[a], self.returns[a]
+            success, mean_return = sum(recent) / len(recent), sum(returns) / len(returns)
+            self.observer.progressed(a, r.episode, success, mean_return, sps)
+        if steps - self.last_save >= self.spec.train.checkpoint_every:
+            self.save()
+            self.last_save = steps
+
+    def validate(self, agent: int, episode: int) -> None:
+        """Log agent ``agent``'s success rate on the validation scenarios at ``episode`` (once
+        per episode, also across a resume)."""
+        from navbench.evaluation.episodes import run_episodes, success_rate
+
+        if episode <= self.validated[agent]:
+            return
+        spec = self.spec
+        results = run_episodes(
+            self.trainer.policy(agent), self.validation_seeds, spec.env.params(), spec.env.name
+        )
+        rate = success_rate(results)
+        self.buffer.add(self.children[agent], [("val_success_rate", rate, episode)])
+        self.validated[agent] = episode
+        self.observer.validated(agent, episode, rate)
+
+    def save(self) -> None:
+        """Flush metrics, write the checkpoint atomically and copy it to the parent run."""
+        self.buffer.flush()
+        self.trainer.save(self.checkpoint)
+        self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
+        self.observer.checkpointed(self.checkpoint)
+
+    def save_policies(self) -> dict[int, Path]:
+        """Write every agent's policy file and log it to its seed's run and the parent run;
+        returns the paths by agent."""
+        policies = {}
+        folder = self.checkpoint.parent / "policies"
+        for agent, child in self.children.items():
+            name = policy_file_name(self.spec.algo.name, self.trainer.seeds[agent])
+            path = self.trainer.policy(agent).save(folder / name)
+            policies[agent] = path
+            self.tracker.log_artifact(child, path, "policy")
+            self.tracker.log_artifact(self.parent, path, "policies")
+        return policies
+
+    def _set_status(self, status: str) -> None:
+        for run_id in [*self.children.values(), self.parent]:
+            self.tracker.set_status(run_id, status)
+
+
+def episode_metrics(record: Any, sps: float) -> list[tuple[str, float, int]]:
+    """The MLflow metrics of one finished episode (step = the agent's episode number)."""
+    r, step = record, record.episode
+    rows = [
+        ("episode_return", r.episode_return, step),
+        ("episode_length", r.length, step),
+        ("success", float(r.success), step),
+        ("collision", float(r.collision), step),
+        ("timeout", float(r.timeout), step),
+        ("env_steps", r.env_steps, step),
+        ("steps_per_second", sps, step),
+    ]
+    return rows + [(f"reward_{k}", v, step) for k, v in r.reward_terms.items()]

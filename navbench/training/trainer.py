@@ -1,0 +1,326 @@
+"""The training loop: a population of agents on one native vector env, resumable exactly.
+
+Agent ``k`` of the population owns ``robots_per_agent`` robots of the vector env (robots
+``k*M .. k*M + M - 1``), its own replay buffer, networks, optimiser moments and random streams,
+all derived from its seed; nothing it does depends on the other agents. Each vector-env step:
+
+1. every agent acts on its robots' observations with exploration (its algorithm decides how);
+2. the env steps (same-step autoreset); each robot's transition ``(s, a, r, s', terminated)``
+   is stored (``s'`` is the final observation of a finished episode; a time-limit truncation
+   is not a terminal state, so it bootstraps);
+3. every agent learns (its algorithm's updates, once learning has started);
+4. finished episodes are reported to the callback as :class:`EpisodeRecord`.
+
+The population is whatever the registered algorithm names
+(:class:`~navbench.agents.interface.Population`); the trainer uses only that interface.
+An agent that reaches its episode budget keeps stepping with the others, but its result is the
+snapshot taken at that moment (:attr:`PopulationTrainer.final_actor`), so the budget means the
+same thing for every agent.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from navbench.agents import ALGOS
+from navbench.agents.policy import Policy
+from navbench.envs.indoor import REWARD_TERMS
+from navbench.evaluation.seeds import training_env_seed
+from navbench.training.checkpoints import (
+    TRAINER_FORMAT,
+    load_checkpoint,
+    save_checkpoint,
+    upgrade_trainer_state,
+)
+
+#: Populations at least this large get all CPU cores for torch; smaller ones one thread
+#: (measured with ``navbench bench train``: 2 threads slow K = 1 down and speed K >= 8 up).
+MULTITHREAD_AGENTS = 4
+
+
+def configure_torch_threads(agents: int, threads: int | None = None) -> int:
+    """Set torch's intra-op threads for a population of ``agents`` (``threads`` overrides the
+    rule above); returns the number set."""
+    import os
+
+    if threads is None:
+        threads = (os.cpu_count() or 1) if agents >= MULTITHREAD_AGENTS else 1
+    torch.set_num_threads(max(1, int(threads)))
+    return torch.get_num_threads()
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """One finished training episode of one agent.
+
+    ``episode`` counts the agent's episodes from 1; ``length`` is in steps, ``time_s`` in
+    seconds of simulated time; ``env_steps`` is the agent's cumulative robot-steps so far.
+    """
+
+    agent: int
+    seed: int
+    episode: int
+    episode_return: float
+    length: int
+    time_s: float
+    success: bool
+    collision: bool
+    timeout: bool
+    reward_terms: dict[str, float]
+    env_steps: int
+    learning: bool
+
+
+@dataclass
+class TrainProgress:
+    """Counters of a run: vector-env steps taken, episodes finished per agent, wall seconds."""
+
+    vector_steps: int = 0
+    episodes: list[int] = field(default_factory=list)
+    wall_seconds: float = 0.0
+
+
+class PopulationTrainer:
+    """Trains K agents of one registered learning algorithm on one vector env.
+
+    Args:
+        configs: one config per agent (instances of the algorithm's config class).
+        seeds: one seed per agent.
+        env_params: keyword parameters of ``IndoorNavVectorEnv`` (the training scenarios).
+        robots_per_agent: robots each agent drives (M); the paper uses 1.
+        env_name: a registered environment (see ``navbench.envs.ENVS``).
+        algo: the registered algorithm (``navbench list algos``): it picks the population
+            class, and is recorded in checkpoints and policies.
+    """
+
+    def __init__(
+        self,
+        configs: Sequence[Any],
+        seeds: Sequence[int],
+        env_params: dict[str, Any] | None = None,
+        robots_per_agent: int = 1,
+        env_name: str = "IndoorNav-v0",
+        algo: str = "td3",
+    ) -> None:
+        from navbench.envs import make
+
+        if robots_per_agent < 1:
+            raise ValueError(f"robots_per_agent: must be >= 1, got {robots_per_agent}")
+        spec = ALGOS.get(algo)
+        if not spec.learning:
+            raise ValueError(f"algo: {algo} is a baseline and does not train")
+        self.algo = algo
+        self.env_name = env_name
+        self.agents = k = len(configs)
+        self.robots_per_agent = m = robots_per_agent
+        self.seeds = [int(s) for s in seeds]
+        self.env_params = dict(env_params or {})
+        self.env = make(env_name, num_envs=k * m, autoreset_mode="SameStep", **self.env_params)
+        obs_dim = self.env.single_observation_space.shape[0]
+        act_dim = self.env.single_action_space.shape[0]
+        self.population = spec.population_class()(list(configs), self.seeds, obs_dim, act_dim)
+        robot_seeds = [training_env_seed(s, j) for s in self.seeds for j in range(m)]
+        self.obs, _ = self.env.reset(seed=robot_seeds)
+        n = k * m
+        self._return = np.zeros(n)
+        self._terms = {name: np.zeros(n) for name in REWARD_TERMS}
+        self.progress = TrainProgress(episodes=[0] * k)
+        self.final_actor: dict[int, list[torch.Tensor]] = {}
+        self.budget: int | None = None
+
+    # -------------------------------------------------------------------------------- loop
+    def step(self) -> list[EpisodeRecord]:
+        """One vector-env step of every agent, with learning; returns the finished episodes."""
+        k, m = self.agents, self.robots_per_agent
+        pop = self.population
+        obs = torch.from_numpy(self.obs).view(k, m, -1)
+        action = pop.act(obs, explore=True)
+        next_obs, reward, terminated, truncated, info = self.env.step(
+            action.view(k * m, -1).numpy()
+        )
+        done = terminated | truncated
+        final = info["final_info"] if done.any() else info
+        stored_next = (
+            np.where(done[:, None], info["final_obs"], next_obs) if done.any() else next_obs
+        )
+        pop.store(
+            obs,
+            action,
+            torch.from_numpy(reward.astype(np.float32)).view(k, m),
+            torch.from_numpy(stored_next.astype(np.float32)).view(k, m, -1),
+            torch.from_numpy(terminated.astype(np.float32)).view(k, m),
+        )
+        learning = pop.ready()
+        pop.learn()
+        self.obs = next_obs
+        self.progress.vector_steps += 1
+        self._return += reward
+        for name in REWARD_TERMS:
+            self._terms[name] += final["reward_terms"][name]
+        return self._finish(np.flatnonzero(done), final, truncated, learning)
+
+    def _finish(
+        self, robots: np.ndarray, final: dict[str, Any], truncated: np.ndarray, learning: bool
+    ) -> list[EpisodeRecord]:
+        records = []
+        m = self.robots_per_agent
+        dt = self.env.config.dt
+        for robot in robots.tolist():
+            agent = robot // m
+            self.progress.episodes[agent] += 1
+            episode = self.progress.episodes[agent]
+            length = int(final["steps"][robot])
+            success = bool(final["is_success"][robot])
+            collision = bool(final["collision"][robot])
+            if self.budget is not None and episode == self.budget:
+                self.final_actor[agent] = self.population.actor_weights(agent)
+            records.append(
+                EpisodeRecord(
+                    agent=agent,
+                    seed=self.seeds[agent],
+                    episode=episode,
+                    episode_return=float(self._return[robot]),
+                    length=length,
+                    time_s=length * dt,
+                    success=success,
+                    collision=collision,
+                    timeout=bool(truncated[robot]),
+                    reward_terms={name: float(self._terms[name][robot]) for name in REWARD_TERMS},
+                    env_steps=self.progress.vector_steps * m,
+                    learning=learning,
+                )
+            )
+            self._return[robot] = 0.0
+            for name in REWARD_TERMS:
+                self._terms[name][robot] = 0.0
+        return records
+
+    def run(
+        self,
+        episodes: int,
+        callback: Callable[[list[EpisodeRecord]], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> bool:
+        """Train until every agent has finished ``episodes`` episodes (records past an agent's
+        budget are not reported). Returns True when done, False if ``should_stop`` stopped it
+        first (the state is then consistent and can be saved and resumed)."""
+        if episodes < 1:
+            raise ValueError(f"episodes: must be >= 1, got {episodes}")
+        self.budget = episodes
+        start = time.perf_counter()
+        try:
+            while min(self.progress.episodes) < episodes:
+                if should_stop is not None and should_stop():
+                    return False
+                records = [r for r in self.step() if r.episode <= episodes]
+                if callback is not None and records:
+                    callback(records)
+        finally:
+            self.progress.wall_seconds += time.perf_counter() - start
+        return True
+
+    def policy(self, agent: int) -> Policy:
+        """Agent ``agent``'s deterministic policy (its snapshot at its budget if it reached
+        it)."""
+        snapshot = self.final_actor.get(agent)
+        weights = snapshot or self.population.actor_weights(agent)
+        metadata = {
+            "seed": self.seeds[agent],
+            "agent": agent,
+            # the episodes behind these weights (the budget for a snapshot)
+            "episodes": self.budget if snapshot else self.progress.episodes[agent],
+            "env": self.env_name,
+            "config": self.population.configs[agent].to_dict(),
+        }
+        return Policy(weights, self.algo, metadata, self.population.architecture)
+
+    # ------------------------------------------------------------------------------- state
+    def state_dict(self) -> dict[str, Any]:
+        """The complete training state: population (weights, targets, Adam moments, replay,
+        generators, counters), env (every robot and its generators), episode accumulators."""
+        return {
+            "format": TRAINER_FORMAT,
+            "algo": self.algo,
+            "env_name": self.env_name,
+            "seeds": list(self.seeds),
+            "robots_per_agent": self.robots_per_agent,
+            "configs": [c.to_dict() for c in self.population.configs],
+            "env_params": _plain(self.env_params),
+            "population": self.population.state_dict(),
+            "env": self.env.state_dict(),
+            "obs": self.obs.copy(),
+            "return": self._return.copy(),
+            "terms": {k: v.copy() for k, v in self._terms.items()},
+            "progress": {
+                "vector_steps": self.progress.vector_steps,
+                "episodes": list(self.progress.episodes),
+                "wall_seconds": self.progress.wall_seconds,
+            },
+            "final_actor": {k: [w.clone() for w in v] for k, v in self.final_actor.items()},
+            "budget": self.budget,
+            "policy": {
+                "architecture": self.population.architecture.to_dict(),
+                "weights": [self.population.actor_weights(a) for a in range(self.agents)],
+            },
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned (built with the same configs and seeds;
+        format-1 states are upgraded first)."""
+        state = upgrade_trainer_state(state)
+        if list(state["seeds"]) != self.seeds:
+            raise ValueError(f"checkpoint: saved for seeds {state['seeds']}, not {self.seeds}")
+        self.population.load_state_dict(state["population"])
+        self.env.load_state_dict(state["env"])
+        self.obs = np.asarray(state["obs"]).copy()
+        self._return[...] = state["return"]
+        for k, v in state["terms"].items():
+            self._terms[k][...] = v
+        p = state["progress"]
+        self.progress = TrainProgress(
+            int(p["vector_steps"]), [int(e) for e in p["episodes"]], float(p["wall_seconds"])
+        )
+        self.final_actor = {int(k): list(v) for k, v in state["final_actor"].items()}
+        self.budget = state["budget"]
+
+    def save(self, path: str | Path) -> Path:
+        """Write the complete state to ``path`` atomically; returns the path."""
+        return save_checkpoint(path, self.state_dict())
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path) -> PopulationTrainer:
+        """A trainer continuing exactly where the checkpoint at ``path`` stopped."""
+        try:
+            state = upgrade_trainer_state(load_checkpoint(path))
+        except ValueError:
+            raise ValueError(f"{path}: not a navbench trainer checkpoint") from None
+        config_class = ALGOS.get(state["algo"]).config
+        configs = [config_class.model_validate(c) for c in state["configs"]]
+        env_params = {
+            k: tuple(v) if isinstance(v, list) else v for k, v in state["env_params"].items()
+        }
+        trainer = cls(
+            configs,
+            state["seeds"],
+            env_params,
+            int(state["robots_per_agent"]),
+            env_name=state["env_name"],
+            algo=state["algo"],
+        )
+        trainer.load_state_dict(state)
+        return trainer
+
+
+def _plain(params: dict[str, Any]) -> dict[str, Any]:
+    """Env parameters as checkpoint-safe values (tuples become lists)."""
+    return {
+        k: list(v) if isinstance(v, tuple) else (dict(v) if isinstance(v, dict) else v)
+        for k, v in params.items()
+    }

@@ -1,0 +1,91 @@
+"""Replay buffers, and DL-DDPG's perturbation at insert time."""
+
+import pytest
+import torch
+
+from navbench.agents.common.replay import PopulationReplay
+
+OBS, ACT = 16, 2
+
+
+def _transitions(k, m, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return (
+        torch.rand(k, m, OBS, generator=g),
+        2 * torch.rand(k, m, ACT, generator=g) - 1,
+        torch.randn(k, m, generator=g),
+        torch.rand(k, m, OBS, generator=g),
+        (torch.rand(k, m, generator=g) < 0.5).float(),
+    )
+
+
+def _replay(k, capacity, stds, seed=0):
+    gens = [torch.Generator().manual_seed(seed + i) for i in range(k)]
+    return PopulationReplay(k, capacity, OBS, ACT, gens, stds)
+
+
+def test_dl_ddpg_perturbs_s_and_next_s_with_the_requested_std():
+    std = 0.05
+    replay = _replay(2, 5000, [std, 0.0])
+    obs, act, rew, nxt, done = _transitions(2, 5000)
+    replay.add(obs, act, rew, nxt, done)
+    for stored, raw in ((replay.obs, obs), (replay.next_obs, nxt)):
+        diff = stored[0] - raw[0]
+        assert diff.mean().abs() < 4 * std / (diff.numel() ** 0.5)
+        assert diff.std().item() == pytest.approx(std, rel=0.02)
+        # agent 1 has no perturbation: stored exactly
+        assert torch.equal(stored[1], raw[1])
+    # s and s' get independent noise
+    corr = torch.corrcoef(
+        torch.stack([(replay.obs[0] - obs[0]).flatten(), (replay.next_obs[0] - nxt[0]).flatten()])
+    )[0, 1]
+    assert abs(corr) < 0.02
+    assert torch.equal(replay.action[0], act[0])
+    assert torch.equal(replay.reward[0], rew[0])
+    assert torch.equal(replay.done[0], done[0])
+
+
+def test_zero_noise_stores_exactly_what_ddpg_stores():
+    a = _replay(1, 100, [0.0])
+    b = _replay(1, 100, [0.0], seed=99)  # generators differ: nothing may be drawn at insert
+    t = _transitions(1, 40)
+    a.add(*t)
+    b.add(*t)
+    for name in ("obs", "next_obs", "action", "reward", "done"):
+        assert torch.equal(getattr(a, name), getattr(b, name))
+
+
+def test_circular_overwrite_and_sampling_bounds():
+    replay = _replay(1, 10, [0.0])
+    for step in range(4):
+        obs = torch.full((1, 3, OBS), float(step))
+        replay.add(
+            obs, torch.zeros(1, 3, ACT), torch.full((1, 3), float(step)), obs, torch.zeros(1, 3)
+        )
+    assert replay.size == 10 and replay.position == 2
+    # step 3 wrote slots 9, 0, 1 (overwriting two of step 0's)
+    assert replay.reward[0].tolist() == [3, 3, 0, 1, 1, 1, 2, 2, 2, 3]
+    obs, _, rew, _, _ = replay.sample(500)
+    assert obs.shape == (1, 500, OBS) and set(rew[0].tolist()) == {0.0, 1.0, 2.0, 3.0}
+
+
+def test_each_agent_samples_from_its_own_stream():
+    t = _transitions(3, 50)
+    full = _replay(3, 100, [0.0, 0.0, 0.0], seed=10)
+    full.add(*t)
+    lone = PopulationReplay(1, 100, OBS, ACT, [torch.Generator().manual_seed(11)], [0.0])
+    lone.add(*(x[1:2] for x in t))
+    a = full.sample(32)
+    b = lone.sample(32)
+    for x, y in zip(a, b, strict=True):
+        assert torch.equal(x[1], y[0])
+
+
+def test_state_round_trip():
+    replay = _replay(2, 20, [0.1, 0.0])
+    replay.add(*_transitions(2, 7))
+    copy = _replay(2, 20, [0.1, 0.0])
+    copy.load_state_dict(replay.state_dict())
+    for name in ("obs", "next_obs", "action", "reward", "done"):
+        assert torch.equal(getattr(copy, name), getattr(replay, name))
+    assert (copy.size, copy.position) == (7, 7)

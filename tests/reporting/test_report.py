@@ -1,0 +1,207 @@
+"""navbench report: the tables come from the evaluations, with intervals and the paper beside."""
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from navbench.cli import app
+from navbench.evaluation.stats import wilson_interval
+from navbench.reporting.tables import SeedResult, success_cell
+
+runner = CliRunner()
+
+SPEC = {
+    "env": {"max_steps": 25},
+    "algo": {
+        "name": "td3",
+        "learning_starts": 50,
+        "batch_size": 16,
+        "buffer_size": 1000,
+        "hidden": [16, 16],
+    },
+    "train": {"episodes": 8, "seeds": [0, 1], "validate_every": 0, "validation_episodes": 3},
+    "tracking": {"experiment": "report-test"},
+}
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("report")
+    out = folder / "runs"
+    spec = folder / "spec.yaml"
+    spec.write_text(yaml.safe_dump(SPEC))
+    trained = runner.invoke(app, ["train", str(spec), "--out", str(out), "-q"])
+    assert trained.exit_code == 0, trained.output
+    run_id = next(
+        line.split()[-1]
+        for line in trained.output.splitlines()
+        if line.startswith("finished MLflow run")
+    )
+    common = ["--episodes", "6", "--runs", str(out), "-q"]
+    evaluations = [
+        ["evaluate", run_id, "--obstacles", "100,150,200", "--out", str(folder / "e1")],
+        ["evaluate", run_id, "--obstacles", "150", "--fault", "delay", "--fault-prob", "0.2"],
+        ["evaluate", run_id, "--obstacles", "150", "--sensor-noise", "0.1"],
+        [
+            "evaluate",
+            "--algo",
+            "reactive",
+            "--obstacles",
+            "100,150,200",
+            "--experiment",
+            "report-test",
+            "--out",
+            str(folder / "e2"),
+        ],
+        # a second evaluation of the same baseline adds its condition to the same row
+        [
+            "evaluate",
+            "--algo",
+            "reactive",
+            "--obstacles",
+            "150",
+            "--sensor-noise",
+            "0.1",
+            "--experiment",
+            "report-test",
+        ],
+    ]
+    for args in evaluations:
+        result = runner.invoke(app, args + common)
+        assert result.exit_code == 0, result.output
+    report_dir = folder / "report"
+    made = runner.invoke(
+        app, ["report", "--experiment", "report-test", "--runs", str(out), "--out", str(report_dir)]
+    )
+    assert made.exit_code == 0, made.output
+    return folder, out, run_id, report_dir
+
+
+def test_tables_match_the_evaluation_csvs(store):
+    folder, _, _, report_dir = store
+    tables = pd.read_csv(report_dir / "tables.csv")
+    summary = pd.read_csv(folder / "e1" / "summary.csv")
+    baseline = pd.read_csv(folder / "e2" / "summary.csv")
+    for n in (100, 150, 200):
+        col = f"{n} obstacles"
+        cell = tables[
+            (tables["table"] == "table2_success")
+            & (tables["run"] == "td3-train")
+            & (tables["column"] == col)
+        ].iloc[0]
+        want = 100 * summary[summary["obstacles"] == n]["success_rate"].mean()
+        assert cell["mean"] == pytest.approx(want, abs=1e-3)
+        assert cell["seeds"] == 2 and cell["episodes"] == 12
+        assert cell["low"] <= cell["mean"] <= cell["high"]
+        paper = {100: 83.2, 150: 71.8, 200: 63.7}[n]  # the paper's TD3 row
+        assert cell["paper"] == pytest.approx(paper)
+        base = tables[
+            (tables["table"] == "table2_success")
+            & (tables["run"] == "reactive-evaluate")
+            & (tables["column"] == col)
+        ].iloc[0]
+        assert base["mean"] == pytest.approx(
+            100 * baseline[baseline["obstacles"] == n]["success_rate"].iloc[0], abs=1e-3
+        )
+        assert pd.isna(base["paper"])  # the paper has no baseline
+    table4 = tables[tables["table"] == "table4_fault_success"]
+    assert set(table4["column"]) == {"p = 0", "p = 0.2"}
+    robust = tables[tables["table"] == "robustness_sensor_noise"]
+    for run in ("td3-train", "reactive-evaluate"):
+        assert set(robust[robust["run"] == run]["column"]) == {"std 0", "std 0.1"}
+    assert (tables[tables["table"] == "table2_success"]["run"] == "reactive-evaluate").sum() == 3
+
+
+def test_markdown_has_every_table_the_paper_and_the_run_ids(store):
+    _, _, run_id, report_dir = store
+    text = (report_dir / "report.md").read_text()
+    for title in ("Table 2", "Table 3", "Table 4", "Robustness"):
+        assert f"## {title}" in text
+    assert "83.2" in text and run_id in text
+    for png in (
+        "training_reward",
+        "training_success",
+        "trajectory_100",
+        "trajectory_150",
+        "trajectory_200",
+    ):
+        data = (report_dir / f"{png}.png").read_bytes()
+        assert data[:4] == b"\x89PNG" and f"({png}.png)" in text
+
+
+def test_the_report_regenerates_the_same_tables(store):
+    _, out, _, report_dir = store
+    again = report_dir.parent / "again"
+    result = runner.invoke(
+        app,
+        [
+            "report",
+            "--experiment",
+            "report-test",
+            "--runs",
+            str(out),
+            "--out",
+            str(again),
+            "--no-figures",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    assert (again / "tables.csv").read_text() == (report_dir / "tables.csv").read_text()
+
+
+def test_bad_report_input(store, tmp_path):
+    _, out, _, _ = store
+    for args, needle in (
+        (["--experiment", "nope"], "no experiment"),
+        (["--format", "pdf"], "--format"),
+        (["--fault", "stuck"], "--fault"),
+    ):
+        result = runner.invoke(
+            app, ["report", "--runs", str(out), "--out", str(tmp_path / "r"), *args]
+        )
+        assert result.exit_code == 2 and needle in result.output, result.output
+    assert not (tmp_path / "r").exists()
+
+
+def test_success_cells_bootstrap_across_seeds_and_wilson_for_one():
+    import numpy as np
+
+    one = [SeedResult("a", "0", {"success_rate": 0.8, "episodes": 10})]
+    cell = success_cell(one, np.random.default_rng(0))
+    low, high = wilson_interval(8, 10)
+    assert (cell.mean, cell.low, cell.high) == pytest.approx((80.0, 100 * low, 100 * high))
+    many = [
+        SeedResult(str(i), str(i), {"success_rate": r, "episodes": 1000})
+        for i, r in enumerate([0.70, 0.80, 0.90])
+    ]
+    cell = success_cell(many, np.random.default_rng(0))
+    assert cell.mean == pytest.approx(80.0) and cell.seeds == 3 and cell.episodes == 3000
+    # the seed-to-seed spread dominates: far wider than one seed's binomial noise
+    assert 70.0 <= cell.low < 76.0 and 84.0 < cell.high <= 90.0
+
+
+def test_the_same_results_get_the_same_interval_in_every_table():
+    from navbench.reporting.tables import ReportRow, build_tables
+
+    def seed(run: str, rate: float) -> SeedResult:
+        return SeedResult(run, run[-1], {"success_rate": rate, "episodes": 1000.0})
+
+    clean = [seed("s0", 0.81), seed("s1", 0.62), seed("s2", 0.74)]
+    row = ReportRow("a-train", "dl-ddpg", "p", "train")
+    row.conditions = {
+        (100, "none", 0.0, 0.0): [seed("s0", 0.9), seed("s1", 0.85), seed("s2", 0.95)],
+        (150, "none", 0.0, 0.0): clean,
+        (150, "runaway", 0.1, 0.0): [seed("s0", 0.5), seed("s1", 0.4), seed("s2", 0.45)],
+        (150, "none", 0.0, 0.1): [seed("s0", 0.6), seed("s1", 0.3), seed("s2", 0.5)],
+    }
+    t2, _, t4, robust = build_tables([row], fault="runaway")
+    cell = t2.cells["a-train"]["150 obstacles"]
+    assert cell.low < cell.mean < cell.high  # a real bootstrap interval, not a point
+    for other in (t4.cells["a-train"]["p = 0"], robust.cells["a-train"]["std 0"]):
+        assert (other.mean, other.low, other.high) == (cell.mean, cell.low, cell.high)
+    # and adding another row to the report does not move this row's intervals
+    extra = ReportRow("b-train", "ddpg", "q", "train")
+    extra.conditions = {(150, "none", 0.0, 0.0): [seed("t0", 0.5), seed("t1", 0.7)]}
+    again = build_tables([extra, row], fault="runaway")[0].cells["a-train"]["150 obstacles"]
+    assert (again.low, again.high) == (cell.low, cell.high)

@@ -1,0 +1,114 @@
+"""The trainer: exact resume, agent independence, policies."""
+
+import numpy as np
+import pytest
+import torch
+
+import navbench
+from navbench.agents import ALGOS
+from navbench.training.checkpoints import load_checkpoint
+from navbench.training.trainer import PopulationTrainer
+
+ENV = {
+    "arena_size": (24.0, 24.0),
+    "n_obstacles": (0, 12),
+    "min_start_goal_distance": 10.0,
+    "max_steps": 40,
+    "sensor_noise_std": 0.02,
+}
+SMALL = {"hidden": (16, 16), "learning_starts": 64, "batch_size": 16, "buffer_size": 500}
+
+
+def _trainer(seeds, algo="td3", robots=2):
+    cfg = ALGOS.get(algo).make_config(**SMALL)
+    return PopulationTrainer([cfg] * len(seeds), seeds, ENV, robots_per_agent=robots, algo=algo)
+
+
+def _steps(trainer, n):
+    records = []
+    for _ in range(n):
+        records.extend(trainer.step())
+    return records
+
+
+def _weights(trainer):
+    state = trainer.population.state_dict()
+    return [t for name in ("actor", "critic", "actor_target", "critic_target") for t in state[name]]
+
+
+@pytest.mark.parametrize("algo", ["td3", "dl-ddpg"])
+def test_save_restore_continue_equals_an_uninterrupted_run(tmp_path, algo):
+    straight = _trainer([3, 4], algo)
+    first = _steps(straight, 120)
+    rest = _steps(straight, 120)
+
+    interrupted = _trainer([3, 4], algo)
+    assert _steps(interrupted, 120) == first
+    path = interrupted.save(tmp_path / "ckpt.pt")
+    del interrupted
+    resumed = PopulationTrainer.from_checkpoint(path)
+    assert _steps(resumed, 120) == rest
+    for a, b in zip(_weights(straight), _weights(resumed), strict=True):
+        assert torch.equal(a, b)
+    assert resumed.population.updates == straight.population.updates > 0
+    assert np.array_equal(resumed.obs, straight.obs)
+
+
+def test_checkpoints_load_with_weights_only(tmp_path):
+    path = _trainer([1]).save(tmp_path / "c.pt")
+    torch.load(path, weights_only=True)  # raises if the file needed to unpickle code
+    assert load_checkpoint(path)["format"] == "navbench-trainer/2"
+
+
+def test_an_agent_learns_the_same_alone_or_in_a_population():
+    together = _trainer([5, 7, 9])
+    alone = _trainer([7])
+    rec_together = [r for r in _steps(together, 150) if r.seed == 7]
+    rec_alone = _steps(alone, 150)
+
+    def strip(recs):
+        return [(r.episode, r.length, r.success, round(r.episode_return, 9)) for r in recs]
+
+    assert strip(rec_together) == strip(rec_alone) and len(rec_alone) > 5
+    assert together.population.updates > 50
+    for a, b in zip(
+        together.population.actor.parameters(), alone.population.actor.parameters(), strict=True
+    ):
+        torch.testing.assert_close(a[1], b[0], rtol=1e-5, atol=1e-6)
+
+
+def test_budget_snapshot_and_policies(tmp_path):
+    trainer = _trainer([2, 8], robots=1)
+    reported = []
+    assert trainer.run(6, callback=reported.extend)
+    assert sorted((r.agent, r.episode) for r in reported) == [
+        (a, e) for a in (0, 1) for e in range(1, 7)
+    ]
+    # agent results are their snapshot at the budget, not the weights after extra steps
+    assert set(trainer.final_actor) == {0, 1}
+    policy = trainer.policy(0)
+    path = policy.save(tmp_path / "td3_seed2.pt")
+    loaded = navbench.load_policy(path)
+    obs = np.random.default_rng(0).random((5, 16)).astype(np.float32)
+    assert np.array_equal(loaded(obs), policy(obs))
+    assert loaded(obs).shape == (5, 2) and np.abs(loaded(obs)).max() <= 1.0
+    assert loaded.algo == "td3" and loaded.metadata["seed"] == 2
+    # its metadata counts the episodes behind the weights, not the steps taken after the budget
+    assert max(trainer.progress.episodes) > 6
+    assert [trainer.policy(a).metadata["episodes"] for a in (0, 1)] == [6, 6]
+    # the same policy straight from a trainer checkpoint
+    ckpt = trainer.save(tmp_path / "trainer.pt")
+    assert np.array_equal(navbench.load_policy(ckpt, agent=0)(obs), policy(obs))
+    with pytest.raises(ValueError, match="agent"):
+        navbench.load_policy(ckpt, agent=5)
+
+
+def test_load_policy_rejects_other_files(tmp_path):
+    bad = tmp_path / "x.pt"
+    torch.save({"hello": 1}, bad)
+    with pytest.raises(ValueError, match="neither a navbench policy"):
+        navbench.load_policy(bad)
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="not a navbench checkpoint"):
+        navbench.load_policy(junk)

@@ -1,0 +1,181 @@
+"""navbench sweep: optuna over run specs, shared by workers, resumable, tracked in MLflow."""
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from navbench.cli import app
+from navbench.tracking import Tracker
+from navbench.tuning.sweep import _Pruning
+from tests.tiny_specs import tiny_spec
+
+runner = CliRunner()
+
+BASE = tiny_spec(episodes=10, validate_every=5, validation_episodes=4, experiment="sweeps")
+SWEEP = {
+    "base": "base.yaml",
+    "study": "tiny",
+    "n_startup_trials": 2,
+    "space": {
+        "algo.actor_lr": {"type": "float", "low": 1e-4, "high": 1e-2, "log": True},
+        "algo.batch_size": {"type": "categorical", "choices": [16, 32]},
+    },
+}
+
+
+@pytest.fixture(autouse=True)
+def _no_ambient_tracking(monkeypatch):
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+
+
+def _files(folder, sweep=None):
+    (folder / "base.yaml").write_text(yaml.safe_dump(BASE))
+    path = folder / "sweep.yaml"
+    path.write_text(yaml.safe_dump(sweep or SWEEP))
+    return path
+
+
+def test_two_workers_then_a_resume(tmp_path):
+    sweep_file = _files(tmp_path)
+    out = tmp_path / "runs"
+    first = runner.invoke(
+        app, ["sweep", str(sweep_file), "--trials", "3", "--workers", "2", "--out", str(out)]
+    )
+    assert first.exit_code == 0, first.output
+    trials = pd.read_csv(out / "sweeps" / "tiny" / "trials.csv")
+    assert len(trials) == 3 and set(trials["state"]) == {"COMPLETE"}
+    params = trials[["param.algo.actor_lr", "param.algo.batch_size"]]
+    assert not params.duplicated().any()
+    # re-running the same command with a larger budget keeps the finished trials
+    again = runner.invoke(app, ["sweep", str(sweep_file), "--trials", "4", "--out", str(out)])
+    assert again.exit_code == 0, again.output
+    more = pd.read_csv(out / "sweeps" / "tiny" / "trials.csv")
+    assert sorted(more["trial"]) == [0, 1, 2, 3]
+    pd.testing.assert_frame_equal(more.iloc[:3].reset_index(drop=True), trials)
+    assert not more[["param.algo.actor_lr", "param.algo.batch_size"]].duplicated().any()
+    # every trial is an MLflow training run under the study's run
+    tracker = Tracker.connect(None, out, create=False)
+    experiment = tracker.client.get_experiment_by_name("sweeps")
+    runs = tracker.client.search_runs([experiment.experiment_id], max_results=500)
+    (study,) = [r for r in runs if r.data.tags.get("navbench.kind") == "sweep"]
+    trial_runs = [r for r in runs if r.data.tags.get("navbench.trial") is not None]
+    assert len(trial_runs) == 4
+    for run in trial_runs:
+        assert run.data.tags["mlflow.parentRunId"] == study.info.run_id
+        assert run.data.tags["navbench.trial_state"] == "COMPLETE"
+        assert "objective" in run.data.metrics and "intermediate_value" in run.data.metrics
+    # the best spec is one that navbench train accepts
+    best = out / "sweeps" / "tiny" / "best.yaml"
+    assert runner.invoke(app, ["spec", "validate", str(best)]).exit_code == 0
+
+
+def test_a_bad_search_dimension_is_refused(tmp_path):
+    bad = {**SWEEP, "space": {"algo.actr_lr": {"type": "float", "low": 0.1, "high": 0.2}}}
+    result = runner.invoke(
+        app, ["sweep", str(_files(tmp_path, bad)), "--out", str(tmp_path / "runs")]
+    )
+    assert result.exit_code == 2 and "sweep.space.algo.actr_lr" in result.output
+    assert "unknown key" in result.output and not (tmp_path / "runs").exists()
+    inverted = {**SWEEP, "space": {"algo.tau": {"type": "float", "low": 0.5, "high": 0.1}}}
+    result = runner.invoke(
+        app, ["sweep", str(_files(tmp_path, inverted)), "--out", str(tmp_path / "runs")]
+    )
+    assert result.exit_code == 2 and "low <= high" in result.output
+
+
+class _FakeTrial:
+    def __init__(self, prune_below):
+        self.reported = []
+        self.prune_below = prune_below
+        self.user_attrs = {}
+
+    def set_user_attr(self, key, value):
+        self.user_attrs[key] = value
+
+    def report(self, value, step):
+        self.reported.append((step, value))
+
+    def should_prune(self):
+        return self.reported[-1][1] < self.prune_below
+
+
+class _FakeTracker:
+    def __init__(self):
+        self.rows = []
+
+    def log_metrics(self, run_id, rows):
+        self.rows.extend(rows)
+
+
+def test_pruning_reports_the_mean_over_seeds_once_all_seeds_validated():
+    trial = _FakeTrial(prune_below=0.5)
+    pruning = _Pruning(trial, seeds=2, tracker=_FakeTracker())
+    pruning.started(None, "run", [0, 0])
+    pruning.validated(0, 100, 0.9)
+    assert trial.reported == [] and not pruning.pruned
+    pruning.validated(1, 100, 0.7)
+    assert trial.reported == [(100, pytest.approx(0.8))] and not pruning.pruned
+    pruning.validated(1, 200, 0.2)
+    pruning.validated(0, 200, 0.4)
+    assert trial.reported[-1] == (200, pytest.approx(0.3)) and pruning.pruned
+
+
+def test_the_example_sweep_is_valid():
+    from pathlib import Path
+
+    from navbench.tuning.sweep import load_sweep
+
+    sweep, base = load_sweep(Path(__file__).resolve().parents[2] / "examples" / "sweep.yaml")
+    assert sweep.episodes == 1000 and base.train.episodes == 1000
+    assert "algo.noise_std" in sweep.space
+
+
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
+def test_a_killed_trial_is_replaced_not_counted(tmp_path):
+    import optuna
+
+    from navbench.tuning.sweep import create_study, default_storage, load_sweep
+
+    sweep_file = _files(tmp_path, {**SWEEP, "study": "killed"})
+    out = tmp_path / "runs"
+    out.mkdir()
+    sweep, _ = load_sweep(sweep_file)
+    study = create_study(sweep, default_storage(out))
+    study.ask()  # a worker took this trial and was killed: it never reports back
+    result = runner.invoke(app, ["sweep", str(sweep_file), "--trials", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    study = optuna.load_study(study_name="killed", storage=default_storage(out))
+    states = [t.state.name for t in study.trials]
+    assert states.count("COMPLETE") == 2 and len(states) == 3
+    assert "2 finished trials" in result.output
+
+
+def test_study_and_episodes_flags_override_the_file(tmp_path):
+    sweep_file = _files(tmp_path)
+    out = tmp_path / "runs"
+    result = runner.invoke(
+        app,
+        [
+            "sweep",
+            str(sweep_file),
+            "--trials",
+            "1",
+            "--study",
+            "other",
+            "--episodes",
+            "4",
+            "--out",
+            str(out),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    trials = pd.read_csv(out / "sweeps" / "other" / "trials.csv")
+    assert len(trials) == 1
+    tracker = Tracker.connect(None, out, create=False)
+    run = tracker.get_run(trials["mlflow_run_id"][0])
+    assert run.data.params["train.episodes"] == "4"
+    refused = runner.invoke(
+        app, ["sweep", str(sweep_file), "--episodes", "0", "--out", str(tmp_path / "none")]
+    )
+    assert refused.exit_code == 2 and not (tmp_path / "none").exists()
