@@ -2,8 +2,10 @@
 
 Small room, few cylinders, a goal 10+ m away; 8 robots per agent, 4 updates per step; about a
 minute of CPU each. Measured on the CI machine at 2 500 episodes (200 held-out episodes, other
-seeds than the test's): DDPG 95 %, DL-DDPG 91 %, TD3 92 %. With the actor loss's sign flipped
-the TD3 test ends far below the bar (checked by hand; see the closing note of the agents issue).
+seeds than the test's): DDPG 95 %, DL-DDPG 91 %, TD3 92 %. SAC, on the test's own 100 episodes
+(its run printed every 500 episodes): 72, 83, 96, 97, 96 %, about 65 s. With the actor loss's
+sign flipped the TD3 test ends far below the bar (checked by hand; see the closing note of the
+agents issue).
 """
 
 import pytest
@@ -29,7 +31,10 @@ EASY = {
 }
 
 
-@pytest.mark.parametrize(("algo", "episodes"), [("ddpg", 2500), ("dl-ddpg", 2500), ("td3", 2500)])
+@pytest.mark.learning
+@pytest.mark.parametrize(
+    ("algo", "episodes"), [("ddpg", 2500), ("dl-ddpg", 2500), ("td3", 2500), ("sac", 2500)]
+)
 def test_algorithm_learns_easy_navigation(algo, episodes):
     configure_torch_threads(1)
     config = ALGOS.get(algo).make_config(**EASY)

@@ -33,10 +33,13 @@ def _steps(trainer, n):
 
 def _weights(trainer):
     state = trainer.population.state_dict()
-    return [t for name in ("actor", "critic", "actor_target", "critic_target") for t in state[name]]
+    names = ("actor", "critic", "actor_target", "critic_target")
+    return [t for name in names if name in state for t in state[name]] + (
+        [state["log_alpha"]] if "log_alpha" in state else []
+    )
 
 
-@pytest.mark.parametrize("algo", ["td3", "dl-ddpg"])
+@pytest.mark.parametrize("algo", ["td3", "dl-ddpg", "sac", "dl-sac"])
 def test_save_restore_continue_equals_an_uninterrupted_run(tmp_path, algo):
     straight = _trainer([3, 4], algo)
     first = _steps(straight, 120)

@@ -1,7 +1,7 @@
 """SAC: a tanh-squashed Gaussian actor, twin critics and a learned entropy temperature
-(:mod:`.population`), with its hyperparameters (:mod:`.config`)."""
+(:class:`navbench.agents.sac.population.SACPopulation`), with its hyperparameters
+(:mod:`navbench.agents.sac.config`). Importing this package does not import torch."""
 
 from navbench.agents.sac.config import SACConfig
-from navbench.agents.sac.population import SACPopulation
 
-__all__ = ["SACConfig", "SACPopulation"]
+__all__ = ["SACConfig"]
