@@ -1,0 +1,209 @@
+"""REDQ with a deterministic actor, as a navbench algorithm plugin.
+
+REDQ (Chen et al., 2021) keeps an ensemble of N critics. For K agents at once, one update reads:
+
+    a'    = actor_target(s')                                          (no target smoothing)
+    I     = a random subset of `subset` of the N critics (per agent, per update)
+    y     = r + gamma * (1 - done) * min_{j in I} critic_target_j(s', a')
+    L_Q   = sum_j mean_batch (critic_j(s, a) - y)^2                    -> Adam on the critics
+    L_pi  = -mean_batch mean_j critic_j(s, actor(s))                   -> Adam on the actor
+    target <- (1 - tau) * target + tau * online                        (actor and every critic)
+
+Everything else (stacked networks, per-agent Adam, replay with replay noise, random streams
+derived from each agent's seed) is navbench's shared parts. The entry point in pyproject.toml
+registers :data:`REDQ` as ``redq``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Annotated, Any, ClassVar
+
+import torch
+from pydantic import Field, model_validator
+from torch import Tensor
+
+from navbench.agents.common.adam import StackedAdam
+from navbench.agents.common.config import OffPolicyConfig, shared_config
+from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
+from navbench.agents.common.replay import PopulationReplay
+from navbench.agents.common.seeding import ACT, INIT, REPLAY, TARGET, torch_generator
+from navbench.agents.interface import ActorArchitecture, check_population_args
+from navbench.agents.registry import AlgoSpec
+
+
+class REDQConfig(OffPolicyConfig):
+    """REDQ's hyperparameters: the off-policy ones plus the ensemble's."""
+
+    shared_fields: ClassVar[tuple[str, ...]] = (
+        *OffPolicyConfig.shared_fields,
+        "ensemble",
+        "subset",
+    )
+
+    ensemble: Annotated[int, Field(ge=2, le=20, description="critics in the ensemble (N)")] = 5
+    subset: Annotated[int, Field(ge=1, description="critics the target takes the min over (M)")] = 2
+    exploration_std: Annotated[float, Field(ge=0, description="Gaussian exploration std")] = 0.1
+
+    @model_validator(mode="after")
+    def _subset_fits(self) -> REDQConfig:
+        if self.subset > self.ensemble:
+            raise ValueError(f"subset: {self.subset} exceeds ensemble {self.ensemble}")
+        return self
+
+
+class REDQPopulation:
+    """K REDQ agents trained side by side (a navbench ``Population``)."""
+
+    config_class: ClassVar[type[REDQConfig]] = REDQConfig
+
+    def __init__(
+        self, configs: Sequence[REDQConfig], seeds: Sequence[int], obs_dim: int, act_dim: int
+    ) -> None:
+        check_population_args(configs, seeds)
+        self.configs, self.seeds = list(configs), [int(s) for s in seeds]
+        self.config = shared = shared_config(self.configs)
+        self.agents = k = len(configs)
+        self.n = n = shared.ensemble
+        self.act_dim = act_dim
+
+        def per_agent(name: str) -> Tensor:
+            return torch.tensor([float(getattr(c, name)) for c in self.configs])
+
+        init = [torch_generator(s, INIT) for s in self.seeds]
+        hidden = list(shared.hidden)
+        self.actor = StackedMLP(k, [obs_dim, *hidden, act_dim], init, tanh=True)
+        self.critic = StackedMLP(
+            n * k, [obs_dim + act_dim, *hidden, 1], [init[m % k] for m in range(n * k)]
+        )
+        self.actor_target, self.critic_target = self.actor.clone(), self.critic.clone()
+        self.actor_opt = StackedAdam(self.actor.parameters(), per_agent("actor_lr"))
+        self.critic_opt = StackedAdam(self.critic.parameters(), per_agent("critic_lr").repeat(n))
+        self.act_generators = [torch_generator(s, ACT) for s in self.seeds]
+        self.subset_generators = [torch_generator(s, TARGET) for s in self.seeds]
+        self.replay = PopulationReplay(
+            k,
+            shared.buffer_size,
+            obs_dim,
+            act_dim,
+            [torch_generator(s, REPLAY) for s in self.seeds],
+            [c.replay_noise_std for c in self.configs],
+        )
+        self.updates = 0
+        self._gamma = per_agent("gamma").view(k, 1)
+        self._tau = per_agent("tau")
+        self._exploration = per_agent("exploration_std").view(k, 1, 1)
+
+    @torch.no_grad()
+    def act(self, obs: Tensor, explore: bool) -> Tensor:
+        """The actor's actions, plus clipped Gaussian noise when exploring (uniform before
+        learning starts)."""
+        if explore and self.replay.size < self.config.learning_starts:
+            shape = (obs.shape[1], self.act_dim)
+            return torch.stack(
+                [2 * torch.rand(shape, generator=g) - 1 for g in self.act_generators]
+            )
+        action = self.actor(obs)
+        if explore:
+            noise = torch.stack(
+                [torch.randn(action.shape[1:], generator=g) for g in self.act_generators]
+            )
+            action = (action + self._exploration * noise).clamp(-1.0, 1.0)
+        return action
+
+    def store(
+        self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, terminated: Tensor
+    ) -> None:
+        """Store one step's transitions."""
+        self.replay.add(obs, action, reward, next_obs, terminated)
+
+    def ready(self) -> bool:
+        """Whether learning has started."""
+        return self.replay.size >= max(self.config.learning_starts, 1)
+
+    def update(self, batch: tuple[Tensor, ...]) -> dict[str, Tensor]:
+        """One REDQ update of every agent (see the module docstring)."""
+        obs, action, reward, next_obs, done = batch
+        k = self.agents
+        with torch.no_grad():
+            next_q = critic_values(
+                self.critic_target, next_obs, self.actor_target(next_obs), self.n
+            )
+            subsets = torch.stack(
+                [
+                    torch.randperm(self.n, generator=g)[: self.config.subset]
+                    for g in self.subset_generators
+                ],
+                dim=1,
+            )  # (subset, K)
+            picked = next_q[subsets, torch.arange(k)]  # (subset, K, B)
+            target = reward + self._gamma * (1.0 - done) * picked.min(dim=0).values
+        q = critic_values(self.critic, obs, action, self.n)
+        critic_loss = ((q - target) ** 2).mean(dim=2)  # (N, K)
+        self.critic_opt.step(torch.autograd.grad(critic_loss.sum(), self.critic.parameters()))
+        q_pi = self.critic(critic_input(obs, self.actor(obs), self.n)).view(self.n, k, -1)
+        actor_loss = -q_pi.mean(dim=(0, 2))  # (K,)
+        self.actor_opt.step(torch.autograd.grad(actor_loss.sum(), self.actor.parameters()))
+        soft_update(self.actor_target, self.actor, self._tau)
+        soft_update(self.critic_target, self.critic, self._tau.repeat(self.n))
+        self.updates += 1
+        return {"critic_loss": critic_loss.detach().sum(dim=0), "actor_loss": actor_loss.detach()}
+
+    def learn(self) -> dict[str, Tensor] | None:
+        """``updates_per_step`` updates, once learning has started."""
+        if not self.ready():
+            return None
+        stats = None
+        for _ in range(self.config.updates_per_step):
+            stats = self.update(self.replay.sample(self.config.batch_size))
+        return stats
+
+    @property
+    def architecture(self) -> ActorArchitecture:
+        """A ReLU MLP with a tanh output."""
+        return ActorArchitecture(self.actor.sizes)
+
+    def actor_weights(self, agent: int) -> list[Tensor]:
+        """Agent ``agent``'s actor weights."""
+        return self.actor.member(agent)
+
+    def state_dict(self) -> dict[str, Any]:
+        """Weights, targets, Adam moments, replay, generators and the update counter."""
+        nets = ("actor", "critic", "actor_target", "critic_target")
+        state: dict[str, Any] = {
+            name: [p.detach().clone() for p in getattr(self, name).parameters()] for name in nets
+        }
+        state |= {
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "replay": self.replay.state_dict(),
+            "generators": [
+                [g.get_state() for g in gens]
+                for gens in (self.act_generators, self.subset_generators, self.replay.generators)
+            ],
+            "updates": self.updates,
+        }
+        return state
+
+    @torch.no_grad()
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        for name in ("actor", "critic", "actor_target", "critic_target"):
+            for dst, src in zip(getattr(self, name).parameters(), state[name], strict=True):
+                dst.copy_(src)
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.replay.load_state_dict(state["replay"])
+        all_gens = (self.act_generators, self.subset_generators, self.replay.generators)
+        for gens, saved in zip(all_gens, state["generators"], strict=True):
+            for g, s in zip(gens, saved, strict=True):
+                g.set_state(s)
+        self.updates = int(state["updates"])
+
+
+#: The registration (the entry point ``redq`` in pyproject.toml names this object).
+REDQ = AlgoSpec(
+    "REDQ (plugin): N critics, target min over a random M of them, deterministic actor",
+    REDQConfig,
+    REDQPopulation,
+)
