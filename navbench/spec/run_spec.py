@@ -1,0 +1,89 @@
+"""RunSpec (the five sections together) and its JSON schema."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import yaml
+from pydantic import Field
+
+from navbench.spec.algo import AlgoSection
+from navbench.spec.sections import (
+    EnvSection,
+    EvalSection,
+    Section,
+    TrackingSection,
+    TrainSection,
+)
+
+
+class RunSpec(Section):
+    """A complete training run: env, algorithm, training, evaluation and tracking."""
+
+    env: EnvSection = Field(default_factory=EnvSection)
+    algo: AlgoSection = Field(default_factory=AlgoSection)
+    train: TrainSection = Field(default_factory=TrainSection)
+    eval: EvalSection = Field(default_factory=EvalSection)
+    tracking: TrackingSection = Field(default_factory=TrackingSection)
+
+    def to_yaml(self) -> str:
+        """The resolved spec as YAML (loadable by :func:`load_spec`)."""
+        return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False)
+
+    def flat(self) -> dict[str, str]:
+        """``{"section.field": value}`` strings (MLflow params)."""
+        out: dict[str, str] = {}
+
+        def walk(prefix: str, value: Any) -> None:
+            if isinstance(value, dict):
+                for key, item in value.items():
+                    walk(f"{prefix}.{key}" if prefix else key, item)
+            else:
+                out[prefix] = json.dumps(value) if isinstance(value, (list, dict)) else str(value)
+
+        walk("", self.model_dump(mode="json"))
+        return out
+
+
+def spec_json_schema() -> dict[str, Any]:
+    """The JSON schema of a run spec, with ``algo`` as one alternative per registered
+    algorithm (``name`` fixed, its config's own fields with the values it starts from;
+    ``noise_std`` for replay noise; fields the algorithm fixes left out)."""
+    from navbench.agents import ALGOS
+    from navbench.agents.registry import NOISE_FIELD, NOISE_KEY
+
+    schema = RunSpec.model_json_schema()
+    defs = schema.setdefault("$defs", {})
+    common = AlgoSection.model_json_schema()["properties"]
+    choices = []
+    for entry in ALGOS:
+        props: dict[str, Any] = {
+            "name": {"const": entry.name, "description": entry.description},
+            "preset": common["preset"],
+        }
+        algo = entry.value
+        if algo.config is not None:
+            config_schema = algo.config.model_json_schema()
+            defs.update(config_schema.pop("$defs", {}))
+            start = algo.make_config().model_dump(mode="json")
+            for field, field_schema in config_schema["properties"].items():
+                if field in algo.fixed:
+                    continue
+                key = NOISE_KEY if field == NOISE_FIELD else field
+                props[key] = {**field_schema, "default": start[field]}
+        choices.append(
+            {
+                "title": entry.name,
+                "description": entry.description,
+                "type": "object",
+                "properties": props,
+                "additionalProperties": False,
+            }
+        )
+    defs["AlgoSection"] = {
+        "title": "AlgoSection",
+        "description": AlgoSection.__doc__,
+        "oneOf": choices,
+    }
+    return schema

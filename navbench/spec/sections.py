@@ -1,0 +1,187 @@
+"""The sections of a run spec other than ``algo``: env, train, eval and tracking (pydantic
+models; unknown keys refused, every field typed, bounded and described)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+DEFAULT_EXPERIMENT = "navbench"
+DEFAULT_RUNS_DIR = Path("runs")
+
+
+class Section(BaseModel):
+    """Base of every spec section: unknown keys refused, assignments validated."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class RewardSection(Section):
+    """Weights of the shaped reward (see the README's reward table)."""
+
+    progress: Annotated[
+        float, Field(ge=0, description="reward per metre gained toward the goal")
+    ] = 1.0
+    proximity: Annotated[float, Field(ge=0, description="weight of the near-obstacle penalty")] = (
+        0.5
+    )
+    proximity_distance: Annotated[
+        float, Field(gt=0, description="clearance (m) under which the penalty starts")
+    ] = 1.0
+    success: Annotated[float, Field(ge=0, description="bonus on reaching the goal")] = 100.0
+    collision: Annotated[float, Field(ge=0, description="penalty on contact")] = 100.0
+    time: Annotated[float, Field(ge=0, description="cost paid every step")] = 0.05
+
+
+class EnvSection(Section):
+    """The training scenarios (parameters of the environment contract)."""
+
+    name: Annotated[str, Field(description="registered environment (navbench list envs)")] = (
+        "IndoorNav-v0"
+    )
+    n_obstacles: Annotated[
+        int | tuple[int, int],
+        Field(
+            description="cylinders per episode: a count, or a [low, high] range drawn per episode"
+        ),
+    ] = (100, 200)
+    arena_size: Annotated[tuple[float, float], Field(description="arena width, height (m)")] = (
+        60.0,
+        60.0,
+    )
+    obstacle_radius: Annotated[float, Field(gt=0, description="cylinder radius (m)")] = 1.0
+    lattice_pitch: Annotated[float, Field(gt=0, description="obstacle lattice pitch (m)")] = 3.0
+    robot_radius: Annotated[float, Field(gt=0, description="robot disc radius (m)")] = 0.25
+    max_speed: Annotated[float, Field(gt=0, description="top speed (m/s)")] = 2.0
+    dt: Annotated[float, Field(gt=0, description="time step (s)")] = 1.0
+    max_accel: Annotated[
+        float, Field(gt=0, description="speed change per step at |a0| = 1 (m/s^2)")
+    ] = 1.0
+    max_turn: Annotated[
+        float, Field(gt=0, description="heading change per step at |a1| = 1 (rad)")
+    ] = math.pi / 4
+    spawn_clearance: Annotated[
+        float, Field(ge=0, description="spare clearance at start/goal (m)")
+    ] = 0.5
+    min_start_goal_distance: Annotated[
+        float, Field(ge=0, description="least start-goal distance (m)")
+    ] = 50.0
+    goal_tolerance: Annotated[float, Field(gt=0, description="success radius (m)")] = 1.0
+    max_steps: Annotated[int, Field(ge=1, description="time limit (steps)")] = 300
+    n_rays: Annotated[int, Field(ge=2, description="range sensors over the front half-plane")] = 12
+    sensor_range: Annotated[float, Field(gt=0, description="sensor range (m)")] = 10.0
+    sensor_noise_std: Annotated[
+        float, Field(ge=0, description="Gaussian noise on the normalised readings")
+    ] = 0.0
+    action_fault: Annotated[
+        Literal["none", "delay", "runaway"], Field(description="actuation fault mode")
+    ] = "none"
+    action_fault_prob: Annotated[
+        float, Field(ge=0, le=1, description="per-step probability of the fault")
+    ] = 0.0
+    reward: RewardSection = Field(default_factory=RewardSection)
+
+    @field_validator("name")
+    @classmethod
+    def _known_env(cls, name: str) -> str:
+        from navbench.envs import ENVS
+
+        known = ENVS.names()
+        if name not in known:
+            raise ValueError(f"unknown environment {name!r}; known: {', '.join(known)}")
+        return name
+
+    @model_validator(mode="after")
+    def _contract(self) -> EnvSection:
+        from navbench.envs.config import IndoorNavConfig
+
+        if self.name == "IndoorNav-v0":
+            try:
+                IndoorNavConfig(**self.params())
+            except ValueError as error:
+                raise ValueError(str(error)) from None
+        return self
+
+    def params(self) -> dict[str, Any]:
+        """Keyword parameters for the environment (everything but ``name``)."""
+        data = self.model_dump(exclude={"name"})
+        if isinstance(data["n_obstacles"], list):
+            data["n_obstacles"] = tuple(data["n_obstacles"])
+        return data
+
+
+class TrainSection(Section):
+    """How long and with which seeds to train, and how often to validate and checkpoint."""
+
+    episodes: Annotated[int, Field(ge=1, description="training episodes per seed")] = 10_000
+    seeds: Annotated[
+        list[int], Field(min_length=1, description="one agent per seed, trained together")
+    ] = [
+        0,
+        1,
+        2,
+    ]
+    robots_per_agent: Annotated[
+        int, Field(ge=1, description="robots each agent drives at once")
+    ] = 1
+    validate_every: Annotated[
+        int, Field(ge=0, description="episodes between validation runs (0 = only at the end)")
+    ] = 500
+    validation_episodes: Annotated[
+        int, Field(ge=1, description="fixed validation scenarios per validation run")
+    ] = 100
+    checkpoint_every: Annotated[
+        int, Field(ge=1, description="vector-env steps between checkpoints")
+    ] = 20_000
+    threads: Annotated[
+        int | None,
+        Field(ge=1, description="torch threads (default: 1 below 4 seeds, else all cores)"),
+    ] = None
+
+    @field_validator("seeds")
+    @classmethod
+    def _distinct(cls, seeds: list[int]) -> list[int]:
+        if len(set(seeds)) != len(seeds):
+            raise ValueError(f"seeds must be distinct, got {seeds}")
+        if any(s < 0 for s in seeds):
+            raise ValueError(f"seeds must be >= 0, got {seeds}")
+        return seeds
+
+
+class EvalSection(Section):
+    """Defaults of ``navbench evaluate`` (held-out scenarios, the same for every algorithm)."""
+
+    episodes: Annotated[int, Field(ge=1, description="episodes per scenario")] = 1000
+    obstacles: Annotated[list[int], Field(min_length=1, description="obstacle counts")] = [
+        100,
+        150,
+        200,
+    ]
+    fault: Annotated[Literal["none", "delay", "runaway"], Field(description="fault mode")] = "none"
+    fault_probs: Annotated[list[float], Field(min_length=1, description="fault probabilities")] = [
+        0.0
+    ]
+    sensor_noise: Annotated[list[float], Field(min_length=1, description="sensor noise stds")] = [
+        0.0
+    ]
+
+
+class TrackingSection(Section):
+    """Where runs are recorded."""
+
+    experiment: Annotated[str, Field(min_length=1, description="MLflow experiment name")] = (
+        DEFAULT_EXPERIMENT
+    )
+    tracking_uri: Annotated[
+        str | None,
+        Field(
+            description="MLflow tracking URI (default: MLFLOW_TRACKING_URI, else sqlite under out)"
+        ),
+    ] = None
+    out: Annotated[
+        Path, Field(description="folder for the local store, checkpoints and artifacts")
+    ] = DEFAULT_RUNS_DIR
+    run_name: Annotated[str | None, Field(description="MLflow run name of the parent run")] = None
