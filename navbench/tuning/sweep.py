@@ -18,113 +18,18 @@ from __future__ import annotations
 import contextlib
 import math
 import multiprocessing
-from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any, Literal
-
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from typing import Any
 
 from navbench.atomic import atomic_write_text
-from navbench.spec import (
-    RunSpec,
-    SpecError,
-    apply_overrides,
-    build_spec,
-    format_validation_error,
-    read_spec_file,
-)
+from navbench.spec import RunSpec
+from navbench.tuning.pruning import TrialPruning
+from navbench.tuning.sweep_file import SweepSpec, load_sweep, suggest, trial_spec
+
+__all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
 
 HEARTBEAT_S = 30
 GRACE_S = 120
-
-
-class Param(BaseModel):
-    """One dimension of the search space."""
-
-    model_config = ConfigDict(extra="forbid")
-    type: Literal["float", "int", "categorical"]
-    low: float | None = None
-    high: float | None = None
-    log: bool = False
-    choices: list[Any] | None = None
-
-    @model_validator(mode="after")
-    def _complete(self) -> Param:
-        if self.type == "categorical":
-            if not self.choices:
-                raise ValueError("a categorical parameter needs choices")
-        elif self.low is None or self.high is None or not self.low <= self.high:
-            raise ValueError(f"a {self.type} parameter needs low <= high")
-        elif self.log and self.low <= 0:
-            raise ValueError("a log-scaled parameter needs low > 0")
-        return self
-
-    def values(self) -> list[Any]:
-        """The extreme values (used to check that the spec accepts the range)."""
-        if self.type == "categorical":
-            return list(self.choices or [])
-        cast = int if self.type == "int" else float
-        return [cast(self.low), cast(self.high)]
-
-
-class SweepSpec(BaseModel):
-    """A sweep: base spec, search space, budget, sampler and pruner."""
-
-    model_config = ConfigDict(extra="forbid")
-    base: Annotated[str | None, Field(description="base spec file (relative to the sweep file)")]
-    set: Annotated[dict[str, Any], Field(description="overrides of the base (field: value)")] = {}
-    space: Annotated[dict[str, Param], Field(min_length=1, description="field -> distribution")]
-    episodes: Annotated[int | None, Field(ge=1, description="training episodes per trial")] = None
-    direction: Literal["maximize", "minimize"] = "maximize"
-    study: Annotated[str, Field(min_length=1, description="optuna study name")] = "navbench-sweep"
-    sampler_seed: Annotated[int, Field(description="seed of the TPE sampler")] = 0
-    n_startup_trials: Annotated[int, Field(ge=0, description="trials before TPE and pruning")] = 5
-    prune: Annotated[bool, Field(description="median pruning on the validation curve")] = True
-
-
-def load_sweep(
-    path: str | Path, study: str | None = None, episodes: int | None = None
-) -> tuple[SweepSpec, RunSpec]:
-    """The sweep in ``path`` (``study`` and ``episodes`` override the file's) and its base
-    spec; every search dimension is checked against the spec (both ends of each range must
-    validate). Raises :class:`SpecError`."""
-    raw = read_spec_file(path)
-    if study is not None:
-        raw["study"] = study
-    if episodes is not None:
-        raw["episodes"] = episodes
-    try:
-        sweep = SweepSpec.model_validate(raw)
-    except ValidationError as error:
-        raise SpecError([f"sweep.{line}" for line in format_validation_error(error)]) from None
-    base_data: dict[str, Any] = {}
-    if sweep.base is not None:
-        base_path = (
-            (Path(path).parent / sweep.base)
-            if not Path(sweep.base).is_absolute()
-            else (Path(sweep.base))
-        )
-        base_data = read_spec_file(base_path)
-    overrides = [(k.split("."), v) for k, v in sweep.set.items()]
-    if sweep.episodes is not None:
-        overrides.append((["train", "episodes"], sweep.episodes))
-    base_data = apply_overrides(base_data, overrides)
-    base = build_spec(base_data)
-    for name, param in sweep.space.items():
-        for value in param.values():
-            try:
-                build_spec(apply_overrides(base_data, [(name.split("."), value)]))
-            except SpecError as error:
-                raise SpecError([f"sweep.space.{name}: {line}" for line in error.lines]) from None
-    return sweep, base
-
-
-def trial_spec(base: RunSpec, values: Mapping[str, Any], run_name: str) -> RunSpec:
-    """``base`` with the sampled ``values`` (``{"algo.actor_lr": 3e-4, ...}``) applied."""
-    data = base.model_dump(mode="json")
-    overrides = [(k.split("."), v) for k, v in values.items()]
-    overrides.append((["tracking", "run_name"], run_name))
-    return build_spec(apply_overrides(data, overrides))
 
 
 def default_storage(out: Path) -> str:
@@ -199,39 +104,6 @@ def study_run(tracker: Any, experiment_id: str, sweep: SweepSpec, storage_url: s
     )
 
 
-class _Pruning:
-    """Reports the seeds' mean validation success at each validation point to optuna (and to
-    the trial's MLflow run as ``intermediate_value``); raises the stop flag when pruned."""
-
-    def __init__(self, trial: Any, seeds: int, tracker: Any) -> None:
-        self.trial = trial
-        self.seeds = seeds
-        self.tracker = tracker
-        self.run_id = ""
-        self.rates: dict[int, list[float]] = {}
-        self.pruned = False
-
-    def started(self, spec: Any, parent_id: str, episodes_done: list[int]) -> None:
-        self.run_id = parent_id
-        self.trial.set_user_attr("mlflow_run_id", parent_id)
-
-    def progressed(self, agent: int, episodes: int, success: float, ret: float, sps: float) -> None:
-        pass
-
-    def checkpointed(self, path: Path) -> None:
-        pass
-
-    def validated(self, agent: int, episode: int, success_rate: float) -> None:
-        rates = self.rates.setdefault(episode, [])
-        rates.append(success_rate)
-        if len(rates) == self.seeds:
-            mean = sum(rates) / len(rates)
-            self.trial.report(mean, step=episode)
-            self.tracker.log_metrics(self.run_id, [("intermediate_value", mean, episode)])
-            if self.trial.should_prune():
-                self.pruned = True
-
-
 def run_worker(
     sweep_path: str,
     storage_url: str,
@@ -269,16 +141,8 @@ def run_worker(
     study = create_study(sweep, storage_url, sampler_seed)
 
     def objective(trial: Any) -> float:
-        values = {}
-        for name, p in sweep.space.items():
-            if p.type == "categorical":
-                values[name] = trial.suggest_categorical(name, p.choices)
-            elif p.type == "int":
-                values[name] = trial.suggest_int(name, int(p.low), int(p.high), log=p.log)
-            else:
-                values[name] = trial.suggest_float(name, float(p.low), float(p.high), log=p.log)
-        spec = trial_spec(base, values, f"trial-{trial.number}")
-        pruning = _Pruning(trial, len(spec.train.seeds), tracker)
+        spec = trial_spec(base, suggest(trial, sweep.space), f"trial-{trial.number}")
+        pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
         outcome = train(
             spec,
             observer=pruning,

@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 from navbench.cli import app
 from navbench.tracking import Tracker
-from navbench.tuning.sweep import _Pruning
+from navbench.tuning.pruning import TrialPruning
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
@@ -110,7 +110,7 @@ class _FakeTracker:
 
 def test_pruning_reports_the_mean_over_seeds_once_all_seeds_validated():
     trial = _FakeTrial(prune_below=0.5)
-    pruning = _Pruning(trial, seeds=2, tracker=_FakeTracker())
+    pruning = TrialPruning(trial, seeds=2, tracker=_FakeTracker())
     pruning.started(None, "run", [0, 0])
     pruning.validated(0, 100, 0.9)
     assert trial.reported == [] and not pruning.pruned

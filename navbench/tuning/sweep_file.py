@@ -1,0 +1,124 @@
+"""Sweep files: the base spec, ``set`` overrides, the search space over any spec field, the
+per-trial budget, the sampler's seed and the pruner; checked against the spec before anything
+runs."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from navbench.spec import (
+    RunSpec,
+    SpecError,
+    apply_overrides,
+    build_spec,
+    format_validation_error,
+    read_spec_file,
+)
+
+
+class Param(BaseModel):
+    """One dimension of the search space."""
+
+    model_config = ConfigDict(extra="forbid")
+    type: Literal["float", "int", "categorical"]
+    low: float | None = None
+    high: float | None = None
+    log: bool = False
+    choices: list[Any] | None = None
+
+    @model_validator(mode="after")
+    def _complete(self) -> Param:
+        if self.type == "categorical":
+            if not self.choices:
+                raise ValueError("a categorical parameter needs choices")
+        elif self.low is None or self.high is None or not self.low <= self.high:
+            raise ValueError(f"a {self.type} parameter needs low <= high")
+        elif self.log and self.low <= 0:
+            raise ValueError("a log-scaled parameter needs low > 0")
+        return self
+
+    def values(self) -> list[Any]:
+        """The extreme values (used to check that the spec accepts the range)."""
+        if self.type == "categorical":
+            return list(self.choices or [])
+        cast = int if self.type == "int" else float
+        return [cast(self.low), cast(self.high)]
+
+
+class SweepSpec(BaseModel):
+    """A sweep: base spec, search space, budget, sampler and pruner."""
+
+    model_config = ConfigDict(extra="forbid")
+    base: Annotated[str | None, Field(description="base spec file (relative to the sweep file)")]
+    set: Annotated[dict[str, Any], Field(description="overrides of the base (field: value)")] = {}
+    space: Annotated[dict[str, Param], Field(min_length=1, description="field -> distribution")]
+    episodes: Annotated[int | None, Field(ge=1, description="training episodes per trial")] = None
+    direction: Literal["maximize", "minimize"] = "maximize"
+    study: Annotated[str, Field(min_length=1, description="optuna study name")] = "navbench-sweep"
+    sampler_seed: Annotated[int, Field(description="seed of the TPE sampler")] = 0
+    n_startup_trials: Annotated[int, Field(ge=0, description="trials before TPE and pruning")] = 5
+    prune: Annotated[bool, Field(description="median pruning on the validation curve")] = True
+
+
+def load_sweep(
+    path: str | Path, study: str | None = None, episodes: int | None = None
+) -> tuple[SweepSpec, RunSpec]:
+    """The sweep in ``path`` (``study`` and ``episodes`` override the file's) and its base
+    spec; every search dimension is checked against the spec (both ends of each range must
+    validate). Raises :class:`SpecError`."""
+    raw = read_spec_file(path)
+    if study is not None:
+        raw["study"] = study
+    if episodes is not None:
+        raw["episodes"] = episodes
+    try:
+        sweep = SweepSpec.model_validate(raw)
+    except ValidationError as error:
+        raise SpecError([f"sweep.{line}" for line in format_validation_error(error)]) from None
+    base_data: dict[str, Any] = {}
+    if sweep.base is not None:
+        base_path = (
+            (Path(path).parent / sweep.base)
+            if not Path(sweep.base).is_absolute()
+            else (Path(sweep.base))
+        )
+        base_data = read_spec_file(base_path)
+    overrides = [(k.split("."), v) for k, v in sweep.set.items()]
+    if sweep.episodes is not None:
+        overrides.append((["train", "episodes"], sweep.episodes))
+    base_data = apply_overrides(base_data, overrides)
+    base = build_spec(base_data)
+    for name, param in sweep.space.items():
+        for value in param.values():
+            try:
+                build_spec(apply_overrides(base_data, [(name.split("."), value)]))
+            except SpecError as error:
+                raise SpecError([f"sweep.space.{name}: {line}" for line in error.lines]) from None
+    return sweep, base
+
+
+def trial_spec(base: RunSpec, values: Mapping[str, Any], run_name: str) -> RunSpec:
+    """``base`` with the sampled ``values`` (``{"algo.actor_lr": 3e-4, ...}``) applied."""
+    data = base.model_dump(mode="json")
+    overrides = [(k.split("."), v) for k, v in values.items()]
+    overrides.append((["tracking", "run_name"], run_name))
+    return build_spec(apply_overrides(data, overrides))
+
+
+def suggest(trial: Any, space: Mapping[str, Param]) -> dict[str, Any]:
+    """One value per search dimension, drawn by the optuna ``trial``."""
+    values: dict[str, Any] = {}
+    for name, p in space.items():
+        if p.type == "categorical":
+            values[name] = trial.suggest_categorical(name, p.choices)
+        elif p.type == "int":
+            values[name] = trial.suggest_int(name, int(p.low or 0), int(p.high or 0), log=p.log)
+        else:
+            values[name] = trial.suggest_float(
+                name, float(p.low or 0), float(p.high or 0), log=p.log
+            )
+    return values
