@@ -48,24 +48,12 @@ def evaluate(
     The scenarios are the same for every algorithm; results go to the training run when given
     one (or to a run of their own for a baseline).
     """
+    from navbench.envs import IndoorNavConfig
     from navbench.evaluation import targets as exp
-    from navbench.evaluation.conditions import conditions, evaluate_agents
-    from navbench.spec import parse_float_list, parse_int_list
+    from navbench.evaluation.conditions import evaluate_agents, parse_conditions
 
     with bad_input():
-        if fault not in ("none", "delay", "runaway"):
-            raise ValueError(f"--fault: must be none, delay or runaway, got {fault!r}")
-        counts = parse_int_list(obstacles, "--obstacles")
-        probs = parse_float_list(fault_prob, "--fault-prob")
-        noises = parse_float_list(sensor_noise, "--sensor-noise")
-        if any(not 0 <= p <= 1 for p in probs):
-            raise ValueError(f"--fault-prob: probabilities must be in [0, 1], got {fault_prob}")
-        if any(p > 0 for p in probs) and fault == "none":
-            raise ValueError("--fault-prob: give --fault delay or --fault runaway with it")
-        if any(s < 0 for s in noises):
-            raise ValueError(f"--sensor-noise: must be >= 0, got {sensor_noise}")
-        conds = conditions(counts, fault, probs, noises)
-        from navbench.envs import IndoorNavConfig
+        conds = parse_conditions(obstacles, fault, fault_prob, sensor_noise)
 
         if (target is None) == (algo is None):
             raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
@@ -92,13 +80,7 @@ def evaluate(
     (console if console.is_terminal else Console(width=160)).print(table)
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     if resolved.tracker is not None:
-        import tempfile
-
-        with tempfile.TemporaryDirectory() as tmp:
-            logged = files or write_csvs(Path(tmp), episode_rows, summary_rows)
-            exp.log_evaluation(resolved, summary_rows, logged)
-        if algo is not None:
-            resolved.tracker.set_status(resolved.parent_run_id, "FINISHED")
+        exp.record_evaluation(resolved, episode_rows, summary_rows, files)
         console.print(f"logged to MLflow run {resolved.parent_run_id}")
     for file in files:
         console.print(f"wrote {file}")

@@ -62,6 +62,27 @@ def conditions(
     ]
 
 
+def parse_conditions(
+    obstacles: str, fault: str, fault_probs: str, sensor_noise: str
+) -> list[Condition]:
+    """The conditions of ``navbench evaluate``'s options (comma-separated lists, e.g.
+    ``"100,150"``, ``"runaway"``, ``"0,0.1"``, ``"0"``); ``ValueError`` naming the option."""
+    from navbench.spec import parse_float_list, parse_int_list
+
+    if fault not in ("none", "delay", "runaway"):
+        raise ValueError(f"--fault: must be none, delay or runaway, got {fault!r}")
+    counts = parse_int_list(obstacles, "--obstacles")
+    probs = parse_float_list(fault_probs, "--fault-prob")
+    noises = parse_float_list(sensor_noise, "--sensor-noise")
+    if any(not 0 <= p <= 1 for p in probs):
+        raise ValueError(f"--fault-prob: probabilities must be in [0, 1], got {fault_probs}")
+    if any(p > 0 for p in probs) and fault == "none":
+        raise ValueError("--fault-prob: give --fault delay or --fault runaway with it")
+    if any(s < 0 for s in noises):
+        raise ValueError(f"--sensor-noise: must be >= 0, got {sensor_noise}")
+    return conditions(counts, fault, probs, noises)
+
+
 @dataclass(frozen=True)
 class Agent:
     """Something to evaluate: a controller with its algorithm, seed and MLflow run (if any)."""

@@ -24,6 +24,7 @@ class EvaluationTarget:
     env_name: str
     parent_run_id: str | None
     tracker: Tracker | None
+    own_run: bool = False  # a baseline's evaluation run, finished once the results are in
 
 
 def resolve_target(target: str, tracking_uri: str | None, out: Path) -> EvaluationTarget:
@@ -31,27 +32,9 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
     every seed; child: that seed), ``latest`` (the newest finished training run) or
     ``latest:<run name>`` (the newest finished training run of that name). Raises
     :class:`TrackingError` if it is none."""
-    from navbench.evaluation.conditions import Agent
-    from navbench.training.checkpoints import load_policy
-    from navbench.training.tracked_loop import policy_file_name
-
     path = Path(target)
     if path.is_file():
-        from navbench.training.checkpoints import is_trainer_state, load_checkpoint
-
-        state = load_checkpoint(path)
-        if is_trainer_state(state):
-            env = {
-                k: tuple(v) if isinstance(v, list) else v for k, v in state["env_params"].items()
-            }
-            agents = [
-                Agent(state["algo"], seed, load_policy(path, agent=i))
-                for i, seed in enumerate(state["seeds"])
-            ]
-            return EvaluationTarget(agents, env, state.get("env_name", "IndoorNav-v0"), None, None)
-        policy = load_policy(path)
-        seed = policy.metadata.get("seed")
-        return EvaluationTarget([Agent(policy.algo, seed, policy)], {}, "IndoorNav-v0", None, None)
+        return file_target(path)
     if path.suffix in (".pt", ".pth") or "/" in target:
         raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no file {target}")
     tracker = Tracker.connect(tracking_uri, out, create=False)
@@ -59,24 +42,53 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
         target = latest_training_run(tracker)
     elif target.startswith("latest:"):
         target = latest_training_run(tracker, target.removeprefix("latest:"))
-    run = tracker.get_run(target)
+    return run_target(tracker, target)
+
+
+def file_target(path: Path) -> EvaluationTarget:
+    """A policy file (one agent) or a trainer checkpoint (every agent, on its training
+    environment)."""
+    from navbench.evaluation.conditions import Agent
+    from navbench.training.checkpoints import is_trainer_state, load_checkpoint, load_policy
+
+    state = load_checkpoint(path)
+    if is_trainer_state(state):
+        env = {k: tuple(v) if isinstance(v, list) else v for k, v in state["env_params"].items()}
+        agents = [
+            Agent(state["algo"], seed, load_policy(path, agent=i))
+            for i, seed in enumerate(state["seeds"])
+        ]
+        return EvaluationTarget(agents, env, state.get("env_name", "IndoorNav-v0"), None, None)
+    policy = load_policy(path)
+    seed = policy.metadata.get("seed")
+    return EvaluationTarget([Agent(policy.algo, seed, policy)], {}, "IndoorNav-v0", None, None)
+
+
+def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
+    """The policies of a training run (parent: every seed; a seed's run: that seed), on the
+    run's environment; results go to the seeds' runs."""
+    import yaml
+
+    from navbench.evaluation.conditions import Agent
+    from navbench.training.checkpoints import load_policy
+    from navbench.training.tracked_loop import policy_file_name
+
+    run = tracker.get_run(run_id)
     kind = run.data.tags.get(KIND_TAG)
     if kind == "seed":
-        parent_id = run.data.tags["mlflow.parentRunId"]
-        runs = [run]
+        parent_id, runs = run.data.tags["mlflow.parentRunId"], [run]
     elif kind == "train":
-        parent_id = target
+        parent_id = run_id
         runs = sorted(
-            tracker.children(target, run.info.experiment_id),
+            tracker.children(run_id, run.info.experiment_id),
             key=lambda r: int(r.data.tags["agent"]),
         )
     else:
-        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: run {target} is not a navbench training run")
+        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: run {run_id} is not a navbench training run")
     with tempfile.TemporaryDirectory() as tmp:
-        spec_text = tracker.download(parent_id, "spec.yaml", Path(tmp)).read_text()
-        import yaml
-
-        spec = build_spec(yaml.safe_load(spec_text))
+        spec = build_spec(
+            yaml.safe_load(tracker.download(parent_id, "spec.yaml", Path(tmp)).read_text())
+        )
         agents = []
         for child in runs:
             seed = int(child.data.tags["seed"])
@@ -137,6 +149,7 @@ def attach_baseline_run(
     target.agents[:] = [replace(a, run_id=run_id) for a in target.agents]
     target.parent_run_id = run_id
     target.tracker = tracker
+    target.own_run = True
 
 
 def latest_training_run(tracker: Tracker, run_name: str | None = None) -> str:
@@ -194,3 +207,22 @@ def log_evaluation(
     label = time.strftime("evaluation/%Y%m%dT%H%M%SZ", time.gmtime())
     for file in files:
         target.tracker.log_artifact(target.parent_run_id, file, label)
+
+
+def record_evaluation(
+    target: EvaluationTarget,
+    episode_rows: list[dict[str, Any]],
+    summary_rows: list[dict[str, Any]],
+    files: list[Path],
+) -> None:
+    """Log an evaluation to MLflow (:func:`log_evaluation`; the CSVs are written to a
+    temporary folder when ``files`` is empty) and finish a baseline's own run."""
+    from navbench.evaluation.conditions import write_csvs
+
+    if target.tracker is None or target.parent_run_id is None:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        logged = files or write_csvs(Path(tmp), episode_rows, summary_rows)
+        log_evaluation(target, summary_rows, logged)
+    if target.own_run:
+        target.tracker.set_status(target.parent_run_id, "FINISHED")

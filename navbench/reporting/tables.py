@@ -185,89 +185,79 @@ class Table:
 def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0) -> list[Table]:
     """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at
     150 obstacles per ``fault`` probability) and robustness (success at 150 vs sensor noise)."""
+    t2, t3 = clean_tables(rows, seed)
+    return [t2, t3, fault_table(rows, fault, seed), noise_table(rows, seed)]
 
-    def rng(results: Sequence[SeedResult]) -> np.random.Generator:
-        return results_rng(results, seed)
 
+def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table]:
+    """Tables 2 and 3: success (%) and completion time (s) without faults or noise, at the
+    paper's 100 / 150 / 200 obstacles plus whatever else was evaluated."""
     paper2 = paper_table("table2_success.csv")
     paper3 = paper_table("table3_completion_time_s.csv")
-    paper4 = paper_table("table4_runaway_success.csv")
-    # the paper's 100/150/200, plus whatever else was evaluated without faults or noise
     measured = {c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0}
     counts = sorted(measured | {100, 150, 200}) if measured & {100, 150, 200} else sorted(measured)
     counts = counts or [100, 150, 200]
+    columns = [f"{n} obstacles" for n in counts]
     t2 = Table(
-        "table2_success",
-        "Table 2: success rate (%) without faults or noise",
-        "%",
-        [f"{n} obstacles" for n in counts],
-        {},
+        "table2_success", "Table 2: success rate (%) without faults or noise", "%", columns, {}
     )
-    t3 = Table(
-        "table3_completion_time",
-        "Table 3: mean completion time (s) of successful episodes",
-        "s",
-        [f"{n} obstacles" for n in counts],
-        {},
-    )
-    probs = sorted(
-        {
-            c[2]
-            for r in rows
-            for c in r.conditions
-            if c[0] == 150 and c[3] == 0.0 and (c[1] == fault or c[2] == 0.0)
-        }
-    )
-    t4 = Table(
-        "table4_fault_success",
-        f"Table 4: success rate (%) at 150 obstacles under '{fault}' faults (per-step probability)",
-        "%",
-        [f"p = {p:g}" for p in probs],
-        {},
-    )
-    noises = sorted({c[3] for r in rows for c in r.conditions if c[0] == 150 and c[2] == 0.0})
-    robust = Table(
-        "robustness_sensor_noise",
-        "Robustness: success rate (%) at 150 obstacles versus sensor-noise std",
-        "%",
-        [f"std {s:g}" for s in noises],
-        {},
-    )
+    title3 = "Table 3: mean completion time (s) of successful episodes"
+    t3 = Table("table3_completion_time", title3, "s", columns, {})
     for row in rows:
-        paper_name = PAPER_ROWS.get(row.variant or row.algo)
+        paper_name = PAPER_ROWS.get(row.variant or row.algo, "")
         clean = {c[0]: res for c, res in row.conditions.items() if c[2] == 0.0 and c[3] == 0.0}
-        t2.cells[row.label] = {}
-        t3.cells[row.label] = {}
-        for n in counts:
-            col = f"{n} obstacles"
+        t2.cells[row.label], t3.cells[row.label] = {}, {}
+        for n, col in zip(counts, columns, strict=True):
             res = clean.get(n)
-            p2 = paper2.get(paper_name or "", {}).get(f"obstacles_{n}")
-            p3 = paper3.get(paper_name or "", {}).get(f"obstacles_{n}")
-            t2.cells[row.label][col] = _with_paper(success_cell(res, rng(res)), p2) if res else None
-            cell = time_cell(res, rng(res)) if res else None
+            p2 = paper2.get(paper_name, {}).get(f"obstacles_{n}")
+            p3 = paper3.get(paper_name, {}).get(f"obstacles_{n}")
+            success = success_cell(res, results_rng(res, seed)) if res else None
+            t2.cells[row.label][col] = _with_paper(success, p2) if success else None
+            cell = time_cell(res, results_rng(res, seed)) if res else None
             t3.cells[row.label][col] = _with_paper(cell, p3) if cell else None
-        t4.cells[row.label] = {}
+    return t2, t3
+
+
+def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
+    """Table 4: success (%) at 150 obstacles per probability of ``fault`` (p = 0 is the clean
+    condition); the paper's columns are paired with ours in increasing order."""
+    paper4 = paper_table("table4_runaway_success.csv")
+
+    def matches(c: tuple[int, str, float, float], p: float) -> bool:
+        return c[0] == 150 and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
+
+    probs = sorted({c[2] for r in rows for c in r.conditions if matches(c, c[2])})
+    title = (
+        f"Table 4: success rate (%) at 150 obstacles under '{fault}' faults (per-step probability)"
+    )
+    table = Table("table4_fault_success", title, "%", [f"p = {p:g}" for p in probs], {})
+    for row in rows:
+        paper_name = PAPER_ROWS.get(row.variant or row.algo, "")
+        table.cells[row.label] = {}
         for i, p in enumerate(probs):
-            res = next(
-                (
-                    r
-                    for c, r in row.conditions.items()
-                    if c[0] == 150 and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
-                ),
-                None,
-            )
-            p4 = paper4.get(paper_name or "", {}).get(f"runaway_p{i + 1}")
-            t4.cells[row.label][f"p = {p:g}"] = (
-                _with_paper(success_cell(res, rng(res)), p4) if res else None
-            )
-        robust.cells[row.label] = {}
+            res = next((r for c, r in row.conditions.items() if matches(c, p)), None)
+            p4 = paper4.get(paper_name, {}).get(f"runaway_p{i + 1}")
+            cell = _with_paper(success_cell(res, results_rng(res, seed)), p4) if res else None
+            table.cells[row.label][f"p = {p:g}"] = cell
+    return table
+
+
+def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
+    """Robustness: success (%) at 150 obstacles versus sensor-noise std (no faults)."""
+    noises = sorted({c[3] for r in rows for c in r.conditions if c[0] == 150 and c[2] == 0.0})
+    title = "Robustness: success rate (%) at 150 obstacles versus sensor-noise std"
+    table = Table("robustness_sensor_noise", title, "%", [f"std {s:g}" for s in noises], {})
+    for row in rows:
+        table.cells[row.label] = {}
         for s in noises:
             res = next(
                 (r for c, r in row.conditions.items() if c[0] == 150 and c[2] == 0.0 and c[3] == s),
                 None,
             )
-            robust.cells[row.label][f"std {s:g}"] = success_cell(res, rng(res)) if res else None
-    return [t2, t3, t4, robust]
+            table.cells[row.label][f"std {s:g}"] = (
+                success_cell(res, results_rng(res, seed)) if res else None
+            )
+    return table
 
 
 def _with_paper(cell: Cell, paper: float | None) -> Cell:
