@@ -25,16 +25,8 @@ def write_figures(tracker: Tracker, rows: Sequence[ReportRow], out: Path) -> lis
     and one trajectory with its speed profile at 100, 150 and 200 obstacles (Figure 9), drawn
     with the first training run's first seed on the first held-out scenario (at the obstacle
     counts evaluated, where the room is too small for 100-200)."""
-    import tempfile
 
-    import yaml
-
-    from navbench.evaluation.episodes import trace_episode
-    from navbench.evaluation.seeds import EVALUATION_SEED_BASE
-    from navbench.reporting.plots import save_episode_png, save_figure, training_curves_figure
-    from navbench.spec import build_spec
-    from navbench.training.checkpoints import load_policy
-    from navbench.training.tracked_loop import policy_file_name
+    from navbench.reporting.plots import save_figure, training_curves_figure
 
     trained = [r for r in rows if r.kind == "train" and _seed_runs(r)]
     files: list[Path] = []
@@ -65,7 +57,26 @@ def write_figures(tracker: Tracker, rows: Sequence[ReportRow], out: Path) -> lis
             out / "training_success.png",
         )
     )
-    row = trained[0]
+    return files + trajectory_figures(tracker, trained[0], out)
+
+
+def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path]:
+    """One trajectory with its speed profile per obstacle count (100, 150, 200, or the three
+    largest evaluated in a smaller room), driven by the row's first seed on the first held-out
+    scenario; returns the PNGs written."""
+    import tempfile
+
+    import yaml
+
+    from navbench.envs.config import IndoorNavConfig
+    from navbench.evaluation.episodes import trace_episode
+    from navbench.evaluation.seeds import EVALUATION_SEED_BASE
+    from navbench.reporting.plots import save_episode_png
+    from navbench.spec import build_spec
+    from navbench.training.checkpoints import load_policy
+    from navbench.training.tracked_loop import policy_file_name
+
+    files = []
     seed, run_id = _seed_runs(row)[0]
     with tempfile.TemporaryDirectory() as tmp:
         spec = build_spec(
@@ -73,8 +84,6 @@ def write_figures(tracker: Tracker, rows: Sequence[ReportRow], out: Path) -> lis
         )
         name = f"policy/{policy_file_name(spec.algo.name, int(seed))}"
         policy = load_policy(tracker.download(run_id, name, Path(tmp) / "policy"))
-    from navbench.envs.config import IndoorNavConfig
-
     sites = IndoorNavConfig(**{**spec.env.params(), "n_obstacles": 0}).n_sites
     counts = [n for n in (100, 150, 200) if n <= sites]
     counts = counts or sorted({c[0] for c in row.conditions})[-3:]  # a smaller room

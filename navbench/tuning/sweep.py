@@ -23,8 +23,8 @@ from typing import Any
 
 from navbench.atomic import atomic_write_text
 from navbench.spec import RunSpec
-from navbench.tuning.pruning import TrialPruning
-from navbench.tuning.sweep_file import SweepSpec, load_sweep, suggest, trial_spec
+from navbench.tuning.sweep_file import SweepSpec, load_sweep, trial_spec
+from navbench.tuning.trial import run_trial
 
 __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
 
@@ -116,10 +116,7 @@ def run_worker(
     episodes: int | None = None,
 ) -> None:
     """One worker: run ``trials`` trials of the study (a process of ``--workers``)."""
-    import optuna
-
     from navbench.tracking import Tracker
-    from navbench.training.run import train
 
     _quiet_optuna()
     sweep, base = load_sweep(sweep_path, study_name, episodes)
@@ -141,28 +138,7 @@ def run_worker(
     study = create_study(sweep, storage_url, sampler_seed)
 
     def objective(trial: Any) -> float:
-        spec = trial_spec(base, suggest(trial, sweep.space), f"trial-{trial.number}")
-        pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
-        outcome = train(
-            spec,
-            observer=pruning,
-            should_stop=lambda: pruning.pruned,
-            tracker=tracker,
-            parent_run_id=parent,
-            extra_tags={"navbench.trial": str(trial.number), "navbench.study": sweep.study},
-        )
-        run = outcome.parent_run_id
-        if pruning.pruned:
-            tracker.client.set_tag(run, "navbench.trial_state", "PRUNED")
-            raise optuna.TrialPruned()
-        final = [
-            tracker.client.get_metric_history(child, "val_success_rate")
-            for child in outcome.child_run_ids.values()
-        ]
-        value = sum(max(h, key=lambda m: m.step).value for h in final) / len(final)
-        tracker.log_metrics(run, [("objective", value, trial.number)])
-        tracker.client.set_tag(run, "navbench.trial_state", "COMPLETE")
-        return value
+        return run_trial(trial, sweep, base, tracker, parent)
 
     def mark_failed(study: Any, trial: Any) -> None:
         if trial.state.name == "FAIL" and "mlflow_run_id" in trial.user_attrs:

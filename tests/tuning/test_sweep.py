@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 from navbench.cli import app
 from navbench.tracking import Tracker
-from navbench.tuning.pruning import TrialPruning
+from navbench.tuning.trial import TrialPruning
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()

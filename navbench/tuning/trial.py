@@ -1,0 +1,74 @@
+"""One optuna trial: a navbench training run of the sampled spec, pruned on its periodic
+validations, whose objective is the final validation success rate averaged over its seeds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+
+class TrialPruning:
+    """Reports the seeds' mean validation success at each validation point to optuna (and to
+    the trial's MLflow run as ``intermediate_value``); raises the stop flag when pruned."""
+
+    def __init__(self, trial: Any, seeds: int, tracker: Any) -> None:
+        self.trial = trial
+        self.seeds = seeds
+        self.tracker = tracker
+        self.run_id = ""
+        self.rates: dict[int, list[float]] = {}
+        self.pruned = False
+
+    def started(self, spec: Any, parent_id: str, episodes_done: list[int]) -> None:
+        self.run_id = parent_id
+        self.trial.set_user_attr("mlflow_run_id", parent_id)
+
+    def progressed(self, agent: int, episodes: int, success: float, ret: float, sps: float) -> None:
+        pass
+
+    def checkpointed(self, path: Path) -> None:
+        pass
+
+    def validated(self, agent: int, episode: int, success_rate: float) -> None:
+        rates = self.rates.setdefault(episode, [])
+        rates.append(success_rate)
+        if len(rates) == self.seeds:
+            mean = sum(rates) / len(rates)
+            self.trial.report(mean, step=episode)
+            self.tracker.log_metrics(self.run_id, [("intermediate_value", mean, episode)])
+            if self.trial.should_prune():
+                self.pruned = True
+
+
+def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> float:
+    """Train the spec ``trial`` samples from ``sweep``'s space over ``base`` as a child of the
+    study run ``parent``; returns the objective (the seeds' mean final validation success).
+    Raises ``optuna.TrialPruned`` when pruned; the run's ``navbench.trial_state`` tag says
+    which."""
+    import optuna
+
+    from navbench.training.run import train
+    from navbench.tuning.sweep_file import suggest, trial_spec
+
+    spec = trial_spec(base, suggest(trial, sweep.space), f"trial-{trial.number}")
+    pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
+    outcome = train(
+        spec,
+        observer=pruning,
+        should_stop=lambda: pruning.pruned,
+        tracker=tracker,
+        parent_run_id=parent,
+        extra_tags={"navbench.trial": str(trial.number), "navbench.study": sweep.study},
+    )
+    run = outcome.parent_run_id
+    if pruning.pruned:
+        tracker.client.set_tag(run, "navbench.trial_state", "PRUNED")
+        raise optuna.TrialPruned()
+    final = [
+        tracker.client.get_metric_history(child, "val_success_rate")
+        for child in outcome.child_run_ids.values()
+    ]
+    value = sum(max(h, key=lambda m: m.step).value for h in final) / len(final)
+    tracker.log_metrics(run, [("objective", value, trial.number)])
+    tracker.client.set_tag(run, "navbench.trial_state", "COMPLETE")
+    return value
