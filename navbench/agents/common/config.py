@@ -118,3 +118,10 @@ def shared_config(configs: Any) -> Any:
                 f"{name}: must be the same for every agent of a population, got {sorted(values)}"
             )
     return first
+
+
+def per_agent_tensor(configs: Any, name: str) -> Any:
+    """The float tensor ``(K,)`` of field ``name`` over the agents' configs."""
+    import torch
+
+    return torch.tensor([float(getattr(c, name)) for c in configs])

@@ -7,7 +7,8 @@ noise and its minibatch indices from its own generator.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import torch
 from torch import Tensor
@@ -80,6 +81,22 @@ class PopulationReplay:
         self.position = (self.position + m) % self.capacity
         self.size = min(self.size + m, self.capacity)
 
+    @classmethod
+    def for_agents(
+        cls, configs: Sequence[Any], seeds: Sequence[int], obs_dim: int, act_dim: int
+    ) -> PopulationReplay:
+        """The replay of a population: capacity ``buffer_size`` (shared), each agent's replay
+        noise ``replay_noise_std`` and its own REPLAY stream."""
+        from navbench.agents.common.seeding import REPLAY, agent_streams
+
+        noise = [c.replay_noise_std for c in configs]
+        streams = agent_streams(seeds, REPLAY)
+        return cls(len(configs), configs[0].buffer_size, obs_dim, act_dim, streams, noise)
+
+    def ready(self, learning_starts: int) -> bool:
+        """Whether at least ``learning_starts`` (and at least one) transitions are stored."""
+        return self.size >= max(learning_starts, 1)
+
     def sample(self, batch_size: int) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
         """``batch_size`` transitions per agent, uniformly with replacement from its own buffer:
         ``(obs, action, reward, next_obs, done)`` with shapes ``(K, B, ...)``."""
@@ -116,3 +133,17 @@ class PopulationReplay:
         self.position, self.size = int(state["position"]), n  # type: ignore[call-overload]
         for name in ("obs", "next_obs", "action", "reward", "done"):
             getattr(self, name)[:, :n] = state[name]
+
+
+def replay_updates(
+    replay: PopulationReplay, config: Any, update: Callable[[Any], dict[str, Tensor]]
+) -> dict[str, Tensor] | None:
+    """``config.updates_per_step`` calls of ``update`` on fresh minibatches of
+    ``config.batch_size``, once learning has started (``config.learning_starts``); returns the
+    last call's diagnostics (None before learning starts)."""
+    if not replay.ready(config.learning_starts):
+        return None
+    stats = None
+    for _ in range(config.updates_per_step):
+        stats = update(replay.sample(config.batch_size))
+    return stats

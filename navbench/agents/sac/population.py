@@ -31,11 +31,19 @@ import torch
 from torch import Tensor
 from torch.nn.functional import softplus
 
+from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
-from navbench.agents.common.config import shared_config
+from navbench.agents.common.config import per_agent_tensor, shared_config
 from navbench.agents.common.networks import StackedMLP, critic_values, soft_update
-from navbench.agents.common.replay import PopulationReplay
-from navbench.agents.common.seeding import ACT, INIT, REPLAY, TARGET, torch_generator
+from navbench.agents.common.replay import PopulationReplay, replay_updates
+from navbench.agents.common.seeding import (
+    ACT,
+    INIT,
+    TARGET,
+    agent_streams,
+    generator_states,
+    restore_generators,
+)
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.sac.config import SACConfig
 
@@ -75,9 +83,9 @@ class SACPopulation:
         self.obs_dim, self.act_dim = obs_dim, act_dim
 
         def per_agent(name: str) -> Tensor:
-            return torch.tensor([float(getattr(c, name)) for c in self.configs])
+            return per_agent_tensor(self.configs, name)
 
-        init = [torch_generator(s, INIT) for s in self.seeds]
+        init = agent_streams(self.seeds, INIT)
         hidden = list(shared.hidden)
         self.actor = StackedMLP(k, [obs_dim, *hidden, 2 * act_dim], init)
         # critic j of agent k is member j * K + k, initialised from agent k's stream after its
@@ -94,16 +102,9 @@ class SACPopulation:
             self.critic.parameters(), per_agent("critic_lr").repeat(N_CRITICS)
         )
         self.alpha_opt = StackedAdam([self.log_alpha], per_agent("alpha_lr"))
-        self.act_generators = [torch_generator(s, ACT) for s in self.seeds]
-        self.update_generators = [torch_generator(s, TARGET) for s in self.seeds]
-        self.replay = PopulationReplay(
-            k,
-            shared.buffer_size,
-            obs_dim,
-            act_dim,
-            [torch_generator(s, REPLAY) for s in self.seeds],
-            [c.replay_noise_std for c in self.configs],
-        )
+        self.act_generators = agent_streams(self.seeds, ACT)
+        self.update_generators = agent_streams(self.seeds, TARGET)
+        self.replay = PopulationReplay.for_agents(self.configs, self.seeds, obs_dim, act_dim)
         self.updates = 0
         self._gamma = per_agent("gamma").view(k, 1)
         self._tau = per_agent("tau")
@@ -125,7 +126,7 @@ class SACPopulation:
         """A reparameterised action ``tanh(mean + std * eps)`` ``(K, B, act_dim)`` and its
         log-probability ``(K, B)``; agent k's ``eps`` comes from ``generators[k]``."""
         mean, log_std = self.gaussian(obs)
-        eps = torch.stack([torch.randn(mean.shape[1:], generator=g) for g in generators])
+        eps = standard_normal(generators, mean.shape[1:])
         u = mean + log_std.exp() * eps
         return torch.tanh(u), squashed_log_prob(u, mean, log_std)
 
@@ -134,10 +135,7 @@ class SACPopulation:
         """Actions ``(K, M, act_dim)``: sampled from the policy when ``explore`` (uniformly
         random before learning starts), ``tanh(mean)`` otherwise."""
         if explore and self.replay.size < self.config.learning_starts:
-            shape = (obs.shape[1], self.act_dim)
-            return torch.stack(
-                [2.0 * torch.rand(shape, generator=g) - 1.0 for g in self.act_generators]
-            )
+            return uniform_actions(self.act_generators, obs.shape[1], self.act_dim)
         if explore:
             return self.sample(obs, self.act_generators)[0]
         return torch.tanh(self.gaussian(obs)[0])
@@ -150,7 +148,7 @@ class SACPopulation:
 
     def ready(self) -> bool:
         """Whether enough transitions are stored for learning to start."""
-        return self.replay.size >= max(self.config.learning_starts, 1)
+        return self.replay.ready(self.config.learning_starts)
 
     @property
     def alpha(self) -> Tensor:
@@ -199,12 +197,7 @@ class SACPopulation:
     def learn(self) -> dict[str, Tensor] | None:
         """``updates_per_step`` updates on fresh minibatches, if learning has started; returns
         the last update's diagnostics (None before learning starts)."""
-        if not self.ready():
-            return None
-        stats = None
-        for _ in range(self.config.updates_per_step):
-            stats = self.update(self.replay.sample(self.config.batch_size))
-        return stats
+        return replay_updates(self.replay, self.config, self.update)
 
     # ------------------------------------------------------------------------------ policy
     @property
@@ -229,11 +222,7 @@ class SACPopulation:
             "critic_opt": self.critic_opt.state_dict(),
             "alpha_opt": self.alpha_opt.state_dict(),
             "replay": self.replay.state_dict(),
-            "generators": {
-                "act": [g.get_state() for g in self.act_generators],
-                "update": [g.get_state() for g in self.update_generators],
-                "replay": [g.get_state() for g in self.replay.generators],
-            },
+            "generators": generator_states(self._streams()),
             "updates": self.updates,
         }
 
@@ -248,12 +237,8 @@ class SACPopulation:
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.alpha_opt.load_state_dict(state["alpha_opt"])
         self.replay.load_state_dict(state["replay"])
-        gens = state["generators"]
-        for name, generators in (
-            ("act", self.act_generators),
-            ("update", self.update_generators),
-            ("replay", self.replay.generators),
-        ):
-            for g, s in zip(generators, gens[name], strict=True):
-                g.set_state(s)
+        restore_generators(self._streams(), state["generators"])
         self.updates = int(state["updates"])
+
+    def _streams(self) -> list[list[torch.Generator]]:
+        return [self.act_generators, self.update_generators, self.replay.generators]

@@ -27,11 +27,19 @@ from typing import Any, ClassVar
 import torch
 from torch import Tensor
 
+from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
-from navbench.agents.common.config import shared_config
+from navbench.agents.common.config import per_agent_tensor, shared_config
 from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
-from navbench.agents.common.replay import PopulationReplay
-from navbench.agents.common.seeding import ACT, INIT, REPLAY, TARGET, torch_generator
+from navbench.agents.common.replay import PopulationReplay, replay_updates
+from navbench.agents.common.seeding import (
+    ACT,
+    INIT,
+    TARGET,
+    agent_streams,
+    generator_states,
+    restore_generators,
+)
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.td3.config import TD3Config
 
@@ -60,13 +68,10 @@ class TD3Population:
         self.obs_dim, self.act_dim = obs_dim, act_dim
         self.n_critics = nc = shared.n_critics
         self.smoothing = any(c.policy_noise > 0 for c in self.configs)
-        per_agent = {
-            name: torch.tensor([float(getattr(c, name)) for c in self.configs])
-            for name in TD3Config.per_agent_fields()
-        }
+        per_agent = {name: per_agent_tensor(configs, name) for name in TD3Config.per_agent_fields()}
         self.hp = per_agent
 
-        init = [torch_generator(s, INIT) for s in self.seeds]
+        init = agent_streams(self.seeds, INIT)
         hidden = list(shared.hidden)
         self.actor = StackedMLP(k, [obs_dim, *hidden, act_dim], init, tanh=True)
         # critic j of agent k is member j * K + k, initialised from agent k's stream (after
@@ -78,16 +83,9 @@ class TD3Population:
         self.critic_target = self.critic.clone()
         self.actor_opt = StackedAdam(self.actor.parameters(), per_agent["actor_lr"])
         self.critic_opt = StackedAdam(self.critic.parameters(), per_agent["critic_lr"].repeat(nc))
-        self.act_generators = [torch_generator(s, ACT) for s in self.seeds]
-        self.target_generators = [torch_generator(s, TARGET) for s in self.seeds]
-        self.replay = PopulationReplay(
-            k,
-            shared.buffer_size,
-            obs_dim,
-            act_dim,
-            [torch_generator(s, REPLAY) for s in self.seeds],
-            [c.replay_noise_std for c in self.configs],
-        )
+        self.act_generators = agent_streams(self.seeds, ACT)
+        self.target_generators = agent_streams(self.seeds, TARGET)
+        self.replay = PopulationReplay.for_agents(self.configs, self.seeds, obs_dim, act_dim)
         self.updates = 0
         self._tau = per_agent["tau"]
         self._gamma = per_agent["gamma"].view(k, 1)
@@ -102,21 +100,16 @@ class TD3Population:
         Gaussian exploration noise (clipped to [-1, 1]) when ``explore``; uniformly random
         before learning starts when exploring."""
         if explore and self.replay.size < self.config.learning_starts:
-            shape = (obs.shape[1], self.act_dim)
-            return torch.stack(
-                [2.0 * torch.rand(shape, generator=g) - 1.0 for g in self.act_generators]
-            )
+            return uniform_actions(self.act_generators, obs.shape[1], self.act_dim)
         action = self.actor(obs)
         if explore:
-            noise = torch.stack(
-                [torch.randn(action.shape[1:], generator=g) for g in self.act_generators]
-            )
+            noise = standard_normal(self.act_generators, action.shape[1:])
             action = (action + self._exploration * noise).clamp(-1.0, 1.0)
         return action
 
     def ready(self) -> bool:
         """Whether enough transitions are stored for learning to start."""
-        return self.replay.size >= max(self.config.learning_starts, 1)
+        return self.replay.ready(self.config.learning_starts)
 
     def store(
         self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, terminated: Tensor
@@ -148,12 +141,7 @@ class TD3Population:
         with torch.no_grad():
             next_action = self.actor_target(next_obs)
             if self.smoothing:
-                noise = torch.stack(
-                    [
-                        torch.randn(next_action.shape[1:], generator=g)
-                        for g in self.target_generators
-                    ]
-                )
+                noise = standard_normal(self.target_generators, next_action.shape[1:])
                 noise = torch.clamp(noise * self._policy_noise, -self._noise_clip, self._noise_clip)
                 next_action = (next_action + noise).clamp(-1.0, 1.0)
             next_q = self.critic_values(self.critic_target, next_obs, next_action).min(dim=0).values
@@ -184,12 +172,7 @@ class TD3Population:
     def learn(self) -> dict[str, Tensor] | None:
         """``updates_per_step`` updates on fresh minibatches, if learning has started; returns
         the last update's diagnostics (None before learning starts)."""
-        if not self.ready():
-            return None
-        stats = None
-        for _ in range(self.config.updates_per_step):
-            stats = self.update(self.replay.sample(self.config.batch_size))
-        return stats
+        return replay_updates(self.replay, self.config, self.update)
 
     # ------------------------------------------------------------------------------- state
     def state_dict(self) -> dict[str, Any]:
@@ -203,11 +186,7 @@ class TD3Population:
             "actor_opt": self.actor_opt.state_dict(),
             "critic_opt": self.critic_opt.state_dict(),
             "replay": self.replay.state_dict(),
-            "generators": {
-                "act": [g.get_state() for g in self.act_generators],
-                "target": [g.get_state() for g in self.target_generators],
-                "replay": [g.get_state() for g in self.replay.generators],
-            },
+            "generators": dict(zip(_STREAMS, generator_states(self._streams()), strict=True)),
             "updates": self.updates,
         }
 
@@ -220,12 +199,12 @@ class TD3Population:
         self.actor_opt.load_state_dict(state["actor_opt"])
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.replay.load_state_dict(state["replay"])
-        gens = state["generators"]
-        for name, generators in (
-            ("act", self.act_generators),
-            ("target", self.target_generators),
-            ("replay", self.replay.generators),
-        ):
-            for g, s in zip(generators, gens[name], strict=True):
-                g.set_state(s)
+        restore_generators(self._streams(), [state["generators"][name] for name in _STREAMS])
         self.updates = int(state["updates"])
+
+    def _streams(self) -> list[list[torch.Generator]]:
+        return [self.act_generators, self.target_generators, self.replay.generators]
+
+
+#: The names of a TD3 population's generator groups in its state (format 1 onwards).
+_STREAMS = ("act", "target", "replay")

@@ -23,11 +23,19 @@ import torch
 from pydantic import Field, model_validator
 from torch import Tensor
 
+from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
-from navbench.agents.common.config import OffPolicyConfig, shared_config
+from navbench.agents.common.config import OffPolicyConfig, per_agent_tensor, shared_config
 from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
-from navbench.agents.common.replay import PopulationReplay
-from navbench.agents.common.seeding import ACT, INIT, REPLAY, TARGET, torch_generator
+from navbench.agents.common.replay import PopulationReplay, replay_updates
+from navbench.agents.common.seeding import (
+    ACT,
+    INIT,
+    TARGET,
+    agent_streams,
+    generator_states,
+    restore_generators,
+)
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.registry import AlgoSpec
 
@@ -68,9 +76,9 @@ class REDQPopulation:
         self.act_dim = act_dim
 
         def per_agent(name: str) -> Tensor:
-            return torch.tensor([float(getattr(c, name)) for c in self.configs])
+            return per_agent_tensor(self.configs, name)
 
-        init = [torch_generator(s, INIT) for s in self.seeds]
+        init = agent_streams(self.seeds, INIT)
         hidden = list(shared.hidden)
         self.actor = StackedMLP(k, [obs_dim, *hidden, act_dim], init, tanh=True)
         self.critic = StackedMLP(
@@ -79,16 +87,9 @@ class REDQPopulation:
         self.actor_target, self.critic_target = self.actor.clone(), self.critic.clone()
         self.actor_opt = StackedAdam(self.actor.parameters(), per_agent("actor_lr"))
         self.critic_opt = StackedAdam(self.critic.parameters(), per_agent("critic_lr").repeat(n))
-        self.act_generators = [torch_generator(s, ACT) for s in self.seeds]
-        self.subset_generators = [torch_generator(s, TARGET) for s in self.seeds]
-        self.replay = PopulationReplay(
-            k,
-            shared.buffer_size,
-            obs_dim,
-            act_dim,
-            [torch_generator(s, REPLAY) for s in self.seeds],
-            [c.replay_noise_std for c in self.configs],
-        )
+        self.act_generators = agent_streams(self.seeds, ACT)
+        self.subset_generators = agent_streams(self.seeds, TARGET)
+        self.replay = PopulationReplay.for_agents(self.configs, self.seeds, obs_dim, act_dim)
         self.updates = 0
         self._gamma = per_agent("gamma").view(k, 1)
         self._tau = per_agent("tau")
@@ -99,15 +100,10 @@ class REDQPopulation:
         """The actor's actions, plus clipped Gaussian noise when exploring (uniform before
         learning starts)."""
         if explore and self.replay.size < self.config.learning_starts:
-            shape = (obs.shape[1], self.act_dim)
-            return torch.stack(
-                [2 * torch.rand(shape, generator=g) - 1 for g in self.act_generators]
-            )
+            return uniform_actions(self.act_generators, obs.shape[1], self.act_dim)
         action = self.actor(obs)
         if explore:
-            noise = torch.stack(
-                [torch.randn(action.shape[1:], generator=g) for g in self.act_generators]
-            )
+            noise = standard_normal(self.act_generators, action.shape[1:])
             action = (action + self._exploration * noise).clamp(-1.0, 1.0)
         return action
 
@@ -119,7 +115,7 @@ class REDQPopulation:
 
     def ready(self) -> bool:
         """Whether learning has started."""
-        return self.replay.size >= max(self.config.learning_starts, 1)
+        return self.replay.ready(self.config.learning_starts)
 
     def update(self, batch: tuple[Tensor, ...]) -> dict[str, Tensor]:
         """One REDQ update of every agent (see the module docstring)."""
@@ -151,12 +147,7 @@ class REDQPopulation:
 
     def learn(self) -> dict[str, Tensor] | None:
         """``updates_per_step`` updates, once learning has started."""
-        if not self.ready():
-            return None
-        stats = None
-        for _ in range(self.config.updates_per_step):
-            stats = self.update(self.replay.sample(self.config.batch_size))
-        return stats
+        return replay_updates(self.replay, self.config, self.update)
 
     @property
     def architecture(self) -> ActorArchitecture:
@@ -177,10 +168,7 @@ class REDQPopulation:
             "actor_opt": self.actor_opt.state_dict(),
             "critic_opt": self.critic_opt.state_dict(),
             "replay": self.replay.state_dict(),
-            "generators": [
-                [g.get_state() for g in gens]
-                for gens in (self.act_generators, self.subset_generators, self.replay.generators)
-            ],
+            "generators": generator_states(self._streams()),
             "updates": self.updates,
         }
         return state
@@ -194,11 +182,11 @@ class REDQPopulation:
         self.actor_opt.load_state_dict(state["actor_opt"])
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.replay.load_state_dict(state["replay"])
-        all_gens = (self.act_generators, self.subset_generators, self.replay.generators)
-        for gens, saved in zip(all_gens, state["generators"], strict=True):
-            for g, s in zip(gens, saved, strict=True):
-                g.set_state(s)
+        restore_generators(self._streams(), state["generators"])
         self.updates = int(state["updates"])
+
+    def _streams(self) -> list[list[torch.Generator]]:
+        return [self.act_generators, self.subset_generators, self.replay.generators]
 
 
 #: The registration (the entry point ``redq`` in pyproject.toml names this object).
