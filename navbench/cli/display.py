@@ -75,8 +75,10 @@ class TrainDisplay:
         resumed = any(episodes_done)
         if not self.quiet:
             verb = "resuming" if resumed else "training"
+            variant = spec.algo.variant()
+            what = spec.algo.name if variant == spec.algo.name else f"{variant} ({spec.algo.name})"
             self.console.print(
-                f"{verb} {spec.algo.name} on {spec.env.name}: {len(self.seeds)} seed(s) x "
+                f"{verb} {what} on {spec.env.name}: {len(self.seeds)} seed(s) x "
                 f"{self.total} episodes; MLflow run [bold]{parent_id}[/] "
                 f"(experiment {spec.tracking.experiment})",
                 highlight=False,
