@@ -10,7 +10,7 @@ docstring. Entry points are loaded lazily, the first time a name is looked up or
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Generic, TypeVar
@@ -30,9 +30,12 @@ class Entry(Generic[T]):
 class Registry(Generic[T]):
     """Named objects of one kind (``kind`` is used in error messages, e.g. ``"env"``)."""
 
-    def __init__(self, kind: str, group: str) -> None:
+    def __init__(
+        self, kind: str, group: str, accepts: Callable[[object], bool] | None = None
+    ) -> None:
         self.kind = kind
         self.group = group
+        self.accepts = accepts  # plugins whose object fails this are skipped with a warning
         self._entries: dict[str, Entry[T]] = {}
         self._plugins_loaded = False
 
@@ -80,6 +83,8 @@ class Registry(Generic[T]):
                 continue
             try:
                 value = point.load()
+                if self.accepts is not None and not self.accepts(value):
+                    raise TypeError(f"{type(value).__name__} is not a navbench {self.kind}")
             except Exception as error:  # a broken plugin must not break navbench
                 warnings.warn(
                     f"skipping {self.kind} plugin {point.name!r} ({point.value}): {error}",

@@ -68,6 +68,20 @@ class AlgoSpec:
         module, _, name = self.population.partition(":")
         return getattr(importlib.import_module(module), name)
 
+    def build_population(self, configs: Any, seeds: Any, obs_dim: int, act_dim: int) -> Any:
+        """The population of ``configs`` and ``seeds``; ``TypeError`` if the registered class
+        does not meet :class:`~navbench.agents.interface.Population`."""
+        from navbench.agents.interface import Population
+
+        population = self.population_class()(list(configs), list(seeds), obs_dim, act_dim)
+        if not isinstance(population, Population):
+            missing = [name for name in _POPULATION_MEMBERS if not hasattr(population, name)]
+            raise TypeError(
+                f"{type(population).__name__} is not a navbench Population "
+                f"(missing: {', '.join(missing)})"
+            )
+        return population
+
     def make_config(self, **overrides: Any) -> Any:
         """The algorithm's config: the config class's defaults, then ``defaults``, then
         ``overrides`` (validated); ``ValueError`` if an override changes a ``fixed`` value."""
@@ -79,8 +93,24 @@ class AlgoSpec:
         return self.config.model_validate({**self.defaults, **overrides, **self.fixed})
 
 
+_POPULATION_MEMBERS = (
+    "act",
+    "store",
+    "ready",
+    "learn",
+    "architecture",
+    "actor_weights",
+    "state_dict",
+    "load_state_dict",
+    "configs",
+    "seeds",
+    "config_class",
+)
+
 #: The algorithm registry.
-ALGOS: Registry[AlgoSpec] = Registry("algorithm", "navbench.algos")
+ALGOS: Registry[AlgoSpec] = Registry(
+    "algorithm", "navbench.algos", accepts=lambda value: isinstance(value, AlgoSpec)
+)
 
 
 def register(name: str, spec: AlgoSpec, description: str | None = None) -> AlgoSpec:
@@ -94,7 +124,7 @@ def variant_label(algo: str, config: Any) -> str:
     name, with ``dl-`` when replay noise is on (``td3`` at noise 0.05 is ``dl-td3``) and
     ``-noise<std>`` when the noise is not the DL default 0.05; ``dl-ddpg`` without noise is
     ``ddpg``."""
-    from navbench.agents.td3.config import DEFAULT_REPLAY_NOISE_STD
+    from navbench.agents.common.config import DEFAULT_REPLAY_NOISE_STD
 
     noise = float(getattr(config, NOISE_FIELD, 0.0) or 0.0)
     base = algo.removeprefix("dl-")

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.scenario import Scenario
-from navbench.reporting.plots import EpisodeTrace
+from navbench.envs.trace import EpisodeTrace
 
 ENV_ID = "navbench/IndoorNav-v0"
 

@@ -112,7 +112,7 @@ def trace_episode(
     controller: Controller, seed: int, env_params: dict[str, Any] | None = None
 ) -> Any:
     """Play scenario ``seed`` once with ``controller`` on the single env and return its
-    :class:`~navbench.plots.EpisodeTrace` (outcome filled in)."""
+    :class:`~navbench.envs.trace.EpisodeTrace` (outcome filled in)."""
     from dataclasses import replace
 
     from navbench.envs import IndoorNavEnv

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from navbench.spec import build_spec
 from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
 
 
@@ -67,8 +66,6 @@ def file_target(path: Path) -> EvaluationTarget:
 def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
     """The policies of a training run (parent: every seed; a seed's run: that seed), on the
     run's environment; results go to the seeds' runs."""
-    import yaml
-
     from navbench.evaluation.conditions import Agent
     from navbench.training.checkpoints import load_policy
     from navbench.training.tracked_loop import policy_file_name
@@ -86,13 +83,11 @@ def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
     else:
         raise TrackingError(f"RUN_ID_OR_CHECKPOINT: run {run_id} is not a navbench training run")
     with tempfile.TemporaryDirectory() as tmp:
-        spec = build_spec(
-            yaml.safe_load(tracker.download(parent_id, "spec.yaml", Path(tmp)).read_text())
-        )
+        algo, env = run_algo_and_env(tracker, parent_id, Path(tmp))
         agents = []
         for child in runs:
             seed = int(child.data.tags["seed"])
-            name = f"policy/{policy_file_name(spec.algo.name, seed)}"
+            name = f"policy/{policy_file_name(algo, seed)}"
             try:
                 file = tracker.download(child.info.run_id, name, Path(tmp) / child.info.run_id)
             except Exception:
@@ -100,8 +95,25 @@ def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
                     f"RUN_ID_OR_CHECKPOINT: run {child.info.run_id} has no trained policy yet "
                     "(unfinished? resume it with navbench train --resume)"
                 ) from None
-            agents.append(Agent(spec.algo.name, seed, load_policy(file), child.info.run_id))
-    return EvaluationTarget(agents, spec.env.params(), spec.env.name, parent_id, tracker)
+            agents.append(Agent(algo, seed, load_policy(file), child.info.run_id))
+    return EvaluationTarget(agents, env.params(), env.name, parent_id, tracker)
+
+
+def run_algo_and_env(tracker: Tracker, run_id: str, folder: Path) -> tuple[str, Any]:
+    """A training run's algorithm name and its validated ``env`` section, read from the run's
+    ``spec.yaml`` (downloaded into ``folder``). Only the env is validated: a run of an
+    algorithm that is no longer installed still evaluates (its policy files need no code)."""
+    import yaml
+    from pydantic import ValidationError
+
+    from navbench.spec import EnvSection, SpecError, format_validation_error
+
+    raw = yaml.safe_load(tracker.download(run_id, "spec.yaml", folder).read_text()) or {}
+    try:
+        env = EnvSection.model_validate(raw.get("env") or {})
+    except ValidationError as error:
+        raise SpecError([f"env.{line}" for line in format_validation_error(error)]) from None
+    return str((raw.get("algo") or {}).get("name", "dl-ddpg")), env
 
 
 def baseline_target(algo: str) -> EvaluationTarget:

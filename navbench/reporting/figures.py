@@ -66,29 +66,25 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path
     scenario; returns the PNGs written."""
     import tempfile
 
-    import yaml
-
     from navbench.envs.config import IndoorNavConfig
     from navbench.evaluation.episodes import trace_episode
     from navbench.evaluation.seeds import EVALUATION_SEED_BASE
+    from navbench.evaluation.targets import run_algo_and_env
     from navbench.reporting.plots import save_episode_png
-    from navbench.spec import build_spec
     from navbench.training.checkpoints import load_policy
     from navbench.training.tracked_loop import policy_file_name
 
     files = []
     seed, run_id = _seed_runs(row)[0]
     with tempfile.TemporaryDirectory() as tmp:
-        spec = build_spec(
-            yaml.safe_load(tracker.download(row.run_id, "spec.yaml", Path(tmp)).read_text())
-        )
-        name = f"policy/{policy_file_name(spec.algo.name, int(seed))}"
+        algo, env = run_algo_and_env(tracker, row.run_id, Path(tmp))
+        name = f"policy/{policy_file_name(algo, int(seed))}"
         policy = load_policy(tracker.download(run_id, name, Path(tmp) / "policy"))
-    sites = IndoorNavConfig(**{**spec.env.params(), "n_obstacles": 0}).n_sites
+    sites = IndoorNavConfig(**{**env.params(), "n_obstacles": 0}).n_sites
     counts = [n for n in (100, 150, 200) if n <= sites]
     counts = counts or sorted({c[0] for c in row.conditions})[-3:]  # a smaller room
     for n in counts:
-        params = {**spec.env.params(), "n_obstacles": n}
+        params = {**env.params(), "n_obstacles": n}
         trace = trace_episode(policy, EVALUATION_SEED_BASE, params)
         title = f"{row.label} seed {seed}, {n} obstacles, held-out scenario {EVALUATION_SEED_BASE}"
         files.append(

@@ -6,7 +6,6 @@ pyplot state), so drawing works headless and in threads.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -14,27 +13,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navbench.atomic import atomic_write_bytes
+from navbench.envs.trace import EpisodeTrace
+
+__all__ = ["EpisodeTrace", "draw_scene", "render_scene", "save_episode_png"]
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from navbench.envs.config import IndoorNavConfig
-
-
-@dataclass(frozen=True)
-class EpisodeTrace:
-    """What one episode looked like: its world and the robot's path.
-
-    Positions in m, speeds in m/s (``path[k]``, ``speeds[k]`` after ``k`` steps), ``dt`` in s.
-    """
-
-    obstacles: NDArray[np.float64]
-    start: NDArray[np.float64]
-    goal: NDArray[np.float64]
-    path: NDArray[np.float64]
-    speeds: NDArray[np.float64]
-    outcome: str = ""
-    dt: float = 1.0
 
 
 def draw_scene(

@@ -120,6 +120,13 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     return sorted((r for r in rows.values() if r.conditions), key=lambda r: (r.algo, r.label))
 
 
+def paper_row(row: ReportRow) -> str:
+    """The paper's row for a report row: its variant's (``dl-ddpg`` at any replay noise is
+    DL-DDPG; ``dl-td3`` is none of the paper's), "" if none."""
+    variant = re.sub(r"-noise[0-9.e+-]+$", "", row.variant or row.algo)
+    return PAPER_ROWS.get(variant, "")
+
+
 def results_rng(results: Sequence[SeedResult], seed: int = 0) -> np.random.Generator:
     """The bootstrap generator of one cell, derived from the numbers behind it: the same
     results get the same interval in every table and whatever else the report holds."""
@@ -204,7 +211,7 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     title3 = "Table 3: mean completion time (s) of successful episodes"
     t3 = Table("table3_completion_time", title3, "s", columns, {})
     for row in rows:
-        paper_name = PAPER_ROWS.get(row.variant or row.algo, "")
+        paper_name = paper_row(row)
         clean = {c[0]: res for c, res in row.conditions.items() if c[2] == 0.0 and c[3] == 0.0}
         t2.cells[row.label], t3.cells[row.label] = {}, {}
         for n, col in zip(counts, columns, strict=True):
@@ -232,7 +239,7 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
     )
     table = Table("table4_fault_success", title, "%", [f"p = {p:g}" for p in probs], {})
     for row in rows:
-        paper_name = PAPER_ROWS.get(row.variant or row.algo, "")
+        paper_name = paper_row(row)
         table.cells[row.label] = {}
         for i, p in enumerate(probs):
             res = next((r for c, r in row.conditions.items() if matches(c, p)), None)

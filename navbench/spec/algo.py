@@ -67,13 +67,16 @@ class AlgoSection(Section):
         if algo.config is None:
             raise ValueError(f"{self.name} does not learn")
         fields = algo.config.model_fields
+        if self.noise_std is not None and (self.model_extra or {}).get(NOISE_FIELD) is not None:
+            raise ValueError(f"{NOISE_KEY}: set replay noise once, as {NOISE_KEY} only")
         overrides = self.overrides()
+        keys = [NOISE_KEY if f == NOISE_FIELD else f for f in fields if f not in algo.fixed]
         for key in overrides:
             if key == NOISE_FIELD and key not in fields:
                 raise ValueError(f"{NOISE_KEY}: {self.name} has no replay to add noise to")
             if key not in fields:
                 raise ValueError(
-                    f"{key}: unknown key for {self.name} (its keys: {', '.join(fields)}; "
+                    f"{key}: unknown key for {self.name} (its keys: {', '.join(keys)}; "
                     "see navbench spec schema)"
                 )
         try:

@@ -49,13 +49,14 @@ class RunSpec(Section):
 def spec_json_schema() -> dict[str, Any]:
     """The JSON schema of a run spec, with ``algo`` as one alternative per registered
     algorithm (``name`` fixed, its config's own fields with the values it starts from;
-    ``noise_std`` for replay noise; fields the algorithm fixes left out)."""
+    ``noise_std`` for replay noise; a field the algorithm fixes admits only its value)."""
     from navbench.agents import ALGOS
     from navbench.agents.registry import NOISE_FIELD, NOISE_KEY
 
     schema = RunSpec.model_json_schema()
     defs = schema.setdefault("$defs", {})
     common = AlgoSection.model_json_schema()["properties"]
+    default_name = AlgoSection.model_fields["name"].default
     choices = []
     for entry in ALGOS:
         props: dict[str, Any] = {
@@ -68,22 +69,36 @@ def spec_json_schema() -> dict[str, Any]:
             defs.update(config_schema.pop("$defs", {}))
             start = algo.make_config().model_dump(mode="json")
             for field, field_schema in config_schema["properties"].items():
-                if field in algo.fixed:
-                    continue
                 key = NOISE_KEY if field == NOISE_FIELD else field
-                props[key] = {**field_schema, "default": start[field]}
-        choices.append(
-            {
-                "title": entry.name,
-                "description": entry.description,
-                "type": "object",
-                "properties": props,
-                "additionalProperties": False,
-            }
-        )
+                if field in algo.fixed:  # only its own value (or null) is accepted
+                    value = algo.fixed[field]
+                    field_schema = {"description": f"fixed at {value!r} by {entry.name}"}
+                    field_schema["const"] = value
+                props[key] = _nullable(field_schema, start[field])
+        choice = {
+            "title": entry.name,
+            "description": entry.description,
+            "type": "object",
+            "properties": props,
+            "additionalProperties": False,
+        }
+        if entry.name != default_name:  # a section without a name is the default algorithm
+            choice["required"] = ["name"]
+        choices.append(choice)
     defs["AlgoSection"] = {
         "title": "AlgoSection",
         "description": AlgoSection.__doc__,
         "oneOf": choices,
     }
     return schema
+
+
+def _nullable(field_schema: dict[str, Any], default: Any) -> dict[str, Any]:
+    """A config field's schema that also admits null (the spec's "take the preset's value"),
+    with the value the algorithm starts from as its default."""
+    notes = {k: field_schema[k] for k in ("title", "description") if k in field_schema}
+    core = {k: v for k, v in field_schema.items() if k not in ("title", "description", "default")}
+    options = core.get("anyOf", [core])
+    if {"type": "null"} not in options:
+        options = [*options, {"type": "null"}]
+    return {**notes, "anyOf": options, "default": default}

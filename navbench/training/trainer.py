@@ -125,7 +125,7 @@ class PopulationTrainer:
         self.env = make(env_name, num_envs=k * m, autoreset_mode="SameStep", **self.env_params)
         obs_dim = self.env.single_observation_space.shape[0]
         act_dim = self.env.single_action_space.shape[0]
-        self.population = spec.population_class()(list(configs), self.seeds, obs_dim, act_dim)
+        self.population = spec.build_population(configs, self.seeds, obs_dim, act_dim)
         robot_seeds = [training_env_seed(s, j) for s in self.seeds for j in range(m)]
         self.obs, _ = self.env.reset(seed=robot_seeds)
         n = k * m

@@ -68,6 +68,20 @@ def test_the_plugin_trains_evaluates_and_reports(installed):
     assert "(redq as dl-redq)" in text
     spec = yaml.safe_load(next((root / "runs" / "mlartifacts").rglob("spec.yaml")).read_text())
     assert spec["algo"]["ensemble"] == 3
+    # its runs still evaluate once the plugin is gone: policy files need no training code
+    root, env = installed
+    bare = {k: v for k, v in env.items() if k != "PYTHONPATH"}
+    evaluate = ["evaluate", "latest:redq-train", "--episodes", "3", "--obstacles", "0", "--runs"]
+    result = subprocess.run(
+        [str(NAVBENCH), *evaluate, "runs", "-q"], cwd=root, env=bare, capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert (
+        "redq"
+        not in subprocess.run(
+            [str(NAVBENCH), "list", "algos"], cwd=root, env=bare, capture_output=True, text=True
+        ).stdout
+    )
 
 
 def test_the_plugins_hyperparameters_are_validated(installed):

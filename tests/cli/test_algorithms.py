@@ -61,6 +61,31 @@ def test_list_algos_shows_each_registrations_description_and_replay_noise():
     assert " 0 " in lines["td3"] and " - " in lines["reactive"]
 
 
+def test_the_schema_accepts_every_example_spec_and_refuses_what_the_loader_refuses():
+    import jsonschema
+
+    schema = json.loads(_invoke("spec", "schema"))
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    files = [
+        *examples.glob("*.yaml"),
+        *examples.glob("paper/*.yaml"),
+        examples / "paper/sweep/best.yaml",
+    ]
+    specs = [yaml.safe_load(f.read_text()) for f in files if f.name != "sweep.yaml"]
+    specs.append({"algo": {"name": "sac", "alpha_lr": None, "noise_std": 0.1}})  # null = preset
+    specs.append({"algo": {"actor_lr": 0.001}})  # no name: the default algorithm
+    for spec in specs:
+        jsonschema.validate(spec, schema)
+    for bad in (
+        {"algo": {"name": "sac", "policy_delay": 2}},
+        {"algo": {"name": "td3", "actr_lr": 0.1}},
+        {"algo": {"name": "ddpg", "n_critics": 2}},
+        {"trian": {"episodes": 3}},
+    ):
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(bad, schema)
+
+
 def test_spec_schema_lists_each_algorithms_own_fields(tmp_path):
     schema = json.loads(_invoke("spec", "schema"))
     choices = {c["title"]: c for c in schema["$defs"]["AlgoSection"]["oneOf"]}
@@ -70,7 +95,8 @@ def test_spec_schema_lists_each_algorithms_own_fields(tmp_path):
     sac = choices["sac"]["properties"]
     assert {"alpha_lr", "initial_alpha", "target_entropy", "noise_std"} <= set(sac)
     assert "policy_delay" not in sac
-    assert "n_critics" not in choices["ddpg"]["properties"]  # fixed by DDPG
+    fixed = choices["ddpg"]["properties"]["n_critics"]  # DDPG's single critic
+    assert fixed["anyOf"] == [{"const": 1}, {"type": "null"}]
     assert choices["dl-sac"]["properties"]["noise_std"]["default"] == 0.05
     assert choices["dl-ddpg"]["properties"]["actor_lr"]["description"]
     assert set(choices["reactive"]["properties"]) == {"name", "preset"}
@@ -90,6 +116,10 @@ def test_spec_schema_lists_each_algorithms_own_fields(tmp_path):
             ["algo.alpha_lr", "greater than 0", "sac"],
         ),
         (["--algo", "reactive", "--noise-std", "0.1"], ["algo", "baseline"]),
+        (
+            ["--noise-std", "0.1", "--set", "algo.replay_noise_std=0.2"],
+            ["algo.noise_std", "set replay noise once"],
+        ),
     ],
 )
 def test_a_bad_hyperparameter_names_the_field_and_the_algorithm(tmp_path, args, needles):

@@ -21,6 +21,9 @@ from typing import Annotated, Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+#: DL-* variants' default replay noise std (observation units; the paper's command line).
+DEFAULT_REPLAY_NOISE_STD = 0.05
+
 
 class LearnerConfig(BaseModel):
     """Base of every learning algorithm's hyperparameters (frozen, unknown keys refused)."""

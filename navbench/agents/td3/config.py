@@ -12,7 +12,7 @@ from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field
 
-from navbench.agents.common.config import OffPolicyConfig
+from navbench.agents.common.config import DEFAULT_REPLAY_NOISE_STD, OffPolicyConfig
 
 
 class TD3Config(OffPolicyConfig):
@@ -51,6 +51,5 @@ PAPER = TD3Config()
 #: The settings that turn the TD3 update into DDPG's (fixed: a DDPG run cannot change them).
 DDPG_SETTINGS: dict[str, Any] = {"n_critics": 1, "policy_noise": 0.0, "policy_delay": 1}
 
-#: DL-* variants' default replay noise std (observation units; the paper's command line).
-DEFAULT_REPLAY_NOISE_STD = 0.05
+#: What makes a DL-* variant: replay noise 0.05 by default.
 DL_DEFAULTS: dict[str, Any] = {"replay_noise_std": DEFAULT_REPLAY_NOISE_STD}

@@ -1,0 +1,2 @@
+"""Non-learning baselines: the map-aware :mod:`.oracle` and the sensor-only :mod:`.reactive`
+controller."""

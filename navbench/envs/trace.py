@@ -1,0 +1,24 @@
+"""What one episode looked like (its world and the robot's path), for pictures."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class EpisodeTrace:
+    """What one episode looked like: its world and the robot's path.
+
+    Positions in m, speeds in m/s (``path[k]``, ``speeds[k]`` after ``k`` steps), ``dt`` in s.
+    """
+
+    obstacles: NDArray[np.float64]
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    path: NDArray[np.float64]
+    speeds: NDArray[np.float64]
+    outcome: str = ""
+    dt: float = 1.0
