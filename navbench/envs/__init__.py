@@ -1,27 +1,43 @@
-"""IndoorNav environments and the environment registry.
+"""navbench's worlds and the environment registry (gymnasium's).
 
 ``navbench.envs.make(name, num_envs=N, **params)`` builds a registered environment as a native
-vector env; ``register(name, factory, description)`` adds one (a factory is called as
-``factory(num_envs=N, **params)`` and returns a ``gymnasium.vector.VectorEnv``). Other packages
-add environments through the ``navbench.envs`` entry-point group. Importing this package also
-registers ``navbench/IndoorNav-v0`` with gymnasium.
+vector env; :data:`ENVS` lists what navbench can train on (see :mod:`.registration`).
+:mod:`.contract` says what navbench needs from an environment and checks it. Importing
+``navbench`` registers ``navbench/IndoorNav-v0`` and ``navbench/IndoorNavDynamic-v0`` with
+gymnasium; the simulator modules are imported on first use of their names.
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
-import gymnasium as gym
+from navbench.envs.registration import ENVS, STATIC_WORLD, make, register, resolve
 
-from navbench.envs.config import IndoorNavConfig, RewardConfig
-from navbench.envs.gym_env import ENV_ID, IndoorNavEnv, IndoorNavVectorEnv
-from navbench.envs.indoor import IndoorNavCore
-from navbench.envs.scenario import Scenario, lattice_sites
-from navbench.registry import Registry
+ENV_ID = STATIC_WORLD
+DYNAMIC_ENV_ID = "navbench/IndoorNavDynamic-v0"
+
+_LAZY = {
+    "IndoorNavConfig": "navbench.envs.config",
+    "RewardConfig": "navbench.envs.config",
+    "IndoorNavEnv": "navbench.envs.gym_env",
+    "IndoorNavVectorEnv": "navbench.envs.gym_env",
+    "IndoorNavCore": "navbench.envs.indoor",
+    "Scenario": "navbench.envs.scenario",
+    "lattice_sites": "navbench.envs.scenario",
+    "DynamicNavConfig": "navbench.envs.dynamic",
+    "DynamicNavEnv": "navbench.envs.dynamic_env",
+    "DynamicNavVectorEnv": "navbench.envs.dynamic_env",
+}
 
 __all__ = [
+    "DYNAMIC_ENV_ID",
     "ENVS",
     "ENV_ID",
+    "STATIC_WORLD",
+    "DynamicNavConfig",
+    "DynamicNavEnv",
+    "DynamicNavVectorEnv",
     "IndoorNavConfig",
     "IndoorNavCore",
     "IndoorNavEnv",
@@ -31,35 +47,11 @@ __all__ = [
     "lattice_sites",
     "make",
     "register",
+    "resolve",
 ]
 
-#: The environment registry: name -> vector-env factory.
-ENVS: Registry[Any] = Registry("env", "navbench.envs")
 
-
-def register(name: str, factory: Any, description: str = "") -> None:
-    """Register a vector-env ``factory`` (called as ``factory(num_envs=N, **params)``)."""
-    ENVS.register(name, factory, description)
-
-
-def make(name: str, num_envs: int = 1, **params: Any) -> gym.vector.VectorEnv:
-    """A registered environment as a native vector env of ``num_envs`` robots."""
-    return ENVS.get(name)(num_envs=num_envs, **params)
-
-
-def register_gymnasium_envs() -> None:
-    """Register ``navbench/IndoorNav-v0`` (single env + vector entry point) with gymnasium."""
-    if ENV_ID not in gym.registry:
-        gym.register(
-            id=ENV_ID,
-            entry_point="navbench.envs.gym_env:IndoorNavEnv",
-            vector_entry_point="navbench.envs.gym_env:IndoorNavVectorEnv",
-        )
-
-
-register(
-    "IndoorNav-v0",
-    IndoorNavVectorEnv,
-    "the paper's room: lattice cylinders, 12 range rays, 2-D unicycle robot",
-)
-register_gymnasium_envs()
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'navbench.envs' has no attribute {name!r}")

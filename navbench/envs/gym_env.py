@@ -26,10 +26,12 @@ from navbench.envs.trace import EpisodeTrace
 ENV_ID = "navbench/IndoorNav-v0"
 
 
-def _config(config: IndoorNavConfig | None, params: dict[str, Any]) -> IndoorNavConfig:
+def _config(kind: type[Any], config: Any, params: dict[str, Any]) -> Any:
     if config is not None and params:
         raise ValueError(f"config: pass either config= or parameters, not both ({sorted(params)})")
-    return config if config is not None else IndoorNavConfig(**params)
+    if config is not None:
+        return config
+    return kind(**params)  # an unknown parameter is a TypeError naming it
 
 
 def observation_space(config: IndoorNavConfig) -> spaces.Box:
@@ -57,6 +59,9 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
+    #: The world's parameters and simulator (a dynamic world swaps both).
+    config_class: ClassVar[type[Any]] = IndoorNavConfig
+    core_class: ClassVar[type[Any]] = IndoorNavCore
 
     def __init__(
         self,
@@ -66,13 +71,14 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
-        self.config = _config(config, params)
+        self.config = _config(self.config_class, config, params)
         self.render_mode = render_mode
         self.observation_space = observation_space(self.config)
         self.action_space = action_space()
-        self._core = IndoorNavCore(1, self.config)
+        self._core = self.core_class(1, self.config)
         self._robot = np.zeros(1, dtype=np.int64)
         self._trajectory: list[tuple[float, float, float]] = []
+        self._walkers: list[NDArray[np.float64]] = []
         self._initial_heading = 0.0
 
     # contract attributes
@@ -121,7 +127,13 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._np_random = self._core.scenario_rngs[0]
         self._initial_heading = float(self._core.heading[0])
         self._trajectory = [(*self._core.position[0], self._core.speed[0])]
+        self._walkers = self._pedestrians()
         return self._core.obs[0].copy(), self._info()
+
+    def _pedestrians(self) -> list[NDArray[np.float64]]:
+        """The moving obstacles' positions now, as a one-item list (none in a static world)."""
+        walkers = getattr(self._core, "ped_position", None)
+        return [] if walkers is None else [walkers[0].copy()]
 
     def step(
         self, action: NDArray[Any]
@@ -129,6 +141,7 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         action = np.asarray(action, dtype=np.float64).reshape(1, 2)
         reward, terminated, truncated = self._core.step(action)
         self._trajectory.append((*self._core.position[0], self._core.speed[0]))
+        self._walkers += self._pedestrians()
         return (
             self._core.obs[0].copy(),
             float(reward[0]),
@@ -170,11 +183,14 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             speeds=path[:, 2],
             outcome=outcome,
             dt=self.config.dt,
+            pedestrians=np.stack(self._walkers) if self._walkers else None,
         )
 
 
 class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[Any]]):
-    """``num_envs`` IndoorNav robots in one set of numpy arrays (a native ``VectorEnv``).
+    """The paper's room: lattice cylinders, 12 range rays, unicycle robots (N as arrays).
+
+    ``num_envs`` IndoorNav robots in one set of numpy arrays (a native ``VectorEnv``).
 
     Autoreset follows gymnasium (``autoreset_mode``): ``NEXT_STEP`` (default) resets a finished
     robot on the following ``step`` call, ignoring its action and returning reward 0;
@@ -190,6 +206,8 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
         "render_modes": [],
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
+    config_class: ClassVar[type[Any]] = IndoorNavConfig
+    core_class: ClassVar[type[Any]] = IndoorNavCore
 
     def __init__(
         self,
@@ -203,7 +221,7 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
             raise ValueError("render_mode: the vector env does not render; use the single env")
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs: must be an integer >= 1, got {num_envs!r}")
-        self.config = _config(config, params)
+        self.config = _config(self.config_class, config, params)
         self.num_envs = num_envs
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
@@ -212,7 +230,7 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self.core = IndoorNavCore(num_envs, self.config)
+        self.core = self.core_class(num_envs, self.config)
         self._pending = np.zeros(num_envs, dtype=bool)
 
     @property

@@ -273,7 +273,28 @@ class IndoorNavCore:
         a = actions[idx]
         if not np.isfinite(a).all():
             raise ValueError("action: contains NaN or infinite values")
-        a = clamp(a, -1.0, 1.0)
+        success, collision = self._move(idx, self._actuate(idx, clamp(a, -1.0, 1.0)))
+        self.steps[idx] += 1
+        self.is_success[idx] = success
+        self.collision[idx] = collision
+        terminated = success | collision
+        truncated = (self.steps[idx] >= cfg.max_steps) & ~terminated
+
+        before = self.distance[idx]
+        self._sense(np.concatenate([idx, restart]) if restart.size else idx)
+        reward = np.zeros(n)
+        for name, value in self._reward_terms(idx, before, success, collision).items():
+            self.reward_terms[name][idx] = value
+            reward[idx] += value
+        term_out = np.zeros(n, dtype=bool)
+        trunc_out = np.zeros(n, dtype=bool)
+        term_out[idx] = terminated
+        trunc_out[idx] = truncated
+        return reward, term_out, trunc_out
+
+    def _actuate(self, idx: IntArray, a: FloatArray) -> FloatArray:
+        """The executed actions of ``idx`` for commands ``a`` (clipped): faults applied."""
+        cfg = self.config
         if self._faults_on:
             draws = self._fault_draws.take(idx, self.noise_rngs)
             replaced = draws[:, 0] < cfg.action_fault_prob
@@ -284,21 +305,27 @@ class IndoorNavCore:
             a = np.where(replaced[:, None], substitute, a)
             self.action_replaced[idx] = replaced
         self.executed_action[idx] = a
+        return a
 
-        # Kinematics: turn, then move straight.
+    def _move(self, idx: IntArray, a: FloatArray) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """Turn, then move straight up to the first contact; returns ``(success, collision)``
+        of ``idx`` (see the module docstring)."""
+        cfg = self.config
         psi = (self.heading[idx] + a[:, 1] * cfg.max_turn + math.pi) % (2 * math.pi) - math.pi
         v = clamp(self.speed[idx] + a[:, 0] * cfg.max_accel * cfg.dt, 0.0, cfg.max_speed)
         ux, uy = np.cos(psi), np.sin(psi)
         length = v * cfg.dt
         px, py = self.position[idx, 0], self.position[idx, 1]
 
-        # Continuous events along the step.
         width, height = cfg.arena_size
         rr = cfg.robot_radius
         contact = np.minimum(
             self.cells.swept_contact(idx, px, py, ux, uy, length, rr, self._max_step),
             ray_box_exit(px, py, ux, uy, rr, width - rr, rr, height - rr),
         )
+        moving = self._moving_contact(idx, px, py, ux * length, uy * length)
+        if moving is not None:
+            contact = np.minimum(contact, moving)
         gx, gy = self.goal[idx, 0], self.goal[idx, 1]
         reach = ray_circle_entry(px, py, ux, uy, gx, gy, cfg.goal_tolerance)
         success = (reach <= length) & (reach <= contact)
@@ -308,31 +335,45 @@ class IndoorNavCore:
         self.position[idx, 1] = py + travel * uy
         self.heading[idx] = psi
         self.speed[idx] = np.where(collision, 0.0, v)
-        self.steps[idx] += 1
-        self.is_success[idx] = success
-        self.collision[idx] = collision
-        terminated = success | collision
-        truncated = (self.steps[idx] >= cfg.max_steps) & ~terminated
+        return success, collision
 
-        before = self.distance[idx]
-        self._sense(np.concatenate([idx, restart]) if restart.size else idx)
-        w = cfg.reward
-        terms = {
+    def _reward_terms(
+        self,
+        idx: IntArray,
+        before: FloatArray,
+        success: NDArray[np.bool_],
+        collision: NDArray[np.bool_],
+    ) -> dict[str, FloatArray]:
+        """The reward terms of ``idx`` after a step (``before``: goal distances before it)."""
+        w = self.config.reward
+        return {
             "progress": w.progress * (before - self.distance[idx]),
             "proximity": -w.proximity
             * clamp(1.0 - self.clearance[idx] / w.proximity_distance, 0.0, 1.0),
             "terminal": w.success * success - w.collision * collision,
             "time": np.full(len(idx), -w.time),
         }
-        reward = np.zeros(n)
-        for name, value in terms.items():
-            self.reward_terms[name][idx] = value
-            reward[idx] += value
-        term_out = np.zeros(n, dtype=bool)
-        trunc_out = np.zeros(n, dtype=bool)
-        term_out[idx] = terminated
-        trunc_out[idx] = truncated
-        return reward, term_out, trunc_out
+
+    # ------------------------------------------------------------------- moving obstacles
+    def _moving_contact(
+        self, idx: IntArray, px: FloatArray, py: FloatArray, mx: FloatArray, my: FloatArray
+    ) -> FloatArray | None:
+        """Where moving obstacles are (a dynamic world): advance them one step and return the
+        distance (m) the robots of ``idx`` travel along their step ``(mx, my)`` from
+        ``(px, py)`` before touching one (``inf``: no contact). None here: nothing moves."""
+        return None
+
+    def _moving_readings(
+        self, idx: IntArray, xs: FloatArray, ys: FloatArray, dx: FloatArray, dy: FloatArray
+    ) -> FloatArray | None:
+        """Range (m) along each ray ``(len(idx), n_rays)`` to the nearest moving obstacle, or
+        None where nothing moves."""
+        return None
+
+    def _moving_clearance(self, idx: IntArray, x: FloatArray, y: FloatArray) -> FloatArray | None:
+        """Distance (m) from each robot centre to the nearest moving obstacle's surface, or
+        None where nothing moves."""
+        return None
 
     # ------------------------------------------------------------------------------ sensing
     def _sense(self, idx: IntArray) -> None:
@@ -349,13 +390,20 @@ class IndoorNavCore:
         to_cylinder = self.cells.cast_rays(idx[:, None], xs, ys, dx, dy, cfg.sensor_range)
         to_wall = ray_box_exit(xs, ys, dx, dy, 0.0, width, 0.0, height)
         readings = np.minimum(np.minimum(to_cylinder, to_wall), cfg.sensor_range)
+        moving = self._moving_readings(idx, xs, ys, dx, dy)
+        if moving is not None:
+            readings = np.minimum(readings, moving)
         self.readings[idx] = readings
 
         rr = cfg.robot_radius
         cap = self.clearance_cap
         to_cylinders = self.cells.clearance(idx, x, y, cap + rr)
         to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
-        self.clearance[idx] = clamp(np.minimum(to_cylinders, to_walls) - rr, 0.0, cap)
+        nearest = np.minimum(to_cylinders, to_walls)
+        moving_clearance = self._moving_clearance(idx, x, y)
+        if moving_clearance is not None:
+            nearest = np.minimum(nearest, moving_clearance)
+        self.clearance[idx] = clamp(nearest - rr, 0.0, cap)
 
         gdx, gdy = self.goal[idx, 0] - x, self.goal[idx, 1] - y
         dist = np.hypot(gdx, gdy)

@@ -22,3 +22,4 @@ class EpisodeTrace:
     speeds: NDArray[np.float64]
     outcome: str = ""
     dt: float = 1.0
+    pedestrians: NDArray[np.float64] | None = None  # (steps + 1, P, 2) in a dynamic world

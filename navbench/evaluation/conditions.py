@@ -155,7 +155,7 @@ def evaluate_agents(
                 progress(agent, cond)
             params = cond.env_params(base_env)
             results = run_episodes(agent.controller, seeds, params, env_name)
-            if spl and env_name == "IndoorNav-v0":
+            if spl and plans_on_static_map(env_name):
                 if cond.obstacles not in shortest:
                     shortest[cond.obstacles] = shortest_paths(seeds, params)
                 results = [
@@ -190,6 +190,14 @@ def evaluate_agents(
                 )
             summary_rows.append({**ident, **summarize(results)})
     return episode_rows, summary_rows
+
+
+def plans_on_static_map(env_name: str) -> bool:
+    """Whether the oracle's static-map plan (and so SPL) applies to ``env_name``: only in
+    IndoorNav-v0, whose obstacles do not move."""
+    from navbench.envs import STATIC_WORLD, resolve
+
+    return resolve(env_name) == STATIC_WORLD
 
 
 def shortest_paths(seeds: Sequence[int], env_params: dict[str, Any]) -> list[float]:

@@ -37,11 +37,20 @@ class RewardSection(Section):
 
 
 class EnvSection(Section):
-    """The training scenarios (parameters of the environment contract)."""
+    """The training scenarios: the environment and its parameters. navbench's worlds take
+    every field below (the environment contract's parameters) plus their own extra keys (e.g.
+    ``n_pedestrians`` for ``navbench/IndoorNavDynamic-v0``); another package's environment
+    gets only the keys the spec sets."""
 
-    name: Annotated[str, Field(description="registered environment (navbench list envs)")] = (
-        "IndoorNav-v0"
-    )
+    model_config = ConfigDict(extra="allow", validate_assignment=True)
+
+    name: Annotated[
+        str,
+        Field(
+            description="registered gymnasium id with a vector entry point (navbench list envs), "
+            "e.g. navbench/IndoorNav-v0, or module:id"
+        ),
+    ] = "navbench/IndoorNav-v0"
     n_obstacles: Annotated[
         int | tuple[int, int],
         Field(
@@ -89,26 +98,43 @@ class EnvSection(Section):
     def _known_env(cls, name: str) -> str:
         from navbench.envs import ENVS
 
-        known = ENVS.names()
-        if name not in known:
-            raise ValueError(f"unknown environment {name!r}; known: {', '.join(known)}")
-        return name
+        try:
+            env_id = ENVS.resolve(name)
+        except KeyError as error:
+            raise ValueError(error.args[0]) from None
+        return name if ":" in name else env_id  # module:id must import its module again
 
     @model_validator(mode="after")
     def _contract(self) -> EnvSection:
-        from navbench.envs.config import IndoorNavConfig
+        from navbench.envs.registration import world_config
 
-        if self.name == "IndoorNav-v0":
+        config_class = world_config(self.name)
+        if config_class is not None:
+            params = self.params()
+            unknown = sorted(set(params) - set(config_class.__dataclass_fields__))
+            if unknown:
+                raise ValueError(
+                    f"{unknown[0]}: unknown key for {self.name} (see navbench spec schema)"
+                )
             try:
-                IndoorNavConfig(**self.params())
+                config_class(**params)
             except ValueError as error:
                 raise ValueError(str(error)) from None
         return self
 
     def params(self) -> dict[str, Any]:
-        """Keyword parameters for the environment (everything but ``name``)."""
+        """Keyword parameters for the environment: for navbench's worlds every field but
+        ``name`` (and the extra keys), for another package's only the keys the spec sets."""
+        from navbench.envs.registration import is_navbench_world
+
         data = self.model_dump(exclude={"name"})
-        if isinstance(data["n_obstacles"], list):
+        if not is_navbench_world(self.name):
+            data = {
+                k: v
+                for k, v in data.items()
+                if k in self.model_fields_set or k in (self.model_extra or {})
+            }
+        if isinstance(data.get("n_obstacles"), list):
             data["n_obstacles"] = tuple(data["n_obstacles"])
         return data
 

@@ -53,8 +53,10 @@ class _Silent:
 
 
 def check_trainable(spec: RunSpec) -> None:
-    """Raise :class:`SpecError` if ``spec``'s algorithm cannot be trained."""
+    """Raise :class:`SpecError` if ``spec``'s algorithm cannot be trained, or its environment
+    does not meet navbench's contract (:mod:`navbench.envs.contract`)."""
     from navbench.agents import ALGOS
+    from navbench.envs.contract import EnvContractError, check_env_contract
 
     if not ALGOS.get(spec.algo.name).learning:
         raise SpecError(
@@ -63,6 +65,10 @@ def check_trainable(spec: RunSpec) -> None:
                 f"evaluate it with: navbench evaluate --algo {spec.algo.name}"
             ]
         )
+    try:
+        check_env_contract(spec.env.name, spec.env.params())
+    except EnvContractError as error:
+        raise SpecError([str(error)]) from None
 
 
 def train(

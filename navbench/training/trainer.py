@@ -31,7 +31,6 @@ import torch
 
 from navbench.agents import ALGOS
 from navbench.agents.policy import Policy
-from navbench.envs.indoor import REWARD_TERMS
 from navbench.evaluation.seeds import training_env_seed
 from navbench.training.checkpoints import (
     TRAINER_FORMAT,
@@ -127,10 +126,11 @@ class PopulationTrainer:
         act_dim = self.env.single_action_space.shape[0]
         self.population = spec.build_population(configs, self.seeds, obs_dim, act_dim)
         robot_seeds = [training_env_seed(s, j) for s in self.seeds for j in range(m)]
-        self.obs, _ = self.env.reset(seed=robot_seeds)
+        self.obs, info = self.env.reset(seed=robot_seeds)
         n = k * m
         self._return = np.zeros(n)
-        self._terms = {name: np.zeros(n) for name in REWARD_TERMS}
+        self.reward_terms = tuple(info.get("reward_terms", {}))  # the env's own term names
+        self._terms = {name: np.zeros(n) for name in self.reward_terms}
         self.progress = TrainProgress(episodes=[0] * k)
         self.final_actor: dict[int, list[torch.Tensor]] = {}
         self.budget: int | None = None
@@ -162,7 +162,7 @@ class PopulationTrainer:
         self.obs = next_obs
         self.progress.vector_steps += 1
         self._return += reward
-        for name in REWARD_TERMS:
+        for name in self.reward_terms:
             self._terms[name] += final["reward_terms"][name]
         return self._finish(np.flatnonzero(done), final, truncated, learning)
 
@@ -192,13 +192,13 @@ class PopulationTrainer:
                     success=success,
                     collision=collision,
                     timeout=bool(truncated[robot]),
-                    reward_terms={name: float(self._terms[name][robot]) for name in REWARD_TERMS},
+                    reward_terms={name: float(terms[robot]) for name, terms in self._terms.items()},
                     env_steps=self.progress.vector_steps * m,
                     learning=learning,
                 )
             )
             self._return[robot] = 0.0
-            for name in REWARD_TERMS:
+            for name in self.reward_terms:
                 self._terms[name][robot] = 0.0
         return records
 

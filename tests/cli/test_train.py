@@ -356,7 +356,7 @@ def test_paper_spec_is_the_papers_setup():
 
 def test_progress_lines_when_not_on_a_terminal(trained):
     output = trained[3]
-    assert "training td3 on IndoorNav-v0: 2 seed(s) x 12 episodes" in output
+    assert "training td3 on navbench/IndoorNav-v0: 2 seed(s) x 12 episodes" in output
     assert "seed 0: 12/12 episodes" in output and "validation success" in output
     assert "mlflow" not in output.lower().replace("mlflow run", "")  # no MLflow chatter
 

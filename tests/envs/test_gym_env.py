@@ -136,9 +136,19 @@ def test_disabled_autoreset_needs_a_masked_reset():
     vec.step(np.zeros((2, 2)))
 
 
-def test_env_registry_lists_and_makes_indoornav():
-    assert "IndoorNav-v0" in navbench.envs.ENVS.names()
+def test_env_registry_is_a_view_of_gymnasiums():
+    names = navbench.envs.ENVS.names()
+    assert {"navbench/IndoorNav-v0", "navbench/IndoorNavDynamic-v0"} <= set(names)
+    assert all(gym.registry[n].vector_entry_point is not None for n in names)
+    # navbench 0.1's short name still resolves
     env = navbench.envs.make("IndoorNav-v0", num_envs=3, n_obstacles=10)
     assert env.num_envs == 3 and env.config.n_obstacles == 10
-    with pytest.raises(KeyError, match="unknown env 'Nope'; known: IndoorNav-v0"):
+    assert navbench.envs.resolve("IndoorNav-v0") == "navbench/IndoorNav-v0"
+    with pytest.raises(
+        KeyError, match=r"unknown environment 'Nope' .*known: .*navbench/IndoorNav-v0"
+    ):
         navbench.envs.make("Nope")
+    # an env without a vector entry point cannot be trained on, and says so
+    with pytest.raises(KeyError, match=r"Pendulum-v1' \(has no vector entry point\)"):
+        navbench.envs.resolve("Pendulum-v1")
+    assert "CartPole-v1" not in names  # gymnasium's own worlds are not listed
