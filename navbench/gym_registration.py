@@ -18,6 +18,9 @@ from typing import Any
 
 
 def _register() -> None:
+    partial = sys.modules.get("navbench.envs.registration")
+    if partial is not None and not hasattr(partial, "register_envs"):
+        return  # that module imported gymnasium and registers the worlds when it finishes
     from navbench.envs.registration import register_envs
 
     register_envs()

@@ -172,6 +172,15 @@ def _pct_ci(rate: float, low: float, high: float) -> str:
     return f"{rate:.1%} ({low:.1%}-{high:.1%})"
 
 
+def _spl(row: dict[str, Any]) -> str:
+    """SPL to 3 decimals; "n/a" in a world where the static-map plan does not apply, "-" when
+    not planned (``--no-spl``)."""
+    if not row.get("spl_applicable", True):
+        return "n/a"
+    spl = row.get("spl", math.nan)
+    return f"{spl:.3f}" if spl == spl else "-"
+
+
 def evaluation_table(rows: list[dict[str, Any]]) -> Table:
     """Summary rows as a rich table: rates in %, 95 % intervals in brackets."""
     table = Table(title="evaluation on held-out scenarios (95 % intervals)")
@@ -207,7 +216,7 @@ def evaluation_table(rows: list[dict[str, Any]]) -> Table:
             f"{r['mean_time_s']:.1f} ({r['time_low_s']:.1f}-{r['time_high_s']:.1f})"
             if timed
             else "-",
-            f"{r['spl']:.3f}" if r.get("spl", math.nan) == r.get("spl", math.nan) else "-",
+            _spl(r),
             f"{r['min_clearance_m']:.2f}",
         )
     return table

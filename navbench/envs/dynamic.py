@@ -17,8 +17,11 @@ reward, faults, seeding), plus ``n_pedestrians`` walkers per robot's world:
   the episode ends as it does on a cylinder;
 * ``info["pedestrians"]`` holds their positions ``(N, n_pedestrians, 2)`` (m).
 
-Pedestrians are drawn from the robot's scenario generator after its start and goal, so a seed
-fixes the whole scenario, the walkers' paths included; they move in no-fault, noise-free ways.
+Pedestrians are drawn from a generator of their own, derived from the robot's seed (the second
+child of ``SeedSequence(seed)``), after the robot's start and goal are known: a seed fixes the
+whole scenario, the walkers' paths included, and the robot's scenarios (start, goal,
+cylinders) are those IndoorNav-v0 draws for the same seed. Walkers move without faults or
+noise.
 The oracle's static-map plan does not apply here (SPL is reported as not applicable).
 """
 
@@ -80,6 +83,13 @@ class DynamicNavConfig(IndoorNavConfig):
         )
 
 
+def pedestrian_generator(seed: int) -> np.random.Generator:
+    """The pedestrians' generator of a robot seeded ``seed``: the second child of
+    ``SeedSequence(seed)`` (the first feeds faults and sensor noise), so the walkers neither
+    shift the robot's scenarios nor depend on how many robots are reset together."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed).spawn(2)[1]))
+
+
 class DynamicNavCore(IndoorNavCore):
     """IndoorNav's core with pedestrians (see the module docstring); positions ``(N, P, 2)``,
     headings ``(N, P)`` in rad, speeds ``(N, P)`` in m/s."""
@@ -92,18 +102,31 @@ class DynamicNavCore(IndoorNavCore):
         self.ped_position = np.zeros((num_robots, p, 2))
         self.ped_heading = np.zeros((num_robots, p))
         self.ped_speed = np.zeros((num_robots, p))
+        self.ped_rngs: list[np.random.Generator | None] = [None] * num_robots
+        self._reseeded: set[int] = set()
 
     # -------------------------------------------------------------------------- spawning
+    def _begin(self, robots: IntArray, seeds: Any, options: Any) -> None:
+        seeds = list(seeds) if seeds is not None else [None] * len(robots)
+        pairs = zip(robots.tolist(), seeds, strict=True)
+        self._reseeded = {r for r, seed in pairs if seed is not None or not self._seeded[r]}
+        super()._begin(robots, seeds, options)
+
     def _load(self, robots: IntArray, batch: ScenarioBatch) -> None:
         super()._load(robots, batch)
         for robot in robots.tolist():
-            self._spawn(robot, self.scenario_rngs[robot])
+            if robot in getattr(self, "_reseeded", ()) or self.ped_rngs[robot] is None:
+                self.ped_rngs[robot] = pedestrian_generator(int(self.seeds[robot]))
+            self._spawn(robot, self.ped_rngs[robot])
+        self._reseeded = set()
 
     def _spawn(self, robot: int, rng: np.random.Generator) -> None:
         """Place robot ``robot``'s pedestrians: candidates drawn in blocks from its scenario
         stream, the first ``n_pedestrians`` that are clear kept (rejection sampling)."""
         cfg = self.config
         p = cfg.n_pedestrians
+        if p == 0:
+            return
         pr, width, height = cfg.pedestrian_radius, *cfg.arena_size
         keep_away = np.stack([self.start[robot], self.goal[robot]])
         chosen: list[FloatArray] = []
@@ -209,6 +232,7 @@ class DynamicNavCore(IndoorNavCore):
                 "position": self.ped_position.copy(),
                 "heading": self.ped_heading.copy(),
                 "speed": self.ped_speed.copy(),
+                "rngs": [None if g is None else g.bit_generator.state for g in self.ped_rngs],
             },
         }
 
@@ -219,3 +243,10 @@ class DynamicNavCore(IndoorNavCore):
         self.ped_position[...] = saved["position"]
         self.ped_heading[...] = saved["heading"]
         self.ped_speed[...] = saved["speed"]
+        self.ped_rngs = [None if st is None else _restored(st) for st in saved["rngs"]]
+
+
+def _restored(state: dict[str, Any]) -> np.random.Generator:
+    g = np.random.Generator(np.random.PCG64())
+    g.bit_generator.state = state
+    return g

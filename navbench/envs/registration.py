@@ -183,3 +183,6 @@ def register(name: str, factory: Callable[..., Any], description: str = "") -> N
     ``navbench list envs`` shows the factory's docstring)."""
     del description
     gym.register(id=name, vector_entry_point=factory)
+
+
+register_envs()  # whoever imports this module first (see navbench.gym_registration)

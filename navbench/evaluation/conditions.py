@@ -149,13 +149,14 @@ def evaluate_agents(
     episode_rows: list[dict[str, Any]] = []
     summary_rows: list[dict[str, Any]] = []
     shortest: dict[int, list[float]] = {}
+    static = plans_on_static_map(env_name)  # else SPL is not applicable (moving obstacles)
     for agent in agents:
         for cond in conds:
             if progress is not None:
                 progress(agent, cond)
             params = cond.env_params(base_env)
             results = run_episodes(agent.controller, seeds, params, env_name)
-            if spl and plans_on_static_map(env_name):
+            if spl and static:
                 if cond.obstacles not in shortest:
                     shortest[cond.obstacles] = shortest_paths(seeds, params)
                 results = [
@@ -188,7 +189,7 @@ def evaluate_agents(
                         "return": r.episode_return,
                     }
                 )
-            summary_rows.append({**ident, **summarize(results)})
+            summary_rows.append({**ident, **summarize(results), "spl_applicable": static})
     return episode_rows, summary_rows
 
 

@@ -109,15 +109,20 @@ def success_rate(results: Sequence[EpisodeResult]) -> float:
 
 
 def trace_episode(
-    controller: Controller, seed: int, env_params: dict[str, Any] | None = None
+    controller: Controller,
+    seed: int,
+    env_params: dict[str, Any] | None = None,
+    env_name: str = "navbench/IndoorNav-v0",
 ) -> Any:
-    """Play scenario ``seed`` once with ``controller`` on the single env and return its
-    :class:`~navbench.envs.trace.EpisodeTrace` (outcome filled in)."""
+    """Play scenario ``seed`` once with ``controller`` on the single env of one of navbench's
+    worlds and return its :class:`~navbench.envs.trace.EpisodeTrace` (outcome filled in)."""
     from dataclasses import replace
 
-    from navbench.envs import IndoorNavEnv
+    import gymnasium as gym
 
-    env = IndoorNavEnv(**(env_params or {}))
+    from navbench.envs import resolve
+
+    env = gym.make(resolve(env_name), **(env_params or {})).unwrapped
     obs, info = env.reset(seed=seed)
     terminated = truncated = False
     while not (terminated or truncated):

@@ -66,11 +66,27 @@ def draw_scene(
             color="#2ca02c",
             zorder=6,
         )
+    if trace.pedestrians is not None:
+        draw_pedestrians(ax, trace.pedestrians, float(getattr(config, "pedestrian_radius", 0.3)))
     ax.set_xlim(-1, width + 1)
     ax.set_ylim(-1, height + 1)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+
+
+def draw_pedestrians(ax: Axes, walkers: NDArray[np.float64], radius: float) -> None:
+    """Pedestrians of a dynamic world: each one's track (``walkers`` is ``(steps + 1, P, 2)``
+    in m) as a thin line, and its disc where the episode ended."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    for k in range(walkers.shape[1]):
+        ax.plot(walkers[:, k, 0], walkers[:, k, 1], color="#e377c2", linewidth=0.8, alpha=0.6)
+    discs = [Circle((x, y), radius) for x, y in walkers[-1]]
+    ax.add_collection(
+        PatchCollection(discs, facecolor="#e377c2", edgecolor="#8c2d6b", linewidth=0.5, zorder=5)
+    )
 
 
 def render_scene(
