@@ -48,7 +48,7 @@ def evaluate(
     The scenarios are the same for every algorithm; results go to the training run when given
     one (or to a run of their own for a baseline).
     """
-    from navbench.envs import IndoorNavConfig
+    from navbench.envs.registration import world_config
     from navbench.evaluation import targets as exp
     from navbench.evaluation.conditions import evaluate_agents, parse_conditions
 
@@ -61,8 +61,10 @@ def evaluate(
             resolved = exp.baseline_target(algo)
         else:
             resolved = exp.resolve_target(target, tracking_uri, runs)
+        world = world_config(resolved.env_name)
         for cond in conds:  # every condition must be a valid env before anything runs
-            IndoorNavConfig(**cond.env_params(resolved.env_params))
+            if world is not None:
+                world(**cond.env_params(resolved.env_params))
         if algo is not None:
             exp.attach_baseline_run(resolved, tracking_uri, runs, experiment, conds, episodes)
 
