@@ -16,15 +16,15 @@ def evaluate(
     target: Annotated[
         str | None,
         typer.Argument(
-            help="Training run id, 'latest', 'latest:<run name>', a trainer checkpoint or a "
-            "policy file."
+            help="Training run id, 'latest', 'latest:<run name>', a trainer checkpoint, a "
+            "policy file, a Stable-Baselines3 model (.zip) or a module:function controller."
         ),
     ] = None,
     algo: Annotated[
         str | None, typer.Option(help="Evaluate a baseline instead (e.g. reactive).")
     ] = None,
     experiment: Annotated[
-        str, typer.Option(help="MLflow experiment of a baseline's evaluation run.")
+        str, typer.Option(help="MLflow experiment of a baseline's or outside agent's run.")
     ] = "navbench",
     episodes: Annotated[int, typer.Option(min=1, help="Episodes per scenario.")] = 1000,
     obstacles: Annotated[
@@ -65,7 +65,7 @@ def evaluate(
         for cond in conds:  # every condition must be a valid env before anything runs
             if world is not None:
                 world(**cond.env_params(resolved.env_params))
-        if algo is not None:
+        if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
             exp.attach_baseline_run(resolved, tracking_uri, runs, experiment, conds, episodes)
 
     def note(agent, cond) -> None:

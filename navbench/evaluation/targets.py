@@ -13,6 +13,9 @@ from typing import Any
 
 from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
 
+#: The file or ``module:function`` behind an external agent's evaluation run.
+SOURCE_TAG = "navbench.source"
+
 
 @dataclass
 class EvaluationTarget:
@@ -24,6 +27,8 @@ class EvaluationTarget:
     parent_run_id: str | None
     tracker: Tracker | None
     own_run: bool = False  # a baseline's evaluation run, finished once the results are in
+    kind: str = "train"  # "train", "baseline" or "external" (an agent navbench did not train)
+    source: str = ""  # an external agent's file or module:function
 
 
 def resolve_target(target: str, tracking_uri: str | None, out: Path) -> EvaluationTarget:
@@ -31,9 +36,15 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
     every seed; child: that seed), ``latest`` (the newest finished training run) or
     ``latest:<run name>`` (the newest finished training run of that name). Raises
     :class:`TrackingError` if it is none."""
+    from navbench.evaluation.outside import looks_like_callable
+
     path = Path(target)
+    if path.is_file() and path.suffix == ".zip":
+        return external_target(target)
     if path.is_file():
         return file_target(path)
+    if looks_like_callable(target):
+        return external_target(target)
     if path.suffix in (".pt", ".pth") or "/" in target:
         raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no file {target}")
     tracker = Tracker.connect(tracking_uri, out, create=False)
@@ -116,6 +127,24 @@ def run_algo_and_env(tracker: Tracker, run_id: str, folder: Path) -> tuple[str, 
     return str((raw.get("algo") or {}).get("name", "dl-ddpg")), env
 
 
+def external_target(target: str) -> EvaluationTarget:
+    """A Stable-Baselines3 model file or a ``module:function`` controller, on the default
+    environment (see :mod:`navbench.evaluation.outside`)."""
+    from navbench.evaluation.conditions import Agent
+    from navbench.evaluation.outside import load_callable, load_sb3
+
+    if target.endswith(".zip"):
+        model = load_sb3(Path(target))
+        label, source = f"sb3-{model.algo}", str(Path(target).resolve())
+        controller: Any = model
+    else:
+        controller, label, source = load_callable(target), target, target
+    agent = Agent(label, None, controller)
+    return EvaluationTarget(
+        [agent], {}, "navbench/IndoorNav-v0", None, None, kind="external", source=source
+    )
+
+
 def baseline_target(algo: str) -> EvaluationTarget:
     """A registered non-learning controller on the default environment."""
     from navbench.agents import ALGOS
@@ -131,7 +160,8 @@ def baseline_target(algo: str) -> EvaluationTarget:
         )
     # the conditions change counts, faults and noise only, never what the controller reads
     controller = spec.make_controller(IndoorNavConfig())
-    return EvaluationTarget([Agent(algo, None, controller)], {}, "IndoorNav-v0", None, None)
+    agents = [Agent(algo, None, controller)]
+    return EvaluationTarget(agents, {}, "navbench/IndoorNav-v0", None, None, kind="baseline")
 
 
 def attach_baseline_run(
@@ -142,7 +172,8 @@ def attach_baseline_run(
     conds: list[Any],
     episodes: int,
 ) -> None:
-    """Create the MLflow run that records a baseline's evaluation (kind ``baseline``)."""
+    """Create the MLflow run that records the evaluation of a baseline or an external agent
+    (its kind: ``baseline`` or ``external``, with ``navbench.source`` for the latter)."""
     from dataclasses import replace
 
     from navbench import __version__
@@ -151,11 +182,13 @@ def attach_baseline_run(
     experiment = tracker.experiment_id(experiment_name)
     algo = target.agents[0].algo
     tags = {
-        KIND_TAG: "baseline",
+        KIND_TAG: target.kind,
         "algo": algo,
         "navbench.version": __version__,
         "navbench.git_commit": git_commit(),
     }
+    if target.source:
+        tags[SOURCE_TAG] = target.source
     params = {"algo": algo, "episodes": str(episodes), "conditions": ";".join(c.key for c in conds)}
     run_id = tracker.start_run(experiment, f"{algo}-evaluate", tags, params)
     target.agents[:] = [replace(a, run_id=run_id) for a in target.agents]

@@ -43,9 +43,10 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
     out += ["## Runs behind these numbers", ""]
     for row in rows:
         seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})
-        if row.kind == "baseline":  # one row made of several evaluation runs
+        if row.kind in ("baseline", "external"):  # one row made of several evaluation runs
             listed = "evaluation runs " + ", ".join(f"`{rid}`" for _, rid in seeds)
-            out.append(f"- {row.label} ({row.algo}, baseline): {listed}")
+            what = "baseline" if row.kind == "baseline" else "not trained by navbench"
+            out.append(f"- {row.label} ({row.algo}, {what}): {listed}")
             continue
         listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
         what = row.algo if row.variant in ("", row.algo) else f"{row.algo} as {row.variant}"

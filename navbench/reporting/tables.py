@@ -20,16 +20,20 @@ import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
 from navbench.evaluation.stats import wilson_interval
+from navbench.evaluation.targets import SOURCE_TAG
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
 METRIC = re.compile(
     r"^eval/obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
     r"/noise_(?P<noise>[0-9.e+-]+)/(?P<stat>[a-z_]+)$"
 )
+#: Kinds of evaluation runs of their own (deterministic controllers, one row per agent).
+OWN_RUNS = ("baseline", "external")
 PAPER_ROWS = {"dl-ddpg": "DL-DDPG", "ddpg": "DDPG", "td3": "TD3"}
 BOOTSTRAP = 2000
 
@@ -73,7 +77,8 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     A training run is a row (its seeds' runs hold the metrics). A baseline is deterministic
     given the scenarios, so all evaluation runs of one baseline algorithm form one row: each
     ``navbench evaluate --algo X`` adds its conditions, and a condition evaluated twice keeps
-    the newest numbers."""
+    the newest numbers. An agent navbench did not train (an SB3 model, a ``module:function``)
+    is the same: one row per model file or callable."""
     found = tracker.client.get_experiment_by_name(experiment)
     if found is None:
         raise TrackingError(f"--experiment: no experiment {experiment!r} in {tracker.uri}")
@@ -85,17 +90,22 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     for run in runs:
         kind = run.data.tags.get(KIND_TAG)
         algo = run.data.tags.get("algo", "?")
-        if kind not in ("train", "baseline"):
+        if kind not in ("train", *OWN_RUNS):
             continue
-        key = run.info.run_id if kind == "train" else f"baseline:{algo}"
+        source = run.data.tags.get(SOURCE_TAG, "")
+        key = {"train": run.info.run_id, "baseline": f"baseline:{algo}"}.get(
+            str(kind), f"external:{source}"
+        )
         owners[run.info.run_id] = key
         label = run.info.run_name or run.info.run_id
+        if kind == "external":
+            label = f"{algo} ({Path(source).name})" if source.endswith(".zip") else algo
         variant = run.data.tags.get(VARIANT_TAG, algo)  # runs before navbench 0.2: the algo
         rows.setdefault(key, ReportRow(label, algo, run.info.run_id, kind, variant))
     for run in runs:
         kind = run.data.tags.get(KIND_TAG)
         parent = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
-        if kind not in ("seed", "baseline") or parent not in owners:
+        if kind not in ("seed", *OWN_RUNS) or parent not in owners:
             continue
         row = rows[owners[parent]]
         seed = run.data.tags.get("seed", "-")
@@ -113,7 +123,7 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
             per_condition.setdefault(cond, {})[match["stat"]] = value
         for cond, stats in per_condition.items():
             result = SeedResult(run.info.run_id, seed, stats)
-            if kind == "baseline":
+            if kind in OWN_RUNS:
                 row.conditions[cond] = [result]  # runs come oldest first: the newest stays
             else:
                 row.conditions.setdefault(cond, []).append(result)

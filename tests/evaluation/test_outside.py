@@ -1,0 +1,85 @@
+"""Agents navbench did not train: a real Stable-Baselines3 TD3 trained here, and a
+``module:function`` controller, evaluated on navbench's scenarios and reported beside its own."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+import navbench  # noqa: F401  (registers navbench's worlds)
+from navbench.cli import app
+from navbench.evaluation.outside import load_callable, looks_like_callable, sb3_algorithm
+from tests.tiny_specs import tiny_spec
+
+runner = CliRunner()
+
+
+@pytest.fixture(autouse=True)
+def _no_ambient_tracking(monkeypatch):
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+
+
+def _invoke(*args):
+    result = runner.invoke(app, [str(a) for a in args])
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
+@pytest.fixture(scope="module")
+def sb3_model(tmp_path_factory):
+    from stable_baselines3 import TD3
+
+    env = gym.make("navbench/IndoorNav-v0", n_obstacles=10)
+    model = TD3("MlpPolicy", env, learning_starts=50, policy_kwargs={"net_arch": [32, 32]})
+    model.learn(total_timesteps=120)
+    path = tmp_path_factory.mktemp("sb3") / "td3_nav.zip"
+    model.save(path)
+    return path, model
+
+
+def test_an_sb3_model_and_a_callable_are_reported_beside_navbench_agents(
+    tmp_path, sb3_model, monkeypatch
+):
+    path, model = sb3_model
+    (tmp_path / "my_controllers.py").write_text(
+        "import numpy as np\ndef straight(obs):\n    return np.tile([0.5, 0.0], (len(obs), 1))\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "runs"
+    common = ["--episodes", "5", "--obstacles", "0,5", "--runs", out, "--experiment", "mixed"]
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(tiny_spec(6, 3, 3, "mixed")))
+    _invoke("train", spec, "--out", out, "-q")
+    _invoke("evaluate", "latest", *common)
+    _invoke("evaluate", path, *common, "--out", tmp_path / "sb3")
+    _invoke("evaluate", "my_controllers:straight", *common)
+    _invoke("report", "--experiment", "mixed", "--runs", out, "--out", tmp_path / "report")
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "| td3-train |" in text  # navbench's own agent
+    assert "| sb3-td3 (td3_nav.zip) |" in text and "| my_controllers:straight |" in text
+    assert text.count("not trained by navbench") == 2
+    # the SB3 model acted on navbench's scenarios with its own deterministic policy
+    import pandas as pd
+
+    episodes = pd.read_csv(tmp_path / "sb3" / "episodes.csv")
+    assert episodes["scenario_seed"].min() == 1_000_000_000 and len(episodes) == 10
+    obs = np.random.default_rng(0).random((4, 16)).astype(np.float32)
+    from navbench.evaluation.outside import load_sb3
+
+    np.testing.assert_allclose(load_sb3(path)(obs), model.predict(obs, deterministic=True)[0])
+
+
+def test_outside_agents_are_recognised_and_refused_clearly(tmp_path, sb3_model):
+    path, _ = sb3_model
+    assert sb3_algorithm(path) == "td3"
+    assert looks_like_callable("pkg.mod:fn") and not looks_like_callable("latest:td3-train")
+    with pytest.raises(ValueError, match="cannot import no_such_module"):
+        load_callable("no_such_module:f")
+    with pytest.raises(ValueError, match="numpy has no not_there"):
+        load_callable("numpy:not_there")
+    junk = tmp_path / "junk.zip"
+    junk.write_bytes(b"not a zip")
+    result = runner.invoke(app, ["evaluate", str(junk), "--runs", str(tmp_path / "r")])
+    assert result.exit_code == 2 and "not a Stable-Baselines3 model file" in result.output
+    assert len(result.output.strip().splitlines()) == 1
