@@ -26,13 +26,21 @@ def evaluate(
     experiment: Annotated[
         str, typer.Option(help="MLflow experiment of a baseline's or outside agent's run.")
     ] = "navbench",
-    episodes: Annotated[int, typer.Option(min=1, help="Episodes per scenario.")] = 1000,
+    episodes: Annotated[
+        int | None, typer.Option(min=1, help="Episodes per scenario [run's eval: or 1000].")
+    ] = None,
     obstacles: Annotated[
-        str, typer.Option(help="Obstacle counts, e.g. 100,150,200.")
-    ] = "100,150,200",
-    fault: Annotated[str, typer.Option(help="Fault mode: none, delay or runaway.")] = "none",
-    fault_prob: Annotated[str, typer.Option(help="Fault probabilities, e.g. 0,0.1,0.2.")] = "0",
-    sensor_noise: Annotated[str, typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1.")] = "0",
+        str | None, typer.Option(help="Obstacle counts, e.g. 100,150,200 [run's eval:].")
+    ] = None,
+    fault: Annotated[
+        str | None, typer.Option(help="Fault mode: none, delay or runaway [run's eval:].")
+    ] = None,
+    fault_prob: Annotated[
+        str | None, typer.Option(help="Fault probabilities, e.g. 0,0.1,0.2 [run's eval:].")
+    ] = None,
+    sensor_noise: Annotated[
+        str | None, typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1 [run's eval:].")
+    ] = None,
     out: Annotated[
         Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")
     ] = None,
@@ -46,21 +54,23 @@ def evaluate(
     """Evaluate policies or a baseline on held-out scenarios, with 95 % intervals.
 
     The scenarios are the same for every algorithm; results go to the training run when given
-    one (or to a run of their own for a baseline).
+    one (or to a run of their own for a baseline). Options left out take the training run's
+    ``eval:`` section (navbench's defaults for anything else).
     """
     from navbench.envs.registration import world_config
     from navbench.evaluation import targets as exp
-    from navbench.evaluation.conditions import evaluate_agents, parse_conditions
+    from navbench.evaluation.conditions import evaluate_agents
 
     with bad_input():
-        conds = parse_conditions(obstacles, fault, fault_prob, sensor_noise)
-
         if (target is None) == (algo is None):
             raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
         if algo is not None:
             resolved = exp.baseline_target(algo)
         else:
             resolved = exp.resolve_target(target, tracking_uri, runs)
+        flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
+        flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
+        conds, episodes = exp.evaluation_plan(resolved, **flags)
         world = world_config(resolved.env_name)
         for cond in conds:  # every condition must be a valid env before anything runs
             if world is not None:

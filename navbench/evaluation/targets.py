@@ -28,6 +28,7 @@ class EvaluationTarget:
     tracker: Tracker | None
     own_run: bool = False  # a baseline's evaluation run, finished once the results are in
     kind: str = "train"  # "train", "baseline" or "external" (an agent navbench did not train)
+    eval_defaults: Any = None  # a training run's EvalSection (its spec's eval: block)
     source: str = ""  # an external agent's file or module:function
 
 
@@ -94,7 +95,7 @@ def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
     else:
         raise TrackingError(f"RUN_ID_OR_CHECKPOINT: run {run_id} is not a navbench training run")
     with tempfile.TemporaryDirectory() as tmp:
-        algo, env = run_algo_and_env(tracker, parent_id, Path(tmp))
+        algo, env, eval_defaults = run_algo_and_env(tracker, parent_id, Path(tmp))
         agents = []
         for child in runs:
             seed = int(child.data.tags["seed"])
@@ -107,24 +108,59 @@ def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
                     "(unfinished? resume it with navbench train --resume)"
                 ) from None
             agents.append(Agent(algo, seed, load_policy(file), child.info.run_id))
-    return EvaluationTarget(agents, env.params(), env.name, parent_id, tracker)
+    target = EvaluationTarget(agents, env.params(), env.name, parent_id, tracker)
+    target.eval_defaults = eval_defaults
+    return target
 
 
-def run_algo_and_env(tracker: Tracker, run_id: str, folder: Path) -> tuple[str, Any]:
-    """A training run's algorithm name and its validated ``env`` section, read from the run's
-    ``spec.yaml`` (downloaded into ``folder``). Only the env is validated: a run of an
-    algorithm that is no longer installed still evaluates (its policy files need no code)."""
+def run_algo_and_env(tracker: Tracker, run_id: str, folder: Path) -> tuple[str, Any, Any]:
+    """A training run's algorithm name and its validated ``env`` and ``eval`` sections, read
+    from the run's ``spec.yaml`` (downloaded into ``folder``). The algorithm is not validated:
+    a run of an algorithm no longer installed still evaluates (policy files need no code)."""
     import yaml
     from pydantic import ValidationError
 
-    from navbench.spec import EnvSection, SpecError, format_validation_error
+    from navbench.spec import EnvSection, EvalSection, SpecError, format_validation_error
 
     raw = yaml.safe_load(tracker.download(run_id, "spec.yaml", folder).read_text()) or {}
-    try:
-        env = EnvSection.model_validate(raw.get("env") or {})
-    except ValidationError as error:
-        raise SpecError([f"env.{line}" for line in format_validation_error(error)]) from None
-    return str((raw.get("algo") or {}).get("name", "dl-ddpg")), env
+    sections = {}
+    for name, section in (("env", EnvSection), ("eval", EvalSection)):
+        try:
+            sections[name] = section.model_validate(raw.get(name) or {})
+        except ValidationError as error:
+            lines = format_validation_error(error)
+            raise SpecError([f"{name}.{line}" for line in lines]) from None
+    algo = str((raw.get("algo") or {}).get("name", "dl-ddpg"))
+    return algo, sections["env"], sections["eval"]
+
+
+def evaluation_plan(
+    target: EvaluationTarget,
+    obstacles: str | None = None,
+    fault: str | None = None,
+    fault_probs: str | None = None,
+    sensor_noise: str | None = None,
+    episodes: int | None = None,
+) -> tuple[list[Any], int]:
+    """The conditions and episodes per condition of an evaluation: each option given
+    (``navbench evaluate``'s comma-separated strings) or else the training run's ``eval:``
+    section, else navbench's defaults (1 000 episodes at 100, 150, 200 obstacles, no faults,
+    no noise). ``ValueError`` naming the option when one is bad."""
+    from navbench.evaluation.conditions import parse_conditions
+    from navbench.spec import EvalSection
+
+    plan = target.eval_defaults or EvalSection()
+
+    def listed(values: list[Any]) -> str:
+        return ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values)
+
+    conds = parse_conditions(
+        obstacles if obstacles is not None else listed(plan.obstacles),
+        fault if fault is not None else plan.fault,
+        fault_probs if fault_probs is not None else listed(plan.fault_probs),
+        sensor_noise if sensor_noise is not None else listed(plan.sensor_noise),
+    )
+    return conds, episodes if episodes is not None else plan.episodes
 
 
 def external_target(target: str) -> EvaluationTarget:

@@ -77,7 +77,7 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path
     files = []
     seed, run_id = _seed_runs(row)[0]
     with tempfile.TemporaryDirectory() as tmp:
-        algo, env = run_algo_and_env(tracker, row.run_id, Path(tmp))
+        algo, env, _ = run_algo_and_env(tracker, row.run_id, Path(tmp))
         name = f"policy/{policy_file_name(algo, int(seed))}"
         policy = load_policy(tracker.download(run_id, name, Path(tmp) / "policy"))
     world = world_config(env.name)
