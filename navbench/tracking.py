@@ -218,15 +218,46 @@ class Tracker:
         from mlflow.exceptions import MlflowException
 
         try:
-            return self.client.get_run(run_id)
+            return when_unlocked(lambda: self.client.get_run(run_id))
         except MlflowException:
             raise TrackingError(f"no run {run_id!r} in {self.uri}") from None
 
     def children(self, parent_id: str, experiment_id: str) -> list[Any]:
         """The child runs of ``parent_id``."""
-        return self.client.search_runs(
-            [experiment_id], filter_string=f"tags.`{PARENT_TAG}` = '{parent_id}'", max_results=1000
+        query = f"tags.`{PARENT_TAG}` = '{parent_id}'"
+        return self.search_runs([experiment_id], query, max_results=1000)
+
+    # Every read and write below goes through when_unlocked: a store that other processes keep
+    # busy is waited for, never failed on (the sweep, the report and evaluation use these).
+    def search_runs(
+        self,
+        experiment_ids: list[str],
+        filter_string: str = "",
+        order_by: list[str] | None = None,
+        max_results: int = 5000,
+    ) -> list[Any]:
+        """MLflow's ``search_runs`` (runs matching the filter, in ``order_by`` order)."""
+        return when_unlocked(
+            lambda: self.client.search_runs(
+                experiment_ids, filter_string, order_by=order_by, max_results=max_results
+            )
         )
+
+    def experiment_by_name(self, name: str) -> Any:
+        """The experiment called ``name`` (None if there is none)."""
+        return when_unlocked(lambda: self.client.get_experiment_by_name(name))
+
+    def experiments(self) -> list[Any]:
+        """Every experiment in the store."""
+        return when_unlocked(lambda: self.client.search_experiments())
+
+    def set_tag(self, run_id: str, key: str, value: str) -> None:
+        """Set tag ``key`` of the run."""
+        when_unlocked(lambda: self.client.set_tag(run_id, key, value))
+
+    def metric_history(self, run_id: str, key: str) -> list[Any]:
+        """Every logged value of metric ``key`` (MLflow ``Metric`` objects)."""
+        return when_unlocked(lambda: self.client.get_metric_history(run_id, key))
 
     def set_status(self, run_id: str, status: str) -> None:
         """Mark a run FINISHED, KILLED, FAILED or RUNNING."""
@@ -237,20 +268,20 @@ class Tracker:
 
     def log_artifact(self, run_id: str, path: Path, artifact_path: str | None = None) -> None:
         """Copy a local file into the run's artifacts."""
-        self.client.log_artifact(run_id, str(path), artifact_path)
+        when_unlocked(lambda: self.client.log_artifact(run_id, str(path), artifact_path))
 
     def log_text(self, run_id: str, text: str, artifact_file: str) -> None:
         """Store ``text`` as an artifact file of the run."""
-        self.client.log_text(run_id, text, artifact_file)
+        when_unlocked(lambda: self.client.log_text(run_id, text, artifact_file))
 
     def download(self, run_id: str, path: str, dst: Path) -> Path:
         """Download artifact ``path`` of the run into ``dst``; returns the local path."""
         dst.mkdir(parents=True, exist_ok=True)
-        return Path(self.client.download_artifacts(run_id, path, str(dst)))
+        return Path(when_unlocked(lambda: self.client.download_artifacts(run_id, path, str(dst))))
 
     def last_step(self, run_id: str, key: str) -> int:
         """The largest step logged for metric ``key`` (-1 if none)."""
-        history = self.client.get_metric_history(run_id, key)
+        history = self.metric_history(run_id, key)
         return max((m.step for m in history), default=-1)
 
     def log_metrics(self, run_id: str, rows: Iterable[tuple[str, float, int]]) -> None:

@@ -63,3 +63,47 @@ def test_writes_to_a_locked_store_are_retried_other_errors_are_not(monkeypatch) 
 
     with pytest.raises(RuntimeError, match="locked"):  # gives up in the end
         tracking.when_unlocked(always_busy)
+
+
+class _LockedOnce:
+    """MLflow's client, whose every read and write first fails with the error a local store
+    gives when other processes keep it locked past sqlite's own wait (write contention; a
+    single holder of the lock is waited for by MLflow itself, so the fault is injected)."""
+
+    def __init__(self, client) -> None:
+        self.client = client
+        self.failed: set[str] = set()
+
+    def __getattr__(self, name):
+        method = getattr(self.client, name)
+
+        def call(*args, **kwargs):
+            if name not in self.failed:
+                self.failed.add(name)
+                raise RuntimeError("(sqlite3.OperationalError) database is locked")
+            return method(*args, **kwargs)
+
+        return call
+
+
+def test_report_sweep_and_evaluation_calls_survive_a_locked_store(tmp_path: Path, monkeypatch):
+    # they called MLflow's client directly and so skipped the tracker's locked-store retry
+    from navbench import tracking
+    from navbench.evaluation.targets import latest_training_run
+    from navbench.reporting.tables import collect
+    from navbench.tracking import KIND_TAG
+
+    monkeypatch.setattr(tracking.time, "sleep", lambda seconds: None)
+    tracker = Tracker.connect(None, tmp_path)
+    experiment = tracker.experiment_id("locked")
+    run = tracker.start_run(experiment, "td3-train", {KIND_TAG: "train"}, {})
+    tracker.set_status(run, "FINISHED")
+    baseline = tracker.start_run(experiment, "reactive-evaluate", {KIND_TAG: "baseline"}, {})
+    tracker.log_metrics(baseline, [("eval/obstacles_0/none_0/noise_0/success_rate", 1.0, 0)])
+    tracker.log_metrics(baseline, [("eval/obstacles_0/none_0/noise_0/episodes", 4.0, 0)])
+    tracker.client = _LockedOnce(tracker.client)
+    assert [r.label for r in collect(tracker, "locked")] == ["reactive-evaluate"]
+    assert latest_training_run(tracker) == run
+    tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
+    assert tracker.metric_history(baseline, "eval/obstacles_0/none_0/noise_0/episodes")
+    assert {"get_experiment_by_name", "search_runs", "search_experiments"} <= tracker.client.failed

@@ -236,14 +236,14 @@ def attach_baseline_run(
 def latest_training_run(tracker: Tracker, run_name: str | None = None) -> str:
     """The id of the most recently started finished training run in the store (of that
     ``run_name`` if given)."""
-    experiments = [e.experiment_id for e in tracker.client.search_experiments()]
+    experiments = [e.experiment_id for e in tracker.experiments()]
     query = f"tags.`{KIND_TAG}` = 'train' and attributes.status = 'FINISHED'"
     if run_name is not None:
         if "'" in run_name:
             raise TrackingError(f"RUN_ID_OR_CHECKPOINT: a run name with a quote: {run_name}")
         query += f" and attributes.run_name = '{run_name}'"
-    runs = tracker.client.search_runs(
-        experiments, filter_string=query, order_by=["attributes.start_time DESC"], max_results=1
+    runs = tracker.search_runs(
+        experiments, query, order_by=["attributes.start_time DESC"], max_results=1
     )
     if not runs:
         which = "training run" if run_name is None else f"training run named {run_name!r}"

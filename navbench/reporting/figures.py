@@ -13,7 +13,7 @@ from navbench.tracking import Tracker
 
 
 def _history(tracker: Tracker, run_id: str, key: str) -> tuple[np.ndarray, np.ndarray]:
-    points = sorted((m.step, m.value) for m in tracker.client.get_metric_history(run_id, key))
+    points = sorted((m.step, m.value) for m in tracker.metric_history(run_id, key))
     if not points:
         return np.zeros(0), np.zeros(0)
     steps, values = zip(*points, strict=True)

@@ -79,12 +79,10 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     ``navbench evaluate --algo X`` adds its conditions, and a condition evaluated twice keeps
     the newest numbers. An agent navbench did not train (an SB3 model, a ``module:function``)
     is the same: one row per model file or callable."""
-    found = tracker.client.get_experiment_by_name(experiment)
+    found = tracker.experiment_by_name(experiment)
     if found is None:
         raise TrackingError(f"--experiment: no experiment {experiment!r} in {tracker.uri}")
-    runs = tracker.client.search_runs(
-        [found.experiment_id], max_results=5000, order_by=["attributes.start_time ASC"]
-    )
+    runs = tracker.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
     rows: dict[str, ReportRow] = {}
     owners: dict[str, str] = {}  # run id -> row key
     for run in runs:

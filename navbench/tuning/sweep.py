@@ -87,11 +87,8 @@ def study_run(tracker: Any, experiment_id: str, sweep: SweepSpec, storage_url: s
     """The MLflow run of the study (created on the first call, found on the next ones)."""
     from navbench.tracking import KIND_TAG
 
-    found = tracker.client.search_runs(
-        [experiment_id],
-        filter_string=f"tags.`{KIND_TAG}` = 'sweep' and tags.`navbench.study` = '{sweep.study}'",
-        max_results=1,
-    )
+    query = f"tags.`{KIND_TAG}` = 'sweep' and tags.`navbench.study` = '{sweep.study}'"
+    found = tracker.search_runs([experiment_id], query, max_results=1)
     if found:
         return found[0].info.run_id
     params = {f"space.{k}": v.model_dump_json() for k, v in sweep.space.items()}
@@ -143,9 +140,7 @@ def run_worker(
     def mark_failed(study: Any, trial: Any) -> None:
         if trial.state.name == "FAIL" and "mlflow_run_id" in trial.user_attrs:
             with contextlib.suppress(Exception):
-                tracker.client.set_tag(
-                    trial.user_attrs["mlflow_run_id"], "navbench.trial_state", "FAIL"
-                )
+                tracker.set_tag(trial.user_attrs["mlflow_run_id"], "navbench.trial_state", "FAIL")
 
     study.optimize(objective, n_trials=trials, callbacks=[mark_failed], catch=(Exception,))
 

@@ -62,13 +62,13 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     )
     run = outcome.parent_run_id
     if pruning.pruned:
-        tracker.client.set_tag(run, "navbench.trial_state", "PRUNED")
+        tracker.set_tag(run, "navbench.trial_state", "PRUNED")
         raise optuna.TrialPruned()
     final = [
-        tracker.client.get_metric_history(child, "val_success_rate")
+        tracker.metric_history(child, "val_success_rate")
         for child in outcome.child_run_ids.values()
     ]
     value = sum(max(h, key=lambda m: m.step).value for h in final) / len(final)
     tracker.log_metrics(run, [("objective", value, trial.number)])
-    tracker.client.set_tag(run, "navbench.trial_state", "COMPLETE")
+    tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     return value
