@@ -88,7 +88,8 @@ def bench_train(
     robot per agent; ``obstacles`` cylinders; torch threads by
     :func:`~navbench.training.trainer.configure_torch_threads` (one for K < 4, all cores
     above) and one thread for Stable-Baselines3 (its fastest setting here). Returns
-    ``{"navbench": {str(K): sps, ...}, "sb3_td3": sps}`` where ``sps`` sums agent-steps over
+    ``{"navbench": {str(K): sps, ...}, "sb3_td3": sps}`` (or ``"sb3_skipped": why`` when SB3
+    is not installed) where ``sps`` sums agent-steps over
     the population; Stable-Baselines3's TD3 uses the same networks, batch, buffer, noise and
     update schedule on the same env (``gymnasium.make("navbench/IndoorNav-v0")``).
     """
@@ -117,10 +118,26 @@ def bench_train(
 
         navbench[str(k)] = _median_rate(run, repeats)
     result["navbench"] = navbench
-    if include_sb3:
+    if include_sb3 and not sb3_installed():
+        result["sb3_skipped"] = SB3_MISSING
+    elif include_sb3:
         torch.set_num_threads(1)
         result["sb3_td3"] = _bench_sb3_td3(obstacles, steps, repeats, warmup, seed)
     return result
+
+
+#: Why the SB3 row is missing when stable-baselines3 is not installed.
+SB3_MISSING = "stable-baselines3 is not installed (pip install stable-baselines3 adds its row)"
+
+
+def sb3_installed() -> bool:
+    """Whether Stable-Baselines3 can be imported (it is a dev extra, not a dependency)."""
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec("stable_baselines3") is not None
+    except ValueError:  # present in sys.modules as None: an import would fail
+        return False
 
 
 def _bench_sb3_td3(obstacles: int, steps: int, repeats: int, warmup: int, seed: int) -> float:

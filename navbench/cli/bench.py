@@ -65,6 +65,8 @@ def bench_train_command(
         print(json.dumps(result))
         return
     sb3_sps = result.get("sb3_td3")
+    if "sb3_skipped" in result:
+        console.print(f"[yellow]SB3 row skipped:[/] {result['sb3_skipped']}")
     table = Table(
         "trainer",
         "agents",

@@ -235,8 +235,10 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
 
 def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
     """Table 4: success (%) at 150 obstacles per probability of ``fault`` (p = 0 is the clean
-    condition); the paper's columns are paired with ours in increasing order."""
-    paper4 = paper_table("table4_runaway_success.csv")
+    condition); for ``runaway`` the paper's columns are paired with ours in increasing order,
+    for ``delay`` no paper number stands beside them (the paper's faults are runaway ones)."""
+    # the paper's Table 4 is runaway faults: its numbers stand beside no other fault's
+    paper4 = paper_table("table4_runaway_success.csv") if fault == "runaway" else {}
 
     def matches(c: tuple[int, str, float, float], p: float) -> bool:
         return c[0] == 150 and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)

@@ -71,7 +71,13 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     except FileNotFoundError:
         raise
     except Exception as error:
-        raise ValueError(f"{path}: not a navbench checkpoint ({error})") from None
+        # one line, never torch's advice to load with weights_only=False (that would run code)
+        why = "it would run code to load" if "GLOBAL" in str(error) else "unreadable"
+        raise ValueError(
+            f"{path}: not a navbench policy or checkpoint ({why}); nothing in it was run"
+        ) from None
+    if not isinstance(state, dict):
+        raise ValueError(f"{path}: not a navbench policy or checkpoint (no navbench format)")
     return _unpack(state)
 
 

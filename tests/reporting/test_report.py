@@ -205,3 +205,25 @@ def test_the_same_results_get_the_same_interval_in_every_table():
     extra.conditions = {(150, "none", 0.0, 0.0): [seed("t0", 0.5), seed("t1", 0.7)]}
     again = build_tables([extra, row], fault="runaway")[0].cells["a-train"]["150 obstacles"]
     assert (again.low, again.high) == (cell.low, cell.high)
+
+
+def test_the_papers_table_4_stands_beside_runaway_faults_only():
+    # the paper's Table 4 is runaway faults; `--fault delay` printed its numbers beside delay
+    from navbench.reporting.tables import ReportRow, build_tables
+
+    def seeds(rate):
+        return [
+            SeedResult(f"s{k}", str(k), {"success_rate": rate, "episodes": 100.0}) for k in (0, 1)
+        ]
+
+    row = ReportRow("dl-train", "dl-ddpg", "p", "train", "dl-ddpg")
+    row.conditions = {
+        (150, "none", 0.0, 0.0): seeds(0.9),
+        (150, "delay", 0.1, 0.0): seeds(0.7),
+        (150, "runaway", 0.1, 0.0): seeds(0.6),
+    }
+    delay = build_tables([row], fault="delay")[2].cells["dl-train"]
+    runaway = build_tables([row], fault="runaway")[2].cells["dl-train"]
+    assert delay["p = 0.1"].mean == 70.0 and runaway["p = 0.1"].mean == 60.0
+    assert delay["p = 0.1"].paper is None and delay["p = 0"].paper is None
+    assert runaway["p = 0"].paper == 81.2 and runaway["p = 0.1"].paper is not None

@@ -101,3 +101,29 @@ def test_unknown_architectures_and_files_are_refused(tmp_path):
         navbench.load_policy(bad)
     with pytest.raises(ValueError, match="not a navbench trainer checkpoint"):
         PopulationTrainer.from_checkpoint(bad)
+
+
+class _Payload:
+    """Unpickling this would call a function: weights_only must refuse it."""
+
+    def __reduce__(self):
+        return (print, ("this must never run",))
+
+
+@pytest.mark.parametrize("kind", ["corrupt", "code"])
+def test_a_bad_pt_file_gets_one_line_and_no_advice_to_unpickle(tmp_path, capsys, kind):
+    from typer.testing import CliRunner
+
+    from navbench.cli import app
+
+    path = tmp_path / f"{kind}.pt"
+    if kind == "corrupt":
+        path.write_bytes(b"\x80\x02 not a torch file")
+    else:
+        torch.save({"format": "navbench-policy/1", "weights": _Payload()}, path)
+    result = CliRunner().invoke(app, ["evaluate", str(path), "--runs", str(tmp_path / "r")])
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "not a navbench policy or checkpoint" in lines[0]
+    assert "weights_only" not in result.output and "this must never run" not in result.output
+    assert ("would run code" in lines[0]) == (kind == "code")

@@ -113,5 +113,5 @@ def test_load_policy_rejects_other_files(tmp_path):
         navbench.load_policy(bad)
     junk = tmp_path / "junk.pt"
     junk.write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match="not a navbench checkpoint"):
+    with pytest.raises(ValueError, match="not a navbench policy or checkpoint"):
         navbench.load_policy(junk)
