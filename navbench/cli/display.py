@@ -8,7 +8,6 @@ time another tenth of the run is done; ``quiet`` shows nothing but the final sum
 from __future__ import annotations
 
 import contextlib
-import math
 import signal
 import time
 from collections.abc import Callable, Iterator
@@ -168,55 +167,23 @@ def stop_on_interrupt(display: TrainDisplay) -> Iterator[Callable[[], bool]]:
             signal.signal(sig, old)
 
 
-def _pct_ci(rate: float, low: float, high: float) -> str:
-    return f"{rate:.1%} ({low:.1%}-{high:.1%})"
-
-
-def _spl(row: dict[str, Any]) -> str:
-    """SPL to 3 decimals; "n/a" in a world where the static-map plan does not apply, "-" when
-    not planned (``--no-spl``)."""
-    if not row.get("spl_applicable", True):
-        return "n/a"
-    spl = row.get("spl", math.nan)
-    return f"{spl:.3f}" if spl == spl else "-"
-
-
 def evaluation_table(rows: list[dict[str, Any]]) -> Table:
-    """Summary rows as a rich table: rates in %, 95 % intervals in brackets."""
+    """Summary rows as a rich table: who and which condition, then every displayed metric
+    (:data:`navbench.evaluation.metrics.METRICS`); rates in %, 95 % intervals in brackets."""
+    from navbench.evaluation.metrics import METRICS
+
+    shown = [m for m in METRICS if m.title and m.show is not None]
     table = Table(title="evaluation on held-out scenarios (95 % intervals)")
-    for name in (
-        "algo",
-        "seed",
-        "obst.",
-        "fault",
-        "noise",
-        "n",
-        "success",
-        "collision",
-        "timeout",
-        "time s",
-        "SPL",
-        "min clear. m",
-    ):
-        table.add_column(
-            name, justify="left" if name in ("algo", "fault") else "right", no_wrap=True
-        )
+    for name in ("algo", "seed", "obst.", "fault", "noise", *(m.title for m in shown)):
+        justify = "left" if name in ("algo", "fault") else "right"
+        table.add_column(name, justify=justify, no_wrap=True)
     for r in rows:
-        timed = r["mean_time_s"] == r["mean_time_s"]  # NaN without successes
-        table.add_row(
+        who = [
             r["algo"],
             "-" if r["seed"] is None else str(r["seed"]),
             str(r["obstacles"]),
             f"{r['fault']} {r['fault_prob']:g}" if r["fault"] != "none" else "none",
             f"{r['sensor_noise']:g}",
-            str(r["episodes"]),
-            _pct_ci(r["success_rate"], r["success_low"], r["success_high"]),
-            f"{r['collision_rate']:.1%}",
-            f"{r['timeout_rate']:.1%}",
-            f"{r['mean_time_s']:.1f} ({r['time_low_s']:.1f}-{r['time_high_s']:.1f})"
-            if timed
-            else "-",
-            _spl(r),
-            f"{r['min_clearance_m']:.2f}",
-        )
+        ]
+        table.add_row(*who, *(m.show(r) for m in shown if m.show is not None))
     return table

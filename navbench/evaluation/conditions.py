@@ -8,16 +8,20 @@ across agents and conditions. Per condition the statistics are the success rate 
 
 from __future__ import annotations
 
-import math
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from navbench.evaluation.episodes import Controller, EpisodeResult, run_episodes
+from navbench.evaluation.episodes import Controller, run_episodes
+from navbench.evaluation.metrics import summarize
 from navbench.evaluation.seeds import evaluation_seeds
+
+_KEY = re.compile(
+    r"^obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
+    r"/noise_(?P<noise>[0-9.e+-]+)$"
+)
 
 
 @dataclass(frozen=True)
@@ -31,9 +35,25 @@ class Condition:
 
     @property
     def key(self) -> str:
-        """A metric-name-safe label, e.g. ``obstacles_150/delay_0.1/noise_0``."""
+        """A metric-name-safe label, e.g. ``obstacles_150/delay_0.1/noise_0`` (read back by
+        :meth:`from_key`)."""
         fault = f"{self.fault}_{self.fault_prob:g}"
         return f"obstacles_{self.obstacles}/{fault}/noise_{self.sensor_noise:g}"
+
+    def metric(self, statistic: str) -> str:
+        """The MLflow metric name of ``statistic`` in this condition:
+        ``eval/<key>/<statistic>`` (read back by :func:`parse_metric`)."""
+        return f"eval/{self.key}/{statistic}"
+
+    @classmethod
+    def from_key(cls, key: str) -> Condition | None:
+        """The condition whose :attr:`key` is ``key`` (None if it is not one)."""
+        match = _KEY.match(key)
+        if match is None:
+            return None
+        return cls(
+            int(match["obstacles"]), match["fault"], float(match["prob"]), float(match["noise"])
+        )
 
     def env_params(self, base: dict[str, Any]) -> dict[str, Any]:
         """``base`` env parameters with this condition applied."""
@@ -45,6 +65,16 @@ class Condition:
             "action_fault_prob": self.fault_prob if fault != "none" else 0.0,
             "sensor_noise_std": self.sensor_noise,
         }
+
+
+def parse_metric(name: str) -> tuple[Condition, str] | None:
+    """``(condition, statistic)`` of an evaluation metric name written by
+    :meth:`Condition.metric` (None for any other metric)."""
+    head, _, statistic = name.rpartition("/")
+    if not head.startswith("eval/") or not statistic:
+        return None
+    condition = Condition.from_key(head.removeprefix("eval/"))
+    return None if condition is None else (condition, statistic)
 
 
 def conditions(
@@ -91,44 +121,6 @@ class Agent:
     seed: int | None
     controller: Controller
     run_id: str | None = None
-
-
-def summarize(results: Sequence[EpisodeResult]) -> dict[str, float]:
-    """Per-condition statistics: success rate with its Wilson 95 % interval, collision and
-    timeout rates, mean completion time (s) of successful episodes with a 95 % interval, mean
-    path length (m) of successful episodes, mean and smallest per-episode minimum clearance
-    (m), and, where the oracle planned the scenarios, the solvable fraction and SPL (success
-    weighted by the oracle's shortest path over the path driven, over solvable scenarios)."""
-    from navbench.evaluation.stats import mean_interval, wilson_interval
-
-    n = len(results)
-    wins = [r for r in results if r.success]
-    low, high = wilson_interval(len(wins), n)
-    time_mean, time_low, time_high = mean_interval([r.time_s for r in wins])
-    path_mean = float(np.mean([r.path_length_m for r in wins])) if wins else float("nan")
-    clearances = [r.min_clearance_m for r in results]
-    planned = [r for r in results if not math.isnan(r.shortest_path_m)]
-    solvable = [r for r in planned if math.isfinite(r.shortest_path_m)]
-    spl = [
-        (r.shortest_path_m / max(r.path_length_m, r.shortest_path_m)) if r.success else 0.0
-        for r in solvable
-    ]
-    return {
-        "episodes": n,
-        "success_rate": len(wins) / n if n else float("nan"),
-        "success_low": low,
-        "success_high": high,
-        "collision_rate": sum(r.collision for r in results) / n if n else float("nan"),
-        "timeout_rate": sum(r.timeout for r in results) / n if n else float("nan"),
-        "mean_time_s": time_mean,
-        "time_low_s": time_low,
-        "time_high_s": time_high,
-        "mean_path_length_m": path_mean,
-        "mean_min_clearance_m": float(np.mean(clearances)) if clearances else float("nan"),
-        "min_clearance_m": float(np.min(clearances)) if clearances else float("nan"),
-        "solvable_rate": len(solvable) / len(planned) if planned else float("nan"),
-        "spl": float(np.mean(spl)) if spl else float("nan"),
-    }
 
 
 def evaluate_agents(

@@ -261,26 +261,15 @@ def log_evaluation(
     if target.tracker is None or target.parent_run_id is None:
         return
     from navbench.evaluation.conditions import Condition
+    from navbench.evaluation.metrics import logged_columns
 
-    stats = (
-        "spl",
-        "solvable_rate",
-        "success_rate",
-        "success_low",
-        "success_high",
-        "collision_rate",
-        "timeout_rate",
-        "mean_time_s",
-        "mean_path_length_m",
-        "min_clearance_m",
-        "episodes",
-    )
+    stats = logged_columns()
     for row in summary_rows:
         if row["run_id"] is None:
             continue
         cond = Condition(row["obstacles"], row["fault"], row["fault_prob"], row["sensor_noise"])
         metrics = [
-            (f"eval/{cond.key}/{name}", float(row[name]), 0)
+            (cond.metric(name), float(row[name]), 0)
             for name in stats
             if row[name] == row[name]  # skip NaN (no successful episode)
         ]

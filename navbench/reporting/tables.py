@@ -24,14 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from navbench.evaluation.conditions import parse_metric
 from navbench.evaluation.stats import wilson_interval
 from navbench.evaluation.targets import SOURCE_TAG
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
-METRIC = re.compile(
-    r"^eval/obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
-    r"/noise_(?P<noise>[0-9.e+-]+)/(?P<stat>[a-z_]+)$"
-)
 #: Kinds of evaluation runs of their own (deterministic controllers, one row per agent).
 OWN_RUNS = ("baseline", "external")
 PAPER_ROWS = {"dl-ddpg": "DL-DDPG", "ddpg": "DDPG", "td3": "TD3"}
@@ -109,16 +106,12 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         seed = run.data.tags.get("seed", "-")
         per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
         for key, value in run.data.metrics.items():
-            match = METRIC.match(key)
-            if match is None:
+            parsed = parse_metric(key)  # written by Condition.metric, read back here only
+            if parsed is None:
                 continue
-            cond = (
-                int(match["obstacles"]),
-                match["fault"],
-                float(match["prob"]),
-                float(match["noise"]),
-            )
-            per_condition.setdefault(cond, {})[match["stat"]] = value
+            c, statistic = parsed
+            cond = (c.obstacles, c.fault, c.fault_prob, c.sensor_noise)
+            per_condition.setdefault(cond, {})[statistic] = value
         for cond, stats in per_condition.items():
             result = SeedResult(run.info.run_id, seed, stats)
             if kind in OWN_RUNS:

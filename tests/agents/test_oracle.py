@@ -7,8 +7,8 @@ import pytest
 
 from navbench.agents.baselines.oracle import OracleController, plan_path
 from navbench.envs import IndoorNavConfig
-from navbench.evaluation.conditions import summarize
 from navbench.evaluation.episodes import EpisodeResult, evaluation_seeds, run_episodes
+from navbench.evaluation.metrics import summarize
 
 CONFIG = IndoorNavConfig()
 
