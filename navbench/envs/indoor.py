@@ -1,6 +1,6 @@
 """The vectorised IndoorNav simulator: N robots, each in its own world, stepped as arrays.
 
-This is the one implementation of the environment contract (``shared/DESIGN.md``); the
+This is the one implementation of the environment contract (``docs/environment.md``); the
 single-robot ``gymnasium.Env`` and the native ``gymnasium.vector.VectorEnv`` both drive it.
 
 One step of robot ``n`` with action ``a`` (clipped to [-1, 1]^2):
