@@ -11,30 +11,20 @@ from typer.testing import CliRunner
 from navbench.cli import app
 from navbench.spec import load_spec
 from navbench.tracking import Tracker
+from tests.conftest import invoke_ok
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
-
-
-@pytest.fixture(autouse=True)
-def _no_ambient_tracking(monkeypatch):
-    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
-
-
-def _invoke(*args):
-    result = runner.invoke(app, [str(a) for a in args])
-    assert result.exit_code == 0, result.output
-    return result.output
 
 
 def test_sac_and_td3_with_replay_noise_train_evaluate_and_report(tmp_path):
     spec = tmp_path / "tiny.yaml"
     spec.write_text(yaml.safe_dump(tiny_spec(8, 4, 4, "algos")))
     out = tmp_path / "runs"
-    _invoke("train", spec, "--algo", "sac", "--out", out, "-q")
-    _invoke("train", spec, "--algo", "td3", "--noise-std", "0.05", "--out", out, "-q")
+    invoke_ok("train", spec, "--algo", "sac", "--out", out, "-q")
+    invoke_ok("train", spec, "--algo", "td3", "--noise-std", "0.05", "--out", out, "-q")
     for name in ("sac-train", "dl-td3-train"):
-        _invoke(
+        invoke_ok(
             "evaluate", f"latest:{name}", "--episodes", "6", "--obstacles", "0,5", "--runs", out
         )
     tracker = Tracker.connect(None, out, create=False)
@@ -46,7 +36,7 @@ def test_sac_and_td3_with_replay_noise_train_evaluate_and_report(tmp_path):
     assert tags["dl-td3-train"]["replay_noise_std"] == "0.05"
     assert tags["sac-train"]["navbench.variant"] == "sac"
     report = tmp_path / "report"
-    _invoke("report", "--experiment", "algos", "--out", report, "--runs", out)
+    invoke_ok("report", "--experiment", "algos", "--out", report, "--runs", out)
     text = (report / "report.md").read_text()
     assert "| sac-train |" in text and "| dl-td3-train |" in text
     assert "(td3 as dl-td3)" in text and "(sac)" in text
@@ -64,7 +54,7 @@ def test_list_algos_shows_each_registrations_description_and_replay_noise():
 def test_the_schema_accepts_every_example_spec_and_refuses_what_the_loader_refuses():
     import jsonschema
 
-    schema = json.loads(_invoke("spec", "schema"))
+    schema = json.loads(invoke_ok("spec", "schema"))
     examples = Path(__file__).resolve().parents[2] / "examples"
     files = [
         *examples.glob("*.yaml"),
@@ -87,7 +77,7 @@ def test_the_schema_accepts_every_example_spec_and_refuses_what_the_loader_refus
 
 
 def test_spec_schema_lists_each_algorithms_own_fields(tmp_path):
-    schema = json.loads(_invoke("spec", "schema"))
+    schema = json.loads(invoke_ok("spec", "schema"))
     choices = {c["title"]: c for c in schema["$defs"]["AlgoSection"]["oneOf"]}
     assert {"td3", "dl-td3", "ddpg", "dl-ddpg", "sac", "dl-sac", "oracle", "reactive"} <= set(
         choices

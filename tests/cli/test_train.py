@@ -22,11 +22,6 @@ TINY = tiny_spec(episodes=12, validate_every=6, validation_episodes=5, experimen
 TINY["train"]["checkpoint_every"] = 50
 
 
-@pytest.fixture(autouse=True)
-def _no_ambient_tracking(monkeypatch):
-    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
-
-
 def _spec_file(folder: Path, data=None) -> Path:
     path = folder / "tiny.yaml"
     path.write_text(yaml.safe_dump(data or TINY))

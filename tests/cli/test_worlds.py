@@ -2,25 +2,14 @@
 SPL marked not applicable."""
 
 import pandas as pd
-import pytest
 import yaml
 from typer.testing import CliRunner
 
 from navbench.cli import app
+from tests.conftest import invoke_ok
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
-
-
-@pytest.fixture(autouse=True)
-def _no_ambient_tracking(monkeypatch):
-    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
-
-
-def _invoke(*args):
-    result = runner.invoke(app, [str(a) for a in args])
-    assert result.exit_code == 0, result.output
-    return result.output
 
 
 def test_the_dynamic_world_trains_evaluates_and_reports(tmp_path):
@@ -28,16 +17,16 @@ def test_the_dynamic_world_trains_evaluates_and_reports(tmp_path):
     spec.write_text(yaml.safe_dump(tiny_spec(8, 4, 4, "worlds")))
     out = tmp_path / "runs"
     world = ["--set", "env.name=IndoorNavDynamic-v0", "--set", "env.n_pedestrians=4"]
-    _invoke("train", spec, *world, "--algo", "sac", "--out", out, "-q")
+    invoke_ok("train", spec, *world, "--algo", "sac", "--out", out, "-q")
     csvs = tmp_path / "eval"
-    output = _invoke(
+    output = invoke_ok(
         "evaluate", "latest", "--episodes", "6", "--obstacles", "0,5", "--runs", out, "--out", csvs
     )
     assert "n/a" in output  # SPL: the oracle's static-map plan does not apply
     summary = pd.read_csv(csvs / "summary.csv")
     assert not summary["spl_applicable"].any() and summary["spl"].isna().all()
     report = tmp_path / "report"
-    _invoke("report", "--experiment", "worlds", "--out", report, "--runs", out)
+    invoke_ok("report", "--experiment", "worlds", "--out", report, "--runs", out)
     assert "| sac-train |" in (report / "report.md").read_text()
     assert (report / "trajectory_5.png").exists()
 

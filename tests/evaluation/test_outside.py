@@ -10,20 +10,10 @@ from typer.testing import CliRunner
 import navbench  # noqa: F401  (registers navbench's worlds)
 from navbench.cli import app
 from navbench.evaluation.outside import load_callable, looks_like_callable, sb3_algorithm
+from tests.conftest import invoke_ok
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
-
-
-@pytest.fixture(autouse=True)
-def _no_ambient_tracking(monkeypatch):
-    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
-
-
-def _invoke(*args):
-    result = runner.invoke(app, [str(a) for a in args])
-    assert result.exit_code == 0, result.output
-    return result.output
 
 
 @pytest.fixture(scope="module")
@@ -50,11 +40,11 @@ def test_an_sb3_model_and_a_callable_are_reported_beside_navbench_agents(
     common = ["--episodes", "5", "--obstacles", "0,5", "--runs", out, "--experiment", "mixed"]
     spec = tmp_path / "tiny.yaml"
     spec.write_text(yaml.safe_dump(tiny_spec(6, 3, 3, "mixed")))
-    _invoke("train", spec, "--out", out, "-q")
-    _invoke("evaluate", "latest", *common)
-    _invoke("evaluate", path, *common, "--out", tmp_path / "sb3")
-    _invoke("evaluate", "my_controllers:straight", *common)
-    _invoke("report", "--experiment", "mixed", "--runs", out, "--out", tmp_path / "report")
+    invoke_ok("train", spec, "--out", out, "-q")
+    invoke_ok("evaluate", "latest", *common)
+    invoke_ok("evaluate", path, *common, "--out", tmp_path / "sb3")
+    invoke_ok("evaluate", "my_controllers:straight", *common)
+    invoke_ok("report", "--experiment", "mixed", "--runs", out, "--out", tmp_path / "report")
     text = (tmp_path / "report" / "report.md").read_text()
     assert "| td3-train |" in text  # navbench's own agent
     assert "| sb3-td3 (td3_nav.zip) |" in text and "| my_controllers:straight |" in text

@@ -1,7 +1,6 @@
 """What navbench evaluate evaluates, and with which defaults: a training run's eval: section."""
 
 import pandas as pd
-import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -9,11 +8,6 @@ from navbench.cli import app
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
-
-
-@pytest.fixture(autouse=True)
-def _no_ambient_tracking(monkeypatch):
-    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
 
 
 def test_a_runs_eval_section_sets_the_defaults_and_flags_override(tmp_path):

@@ -24,11 +24,6 @@ SWEEP = {
 }
 
 
-@pytest.fixture(autouse=True)
-def _no_ambient_tracking(monkeypatch):
-    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
-
-
 def _files(folder, sweep=None):
     (folder / "base.yaml").write_text(yaml.safe_dump(BASE))
     path = folder / "sweep.yaml"
