@@ -1,6 +1,7 @@
 """What navbench evaluate evaluates, and with which defaults: a training run's eval: section."""
 
 import pandas as pd
+import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -31,3 +32,22 @@ def test_a_runs_eval_section_sets_the_defaults_and_flags_override(tmp_path):
     flagged = summary("--episodes", "2", "--obstacles", "5")
     assert set(flagged["obstacles"]) == {5} and set(flagged["episodes"]) == {2}
     assert set(flagged["sensor_noise"]) == {0.0, 0.1}  # not given: still the spec's
+
+
+@pytest.mark.parametrize(
+    ("name", "episodes", "obstacles"),
+    [("quick.yaml", 200, {0, 6, 12}), ("paper.yaml", 1000, {100, 150, 200})],
+)
+def test_the_example_specs_eval_blocks_take_effect(name, episodes, obstacles):
+    from pathlib import Path
+
+    from navbench.evaluation.targets import EvaluationTarget, evaluation_plan
+    from navbench.spec import load_spec
+
+    spec = load_spec(Path(__file__).resolve().parents[2] / "examples" / name)
+    target = EvaluationTarget([], spec.env.params(), spec.env.name, None, None)
+    target.eval_defaults = spec.eval
+    conds, count = evaluation_plan(target)
+    assert count == episodes and {c.obstacles for c in conds} == obstacles
+    conds, count = evaluation_plan(target, obstacles="3", episodes=7)
+    assert count == 7 and {c.obstacles for c in conds} == {3}
