@@ -138,7 +138,8 @@ class TrainDisplay:
             self.console.print(f"policy: {path}", highlight=False, soft_wrap=True)
         if outcome.finished:
             self.console.print(
-                f"next: navbench evaluate {run} --episodes 1000 --obstacles 100,150,200",
+                f"next: navbench evaluate {run}   (the run's eval: section: episodes, obstacle "
+                "counts, faults, noise; flags override)",
                 highlight=False,
                 soft_wrap=True,
             )
