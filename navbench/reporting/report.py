@@ -50,7 +50,8 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
             continue
         listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
         what = row.algo if row.variant in ("", row.algo) else f"{row.algo} as {row.variant}"
-        out.append(f"- {row.label} ({what}): `{row.run_id}`; {listed}")
+        runs = ", ".join(f"`{rid}`" for rid in row.run_ids or [row.run_id])
+        out.append(f"- {row.label} ({what}): {runs}; {listed}")
     return "\n".join(out) + "\n"
 
 

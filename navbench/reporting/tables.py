@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +55,7 @@ class ReportRow:
     kind: str
     variant: str = ""
     conditions: dict[tuple[int, str, float, float], list[SeedResult]] = field(default_factory=dict)
+    run_ids: list[str] = field(default_factory=list)  # every training run merged into the row
 
 
 @dataclass(frozen=True)
@@ -82,21 +84,23 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     runs = tracker.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
     rows: dict[str, ReportRow] = {}
     owners: dict[str, str] = {}  # run id -> row key
+    training_keys = training_row_keys(runs)
     for run in runs:
         kind = run.data.tags.get(KIND_TAG)
         algo = run.data.tags.get("algo", "?")
         if kind not in ("train", *OWN_RUNS):
             continue
         source = run.data.tags.get(SOURCE_TAG, "")
-        key = {"train": run.info.run_id, "baseline": f"baseline:{algo}"}.get(
-            str(kind), f"external:{source}"
-        )
+        key = {"train": training_keys.get(run.info.run_id, ""), "baseline": f"baseline:{algo}"}
+        key = key.get(str(kind)) or f"external:{source}"
         owners[run.info.run_id] = key
         label = run.info.run_name or run.info.run_id
         if kind == "external":
             label = f"{algo} ({Path(source).name})" if source.endswith(".zip") else algo
         variant = run.data.tags.get(VARIANT_TAG, algo)  # runs before navbench 0.2: the algo
-        rows.setdefault(key, ReportRow(label, algo, run.info.run_id, kind, variant))
+        row = rows.setdefault(key, ReportRow(label, algo, run.info.run_id, kind, variant))
+        if kind == "train":
+            row.run_ids.append(run.info.run_id)
     for run in runs:
         kind = run.data.tags.get(KIND_TAG)
         parent = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
@@ -118,7 +122,56 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
                 row.conditions[cond] = [result]  # runs come oldest first: the newest stays
             else:
                 row.conditions.setdefault(cond, []).append(result)
-    return sorted((r for r in rows.values() if r.conditions), key=lambda r: (r.algo, r.label))
+    found_rows = [r for r in rows.values() if r.conditions]
+    return sorted(distinct_labels(found_rows), key=lambda r: (r.algo, r.label))
+
+
+#: Parameters that do not make two trainings different configurations.
+_NOT_CONFIGURATION = ("train.seeds", "train.threads", "tracking.", "eval.")
+
+
+def training_row_keys(runs: Sequence[Any]) -> dict[str, str]:
+    """The report row of each training run: runs with the same name and the same spec apart
+    from their seeds (and where they were tracked) share a row, with all their seeds; a seed
+    trained again goes to another row, so it is reported twice, never averaged."""
+    seeds: dict[str, set[str]] = {}
+    for run in runs:
+        if run.data.tags.get(KIND_TAG) == "seed":
+            parent = run.data.tags.get("mlflow.parentRunId", "")
+            seeds.setdefault(parent, set()).add(run.data.tags.get("seed", "-"))
+    groups: dict[str, list[str]] = {}
+    for run in runs:
+        if run.data.tags.get(KIND_TAG) != "train":
+            continue
+        config = sorted(
+            (k, v) for k, v in run.data.params.items() if not k.startswith(_NOT_CONFIGURATION)
+        )
+        name = run.info.run_name or run.info.run_id
+        groups.setdefault(f"train:{name}:{config}", []).append(run.info.run_id)
+    keys: dict[str, str] = {}
+    for group, members in groups.items():
+        rows: list[set[str]] = []  # the seeds of each row of this configuration, oldest first
+        for member in members:
+            mine = seeds.get(member, set())
+            free = next((i for i, taken in enumerate(rows) if not taken & mine), None)
+            if free is None:  # a seed trained again: a row of its own
+                rows.append(set())
+                free = len(rows) - 1
+            rows[free] |= mine
+            keys[member] = f"{group}:{free}"
+    return keys
+
+
+def distinct_labels(rows: Sequence[ReportRow]) -> list[ReportRow]:
+    """``rows`` with labels made distinct: rows that share a name but are different runs or
+    configurations get the first 8 characters of their (first) run id appended."""
+    count: dict[str, int] = {}
+    for row in rows:
+        count[row.label] = count.get(row.label, 0) + 1
+    for row in rows:
+        if count[row.label] > 1:
+            row.label = f"{row.label} [{row.run_id[:8]}]"
+    return list(rows)
 
 
 def paper_row(row: ReportRow) -> str:

@@ -227,3 +227,28 @@ def test_the_papers_table_4_stands_beside_runaway_faults_only():
     assert delay["p = 0.1"].mean == 70.0 and runaway["p = 0.1"].mean == 60.0
     assert delay["p = 0.1"].paper is None and delay["p = 0"].paper is None
     assert runaway["p = 0"].paper == 81.2 and runaway["p = 0.1"].paper is not None
+
+
+def test_no_run_vanishes_from_the_report(tmp_path):
+    # runs share a name by default: the tables were keyed by it, so the later run overwrote
+    import yaml
+
+    from tests.conftest import invoke_ok
+    from tests.tiny_specs import tiny_spec
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(tiny_spec(6, 3, 3, "names")))
+    out = tmp_path / "runs"
+    for seeds, episodes in (("0", 6), ("1", 6), ("0", 6), ("2", 7)):
+        invoke_ok("train", spec, "--seeds", seeds, "--episodes", episodes, "--out", out, "-q")
+        invoke_ok("evaluate", "latest", "--episodes", "3", "--obstacles", "0", "--runs", out, "-q")
+    invoke_ok(
+        "report", "--experiment", "names", "--runs", out, "--out", tmp_path / "r", "--no-figures"
+    )
+    text = (tmp_path / "r" / "report.md").read_text()
+    table2 = text.split("## Table 3")[0]
+    rows = [line for line in table2.splitlines() if line.startswith("| td3-train")]
+    # seeds 0 and 1 of one configuration; seed 0 trained again; 7 episodes is another config
+    assert len(rows) == 3 and len({r.split(" |")[0] for r in rows}) == 3
+    seeds = sorted(int(r.split("; ")[1].split(",")[0]) for r in rows)
+    assert seeds == [1, 1, 2]
