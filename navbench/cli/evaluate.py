@@ -23,6 +23,13 @@ def evaluate(
     algo: Annotated[
         str | None, typer.Option(help="Evaluate a baseline instead (e.g. reactive).")
     ] = None,
+    env_from: Annotated[
+        str | None,
+        typer.Option(
+            help="Evaluate a baseline or outside agent in this world: a spec file, a run "
+            "(id, latest) or a policy file [the paper's room]."
+        ),
+    ] = None,
     experiment: Annotated[
         str, typer.Option(help="MLflow experiment of a baseline's or outside agent's run.")
     ] = "navbench",
@@ -64,10 +71,16 @@ def evaluate(
     with bad_input():
         if (target is None) == (algo is None):
             raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
+        world_of = exp.env_from(env_from, tracking_uri, runs) if env_from else None
         if algo is not None:
-            resolved = exp.baseline_target(algo)
+            resolved = exp.baseline_target(algo, *(world_of[:2] if world_of else ()))
         else:
             resolved = exp.resolve_target(target, tracking_uri, runs)
+        if world_of is not None:
+            if resolved.kind == "train":
+                raise ValueError("--env-from: a trained agent plays its own world; drop it")
+            resolved.env_name, resolved.env_params = world_of[0], dict(world_of[1])
+            resolved.eval_defaults = world_of[2]
         flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
         flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
         conds, episodes = exp.evaluation_plan(resolved, **flags)

@@ -15,6 +15,42 @@ from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
 
 #: The file or ``module:function`` behind an external agent's evaluation run.
 SOURCE_TAG = "navbench.source"
+#: The world an evaluation ran in (see :func:`world_label`), on every run it logged to.
+EVAL_ENV_TAG = "navbench.eval_env"
+
+#: Parameters that are an evaluation's conditions, not its world.
+_CONDITION_PARAMS = ("n_obstacles", "action_fault", "action_fault_prob", "sensor_noise_std")
+
+
+def world_label(env_name: str, env_params: dict[str, Any]) -> str:
+    """A short name of an evaluation's world: the env id and every parameter that differs from
+    the world's defaults (the obstacle count, faults and noise are conditions, not the world),
+    e.g. ``navbench/IndoorNav-v0 arena_size=24x24 max_steps=60``."""
+    from navbench.envs.registration import resolve, world_config
+
+    defaults = world_config(env_name)
+    base = defaults() if defaults is not None else None
+    parts = [resolve(env_name)]
+    for key, value in sorted(env_params.items()):
+        if key in _CONDITION_PARAMS or (
+            base is not None and _same(getattr(base, key, None), value)
+        ):
+            continue
+        if isinstance(value, (list, tuple)):
+            value = "x".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)
+        elif isinstance(value, dict):
+            value = ",".join(f"{k}={v}" for k, v in sorted(value.items()))
+        parts.append(f"{key}={value:g}" if isinstance(value, float) else f"{key}={value}")
+    return " ".join(parts)
+
+
+def _same(default: Any, value: Any) -> bool:
+    """Whether a parameter ``value`` (as a spec or a file holds it) is the world's default."""
+    from dataclasses import asdict, is_dataclass
+
+    if is_dataclass(default) and isinstance(value, dict):
+        return asdict(default) == value  # type: ignore[arg-type]
+    return bool(default == (tuple(value) if isinstance(value, list) else value))
 
 
 @dataclass
@@ -64,15 +100,36 @@ def file_target(path: Path) -> EvaluationTarget:
 
     state = load_checkpoint(path)
     if is_trainer_state(state):
-        env = {k: tuple(v) if isinstance(v, list) else v for k, v in state["env_params"].items()}
         agents = [
             Agent(state["algo"], seed, load_policy(path, agent=i))
             for i, seed in enumerate(state["seeds"])
         ]
+        env = _tuples(state["env_params"])
         return EvaluationTarget(agents, env, state.get("env_name", "IndoorNav-v0"), None, None)
     policy = load_policy(path)
     seed = policy.metadata.get("seed")
-    return EvaluationTarget([Agent(policy.algo, seed, policy)], {}, "IndoorNav-v0", None, None)
+    # the world it was trained in (policy files of navbench 0.1 carry none: the default world)
+    env = _tuples(policy.metadata.get("env_params") or {})
+    world = str(policy.metadata.get("env") or "IndoorNav-v0")
+    return EvaluationTarget([Agent(policy.algo, seed, policy)], env, world, None, None)
+
+
+def _tuples(params: dict[str, Any]) -> dict[str, Any]:
+    """Env parameters as stored (lists) back to the tuples the env takes."""
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in params.items()}
+
+
+def env_from(source: str, tracking_uri: str | None, out: Path) -> tuple[str, dict[str, Any], Any]:
+    """The world (name, parameters) and ``eval:`` defaults of ``source``: a spec file
+    (``.yaml``/``.yml``/``.toml``), a policy file or trainer checkpoint, or a training run (id,
+    ``latest``, ``latest:<name>``) -- for evaluating a baseline or an outside agent there."""
+    from navbench.spec import load_spec
+
+    if Path(source).suffix in (".yaml", ".yml", ".toml"):
+        spec = load_spec(source)
+        return spec.env.name, spec.env.params(), spec.eval
+    found = resolve_target(source, tracking_uri, out)
+    return found.env_name, found.env_params, found.eval_defaults
 
 
 def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
@@ -181,10 +238,14 @@ def external_target(target: str) -> EvaluationTarget:
     )
 
 
-def baseline_target(algo: str) -> EvaluationTarget:
-    """A registered non-learning controller on the default environment."""
+def baseline_target(
+    algo: str, env_name: str = "navbench/IndoorNav-v0", env_params: dict[str, Any] | None = None
+) -> EvaluationTarget:
+    """A registered non-learning controller on the world ``env_name`` with ``env_params``
+    (default: the paper's room), built for that world's parameters."""
     from navbench.agents import ALGOS
     from navbench.envs.config import IndoorNavConfig
+    from navbench.envs.registration import STATIC_WORLD, resolve, world_config
     from navbench.evaluation.conditions import Agent
 
     if algo not in ALGOS:
@@ -194,10 +255,16 @@ def baseline_target(algo: str) -> EvaluationTarget:
         raise ValueError(
             f"--algo: {algo} learns; train it (navbench train --algo {algo}) and evaluate the run"
         )
+    if algo == "oracle" and resolve(env_name) != STATIC_WORLD:
+        raise ValueError(
+            f"--algo: the oracle plans on IndoorNav-v0's static map; not applicable to {env_name}"
+        )
+    params = dict(env_params or {})
+    world = world_config(env_name) or IndoorNavConfig
     # the conditions change counts, faults and noise only, never what the controller reads
-    controller = spec.make_controller(IndoorNavConfig())
+    controller = spec.make_controller(world(**{**params, "n_obstacles": 0}))
     agents = [Agent(algo, None, controller)]
-    return EvaluationTarget(agents, {}, "navbench/IndoorNav-v0", None, None, kind="baseline")
+    return EvaluationTarget(agents, params, env_name, None, None, kind="baseline")
 
 
 def attach_baseline_run(
@@ -264,6 +331,9 @@ def log_evaluation(
     from navbench.evaluation.metrics import logged_columns
 
     stats = logged_columns()
+    world = world_label(target.env_name, target.env_params)
+    for run_id in {row["run_id"] for row in summary_rows if row["run_id"] is not None}:
+        target.tracker.set_tag(run_id, EVAL_ENV_TAG, world)
     for row in summary_rows:
         if row["run_id"] is None:
             continue

@@ -21,6 +21,14 @@ __all__ = ["build_tables", "collect", "to_csv", "to_markdown", "write_report"]
 def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
     """The report as Markdown: one table per paper table, then the run ids."""
     out = ["# navbench report", ""]
+    worlds = sorted({w for row in rows for w in row.worlds})
+    if len(worlds) > 1:
+        out += [
+            "**Rows were evaluated in different worlds** ("
+            + "; ".join(f"`{w}`" for w in worlds)
+            + "): compare a column only between rows of one world (listed under each run below).",
+            "",
+        ]
     for table in tables:
         out += [f"## {table.title}", ""]
         header = ["run"] + [f"{c} (95 % CI; seeds, episodes) | paper" for c in table.columns]
@@ -46,12 +54,12 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
         if row.kind in ("baseline", "external"):  # one row made of several evaluation runs
             listed = "evaluation runs " + ", ".join(f"`{rid}`" for _, rid in seeds)
             what = "baseline" if row.kind == "baseline" else "not trained by navbench"
-            out.append(f"- {row.label} ({row.algo}, {what}): {listed}")
+            out.append(f"- {row.label} ({row.algo}, {what}): {listed}{_worlds(row)}")
             continue
         listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
         what = row.algo if row.variant in ("", row.algo) else f"{row.algo} as {row.variant}"
         runs = ", ".join(f"`{rid}`" for rid in row.run_ids or [row.run_id])
-        out.append(f"- {row.label} ({what}): {runs}; {listed}")
+        out.append(f"- {row.label} ({what}): {runs}; {listed}{_worlds(row)}")
     return "\n".join(out) + "\n"
 
 
@@ -111,3 +119,8 @@ def write_report(
     if "csv" in formats:
         files.append(atomic_write_text(out / "tables.csv", to_csv(tables)))
     return files
+
+
+def _worlds(row: ReportRow) -> str:
+    """Where a row was evaluated, for the runs list ("" for runs older than the tag)."""
+    return f"; world: {', '.join(f'`{w}`' for w in sorted(row.worlds))}" if row.worlds else ""

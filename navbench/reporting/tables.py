@@ -27,7 +27,7 @@ import numpy as np
 
 from navbench.evaluation.conditions import parse_metric
 from navbench.evaluation.stats import wilson_interval
-from navbench.evaluation.targets import SOURCE_TAG
+from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
 #: Kinds of evaluation runs of their own (deterministic controllers, one row per agent).
@@ -56,6 +56,7 @@ class ReportRow:
     variant: str = ""
     conditions: dict[tuple[int, str, float, float], list[SeedResult]] = field(default_factory=dict)
     run_ids: list[str] = field(default_factory=list)  # every training run merged into the row
+    worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,9 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         if kind not in ("train", *OWN_RUNS):
             continue
         source = run.data.tags.get(SOURCE_TAG, "")
-        key = {"train": training_keys.get(run.info.run_id, ""), "baseline": f"baseline:{algo}"}
+        world = run.data.tags.get(EVAL_ENV_TAG, "")  # a baseline row per world it played
+        baseline_key = f"baseline:{algo}:{world}"
+        key = {"train": training_keys.get(run.info.run_id, ""), "baseline": baseline_key}
         key = key.get(str(kind)) or f"external:{source}"
         owners[run.info.run_id] = key
         label = run.info.run_name or run.info.run_id
@@ -108,6 +111,8 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
             continue
         row = rows[owners[parent]]
         seed = run.data.tags.get("seed", "-")
+        if EVAL_ENV_TAG in run.data.tags:
+            row.worlds.add(run.data.tags[EVAL_ENV_TAG])
         per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
         for key, value in run.data.metrics.items():
             parsed = parse_metric(key)  # written by Condition.metric, read back here only

@@ -237,6 +237,8 @@ class PopulationTrainer:
             # the episodes behind these weights (the budget for a snapshot)
             "episodes": self.budget if snapshot else self.progress.episodes[agent],
             "env": self.env_name,
+            # the world it was trained in: evaluating the file uses it (plain values)
+            "env_params": _plain(self.env_params),
             "config": self.population.configs[agent].to_dict(),
         }
         return Policy(weights, self.algo, metadata, self.population.architecture)

@@ -51,3 +51,49 @@ def test_the_example_specs_eval_blocks_take_effect(name, episodes, obstacles):
     assert count == episodes and {c.obstacles for c in conds} == obstacles
     conds, count = evaluation_plan(target, obstacles="3", episodes=7)
     assert count == 7 and {c.obstacles for c in conds} == {3}
+
+
+def test_a_policy_file_plays_its_own_room_and_a_baseline_any_room(tmp_path):
+    # policy files carried no environment: a quick-room policy was scored in the 60 m arena
+    from navbench.evaluation.targets import file_target
+    from navbench.tracking import Tracker
+    from tests.conftest import invoke_ok
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(tiny_spec(6, 3, 3, "rooms")))
+    out = tmp_path / "runs"
+    invoke_ok("train", spec, "--out", out, "-q")
+    policy = next((out / "checkpoints").glob("*/policies/td3_seed0.pt"))
+    target = file_target(policy)
+    assert target.env_params["arena_size"] == (24.0, 24.0) and target.env_params["max_steps"] == 30
+    common = ["--episodes", "3", "--runs", out, "-q", "--experiment", "rooms"]
+    invoke_ok("evaluate", policy, "--obstacles", "0,5", *common)  # 24 m room: 5 cylinders fit
+    invoke_ok("evaluate", "latest", "--obstacles", "0", *common)
+    invoke_ok("evaluate", "--algo", "reactive", "--env-from", spec, "--obstacles", "0", *common)
+    invoke_ok("evaluate", "--algo", "reactive", "--obstacles", "0", *common)  # the 60 m room
+    tracker = Tracker.connect(None, out, create=False)
+    (experiment,) = [e for e in tracker.experiments() if e.name == "rooms"]
+    worlds = {
+        r.data.tags.get("navbench.eval_env")
+        for r in tracker.search_runs(
+            [experiment.experiment_id], "tags.`navbench.kind` = 'baseline'"
+        )
+    }
+    assert worlds == {
+        "navbench/IndoorNav-v0",
+        "navbench/IndoorNav-v0 arena_size=24x24 max_steps=30 min_start_goal_distance=10",
+    }
+    invoke_ok(
+        "report", "--experiment", "rooms", "--runs", out, "--out", tmp_path / "r", "--no-figures"
+    )
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "**Rows were evaluated in different worlds**" in text
+    table2 = text.split("## Table 3")[0]
+    assert table2.count("| reactive-evaluate") == 2  # one row per world, never merged
+
+
+def test_the_oracle_is_not_applicable_where_obstacles_move():
+    from navbench.evaluation.targets import baseline_target
+
+    with pytest.raises(ValueError, match="not applicable to navbench/IndoorNavDynamic-v0"):
+        baseline_target("oracle", "navbench/IndoorNavDynamic-v0")
