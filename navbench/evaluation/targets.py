@@ -310,8 +310,10 @@ def latest_training_run(tracker: Tracker, run_name: str | None = None) -> str:
             raise TrackingError(f"RUN_ID_OR_CHECKPOINT: a run name with a quote: {run_name}")
         query += f" and attributes.run_name = '{run_name}'"
     runs = tracker.search_runs(
-        experiments, query, order_by=["attributes.start_time DESC"], max_results=1
+        experiments, query, order_by=["attributes.start_time DESC"], max_results=200
     )
+    # a sweep's trials are not what a user means by "latest" (name one to evaluate it)
+    runs = [r for r in runs if run_name is not None or "navbench.trial" not in r.data.tags]
     if not runs:
         which = "training run" if run_name is None else f"training run named {run_name!r}"
         raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no finished {which} in the store yet")

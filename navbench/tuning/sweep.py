@@ -168,7 +168,9 @@ def run_sweep(
     optuna_study = create_study(sweep, url)
     # create the MLflow store, experiment and study run before any worker starts
     tracker = Tracker.connect(tracking_uri, out)
-    study_run(tracker, tracker.experiment_id(experiment or base.tracking.experiment), sweep, url)
+    experiment_id = tracker.experiment_id(experiment or base.tracking.experiment)
+    parent = study_run(tracker, experiment_id, sweep, url)
+    tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
     remaining = max(0, trials - finished_trials(optuna_study))
     shares = [remaining // workers + (1 if i < remaining % workers else 0) for i in range(workers)]
     started = len(optuna_study.get_trials(deepcopy=False))  # a resumed study samples afresh
@@ -198,6 +200,8 @@ def run_sweep(
             p.join()
     optuna_study = create_study(sweep, url)
     write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
+    # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
+    tracker.set_status(parent, "FINISHED")
     return optuna_study
 
 

@@ -63,6 +63,13 @@ def test_two_workers_then_a_resume(tmp_path):
     # the best spec is one that navbench train accepts
     best = out / "sweeps" / "tiny" / "best.yaml"
     assert runner.invoke(app, ["spec", "validate", str(best)]).exit_code == 0
+    # a finished sweep leaves no run RUNNING, and `latest` is not one of its trials
+    assert {r.info.status for r in runs} == {"FINISHED"}
+    from navbench.evaluation.targets import latest_training_run
+
+    with pytest.raises(Exception, match="no finished training run"):
+        latest_training_run(tracker)
+    assert latest_training_run(tracker, "trial-3") in {r.info.run_id for r in trial_runs}
 
 
 def test_a_bad_search_dimension_is_refused(tmp_path):
