@@ -10,6 +10,9 @@ import typer
 
 from navbench.cli.app import SetOption, SpecFile, app, bad_input, console
 
+#: The exit status of a training stopped before its budget (128 + SIGINT, as shells expect).
+INTERRUPTED = 130
+
 
 def _shortcuts(
     algo: str | None,
@@ -95,3 +98,5 @@ def train(
         else:
             outcome = exp.train(spec, observer=display, should_stop=stop, tracker=tracker)
     display.summary(outcome)
+    if not outcome.finished:  # stopped (Ctrl-C, SIGTERM): saved, resumable, and not a success
+        raise typer.Exit(INTERRUPTED)
