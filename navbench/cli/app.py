@@ -18,7 +18,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-list_app = typer.Typer(help="List what is registered.", no_args_is_help=True)
+list_app = typer.Typer(help="List what is registered (alone: everything).")
 bench_app = typer.Typer(help="Measure throughput (medians of repeated runs).", no_args_is_help=True)
 app.add_typer(list_app, name="list")
 app.add_typer(bench_app, name="bench")
@@ -46,8 +46,9 @@ def parse_counts(text: str, option: str) -> list[int]:
     return counts
 
 
-@app.callback()
+@app.callback(invoke_without_command=True)
 def main(
+    ctx: typer.Context,
     version: Annotated[bool, typer.Option("--version", help="Print the version and exit.")] = False,
 ) -> None:
     """navbench: DDPG, DL-DDPG, TD3, SAC and plugins for indoor robot navigation, in MLflow."""
@@ -55,6 +56,9 @@ def main(
         from navbench import __version__
 
         console.print(f"navbench {__version__}")
+        raise typer.Exit()
+    if ctx.invoked_subcommand is None:  # bare `navbench`: the help, as a successful call
+        console.print(ctx.get_help())
         raise typer.Exit()
 
 

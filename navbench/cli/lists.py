@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import typer
 from rich.table import Table
 
 from navbench.cli.app import console, list_app
+
+
+@list_app.callback(invoke_without_command=True)
+def list_everything(ctx: typer.Context) -> None:
+    """Environments and algorithms (``navbench list envs`` / ``algos`` for one of them)."""
+    if ctx.invoked_subcommand is None:
+        list_envs()
+        list_algos()
 
 
 @list_app.command("envs")

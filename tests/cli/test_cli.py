@@ -74,3 +74,14 @@ def test_list_algos():
     assert result.exit_code == 0
     for name in ("ddpg", "dl-ddpg", "td3", "reactive"):
         assert name in result.output
+
+
+def test_version_alone_and_a_bare_list_work():
+    from navbench import __version__
+
+    result = runner.invoke(app, ["--version"])
+    assert result.exit_code == 0 and result.output.strip() == f"navbench {__version__}"
+    listed = runner.invoke(app, ["list"])
+    assert listed.exit_code == 0
+    assert "environments" in listed.output and "algorithms" in listed.output
+    assert "navbench/IndoorNav-v0" in listed.output and "dl-ddpg" in listed.output
