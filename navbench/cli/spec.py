@@ -13,12 +13,15 @@ from navbench.cli.app import SetOption, SpecFile, bad_input, console, spec_app
 
 @spec_app.command("show")
 def spec_show(spec_file: SpecFile = None, set_: SetOption = None) -> None:
-    """Print the resolved spec (file + overrides + defaults) as YAML."""
-    from navbench.spec import load_spec
+    """Print the spec as it will be used (every hyperparameter resolved), as YAML with a
+    comment per value: file, flag, preset (the algorithm's) or default (navbench's)."""
+    from navbench.spec.explain import explained, refuse_sweep_file
 
     with bad_input():
-        spec = load_spec(spec_file, set_ or [])
-    print(spec.to_yaml(), end="")
+        if spec_file is not None:
+            refuse_sweep_file(spec_file)
+        text = explained(spec_file, set_ or [])
+    print(text, end="")
 
 
 @spec_app.command("validate")
@@ -27,12 +30,15 @@ def spec_validate(
 ) -> None:
     """Check a spec; exit 0 if valid, 2 with one line per problem otherwise."""
     from navbench.spec import load_spec
+    from navbench.spec.explain import refuse_sweep_file
 
     with bad_input():
+        refuse_sweep_file(spec_file)
         spec = load_spec(spec_file, set_ or [])
+    seeds = len(spec.train.seeds)
     console.print(
         f"[green]valid[/]: {spec_file} ({spec.algo.name}, {spec.train.episodes} episodes "
-        f"x {len(spec.train.seeds)} seeds)"
+        f"x {seeds} seed{'s' if seeds != 1 else ''})"
     )
 
 

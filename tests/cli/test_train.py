@@ -403,3 +403,23 @@ def test_evaluate_a_baseline_records_its_own_run(tmp_path):
     refused = runner.invoke(app, ["evaluate", "--algo", "td3", "--runs", str(tmp_path / "x")])
     assert refused.exit_code == 2 and "learns" in refused.output
     assert not (tmp_path / "x").exists()
+
+
+def test_spec_show_says_the_values_used_and_where_they_come_from(tmp_path):
+    # it printed null for every preset value; validate listed a sweep file's keys as unknown
+    spec_file = tmp_path / "s.yaml"
+    spec_file.write_text("algo:\n  name: ddpg\n  batch_size: 64\ntrain:\n  seeds: [3]\n")
+    shown = runner.invoke(app, ["spec", "show", str(spec_file), "--set", "algo.tau=0.01"])
+    assert shown.exit_code == 0, shown.output
+    lines = {line.strip().split(":")[0]: line for line in shown.output.splitlines()}
+    assert lines["actor_lr"].endswith("0.0001  # preset")
+    assert lines["batch_size"].endswith("64  # file") and lines["tau"].endswith("0.01  # flag")
+    assert lines["n_critics"].endswith("1  # preset") and lines["episodes"].endswith("# default")
+    data = yaml.safe_load(shown.output)
+    assert data["algo"]["actor_lr"] == 1e-4 and data["algo"]["noise_std"] == 0.0
+    sweep = Path(__file__).resolve().parents[2] / "examples" / "sweep.yaml"
+    refused = runner.invoke(app, ["spec", "validate", str(sweep)])
+    assert refused.exit_code == 2 and "is a sweep file" in refused.output
+    assert len(refused.output.strip().splitlines()) == 1
+    valid = runner.invoke(app, ["spec", "validate", str(spec_file)])
+    assert "x 1 seed)" in valid.output
