@@ -31,6 +31,9 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
         ]
     for table in tables:
         out += [f"## {table.title}", ""]
+        if table.empty:
+            out += [f"Nothing evaluated for this table yet: `{table.empty_hint}`.", ""]
+            continue
         header = ["run"] + [f"{c} (95 % CI; seeds, episodes) | paper" for c in table.columns]
         out.append("| " + " | ".join(header) + " |")
         out.append("|" + "---|" * (1 + 2 * len(table.columns)))

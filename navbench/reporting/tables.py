@@ -196,7 +196,9 @@ def results_rng(results: Sequence[SeedResult], seed: int = 0) -> np.random.Gener
 
 
 def success_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cell:
-    """Success rate (%) over seeds: stratified bootstrap across seeds, Wilson for one seed."""
+    """Success rate (%) over seeds: stratified bootstrap across seeds, Wilson for one seed;
+    where the bootstrap degenerates to a point (every seed at 0 % or every seed at 100 %), the
+    Wilson interval of all the episodes pooled (a binomial bound, never a zero-width one)."""
     rates = np.array([r.stats["success_rate"] for r in results])
     counts = np.array([int(r.stats["episodes"]) for r in results])
     wins = np.round(rates * counts).astype(int)
@@ -207,6 +209,8 @@ def success_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cel
         picks = rng.integers(0, len(results), size=(BOOTSTRAP, len(results)))
         resampled = rng.binomial(counts[picks], rates[picks]) / counts[picks]
         low, high = np.quantile(resampled.mean(axis=1), [0.025, 0.975])
+        if low == high:
+            low, high = wilson_interval(int(wins.sum()), int(counts.sum()))
     return Cell(100 * mean, 100 * float(low), 100 * float(high), len(results), int(counts.sum()))
 
 
@@ -246,6 +250,12 @@ class Table:
     unit: str
     columns: list[str]
     cells: dict[str, dict[str, Cell | None]]
+    empty_hint: str = ""  # what to run when nothing was evaluated for this table
+
+    @property
+    def empty(self) -> bool:
+        """Whether no cell holds a number."""
+        return not any(c is not None for cells in self.cells.values() for c in cells.values())
 
 
 def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0) -> list[Table]:
@@ -298,7 +308,8 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
     title = (
         f"Table 4: success rate (%) at 150 obstacles under '{fault}' faults (per-step probability)"
     )
-    table = Table("table4_fault_success", title, "%", [f"p = {p:g}" for p in probs], {})
+    hint = f"navbench evaluate RUN --obstacles 150 --fault {fault} --fault-prob 0,0.05,0.1,0.2"
+    table = Table("table4_fault_success", title, "%", [f"p = {p:g}" for p in probs], {}, hint)
     for row in rows:
         paper_name = paper_row(row)
         table.cells[row.label] = {}
@@ -314,7 +325,8 @@ def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
     """Robustness: success (%) at 150 obstacles versus sensor-noise std (no faults)."""
     noises = sorted({c[3] for r in rows for c in r.conditions if c[0] == 150 and c[2] == 0.0})
     title = "Robustness: success rate (%) at 150 obstacles versus sensor-noise std"
-    table = Table("robustness_sensor_noise", title, "%", [f"std {s:g}" for s in noises], {})
+    hint = "navbench evaluate RUN --obstacles 150 --sensor-noise 0,0.05,0.1"
+    table = Table("robustness_sensor_noise", title, "%", [f"std {s:g}" for s in noises], {}, hint)
     for row in rows:
         table.cells[row.label] = {}
         for s in noises:

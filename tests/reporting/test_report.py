@@ -1,5 +1,8 @@
 """navbench report: the tables come from the evaluations, with intervals and the paper beside."""
 
+import re
+
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -252,3 +255,35 @@ def test_no_run_vanishes_from_the_report(tmp_path):
     assert len(rows) == 3 and len({r.split(" |")[0] for r in rows}) == 3
     seeds = sorted(int(r.split("; ")[1].split(",")[0]) for r in rows)
     assert seeds == [1, 1, 2]
+
+
+def test_intervals_stay_honest_at_the_edges_and_empty_tables_say_what_to_run(tmp_path):
+    import yaml
+
+    from navbench.reporting.tables import ReportRow, build_tables, success_cell
+    from tests.conftest import invoke_ok
+    from tests.tiny_specs import tiny_spec
+
+    # 0 successes in 150 episodes over 3 seeds printed 0.0 [0.0, 0.0]
+    zero = [SeedResult(f"s{k}", str(k), {"success_rate": 0.0, "episodes": 50.0}) for k in range(3)]
+    cell = success_cell(zero, np.random.default_rng(0))
+    low, high = wilson_interval(0, 150)
+    assert (cell.low, cell.high) == pytest.approx((100 * low, 100 * high)) and cell.high > 1.0
+    row = ReportRow("a", "td3", "r", "train")
+    row.conditions = {(100, "none", 0.0, 0.0): zero}
+    t4 = build_tables([row], fault="runaway")[2]
+    assert t4.empty and "--fault runaway --fault-prob" in t4.empty_hint
+    # one seed: the completion-time interval is the evaluation's own, not a point
+    spec = tmp_path / "room.yaml"
+    spec.write_text(yaml.safe_dump(tiny_spec(6, 3, 3, "edges")))
+    out = tmp_path / "runs"
+    common = ["--obstacles", "0", "--episodes", "30", "--runs", out, "--experiment", "edges"]
+    invoke_ok("evaluate", "--algo", "reactive", "--env-from", spec, *common)
+    invoke_ok(
+        "report", "--experiment", "edges", "--runs", out, "--out", tmp_path / "r", "--no-figures"
+    )
+    text = (tmp_path / "r" / "report.md").read_text()
+    table3 = text.split("## Table 3")[1].split("##")[0]
+    mean, low, high = (float(x) for x in re.findall(r"\| (\S+) \[(\S+), (\S+)\]", table3)[0])
+    assert low < mean < high
+    assert "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 150" in text
