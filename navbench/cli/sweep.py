@@ -28,11 +28,12 @@ def sweep(
 ) -> None:
     """Tune a run spec with optuna (TPE, median pruning); re-run the same command to resume."""
     from navbench.tracking import check_reachable
-    from navbench.tuning.sweep import load_sweep, run_sweep
+    from navbench.tuning.sweep import check_budget, default_storage, load_sweep, run_sweep
 
     with bad_input():
-        load_sweep(sweep_file, study, episodes)
+        loaded, base = load_sweep(sweep_file, study, episodes)
         check_reachable(tracking_uri or "")
+        check_budget(loaded, base, storage or default_storage(out))
     result = run_sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from navbench.atomic import atomic_write_text
-from navbench.spec import RunSpec
+from navbench.spec import RunSpec, build_spec
 from navbench.tuning.sweep_file import SweepSpec, load_sweep, trial_spec
 from navbench.tuning.trial import run_trial
 
@@ -74,6 +74,31 @@ def create_study(sweep: SweepSpec, storage_url: str, sampler_seed: int | None = 
         pruner=pruner,
         load_if_exists=True,
     )
+
+
+def check_budget(sweep: SweepSpec, base: RunSpec, storage_url: str) -> None:
+    """Refuse (``SpecError``, one line) to resume a study with another per-trial budget than
+    its trials ran with: budgets would be mixed in one study."""
+    import optuna
+
+    from navbench.spec import SpecError
+
+    _quiet_optuna()
+    if storage_url.startswith("sqlite:///") and not Path(storage_url[10:]).exists():
+        return  # no store yet: nothing to resume (and nothing is created here)
+    try:
+        study = optuna.load_study(study_name=sweep.study, storage=_storage(storage_url))
+    except KeyError:
+        return  # a new study
+    ran = {t.user_attrs.get("episodes") for t in study.get_trials(deepcopy=False)} - {None}
+    if ran and ran != {base.train.episodes}:
+        raise SpecError(
+            [
+                f"--episodes: study {sweep.study} ran its trials with {sorted(ran)} episodes; "
+                f"{base.train.episodes} would mix budgets: give --study NEW_NAME, or the same "
+                "budget"
+            ]
+        )
 
 
 def finished_trials(study: Any) -> int:
@@ -222,6 +247,7 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
                 "trial": t.number,
                 "state": t.state.name,
                 "value": t.value,
+                "episodes": t.user_attrs.get("episodes"),
                 **{f"param.{k}": v for k, v in t.params.items()},
                 "duration_s": duration,
                 "mlflow_run_id": t.user_attrs.get("mlflow_run_id"),
@@ -233,7 +259,12 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     if complete:
         best = study.best_trial
-        spec = trial_spec(base, best.params, f"best-of-{sweep.study}")
+        if "spec" in best.user_attrs:  # exactly what the trial trained (its budget included)
+            data = best.user_attrs["spec"]
+            tracking = {**data["tracking"], "run_name": f"best-of-{sweep.study}"}
+            spec = build_spec({**data, "tracking": tracking})
+        else:  # trials of navbench before 0.2
+            spec = trial_spec(base, best.params, f"best-of-{sweep.study}")
         header = f"# best of study {sweep.study}: trial {best.number}, objective {best.value:.4f}\n"
         files.append(atomic_write_text(folder / "best.yaml", header + spec.to_yaml()))
     return files

@@ -35,6 +35,7 @@ class TrialPruning:
         if len(rates) == self.seeds:
             mean = sum(rates) / len(rates)
             self.trial.report(mean, step=episode)
+            say(f"trial {self.trial.number} episode {episode}: validation success {mean:.2f}")
             self.tracker.log_metrics(self.run_id, [("intermediate_value", mean, episode)])
             if self.trial.should_prune():
                 self.pruned = True
@@ -50,7 +51,14 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     from navbench.training.run import train
     from navbench.tuning.sweep_file import suggest, trial_spec
 
-    spec = trial_spec(base, suggest(trial, sweep.space), f"trial-{trial.number}")
+    values = suggest(trial, sweep.space)
+    spec = trial_spec(base, values, f"trial-{trial.number}")
+    trial.set_user_attr("episodes", spec.train.episodes)  # its budget, for the trials table
+    trial.set_user_attr("spec", spec.model_dump(mode="json"))  # best.yaml is exactly this
+    shown = ", ".join(
+        f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items()
+    )
+    say(f"trial {trial.number} started: {shown} ({spec.train.episodes} episodes)")
     pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
     outcome = train(
         spec,
@@ -63,6 +71,7 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     run = outcome.parent_run_id
     if pruning.pruned:
         tracker.set_tag(run, "navbench.trial_state", "PRUNED")
+        say(f"trial {trial.number} pruned at episode {max(pruning.rates, default=0)}")
         raise optuna.TrialPruned()
     final = [
         tracker.metric_history(child, "val_success_rate")
@@ -71,4 +80,10 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     value = sum(max(h, key=lambda m: m.step).value for h in final) / len(final)
     tracker.log_metrics(run, [("objective", value, trial.number)])
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
+    say(f"trial {trial.number} complete: objective {value:.3f}")
     return value
+
+
+def say(line: str) -> None:
+    """One progress line of a sweep (workers are processes of their own: plain, flushed)."""
+    print(line, flush=True)

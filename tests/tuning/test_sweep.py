@@ -45,6 +45,10 @@ def test_two_workers_then_a_resume(tmp_path):
     # re-running the same command with a larger budget keeps the finished trials
     again = runner.invoke(app, ["sweep", str(sweep_file), "--trials", "4", "--out", str(out)])
     assert again.exit_code == 0, again.output
+    # each trial's start, its validations and its end are printed while it runs
+    assert "trial 3 started: algo.actor_lr=" in again.output
+    assert "trial 3 episode 5: validation success" in again.output
+    assert "trial 3 complete: objective" in again.output
     more = pd.read_csv(out / "sweeps" / "tiny" / "trials.csv")
     assert sorted(more["trial"]) == [0, 1, 2, 3]
     pd.testing.assert_frame_equal(more.iloc[:3].reset_index(drop=True), trials)
@@ -63,6 +67,16 @@ def test_two_workers_then_a_resume(tmp_path):
     # the best spec is one that navbench train accepts
     best = out / "sweeps" / "tiny" / "best.yaml"
     assert runner.invoke(app, ["spec", "validate", str(best)]).exit_code == 0
+    # best.yaml is exactly the best trial's spec; the table says each trial's budget
+    best_spec = yaml.safe_load(best.read_text())
+    assert best_spec["train"]["episodes"] == 10 and "episodes" in more.columns
+    assert set(more["episodes"]) == {10}
+    # resuming with another budget would mix them: refused in one line, nothing run
+    mixed = runner.invoke(
+        app, ["sweep", str(sweep_file), "--trials", "5", "--episodes", "6", "--out", str(out)]
+    )
+    assert mixed.exit_code == 2 and "would mix budgets" in mixed.output
+    assert len(pd.read_csv(out / "sweeps" / "tiny" / "trials.csv")) == 4
     # a finished sweep leaves no run RUNNING, and `latest` is not one of its trials
     assert {r.info.status for r in runs} == {"FINISHED"}
     from navbench.evaluation.targets import latest_training_run
@@ -87,6 +101,8 @@ def test_a_bad_search_dimension_is_refused(tmp_path):
 
 
 class _FakeTrial:
+    number = 0
+
     def __init__(self, prune_below):
         self.reported = []
         self.prune_below = prune_below
