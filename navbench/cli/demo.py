@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -39,8 +40,6 @@ def ui(
     out: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
 ) -> None:
     """Start the MLflow UI on the same store, bound to 127.0.0.1."""
-    import os
-    import subprocess
     import sys
 
     from navbench.tracking import default_tracking_uri
@@ -61,5 +60,34 @@ def ui(
     ]
     if uri.startswith("sqlite:///"):
         command += ["--default-artifact-root", (out / "mlartifacts").resolve().as_uri()]
-    with contextlib.suppress(KeyboardInterrupt):
-        raise typer.Exit(subprocess.call(command, env=os.environ.copy()))
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}  # MLflow's dependencies' deprecations
+    raise typer.Exit(run_until_stopped(command, env))
+
+
+def run_until_stopped(command: list[str], env: dict[str, str]) -> int:
+    """Run ``command`` in a process group of its own until it ends or navbench gets Ctrl-C or
+    SIGTERM; then stop the whole group (MLflow's UI starts a server of its own), so nothing
+    is left behind. Returns the exit status (0 when stopped by the user)."""
+    import signal
+    import subprocess
+
+    child = subprocess.Popen(command, env=env, start_new_session=True)
+
+    def stop(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        return child.wait()
+    except KeyboardInterrupt:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(child.pid, signal.SIGTERM)
+        try:
+            child.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
+        return 0
+    finally:
+        signal.signal(signal.SIGTERM, previous)
