@@ -26,6 +26,9 @@ spec_app = typer.Typer(help="Show, check or describe run specs.", no_args_is_hel
 app.add_typer(spec_app, name="spec")
 
 console = Console(soft_wrap=True)
+#: Help text of ``--out`` where ``--runs`` (the store folder, as on evaluate and report) is
+#: the name now.
+OLD_OUT = "; --out: its old spelling, kept for this release"
 errors = Console(stderr=True, soft_wrap=True)
 
 

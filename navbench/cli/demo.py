@@ -9,6 +9,7 @@ from typing import Annotated
 
 import typer
 
+from navbench.cli.app import OLD_OUT as OLD
 from navbench.cli.app import app, console, fail
 
 
@@ -37,7 +38,9 @@ def demo(
 def ui(
     port: Annotated[int, typer.Option(help="Port on localhost.")] = 5000,
     tracking_uri: Annotated[str | None, typer.Option(help="Store to browse.")] = None,
-    out: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
+    out: Annotated[
+        Path, typer.Option("--runs", "--out", help=f"Folder of the local store{OLD}.")
+    ] = Path("runs"),
 ) -> None:
     """Start the MLflow UI on the same store, bound to 127.0.0.1."""
     import sys

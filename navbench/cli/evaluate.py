@@ -43,7 +43,13 @@ def evaluate(
         str | None, typer.Option(help="Fault mode: none, delay or runaway [run's eval:].")
     ] = None,
     fault_prob: Annotated[
-        str | None, typer.Option(help="Fault probabilities, e.g. 0,0.1,0.2 [run's eval:].")
+        str | None,
+        typer.Option(
+            "--fault-probs",
+            "--fault-prob",
+            help="Fault probabilities, e.g. 0,0.1,0.2 [run's eval:] (the spec's fault_probs; "
+            "--fault-prob: its old spelling, kept for this release).",
+        ),
     ] = None,
     sensor_noise: Annotated[
         str | None, typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1 [run's eval:].")

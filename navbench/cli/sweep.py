@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from navbench.cli.app import OLD_OUT as OLD
 from navbench.cli.app import app, bad_input, console
 
 
@@ -24,7 +25,10 @@ def sweep(
     ] = None,
     experiment: Annotated[str | None, typer.Option(help="MLflow experiment.")] = None,
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
-    out: Annotated[Path, typer.Option(help="Folder for stores and results.")] = Path("runs"),
+    out: Annotated[
+        Path,
+        typer.Option("--runs", "--out", help=f"Folder of the stores and results{OLD}."),
+    ] = Path("runs"),
 ) -> None:
     """Tune a run spec with optuna (TPE, median pruning); re-run the same command to resume."""
     from navbench.tracking import check_reachable

@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from navbench.cli.app import OLD_OUT as OLD
 from navbench.cli.app import SetOption, SpecFile, app, bad_input, console
 
 #: The exit status of a training stopped before its budget (128 + SIGINT, as shells expect).
@@ -57,7 +58,10 @@ def train(
     tracking_uri: Annotated[
         str | None, typer.Option(help="MLflow tracking URI (default: sqlite under --out).")
     ] = None,
-    out: Annotated[Path | None, typer.Option(help="Folder for runs (default: runs).")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--runs", "--out", help=f"Folder of the local store [runs]{OLD}."),
+    ] = None,
     set_: SetOption = None,
     resume: Annotated[
         str | None, typer.Option(help="Continue the training run with this MLflow run id.")

@@ -85,3 +85,43 @@ def test_version_alone_and_a_bare_list_work():
     assert listed.exit_code == 0
     assert "environments" in listed.output and "algorithms" in listed.output
     assert "navbench/IndoorNav-v0" in listed.output and "dl-ddpg" in listed.output
+
+
+def test_one_flag_name_per_meaning_old_spellings_still_work(tmp_path):
+    # --out was the store on train and ui but the output folder on evaluate and report
+    import pandas as pd
+    import yaml
+
+    from tests.conftest import invoke_ok
+    from tests.tiny_specs import tiny_spec
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(tiny_spec(4, 2, 2, "flags")))
+    store = tmp_path / "store"
+    invoke_ok("train", spec, "--runs", store, "-q")
+    assert (store / "mlflow.db").exists()
+    for spelling in ("--fault-probs", "--fault-prob"):  # the spec's name, and the old one
+        folder = tmp_path / spelling.strip("-")
+        invoke_ok(
+            "evaluate",
+            "latest",
+            "--runs",
+            store,
+            "--out",
+            folder,
+            "--obstacles",
+            "0",
+            "--episodes",
+            "2",
+            "--fault",
+            "runaway",
+            spelling,
+            "0,0.5",
+            "-q",
+        )
+        assert set(pd.read_csv(folder / "summary.csv")["fault_prob"]) == {0.0, 0.5}
+    for command in ("train", "ui", "sweep"):
+        import re
+
+        help_text = re.sub(r"[\s│]+", " ", runner.invoke(app, [command, "--help"]).output)
+        assert "--runs" in help_text and "old spelling" in help_text
