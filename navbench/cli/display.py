@@ -169,22 +169,24 @@ def stop_on_interrupt(display: TrainDisplay) -> Iterator[Callable[[], bool]]:
 
 
 def evaluation_table(rows: list[dict[str, Any]]) -> Table:
-    """Summary rows as a rich table: who and which condition, then every displayed metric
-    (:data:`navbench.evaluation.metrics.METRICS`); rates in %, 95 % intervals in brackets."""
+    """Summary rows as a rich table that fits 100 columns: who, the condition (obstacles, then
+    a fault and sensor noise where there is one), every displayed metric
+    (:data:`navbench.evaluation.metrics.METRICS`); rates in %, the success rate's 95 %
+    interval in brackets, sigma the sensor-noise std. The CSV (``--out``) has every column."""
     from navbench.evaluation.metrics import METRICS
 
     shown = [m for m in METRICS if m.title and m.show is not None]
-    table = Table(title="evaluation on held-out scenarios (95 % intervals)")
-    for name in ("algo", "seed", "obst.", "fault", "noise", *(m.title for m in shown)):
-        justify = "left" if name in ("algo", "fault") else "right"
+    title = "evaluation on held-out scenarios (95 % intervals)"
+    table = Table(title=title, box=None, pad_edge=False, header_style="bold")
+    for name in ("algo", "seed", "condition", *(m.title for m in shown)):
+        justify = "left" if name in ("algo", "condition") else "right"
         table.add_column(name, justify=justify, no_wrap=True)
     for r in rows:
-        who = [
-            r["algo"],
-            "-" if r["seed"] is None else str(r["seed"]),
-            str(r["obstacles"]),
-            f"{r['fault']} {r['fault_prob']:g}" if r["fault"] != "none" else "none",
-            f"{r['sensor_noise']:g}",
-        ]
+        condition = str(r["obstacles"])
+        if r["fault"] != "none" and r["fault_prob"] > 0:
+            condition += f" {r['fault']}={r['fault_prob']:g}"
+        if r["sensor_noise"] > 0:
+            condition += f" σ={r['sensor_noise']:g}"  # noqa: RUF001 (sigma: the noise std)
+        who = [r["algo"], "-" if r["seed"] is None else str(r["seed"]), condition]
         table.add_row(*who, *(m.show(r) for m in shown if m.show is not None))
     return table

@@ -108,7 +108,7 @@ def evaluate(
     from navbench.evaluation.conditions import write_csvs
 
     table = evaluation_table(summary_rows)
-    (console if console.is_terminal else Console(width=160)).print(table)
+    (console if console.is_terminal else Console(width=100)).print(table)
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     if resolved.tracker is not None:
         exp.record_evaluation(resolved, episode_rows, summary_rows, files)

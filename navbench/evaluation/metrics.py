@@ -86,13 +86,15 @@ def _spl(results: Sequence[EpisodeResult]) -> Columns:
 
 
 def _pct_ci(row: dict[str, Any]) -> str:
-    return f"{row['success_rate']:.1%} ({row['success_low']:.1%}-{row['success_high']:.1%})"
+    rate, low, high = (100 * row[k] for k in ("success_rate", "success_low", "success_high"))
+    return f"{rate:.1f} ({low:.1f}-{high:.1f})"
 
 
 def _time_ci(row: dict[str, Any]) -> str:
+    """The mean time only: its interval is in the CSV (the table fits 100 columns)."""
     if row["mean_time_s"] != row["mean_time_s"]:  # NaN: no successful episode
         return "-"
-    return f"{row['mean_time_s']:.1f} ({row['time_low_s']:.1f}-{row['time_high_s']:.1f})"
+    return f"{row['mean_time_s']:.1f}"
 
 
 def _spl_cell(row: dict[str, Any]) -> str:
@@ -103,7 +105,7 @@ def _spl_cell(row: dict[str, Any]) -> str:
 
 
 def _percent(name: str) -> Callable[[dict[str, Any]], str]:
-    return lambda row: f"{row[name]:.1%}"
+    return lambda row: f"{100 * row[name]:.1f}"
 
 
 #: The evaluation metrics, in the order of the summary's columns.
@@ -119,21 +121,21 @@ METRICS: tuple[Metric, ...] = (
         "success_rate",
         "fraction reaching the goal, with its Wilson interval",
         _success,
-        "success",
+        "success %",
         _pct_ci,
     ),
     Metric(
         "collision_rate",
         "fraction ending in contact",
         lambda r: {"collision_rate": _rate(sum(e.collision for e in r), len(r))},
-        "collision",
+        "coll %",
         _percent("collision_rate"),
     ),
     Metric(
         "timeout_rate",
         "fraction reaching the step limit",
         lambda r: {"timeout_rate": _rate(sum(e.timeout for e in r), len(r))},
-        "timeout",
+        "t/o %",
         _percent("timeout_rate"),
     ),
     Metric(
@@ -155,7 +157,7 @@ METRICS: tuple[Metric, ...] = (
         "min_clearance_m",
         "smallest clearance to any surface over the episodes (m), and its mean per episode",
         _clearance,
-        "min clear. m",
+        "clear m",
         lambda row: f"{row['min_clearance_m']:.2f}",
     ),
 )

@@ -125,3 +125,13 @@ def test_one_flag_name_per_meaning_old_spellings_still_work(tmp_path):
 
         help_text = re.sub(r"[\s│]+", " ", runner.invoke(app, [command, "--help"]).output)
         assert "--runs" in help_text and "old spelling" in help_text
+
+
+def test_the_evaluation_table_fits_100_columns(tmp_path):
+    args = ["evaluate", "--algo", "reactive", "--episodes", "3", "--obstacles", "100"]
+    args += ["--fault", "runaway", "--fault-probs", "0,0.1", "--sensor-noise", "0,0.05"]
+    result = runner.invoke(app, [*args, "--runs", str(tmp_path / "runs"), "-q"])
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert max(len(line) for line in lines) <= 100 and "…" not in result.output
+    assert any("runaway=0.1 σ=0.05" in line for line in lines)  # noqa: RUF001

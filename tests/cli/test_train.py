@@ -357,15 +357,16 @@ def test_progress_lines_when_not_on_a_terminal(trained):
 
 
 def test_ui_serves_the_same_store_on_localhost(monkeypatch, tmp_path):
-    import subprocess
+    # the command only (tests/cli/test_ui.py starts the real UI and stops it)
+    from navbench.cli import demo
 
     seen = {}
 
-    def fake_call(command, env=None):
+    def fake_run(command, env):
         seen["command"] = command
         return 0
 
-    monkeypatch.setattr(subprocess, "call", fake_call)
+    monkeypatch.setattr(demo, "run_until_stopped", fake_run)
     result = runner.invoke(app, ["ui", "--out", str(tmp_path / "runs"), "--port", "5055"])
     assert result.exit_code == 0, result.output
     command = seen["command"]
