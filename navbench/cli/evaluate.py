@@ -27,32 +27,38 @@ def evaluate(
         str | None,
         typer.Option(
             help="Evaluate a baseline or outside agent in this world: a spec file, a run "
-            "(id, latest) or a policy file [the paper's room]."
+            "(id, latest) or a policy file (default: the paper's room)."
         ),
     ] = None,
     experiment: Annotated[
         str, typer.Option(help="MLflow experiment of a baseline's or outside agent's run.")
     ] = "navbench",
     episodes: Annotated[
-        int | None, typer.Option(min=1, help="Episodes per scenario [run's eval: or 1000].")
+        int | None,
+        typer.Option(
+            min=1, help="Episodes per scenario (default: the run's eval: section, or 1000)."
+        ),
     ] = None,
     obstacles: Annotated[
-        str | None, typer.Option(help="Obstacle counts, e.g. 100,150,200 [run's eval:].")
+        str | None,
+        typer.Option(help="Obstacle counts, e.g. 100,150,200 (default: the run's eval:)."),
     ] = None,
     fault: Annotated[
-        str | None, typer.Option(help="Fault mode: none, delay or runaway [run's eval:].")
+        str | None,
+        typer.Option(help="Fault mode: none, delay or runaway (default: the run's eval:)."),
     ] = None,
     fault_prob: Annotated[
         str | None,
         typer.Option(
             "--fault-probs",
             "--fault-prob",
-            help="Fault probabilities, e.g. 0,0.1,0.2 [run's eval:] (the spec's fault_probs; "
-            "--fault-prob: its old spelling, kept for this release).",
+            help="Fault probabilities, e.g. 0,0.1,0.2 (default: the run's eval:; the spec's "
+            "fault_probs; --fault-prob: its old spelling, kept for this release).",
         ),
     ] = None,
     sensor_noise: Annotated[
-        str | None, typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1 [run's eval:].")
+        str | None,
+        typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1 (default: the run's eval:)."),
     ] = None,
     out: Annotated[
         Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")

@@ -60,7 +60,7 @@ def train(
     ] = None,
     out: Annotated[
         Path | None,
-        typer.Option("--runs", "--out", help=f"Folder of the local store [runs]{OLD}."),
+        typer.Option("--runs", "--out", help=f"Folder of the local store (default: runs){OLD}."),
     ] = None,
     set_: SetOption = None,
     resume: Annotated[

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 from typer.testing import CliRunner
 
@@ -135,3 +136,14 @@ def test_the_evaluation_table_fits_100_columns(tmp_path):
     lines = result.output.splitlines()
     assert max(len(line) for line in lines) <= 100 and "…" not in result.output
     assert any("runaway=0.1 σ=0.05" in line for line in lines)  # noqa: RUF001
+
+
+def test_a_usage_mistake_is_one_line_and_exit_2():
+    # typer printed its usage, a hint and a three-line box
+    navbench = Path(sys.executable).with_name("navbench")
+    for args in (["evaluate", "--episode", "3"], ["list", "foo"], ["train", "--episodes", "x"]):
+        result = subprocess.run([str(navbench), *args], capture_output=True, text=True)
+        assert result.returncode == 2, (args, result.stderr)
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: navbench "), (args, lines)
+        assert "╭" not in result.stderr and result.stdout == ""
