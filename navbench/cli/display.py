@@ -138,8 +138,8 @@ class TrainDisplay:
             self.console.print(f"policy: {path}", highlight=False, soft_wrap=True)
         if outcome.finished:
             self.console.print(
-                f"next: navbench evaluate {run}   (the run's eval: section: episodes, obstacle "
-                "counts, faults, noise; flags override)",
+                f"next: navbench evaluate {run}{_runs_flag(outcome.checkpoint)}   (the run's eval: "
+                "section: episodes, obstacle counts, faults, noise; flags override)",
                 highlight=False,
                 soft_wrap=True,
             )
@@ -190,3 +190,10 @@ def evaluation_table(rows: list[dict[str, Any]]) -> Table:
         who = [r["algo"], "-" if r["seed"] is None else str(r["seed"]), condition]
         table.add_row(*who, *(m.show(r) for m in shown if m.show is not None))
     return table
+
+
+def _runs_flag(checkpoint: Path) -> str:
+    """`` --runs DIR`` when the store is not the default ``runs/`` (the checkpoint lies in
+    ``DIR/checkpoints/<run id>/``), else ""."""
+    runs = checkpoint.parent.parent.parent
+    return "" if runs == Path("runs") else f" --runs {runs}"

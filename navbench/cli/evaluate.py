@@ -31,8 +31,12 @@ def evaluate(
         ),
     ] = None,
     experiment: Annotated[
-        str, typer.Option(help="MLflow experiment of a baseline's or outside agent's run.")
-    ] = "navbench",
+        str | None,
+        typer.Option(
+            help="MLflow experiment of a baseline's or outside agent's run (default: the "
+            "--env-from spec's, else navbench)."
+        ),
+    ] = None,
     episodes: Annotated[
         int | None,
         typer.Option(
@@ -84,6 +88,8 @@ def evaluate(
         if (target is None) == (algo is None):
             raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
         world_of = exp.env_from(env_from, tracking_uri, runs) if env_from else None
+        if experiment is None:
+            experiment = exp.experiment_of(env_from) if env_from else "navbench"
         if algo is not None:
             resolved = exp.baseline_target(algo, *(world_of[:2] if world_of else ()))
         else:
@@ -105,7 +111,8 @@ def evaluate(
 
     def note(agent, cond) -> None:
         if not quiet:
-            console.print(f"[dim]{agent.algo} seed {agent.seed}: {cond.key}[/]")
+            who = agent.algo if agent.seed is None else f"{agent.algo} seed {agent.seed}"
+            console.print(f"[dim]{who}: {cond.key}[/]", highlight=False)
 
     episode_rows, summary_rows = evaluate_agents(
         resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note, spl=spl

@@ -17,7 +17,9 @@ def report(
         "runs/report"
     ),
     format_: Annotated[str, typer.Option("--format", help="md, csv or md,csv.")] = "md,csv",
-    fault: Annotated[str, typer.Option(help="Fault mode of Table 4: delay or runaway.")] = "delay",
+    fault: Annotated[
+        str, typer.Option(help="Fault mode of Table 4: runaway (the paper's) or delay.")
+    ] = "runaway",
     figures: Annotated[bool, typer.Option(help="Draw the figures too.")] = True,
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
     runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),

@@ -111,12 +111,26 @@ def file_target(path: Path) -> EvaluationTarget:
     # the world it was trained in (policy files of navbench 0.1 carry none: the default world)
     env = _tuples(policy.metadata.get("env_params") or {})
     world = str(policy.metadata.get("env") or "IndoorNav-v0")
-    return EvaluationTarget([Agent(policy.algo, seed, policy)], env, world, None, None)
+    target = EvaluationTarget([Agent(policy.algo, seed, policy)], env, world, None, None)
+    if policy.metadata.get("eval"):  # the eval: section of the spec it was trained with
+        from navbench.spec import EvalSection
+
+        target.eval_defaults = EvalSection.model_validate(policy.metadata["eval"])
+    return target
 
 
 def _tuples(params: dict[str, Any]) -> dict[str, Any]:
     """Env parameters as stored (lists) back to the tuples the env takes."""
     return {k: tuple(v) if isinstance(v, list) else v for k, v in params.items()}
+
+
+def experiment_of(source: str) -> str:
+    """The MLflow experiment a spec file names (``navbench`` for any other source)."""
+    from navbench.spec import load_spec
+
+    if Path(source).suffix in (".yaml", ".yml", ".toml"):
+        return load_spec(source).tracking.experiment
+    return "navbench"
 
 
 def env_from(source: str, tracking_uri: str | None, out: Path) -> tuple[str, dict[str, Any], Any]:

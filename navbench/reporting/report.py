@@ -101,7 +101,7 @@ def write_report(
     experiment: str,
     out: Path,
     formats: Sequence[str] = ("md", "csv"),
-    fault: str = "delay",
+    fault: str = "runaway",
     figures: bool = True,
 ) -> list[Path]:
     """Collect, build and write the report (and its figures) into ``out``; returns the files

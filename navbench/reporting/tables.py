@@ -17,7 +17,7 @@ import csv
 import io
 import re
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -258,7 +258,7 @@ class Table:
         return not any(c is not None for cells in self.cells.values() for c in cells.values())
 
 
-def build_tables(rows: Sequence[ReportRow], fault: str = "delay", seed: int = 0) -> list[Table]:
+def build_tables(rows: Sequence[ReportRow], fault: str = "runaway", seed: int = 0) -> list[Table]:
     """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at
     150 obstacles per ``fault`` probability) and robustness (success at 150 vs sensor noise)."""
     t2, t3 = clean_tables(rows, seed)
@@ -294,21 +294,37 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     return t2, t3
 
 
-def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
-    """Table 4: success (%) at 150 obstacles per probability of ``fault`` (p = 0 is the clean
-    condition); for ``runaway`` the paper's columns are paired with ours in increasing order,
-    for ``delay`` no paper number stands beside them (the paper's faults are runaway ones)."""
-    # the paper's Table 4 is runaway faults: its numbers stand beside no other fault's
-    paper4 = paper_table("table4_runaway_success.csv") if fault == "runaway" else {}
+def stress_count(rows: Sequence[ReportRow], stressed: Callable[[Condition], bool]) -> int:
+    """The obstacle count of the fault and noise tables: the paper's 150 where anything was
+    evaluated there under stress, else the count most evaluated under stress (a small room's),
+    else 150."""
+    counts = [c[0] for r in rows for c in r.conditions if stressed(c)]
+    if not counts or 150 in counts:
+        return 150
+    return max(set(counts), key=counts.count)
 
-    def matches(c: tuple[int, str, float, float], p: float) -> bool:
-        return c[0] == 150 and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
+
+Condition = tuple[int, str, float, float]  # (obstacles, fault, fault probability, noise)
+
+
+def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
+    """Table 4: success (%) per probability of ``fault`` (p = 0 is the clean condition) at
+    :func:`stress_count` obstacles; for ``runaway`` the paper's columns are paired with ours in
+    increasing order, for ``delay`` no paper number stands beside them (the paper's faults are
+    runaway ones, at 150 obstacles)."""
+    n = stress_count(rows, lambda c: c[1] == fault and c[2] > 0 and c[3] == 0.0)
+    paper4 = paper_table("table4_runaway_success.csv") if fault == "runaway" and n == 150 else {}
+
+    def matches(c: Condition, p: float) -> bool:
+        return c[0] == n and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
 
     probs = sorted({c[2] for r in rows for c in r.conditions if matches(c, c[2])})
+    if probs == [0.0]:
+        probs = []  # the clean column alone is Table 2's, not a fault table
     title = (
-        f"Table 4: success rate (%) at 150 obstacles under '{fault}' faults (per-step probability)"
+        f"Table 4: success rate (%) at {n} obstacles under '{fault}' faults (per-step probability)"
     )
-    hint = f"navbench evaluate RUN --obstacles 150 --fault {fault} --fault-prob 0,0.05,0.1,0.2"
+    hint = f"navbench evaluate RUN --obstacles {n} --fault {fault} --fault-probs 0,0.05,0.1,0.2"
     table = Table("table4_fault_success", title, "%", [f"p = {p:g}" for p in probs], {}, hint)
     for row in rows:
         paper_name = paper_row(row)
@@ -322,18 +338,23 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
 
 
 def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
-    """Robustness: success (%) at 150 obstacles versus sensor-noise std (no faults)."""
-    noises = sorted({c[3] for r in rows for c in r.conditions if c[0] == 150 and c[2] == 0.0})
-    title = "Robustness: success rate (%) at 150 obstacles versus sensor-noise std"
-    hint = "navbench evaluate RUN --obstacles 150 --sensor-noise 0,0.05,0.1"
+    """Robustness: success (%) versus sensor-noise std (no faults) at :func:`stress_count`
+    obstacles."""
+    n = stress_count(rows, lambda c: c[3] > 0 and c[2] == 0.0)
+
+    def matches(c: Condition, s: float) -> bool:
+        return c[0] == n and c[2] == 0.0 and c[3] == s
+
+    noises = sorted({c[3] for r in rows for c in r.conditions if matches(c, c[3])})
+    if noises == [0.0]:
+        noises = []  # the clean column alone is Table 2's
+    title = f"Robustness: success rate (%) at {n} obstacles versus sensor-noise std"
+    hint = f"navbench evaluate RUN --obstacles {n} --sensor-noise 0,0.05,0.1"
     table = Table("robustness_sensor_noise", title, "%", [f"std {s:g}" for s in noises], {}, hint)
     for row in rows:
         table.cells[row.label] = {}
         for s in noises:
-            res = next(
-                (r for c, r in row.conditions.items() if c[0] == 150 and c[2] == 0.0 and c[3] == s),
-                None,
-            )
+            res = next((r for c, r in row.conditions.items() if matches(c, s)), None)
             table.cells[row.label][f"std {s:g}"] = (
                 success_cell(res, results_rng(res, seed)) if res else None
             )

@@ -162,7 +162,9 @@ class TrackedLoop:
         folder = self.checkpoint.parent / "policies"
         for agent, child in self.children.items():
             name = policy_file_name(self.spec.algo.name, self.trainer.seeds[agent])
-            path = self.trainer.policy(agent).save(folder / name)
+            policy = self.trainer.policy(agent)
+            policy.metadata["eval"] = self.spec.eval.model_dump(mode="json")  # its defaults
+            path = policy.save(folder / name)
             policies[agent] = path
             self.tracker.log_artifact(child, path, "policy")
             self.tracker.log_artifact(self.parent, path, "policies")

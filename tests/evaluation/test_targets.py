@@ -97,3 +97,35 @@ def test_the_oracle_is_not_applicable_where_obstacles_move():
 
     with pytest.raises(ValueError, match="not applicable to navbench/IndoorNavDynamic-v0"):
         baseline_target("oracle", "navbench/IndoorNavDynamic-v0")
+
+
+def test_a_small_rooms_files_runs_and_tables_stay_in_that_room(tmp_path):
+    # found by a walk through the README with examples/quick.yaml
+    from tests.conftest import invoke_ok
+
+    spec = tiny_spec(6, 3, 3, "small")
+    spec["eval"] = {"episodes": 3, "obstacles": [0, 4]}
+    path = tmp_path / "small.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "store"
+    shown = invoke_ok("train", path, "--runs", out, "-q")
+    assert f" --runs {out}" in shown.split("next: navbench evaluate")[1].splitlines()[0]
+    policy = next((out / "checkpoints").glob("*/policies/td3_seed0.pt"))
+    summary_dir = tmp_path / "policy-eval"
+    invoke_ok("evaluate", policy, "--runs", out, "--out", summary_dir, "-q")  # no flags
+    summary = pd.read_csv(summary_dir / "summary.csv")
+    assert set(summary["obstacles"]) == {0, 4} and set(summary["episodes"]) == {3}
+    # a baseline put in the spec's room lands in the spec's experiment
+    invoke_ok("evaluate", "--algo", "reactive", "--env-from", path, "--runs", out, "-q")
+    stress = ["--obstacles", "4", "--fault", "runaway", "--fault-probs", "0,0.3", "-q"]
+    invoke_ok("evaluate", "latest", "--runs", out, *stress)
+    invoke_ok(
+        "report", "--experiment", "small", "--runs", out, "--out", tmp_path / "r", "--no-figures"
+    )
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "| reactive-evaluate" in text
+    assert "Table 4: success rate (%) at 4 obstacles under 'runaway' faults" in text
+    assert (
+        "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 150 --sensor"
+        in text
+    )

@@ -28,6 +28,9 @@ SPEC = {
 }
 
 
+REPORT = ["report", "--experiment", "report-test", "--fault", "delay"]
+
+
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
     folder = tmp_path_factory.mktemp("report")
@@ -75,7 +78,8 @@ def store(tmp_path_factory):
         assert result.exit_code == 0, result.output
     report_dir = folder / "report"
     made = runner.invoke(
-        app, ["report", "--experiment", "report-test", "--runs", str(out), "--out", str(report_dir)]
+        app,  # Table 4 is runaway faults by default, the paper's: this store has delay ones
+        [*REPORT, "--runs", str(out), "--out", str(report_dir)],
     )
     assert made.exit_code == 0, made.output
     return folder, out, run_id, report_dir
@@ -139,9 +143,7 @@ def test_the_report_regenerates_the_same_tables(store):
     result = runner.invoke(
         app,
         [
-            "report",
-            "--experiment",
-            "report-test",
+            *REPORT,
             "--runs",
             str(out),
             "--out",
