@@ -70,7 +70,7 @@ class AlgoSection(Section):
         if self.noise_std is not None and (self.model_extra or {}).get(NOISE_FIELD) is not None:
             raise ValueError(f"{NOISE_KEY}: set replay noise once, as {NOISE_KEY} only")
         overrides = self.overrides()
-        keys = [NOISE_KEY if f == NOISE_FIELD else f for f in fields if f not in algo.fixed]
+        keys = [NOISE_KEY if f == NOISE_FIELD else f for f in fields]  # fixed ones too
         for key in overrides:
             if key == NOISE_FIELD and key not in fields:
                 raise ValueError(f"{NOISE_KEY}: {self.name} has no replay to add noise to")
