@@ -9,6 +9,7 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -32,8 +33,10 @@ def bench_env(
     obstacles: int = 200,
     repeats: int = 5,
     seed: int = 0,
+    env: str = "navbench/IndoorNav-v0",
 ) -> dict[str, object]:
-    """Robot-steps per second of IndoorNav at ``obstacles`` cylinders, uniform random actions.
+    """Robot-steps per second of ``env`` (a registered world: IndoorNav-v0 by default) at
+    ``obstacles`` cylinders, uniform random actions.
 
     Returns ``{"vector": {str(N): sps, ...}, "single": sps}``: the native vector env (default
     next-step autoreset, so resets are part of the cost) for each N, and the single
@@ -42,24 +45,24 @@ def bench_env(
     """
     import gymnasium as gym
 
-    from navbench.envs import ENV_ID, IndoorNavVectorEnv
+    from navbench.envs import make, resolve
 
     rng = np.random.default_rng(seed)
     vector: dict[str, float] = {}
     for n in sizes:
-        env = IndoorNavVectorEnv(num_envs=n, n_obstacles=obstacles)
-        env.reset(seed=seed)
+        vec = make(env, num_envs=n, n_obstacles=obstacles)
+        vec.reset(seed=seed)
         steps = int(np.clip(ENV_ROBOT_STEPS // n, 60, 1000))
         actions = rng.uniform(-1.0, 1.0, size=(steps, n, 2)).astype(np.float32)
 
-        def run_vector(env: IndoorNavVectorEnv = env, actions: np.ndarray = actions) -> int:
+        def run_vector(vec: Any = vec, actions: np.ndarray = actions) -> int:
             for a in actions:
-                env.step(a)
+                vec.step(a)
             return actions.shape[0] * actions.shape[1]
 
         vector[str(n)] = _median_rate(run_vector, repeats)
 
-    single_env = gym.make(ENV_ID, n_obstacles=obstacles)
+    single_env = gym.make(resolve(env), n_obstacles=obstacles)
     single_env.reset(seed=seed)
     single_actions = rng.uniform(-1.0, 1.0, size=(1000, 2)).astype(np.float32)
 

@@ -19,21 +19,22 @@ def bench_env_command(
         str, typer.Option(help="Comma-separated robot counts N of the vector env.")
     ] = "1,64,1024",
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
+    env: Annotated[str, typer.Option(help="World (navbench list envs).")] = "navbench/IndoorNav-v0",
 ) -> None:
     """Robot-steps per second of the native vector env (N = 1, 64, 1024) and the single env."""
     from navbench.bench import bench_env
 
     counts = parse_counts(sizes, "--sizes")
     if not as_json:
-        console.print(f"[dim]timing IndoorNav at {obstacles} obstacles, {repeats} repeats...[/]")
+        console.print(f"[dim]timing {env} at {obstacles} obstacles, {repeats} repeats...[/]")
     try:
-        result = bench_env(sizes=counts, obstacles=obstacles, repeats=repeats)
-    except ValueError as error:
-        raise fail(str(error)) from None
+        result = bench_env(sizes=counts, obstacles=obstacles, repeats=repeats, env=env)
+    except (ValueError, KeyError) as error:
+        raise fail(str(error.args[0] if isinstance(error, KeyError) else error)) from None
     if as_json:
         print(json.dumps(result))
         return
-    table = Table("env", "robots", "robot-steps/s", title=f"IndoorNav-v0, {obstacles} obstacles")
+    table = Table("env", "robots", "robot-steps/s", title=f"{env}, {obstacles} obstacles")
     for n, sps in result["vector"].items():  # type: ignore[union-attr]
         table.add_row("vector (native)", n, f"{sps:,.0f}")
     table.add_row("single (gymnasium.make)", "1", f"{result['single']:,.0f}")

@@ -80,34 +80,15 @@ def evaluate(
     one (or to a run of their own for a baseline). Options left out take the training run's
     ``eval:`` section (navbench's defaults for anything else).
     """
-    from navbench.envs.registration import world_config
     from navbench.evaluation import targets as exp
     from navbench.evaluation.conditions import evaluate_agents
 
+    flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
+    flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
     with bad_input():
-        if (target is None) == (algo is None):
-            raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
-        world_of = exp.env_from(env_from, tracking_uri, runs) if env_from else None
-        if experiment is None:
-            experiment = exp.experiment_of(env_from) if env_from else "navbench"
-        if algo is not None:
-            resolved = exp.baseline_target(algo, *(world_of[:2] if world_of else ()))
-        else:
-            resolved = exp.resolve_target(target, tracking_uri, runs)
-        if world_of is not None:
-            if resolved.kind == "train":
-                raise ValueError("--env-from: a trained agent plays its own world; drop it")
-            resolved.env_name, resolved.env_params = world_of[0], dict(world_of[1])
-            resolved.eval_defaults = world_of[2]
-        flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
-        flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
-        conds, episodes = exp.evaluation_plan(resolved, **flags)
-        world = world_config(resolved.env_name)
-        for cond in conds:  # every condition must be a valid env before anything runs
-            if world is not None:
-                world(**cond.env_params(resolved.env_params))
-        if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
-            exp.attach_baseline_run(resolved, tracking_uri, runs, experiment, conds, episodes)
+        resolved, conds, episodes = exp.prepare_evaluation(
+            target, algo, env_from, experiment, tracking_uri, runs, **flags
+        )
 
     def note(agent, cond) -> None:
         if not quiet:

@@ -61,11 +61,11 @@ def is_navbench_world(name: str) -> bool:
 
 def world_config(name: str) -> Any:
     """The parameter dataclass of one of navbench's worlds (None for another package's)."""
-    for short, (_, _, config) in WORLDS.items():
-        if resolve(name) == f"{NAMESPACE}/{short}":
-            module, _, attr = config.partition(":")
-            return getattr(importlib.import_module(module), attr)
-    return None
+    short = resolve(name).removeprefix(f"{NAMESPACE}/")
+    if short not in WORLDS:
+        return None
+    module, _, attr = WORLDS[short][2].partition(":")
+    return getattr(importlib.import_module(module), attr)
 
 
 class EnvRegistry:

@@ -96,7 +96,12 @@ def file_target(path: Path) -> EvaluationTarget:
     """A policy file (one agent) or a trainer checkpoint (every agent, on its training
     environment)."""
     from navbench.evaluation.conditions import Agent
-    from navbench.training.checkpoints import is_trainer_state, load_checkpoint, load_policy
+    from navbench.training.checkpoints import (
+        env_params_from_file,
+        is_trainer_state,
+        load_checkpoint,
+        load_policy,
+    )
 
     state = load_checkpoint(path)
     if is_trainer_state(state):
@@ -104,12 +109,12 @@ def file_target(path: Path) -> EvaluationTarget:
             Agent(state["algo"], seed, load_policy(path, agent=i))
             for i, seed in enumerate(state["seeds"])
         ]
-        env = _tuples(state["env_params"])
+        env = env_params_from_file(state["env_params"])
         return EvaluationTarget(agents, env, state.get("env_name", "IndoorNav-v0"), None, None)
     policy = load_policy(path)
     seed = policy.metadata.get("seed")
     # the world it was trained in (policy files of navbench 0.1 carry none: the default world)
-    env = _tuples(policy.metadata.get("env_params") or {})
+    env = env_params_from_file(policy.metadata.get("env_params") or {})
     world = str(policy.metadata.get("env") or "IndoorNav-v0")
     target = EvaluationTarget([Agent(policy.algo, seed, policy)], env, world, None, None)
     if policy.metadata.get("eval"):  # the eval: section of the spec it was trained with
@@ -119,31 +124,67 @@ def file_target(path: Path) -> EvaluationTarget:
     return target
 
 
-def _tuples(params: dict[str, Any]) -> dict[str, Any]:
-    """Env parameters as stored (lists) back to the tuples the env takes."""
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in params.items()}
+@dataclass
+class World:
+    """Where an evaluation plays: the env, its parameters, its ``eval:`` defaults and the
+    MLflow experiment its own run (a baseline's, an outside agent's) goes to by default."""
+
+    env_name: str
+    env_params: dict[str, Any]
+    eval_defaults: Any
+    experiment: str = "navbench"
 
 
-def experiment_of(source: str) -> str:
-    """The MLflow experiment a spec file names (``navbench`` for any other source)."""
-    from navbench.spec import load_spec
-
-    if Path(source).suffix in (".yaml", ".yml", ".toml"):
-        return load_spec(source).tracking.experiment
-    return "navbench"
-
-
-def env_from(source: str, tracking_uri: str | None, out: Path) -> tuple[str, dict[str, Any], Any]:
-    """The world (name, parameters) and ``eval:`` defaults of ``source``: a spec file
-    (``.yaml``/``.yml``/``.toml``), a policy file or trainer checkpoint, or a training run (id,
-    ``latest``, ``latest:<name>``) -- for evaluating a baseline or an outside agent there."""
+def env_from(source: str, tracking_uri: str | None, out: Path) -> World:
+    """The world of ``source``: a spec file (``.yaml``/``.yml``/``.toml``; its experiment
+    too), a policy file or trainer checkpoint, or a training run (id, ``latest``,
+    ``latest:<name>``) -- for evaluating a baseline or an outside agent there."""
     from navbench.spec import load_spec
 
     if Path(source).suffix in (".yaml", ".yml", ".toml"):
         spec = load_spec(source)
-        return spec.env.name, spec.env.params(), spec.eval
+        return World(spec.env.name, spec.env.params(), spec.eval, spec.tracking.experiment)
     found = resolve_target(source, tracking_uri, out)
-    return found.env_name, found.env_params, found.eval_defaults
+    return World(found.env_name, found.env_params, found.eval_defaults)
+
+
+def prepare_evaluation(
+    target: str | None,
+    algo: str | None,
+    env_from_source: str | None,
+    experiment: str | None,
+    tracking_uri: str | None,
+    out: Path,
+    **flags: Any,
+) -> tuple[EvaluationTarget, list[Any], int]:
+    """What ``navbench evaluate`` runs: the target (a run, file, outside agent, or the
+    baseline ``algo``), in its world or ``env_from_source``'s, the conditions and episodes per
+    condition (``flags`` as :func:`evaluation_plan` takes them), every condition checked as a
+    valid env; a baseline or outside agent gets its MLflow run (in ``experiment``, else the
+    world's). Raises ``ValueError`` / ``TrackingError`` / ``SpecError`` before anything runs."""
+    from navbench.envs.registration import world_config
+
+    if (target is None) == (algo is None):
+        raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
+    world = env_from(env_from_source, tracking_uri, out) if env_from_source else None
+    if algo is not None:
+        resolved = baseline_target(algo, *((world.env_name, world.env_params) if world else ()))
+    else:
+        resolved = resolve_target(str(target), tracking_uri, out)
+    if world is not None:
+        if resolved.kind == "train":
+            raise ValueError("--env-from: a trained agent plays its own world; drop it")
+        resolved.env_name, resolved.env_params = world.env_name, dict(world.env_params)
+        resolved.eval_defaults = world.eval_defaults
+    conds, episodes = evaluation_plan(resolved, **flags)
+    config = world_config(resolved.env_name)
+    for cond in conds:  # every condition must be a valid env before anything runs
+        if config is not None:
+            config(**cond.env_params(resolved.env_params))
+    if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
+        name = experiment or (world.experiment if world else "navbench")
+        attach_baseline_run(resolved, tracking_uri, out, name, conds, episodes)
+    return resolved, conds, episodes
 
 
 def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:

@@ -30,6 +30,8 @@ from navbench.evaluation.stats import wilson_interval
 from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
+#: A report's condition: (obstacles, fault, fault probability, sensor-noise std).
+ConditionKey = tuple[int, str, float, float]
 #: Kinds of evaluation runs of their own (deterministic controllers, one row per agent).
 OWN_RUNS = ("baseline", "external")
 PAPER_ROWS = {"dl-ddpg": "DL-DDPG", "ddpg": "DDPG", "td3": "TD3"}
@@ -54,7 +56,7 @@ class ReportRow:
     run_id: str
     kind: str
     variant: str = ""
-    conditions: dict[tuple[int, str, float, float], list[SeedResult]] = field(default_factory=dict)
+    conditions: dict[ConditionKey, list[SeedResult]] = field(default_factory=dict)
     run_ids: list[str] = field(default_factory=list)  # every training run merged into the row
     worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
 
@@ -113,7 +115,7 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         seed = run.data.tags.get("seed", "-")
         if EVAL_ENV_TAG in run.data.tags:
             row.worlds.add(run.data.tags[EVAL_ENV_TAG])
-        per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
+        per_condition: dict[ConditionKey, dict[str, float]] = {}
         for key, value in run.data.metrics.items():
             parsed = parse_metric(key)  # written by Condition.metric, read back here only
             if parsed is None:
@@ -294,7 +296,7 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     return t2, t3
 
 
-def stress_count(rows: Sequence[ReportRow], stressed: Callable[[Condition], bool]) -> int:
+def stress_count(rows: Sequence[ReportRow], stressed: Callable[[ConditionKey], bool]) -> int:
     """The obstacle count of the fault and noise tables: the paper's 150 where anything was
     evaluated there under stress, else the count most evaluated under stress (a small room's),
     else 150."""
@@ -302,9 +304,6 @@ def stress_count(rows: Sequence[ReportRow], stressed: Callable[[Condition], bool
     if not counts or 150 in counts:
         return 150
     return max(set(counts), key=counts.count)
-
-
-Condition = tuple[int, str, float, float]  # (obstacles, fault, fault probability, noise)
 
 
 def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
@@ -315,7 +314,7 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
     n = stress_count(rows, lambda c: c[1] == fault and c[2] > 0 and c[3] == 0.0)
     paper4 = paper_table("table4_runaway_success.csv") if fault == "runaway" and n == 150 else {}
 
-    def matches(c: Condition, p: float) -> bool:
+    def matches(c: ConditionKey, p: float) -> bool:
         return c[0] == n and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
 
     probs = sorted({c[2] for r in rows for c in r.conditions if matches(c, c[2])})
@@ -342,7 +341,7 @@ def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
     obstacles."""
     n = stress_count(rows, lambda c: c[3] > 0 and c[2] == 0.0)
 
-    def matches(c: Condition, s: float) -> bool:
+    def matches(c: ConditionKey, s: float) -> bool:
         return c[0] == n and c[2] == 0.0 and c[3] == s
 
     noises = sorted({c[3] for r in rows for c in r.conditions if matches(c, c[3])})

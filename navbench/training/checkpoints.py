@@ -88,6 +88,11 @@ TRAINER_FORMAT = "navbench-trainer/2"
 TRAINER_FORMAT_1 = "navbench-trainer/1"
 
 
+def env_params_from_file(params: dict[str, Any]) -> dict[str, Any]:
+    """Env parameters as a file stores them (lists) back to the tuples the env takes."""
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in params.items()}
+
+
 def is_trainer_state(state: dict[str, Any]) -> bool:
     """Whether ``state`` is a trainer checkpoint (any format)."""
     return state.get("format") in (TRAINER_FORMAT, TRAINER_FORMAT_1)

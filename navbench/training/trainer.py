@@ -34,6 +34,7 @@ from navbench.agents.policy import Policy
 from navbench.evaluation.seeds import training_env_seed
 from navbench.training.checkpoints import (
     TRAINER_FORMAT,
+    env_params_from_file,
     load_checkpoint,
     save_checkpoint,
     upgrade_trainer_state,
@@ -305,9 +306,7 @@ class PopulationTrainer:
             raise ValueError(f"{path}: not a navbench trainer checkpoint") from None
         config_class = ALGOS.get(state["algo"]).config
         configs = [config_class.model_validate(c) for c in state["configs"]]
-        env_params = {
-            k: tuple(v) if isinstance(v, list) else v for k, v in state["env_params"].items()
-        }
+        env_params = env_params_from_file(state["env_params"])
         trainer = cls(
             configs,
             state["seeds"],
