@@ -3,6 +3,11 @@
 The arithmetic is ``torch.optim.Adam``'s (single-tensor path, default betas and eps), written so
 that the learning rate may differ along the member axis; it is elementwise, so members are
 updated independently of each other.
+
+The moments live in flat buffers and every step is nine in-place whole-buffer operations
+(multi-threaded, no allocation). Parameters that are adjacent views of one tensor -- every
+:class:`~navbench.agents.common.networks.StackedMLP` -- are updated in that tensor directly;
+any other list of tensors is gathered into a buffer and written back.
 """
 
 from __future__ import annotations
@@ -12,6 +17,34 @@ from collections.abc import Sequence
 
 import torch
 from torch import Tensor
+
+
+def flat_view(tensors: Sequence[Tensor]) -> Tensor | None:
+    """The 1-D tensor whose consecutive pieces are exactly ``tensors`` (contiguous and adjacent
+    in one storage, in order), or None if they are not laid out that way."""
+    if not tensors or not all(t.is_contiguous() for t in tensors):
+        return None
+    first = tensors[0]
+    storage = first.untyped_storage().data_ptr()
+    offset = first.storage_offset()
+    for t in tensors:
+        if t.untyped_storage().data_ptr() != storage or t.storage_offset() != offset:
+            return None
+        offset += t.numel()
+    base = first.detach()
+    return base.as_strided((offset - first.storage_offset(),), (1,), first.storage_offset())
+
+
+#: The smallest normal float32: Adam's zero second moments are raised to it before the sqrt.
+_TINY = torch.finfo(torch.float32).tiny
+
+
+def zero_safe(eps: float, beta2: float) -> bool:
+    """Whether raising second moments below :data:`_TINY` to it leaves every Adam step
+    unchanged: ``sqrt(v) / sqrt(1 - beta2**t) + eps`` rounds to ``eps`` either way when
+    ``sqrt(_TINY) / sqrt(1 - beta2)`` is under a quarter ulp of ``eps`` (true for the default
+    eps 1e-8)."""
+    return math.sqrt(_TINY) / math.sqrt(1.0 - beta2) < eps * 2.0**-26
 
 
 class StackedAdam:
@@ -31,38 +64,87 @@ class StackedAdam:
         eps: float = 1e-8,
     ) -> None:
         self.params = list(params)
-        self.lr = lr.detach().clone().to(torch.float32)
         self.betas = betas
         self.eps = eps
         self.step_count = 0
-        self.exp_avg = [torch.zeros_like(p) for p in self.params]
-        self.exp_avg_sq = [torch.zeros_like(p) for p in self.params]
+        self._flat_params = flat_view(self.params)
+        sizes = [p.numel() for p in self.params]
+        total = sum(sizes)
+        like = self.params[0]
+        self._sizes = sizes
+        self._exp_avg = torch.zeros(total, dtype=like.dtype, device=like.device)
+        self._exp_avg_sq = torch.zeros_like(self._exp_avg)
+        self._grad = torch.empty_like(self._exp_avg)
+        self._scratch = torch.empty_like(self._exp_avg)
+        self._ratio = torch.empty_like(self._exp_avg)
+        self.lr = lr.detach().clone().to(torch.float32)
+        # torch's CPU sqrt is ~10x slower on exact zeros, which ReLUs that never fire leave in
+        # the second moment; raising them to _TINY first costs one cheap pass and no change
+        self._raise_zeros = zero_safe(eps, betas[1])
+        self._grad_views = self._split(self._grad)
+
+    @property
+    def lr(self) -> Tensor:
+        """Learning rate per member ``(members,)``."""
+        return self._lr
+
+    @lr.setter
+    def lr(self, value: Tensor) -> None:
+        self._lr = value.detach().to(torch.float32)
+        spread = [
+            self._lr.view(-1, *([1] * (p.dim() - 1))).expand(p.shape).reshape(-1)
+            for p in self.params
+        ]
+        self._lr_flat = torch.cat(spread).to(self._exp_avg.device)
+
+    @property
+    def grads(self) -> list[Tensor]:
+        """The gradient buffer, one view per parameter: write gradients here and call
+        :meth:`step` without arguments to skip a copy."""
+        return self._grad_views
+
+    @property
+    def exp_avg(self) -> list[Tensor]:
+        """First moments, one view per parameter."""
+        return self._split(self._exp_avg)
+
+    @property
+    def exp_avg_sq(self) -> list[Tensor]:
+        """Second moments, one view per parameter."""
+        return self._split(self._exp_avg_sq)
+
+    def _split(self, flat: Tensor) -> list[Tensor]:
+        return [
+            piece.view(p.shape)
+            for piece, p in zip(flat.split(self._sizes), self.params, strict=True)
+        ]
 
     @torch.no_grad()
-    def step(self, grads: Sequence[Tensor]) -> None:
-        """Apply one Adam step with ``grads`` (matching ``params``), as multi-tensor ops."""
+    def step(self, grads: Sequence[Tensor] | None = None) -> None:
+        """Apply one Adam step with ``grads`` (matching ``params``; None: the gradients already
+        written into :attr:`grads`)."""
         beta1, beta2 = self.betas
         self.step_count += 1
         bias1 = 1.0 - beta1**self.step_count
         bias2_sqrt = math.sqrt(1.0 - beta2**self.step_count)
-        grads = list(grads)
-        torch._foreach_lerp_(self.exp_avg, grads, 1.0 - beta1)
-        torch._foreach_mul_(self.exp_avg_sq, beta2)
-        torch._foreach_addcmul_(self.exp_avg_sq, grads, grads, value=1.0 - beta2)
-        denom = torch._foreach_sqrt(self.exp_avg_sq)
-        torch._foreach_div_(denom, bias2_sqrt)
-        torch._foreach_add_(denom, self.eps)
-        ratio = torch._foreach_div(self.exp_avg, denom)
-        torch._foreach_mul_(ratio, self._lr_views)
-        torch._foreach_add_(self.params, ratio, alpha=-1.0 / bias1)
-
-    @property
-    def _lr_views(self) -> list[Tensor]:
-        """The per-member learning rate shaped to broadcast against each parameter."""
-        if getattr(self, "_views_of", None) is not self.lr:
-            self._views = [self.lr.view(-1, *([1] * (p.dim() - 1))) for p in self.params]
-            self._views_of = self.lr
-        return self._views
+        grad = self._grad
+        if grads is not None:
+            torch.cat([g.reshape(-1) for g in grads], out=grad)
+        m, v, denom, ratio = self._exp_avg, self._exp_avg_sq, self._scratch, self._ratio
+        m.lerp_(grad, 1.0 - beta1)
+        v.mul_(beta2).addcmul_(grad, grad, value=1.0 - beta2)
+        if self._raise_zeros:
+            torch.clamp_min(v, _TINY, out=denom).sqrt_()
+        else:
+            torch.sqrt(v, out=denom)
+        denom.div_(bias2_sqrt).add_(self.eps)
+        torch.div(m, denom, out=ratio)
+        ratio.mul_(self._lr_flat)
+        if self._flat_params is not None:
+            self._flat_params.add_(ratio, alpha=-1.0 / bias1)
+            return
+        for p, piece in zip(self.params, self._split(ratio), strict=True):
+            p.add_(piece, alpha=-1.0 / bias1)
 
     def state_dict(self) -> dict[str, object]:
         """Moments, step count and learning rates (tensors and ints only)."""

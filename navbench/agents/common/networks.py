@@ -4,12 +4,17 @@ Member ``m`` of a :class:`StackedMLP` has its own weights ``W_l[m]`` and biases 
 the forward pass is one ``baddbmm`` per layer over all members, so K small networks cost about
 as much as one on a CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s
 weights only.
+
+All parameters of a stack are views into one flat tensor (:attr:`StackedMLP.flat`), so that an
+optimiser step or a target update is a handful of whole-buffer operations (multi-threaded, no
+per-tensor dispatch) instead of one small operation per weight matrix.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from itertools import pairwise
 
 import torch
@@ -41,8 +46,7 @@ class StackedMLP:
         self.members = members
         self.sizes = tuple(int(s) for s in sizes)
         self.tanh = tanh
-        self.weights = [torch.empty(members, i, o) for i, o in pairwise(sizes)]
-        self.biases = [torch.empty(members, 1, o) for o in sizes[1:]]
+        self._allocate(torch.empty(flat_size(members, self.sizes)))
         for m, generator in enumerate(generators):
             for w, b in zip(self.weights, self.biases, strict=True):
                 bound = 1.0 / math.sqrt(w.shape[1])
@@ -50,6 +54,18 @@ class StackedMLP:
                 b[m].uniform_(-bound, bound, generator=generator)
         for p in self.parameters():
             p.requires_grad_(True)
+
+    def _allocate(self, flat: Tensor) -> None:
+        """Make ``flat`` the storage of every parameter (views, layer by layer)."""
+        self.flat = flat
+        self.weights, self.biases = [], []
+        offset = 0
+        for i, o in pairwise(self.sizes):
+            pieces = (((self.members, i, o), self.weights), ((self.members, 1, o), self.biases))
+            for shape, out in pieces:
+                size = math.prod(shape)
+                out.append(flat[offset : offset + size].view(shape))
+                offset += size
 
     def parameters(self) -> list[Tensor]:
         """Weights and biases, layer by layer: ``[W0, b0, W1, b1, ...]``."""
@@ -67,17 +83,77 @@ class StackedMLP:
                 x = torch.relu(x)
         return torch.tanh(x) if self.tanh else x
 
+    @torch.no_grad()
+    def forward_taped(self, x: Tensor, first: int | None = None) -> tuple[Tensor, Tape]:
+        """The outputs of :meth:`__call__` (no autograd graph) and the :class:`Tape` that
+        :meth:`backward` needs."""
+        inputs = []
+        last = len(self.weights) - 1
+        for layer, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            if first is not None:
+                w, b = w[:first], b[:first]
+            inputs.append(x)
+            x = torch.baddbmm(b, x, w)
+            if layer < last:
+                x = torch.relu(x)
+        out = torch.tanh(x) if self.tanh else x
+        return out, Tape(inputs, out, first)
+
+    @torch.no_grad()
+    def backward(
+        self,
+        tape: Tape,
+        grad_output: Tensor,
+        grads: Sequence[Tensor] | None = None,
+        input_grad: bool = False,
+    ) -> Tensor | None:
+        """Backpropagate ``grad_output`` (d loss / d output, shaped like the output) through
+        the pass recorded in ``tape``.
+
+        Writes d loss / d parameter into ``grads`` (matching :meth:`parameters`; None skips
+        them) and returns d loss / d input if ``input_grad``. The operations are the ones
+        autograd would run, so the numbers are autograd's, without building a graph.
+        """
+        d = torch.ops.aten.tanh_backward(grad_output, tape.output) if self.tanh else grad_output
+        d_input = None
+        for layer in reversed(range(len(self.weights))):
+            x = tape.inputs[layer]
+            if grads is not None:
+                torch.bmm(x.transpose(1, 2), d, out=grads[2 * layer])
+                torch.sum(d, 1, keepdim=True, out=grads[2 * layer + 1])
+            if layer == 0 and not input_grad:
+                break
+            w = self.weights[layer] if tape.first is None else self.weights[layer][: tape.first]
+            d_input = torch.bmm(d, w.transpose(1, 2))
+            if layer > 0:
+                d = torch.ops.aten.threshold_backward(d_input, x, 0)
+        return d_input
+
     def clone(self) -> StackedMLP:
         """An independent copy (e.g. a target network), without gradients."""
         copy = object.__new__(StackedMLP)
         copy.members, copy.sizes, copy.tanh = self.members, self.sizes, self.tanh
-        copy.weights = [w.detach().clone() for w in self.weights]
-        copy.biases = [b.detach().clone() for b in self.biases]
+        copy._allocate(self.flat.detach().clone())
         return copy
 
     def member(self, m: int) -> list[Tensor]:
         """Member ``m``'s parameters (copies), ``[W0, b0, ...]`` with the member axis dropped."""
         return [p[m].detach().clone() for p in self.parameters()]
+
+
+@dataclass
+class Tape:
+    """What :meth:`StackedMLP.backward` needs from a forward pass: each layer's input, the
+    output, and the ``first`` members evaluated (None: all)."""
+
+    inputs: list[Tensor]
+    output: Tensor
+    first: int | None
+
+
+def flat_size(members: int, sizes: Sequence[int]) -> int:
+    """Number of floats in a stack of ``members`` MLPs of layer widths ``sizes``."""
+    return members * sum(i * o + o for i, o in pairwise(sizes))
 
 
 def critic_input(obs: Tensor, action: Tensor, copies: int) -> Tensor:
@@ -94,14 +170,20 @@ def critic_values(critic: StackedMLP, obs: Tensor, action: Tensor, copies: int) 
     return q.view(copies, obs.shape[0], -1)
 
 
+def per_member(stack: StackedMLP, values: Tensor) -> Tensor:
+    """``values`` ``(members,)`` spread over :attr:`StackedMLP.flat`: each parameter float gets
+    its member's value (float32, same length as ``flat``)."""
+    values = values.to(torch.float32)
+    parts = [values.view(-1, *([1] * (p.dim() - 1))).expand(p.shape) for p in stack.parameters()]
+    return torch.cat([part.reshape(-1) for part in parts])
+
+
 @torch.no_grad()
 def soft_update(target: StackedMLP, online: StackedMLP, tau: Tensor) -> None:
-    """``target <- (1 - tau) * target + tau * online`` with ``tau`` per member ``(members,)``
-    (one fused lerp when every member has the same rate)."""
-    targets, params = target.parameters(), online.parameters()
+    """``target <- (1 - tau) * target + tau * online`` with ``tau`` per member ``(members,)``:
+    one lerp over the whole stack (a member's numbers do not depend on the other members'
+    rates)."""
     if bool((tau == tau[0]).all()):
-        torch._foreach_lerp_(targets, params, float(tau[0]))
+        target.flat.lerp_(online.flat, float(tau[0]))
         return
-    step = torch._foreach_sub(params, targets)
-    torch._foreach_mul_(step, [tau.view(-1, *([1] * (p.dim() - 1))) for p in params])
-    torch._foreach_add_(targets, step)
+    target.flat.lerp_(online.flat, per_member(target, tau))

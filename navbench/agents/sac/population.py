@@ -34,6 +34,7 @@ from torch.nn.functional import softplus
 from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
+from navbench.agents.common.critic import fit_critics
 from navbench.agents.common.networks import StackedMLP, critic_values, soft_update
 from navbench.agents.common.replay import PopulationReplay, replay_updates
 from navbench.agents.common.seeding import (
@@ -169,10 +170,7 @@ class SACPopulation:
             soft_value = next_q.min(dim=0).values - alpha * next_log_prob
             target = reward + self._gamma * (1.0 - done) * soft_value
 
-        q = critic_values(self.critic, obs, action, N_CRITICS)
-        critic_loss = ((q - target) ** 2).mean(dim=2)  # (N_CRITICS, K)
-        grads = torch.autograd.grad(critic_loss.sum(), self.critic.parameters())
-        self.critic_opt.step(grads)
+        critic_loss = fit_critics(self.critic, self.critic_opt, obs, action, target, N_CRITICS)
 
         new_action, log_prob = self.sample(obs, self.update_generators)
         q_pi = critic_values(self.critic, obs, new_action, N_CRITICS).min(dim=0).values
@@ -188,7 +186,7 @@ class SACPopulation:
         soft_update(self.critic_target, self.critic, self._tau.repeat(N_CRITICS))
         self.updates += 1
         return {
-            "critic_loss": critic_loss.detach().sum(dim=0),
+            "critic_loss": critic_loss.sum(dim=0),
             "actor_loss": actor_loss.detach(),
             "alpha_loss": alpha_loss.detach(),
             "alpha": alpha.view(-1),

@@ -30,6 +30,7 @@ from torch import Tensor
 from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
+from navbench.agents.common.critic import fit_critics
 from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
 from navbench.agents.common.replay import PopulationReplay, replay_updates
 from navbench.agents.common.seeding import (
@@ -147,22 +148,30 @@ class TD3Population:
             next_q = self.critic_values(self.critic_target, next_obs, next_action).min(dim=0).values
             target = reward + self._gamma * (1.0 - done) * next_q
 
-        q = self.critic_values(self.critic, obs, action)
-        critic_loss = ((q - target) ** 2).mean(dim=2)  # (n_critics, K)
-        grads = torch.autograd.grad(critic_loss.sum(), self.critic.parameters())
-        self.critic_opt.step(grads)
-        stats = {"critic_loss": critic_loss.detach().sum(dim=0)}
+        critic_loss = fit_critics(
+            self.critic, self.critic_opt, obs, action, target, self.n_critics
+        )  # (n_critics, K)
+        stats = {"critic_loss": critic_loss.sum(dim=0)}
 
         self.updates += 1
         if self.updates % self.config.policy_delay == 0:
-            # critic 1 only: members 0 .. K-1 of the stacked critics
-            q_pi = self.critic(critic_input(obs, self.actor(obs), 1), first=self.agents)[..., 0]
-            actor_loss = -q_pi.mean(dim=1)  # (K,)
-            grads = torch.autograd.grad(actor_loss.sum(), self.actor.parameters())
-            self.actor_opt.step(grads)
+            stats["actor_loss"] = self.improve_actor(obs)
             self.soft_update()
-            stats["actor_loss"] = actor_loss.detach()
         return stats
+
+    def improve_actor(self, obs: Tensor) -> Tensor:
+        """One Adam step of the actors on L_pi = -mean_batch critic_1(s, actor(s)); returns
+        L_pi per agent ``(K,)``. Backpropagated by hand through critic 1 (members 0 .. K-1 of
+        the stacked critics, left unchanged) into the actor: autograd's operations, no graph."""
+        k, batch = obs.shape[0], obs.shape[1]
+        action, actor_tape = self.actor.forward_taped(obs)
+        q_pi, critic_tape = self.critic.forward_taped(critic_input(obs, action, 1), first=k)
+        grad_q = torch.full_like(q_pi, -1.0 / batch)  # d L_pi / d Q
+        grad_input = self.critic.backward(critic_tape, grad_q, input_grad=True)
+        assert grad_input is not None
+        self.actor.backward(actor_tape, grad_input[..., self.obs_dim :], self.actor_opt.grads)
+        self.actor_opt.step()
+        return -q_pi[..., 0].mean(dim=1)
 
     def soft_update(self) -> None:
         """target <- (1 - tau) * target + tau * online, for the actor and every critic."""
