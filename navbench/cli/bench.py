@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.table import Table
@@ -47,38 +47,87 @@ def bench_train_command(
     steps: Annotated[int, typer.Option(min=10, help="Timed env steps per repeat.")] = 300,
     repeats: Annotated[int, typer.Option(min=1, help="Timed repeats (median reported).")] = 3,
     sizes: Annotated[str, typer.Option(help="Comma-separated population sizes K.")] = "1,4,8,16",
+    algos: Annotated[str, typer.Option(help="Comma-separated algorithms to time.")] = "td3,sac",
     sb3: Annotated[bool, typer.Option(help="Also time Stable-Baselines3's TD3.")] = True,
+    profile: Annotated[
+        bool, typer.Option("--profile", help="Also print where a step's time goes, by phase.")
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
 ) -> None:
-    """Agent-steps per second of TD3 training for populations of K agents, against SB3.
+    """Agent-steps per second of training for populations of K agents, against SB3.
 
-    One update per step; Stable-Baselines3's TD3 runs on the same env in the same run.
+    One update per step; beside each figure, the floor (the step's matrix products alone, timed
+    on this machine) and the fraction of it reached. Stable-Baselines3's TD3 runs on the same
+    env in the same run.
     """
+    from navbench.agents import ALGOS
     from navbench.bench import bench_train
 
     counts = parse_counts(sizes, "--sizes")
+    names = [a.strip() for a in algos.split(",") if a.strip()]
+    for name in names:
+        if name not in ALGOS or not ALGOS.get(name).learning:
+            learners = ", ".join(n for n in ALGOS.names() if ALGOS.get(n).learning)
+            raise fail(f"--algos: {name!r} is not a learning algorithm (one of: {learners})")
     if not as_json:
-        console.print(f"[dim]timing TD3 training at {obstacles} obstacles, {repeats} repeats...[/]")
+        console.print(f"[dim]timing training at {obstacles} obstacles, {repeats} repeats...[/]")
     result = bench_train(
-        sizes=counts, obstacles=obstacles, steps=steps, repeats=repeats, include_sb3=sb3
+        sizes=counts,
+        obstacles=obstacles,
+        steps=steps,
+        repeats=repeats,
+        include_sb3=sb3,
+        algos=names,
+        profile=profile,
     )
     if as_json:
         print(json.dumps(result))
         return
-    sb3_sps = result.get("sb3_td3")
     if "sb3_skipped" in result:
         console.print(f"[yellow]SB3 row skipped:[/] {result['sb3_skipped']}")
+    console.print(throughput_table(result, names, obstacles))
+    if profile:
+        for name in names:
+            console.print(profile_table(result["profile"][name], name))  # type: ignore[index]
+
+
+def throughput_table(result: dict[str, Any], algos: list[str], obstacles: int) -> Table:
+    """The rich table of :func:`~navbench.bench.bench_train`'s result."""
+    sb3_sps = result.get("sb3_td3")
     table = Table(
         "trainer",
-        "agents",
+        "K",
+        "threads",
         "agent-steps/s",
-        "per agent",
-        "vs SB3 TD3",
-        title=f"TD3 training, {obstacles} obstacles",
+        "floor",
+        "of floor",
+        "vs SB3",
+        title=f"training throughput, {obstacles} obstacles (K agents)",
     )
-    for k, sps in result["navbench"].items():  # type: ignore[union-attr]
-        ratio = f"{sps / sb3_sps:.2f}x" if sb3_sps else "-"
-        table.add_row("navbench population", k, f"{sps:,.0f}", f"{sps / int(k):,.0f}", ratio)
+    for algo in algos:
+        rows = result["navbench" if algo == "td3" else algo]
+        for k, sps in rows.items():
+            floor = result["floor"][algo][k]
+            ratio = f"{sps / sb3_sps:.2f}x" if sb3_sps else "-"
+            table.add_row(
+                f"navbench {algo}",
+                k,
+                str(result["threads"][algo][k]),
+                f"{sps:,.0f}",
+                f"{floor:,.0f}",
+                f"{sps / floor:.0%}",
+                ratio,
+            )
     if sb3_sps:
-        table.add_row("stable-baselines3 TD3", "1", f"{sb3_sps:,.0f}", f"{sb3_sps:,.0f}", "1.00x")
-    console.print(table)
+        table.add_row("SB3 td3", "1", "1", f"{sb3_sps:,.0f}", "", "", "1.00x")
+    return table
+
+
+def profile_table(profile: dict[str, dict[str, float]], algo: str) -> Table:
+    """Milliseconds per step by phase, one column per population size."""
+    sizes = list(profile)
+    table = Table("phase", *[f"K={k} ms/step" for k in sizes], title=f"where a {algo} step goes")
+    phases = [p for p in next(iter(profile.values())) if p not in ("other", "total")]
+    for name in [*phases, "other", "total"]:
+        table.add_row(name, *[f"{profile[k].get(name, 0.0):.3f}" for k in sizes])
+    return table

@@ -232,6 +232,14 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.core = self.core_class(num_envs, self.config)
         self._pending = np.zeros(num_envs, dtype=bool)
+        self._paused = np.zeros(num_envs, dtype=bool)
+
+    def pause(self, robots: Sequence[int] | NDArray[np.int64]) -> None:
+        """Stop stepping ``robots`` (until :meth:`reset` resets them): from the next
+        :meth:`step` on their actions are ignored and their state stays as it is; their rows
+        of the outputs are their last observation, reward 0, not terminated, not truncated.
+        The trainer pauses the robots of agents that have finished their episode budget."""
+        self._paused[np.asarray(robots, dtype=np.int64)] = True
 
     @property
     def ray_angles(self) -> NDArray[np.float64]:
@@ -276,6 +284,7 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
                 raise ValueError(f"options.scenarios: must have {self.num_envs} entries")
         self.core.reset(robots, [seeds[r] for r in robots], [per_robot[r] for r in robots])
         self._pending[robots] = False
+        self._paused[robots] = False
         return self.core.obs.copy(), self.core.info()
 
     def step(
@@ -285,9 +294,10 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
     ]:
         actions = np.asarray(actions)
         infos: dict[str, Any] = {}
+        paused = self._paused.any()
         if self.autoreset_mode is AutoresetMode.NEXT_STEP and self._pending.any():
-            waiting = np.flatnonzero(self._pending)
-            stepping = np.flatnonzero(~self._pending)
+            waiting = np.flatnonzero(self._pending & ~self._paused)
+            stepping = np.flatnonzero(~self._pending & ~self._paused)
             reward, terminated, truncated = self.core.step(actions, stepping, restart=waiting)
         else:
             if self.autoreset_mode is AutoresetMode.DISABLED and self._pending.any():
@@ -295,7 +305,8 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
                     "step: some robots finished and autoreset is disabled; reset them with "
                     "reset(options={'reset_mask': mask})"
                 )
-            reward, terminated, truncated = self.core.step(actions)
+            stepping = np.flatnonzero(~self._paused) if paused else None
+            reward, terminated, truncated = self.core.step(actions, stepping)
         done = terminated | truncated
         if self.autoreset_mode is AutoresetMode.SAME_STEP and done.any():
             finished = np.flatnonzero(done)
@@ -311,9 +322,14 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
 
     def state_dict(self) -> dict[str, Any]:
         """The complete state of all robots (see :meth:`IndoorNavCore.state_dict`)."""
-        return {"core": self.core.state_dict(), "pending": self._pending.copy()}
+        return {
+            "core": self.core.state_dict(),
+            "pending": self._pending.copy(),
+            "paused": self._paused.copy(),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
         self.core.load_state_dict(state["core"])
         self._pending[...] = state["pending"]
+        self._paused[...] = state.get("paused", False)  # states saved before pausing existed

@@ -13,9 +13,12 @@ all derived from its seed; nothing it does depends on the other agents. Each vec
 
 The population is whatever the registered algorithm names
 (:class:`~navbench.agents.interface.Population`); the trainer uses only that interface.
-An agent that reaches its episode budget keeps stepping with the others, but its result is the
-snapshot taken at that moment (:attr:`PopulationTrainer.final_actor`), so the budget means the
-same thing for every agent.
+An agent's result is the snapshot taken when it reaches its episode budget
+(:attr:`PopulationTrainer.final_actor`), so the budget means the same thing for every agent.
+From then on the agent is retired: where the population can ``retain`` a subset of its agents
+and the env can ``pause`` robots (every built-in algorithm and world), it stops learning and
+its robots stop moving, and the others continue with exactly the numbers they would have had;
+otherwise it keeps stepping with the others, unreported.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import torch
 from navbench.agents import ALGOS
 from navbench.agents.policy import Policy
 from navbench.evaluation.seeds import training_env_seed
+from navbench.profiling import phase
 from navbench.training.checkpoints import (
     TRAINER_FORMAT,
     env_params_from_file,
@@ -118,6 +122,7 @@ class PopulationTrainer:
             raise ValueError(f"algo: {algo} is a baseline and does not train")
         self.algo = algo
         self.env_name = env_name
+        self.configs = list(configs)
         self.agents = k = len(configs)
         self.robots_per_agent = m = robots_per_agent
         self.seeds = [int(s) for s in seeds]
@@ -135,37 +140,81 @@ class PopulationTrainer:
         self.progress = TrainProgress(episodes=[0] * k)
         self.final_actor: dict[int, list[torch.Tensor]] = {}
         self.budget: int | None = None
+        #: the agents still training, in the population's order (all of them until one retires)
+        self.active: list[int] = list(range(k))
+        self._rows: np.ndarray | None = None  # their robots, None while every agent is active
 
     # -------------------------------------------------------------------------------- loop
     def step(self) -> list[EpisodeRecord]:
-        """One vector-env step of every agent, with learning; returns the finished episodes."""
-        k, m = self.agents, self.robots_per_agent
+        """One vector-env step of every active agent, with learning; returns the finished
+        episodes."""
+        k, m, rows = len(self.active), self.robots_per_agent, self._rows
         pop = self.population
-        obs = torch.from_numpy(self.obs).view(k, m, -1)
-        action = pop.act(obs, explore=True)
-        next_obs, reward, terminated, truncated, info = self.env.step(
-            action.view(k * m, -1).numpy()
-        )
-        done = terminated | truncated
-        final = info["final_info"] if done.any() else info
-        stored_next = (
-            np.where(done[:, None], info["final_obs"], next_obs) if done.any() else next_obs
-        )
-        pop.store(
-            obs,
-            action,
-            torch.from_numpy(reward.astype(np.float32)).view(k, m),
-            torch.from_numpy(stored_next.astype(np.float32)).view(k, m, -1),
-            torch.from_numpy(terminated.astype(np.float32)).view(k, m),
-        )
+
+        def mine(values: np.ndarray) -> np.ndarray:  # the active agents' robots' rows
+            return values if rows is None else values[rows]
+
+        obs = torch.from_numpy(mine(self.obs)).view(k, m, -1)
+        with phase("acting"):
+            action = pop.act(obs, explore=True)
+        with phase("env"):
+            commands = action.view(k * m, -1).numpy()
+            if rows is not None:
+                commands = np.zeros((self.env.num_envs, commands.shape[1]), commands.dtype)
+                commands[rows] = action.view(k * m, -1).numpy()
+            next_obs, reward, terminated, truncated, info = self.env.step(commands)
+            done = terminated | truncated
+            final = info["final_info"] if done.any() else info
+            stored_next = (
+                np.where(done[:, None], info["final_obs"], next_obs) if done.any() else next_obs
+            )
+        with phase("replay insert"):
+            pop.store(
+                obs,
+                action,
+                torch.from_numpy(mine(reward).astype(np.float32)).view(k, m),
+                torch.from_numpy(mine(stored_next).astype(np.float32)).view(k, m, -1),
+                torch.from_numpy(mine(terminated).astype(np.float32)).view(k, m),
+            )
         learning = pop.ready()
         pop.learn()
-        self.obs = next_obs
-        self.progress.vector_steps += 1
-        self._return += reward
-        for name in self.reward_terms:
-            self._terms[name] += final["reward_terms"][name]
-        return self._finish(np.flatnonzero(done), final, truncated, learning)
+        with phase("bookkeeping"):
+            self.obs = next_obs
+            self.progress.vector_steps += 1
+            self._return += reward
+            for name in self.reward_terms:
+                self._terms[name] += final["reward_terms"][name]
+            records = self._finish(np.flatnonzero(done), final, truncated, learning)
+            self._retire_finished()
+        return records
+
+    def _retire_finished(self) -> None:
+        """Retire the active agents that have reached the budget (see the module docstring)."""
+        if self.budget is None or not hasattr(self.population, "retain"):
+            return
+        if not hasattr(self.env, "pause"):
+            return
+        keep = [i for i, a in enumerate(self.active) if self.progress.episodes[a] < self.budget]
+        if len(keep) == len(self.active) or not keep:
+            return  # nobody finished, or everybody did (the run is over)
+        self._set_active([self.active[i] for i in keep])
+
+    def _set_active(self, agents: list[int]) -> None:
+        """Keep only ``agents`` (a subsequence of :attr:`active`) in the population and pause
+        the robots of the others."""
+        positions = [self.active.index(a) for a in agents]
+        self.population = self.population.retain(positions)  # type: ignore[attr-defined]
+        m = self.robots_per_agent
+        retired = [a for a in range(self.agents) if a not in agents]
+        self.env.pause(np.array([a * m + j for a in retired for j in range(m)], dtype=np.int64))
+        self.active = list(agents)
+        self._rows = np.array([a * m + j for a in agents for j in range(m)], dtype=np.int64)
+
+    def _actor_weights(self, agent: int) -> list[torch.Tensor]:
+        """Agent ``agent``'s current actor weights (its snapshot once retired)."""
+        if agent not in self.active:
+            return self.final_actor[agent]
+        return self.population.actor_weights(self.active.index(agent))
 
     def _finish(
         self, robots: np.ndarray, final: dict[str, Any], truncated: np.ndarray, learning: bool
@@ -181,7 +230,7 @@ class PopulationTrainer:
             success = bool(final["is_success"][robot])
             collision = bool(final["collision"][robot])
             if self.budget is not None and episode == self.budget:
-                self.final_actor[agent] = self.population.actor_weights(agent)
+                self.final_actor[agent] = self._actor_weights(agent)
             records.append(
                 EpisodeRecord(
                     agent=agent,
@@ -231,7 +280,7 @@ class PopulationTrainer:
         """Agent ``agent``'s deterministic policy (its snapshot at its budget if it reached
         it)."""
         snapshot = self.final_actor.get(agent)
-        weights = snapshot or self.population.actor_weights(agent)
+        weights = snapshot or self._actor_weights(agent)
         metadata = {
             "seed": self.seeds[agent],
             "agent": agent,
@@ -240,7 +289,7 @@ class PopulationTrainer:
             "env": self.env_name,
             # the world it was trained in: evaluating the file uses it (plain values)
             "env_params": _plain(self.env_params),
-            "config": self.population.configs[agent].to_dict(),
+            "config": self.configs[agent].to_dict(),
         }
         return Policy(weights, self.algo, metadata, self.population.architecture)
 
@@ -254,7 +303,7 @@ class PopulationTrainer:
             "env_name": self.env_name,
             "seeds": list(self.seeds),
             "robots_per_agent": self.robots_per_agent,
-            "configs": [c.to_dict() for c in self.population.configs],
+            "configs": [c.to_dict() for c in self.configs],
             "env_params": _plain(self.env_params),
             "population": self.population.state_dict(),
             "env": self.env.state_dict(),
@@ -268,9 +317,10 @@ class PopulationTrainer:
             },
             "final_actor": {k: [w.clone() for w in v] for k, v in self.final_actor.items()},
             "budget": self.budget,
+            "active": list(self.active),
             "policy": {
                 "architecture": self.population.architecture.to_dict(),
-                "weights": [self.population.actor_weights(a) for a in range(self.agents)],
+                "weights": [self._actor_weights(a) for a in range(self.agents)],
             },
         }
 
@@ -280,6 +330,10 @@ class PopulationTrainer:
         state = upgrade_trainer_state(state)
         if list(state["seeds"]) != self.seeds:
             raise ValueError(f"checkpoint: saved for seeds {state['seeds']}, not {self.seeds}")
+        active = [int(a) for a in state.get("active", range(self.agents))]
+        if active != self.active:  # the population was saved with retired agents left out
+            self.final_actor = {int(k): list(v) for k, v in state["final_actor"].items()}
+            self._set_active(active)
         self.population.load_state_dict(state["population"])
         self.env.load_state_dict(state["env"])
         self.obs = np.asarray(state["obs"]).copy()

@@ -66,8 +66,11 @@ def test_bench_train_json_shape():
     )
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
-    assert set(data) == {"navbench", "sb3_td3"}
+    # the keys of navbench 0.1 keep their meaning (TD3, SB3); the rest were added beside them
+    assert {"navbench", "sb3_td3"} <= set(data)
     assert set(data["navbench"]) == {"1", "2"} and data["sb3_td3"] > 0
+    assert set(data) == {"navbench", "sac", "sb3_td3", "floor", "matmul_gflops", "threads"}
+    assert set(data["floor"]) == {"td3", "sac"} and set(data["floor"]["sac"]) == {"1", "2"}
 
 
 def test_list_algos():

@@ -152,3 +152,27 @@ def test_env_registry_is_a_view_of_gymnasiums():
     with pytest.raises(KeyError, match=r"Pendulum-v1' \(has no vector entry point\)"):
         navbench.envs.resolve("Pendulum-v1")
     assert "CartPole-v1" not in names  # gymnasium's own worlds are not listed
+
+
+def test_paused_robots_keep_their_state_until_reset():
+    vec = IndoorNavVectorEnv(num_envs=4, autoreset_mode="SameStep", n_obstacles=50)
+    obs, _ = vec.reset(seed=3)
+    free = IndoorNavVectorEnv(num_envs=4, autoreset_mode="SameStep", n_obstacles=50)
+    free.reset(seed=3)
+    vec.pause([1, 2])
+    position = vec.core.position.copy()
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        action = rng.uniform(-1, 1, (4, 2))
+        paused_obs, reward, te, tr, _ = vec.step(action)
+        free_obs, free_reward, *_ = free.step(action)
+        assert np.array_equal(paused_obs[[1, 2]], obs[[1, 2]])
+        assert not reward[[1, 2]].any() and not (te | tr)[[1, 2]].any()
+        # the robots still stepping do exactly what they would have done
+        assert np.array_equal(paused_obs[[0, 3]], free_obs[[0, 3]])
+        assert np.array_equal(reward[[0, 3]], free_reward[[0, 3]])
+    assert np.array_equal(vec.core.position[[1, 2]], position[[1, 2]])
+    vec.reset(options={"reset_mask": np.array([False, True, False, False])})
+    vec.step(rng.uniform(-1, 1, (4, 2)))
+    assert not np.array_equal(vec.core.position[1], position[1])  # a reset robot moves again
+    assert np.array_equal(vec.core.position[2], position[2])

@@ -96,8 +96,8 @@ def test_budget_snapshot_and_policies(tmp_path):
     assert np.array_equal(loaded(obs), policy(obs))
     assert loaded(obs).shape == (5, 2) and np.abs(loaded(obs)).max() <= 1.0
     assert loaded.algo == "td3" and loaded.metadata["seed"] == 2
-    # its metadata counts the episodes behind the weights, not the steps taken after the budget
-    assert max(trainer.progress.episodes) > 6
+    # an agent retires at its budget: no episode past it is driven, let alone reported
+    assert trainer.progress.episodes == [6, 6]
     assert [trainer.policy(a).metadata["episodes"] for a in (0, 1)] == [6, 6]
     # the same policy straight from a trainer checkpoint
     ckpt = trainer.save(tmp_path / "trainer.pt")
@@ -115,3 +115,48 @@ def test_load_policy_rejects_other_files(tmp_path):
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="not a navbench policy or checkpoint"):
         navbench.load_policy(junk)
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac"])
+def test_retired_agents_stop_and_the_others_continue_unchanged(algo):
+    budget = 8
+    population = _trainer([3, 4, 5], algo=algo)
+    reported = []
+    positions = {}
+
+    def watch(records):
+        reported.extend(records)
+        if len(population.active) < 3 and not positions:  # just after the first retirement
+            retired = next(a for a in range(3) if a not in population.active)
+            rows = [2 * retired, 2 * retired + 1]
+            positions[retired] = population.env.core.position[rows].copy()
+
+    assert population.run(budget, callback=watch)
+    assert population.population.agents < 3  # the population shrank as agents finished
+    (retired, before) = next(iter(positions.items()))
+    rows = [2 * retired, 2 * retired + 1]
+    assert np.array_equal(population.env.core.position[rows], before)  # its robots stopped
+    assert all(budget <= e <= budget + 1 for e in population.progress.episodes)  # 2 robots
+    for agent, seed in enumerate([3, 4, 5]):
+        lone = _trainer([seed], algo=algo)
+        alone = []
+        assert lone.run(budget, callback=alone.extend)
+        mine = [(r.episode, r.episode_return, r.length) for r in reported if r.agent == agent]
+        assert mine == [(r.episode, r.episode_return, r.length) for r in alone]
+        for a, b in zip(population.policy(agent).weights, lone.policy(0).weights, strict=True):
+            assert torch.equal(a, b)
+
+
+def test_a_checkpoint_taken_after_a_retirement_resumes_exactly(tmp_path):
+    budget = 6
+    straight = _trainer([3, 4, 5])
+    assert straight.run(budget)
+    interrupted = _trainer([3, 4, 5])
+    assert not interrupted.run(budget, should_stop=lambda: len(interrupted.active) < 3)
+    resumed = PopulationTrainer.from_checkpoint(interrupted.save(tmp_path / "t.pt"))
+    assert resumed.active == interrupted.active and resumed.population.agents < 3
+    assert resumed.run(budget)
+    assert resumed.progress.vector_steps == straight.progress.vector_steps
+    for agent in range(3):
+        for a, b in zip(resumed.policy(agent).weights, straight.policy(agent).weights, strict=True):
+            assert torch.equal(a, b)

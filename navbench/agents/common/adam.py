@@ -8,6 +8,12 @@ The moments live in flat buffers and every step is nine in-place whole-buffer op
 (multi-threaded, no allocation). Parameters that are adjacent views of one tensor -- every
 :class:`~navbench.agents.common.networks.StackedMLP` -- are updated in that tensor directly;
 any other list of tensors is gathered into a buffer and written back.
+
+Every :data:`FLUSH_EVERY` steps, moments smaller than the smallest normal float32 are set to
+zero. A weight whose gradient stays zero (a ReLU that never fires) has moments that decay
+geometrically through the subnormal floats, and x86 CPUs take ~100 cycles per operation on
+those: left alone they halved the speed of a K = 8 population within a few thousand steps. Such
+a moment contributes under 1e-30 to a step, far below a float32 weight's resolution.
 """
 
 from __future__ import annotations
@@ -35,6 +41,8 @@ def flat_view(tensors: Sequence[Tensor]) -> Tensor | None:
     return base.as_strided((offset - first.storage_offset(),), (1,), first.storage_offset())
 
 
+#: Steps between two flushes of subnormal moments to zero.
+FLUSH_EVERY = 16
 #: The smallest normal float32: Adam's zero second moments are raised to it before the sqrt.
 _TINY = torch.finfo(torch.float32).tiny
 
@@ -131,6 +139,9 @@ class StackedAdam:
         if grads is not None:
             torch.cat([g.reshape(-1) for g in grads], out=grad)
         m, v, denom, ratio = self._exp_avg, self._exp_avg_sq, self._scratch, self._ratio
+        if self.step_count % FLUSH_EVERY == 0:
+            for moment in (m, v):
+                moment.masked_fill_(moment.abs() < _TINY, 0.0)
         m.lerp_(grad, 1.0 - beta1)
         v.mul_(beta2).addcmul_(grad, grad, value=1.0 - beta2)
         if self._raise_zeros:

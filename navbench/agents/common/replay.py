@@ -13,6 +13,8 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from navbench.profiling import phase
+
 
 class PopulationReplay:
     """Circular replay of ``capacity`` transitions per agent.
@@ -145,5 +147,7 @@ def replay_updates(
         return None
     stats = None
     for _ in range(config.updates_per_step):
-        stats = update(replay.sample(config.batch_size))
+        with phase("sampling"):
+            batch = replay.sample(config.batch_size)
+        stats = update(batch)
     return stats

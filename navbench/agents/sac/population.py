@@ -45,8 +45,16 @@ from navbench.agents.common.seeding import (
     generator_states,
     restore_generators,
 )
+from navbench.agents.common.selection import (
+    member_rows,
+    select_adam,
+    select_replay,
+    select_streams,
+    select_tensors,
+)
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.sac.config import SACConfig
+from navbench.profiling import phase
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 N_CRITICS = 2
@@ -164,13 +172,14 @@ class SACPopulation:
         ``actor_loss``, ``alpha_loss`` and ``alpha`` (the value used in this update)."""
         obs, action, reward, next_obs, done = batch
         alpha = self.alpha.view(-1, 1)
-        with torch.no_grad():
+        with phase("critic update"), torch.no_grad():
             next_action, next_log_prob = self.sample(next_obs, self.update_generators)
             next_q = critic_values(self.critic_target, next_obs, next_action, N_CRITICS)
             soft_value = next_q.min(dim=0).values - alpha * next_log_prob
             target = reward + self._gamma * (1.0 - done) * soft_value
 
-        critic_loss = fit_critics(self.critic, self.critic_opt, obs, action, target, N_CRITICS)
+        with phase("critic update"):
+            critic_loss = fit_critics(self.critic, self.critic_opt, obs, action, target, N_CRITICS)
 
         new_action, log_prob = self.sample(obs, self.update_generators)
         q_pi = critic_values(self.critic, obs, new_action, N_CRITICS).min(dim=0).values
@@ -237,6 +246,30 @@ class SACPopulation:
         self.replay.load_state_dict(state["replay"])
         restore_generators(self._streams(), state["generators"])
         self.updates = int(state["updates"])
+
+    def retain(self, agents: Sequence[int]) -> SACPopulation:
+        """A population of only ``agents`` (indices into this one), each continuing exactly
+        as it would have here."""
+        keep = list(agents)
+        critics = member_rows(keep, self.agents, N_CRITICS)
+        state = self.state_dict()
+        configs, seeds = [self.configs[k] for k in keep], [self.seeds[k] for k in keep]
+        survivors = SACPopulation(configs, seeds, self.obs_dim, self.act_dim)
+        survivors.load_state_dict(
+            {
+                "actor": select_tensors(state["actor"], keep),
+                "critic": select_tensors(state["critic"], critics),
+                "critic_target": select_tensors(state["critic_target"], critics),
+                "log_alpha": state["log_alpha"][keep].clone(),
+                "actor_opt": select_adam(state["actor_opt"], keep),
+                "critic_opt": select_adam(state["critic_opt"], critics),
+                "alpha_opt": select_adam(state["alpha_opt"], keep),
+                "replay": select_replay(state["replay"], keep),
+                "generators": select_streams(state["generators"], keep),
+                "updates": state["updates"],
+            }
+        )
+        return survivors
 
     def _streams(self) -> list[list[torch.Generator]]:
         return [self.act_generators, self.update_generators, self.replay.generators]

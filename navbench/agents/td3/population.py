@@ -41,8 +41,16 @@ from navbench.agents.common.seeding import (
     generator_states,
     restore_generators,
 )
+from navbench.agents.common.selection import (
+    member_rows,
+    select_adam,
+    select_replay,
+    select_streams,
+    select_tensors,
+)
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.td3.config import TD3Config
+from navbench.profiling import phase
 
 
 class TD3Population:
@@ -139,7 +147,7 @@ class TD3Population:
         delayed steps, ``actor_loss``.
         """
         obs, action, reward, next_obs, done = batch
-        with torch.no_grad():
+        with phase("critic update"), torch.no_grad():
             next_action = self.actor_target(next_obs)
             if self.smoothing:
                 noise = standard_normal(self.target_generators, next_action.shape[1:])
@@ -148,15 +156,18 @@ class TD3Population:
             next_q = self.critic_values(self.critic_target, next_obs, next_action).min(dim=0).values
             target = reward + self._gamma * (1.0 - done) * next_q
 
-        critic_loss = fit_critics(
-            self.critic, self.critic_opt, obs, action, target, self.n_critics
-        )  # (n_critics, K)
+        with phase("critic update"):
+            critic_loss = fit_critics(
+                self.critic, self.critic_opt, obs, action, target, self.n_critics
+            )  # (n_critics, K)
         stats = {"critic_loss": critic_loss.sum(dim=0)}
 
         self.updates += 1
         if self.updates % self.config.policy_delay == 0:
-            stats["actor_loss"] = self.improve_actor(obs)
-            self.soft_update()
+            with phase("actor update"):
+                stats["actor_loss"] = self.improve_actor(obs)
+            with phase("target update"):
+                self.soft_update()
         return stats
 
     def improve_actor(self, obs: Tensor) -> Tensor:
@@ -210,6 +221,30 @@ class TD3Population:
         self.replay.load_state_dict(state["replay"])
         restore_generators(self._streams(), [state["generators"][name] for name in _STREAMS])
         self.updates = int(state["updates"])
+
+    def retain(self, agents: Sequence[int]) -> TD3Population:
+        """A population of only ``agents`` (indices into this one), each continuing exactly
+        as it would have here."""
+        keep = list(agents)
+        critics = member_rows(keep, self.agents, self.n_critics)
+        state = self.state_dict()
+        configs, seeds = [self.configs[k] for k in keep], [self.seeds[k] for k in keep]
+        survivors = TD3Population(configs, seeds, self.obs_dim, self.act_dim)
+        streams = select_streams([state["generators"][name] for name in _STREAMS], keep)
+        survivors.load_state_dict(
+            {
+                "actor": select_tensors(state["actor"], keep),
+                "actor_target": select_tensors(state["actor_target"], keep),
+                "critic": select_tensors(state["critic"], critics),
+                "critic_target": select_tensors(state["critic_target"], critics),
+                "actor_opt": select_adam(state["actor_opt"], keep),
+                "critic_opt": select_adam(state["critic_opt"], critics),
+                "replay": select_replay(state["replay"], keep),
+                "generators": dict(zip(_STREAMS, streams, strict=True)),
+                "updates": state["updates"],
+            }
+        )
+        return survivors
 
     def _streams(self) -> list[list[torch.Generator]]:
         return [self.act_generators, self.target_generators, self.replay.generators]

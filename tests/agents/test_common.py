@@ -1,0 +1,128 @@
+"""Shared learner parts: hand backpropagation, flat Adam and target updates are exact."""
+
+import pytest
+import torch
+
+from navbench.agents.common.adam import _TINY, FLUSH_EVERY, StackedAdam, flat_view
+from navbench.agents.common.critic import fit_critics
+from navbench.agents.common.networks import StackedMLP, critic_input, per_member, soft_update
+from navbench.agents.common.seeding import agent_streams
+
+
+def _stack(members, sizes, tanh=False, seed=0):
+    return StackedMLP(members, sizes, agent_streams(range(seed, seed + members), 0), tanh=tanh)
+
+
+@pytest.mark.parametrize("tanh", [False, True])
+def test_hand_backward_is_autograd_bit_for_bit(tanh):
+    net = _stack(4, (6, 16, 16, 3), tanh=tanh)
+    g = torch.Generator().manual_seed(1)
+    x = torch.randn(4, 32, 6, generator=g, requires_grad=True)
+    grad_out = torch.randn(4, 32, 3, generator=g)
+    out = net(x)
+    expected = torch.autograd.grad(out, [x, *net.parameters()], grad_out)
+    taped, tape = net.forward_taped(x.detach())
+    grads = [torch.empty_like(p) for p in net.parameters()]
+    grad_x = net.backward(tape, grad_out, grads, input_grad=True)
+    assert torch.equal(taped, out.detach())
+    assert torch.equal(grad_x, expected[0])
+    for mine, theirs in zip(grads, expected[1:], strict=True):
+        assert torch.equal(mine, theirs)
+
+
+def test_hand_backward_through_the_first_members_only():
+    net = _stack(6, (5, 8, 1))
+    x = torch.randn(3, 10, 5, requires_grad=True)
+    (expected,) = torch.autograd.grad(net(x, first=3).sum(), [x])
+    _, tape = net.forward_taped(x.detach(), first=3)
+    got = net.backward(tape, torch.ones(3, 10, 1), input_grad=True)
+    assert torch.equal(got, expected)
+
+
+def _autograd_adam_critics(critic, lr, obs, action, target, copies, steps):
+    """The critics' step written with autograd and a per-tensor Adam, the textbook way."""
+    params = [p.detach().clone().requires_grad_(True) for p in critic.parameters()]
+    m = [torch.zeros_like(p) for p in params]
+    v = [torch.zeros_like(p) for p in params]
+    for t in range(1, steps + 1):
+        x = critic_input(obs, action, copies)
+        for layer in range(len(params) // 2):
+            x = torch.baddbmm(params[2 * layer + 1], x, params[2 * layer])
+            if layer < len(params) // 2 - 1:
+                x = torch.relu(x)
+        q = x.view(copies, obs.shape[0], -1)
+        grads = torch.autograd.grad(((q - target) ** 2).mean(dim=2).sum(), params)
+        with torch.no_grad():
+            for p, g, mi, vi in zip(params, grads, m, v, strict=True):
+                mi.lerp_(g, 0.1)
+                vi.mul_(0.999).addcmul_(g, g, value=0.001)
+                denom = torch.sqrt(vi) / ((1 - 0.999**t) ** 0.5) + 1e-8
+                ratio = (mi / denom) * lr.view(-1, *([1] * (p.dim() - 1)))
+                p.add_(ratio, alpha=-1.0 / (1 - 0.9**t))
+    return params
+
+
+def test_fit_critics_is_autograd_and_textbook_adam_bit_for_bit():
+    k, copies = 3, 2
+    critic = _stack(copies * k, (7, 16, 16, 1))
+    lr = torch.tensor([1e-2, 3e-3, 1e-3]).repeat(copies)
+    g = torch.Generator().manual_seed(2)
+    obs = torch.randn(k, 8, 5, generator=g)
+    obs[..., 0] = -50.0  # some units never fire: zero gradients, zero second moments
+    action = torch.rand(k, 8, 2, generator=g)
+    target = torch.randn(k, 8, generator=g)
+    expected = _autograd_adam_critics(critic, lr, obs, action, target, copies, steps=6)
+    opt = StackedAdam(critic.parameters(), lr)
+    for _ in range(6):
+        loss = fit_critics(critic, opt, obs, action, target, copies)
+    assert loss.shape == (copies, k)
+    assert any(bool((v == 0).any()) for v in opt.exp_avg_sq)
+    for mine, theirs in zip(critic.parameters(), expected, strict=True):
+        assert torch.equal(mine.detach(), theirs.detach())
+
+
+def test_adam_updates_scattered_tensors_like_a_flat_stack():
+    net = _stack(2, (4, 8, 2))
+    loose = [p.detach().clone() for p in net.parameters()]
+    assert flat_view(net.parameters()) is not None and flat_view(loose) is None
+    lr = torch.tensor([1e-2, 1e-3])
+    flat_opt, loose_opt = StackedAdam(net.parameters(), lr), StackedAdam(loose, lr)
+    g = torch.Generator().manual_seed(3)
+    for _ in range(3):
+        grads = [torch.randn(p.shape, generator=g) for p in loose]
+        flat_opt.step(grads)
+        loose_opt.step(grads)
+    for a, b in zip(net.parameters(), loose, strict=True):
+        assert torch.equal(a.detach(), b)
+
+
+def test_subnormal_moments_are_flushed_to_zero():
+    p = torch.ones(1, 4)
+    opt = StackedAdam([p], torch.tensor([1e-3]))
+    opt.step([torch.ones(1, 4)])
+    opt.exp_avg[0][0, :2] = 1e-40  # subnormal first moments
+    opt.exp_avg_sq[0][0, 0] = 1e-41  # and a subnormal second moment
+    before = p.clone()
+    for _ in range(FLUSH_EVERY - 1):
+        opt.step([torch.tensor([[0.0, 0.0, 1.0, 1.0]])])
+    assert bool((opt.exp_avg[0][0, :2] == 0.0).all()) and opt.exp_avg_sq[0][0, 0] == 0.0
+    assert bool((opt.exp_avg[0][0, 2:].abs() >= _TINY).all())  # normal moments untouched
+    assert torch.equal(p[0, :2], before[0, :2])  # a 1e-40 moment never moved a weight
+
+
+def test_soft_update_of_a_member_ignores_the_other_members_rates():
+    online, target = _stack(3, (4, 8, 1)), _stack(3, (4, 8, 1), seed=10)
+    lone_online, lone_target = _stack(1, (4, 8, 1), seed=1), _stack(1, (4, 8, 1), seed=11)
+    soft_update(target, online, torch.tensor([0.5, 0.005, 0.2]))
+    soft_update(lone_target, lone_online, torch.tensor([0.005]))
+    for a, b in zip(target.parameters(), lone_target.parameters(), strict=True):
+        assert torch.equal(a[1], b[0])
+
+
+def test_per_member_spreads_values_over_the_flat_buffer():
+    net = _stack(2, (3, 4, 1))
+    spread = per_member(net, torch.tensor([1.0, 2.0]))
+    params = net.parameters()
+    for p, piece in zip(params, spread.split([p.numel() for p in params]), strict=True):
+        piece = piece.view(p.shape)
+        assert bool((piece[0] == 1.0).all()) and bool((piece[1] == 2.0).all())

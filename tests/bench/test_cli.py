@@ -1,0 +1,51 @@
+"""navbench bench: Stable-Baselines3 is a dev extra, so its row is optional."""
+
+import json
+import sys
+
+from typer.testing import CliRunner
+
+from navbench.cli import app
+
+
+def test_bench_train_without_sb3_skips_its_row_with_one_line(monkeypatch):
+    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # as if not installed
+    args = [
+        "bench",
+        "train",
+        "--sizes",
+        "1",
+        "--steps",
+        "10",
+        "--repeats",
+        "1",
+        "--obstacles",
+        "10",
+    ]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "SB3 row skipped: stable-baselines3 is not installed" in result.output
+    assert "navbench td3" in result.output and "navbench sac" in result.output
+    data = json.loads(CliRunner().invoke(app, [*args, "--json"]).output)
+    assert "sb3_td3" not in data and "not installed" in data["sb3_skipped"]
+
+
+def test_bench_train_profile_prints_where_a_step_goes():
+    args = ["bench", "train", "--sizes", "2", "--steps", "10", "--repeats", "1"]
+    args += ["--obstacles", "10", "--no-sb3", "--algos", "td3", "--json", "--profile"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    profile = data["profile"]["td3"]["2"]
+    for name in ("env", "acting", "replay insert", "sampling", "critic update", "actor update"):
+        assert profile[name] > 0.0, name
+    assert profile["total"] >= sum(v for k, v in profile.items() if k != "total") - 1e-9
+    floor = data["floor"]["td3"]["2"]
+    assert floor > data["navbench"]["2"]  # nothing trains faster than its matrix products
+    assert data["threads"]["td3"]["2"] == 1
+
+
+def test_bench_train_refuses_a_baseline_in_one_line():
+    result = CliRunner().invoke(app, ["bench", "train", "--algos", "td3,oracle", "--no-sb3"])
+    assert result.exit_code != 0
+    assert "--algos: 'oracle' is not a learning algorithm" in result.output
