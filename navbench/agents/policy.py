@@ -35,7 +35,7 @@ class Policy:
     ) -> None:
         if len(weights) % 2 or not weights:
             raise ValueError("weights: expected [W0, b0, W1, b1, ...]")
-        self.weights = [w.detach().to(torch.float32).clone() for w in weights]
+        self.weights = [w.detach().to("cpu", torch.float32).clone() for w in weights]
         sizes = (int(self.weights[0].shape[0]), *(int(w.shape[-1]) for w in self.weights[::2]))
         self.architecture = architecture or ActorArchitecture(sizes)
         if self.architecture.sizes != sizes:

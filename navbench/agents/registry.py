@@ -12,6 +12,7 @@ is registered with a controller factory. Other packages add algorithms through t
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -68,12 +69,21 @@ class AlgoSpec:
         module, _, name = self.population.partition(":")
         return getattr(importlib.import_module(module), name)
 
-    def build_population(self, configs: Any, seeds: Any, obs_dim: int, act_dim: int) -> Any:
-        """The population of ``configs`` and ``seeds``; ``TypeError`` if the registered class
-        does not meet :class:`~navbench.agents.interface.Population`."""
+    def build_population(
+        self, configs: Any, seeds: Any, obs_dim: int, act_dim: int, device: str = "cpu"
+    ) -> Any:
+        """The population of ``configs`` and ``seeds`` on ``device``; ``TypeError`` if the
+        registered class does not meet :class:`~navbench.agents.interface.Population`, or
+        takes no ``device`` argument and ``device`` is not the CPU."""
         from navbench.agents.interface import Population
 
-        population = self.population_class()(list(configs), list(seeds), obs_dim, act_dim)
+        cls = self.population_class()
+        if device == "cpu":  # a plugin's class need not know about devices
+            population = cls(list(configs), list(seeds), obs_dim, act_dim)
+        elif "device" in inspect.signature(cls).parameters:
+            population = cls(list(configs), list(seeds), obs_dim, act_dim, device=device)
+        else:
+            raise TypeError(f"{cls.__name__} trains on the CPU only (no device argument)")
         if not isinstance(population, Population):
             missing = [name for name in _POPULATION_MEMBERS if not hasattr(population, name)]
             raise TypeError(

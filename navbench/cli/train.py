@@ -24,6 +24,7 @@ def _shortcuts(
     experiment: str | None,
     tracking_uri: str | None,
     out: Path | None,
+    device: str | None,
 ) -> dict[str, object]:
     from navbench.spec import parse_int_list, parse_obstacles
 
@@ -36,6 +37,7 @@ def _shortcuts(
         "tracking.experiment": experiment,
         "tracking.tracking_uri": tracking_uri,
         "tracking.out": str(out) if out is not None else None,
+        "train.device": device,
     }
 
 
@@ -62,6 +64,9 @@ def train(
         Path | None,
         typer.Option("--runs", "--out", help=f"Folder of the local store (default: runs){OLD}."),
     ] = None,
+    device: Annotated[
+        str | None, typer.Option(help="Where the agents learn: cpu (default) or cuda.")
+    ] = None,
     set_: SetOption = None,
     resume: Annotated[
         str | None, typer.Option(help="Continue the training run with this MLflow run id.")
@@ -80,7 +85,8 @@ def train(
                 spec_file is not None
                 or set_
                 or any(
-                    v is not None for v in (algo, noise_std, episodes, seeds, obstacles, experiment)
+                    v is not None
+                    for v in (algo, noise_std, episodes, seeds, obstacles, experiment, device)
                 )
             ):
                 raise ValueError(
@@ -89,7 +95,7 @@ def train(
             stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR)
         else:
             shortcuts = _shortcuts(
-                algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out
+                algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out, device
             )
             spec = load_spec(spec_file, set_ or [], shortcuts)
             exp.check_trainable(spec)

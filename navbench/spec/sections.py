@@ -4,6 +4,7 @@ models; unknown keys refused, every field typed, bounded and described)."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -166,6 +167,17 @@ class TrainSection(Section):
         int | None,
         Field(ge=1, description="torch threads (default: 1 below 4 seeds, else all cores)"),
     ] = None
+    device: Annotated[
+        str,
+        Field(description="where the agents learn: cpu, or cuda (a GPU; the env stays on the CPU)"),
+    ] = "cpu"
+
+    @field_validator("device")
+    @classmethod
+    def _device(cls, device: str) -> str:
+        if re.fullmatch(r"cpu|cuda(:[0-9]+)?", device) is None:
+            raise ValueError(f"must be cpu or cuda (cuda:N picks a GPU), got {device!r}")
+        return device
 
     @field_validator("seeds")
     @classmethod

@@ -69,6 +69,23 @@ def check_trainable(spec: RunSpec) -> None:
         check_env_contract(spec.env.name, spec.env.params())
     except EnvContractError as error:
         raise SpecError([str(error)]) from None
+    check_device(spec.train.device)
+
+
+def check_device(device: str) -> None:
+    """Raise :class:`SpecError` if torch cannot use ``device`` on this machine."""
+    if not device.startswith("cuda"):
+        return
+    import torch
+
+    if not torch.cuda.is_available():
+        raise SpecError(
+            [f"train.device: {device} is not available here (torch sees no CUDA GPU); use cpu"]
+        )
+    index = int(device.partition(":")[2] or 0)
+    if index >= torch.cuda.device_count():
+        count = torch.cuda.device_count()
+        raise SpecError([f"train.device: {device} does not exist (this machine has {count})"])
 
 
 def train(
@@ -129,6 +146,7 @@ def train(
         spec.train.robots_per_agent,
         env_name=spec.env.name,
         algo=spec.algo.name,
+        device=spec.train.device,
     )
     loop = TrackedLoop(spec, tracker, parent, children, trainer, observer or _Silent())
     return loop.run(should_stop)
@@ -171,7 +189,11 @@ def open_resume(run_id: str, tracking_uri: str | None, out: Path) -> Resumable:
                 raise TrackingError(f"--resume: run {run_id} has no checkpoint yet") from None
             atomic_write_bytes(local, fetched.read_bytes())
     configure_torch_threads(len(spec.train.seeds), spec.train.threads)
-    trainer = PopulationTrainer.from_checkpoint(local)
+    try:
+        check_device(spec.train.device)
+    except SpecError as error:
+        raise TrackingError(f"--resume: {error.args[0][0]}") from None
+    trainer = PopulationTrainer.from_checkpoint(local, spec.train.device)
     children = {
         int(child.data.tags["agent"]): child.info.run_id
         for child in tracker.children(run_id, run.info.experiment_id)

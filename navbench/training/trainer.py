@@ -102,6 +102,8 @@ class PopulationTrainer:
         env_name: a registered environment (see ``navbench.envs.ENVS``).
         algo: the registered algorithm (``navbench list algos``): it picks the population
             class, and is recorded in checkpoints and policies.
+        device: where the population, its replay and its updates run (``"cpu"``, ``"cuda"``);
+            the env always steps on the CPU. Checkpoints and policies hold CPU tensors.
     """
 
     def __init__(
@@ -112,6 +114,7 @@ class PopulationTrainer:
         robots_per_agent: int = 1,
         env_name: str = "IndoorNav-v0",
         algo: str = "td3",
+        device: str = "cpu",
     ) -> None:
         from navbench.envs import make
 
@@ -130,7 +133,9 @@ class PopulationTrainer:
         self.env = make(env_name, num_envs=k * m, autoreset_mode="SameStep", **self.env_params)
         obs_dim = self.env.single_observation_space.shape[0]
         act_dim = self.env.single_action_space.shape[0]
-        self.population = spec.build_population(configs, self.seeds, obs_dim, act_dim)
+        self.device = device
+        self._to_device = torch.device(device).type != "cpu"
+        self.population = spec.build_population(configs, self.seeds, obs_dim, act_dim, device)
         robot_seeds = [training_env_seed(s, j) for s in self.seeds for j in range(m)]
         self.obs, info = self.env.reset(seed=robot_seeds)
         n = k * m
@@ -151,17 +156,19 @@ class PopulationTrainer:
         k, m, rows = len(self.active), self.robots_per_agent, self._rows
         pop = self.population
 
-        def mine(values: np.ndarray) -> np.ndarray:  # the active agents' robots' rows
-            return values if rows is None else values[rows]
+        def mine(values: np.ndarray) -> torch.Tensor:  # the active agents' robots' rows
+            rows_of = torch.from_numpy(values if rows is None else values[rows])
+            return rows_of.to(self.device) if self._to_device else rows_of
 
-        obs = torch.from_numpy(mine(self.obs)).view(k, m, -1)
+        obs = mine(self.obs).view(k, m, -1)
         with phase("acting"):
             action = pop.act(obs, explore=True)
         with phase("env"):
-            commands = action.view(k * m, -1).numpy()
+            own = action.view(k * m, -1).cpu().numpy()
+            commands = own
             if rows is not None:
-                commands = np.zeros((self.env.num_envs, commands.shape[1]), commands.dtype)
-                commands[rows] = action.view(k * m, -1).numpy()
+                commands = np.zeros((self.env.num_envs, own.shape[1]), own.dtype)
+                commands[rows] = own
             next_obs, reward, terminated, truncated, info = self.env.step(commands)
             done = terminated | truncated
             final = info["final_info"] if done.any() else info
@@ -172,9 +179,9 @@ class PopulationTrainer:
             pop.store(
                 obs,
                 action,
-                torch.from_numpy(mine(reward).astype(np.float32)).view(k, m),
-                torch.from_numpy(mine(stored_next).astype(np.float32)).view(k, m, -1),
-                torch.from_numpy(mine(terminated).astype(np.float32)).view(k, m),
+                mine(reward.astype(np.float32)).view(k, m),
+                mine(stored_next.astype(np.float32)).view(k, m, -1),
+                mine(terminated.astype(np.float32)).view(k, m),
             )
         learning = pop.ready()
         pop.learn()
@@ -214,7 +221,7 @@ class PopulationTrainer:
         """Agent ``agent``'s current actor weights (its snapshot once retired)."""
         if agent not in self.active:
             return self.final_actor[agent]
-        return self.population.actor_weights(self.active.index(agent))
+        return [w.cpu() for w in self.population.actor_weights(self.active.index(agent))]
 
     def _finish(
         self, robots: np.ndarray, final: dict[str, Any], truncated: np.ndarray, learning: bool
@@ -305,7 +312,7 @@ class PopulationTrainer:
             "robots_per_agent": self.robots_per_agent,
             "configs": [c.to_dict() for c in self.configs],
             "env_params": _plain(self.env_params),
-            "population": self.population.state_dict(),
+            "population": _on_cpu(self.population.state_dict()),
             "env": self.env.state_dict(),
             "obs": self.obs.copy(),
             "return": self._return.copy(),
@@ -352,8 +359,9 @@ class PopulationTrainer:
         return save_checkpoint(path, self.state_dict())
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path) -> PopulationTrainer:
-        """A trainer continuing exactly where the checkpoint at ``path`` stopped."""
+    def from_checkpoint(cls, path: str | Path, device: str = "cpu") -> PopulationTrainer:
+        """A trainer continuing exactly where the checkpoint at ``path`` stopped, on
+        ``device`` (a checkpoint holds CPU tensors and loads on any device)."""
         try:
             state = upgrade_trainer_state(load_checkpoint(path))
         except ValueError:
@@ -368,9 +376,21 @@ class PopulationTrainer:
             int(state["robots_per_agent"]),
             env_name=state["env_name"],
             algo=state["algo"],
+            device=device,
         )
         trainer.load_state_dict(state)
         return trainer
+
+
+def _on_cpu(value: Any) -> Any:
+    """``value`` with every tensor in it (nested dicts and lists) moved to the CPU."""
+    if isinstance(value, torch.Tensor):
+        return value.cpu()
+    if isinstance(value, dict):
+        return {k: _on_cpu(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_on_cpu(v) for v in value]
+    return value
 
 
 def _plain(params: dict[str, Any]) -> dict[str, Any]:

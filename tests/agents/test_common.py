@@ -126,3 +126,36 @@ def test_per_member_spreads_values_over_the_flat_buffer():
     for p, piece in zip(params, spread.split([p.numel() for p in params]), strict=True):
         piece = piece.view(p.shape)
         assert bool((piece[0] == 1.0).all()) and bool((piece[1] == 2.0).all())
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac"])
+def test_a_population_on_another_device_keeps_everything_there(algo):
+    """The meta device computes shapes only and refuses to mix with CPU tensors, so a full
+    step there shows nothing of a GPU population would be left on (or copied to) the CPU."""
+    from navbench.agents import ALGOS
+
+    spec = ALGOS.get(algo)
+    config = spec.make_config(hidden=(8, 8), batch_size=4, learning_starts=1, buffer_size=16)
+    pop = spec.build_population([config] * 2, [0, 1], 5, 2, device="meta")
+    obs = torch.zeros(2, 3, 5, device="meta")
+    action = pop.act(obs, explore=True)
+    assert action.device.type == "meta" and action.shape == (2, 3, 2)
+    reward = torch.zeros(2, 3, device="meta")
+    pop.store(obs, action, reward, obs, reward)
+    assert pop.learn() is not None and pop.learn() is not None  # critics, actor, targets
+    assert pop.act(obs, explore=False).device.type == "meta"
+    survivors = pop.retain([1])
+    assert survivors.agents == 1 and survivors.act(obs[:1], explore=True).device.type == "meta"
+
+
+def test_a_plugin_population_without_a_device_argument_trains_on_the_cpu_only():
+    from navbench.agents.registry import AlgoSpec
+    from navbench.agents.td3.config import TD3Config
+
+    class CpuOnly:
+        def __init__(self, configs, seeds, obs_dim, act_dim):
+            pass
+
+    spec = AlgoSpec("cpu only", TD3Config, CpuOnly)
+    with pytest.raises(TypeError, match="CpuOnly trains on the CPU only"):
+        spec.build_population([TD3Config()], [0], 5, 2, device="cuda")

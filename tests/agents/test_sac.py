@@ -157,3 +157,20 @@ def test_replay_noise_reaches_sacs_replay():
     assert pop.replay.obs[0, :3].std() > 0.01 and torch.equal(
         pop.replay.action[0, :3], torch.zeros(3, ACT)
     )
+
+
+def test_the_hand_backpropagated_actor_step_is_autograds_bit_for_bit():
+    pop = SACPopulation([sac_config(actor_lr=1e-2)] * 2, [3, 4], OBS, ACT)
+    twin = copy.deepcopy(pop)
+    obs = _batch(2)[0]
+    alpha = pop.alpha.view(-1, 1)
+    loss, log_prob = pop.improve_actor(obs, alpha)
+    # the same step, all autograd: sample, both critics, the minimum, the loss
+    new_action, expected_log_prob = twin.sample(obs, twin.update_generators)
+    q_pi = critic_values(twin.critic, obs, new_action, 2).min(dim=0).values
+    expected = (alpha * expected_log_prob - q_pi).mean(dim=1)
+    twin.actor_opt.step(torch.autograd.grad(expected.sum(), twin.actor.parameters()))
+    assert torch.equal(loss, expected.detach())
+    assert torch.equal(log_prob, expected_log_prob.detach())
+    for mine, theirs in zip(pop.actor.parameters(), twin.actor.parameters(), strict=True):
+        assert torch.equal(mine, theirs)

@@ -56,6 +56,7 @@ def test_train_logs_parent_and_child_runs(trained):
     assert tags["navbench.kind"] == "train" and tags["algo"] == "td3"
     assert tags["navbench.git_commit"] and tags["navbench.version"]
     assert parent.data.params["train.episodes"] == "12"
+    assert parent.data.params["train.device"] == "cpu"  # where the agents learned
     assert json.loads(parent.data.params["train.seeds"]) == [0, 1]
     artifacts = {a.path for a in tracker.client.list_artifacts(run_id)}
     assert {"spec.yaml", "checkpoints", "policies"} <= artifacts
@@ -244,6 +245,12 @@ def _assert_refused(result, out: Path, *needles):
         (["--algo", "reactive"], ["algo.name", "baseline"]),
         (["--tracking-uri", "http://127.0.0.1:9"], ["tracking_uri", "cannot reach"]),
         (["--resume", "0123456789abcdef"], ["no MLflow store"]),
+        (["--device", "gpu"], ["train.device", "must be cpu or cuda"]),
+        pytest.param(
+            ["--device", "cuda"],
+            ["train.device", "cuda is not available here", "use cpu"],
+            marks=pytest.mark.skipif(torch.cuda.is_available(), reason="a GPU is present"),
+        ),
     ],
 )
 def test_bad_train_input_is_refused(tmp_path, args, needles):

@@ -96,6 +96,7 @@ def test_budget_snapshot_and_policies(tmp_path):
     assert np.array_equal(loaded(obs), policy(obs))
     assert loaded(obs).shape == (5, 2) and np.abs(loaded(obs)).max() <= 1.0
     assert loaded.algo == "td3" and loaded.metadata["seed"] == 2
+    assert all(w.device.type == "cpu" for w in loaded.weights)  # whatever trained it
     # an agent retires at its budget: no episode past it is driven, let alone reported
     assert trainer.progress.episodes == [6, 6]
     assert [trainer.policy(a).metadata["episodes"] for a in (0, 1)] == [6, 6]

@@ -4,18 +4,26 @@ agent acts the same alone or in a population."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import torch
 from torch import Tensor
 
 
-def uniform_actions(generators: Sequence[torch.Generator], count: int, act_dim: int) -> Tensor:
-    """Uniform actions in [-1, 1], ``(K, count, act_dim)``: agent k's from ``generators[k]``
-    (the random warm-up before learning starts)."""
+def uniform_actions(
+    generators: Sequence[torch.Generator], count: int, act_dim: int, device: Any = None
+) -> Tensor:
+    """Uniform actions in [-1, 1], ``(K, count, act_dim)`` on ``device`` (default CPU): agent
+    k's from ``generators[k]`` (the random warm-up before learning starts)."""
     shape = (count, act_dim)
-    return torch.stack([2.0 * torch.rand(shape, generator=g) - 1.0 for g in generators])
+    draws = torch.stack([2.0 * torch.rand(shape, generator=g) - 1.0 for g in generators])
+    return draws if device is None else draws.to(device)
 
 
-def standard_normal(generators: Sequence[torch.Generator], shape: Sequence[int]) -> Tensor:
-    """N(0, 1) draws ``(K, *shape)``: agent k's from ``generators[k]``."""
-    return torch.stack([torch.randn(tuple(shape), generator=g) for g in generators])
+def standard_normal(
+    generators: Sequence[torch.Generator], shape: Sequence[int], device: Any = None
+) -> Tensor:
+    """N(0, 1) draws ``(K, *shape)`` on ``device`` (default CPU): agent k's from
+    ``generators[k]`` (CPU generators, so every device draws the same numbers)."""
+    draws = torch.stack([torch.randn(tuple(shape), generator=g) for g in generators])
+    return draws if device is None else draws.to(device)

@@ -32,6 +32,8 @@ class StackedMLP:
             for PyTorch's default ``nn.Linear`` initialisation, U(-1/sqrt(fan_in), +1/sqrt(fan_in))
             for weights and biases.
         tanh: squash the output into (-1, 1).
+        device: where the weights live (initialised on the CPU from ``generators`` first, so
+            every device starts from the same numbers).
     """
 
     def __init__(
@@ -40,6 +42,7 @@ class StackedMLP:
         sizes: Sequence[int],
         generators: Sequence[torch.Generator],
         tanh: bool = False,
+        device: torch.device | str | None = None,
     ) -> None:
         if len(generators) != members:
             raise ValueError(f"generators: need one per member ({members}), got {len(generators)}")
@@ -52,6 +55,8 @@ class StackedMLP:
                 bound = 1.0 / math.sqrt(w.shape[1])
                 w[m].uniform_(-bound, bound, generator=generator)
                 b[m].uniform_(-bound, bound, generator=generator)
+        if device is not None and torch.device(device) != self.flat.device:
+            self._allocate(self.flat.to(device))
         for p in self.parameters():
             p.requires_grad_(True)
 
@@ -175,14 +180,15 @@ def per_member(stack: StackedMLP, values: Tensor) -> Tensor:
     its member's value (float32, same length as ``flat``)."""
     values = values.to(torch.float32)
     parts = [values.view(-1, *([1] * (p.dim() - 1))).expand(p.shape) for p in stack.parameters()]
-    return torch.cat([part.reshape(-1) for part in parts])
+    return torch.cat([part.reshape(-1) for part in parts]).to(stack.flat.device)
 
 
 @torch.no_grad()
 def soft_update(target: StackedMLP, online: StackedMLP, tau: Tensor) -> None:
-    """``target <- (1 - tau) * target + tau * online`` with ``tau`` per member ``(members,)``:
-    one lerp over the whole stack (a member's numbers do not depend on the other members'
-    rates)."""
+    """``target <- (1 - tau) * target + tau * online`` with ``tau`` per member ``(members,)``
+    (best kept on the CPU: it is inspected there): one lerp over the whole stack (a member's
+    numbers do not depend on the other members' rates)."""
+    tau = tau.detach().cpu()
     if bool((tau == tau[0]).all()):
         target.flat.lerp_(online.flat, float(tau[0]))
         return

@@ -27,6 +27,7 @@ class PopulationReplay:
         perturb_std: per agent, the std of the Gaussian noise added to s and s' *when a
             transition is stored* (DL-DDPG); 0 stores transitions unchanged (DDPG, TD3). Actions,
             rewards and done flags are always stored untouched.
+        device: where the transitions live (the generators stay on the CPU).
     """
 
     def __init__(
@@ -37,19 +38,22 @@ class PopulationReplay:
         act_dim: int,
         generators: Sequence[torch.Generator],
         perturb_std: Sequence[float],
+        device: torch.device | str | None = None,
     ) -> None:
         self.agents = agents
+        self.device = torch.device(device or "cpu")
         self.capacity = capacity
         self.generators = list(generators)
         self.perturb_std = [float(s) for s in perturb_std]
-        self.obs = torch.zeros(agents, capacity, obs_dim)
-        self.next_obs = torch.zeros(agents, capacity, obs_dim)
-        self.action = torch.zeros(agents, capacity, act_dim)
-        self.reward = torch.zeros(agents, capacity)
-        self.done = torch.zeros(agents, capacity)
+        self.obs = torch.zeros(agents, capacity, obs_dim, device=self.device)
+        self.next_obs = torch.zeros(agents, capacity, obs_dim, device=self.device)
+        self.action = torch.zeros(agents, capacity, act_dim, device=self.device)
+        self.reward = torch.zeros(agents, capacity, device=self.device)
+        self.done = torch.zeros(agents, capacity, device=self.device)
         self.position = 0
         self.size = 0
-        self._rows = torch.arange(agents)[:, None]
+        self._rows = torch.arange(agents, device=self.device)[:, None]
+        self._on_cpu = self.device.type == "cpu"
 
     def add(
         self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
@@ -67,8 +71,8 @@ class PopulationReplay:
             for k, std in enumerate(self.perturb_std):
                 if std > 0.0:
                     g = self.generators[k]
-                    obs[k] += std * torch.randn(obs.shape[1:], generator=g)
-                    next_obs[k] += std * torch.randn(next_obs.shape[1:], generator=g)
+                    obs[k] += std * torch.randn(obs.shape[1:], generator=g).to(obs.device)
+                    next_obs[k] += std * torch.randn(next_obs.shape[1:], generator=g).to(obs.device)
         end = self.position + m
         slots: slice | Tensor = (
             slice(self.position, end)
@@ -85,15 +89,21 @@ class PopulationReplay:
 
     @classmethod
     def for_agents(
-        cls, configs: Sequence[Any], seeds: Sequence[int], obs_dim: int, act_dim: int
+        cls,
+        configs: Sequence[Any],
+        seeds: Sequence[int],
+        obs_dim: int,
+        act_dim: int,
+        device: torch.device | str | None = None,
     ) -> PopulationReplay:
         """The replay of a population: capacity ``buffer_size`` (shared), each agent's replay
-        noise ``replay_noise_std`` and its own REPLAY stream."""
+        noise ``replay_noise_std`` and its own REPLAY stream, on ``device``."""
         from navbench.agents.common.seeding import REPLAY, agent_streams
 
         noise = [c.replay_noise_std for c in configs]
         streams = agent_streams(seeds, REPLAY)
-        return cls(len(configs), configs[0].buffer_size, obs_dim, act_dim, streams, noise)
+        capacity = configs[0].buffer_size
+        return cls(len(configs), capacity, obs_dim, act_dim, streams, noise, device)
 
     def ready(self, learning_starts: int) -> bool:
         """Whether at least ``learning_starts`` (and at least one) transitions are stored."""
@@ -107,13 +117,20 @@ class PopulationReplay:
         index = torch.stack(
             [torch.randint(self.size, (batch_size,), generator=g) for g in self.generators]
         )
-        rows = self._rows
+        if not self._on_cpu:
+            index = index.to(self.device)
+        flat = (self._rows * self.capacity + index).view(-1)  # rows of the (K * capacity) view
+
+        def take(field: Tensor) -> Tensor:
+            picked = field.view(self.agents * self.capacity, -1).index_select(0, flat)
+            return picked.view(self.agents, batch_size, *field.shape[2:])
+
         return (
-            self.obs[rows, index],
-            self.action[rows, index],
-            self.reward[rows, index],
-            self.next_obs[rows, index],
-            self.done[rows, index],
+            take(self.obs),
+            take(self.action),
+            take(self.reward),
+            take(self.next_obs),
+            take(self.done),
         )
 
     def state_dict(self) -> dict[str, object]:

@@ -35,7 +35,12 @@ from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
 from navbench.agents.common.critic import fit_critics
-from navbench.agents.common.networks import StackedMLP, critic_values, soft_update
+from navbench.agents.common.networks import (
+    StackedMLP,
+    critic_input,
+    critic_values,
+    soft_update,
+)
 from navbench.agents.common.replay import PopulationReplay, replay_updates
 from navbench.agents.common.seeding import (
     ACT,
@@ -77,12 +82,19 @@ class SACPopulation:
         seeds: one integer seed per agent; agent ``k`` draws everything from streams derived
             from ``seeds[k]`` (network init, exploration, replay, the update's samples).
         obs_dim, act_dim: observation and action sizes (actions live in [-1, 1]).
+        device: where networks, optimiser state and replay live (``"cpu"``, ``"cuda"``); the
+            random streams stay on the CPU, so every device draws the same numbers.
     """
 
     config_class: ClassVar[type[SACConfig]] = SACConfig
 
     def __init__(
-        self, configs: Sequence[SACConfig], seeds: Sequence[int], obs_dim: int, act_dim: int
+        self,
+        configs: Sequence[SACConfig],
+        seeds: Sequence[int],
+        obs_dim: int,
+        act_dim: int,
+        device: torch.device | str = "cpu",
     ) -> None:
         check_population_args(configs, seeds)
         self.configs = list(configs)
@@ -90,19 +102,21 @@ class SACPopulation:
         self.config = shared = shared_config(self.configs)
         self.agents = k = len(configs)
         self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.device = device = torch.device(device)
 
         def per_agent(name: str) -> Tensor:
-            return per_agent_tensor(self.configs, name)
+            return per_agent_tensor(self.configs, name).to(device)
 
         init = agent_streams(self.seeds, INIT)
         hidden = list(shared.hidden)
-        self.actor = StackedMLP(k, [obs_dim, *hidden, 2 * act_dim], init)
+        self.actor = StackedMLP(k, [obs_dim, *hidden, 2 * act_dim], init, device=device)
         # critic j of agent k is member j * K + k, initialised from agent k's stream after its
         # actor (critic 0 before critic 1), as a lone agent would
         self.critic = StackedMLP(
             N_CRITICS * k,
             [obs_dim + act_dim, *hidden, 1],
             [init[m % k] for m in range(N_CRITICS * k)],
+            device=device,
         )
         self.critic_target = self.critic.clone()
         self.log_alpha = torch.log(per_agent("initial_alpha")).requires_grad_(True)
@@ -113,16 +127,20 @@ class SACPopulation:
         self.alpha_opt = StackedAdam([self.log_alpha], per_agent("alpha_lr"))
         self.act_generators = agent_streams(self.seeds, ACT)
         self.update_generators = agent_streams(self.seeds, TARGET)
-        self.replay = PopulationReplay.for_agents(self.configs, self.seeds, obs_dim, act_dim)
+        self.replay = PopulationReplay.for_agents(configs, self.seeds, obs_dim, act_dim, device)
         self.updates = 0
         self._gamma = per_agent("gamma").view(k, 1)
-        self._tau = per_agent("tau")
-        self._target_entropy = torch.tensor(
-            [
-                -float(act_dim) if c.target_entropy is None else float(c.target_entropy)
-                for c in self.configs
-            ]
-        ).view(k, 1)
+        self._tau = per_agent_tensor(self.configs, "tau")  # on the CPU: see soft_update
+        self._target_entropy = (
+            torch.tensor(
+                [
+                    -float(act_dim) if c.target_entropy is None else float(c.target_entropy)
+                    for c in self.configs
+                ]
+            )
+            .view(k, 1)
+            .to(device)
+        )
 
     # ------------------------------------------------------------------------------ acting
     def gaussian(self, obs: Tensor) -> tuple[Tensor, Tensor]:
@@ -135,7 +153,7 @@ class SACPopulation:
         """A reparameterised action ``tanh(mean + std * eps)`` ``(K, B, act_dim)`` and its
         log-probability ``(K, B)``; agent k's ``eps`` comes from ``generators[k]``."""
         mean, log_std = self.gaussian(obs)
-        eps = standard_normal(generators, mean.shape[1:])
+        eps = standard_normal(generators, mean.shape[1:], self.device)
         u = mean + log_std.exp() * eps
         return torch.tanh(u), squashed_log_prob(u, mean, log_std)
 
@@ -144,7 +162,7 @@ class SACPopulation:
         """Actions ``(K, M, act_dim)``: sampled from the policy when ``explore`` (uniformly
         random before learning starts), ``tanh(mean)`` otherwise."""
         if explore and self.replay.size < self.config.learning_starts:
-            return uniform_actions(self.act_generators, obs.shape[1], self.act_dim)
+            return uniform_actions(self.act_generators, obs.shape[1], self.act_dim, self.device)
         if explore:
             return self.sample(obs, self.act_generators)[0]
         return torch.tanh(self.gaussian(obs)[0])
@@ -181,18 +199,17 @@ class SACPopulation:
         with phase("critic update"):
             critic_loss = fit_critics(self.critic, self.critic_opt, obs, action, target, N_CRITICS)
 
-        new_action, log_prob = self.sample(obs, self.update_generators)
-        q_pi = critic_values(self.critic, obs, new_action, N_CRITICS).min(dim=0).values
-        actor_loss = (alpha * log_prob - q_pi).mean(dim=1)  # (K,)
-        grads = torch.autograd.grad(actor_loss.sum(), self.actor.parameters())
-        self.actor_opt.step(grads)
+        with phase("actor update"):
+            actor_loss, log_prob = self.improve_actor(obs, alpha)
 
-        entropy_gap = (log_prob.detach() + self._target_entropy).mean(dim=1)
-        alpha_loss = -self.log_alpha * entropy_gap  # (K,)
-        (grad,) = torch.autograd.grad(alpha_loss.sum(), [self.log_alpha])
-        self.alpha_opt.step([grad])
+        with phase("temperature update"):
+            entropy_gap = (log_prob + self._target_entropy).mean(dim=1)
+            alpha_loss = -self.log_alpha * entropy_gap  # (K,)
+            (grad,) = torch.autograd.grad(alpha_loss.sum(), [self.log_alpha])
+            self.alpha_opt.step([grad])
 
-        soft_update(self.critic_target, self.critic, self._tau.repeat(N_CRITICS))
+        with phase("target update"):
+            soft_update(self.critic_target, self.critic, self._tau.repeat(N_CRITICS))
         self.updates += 1
         return {
             "critic_loss": critic_loss.sum(dim=0),
@@ -200,6 +217,37 @@ class SACPopulation:
             "alpha_loss": alpha_loss.detach(),
             "alpha": alpha.view(-1),
         }
+
+    def improve_actor(self, obs: Tensor, alpha: Tensor) -> tuple[Tensor, Tensor]:
+        """One Adam step of the actors on L_pi = mean_batch(alpha log pi(a|s) - min_j Q_j(s, a))
+        with a = tanh(mean + std * eps) reparameterised; returns L_pi ``(K,)`` and
+        log pi ``(K, B)``. The actor's network and the critics are backpropagated by hand
+        (:meth:`StackedMLP.backward`), the Gaussian head in between by autograd."""
+        k, batch = obs.shape[0], obs.shape[1]
+        out, actor_tape = self.actor.forward_taped(obs)
+        head = out.detach().requires_grad_(True)
+        mean, log_std = head[..., : self.act_dim], head[..., self.act_dim :]
+        log_std = log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+        eps = standard_normal(self.update_generators, mean.shape[1:], self.device)
+        u = mean + log_std.exp() * eps
+        action = torch.tanh(u)
+        log_prob = squashed_log_prob(u, mean, log_std)
+        q, critic_tape = self.critic.forward_taped(critic_input(obs, action.detach(), N_CRITICS))
+        q = q.view(N_CRITICS, k, batch)
+        q_pi, which = q.min(dim=0)
+        grad_q = torch.zeros_like(q).scatter_(0, which[None], -1.0 / batch)  # d L_pi / d Q_j
+        grad_input = self.critic.backward(
+            critic_tape, grad_q.view(N_CRITICS * k, batch, 1), input_grad=True
+        )
+        assert grad_input is not None
+        grad_action = grad_input.view(N_CRITICS, k, batch, -1).sum(dim=0)[..., self.obs_dim :]
+        entropy_term = (alpha * log_prob).mean(dim=1)
+        torch.autograd.backward([entropy_term.sum(), action], [None, grad_action])
+        assert head.grad is not None
+        self.actor.backward(actor_tape, head.grad, self.actor_opt.grads)
+        self.actor_opt.step()
+        log_prob = log_prob.detach()
+        return (alpha * log_prob - q_pi).mean(dim=1), log_prob
 
     def learn(self) -> dict[str, Tensor] | None:
         """``updates_per_step`` updates on fresh minibatches, if learning has started; returns
@@ -254,7 +302,7 @@ class SACPopulation:
         critics = member_rows(keep, self.agents, N_CRITICS)
         state = self.state_dict()
         configs, seeds = [self.configs[k] for k in keep], [self.seeds[k] for k in keep]
-        survivors = SACPopulation(configs, seeds, self.obs_dim, self.act_dim)
+        survivors = SACPopulation(configs, seeds, self.obs_dim, self.act_dim, self.device)
         survivors.load_state_dict(
             {
                 "actor": select_tensors(state["actor"], keep),

@@ -62,12 +62,19 @@ class TD3Population:
         seeds: one integer seed per agent; agent ``k`` draws everything from streams derived
             from ``seeds[k]`` (network init, exploration, replay, target smoothing).
         obs_dim, act_dim: observation and action sizes (actions live in [-1, 1]).
+        device: where networks, optimiser state and replay live (``"cpu"``, ``"cuda"``); the
+            random streams stay on the CPU, so every device draws the same numbers.
     """
 
     config_class: ClassVar[type[TD3Config]] = TD3Config
 
     def __init__(
-        self, configs: Sequence[TD3Config], seeds: Sequence[int], obs_dim: int, act_dim: int
+        self,
+        configs: Sequence[TD3Config],
+        seeds: Sequence[int],
+        obs_dim: int,
+        act_dim: int,
+        device: torch.device | str = "cpu",
     ) -> None:
         check_population_args(configs, seeds)
         self.configs = list(configs)
@@ -75,18 +82,25 @@ class TD3Population:
         self.config = shared = shared_config(self.configs)
         self.agents = k = len(configs)
         self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.device = device = torch.device(device)
         self.n_critics = nc = shared.n_critics
         self.smoothing = any(c.policy_noise > 0 for c in self.configs)
-        per_agent = {name: per_agent_tensor(configs, name) for name in TD3Config.per_agent_fields()}
+        per_agent = {
+            name: per_agent_tensor(configs, name).to(device)
+            for name in TD3Config.per_agent_fields()
+        }
         self.hp = per_agent
 
         init = agent_streams(self.seeds, INIT)
         hidden = list(shared.hidden)
-        self.actor = StackedMLP(k, [obs_dim, *hidden, act_dim], init, tanh=True)
+        self.actor = StackedMLP(k, [obs_dim, *hidden, act_dim], init, tanh=True, device=device)
         # critic j of agent k is member j * K + k, initialised from agent k's stream (after
         # its actor, critic 0 before critic 1 -- as a lone agent would)
         self.critic = StackedMLP(
-            nc * k, [obs_dim + act_dim, *hidden, 1], [init[m % k] for m in range(nc * k)]
+            nc * k,
+            [obs_dim + act_dim, *hidden, 1],
+            [init[m % k] for m in range(nc * k)],
+            device=device,
         )
         self.actor_target = self.actor.clone()
         self.critic_target = self.critic.clone()
@@ -94,9 +108,9 @@ class TD3Population:
         self.critic_opt = StackedAdam(self.critic.parameters(), per_agent["critic_lr"].repeat(nc))
         self.act_generators = agent_streams(self.seeds, ACT)
         self.target_generators = agent_streams(self.seeds, TARGET)
-        self.replay = PopulationReplay.for_agents(self.configs, self.seeds, obs_dim, act_dim)
+        self.replay = PopulationReplay.for_agents(configs, self.seeds, obs_dim, act_dim, device)
         self.updates = 0
-        self._tau = per_agent["tau"]
+        self._tau = per_agent_tensor(configs, "tau")  # on the CPU: see soft_update
         self._gamma = per_agent["gamma"].view(k, 1)
         self._policy_noise = per_agent["policy_noise"].view(k, 1, 1)
         self._noise_clip = per_agent["noise_clip"].view(k, 1, 1)
@@ -109,10 +123,10 @@ class TD3Population:
         Gaussian exploration noise (clipped to [-1, 1]) when ``explore``; uniformly random
         before learning starts when exploring."""
         if explore and self.replay.size < self.config.learning_starts:
-            return uniform_actions(self.act_generators, obs.shape[1], self.act_dim)
+            return uniform_actions(self.act_generators, obs.shape[1], self.act_dim, self.device)
         action = self.actor(obs)
         if explore:
-            noise = standard_normal(self.act_generators, action.shape[1:])
+            noise = standard_normal(self.act_generators, action.shape[1:], self.device)
             action = (action + self._exploration * noise).clamp(-1.0, 1.0)
         return action
 
@@ -150,7 +164,8 @@ class TD3Population:
         with phase("critic update"), torch.no_grad():
             next_action = self.actor_target(next_obs)
             if self.smoothing:
-                noise = standard_normal(self.target_generators, next_action.shape[1:])
+                shape = next_action.shape[1:]
+                noise = standard_normal(self.target_generators, shape, self.device)
                 noise = torch.clamp(noise * self._policy_noise, -self._noise_clip, self._noise_clip)
                 next_action = (next_action + noise).clamp(-1.0, 1.0)
             next_q = self.critic_values(self.critic_target, next_obs, next_action).min(dim=0).values
@@ -229,7 +244,7 @@ class TD3Population:
         critics = member_rows(keep, self.agents, self.n_critics)
         state = self.state_dict()
         configs, seeds = [self.configs[k] for k in keep], [self.seeds[k] for k in keep]
-        survivors = TD3Population(configs, seeds, self.obs_dim, self.act_dim)
+        survivors = TD3Population(configs, seeds, self.obs_dim, self.act_dim, self.device)
         streams = select_streams([state["generators"][name] for name in _STREAMS], keep)
         survivors.load_state_dict(
             {
