@@ -165,7 +165,7 @@ class TrainSection(Section):
     ] = 20_000
     threads: Annotated[
         int | None,
-        Field(ge=1, description="torch threads (default: 1 below 4 seeds, else all cores)"),
+        Field(ge=1, description="torch threads (default: 1 for one seed, else all cores)"),
     ] = None
     device: Annotated[
         str,

@@ -44,9 +44,10 @@ from navbench.training.checkpoints import (
     upgrade_trainer_state,
 )
 
-#: Populations at least this large get all CPU cores for torch; smaller ones one thread
-#: (measured with ``navbench bench train``: 2 threads slow K = 1 down and speed K >= 8 up).
-MULTITHREAD_AGENTS = 4
+#: Populations at least this large get all CPU cores for torch; a lone agent one thread
+#: (measured with ``navbench bench train --sizes 1,2,3``: on 2 cores a second thread gains
+#: nothing at K = 1 and 5-35 % from K = 2 on, most with 8 robots per agent and batch 128).
+MULTITHREAD_AGENTS = 2
 
 
 def configure_torch_threads(agents: int, threads: int | None = None) -> int:
