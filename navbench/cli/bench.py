@@ -1,8 +1,9 @@
-"""``navbench bench env`` and ``navbench bench train``: throughput tables (or JSON)."""
+"""``navbench bench env``, ``train`` and ``readme``: throughput tables (or JSON, or Markdown)."""
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Annotated, Any
 
 import typer
@@ -131,3 +132,34 @@ def profile_table(profile: dict[str, dict[str, float]], algo: str) -> Table:
     for name in [*phases, "other", "total"]:
         table.add_row(name, *[f"{profile[k].get(name, 0.0):.3f}" for k in sizes])
     return table
+
+
+@bench_app.command("readme")
+def bench_readme_command(
+    write: Annotated[
+        Path | None,
+        typer.Option(help="Replace the marked speed block of this file (e.g. README.md)."),
+    ] = None,
+) -> None:
+    """Both benchmarks at their defaults, as the README's speed tables (Markdown).
+
+    Prints the block; with --write, replaces the block between the file's
+    '<!-- navbench bench readme: start -->' and '... end -->' lines.
+    """
+    from navbench.atomic import atomic_write_text
+    from navbench.bench import bench_env, bench_train
+    from navbench.bench.markdown import readme_block, replace_block
+    from navbench.tracking import git_commit
+
+    if write is not None:
+        try:
+            replace_block(write.read_text(), "")  # the markers must be there before timing
+        except (OSError, ValueError) as error:
+            raise fail(f"--write: {write}: {error}") from None
+    console.print("[dim]timing the env, then training (a few minutes)...[/]")
+    block = readme_block(bench_env(), bench_train(), git_commit())
+    if write is None:
+        print(block)
+        return
+    atomic_write_text(write, replace_block(write.read_text(), block))
+    console.print(f"wrote the speed block of {write}")

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from navbench.profiling import phase
 from navbench.spec import RunSpec
 from navbench.tracking import MetricBuffer, Tracker
 
@@ -110,6 +111,10 @@ class TrackedLoop:
 
     def on_records(self, records: list[Any]) -> None:
         """Log finished episodes, validate on schedule, report progress, checkpoint."""
+        with phase("logging"):
+            self._log(records)
+
+    def _log(self, records: list[Any]) -> None:
         now, steps = time.perf_counter(), self.trainer.progress.vector_steps
         sps = (
             (steps - self.clock[1]) * self.trainer.robots_per_agent / max(now - self.clock[0], 1e-9)
@@ -140,9 +145,10 @@ class TrackedLoop:
         if episode <= self.validated[agent]:
             return
         spec = self.spec
-        results = run_episodes(
-            self.trainer.policy(agent), self.validation_seeds, spec.env.params(), spec.env.name
-        )
+        with phase("validation"):
+            results = run_episodes(
+                self.trainer.policy(agent), self.validation_seeds, spec.env.params(), spec.env.name
+            )
         rate = success_rate(results)
         self.buffer.add(self.children[agent], [("val_success_rate", rate, episode)])
         self.validated[agent] = episode
@@ -151,8 +157,9 @@ class TrackedLoop:
     def save(self) -> None:
         """Flush metrics, write the checkpoint atomically and copy it to the parent run."""
         self.buffer.flush()
-        self.trainer.save(self.checkpoint)
-        self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
+        with phase("checkpoint"):
+            self.trainer.save(self.checkpoint)
+            self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
         self.observer.checkpointed(self.checkpoint)
 
     def save_policies(self) -> dict[int, Path]:

@@ -165,7 +165,7 @@ def critic_input(obs: Tensor, action: Tensor, copies: int) -> Tensor:
     """``(K, B, obs+act)`` repeated for ``copies`` critics per agent: ``(copies * K, B, obs+act)``,
     critic ``j`` of agent ``k`` at index ``j * K + k``."""
     x = torch.cat([obs, action], dim=-1)
-    return x.repeat(copies, 1, 1) if copies > 1 else x
+    return torch.cat([x] * copies) if copies > 1 else x  # cat: several times faster than repeat
 
 
 def critic_values(critic: StackedMLP, obs: Tensor, action: Tensor, copies: int) -> Tensor:

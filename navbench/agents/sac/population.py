@@ -204,9 +204,8 @@ class SACPopulation:
 
         with phase("temperature update"):
             entropy_gap = (log_prob + self._target_entropy).mean(dim=1)
-            alpha_loss = -self.log_alpha * entropy_gap  # (K,)
-            (grad,) = torch.autograd.grad(alpha_loss.sum(), [self.log_alpha])
-            self.alpha_opt.step([grad])
+            alpha_loss = -self.log_alpha.detach() * entropy_gap  # (K,)
+            self.alpha_opt.step([-entropy_gap])  # d alpha_loss / d log(alpha), exactly
 
         with phase("target update"):
             soft_update(self.critic_target, self.critic, self._tau.repeat(N_CRITICS))

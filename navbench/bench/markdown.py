@@ -1,0 +1,93 @@
+"""The README's speed tables, rendered from benchmark results (``navbench bench readme``).
+
+The tables live in the README between :data:`START` and :data:`END`; ``navbench bench readme
+--write README.md`` re-measures both benchmarks and replaces what is between the markers, so the
+published numbers always come from the command printed beside them.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+START = "<!-- navbench bench readme: start -->"
+END = "<!-- navbench bench readme: end -->"
+
+
+def _machine() -> str:
+    """The CPU model and core count, as this machine reports them."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores"
+
+
+def env_table(result: dict[str, Any]) -> str:
+    """Markdown rows of :func:`~navbench.bench.bench_env`'s result (robot-steps/s)."""
+    lines = ["| env | robots N | robot-steps/s |", "| --- | --- | --- |"]
+    for n, sps in result["vector"].items():
+        lines.append(f"| native vector env | {n} | {sps:,.0f} |")
+    lines.append(f"| single env (`gymnasium.make`) | 1 | {result['single']:,.0f} |")
+    return "\n".join(lines)
+
+
+def train_table(result: dict[str, Any]) -> str:
+    """Markdown rows of :func:`~navbench.bench.bench_train`'s result: agent-steps/s, the floor
+    and the fraction of it reached, and the ratio to Stable-Baselines3's TD3."""
+    sb3 = result.get("sb3_td3")
+    lines = [
+        "| trainer | agents K | threads | agent-steps/s | floor | of floor | vs SB3 TD3 |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for algo, rows in result["floor"].items():
+        measured = result["navbench" if algo == "td3" else algo]
+        for k, floor in rows.items():
+            sps = measured[k]
+            ratio = f"{sps / sb3:.2f}x" if sb3 else "-"
+            threads = result["threads"][algo][k]
+            lines.append(
+                f"| navbench {algo} | {k} | {threads} | {sps:,.0f} | {floor:,.0f} "
+                f"| {sps / floor:.0%} | {ratio} |"
+            )
+    if sb3:
+        lines.append(f"| Stable-Baselines3 TD3 | 1 | 1 | {sb3:,.0f} | | | 1.00x |")
+    return "\n".join(lines)
+
+
+def readme_block(env: dict[str, Any], train: dict[str, Any], commit: str) -> str:
+    """The whole block between the markers: both tables and how they were made."""
+    when = time.strftime("%Y-%m-%d", time.gmtime())
+    return "\n".join(
+        [
+            START,
+            f"Measured by `navbench bench readme --write README.md` on {when} at commit "
+            f"{commit[:7]}, on {_machine()} (medians; `navbench bench env --json` and "
+            "`navbench bench train --json` give the same figures alone).",
+            "",
+            "Robot-steps per second at 200 obstacles, uniform random actions:",
+            "",
+            env_table(env),
+            "",
+            "Training throughput, one update per env step, 150 obstacles, one robot per agent:",
+            "",
+            train_table(train),
+            END,
+        ]
+    )
+
+
+def replace_block(text: str, block: str) -> str:
+    """``text`` with what lies between the markers (markers included) replaced by ``block``;
+    ``ValueError`` if the markers are not there once each, in order."""
+    start, end = text.find(START), text.find(END)
+    if start < 0 or end < start or text.count(START) != 1 or text.count(END) != 1:
+        raise ValueError(f"the file needs one {START} line and one {END} line after it")
+    return text[:start] + block + text[end + len(END) :]
