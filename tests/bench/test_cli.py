@@ -1,6 +1,7 @@
 """navbench bench: Stable-Baselines3 is a dev extra, so its row is optional."""
 
 import json
+import os
 import sys
 
 from typer.testing import CliRunner
@@ -42,7 +43,7 @@ def test_bench_train_profile_prints_where_a_step_goes():
     assert profile["total"] >= sum(v for k, v in profile.items() if k != "total") - 1e-9
     floor = data["floor"]["td3"]["2"]
     assert floor > data["navbench"]["2"]  # nothing trains faster than its matrix products
-    assert data["threads"]["td3"]["2"] == 1
+    assert data["threads"]["td3"]["2"] == (os.cpu_count() or 1)  # from K = 2: every core
 
 
 def test_bench_train_refuses_a_baseline_in_one_line():
