@@ -81,14 +81,8 @@ def train(
     display = TrainDisplay(console, quiet=quiet)
     with bad_input():  # everything that can be wrong with the input is checked here
         if resume is not None:
-            if (
-                spec_file is not None
-                or set_
-                or any(
-                    v is not None
-                    for v in (algo, noise_std, episodes, seeds, obstacles, experiment, device)
-                )
-            ):
+            given = (spec_file, algo, noise_std, episodes, seeds, obstacles, experiment, device)
+            if set_ or any(v is not None for v in given):
                 raise ValueError(
                     "--resume: continues a run as it was specified; drop the other options"
                 )

@@ -162,3 +162,22 @@ def load_policy(path: str | Path, agent: int = 0) -> Any:
     arch = ActorArchitecture.from_dict(state["policy"]["architecture"])
     metadata = {"seed": seeds[agent], "agent": agent, "source": str(path)}
     return Policy(weights, state["algo"], metadata, arch)
+
+
+def on_cpu(value: Any) -> Any:
+    """``value`` with every tensor in it (nested dicts and lists) moved to the CPU."""
+    if isinstance(value, torch.Tensor):
+        return value.cpu()
+    if isinstance(value, dict):
+        return {k: on_cpu(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [on_cpu(v) for v in value]
+    return value
+
+
+def plain_params(params: dict[str, Any]) -> dict[str, Any]:
+    """Env parameters as checkpoint-safe values (tuples become lists)."""
+    return {
+        k: list(v) if isinstance(v, tuple) else (dict(v) if isinstance(v, dict) else v)
+        for k, v in params.items()
+    }

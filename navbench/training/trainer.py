@@ -40,6 +40,8 @@ from navbench.training.checkpoints import (
     TRAINER_FORMAT,
     env_params_from_file,
     load_checkpoint,
+    on_cpu,
+    plain_params,
     save_checkpoint,
     upgrade_trainer_state,
 )
@@ -296,7 +298,7 @@ class PopulationTrainer:
             "episodes": self.budget if snapshot else self.progress.episodes[agent],
             "env": self.env_name,
             # the world it was trained in: evaluating the file uses it (plain values)
-            "env_params": _plain(self.env_params),
+            "env_params": plain_params(self.env_params),
             "config": self.configs[agent].to_dict(),
         }
         return Policy(weights, self.algo, metadata, self.population.architecture)
@@ -312,8 +314,8 @@ class PopulationTrainer:
             "seeds": list(self.seeds),
             "robots_per_agent": self.robots_per_agent,
             "configs": [c.to_dict() for c in self.configs],
-            "env_params": _plain(self.env_params),
-            "population": _on_cpu(self.population.state_dict()),
+            "env_params": plain_params(self.env_params),
+            "population": on_cpu(self.population.state_dict()),
             "env": self.env.state_dict(),
             "obs": self.obs.copy(),
             "return": self._return.copy(),
@@ -381,22 +383,3 @@ class PopulationTrainer:
         )
         trainer.load_state_dict(state)
         return trainer
-
-
-def _on_cpu(value: Any) -> Any:
-    """``value`` with every tensor in it (nested dicts and lists) moved to the CPU."""
-    if isinstance(value, torch.Tensor):
-        return value.cpu()
-    if isinstance(value, dict):
-        return {k: _on_cpu(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_on_cpu(v) for v in value]
-    return value
-
-
-def _plain(params: dict[str, Any]) -> dict[str, Any]:
-    """Env parameters as checkpoint-safe values (tuples become lists)."""
-    return {
-        k: list(v) if isinstance(v, tuple) else (dict(v) if isinstance(v, dict) else v)
-        for k, v in params.items()
-    }
