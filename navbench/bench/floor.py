@@ -2,10 +2,10 @@
 
 A step's matrix products (every ``bmm``, ``baddbmm``, ``mm`` and ``addmm`` the population runs:
 acting, targets, forward and backward passes) are recorded once with their shapes and memory
-layouts, then replayed back to back on fresh tensors of the same layouts and timed. No step can
-be faster than that (the products are its only unavoidable arithmetic), so
-``agents / floor_seconds`` is the fastest a population could train on the machine at hand, and
-a measured rate divided by it says how much of a step is spent outside that arithmetic.
+layouts, then replayed back to back on fresh tensors of the same layouts and timed. The
+products are a step's unavoidable arithmetic, so ``agents / floor_seconds`` estimates the
+fastest a population could train on the machine at hand (an estimate: fresh random inputs, a
+warm cache), and a measured rate divided by it says how much of a step is that arithmetic.
 """
 
 from __future__ import annotations

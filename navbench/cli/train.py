@@ -65,7 +65,8 @@ def train(
         typer.Option("--runs", "--out", help=f"Folder of the local store (default: runs){OLD}."),
     ] = None,
     device: Annotated[
-        str | None, typer.Option(help="Where the agents learn: cpu (default) or cuda.")
+        str | None,
+        typer.Option(help="Where the agents learn: cpu (default) or cuda; with --resume too."),
     ] = None,
     set_: SetOption = None,
     resume: Annotated[
@@ -81,12 +82,12 @@ def train(
     display = TrainDisplay(console, quiet=quiet)
     with bad_input():  # everything that can be wrong with the input is checked here
         if resume is not None:
-            given = (spec_file, algo, noise_std, episodes, seeds, obstacles, experiment, device)
+            given = (spec_file, algo, noise_std, episodes, seeds, obstacles, experiment)
             if set_ or any(v is not None for v in given):
                 raise ValueError(
                     "--resume: continues a run as it was specified; drop the other options"
                 )
-            stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR)
+            stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR, device)
         else:
             shortcuts = _shortcuts(
                 algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out, device

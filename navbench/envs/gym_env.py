@@ -300,7 +300,10 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
             stepping = np.flatnonzero(~self._pending & ~self._paused)
             reward, terminated, truncated = self.core.step(actions, stepping, restart=waiting)
         else:
-            if self.autoreset_mode is AutoresetMode.DISABLED and self._pending.any():
+            if (
+                self.autoreset_mode is AutoresetMode.DISABLED
+                and (self._pending & ~self._paused).any()
+            ):
                 raise RuntimeError(
                     "step: some robots finished and autoreset is disabled; reset them with "
                     "reset(options={'reset_mask': mask})"
@@ -316,8 +319,11 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
             infos["_final_info"] = done.copy()
             self.core.reset(finished)
         else:
-            self._pending = done
+            self._pending = done | (self._pending & self._paused)  # a pause keeps its flag
         infos.update(self.core.info())
+        if paused:  # a paused robot earned nothing this step
+            for terms in infos["reward_terms"].values():
+                terms[self._paused] = 0.0
         return self.core.obs.copy(), reward, terminated, truncated, infos
 
     def state_dict(self) -> dict[str, Any]:

@@ -152,6 +152,19 @@ def train(
     return loop.run(should_stop)
 
 
+def _on_device(spec: RunSpec, device: str) -> RunSpec:
+    """``spec`` with ``train.device`` set to ``device``; :class:`TrackingError` for a name that
+    is not a device."""
+    from pydantic import ValidationError
+
+    try:
+        train = spec.train.model_validate({**spec.train.model_dump(), "device": device})
+    except ValidationError as error:
+        message = error.errors()[0]["msg"].removeprefix("Value error, ")
+        raise TrackingError(f"--resume: --device: {message}") from None
+    return spec.model_copy(update={"train": train})
+
+
 @dataclass
 class Resumable:
     """A stopped training run, checked and loaded, ready to continue."""
@@ -163,9 +176,12 @@ class Resumable:
     trainer: Any
 
 
-def open_resume(run_id: str, tracking_uri: str | None, out: Path) -> Resumable:
-    """Check that ``run_id`` is a stopped training run with a checkpoint and load it; raises
-    :class:`TrackingError` (unknown run, finished run, no checkpoint) before changing anything."""
+def open_resume(
+    run_id: str, tracking_uri: str | None, out: Path, device: str | None = None
+) -> Resumable:
+    """Check that ``run_id`` is a stopped training run with a checkpoint and load it (on
+    ``device``, default the run's ``train.device``); raises :class:`TrackingError` (unknown
+    run, finished run, no checkpoint, no such device) before changing anything."""
     tracker = Tracker.connect(tracking_uri, out, create=False)
     run = tracker.get_run(run_id)
     if run.data.tags.get(KIND_TAG) != "train":
@@ -189,10 +205,12 @@ def open_resume(run_id: str, tracking_uri: str | None, out: Path) -> Resumable:
                 raise TrackingError(f"--resume: run {run_id} has no checkpoint yet") from None
             atomic_write_bytes(local, fetched.read_bytes())
     configure_torch_threads(len(spec.train.seeds), spec.train.threads)
+    if device is not None:  # a checkpoint holds CPU tensors: it continues on any device
+        spec = _on_device(spec, device)
     try:
         check_device(spec.train.device)
     except SpecError as error:
-        raise TrackingError(f"--resume: {error.args[0][0]}") from None
+        raise TrackingError(f"--resume: {error.lines[0]}") from None
     trainer = PopulationTrainer.from_checkpoint(local, spec.train.device)
     children = {
         int(child.data.tags["agent"]): child.info.run_id
@@ -209,6 +227,7 @@ def resume(
     """Continue a run opened with :func:`open_resume` (same numbers as never stopping)."""
     for run_id in [run.parent_run_id, *run.children.values()]:
         run.tracker.set_status(run_id, "RUNNING")
+    run.tracker.set_tag(run.parent_run_id, "navbench.device", run.spec.train.device)
     loop = TrackedLoop(
         run.spec, run.tracker, run.parent_run_id, run.children, run.trainer, observer or _Silent()
     )

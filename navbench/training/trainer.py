@@ -159,20 +159,21 @@ class PopulationTrainer:
         k, m, rows = len(self.active), self.robots_per_agent, self._rows
         pop = self.population
 
-        def mine(values: np.ndarray) -> torch.Tensor:  # the active agents' robots' rows
-            rows_of = torch.from_numpy(values if rows is None else values[rows])
-            return rows_of.to(self.device) if self._to_device else rows_of
+        def active_rows(values: np.ndarray) -> torch.Tensor:
+            """The active agents' robots' rows of ``values``, as a tensor on the device."""
+            picked = torch.from_numpy(values if rows is None else values[rows])
+            return picked.to(self.device) if self._to_device else picked
 
-        obs = mine(self.obs).view(k, m, -1)
+        obs = active_rows(self.obs).view(k, m, -1)
         with phase("acting"):
             action = pop.act(obs, explore=True)
         with phase("env"):
-            own = action.view(k * m, -1).cpu().numpy()
-            commands = own
+            chosen = action.view(k * m, -1).cpu().numpy()
+            env_actions = chosen  # retired agents' robots are paused: their rows are ignored
             if rows is not None:
-                commands = np.zeros((self.env.num_envs, own.shape[1]), own.dtype)
-                commands[rows] = own
-            next_obs, reward, terminated, truncated, info = self.env.step(commands)
+                env_actions = np.zeros((self.env.num_envs, chosen.shape[1]), chosen.dtype)
+                env_actions[rows] = chosen
+            next_obs, reward, terminated, truncated, info = self.env.step(env_actions)
             done = terminated | truncated
             final = info["final_info"] if done.any() else info
             stored_next = (
@@ -182,9 +183,9 @@ class PopulationTrainer:
             pop.store(
                 obs,
                 action,
-                mine(reward.astype(np.float32)).view(k, m),
-                mine(stored_next.astype(np.float32)).view(k, m, -1),
-                mine(terminated.astype(np.float32)).view(k, m),
+                active_rows(reward.astype(np.float32)).view(k, m),
+                active_rows(stored_next.astype(np.float32)).view(k, m, -1),
+                active_rows(terminated.astype(np.float32)).view(k, m),
             )
         learning = pop.ready()
         pop.learn()
@@ -273,6 +274,11 @@ class PopulationTrainer:
         first (the state is then consistent and can be saved and resumed)."""
         if episodes < 1:
             raise ValueError(f"episodes: must be >= 1, got {episodes}")
+        if len(self.active) < self.agents and episodes != self.budget:
+            raise ValueError(
+                f"episodes: agents of this trainer retired at their budget of {self.budget}; "
+                "train on from a checkpoint saved before then, or build a new trainer"
+            )
         self.budget = episodes
         start = time.perf_counter()
         try:
@@ -335,11 +341,13 @@ class PopulationTrainer:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`state_dict` returned (built with the same configs and seeds;
-        format-1 states are upgraded first)."""
+        """Restore what :meth:`state_dict` returned into a freshly built trainer (same configs
+        and seeds; format-1 states are upgraded first)."""
         state = upgrade_trainer_state(state)
         if list(state["seeds"]) != self.seeds:
             raise ValueError(f"checkpoint: saved for seeds {state['seeds']}, not {self.seeds}")
+        if len(self.active) < self.agents:
+            raise ValueError("checkpoint: load it into a new trainer (from_checkpoint)")
         active = [int(a) for a in state.get("active", range(self.agents))]
         if active != self.active:  # the population was saved with retired agents left out
             self.final_actor = {int(k): list(v) for k, v in state["final_actor"].items()}

@@ -96,18 +96,33 @@ def test_adam_updates_scattered_tensors_like_a_flat_stack():
         assert torch.equal(a.detach(), b)
 
 
-def test_subnormal_moments_are_flushed_to_zero():
-    p = torch.ones(1, 4)
-    opt = StackedAdam([p], torch.tensor([1e-3]))
-    opt.step([torch.ones(1, 4)])
-    opt.exp_avg[0][0, :2] = 1e-40  # subnormal first moments
-    opt.exp_avg_sq[0][0, 0] = 1e-41  # and a subnormal second moment
-    before = p.clone()
-    for _ in range(FLUSH_EVERY - 1):
-        opt.step([torch.tensor([[0.0, 0.0, 1.0, 1.0]])])
-    assert bool((opt.exp_avg[0][0, :2] == 0.0).all()) and opt.exp_avg_sq[0][0, 0] == 0.0
-    assert bool((opt.exp_avg[0][0, 2:].abs() >= _TINY).all())  # normal moments untouched
-    assert torch.equal(p[0, :2], before[0, :2])  # a 1e-40 moment never moved a weight
+def test_subnormal_moments_are_flushed_to_zero_without_changing_a_weight(monkeypatch):
+    import navbench.agents.common.adam as adam
+
+    g = torch.Generator().manual_seed(4)
+    start = 0.1 * torch.randn(2, 64, generator=g)
+    grads = [torch.randn(2, 64, generator=g) for _ in range(2 * FLUSH_EVERY)]
+    for grad in grads:
+        grad[:, :16] = 0.0  # weights whose gradient stopped (a ReLU that no longer fires)
+
+    def train(flush_every):
+        monkeypatch.setattr(adam, "FLUSH_EVERY", flush_every)
+        p = start.clone()
+        opt = StackedAdam([p], torch.tensor([1e-3, 1e-2]))
+        opt.step([torch.randn(2, 64, generator=torch.Generator().manual_seed(5))])
+        opt.exp_avg[0][:, :16] = 1e-40  # their first moments decayed into the subnormals
+        opt.exp_avg_sq[0][:, :8] = 1e-41
+        for grad in grads:
+            opt.step([grad])
+        return p, opt
+
+    flushed, opt = train(FLUSH_EVERY)
+    kept, unflushed = train(10**9)
+    assert bool((opt.exp_avg[0][:, :16] == 0.0).all())
+    assert bool((opt.exp_avg_sq[0][:, :8] == 0.0).all())
+    assert bool((unflushed.exp_avg[0][:, :16] != 0.0).any())  # the control kept them
+    assert bool((opt.exp_avg[0][:, 16:].abs() >= _TINY).all())  # normal moments untouched
+    assert torch.equal(flushed, kept)  # and no weight moved differently
 
 
 def test_soft_update_of_a_member_ignores_the_other_members_rates():
@@ -146,6 +161,7 @@ def test_a_population_on_another_device_keeps_everything_there(algo):
     assert pop.act(obs, explore=False).device.type == "meta"
     survivors = pop.retain([1])
     assert survivors.agents == 1 and survivors.act(obs[:1], explore=True).device.type == "meta"
+    assert survivors.learn() is not None
 
 
 def test_a_plugin_population_without_a_device_argument_trains_on_the_cpu_only():

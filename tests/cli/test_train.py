@@ -204,9 +204,14 @@ def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_p
         parent_id = first.parent_run_id
     tracker = _tracker(out)
     assert tracker.get_run(parent_id).info.status == "KILLED"
-    result = runner.invoke(app, ["train", "--resume", parent_id, "--out", str(out)])
+    resume = ["train", "--resume", parent_id, "--out", str(out)]
+    refused = runner.invoke(app, [*resume, "--device", "gpu"])
+    assert refused.exit_code == 2 and "--device: must be cpu or cuda" in refused.output
+    # a checkpoint continues on any device; naming one on resume is allowed and recorded
+    result = runner.invoke(app, [*resume, "--device", "cpu"] if how == "ctrl-c" else resume)
     assert result.exit_code == 0, result.output
     assert "resuming" in result.output
+    assert tracker.get_run(parent_id).data.tags["navbench.device"] == "cpu"
     for seed in (0, 1):
         for a, b in zip(
             _policy_weights(out, parent_id, seed),

@@ -176,3 +176,35 @@ def test_paused_robots_keep_their_state_until_reset():
     vec.step(rng.uniform(-1, 1, (4, 2)))
     assert not np.array_equal(vec.core.position[1], position[1])  # a reset robot moves again
     assert np.array_equal(vec.core.position[2], position[2])
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "Disabled"])
+def test_a_pause_holds_in_every_autoreset_mode(mode):
+    vec = IndoorNavVectorEnv(num_envs=3, autoreset_mode=mode, n_obstacles=200)
+    vec.reset(seed=5)
+    rng = np.random.default_rng(2)
+    others = np.array([False, True, True])
+
+    def step():
+        out = vec.step(rng.uniform(-1, 1, (3, 2)))
+        finished = (out[2] | out[3]) & others
+        if mode == "Disabled" and finished.any():  # the others go on; robot 0 is left alone
+            vec.reset(options={"reset_mask": finished})
+        return out
+
+    for _ in range(300):  # drive until robot 0 finishes an episode
+        _, _, te, tr, _ = step()
+        if (te | tr)[0]:
+            break
+    else:
+        pytest.fail("robot 0 never finished")
+    vec.pause([0])
+    steps = vec.core.steps[0]
+    for _ in range(5):  # a finished, paused robot is neither stepped nor reset
+        _, reward, te, tr, info = step()
+        assert reward[0] == 0.0 and not (te | tr)[0]
+        assert all(terms[0] == 0.0 for terms in info["reward_terms"].values())
+    assert vec.core.steps[0] == steps
+    vec.reset(options={"reset_mask": np.array([True, False, False])})
+    vec.step(rng.uniform(-1, 1, (3, 2)))
+    assert vec.core.steps[0] == 1  # reset: it runs again

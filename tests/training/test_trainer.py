@@ -161,3 +161,14 @@ def test_a_checkpoint_taken_after_a_retirement_resumes_exactly(tmp_path):
     for agent in range(3):
         for a, b in zip(resumed.policy(agent).weights, straight.policy(agent).weights, strict=True):
             assert torch.equal(a, b)
+
+
+def test_a_trainer_with_retired_agents_keeps_its_budget(tmp_path):
+    trainer = _trainer([3, 4, 5])
+    assert not trainer.run(4, should_stop=lambda: len(trainer.active) < 3)
+    with pytest.raises(ValueError, match="retired at their budget of 4"):
+        trainer.run(8)
+    state = trainer.state_dict()
+    with pytest.raises(ValueError, match="load it into a new trainer"):
+        trainer.load_state_dict(state)
+    assert trainer.run(4)  # the same budget goes on

@@ -4,8 +4,9 @@ The arithmetic is ``torch.optim.Adam``'s (single-tensor path, default betas and 
 that the learning rate may differ along the member axis; it is elementwise, so members are
 updated independently of each other.
 
-The moments live in flat buffers and every step is nine in-place whole-buffer operations
-(multi-threaded, no allocation). Parameters that are adjacent views of one tensor -- every
+The moments live in flat buffers and a step is ten in-place whole-buffer operations (multi-
+threaded; nothing is allocated when the gradients are written into :attr:`grads`). Parameters
+that are adjacent views of one tensor -- every
 :class:`~navbench.agents.common.networks.StackedMLP` -- are updated in that tensor directly;
 any other list of tensors is gathered into a buffer and written back.
 
@@ -13,7 +14,8 @@ Every :data:`FLUSH_EVERY` steps, moments smaller than the smallest normal float3
 zero. A weight whose gradient stays zero (a ReLU that never fires) has moments that decay
 geometrically through the subnormal floats, and x86 CPUs take ~100 cycles per operation on
 those: left alone they halved the speed of a K = 8 population within a few thousand steps. Such
-a moment contributes under 1e-30 to a step, far below a float32 weight's resolution.
+a moment contributes under 1e-30 to a step, far below a float32 weight's resolution; this is
+the one place where the numbers differ from ``torch.optim.Adam``'s.
 """
 
 from __future__ import annotations
@@ -55,12 +57,21 @@ def zero_safe(eps: float, beta2: float) -> bool:
     return math.sqrt(_TINY) / math.sqrt(1.0 - beta2) < eps * 2.0**-26
 
 
+def spread_over(values: Tensor, tensors: Sequence[Tensor]) -> Tensor:
+    """``values`` ``(members,)`` spread over the concatenated ``tensors`` (each
+    ``(members, ...)``): every float gets its member's value (float32, flat, on the tensors'
+    device)."""
+    values = values.to(torch.float32)
+    parts = [values.view(-1, *([1] * (t.dim() - 1))).expand(t.shape) for t in tensors]
+    return torch.cat([part.reshape(-1) for part in parts]).to(tensors[0].device)
+
+
 class StackedAdam:
     """Adam for ``params`` whose first axis is the member axis.
 
     Args:
         params: the tensors to optimise (each ``(members, ...)``).
-        lr: learning rate per member, shape ``(members,)``.
+        lr: learning rate per member, shape ``(members,)`` (a CPU tensor; kept there).
         betas, eps: as in ``torch.optim.Adam``.
     """
 
@@ -98,12 +109,8 @@ class StackedAdam:
 
     @lr.setter
     def lr(self, value: Tensor) -> None:
-        self._lr = value.detach().to(torch.float32)
-        spread = [
-            self._lr.view(-1, *([1] * (p.dim() - 1))).expand(p.shape).reshape(-1)
-            for p in self.params
-        ]
-        self._lr_flat = torch.cat(spread).to(self._exp_avg.device)
+        self._lr = value.detach().to("cpu", torch.float32)
+        self._lr_flat = spread_over(self._lr, self.params)
 
     @property
     def grads(self) -> list[Tensor]:

@@ -20,6 +20,8 @@ from itertools import pairwise
 import torch
 from torch import Tensor
 
+from navbench.agents.common.adam import spread_over
+
 
 class StackedMLP:
     """``members`` MLPs of layer widths ``sizes`` (input first), ReLU between layers, an
@@ -178,9 +180,7 @@ def critic_values(critic: StackedMLP, obs: Tensor, action: Tensor, copies: int) 
 def per_member(stack: StackedMLP, values: Tensor) -> Tensor:
     """``values`` ``(members,)`` spread over :attr:`StackedMLP.flat`: each parameter float gets
     its member's value (float32, same length as ``flat``)."""
-    values = values.to(torch.float32)
-    parts = [values.view(-1, *([1] * (p.dim() - 1))).expand(p.shape) for p in stack.parameters()]
-    return torch.cat([part.reshape(-1) for part in parts]).to(stack.flat.device)
+    return spread_over(values, stack.parameters())
 
 
 @torch.no_grad()

@@ -77,7 +77,7 @@ class PopulationReplay:
         slots: slice | Tensor = (
             slice(self.position, end)
             if end <= self.capacity
-            else torch.arange(self.position, end) % self.capacity
+            else torch.arange(self.position, end, device=self.device) % self.capacity
         )
         self.obs[:, slots] = obs
         self.next_obs[:, slots] = next_obs
@@ -121,16 +121,17 @@ class PopulationReplay:
             index = index.to(self.device)
         flat = (self._rows * self.capacity + index).view(-1)  # rows of the (K * capacity) view
 
-        def take(field: Tensor) -> Tensor:
+        def gather(field: Tensor) -> Tensor:
+            """The sampled rows of one field, ``(K, B, ...)``."""
             picked = field.view(self.agents * self.capacity, -1).index_select(0, flat)
             return picked.view(self.agents, batch_size, *field.shape[2:])
 
         return (
-            take(self.obs),
-            take(self.action),
-            take(self.reward),
-            take(self.next_obs),
-            take(self.done),
+            gather(self.obs),
+            gather(self.action),
+            gather(self.reward),
+            gather(self.next_obs),
+            gather(self.done),
         )
 
     def state_dict(self) -> dict[str, object]:

@@ -120,11 +120,13 @@ class SACPopulation:
         )
         self.critic_target = self.critic.clone()
         self.log_alpha = torch.log(per_agent("initial_alpha")).requires_grad_(True)
-        self.actor_opt = StackedAdam(self.actor.parameters(), per_agent("actor_lr"))
-        self.critic_opt = StackedAdam(
-            self.critic.parameters(), per_agent("critic_lr").repeat(N_CRITICS)
-        )
-        self.alpha_opt = StackedAdam([self.log_alpha], per_agent("alpha_lr"))
+
+        def rate(name: str) -> Tensor:  # learning rates stay on the CPU (Adam spreads them)
+            return per_agent_tensor(self.configs, name)
+
+        self.actor_opt = StackedAdam(self.actor.parameters(), rate("actor_lr"))
+        self.critic_opt = StackedAdam(self.critic.parameters(), rate("critic_lr").repeat(N_CRITICS))
+        self.alpha_opt = StackedAdam([self.log_alpha], rate("alpha_lr"))
         self.act_generators = agent_streams(self.seeds, ACT)
         self.update_generators = agent_streams(self.seeds, TARGET)
         self.replay = PopulationReplay.for_agents(configs, self.seeds, obs_dim, act_dim, device)

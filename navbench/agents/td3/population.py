@@ -104,8 +104,9 @@ class TD3Population:
         )
         self.actor_target = self.actor.clone()
         self.critic_target = self.critic.clone()
-        self.actor_opt = StackedAdam(self.actor.parameters(), per_agent["actor_lr"])
-        self.critic_opt = StackedAdam(self.critic.parameters(), per_agent["critic_lr"].repeat(nc))
+        lr = {name: per_agent_tensor(configs, name) for name in ("actor_lr", "critic_lr")}  # CPU
+        self.actor_opt = StackedAdam(self.actor.parameters(), lr["actor_lr"])
+        self.critic_opt = StackedAdam(self.critic.parameters(), lr["critic_lr"].repeat(nc))
         self.act_generators = agent_streams(self.seeds, ACT)
         self.target_generators = agent_streams(self.seeds, TARGET)
         self.replay = PopulationReplay.for_agents(configs, self.seeds, obs_dim, act_dim, device)
