@@ -3,6 +3,9 @@ stopped run resumed."""
 
 from __future__ import annotations
 
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Annotated
 
@@ -10,6 +13,7 @@ import typer
 
 from navbench.cli.app import OLD_OUT as OLD
 from navbench.cli.app import SetOption, SpecFile, app, bad_input, console
+from navbench.cli.display import phase_table
 
 #: The exit status of a training stopped before its budget (128 + SIGINT, as shells expect).
 INTERRUPTED = 130
@@ -39,6 +43,20 @@ def _shortcuts(
         "tracking.out": str(out) if out is not None else None,
         "train.device": device,
     }
+
+
+@contextmanager
+def _profiled(on: bool) -> Iterator[tuple[dict[str, float], list[float]]]:
+    """Phase times of the block (empty when ``on`` is False) and, once it ends, its wall time."""
+    from navbench.profiling import recording
+
+    wall: list[float] = []
+    start = time.perf_counter()
+    with recording() if on else nullcontext({}) as totals:
+        try:
+            yield totals, wall
+        finally:
+            wall.append(time.perf_counter() - start)
 
 
 @app.command()
@@ -73,6 +91,9 @@ def train(
         str | None, typer.Option(help="Continue the training run with this MLflow run id.")
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+    profile: Annotated[
+        bool, typer.Option("--profile", help="At the end, print where the time went, by phase.")
+    ] = False,
 ) -> None:
     """Train a population (one agent per seed) and track it in MLflow."""
     from navbench.cli.display import TrainDisplay, stop_on_interrupt
@@ -97,11 +118,13 @@ def train(
             from navbench.tracking import Tracker
 
             tracker = Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
-    with stop_on_interrupt(display) as stop, display:
+    with stop_on_interrupt(display) as stop, display, _profiled(profile) as profiled:
         if resume is not None:
             outcome = exp.resume(stopped, observer=display, should_stop=stop)
         else:
             outcome = exp.train(spec, observer=display, should_stop=stop, tracker=tracker)
     display.summary(outcome)
+    if profile:
+        console.print(phase_table(*profiled))
     if not outcome.finished:  # stopped (Ctrl-C, SIGTERM): saved, resumable, and not a success
         raise typer.Exit(INTERRUPTED)

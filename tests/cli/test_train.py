@@ -436,3 +436,15 @@ def test_spec_show_says_the_values_used_and_where_they_come_from(tmp_path):
     assert len(refused.output.strip().splitlines()) == 1
     valid = runner.invoke(app, ["spec", "validate", str(spec_file)])
     assert "x 1 seed)" in valid.output
+
+
+def test_train_profile_says_where_the_time_went(tmp_path):
+    data = tiny_spec(episodes=3, validate_every=0, validation_episodes=2, experiment="profile")
+    out = tmp_path / "runs"
+    result = runner.invoke(
+        app, ["train", str(_spec_file(tmp_path, data)), "--out", str(out), "-q", "--profile"]
+    )
+    assert result.exit_code == 0, result.output
+    table = result.output[result.output.index("where ") :]
+    for phase in ("env", "acting", "replay insert", "validation", "checkpoint", "other"):
+        assert phase in table, phase
