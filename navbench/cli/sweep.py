@@ -30,7 +30,7 @@ def sweep(
         typer.Option("--runs", "--out", help=f"Folder of the stores and results{OLD}."),
     ] = Path("runs"),
 ) -> None:
-    """Tune a run spec with optuna (TPE, median pruning); re-run the same command to resume."""
+    """Tune a run spec with optuna (TPE; median or Hyperband pruning); re-run to resume."""
     from navbench.tracking import check_reachable
     from navbench.tuning.sweep import check_budget, default_storage, load_sweep, run_sweep
 
@@ -38,6 +38,9 @@ def sweep(
         loaded, base = load_sweep(sweep_file, study, episodes)
         check_reachable(tracking_uri or "")
         check_budget(loaded, base, storage or default_storage(out))
+    from navbench.tuning.pruning import describe
+
+    console.print(describe(loaded), highlight=False)
     result = run_sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )

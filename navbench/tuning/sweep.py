@@ -2,8 +2,9 @@
 
 A sweep file names the base spec, the search space over any spec field, the objective (the
 validation success rate averaged over the trial's seeds, trained as one population), the
-per-trial budget, the sampler (TPE, seeded) and the pruner (median; intermediate values are the
-periodic validations, so poor trials stop early). The study lives in an optuna RDB storage
+per-trial budget, the sampler (TPE, seeded) and the pruner (median or Hyperband, see
+:mod:`navbench.tuning.pruning`; intermediate values are the periodic validations, so poor
+trials stop early). The study lives in an optuna RDB storage
 (default: ``sqlite:///<out>/optuna.db``) that several worker processes -- or machines, given a
 shared ``--storage postgresql://...`` -- share. Re-running the same command continues the
 study: finished trials (complete or pruned) are kept and counted, and only the rest is run;
@@ -23,6 +24,7 @@ from typing import Any
 
 from navbench.atomic import atomic_write_text
 from navbench.spec import RunSpec, build_spec
+from navbench.tuning.pruning import make_pruner
 from navbench.tuning.sweep_file import SweepSpec, load_sweep, trial_spec
 from navbench.tuning.trial import run_trial
 
@@ -61,11 +63,7 @@ def create_study(sweep: SweepSpec, storage_url: str, sampler_seed: int | None = 
     _quiet_optuna()
     seed = sweep.sampler_seed if sampler_seed is None else sampler_seed
     sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=sweep.n_startup_trials)
-    pruner = (
-        optuna.pruners.MedianPruner(n_startup_trials=sweep.n_startup_trials, n_warmup_steps=0)
-        if sweep.prune
-        else optuna.pruners.NopPruner()
-    )
+    pruner = make_pruner(sweep)
     return optuna.create_study(
         study_name=sweep.study,
         storage=_storage(storage_url),

@@ -61,7 +61,19 @@ class SweepSpec(BaseModel):
     study: Annotated[str, Field(min_length=1, description="optuna study name")] = "navbench-sweep"
     sampler_seed: Annotated[int, Field(description="seed of the TPE sampler")] = 0
     n_startup_trials: Annotated[int, Field(ge=0, description="trials before TPE and pruning")] = 5
-    prune: Annotated[bool, Field(description="median pruning on the validation curve")] = True
+    prune: Annotated[bool, Field(description="prune on the validation curve (false: never)")] = True
+    pruner: Annotated[
+        Literal["median", "hyperband"], Field(description="how trials are compared")
+    ] = "median"
+    min_resource: Annotated[
+        int | None, Field(ge=1, description="hyperband: first rung, episodes (validate_every)")
+    ] = None
+    max_resource: Annotated[
+        int | None, Field(ge=1, description="hyperband: last rung, episodes (the trial budget)")
+    ] = None
+    reduction_factor: Annotated[
+        int, Field(ge=2, description="hyperband: 1/eta of the trials go on at each rung")
+    ] = 3
 
 
 def load_sweep(
@@ -92,6 +104,8 @@ def load_sweep(
         overrides.append((["train", "episodes"], sweep.episodes))
     base_data = apply_overrides(base_data, overrides)
     base = build_spec(base_data)
+    if sweep.prune and sweep.pruner == "hyperband":
+        _resolve_rungs(sweep, base)
     for name, param in sweep.space.items():
         for value in param.values():
             try:
@@ -99,6 +113,32 @@ def load_sweep(
             except SpecError as error:
                 raise SpecError([f"sweep.space.{name}: {line}" for line in error.lines]) from None
     return sweep, base
+
+
+def _resolve_rungs(sweep: SweepSpec, base: RunSpec) -> None:
+    """Fill in Hyperband's first and last rung (episodes) and check them against the
+    validations trials report at; raises :class:`SpecError`."""
+    every, budget = base.train.validate_every, base.train.episodes
+    if every == 0:
+        raise SpecError(
+            [
+                "sweep.pruner: hyperband compares trials at their validations; set "
+                "train.validate_every (e.g. in the sweep's set:)"
+            ]
+        )
+    sweep.min_resource = sweep.min_resource or every
+    sweep.max_resource = sweep.max_resource or budget
+    for name in ("min_resource", "max_resource"):
+        value = getattr(sweep, name)
+        if value % every or value > budget:
+            raise SpecError(
+                [
+                    f"sweep.{name}: {value} episodes must be a multiple of train.validate_every "
+                    f"({every}) and at most the trial budget ({budget})"
+                ]
+            )
+    if sweep.min_resource >= sweep.max_resource:
+        raise SpecError(["sweep.min_resource: must be below max_resource (the last rung)"])
 
 
 def trial_spec(base: RunSpec, values: Mapping[str, Any], run_name: str) -> RunSpec:
