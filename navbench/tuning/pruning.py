@@ -10,7 +10,8 @@
   ``b`` looks later and so judges longer-trained policies. It compares trials only against
   trials at the same rung of their own bracket, not against every earlier trial at every
   validation as the median pruner does, which suits ranking final policies.
-* ``prune: false``: no pruning, every trial runs its budget.
+* ``prune: false``, and every campaign (a sweep with ``grid:``): no pruning, every trial runs
+  its budget.
 
 Trials report their success rate at each validation (``train.validate_every`` episodes), so a
 rung is judged at the first validation at or after it: rungs should be multiples of it.
@@ -41,7 +42,7 @@ def make_pruner(sweep: Any) -> Any:
     """The optuna pruner the sweep file asks for (see the module docstring)."""
     import optuna
 
-    if not sweep.prune:
+    if not sweep.prune or sweep.grid:  # a campaign's runs all run their whole budget
         return optuna.pruners.NopPruner()
     if sweep.pruner == "hyperband":
         return optuna.pruners.HyperbandPruner(
@@ -54,6 +55,8 @@ def make_pruner(sweep: Any) -> Any:
 
 def describe(sweep: Any) -> str:
     """One line saying how trials are pruned (for the sweep's first output line)."""
+    if sweep.grid:
+        return f"campaign: {sweep.grid_size} grid points, no pruning (every run its budget)"
     if not sweep.prune:
         return "pruning: none (every trial runs its budget)"
     if sweep.pruner == "median":

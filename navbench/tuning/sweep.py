@@ -17,6 +17,7 @@ MLflow: one study run (kind ``sweep``) per study; each trial's training run is i
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import multiprocessing
 from pathlib import Path
@@ -24,6 +25,7 @@ from typing import Any
 
 from navbench.atomic import atomic_write_text
 from navbench.spec import RunSpec, build_spec
+from navbench.tuning.campaign import STOOD_DOWN, done_points, grid_sampler, requeue_failed
 from navbench.tuning.pruning import make_pruner
 from navbench.tuning.sweep_file import SweepSpec, load_sweep, trial_spec
 from navbench.tuning.trial import run_trial
@@ -32,6 +34,8 @@ __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sw
 
 HEARTBEAT_S = 30
 GRACE_S = 120
+#: Passes of a campaign over its grid in one command (more when trials failed in a pass).
+CAMPAIGN_ROUNDS = 3
 
 
 def default_storage(out: Path) -> str:
@@ -62,7 +66,10 @@ def create_study(sweep: SweepSpec, storage_url: str, sampler_seed: int | None = 
 
     _quiet_optuna()
     seed = sweep.sampler_seed if sampler_seed is None else sampler_seed
-    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=sweep.n_startup_trials)
+    if sweep.grid:  # one seed for every worker: grid ids must name the same points everywhere
+        sampler = grid_sampler(sweep, sweep.sampler_seed)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=sweep.n_startup_trials)
     pruner = make_pruner(sweep)
     return optuna.create_study(
         study_name=sweep.study,
@@ -100,10 +107,14 @@ def check_budget(sweep: SweepSpec, base: RunSpec, storage_url: str) -> None:
 
 
 def finished_trials(study: Any) -> int:
-    """Trials that count toward the budget: complete or pruned."""
+    """Trials that count toward the budget: complete or pruned (not those that stood down for
+    an earlier trial of their campaign grid point)."""
     from optuna.trial import TrialState
 
-    return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)))
+    states = (TrialState.COMPLETE, TrialState.PRUNED)
+    return sum(
+        STOOD_DOWN not in t.user_attrs for t in study.get_trials(deepcopy=False, states=states)
+    )
 
 
 def study_run(tracker: Any, experiment_id: str, sweep: SweepSpec, storage_url: str) -> str:
@@ -194,7 +205,37 @@ def run_sweep(
     experiment_id = tracker.experiment_id(experiment or base.tracking.experiment)
     parent = study_run(tracker, experiment_id, sweep, url)
     tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
-    remaining = max(0, trials - finished_trials(optuna_study))
+    worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
+    if sweep.grid:  # a campaign: its whole grid, again for points whose trials failed
+        for _ in range(CAMPAIGN_ROUNDS):
+            requeue_failed(optuna_study, sweep)
+            remaining = sweep.grid_size - len(done_points(optuna_study))
+            if remaining <= 0:
+                break
+            _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
+    else:
+        remaining = max(0, trials - finished_trials(optuna_study))
+        _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
+    optuna_study = create_study(sweep, url)
+    write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
+    # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
+    tracker.set_status(parent, "FINISHED")
+    return optuna_study
+
+
+def _run_workers(
+    sweep: SweepSpec,
+    optuna_study: Any,
+    remaining: int,
+    workers: int,
+    sweep_path: str | Path,
+    url: str,
+    out: Path,
+    tracking_uri: str | None,
+    experiment: str | None,
+    episodes: int | None,
+) -> None:
+    """Run ``remaining`` trials shared by ``workers`` processes (one: in this process)."""
     shares = [remaining // workers + (1 if i < remaining % workers else 0) for i in range(workers)]
     started = len(optuna_study.get_trials(deepcopy=False))  # a resumed study samples afresh
     args = [
@@ -221,11 +262,6 @@ def run_sweep(
             p.start()
         for p in processes:
             p.join()
-    optuna_study = create_study(sweep, url)
-    write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
-    # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
-    tracker.set_status(parent, "FINISHED")
-    return optuna_study
 
 
 def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> list[Path]:
@@ -243,10 +279,10 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
         rows.append(
             {
                 "trial": t.number,
-                "state": t.state.name,
+                "state": "STOOD_DOWN" if STOOD_DOWN in t.user_attrs else t.state.name,
                 "value": t.value,
                 "episodes": t.user_attrs.get("episodes"),
-                **{f"param.{k}": v for k, v in t.params.items()},
+                **{f"param.{k}": _shown(sweep, k, v) for k, v in t.params.items()},
                 "duration_s": duration,
                 "mlflow_run_id": t.user_attrs.get("mlflow_run_id"),
             }
@@ -266,6 +302,14 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
         header = f"# best of study {sweep.study}: trial {best.number}, objective {best.value:.4f}\n"
         files.append(atomic_write_text(folder / "best.yaml", header + spec.to_yaml()))
     return files
+
+
+def _shown(sweep: SweepSpec, name: str, value: Any) -> Any:
+    """A trial's parameter as the trials table shows it: a grid field's value, not its index."""
+    if name in sweep.grid:
+        chosen = sweep.grid[name][int(value)]
+        return chosen if isinstance(chosen, (str, int, float, bool)) else json.dumps(chosen)
+    return value
 
 
 def _markdown(frame: Any) -> str:

@@ -1,9 +1,16 @@
-"""Sweep files: the base spec, ``set`` overrides, the search space over any spec field, the
-per-trial budget, the sampler's seed and the pruner; checked against the spec before anything
-runs."""
+"""Sweep files: the base spec, ``set`` overrides, the search space over any spec field (or a
+grid: a campaign), the per-trial budget, the sampler's seed and the pruner; checked against the
+spec before anything runs.
+
+A *campaign* is a sweep with ``grid:`` instead of ``space:``: every combination of the listed
+values of any spec fields (algorithms and seeds included) is one trial, each a training run
+named as a plain ``navbench train`` would name it, so runs of one configuration with different
+seeds make one report row. N machines running the same ``navbench sweep`` command against one
+storage share the grid; a finished grid point is never run again."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -50,12 +57,18 @@ class Param(BaseModel):
 
 
 class SweepSpec(BaseModel):
-    """A sweep: base spec, search space, budget, sampler and pruner."""
+    """A sweep: base spec, search space (or grid), budget, sampler and pruner."""
 
     model_config = ConfigDict(extra="forbid")
     base: Annotated[str | None, Field(description="base spec file (relative to the sweep file)")]
     set: Annotated[dict[str, Any], Field(description="overrides of the base (field: value)")] = {}
-    space: Annotated[dict[str, Param], Field(min_length=1, description="field -> distribution")]
+    space: Annotated[dict[str, Param], Field(description="field -> distribution")] = {}
+    grid: Annotated[
+        dict[str, list[Any]], Field(description="a campaign: field -> the values to combine")
+    ] = {}
+    evaluate: Annotated[
+        bool, Field(description="evaluate each complete trial with its eval: section")
+    ] = False
     episodes: Annotated[int | None, Field(ge=1, description="training episodes per trial")] = None
     direction: Literal["maximize", "minimize"] = "maximize"
     study: Annotated[str, Field(min_length=1, description="optuna study name")] = "navbench-sweep"
@@ -74,6 +87,20 @@ class SweepSpec(BaseModel):
     reduction_factor: Annotated[
         int, Field(ge=2, description="hyperband: 1/eta of the trials go on at each rung")
     ] = 3
+
+    @model_validator(mode="after")
+    def _space_or_grid(self) -> SweepSpec:
+        if bool(self.space) == bool(self.grid):
+            raise ValueError("give space: (a search) or grid: (a campaign), exactly one of them")
+        empty = [name for name, values in self.grid.items() if not values]
+        if empty:
+            raise ValueError(f"grid: {empty[0]} lists no values")
+        return self
+
+    @property
+    def grid_size(self) -> int:
+        """Trials of a campaign: the number of combinations of its grid (0 for a search)."""
+        return math.prod(len(values) for values in self.grid.values()) if self.grid else 0
 
 
 def load_sweep(
@@ -104,10 +131,11 @@ def load_sweep(
         overrides.append((["train", "episodes"], sweep.episodes))
     base_data = apply_overrides(base_data, overrides)
     base = build_spec(base_data)
-    if sweep.prune and sweep.pruner == "hyperband":
+    if sweep.prune and sweep.pruner == "hyperband" and not sweep.grid:
         _resolve_rungs(sweep, base)
-    for name, param in sweep.space.items():
-        for value in param.values():
+    checks = {name: param.values() for name, param in sweep.space.items()} | sweep.grid
+    for name, values in checks.items():
+        for value in values:
             try:
                 build_spec(apply_overrides(base_data, [(name.split("."), value)]))
             except SpecError as error:
@@ -141,18 +169,23 @@ def _resolve_rungs(sweep: SweepSpec, base: RunSpec) -> None:
         raise SpecError(["sweep.min_resource: must be below max_resource (the last rung)"])
 
 
-def trial_spec(base: RunSpec, values: Mapping[str, Any], run_name: str) -> RunSpec:
-    """``base`` with the sampled ``values`` (``{"algo.actor_lr": 3e-4, ...}``) applied."""
+def trial_spec(base: RunSpec, values: Mapping[str, Any], run_name: str | None) -> RunSpec:
+    """``base`` with the sampled ``values`` (``{"algo.actor_lr": 3e-4, ...}``) applied and
+    ``run_name`` (None: the base's, else named as ``navbench train`` names runs)."""
     data = base.model_dump(mode="json")
     overrides = [(k.split("."), v) for k, v in values.items()]
-    overrides.append((["tracking", "run_name"], run_name))
+    if run_name is not None:
+        overrides.append((["tracking", "run_name"], run_name))
     return build_spec(apply_overrides(data, overrides))
 
 
-def suggest(trial: Any, space: Mapping[str, Param]) -> dict[str, Any]:
-    """One value per search dimension, drawn by the optuna ``trial``."""
+def suggest(trial: Any, sweep: SweepSpec) -> dict[str, Any]:
+    """One value per search dimension (or grid field), drawn by the optuna ``trial``. A grid
+    field is suggested as the index of its value, so any value (a list of seeds) can be one."""
     values: dict[str, Any] = {}
-    for name, p in space.items():
+    for name, choices in sweep.grid.items():
+        values[name] = choices[trial.suggest_categorical(name, list(range(len(choices))))]
+    for name, p in sweep.space.items():
         if p.type == "categorical":
             values[name] = trial.suggest_categorical(name, p.choices)
         elif p.type == "int":

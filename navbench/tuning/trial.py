@@ -49,10 +49,18 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     import optuna
 
     from navbench.training.run import train
+    from navbench.tuning.campaign import STOOD_DOWN, claim, evaluate_trial
     from navbench.tuning.sweep_file import suggest, trial_spec
 
-    values = suggest(trial, sweep.space)
-    spec = trial_spec(base, values, f"trial-{trial.number}")
+    values = suggest(trial, sweep)
+    if sweep.grid and not claim(trial, sweep, trial.study):
+        say(
+            f"trial {trial.number}: its grid point was done by trial {trial.user_attrs[STOOD_DOWN]}"
+        )
+        raise optuna.TrialPruned()
+    # a campaign's runs are named as navbench train names them: seeds of one configuration
+    # make one report row; a search's trials are numbered
+    spec = trial_spec(base, values, None if sweep.grid else f"trial-{trial.number}")
     trial.set_user_attr("episodes", spec.train.episodes)  # its budget, for the trials table
     trial.set_user_attr("spec", spec.model_dump(mode="json"))  # best.yaml is exactly this
     shown = ", ".join(
@@ -79,6 +87,9 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     ]
     value = sum(max(h, key=lambda m: m.step).value for h in final) / len(final)
     tracker.log_metrics(run, [("objective", value, trial.number)])
+    if sweep.evaluate:
+        say(f"trial {trial.number}: evaluating with its eval: section")
+        evaluate_trial(run, tracker)
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     say(f"trial {trial.number} complete: objective {value:.3f}")
     return value

@@ -61,7 +61,8 @@ def test_the_schema_accepts_every_example_spec_and_refuses_what_the_loader_refus
         *examples.glob("paper/*.yaml"),
         examples / "paper/sweep/best.yaml",
     ]
-    specs = [yaml.safe_load(f.read_text()) for f in files if f.name != "sweep.yaml"]
+    loaded = [yaml.safe_load(f.read_text()) for f in files]
+    specs = [s for s in loaded if "space" not in s and "grid" not in s]  # not sweep files
     specs.append({"algo": {"name": "sac", "alpha_lr": None, "noise_std": 0.1}})  # null = preset
     specs.append({"algo": {"actor_lr": 0.001}})  # no name: the default algorithm
     for spec in specs:

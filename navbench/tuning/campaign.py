@@ -1,0 +1,121 @@
+"""Campaigns: a sweep whose ``grid:`` lists the runs to make, shared by any number of workers.
+
+optuna's ``GridSampler`` hands every grid point out once; when all have started, it hands out
+points still running elsewhere. A trial given such a point waits for the earlier trial of that
+point (failing it first if its worker is gone, as optuna's heartbeat says) and then either
+stands down -- the point is done -- or trains it, if the earlier trial failed. A point whose
+trial failed while nobody was waiting is queued again when the campaign is next started. So a
+finished grid point is never trained twice, and a killed worker's point is trained again.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import warnings
+from typing import Any
+
+#: Seconds between two looks at the trial of the same grid point that runs elsewhere.
+WAIT_S = 5.0
+#: The user attribute naming a trial's grid point (the indices of its values, as JSON).
+POINT = "grid_point"
+#: The user attribute of a trial that stood down for an earlier trial of its point.
+STOOD_DOWN = "stood_down_for"
+
+
+def grid_sampler(sweep: Any, seed: int) -> Any:
+    """optuna's grid sampler over the indices of each grid field's values (its ``seed`` orders
+    the grid: every worker of a campaign must use the same one)."""
+    import optuna
+
+    space = {name: list(range(len(values))) for name, values in sweep.grid.items()}
+    return optuna.samplers.GridSampler(space, seed=seed)
+
+
+def point_of(trial: Any, sweep: Any) -> str:
+    """The grid point of a trial whose parameters are set, as JSON indices in grid order."""
+    return json.dumps([int(trial.params[name]) for name in sweep.grid])
+
+
+def claim(trial: Any, sweep: Any, study: Any) -> bool:
+    """Whether ``trial`` should train its grid point: False when another trial of the point
+    finished (complete or pruned), after waiting for an earlier one that still runs."""
+    from optuna.exceptions import ExperimentalWarning
+    from optuna.storages import fail_stale_trials
+    from optuna.trial import TrialState
+
+    point = point_of(trial, sweep)
+    trial.set_user_attr(POINT, point)
+    while True:
+        others = [
+            t
+            for t in study.get_trials(deepcopy=False)
+            if t.number != trial.number
+            and t.user_attrs.get(POINT) == point
+            and STOOD_DOWN not in t.user_attrs
+        ]
+        done = [t for t in others if t.state in (TrialState.COMPLETE, TrialState.PRUNED)]
+        if done:
+            trial.set_user_attr(STOOD_DOWN, done[0].number)
+            return False
+        earlier = [t for t in others if t.state == TrialState.RUNNING and t.number < trial.number]
+        if not earlier:
+            return True
+        with warnings.catch_warnings():  # experimental in optuna 5, stable in behaviour
+            warnings.simplefilter("ignore", ExperimentalWarning)
+            fail_stale_trials(study)  # a killed worker's trial fails here, after its heartbeat
+        time.sleep(WAIT_S)
+
+
+def done_points(study: Any) -> set[str]:
+    """The grid points with a complete or pruned trial."""
+    from optuna.trial import TrialState
+
+    states = (TrialState.COMPLETE, TrialState.PRUNED)
+    return {
+        t.user_attrs[POINT]
+        for t in study.get_trials(deepcopy=False, states=states)
+        if POINT in t.user_attrs and STOOD_DOWN not in t.user_attrs
+    }
+
+
+def requeue_failed(study: Any, sweep: Any) -> int:
+    """Queue again every grid point whose trials all failed and none of which is running or
+    queued; returns how many were queued."""
+    from optuna.trial import TrialState
+
+    trials = study.get_trials(deepcopy=False)
+    pending = set()  # points running or queued
+    for t in trials:
+        if t.state == TrialState.RUNNING and POINT in t.user_attrs:
+            pending.add(t.user_attrs[POINT])
+        elif t.state == TrialState.WAITING:
+            fixed = t.system_attrs.get("fixed_params", {})
+            if set(sweep.grid) <= set(fixed):
+                pending.add(json.dumps([int(fixed[name]) for name in sweep.grid]))
+    done = done_points(study)
+    failed = {
+        t.user_attrs[POINT]: t
+        for t in trials
+        if t.state == TrialState.FAIL and POINT in t.user_attrs
+    }
+    queued = 0
+    for point, trial in failed.items():
+        if point not in done and point not in pending:
+            study.enqueue_trial(dict(trial.params))
+            queued += 1
+    return queued
+
+
+def evaluate_trial(run_id: str, tracker: Any) -> None:
+    """Evaluate a complete trial's policies with its run's ``eval:`` section and log the
+    results to its seeds' runs, as ``navbench evaluate RUN`` does."""
+    from navbench.evaluation.conditions import evaluate_agents
+    from navbench.evaluation.targets import evaluation_plan, record_evaluation, run_target
+
+    target = run_target(tracker, run_id)
+    conds, episodes = evaluation_plan(target)
+    episode_rows, summary_rows = evaluate_agents(
+        target.agents, conds, episodes, target.env_params, target.env_name
+    )
+    record_evaluation(target, episode_rows, summary_rows, [])

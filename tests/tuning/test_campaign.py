@@ -1,0 +1,113 @@
+"""Campaigns: a grid of runs shared by workers, each point trained once, seeds in one row."""
+
+import threading
+import time
+
+import optuna
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from navbench.cli import app
+from navbench.reporting.tables import collect
+from navbench.spec import SpecError
+from navbench.tracking import Tracker
+from navbench.tuning import campaign
+from navbench.tuning.sweep_file import load_sweep
+from tests.tiny_specs import tiny_spec
+
+BASE = tiny_spec(episodes=6, validate_every=3, validation_episodes=3, experiment="campaign")
+BASE["eval"] = {"episodes": 4, "obstacles": [0, 3]}
+CAMPAIGN = {
+    "base": "base.yaml",
+    "study": "grid",
+    "evaluate": True,
+    "grid": {"algo.name": ["td3", "ddpg"], "train.seeds": [[0], [1]]},
+}
+
+
+def _files(folder, data=None):
+    (folder / "base.yaml").write_text(yaml.safe_dump(BASE))
+    path = folder / "campaign.yaml"
+    path.write_text(yaml.safe_dump(data or CAMPAIGN))
+    return path
+
+
+def test_two_workers_train_every_grid_point_once_and_the_report_merges_seeds(tmp_path):
+    out = tmp_path / "runs"
+    args = ["sweep", str(_files(tmp_path)), "--workers", "2", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "campaign: 4 grid points, no pruning" in result.output
+    trials = pd.read_csv(out / "sweeps" / "grid" / "trials.csv")
+    ran = trials[trials["state"] == "COMPLETE"]
+    points = set(zip(ran["param.algo.name"], ran["param.train.seeds"], strict=True))
+    assert len(ran) == 4 and points == {(a, s) for a in ("td3", "ddpg") for s in ("[0]", "[1]")}
+    rows = collect(Tracker.connect(None, out, create=False), "campaign")
+    seeds = {
+        row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows
+    }
+    assert seeds == {"td3-train": {"0", "1"}, "ddpg-train": {"0", "1"}}
+    again = CliRunner().invoke(app, args)  # the same command again: nothing left to run
+    assert again.exit_code == 0, again.output
+    assert len(pd.read_csv(out / "sweeps" / "grid" / "trials.csv")) == len(trials)
+
+
+def _study(tmp_path, sweep):
+    storage = f"sqlite:///{tmp_path / 'optuna.db'}"
+    return optuna.create_study(
+        study_name="unit", storage=storage, sampler=campaign.grid_sampler(sweep, 0)
+    )
+
+
+def test_a_point_done_elsewhere_is_not_trained_again(tmp_path):
+    sweep, _ = load_sweep(_files(tmp_path))
+    study = _study(tmp_path, sweep)
+    study.enqueue_trial({"algo.name": 0, "train.seeds": 1})
+    study.enqueue_trial({"algo.name": 0, "train.seeds": 1})
+    first, second = study.ask(), study.ask()
+    for trial in (first, second):
+        for name in sweep.grid:
+            trial.suggest_categorical(name, [0, 1])
+    assert campaign.claim(first, sweep, study)
+    study.tell(first, 0.5)
+    assert not campaign.claim(second, sweep, study)
+    assert second.user_attrs[campaign.STOOD_DOWN] == first.number
+
+
+def test_a_later_trial_waits_for_the_earlier_and_trains_when_it_failed(tmp_path, monkeypatch):
+    monkeypatch.setattr(campaign, "WAIT_S", 0.05)
+    sweep, _ = load_sweep(_files(tmp_path))
+    study = _study(tmp_path, sweep)
+    for _ in range(2):
+        study.enqueue_trial({"algo.name": 1, "train.seeds": 0})
+    earlier, later = study.ask(), study.ask()
+    for trial in (earlier, later):
+        for name in sweep.grid:
+            trial.suggest_categorical(name, [0, 1])
+    assert campaign.claim(earlier, sweep, study)
+    threading.Timer(0.3, lambda: study.tell(earlier, state=optuna.trial.TrialState.FAIL)).start()
+    start = time.perf_counter()
+    assert campaign.claim(later, sweep, study)  # waited, then the point was its own
+    assert time.perf_counter() - start >= 0.25
+    # a failed point with nobody on it is queued again, once
+    study.tell(later, state=optuna.trial.TrialState.FAIL)
+    assert campaign.requeue_failed(study, sweep) == 1
+    assert campaign.requeue_failed(study, sweep) == 0
+
+
+def test_a_campaign_gives_a_grid_or_a_space_not_both(tmp_path):
+    both = {**CAMPAIGN, "space": {"algo.actor_lr": {"type": "float", "low": 1e-4, "high": 1e-3}}}
+    with pytest.raises(SpecError, match="exactly one of them"):
+        load_sweep(_files(tmp_path, both))
+    bad = {**CAMPAIGN, "grid": {"algo.name": ["td3", "ppo"]}}
+    with pytest.raises(SpecError, match=r"sweep\.space\.algo\.name"):
+        load_sweep(_files(tmp_path, bad))
+
+
+def test_the_paper_campaign_is_valid():
+    from pathlib import Path
+
+    sweep, base = load_sweep(Path(__file__).parents[2] / "examples/paper/campaign.yaml")
+    assert sweep.grid_size == 9 and base.tracking.experiment == "paper-campaign"
