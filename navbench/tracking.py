@@ -20,6 +20,8 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
 
+from navbench.redaction import mask_uri
+
 T = TypeVar("T")
 
 PARENT_TAG = "mlflow.parentRunId"
@@ -67,7 +69,7 @@ def check_reachable(uri: str, timeout_s: float = 3.0) -> None:
     except (urllib.error.URLError, OSError, ValueError) as error:
         reason = getattr(error, "reason", error)
         raise TrackingError(
-            f"tracking.tracking_uri: cannot reach the MLflow server at {uri} ({reason}); "
+            f"tracking.tracking_uri: cannot reach the MLflow server at {mask_uri(uri)} ({reason}); "
             "start it, fix the URI, or leave it unset for the local store"
         ) from None
 
@@ -220,7 +222,7 @@ class Tracker:
         try:
             return when_unlocked(lambda: self.client.get_run(run_id))
         except MlflowException:
-            raise TrackingError(f"no run {run_id!r} in {self.uri}") from None
+            raise TrackingError(f"no run {run_id!r} in {mask_uri(self.uri)}") from None
 
     def children(self, parent_id: str, experiment_id: str) -> list[Any]:
         """The child runs of ``parent_id``."""

@@ -48,7 +48,9 @@ def ui(
     from navbench.tracking import default_tracking_uri
 
     uri = tracking_uri or default_tracking_uri(out)
-    console.print(f"MLflow UI for {uri} at http://127.0.0.1:{port} (Ctrl-C to stop)")
+    from navbench.redaction import mask_uri
+
+    console.print(f"MLflow UI for {mask_uri(uri)} at http://127.0.0.1:{port} (Ctrl-C to stop)")
     command = [
         sys.executable,
         "-m",

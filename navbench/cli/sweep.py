@@ -53,6 +53,7 @@ def sweep(
     folder = out / "sweeps" / name
     for file in sorted(folder.glob("*")):
         console.print(f"wrote {file}")
+    from navbench.redaction import mask_uri
     from navbench.tuning.sweep import default_storage
 
-    console.print(f"dashboard: optuna-dashboard {storage or default_storage(out)}")
+    console.print(f"dashboard: optuna-dashboard {mask_uri(storage or default_storage(out))}")

@@ -28,6 +28,7 @@ import numpy as np
 from navbench.evaluation.conditions import parse_metric
 from navbench.evaluation.stats import wilson_interval
 from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
+from navbench.redaction import mask_uri
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
 #: A report's condition: (obstacles, fault, fault probability, sensor-noise std).
@@ -83,7 +84,8 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     is the same: one row per model file or callable."""
     found = tracker.experiment_by_name(experiment)
     if found is None:
-        raise TrackingError(f"--experiment: no experiment {experiment!r} in {tracker.uri}")
+        where = mask_uri(tracker.uri)
+        raise TrackingError(f"--experiment: no experiment {experiment!r} in {where}")
     runs = tracker.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
     rows: dict[str, ReportRow] = {}
     owners: dict[str, str] = {}  # run id -> row key

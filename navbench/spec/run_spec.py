@@ -28,11 +28,20 @@ class RunSpec(Section):
     tracking: TrackingSection = Field(default_factory=TrackingSection)
 
     def to_yaml(self) -> str:
-        """The resolved spec as YAML (loadable by :func:`load_spec`)."""
-        return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False)
+        """The resolved spec as YAML (loadable by :func:`load_spec`), a password in the
+        tracking URI masked (:mod:`navbench.redaction`)."""
+        return yaml.safe_dump(self._recorded(), sort_keys=False)
+
+    def _recorded(self) -> dict[str, Any]:
+        """The spec as plain values, as navbench records it: credentials masked."""
+        from navbench.redaction import mask_uri
+
+        data = self.model_dump(mode="json")
+        data["tracking"]["tracking_uri"] = mask_uri(data["tracking"].get("tracking_uri"))
+        return data
 
     def flat(self) -> dict[str, str]:
-        """``{"section.field": value}`` strings (MLflow params)."""
+        """``{"section.field": value}`` strings (MLflow params; credentials masked)."""
         out: dict[str, str] = {}
 
         def walk(prefix: str, value: Any) -> None:
@@ -42,7 +51,7 @@ class RunSpec(Section):
             else:
                 out[prefix] = json.dumps(value) if isinstance(value, (list, dict)) else str(value)
 
-        walk("", self.model_dump(mode="json"))
+        walk("", self._recorded())
         return out
 
 

@@ -193,7 +193,9 @@ def open_resume(
     import yaml
 
     spec = build_spec(yaml.safe_load(text))
-    spec = spec.model_copy(update={"tracking": spec.tracking.model_copy(update={"out": out})})
+    # the store it was opened with (spec.yaml holds the URI with its password masked)
+    where = {"out": out, "tracking_uri": tracking_uri}
+    spec = spec.model_copy(update={"tracking": spec.tracking.model_copy(update=where)})
     from navbench.training.trainer import PopulationTrainer, configure_torch_threads
 
     local = run_dir(spec, run_id) / CHECKPOINT_NAME

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from navbench.atomic import atomic_write_text
+from navbench.redaction import mask_uri
 from navbench.spec import RunSpec, build_spec
 from navbench.tuning.campaign import STOOD_DOWN, done_points, grid_sampler, requeue_failed
 from navbench.tuning.pruning import make_pruner
@@ -126,7 +127,7 @@ def study_run(tracker: Any, experiment_id: str, sweep: SweepSpec, storage_url: s
     if found:
         return found[0].info.run_id
     params = {f"space.{k}": v.model_dump_json() for k, v in sweep.space.items()}
-    params["storage"] = storage_url
+    params["storage"] = str(mask_uri(storage_url))
     return tracker.start_run(
         experiment_id,
         f"sweep-{sweep.study}",
