@@ -111,3 +111,28 @@ def test_the_paper_campaign_is_valid():
 
     sweep, base = load_sweep(Path(__file__).parents[2] / "examples/paper/campaign.yaml")
     assert sweep.grid_size == 9 and base.tracking.experiment == "paper-campaign"
+
+
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
+def test_a_killed_workers_point_is_trained_once_by_another(tmp_path, monkeypatch):
+    from navbench.tuning import sweep as sweeping
+
+    monkeypatch.setattr(sweeping, "GRACE_S", 1)  # a stale heartbeat is a dead worker after 1 s
+    monkeypatch.setattr(campaign, "WAIT_S", 0.2)
+    campaign_file = _files(tmp_path, {**CAMPAIGN, "study": "killed", "evaluate": False})
+    out = tmp_path / "runs"
+    out.mkdir()
+    sweep, _ = load_sweep(campaign_file)
+    study = sweeping.create_study(sweep, sweeping.default_storage(out))
+    dead = study.ask()  # a worker took grid point 0, beat once and was killed
+    for name in sweep.grid:
+        dead.suggest_categorical(name, [0, 1])
+    assert campaign.claim(dead, sweep, study)
+    study._storage.record_heartbeat(dead._trial_id)
+    result = CliRunner().invoke(app, ["sweep", str(campaign_file), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    study = optuna.load_study(study_name="killed", storage=sweeping.default_storage(out))
+    complete = [t for t in study.trials if t.state.name == "COMPLETE"]
+    assert len({t.user_attrs[campaign.POINT] for t in complete}) == len(complete) == 4
+    assert study.trials[dead.number].state.name == "FAIL"
+    assert [t.state.name for t in study.trials].count("FAIL") == 1  # only the dead worker's
