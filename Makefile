@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.navbench-installed
 
-.PHONY: install run paper test test-fast lint bench clean
+.PHONY: install run paper services test test-fast lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,6 +25,10 @@ run: install
 # 2 cores. examples/paper/reproduce.sh lists the exact commands.
 paper: install
 	bash examples/paper/reproduce.sh
+
+# PostgreSQL for the many-machine tests (Debian's package; without it they are skipped).
+services:
+	bash .ci/services
 
 test: install
 	$(BIN)/python -m pytest -q

@@ -4,7 +4,7 @@
 # make one report row. On N machines, run the same command on each, against one optuna
 # storage and one MLflow server; a finished grid point is never run again:
 #   navbench sweep examples/paper/campaign.yaml --workers 2
-#   navbench sweep examples/paper/campaign.yaml --storage postgresql://... --tracking-uri http://...
+#   navbench sweep examples/paper/campaign.yaml --storage postgresql+psycopg://... --tracking-uri http://...
 #   navbench report --experiment paper-campaign
 base: ddpg.yaml
 study: paper-campaign

@@ -6,7 +6,7 @@ per-trial budget, the sampler (TPE, seeded) and the pruner (median or Hyperband,
 :mod:`navbench.tuning.pruning`; intermediate values are the periodic validations, so poor
 trials stop early). The study lives in an optuna RDB storage
 (default: ``sqlite:///<out>/optuna.db``) that several worker processes -- or machines, given a
-shared ``--storage postgresql://...`` -- share. Re-running the same command continues the
+shared ``--storage postgresql+psycopg://...`` -- share. Re-running the same command continues the
 study: finished trials (complete or pruned) are kept and counted, and only the rest is run;
 trials of a killed worker are failed by optuna's heartbeat and do not count.
 

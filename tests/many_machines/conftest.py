@@ -1,0 +1,33 @@
+"""The servers of the many-machine tests, started once per test session (see tests/servers)."""
+
+import pytest
+
+from tests.servers import (
+    Servers,
+    create_database,
+    start_mlflow,
+    start_postgres,
+    stop_postgres,
+    unavailable,
+)
+
+
+@pytest.fixture(scope="session")
+def servers(tmp_path_factory):
+    try:
+        import psycopg  # noqa: F401
+    except ImportError:
+        unavailable("psycopg is not installed (pip install -e '.[dev]')")
+    stem, stop, folder = start_postgres()
+    try:
+        create_database(stem, "mlflow")
+        artifacts = tmp_path_factory.mktemp("mlflow") / "artifacts"
+        artifacts.mkdir()
+        uri, process = start_mlflow(f"{stem}/mlflow", artifacts)
+        try:
+            yield Servers(stem, uri)
+        finally:
+            process.terminate()
+            process.wait(timeout=30)
+    finally:
+        stop_postgres(stop, folder)
