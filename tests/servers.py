@@ -9,6 +9,7 @@ tests with the reason; in CI (``NAVBENCH_CI=1``) they must run.
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import os
 import shutil
@@ -112,7 +113,9 @@ def start_mlflow(backend: str, artifacts: Path) -> tuple[str, subprocess.Popen[s
         "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
     ]  # fmt: skip
     log = open(artifacts.parent / "mlflow-server.log", "w")  # noqa: SIM115 (lives with the server)
-    process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, text=True)
+    process = subprocess.Popen(  # its own process group: stop_mlflow ends its workers too
+        command, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True
+    )
     uri = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 180
     while time.monotonic() < deadline:
@@ -125,5 +128,18 @@ def start_mlflow(backend: str, artifacts: Path) -> tuple[str, subprocess.Popen[s
                     return uri, process
         except OSError:
             time.sleep(0.5)
-    process.kill()
+    stop_mlflow(process)
     raise RuntimeError("mlflow server did not answer /health within 180 s")
+
+
+def stop_mlflow(process: subprocess.Popen[str]) -> None:
+    """Stop the server and every process it started."""
+    import signal
+
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGTERM)
+    try:
+        process.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait(timeout=30)

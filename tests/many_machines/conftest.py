@@ -7,6 +7,7 @@ from tests.servers import (
     create_database,
     start_mlflow,
     start_postgres,
+    stop_mlflow,
     stop_postgres,
     unavailable,
 )
@@ -27,7 +28,6 @@ def servers(tmp_path_factory):
         try:
             yield Servers(stem, uri)
         finally:
-            process.terminate()
-            process.wait(timeout=30)
+            stop_mlflow(process)
     finally:
         stop_postgres(stop, folder)
