@@ -102,17 +102,19 @@ def create_database(url_stem: str, name: str) -> None:
         conn.execute(f'CREATE DATABASE "{name}"')
 
 
-def start_mlflow(backend: str, artifacts: Path) -> tuple[str, subprocess.Popen[str]]:
-    """Start ``mlflow server`` on ``backend`` serving ``artifacts``; returns its URI and
-    process once it answers ``/health``."""
-    port = free_port()
+def start_mlflow(
+    backend: str, artifacts: Path, port: int | None = None
+) -> tuple[str, subprocess.Popen[str]]:
+    """Start ``mlflow server`` on ``backend`` serving ``artifacts`` (on ``port``, default a
+    free one); returns its URI and process once it answers ``/health``."""
+    port = port or free_port()
     mlflow = str(Path(sys.executable).with_name("mlflow"))
     command = [
         mlflow, "server", "--backend-store-uri", backend,
         "--artifacts-destination", artifacts.resolve().as_uri(), "--serve-artifacts",
         "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
     ]  # fmt: skip
-    log = open(artifacts.parent / "mlflow-server.log", "w")  # noqa: SIM115 (lives with the server)
+    log = open(artifacts.parent / "mlflow-server.log", "a")  # noqa: SIM115 (lives with the server)
     process = subprocess.Popen(  # its own process group: stop_mlflow ends its workers too
         command, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True
     )

@@ -58,3 +58,50 @@ def test_a_campaign_of_two_workers_on_postgres(servers, tmp_path):
         row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows
     }
     assert seeds == {"td3-train": {"0", "1"}, "ddpg-train": {"0", "1"}}
+
+
+def test_a_training_outlives_a_tracking_server_restart(servers, tmp_path):
+    """The server goes away mid-training and a new one comes up on the same port and store:
+    the training finishes and every episode is logged exactly once."""
+    import threading
+    import time
+
+    from tests.servers import start_mlflow, stop_mlflow
+
+    create_database(servers.postgres, "outage")
+    artifacts = tmp_path / "artifacts"
+    artifacts.mkdir()
+    backend = servers.database("outage")
+    uri, process = start_mlflow(backend, artifacts)
+    port = int(uri.rsplit(":", 1)[1])
+    spec = tiny_spec(episodes=40, validate_every=20, validation_episodes=3, experiment="outage")
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
+    restarted = {}
+
+    def outage():
+        time.sleep(4.0)  # the training is under way
+        stop_mlflow(process)
+        restarted["down_at"] = time.monotonic()
+        time.sleep(5.0)  # down: the client retries with backoff meanwhile
+        restarted["process"] = start_mlflow(backend, artifacts, port)[1]
+
+    thread = threading.Thread(target=outage)
+    thread.start()
+    try:
+        trained = _ok("train", tmp_path / "tiny.yaml", "--tracking-uri", uri, "--runs", tmp_path)
+        ended = time.monotonic()
+        thread.join()
+        assert restarted["down_at"] < ended  # the server went away while it trained
+        run_id = next(
+            line.split()[-1] for line in trained.splitlines() if "finished MLflow run" in line
+        )
+        tracker = Tracker.connect(uri, tmp_path, create=False)
+        parent = tracker.get_run(run_id)
+        assert parent.info.status == "FINISHED"
+        for child in tracker.children(run_id, parent.info.experiment_id):
+            steps = [m.step for m in tracker.metric_history(child.info.run_id, "episode_return")]
+            assert sorted(steps) == list(range(1, 41)), child.data.tags["seed"]
+    finally:
+        thread.join()
+        if "process" in restarted:
+            stop_mlflow(restarted["process"])
