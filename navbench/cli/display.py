@@ -199,10 +199,9 @@ def _runs_flag(checkpoint: Path) -> str:
     return "" if runs == Path("runs") else f" --runs {runs}"
 
 
-def phase_table(totals: dict[str, float], wall: list[float]) -> Table:
-    """Seconds and share of the wall time per phase (see :mod:`navbench.profiling`), largest
-    first, with the rest as "other"."""
-    seconds = wall[0] if wall else sum(totals.values())
+def phase_table(totals: dict[str, float], seconds: float) -> Table:
+    """Seconds and share of ``seconds`` (the wall time) per phase (see
+    :mod:`navbench.profiling`), largest first, with the rest as "other"."""
     table = Table("phase", "seconds", "share", title=f"where {seconds:,.1f} s went")
     for name, spent in sorted(totals.items(), key=lambda item: -item[1]):
         table.add_row(name, f"{spent:,.2f}", f"{spent / max(seconds, 1e-9):.0%}")

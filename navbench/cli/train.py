@@ -4,10 +4,9 @@ stopped run resumed."""
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager, nullcontext
+from contextlib import nullcontext
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -45,18 +44,17 @@ def _shortcuts(
     }
 
 
-@contextmanager
-def _profiled(on: bool) -> Iterator[tuple[dict[str, float], list[float]]]:
-    """Phase times of the block (empty when ``on`` is False) and, once it ends, its wall time."""
-    from navbench.profiling import recording
+def _checked_spec(
+    spec_file: Path | None, set_: list[str] | None, shortcuts: dict[str, object]
+) -> tuple[Any, Any]:
+    """The spec to train, checked, and a tracker on its store (raises on bad input)."""
+    from navbench.spec import load_spec
+    from navbench.tracking import Tracker
+    from navbench.training.run import check_trainable
 
-    wall: list[float] = []
-    start = time.perf_counter()
-    with recording() if on else nullcontext({}) as totals:
-        try:
-            yield totals, wall
-        finally:
-            wall.append(time.perf_counter() - start)
+    spec = load_spec(spec_file, set_ or [], shortcuts)
+    check_trainable(spec)
+    return spec, Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
 
 
 @app.command()
@@ -97,7 +95,8 @@ def train(
 ) -> None:
     """Train a population (one agent per seed) and track it in MLflow."""
     from navbench.cli.display import TrainDisplay, stop_on_interrupt
-    from navbench.spec import DEFAULT_RUNS_DIR, load_spec
+    from navbench.profiling import recording
+    from navbench.spec import DEFAULT_RUNS_DIR
     from navbench.training import run as exp
 
     display = TrainDisplay(console, quiet=quiet)
@@ -110,21 +109,20 @@ def train(
                 )
             stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR, device)
         else:
-            shortcuts = _shortcuts(
-                algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out, device
-            )
-            spec = load_spec(spec_file, set_ or [], shortcuts)
-            exp.check_trainable(spec)
-            from navbench.tracking import Tracker
-
-            tracker = Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
-    with stop_on_interrupt(display) as stop, display, _profiled(profile) as profiled:
+            flags = (algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out)
+            spec, tracker = _checked_spec(spec_file, set_, _shortcuts(*flags, device))
+    start = time.perf_counter()
+    with (
+        stop_on_interrupt(display) as stop,
+        display,
+        recording() if profile else nullcontext({}) as phases,
+    ):
         if resume is not None:
             outcome = exp.resume(stopped, observer=display, should_stop=stop)
         else:
             outcome = exp.train(spec, observer=display, should_stop=stop, tracker=tracker)
     display.summary(outcome)
     if profile:
-        console.print(phase_table(*profiled))
+        console.print(phase_table(phases, time.perf_counter() - start))
     if not outcome.finished:  # stopped (Ctrl-C, SIGTERM): saved, resumable, and not a success
         raise typer.Exit(INTERRUPTED)
