@@ -39,26 +39,33 @@ def env_table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def train_table(result: dict[str, Any]) -> str:
-    """Markdown rows of :func:`~navbench.bench.bench_train`'s result: agent-steps/s, the floor
-    and the fraction of it reached, and the ratio to Stable-Baselines3's TD3."""
+def train_rows(result: dict[str, Any], sb3_label: str) -> list[list[str]]:
+    """The rows of :func:`~navbench.bench.bench_train`'s result, as text: trainer, agents K,
+    threads, agent-steps/s, the floor, the fraction of it reached, the ratio to
+    Stable-Baselines3's TD3 (its own row last, labelled ``sb3_label``, when it was timed)."""
     sb3 = result.get("sb3_td3")
+    rows = []
+    for algo, floors in result["floor"].items():
+        measured = result["navbench" if algo == "td3" else algo]
+        for k, floor in floors.items():
+            sps = measured[k]
+            ratio = f"{sps / sb3:.2f}x" if sb3 else "-"
+            threads = str(result["threads"][algo][k])
+            row = [f"navbench {algo}", k, threads, f"{sps:,.0f}", f"{floor:,.0f}"]
+            rows.append([*row, f"{sps / floor:.0%}", ratio])
+    if sb3:
+        rows.append([sb3_label, "1", "1", f"{sb3:,.0f}", "", "", "1.00x"])
+    return rows
+
+
+def train_table(result: dict[str, Any]) -> str:
+    """Markdown table of :func:`train_rows`."""
     lines = [
         "| trainer | agents K | threads | agent-steps/s | floor | of floor | vs SB3 TD3 |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for algo, rows in result["floor"].items():
-        measured = result["navbench" if algo == "td3" else algo]
-        for k, floor in rows.items():
-            sps = measured[k]
-            ratio = f"{sps / sb3:.2f}x" if sb3 else "-"
-            threads = result["threads"][algo][k]
-            lines.append(
-                f"| navbench {algo} | {k} | {threads} | {sps:,.0f} | {floor:,.0f} "
-                f"| {sps / floor:.0%} | {ratio} |"
-            )
-    if sb3:
-        lines.append(f"| Stable-Baselines3 TD3 | 1 | 1 | {sb3:,.0f} | | | 1.00x |")
+    for row in train_rows(result, "Stable-Baselines3 TD3"):
+        lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
 

@@ -86,15 +86,16 @@ def bench_train_command(
         return
     if "sb3_skipped" in result:
         console.print(f"[yellow]SB3 row skipped:[/] {result['sb3_skipped']}")
-    console.print(throughput_table(result, names, obstacles))
+    console.print(throughput_table(result, obstacles))
     if profile:
         for name in names:
             console.print(profile_table(result["profile"][name], name))  # type: ignore[index]
 
 
-def throughput_table(result: dict[str, Any], algos: list[str], obstacles: int) -> Table:
+def throughput_table(result: dict[str, Any], obstacles: int) -> Table:
     """The rich table of :func:`~navbench.bench.bench_train`'s result."""
-    sb3_sps = result.get("sb3_td3")
+    from navbench.bench.markdown import train_rows
+
     table = Table(
         "trainer",
         "K",
@@ -105,22 +106,8 @@ def throughput_table(result: dict[str, Any], algos: list[str], obstacles: int) -
         "vs SB3",
         title=f"training throughput, {obstacles} obstacles (K agents)",
     )
-    for algo in algos:
-        rows = result["navbench" if algo == "td3" else algo]
-        for k, sps in rows.items():
-            floor = result["floor"][algo][k]
-            ratio = f"{sps / sb3_sps:.2f}x" if sb3_sps else "-"
-            table.add_row(
-                f"navbench {algo}",
-                k,
-                str(result["threads"][algo][k]),
-                f"{sps:,.0f}",
-                f"{floor:,.0f}",
-                f"{sps / floor:.0%}",
-                ratio,
-            )
-    if sb3_sps:
-        table.add_row("SB3 td3", "1", "1", f"{sb3_sps:,.0f}", "", "", "1.00x")
+    for row in train_rows(result, "SB3 td3"):
+        table.add_row(*row)
     return table
 
 
