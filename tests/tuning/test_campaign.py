@@ -61,15 +61,22 @@ def _study(tmp_path, sweep):
     )
 
 
+def _two_trials_at(study, sweep, point):
+    """Two running trials of one grid point (as two workers would hold them)."""
+    trials = []
+    for _ in range(2):
+        study.enqueue_trial(point)
+        trials.append(study.ask())
+    for trial in trials:
+        for name in sweep.grid:
+            trial.suggest_categorical(name, [0, 1])
+    return trials
+
+
 def test_a_point_done_elsewhere_is_not_trained_again(tmp_path):
     sweep, _ = load_sweep(_files(tmp_path))
     study = _study(tmp_path, sweep)
-    study.enqueue_trial({"algo.name": 0, "train.seeds": 1})
-    study.enqueue_trial({"algo.name": 0, "train.seeds": 1})
-    first, second = study.ask(), study.ask()
-    for trial in (first, second):
-        for name in sweep.grid:
-            trial.suggest_categorical(name, [0, 1])
+    first, second = _two_trials_at(study, sweep, {"algo.name": 0, "train.seeds": 1})
     assert campaign.claim(first, sweep, study)
     study.tell(first, 0.5)
     assert not campaign.claim(second, sweep, study)
@@ -80,12 +87,7 @@ def test_a_later_trial_waits_for_the_earlier_and_trains_when_it_failed(tmp_path,
     monkeypatch.setattr(campaign, "WAIT_S", 0.05)
     sweep, _ = load_sweep(_files(tmp_path))
     study = _study(tmp_path, sweep)
-    for _ in range(2):
-        study.enqueue_trial({"algo.name": 1, "train.seeds": 0})
-    earlier, later = study.ask(), study.ask()
-    for trial in (earlier, later):
-        for name in sweep.grid:
-            trial.suggest_categorical(name, [0, 1])
+    earlier, later = _two_trials_at(study, sweep, {"algo.name": 1, "train.seeds": 0})
     assert campaign.claim(earlier, sweep, study)
     threading.Timer(0.3, lambda: study.tell(earlier, state=optuna.trial.TrialState.FAIL)).start()
     start = time.perf_counter()
