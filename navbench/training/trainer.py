@@ -47,7 +47,7 @@ from navbench.training.checkpoints import (
 )
 
 #: Populations at least this large get all CPU cores for torch; a lone agent one thread
-#: (measured with ``navbench bench train --sizes 1,2,3``: on 2 cores a second thread gains
+#: (timed on 2 cores with the same populations at one and two threads: a second thread gains
 #: nothing at K = 1 and 5-35 % from K = 2 on, most with 8 robots per agent and batch 128).
 MULTITHREAD_AGENTS = 2
 
