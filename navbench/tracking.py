@@ -28,6 +28,8 @@ PARENT_TAG = "mlflow.parentRunId"
 KIND_TAG = "navbench.kind"
 #: What a training run is called in report rows, e.g. ``dl-td3`` (see ``variant_label``).
 VARIANT_TAG = "navbench.variant"
+#: A training run's report group (``tracking.group``): the runs of a group are one report row.
+GROUP_TAG = "navbench.group"
 MAX_BATCH = 1000  # MLflow's limit of metrics per log_batch call
 
 
@@ -36,9 +38,11 @@ class TrackingError(RuntimeError):
 
 
 def quiet_mlflow() -> None:
-    """Keep MLflow's, alembic's and SQLAlchemy's logging off the terminal (errors only)."""
+    """Keep MLflow's, alembic's and SQLAlchemy's logging off the terminal (errors only), and
+    MLflow's "View run at" lines that a tracking server's runs print when they end."""
     os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "ERROR")
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
+    os.environ.setdefault("MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT", "true")  # "View run at"
     for name in ("mlflow", "alembic", "sqlalchemy", "urllib3"):
         logging.getLogger(name).setLevel(logging.ERROR)
 

@@ -64,33 +64,52 @@ def _as_postgres(command: list[str], **kwargs: object) -> subprocess.CompletedPr
     return subprocess.run(command, check=True, capture_output=True, text=True, **kwargs)  # type: ignore[call-overload]
 
 
-def start_postgres() -> tuple[str, list[str], Path]:
-    """Start PostgreSQL on a fresh data folder; returns the URL stem, the command that stops
-    it, and the folder (under /tmp: the ``postgres`` user cannot enter pytest's folders)."""
-    initdb, pg_ctl = _pg_bin("initdb"), _pg_bin("pg_ctl")
-    if initdb is None or pg_ctl is None:
+@dataclass
+class Postgres:
+    """A PostgreSQL server of the tests: its URL stem and data folder (under /tmp: the
+    ``postgres`` user cannot enter pytest's folders)."""
+
+    url: str
+    folder: Path
+
+    @property
+    def _ctl(self) -> list[str]:
+        return [str(_pg_bin("pg_ctl")), "-D", str(self.folder / "data")]
+
+    def start(self) -> None:
+        """Start the server on its port (127.0.0.1 only); returns once it accepts connections."""
+        port = self.url.rsplit(":", 1)[1]
+        options = f"-h 127.0.0.1 -p {port} -k {self.folder / 'data'} -c fsync=off"
+        _as_postgres([*self._ctl, "-o", options, "-l", str(self.folder / "log"), "-w", "start"])
+
+    def stop(self) -> None:
+        """Stop the server at once (clients' connections are cut)."""
+        _as_postgres([*self._ctl, "-m", "fast", "-w", "stop"])
+
+
+def start_postgres() -> Postgres:
+    """Start PostgreSQL on a fresh data folder of its own; returns it."""
+    initdb = _pg_bin("initdb")
+    if initdb is None or _pg_bin("pg_ctl") is None:
         unavailable("PostgreSQL is not installed (apt-get install postgresql)")
-    assert initdb is not None and pg_ctl is not None
     folder = Path(tempfile.mkdtemp(prefix="navbench-postgres-"))
     data = folder / "data"
     data.mkdir()
     if os.geteuid() == 0:
         shutil.chown(folder, "postgres")
         shutil.chown(data, "postgres")
-    port = free_port()
-    _as_postgres([initdb, "-D", str(data), "-A", "trust", "-U", "postgres", "--no-sync"])
-    options = f"-h 127.0.0.1 -p {port} -k {data} -c fsync=off"
-    _as_postgres([pg_ctl, "-D", str(data), "-o", options, "-l", str(folder / "log"), "-w", "start"])
-    stop = [pg_ctl, "-D", str(data), "-m", "fast", "-w", "stop"]
-    return f"postgresql+psycopg://postgres@127.0.0.1:{port}", stop, folder
+    _as_postgres([str(initdb), "-D", str(data), "-A", "trust", "-U", "postgres", "--no-sync"])
+    server = Postgres(f"postgresql+psycopg://postgres@127.0.0.1:{free_port()}", folder)
+    server.start()
+    return server
 
 
-def stop_postgres(stop: list[str], folder: Path) -> None:
-    """Stop the server :func:`start_postgres` started and remove its folder."""
+def stop_postgres(server: Postgres) -> None:
+    """Stop a server :func:`start_postgres` started and remove its folder."""
     try:
-        _as_postgres(stop)
+        server.stop()
     finally:
-        shutil.rmtree(folder, ignore_errors=True)
+        shutil.rmtree(server.folder, ignore_errors=True)
 
 
 def create_database(url_stem: str, name: str) -> None:

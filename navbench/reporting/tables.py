@@ -29,7 +29,7 @@ from navbench.evaluation.conditions import parse_metric
 from navbench.evaluation.stats import wilson_interval
 from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
 from navbench.redaction import mask_uri
-from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
+from navbench.tracking import GROUP_TAG, KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
 #: A report's condition: (obstacles, fault, fault probability, sensor-noise std).
 ConditionKey = tuple[int, str, float, float]
@@ -135,17 +135,22 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     return sorted(distinct_labels(found_rows), key=lambda r: (r.algo, r.label))
 
 
-#: Parameters that do not make two trainings different configurations.
-_NOT_CONFIGURATION = ("train.seeds", "train.threads", "tracking.", "eval.")
+#: Parameters that do not make two trainings different configurations (where and how fast
+#: they ran, what they were evaluated with).
+_NOT_CONFIGURATION = ("train.seeds", "train.threads", "train.device", "tracking.", "eval.")
 
 
 def training_row_keys(runs: Sequence[Any]) -> dict[str, str]:
-    """The report row of each training run: runs with the same name and the same spec apart
-    from their seeds (and where they were tracked) share a row, with all their seeds; a seed
-    trained again goes to another row, so it is reported twice, never averaged."""
-    seeds: dict[str, set[str]] = {}
+    """The report row of each training run: runs of one report group (tag
+    ``navbench.group``, set by ``tracking.group`` and by campaigns) share a row, and so do runs
+    with the same name and the same spec apart from their seeds (and where they were tracked
+    and on which device); a row holds all their seeds. A seed evaluated again in another
+    training run goes to another row, so it is reported twice, never averaged (a run that never
+    got as far as an evaluation, such as a killed worker's, takes no seed's place)."""
+    seeds: dict[str, set[str]] = {}  # the evaluated seeds of each training run
     for run in runs:
-        if run.data.tags.get(KIND_TAG) == "seed":
+        evaluated = any(parse_metric(key) is not None for key in run.data.metrics)
+        if run.data.tags.get(KIND_TAG) == "seed" and evaluated:
             parent = run.data.tags.get("mlflow.parentRunId", "")
             seeds.setdefault(parent, set()).add(run.data.tags.get("seed", "-"))
     groups: dict[str, list[str]] = {}
@@ -156,7 +161,9 @@ def training_row_keys(runs: Sequence[Any]) -> dict[str, str]:
             (k, v) for k, v in run.data.params.items() if not k.startswith(_NOT_CONFIGURATION)
         )
         name = run.info.run_name or run.info.run_id
-        groups.setdefault(f"train:{name}:{config}", []).append(run.info.run_id)
+        group = run.data.tags.get(GROUP_TAG)
+        key = f"group:{group}" if group else f"train:{name}:{config}"
+        groups.setdefault(key, []).append(run.info.run_id)
     keys: dict[str, str] = {}
     for group, members in groups.items():
         rows: list[set[str]] = []  # the seeds of each row of this configuration, oldest first

@@ -223,3 +223,10 @@ class TrackingSection(Section):
         Path, Field(description="folder for the local store, checkpoints and artifacts")
     ] = DEFAULT_RUNS_DIR
     run_name: Annotated[str | None, Field(description="MLflow run name of the parent run")] = None
+    group: Annotated[
+        str | None,
+        Field(
+            description="report group: runs of one group are one report row with all their "
+            "seeds, whatever their names and specs (default: same name and spec apart from seeds)"
+        ),
+    ] = None

@@ -20,7 +20,14 @@ from typing import Any, Protocol
 from navbench.agents.registry import NOISE_FIELD
 from navbench.atomic import atomic_write_bytes
 from navbench.spec import RunSpec, SpecError, build_spec
-from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError, git_commit
+from navbench.tracking import (
+    GROUP_TAG,
+    KIND_TAG,
+    VARIANT_TAG,
+    Tracker,
+    TrackingError,
+    git_commit,
+)
 from navbench.training.tracked_loop import CHECKPOINT_NAME, TrackedLoop, TrainOutcome, run_dir
 
 
@@ -119,6 +126,8 @@ def train(
     }
     if hasattr(config, NOISE_FIELD):
         base_tags[NOISE_FIELD] = f"{getattr(config, NOISE_FIELD):g}"
+    if spec.tracking.group:
+        base_tags[GROUP_TAG] = spec.tracking.group
     params = spec.flat()
     parent = tracker.start_run(
         experiment,

@@ -33,10 +33,9 @@ from navbench.tuning.trial import run_trial
 
 __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
 
-HEARTBEAT_S = 30
-GRACE_S = 120
-#: Passes of a campaign over its grid in one command (more when trials failed in a pass).
-CAMPAIGN_ROUNDS = 3
+#: Passes over the work in one command: a campaign's grid, or a search's missing trials
+#: (more passes only when trials failed in one).
+ROUNDS = 3
 
 
 def default_storage(out: Path) -> str:
@@ -44,10 +43,10 @@ def default_storage(out: Path) -> str:
     return f"sqlite:///{(out / 'optuna.db').resolve()}"
 
 
-def _storage(url: str) -> Any:
-    import optuna
+def _storage(url: str, sweep: SweepSpec) -> Any:
+    from navbench.tuning.storage import open_storage
 
-    return optuna.storages.RDBStorage(url, heartbeat_interval=HEARTBEAT_S, grace_period=GRACE_S)
+    return open_storage(url, sweep.dead_worker_s)
 
 
 def _quiet_optuna() -> None:
@@ -74,7 +73,7 @@ def create_study(sweep: SweepSpec, storage_url: str, sampler_seed: int | None = 
     pruner = make_pruner(sweep)
     return optuna.create_study(
         study_name=sweep.study,
-        storage=_storage(storage_url),
+        storage=_storage(storage_url, sweep),
         direction=sweep.direction,
         sampler=sampler,
         pruner=pruner,
@@ -93,7 +92,7 @@ def check_budget(sweep: SweepSpec, base: RunSpec, storage_url: str) -> None:
     if storage_url.startswith("sqlite:///") and not Path(storage_url[10:]).exists():
         return  # no store yet: nothing to resume (and nothing is created here)
     try:
-        study = optuna.load_study(study_name=sweep.study, storage=_storage(storage_url))
+        study = optuna.load_study(study_name=sweep.study, storage=_storage(storage_url, sweep))
     except KeyError:
         return  # a new study
     ran = {t.user_attrs.get("episodes") for t in study.get_trials(deepcopy=False)} - {None}
@@ -207,17 +206,17 @@ def run_sweep(
     parent = study_run(tracker, experiment_id, sweep, url)
     tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
     worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
-    if sweep.grid:  # a campaign: its whole grid, again for points whose trials failed
-        for _ in range(CAMPAIGN_ROUNDS):
+    for _ in range(ROUNDS):  # again for the work of trials that failed
+        if sweep.grid:  # a campaign: its whole grid
             requeue_failed(optuna_study, sweep)
             remaining = sweep.grid_size - len(done_points(optuna_study))
-            if remaining <= 0:
-                break
-            _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
-    else:
-        remaining = max(0, trials - finished_trials(optuna_study))
+        else:
+            remaining = trials - finished_trials(optuna_study)
+        if remaining <= 0:
+            break
         _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
     optuna_study = create_study(sweep, url)
+    close_failed_runs(optuna_study, tracker, experiment_id)
     write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
     # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
     tracker.set_status(parent, "FINISHED")
@@ -263,6 +262,29 @@ def _run_workers(
             p.start()
         for p in processes:
             p.join()
+
+
+def close_failed_runs(study: Any, tracker: Any, experiment_id: str) -> list[str]:
+    """Mark the MLflow runs of failed trials that still say RUNNING (their worker died: optuna
+    failed the trial after its heartbeat stopped) as FAILED, tagged ``navbench.trial_state``
+    FAIL, with their seeds' runs; returns their ids. A trial killed before it recorded its
+    run's id is found by its tags."""
+    from optuna.trial import TrialState
+
+    closed = []
+    for trial in study.get_trials(deepcopy=False, states=(TrialState.FAIL,)):
+        query = (
+            f"tags.`navbench.study` = '{study.study_name}' "
+            f"and tags.`navbench.trial` = '{trial.number}' and attributes.status = 'RUNNING'"
+        )
+        for run in tracker.search_runs([experiment_id], query):
+            run_id = run.info.run_id
+            tracker.set_tag(run_id, "navbench.trial_state", "FAIL")
+            for child in tracker.children(run_id, experiment_id):
+                tracker.set_status(child.info.run_id, "FAILED")
+            tracker.set_status(run_id, "FAILED")
+            closed.append(run_id)
+    return closed
 
 
 def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> list[Path]:

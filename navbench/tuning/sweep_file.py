@@ -87,6 +87,10 @@ class SweepSpec(BaseModel):
     reduction_factor: Annotated[
         int, Field(ge=2, description="hyperband: 1/eta of the trials go on at each rung")
     ] = 3
+    dead_worker_s: Annotated[
+        int,
+        Field(ge=2, description="seconds without a heartbeat before a trial's worker is dead"),
+    ] = 120
 
     @model_validator(mode="after")
     def _space_or_grid(self) -> SweepSpec:

@@ -61,6 +61,8 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     # a campaign's runs are named as navbench train names them: seeds of one configuration
     # make one report row; a search's trials are numbered
     spec = trial_spec(base, values, None if sweep.grid else f"trial-{trial.number}")
+    if sweep.grid and spec.tracking.group is None:
+        spec = trial_spec(spec, {"tracking.group": campaign_group(sweep.study, values)}, None)
     trial.set_user_attr("episodes", spec.train.episodes)  # its budget, for the trials table
     trial.set_user_attr("spec", spec.model_dump(mode="json"))  # best.yaml is exactly this
     shown = ", ".join(
@@ -93,6 +95,13 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     say(f"trial {trial.number} complete: objective {value:.3f}")
     return value
+
+
+def campaign_group(study: str, values: dict[str, Any]) -> str:
+    """The report group of a campaign trial: its study and grid values apart from the seeds,
+    e.g. ``paper-campaign: algo.name=td3`` (every seed of a configuration is one row)."""
+    shown = [f"{k}={v}" for k, v in values.items() if k != "train.seeds"]
+    return f"{study}: {', '.join(shown)}"
 
 
 def say(line: str) -> None:

@@ -19,7 +19,8 @@ def servers(tmp_path_factory):
         import psycopg  # noqa: F401
     except ImportError:
         unavailable("psycopg is not installed (pip install -e '.[dev]')")
-    stem, stop, folder = start_postgres()
+    postgres = start_postgres()
+    stem = postgres.url
     try:
         create_database(stem, "mlflow")
         artifacts = tmp_path_factory.mktemp("mlflow") / "artifacts"
@@ -30,4 +31,4 @@ def servers(tmp_path_factory):
         finally:
             stop_mlflow(process)
     finally:
-        stop_postgres(stop, folder)
+        stop_postgres(postgres)

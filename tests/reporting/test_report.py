@@ -289,3 +289,43 @@ def test_intervals_stay_honest_at_the_edges_and_empty_tables_say_what_to_run(tmp
     mean, low, high = (float(x) for x in re.findall(r"\| (\S+) \[(\S+), (\S+)\]", table3)[0])
     assert low < mean < high
     assert "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 150" in text
+
+
+def _run(run_id, name, params, tags, kind="train", metrics=None):
+    from types import SimpleNamespace
+
+    info = SimpleNamespace(run_id=run_id, run_name=name)
+    tags = {"navbench.kind": kind, **tags}
+    data = SimpleNamespace(params=params, tags=tags, metrics=metrics or {})
+    return SimpleNamespace(info=info, data=data)
+
+
+def _seed(run_id, parent, seed, evaluated=True):
+    tags = {"mlflow.parentRunId": parent, "seed": seed}
+    metrics = {"eval/obstacles_100/none_0/noise_0/success_rate": 0.9} if evaluated else {}
+    return _run(run_id, f"s{seed}", {}, tags, "seed", metrics)
+
+
+def test_a_report_group_merges_runs_whatever_their_names_and_devices():
+    from navbench.reporting.tables import training_row_keys
+
+    cpu = {"algo.name": "td3", "train.device": "cpu", "train.seeds": "[0]"}
+    gpu = {**cpu, "train.device": "cuda", "train.seeds": "[1]"}
+    other_lr = {**cpu, "algo.actor_lr": "0.001", "train.seeds": "[2]"}
+    group = {"navbench.group": "paper/td3"}
+    runs = [
+        _run("a", "td3-train", cpu, {}),  # seed 0 on a CPU machine
+        _run("b", "td3-train", gpu, {}),  # seed 1 on a GPU: the same configuration
+        _run("c", "td3-lr", other_lr, {}),  # another name and spec: a row of its own
+        _run("d", "td3-x", cpu, group),
+        _run("e", "td3-y", other_lr, group),  # grouped with d despite name and spec
+        _run("f", "td3-z", cpu, group),  # seed 0 again in the group: reported, not averaged
+        *[_seed(f"{p}s", p, s) for p, s in zip("abcdef", "012020", strict=True)],
+    ]
+    keys = training_row_keys(runs)
+    assert keys["a"] == keys["b"] and keys["c"] != keys["a"]
+    assert keys["d"] == keys["e"] != keys["f"] and keys["d"] != keys["a"]
+    # a killed worker's run of seed 1, never evaluated, takes no seed's place
+    killed = [_run("k", "td3-train", gpu, {}), _seed("ks", "k", "1", evaluated=False)]
+    keys = training_row_keys([*killed, *runs])
+    assert keys["k"] == keys["a"] == keys["b"]

@@ -49,6 +49,9 @@ def test_two_workers_train_every_grid_point_once_and_the_report_merges_seeds(tmp
         row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows
     }
     assert seeds == {"td3-train": {"0", "1"}, "ddpg-train": {"0", "1"}}
+    tracker = Tracker.connect(None, out, create=False)
+    groups = {tracker.get_run(r).data.tags.get("navbench.group") for r in ran["mlflow_run_id"]}
+    assert groups == {"grid: algo.name=td3", "grid: algo.name=ddpg"}  # its report rows
     again = CliRunner().invoke(app, args)  # the same command again: nothing left to run
     assert again.exit_code == 0, again.output
     assert len(pd.read_csv(out / "sweeps" / "grid" / "trials.csv")) == len(trials)
@@ -119,9 +122,11 @@ def test_the_paper_campaign_is_valid():
 def test_a_killed_workers_point_is_trained_once_by_another(tmp_path, monkeypatch):
     from navbench.tuning import sweep as sweeping
 
-    monkeypatch.setattr(sweeping, "GRACE_S", 1)  # a stale heartbeat is a dead worker after 1 s
     monkeypatch.setattr(campaign, "WAIT_S", 0.2)
-    campaign_file = _files(tmp_path, {**CAMPAIGN, "study": "killed", "evaluate": False})
+    # a stale heartbeat is a dead worker after 2 s
+    campaign_file = _files(
+        tmp_path, {**CAMPAIGN, "study": "killed", "evaluate": False, "dead_worker_s": 2}
+    )
     out = tmp_path / "runs"
     out.mkdir()
     sweep, _ = load_sweep(campaign_file)

@@ -1,0 +1,169 @@
+"""Sweeps on a real PostgreSQL storage that goes away mid-sweep, and a worker killed with
+SIGKILL: no trial is lost or trained twice. Each test runs ``navbench sweep`` as a process of
+its own (killed, with its workers, if it outlives its time) against a PostgreSQL of its own."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from navbench.reporting.tables import collect
+from navbench.tracking import Tracker
+from tests.servers import create_database, start_postgres, stop_postgres
+from tests.tiny_specs import tiny_spec
+
+NAVBENCH = str(Path(sys.executable).with_name("navbench"))
+EPISODES = 40
+
+
+@pytest.fixture
+def postgres():
+    try:
+        import psycopg  # noqa: F401
+    except ImportError:
+        pytest.skip("psycopg is not installed (pip install -e '.[dev]')")
+    server = start_postgres()
+    create_database(server.url, "optuna")
+    yield server
+    stop_postgres(server)
+
+
+def _sweep_files(tmp_path, sweep):
+    spec = tiny_spec(episodes=EPISODES, validate_every=10, validation_episodes=3, experiment="x")
+    spec["eval"] = {"episodes": 3, "obstacles": [0, 3]}
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
+    (tmp_path / "sweep.yaml").write_text(yaml.safe_dump({"base": "tiny.yaml", **sweep}))
+    return tmp_path / "sweep.yaml"
+
+
+class Sweep:
+    """``navbench sweep`` running in the background, its output in a file."""
+
+    def __init__(self, args, folder):
+        self.log = folder / "sweep.log"
+        self.process = subprocess.Popen(
+            [NAVBENCH, "sweep", *map(str, args)],
+            stdout=open(self.log, "w"),  # noqa: SIM115 (closed with the process)
+            stderr=subprocess.STDOUT,
+            start_new_session=True,  # its own group: its workers are killed with it
+        )
+
+    def output(self):
+        return self.log.read_text()
+
+    def wait_for(self, text, count, timeout_s=120):
+        deadline = time.monotonic() + timeout_s
+        while self.output().count(text) < count:
+            assert self.process.poll() is None, self.output()
+            assert time.monotonic() < deadline, f"no {count} x {text!r}:\n{self.output()}"
+            time.sleep(0.2)
+
+    def workers(self):
+        """The pids of its worker processes."""
+        found = []
+        pid = self.process.pid
+        for child in Path(f"/proc/{pid}/task/{pid}/children").read_text().split():
+            if b"spawn_main" in Path(f"/proc/{child}/cmdline").read_bytes():
+                found.append(int(child))
+        return found
+
+    def finish(self, timeout_s):
+        try:
+            return self.process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait()
+            pytest.fail(f"the sweep did not end within {timeout_s} s:\n{self.output()}")
+        finally:
+            if self.process.poll() is None:
+                os.killpg(self.process.pid, signal.SIGKILL)
+
+
+def _wait_for_running_trials(storage, study, count, timeout_s=120):
+    """Wait until ``count`` trials of ``study`` run and have recorded their MLflow run."""
+    import optuna
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            trials = optuna.load_study(study_name=study, storage=storage).get_trials()
+        except KeyError:  # not created yet
+            trials = []
+        running = [
+            t for t in trials if t.state.name == "RUNNING" and "mlflow_run_id" in t.user_attrs
+        ]
+        if len(running) >= count:
+            return
+        time.sleep(0.2)
+    pytest.fail(f"{count} trials of {study} did not start within {timeout_s} s")
+
+
+def _episodes_logged_once(out, experiment):
+    tracker = Tracker.connect(None, out, create=False)
+    runs = tracker.search_runs([tracker.experiment_by_name(experiment).experiment_id])
+    seeds = [r for r in runs if "seed" in r.data.tags]
+    for run in seeds:
+        steps = [m.step for m in tracker.metric_history(run.info.run_id, "episode_return")]
+        assert sorted(steps) == list(range(1, EPISODES + 1)), run.data.tags["seed"]
+    return runs
+
+
+def test_a_sweep_outlives_its_database_going_away(postgres, tmp_path):
+    """PostgreSQL stops for 8 s while both workers train and starts again: every trial
+    completes, none fails, none runs twice, every episode is logged once."""
+    space = {"algo.actor_lr": {"type": "float", "low": 1e-4, "high": 1e-3, "log": True}}
+    sweep_file = _sweep_files(tmp_path, {"study": "outage", "prune": False, "space": space})
+    out = tmp_path / "runs"
+    storage = f"{postgres.url}/optuna"
+    sweep = Sweep(
+        [sweep_file, "--trials", 4, "--workers", 2, "--storage", storage, "--runs", out], tmp_path
+    )
+    sweep.wait_for("started", 2)
+    postgres.stop()
+    time.sleep(8.0)
+    postgres.start()
+    assert sweep.finish(timeout_s=400) == 0, sweep.output()
+    trials = pd.read_csv(out / "sweeps" / "outage" / "trials.csv")
+    assert list(trials["state"]) == ["COMPLETE"] * 4, sweep.output()
+    runs = _episodes_logged_once(out, "x")
+    trial_runs = [r for r in runs if "navbench.trial" in r.data.tags]
+    assert [r.data.tags.get("navbench.trial_state") for r in trial_runs] == ["COMPLETE"] * 4
+
+
+def test_a_worker_killed_on_postgres_is_replaced(postgres, tmp_path):
+    """One of two campaign workers is killed with SIGKILL mid-trial: its trial is failed (its
+    heartbeat stopped) and its grid point trained once by another worker."""
+    grid = {"algo.name": ["td3", "ddpg"], "train.seeds": [[0], [1]]}
+    sweep_file = _sweep_files(
+        tmp_path, {"study": "killed", "grid": grid, "dead_worker_s": 4, "evaluate": True}
+    )
+    out = tmp_path / "runs"
+    storage = f"{postgres.url}/optuna"
+    sweep = Sweep([sweep_file, "--workers", 2, "--storage", storage, "--runs", out], tmp_path)
+    _wait_for_running_trials(storage, "killed", 2)  # both workers hold a trial and its run
+    victim = sweep.workers()[0]
+    os.kill(victim, signal.SIGKILL)
+    assert sweep.finish(timeout_s=400) == 0, sweep.output()
+    trials = pd.read_csv(out / "sweeps" / "killed" / "trials.csv")
+    assert list(trials["state"]).count("FAIL") == 1, trials
+    complete = trials[trials["state"] == "COMPLETE"]
+    points = set(zip(complete["param.algo.name"], complete["param.train.seeds"], strict=True))
+    assert len(complete) == len(points) == 4, trials
+    tracker = Tracker.connect(None, out, create=False)
+    failed = trials[trials["state"] == "FAIL"]["trial"].iloc[0]
+    experiment = tracker.experiment_by_name("x").experiment_id
+    dead = tracker.search_runs([experiment], f"tags.`navbench.trial` = '{failed}'")
+    assert [(r.info.status, r.data.tags["navbench.trial_state"]) for r in dead] == [
+        ("FAILED", "FAIL")
+    ]
+    rows = collect(tracker, "x")
+    seeds = {
+        row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows
+    }
+    assert seeds == {"td3-train": {"0", "1"}, "ddpg-train": {"0", "1"}}
