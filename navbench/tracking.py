@@ -15,7 +15,7 @@ import subprocess
 import time
 import urllib.error
 import urllib.request
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
@@ -291,44 +291,34 @@ class Tracker:
         return max((m.step for m in history), default=-1)
 
     def log_metrics(self, run_id: str, rows: Iterable[tuple[str, float, int]]) -> None:
-        """Log ``(key, value, step)`` rows in batches."""
+        """Log ``(key, value, step)`` rows in batches, stamped now."""
+        now = int(time.time() * 1000)
+        items = [(k, v, s, now) for k, v, s in rows]
+        for i in range(0, len(items), MAX_BATCH):
+            self.log_stamped(run_id, items[i : i + MAX_BATCH])
+
+    def log_stamped(self, run_id: str, rows: Sequence[tuple[str, float, int, int]]) -> None:
+        """Log ``(key, value, step, timestamp in ms)`` rows (at most :data:`MAX_BATCH`) in one
+        call. Sending the same rows again adds nothing (MLflow keeps one of identical rows)."""
         from mlflow.entities import Metric
 
-        now = int(time.time() * 1000)
-        items = [Metric(k, float(v), now, int(s)) for k, v, s in rows]
-        for i in range(0, len(items), MAX_BATCH):
-            when_unlocked(partial(self.client.log_batch, run_id, metrics=items[i : i + MAX_BATCH]))
+        items = [Metric(k, float(v), int(t), int(s)) for k, v, s, t in rows]
+        when_unlocked(partial(self.client.log_batch, run_id, metrics=items))
+
+    def answers(self, timeout_s: float = 2.0) -> bool:
+        """Whether the tracking store answers now (an HTTP server's ``/health`` within
+        ``timeout_s`` seconds; a database URL or a local store always counts as answering)."""
+        try:
+            check_reachable(self.uri, timeout_s)
+        except TrackingError:
+            return False
+        return True
 
 
-class MetricBuffer:
-    """Per-run metric rows, sent to MLflow in batches (one call per run per flush).
-
-    A flush happens when ``flush_every`` seconds have passed since the last one or more than
-    ``max_rows`` rows wait, and on :meth:`flush`.
-    """
-
-    def __init__(self, tracker: Tracker, flush_every: float = 5.0, max_rows: int = 5000) -> None:
-        self.tracker = tracker
-        self.flush_every = flush_every
-        self.max_rows = max_rows
-        self.rows: dict[str, list[tuple[str, float, int]]] = {}
-        self.count = 0
-        self.last = time.monotonic()
-
-    def add(self, run_id: str, rows: Iterable[tuple[str, float, int]]) -> None:
-        """Queue rows for ``run_id``; flushes if due."""
-        batch = self.rows.setdefault(run_id, [])
-        before = len(batch)
-        batch.extend(rows)
-        self.count += len(batch) - before
-        if self.count > self.max_rows or time.monotonic() - self.last > self.flush_every:
-            self.flush()
-
-    def flush(self) -> None:
-        """Send everything queued."""
-        for run_id, rows in self.rows.items():
-            if rows:
-                self.tracker.log_metrics(run_id, rows)
-        self.rows = {}
-        self.count = 0
-        self.last = time.monotonic()
+def is_unreachable(error: BaseException) -> bool:
+    """Whether ``error`` is MLflow's client giving up on a tracking server that does not
+    answer (connection refused or reset, time-outs, 5xx answers after its retries)."""
+    text = str(error)
+    return text.startswith("API request to") and (
+        "failed with" in text or "Max retries exceeded" in text
+    )

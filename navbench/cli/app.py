@@ -78,7 +78,7 @@ SetOption = Annotated[
 def bad_input() -> Iterator[None]:
     """Turn spec, tracking and parameter errors into a few lines on stderr and exit code 2."""
     from navbench.spec import SpecError
-    from navbench.tracking import TrackingError
+    from navbench.tracking import TrackingError, is_unreachable
 
     try:
         yield
@@ -89,3 +89,8 @@ def bad_input() -> Iterator[None]:
     except (TrackingError, ValueError, KeyError) as error:
         message = error.args[0] if isinstance(error, KeyError) and error.args else error
         raise fail(str(message)) from None
+    except Exception as error:  # the MLflow client gave up on a server that went away
+        if not is_unreachable(error):
+            raise
+        request = str(error).split(" with ")[0]  # "API request to URL failed"
+        raise fail(f"tracking: the MLflow server stopped answering ({request})") from None

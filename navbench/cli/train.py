@@ -3,7 +3,9 @@ stopped run resumed."""
 
 from __future__ import annotations
 
+import contextlib
 import time
+from collections.abc import Iterator
 from contextlib import nullcontext
 from pathlib import Path
 from typing import Annotated, Any
@@ -11,7 +13,7 @@ from typing import Annotated, Any
 import typer
 
 from navbench.cli.app import OLD_OUT as OLD
-from navbench.cli.app import SetOption, SpecFile, app, bad_input, console
+from navbench.cli.app import SetOption, SpecFile, app, bad_input, console, fail
 from navbench.cli.display import phase_table
 
 #: The exit status of a training stopped before its budget (128 + SIGINT, as shells expect).
@@ -55,6 +57,17 @@ def _checked_spec(
     spec = load_spec(spec_file, set_ or [], shortcuts)
     check_trainable(spec)
     return spec, Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
+
+
+@contextlib.contextmanager
+def stopped_by_outage() -> Iterator[None]:
+    """A run stopped because its tracking server stayed away: one line, exit code 1."""
+    from navbench.training.tracked_loop import TrackingOutageError
+
+    try:
+        yield
+    except TrackingOutageError as error:
+        raise fail(str(error), code=1) from None
 
 
 @app.command()
@@ -116,6 +129,7 @@ def train(
         stop_on_interrupt(display) as stop,
         display,
         recording() if profile else nullcontext({}) as phases,
+        stopped_by_outage(),
     ):
         if resume is not None:
             outcome = exp.resume(stopped, observer=display, should_stop=stop)

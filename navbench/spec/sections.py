@@ -223,6 +223,14 @@ class TrackingSection(Section):
         Path, Field(description="folder for the local store, checkpoints and artifacts")
     ] = DEFAULT_RUNS_DIR
     run_name: Annotated[str | None, Field(description="MLflow run name of the parent run")] = None
+    max_outage_s: Annotated[
+        float,
+        Field(
+            ge=0,
+            description="seconds a training waits out a tracking server that does not answer "
+            "(metrics buffered) before it stops with its checkpoint for --resume",
+        ),
+    ] = 3600.0
     group: Annotated[
         str | None,
         Field(

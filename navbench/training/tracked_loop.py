@@ -5,6 +5,13 @@ Each seed's child run gets per-episode metrics (batched), ``val_success_rate`` e
 the parent run gets the checkpoint (written atomically every ``train.checkpoint_every``
 vector-env steps, at the end and when stopped) and every policy. A resumed run logs no metric
 step twice: it starts from the last step MLflow already holds.
+
+A tracking server that goes away does not stop training: metrics wait in a
+:class:`~navbench.training.metric_buffer.MetricBuffer`, each checkpoint is written locally with
+the unsent rows beside it (``unsent_metrics.json``) and copied to the run when the server is
+back. After ``tracking.max_outage_s`` seconds without an answer the run stops with its
+checkpoint and :class:`TrackingOutageError`; ``navbench train --resume`` sends the spooled rows
+first and continues.
 """
 
 from __future__ import annotations
@@ -17,10 +24,22 @@ from pathlib import Path
 from typing import Any
 
 from navbench.profiling import phase
+from navbench.redaction import mask_uri
 from navbench.spec import RunSpec
-from navbench.tracking import MetricBuffer, Tracker
+from navbench.tracking import Tracker, TrackingError
+from navbench.training.metric_buffer import MetricBuffer
 
 CHECKPOINT_NAME = "trainer.pt"
+#: The metrics a checkpoint's run had not sent when it was written (a tracking outage).
+UNSENT_NAME = "unsent_metrics.json"
+#: Seconds between two looks at a tracking server that is away, when nothing else is left.
+WAIT_S = 5.0
+
+
+class TrackingOutageError(TrackingError):
+    """The tracking server has not answered for longer than ``tracking.max_outage_s``."""
+
+
 RECENT = 100  # episodes behind the "recent" success rate and return
 
 
@@ -67,7 +86,11 @@ class TrackedLoop:
         self.spec, self.tracker, self.parent, self.children = spec, tracker, parent, children
         self.trainer, self.observer = trainer, observer
         self.checkpoint = run_dir(spec, parent) / CHECKPOINT_NAME
+        self.unsent = self.checkpoint.with_name(UNSENT_NAME)
         self.buffer = MetricBuffer(tracker)
+        if self.unsent.exists():  # a run stopped by an outage: its rows go first
+            self.buffer.load(self.unsent)
+            self._await_tracking()
         # steps already in MLflow (a resumed run logged some after its last checkpoint)
         self.logged = {a: tracker.last_step(r, "episode_return") for a, r in children.items()}
         self.validated = {a: tracker.last_step(r, "val_success_rate") for a, r in children.items()}
@@ -85,16 +108,22 @@ class TrackedLoop:
         is not consistent)."""
         total = self.spec.train.episodes
         self.observer.started(self.spec, self.parent, list(self.trainer.progress.episodes))
+        limit = self.spec.tracking.max_outage_s
+
+        def stop() -> bool:
+            return self.buffer.outage_s() > limit or bool(should_stop and should_stop())
+
         try:
-            finished = self.trainer.run(total, callback=self.on_records, should_stop=should_stop)
+            finished = self.trainer.run(total, callback=self.on_records, should_stop=stop)
         except BaseException:
-            self.buffer.flush()
-            self._set_status("KILLED")
+            if self.buffer.flush():
+                self._set_status("KILLED")
             raise
         if finished:
             for agent in self.children:
                 self.validate(agent, total)
         self.save()
+        self._await_tracking()  # TrackingOutageError past the limit (the checkpoint is saved)
         policies = self.save_policies() if finished else {}
         self.buffer.flush()
         self._set_status("FINISHED" if finished else "KILLED")
@@ -155,12 +184,35 @@ class TrackedLoop:
         self.observer.validated(agent, episode, rate)
 
     def save(self) -> None:
-        """Flush metrics, write the checkpoint atomically and copy it to the parent run."""
-        self.buffer.flush()
+        """Flush metrics, write the checkpoint atomically and copy it to the parent run; while
+        the tracking server is away, write the unsent metrics beside it instead."""
+        sent = self.buffer.flush()
         with phase("checkpoint"):
             self.trainer.save(self.checkpoint)
-            self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
+            if sent:
+                self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
+                self.unsent.unlink(missing_ok=True)
+            else:
+                self.buffer.spool(self.unsent)
         self.observer.checkpointed(self.checkpoint)
+
+    def _await_tracking(self) -> None:
+        """Return once every queued metric is sent and the last checkpoint copied to the run;
+        raise :class:`TrackingOutageError` when the server has been away for longer than
+        ``tracking.max_outage_s`` (the checkpoint and the unsent metrics stay on disk)."""
+        limit = self.spec.tracking.max_outage_s
+        while not self.buffer.flush():
+            if self.buffer.outage_s() > limit:
+                raise TrackingOutageError(
+                    f"tracking.max_outage_s: the MLflow server at {mask_uri(self.tracker.uri)} "
+                    f"has not answered for {self.buffer.outage_s():.0f} s; training stopped at "
+                    f"its checkpoint {self.checkpoint}; when the server is back: navbench train "
+                    f"--resume {self.parent}"
+                )
+            time.sleep(WAIT_S)
+        if self.unsent.exists():  # metrics sent: the checkpoint written meanwhile goes too
+            self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
+            self.unsent.unlink()
 
     def save_policies(self) -> dict[int, Path]:
         """Write every agent's policy file and log it to its seed's run and the parent run;

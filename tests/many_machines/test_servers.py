@@ -60,48 +60,155 @@ def test_a_campaign_of_two_workers_on_postgres(servers, tmp_path):
     assert seeds == {"td3-train": {"0", "1"}, "ddpg-train": {"0", "1"}}
 
 
-def test_a_training_outlives_a_tracking_server_restart(servers, tmp_path):
-    """The server goes away mid-training and a new one comes up on the same port and store:
-    the training finishes and every episode is logged exactly once."""
+def _own_server(servers, tmp_path, name):
+    """A tracking server of the test's own (so it can be stopped) on a fresh database."""
+    from tests.servers import start_mlflow
+
+    create_database(servers.postgres, name)
+    artifacts = tmp_path / "artifacts"
+    artifacts.mkdir()
+    backend = servers.database(name)
+    uri, process = start_mlflow(backend, artifacts)
+    return backend, artifacts, uri, process
+
+
+def _logged_once(tracker, run_id, episodes):
+    """Every seed's episodes 1..episodes are in MLflow once; returns their rows."""
+    parent = tracker.get_run(run_id)
+    rows = []
+    for child in tracker.children(run_id, parent.info.experiment_id):
+        history = tracker.metric_history(child.info.run_id, "episode_return")
+        assert sorted(m.step for m in history) == list(range(1, episodes + 1))
+        rows += history
+    return parent, rows
+
+
+def test_a_training_outlives_a_long_tracking_server_outage(servers, tmp_path, monkeypatch):
+    """The server is away for 20 s, much longer than the client's retries (none here): the
+    training goes on meanwhile, its metrics wait and are written when a new server comes up on
+    the same port and store, every episode once, and the checkpoint reaches the run."""
     import threading
     import time
 
     from tests.servers import start_mlflow, stop_mlflow
 
-    create_database(servers.postgres, "outage")
-    artifacts = tmp_path / "artifacts"
-    artifacts.mkdir()
-    backend = servers.database("outage")
-    uri, process = start_mlflow(backend, artifacts)
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
+    backend, artifacts, uri, process = _own_server(servers, tmp_path, "outage")
     port = int(uri.rsplit(":", 1)[1])
-    spec = tiny_spec(episodes=40, validate_every=20, validation_episodes=3, experiment="outage")
+    spec = tiny_spec(episodes=60, validate_every=20, validation_episodes=3, experiment="outage")
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
-    restarted = {}
+    times = {}
 
     def outage():
         time.sleep(4.0)  # the training is under way
         stop_mlflow(process)
-        restarted["down_at"] = time.monotonic()
-        time.sleep(5.0)  # down: the client retries with backoff meanwhile
-        restarted["process"] = start_mlflow(backend, artifacts, port)[1]
+        times["down"] = time.time()
+        time.sleep(20.0)
+        times["process"] = start_mlflow(backend, artifacts, port)[1]
+        times["up"] = time.time()
 
     thread = threading.Thread(target=outage)
     thread.start()
     try:
         trained = _ok("train", tmp_path / "tiny.yaml", "--tracking-uri", uri, "--runs", tmp_path)
-        ended = time.monotonic()
         thread.join()
-        assert restarted["down_at"] < ended  # the server went away while it trained
         run_id = next(
             line.split()[-1] for line in trained.splitlines() if "finished MLflow run" in line
         )
         tracker = Tracker.connect(uri, tmp_path, create=False)
-        parent = tracker.get_run(run_id)
+        parent, rows = _logged_once(tracker, run_id, 60)
         assert parent.info.status == "FINISHED"
-        for child in tracker.children(run_id, parent.info.experiment_id):
-            steps = [m.step for m in tracker.metric_history(child.info.run_id, "episode_return")]
-            assert sorted(steps) == list(range(1, 41)), child.data.tags["seed"]
+        made_while_down = [m for m in rows if times["down"] < m.timestamp / 1000 < times["up"]]
+        assert made_while_down  # it trained while the server was away
+        assert "checkpoints" in [f.path for f in tracker.client.list_artifacts(run_id)]
     finally:
         thread.join()
-        if "process" in restarted:
-            stop_mlflow(restarted["process"])
+        if "process" in times:
+            stop_mlflow(times["process"])
+
+
+def test_past_its_bound_an_outage_stops_the_run_for_resume(servers, tmp_path, monkeypatch):
+    """The server stays away longer than tracking.max_outage_s: the training stops with one
+    line, its checkpoint and its unsent metrics on disk; once a server is back, --resume sends
+    them and finishes the run, every episode once."""
+    import threading
+    import time
+
+    from tests.servers import start_mlflow, stop_mlflow
+
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
+    backend, artifacts, uri, process = _own_server(servers, tmp_path, "gone")
+    port = int(uri.rsplit(":", 1)[1])
+    spec = tiny_spec(episodes=400, validate_every=100, validation_episodes=3, experiment="gone")
+    spec["tracking"]["max_outage_s"] = 3
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
+
+    def outage():  # once the seeds have logged episodes, the server goes away for good
+        client = Tracker.connect(uri, tmp_path / "probe", create=False).client
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            found = client.get_experiment_by_name("gone")
+            runs = client.search_runs([found.experiment_id]) if found else []
+            if any("episode_return" in r.data.metrics for r in runs):
+                break
+            time.sleep(0.5)
+        stop_mlflow(process)
+
+    thread = threading.Thread(target=outage)
+    thread.start()
+    args = ["train", str(tmp_path / "tiny.yaml"), "--tracking-uri", uri, "--runs", str(tmp_path)]
+    stopped = runner.invoke(app, args)
+    thread.join()
+    assert stopped.exit_code == 1, stopped.output
+    said = " ".join(stopped.output.split())  # rich wraps long lines
+    assert "error: tracking.max_outage_s: the MLflow server at" in said
+    assert "has not answered for" in said
+    run_id = said.split("--resume")[1].split()[0]
+    folder = tmp_path / "checkpoints" / run_id
+    assert (folder / "trainer.pt").exists() and (folder / "unsent_metrics.json").exists()
+    process = start_mlflow(backend, artifacts, port)[1]
+    try:
+        _ok("train", "--resume", run_id, "--tracking-uri", uri, "--runs", tmp_path)
+        tracker = Tracker.connect(uri, tmp_path, create=False)
+        parent, _ = _logged_once(tracker, run_id, 400)
+        assert parent.info.status == "FINISHED"
+        assert not (folder / "unsent_metrics.json").exists()
+    finally:
+        stop_mlflow(process)
+
+
+def test_the_papers_campaign_by_two_workers_gives_one_row_per_algorithm(servers, tmp_path):
+    """The reproduction's grid (examples/paper/campaign.yaml: 3 algorithms x 3 seeds over the
+    shared setup) at a tiny budget, by two workers on PostgreSQL reporting to the server."""
+    from pathlib import Path
+
+    paper = Path(__file__).resolve().parents[2] / "examples" / "paper"
+    campaign = yaml.safe_load((paper / "campaign.yaml").read_text())
+    campaign["base"] = str(paper / campaign["base"])
+    campaign["set"] = {
+        **campaign["set"],
+        "tracking.experiment": "paper-campaign-small",
+        "train.validation_episodes": 3,
+        "train.robots_per_agent": 2,
+        "eval.episodes": 3,
+        "eval.obstacles": [100],
+    }
+    (tmp_path / "campaign.yaml").write_text(yaml.safe_dump(campaign))
+    create_database(servers.postgres, "paper")
+    out = tmp_path / "runs"
+    args = ["sweep", tmp_path / "campaign.yaml", "--workers", 2, "--episodes", 4]
+    _ok(
+        *args,
+        "--storage",
+        servers.database("paper"),
+        "--tracking-uri",
+        servers.mlflow,
+        "--runs",
+        out,
+    )
+    rows = collect(Tracker.connect(servers.mlflow, out, create=False), "paper-campaign-small")
+    seeds = {
+        row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows
+    }
+    every = {"0", "1", "2"}
+    assert seeds == {"dl-ddpg-train": every, "ddpg-train": every, "td3-train": every}
