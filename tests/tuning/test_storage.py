@@ -59,6 +59,8 @@ def test_other_errors_are_not_retried_and_retries_end(monkeypatch):
     assert 2 < len(calls) < 12  # gave up after about a minute of pauses
 
 
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
+@pytest.mark.filterwarnings("ignore::optuna.exceptions.ExperimentalWarning")
 def test_a_trial_finished_by_a_try_whose_answer_was_lost_is_finished(tmp_path, monkeypatch):
     """The first try commits and then loses its connection; the retry finds the trial already
     complete and succeeds instead of failing the trial as finished twice."""
