@@ -123,7 +123,8 @@ class TrackedLoop:
             for agent in self.children:
                 self.validate(agent, total)
         self.save()
-        self._await_tracking()  # TrackingOutageError past the limit (the checkpoint is saved)
+        # a finished run waits for an absent server up to the limit, a stopped one does not
+        self._await_tracking(self.spec.tracking.max_outage_s if finished else 0.0)
         policies = self.save_policies() if finished else {}
         self.buffer.flush()
         self._set_status("FINISHED" if finished else "KILLED")
@@ -196,11 +197,12 @@ class TrackedLoop:
                 self.buffer.spool(self.unsent)
         self.observer.checkpointed(self.checkpoint)
 
-    def _await_tracking(self) -> None:
+    def _await_tracking(self, limit: float | None = None) -> None:
         """Return once every queued metric is sent and the last checkpoint copied to the run;
         raise :class:`TrackingOutageError` when the server has been away for longer than
-        ``tracking.max_outage_s`` (the checkpoint and the unsent metrics stay on disk)."""
-        limit = self.spec.tracking.max_outage_s
+        ``limit`` seconds (default ``tracking.max_outage_s``; the checkpoint and the unsent
+        metrics stay on disk)."""
+        limit = self.spec.tracking.max_outage_s if limit is None else limit
         while not self.buffer.flush():
             if self.buffer.outage_s() > limit:
                 raise TrackingOutageError(
