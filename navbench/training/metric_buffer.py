@@ -4,9 +4,9 @@ Rows are stamped with the time they were made and sent in batches (one call per 
 flush). When the tracking server does not answer, the rows stay queued and training goes on: a
 flush first asks an HTTP server's ``/health`` (two seconds at most), so the loop is not held
 up for minutes by the MLflow client's own retries, and while the server is away flushes are
-tried less often. Sent rows are dropped
-batch by batch, and a batch sent twice adds nothing (MLflow keeps one of identical rows with
-the same time stamp), so every row reaches MLflow once. :meth:`MetricBuffer.spool` writes the
+tried less often. Sent rows are dropped batch by batch, and a batch sent twice adds nothing
+(MLflow keeps one of identical rows with the same time stamp), so every row reaches MLflow
+once. :meth:`MetricBuffer.spool` writes the
 unsent rows beside a checkpoint, :meth:`MetricBuffer.load` takes them back on resume.
 """
 

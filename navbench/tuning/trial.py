@@ -58,11 +58,12 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
             f"trial {trial.number}: its grid point was done by trial {trial.user_attrs[STOOD_DOWN]}"
         )
         raise optuna.TrialPruned()
-    # a campaign's runs are named as navbench train names them: seeds of one configuration
-    # make one report row; a search's trials are numbered
-    spec = trial_spec(base, values, None if sweep.grid else f"trial-{trial.number}")
-    if sweep.grid and spec.tracking.group is None:
-        spec = trial_spec(spec, {"tracking.group": campaign_group(sweep.study, values)}, None)
+    # a campaign's runs are named as navbench train names them and grouped by configuration:
+    # its seeds make one report row; a search's trials are numbered
+    fields = dict(values)
+    if sweep.grid and base.tracking.group is None and "tracking.group" not in values:
+        fields["tracking.group"] = campaign_group(sweep.study, values)
+    spec = trial_spec(base, fields, None if sweep.grid else f"trial-{trial.number}")
     trial.set_user_attr("episodes", spec.train.episodes)  # its budget, for the trials table
     trial.set_user_attr("spec", spec.model_dump(mode="json"))  # best.yaml is exactly this
     shown = ", ".join(

@@ -1,4 +1,5 @@
-"""The servers of the many-machine tests, started once per test session (see tests/servers)."""
+"""The servers of the many-machine tests (see tests/servers): an MLflow server on PostgreSQL
+started once per test session, and a PostgreSQL of a test's own for the tests that stop it."""
 
 import pytest
 
@@ -13,12 +14,28 @@ from tests.servers import (
 )
 
 
-@pytest.fixture(scope="session")
-def servers(tmp_path_factory):
+def _need_psycopg():
     try:
         import psycopg  # noqa: F401
     except ImportError:
         unavailable("psycopg is not installed (pip install -e '.[dev]')")
+
+
+@pytest.fixture
+def postgres():
+    """A PostgreSQL of the test's own with an empty database ``optuna``."""
+    _need_psycopg()
+    server = start_postgres()
+    try:
+        create_database(server.url, "optuna")
+        yield server
+    finally:
+        stop_postgres(server)
+
+
+@pytest.fixture(scope="session")
+def servers(tmp_path_factory):
+    _need_psycopg()
     postgres = start_postgres()
     stem = postgres.url
     try:

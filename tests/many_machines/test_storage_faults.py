@@ -1,6 +1,7 @@
 """Sweeps on a real PostgreSQL storage that goes away mid-sweep, and a worker killed with
 SIGKILL: no trial is lost or trained twice. Each test runs ``navbench sweep`` as a process of
-its own (killed, with its workers, if it outlives its time) against a PostgreSQL of its own."""
+its own (killed, with its workers, if it outlives its time) against a PostgreSQL of its own
+(the ``postgres`` fixture)."""
 
 import os
 import signal
@@ -15,23 +16,10 @@ import yaml
 
 from navbench.reporting.tables import collect
 from navbench.tracking import Tracker
-from tests.servers import create_database, start_postgres, stop_postgres
 from tests.tiny_specs import tiny_spec
 
 NAVBENCH = str(Path(sys.executable).with_name("navbench"))
 EPISODES = 40
-
-
-@pytest.fixture
-def postgres():
-    try:
-        import psycopg  # noqa: F401
-    except ImportError:
-        pytest.skip("psycopg is not installed (pip install -e '.[dev]')")
-    server = start_postgres()
-    create_database(server.url, "optuna")
-    yield server
-    stop_postgres(server)
 
 
 def _sweep_files(tmp_path, sweep):
