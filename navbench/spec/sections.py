@@ -222,7 +222,13 @@ class TrackingSection(Section):
     out: Annotated[
         Path, Field(description="folder for the local store, checkpoints and artifacts")
     ] = DEFAULT_RUNS_DIR
-    run_name: Annotated[str | None, Field(description="MLflow run name of the parent run")] = None
+    run_name: Annotated[
+        str | None,
+        Field(
+            description="MLflow run name of the parent run ({variant}: the algorithm's label, "
+            "e.g. dl-td3; default {variant}-train)"
+        ),
+    ] = None
     max_outage_s: Annotated[
         float,
         Field(

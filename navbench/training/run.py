@@ -131,7 +131,7 @@ def train(
     params = spec.flat()
     parent = tracker.start_run(
         experiment,
-        spec.tracking.run_name or f"{variant}-train",
+        (spec.tracking.run_name or "{variant}-train").replace("{variant}", variant),
         {**base_tags, **(extra_tags or {})},
         params,
         parent=parent_run_id,

@@ -107,15 +107,19 @@ def requeue_failed(study: Any, sweep: Any) -> int:
     return queued
 
 
-def evaluate_trial(run_id: str, tracker: Any) -> None:
-    """Evaluate a complete trial's policies with its run's ``eval:`` section and log the
-    results to its seeds' runs, as ``navbench evaluate RUN`` does."""
+def evaluate_trial(run_id: str, tracker: Any, plans: list[Any] | None = None) -> None:
+    """Evaluate a complete trial's policies with each of ``plans`` in turn (an ``EvalSection``,
+    or ``None`` for its run's ``eval:`` section, the default) and log the results to its seeds'
+    runs, as ``navbench evaluate RUN`` does once per plan."""
     from navbench.evaluation.conditions import evaluate_agents
     from navbench.evaluation.targets import evaluation_plan, record_evaluation, run_target
 
     target = run_target(tracker, run_id)
-    conds, episodes = evaluation_plan(target)
-    episode_rows, summary_rows = evaluate_agents(
-        target.agents, conds, episodes, target.env_params, target.env_name
-    )
-    record_evaluation(target, episode_rows, summary_rows, [])
+    for plan in plans or [None]:
+        if plan is not None:
+            target.eval_defaults = plan
+        conds, episodes = evaluation_plan(target)
+        episode_rows, summary_rows = evaluate_agents(
+            target.agents, conds, episodes, target.env_params, target.env_name
+        )
+        record_evaluation(target, episode_rows, summary_rows, [])

@@ -18,6 +18,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from navbench.spec import (
+    EvalSection,
     RunSpec,
     SpecError,
     apply_overrides,
@@ -67,7 +68,11 @@ class SweepSpec(BaseModel):
         dict[str, list[Any]], Field(description="a campaign: field -> the values to combine")
     ] = {}
     evaluate: Annotated[
-        bool, Field(description="evaluate each complete trial with its eval: section")
+        bool | list[EvalSection],
+        Field(
+            description="evaluate each complete trial: true (its eval: section) or a list of "
+            "evaluations, each an eval: section of its own (conditions and episodes)"
+        ),
     ] = False
     episodes: Annotated[int | None, Field(ge=1, description="training episodes per trial")] = None
     direction: Literal["maximize", "minimize"] = "maximize"
@@ -100,6 +105,14 @@ class SweepSpec(BaseModel):
         if empty:
             raise ValueError(f"grid: {empty[0]} lists no values")
         return self
+
+    @property
+    def evaluations(self) -> list[EvalSection | None]:
+        """The evaluations of a complete trial, in order (``None``: the run's ``eval:``
+        section); empty when trials are not evaluated."""
+        if self.evaluate is True:
+            return [None]
+        return list(self.evaluate or [])
 
     @property
     def grid_size(self) -> int:

@@ -90,9 +90,9 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     ]
     value = sum(max(h, key=lambda m: m.step).value for h in final) / len(final)
     tracker.log_metrics(run, [("objective", value, trial.number)])
-    if sweep.evaluate:
-        say(f"trial {trial.number}: evaluating with its eval: section")
-        evaluate_trial(run, tracker)
+    if sweep.evaluations:
+        say(f"trial {trial.number}: evaluating ({len(sweep.evaluations)} evaluations)")
+        evaluate_trial(run, tracker, sweep.evaluations)
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     say(f"trial {trial.number} complete: objective {value:.3f}")
     return value
