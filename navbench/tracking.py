@@ -285,6 +285,11 @@ class Tracker:
         dst.mkdir(parents=True, exist_ok=True)
         return Path(when_unlocked(lambda: self.client.download_artifacts(run_id, path, str(dst))))
 
+    def list_artifacts(self, run_id: str, path: str | None = None) -> list[Any]:
+        """The artifacts directly under ``path`` of the run (MLflow ``FileInfo``: ``path``,
+        ``is_dir``, ``file_size`` in bytes); empty if there are none."""
+        return list(when_unlocked(lambda: self.client.list_artifacts(run_id, path)))
+
     def last_step(self, run_id: str, key: str) -> int:
         """The largest step logged for metric ``key`` (-1 if none)."""
         history = self.metric_history(run_id, key)

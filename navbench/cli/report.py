@@ -23,12 +23,26 @@ def report(
     figures: Annotated[bool, typer.Option(help="Draw the figures too.")] = True,
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
     runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
+    compare: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="A:B, two row labels: the paired comparison of A against B on the same "
+            "scenarios (repeatable); adds comparisons.md/.csv, outcomes.csv and figures."
+        ),
+    ] = None,
+    outcomes: Annotated[
+        Path | None,
+        typer.Option(
+            help="Compare from this outcomes.csv (a report's) instead of MLflow: only the "
+            "comparisons and their figures are written."
+        ),
+    ] = None,
 ) -> None:
     """The paper's Tables 2-4, a robustness table and the figures, from MLflow.
 
     Markdown and CSV with the paper's numbers beside, from the evaluations logged in MLflow.
     """
-    from navbench.reporting.report import write_report
+    from navbench.reporting.report import collect, write_comparisons, write_report
     from navbench.tracking import Tracker
 
     formats = [f.strip() for f in format_.split(",") if f.strip()]
@@ -37,13 +51,45 @@ def report(
             raise ValueError(f"--format: expected md, csv or md,csv, got {format_!r}")
         if fault not in ("delay", "runaway"):
             raise ValueError(f"--fault: must be delay or runaway, got {fault!r}")
-        tracker = Tracker.connect(tracking_uri, runs, create=False)
-        from navbench.reporting.report import collect
+        pairs = [parse_pair(text) for text in compare or []]
+        if outcomes is not None:
+            from navbench.reporting.outcomes import read_outcomes_csv
 
-        if not collect(tracker, experiment):
-            raise ValueError(
-                f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
-            )
-    files = write_report(tracker, experiment, out, formats, fault=fault, figures=figures)
+            if not pairs:
+                raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
+            rows = read_outcomes_csv(outcomes)
+            check_labels(pairs, [row.label for row in rows])
+        else:
+            tracker = Tracker.connect(tracking_uri, runs, create=False)
+            found = collect(tracker, experiment)
+            if not found:
+                raise ValueError(
+                    f"--experiment: no evaluated runs in {experiment!r}; "
+                    "run navbench evaluate first"
+                )
+            check_labels(pairs, [row.label for row in found])
+    if outcomes is not None:
+        files, _ = write_comparisons(rows, pairs, out, formats, figures)
+    else:
+        files = write_report(
+            tracker, experiment, out, formats, fault=fault, figures=figures, pairs=pairs
+        )
     for file in files:
         console.print(f"wrote {file}")
+
+
+def parse_pair(text: str) -> tuple[str, str]:
+    """``A:B`` as the pair (A, B); ``ValueError`` naming ``--compare`` otherwise."""
+    left, sep, right = text.partition(":")
+    if not sep or not left.strip() or not right.strip() or ":" in right:
+        raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
+    return left.strip(), right.strip()
+
+
+def check_labels(pairs: list[tuple[str, str]], labels: list[str]) -> None:
+    """``ValueError`` naming ``--compare`` and the rows there are, for a label not among
+    ``labels``."""
+    for label in (name for pair in pairs for name in pair):
+        if label not in labels:
+            known = ", ".join(sorted(labels))
+            raise ValueError(f"--compare: no report row {label!r} (rows: {known})")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -401,9 +402,17 @@ def log_evaluation(
             if row[name] == row[name]  # skip NaN (no successful episode)
         ]
         target.tracker.log_metrics(row["run_id"], metrics)
-    label = time.strftime("evaluation/%Y%m%dT%H%M%SZ", time.gmtime())
+    label = evaluation_folder(time.time())
     for file in files:
         target.tracker.log_artifact(target.parent_run_id, file, label)
+
+
+def evaluation_folder(now: float) -> str:
+    """The artifact folder of an evaluation made at ``now`` (Unix seconds): its UTC time to
+    the millisecond (names sort oldest first) and a random tag, so two evaluations of one run
+    in the same second keep their own files."""
+    stamp = time.strftime("%Y%m%dT%H%M%S", time.gmtime(now))
+    return f"evaluation/{stamp}.{int(now * 1000) % 1000:03d}Z-{uuid.uuid4().hex[:6]}"
 
 
 def record_evaluation(

@@ -12,10 +12,18 @@ from pathlib import Path
 
 from navbench.atomic import atomic_write_text
 from navbench.reporting.figures import write_figures
+from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.tables import ReportRow, Table, build_tables, collect
 from navbench.tracking import Tracker, TrackingError
 
-__all__ = ["build_tables", "collect", "to_csv", "to_markdown", "write_report"]
+__all__ = [
+    "build_tables",
+    "collect",
+    "to_csv",
+    "to_markdown",
+    "write_comparisons",
+    "write_report",
+]
 
 
 def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
@@ -103,9 +111,11 @@ def write_report(
     formats: Sequence[str] = ("md", "csv"),
     fault: str = "runaway",
     figures: bool = True,
+    pairs: Sequence[tuple[str, str]] = (),
 ) -> list[Path]:
-    """Collect, build and write the report (and its figures) into ``out``; returns the files
-    written."""
+    """Collect, build and write the report (and its figures) into ``out``; with ``pairs``
+    (row labels, A against B) also the paired comparisons (:func:`write_comparisons`) and the
+    episodes behind them (``outcomes.csv``). Returns the files written."""
     rows = collect(tracker, experiment)
     if not rows:
         raise TrackingError(
@@ -113,15 +123,52 @@ def write_report(
         )
     tables = build_tables(rows, fault=fault)
     files = write_figures(tracker, rows, out) if figures else []
+    pictures = [f for f in files if f.suffix == ".png"]
+    compared = ""
+    if pairs:
+        from navbench.reporting.outcomes import load_outcomes, write_outcomes_csv
+
+        outcomes = load_outcomes(tracker, rows)
+        written, compared = write_comparisons(outcomes, pairs, out, formats, figures)
+        files += [write_outcomes_csv(out / "outcomes.csv", outcomes), *written]
     if "md" in formats:
-        text = to_markdown(tables, rows)
-        pictures = [f for f in files if f.suffix == ".png"]
+        text = to_markdown(tables, rows) + ("\n" + compared if compared else "")
         if pictures:
             text += "\n## Figures\n\n" + "".join(f"![{p.stem}]({p.name})\n" for p in pictures)
         files.append(atomic_write_text(out / "report.md", text))
     if "csv" in formats:
         files.append(atomic_write_text(out / "tables.csv", to_csv(tables)))
     return files
+
+
+def write_comparisons(
+    outcomes: Sequence[RowOutcomes],
+    pairs: Sequence[tuple[str, str]],
+    out: Path,
+    formats: Sequence[str] = ("md", "csv"),
+    figures: bool = True,
+) -> tuple[list[Path], str]:
+    """The paired comparisons of ``pairs`` (``comparisons.md`` / ``.csv``) and, with
+    ``figures``, success versus replay noise and the performance profile at 200 obstacles,
+    into ``out``; returns the files and the comparisons' Markdown. ``ValueError`` naming
+    ``--compare`` when a label is not a row."""
+    from navbench.reporting.comparison_figures import write_comparison_figures
+    from navbench.reporting.comparisons import (
+        compare_pairs,
+        comparisons_csv,
+        comparisons_markdown,
+    )
+
+    comparisons = compare_pairs(outcomes, pairs)
+    files = write_comparison_figures(outcomes, out) if figures else []
+    text = comparisons_markdown(comparisons)
+    if files:
+        text += "\n" + "".join(f"![{p.stem}]({p.name})\n" for p in files)
+    if "md" in formats:
+        files.append(atomic_write_text(out / "comparisons.md", "# navbench comparisons\n\n" + text))
+    if "csv" in formats:
+        files.append(atomic_write_text(out / "comparisons.csv", comparisons_csv(comparisons)))
+    return files, text
 
 
 def _worlds(row: ReportRow) -> str:

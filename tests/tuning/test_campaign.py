@@ -143,3 +143,48 @@ def test_a_killed_workers_point_is_trained_once_by_another(tmp_path, monkeypatch
     assert len({t.user_attrs[campaign.POINT] for t in complete}) == len(complete) == 4
     assert study.trials[dead.number].state.name == "FAIL"
     assert [t.state.name for t in study.trials].count("FAIL") == 1  # only the dead worker's
+
+
+def test_a_campaign_evaluates_with_each_of_its_evaluations_and_the_report_compares(tmp_path):
+    out = tmp_path / "runs"
+    data = {
+        **CAMPAIGN,
+        "grid": {"algo.name": ["td3", "ddpg"], "train.seeds": [[0, 1]]},
+        "evaluate": [
+            {"episodes": 4, "obstacles": [0, 3]},
+            {"episodes": 3, "obstacles": [3], "fault": "runaway", "fault_probs": [0.2]},
+        ],
+    }
+    args = ["sweep", str(_files(tmp_path, data)), "--workers", "1", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "evaluating (2 evaluations)" in result.output
+    tracker = Tracker.connect(None, out, create=False)
+    rows = collect(tracker, "campaign")
+    expected = {(0, "none", 0.0, 0.0), (3, "none", 0.0, 0.0), (3, "runaway", 0.2, 0.0)}
+    assert {row.label: set(row.conditions) for row in rows} == {
+        "td3-train": expected,
+        "ddpg-train": expected,
+    }
+    # both evaluations ran within a second or so: each keeps its own episodes artifact
+    from navbench.reporting.outcomes import load_outcomes
+
+    outcomes = {row.label: row for row in load_outcomes(tracker, rows)}
+    assert set(outcomes["td3-train"].conditions) == expected
+    assert {
+        len(c) for c in outcomes["td3-train"].conditions[(3, "runaway", 0.2, 0.0)].values()
+    } == {3}
+    report = tmp_path / "report"
+    pair = ["--compare", "td3-train:ddpg-train"]
+    args = ["report", "--experiment", "campaign", "--out", str(report), "--runs", str(out)]
+    made = CliRunner().invoke(app, [*args, *pair, "--no-figures"])
+    assert made.exit_code == 0, made.output
+    compared = pd.read_csv(report / "comparisons.csv")
+    assert list(compared["scope"]) == ["clean", "runaway"]
+    assert list(compared["seeds_a"]) == [2, 2] and list(compared["episodes"]) == [4, 3]
+    assert "## Comparisons" in (report / "report.md").read_text()
+    again = tmp_path / "again"  # the committed outcomes alone give the same comparisons
+    args = ["report", "--outcomes", str(report / "outcomes.csv"), "--out", str(again)]
+    redone = CliRunner().invoke(app, [*args, *pair, "--no-figures"])
+    assert redone.exit_code == 0, redone.output
+    assert (again / "comparisons.csv").read_text() == (report / "comparisons.csv").read_text()

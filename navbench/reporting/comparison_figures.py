@@ -1,0 +1,113 @@
+"""The comparisons' figures: success versus replay noise (one curve per algorithm and setup,
+with 95 % intervals, one panel per obstacle count) and a performance profile per row (the
+fraction of seeds above each success level, rliable's kind, with its band)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from navbench.reporting.comparisons import mean_success, performance_profile
+from navbench.reporting.outcomes import RowOutcomes
+from navbench.reporting.plots import save_figure
+from navbench.reporting.tables import ConditionKey
+
+#: A curve needs at least this many noise levels (a pair is a comparison, not a curve).
+MIN_LEVELS = 3
+
+
+def noise_curves(rows: Sequence[RowOutcomes]) -> dict[str, list[RowOutcomes]]:
+    """Rows grouped into replay-noise curves: one per algorithm (without ``dl-``) and training
+    setup with at least :data:`MIN_LEVELS` noise levels, each sorted by noise; the key is the
+    algorithm, with the setup when one algorithm has several curves."""
+    groups: dict[tuple[str, str], dict[float, RowOutcomes]] = {}
+    for row in rows:
+        if row.setup:
+            groups.setdefault((row.base, row.setup), {}).setdefault(row.replay_noise, row)
+    kept = {k: v for k, v in groups.items() if len(v) >= MIN_LEVELS}
+    bases = [base for base, _ in kept]
+    return {
+        (base if bases.count(base) == 1 else f"{base} ({setup})"): [v[n] for n in sorted(v)]
+        for (base, setup), v in sorted(kept.items())
+    }
+
+
+def clean_conditions(rows: Sequence[RowOutcomes]) -> list[ConditionKey]:
+    """The clean conditions (no fault, no sensor noise) every one of ``rows`` holds, by
+    obstacle count."""
+    shared = set.intersection(*(set(r.conditions) for r in rows)) if rows else set()
+    return sorted(c for c in shared if c[1] == "none" and c[3] == 0.0)
+
+
+def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:
+    """Success (%) against replay-noise std, mean over seeds with 95 % intervals (seeds, then
+    scenarios, resampled), one panel per clean obstacle count."""
+    from matplotlib.figure import Figure
+
+    every = [row for curve in curves.values() for row in curve]
+    conds = clean_conditions(every)
+    fig = Figure(figsize=(4.0 * max(1, len(conds)), 4.0), dpi=110, layout="constrained")
+    axes = fig.subplots(1, max(1, len(conds)), squeeze=False)[0]
+    for ax, cond in zip(axes, conds, strict=False):
+        for name, curve in curves.items():
+            noise = np.array([row.replay_noise for row in curve])
+            cells = [mean_success(row, cond) for row in curve]
+            mean = np.array([c.value for c in cells])
+            errors = np.array([[c.value - c.low for c in cells], [c.high - c.value for c in cells]])
+            seeds = sorted({len(row.conditions[cond]) for row in curve})
+            shown = "/".join(str(s) for s in seeds)
+            ax.errorbar(
+                noise, mean, yerr=errors, marker="o", capsize=3, label=f"{name} ({shown} seeds)"
+            )
+        ax.set_title(f"{cond[0]} obstacles")
+        ax.set_xlabel("replay noise std")
+        ax.set_ylabel("success (%)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Success versus replay noise (held-out scenarios, 95 % intervals)")
+    return fig
+
+
+def profile_figure(rows: Sequence[RowOutcomes], cond: ConditionKey) -> Any:
+    """The performance profile of each row in ``cond``: the fraction of its seeds whose success
+    exceeds each level, with a 95 % band."""
+    from matplotlib.figure import Figure
+
+    levels = np.linspace(0.0, 1.0, 201)
+    fig = Figure(figsize=(7.0, 4.5), dpi=110, layout="constrained")
+    ax = fig.add_subplot()
+    for row in rows:
+        point, low, high = performance_profile(row, cond, levels)
+        line = ax.step(
+            100 * levels,
+            point,
+            where="post",
+            label=f"{row.label} ({len(row.conditions[cond])} seeds)",
+        )
+        ax.fill_between(100 * levels, low, high, step="post", alpha=0.15, color=line[0].get_color())
+    ax.set_xlabel("success rate level (%)")
+    ax.set_ylabel("fraction of seeds above")
+    ax.set_title(f"Performance profile at {cond[0]} obstacles (held-out scenarios)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def write_comparison_figures(
+    rows: Sequence[RowOutcomes], out: Path, profile_obstacles: int = 200
+) -> list[Path]:
+    """The noise-curve figure (when there is a curve) and the performance profile at
+    ``profile_obstacles`` (of the rows evaluated there) into ``out``; returns the files."""
+    files = []
+    curves = noise_curves(rows)
+    if curves and clean_conditions([r for c in curves.values() for r in c]):
+        files.append(save_figure(noise_curve_figure(curves), out / "replay_noise.png"))
+    cond = (profile_obstacles, "none", 0.0, 0.0)
+    profiled = [row for row in rows if cond in row.conditions and row.setup]
+    if profiled:
+        path = out / f"performance_profile_{profile_obstacles}.png"
+        files.append(save_figure(profile_figure(profiled, cond), path))
+    return files

@@ -1,0 +1,192 @@
+"""Per-episode outcomes of report rows: for each seed and condition, what happened on each
+held-out scenario (success, collision or time-out), in scenario order.
+
+Paired comparisons need these, not the per-seed rates of the tables: two rows are compared on
+the same scenarios. They come from the ``episodes.csv`` files that ``navbench evaluate`` (and a
+campaign's evaluations) log to a training run's artifacts (``evaluation/<UTC time>/``; a
+condition evaluated twice keeps the newest), and they are written to and read back from one
+compact CSV (:func:`write_outcomes_csv`: a row per seed and condition, the outcomes as one
+string of ``S`` / ``C`` / ``T``), small enough to commit beside a report.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import tempfile
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from navbench.agents.registry import NOISE_FIELD
+from navbench.atomic import atomic_write_text
+from navbench.reporting.tables import _NOT_CONFIGURATION, ConditionKey, ReportRow
+from navbench.tracking import Tracker
+
+#: Outcome codes, one character per episode.
+SUCCESS, COLLISION, TIMEOUT = "S", "C", "T"
+#: Parameters that name the algorithm or its replay noise (what a noise curve varies).
+_ALGORITHM = ("algo.name", "algo.noise_std")
+_COLUMNS = [
+    "row",
+    "algo",
+    "variant",
+    "replay_noise",
+    "setup",
+    "seed",
+    "obstacles",
+    "fault",
+    "fault_prob",
+    "sensor_noise",
+    "first_scenario",
+    "episodes",
+    "outcomes",
+]
+
+
+@dataclass
+class RowOutcomes:
+    """One report row's episodes: ``conditions[cond][seed]`` is a string of outcome codes, one
+    per scenario from ``first[cond]`` on (scenario seeds ``first, first + 1, ...``)."""
+
+    label: str
+    algo: str
+    variant: str
+    replay_noise: float  # std of the replay noise (0: none)
+    setup: str  # the training configuration apart from the algorithm and its replay noise
+    conditions: dict[ConditionKey, dict[str, str]] = field(default_factory=dict)
+    first: dict[ConditionKey, int] = field(default_factory=dict)
+
+    def success(self, cond: ConditionKey) -> np.ndarray:
+        """Successes of ``cond`` as a (seeds, scenarios) array of 0.0 / 1.0, seeds in order."""
+        by_seed = self.conditions[cond]
+        return np.array(
+            [[c == SUCCESS for c in by_seed[s]] for s in sorted(by_seed, key=_seed_order)],
+            dtype=float,
+        )
+
+    @property
+    def base(self) -> str:
+        """The algorithm without replay noise (``dl-td3`` -> ``td3``)."""
+        return self.algo.removeprefix("dl-")
+
+
+def load_outcomes(tracker: Tracker, rows: Sequence[ReportRow]) -> list[RowOutcomes]:
+    """The episodes behind each row, from the evaluation artifacts of its training runs (or of
+    a baseline's evaluation runs); rows with none are left out."""
+    found = []
+    for row in rows:
+        runs = row.run_ids or sorted({s.run_id for res in row.conditions.values() for s in res})
+        first = tracker.get_run(runs[0]).data
+        params = first.params if row.kind == "train" else {}
+        noise = float(first.tags.get(NOISE_FIELD, 0)) if row.kind == "train" else 0.0
+        out = RowOutcomes(row.label, row.algo, row.variant or row.algo, noise, _setup(params))
+        for run_id in runs:
+            _add_run(tracker, run_id, out)
+        if out.conditions:
+            found.append(out)
+    return found
+
+
+def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
+    import pandas as pd
+
+    folders = sorted(
+        a.path for a in tracker.list_artifacts(run_id, "evaluation") if a.is_dir
+    )  # UTC times: oldest first, so the newest evaluation of a condition stays
+    for folder in folders:
+        with tempfile.TemporaryDirectory() as tmp:
+            try:
+                path = tracker.download(run_id, f"{folder}/episodes.csv", Path(tmp))
+            except Exception:  # an evaluation folder without episodes (older runs)
+                continue
+            frame = pd.read_csv(path, dtype={"seed": str})
+        frame["seed"] = frame["seed"].fillna("-")
+        keys = ["seed", "obstacles", "fault", "fault_prob", "sensor_noise"]
+        for (seed, obstacles, fault, prob, noise), group in frame.groupby(keys, sort=False):
+            group = group.sort_values("scenario_seed")
+            cond = (int(obstacles), str(fault), float(prob), float(noise))
+            codes = np.where(
+                group["success"].astype(bool),
+                SUCCESS,
+                np.where(group["collision"].astype(bool), COLLISION, TIMEOUT),
+            )
+            scenarios = group["scenario_seed"].to_numpy(dtype=np.int64)
+            if np.any(np.diff(scenarios) != 1):
+                raise ValueError(f"{folder}: scenario seeds of {cond} are not consecutive")
+            out.conditions.setdefault(cond, {})[str(seed)] = "".join(codes)
+            out.first[cond] = int(scenarios[0])
+
+
+def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
+    """Write every row's outcomes to one CSV (atomically); returns the path."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(_COLUMNS)
+    for row in rows:
+        for cond in sorted(row.conditions):
+            for seed in sorted(row.conditions[cond], key=_seed_order):
+                codes = row.conditions[cond][seed]
+                obstacles, fault, prob, noise = cond
+                named = [row.label, row.algo, row.variant, f"{row.replay_noise:g}", row.setup]
+                where = [obstacles, fault, f"{prob:g}", f"{noise:g}", row.first[cond]]
+                writer.writerow([*named, seed, *where, len(codes), codes])
+    return atomic_write_text(path, buffer.getvalue())
+
+
+def read_outcomes_csv(path: Path) -> list[RowOutcomes]:
+    """The rows of a CSV written by :func:`write_outcomes_csv`; ``ValueError`` naming the file
+    and line when a row is malformed."""
+    rows: dict[str, RowOutcomes] = {}
+    with open(path, newline="") as handle:
+        for line, record in enumerate(csv.DictReader(handle), start=2):
+            try:
+                codes = record["outcomes"]
+                if len(codes) != int(record["episodes"]) or set(codes) - {
+                    SUCCESS,
+                    COLLISION,
+                    TIMEOUT,
+                }:
+                    raise ValueError("outcomes do not match episodes")
+                cond = (
+                    int(record["obstacles"]),
+                    record["fault"],
+                    float(record["fault_prob"]),
+                    float(record["sensor_noise"]),
+                )
+                row = rows.setdefault(
+                    record["row"],
+                    RowOutcomes(
+                        record["row"],
+                        record["algo"],
+                        record["variant"],
+                        float(record["replay_noise"]),
+                        record["setup"],
+                    ),
+                )
+                row.conditions.setdefault(cond, {})[record["seed"]] = codes
+                row.first[cond] = int(record["first_scenario"])
+            except (KeyError, TypeError, ValueError) as error:
+                raise ValueError(f"{path}:{line}: {error}") from None
+    return list(rows.values())
+
+
+def _setup(params: dict[str, Any]) -> str:
+    """A short key of the training configuration apart from the algorithm and its replay
+    noise (runs of one setup make one noise curve); "" for baselines."""
+    if not params:
+        return ""
+    kept = sorted(
+        (k, v)
+        for k, v in params.items()
+        if not k.startswith(_NOT_CONFIGURATION) and k not in _ALGORITHM
+    )
+    return f"{zlib.crc32(repr(kept).encode()):08x}"
+
+
+def _seed_order(seed: str) -> tuple[int, str]:
+    return (int(seed), "") if seed.isdigit() else (1 << 30, seed)

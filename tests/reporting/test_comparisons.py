@@ -1,0 +1,109 @@
+"""Paired comparisons: the difference, probability of improvement and IQM, and their intervals."""
+
+import numpy as np
+import pytest
+
+from navbench.reporting.comparisons import (
+    compare,
+    compare_pairs,
+    mean_success,
+    performance_profile,
+    scope_of,
+    shared_tasks,
+)
+from navbench.reporting.outcomes import RowOutcomes
+
+CLEAN = (150, "none", 0.0, 0.0)
+
+
+def _row(label, per_seed, cond=CLEAN, first=1_000_000_000, noise=0.0, setup="s"):
+    """A row whose seeds' outcomes are ``per_seed`` (strings of S / C / T) in ``cond``."""
+    row = RowOutcomes(label, "td3", "td3", noise, setup)
+    row.conditions[cond] = {str(i): codes for i, codes in enumerate(per_seed)}
+    row.first[cond] = first
+    return row
+
+
+def _codes(successes, episodes=1000, offset=0):
+    """Outcomes with successes on ``successes`` scenarios starting at ``offset``."""
+    return "".join("S" if offset <= i < offset + successes else "C" for i in range(episodes))
+
+
+def test_a_row_against_itself_differs_by_nothing_and_improves_half_the_time():
+    row = _row("a", [_codes(600), _codes(700, offset=100), _codes(500)])
+    same = compare(row, _row("b", list(row.conditions[CLEAN].values())), [CLEAN], "clean")
+    assert same.difference.value == 0.0
+    assert same.difference.low < 0.0 < same.difference.high
+    assert same.improvement.value == pytest.approx(0.5)
+    assert same.iqm_a.value == same.iqm_b.value
+
+
+def test_the_pairing_on_shared_scenarios_narrows_the_interval():
+    # A solves B's 500 scenarios and 50 more: 5 points better on every seed. Unpaired, two
+    # 50 % rates over 1 000 episodes would give +-4.4 points; paired, only the 50 discordant
+    # scenarios vary: +-1.4 points.
+    b = _row("b", [_codes(500)] * 4)
+    a = _row("a", [_codes(550)] * 4)
+    c = compare(a, b, [CLEAN], "clean")
+    assert c.difference.value == pytest.approx(5.0)
+    assert 3.0 < c.difference.low < 5.0 < c.difference.high < 7.0
+    assert c.improvement.value == 1.0
+    assert (c.iqm_a.value, c.iqm_b.value) == (pytest.approx(55.0), pytest.approx(50.0))
+
+
+def test_probability_of_improvement_counts_ties_half_as_rliable_does():
+    # seeds of A at 90 % and 80 %, of B at 80 % and 70 %: of the four pairs, three are wins
+    # and one a tie, so P(A > B) = 3.5 / 4
+    a = _row("a", [_codes(9, 10), _codes(8, 10)])
+    b = _row("b", [_codes(8, 10), _codes(7, 10)])
+    assert compare(a, b, [CLEAN], "clean").improvement.value == pytest.approx(0.875)
+
+
+def test_the_interquartile_mean_drops_the_outer_quarters_of_the_seeds():
+    rates = [0, 10, 50, 60, 70, 80, 95, 100]  # the middle four: 50, 60, 70, 80
+    row = _row("a", [_codes(r, 100) for r in rates])
+    c = compare(row, row, [CLEAN], "clean")
+    assert c.iqm_a.value == pytest.approx(65.0)
+    assert c.iqm_a.low < 65.0 < c.iqm_a.high
+
+
+def test_the_statistics_average_over_the_tasks_of_a_scope():
+    tasks = [(100, "none", 0.0, 0.0), (200, "none", 0.0, 0.0)]
+    a, b = _row("a", [_codes(90, 100)], tasks[0]), _row("b", [_codes(80, 100)], tasks[0])
+    for row, rate in ((a, 40), (b, 60)):
+        row.conditions[tasks[1]] = {"0": _codes(rate, 100)}
+        row.first[tasks[1]] = 1_000_000_000
+    c = compare(a, b, tasks, "clean")
+    assert c.difference.value == pytest.approx((10 - 20) / 2)
+    assert c.improvement.value == pytest.approx((1.0 + 0.0) / 2)
+
+
+def test_scopes_and_shared_tasks_need_the_same_scenarios():
+    assert [scope_of(c) for c in [CLEAN, (150, "runaway", 0.1, 0.0), (150, "none", 0.0, 0.1)]] == [
+        "clean",
+        "runaway",
+        "sensor noise",
+    ]
+    assert scope_of((150, "delay", 0.0, 0.0)) == "clean"  # a fault that never fires
+    a = _row("a", [_codes(5, 10)])
+    assert shared_tasks(a, _row("b", [_codes(5, 10)]), "clean") == [CLEAN]
+    assert shared_tasks(a, _row("b", [_codes(5, 10)], first=7), "clean") == []
+    assert shared_tasks(a, _row("b", [_codes(5, 20)]), "clean") == []
+
+
+def test_compare_pairs_names_an_unknown_row_and_skips_scopes_not_shared():
+    a, b = _row("a", [_codes(5, 10)]), _row("b", [_codes(4, 10)])
+    assert [c.scope for c in compare_pairs([a, b], [("a", "b")], replicates=50)] == ["clean"]
+    with pytest.raises(ValueError, match=r"--compare: no evaluated row 'c' \(rows: a, b\)"):
+        compare_pairs([a, b], [("a", "c")])
+
+
+def test_a_mean_and_a_profile_come_with_intervals():
+    row = _row("a", [_codes(r, 200) for r in (100, 120, 160, 180)])
+    cell = mean_success(row, CLEAN)
+    assert cell.value == pytest.approx(70.0)
+    assert cell.low < 70.0 < cell.high
+    levels = np.array([0.0, 0.55, 0.85, 0.95])
+    point, low, high = performance_profile(row, CLEAN, levels)
+    assert list(point) == [1.0, 0.75, 0.25, 0.0]  # seeds at 50, 60, 80 and 90 %
+    assert np.all(low <= point) and np.all(point <= high)

@@ -1,0 +1,51 @@
+"""Per-episode outcomes: the compact CSV round trip, its errors, and noise curves by setup."""
+
+import pytest
+
+from navbench.reporting.comparison_figures import noise_curves, write_comparison_figures
+from navbench.reporting.outcomes import RowOutcomes, read_outcomes_csv, write_outcomes_csv
+
+CLEAN_200 = (200, "none", 0.0, 0.0)
+
+
+def _row(label, algo, noise, setup="shared"):
+    row = RowOutcomes(label, algo, algo, noise, setup)
+    for cond in (CLEAN_200, (150, "runaway", 0.1, 0.0)):
+        row.conditions[cond] = {"0": "SSCT", "1": "STSS", "10": "CCCS"}
+        row.first[cond] = 1_000_000_000
+    return row
+
+
+def test_outcomes_survive_the_csv_round_trip(tmp_path):
+    rows = [_row("ddpg-train", "ddpg", 0.0), _row("dl-td3-train", "dl-td3", 0.05)]
+    back = read_outcomes_csv(write_outcomes_csv(tmp_path / "outcomes.csv", rows))
+    assert [(r.label, r.algo, r.replay_noise, r.setup) for r in back] == [
+        ("ddpg-train", "ddpg", 0.0, "shared"),
+        ("dl-td3-train", "dl-td3", 0.05, "shared"),
+    ]
+    assert back[1].conditions == rows[1].conditions and back[1].first == rows[1].first
+    assert back[0].success(CLEAN_200).tolist() == [[1, 1, 0, 0], [1, 0, 1, 1], [0, 0, 0, 1]]
+
+
+def test_a_malformed_outcomes_line_is_named(tmp_path):
+    path = write_outcomes_csv(tmp_path / "outcomes.csv", [_row("a", "td3", 0.0)])
+    lines = path.read_text().splitlines()
+    lines[2] = lines[2].replace("STSS", "STXS")
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=r"outcomes.csv:3: outcomes do not match episodes"):
+        read_outcomes_csv(path)
+
+
+def test_noise_curves_need_three_levels_of_one_algorithm_and_setup(tmp_path):
+    rows = [
+        _row("ddpg", "ddpg", 0.0),
+        _row("dl-ddpg", "dl-ddpg", 0.05),
+        _row("dl-ddpg-0.2", "dl-ddpg", 0.2),
+        _row("td3", "td3", 0.0),
+        _row("dl-td3", "dl-td3", 0.05),  # two levels: a pair, not a curve
+        _row("ddpg-preset", "ddpg", 0.0, setup="preset"),
+    ]
+    curves = noise_curves(rows)
+    assert {k: [r.replay_noise for r in v] for k, v in curves.items()} == {"ddpg": [0.0, 0.05, 0.2]}
+    files = write_comparison_figures(rows, tmp_path)
+    assert [f.name for f in files] == ["replay_noise.png", "performance_profile_200.png"]
