@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.navbench-installed
 
-.PHONY: install run paper services test test-fast lint bench clean
+.PHONY: install run paper power services test test-fast lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,6 +25,11 @@ run: install
 # 2 cores. examples/paper/reproduce.sh lists the exact commands.
 paper: install
 	bash examples/paper/reproduce.sh
+
+# The powered answer behind examples/paper/power/ (three campaigns, ten seeds, comparisons):
+# ~7 hours on 2 cores, safe to stop and run again (examples/paper/power.sh).
+power: install
+	bash examples/paper/power.sh
 
 # PostgreSQL for the many-machine tests (Debian's package; without it they are skipped).
 services:

@@ -71,14 +71,17 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     )
     say(f"trial {trial.number} started: {shown} ({spec.train.episodes} episodes)")
     pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
-    outcome = train(
-        spec,
-        observer=pruning,
-        should_stop=lambda: pruning.pruned,
-        tracker=tracker,
-        parent_run_id=parent,
-        extra_tags={"navbench.trial": str(trial.number), "navbench.study": sweep.study},
-    )
+    earlier = earlier_run(trial, spec, tracker) if sweep.grid else None
+    outcome = None if earlier is None else continue_run(earlier, trial, spec, tracker, pruning)
+    if outcome is None:
+        outcome = train(
+            spec,
+            observer=pruning,
+            should_stop=lambda: pruning.pruned,
+            tracker=tracker,
+            parent_run_id=parent,
+            extra_tags={"navbench.trial": str(trial.number), "navbench.study": sweep.study},
+        )
     run = outcome.parent_run_id
     if pruning.pruned:
         tracker.set_tag(run, "navbench.trial_state", "PRUNED")
@@ -96,6 +99,68 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     say(f"trial {trial.number} complete: objective {value:.3f}")
     return value
+
+
+def earlier_run(trial: Any, spec: Any, tracker: Any) -> Any | None:
+    """The MLflow training run that a failed trial of this campaign trial's grid point left
+    (the newest with a run, trained from the same spec), or None. A worker that died (a stopped
+    session, a killed machine) leaves its run with a checkpoint: the point goes on from there
+    instead of starting over."""
+    from optuna.trial import TrialState
+
+    from navbench.tuning.campaign import POINT
+
+    point = trial.user_attrs.get(POINT)
+    wanted = spec.model_dump(mode="json")
+    failed = [
+        t
+        for t in trial.study.get_trials(deepcopy=False, states=(TrialState.FAIL,))
+        if t.user_attrs.get(POINT) == point
+        and "mlflow_run_id" in t.user_attrs
+        and t.user_attrs.get("spec") == wanted
+    ]
+    if not failed:
+        return None
+    newest = max(failed, key=lambda t: t.number)
+    return tracker.get_run(newest.user_attrs["mlflow_run_id"])
+
+
+def continue_run(
+    run: Any, trial: Any, spec: Any, tracker: Any, pruning: TrialPruning
+) -> Any | None:
+    """Take over the training ``run`` of a failed trial of the same grid point: a finished
+    training is kept as it is (its trial failed later, e.g. while evaluating), a stopped one is
+    resumed from its checkpoint (the same numbers as never stopping); returns the training's
+    outcome, or None when the run has no checkpoint yet (it is marked FAILED: train anew)."""
+    from navbench.tracking import TrackingError
+    from navbench.training.run import open_resume, resume
+    from navbench.training.tracked_loop import TrainOutcome
+
+    run_id = run.info.run_id
+    if run.info.status == "FINISHED":
+        take_over(run_id, trial, tracker)
+        say(f"trial {trial.number}: run {run_id} of its grid point finished training; kept")
+        children = {
+            int(child.data.tags["agent"]): child.info.run_id
+            for child in tracker.children(run_id, run.info.experiment_id)
+        }
+        return TrainOutcome(run_id, children, True, Path())
+    try:
+        stopped = open_resume(run_id, tracker.uri, spec.tracking.out)
+    except TrackingError:  # no checkpoint yet: nothing worth keeping
+        tracker.set_tag(run_id, "navbench.trial_state", "FAIL")
+        tracker.set_status(run_id, "FAILED")
+        say(f"trial {trial.number}: run {run_id} of its grid point had no checkpoint yet")
+        return None
+    take_over(run_id, trial, tracker)
+    say(f"trial {trial.number}: resuming run {run_id} of its grid point from its checkpoint")
+    return resume(stopped, observer=pruning, should_stop=lambda: pruning.pruned)
+
+
+def take_over(run_id: str, trial: Any, tracker: Any) -> None:
+    """Make ``run_id`` the run of ``trial`` (in optuna and in the run's tags)."""
+    tracker.set_tag(run_id, "navbench.trial", str(trial.number))
+    trial.set_user_attr("mlflow_run_id", run_id)
 
 
 def campaign_group(study: str, values: dict[str, Any]) -> str:

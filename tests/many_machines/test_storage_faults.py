@@ -155,3 +155,36 @@ def test_a_worker_killed_on_postgres_is_replaced(postgres, tmp_path):
         row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows
     }
     assert seeds == {"td3-train": {"0", "1"}, "ddpg-train": {"0", "1"}}
+
+
+def test_a_stopped_campaign_goes_on_from_its_checkpoint(tmp_path):
+    """The whole sweep command is killed (a session that stops) once its trial's run has a
+    checkpoint; the same command again fails the dead trial (no heartbeat) and resumes its run
+    from the checkpoint: one training run, every episode logged once, evaluated, one row."""
+    from navbench.training.tracked_loop import CHECKPOINT_NAME
+
+    grid = {"algo.name": ["td3"], "train.seeds": [[0, 1]]}
+    sweep = {"study": "stopped", "grid": grid, "dead_worker_s": 2, "evaluate": True}
+    sweep_file = _sweep_files(tmp_path, {**sweep, "set": {"train.checkpoint_every": 20}})
+    out = tmp_path / "runs"
+    first = Sweep([sweep_file, "--workers", 1, "--runs", out], tmp_path)
+    deadline = time.monotonic() + 120
+    while not list(out.glob(f"checkpoints/*/{CHECKPOINT_NAME}")):
+        assert first.process.poll() is None, first.output()
+        assert time.monotonic() < deadline, first.output()
+        time.sleep(0.05)
+    os.killpg(first.process.pid, signal.SIGKILL)
+    first.process.wait()
+    (run_id,) = [p.parent.name for p in out.glob(f"checkpoints/*/{CHECKPOINT_NAME}")]
+    (tmp_path / "again").mkdir()
+    again = Sweep([sweep_file, "--workers", 1, "--runs", out], tmp_path / "again")
+    assert again.finish(timeout_s=300) == 0, again.output()
+    assert f"resuming run {run_id} of its grid point from its checkpoint" in again.output()
+    trials = pd.read_csv(out / "sweeps" / "stopped" / "trials.csv")
+    assert sorted(trials["state"]) == ["COMPLETE", "FAIL"], trials
+    runs = _episodes_logged_once(out, "x")
+    training = [r for r in runs if r.data.tags.get("navbench.kind") == "train"]
+    assert [(r.info.run_id, r.info.status) for r in training] == [(run_id, "FINISHED")]
+    rows = collect(Tracker.connect(None, out, create=False), "x")
+    seeds = {row.label: {r.seed for res in row.conditions.values() for r in res} for row in rows}
+    assert seeds == {"td3-train": {"0", "1"}}

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# The powered answer behind examples/paper/power/ (README, "Does replay noise help? Ten seeds"):
+# three campaigns on the held-out scenarios of the reproduction, the two baselines on the same
+# scenarios, and the report with its paired comparisons. Run from the repository root after
+# `make install` (`make power` runs it). Everything goes to MLflow under runs/ (experiment
+# paper-power; the campaigns' optuna studies in runs/optuna.db).
+#
+# It is long (about 7 hours on the 2-core machine of the README) and safe to stop: run it again
+# and each campaign skips its finished grid points and resumes a stopped one from its last
+# checkpoint; the report is rebuilt from what MLflow holds.
+set -euo pipefail
+NB=${NAVBENCH:-.venv/bin/navbench}
+HERE=examples/paper
+WORKERS=${WORKERS:-2}
+OUT=${OUT:-$HERE/power}
+
+# 1. Ten seeds each of DDPG, DL-DDPG, TD3, DL-TD3 and SAC (the shared setup, 10 000 episodes);
+#    DDPG and DL-DDPG with the paper's own preset (5 seeds); DL-DDPG and DL-TD3 at replay noise
+#    0.02, 0.1 and 0.2 (5 seeds). Each grid point is evaluated when it completes.
+for campaign in ten-seeds paper-preset noise-curve; do
+  $NB sweep "$HERE/$campaign.yaml" --workers "$WORKERS"
+done
+
+# 2. The baselines on the same scenarios and conditions (once: a baseline run per condition set).
+baseline() { # algo, then the condition options
+  local algo=$1
+  shift
+  $NB evaluate --algo "$algo" --experiment paper-power --episodes 1000 -q "$@"
+}
+if [[ ! -f runs/paper-power-baselines.done ]]; then
+  for algo in oracle reactive; do
+    baseline "$algo" --obstacles 100,150,200
+    baseline "$algo" --obstacles 150 --fault runaway --fault-probs 0.02,0.05,0.1,0.2,0.3
+    baseline "$algo" --obstacles 150 --fault delay --fault-probs 0.1,0.2,0.3
+    baseline "$algo" --obstacles 150 --sensor-noise 0.05,0.1,0.2
+  done
+  touch runs/paper-power-baselines.done
+fi
+
+# 3. The report: the tables (Table 4 under runaway faults), the comparisons, the episodes behind
+#    them (outcomes.csv) and the figures.
+pairs=(
+  dl-ddpg-train:ddpg-train dl-td3-train:td3-train td3-train:ddpg-train sac-train:td3-train
+  dl-ddpg-preset-train:ddpg-preset-train ddpg-train:ddpg-preset-train
+  dl-ddpg-train:dl-ddpg-preset-train td3-train:dl-ddpg-preset-train
+  dl-td3-train:dl-ddpg-preset-train sac-train:dl-ddpg-preset-train
+)
+for base in ddpg td3; do
+  for noise in 0.02 0.1 0.2; do
+    pairs+=("dl-$base-noise$noise-train:$base-train")
+  done
+done
+compare=()
+for pair in "${pairs[@]}"; do
+  compare+=(--compare "$pair")
+done
+$NB report --experiment paper-power --out "$OUT" "${compare[@]}"
