@@ -42,21 +42,24 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
         if table.empty:
             out += [f"Nothing evaluated for this table yet: `{table.empty_hint}`.", ""]
             continue
-        header = ["run"] + [f"{c} (95 % CI; seeds, episodes) | paper" for c in table.columns]
+        paper = " | paper" if table.with_paper else ""
+        header = ["run"] + [f"{c} (95 % CI; seeds, episodes){paper}" for c in table.columns]
         out.append("| " + " | ".join(header) + " |")
-        out.append("|" + "---|" * (1 + 2 * len(table.columns)))
+        out.append("|" + "---|" * (1 + (1 + table.with_paper) * len(table.columns)))
         for label, cells in table.cells.items():
             line = [label]
             for col in table.columns:
                 cell = cells.get(col)
                 if cell is None:
-                    line += ["-", "-"]
+                    line += ["-", "-"] if table.with_paper else ["-"]
                     continue
+                digits = 2 if table.unit == "SPL / %" and col.startswith("SPL") else 1
                 line.append(
-                    f"{cell.mean:.1f} [{cell.low:.1f}, {cell.high:.1f}]; "
+                    f"{cell.mean:.{digits}f} [{cell.low:.{digits}f}, {cell.high:.{digits}f}]; "
                     f"{cell.seeds}, {cell.episodes}"
                 )
-                line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
+                if table.with_paper:
+                    line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
             out.append("| " + " | ".join(line) + " |")
         out.append("")
     out += ["## Runs behind these numbers", ""]

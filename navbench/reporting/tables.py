@@ -262,6 +262,7 @@ class Table:
     columns: list[str]
     cells: dict[str, dict[str, Cell | None]]
     empty_hint: str = ""  # what to run when nothing was evaluated for this table
+    with_paper: bool = True  # whether the paper's number stands beside each cell
 
     @property
     def empty(self) -> bool:
@@ -271,9 +272,13 @@ class Table:
 
 def build_tables(rows: Sequence[ReportRow], fault: str = "runaway", seed: int = 0) -> list[Table]:
     """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at
-    150 obstacles per ``fault`` probability) and robustness (success at 150 vs sensor noise)."""
+    150 obstacles per ``fault`` probability), robustness (success at 150 vs sensor noise) and
+    SPL with the failures (collisions, time-outs) per obstacle count."""
+    from navbench.reporting.failures import failures_table
+
     t2, t3 = clean_tables(rows, seed)
-    return [t2, t3, fault_table(rows, fault, seed), noise_table(rows, seed)]
+    tables = [t2, t3, fault_table(rows, fault, seed), noise_table(rows, seed)]
+    return [*tables, failures_table(rows, seed)]
 
 
 def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table]:

@@ -200,7 +200,7 @@ def test_the_same_results_get_the_same_interval_in_every_table():
         (150, "runaway", 0.1, 0.0): [seed("s0", 0.5), seed("s1", 0.4), seed("s2", 0.45)],
         (150, "none", 0.0, 0.1): [seed("s0", 0.6), seed("s1", 0.3), seed("s2", 0.5)],
     }
-    t2, _, t4, robust = build_tables([row], fault="runaway")
+    t2, _, t4, robust, _ = build_tables([row], fault="runaway")
     cell = t2.cells["a-train"]["150 obstacles"]
     assert cell.low < cell.mean < cell.high  # a real bootstrap interval, not a point
     for other in (t4.cells["a-train"]["p = 0"], robust.cells["a-train"]["std 0"]):

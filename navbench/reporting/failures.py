@@ -1,0 +1,59 @@
+"""How the agents succeed and fail without faults or noise: SPL, collisions and time-outs per
+obstacle count (the table the success aim is read against: success is only part of it)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from navbench.reporting.tables import (
+    BOOTSTRAP,
+    Cell,
+    ReportRow,
+    SeedResult,
+    Table,
+    results_rng,
+)
+
+#: The statistics of the table: (summary column, column label, scale to the shown unit).
+STATISTICS = (
+    ("spl", "SPL", 1.0),
+    ("collision_rate", "collision %", 100.0),
+    ("timeout_rate", "time-out %", 100.0),
+)
+
+
+def failures_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
+    """SPL (0-1) and the collision and time-out rates (%) at each clean obstacle count of
+    Table 2 that a row was evaluated at: mean over seeds, 95 % bootstrap across seeds."""
+    counts = sorted({c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0})
+    columns = [f"{label} at {n}" for n in counts for _, label, _ in STATISTICS]
+    title = "Success weighted by path length (SPL) and failures without faults or noise"
+    table = Table("spl_and_failures", title, "SPL / %", columns, {}, with_paper=False)
+    for row in rows:
+        clean = {c[0]: res for c, res in row.conditions.items() if c[2] == 0.0 and c[3] == 0.0}
+        table.cells[row.label] = {}
+        for n in counts:
+            for key, label, scale in STATISTICS:
+                results = clean.get(n)
+                cell = mean_cell(results, key, scale, seed) if results else None
+                table.cells[row.label][f"{label} at {n}"] = cell
+    return table
+
+
+def mean_cell(results: Sequence[SeedResult], key: str, scale: float, seed: int) -> Cell | None:
+    """The mean of statistic ``key`` over the seeds that have it, times ``scale``, with a 95 %
+    bootstrap across seeds (the seed's value alone for one seed); None if no seed has it."""
+    have = [r for r in results if key in r.stats]
+    if not have:
+        return None
+    values = scale * np.array([r.stats[key] for r in have])
+    episodes = int(sum(r.stats.get("episodes", 0) for r in have))
+    if len(values) == 1:
+        low = high = float(values[0])
+    else:
+        rng = results_rng(have, seed)
+        picks = rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))
+        low, high = (float(q) for q in np.quantile(values[picks].mean(axis=1), [0.025, 0.975]))
+    return Cell(float(values.mean()), low, high, len(have), episodes)

@@ -1,0 +1,37 @@
+"""The SPL and failures table: means over seeds with intervals, per clean obstacle count."""
+
+import pytest
+
+from navbench.reporting.failures import failures_table, mean_cell
+from navbench.reporting.tables import ReportRow, SeedResult
+
+
+def _seed(k, spl, collision, timeout):
+    stats = {
+        "success_rate": 1 - collision - timeout,
+        "spl": spl,
+        "collision_rate": collision,
+        "timeout_rate": timeout,
+        "episodes": 1000.0,
+    }
+    return SeedResult(f"s{k}", str(k), stats)
+
+
+def test_failures_split_into_collisions_and_time_outs_per_obstacle_count():
+    row = ReportRow("td3-train", "td3", "p", "train")
+    row.conditions[(200, "none", 0.0, 0.0)] = [_seed(0, 0.7, 0.05, 0.10), _seed(1, 0.8, 0.03, 0.02)]
+    row.conditions[(150, "runaway", 0.1, 0.0)] = [_seed(0, 0.1, 0.5, 0.4)]  # not clean
+    table = failures_table([row])
+    assert table.columns == ["SPL at 200", "collision % at 200", "time-out % at 200"]
+    cells = table.cells["td3-train"]
+    assert cells["SPL at 200"].mean == pytest.approx(0.75)
+    assert cells["collision % at 200"].mean == pytest.approx(4.0)
+    assert cells["time-out % at 200"].mean == pytest.approx(6.0)
+    timeouts = cells["time-out % at 200"]
+    assert 2.0 <= timeouts.low < 6.0 < timeouts.high <= 10.0
+    assert (timeouts.seeds, timeouts.episodes) == (2, 2000)
+    assert not table.with_paper
+
+
+def test_a_statistic_no_seed_has_gives_no_cell():
+    assert mean_cell([SeedResult("s", "0", {"episodes": 5.0})], "spl", 1.0, 0) is None
