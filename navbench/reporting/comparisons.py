@@ -17,7 +17,8 @@ The bootstrap is stratified by task and goes two levels down: in each replicate 
 each row's seeds are resampled (with replacement, independently: seed k of A and seed k of B
 are different agents), then the scenarios are resampled, *the same draw for both rows* (the
 pairing), and every resampled seed is scored on the resampled scenarios. rliable's own
-bootstrap resamples runs only, so this one is written here, on numpy, in a few lines.
+bootstrap resamples runs only, so this one is written here, on numpy, in a few lines (the
+point estimates are checked against rliable's in the tests).
 """
 
 from __future__ import annotations

@@ -107,3 +107,26 @@ def test_a_mean_and_a_profile_come_with_intervals():
     point, low, high = performance_profile(row, CLEAN, levels)
     assert list(point) == [1.0, 0.75, 0.25, 0.0]  # seeds at 50, 60, 80 and 90 %
     assert np.all(low <= point) and np.all(point <= high)
+
+
+def test_probability_of_improvement_and_iqm_agree_with_rliable():
+    from rliable import metrics
+
+    rng = np.random.default_rng(7)
+    tasks = [(100, "none", 0.0, 0.0), (150, "none", 0.0, 0.0), (200, "none", 0.0, 0.0)]
+    a, b = RowOutcomes("a", "td3", "td3", 0.0, "s"), RowOutcomes("b", "td3", "td3", 0.0, "s")
+    for row, seeds, level in ((a, 10, 0.8), (b, 7, 0.7)):
+        for cond in tasks:
+            row.conditions[cond] = {
+                str(k): "".join(np.where(rng.uniform(size=50) < level, "S", "T"))
+                for k in range(seeds)
+            }
+            row.first[cond] = 1_000_000_000
+    scores_a = np.stack([a.success(c).mean(axis=1) for c in tasks], axis=1)  # seeds x tasks
+    scores_b = np.stack([b.success(c).mean(axis=1) for c in tasks], axis=1)
+    c = compare(a, b, tasks, "clean", replicates=50)
+    assert c.improvement.value == pytest.approx(
+        metrics.probability_of_improvement(scores_a, scores_b)
+    )
+    assert c.iqm_a.value == pytest.approx(100 * metrics.aggregate_iqm(scores_a))
+    assert c.iqm_b.value == pytest.approx(100 * metrics.aggregate_iqm(scores_b))
