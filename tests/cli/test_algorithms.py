@@ -23,6 +23,9 @@ def test_sac_and_td3_with_replay_noise_train_evaluate_and_report(tmp_path):
     out = tmp_path / "runs"
     invoke_ok("train", spec, "--algo", "sac", "--out", out, "-q")
     invoke_ok("train", spec, "--algo", "td3", "--noise-std", "0.05", "--out", out, "-q")
+    # a run name may hold the variant: the paper preset's runs are "{variant}-preset-train"
+    named = ["--set", "tracking.run_name={variant}-tiny", "--episodes", "2", "--seeds", "0"]
+    invoke_ok("train", spec, "--algo", "ddpg", "--noise-std", "0.1", *named, "--out", out, "-q")
     for name in ("sac-train", "dl-td3-train"):
         invoke_ok(
             "evaluate", f"latest:{name}", "--episodes", "6", "--obstacles", "0,5", "--runs", out
@@ -35,6 +38,7 @@ def test_sac_and_td3_with_replay_noise_train_evaluate_and_report(tmp_path):
     assert tags["dl-td3-train"]["navbench.variant"] == "dl-td3"
     assert tags["dl-td3-train"]["replay_noise_std"] == "0.05"
     assert tags["sac-train"]["navbench.variant"] == "sac"
+    assert tags["dl-ddpg-noise0.1-tiny"]["replay_noise_std"] == "0.1"
     report = tmp_path / "report"
     invoke_ok("report", "--experiment", "algos", "--out", report, "--runs", out)
     text = (report / "report.md").read_text()
