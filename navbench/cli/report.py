@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -42,8 +42,7 @@ def report(
 
     Markdown and CSV with the paper's numbers beside, from the evaluations logged in MLflow.
     """
-    from navbench.reporting.report import collect, write_comparisons, write_report
-    from navbench.tracking import Tracker
+    from navbench.reporting.report import write_comparisons, write_report
 
     formats = [f.strip() for f in format_.split(",") if f.strip()]
     with bad_input():
@@ -52,30 +51,48 @@ def report(
         if fault not in ("delay", "runaway"):
             raise ValueError(f"--fault: must be delay or runaway, got {fault!r}")
         pairs = [parse_pair(text) for text in compare or []]
-        if outcomes is not None:
-            from navbench.reporting.outcomes import read_outcomes_csv
-
-            if not pairs:
-                raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
-            rows = read_outcomes_csv(outcomes)
-            check_labels(pairs, [row.label for row in rows])
-        else:
-            tracker = Tracker.connect(tracking_uri, runs, create=False)
-            found = collect(tracker, experiment)
-            if not found:
-                raise ValueError(
-                    f"--experiment: no evaluated runs in {experiment!r}; "
-                    "run navbench evaluate first"
-                )
-            check_labels(pairs, [row.label for row in found])
-    if outcomes is not None:
-        files, _ = write_comparisons(rows, pairs, out, formats, figures)
+        source = open_source(pairs, outcomes, experiment, tracking_uri, runs)
+    if isinstance(source, list):  # the rows of an outcomes.csv
+        files, _ = write_comparisons(source, pairs, out, formats, figures)
     else:
         files = write_report(
-            tracker, experiment, out, formats, fault=fault, figures=figures, pairs=pairs
+            source, experiment, out, formats, fault=fault, figures=figures, pairs=pairs
         )
     for file in files:
         console.print(f"wrote {file}")
+
+
+def open_source(
+    pairs: list[tuple[str, str]],
+    outcomes: Path | None,
+    experiment: str,
+    tracking_uri: str | None,
+    runs: Path,
+) -> Any:
+    """What the report is made from: the rows of ``outcomes`` (a list) when given, else the
+    tracking store holding ``experiment``; ``ValueError`` naming the option when it is not
+    there or a compared label is not one of its rows."""
+    from navbench.reporting.report import collect
+    from navbench.tracking import Tracker
+
+    if outcomes is not None:
+        from navbench.reporting.outcomes import read_outcomes_csv
+
+        if not pairs:
+            raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
+        if not outcomes.is_file():
+            raise ValueError(f"--outcomes: no file {outcomes} (a report's outcomes.csv)")
+        rows = read_outcomes_csv(outcomes)
+        check_labels(pairs, [row.label for row in rows])
+        return rows
+    tracker = Tracker.connect(tracking_uri, runs, create=False)
+    found = collect(tracker, experiment)
+    if not found:
+        raise ValueError(
+            f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
+        )
+    check_labels(pairs, [row.label for row in found])
+    return tracker
 
 
 def parse_pair(text: str) -> tuple[str, str]:

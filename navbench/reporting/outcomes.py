@@ -143,7 +143,11 @@ def read_outcomes_csv(path: Path) -> list[RowOutcomes]:
     and line when a row is malformed."""
     rows: dict[str, RowOutcomes] = {}
     with open(path, newline="") as handle:
-        for line, record in enumerate(csv.DictReader(handle), start=2):
+        reader = csv.DictReader(handle)
+        missing = [name for name in _COLUMNS if name not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(f"{path}: not an outcomes.csv (no column {', '.join(missing)})")
+        for line, record in enumerate(reader, start=2):
             try:
                 codes = record["outcomes"]
                 if len(codes) != int(record["episodes"]) or set(codes) - {

@@ -49,3 +49,30 @@ def test_noise_curves_need_three_levels_of_one_algorithm_and_setup(tmp_path):
     assert {k: [r.replay_noise for r in v] for k, v in curves.items()} == {"ddpg": [0.0, 0.05, 0.2]}
     files = write_comparison_figures(rows, tmp_path)
     assert [f.name for f in files] == ["replay_noise.png", "performance_profile_200.png"]
+
+
+def test_a_csv_that_is_not_an_outcomes_file_is_refused_in_one_line(tmp_path):
+    path = tmp_path / "tables.csv"
+    path.write_text("table,run,column\nt,r,c\n")
+    with pytest.raises(ValueError, match=r"tables.csv: not an outcomes.csv \(no column row, "):
+        read_outcomes_csv(path)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--compare", "a-b"], "--compare: expected A:B (two row labels), got 'a-b'"),
+        (["--outcomes", "missing.csv"], "--outcomes: give the pairs to compare with --compare"),
+        (["--outcomes", "missing.csv", "--compare", "a:b"], "--outcomes: no file missing.csv"),
+    ],
+)
+def test_bad_comparison_options_get_one_line(tmp_path, monkeypatch, args, needle):
+    from typer.testing import CliRunner
+
+    from navbench.cli import app
+
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, ["report", *args, "--out", "rep"])
+    assert result.exit_code == 2, result.output
+    assert needle in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "rep").exists()
