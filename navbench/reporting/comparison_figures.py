@@ -100,13 +100,18 @@ def write_comparison_figures(
     rows: Sequence[RowOutcomes], out: Path, profile_obstacles: int = 200
 ) -> list[Path]:
     """The noise-curve figure (when there is a curve) and the performance profile at
-    ``profile_obstacles`` (of the rows evaluated there) into ``out``; returns the files."""
+    ``profile_obstacles`` (of the trained rows evaluated there, replay noise 0 or the DL
+    default) into ``out``; returns the files."""
     files = []
     curves = noise_curves(rows)
     if curves and clean_conditions([r for c in curves.values() for r in c]):
         files.append(save_figure(noise_curve_figure(curves), out / "replay_noise.png"))
     cond = (profile_obstacles, "none", 0.0, 0.0)
-    profiled = [row for row in rows if cond in row.conditions and row.setup]
+    # one line per algorithm: trained rows at no replay noise or the DL default (the noise
+    # curve's other levels are its figure's)
+    profiled = [
+        row for row in rows if cond in row.conditions and row.setup and "-noise" not in row.variant
+    ]
     if profiled:
         path = out / f"performance_profile_{profile_obstacles}.png"
         files.append(save_figure(profile_figure(profiled, cond), path))

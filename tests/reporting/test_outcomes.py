@@ -2,6 +2,7 @@
 
 import pytest
 
+from navbench.reporting import comparison_figures
 from navbench.reporting.comparison_figures import noise_curves, write_comparison_figures
 from navbench.reporting.outcomes import RowOutcomes, read_outcomes_csv, write_outcomes_csv
 
@@ -36,7 +37,7 @@ def test_a_malformed_outcomes_line_is_named(tmp_path):
         read_outcomes_csv(path)
 
 
-def test_noise_curves_need_three_levels_of_one_algorithm_and_setup(tmp_path):
+def test_noise_curves_need_three_levels_of_one_algorithm_and_setup(tmp_path, monkeypatch):
     rows = [
         _row("ddpg", "ddpg", 0.0),
         _row("dl-ddpg", "dl-ddpg", 0.05),
@@ -49,6 +50,15 @@ def test_noise_curves_need_three_levels_of_one_algorithm_and_setup(tmp_path):
     assert {k: [r.replay_noise for r in v] for k, v in curves.items()} == {"ddpg": [0.0, 0.05, 0.2]}
     files = write_comparison_figures(rows, tmp_path)
     assert [f.name for f in files] == ["replay_noise.png", "performance_profile_200.png"]
+    rows[2].variant = "dl-ddpg-noise0.2"  # the curve's other levels stay out of the profile
+    drawn = []
+    real = comparison_figures.profile_figure
+    monkeypatch.setattr(
+        comparison_figures, "profile_figure", lambda rs, c: drawn.extend(rs) or real(rs, c)
+    )
+    write_comparison_figures(rows, tmp_path)
+    drawn = [row.label for row in drawn]
+    assert "dl-ddpg-0.2" not in drawn and "dl-ddpg" in drawn
 
 
 def test_a_csv_that_is_not_an_outcomes_file_is_refused_in_one_line(tmp_path):
