@@ -13,10 +13,11 @@ each with a 95 % percentile interval from one stratified bootstrap:
 - the **interquartile mean** (IQM) of each row's per-seed success rates over the scope's
   seeds and tasks (:func:`scipy.stats.trim_mean` at 25 %).
 
-The bootstrap is stratified by task and goes two levels down: in each replicate and task,
-each row's seeds are resampled (with replacement, independently: seed k of A and seed k of B
-are different agents), then the scenarios are resampled, *the same draw for both rows* (the
-pairing), and every resampled seed is scored on the resampled scenarios. rliable's own
+The bootstrap goes two levels down. In each replicate, each row's seeds are resampled once
+(with replacement, independently for A and B: seed k of A and seed k of B are different
+agents), and the same draw serves every task of the scope, since one agent plays them all;
+then, in each task, the scenarios are resampled, *the same draw for both rows* (the pairing),
+and every drawn seed is scored on the drawn scenarios. rliable's own
 bootstrap resamples runs only, so this one is written here, on numpy, in a few lines (the
 point estimates are checked against rliable's in the tests).
 """
@@ -86,7 +87,7 @@ def shared_tasks(a: RowOutcomes, b: RowOutcomes, scope: str) -> list[ConditionKe
         for cond in set(a.conditions) & set(b.conditions)
         if scope_of(cond) == scope
         and a.first[cond] == b.first[cond]
-        and _episodes(a, cond) == _episodes(b, cond)
+        and _episodes(a, cond) == _episodes(b, cond) > 0
     )
 
 
@@ -102,11 +103,17 @@ def compare(
     the pair and the tasks, so a report is the same every time."""
     key = f"{a.label}|{b.label}|{tasks}"
     rng = np.random.default_rng(zlib.crc32(key.encode()))
+    seeds_a, seeds_b = a.seeds(tasks), b.seeds(tasks)
+    if not seeds_a or not seeds_b:
+        raise ValueError(f"--compare: {a.label}:{b.label}: no seed evaluated in every {scope} task")
+    picks_a = _seed_draws(len(seeds_a), replicates, rng)  # one draw per replicate, every task
+    picks_b = _seed_draws(len(seeds_b), replicates, rng)
     diffs, improvements, scores_a, scores_b = [], [], [], []
     point_a, point_b = [], []
     for cond in tasks:
-        sa, sb = a.success(cond), b.success(cond)
-        ra, rb = _resampled_rates(sa, sb, replicates, rng)
+        sa, sb = a.success(cond, seeds_a), b.success(cond, seeds_b)
+        weights = _scenario_weights(sa.shape[1], replicates, rng)  # one draw for both rows
+        ra, rb = _rates(sa, weights, picks_a), _rates(sb, weights, picks_b)
         diffs.append((ra.mean(axis=1) - rb.mean(axis=1), sa.mean() - sb.mean()))
         improvements.append((_improvement(ra, rb), _improvement(sa.mean(1), sb.mean(1))))
         scores_a.append(ra)
@@ -118,9 +125,9 @@ def compare(
         b.label,
         scope,
         tuple(tasks),
-        len(a.conditions[tasks[0]]),
-        len(b.conditions[tasks[0]]),
-        _episodes(a, tasks[0]),
+        len(seeds_a),
+        len(seeds_b),
+        min(_episodes(a, cond) for cond in tasks),
         _estimate(diffs, 100.0),
         _estimate(improvements, 1.0),
         _iqm(point_a, scores_a),
@@ -153,8 +160,7 @@ def mean_success(row: RowOutcomes, cond: ConditionKey, replicates: int = REPLICA
     """A row's mean success (%) in one condition, with the same two-level bootstrap (seeds,
     then scenarios) as the comparisons."""
     rng = np.random.default_rng(zlib.crc32(f"{row.label}|{cond}".encode()))
-    success = row.success(cond)
-    rates, _ = _resampled_rates(success, success[:1], replicates, rng)
+    rates, success = _resampled(row, cond, replicates, rng)
     return _estimate([(rates.mean(axis=1), success.mean())], 100.0)
 
 
@@ -165,29 +171,41 @@ def performance_profile(
     (0-1), with its 95 % band (seeds, then scenarios, resampled): three arrays like
     ``levels``."""
     rng = np.random.default_rng(zlib.crc32(f"profile|{row.label}|{cond}".encode()))
-    success = row.success(cond)
-    rates, _ = _resampled_rates(success, success[:1], replicates, rng)
+    rates, success = _resampled(row, cond, replicates, rng)
     above = (rates[:, :, None] > levels[None, None, :]).mean(axis=1)
     point = (success.mean(axis=1)[:, None] > levels[None, :]).mean(axis=0)
     low, high = np.quantile(above, [0.025, 0.975], axis=0)
     return point, low, high
 
 
-def _resampled_rates(
-    a: np.ndarray, b: np.ndarray, replicates: int, rng: np.random.Generator
+def _resampled(
+    row: RowOutcomes, cond: ConditionKey, replicates: int, rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-seed success rates of both rows in each replicate, (replicates, seeds) each: seeds
-    resampled per row, scenarios resampled once for both (weights: how often each is drawn)."""
-    episodes = a.shape[1]
+    """One row's per-seed success rates in ``cond`` in each replicate (replicates, seeds) and
+    its (seeds, scenarios) successes."""
+    success = row.success(cond)
+    weights = _scenario_weights(success.shape[1], replicates, rng)
+    return _rates(success, weights, _seed_draws(len(success), replicates, rng)), success
+
+
+def _seed_draws(seeds: int, replicates: int, rng: np.random.Generator) -> np.ndarray:
+    """Seed indices drawn with replacement, (replicates, seeds)."""
+    return rng.integers(0, seeds, size=(replicates, seeds))
+
+
+def _scenario_weights(episodes: int, replicates: int, rng: np.random.Generator) -> np.ndarray:
+    """How often each scenario is drawn (with replacement) in each replicate, (replicates,
+    episodes)."""
     draws = rng.integers(0, episodes, size=(replicates, episodes))
     weights = np.zeros((replicates, episodes))
     np.add.at(weights, (np.arange(replicates)[:, None], draws), 1.0)
-    out = []
-    for success in (a, b):
-        rates = weights @ success.T / episodes  # (replicates, seeds): every seed, resampled
-        picks = rng.integers(0, success.shape[0], size=(replicates, success.shape[0]))
-        out.append(np.take_along_axis(rates, picks, axis=1))
-    return out[0], out[1]
+    return weights
+
+
+def _rates(success: np.ndarray, weights: np.ndarray, picks: np.ndarray) -> np.ndarray:
+    """The success rates of the drawn seeds on the drawn scenarios, (replicates, seeds)."""
+    every = weights @ success.T / success.shape[1]  # every seed under each replicate's draw
+    return np.take_along_axis(every, picks, axis=1)
 
 
 def _improvement(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -213,8 +231,9 @@ def _iqm(points: list[np.ndarray], replicates: list[np.ndarray]) -> Estimate:
 
 
 def _episodes(row: RowOutcomes, cond: ConditionKey) -> int:
+    """The scenarios every seed of ``row`` played in ``cond``; 0 when the seeds differ."""
     lengths = {len(codes) for codes in row.conditions[cond].values()}
-    return lengths.pop() if len(lengths) == 1 else -1
+    return lengths.pop() if len(lengths) == 1 else 0
 
 
 def task_label(cond: ConditionKey) -> str:

@@ -61,13 +61,32 @@ class RowOutcomes:
     conditions: dict[ConditionKey, dict[str, str]] = field(default_factory=dict)
     first: dict[ConditionKey, int] = field(default_factory=dict)
 
-    def success(self, cond: ConditionKey) -> np.ndarray:
-        """Successes of ``cond`` as a (seeds, scenarios) array of 0.0 / 1.0, seeds in order."""
+    def success(self, cond: ConditionKey, seeds: Sequence[str] | None = None) -> np.ndarray:
+        """Successes of ``cond`` as a (seeds, scenarios) array of 0.0 / 1.0: of ``seeds`` in
+        that order, or of every seed in seed order."""
         by_seed = self.conditions[cond]
-        return np.array(
-            [[c == SUCCESS for c in by_seed[s]] for s in sorted(by_seed, key=_seed_order)],
-            dtype=float,
-        )
+        chosen = sorted(by_seed, key=_seed_order) if seeds is None else seeds
+        return np.array([[c == SUCCESS for c in by_seed[s]] for s in chosen], dtype=float)
+
+    def add(self, cond: ConditionKey, seed: str, codes: str, first: int) -> None:
+        """Record a seed's outcomes in ``cond`` from scenario ``first`` on (replacing an older
+        evaluation of that seed); ``ValueError`` when its other seeds played other scenarios.
+        A fault at probability 0 is the clean condition."""
+        if cond[1] != "none" and cond[2] == 0.0:
+            cond = (cond[0], "none", 0.0, cond[3])
+        others = set(self.conditions.get(cond, {})) - {seed}
+        if others and self.first[cond] != first:
+            raise ValueError(
+                f"{self.label}: seed {seed} played scenarios from {first} in {cond}, "
+                f"its other seeds from {self.first[cond]}"
+            )
+        self.conditions.setdefault(cond, {})[seed] = codes
+        self.first[cond] = first
+
+    def seeds(self, conds: Sequence[ConditionKey]) -> list[str]:
+        """The seeds evaluated in every one of ``conds``, in seed order."""
+        common = set.intersection(*(set(self.conditions[c]) for c in conds))
+        return sorted(common, key=_seed_order)
 
     @property
     def base(self) -> str:
@@ -80,7 +99,11 @@ def load_outcomes(tracker: Tracker, rows: Sequence[ReportRow]) -> list[RowOutcom
     a baseline's evaluation runs); rows with none are left out."""
     found = []
     for row in rows:
-        runs = row.run_ids or sorted({s.run_id for res in row.conditions.values() for s in res})
+        # a baseline's evaluation runs, oldest first: the newest evaluation of a condition stays
+        runs = row.run_ids or sorted(
+            {s.run_id for res in row.conditions.values() for s in res},
+            key=lambda run_id: tracker.get_run(run_id).info.start_time,
+        )
         first = tracker.get_run(runs[0]).data
         params = first.params if row.kind == "train" else {}
         noise = float(first.tags.get(NOISE_FIELD, 0)) if row.kind == "train" else 0.0
@@ -99,11 +122,11 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
         a.path for a in tracker.list_artifacts(run_id, "evaluation") if a.is_dir
     )  # UTC times: oldest first, so the newest evaluation of a condition stays
     for folder in folders:
+        names = {Path(a.path).name for a in tracker.list_artifacts(run_id, folder)}
+        if "episodes.csv" not in names:  # an evaluation folder of an older navbench
+            continue
         with tempfile.TemporaryDirectory() as tmp:
-            try:
-                path = tracker.download(run_id, f"{folder}/episodes.csv", Path(tmp))
-            except Exception:  # an evaluation folder without episodes (older runs)
-                continue
+            path = tracker.download(run_id, f"{folder}/episodes.csv", Path(tmp))
             frame = pd.read_csv(path, dtype={"seed": str})
         frame["seed"] = frame["seed"].fillna("-")
         keys = ["seed", "obstacles", "fault", "fault_prob", "sensor_noise"]
@@ -118,8 +141,7 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
             scenarios = group["scenario_seed"].to_numpy(dtype=np.int64)
             if np.any(np.diff(scenarios) != 1):
                 raise ValueError(f"{folder}: scenario seeds of {cond} are not consecutive")
-            out.conditions.setdefault(cond, {})[str(seed)] = "".join(codes)
-            out.first[cond] = int(scenarios[0])
+            out.add(cond, str(seed), "".join(codes), int(scenarios[0]))
 
 
 def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
@@ -172,8 +194,7 @@ def read_outcomes_csv(path: Path) -> list[RowOutcomes]:
                         record["setup"],
                     ),
                 )
-                row.conditions.setdefault(cond, {})[record["seed"]] = codes
-                row.first[cond] = int(record["first_scenario"])
+                row.add(cond, record["seed"], codes, int(record["first_scenario"]))
             except (KeyError, TypeError, ValueError) as error:
                 raise ValueError(f"{path}:{line}: {error}") from None
     return list(rows.values())

@@ -223,11 +223,28 @@ def open_resume(
     except SpecError as error:
         raise TrackingError(f"--resume: {error.lines[0]}") from None
     trainer = PopulationTrainer.from_checkpoint(local, spec.train.device)
-    children = {
-        int(child.data.tags["agent"]): child.info.run_id
-        for child in tracker.children(run_id, run.info.experiment_id)
-    }
+    children = children_by_agent(tracker, run_id, run.info.experiment_id)
     return Resumable(spec, tracker, run_id, children, trainer)
+
+
+def children_by_agent(tracker: Tracker, run_id: str, experiment_id: str) -> dict[int, str]:
+    """The seed runs of training run ``run_id``: agent index -> run id."""
+    return {
+        int(child.data.tags["agent"]): child.info.run_id
+        for child in tracker.children(run_id, experiment_id)
+    }
+
+
+def has_checkpoint(tracker: Tracker, run_id: str, out: Path) -> bool:
+    """Whether training run ``run_id`` has a checkpoint to resume from, here (under ``out``)
+    or in the tracking store."""
+    from navbench.spec import TrackingSection
+
+    spec_out = RunSpec().model_copy(update={"tracking": TrackingSection(out=out)})
+    if (run_dir(spec_out, run_id) / CHECKPOINT_NAME).exists():
+        return True
+    stored = tracker.list_artifacts(run_id, "checkpoints")
+    return any(Path(a.path).name == CHECKPOINT_NAME for a in stored)
 
 
 def resume(

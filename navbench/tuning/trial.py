@@ -3,6 +3,7 @@ validations, whose objective is the final validation success rate averaged over 
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -72,7 +73,11 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     say(f"trial {trial.number} started: {shown} ({spec.train.episodes} episodes)")
     pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
     earlier = earlier_run(trial, spec, tracker) if sweep.grid else None
-    outcome = None if earlier is None else continue_run(earlier, trial, spec, tracker, pruning)
+    outcome = (
+        None
+        if earlier is None
+        else continue_run(earlier, trial, spec, tracker, pruning, sweep.dead_worker_s)
+    )
     if outcome is None:
         outcome = train(
             spec,
@@ -111,13 +116,13 @@ def earlier_run(trial: Any, spec: Any, tracker: Any) -> Any | None:
     from navbench.tuning.campaign import POINT
 
     point = trial.user_attrs.get(POINT)
-    wanted = spec.model_dump(mode="json")
+    wanted = configuration(spec.model_dump(mode="json"))
     failed = [
         t
         for t in trial.study.get_trials(deepcopy=False, states=(TrialState.FAIL,))
         if t.user_attrs.get(POINT) == point
         and "mlflow_run_id" in t.user_attrs
-        and t.user_attrs.get("spec") == wanted
+        and configuration(t.user_attrs.get("spec") or {}) == wanted
     ]
     if not failed:
         return None
@@ -126,35 +131,62 @@ def earlier_run(trial: Any, spec: Any, tracker: Any) -> Any | None:
 
 
 def continue_run(
-    run: Any, trial: Any, spec: Any, tracker: Any, pruning: TrialPruning
+    run: Any, trial: Any, spec: Any, tracker: Any, pruning: TrialPruning, quiet_s: float
 ) -> Any | None:
     """Take over the training ``run`` of a failed trial of the same grid point: a finished
     training is kept as it is (its trial failed later, e.g. while evaluating), a stopped one is
     resumed from its checkpoint (the same numbers as never stopping); returns the training's
-    outcome, or None when the run has no checkpoint yet (it is marked FAILED: train anew)."""
-    from navbench.tracking import TrackingError
-    from navbench.training.run import open_resume, resume
+    outcome. Returns None (train anew) when the run logged anything in the last ``quiet_s``
+    seconds (its worker may live on: a database outage outlasting the heartbeat fails live
+    trials too) or has no checkpoint yet (it is marked FAILED)."""
+    from navbench.training.run import children_by_agent, has_checkpoint, open_resume, resume
     from navbench.training.tracked_loop import TrainOutcome
 
     run_id = run.info.run_id
     if run.info.status == "FINISHED":
         take_over(run_id, trial, tracker)
         say(f"trial {trial.number}: run {run_id} of its grid point finished training; kept")
-        children = {
-            int(child.data.tags["agent"]): child.info.run_id
-            for child in tracker.children(run_id, run.info.experiment_id)
-        }
+        children = children_by_agent(tracker, run_id, run.info.experiment_id)
         return TrainOutcome(run_id, children, True, Path())
-    try:
-        stopped = open_resume(run_id, tracker.uri, spec.tracking.out)
-    except TrackingError:  # no checkpoint yet: nothing worth keeping
+    if time.time() - last_logged(tracker, run) < quiet_s:
+        say(f"trial {trial.number}: run {run_id} of its grid point is still logging; anew")
+        return None
+    if not has_checkpoint(tracker, run_id, spec.tracking.out):
         tracker.set_tag(run_id, "navbench.trial_state", "FAIL")
         tracker.set_status(run_id, "FAILED")
         say(f"trial {trial.number}: run {run_id} of its grid point had no checkpoint yet")
         return None
+    stopped = open_resume(run_id, tracker.uri, spec.tracking.out)
     take_over(run_id, trial, tracker)
     say(f"trial {trial.number}: resuming run {run_id} of its grid point from its checkpoint")
     return resume(stopped, observer=pruning, should_stop=lambda: pruning.pruned)
+
+
+def last_logged(tracker: Any, run: Any) -> float:
+    """When (Unix seconds) a training run's first seed last logged an episode (its start if
+    none has)."""
+    from navbench.training.run import children_by_agent
+
+    children = children_by_agent(tracker, run.info.run_id, run.info.experiment_id)
+    stamps = [run.info.start_time]
+    if children:
+        history = tracker.metric_history(children[min(children)], "env_steps")
+        stamps += [m.timestamp for m in history]
+    return max(stamps) / 1000.0
+
+
+def configuration(dump: dict[str, Any]) -> dict[str, Any]:
+    """A spec (as JSON) without where and how fast it runs (store, threads, device): two
+    trials of one grid point on different machines have the same configuration."""
+    out = {section: dict(values) for section, values in dump.items() if isinstance(values, dict)}
+    for section, field in (
+        ("tracking", "out"),
+        ("tracking", "tracking_uri"),
+        ("train", "threads"),
+        ("train", "device"),
+    ):
+        out.get(section, {}).pop(field, None)
+    return out
 
 
 def take_over(run_id: str, trial: Any, tracker: Any) -> None:

@@ -130,3 +130,33 @@ def test_probability_of_improvement_and_iqm_agree_with_rliable():
     )
     assert c.iqm_a.value == pytest.approx(100 * metrics.aggregate_iqm(scores_a))
     assert c.iqm_b.value == pytest.approx(100 * metrics.aggregate_iqm(scores_b))
+
+
+def test_one_seed_draw_serves_every_task_of_a_scope():
+    # A's seed 0 solves everything and its seed 1 nothing, at each of four obstacle counts; B
+    # is at 50 % everywhere. One agent plays every task, so a replicate that draws seed 1
+    # twice is 50 points behind on all four at once: the interval must reach about -50. (Seeds
+    # drawn afresh per task would average that away, to about +-35.)
+    tasks = [(n, "none", 0.0, 0.0) for n in (100, 125, 150, 200)]
+    a, b = RowOutcomes("a", "td3", "td3", 0.0, "s"), RowOutcomes("b", "td3", "td3", 0.0, "s")
+    for cond in tasks:
+        a.conditions[cond] = {"0": _codes(100, 100), "1": _codes(0, 100)}
+        b.conditions[cond] = {"0": _codes(50, 100), "1": _codes(50, 100)}
+        a.first[cond] = b.first[cond] = 1_000_000_000
+    c = compare(a, b, tasks, "clean")
+    assert c.difference.value == pytest.approx(0.0)
+    assert c.difference.low <= -45.0 and c.difference.high >= 45.0
+
+
+def test_only_seeds_evaluated_in_every_task_are_compared_and_ragged_seeds_are_not_shared():
+    tasks = [(100, "none", 0.0, 0.0), (200, "none", 0.0, 0.0)]
+    a = _row("a", [_codes(5, 10), _codes(6, 10)], tasks[0])
+    a.conditions[tasks[1]] = {"0": _codes(4, 10)}  # seed 1 not evaluated at 200
+    a.first[tasks[1]] = 1_000_000_000
+    b = _row("b", [_codes(5, 10)], tasks[0])
+    b.conditions[tasks[1]] = {"0": _codes(5, 10)}
+    b.first[tasks[1]] = 1_000_000_000
+    c = compare(a, b, tasks, "clean", replicates=50)
+    assert (c.seeds_a, c.seeds_b) == (1, 1)
+    ragged = _row("r", [_codes(5, 10), _codes(5, 12)])
+    assert shared_tasks(ragged, _row("b", [_codes(5, 10)]), "clean") == []

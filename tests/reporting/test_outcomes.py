@@ -86,3 +86,15 @@ def test_bad_comparison_options_get_one_line(tmp_path, monkeypatch, args, needle
     assert result.exit_code == 2, result.output
     assert needle in result.output and "Traceback" not in result.output
     assert not (tmp_path / "rep").exists()
+
+
+def test_seeds_of_one_condition_must_share_their_scenarios_and_probability_0_is_clean():
+    row = RowOutcomes("a", "td3", "td3", 0.0, "s")
+    row.add((150, "runaway", 0.0, 0.0), "0", "SS", 7)
+    assert list(row.conditions) == [(150, "none", 0.0, 0.0)]
+    row.add((150, "none", 0.0, 0.0), "0", "ST", 9)  # a newer evaluation of the same seed
+    assert row.first[(150, "none", 0.0, 0.0)] == 9
+    with pytest.raises(
+        ValueError, match=r"a: seed 1 played scenarios from 7 in .*other seeds from 9"
+    ):
+        row.add((150, "none", 0.0, 0.0), "1", "SS", 7)

@@ -188,3 +188,35 @@ def test_a_campaign_evaluates_with_each_of_its_evaluations_and_the_report_compar
     redone = CliRunner().invoke(app, [*args, *pair, "--no-figures"])
     assert redone.exit_code == 0, redone.output
     assert (again / "comparisons.csv").read_text() == (report / "comparisons.csv").read_text()
+
+
+def test_a_run_still_logging_is_not_taken_over_and_a_quiet_one_is(tmp_path):
+    """A failed trial's run that logged within dead_worker_s may have a live worker (a
+    database outage fails live trials too): the point is trained anew, not resumed under it."""
+    from types import SimpleNamespace
+
+    from navbench.training.run import train
+    from navbench.tuning.trial import TrialPruning, configuration, continue_run
+
+    spec = load_sweep(_files(tmp_path))[1]
+    out = tmp_path / "runs"
+    spec = spec.model_copy(update={"tracking": spec.tracking.model_copy(update={"out": out})})
+    tracker = Tracker.connect(None, out)
+    run_id = train(spec, tracker=tracker).parent_run_id
+    tracker.set_status(run_id, "RUNNING")  # as a worker killed mid-run leaves it
+    attrs = {}
+    trial = SimpleNamespace(number=7, set_user_attr=attrs.__setitem__)
+    pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
+    run = tracker.get_run(run_id)
+    assert continue_run(run, trial, spec, tracker, pruning, quiet_s=3600) is None
+    assert "navbench.trial" not in tracker.get_run(run_id).data.tags  # left alone
+    resumed = continue_run(run, trial, spec, tracker, pruning, quiet_s=0)
+    assert resumed.parent_run_id == run_id and attrs["mlflow_run_id"] == run_id
+    assert tracker.get_run(run_id).data.tags["navbench.trial"] == "7"
+    # where a grid point runs is not what it is: another store, threads or device is the same
+    dumped = spec.model_dump(mode="json")
+    moved = {**dumped, "train": {**dumped["train"], "threads": 1, "device": "cuda"}}
+    moved["tracking"] = {**dumped["tracking"], "out": "/elsewhere"}
+    assert configuration(moved) == configuration(dumped)
+    longer = {**dumped, "train": {**dumped["train"], "episodes": 99}}
+    assert configuration(longer) != configuration(dumped)
