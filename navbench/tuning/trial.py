@@ -72,12 +72,9 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     )
     say(f"trial {trial.number} started: {shown} ({spec.train.episodes} episodes)")
     pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
-    earlier = earlier_run(trial, spec, tracker) if sweep.grid else None
-    outcome = (
-        None
-        if earlier is None
-        else continue_run(earlier, trial, spec, tracker, pruning, sweep.dead_worker_s)
-    )
+    quiet_s = min(QUIET_S, sweep.dead_worker_s / 2)
+    earlier = earlier_runs(trial, spec, tracker) if sweep.grid else []
+    outcome = continue_run(earlier, trial, spec, tracker, pruning, quiet_s)
     if outcome is None:
         outcome = train(
             spec,
@@ -106,11 +103,11 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     return value
 
 
-def earlier_run(trial: Any, spec: Any, tracker: Any) -> Any | None:
-    """The MLflow training run that a failed trial of this campaign trial's grid point left
-    (the newest with a run, trained from the same spec), or None. A worker that died (a stopped
-    session, a killed machine) leaves its run with a checkpoint: the point goes on from there
-    instead of starting over."""
+def earlier_runs(trial: Any, spec: Any, tracker: Any) -> list[Any]:
+    """The MLflow training runs that failed trials of this campaign trial's grid point left,
+    trained from the same configuration, newest first. A worker that died (a stopped session,
+    a killed machine) leaves its run with a checkpoint: the point goes on from there instead of
+    starting over."""
     from optuna.trial import TrialState
 
     from navbench.tuning.campaign import POINT
@@ -124,42 +121,44 @@ def earlier_run(trial: Any, spec: Any, tracker: Any) -> Any | None:
         and "mlflow_run_id" in t.user_attrs
         and configuration(t.user_attrs.get("spec") or {}) == wanted
     ]
-    if not failed:
-        return None
-    newest = max(failed, key=lambda t: t.number)
-    return tracker.get_run(newest.user_attrs["mlflow_run_id"])
+    newest = sorted(failed, key=lambda t: -t.number)
+    return [tracker.get_run(t.user_attrs["mlflow_run_id"]) for t in newest]
 
 
 def continue_run(
-    run: Any, trial: Any, spec: Any, tracker: Any, pruning: TrialPruning, quiet_s: float
+    runs: list[Any], trial: Any, spec: Any, tracker: Any, pruning: TrialPruning, quiet_s: float
 ) -> Any | None:
-    """Take over the training ``run`` of a failed trial of the same grid point: a finished
-    training is kept as it is (its trial failed later, e.g. while evaluating), a stopped one is
-    resumed from its checkpoint (the same numbers as never stopping); returns the training's
-    outcome. Returns None (train anew) when the run logged anything in the last ``quiet_s``
-    seconds (its worker may live on: a database outage outlasting the heartbeat fails live
-    trials too) or has no checkpoint yet (it is marked FAILED)."""
+    """Take over the newest of ``runs`` (failed trials' runs of this grid point) worth it: a
+    finished training is kept as it is (its trial failed later, e.g. while evaluating), a
+    stopped one is resumed from its checkpoint (the same numbers as never stopping), one
+    without a checkpoint yet is marked FAILED and an older one looked at. Returns the
+    training's outcome, or None (train anew) when there is none or the newest run logged
+    anything in the last ``quiet_s`` seconds (its worker may live on: a database outage longer
+    than the heartbeat fails live trials too)."""
     from navbench.training.run import children_by_agent, has_checkpoint, open_resume, resume
     from navbench.training.tracked_loop import TrainOutcome
 
-    run_id = run.info.run_id
-    if run.info.status == "FINISHED":
-        take_over(run_id, trial, tracker)
-        say(f"trial {trial.number}: run {run_id} of its grid point finished training; kept")
-        children = children_by_agent(tracker, run_id, run.info.experiment_id)
-        return TrainOutcome(run_id, children, True, Path())
-    if time.time() - last_logged(tracker, run) < quiet_s:
-        say(f"trial {trial.number}: run {run_id} of its grid point is still logging; anew")
-        return None
-    if not has_checkpoint(tracker, run_id, spec.tracking.out):
+    for run in runs:
+        run_id = run.info.run_id
+        if run.info.status == "FINISHED":
+            take_over(run_id, trial, tracker)
+            say(f"trial {trial.number}: run {run_id} of its grid point finished training; kept")
+            children = children_by_agent(tracker, run_id, run.info.experiment_id)
+            return TrainOutcome(run_id, children, True, Path())
+        if time.time() - last_logged(tracker, run) < quiet_s:
+            say(f"trial {trial.number}: run {run_id} of its grid point is still logging; anew")
+            return None
+        if has_checkpoint(tracker, run_id, spec.tracking.out):
+            stopped = open_resume(run_id, tracker.uri, spec.tracking.out)
+            take_over(run_id, trial, tracker)
+            say(
+                f"trial {trial.number}: resuming run {run_id} of its grid point from its checkpoint"
+            )
+            return resume(stopped, observer=pruning, should_stop=lambda: pruning.pruned)
         tracker.set_tag(run_id, "navbench.trial_state", "FAIL")
         tracker.set_status(run_id, "FAILED")
         say(f"trial {trial.number}: run {run_id} of its grid point had no checkpoint yet")
-        return None
-    stopped = open_resume(run_id, tracker.uri, spec.tracking.out)
-    take_over(run_id, trial, tracker)
-    say(f"trial {trial.number}: resuming run {run_id} of its grid point from its checkpoint")
-    return resume(stopped, observer=pruning, should_stop=lambda: pruning.pruned)
+    return None
 
 
 def last_logged(tracker: Any, run: Any) -> float:
@@ -200,6 +199,13 @@ def campaign_group(study: str, values: dict[str, Any]) -> str:
     e.g. ``paper-campaign: algo.name=td3`` (every seed of a configuration is one row)."""
     shown = [f"{k}={v}" for k, v in values.items() if k != "train.seeds"]
     return f"{study}: {', '.join(shown)}"
+
+
+#: A failed trial's run that logged within this many seconds (at most half of dead_worker_s)
+#: may still have its worker: a live worker's episodes are stamped every few seconds, while
+#: a dead one's trial fails dead_worker_s after its last heartbeat (beats are at most 30 s
+#: apart), so a dead worker's run has been silent for well over this.
+QUIET_S = 30.0
 
 
 def say(line: str) -> None:

@@ -208,9 +208,9 @@ def test_a_run_still_logging_is_not_taken_over_and_a_quiet_one_is(tmp_path):
     trial = SimpleNamespace(number=7, set_user_attr=attrs.__setitem__)
     pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
     run = tracker.get_run(run_id)
-    assert continue_run(run, trial, spec, tracker, pruning, quiet_s=3600) is None
+    assert continue_run([run], trial, spec, tracker, pruning, quiet_s=3600) is None
     assert "navbench.trial" not in tracker.get_run(run_id).data.tags  # left alone
-    resumed = continue_run(run, trial, spec, tracker, pruning, quiet_s=0)
+    resumed = continue_run([run], trial, spec, tracker, pruning, quiet_s=0)
     assert resumed.parent_run_id == run_id and attrs["mlflow_run_id"] == run_id
     assert tracker.get_run(run_id).data.tags["navbench.trial"] == "7"
     # where a grid point runs is not what it is: another store, threads or device is the same
