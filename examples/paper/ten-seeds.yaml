@@ -6,7 +6,7 @@
 # 150 obstacles under runaway faults, delay faults and sensor noise (the report's tables and
 # comparisons; power.sh runs this with the other two campaigns).
 #   navbench sweep examples/paper/ten-seeds.yaml --workers 2
-#   navbench report --experiment paper-power --compare
+#   navbench report --experiment paper-power --compare dl-ddpg-train:ddpg-train   (power.sh: every pair)
 base: ddpg.yaml
 study: paper-ten-seeds
 evaluate: &evaluations

@@ -42,6 +42,7 @@ def report(
 
     Markdown and CSV with the paper's numbers beside, from the evaluations logged in MLflow.
     """
+    from navbench.reporting.comparisons import parse_pair
     from navbench.reporting.report import write_comparisons, write_report
 
     formats = [f.strip() for f in format_.split(",") if f.strip()]
@@ -50,63 +51,44 @@ def report(
             raise ValueError(f"--format: expected md, csv or md,csv, got {format_!r}")
         if fault not in ("delay", "runaway"):
             raise ValueError(f"--fault: must be delay or runaway, got {fault!r}")
-        pairs = [parse_pair(text) for text in compare or []]
-        source = open_source(pairs, outcomes, experiment, tracking_uri, runs)
-    if isinstance(source, list):  # the rows of an outcomes.csv
-        files, _ = write_comparisons(source, pairs, out, formats, figures)
-    else:
-        files = write_report(
-            source, experiment, out, formats, fault=fault, figures=figures, pairs=pairs
-        )
+        for text in compare or []:
+            if ":" not in text.strip(":"):
+                raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
+        if outcomes is not None and not compare:
+            raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
+        source, labels = open_source(outcomes, experiment, tracking_uri, runs)
+        pairs = [parse_pair(text, labels) for text in compare or []]
+        # the comparisons are checked before anything is written: a bad pair leaves no report
+        if isinstance(source, list):  # the rows of an outcomes.csv
+            files, _ = write_comparisons(source, pairs, out, formats, figures)
+        else:
+            files = write_report(
+                source, experiment, out, formats, fault=fault, figures=figures, pairs=pairs
+            )
     for file in files:
         console.print(f"wrote {file}")
 
 
 def open_source(
-    pairs: list[tuple[str, str]],
-    outcomes: Path | None,
-    experiment: str,
-    tracking_uri: str | None,
-    runs: Path,
-) -> Any:
-    """What the report is made from: the rows of ``outcomes`` (a list) when given, else the
-    tracking store holding ``experiment``; ``ValueError`` naming the option when it is not
-    there or a compared label is not one of its rows."""
+    outcomes: Path | None, experiment: str, tracking_uri: str | None, runs: Path
+) -> tuple[Any, list[str]]:
+    """What the report is made from and its row labels: the rows of ``outcomes`` (a list)
+    when given, else the tracking store holding ``experiment``; ``ValueError`` naming the
+    option when it is not there."""
     from navbench.reporting.report import collect
     from navbench.tracking import Tracker
 
     if outcomes is not None:
         from navbench.reporting.outcomes import read_outcomes_csv
 
-        if not pairs:
-            raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
         if not outcomes.is_file():
             raise ValueError(f"--outcomes: no file {outcomes} (a report's outcomes.csv)")
         rows = read_outcomes_csv(outcomes)
-        check_labels(pairs, [row.label for row in rows])
-        return rows
+        return rows, [row.label for row in rows]
     tracker = Tracker.connect(tracking_uri, runs, create=False)
     found = collect(tracker, experiment)
     if not found:
         raise ValueError(
             f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
         )
-    check_labels(pairs, [row.label for row in found])
-    return tracker
-
-
-def parse_pair(text: str) -> tuple[str, str]:
-    """``A:B`` as the pair (A, B); ``ValueError`` naming ``--compare`` otherwise."""
-    left, sep, right = text.partition(":")
-    if not sep or not left.strip() or not right.strip() or ":" in right:
-        raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
-    return left.strip(), right.strip()
-
-
-def check_labels(pairs: list[tuple[str, str]], labels: list[str]) -> None:
-    """``ValueError`` naming ``--compare`` and the rows there are, for a label not among
-    ``labels``."""
-    for label in (name for pair in pairs for name in pair):
-        if label not in labels:
-            known = ", ".join(sorted(labels))
-            raise ValueError(f"--compare: no report row {label!r} (rows: {known})")
+    return tracker, [row.label for row in found]

@@ -113,6 +113,19 @@ def parse_conditions(
     return conditions(counts, fault, probs, noises)
 
 
+def plan_conditions(plan: Any) -> list[Condition]:
+    """The conditions of an ``eval:`` section (its obstacle counts x fault probabilities x
+    sensor-noise stds); ``ValueError`` naming the option when they do not make sense."""
+    return parse_conditions(
+        listed(plan.obstacles), plan.fault, listed(plan.fault_probs), listed(plan.sensor_noise)
+    )
+
+
+def listed(values: list[Any]) -> str:
+    """Values as ``navbench evaluate``'s comma-separated options write them (``0.1,0.2``)."""
+    return ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values)
+
+
 @dataclass(frozen=True)
 class Agent:
     """Something to evaluate: a controller with its algorithm, seed and MLflow run (if any)."""

@@ -259,14 +259,10 @@ def evaluation_plan(
     (``navbench evaluate``'s comma-separated strings) or else the training run's ``eval:``
     section, else navbench's defaults (1 000 episodes at 100, 150, 200 obstacles, no faults,
     no noise). ``ValueError`` naming the option when one is bad."""
-    from navbench.evaluation.conditions import parse_conditions
+    from navbench.evaluation.conditions import listed, parse_conditions
     from navbench.spec import EvalSection
 
     plan = target.eval_defaults or EvalSection()
-
-    def listed(values: list[Any]) -> str:
-        return ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values)
-
     conds = parse_conditions(
         obstacles if obstacles is not None else listed(plan.obstacles),
         fault if fault is not None else plan.fault,

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from navbench.reporting.comparisons import mean_success, performance_profile
+from navbench.reporting.comparisons import mean_success, performance_profile, scope_of
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.plots import save_figure
 from navbench.reporting.tables import ConditionKey
@@ -39,7 +39,7 @@ def clean_conditions(rows: Sequence[RowOutcomes]) -> list[ConditionKey]:
     """The clean conditions (no fault, no sensor noise) every one of ``rows`` holds, by
     obstacle count."""
     shared = set.intersection(*(set(r.conditions) for r in rows)) if rows else set()
-    return sorted(c for c in shared if c[1] == "none" and c[3] == 0.0)
+    return sorted(c for c in shared if scope_of(c) == "clean")
 
 
 def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:

@@ -143,17 +143,43 @@ def compare_pairs(
     """Every pair's comparison in every scope both rows share (rows named by label);
     ``ValueError`` naming a label that is not a row."""
     by_label = {row.label: row for row in rows}
+    check_labels(pairs, list(by_label))
     out = []
     for left, right in pairs:
-        for label in (left, right):
-            if label not in by_label:
-                known = ", ".join(sorted(by_label)) or "none"
-                raise ValueError(f"--compare: no evaluated row {label!r} (rows: {known})")
+        found = False
         for scope in SCOPES:
             tasks = shared_tasks(by_label[left], by_label[right], scope)
             if tasks:
                 out.append(compare(by_label[left], by_label[right], tasks, scope, replicates))
+                found = True
+        if not found:
+            raise ValueError(
+                f"--compare: {left}:{right}: no condition both were evaluated in on the same "
+                "scenarios and episodes"
+            )
     return out
+
+
+def check_labels(pairs: Sequence[tuple[str, str]], labels: Sequence[str]) -> None:
+    """``ValueError`` naming ``--compare`` and the rows there are, for a label of ``pairs``
+    not among ``labels``."""
+    for label in (name for pair in pairs for name in pair):
+        if label not in labels:
+            known = ", ".join(sorted(labels)) or "none"
+            raise ValueError(f"--compare: no evaluated row {label!r} (rows: {known})")
+
+
+def parse_pair(text: str, labels: Sequence[str]) -> tuple[str, str]:
+    """``A:B`` as the pair (A, B) of two of ``labels`` (which may hold ``:`` themselves, as a
+    ``module:function`` agent's do); ``ValueError`` naming ``--compare`` otherwise."""
+    splits = [(text[:i], text[i + 1 :]) for i, c in enumerate(text) if c == ":"]
+    for left, right in splits:
+        if left in labels and right in labels:
+            return left, right
+    if not splits or not all(splits[0]):
+        raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
+    check_labels([splits[0]], labels)
+    raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
 
 
 def mean_success(row: RowOutcomes, cond: ConditionKey, replicates: int = REPLICATES) -> Estimate:

@@ -125,13 +125,19 @@ def write_report(
             f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
         )
     tables = build_tables(rows, fault=fault)
+    outcomes: list[RowOutcomes] = []
+    if pairs:  # the comparisons are checked before anything is written
+        from navbench.reporting.comparisons import compare_pairs
+        from navbench.reporting.outcomes import load_outcomes
+
+        outcomes = load_outcomes(tracker, rows)
+        compare_pairs(outcomes, pairs, replicates=2)
     files = write_figures(tracker, rows, out) if figures else []
     pictures = [f for f in files if f.suffix == ".png"]
     compared = ""
     if pairs:
-        from navbench.reporting.outcomes import load_outcomes, write_outcomes_csv
+        from navbench.reporting.outcomes import write_outcomes_csv
 
-        outcomes = load_outcomes(tracker, rows)
         written, compared = write_comparisons(outcomes, pairs, out, formats, figures)
         files += [write_outcomes_csv(out / "outcomes.csv", outcomes), *written]
     if "md" in formats:
@@ -154,7 +160,8 @@ def write_comparisons(
     """The paired comparisons of ``pairs`` (``comparisons.md`` / ``.csv``) and, with
     ``figures``, success versus replay noise and the performance profile at 200 obstacles,
     into ``out``; returns the files and the comparisons' Markdown. ``ValueError`` naming
-    ``--compare`` when a label is not a row."""
+    ``--compare`` (before anything is written) when a label is not a row or a pair shares no
+    condition."""
     from navbench.reporting.comparison_figures import write_comparison_figures
     from navbench.reporting.comparisons import (
         compare_pairs,
@@ -163,6 +170,7 @@ def write_comparisons(
     )
 
     comparisons = compare_pairs(outcomes, pairs)
+    out.mkdir(parents=True, exist_ok=True)
     files = write_comparison_figures(outcomes, out) if figures else []
     text = comparisons_markdown(comparisons)
     if files:

@@ -17,6 +17,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from navbench.evaluation.conditions import plan_conditions
 from navbench.spec import (
     EvalSection,
     RunSpec,
@@ -104,6 +105,12 @@ class SweepSpec(BaseModel):
         empty = [name for name, values in self.grid.items() if not values]
         if empty:
             raise ValueError(f"grid: {empty[0]} lists no values")
+        for i, plan in enumerate(self.evaluations):
+            if plan is not None:  # refused now, not after a whole training
+                try:
+                    plan_conditions(plan)
+                except ValueError as error:
+                    raise ValueError(f"evaluate: entry {i + 1}: {error}") from None
         return self
 
     @property

@@ -94,7 +94,7 @@ def test_scopes_and_shared_tasks_need_the_same_scenarios():
 def test_compare_pairs_names_an_unknown_row_and_skips_scopes_not_shared():
     a, b = _row("a", [_codes(5, 10)]), _row("b", [_codes(4, 10)])
     assert [c.scope for c in compare_pairs([a, b], [("a", "b")], replicates=50)] == ["clean"]
-    with pytest.raises(ValueError, match=r"--compare: no evaluated row 'c' \(rows: a, b\)"):
+    with pytest.raises(ValueError, match=r"--compare: no evaluated row .c. \(rows: a, b\)"):
         compare_pairs([a, b], [("a", "c")])
 
 
@@ -160,3 +160,20 @@ def test_only_seeds_evaluated_in_every_task_are_compared_and_ragged_seeds_are_no
     assert (c.seeds_a, c.seeds_b) == (1, 1)
     ragged = _row("r", [_codes(5, 10), _codes(5, 12)])
     assert shared_tasks(ragged, _row("b", [_codes(5, 10)]), "clean") == []
+
+
+def test_a_pair_is_read_against_the_rows_so_labels_may_hold_colons():
+    from navbench.reporting.comparisons import parse_pair
+
+    labels = ["td3-train", "my_agents:policy", "ddpg-train"]
+    assert parse_pair("my_agents:policy:td3-train", labels) == ("my_agents:policy", "td3-train")
+    assert parse_pair("td3-train:ddpg-train", labels) == ("td3-train", "ddpg-train")
+    with pytest.raises(ValueError, match=r"--compare: no evaluated row 'sac-train'"):
+        parse_pair("sac-train:td3-train", labels)
+
+
+def test_a_pair_that_shares_no_condition_is_named():
+    a = _row("a", [_codes(5, 10)])
+    b = _row("b", [_codes(5, 10)], cond=(200, "none", 0.0, 0.0))
+    with pytest.raises(ValueError, match=r"--compare: a:b: no condition both were evaluated in"):
+        compare_pairs([a, b], [("a", "b")])

@@ -220,3 +220,12 @@ def test_a_run_still_logging_is_not_taken_over_and_a_quiet_one_is(tmp_path):
     assert configuration(moved) == configuration(dumped)
     longer = {**dumped, "train": {**dumped["train"], "episodes": 99}}
     assert configuration(longer) != configuration(dumped)
+
+
+def test_an_evaluation_that_cannot_run_is_refused_before_any_training(tmp_path):
+    bad = {**CAMPAIGN, "evaluate": [{"obstacles": [3]}, {"fault_probs": [0.1]}]}
+    out = tmp_path / "runs"
+    result = CliRunner().invoke(app, ["sweep", str(_files(tmp_path, bad)), "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert "evaluate: entry 2: --fault-prob: give --fault delay or --fault runaway" in result.output
+    assert "Traceback" not in result.output and not out.exists()
