@@ -82,6 +82,7 @@ def evaluate(
     """
     from navbench.evaluation import targets as exp
     from navbench.evaluation.conditions import evaluate_agents
+    from navbench.evaluation.recording import record_evaluation
 
     flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
     flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
@@ -105,7 +106,7 @@ def evaluate(
     (console if console.is_terminal else Console(width=100)).print(table)
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     if resolved.tracker is not None:
-        exp.record_evaluation(resolved, episode_rows, summary_rows, files)
+        record_evaluation(resolved, episode_rows, summary_rows, files)
         console.print(f"logged to MLflow run {resolved.parent_run_id}")
     for file in files:
         console.print(f"wrote {file}")

@@ -112,7 +112,8 @@ def evaluate_trial(run_id: str, tracker: Any, plans: list[Any] | None = None) ->
     or ``None`` for its run's ``eval:`` section, the default) and log the results to its seeds'
     runs, as ``navbench evaluate RUN`` does once per plan."""
     from navbench.evaluation.conditions import evaluate_agents
-    from navbench.evaluation.targets import evaluation_plan, record_evaluation, run_target
+    from navbench.evaluation.recording import record_evaluation
+    from navbench.evaluation.targets import evaluation_plan, run_target
 
     target = run_target(tracker, run_id)
     for plan in plans or [None]:

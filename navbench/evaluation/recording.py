@@ -1,0 +1,71 @@
+"""Where an evaluation's results go in MLflow: its statistics as metrics of each seed's run
+(``eval/<condition>/<statistic>``), its CSV files as artifacts of the training run (or of a
+baseline's own run) in a folder of their own."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import uuid
+from pathlib import Path
+from typing import Any
+
+from navbench.evaluation.targets import EVAL_ENV_TAG, EvaluationTarget, world_label
+
+
+def log_evaluation(
+    target: EvaluationTarget,
+    summary_rows: list[dict[str, Any]],
+    files: list[Path],
+) -> None:
+    """Log evaluation metrics to each seed's run (``eval/<condition>/<statistic>``) and the
+    CSV files to the parent run (``evaluation/<UTC time>/``)."""
+    if target.tracker is None or target.parent_run_id is None:
+        return
+    from navbench.evaluation.conditions import Condition
+    from navbench.evaluation.metrics import logged_columns
+
+    stats = logged_columns()
+    world = world_label(target.env_name, target.env_params)
+    for run_id in {row["run_id"] for row in summary_rows if row["run_id"] is not None}:
+        target.tracker.set_tag(run_id, EVAL_ENV_TAG, world)
+    for row in summary_rows:
+        if row["run_id"] is None:
+            continue
+        cond = Condition(row["obstacles"], row["fault"], row["fault_prob"], row["sensor_noise"])
+        metrics = [
+            (cond.metric(name), float(row[name]), 0)
+            for name in stats
+            if row[name] == row[name]  # skip NaN (no successful episode)
+        ]
+        target.tracker.log_metrics(row["run_id"], metrics)
+    label = evaluation_folder(time.time())
+    for file in files:
+        target.tracker.log_artifact(target.parent_run_id, file, label)
+
+
+def evaluation_folder(now: float) -> str:
+    """The artifact folder of an evaluation made at ``now`` (Unix seconds): its UTC time to
+    the millisecond (names sort oldest first) and a random tag, so two evaluations of one run
+    in the same second keep their own files."""
+    stamp = time.strftime("%Y%m%dT%H%M%S", time.gmtime(now))
+    return f"evaluation/{stamp}.{int(now * 1000) % 1000:03d}Z-{uuid.uuid4().hex[:6]}"
+
+
+def record_evaluation(
+    target: EvaluationTarget,
+    episode_rows: list[dict[str, Any]],
+    summary_rows: list[dict[str, Any]],
+    files: list[Path],
+) -> None:
+    """Log an evaluation to MLflow (:func:`log_evaluation`; the CSVs are written to a
+    temporary folder when ``files`` is empty) and finish a baseline's own run."""
+    from navbench.evaluation.conditions import write_csvs
+
+    if target.tracker is None or target.parent_run_id is None:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        logged = files or write_csvs(Path(tmp), episode_rows, summary_rows)
+        log_evaluation(target, summary_rows, logged)
+    if target.own_run:
+        target.tracker.set_status(target.parent_run_id, "FINISHED")
