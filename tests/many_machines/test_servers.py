@@ -83,6 +83,21 @@ def _logged_once(tracker, run_id, episodes):
     return parent, rows
 
 
+def _wait_for_episodes(uri, folder, experiment, timeout_s=120):
+    """Wait until a run of ``experiment`` has logged episodes to the server at ``uri`` (the
+    training is in its loop, past the calls made once at its start)."""
+    import time
+
+    client = Tracker.connect(uri, folder / "probe", create=False).client
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        found = client.get_experiment_by_name(experiment)
+        runs = client.search_runs([found.experiment_id]) if found else []
+        if any("episode_return" in r.data.metrics for r in runs):
+            return
+        time.sleep(0.2)
+
+
 def test_a_training_outlives_a_long_tracking_server_outage(servers, tmp_path, monkeypatch):
     """The server is away for 20 s, much longer than the client's retries (none here): the
     training goes on meanwhile, its metrics wait and are written when a new server comes up on
@@ -100,7 +115,7 @@ def test_a_training_outlives_a_long_tracking_server_outage(servers, tmp_path, mo
     times = {}
 
     def outage():
-        time.sleep(4.0)  # the training is under way
+        _wait_for_episodes(uri, tmp_path, "outage")  # the training is under way
         stop_mlflow(process)
         times["down"] = time.time()
         time.sleep(20.0)
@@ -132,7 +147,6 @@ def test_past_its_bound_an_outage_stops_the_run_for_resume(servers, tmp_path, mo
     line, its checkpoint and its unsent metrics on disk; once a server is back, --resume sends
     them and finishes the run, every episode once."""
     import threading
-    import time
 
     from tests.servers import start_mlflow, stop_mlflow
 
@@ -144,14 +158,7 @@ def test_past_its_bound_an_outage_stops_the_run_for_resume(servers, tmp_path, mo
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
 
     def outage():  # once the seeds have logged episodes, the server goes away for good
-        client = Tracker.connect(uri, tmp_path / "probe", create=False).client
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            found = client.get_experiment_by_name("gone")
-            runs = client.search_runs([found.experiment_id]) if found else []
-            if any("episode_return" in r.data.metrics for r in runs):
-                break
-            time.sleep(0.5)
+        _wait_for_episodes(uri, tmp_path, "gone")
         stop_mlflow(process)
 
     thread = threading.Thread(target=outage)
