@@ -1,5 +1,6 @@
-"""The committed reproduction (examples/paper/): its policies load and still score as its
-report says, on 100 fresh scenarios per policy at 100 obstacles."""
+"""The committed reproduction (examples/paper/) and its powered follow-up (examples/paper/power/):
+their policies load and still score as their reports say, on 100 fresh scenarios per policy at
+100 obstacles, and every comparison follows from the committed episodes."""
 
 from __future__ import annotations
 
@@ -18,11 +19,21 @@ FRESH_SEED_BASE = 3_000_000_000
 EPISODES = 100
 
 
-def _committed_policies() -> dict[str, list[Path]]:
+POWER = PAPER / "power"
+
+
+def _committed_policies(folder: Path = PAPER / "policies") -> dict[str, list[Path]]:
     by_name: dict[str, list[Path]] = {}
-    for path in sorted((PAPER / "policies").glob("*_seed*.pt")):
+    for path in sorted(folder.glob("*_seed*.pt")):
         by_name.setdefault(path.stem.rsplit("_seed", 1)[0], []).append(path)
     return by_name
+
+
+def _every_committed_policy() -> list[tuple[Path, str]]:
+    """(report folder, run name) of each committed set of policies."""
+    return [(PAPER / "report", name) for name in sorted(_committed_policies())] + [
+        (POWER, name) for name in sorted(_committed_policies(POWER / "policies"))
+    ]
 
 
 def test_every_trained_row_of_the_report_has_its_policies():
@@ -33,9 +44,13 @@ def test_every_trained_row_of_the_report_has_its_policies():
     assert all(len(files) >= 3 for files in policies.values())  # three seeds or more
 
 
-@pytest.mark.parametrize("name", sorted(_committed_policies()))
-def test_committed_policies_match_the_committed_table(name):
-    tables = pd.read_csv(PAPER / "report" / "tables.csv")
+@pytest.mark.parametrize(
+    ("report", "name"),
+    _every_committed_policy(),
+    ids=lambda v: v.name if isinstance(v, Path) else v,
+)
+def test_committed_policies_match_the_committed_table(report, name):
+    tables = pd.read_csv(report / "tables.csv")
     cell = tables[
         (tables["table"] == "table2_success")
         & (tables["run"] == f"{name}-train")
@@ -43,7 +58,8 @@ def test_committed_policies_match_the_committed_table(name):
     ].iloc[0]
     seeds = evaluation_seeds(EPISODES, FRESH_SEED_BASE)
     rates = []
-    for path in _committed_policies()[name]:
+    folder = PAPER / "policies" if report == PAPER / "report" else report / "policies"
+    for path in _committed_policies(folder)[name]:
         policy = load_policy(path)
         results = run_episodes(policy, seeds, {"n_obstacles": 100})
         rates.append(100 * success_rate(results))
@@ -53,3 +69,21 @@ def test_committed_policies_match_the_committed_table(name):
     p = min(max(fresh / 100, 0.01), 0.99)
     margin = 100 * 2.576 * np.sqrt(p * (1 - p) / (EPISODES * len(rates)))
     assert cell["low"] - margin <= fresh <= cell["high"] + margin, (fresh, dict(cell))
+
+
+def test_every_power_comparison_follows_from_the_committed_episodes():
+    """``comparisons.csv`` is what ``navbench report --outcomes outcomes.csv --compare ...``
+    computes from the committed per-episode outcomes: every comparison can be checked."""
+    from navbench.reporting.comparisons import compare_pairs, comparisons_csv
+    from navbench.reporting.outcomes import read_outcomes_csv
+
+    committed = pd.read_csv(POWER / "comparisons.csv")
+    pairs = list(dict.fromkeys(zip(committed["a"], committed["b"], strict=True)))
+    assert pairs
+    again = comparisons_csv(compare_pairs(read_outcomes_csv(POWER / "outcomes.csv"), pairs))
+    assert again == (POWER / "comparisons.csv").read_text()
+
+
+def test_the_power_policies_are_the_best_rows_ten_seeds():
+    policies = _committed_policies(POWER / "policies")
+    assert policies and all(len(files) == 10 for files in policies.values())
