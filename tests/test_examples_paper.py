@@ -81,7 +81,7 @@ def test_every_power_comparison_follows_from_the_committed_episodes():
     pairs = list(dict.fromkeys(zip(committed["a"], committed["b"], strict=True)))
     assert pairs
     again = comparisons_csv(compare_pairs(read_outcomes_csv(POWER / "outcomes.csv"), pairs))
-    assert again == (POWER / "comparisons.csv").read_text()
+    assert again == (POWER / "comparisons.csv").read_bytes().decode()
 
 
 def test_the_power_policies_are_the_best_rows_ten_seeds():

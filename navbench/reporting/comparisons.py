@@ -301,7 +301,7 @@ def comparisons_markdown(comparisons: Sequence[Comparison]) -> str:
 def comparisons_csv(comparisons: Sequence[Comparison]) -> str:
     """The comparisons as CSV, one row per pair and scope."""
     buffer = io.StringIO()
-    writer = csv.writer(buffer)
+    writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(
         ["a", "b", "scope", "tasks", "seeds_a", "seeds_b", "episodes"]
         + [

@@ -147,7 +147,7 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
 def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
     """Write every row's outcomes to one CSV (atomically); returns the path."""
     buffer = io.StringIO()
-    writer = csv.writer(buffer)
+    writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(_COLUMNS)
     for row in rows:
         for cond in sorted(row.conditions):
