@@ -223,6 +223,16 @@ def run_sweep(
     return optuna_study
 
 
+def worker_shares(sweep: SweepSpec, remaining: int, workers: int) -> list[int]:
+    """How many trials each worker asks for. A search splits its budget evenly. A campaign's
+    every worker may take every remaining point: points differ in length, and a worker that
+    ran out of its share would leave its core idle while points remain (once none is left
+    unstarted, a worker waits for the running ones and stands down)."""
+    if sweep.grid:
+        return [remaining] * workers
+    return [remaining // workers + (1 if i < remaining % workers else 0) for i in range(workers)]
+
+
 def _run_workers(
     sweep: SweepSpec,
     optuna_study: Any,
@@ -236,7 +246,7 @@ def _run_workers(
     episodes: int | None,
 ) -> None:
     """Run ``remaining`` trials shared by ``workers`` processes (one: in this process)."""
-    shares = [remaining // workers + (1 if i < remaining % workers else 0) for i in range(workers)]
+    shares = worker_shares(sweep, remaining, workers)
     started = len(optuna_study.get_trials(deepcopy=False))  # a resumed study samples afresh
     args = [
         (

@@ -229,3 +229,14 @@ def test_an_evaluation_that_cannot_run_is_refused_before_any_training(tmp_path):
     assert result.exit_code == 2, result.output
     assert "evaluate: entry 2: --fault-prob: give --fault delay or --fault runaway" in result.output
     assert "Traceback" not in result.output and not out.exists()
+
+
+def test_every_campaign_worker_may_take_every_remaining_point(tmp_path):
+    from navbench.tuning.sweep import worker_shares
+
+    sweep, _ = load_sweep(_files(tmp_path))
+    assert worker_shares(sweep, 3, 2) == [3, 3]  # not [2, 1]: no worker idles while points remain
+    search = sweep.model_copy(
+        update={"grid": {}, "space": {"algo.tau": {"type": "float", "low": 0.1, "high": 0.2}}}
+    )
+    assert worker_shares(search, 5, 2) == [3, 2]
