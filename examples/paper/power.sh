@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# The powered answer behind examples/paper/power/ (README, "Does replay noise help? Ten seeds"):
+# The powered answer behind examples/paper/power/ (README, "Ten seeds: does replay noise help?"):
 # three campaigns on the held-out scenarios of the reproduction, the two baselines on the same
 # scenarios, and the report with its paired comparisons. Run from the repository root after
 # `make install` (`make power` runs it). Everything goes to MLflow under runs/ (experiment
 # paper-power; the campaigns' optuna studies in runs/optuna.db).
 #
-# It is long (about 7 hours on the 2-core machine of the README) and safe to stop: run it again
-# and each campaign skips its finished grid points and resumes a stopped one from its last
-# checkpoint; the report is rebuilt from what MLflow holds.
+# It is long (about 5 hours on the 2-core machine of the README; measured: one 10-seed
+# population of 10 000 episodes with its evaluations took about an hour beside another) and
+# safe to stop: run it again and each campaign skips its finished grid points and resumes a
+# stopped one from its last checkpoint; the report is rebuilt from what MLflow holds.
 set -euo pipefail
 NB=${NAVBENCH:-.venv/bin/navbench}
 HERE=examples/paper
