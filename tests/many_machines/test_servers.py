@@ -83,25 +83,33 @@ def _logged_once(tracker, run_id, episodes):
     return parent, rows
 
 
-def _wait_for_episodes(uri, folder, experiment, timeout_s=120):
-    """Wait until a run of ``experiment`` has logged episodes to the server at ``uri`` (the
-    training is in its loop, past the calls made once at its start)."""
-    import time
+def _pause_at_episode(monkeypatch, episode):
+    """Seed 0's ``episode`` waits in the training loop until the test says go; returns the
+    events (reached, go). An outage started between them begins at a fixed point of the
+    training, past its start-up calls and before its end: under load, an outage started after
+    a time could begin once the training had made its last call and test nothing (seen in CI)."""
+    import threading
 
-    client = Tracker.connect(uri, folder / "probe", create=False).client
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        found = client.get_experiment_by_name(experiment)
-        runs = client.search_runs([found.experiment_id]) if found else []
-        if any("episode_return" in r.data.metrics for r in runs):
-            return
-        time.sleep(0.2)
+    from navbench.training import tracked_loop
+
+    reached, go = threading.Event(), threading.Event()
+    metrics = tracked_loop.episode_metrics
+
+    def episode_metrics(record, sps):
+        if record.agent == 0 and record.episode == episode:
+            reached.set()
+            assert go.wait(300), "the test never let the training go on"
+        return metrics(record, sps)
+
+    monkeypatch.setattr(tracked_loop, "episode_metrics", episode_metrics)
+    return reached, go
 
 
 def test_a_training_outlives_a_long_tracking_server_outage(servers, tmp_path, monkeypatch):
     """The server is away for 20 s, much longer than the client's retries (none here): the
     training goes on meanwhile, its metrics wait and are written when a new server comes up on
-    the same port and store, every episode once, and the checkpoint reaches the run."""
+    the same port and store, every episode once, and the checkpoint reaches the run. The
+    server goes away at seed 0's 10th of 60 episodes."""
     import threading
     import time
 
@@ -113,11 +121,13 @@ def test_a_training_outlives_a_long_tracking_server_outage(servers, tmp_path, mo
     spec = tiny_spec(episodes=60, validate_every=20, validation_episodes=3, experiment="outage")
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
     times = {}
+    reached, go = _pause_at_episode(monkeypatch, 10)
 
     def outage():
-        _wait_for_episodes(uri, tmp_path, "outage")  # the training is under way
-        stop_mlflow(process)
-        times["down"] = time.time()
+        if reached.wait(300):
+            stop_mlflow(process)
+            times["down"] = time.time()
+        go.set()
         time.sleep(20.0)
         times["process"] = start_mlflow(backend, artifacts, port)[1]
         times["up"] = time.time()
@@ -157,9 +167,12 @@ def test_past_its_bound_an_outage_stops_the_run_for_resume(servers, tmp_path, mo
     spec["tracking"]["max_outage_s"] = 3
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
 
-    def outage():  # once the seeds have logged episodes, the server goes away for good
-        _wait_for_episodes(uri, tmp_path, "gone")
-        stop_mlflow(process)
+    reached, go = _pause_at_episode(monkeypatch, 10)
+
+    def outage():  # at seed 0's 10th episode, the server goes away for good
+        if reached.wait(300):
+            stop_mlflow(process)
+        go.set()
 
     thread = threading.Thread(target=outage)
     thread.start()
