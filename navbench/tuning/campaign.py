@@ -81,9 +81,17 @@ def done_points(study: Any) -> set[str]:
 
 def requeue_failed(study: Any, sweep: Any) -> int:
     """Queue again every grid point whose trials all failed and none of which is running or
-    queued; returns how many were queued."""
+    queued; returns how many were queued. A trial whose worker is gone (its heartbeat is
+    older than ``dead_worker_s``) is failed first: a campaign started again after a stop
+    queues the points its dead workers held, instead of leaving them to optuna's grid sampler,
+    which counts every started point as visited and would hand out done points at random."""
+    from optuna.exceptions import ExperimentalWarning
+    from optuna.storages import fail_stale_trials
     from optuna.trial import TrialState
 
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExperimentalWarning)
+        fail_stale_trials(study)
     trials = study.get_trials(deepcopy=False)
     pending = set()  # points running or queued
     for t in trials:

@@ -145,6 +145,28 @@ def test_a_killed_workers_point_is_trained_once_by_another(tmp_path, monkeypatch
     assert [t.state.name for t in study.trials].count("FAIL") == 1  # only the dead worker's
 
 
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
+def test_a_dead_workers_point_is_queued_again_when_the_campaign_restarts(tmp_path):
+    """A campaign stopped with a trial running: on restart its point is queued again at once
+    (seen: with every point started, the sampler handed a restarted worker a done point and
+    the dead worker's point waited for the next round)."""
+    from navbench.tuning import sweep as sweeping
+
+    campaign_file = _files(tmp_path, {**CAMPAIGN, "study": "restart", "dead_worker_s": 2})
+    sweep, _ = load_sweep(campaign_file)
+    study = sweeping.create_study(sweep, sweeping.default_storage(tmp_path))
+    dead = study.ask()
+    for name in sweep.grid:
+        dead.suggest_categorical(name, [0, 1])
+    assert campaign.claim(dead, sweep, study)
+    study._storage.record_heartbeat(dead._trial_id)
+    time.sleep(3.5)  # no beat for longer than dead_worker_s (the store counts whole seconds)
+    assert campaign.requeue_failed(study, sweep) == 1
+    assert study.trials[dead.number].state.name == "FAIL"
+    waiting = [t.system_attrs["fixed_params"] for t in study.trials if t.state.name == "WAITING"]
+    assert waiting == [dead.params]
+
+
 def test_a_campaign_evaluates_with_each_of_its_evaluations_and_the_report_compares(tmp_path):
     out = tmp_path / "runs"
     data = {
