@@ -80,7 +80,8 @@ def test_every_power_comparison_follows_from_the_committed_episodes():
     committed = pd.read_csv(POWER / "comparisons.csv")
     pairs = list(dict.fromkeys(zip(committed["a"], committed["b"], strict=True)))
     assert pairs
-    again = comparisons_csv(compare_pairs(read_outcomes_csv(POWER / "outcomes.csv"), pairs))
+    rows = read_outcomes_csv(POWER / "outcomes.csv")
+    again = comparisons_csv(compare_pairs(rows, pairs, per_task=True))
     assert again == (POWER / "comparisons.csv").read_bytes().decode()
 
 

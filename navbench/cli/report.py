@@ -42,7 +42,7 @@ def report(
 
     Markdown and CSV with the paper's numbers beside, from the evaluations logged in MLflow.
     """
-    from navbench.reporting.comparisons import parse_pair
+    from navbench.reporting.comparisons import compare_pairs, parse_pair
     from navbench.reporting.report import write_comparisons, write_report
 
     formats = [f.strip() for f in format_.split(",") if f.strip()]
@@ -60,7 +60,8 @@ def report(
         pairs = [parse_pair(text, labels) for text in compare or []]
         # the comparisons are checked before anything is written: a bad pair leaves no report
         if isinstance(source, list):  # the rows of an outcomes.csv
-            files, _ = write_comparisons(source, pairs, out, formats, figures)
+            comparisons = compare_pairs(source, pairs, per_task=True)
+            files, _ = write_comparisons(source, comparisons, out, formats, figures)
         else:
             files = write_report(
                 source, experiment, out, formats, fault=fault, figures=figures, pairs=pairs

@@ -28,7 +28,7 @@ import csv
 import io
 import zlib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import stats
@@ -69,6 +69,7 @@ class Comparison:
     improvement: Estimate  # P(a > b), 0-1
     iqm_a: Estimate  # %
     iqm_b: Estimate  # %
+    level: str = "scope"  # "task": one task of a scope on its own
 
 
 def scope_of(cond: ConditionKey) -> str:
@@ -139,18 +140,26 @@ def compare_pairs(
     rows: Sequence[RowOutcomes],
     pairs: Sequence[tuple[str, str]],
     replicates: int = REPLICATES,
+    per_task: bool = False,
 ) -> list[Comparison]:
-    """Every pair's comparison in every scope both rows share (rows named by label);
-    ``ValueError`` naming a label that is not a row."""
+    """Every pair's comparison in every scope both rows share (rows named by label), and with
+    ``per_task`` each task of a scope of several on its own (``level`` "task", after its
+    scope); ``ValueError`` naming a label that is not a row."""
     by_label = {row.label: row for row in rows}
     check_labels(pairs, list(by_label))
     out = []
     for left, right in pairs:
+        a, b = by_label[left], by_label[right]
         found = False
         for scope in SCOPES:
-            tasks = shared_tasks(by_label[left], by_label[right], scope)
+            tasks = shared_tasks(a, b, scope)
             if tasks:
-                out.append(compare(by_label[left], by_label[right], tasks, scope, replicates))
+                out.append(compare(a, b, tasks, scope, replicates))
+                if per_task and len(tasks) > 1:
+                    out += [
+                        replace(compare(a, b, [task], scope, replicates), level="task")
+                        for task in tasks
+                    ]
                 found = True
         if not found:
             raise ValueError(
@@ -286,24 +295,43 @@ def comparisons_markdown(comparisons: Sequence[Comparison]) -> str:
         "| A | B | scope | tasks | seeds A, B | difference (pp) | P(A > B) | IQM A | IQM B |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for c in comparisons:
+    for c in (c for c in comparisons if c.level == "scope"):
         tasks = "; ".join(task_label(t) for t in c.tasks)
-        improvement = (
-            f"{c.improvement.value:.2f} [{c.improvement.low:.2f}, {c.improvement.high:.2f}]"
-        )
         out.append(
             f"| {c.a} | {c.b} | {c.scope} | {tasks} | {c.seeds_a}, {c.seeds_b} | "
-            f"{c.difference} | {improvement} | {c.iqm_a} | {c.iqm_b} |"
+            f"{c.difference} | {_improvement_text(c)} | {c.iqm_a} | {c.iqm_b} |"
         )
+    clean = [c for c in comparisons if c.level == "task" and c.scope == "clean"]
+    if clean:
+        out += [
+            "",
+            "### Clean conditions one by one",
+            "",
+            "The clean scope's tasks on their own (comparisons.csv has every scope's, level "
+            "`task`).",
+            "",
+            "| A | B | task | difference (pp) | P(A > B) | IQM A | IQM B |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        out += [
+            f"| {c.a} | {c.b} | {task_label(c.tasks[0])} | {c.difference} | "
+            f"{_improvement_text(c)} | {c.iqm_a} | {c.iqm_b} |"
+            for c in clean
+        ]
     return "\n".join(out) + "\n"
 
 
+def _improvement_text(c: Comparison) -> str:
+    return f"{c.improvement.value:.2f} [{c.improvement.low:.2f}, {c.improvement.high:.2f}]"
+
+
 def comparisons_csv(comparisons: Sequence[Comparison]) -> str:
-    """The comparisons as CSV, one row per pair and scope."""
+    """The comparisons as CSV, one row per pair and scope (``level`` scope) or task of a scope
+    (``level`` task)."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(
-        ["a", "b", "scope", "tasks", "seeds_a", "seeds_b", "episodes"]
+        ["a", "b", "scope", "level", "tasks", "seeds_a", "seeds_b", "episodes"]
         + [
             f"{name}_{part}"
             for name in ("difference_pp", "p_improvement", "iqm_a", "iqm_b")
@@ -313,7 +341,7 @@ def comparisons_csv(comparisons: Sequence[Comparison]) -> str:
     for c in comparisons:
         values = [c.difference, c.improvement, c.iqm_a, c.iqm_b]
         writer.writerow(
-            [c.a, c.b, c.scope, "; ".join(task_label(t) for t in c.tasks)]
+            [c.a, c.b, c.scope, c.level, "; ".join(task_label(t) for t in c.tasks)]
             + [c.seeds_a, c.seeds_b, c.episodes]
             + [f"{x:.4f}" for e in values for x in (e.value, e.low, e.high)]
         )

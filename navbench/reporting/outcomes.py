@@ -24,7 +24,7 @@ import numpy as np
 
 from navbench.agents.registry import NOISE_FIELD
 from navbench.atomic import atomic_write_text
-from navbench.reporting.tables import _NOT_CONFIGURATION, ConditionKey, ReportRow
+from navbench.reporting.tables import NOT_CONFIGURATION, ConditionKey, ReportRow
 from navbench.tracking import Tracker
 
 #: Outcome codes, one character per episode.
@@ -208,7 +208,7 @@ def _setup(params: dict[str, Any]) -> str:
     kept = sorted(
         (k, v)
         for k, v in params.items()
-        if not k.startswith(_NOT_CONFIGURATION) and k not in _ALGORITHM
+        if not k.startswith(NOT_CONFIGURATION) and k not in _ALGORITHM
     )
     return f"{zlib.crc32(repr(kept).encode()):08x}"
 

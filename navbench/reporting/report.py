@@ -9,12 +9,16 @@ import csv
 import io
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from navbench.atomic import atomic_write_text
 from navbench.reporting.figures import write_figures
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.tables import ReportRow, Table, build_tables, collect
 from navbench.tracking import Tracker, TrackingError
+
+if TYPE_CHECKING:
+    from navbench.reporting.comparisons import Comparison
 
 __all__ = [
     "build_tables",
@@ -126,19 +130,20 @@ def write_report(
         )
     tables = build_tables(rows, fault=fault)
     outcomes: list[RowOutcomes] = []
-    if pairs:  # the comparisons are checked before anything is written
+    comparisons: list[Comparison] = []
+    if pairs:  # the comparisons are made (and checked) before anything is written
         from navbench.reporting.comparisons import compare_pairs
         from navbench.reporting.outcomes import load_outcomes
 
         outcomes = load_outcomes(tracker, rows)
-        compare_pairs(outcomes, pairs, replicates=2)
+        comparisons = compare_pairs(outcomes, pairs, per_task=True)
     files = write_figures(tracker, rows, out) if figures else []
     pictures = [f for f in files if f.suffix == ".png"]
     compared = ""
     if pairs:
         from navbench.reporting.outcomes import write_outcomes_csv
 
-        written, compared = write_comparisons(outcomes, pairs, out, formats, figures)
+        written, compared = write_comparisons(outcomes, comparisons, out, formats, figures)
         files += [write_outcomes_csv(out / "outcomes.csv", outcomes), *written]
     if "md" in formats:
         text = to_markdown(tables, rows) + ("\n" + compared if compared else "")
@@ -152,24 +157,18 @@ def write_report(
 
 def write_comparisons(
     outcomes: Sequence[RowOutcomes],
-    pairs: Sequence[tuple[str, str]],
+    comparisons: Sequence[Comparison],
     out: Path,
     formats: Sequence[str] = ("md", "csv"),
     figures: bool = True,
 ) -> tuple[list[Path], str]:
-    """The paired comparisons of ``pairs`` (``comparisons.md`` / ``.csv``) and, with
-    ``figures``, success versus replay noise and the performance profile at 200 obstacles,
-    into ``out``; returns the files and the comparisons' Markdown. ``ValueError`` naming
-    ``--compare`` (before anything is written) when a label is not a row or a pair shares no
-    condition."""
+    """``comparisons`` (:func:`~navbench.reporting.comparisons.compare_pairs` of ``outcomes``)
+    as ``comparisons.md`` / ``.csv`` and, with ``figures``, success versus replay noise and the
+    performance profile at 200 obstacles, into ``out``; returns the files and the
+    comparisons' Markdown."""
     from navbench.reporting.comparison_figures import write_comparison_figures
-    from navbench.reporting.comparisons import (
-        compare_pairs,
-        comparisons_csv,
-        comparisons_markdown,
-    )
+    from navbench.reporting.comparisons import comparisons_csv, comparisons_markdown
 
-    comparisons = compare_pairs(outcomes, pairs)
     out.mkdir(parents=True, exist_ok=True)
     files = write_comparison_figures(outcomes, out) if figures else []
     text = comparisons_markdown(comparisons)

@@ -29,6 +29,7 @@ from navbench.evaluation.conditions import parse_metric
 from navbench.evaluation.stats import wilson_interval
 from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
 from navbench.redaction import mask_uri
+from navbench.spec import RUNTIME_FIELDS
 from navbench.tracking import GROUP_TAG, KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
 #: A report's condition: (obstacles, fault, fault probability, sensor-noise std).
@@ -135,9 +136,10 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     return sorted(distinct_labels(found_rows), key=lambda r: (r.algo, r.label))
 
 
-#: Parameters that do not make two trainings different configurations (where and how fast
-#: they ran, what they were evaluated with).
-_NOT_CONFIGURATION = ("train.seeds", "train.threads", "train.device", "tracking.", "eval.")
+#: Parameter prefixes that do not make two trainings different report rows: their seeds,
+#: where and how fast they ran (:data:`~navbench.spec.RUNTIME_FIELDS`, all of ``tracking``),
+#: what they were evaluated with.
+NOT_CONFIGURATION = ("train.seeds", "tracking.", "eval.", *RUNTIME_FIELDS)
 
 
 def training_row_keys(runs: Sequence[Any]) -> dict[str, str]:
@@ -158,7 +160,7 @@ def training_row_keys(runs: Sequence[Any]) -> dict[str, str]:
         if run.data.tags.get(KIND_TAG) != "train":
             continue
         config = sorted(
-            (k, v) for k, v in run.data.params.items() if not k.startswith(_NOT_CONFIGURATION)
+            (k, v) for k, v in run.data.params.items() if not k.startswith(NOT_CONFIGURATION)
         )
         name = run.info.run_name or run.info.run_id
         group = run.data.tags.get(GROUP_TAG)

@@ -22,7 +22,7 @@ from navbench.spec.loading import (
     parse_set,
     read_spec_file,
 )
-from navbench.spec.run_spec import RunSpec, spec_json_schema
+from navbench.spec.run_spec import RUNTIME_FIELDS, RunSpec, spec_json_schema
 from navbench.spec.sections import (
     DEFAULT_EXPERIMENT,
     DEFAULT_RUNS_DIR,
@@ -36,6 +36,7 @@ from navbench.spec.sections import (
 __all__ = [
     "DEFAULT_EXPERIMENT",
     "DEFAULT_RUNS_DIR",
+    "RUNTIME_FIELDS",
     "AlgoSection",
     "EnvSection",
     "EvalSection",

@@ -17,6 +17,10 @@ from navbench.spec.sections import (
     TrainSection,
 )
 
+#: The spec fields (section.field) that say where and how fast a run runs, not what it
+#: computes: two runs that differ only in these are the same configuration.
+RUNTIME_FIELDS = ("train.threads", "train.device", "tracking.out", "tracking.tracking_uri")
+
 
 class RunSpec(Section):
     """A complete training run: env, algorithm, training, evaluation and tracking."""

@@ -177,13 +177,10 @@ def last_logged(tracker: Any, run: Any) -> float:
 def configuration(dump: dict[str, Any]) -> dict[str, Any]:
     """A spec (as JSON) without where and how fast it runs (store, threads, device): two
     trials of one grid point on different machines have the same configuration."""
+    from navbench.spec import RUNTIME_FIELDS
+
     out = {section: dict(values) for section, values in dump.items() if isinstance(values, dict)}
-    for section, field in (
-        ("tracking", "out"),
-        ("tracking", "tracking_uri"),
-        ("train", "threads"),
-        ("train", "device"),
-    ):
+    for section, field in (name.split(".") for name in RUNTIME_FIELDS):
         out.get(section, {}).pop(field, None)
     return out
 

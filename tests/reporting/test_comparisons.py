@@ -78,6 +78,24 @@ def test_the_statistics_average_over_the_tasks_of_a_scope():
     assert c.improvement.value == pytest.approx((1.0 + 0.0) / 2)
 
 
+def test_per_task_comparisons_follow_their_scope_and_average_to_it():
+    tasks = [(100, "none", 0.0, 0.0), (200, "none", 0.0, 0.0)]
+    a, b = _row("a", [_codes(90, 100)], tasks[0]), _row("b", [_codes(80, 100)], tasks[0])
+    for row, rate in ((a, 40), (b, 60)):
+        row.conditions[tasks[1]] = {"0": _codes(rate, 100)}
+        row.first[tasks[1]] = 1_000_000_000
+    found = compare_pairs([a, b], [("a", "b")], replicates=50, per_task=True)
+    assert [(c.level, c.tasks) for c in found] == [
+        ("scope", tuple(tasks)),
+        ("task", (tasks[0],)),
+        ("task", (tasks[1],)),
+    ]
+    assert [c.difference.value for c in found] == pytest.approx([-5.0, 10.0, -20.0])
+    assert [c.level for c in compare_pairs([a, b], [("a", "b")], replicates=50)] == ["scope"]
+    one = _row("a", [_codes(9, 10)]), _row("b", [_codes(8, 10)])  # one task: no repeat
+    assert len(compare_pairs(one, [("a", "b")], replicates=50, per_task=True)) == 1
+
+
 def test_scopes_and_shared_tasks_need_the_same_scenarios():
     assert [scope_of(c) for c in [CLEAN, (150, "runaway", 0.1, 0.0), (150, "none", 0.0, 0.1)]] == [
         "clean",
