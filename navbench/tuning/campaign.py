@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import time
 import warnings
+import zlib
 from typing import Any
 
 #: Seconds between two looks at the trial of the same grid point that runs elsewhere.
@@ -115,20 +116,38 @@ def requeue_failed(study: Any, sweep: Any) -> int:
     return queued
 
 
-def evaluate_trial(run_id: str, tracker: Any, plans: list[Any] | None = None) -> None:
+def evaluate_trial(run_id: str, tracker: Any, plans: list[Any] | None = None) -> int:
     """Evaluate a complete trial's policies with each of ``plans`` in turn (an ``EvalSection``,
     or ``None`` for its run's ``eval:`` section, the default) and log the results to its seeds'
-    runs, as ``navbench evaluate RUN`` does once per plan."""
+    runs, as ``navbench evaluate RUN`` does once per plan; returns how many plans were run.
+    A plan the run has a finished evaluation of (tag ``navbench.evaluated.<digest>``, set once
+    its episodes are logged) is not run again: a trial that takes over a dead worker's
+    finished run evaluates only what is missing."""
     from navbench.evaluation.conditions import evaluate_agents
     from navbench.evaluation.recording import record_evaluation
     from navbench.evaluation.targets import evaluation_plan, run_target
 
     target = run_target(tracker, run_id)
+    tags = tracker.get_run(run_id).data.tags
+    made = 0
     for plan in plans or [None]:
         if plan is not None:
             target.eval_defaults = plan
         conds, episodes = evaluation_plan(target)
+        tag = evaluated_tag(conds, episodes)
+        if tags.get(tag):
+            continue
         episode_rows, summary_rows = evaluate_agents(
             target.agents, conds, episodes, target.env_params, target.env_name
         )
         record_evaluation(target, episode_rows, summary_rows, [])
+        tracker.set_tag(run_id, tag, "1")
+        made += 1
+    return made
+
+
+def evaluated_tag(conds: list[Any], episodes: int) -> str:
+    """The tag marking a run evaluated in ``conds`` on ``episodes`` held-out scenarios each
+    (the scenarios follow from the condition and the count)."""
+    plan = repr((sorted(c.key for c in conds), episodes)).encode()
+    return f"navbench.evaluated.{zlib.crc32(plan):08x}"

@@ -97,7 +97,9 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     tracker.log_metrics(run, [("objective", value, trial.number)])
     if sweep.evaluations:
         say(f"trial {trial.number}: evaluating ({len(sweep.evaluations)} evaluations)")
-        evaluate_trial(run, tracker, sweep.evaluations)
+        skipped = len(sweep.evaluations) - evaluate_trial(run, tracker, sweep.evaluations)
+        if skipped:
+            say(f"trial {trial.number}: {skipped} of them had been made before; not made again")
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     say(f"trial {trial.number} complete: objective {value:.3f}")
     return value

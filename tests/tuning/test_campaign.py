@@ -202,14 +202,26 @@ def test_a_campaign_evaluates_with_each_of_its_evaluations_and_the_report_compar
     made = CliRunner().invoke(app, [*args, *pair, "--no-figures"])
     assert made.exit_code == 0, made.output
     compared = pd.read_csv(report / "comparisons.csv")
-    assert list(compared["scope"]) == ["clean", "runaway"]
-    assert list(compared["seeds_a"]) == [2, 2] and list(compared["episodes"]) == [4, 3]
+    scopes = compared[compared["level"] == "scope"]
+    assert list(scopes["scope"]) == ["clean", "runaway"]
+    assert list(scopes["seeds_a"]) == [2, 2] and list(scopes["episodes"]) == [4, 3]
+    tasks = compared[compared["level"] == "task"]  # the clean scope's two tasks, one by one
+    assert list(tasks["tasks"]) == ["0 obst.", "3 obst."]
     assert "## Comparisons" in (report / "report.md").read_text()
     again = tmp_path / "again"  # the committed outcomes alone give the same comparisons
     args = ["report", "--outcomes", str(report / "outcomes.csv"), "--out", str(again)]
     redone = CliRunner().invoke(app, [*args, *pair, "--no-figures"])
     assert redone.exit_code == 0, redone.output
     assert (again / "comparisons.csv").read_text() == (report / "comparisons.csv").read_text()
+    # a trial that takes over the finished run later makes only the evaluations not made
+    sweep, _ = load_sweep(tmp_path / "campaign.yaml")
+    (run,) = next(r for r in rows if r.label == "td3-train").run_ids
+    folders = len(tracker.list_artifacts(run, "evaluation"))
+    assert campaign.evaluate_trial(run, tracker, sweep.evaluations) == 0
+    assert len(tracker.list_artifacts(run, "evaluation")) == folders
+    more = [*sweep.evaluations, sweep.evaluations[0].model_copy(update={"episodes": 2})]
+    assert campaign.evaluate_trial(run, tracker, more) == 1
+    assert len(tracker.list_artifacts(run, "evaluation")) == folders + 1
 
 
 def test_a_run_still_logging_is_not_taken_over_and_a_quiet_one_is(tmp_path):
