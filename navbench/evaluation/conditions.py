@@ -92,32 +92,55 @@ def conditions(
     ]
 
 
+#: What :func:`parse_conditions` calls its inputs in an error: ``navbench evaluate``'s options.
+OPTION_NAMES = {
+    "obstacles": "--obstacles",
+    "fault": "--fault",
+    "fault_probs": "--fault-prob",
+    "sensor_noise": "--sensor-noise",
+}
+
+
 def parse_conditions(
-    obstacles: str, fault: str, fault_probs: str, sensor_noise: str
+    obstacles: str,
+    fault: str,
+    fault_probs: str,
+    sensor_noise: str,
+    names: dict[str, str] = OPTION_NAMES,
 ) -> list[Condition]:
     """The conditions of ``navbench evaluate``'s options (comma-separated lists, e.g.
-    ``"100,150"``, ``"runaway"``, ``"0,0.1"``, ``"0"``); ``ValueError`` naming the option."""
+    ``"100,150"``, ``"runaway"``, ``"0,0.1"``, ``"0"``); ``ValueError`` naming the input as
+    ``names`` calls it (the options by default)."""
     from navbench.spec import parse_float_list, parse_int_list
 
     if fault not in ("none", "delay", "runaway"):
-        raise ValueError(f"--fault: must be none, delay or runaway, got {fault!r}")
-    counts = parse_int_list(obstacles, "--obstacles")
-    probs = parse_float_list(fault_probs, "--fault-prob")
-    noises = parse_float_list(sensor_noise, "--sensor-noise")
+        raise ValueError(f"{names['fault']}: must be none, delay or runaway, got {fault!r}")
+    counts = parse_int_list(obstacles, names["obstacles"])
+    probs = parse_float_list(fault_probs, names["fault_probs"])
+    noises = parse_float_list(sensor_noise, names["sensor_noise"])
     if any(not 0 <= p <= 1 for p in probs):
-        raise ValueError(f"--fault-prob: probabilities must be in [0, 1], got {fault_probs}")
+        raise ValueError(
+            f"{names['fault_probs']}: probabilities must be in [0, 1], got {fault_probs}"
+        )
     if any(p > 0 for p in probs) and fault == "none":
-        raise ValueError("--fault-prob: give --fault delay or --fault runaway with it")
+        raise ValueError(
+            f"{names['fault_probs']}: set {names['fault']} to delay or runaway with it"
+        )
     if any(s < 0 for s in noises):
-        raise ValueError(f"--sensor-noise: must be >= 0, got {sensor_noise}")
+        raise ValueError(f"{names['sensor_noise']}: must be >= 0, got {sensor_noise}")
     return conditions(counts, fault, probs, noises)
 
 
 def plan_conditions(plan: Any) -> list[Condition]:
     """The conditions of an ``eval:`` section (its obstacle counts x fault probabilities x
-    sensor-noise stds); ``ValueError`` naming the option when they do not make sense."""
+    sensor-noise stds); ``ValueError`` naming the section's field when they do not make
+    sense."""
     return parse_conditions(
-        listed(plan.obstacles), plan.fault, listed(plan.fault_probs), listed(plan.sensor_noise)
+        listed(plan.obstacles),
+        plan.fault,
+        listed(plan.fault_probs),
+        listed(plan.sensor_noise),
+        {name: name for name in OPTION_NAMES},
     )
 
 

@@ -261,7 +261,7 @@ def test_an_evaluation_that_cannot_run_is_refused_before_any_training(tmp_path):
     out = tmp_path / "runs"
     result = CliRunner().invoke(app, ["sweep", str(_files(tmp_path, bad)), "--out", str(out)])
     assert result.exit_code == 2, result.output
-    assert "evaluate: entry 2: --fault-prob: give --fault delay or --fault runaway" in result.output
+    assert "evaluate: entry 2: fault_probs: set fault to delay or runaway with it" in result.output
     assert "Traceback" not in result.output and not out.exists()
 
 
