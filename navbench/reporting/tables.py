@@ -90,6 +90,7 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     runs = tracker.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
     rows: dict[str, ReportRow] = {}
     owners: dict[str, str] = {}  # run id -> row key
+    evaluated: set[str] = set()  # the runs with evaluated seeds (or their own results)
     training_keys = training_row_keys(runs)
     for run in runs:
         kind = run.data.tags.get(KIND_TAG)
@@ -132,6 +133,12 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
                 row.conditions[cond] = [result]  # runs come oldest first: the newest stays
             else:
                 row.conditions.setdefault(cond, []).append(result)
+        if per_condition:
+            evaluated.add(parent)
+    for row in rows.values():  # a training run none of whose seeds was evaluated is not shown
+        row.run_ids = [r for r in row.run_ids if r in evaluated]
+        if row.run_ids and row.run_id not in row.run_ids:
+            row.run_id = row.run_ids[0]
     found_rows = [r for r in rows.values() if r.conditions]
     return sorted(distinct_labels(found_rows), key=lambda r: (r.algo, r.label))
 

@@ -329,3 +329,26 @@ def test_a_report_group_merges_runs_whatever_their_names_and_devices():
     killed = [_run("k", "td3-train", gpu, {}), _seed("ks", "k", "1", evaluated=False)]
     keys = training_row_keys([*killed, *runs])
     assert keys["k"] == keys["a"] == keys["b"]
+
+
+def test_a_row_lists_only_the_training_runs_that_gave_it_seeds():
+    """A row's run list leaves out a run of its configuration that was stopped before any
+    evaluation (seen: a campaign's retrained-then-stopped run listed beside the one that
+    gave every seed)."""
+    from types import SimpleNamespace
+
+    from navbench.reporting.tables import collect
+
+    params = {"algo.name": "td3", "train.seeds": "[0]"}
+    runs = [
+        _run("stopped", "td3-train", params, {"algo": "td3"}),
+        _seed("stopped-s0", "stopped", "0", evaluated=False),
+        _run("done", "td3-train", params, {"algo": "td3"}),
+        _seed("done-s0", "done", "0"),
+    ]
+    tracker = SimpleNamespace(
+        experiment_by_name=lambda name: SimpleNamespace(experiment_id="1"),
+        search_runs=lambda ids, order_by=None: runs,
+    )
+    (row,) = collect(tracker, "x")
+    assert row.run_ids == ["done"] and row.run_id == "done"
