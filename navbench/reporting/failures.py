@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from navbench.evaluation.stats import wilson_interval
 from navbench.reporting.tables import (
     BOOTSTRAP,
     Cell,
@@ -44,14 +45,18 @@ def failures_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
 
 def mean_cell(results: Sequence[SeedResult], key: str, scale: float, seed: int) -> Cell | None:
     """The mean of statistic ``key`` over the seeds that have it, times ``scale``, with a 95 %
-    bootstrap across seeds (the seed's value alone for one seed); None if no seed has it."""
+    bootstrap across seeds; for one seed (a baseline), Wilson's interval over its episodes for
+    a rate and no interval (NaN bounds) for SPL. None if no seed has it."""
     have = [r for r in results if key in r.stats]
     if not have:
         return None
     values = scale * np.array([r.stats[key] for r in have])
     episodes = int(sum(r.stats.get("episodes", 0) for r in have))
     if len(values) == 1:
-        low = high = float(values[0])
+        low = high = float("nan")
+        if key.endswith("_rate") and episodes:
+            count = round(float(have[0].stats[key]) * episodes)
+            low, high = (scale * b for b in wilson_interval(count, episodes))
     else:
         rng = results_rng(have, seed)
         picks = rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))

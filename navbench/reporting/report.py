@@ -58,10 +58,12 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
                     line += ["-", "-"] if table.with_paper else ["-"]
                     continue
                 digits = 2 if table.unit == "SPL / %" and col.startswith("SPL") else 1
-                line.append(
-                    f"{cell.mean:.{digits}f} [{cell.low:.{digits}f}, {cell.high:.{digits}f}]; "
-                    f"{cell.seeds}, {cell.episodes}"
+                interval = (
+                    f"[{cell.low:.{digits}f}, {cell.high:.{digits}f}]"
+                    if cell.low == cell.low
+                    else "[no interval]"  # one seed of a statistic without its own interval
                 )
+                line.append(f"{cell.mean:.{digits}f} {interval}; {cell.seeds}, {cell.episodes}")
                 if table.with_paper:
                     line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
             out.append("| " + " | ".join(line) + " |")

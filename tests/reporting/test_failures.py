@@ -35,3 +35,13 @@ def test_failures_split_into_collisions_and_time_outs_per_obstacle_count():
 
 def test_a_statistic_no_seed_has_gives_no_cell():
     assert mean_cell([SeedResult("s", "0", {"episodes": 5.0})], "spl", 1.0, 0) is None
+
+
+def test_one_seed_gets_wilsons_interval_for_a_rate_and_none_for_spl():
+    """A baseline is one run: its collision rate's interval comes from its 1 000 episodes
+    (it was a zero-width interval across one seed), its SPL has none to give."""
+    collision = mean_cell([_seed(0, 0.86, 0.027, 0.0)], "collision_rate", 100.0, 0)
+    assert collision.mean == pytest.approx(2.7)
+    assert 1.8 < collision.low < 2.7 < collision.high < 3.9  # Wilson, 27 of 1 000
+    spl = mean_cell([_seed(0, 0.86, 0.027, 0.0)], "spl", 1.0, 0)
+    assert spl.mean == pytest.approx(0.86) and spl.low != spl.low and spl.high != spl.high
