@@ -67,23 +67,25 @@ def test_the_interquartile_mean_drops_the_outer_quarters_of_the_seeds():
     assert c.iqm_a.low < 65.0 < c.iqm_a.high
 
 
-def test_the_statistics_average_over_the_tasks_of_a_scope():
+def _two_tasks():
+    """Two clean tasks; one seed each of A (90 % then 40 %) and B (80 % then 60 %)."""
     tasks = [(100, "none", 0.0, 0.0), (200, "none", 0.0, 0.0)]
     a, b = _row("a", [_codes(90, 100)], tasks[0]), _row("b", [_codes(80, 100)], tasks[0])
     for row, rate in ((a, 40), (b, 60)):
         row.conditions[tasks[1]] = {"0": _codes(rate, 100)}
         row.first[tasks[1]] = 1_000_000_000
+    return tasks, a, b
+
+
+def test_the_statistics_average_over_the_tasks_of_a_scope():
+    tasks, a, b = _two_tasks()
     c = compare(a, b, tasks, "clean")
     assert c.difference.value == pytest.approx((10 - 20) / 2)
     assert c.improvement.value == pytest.approx((1.0 + 0.0) / 2)
 
 
 def test_per_task_comparisons_follow_their_scope_and_average_to_it():
-    tasks = [(100, "none", 0.0, 0.0), (200, "none", 0.0, 0.0)]
-    a, b = _row("a", [_codes(90, 100)], tasks[0]), _row("b", [_codes(80, 100)], tasks[0])
-    for row, rate in ((a, 40), (b, 60)):
-        row.conditions[tasks[1]] = {"0": _codes(rate, 100)}
-        row.first[tasks[1]] = 1_000_000_000
+    tasks, a, b = _two_tasks()
     found = compare_pairs([a, b], [("a", "b")], replicates=50, per_task=True)
     assert [(c.level, c.tasks) for c in found] == [
         ("scope", tuple(tasks)),
