@@ -96,7 +96,7 @@ def conditions(
 OPTION_NAMES = {
     "obstacles": "--obstacles",
     "fault": "--fault",
-    "fault_probs": "--fault-prob",
+    "fault_probs": "--fault-probs",
     "sensor_noise": "--sensor-noise",
 }
 

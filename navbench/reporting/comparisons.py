@@ -29,6 +29,7 @@ import io
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 from scipy import stats
@@ -56,7 +57,8 @@ class Estimate:
 
 @dataclass(frozen=True)
 class Comparison:
-    """Row ``a`` against row ``b`` over the tasks of one scope."""
+    """Row ``a`` against row ``b`` over the tasks of one scope (``level`` "scope") or over one
+    task of it, by the scope's seeds (``level`` "task")."""
 
     a: str
     b: str
@@ -69,7 +71,7 @@ class Comparison:
     improvement: Estimate  # P(a > b), 0-1
     iqm_a: Estimate  # %
     iqm_b: Estimate  # %
-    level: str = "scope"  # "task": one task of a scope on its own
+    level: Literal["scope", "task"] = "scope"
 
 
 def scope_of(cond: ConditionKey) -> str:
@@ -98,13 +100,16 @@ def compare(
     tasks: Sequence[ConditionKey],
     scope: str,
     replicates: int = REPLICATES,
+    seeds_of: Sequence[ConditionKey] | None = None,
 ) -> Comparison:
     """The paired comparison of ``a`` and ``b`` over ``tasks`` (conditions both were evaluated
-    in on the same scenarios; see the module docstring); the bootstrap's generator is seeded by
-    the pair and the tasks, so a report is the same every time."""
+    in on the same scenarios; see the module docstring) by the seeds evaluated in every task of
+    ``seeds_of`` (default ``tasks``; a task of a scope is compared on the scope's seeds); the
+    bootstrap's generator is seeded by the pair and the tasks, so a report is the same every
+    time."""
     key = f"{a.label}|{b.label}|{tasks}"
     rng = np.random.default_rng(zlib.crc32(key.encode()))
-    seeds_a, seeds_b = a.seeds(tasks), b.seeds(tasks)
+    seeds_a, seeds_b = a.seeds(seeds_of or tasks), b.seeds(seeds_of or tasks)
     if not seeds_a or not seeds_b:
         raise ValueError(f"--compare: {a.label}:{b.label}: no seed evaluated in every {scope} task")
     picks_a = _seed_draws(len(seeds_a), replicates, rng)  # one draw per replicate, every task
@@ -157,7 +162,7 @@ def compare_pairs(
                 out.append(compare(a, b, tasks, scope, replicates))
                 if per_task and len(tasks) > 1:
                     out += [
-                        replace(compare(a, b, [task], scope, replicates), level="task")
+                        replace(compare(a, b, [task], scope, replicates, tasks), level="task")
                         for task in tasks
                     ]
                 found = True
@@ -310,12 +315,12 @@ def comparisons_markdown(comparisons: Sequence[Comparison]) -> str:
             "The clean scope's tasks on their own (comparisons.csv has every scope's, level "
             "`task`).",
             "",
-            "| A | B | task | difference (pp) | P(A > B) | IQM A | IQM B |",
-            "|---|---|---|---|---|---|---|",
+            "| A | B | task | seeds A, B | difference (pp) | P(A > B) | IQM A | IQM B |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         out += [
-            f"| {c.a} | {c.b} | {task_label(c.tasks[0])} | {c.difference} | "
-            f"{_improvement_text(c)} | {c.iqm_a} | {c.iqm_b} |"
+            f"| {c.a} | {c.b} | {task_label(c.tasks[0])} | {c.seeds_a}, {c.seeds_b} | "
+            f"{c.difference} | {_improvement_text(c)} | {c.iqm_a} | {c.iqm_b} |"
             for c in clean
         ]
     return "\n".join(out) + "\n"

@@ -27,7 +27,8 @@ STATISTICS = (
 
 def failures_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
     """SPL (0-1) and the collision and time-out rates (%) at each clean obstacle count of
-    Table 2 that a row was evaluated at: mean over seeds, 95 % bootstrap across seeds."""
+    Table 2 that a row was evaluated at: mean over seeds, 95 % bootstrap across seeds (one
+    seed: see :func:`mean_cell`)."""
     counts = sorted({c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0})
     columns = [f"{label} at {n}" for n in counts for _, label, _ in STATISTICS]
     title = "Success weighted by path length (SPL) and failures without faults or noise"

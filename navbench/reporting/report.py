@@ -103,8 +103,8 @@ def to_csv(tables: Sequence[Table]) -> str:
                         col,
                         table.unit,
                         f"{cell.mean:.4f}",
-                        f"{cell.low:.4f}",
-                        f"{cell.high:.4f}",
+                        "" if cell.low != cell.low else f"{cell.low:.4f}",  # no interval
+                        "" if cell.high != cell.high else f"{cell.high:.4f}",
                         cell.seeds,
                         cell.episodes,
                         "" if cell.paper is None else cell.paper,
@@ -175,7 +175,8 @@ def write_comparisons(
     files = write_comparison_figures(outcomes, out) if figures else []
     text = comparisons_markdown(comparisons)
     if files:
-        text += "\n" + "".join(f"![{p.stem}]({p.name})\n" for p in files)
+        text += "\n### Figures of the comparisons\n\n"
+        text += "".join(f"![{p.stem}]({p.name})\n" for p in files)
     if "md" in formats:
         files.append(atomic_write_text(out / "comparisons.md", "# navbench comparisons\n\n" + text))
     if "csv" in formats:

@@ -59,13 +59,14 @@ class ReportRow:
     kind: str
     variant: str = ""
     conditions: dict[ConditionKey, list[SeedResult]] = field(default_factory=dict)
-    run_ids: list[str] = field(default_factory=list)  # every training run merged into the row
+    run_ids: list[str] = field(default_factory=list)  # the training runs that gave seeds
     worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
 
 
 @dataclass(frozen=True)
 class Cell:
-    """A table cell: mean over seeds with its 95 % interval and what stands behind it."""
+    """A table cell: mean over seeds with its 95 % interval (NaN bounds: none, as for one seed
+    of a statistic without an interval of its own) and what stands behind it."""
 
     mean: float
     low: float
@@ -135,12 +136,22 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
                 row.conditions.setdefault(cond, []).append(result)
         if per_condition:
             evaluated.add(parent)
-    for row in rows.values():  # a training run none of whose seeds was evaluated is not shown
+    _keep_evaluated_runs(rows.values(), evaluated, {run.info.run_id: run for run in runs})
+    found_rows = [r for r in rows.values() if r.conditions]
+    return sorted(distinct_labels(found_rows), key=lambda r: (r.algo, r.label))
+
+
+def _keep_evaluated_runs(rows: Any, evaluated: set[str], by_id: dict[str, Any]) -> None:
+    """Leave out of each row's runs the training runs none of whose seeds was evaluated (a
+    stopped run of the same configuration); a row named after such a run takes the name and
+    variant of the first run it keeps."""
+    for row in rows:
         row.run_ids = [r for r in row.run_ids if r in evaluated]
         if row.run_ids and row.run_id not in row.run_ids:
             row.run_id = row.run_ids[0]
-    found_rows = [r for r in rows.values() if r.conditions]
-    return sorted(distinct_labels(found_rows), key=lambda r: (r.algo, r.label))
+            first = by_id[row.run_id]
+            row.label = first.info.run_name or row.run_id
+            row.variant = first.data.tags.get(VARIANT_TAG, row.algo)
 
 
 #: Parameter prefixes that do not make two trainings different report rows: their seeds,

@@ -10,10 +10,10 @@ finished grid point is never trained twice, and a killed worker's point is train
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 import warnings
-import zlib
 from typing import Any
 
 #: Seconds between two looks at the trial of the same grid point that runs elsewhere.
@@ -142,6 +142,7 @@ def evaluate_trial(run_id: str, tracker: Any, plans: list[Any] | None = None) ->
         )
         record_evaluation(target, episode_rows, summary_rows, [])
         tracker.set_tag(run_id, tag, "1")
+        tags[tag] = "1"  # a plan listed twice is made once
         made += 1
     return made
 
@@ -150,4 +151,4 @@ def evaluated_tag(conds: list[Any], episodes: int) -> str:
     """The tag marking a run evaluated in ``conds`` on ``episodes`` held-out scenarios each
     (the scenarios follow from the condition and the count)."""
     plan = repr((sorted(c.key for c in conds), episodes)).encode()
-    return f"navbench.evaluated.{zlib.crc32(plan):08x}"
+    return f"navbench.evaluated.{hashlib.blake2s(plan, digest_size=8).hexdigest()}"

@@ -50,7 +50,7 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     import optuna
 
     from navbench.training.run import train
-    from navbench.tuning.campaign import STOOD_DOWN, claim, evaluate_trial
+    from navbench.tuning.campaign import STOOD_DOWN, claim
     from navbench.tuning.sweep_file import suggest, trial_spec
 
     values = suggest(trial, sweep)
@@ -95,14 +95,22 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     ]
     value = sum(max(h, key=lambda m: m.step).value for h in final) / len(final)
     tracker.log_metrics(run, [("objective", value, trial.number)])
-    if sweep.evaluations:
-        say(f"trial {trial.number}: evaluating ({len(sweep.evaluations)} evaluations)")
-        skipped = len(sweep.evaluations) - evaluate_trial(run, tracker, sweep.evaluations)
-        if skipped:
-            say(f"trial {trial.number}: {skipped} of them had been made before; not made again")
+    evaluate_complete(trial.number, run, tracker, sweep.evaluations)
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     say(f"trial {trial.number} complete: objective {value:.3f}")
     return value
+
+
+def evaluate_complete(number: int, run: str, tracker: Any, plans: list[Any]) -> None:
+    """Make the evaluations ``plans`` of trial ``number``'s complete run (those not made
+    before, :func:`~navbench.tuning.campaign.evaluate_trial`), saying so."""
+    from navbench.tuning.campaign import evaluate_trial
+
+    if plans:
+        say(f"trial {number}: evaluating ({len(plans)} evaluations)")
+        skipped = len(plans) - evaluate_trial(run, tracker, plans)
+        if skipped:
+            say(f"trial {number}: {skipped} of them had been made before; not made again")
 
 
 def earlier_runs(trial: Any, spec: Any, tracker: Any) -> list[Any]:

@@ -302,8 +302,8 @@ def test_bad_evaluate_input_is_refused(trained, tmp_path):
         (["evaluate", "missing/policy.pt"], "no file"),
         (["evaluate", run_id, "--runs", str(out), "--fault", "stuck"], "--fault"),
         (
-            ["evaluate", run_id, "--runs", str(out), "--fault", "delay", "--fault-prob", "2"],
-            "--fault-prob",
+            ["evaluate", run_id, "--runs", str(out), "--fault", "delay", "--fault-probs", "2"],
+            "--fault-probs:",
         ),
         (["evaluate", run_id, "--runs", str(out), "--obstacles", "999"], "n_obstacles"),
         (["evaluate", "f" * 32, "--runs", str(out)], "no run"),

@@ -124,10 +124,12 @@ def test_a_training_outlives_a_long_tracking_server_outage(servers, tmp_path, mo
     reached, go = _pause_at_episode(monkeypatch, 10)
 
     def outage():
-        if reached.wait(300):
-            stop_mlflow(process)
-            times["down"] = time.time()
-        go.set()
+        try:
+            if reached.wait(300):
+                stop_mlflow(process)
+                times["down"] = time.time()
+        finally:
+            go.set()  # the training goes on whatever happened here
         time.sleep(20.0)
         times["process"] = start_mlflow(backend, artifacts, port)[1]
         times["up"] = time.time()
@@ -140,6 +142,7 @@ def test_a_training_outlives_a_long_tracking_server_outage(servers, tmp_path, mo
         run_id = next(
             line.split()[-1] for line in trained.splitlines() if "finished MLflow run" in line
         )
+        assert "down" in times, "the server was not stopped at the training's 10th episode"
         tracker = Tracker.connect(uri, tmp_path, create=False)
         parent, rows = _logged_once(tracker, run_id, 60)
         assert parent.info.status == "FINISHED"
@@ -170,9 +173,11 @@ def test_past_its_bound_an_outage_stops_the_run_for_resume(servers, tmp_path, mo
     reached, go = _pause_at_episode(monkeypatch, 10)
 
     def outage():  # at seed 0's 10th episode, the server goes away for good
-        if reached.wait(300):
-            stop_mlflow(process)
-        go.set()
+        try:
+            if reached.wait(300):
+                stop_mlflow(process)
+        finally:
+            go.set()
 
     thread = threading.Thread(target=outage)
     thread.start()

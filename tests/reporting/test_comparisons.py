@@ -94,6 +94,10 @@ def test_per_task_comparisons_follow_their_scope_and_average_to_it():
     ]
     assert [c.difference.value for c in found] == pytest.approx([-5.0, 10.0, -20.0])
     assert [c.level for c in compare_pairs([a, b], [("a", "b")], replicates=50)] == ["scope"]
+    a.conditions[tasks[0]]["1"] = _codes(10, 100)  # a seed of A in one task only
+    found = compare_pairs([a, b], [("a", "b")], replicates=50, per_task=True)
+    assert [c.seeds_a for c in found] == [1, 1, 1]  # a task is compared on its scope's seeds
+    assert found[1].difference.value == pytest.approx(10.0)
     one = _row("a", [_codes(9, 10)]), _row("b", [_codes(8, 10)])  # one task: no repeat
     assert len(compare_pairs(one, [("a", "b")], replicates=50, per_task=True)) == 1
 

@@ -45,3 +45,16 @@ def test_one_seed_gets_wilsons_interval_for_a_rate_and_none_for_spl():
     assert 1.8 < collision.low < 2.7 < collision.high < 3.9  # Wilson, 27 of 1 000
     spl = mean_cell([_seed(0, 0.86, 0.027, 0.0)], "spl", 1.0, 0)
     assert spl.mean == pytest.approx(0.86) and spl.low != spl.low and spl.high != spl.high
+
+
+def test_a_missing_interval_is_written_as_none_not_as_a_number():
+    from navbench.reporting.report import to_csv, to_markdown
+
+    row = ReportRow("oracle-evaluate", "oracle", "p", "baseline")
+    row.conditions[(200, "none", 0.0, 0.0)] = [_seed(0, 0.86, 0.027, 0.0)]
+    table = failures_table([row])
+    assert "| oracle-evaluate | 0.86 [no interval]; 1, 1000 | 2.7 [1.9, 3.9]; 1, 1000" in (
+        to_markdown([table], [])
+    )
+    spl = next(line for line in to_csv([table]).splitlines() if "SPL at 200" in line)
+    assert ",0.8600,,," in spl and "nan" not in spl

@@ -352,3 +352,9 @@ def test_a_row_lists_only_the_training_runs_that_gave_it_seeds():
     )
     (row,) = collect(tracker, "x")
     assert row.run_ids == ["done"] and row.run_id == "done"
+    # in a report group the runs may have other names: the row takes the kept run's
+    group = {"algo": "td3", "navbench.group": "g"}
+    runs[0] = _run("stopped", "td3-old", params, group)
+    runs[2] = _run("done", "td3-new", params, {**group, "navbench.variant": "td3"})
+    (row,) = collect(tracker, "x")
+    assert (row.run_ids, row.label) == (["done"], "td3-new")
