@@ -18,8 +18,12 @@ OUT=${OUT:-$HERE/power}
 # 1. Ten seeds each of DDPG, DL-DDPG, TD3, DL-TD3 and SAC (the shared setup, 10 000 episodes);
 #    DDPG and DL-DDPG with the paper's own preset (5 seeds); DL-DDPG and DL-TD3 at replay noise
 #    0.02, 0.1 and 0.2 (5 seeds). Each grid point is evaluated when it completes.
+#    Each campaign's trials table (state, duration_s, MLflow run) is kept beside the report.
+mkdir -p "$OUT"
 for campaign in ten-seeds paper-preset noise-curve; do
   $NB sweep "$HERE/$campaign.yaml" --workers "$WORKERS"
+  study=$(sed -n 's/^study: *//p' "$HERE/$campaign.yaml")
+  cp "runs/sweeps/$study/trials.csv" "$OUT/trials-$campaign.csv"
 done
 
 # 2. The baselines on the same scenarios and conditions (once: a baseline run per condition set).
