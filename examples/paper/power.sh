@@ -46,6 +46,7 @@ fi
 #    them (outcomes.csv) and the figures.
 pairs=(
   dl-ddpg-train:ddpg-train dl-td3-train:td3-train td3-train:ddpg-train sac-train:td3-train
+  sac-train:ddpg-train
   dl-ddpg-preset-train:ddpg-preset-train ddpg-train:ddpg-preset-train
   dl-ddpg-train:dl-ddpg-preset-train td3-train:dl-ddpg-preset-train
   dl-td3-train:dl-ddpg-preset-train sac-train:dl-ddpg-preset-train
