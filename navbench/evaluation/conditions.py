@@ -77,6 +77,22 @@ def parse_metric(name: str) -> tuple[Condition, str] | None:
     return None if condition is None else (condition, statistic)
 
 
+def evaluation_metrics(
+    metrics: dict[str, float],
+) -> dict[tuple[int, str, float, float], dict[str, float]]:
+    """A run's evaluation statistics by condition, keyed ``(obstacles, fault, fault
+    probability, sensor-noise std)``: the metrics :meth:`Condition.metric` names; other
+    metrics are left out."""
+    per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
+    for key, value in metrics.items():
+        parsed = parse_metric(key)
+        if parsed is not None:
+            c, statistic = parsed
+            cond = (c.obstacles, c.fault, c.fault_prob, c.sensor_noise)
+            per_condition.setdefault(cond, {})[statistic] = value
+    return per_condition
+
+
 def conditions(
     obstacles: Sequence[int],
     fault: str,

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from navbench.evaluation.conditions import parse_metric
+from navbench.evaluation.conditions import evaluation_metrics, parse_metric
 from navbench.evaluation.stats import wilson_interval
 from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
 from navbench.redaction import mask_uri
@@ -120,14 +120,7 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         seed = run.data.tags.get("seed", "-")
         if EVAL_ENV_TAG in run.data.tags:
             row.worlds.add(run.data.tags[EVAL_ENV_TAG])
-        per_condition: dict[ConditionKey, dict[str, float]] = {}
-        for key, value in run.data.metrics.items():
-            parsed = parse_metric(key)  # written by Condition.metric, read back here only
-            if parsed is None:
-                continue
-            c, statistic = parsed
-            cond = (c.obstacles, c.fault, c.fault_prob, c.sensor_noise)
-            per_condition.setdefault(cond, {})[statistic] = value
+        per_condition = evaluation_metrics(run.data.metrics)
         for cond, stats in per_condition.items():
             result = SeedResult(run.info.run_id, seed, stats)
             if kind in OWN_RUNS:
