@@ -124,6 +124,21 @@ def test_a_sweep_outlives_its_database_going_away(postgres, tmp_path):
     assert [r.data.tags.get("navbench.trial_state") for r in trial_runs] == ["COMPLETE"] * 4
 
 
+def _dead_run_closed_or_taken_over(tracker, trials):
+    """The killed worker's MLflow run is not left RUNNING: either it is marked FAILED (killed
+    before its first checkpoint), or the trial that replaced it took it over (tagged with that
+    trial's number) and resumed it to the end."""
+    failed = trials[trials["state"] == "FAIL"].iloc[0]
+    run = tracker.get_run(failed["mlflow_run_id"])
+    owner = run.data.tags["navbench.trial"]
+    if owner == str(failed["trial"]):
+        assert (run.info.status, run.data.tags["navbench.trial_state"]) == ("FAILED", "FAIL")
+        return
+    heir = trials[trials["trial"].astype(str) == owner].iloc[0]
+    assert (heir["state"], heir["mlflow_run_id"]) == ("COMPLETE", failed["mlflow_run_id"])
+    assert run.info.status == "FINISHED"
+
+
 def test_a_worker_killed_on_postgres_is_replaced(postgres, tmp_path):
     """One of two campaign workers is killed with SIGKILL mid-trial: its trial is failed (its
     heartbeat stopped) and its grid point trained once by another worker."""
@@ -144,12 +159,7 @@ def test_a_worker_killed_on_postgres_is_replaced(postgres, tmp_path):
     points = set(zip(complete["param.algo.name"], complete["param.train.seeds"], strict=True))
     assert len(complete) == len(points) == 4, trials
     tracker = Tracker.connect(None, out, create=False)
-    failed = trials[trials["state"] == "FAIL"]["trial"].iloc[0]
-    experiment = tracker.experiment_by_name("x").experiment_id
-    dead = tracker.search_runs([experiment], f"tags.`navbench.trial` = '{failed}'")
-    assert [(r.info.status, r.data.tags["navbench.trial_state"]) for r in dead] == [
-        ("FAILED", "FAIL")
-    ]
+    _dead_run_closed_or_taken_over(tracker, trials)
     rows = collect(tracker, "x")
     seeds = {
         row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows
