@@ -48,7 +48,8 @@ reward.proximity_distance)`` and capped there (:data:`CLEARANCE_CAP` = 1 m).
 Randomness: each robot owns two generators built from its seed ``s``: the scenario generator
 ``np.random.default_rng(s)`` (gymnasium's ``np_random``) and a noise generator from the first
 child of ``SeedSequence(s)``, which feeds the faults and the sensor noise (drawn
-:data:`DRAW_BLOCK` steps at a time). Scenarios therefore do not depend on the noise settings.
+:data:`~navbench.envs.noise_streams.DRAW_BLOCK` steps at a time). Scenarios therefore do not
+depend on the noise settings.
 """
 
 from __future__ import annotations
@@ -62,78 +63,15 @@ from numpy.typing import NDArray
 
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.geometry import ObstacleCells, clamp, ray_box_exit, ray_circle_entry
-from navbench.envs.scenario import ScenarioBatch, ScenarioSampler
+from navbench.envs.noise_streams import BlockDraws, generators_from_states, make_generators
+from navbench.envs.scenario import Layouts, ScenarioBatch, ScenarioSampler
 
 #: Smallest clearance (m) above which ``info["clearance"]`` is capped.
 CLEARANCE_CAP = 1.0
-#: Steps of fault and sensor-noise random numbers drawn per call to a robot's generator.
-DRAW_BLOCK = 64
 REWARD_TERMS = ("progress", "proximity", "terminal", "time")
 
 IntArray = NDArray[np.int64]
 FloatArray = NDArray[np.float64]
-
-
-def make_generators(seed: int | None) -> tuple[np.random.Generator, np.random.Generator, int]:
-    """The (scenario, noise) generators of a robot seeded with ``seed`` (fresh entropy if None),
-    and the integer seed actually used."""
-    if seed is None:
-        seed = int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0] >> 1)
-    sequence = np.random.SeedSequence(seed)
-    scenario = np.random.Generator(np.random.PCG64(sequence))
-    noise = np.random.Generator(np.random.PCG64(sequence.spawn(1)[0]))
-    return scenario, noise, int(seed)
-
-
-class Layouts(Sequence[FloatArray]):
-    """The obstacle centres of each robot's episode: ``layouts[i]`` is an ``(M_i, 2)`` array
-    (m), built on demand from the lattice occupancy (or the explicit centres given)."""
-
-    def __init__(self, sites: FloatArray, num_robots: int) -> None:
-        self.sites = sites
-        self.occupied = np.zeros((num_robots, len(sites)), dtype=bool)
-        self.explicit: dict[int, FloatArray] = {}
-
-    def assign(self, robots: IntArray, batch: ScenarioBatch) -> None:
-        """Take the layouts of ``batch`` for ``robots``."""
-        self.occupied[robots] = batch.occupied
-        if self.explicit:
-            for robot in robots.tolist():
-                self.explicit.pop(robot, None)
-        for i, centres in batch.explicit.items():
-            self.explicit[int(robots[i])] = centres
-
-    def __getitem__(self, robot: int) -> FloatArray:  # type: ignore[override]
-        robot = int(robot)
-        if robot in self.explicit:
-            return self.explicit[robot]
-        return self.sites[self.occupied[robot]]
-
-    def __len__(self) -> int:
-        return len(self.occupied)
-
-
-class _BlockDraws:
-    """Per-robot random rows drawn ``DRAW_BLOCK`` at a time from each robot's own generator,
-    so that N robots cost N/``DRAW_BLOCK`` generator calls per step instead of N."""
-
-    def __init__(self, num_robots: int, width: int, normal: bool) -> None:
-        self.normal = normal
-        self.buffer = np.zeros((num_robots, DRAW_BLOCK, width))
-        self.cursor = np.full(num_robots, DRAW_BLOCK, dtype=np.int64)
-
-    def restart(self, robots: IntArray) -> None:
-        self.cursor[robots] = DRAW_BLOCK
-
-    def take(self, robots: IntArray, rngs: Sequence[np.random.Generator]) -> FloatArray:
-        shape = self.buffer.shape[1:]
-        for r in robots[self.cursor[robots] >= DRAW_BLOCK]:
-            rng = rngs[r]
-            self.buffer[r] = rng.standard_normal(shape) if self.normal else rng.random(shape)
-            self.cursor[r] = 0
-        rows = self.buffer[robots, self.cursor[robots]]
-        self.cursor[robots] += 1
-        return rows
 
 
 class IndoorNavCore:
@@ -184,8 +122,8 @@ class IndoorNavCore:
         self.scenario_rngs: list[np.random.Generator] = [unseeded] * n
         self.noise_rngs: list[np.random.Generator] = [unseeded] * n
         self._seeded = np.zeros(n, dtype=bool)
-        self._fault_draws = _BlockDraws(n, 3, normal=False)
-        self._sensor_draws = _BlockDraws(n, config.n_rays, normal=True)
+        self._fault_draws = BlockDraws(n, 3, normal=False)
+        self._sensor_draws = BlockDraws(n, config.n_rays, normal=True)
         self._faults_on = config.action_fault != "none" and config.action_fault_prob > 0
         self._max_step = config.max_speed * config.dt
         self.clearance_cap = max(CLEARANCE_CAP, config.reward.proximity_distance)
@@ -501,18 +439,9 @@ class IndoorNavCore:
         cells = np.asarray(state["cells"])
         self.cells._cells = cells.copy()
         self.cells.slots = cells.shape[3]
-        self.scenario_rngs = _generators(state["scenario_rngs"])
-        self.noise_rngs = _generators(state["noise_rngs"])
+        self.scenario_rngs = generators_from_states(state["scenario_rngs"])
+        self.noise_rngs = generators_from_states(state["noise_rngs"])
         for name, draws in (("fault", self._fault_draws), ("sensor", self._sensor_draws)):
             buffer, cursor = state["draws"][name]
             draws.buffer[...] = buffer
             draws.cursor[...] = cursor
-
-
-def _generators(states: Sequence[dict[str, Any]]) -> list[np.random.Generator]:
-    out = []
-    for s in states:
-        g = np.random.Generator(np.random.PCG64())
-        g.bit_generator.state = s
-        out.append(g)
-    return out

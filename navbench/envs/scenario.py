@@ -40,6 +40,9 @@ MAX_SPAWN_BATCHES = 64
 LEADING_PAIRS = 16
 SCENARIO_KEYS = ("obstacles", "start", "goal", "heading", "speed")
 
+IntArray = NDArray[np.int64]
+FloatArray = NDArray[np.float64]
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -271,3 +274,31 @@ class ScenarioSampler:
                 f"options.start: the robot (radius {r} m) at {point.tolist()} overlaps an "
                 "obstacle or a wall; move it into free space"
             )
+
+
+class Layouts(Sequence[FloatArray]):
+    """The obstacle centres of each robot's episode: ``layouts[i]`` is an ``(M_i, 2)`` array
+    (m), built on demand from the lattice occupancy (or the explicit centres given)."""
+
+    def __init__(self, sites: FloatArray, num_robots: int) -> None:
+        self.sites = sites
+        self.occupied = np.zeros((num_robots, len(sites)), dtype=bool)
+        self.explicit: dict[int, FloatArray] = {}
+
+    def assign(self, robots: IntArray, batch: ScenarioBatch) -> None:
+        """Take the layouts of ``batch`` for ``robots``."""
+        self.occupied[robots] = batch.occupied
+        if self.explicit:
+            for robot in robots.tolist():
+                self.explicit.pop(robot, None)
+        for i, centres in batch.explicit.items():
+            self.explicit[int(robots[i])] = centres
+
+    def __getitem__(self, robot: int) -> FloatArray:  # type: ignore[override]
+        robot = int(robot)
+        if robot in self.explicit:
+            return self.explicit[robot]
+        return self.sites[self.occupied[robot]]
+
+    def __len__(self) -> int:
+        return len(self.occupied)
