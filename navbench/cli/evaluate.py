@@ -10,69 +10,89 @@ from rich.console import Console
 
 from navbench.cli.app import app, bad_input, console
 
+Target = Annotated[
+    str | None,
+    typer.Argument(
+        help="Training run id, 'latest', 'latest:<run name>', a trainer checkpoint, a "
+        "policy file, a Stable-Baselines3 model (.zip) or a module:function controller."
+    ),
+]
+
+Baseline = Annotated[str | None, typer.Option(help="Evaluate a baseline instead (e.g. reactive).")]
+
+EnvFrom = Annotated[
+    str | None,
+    typer.Option(
+        help="Evaluate a baseline or outside agent in this world: a spec file, a run "
+        "(id, latest) or a policy file (default: the paper's room)."
+    ),
+]
+
+Experiment = Annotated[
+    str | None,
+    typer.Option(
+        help="MLflow experiment of a baseline's or outside agent's run (default: the "
+        "--env-from spec's, else navbench)."
+    ),
+]
+
+Episodes = Annotated[
+    int | None,
+    typer.Option(min=1, help="Episodes per scenario (default: the run's eval: section, or 1000)."),
+]
+
+Obstacles = Annotated[
+    str | None,
+    typer.Option(help="Obstacle counts, e.g. 100,150,200 (default: the run's eval:)."),
+]
+
+Fault = Annotated[
+    str | None,
+    typer.Option(help="Fault mode: none, delay or runaway (default: the run's eval:)."),
+]
+
+FaultProbs = Annotated[
+    str | None,
+    typer.Option(
+        "--fault-probs",
+        "--fault-prob",
+        help="Fault probabilities, e.g. 0,0.1,0.2 (default: the run's eval:; the spec's "
+        "fault_probs; --fault-prob: its old spelling, kept for this release).",
+    ),
+]
+
+SensorNoise = Annotated[
+    str | None,
+    typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1 (default: the run's eval:)."),
+]
+
+Out = Annotated[Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")]
+
+TrackingUri = Annotated[str | None, typer.Option(help="MLflow tracking URI.")]
+
+Runs = Annotated[Path, typer.Option(help="Folder of the local store.")]
+
+Spl = Annotated[bool, typer.Option(help="Plan every scenario with the oracle for SPL (slower).")]
+
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="Only the table.")]
+
 
 @app.command()
 def evaluate(
-    target: Annotated[
-        str | None,
-        typer.Argument(
-            help="Training run id, 'latest', 'latest:<run name>', a trainer checkpoint, a "
-            "policy file, a Stable-Baselines3 model (.zip) or a module:function controller."
-        ),
-    ] = None,
-    algo: Annotated[
-        str | None, typer.Option(help="Evaluate a baseline instead (e.g. reactive).")
-    ] = None,
-    env_from: Annotated[
-        str | None,
-        typer.Option(
-            help="Evaluate a baseline or outside agent in this world: a spec file, a run "
-            "(id, latest) or a policy file (default: the paper's room)."
-        ),
-    ] = None,
-    experiment: Annotated[
-        str | None,
-        typer.Option(
-            help="MLflow experiment of a baseline's or outside agent's run (default: the "
-            "--env-from spec's, else navbench)."
-        ),
-    ] = None,
-    episodes: Annotated[
-        int | None,
-        typer.Option(
-            min=1, help="Episodes per scenario (default: the run's eval: section, or 1000)."
-        ),
-    ] = None,
-    obstacles: Annotated[
-        str | None,
-        typer.Option(help="Obstacle counts, e.g. 100,150,200 (default: the run's eval:)."),
-    ] = None,
-    fault: Annotated[
-        str | None,
-        typer.Option(help="Fault mode: none, delay or runaway (default: the run's eval:)."),
-    ] = None,
-    fault_prob: Annotated[
-        str | None,
-        typer.Option(
-            "--fault-probs",
-            "--fault-prob",
-            help="Fault probabilities, e.g. 0,0.1,0.2 (default: the run's eval:; the spec's "
-            "fault_probs; --fault-prob: its old spelling, kept for this release).",
-        ),
-    ] = None,
-    sensor_noise: Annotated[
-        str | None,
-        typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1 (default: the run's eval:)."),
-    ] = None,
-    out: Annotated[
-        Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")
-    ] = None,
-    tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
-    runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
-    spl: Annotated[
-        bool, typer.Option(help="Plan every scenario with the oracle for SPL (slower).")
-    ] = True,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Only the table.")] = False,
+    target: Target = None,
+    algo: Baseline = None,
+    env_from: EnvFrom = None,
+    experiment: Experiment = None,
+    episodes: Episodes = None,
+    obstacles: Obstacles = None,
+    fault: Fault = None,
+    fault_prob: FaultProbs = None,
+    sensor_noise: SensorNoise = None,
+    out: Out = None,
+    tracking_uri: TrackingUri = None,
+    runs: Runs = Path("runs"),
+    spl: Spl = True,
+    quiet: Quiet = False,
 ) -> None:
     """Evaluate policies or a baseline on held-out scenarios, with 95 % intervals.
 
