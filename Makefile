@@ -27,7 +27,7 @@ paper: install
 	bash examples/paper/reproduce.sh
 
 # The powered answer behind examples/paper/power/ (three campaigns, ten seeds, comparisons):
-# ~5 hours on 2 cores, safe to stop and run again (examples/paper/power.sh).
+# ~7 hours on 2 cores, safe to stop and run again (examples/paper/power.sh).
 power: install
 	bash examples/paper/power.sh
 

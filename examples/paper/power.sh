@@ -5,7 +5,8 @@
 # `make install` (`make power` runs it). Everything goes to MLflow under runs/ (experiment
 # paper-power; the campaigns' optuna studies in runs/optuna.db).
 #
-# It is long (about 5 hours on the 2-core machine of the README; measured: one 10-seed
+# It is long (about 7 hours on the 2-core machine of the README with two workers: the trials'
+# duration_s in power/trials-*.csv add up to 14.4 worker-hours, restarts included; one 10-seed
 # population of 10 000 episodes with its evaluations took about an hour beside another) and
 # safe to stop: run it again and each campaign skips its finished grid points and resumes a
 # stopped one from its last checkpoint; the report is rebuilt from what MLflow holds.
