@@ -33,8 +33,9 @@ from navbench.tuning.trial import run_trial
 
 __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
 
-#: Passes over the work in one command: a campaign's grid, or a search's missing trials
-#: (more passes only when trials failed in one).
+#: Passes in a row that may finish nothing before one command gives up on the work left (a
+#: campaign's grid, or a search's missing trials). Passes that finish something go on: after
+#: failures, optuna's grid sampler lets a worker train only one point per pass.
 ROUNDS = 3
 
 
@@ -206,21 +207,26 @@ def run_sweep(
     parent = study_run(tracker, experiment_id, sweep, url)
     tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
     worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
-    for _ in range(ROUNDS):  # again for the work of trials that failed
-        if sweep.grid:  # a campaign: its whole grid
-            requeue_failed(optuna_study, sweep)
-            remaining = sweep.grid_size - len(done_points(optuna_study))
-        else:
-            remaining = trials - finished_trials(optuna_study)
-        if remaining <= 0:
-            break
+    remaining, stalled = work_left(optuna_study, sweep, trials), 0
+    while remaining > 0 and stalled < ROUNDS:  # again for the work of trials that failed
         _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
+        before, remaining = remaining, work_left(optuna_study, sweep, trials)
+        stalled = stalled + 1 if remaining >= before else 0
     optuna_study = create_study(sweep, url)
     close_failed_runs(optuna_study, tracker, experiment_id)
     write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
     # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
     tracker.set_status(parent, "FINISHED")
     return optuna_study
+
+
+def work_left(optuna_study: Any, sweep: SweepSpec, trials: int) -> int:
+    """Trials still to run: a campaign's grid points not done (its failed points queued again
+    first), or a search's missing finished trials out of ``trials``."""
+    if sweep.grid:
+        requeue_failed(optuna_study, sweep)
+        return sweep.grid_size - len(done_points(optuna_study))
+    return trials - finished_trials(optuna_study)
 
 
 def worker_shares(sweep: SweepSpec, remaining: int, workers: int) -> list[int]:

@@ -57,6 +57,33 @@ def test_two_workers_train_every_grid_point_once_and_the_report_merges_seeds(tmp
     assert len(pd.read_csv(out / "sweeps" / "grid" / "trials.csv")) == len(trials)
 
 
+def test_more_failed_points_than_workers_are_all_trained_in_the_same_command(tmp_path, monkeypatch):
+    """Every point's first training fails. optuna's grid sampler then counts every point as
+    visited and stops a worker after one trial, so one worker trains one failed point per
+    round: the command goes on while rounds make progress, instead of a fixed number of them."""
+    from navbench.training import run
+
+    real_train, calls = run.train, []
+
+    def train_failing_first(*args, **kwargs):
+        calls.append(1)
+        if len(calls) <= 4:
+            raise RuntimeError("injected: the machine went away")
+        return real_train(*args, **kwargs)
+
+    monkeypatch.setattr(run, "train", train_failing_first)
+    out = tmp_path / "runs"
+    data = {**CAMPAIGN, "evaluate": False}
+    args = ["sweep", str(_files(tmp_path, data)), "--workers", "1", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    trials = pd.read_csv(out / "sweeps" / "grid" / "trials.csv")
+    ran = trials[trials["state"] == "COMPLETE"]
+    points = set(zip(ran["param.algo.name"], ran["param.train.seeds"], strict=True))
+    assert list(trials["state"]).count("FAIL") == 4, trials
+    assert len(ran) == 4 and points == {(a, s) for a in ("td3", "ddpg") for s in ("[0]", "[1]")}
+
+
 def _study(tmp_path, sweep):
     storage = f"sqlite:///{tmp_path / 'optuna.db'}"
     return optuna.create_study(
