@@ -124,17 +124,18 @@ def test_a_sweep_outlives_its_database_going_away(postgres, tmp_path):
     assert [r.data.tags.get("navbench.trial_state") for r in trial_runs] == ["COMPLETE"] * 4
 
 
-def _dead_run_closed_or_taken_over(tracker, trials):
+def _dead_run_closed_or_taken_over(tracker, trials, experiment):
     """The killed worker's MLflow run is not left RUNNING: either it is marked FAILED (killed
     before its first checkpoint), or the trial that replaced it took it over (tagged with that
-    trial's number) and resumed it to the end."""
+    trial's number) and resumed it to the end; a worker killed before it made a run left none."""
     failed = trials[trials["state"] == "FAIL"].iloc[0]
-    run = tracker.get_run(failed["mlflow_run_id"])
-    owner = run.data.tags["navbench.trial"]
-    if owner == str(failed["trial"]):
-        assert (run.info.status, run.data.tags["navbench.trial_state"]) == ("FAILED", "FAIL")
+    dead = tracker.search_runs([experiment], f"tags.`navbench.trial` = '{failed['trial']}'")
+    states = [(r.info.status, r.data.tags["navbench.trial_state"]) for r in dead]
+    if states or not isinstance(failed["mlflow_run_id"], str):
+        assert states in ([], [("FAILED", "FAIL")]), states
         return
-    heir = trials[trials["trial"].astype(str) == owner].iloc[0]
+    run = tracker.get_run(failed["mlflow_run_id"])
+    heir = trials[trials["trial"].astype(str) == run.data.tags["navbench.trial"]].iloc[0]
     assert (heir["state"], heir["mlflow_run_id"]) == ("COMPLETE", failed["mlflow_run_id"])
     assert run.info.status == "FINISHED"
 
@@ -159,7 +160,7 @@ def test_a_worker_killed_on_postgres_is_replaced(postgres, tmp_path):
     points = set(zip(complete["param.algo.name"], complete["param.train.seeds"], strict=True))
     assert len(complete) == len(points) == 4, trials
     tracker = Tracker.connect(None, out, create=False)
-    _dead_run_closed_or_taken_over(tracker, trials)
+    _dead_run_closed_or_taken_over(tracker, trials, tracker.experiment_by_name("x").experiment_id)
     rows = collect(tracker, "x")
     seeds = {
         row.label: {r.seed for results in row.conditions.values() for r in results} for row in rows

@@ -169,6 +169,25 @@ def test_a_killed_trial_is_replaced_not_counted(tmp_path):
     assert "2 finished trials" in result.output
 
 
+def test_a_search_whose_trials_always_fail_gives_up_after_rounds_passes(tmp_path, monkeypatch):
+    """Passes go on only while they finish something: ``ROUNDS`` passes in a row that finish
+    nothing end the command (here each pass asks for the 2 missing trials, and all fail)."""
+    from navbench.training import run
+    from navbench.tuning.sweep import ROUNDS
+
+    def broken_train(*args, **kwargs):
+        raise RuntimeError("injected: every training fails")
+
+    monkeypatch.setattr(run, "train", broken_train)
+    sweep_file = _files(tmp_path, {**SWEEP, "study": "broken"})
+    out = tmp_path / "runs"
+    result = runner.invoke(app, ["sweep", str(sweep_file), "--trials", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    trials = pd.read_csv(out / "sweeps" / "broken" / "trials.csv")
+    assert list(trials["state"]) == ["FAIL"] * (2 * ROUNDS)
+    assert "0 finished trials" in result.output
+
+
 def test_study_and_episodes_flags_override_the_file(tmp_path):
     sweep_file = _files(tmp_path)
     out = tmp_path / "runs"
