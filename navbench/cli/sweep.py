@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from navbench.cli.app import OLD_OUT as OLD
-from navbench.cli.app import app, bad_input, console
+from navbench.cli.app import app, bad_input, console, fail
 
 
 @app.command()
@@ -44,7 +44,7 @@ def sweep(
     result = run_sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )
-    from navbench.tuning.sweep import finished_trials
+    from navbench.tuning.sweep import ROUNDS, finished_trials, unfinished
 
     name = result.study_name
     console.print(
@@ -54,6 +54,13 @@ def sweep(
     for file in sorted(folder.glob("*")):
         console.print(f"wrote {file}")
     from navbench.redaction import mask_uri
-    from navbench.tuning.sweep import default_storage
 
     console.print(f"dashboard: optuna-dashboard {mask_uri(storage or default_storage(out))}")
+    left = unfinished(result, loaded, trials)
+    if left:
+        what = "grid points" if loaded.grid else "trials"
+        raise fail(
+            f"study {name}: {left} {what} not finished after {ROUNDS} passes in a row that "
+            "finished nothing (the trials' errors are above); run the same command again to retry",
+            code=1,
+        )

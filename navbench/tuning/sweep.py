@@ -221,12 +221,19 @@ def run_sweep(
 
 
 def work_left(optuna_study: Any, sweep: SweepSpec, trials: int) -> int:
-    """Trials still to run: a campaign's grid points not done (its failed points queued again
-    first), or a search's missing finished trials out of ``trials``."""
+    """Trials still to run (see :func:`unfinished`), a campaign's failed points queued again
+    first."""
     if sweep.grid:
         requeue_failed(optuna_study, sweep)
+    return unfinished(optuna_study, sweep, trials)
+
+
+def unfinished(optuna_study: Any, sweep: SweepSpec, trials: int) -> int:
+    """A campaign's grid points not done, or a search's finished trials missing out of
+    ``trials`` (0 when the study holds its whole work)."""
+    if sweep.grid:
         return sweep.grid_size - len(done_points(optuna_study))
-    return trials - finished_trials(optuna_study)
+    return max(0, trials - finished_trials(optuna_study))
 
 
 def worker_shares(sweep: SweepSpec, remaining: int, workers: int) -> list[int]:

@@ -171,7 +171,8 @@ def test_a_killed_trial_is_replaced_not_counted(tmp_path):
 
 def test_a_search_whose_trials_always_fail_gives_up_after_rounds_passes(tmp_path, monkeypatch):
     """Passes go on only while they finish something: ``ROUNDS`` passes in a row that finish
-    nothing end the command (here each pass asks for the 2 missing trials, and all fail)."""
+    nothing end the command (here each pass asks for the 2 missing trials, and all fail), which
+    then says how much work is left and exits with 1."""
     from navbench.training import run
     from navbench.tuning.sweep import ROUNDS
 
@@ -182,10 +183,14 @@ def test_a_search_whose_trials_always_fail_gives_up_after_rounds_passes(tmp_path
     sweep_file = _files(tmp_path, {**SWEEP, "study": "broken"})
     out = tmp_path / "runs"
     result = runner.invoke(app, ["sweep", str(sweep_file), "--trials", "2", "--out", str(out)])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 1, result.output
     trials = pd.read_csv(out / "sweeps" / "broken" / "trials.csv")
     assert list(trials["state"]) == ["FAIL"] * (2 * ROUNDS)
     assert "0 finished trials" in result.output
+    assert (
+        f"error: study broken: 2 trials not finished after {ROUNDS} passes in a row that finished "
+        "nothing" in " ".join(result.output.split())
+    )
 
 
 def test_study_and_episodes_flags_override_the_file(tmp_path):
