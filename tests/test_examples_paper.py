@@ -4,6 +4,7 @@ their policies load and still score as their reports say, on 100 fresh scenarios
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -65,7 +66,9 @@ def test_committed_policies_match_the_committed_table(report, name):
         rates.append(100 * success_rate(results))
     fresh = float(np.mean(rates))
     # the table's interval (over seeds and its 1 000 episodes per seed), widened by the
-    # sampling error of these fresh episodes (99 %, binomial)
+    # sampling error of these fresh episodes (99 %, binomial). The table was made on another
+    # machine: actions differ in their last bits across CPUs, which may rarely turn an episode's
+    # outcome (one episode here is 1 / (100 x seeds) of the rate), far inside this margin.
     p = min(max(fresh / 100, 0.01), 0.99)
     margin = 100 * 2.576 * np.sqrt(p * (1 - p) / (EPISODES * len(rates)))
     assert cell["low"] - margin <= fresh <= cell["high"] + margin, (fresh, dict(cell))
@@ -81,8 +84,15 @@ def test_every_power_comparison_follows_from_the_committed_episodes():
     pairs = list(dict.fromkeys(zip(committed["a"], committed["b"], strict=True)))
     assert pairs
     rows = read_outcomes_csv(POWER / "outcomes.csv")
-    again = comparisons_csv(compare_pairs(rows, pairs, per_task=True))
-    assert again == (POWER / "comparisons.csv").read_bytes().decode()
+    again = pd.read_csv(io.StringIO(comparisons_csv(compare_pairs(rows, pairs, per_task=True))))
+    # recorded on another machine: the same rows, labels and counts exactly; the estimates
+    # (printed to 4 decimals) within one unit of the last digit, where a last-bit difference of
+    # float64 arithmetic on another CPU may round the other way
+    assert list(again.columns) == list(committed.columns) and len(again) == len(committed)
+    estimates = [c for c in committed.columns if c.endswith(("_value", "_low", "_high"))]
+    exact = [c for c in committed.columns if c not in estimates]
+    pd.testing.assert_frame_equal(again[exact], committed[exact])
+    np.testing.assert_allclose(again[estimates], committed[estimates], rtol=0, atol=1.01e-4)
 
 
 def test_the_power_policies_are_the_best_rows_ten_seeds():
