@@ -168,15 +168,22 @@ def stop_on_interrupt(display: TrainDisplay) -> Iterator[Callable[[], bool]]:
             signal.signal(sig, old)
 
 
-def evaluation_table(rows: list[dict[str, Any]]) -> Table:
+def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table:
     """Summary rows as a rich table that fits 100 columns: who, the condition (obstacles, then
-    a fault and sensor noise where there is one), every displayed metric
-    (:data:`navbench.evaluation.metrics.METRICS`); rates in %, the success rate's 95 %
-    interval in brackets, sigma the sensor-noise std. The CSV (``--out``) has every column."""
-    from navbench.evaluation.metrics import METRICS
+    a fault and sensor noise where there is one), and every registered metric of ``kind``
+    (:attr:`~navbench.evaluation.metric.Metric.table`: ``outcome``, or ``motion`` for the
+    path, smoothness, clearance, pedestrian and decision-time metrics; a metric no row defines,
+    such as the pedestrian ones in a world without pedestrians, is left out). Rates in %, the
+    success rate's 95 % interval in brackets, sigma the sensor-noise std. The CSV (``--out``)
+    has every column."""
+    from navbench.evaluation import metrics
 
-    shown = [m for m in METRICS if m.title and m.show is not None]
+    shown = [m for m in metrics.METRICS if m.title and m.table == kind]
+    if kind != "outcome":
+        shown = [m for m in shown if any(r.get(m.name) == r.get(m.name) for r in rows)]
     title = "evaluation on held-out scenarios (95 % intervals)"
+    if kind != "outcome":
+        title = "how they drove (means over episodes; the CSV has the intervals)"
     table = Table(title=title, box=None, pad_edge=False, header_style="bold")
     for name in ("algo", "seed", "condition", *(m.title for m in shown)):
         justify = "left" if name in ("algo", "condition") else "right"
@@ -188,7 +195,7 @@ def evaluation_table(rows: list[dict[str, Any]]) -> Table:
         if r["sensor_noise"] > 0:
             condition += f" σ={r['sensor_noise']:g}"  # noqa: RUF001 (sigma: the noise std)
         who = [r["algo"], "-" if r["seed"] is None else str(r["seed"]), condition]
-        table.add_row(*who, *(m.show(r) for m in shown if m.show is not None))
+        table.add_row(*who, *(m.cell(r) for m in shown))
     return table
 
 

@@ -122,8 +122,9 @@ def evaluate(
     from navbench.cli.display import evaluation_table
     from navbench.evaluation.conditions import write_csvs
 
-    table = evaluation_table(summary_rows)
-    (console if console.is_terminal else Console(width=100)).print(table)
+    screen = console if console.is_terminal else Console(width=100)
+    screen.print(evaluation_table(summary_rows))
+    screen.print(evaluation_table(summary_rows, "motion"))
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     if resolved.tracker is not None:
         record_evaluation(resolved, episode_rows, summary_rows, files)

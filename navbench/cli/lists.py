@@ -1,4 +1,4 @@
-"""``navbench list envs`` and ``navbench list algos``."""
+"""``navbench list envs``, ``navbench list algos`` and ``navbench list metrics``."""
 
 from __future__ import annotations
 
@@ -10,10 +10,12 @@ from navbench.cli.app import console, list_app
 
 @list_app.callback(invoke_without_command=True)
 def list_everything(ctx: typer.Context) -> None:
-    """Environments and algorithms (``navbench list envs`` / ``algos`` for one of them)."""
+    """Environments, algorithms and metrics (``navbench list envs`` / ``algos`` / ``metrics``
+    for one of them)."""
     if ctx.invoked_subcommand is None:
         list_envs()
         list_algos()
+        list_metrics()
 
 
 @list_app.command("envs")
@@ -45,4 +47,17 @@ def list_algos() -> None:
             "-" if noise is None else f"{noise:g}",
             entry.description,
         )
+    console.print(table)
+
+
+@list_app.command("metrics")
+def list_metrics() -> None:
+    """Evaluation metrics (summary columns and MLflow statistics ``eval/<condition>/<name>``):
+    unit, interval, where ``navbench evaluate`` shows them and what they mean."""
+    from navbench.evaluation import metrics
+
+    table = Table("name", "unit", "interval", "evaluate", "meaning", title="metrics")
+    for m in metrics.METRICS:
+        shown = f"{m.title} ({m.table})" if m.title else "-"
+        table.add_row(m.name, m.unit or "-", m.interval, shown, m.meaning)
     console.print(table)

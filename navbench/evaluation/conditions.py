@@ -187,7 +187,6 @@ def evaluate_agents(
     """Evaluate every agent on every condition with the same held-out seeds; returns
     ``(episode_rows, summary_rows)`` (one row per episode / per agent and condition). With
     ``spl``, the oracle plans every scenario once (faults and noise do not change scenarios)."""
-    from dataclasses import replace
 
     seeds = evaluation_seeds(episodes)
     episode_rows: list[dict[str, Any]] = []
@@ -199,14 +198,12 @@ def evaluate_agents(
             if progress is not None:
                 progress(agent, cond)
             params = cond.env_params(base_env)
-            results = run_episodes(agent.controller, seeds, params, env_name)
+            plans = None
             if spl and static:
                 if cond.obstacles not in shortest:
                     shortest[cond.obstacles] = shortest_paths(seeds, params)
-                results = [
-                    replace(r, shortest_path_m=d)
-                    for r, d in zip(results, shortest[cond.obstacles], strict=True)
-                ]
+                plans = shortest[cond.obstacles]
+            results = run_episodes(agent.controller, seeds, params, env_name, plans)
             ident = {
                 "algo": agent.algo,
                 "seed": agent.seed,
@@ -216,23 +213,7 @@ def evaluate_agents(
                 "fault_prob": cond.fault_prob,
                 "sensor_noise": cond.sensor_noise,
             }
-            for r in results:
-                episode_rows.append(
-                    {
-                        **ident,
-                        "scenario_seed": r.seed,
-                        "success": r.success,
-                        "collision": r.collision,
-                        "timeout": r.timeout,
-                        "steps": r.steps,
-                        "time_s": r.time_s,
-                        "path_length_m": r.path_length_m,
-                        "start_goal_distance_m": r.start_goal_distance_m,
-                        "min_clearance_m": r.min_clearance_m,
-                        "shortest_path_m": r.shortest_path_m,
-                        "return": r.episode_return,
-                    }
-                )
+            episode_rows += [{**ident, **r.row()} for r in results]
             summary_rows.append({**ident, **summarize(results), "spl_applicable": static})
     return episode_rows, summary_rows
 

@@ -1,45 +1,41 @@
-"""Evaluation metrics, each declared once: how it is computed from a condition's episodes,
-the summary columns (which are also its MLflow statistics, ``eval/<condition>/<column>``), and
-how ``navbench evaluate`` displays it. Adding a metric is one :class:`Metric` in
-:data:`METRICS`; the summary CSV, the MLflow logging and the table follow.
+"""The evaluation metrics, each one :class:`~navbench.evaluation.metric.Metric` declaration, and
+the list they are registered in: the outcome metrics below (success, collisions, time-outs,
+time, path, SPL, clearance) and the navigation field's (:mod:`navbench.evaluation.field_metrics`).
+A new metric is one declaration and one :func:`register_metric` call; ``navbench evaluate``'s
+tables, ``episodes.csv``, ``summary.csv``, MLflow (``eval/<condition>/<column>``) and the report
+follow.
 
 Units: rates are fractions in [0, 1], times in s, lengths and clearances in m. Intervals are
-95 %: Wilson's for rates, the t interval of the mean for times (``evaluation.stats``).
+95 %: Wilson's for rates, Student's t of the mean otherwise (``evaluation.stats``).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from navbench.evaluation.episodes import EpisodeResult
+from navbench.evaluation.field_metrics import FIELD_METRICS
+from navbench.evaluation.metric import NAN, Columns, Metric, aggregate
 from navbench.evaluation.stats import mean_interval, wilson_interval
 
-NAN = float("nan")
-Columns = dict[str, float]
+if TYPE_CHECKING:
+    from navbench.evaluation.episodes import EpisodeResult
+    from navbench.evaluation.trajectory import Trajectory
 
-
-@dataclass(frozen=True)
-class Metric:
-    """One metric of a condition.
-
-    Attributes:
-        name: its main column (a summary column and MLflow statistic).
-        meaning: what it is, with its unit.
-        compute: episodes -> its columns (the main one first; bounds ``<...>_low/high``).
-        title: its column in ``navbench evaluate``'s table ("" = not shown).
-        show: a summary row -> that cell's text.
-    """
-
-    name: str
-    meaning: str
-    compute: Callable[[Sequence[EpisodeResult]], Columns]
-    title: str = ""
-    show: Callable[[dict[str, Any]], str] | None = None
+__all__ = [
+    "METRICS",
+    "Metric",
+    "aggregate",
+    "episode_values",
+    "logged_columns",
+    "metric_of_column",
+    "register_metric",
+    "summarize",
+    "unregister_metric",
+]
 
 
 def _rate(count: int, n: int) -> float:
@@ -62,14 +58,13 @@ def _path(results: Sequence[EpisodeResult]) -> Columns:
     return {"mean_path_length_m": float(np.mean(wins)) if wins else NAN}
 
 
-def _clearance(results: Sequence[EpisodeResult]) -> Columns:
+def _min_clearance(results: Sequence[EpisodeResult]) -> Columns:
     values = [r.min_clearance_m for r in results]
-    if not values:
-        return {"min_clearance_m": NAN, "mean_min_clearance_m": NAN}
-    return {
-        "min_clearance_m": float(np.min(values)),
-        "mean_min_clearance_m": float(np.mean(values)),
-    }
+    return {"min_clearance_m": float(np.min(values)) if values else NAN}
+
+
+def _mean_min_clearance(results: Sequence[EpisodeResult]) -> Columns:
+    return aggregate("mean_min_clearance_m", [r.min_clearance_m for r in results], "t")
 
 
 def _spl(results: Sequence[EpisodeResult]) -> Columns:
@@ -108,14 +103,19 @@ def _percent(name: str) -> Callable[[dict[str, Any]], str]:
     return lambda row: f"{100 * row[name]:.1f}"
 
 
-#: The evaluation metrics, in the order of the summary's columns.
-METRICS: tuple[Metric, ...] = (
+def _count(name: str) -> Callable[[Sequence[EpisodeResult]], Columns]:
+    return lambda r: {f"{name}_rate": _rate(sum(getattr(e, name) for e in r), len(r))}
+
+
+#: The outcome metrics, in the order of the summary's first columns (navbench 0.2's).
+OUTCOME_METRICS: tuple[Metric, ...] = (
     Metric(
         "episodes",
         "episodes evaluated",
         lambda r: {"episodes": len(r)},
         "n",
         lambda w: str(w["episodes"]),
+        interval="none",
     ),
     Metric(
         "success_rate",
@@ -123,54 +123,123 @@ METRICS: tuple[Metric, ...] = (
         _success,
         "success %",
         _pct_ci,
+        interval="wilson",
+        scale=100.0,
     ),
     Metric(
         "collision_rate",
         "fraction ending in contact",
-        lambda r: {"collision_rate": _rate(sum(e.collision for e in r), len(r))},
+        _count("collision"),
         "coll %",
         _percent("collision_rate"),
+        interval="wilson",
+        scale=100.0,
     ),
     Metric(
         "timeout_rate",
         "fraction reaching the step limit",
-        lambda r: {"timeout_rate": _rate(sum(e.timeout for e in r), len(r))},
+        _count("timeout"),
         "t/o %",
         _percent("timeout_rate"),
+        interval="wilson",
+        scale=100.0,
     ),
     Metric(
         "mean_time_s",
-        "completion time of successful episodes (s), with its interval",
+        "completion time of successful episodes (s), with its t interval",
         _time,
         "time s",
         _time_ci,
+        unit="s",
     ),
-    Metric("mean_path_length_m", "path driven in successful episodes (m)", _path),
+    Metric(
+        "mean_path_length_m",
+        "path driven in successful episodes (m)",
+        _path,
+        "path m",
+        unit="m",
+        interval="none",
+        table="motion",
+        digits=1,
+        report="path (m)",
+    ),
     Metric(
         "spl",
         "success weighted by the oracle's shortest path over the path driven",
         _spl,
         "SPL",
         _spl_cell,
+        interval="none",
     ),
     Metric(
         "min_clearance_m",
-        "smallest clearance to any surface over the episodes (m), and its mean per episode",
-        _clearance,
+        "smallest clearance to any surface over all the episodes (m)",
+        _min_clearance,
         "clear m",
         lambda row: f"{row['min_clearance_m']:.2f}",
+        unit="m",
+        interval="none",
+        report="min clearance (m)",
+    ),
+    Metric(
+        "mean_min_clearance_m",
+        "an episode's smallest clearance (m), averaged over the episodes",
+        _mean_min_clearance,
+        "clr m",
+        unit="m",
+        table="motion",
+        report="mean min clearance (m)",
     ),
 )
+
+#: Every registered metric, in the order of the summary's columns (:func:`register_metric`
+#: adds one).
+METRICS: tuple[Metric, ...] = (*OUTCOME_METRICS, *FIELD_METRICS)
+
+
+def register_metric(metric: Metric) -> Metric:
+    """Add ``metric`` after the metrics registered so far; returns it. A name already
+    registered is refused with ``ValueError``."""
+    global METRICS
+    if not metric.name.replace("_", "").isalnum():
+        raise ValueError(f"metric name: letters, digits and _ only, got {metric.name!r}")
+    if metric_of_column(metric.name) is not None:
+        raise ValueError(f"metric {metric.name!r} is already registered")
+    METRICS = (*METRICS, metric)
+    return metric
+
+
+def unregister_metric(name: str) -> None:
+    """Remove the metric ``name``; ``KeyError`` if none is registered under it."""
+    global METRICS
+    if metric_of_column(name) is None:
+        raise KeyError(f"no metric {name!r}")
+    METRICS = tuple(m for m in METRICS if m.name != name)
+
+
+def metric_of_column(column: str) -> Metric | None:
+    """The metric whose main column is ``column`` (None for a bound or an unknown column)."""
+    return next((m for m in METRICS if m.name == column), None)
 
 
 def summarize(results: Sequence[EpisodeResult]) -> Columns:
     """Every metric's columns for one condition's episodes (see :data:`METRICS`)."""
     columns: Columns = {}
     for metric in METRICS:
-        columns.update(metric.compute(results))
+        columns.update(metric.columns(results))
     return columns
 
 
 def logged_columns() -> list[str]:
     """The summary columns that are logged to MLflow: every metric's (NaN values are not)."""
-    return [key for metric in METRICS for key in metric.compute([])]
+    return [key for metric in METRICS for key in metric.columns([])]
+
+
+def episode_values(trajectory: Trajectory) -> dict[str, float]:
+    """The per-episode value of each metric that declares one (NaN where undefined)."""
+    out: dict[str, float] = {}
+    for metric in METRICS:
+        if metric.episode is not None:
+            value = float(metric.episode(trajectory))
+            out[metric.name] = value if math.isfinite(value) else NAN
+    return out

@@ -5,25 +5,25 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-#: two-sided 95 % normal quantile
-Z95 = 1.959963984540054
 
+def wilson_interval(successes: int, trials: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval (fractions in [0, 1]) of ``successes`` out of ``trials``
+    (scipy's ``binomtest(...).proportion_ci(method="wilson")``: exactly 0 at no successes, 1
+    at all); ``(0, 1)`` when there are no trials."""
+    from scipy.stats import binomtest
 
-def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval (fractions in [0, 1]) for ``successes`` out of ``trials``;
-    ``(0, 1)`` when there are no trials."""
     if trials <= 0:
         return 0.0, 1.0
-    p = successes / trials
-    denom = 1.0 + z * z / trials
-    centre = (p + z * z / (2 * trials)) / denom
-    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    ci = binomtest(int(successes), int(trials)).proportion_ci(0.95, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
-def mean_interval(values: Sequence[float], z: float = Z95) -> tuple[float, float, float]:
-    """``(mean, low, high)``: the mean with a normal-approximation 95 % interval
-    (``mean -/+ z * sd / sqrt(n)``, sample sd); NaNs when empty, the mean twice for one value."""
+def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
+    """``(mean, low, high)``: the mean with its 95 % Student's t interval
+    (``mean -/+ t(0.975, n - 1) * sd / sqrt(n)``, sample sd); NaNs when empty, the mean three
+    times for one value (no spread to estimate)."""
+    from scipy.stats import t
+
     n = len(values)
     if n == 0:
         return math.nan, math.nan, math.nan
@@ -31,5 +31,5 @@ def mean_interval(values: Sequence[float], z: float = Z95) -> tuple[float, float
     if n == 1:
         return mean, mean, mean
     var = sum((v - mean) ** 2 for v in values) / (n - 1)
-    half = z * math.sqrt(var / n)
+    half = float(t.ppf(0.975, n - 1)) * math.sqrt(var / n)
     return mean, mean - half, mean + half
