@@ -7,6 +7,7 @@ controllers evaluated with the same seeds face the same scenarios (paired compar
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
@@ -40,7 +41,7 @@ class EpisodeResult:
     start_goal_distance_m: float
     min_clearance_m: float
     episode_return: float
-    shortest_path_m: float = float("nan")  # the oracle's plan (inf: unsolvable; nan: not planned)
+    shortest_path_m: float = math.nan  # the oracle's plan (inf: unsolvable; nan: not planned)
     values: dict[str, float] = field(default_factory=dict, compare=False)
 
     def row(self) -> dict[str, Any]:
@@ -100,7 +101,8 @@ def run_episodes(
             # robots already counted start a throw-away episode so the batch can go on
             obs, _ = env.reset(options={"reset_mask": finished})
             tape.position = np.where(finished[:, None], env.core.position, tape.position)
-    plans = [float("nan")] * n if shortest_paths is None else [float(d) for d in shortest_paths]
+    # math.nan itself where unplanned: results compare equal as they did (nan is nan)
+    plans = [math.nan] * n if shortest_paths is None else [float(d) for d in shortest_paths]
     return [tape.result(i, int(seeds[i]), plans[i]) for i in range(n)]
 
 

@@ -26,6 +26,8 @@ import numpy as np
 from navbench.evaluation.metric import NAN, Metric
 from navbench.evaluation.trajectory import Trajectory
 
+#: The range of a ratio or a fraction.
+UNIT = (0.0, 1.0)
 #: A pedestrian nearer than this (m, surface to surface) is too close (CrowdNav's discomfort).
 PEDESTRIAN_COMFORT_M = 0.5
 
@@ -132,11 +134,11 @@ def _declare(
 #: The field's metrics, in the order of their summary columns.
 FIELD_METRICS: tuple[Metric, ...] = (
     _declare("path_efficiency", "shortest path / path driven, successful episodes",
-             path_efficiency, "eff", "path efficiency", digits=3),
+             path_efficiency, "eff", "path efficiency", digits=3, limits=UNIT),
     _declare("soft_spl", "SoftSPL: progress to the goal x path efficiency, every episode",
-             soft_spl, "SoftSPL", "SoftSPL", digits=3),
-    _declare("barn_score", "BARN's score: success x optimal time / clip(time, 2x, 8x optimal)",
-             barn_score, "BARN", "BARN score", digits=3),
+             soft_spl, "SoftSPL", "SoftSPL", digits=3, limits=UNIT),
+    _declare("barn_score", "BARN's score: success x optimal time / clip(time, 2x, 8x optimal)"
+             " (at most 0.5)", barn_score, "BARN", "BARN score", digits=3, limits=(0.0, 0.5)),
     _declare("speed_jerk_mps3", "mean absolute jerk of the speed (m/s^3)",
              speed_jerk, "jerk v", "speed jerk (m/s^3)", unit="m/s^3", digits=3),
     _declare("heading_jerk_rads3", "mean absolute jerk of the heading (rad/s^3)",
@@ -147,7 +149,7 @@ FIELD_METRICS: tuple[Metric, ...] = (
              pedestrian_close_time, "ped s", "near pedestrian (s)", unit="s", digits=1),
     _declare("pedestrian_close_fraction", "fraction of steps within 0.5 m of a pedestrian",
              pedestrian_close_fraction, "ped %", "near pedestrian (% of steps)",
-             scale=100.0, digits=1),
+             scale=100.0, digits=1, limits=UNIT),
     _declare("min_pedestrian_separation_m", "smallest robot-pedestrian separation (m)",
              pedestrian_separation, "sep m", "min pedestrian separation (m)", unit="m"),
     _declare("decision_ms", "the agent's compute time per decision (ms): its call's wall "

@@ -56,6 +56,7 @@ class Metric:
         report: its column title in the report's navigation-metrics tables ("" = not there).
         scale: what its value is multiplied by when shown (100 for a rate shown in %).
         digits: decimals shown.
+        limits: the range its values can take, if bounded (a t interval is clipped to it).
         compute: for a metric made from the episodes' fixed fields instead of ``episode``:
             episodes -> its columns (the main one first). ``name``, ``meaning``, ``compute``,
             ``title`` and ``show`` may be given by position (navbench 0.2's order); the rest
@@ -76,13 +77,18 @@ class Metric:
     report: str = ""
     scale: float = 1.0
     digits: int = 2
+    limits: tuple[float, float] | None = None
 
     def columns(self, results: Sequence[EpisodeResult]) -> Columns:
         """This metric's summary columns for one condition's episodes."""
         if self.compute is not None:
             return self.compute(results)
         values = [r.values.get(self.name, NAN) for r in results]
-        return aggregate(self.name, values, self.interval)
+        columns = aggregate(self.name, values, self.interval)
+        if self.limits is not None and f"{self.name}_low" in columns:
+            for bound in (f"{self.name}_low", f"{self.name}_high"):
+                columns[bound] = float(np.clip(columns[bound], *self.limits))
+        return columns
 
     def cell(self, row: dict[str, Any]) -> str:
         """Its cell in ``navbench evaluate``'s table ("-" where undefined)."""

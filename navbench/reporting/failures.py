@@ -17,6 +17,8 @@ from navbench.reporting.tables import (
     results_rng,
 )
 
+NAN = float("nan")
+
 #: The statistics of the table: (summary column, column label, scale to the shown unit).
 STATISTICS = (
     ("spl", "SPL", 1.0),
@@ -46,20 +48,31 @@ def failures_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
 
 def mean_cell(results: Sequence[SeedResult], key: str, scale: float, seed: int) -> Cell | None:
     """The mean of statistic ``key`` over the seeds that have it, times ``scale``, with a 95 %
-    bootstrap across seeds; for one seed (a baseline), Wilson's interval over its episodes for
-    a rate and no interval (NaN bounds) for SPL. None if no seed has it."""
-    have = [r for r in results if key in r.stats]
+    bootstrap across seeds; for one seed (a baseline), the interval its metric declares
+    (:attr:`~navbench.evaluation.metric.Metric.interval`): Wilson's over its episodes for a
+    rate, the seed's own logged bounds for a mean, none (NaN bounds) otherwise, as for SPL.
+    None if no seed has it."""
+    have = [r for r in results if key in r.stats and r.stats[key] == r.stats[key]]
     if not have:
         return None
     values = scale * np.array([r.stats[key] for r in have])
     episodes = int(sum(r.stats.get("episodes", 0) for r in have))
     if len(values) == 1:
-        low = high = float("nan")
-        if key.endswith("_rate") and episodes:
-            count = round(float(have[0].stats[key]) * episodes)
-            low, high = (scale * b for b in wilson_interval(count, episodes))
+        low, high = (scale * b for b in _one_seed_interval(have[0].stats, key, episodes))
     else:
         rng = results_rng(have, seed)
         picks = rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))
         low, high = (float(q) for q in np.quantile(values[picks].mean(axis=1), [0.025, 0.975]))
     return Cell(float(values.mean()), low, high, len(have), episodes)
+
+
+def _one_seed_interval(stats: dict[str, float], key: str, episodes: int) -> tuple[float, float]:
+    """The 95 % interval of one seed's statistic ``key``, as its metric declares it."""
+    from navbench.evaluation.metrics import metric_of_column
+
+    metric = metric_of_column(key)
+    kind = metric.interval if metric is not None else "none"
+    if kind == "wilson" and episodes:
+        return wilson_interval(round(float(stats[key]) * episodes), episodes)
+    bounds = (stats.get(f"{key}_low", NAN), stats.get(f"{key}_high", NAN))
+    return bounds if kind == "t" and bounds[0] < bounds[1] else (NAN, NAN)

@@ -58,6 +58,7 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
                     line += ["-", "-"] if table.with_paper else ["-"]
                     continue
                 digits = 2 if table.unit == "SPL / %" and col.startswith("SPL") else 1
+                digits = table.digits.get(col, digits)
                 interval = (
                     f"[{cell.low:.{digits}f}, {cell.high:.{digits}f}]"
                     if cell.low == cell.low

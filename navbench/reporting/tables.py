@@ -276,6 +276,7 @@ class Table:
     cells: dict[str, dict[str, Cell | None]]
     empty_hint: str = ""  # what to run when nothing was evaluated for this table
     with_paper: bool = True  # whether the paper's number stands beside each cell
+    digits: dict[str, int] = field(default_factory=dict)  # decimals per column (default: 1)
 
     @property
     def empty(self) -> bool:
@@ -286,12 +287,14 @@ class Table:
 def build_tables(rows: Sequence[ReportRow], fault: str = "runaway", seed: int = 0) -> list[Table]:
     """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at
     150 obstacles per ``fault`` probability), robustness (success at 150 vs sensor noise) and
-    SPL with the failures (collisions, time-outs) per obstacle count."""
+    SPL with the failures (collisions, time-outs) per obstacle count, then the navigation
+    metrics per clean obstacle count (:mod:`navbench.reporting.navigation`)."""
     from navbench.reporting.failures import failures_table
+    from navbench.reporting.navigation import navigation_tables
 
     t2, t3 = clean_tables(rows, seed)
     tables = [t2, t3, fault_table(rows, fault, seed), noise_table(rows, seed)]
-    return [*tables, failures_table(rows, seed)]
+    return [*tables, failures_table(rows, seed), *navigation_tables(rows, seed)]
 
 
 def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table]:

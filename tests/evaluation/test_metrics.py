@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from navbench.evaluation import metrics
@@ -70,3 +71,65 @@ def test_a_new_metric_is_one_declaration(monkeypatch):
     ident = {"algo": "x", "seed": 0, "obstacles": 0, "fault": "none", "fault_prob": 0.0}
     table = evaluation_table([{**ident, "sensor_noise": 0.0, **row}])
     assert [c.header for c in table.columns][-1] == "steps"
+
+
+def _mean_speed(trajectory) -> float:
+    """A metric only this test module knows: the mean speed after each step (m/s)."""
+    return float(trajectory.speed[1:].mean()) if trajectory.steps else math.nan
+
+
+@pytest.fixture
+def mean_speed_metric():
+    metric = metrics.register_metric(
+        metrics.Metric(
+            "mean_speed_mps",
+            "mean speed over the episode (m/s)",
+            title="v m/s",
+            unit="m/s",
+            episode=_mean_speed,
+            table="motion",
+            report="mean speed (m/s)",
+        )
+    )
+    yield metric
+    metrics.unregister_metric(metric.name)
+
+
+def test_a_metric_declared_here_alone_reaches_every_output(mean_speed_metric, tmp_path):
+    """evaluate's table, episodes.csv, summary.csv, MLflow and the report's tables."""
+    import pandas as pd
+
+    from navbench.tracking import Tracker
+    from tests.conftest import invoke_ok
+
+    runs, out = tmp_path / "runs", tmp_path / "out"
+    args = ["--algo", "reactive", "--obstacles", "0,6", "--episodes", "12", "--runs", runs]
+    shown = invoke_ok("evaluate", *args, "--experiment", "speed", "--out", out)
+    assert "v m/s" in shown
+    episodes = pd.read_csv(out / "episodes.csv")
+    assert episodes["mean_speed_mps"].between(0.0, 2.0).all()
+    summary = pd.read_csv(out / "summary.csv")
+    per_count = episodes.groupby("obstacles")["mean_speed_mps"].mean()
+    np.testing.assert_allclose(summary.set_index("obstacles")["mean_speed_mps"], per_count)
+    assert (summary["mean_speed_mps_low"] < summary["mean_speed_mps"]).all()
+
+    tracker = Tracker.connect(None, runs, create=False)
+    (run,) = tracker.search_runs([tracker.experiment_by_name("speed").experiment_id])
+    logged = run.data.metrics["eval/obstacles_6/none_0/noise_0/mean_speed_mps"]
+    assert logged == pytest.approx(per_count[6])
+
+    invoke_ok("report", "--experiment", "speed", "--runs", runs, "--out", tmp_path / "r",
+              "--no-figures")  # fmt: skip
+    tables = pd.read_csv(tmp_path / "r" / "tables.csv")
+    cell = tables[
+        (tables["table"] == "navigation_metrics_6") & (tables["column"] == "mean speed (m/s)")
+    ]
+    assert cell["mean"].iloc[0] == pytest.approx(per_count[6], abs=1e-4)
+    assert "mean speed (m/s)" in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_a_metric_name_is_registered_once():
+    with pytest.raises(ValueError, match="metric 'spl' is already registered"):
+        metrics.register_metric(metrics.Metric("spl", "again"))
+    with pytest.raises(ValueError, match="letters, digits and _ only"):
+        metrics.register_metric(metrics.Metric("eval/x", "a slash would split the MLflow key"))
