@@ -12,7 +12,7 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from navbench.evaluation.episodes import Controller, run_episodes
 from navbench.evaluation.metrics import summarize
@@ -24,14 +24,31 @@ _KEY = re.compile(
 )
 
 
-@dataclass(frozen=True)
-class Condition:
-    """One evaluation scenario family: obstacle count, fault mode/probability, sensor noise."""
+class Condition(NamedTuple):
+    """One evaluation scenario family: obstacle count, fault mode/probability, sensor noise.
+
+    A named tuple, so a condition is also the ``(obstacles, fault, fault_prob, sensor_noise)``
+    key that reports and ``outcomes.csv`` have always used; its ``repr`` is the plain tuple's,
+    because the report's bootstrap streams are seeded from it (the published intervals)."""
 
     obstacles: int
     fault: str
     fault_prob: float
     sensor_noise: float
+
+    def __repr__(self) -> str:
+        return tuple.__repr__(self)
+
+    @property
+    def clean(self) -> bool:
+        """Whether no fault and no sensor noise apply (Tables 2 and 3, the SPL table)."""
+        return self.fault_prob == 0.0 and self.sensor_noise == 0.0
+
+    def normalised(self) -> Condition:
+        """The same condition with a fault at probability 0 written as no fault (``none``)."""
+        if self.fault != "none" and self.fault_prob == 0.0:
+            return Condition(self.obstacles, "none", 0.0, self.sensor_noise)
+        return self
 
     @property
     def key(self) -> str:
@@ -77,18 +94,14 @@ def parse_metric(name: str) -> tuple[Condition, str] | None:
     return None if condition is None else (condition, statistic)
 
 
-def evaluation_metrics(
-    metrics: dict[str, float],
-) -> dict[tuple[int, str, float, float], dict[str, float]]:
-    """A run's evaluation statistics by condition, keyed ``(obstacles, fault, fault
-    probability, sensor-noise std)``: the metrics :meth:`Condition.metric` names; other
-    metrics are left out."""
-    per_condition: dict[tuple[int, str, float, float], dict[str, float]] = {}
+def evaluation_metrics(metrics: dict[str, float]) -> dict[Condition, dict[str, float]]:
+    """A run's evaluation statistics by :class:`Condition`: the metrics
+    :meth:`Condition.metric` names; other metrics are left out."""
+    per_condition: dict[Condition, dict[str, float]] = {}
     for key, value in metrics.items():
         parsed = parse_metric(key)
         if parsed is not None:
-            c, statistic = parsed
-            cond = (c.obstacles, c.fault, c.fault_prob, c.sensor_noise)
+            cond, statistic = parsed
             per_condition.setdefault(cond, {})[statistic] = value
     return per_condition
 

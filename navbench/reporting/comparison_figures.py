@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
+from navbench.evaluation.conditions import Condition
 from navbench.reporting.comparisons import mean_success, performance_profile, scope_of
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.plots import save_figure
-from navbench.reporting.tables import ConditionKey
 
 #: A curve needs at least this many noise levels (a pair is a comparison, not a curve).
 MIN_LEVELS = 3
@@ -35,11 +35,11 @@ def noise_curves(rows: Sequence[RowOutcomes]) -> dict[str, list[RowOutcomes]]:
     }
 
 
-def clean_conditions(rows: Sequence[RowOutcomes]) -> list[ConditionKey]:
+def clean_conditions(rows: Sequence[RowOutcomes]) -> list[Condition]:
     """The clean conditions (no fault, no sensor noise) every one of ``rows`` holds, by
     obstacle count."""
     shared = set.intersection(*(set(r.conditions) for r in rows)) if rows else set()
-    return sorted(c for c in shared if scope_of(c) == "clean")
+    return sorted(Condition(*c) for c in shared if scope_of(c) == "clean")
 
 
 def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:
@@ -62,7 +62,7 @@ def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:
             ax.errorbar(
                 noise, mean, yerr=errors, marker="o", capsize=3, label=f"{name} ({shown} seeds)"
             )
-        ax.set_title(f"{cond[0]} obstacles")
+        ax.set_title(f"{cond.obstacles} obstacles")
         ax.set_xlabel("replay noise std")
         ax.set_ylabel("success (%)")
         ax.grid(alpha=0.3)
@@ -71,11 +71,12 @@ def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:
     return fig
 
 
-def profile_figure(rows: Sequence[RowOutcomes], cond: ConditionKey) -> Any:
+def profile_figure(rows: Sequence[RowOutcomes], cond: Condition) -> Any:
     """The performance profile of each row in ``cond``: the fraction of its seeds whose success
     exceeds each level, with a 95 % band."""
     from matplotlib.figure import Figure
 
+    cond = Condition(*cond)  # a plain tuple too
     levels = np.linspace(0.0, 1.0, 201)
     fig = Figure(figsize=(7.0, 4.5), dpi=110, layout="constrained")
     ax = fig.add_subplot()
@@ -90,7 +91,7 @@ def profile_figure(rows: Sequence[RowOutcomes], cond: ConditionKey) -> Any:
         ax.fill_between(100 * levels, low, high, step="post", alpha=0.15, color=line[0].get_color())
     ax.set_xlabel("success rate level (%)")
     ax.set_ylabel("fraction of seeds above")
-    ax.set_title(f"Performance profile at {cond[0]} obstacles (held-out scenarios)")
+    ax.set_title(f"Performance profile at {cond.obstacles} obstacles (held-out scenarios)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return fig

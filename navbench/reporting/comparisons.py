@@ -34,8 +34,8 @@ from typing import Literal
 import numpy as np
 from scipy import stats
 
+from navbench.evaluation.conditions import Condition
 from navbench.reporting.outcomes import RowOutcomes
-from navbench.reporting.tables import ConditionKey
 
 #: Bootstrap replicates of every interval.
 REPLICATES = 2000
@@ -63,7 +63,7 @@ class Comparison:
     a: str
     b: str
     scope: str
-    tasks: tuple[ConditionKey, ...]
+    tasks: tuple[Condition, ...]
     seeds_a: int
     seeds_b: int
     episodes: int  # scenarios per task, shared by both rows
@@ -74,7 +74,7 @@ class Comparison:
     level: Literal["scope", "task"] = "scope"
 
 
-def scope_of(cond: ConditionKey) -> str:
+def scope_of(cond: Condition) -> str:
     """The scope a condition belongs to: ``clean`` (no fault, no sensor noise), ``sensor
     noise``, or the fault's name (``runaway``, ``delay``)."""
     _, fault, prob, noise = cond
@@ -83,7 +83,7 @@ def scope_of(cond: ConditionKey) -> str:
     return "sensor noise" if noise > 0 else "clean"
 
 
-def shared_tasks(a: RowOutcomes, b: RowOutcomes, scope: str) -> list[ConditionKey]:
+def shared_tasks(a: RowOutcomes, b: RowOutcomes, scope: str) -> list[Condition]:
     """The conditions of ``scope`` both rows were evaluated in, on the same scenarios."""
     return sorted(
         cond
@@ -97,10 +97,10 @@ def shared_tasks(a: RowOutcomes, b: RowOutcomes, scope: str) -> list[ConditionKe
 def compare(
     a: RowOutcomes,
     b: RowOutcomes,
-    tasks: Sequence[ConditionKey],
+    tasks: Sequence[Condition],
     scope: str,
     replicates: int = REPLICATES,
-    seeds_of: Sequence[ConditionKey] | None = None,
+    seeds_of: Sequence[Condition] | None = None,
 ) -> Comparison:
     """The paired comparison of ``a`` and ``b`` over ``tasks`` (conditions both were evaluated
     in on the same scenarios; see the module docstring) by the seeds evaluated in every task of
@@ -196,7 +196,7 @@ def parse_pair(text: str, labels: Sequence[str]) -> tuple[str, str]:
     raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
 
 
-def mean_success(row: RowOutcomes, cond: ConditionKey, replicates: int = REPLICATES) -> Estimate:
+def mean_success(row: RowOutcomes, cond: Condition, replicates: int = REPLICATES) -> Estimate:
     """A row's mean success (%) in one condition, with the same two-level bootstrap (seeds,
     then scenarios) as the comparisons."""
     rng = np.random.default_rng(zlib.crc32(f"{row.label}|{cond}".encode()))
@@ -205,7 +205,7 @@ def mean_success(row: RowOutcomes, cond: ConditionKey, replicates: int = REPLICA
 
 
 def performance_profile(
-    row: RowOutcomes, cond: ConditionKey, levels: np.ndarray, replicates: int = REPLICATES
+    row: RowOutcomes, cond: Condition, levels: np.ndarray, replicates: int = REPLICATES
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The fraction of a row's seeds whose success rate in ``cond`` exceeds each of ``levels``
     (0-1), with its 95 % band (seeds, then scenarios, resampled): three arrays like
@@ -219,7 +219,7 @@ def performance_profile(
 
 
 def _resampled(
-    row: RowOutcomes, cond: ConditionKey, replicates: int, rng: np.random.Generator
+    row: RowOutcomes, cond: Condition, replicates: int, rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray]:
     """One row's per-seed success rates in ``cond`` in each replicate (replicates, seeds) and
     its (seeds, scenarios) successes."""
@@ -270,13 +270,13 @@ def _iqm(points: list[np.ndarray], replicates: list[np.ndarray]) -> Estimate:
     return Estimate(100 * float(value), 100 * float(low), 100 * float(high))
 
 
-def _episodes(row: RowOutcomes, cond: ConditionKey) -> int:
+def _episodes(row: RowOutcomes, cond: Condition) -> int:
     """The scenarios every seed of ``row`` played in ``cond``; 0 when the seeds differ."""
     lengths = {len(codes) for codes in row.conditions[cond].values()}
     return lengths.pop() if len(lengths) == 1 else 0
 
 
-def task_label(cond: ConditionKey) -> str:
+def task_label(cond: Condition) -> str:
     """A condition as the comparisons table shows it, e.g. ``150 obst., runaway 0.1``."""
     obstacles, fault, prob, noise = cond
     parts = [f"{obstacles} obst."]

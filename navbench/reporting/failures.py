@@ -31,12 +31,12 @@ def failures_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
     """SPL (0-1) and the collision and time-out rates (%) at each clean obstacle count of
     Table 2 that a row was evaluated at: mean over seeds, 95 % bootstrap across seeds (one
     seed: see :func:`mean_cell`)."""
-    counts = sorted({c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0})
+    counts = sorted({c.obstacles for r in rows for c in r.by_condition() if c.clean})
     columns = [f"{label} at {n}" for n in counts for _, label, _ in STATISTICS]
     title = "Success weighted by path length (SPL) and failures without faults or noise"
     table = Table("spl_and_failures", title, "SPL / %", columns, {}, with_paper=False)
     for row in rows:
-        clean = {c[0]: res for c, res in row.conditions.items() if c[2] == 0.0 and c[3] == 0.0}
+        clean = {c.obstacles: res for c, res in row.by_condition().items() if c.clean}
         table.cells[row.label] = {}
         for n in counts:
             for key, label, scale in STATISTICS:

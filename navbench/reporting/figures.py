@@ -85,7 +85,7 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path
         return files
     sites = world(**{**env.params(), "n_obstacles": 0}).n_sites
     counts = [n for n in (100, 150, 200) if n <= sites]
-    counts = counts or sorted({c[0] for c in row.conditions})[-3:]  # a smaller room
+    counts = counts or sorted({c.obstacles for c in row.by_condition()})[-3:]  # a smaller room
     for n in counts:
         params = {**env.params(), "n_obstacles": n}
         trace = trace_episode(policy, EVALUATION_SEED_BASE, params, env.name)

@@ -20,13 +20,13 @@ def navigation_tables(rows: Sequence[ReportRow], seed: int = 0) -> list[Table]:
     from navbench.evaluation.metrics import METRICS
 
     reported = [m for m in METRICS if m.report]
-    counts = sorted({c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0})
+    counts = sorted({c.obstacles for r in rows for c in r.by_condition() if c.clean})
     tables = []
     for n in counts:
         cells = {}
         for row in rows:
             clean = next(
-                (res for c, res in row.conditions.items() if c == (n, c[1], 0.0, 0.0)), None
+                (r for c, r in row.by_condition().items() if c.clean and c.obstacles == n), None
             )
             cells[row.label] = {
                 m.report: mean_cell(clean, m.name, m.scale, seed) if clean else None

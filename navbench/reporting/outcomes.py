@@ -24,7 +24,8 @@ import numpy as np
 
 from navbench.agents.registry import NOISE_FIELD
 from navbench.atomic import atomic_write_text
-from navbench.reporting.tables import NOT_CONFIGURATION, ConditionKey, ReportRow
+from navbench.evaluation.conditions import Condition
+from navbench.reporting.tables import NOT_CONFIGURATION, ReportRow
 from navbench.tracking import Tracker
 
 #: Outcome codes, one character per episode.
@@ -58,32 +59,31 @@ class RowOutcomes:
     variant: str
     replay_noise: float  # std of the replay noise (0: none)
     setup: str  # the training configuration apart from the algorithm and its replay noise
-    conditions: dict[ConditionKey, dict[str, str]] = field(default_factory=dict)
-    first: dict[ConditionKey, int] = field(default_factory=dict)
+    conditions: dict[Condition, dict[str, str]] = field(default_factory=dict)
+    first: dict[Condition, int] = field(default_factory=dict)
 
-    def success(self, cond: ConditionKey, seeds: Sequence[str] | None = None) -> np.ndarray:
+    def success(self, cond: Condition, seeds: Sequence[str] | None = None) -> np.ndarray:
         """Successes of ``cond`` as a (seeds, scenarios) array of 0.0 / 1.0: of ``seeds`` in
         that order, or of every seed in seed order."""
         by_seed = self.conditions[cond]
         chosen = sorted(by_seed, key=_seed_order) if seeds is None else seeds
         return np.array([[c == SUCCESS for c in by_seed[s]] for s in chosen], dtype=float)
 
-    def add(self, cond: ConditionKey, seed: str, codes: str, first: int) -> None:
+    def add(self, cond: Condition, seed: str, codes: str, first: int) -> None:
         """Record a seed's outcomes in ``cond`` from scenario ``first`` on (replacing an older
         evaluation of that seed); ``ValueError`` when its other seeds played other scenarios.
         A fault at probability 0 is the clean condition."""
-        if cond[1] != "none" and cond[2] == 0.0:
-            cond = (cond[0], "none", 0.0, cond[3])
+        cond = Condition(*cond).normalised()  # a plain tuple from navbench 0.2 code too
         others = set(self.conditions.get(cond, {})) - {seed}
         if others and self.first[cond] != first:
             raise ValueError(
-                f"{self.label}: seed {seed} played scenarios from {first} in {cond}, "
+                f"{self.label}: seed {seed} played scenarios from {first} in {cond.key}, "
                 f"its other seeds from {self.first[cond]}"
             )
         self.conditions.setdefault(cond, {})[seed] = codes
         self.first[cond] = first
 
-    def seeds(self, conds: Sequence[ConditionKey]) -> list[str]:
+    def seeds(self, conds: Sequence[Condition]) -> list[str]:
         """The seeds evaluated in every one of ``conds``, in seed order."""
         common = set.intersection(*(set(self.conditions[c]) for c in conds))
         return sorted(common, key=_seed_order)
@@ -132,7 +132,7 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
         keys = ["seed", "obstacles", "fault", "fault_prob", "sensor_noise"]
         for (seed, obstacles, fault, prob, noise), group in frame.groupby(keys, sort=False):
             group = group.sort_values("scenario_seed")
-            cond = (int(obstacles), str(fault), float(prob), float(noise))
+            cond = Condition(int(obstacles), str(fault), float(prob), float(noise))
             codes = np.where(
                 group["success"].astype(bool),
                 SUCCESS,
@@ -140,7 +140,7 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
             )
             scenarios = group["scenario_seed"].to_numpy(dtype=np.int64)
             if np.any(np.diff(scenarios) != 1):
-                raise ValueError(f"{folder}: scenario seeds of {cond} are not consecutive")
+                raise ValueError(f"{folder}: scenario seeds of {cond.key} are not consecutive")
             out.add(cond, str(seed), "".join(codes), int(scenarios[0]))
 
 
@@ -178,7 +178,7 @@ def read_outcomes_csv(path: Path) -> list[RowOutcomes]:
                     TIMEOUT,
                 }:
                     raise ValueError("outcomes do not match episodes")
-                cond = (
+                cond = Condition(
                     int(record["obstacles"]),
                     record["fault"],
                     float(record["fault_prob"]),

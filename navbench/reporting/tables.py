@@ -25,15 +25,16 @@ from typing import Any
 
 import numpy as np
 
-from navbench.evaluation.conditions import evaluation_metrics, parse_metric
+from navbench.evaluation.conditions import Condition, evaluation_metrics, parse_metric
 from navbench.evaluation.stats import wilson_interval
 from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
 from navbench.redaction import mask_uri
 from navbench.spec import RUNTIME_FIELDS
 from navbench.tracking import GROUP_TAG, KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
-#: A report's condition: (obstacles, fault, fault probability, sensor-noise std).
-ConditionKey = tuple[int, str, float, float]
+#: A report's condition (obstacles, fault, fault probability, sensor-noise std): the
+#: :class:`~navbench.evaluation.conditions.Condition` named tuple (this name is navbench 0.2's).
+ConditionKey = Condition
 #: Kinds of evaluation runs of their own (deterministic controllers, one row per agent).
 OWN_RUNS = ("baseline", "external")
 PAPER_ROWS = {"dl-ddpg": "DL-DDPG", "ddpg": "DDPG", "td3": "TD3"}
@@ -58,9 +59,14 @@ class ReportRow:
     run_id: str
     kind: str
     variant: str = ""
-    conditions: dict[ConditionKey, list[SeedResult]] = field(default_factory=dict)
+    conditions: dict[Condition, list[SeedResult]] = field(default_factory=dict)
     run_ids: list[str] = field(default_factory=list)  # the training runs that gave seeds
     worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
+
+    def by_condition(self) -> dict[Condition, list[SeedResult]]:
+        """Its results per :class:`~navbench.evaluation.conditions.Condition` (keys given as
+        plain ``(obstacles, fault, p, std)`` tuples, as before navbench 0.3, become ones)."""
+        return {Condition(*c): res for c, res in self.conditions.items()}
 
 
 @dataclass(frozen=True)
@@ -302,7 +308,7 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     paper's 100 / 150 / 200 obstacles plus whatever else was evaluated."""
     paper2 = paper_table("table2_success.csv")
     paper3 = paper_table("table3_completion_time_s.csv")
-    measured = {c[0] for r in rows for c in r.conditions if c[2] == 0.0 and c[3] == 0.0}
+    measured = {c.obstacles for r in rows for c in r.by_condition() if c.clean}
     counts = sorted(measured | {100, 150, 200}) if measured & {100, 150, 200} else sorted(measured)
     counts = counts or [100, 150, 200]
     columns = [f"{n} obstacles" for n in counts]
@@ -313,7 +319,7 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     t3 = Table("table3_completion_time", title3, "s", columns, {})
     for row in rows:
         paper_name = paper_row(row)
-        clean = {c[0]: res for c, res in row.conditions.items() if c[2] == 0.0 and c[3] == 0.0}
+        clean = {c.obstacles: res for c, res in row.by_condition().items() if c.clean}
         t2.cells[row.label], t3.cells[row.label] = {}, {}
         for n, col in zip(counts, columns, strict=True):
             res = clean.get(n)
@@ -326,11 +332,11 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     return t2, t3
 
 
-def stress_count(rows: Sequence[ReportRow], stressed: Callable[[ConditionKey], bool]) -> int:
+def stress_count(rows: Sequence[ReportRow], stressed: Callable[[Condition], bool]) -> int:
     """The obstacle count of the fault and noise tables: the paper's 150 where anything was
     evaluated there under stress, else the count most evaluated under stress (a small room's),
     else 150."""
-    counts = [c[0] for r in rows for c in r.conditions if stressed(c)]
+    counts = [c.obstacles for r in rows for c in r.by_condition() if stressed(c)]
     if not counts or 150 in counts:
         return 150
     return max(set(counts), key=counts.count)
@@ -341,13 +347,16 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
     :func:`stress_count` obstacles; for ``runaway`` the paper's columns are paired with ours in
     increasing order, for ``delay`` no paper number stands beside them (the paper's faults are
     runaway ones, at 150 obstacles)."""
-    n = stress_count(rows, lambda c: c[1] == fault and c[2] > 0 and c[3] == 0.0)
+    n = stress_count(rows, lambda c: c.fault == fault and c.fault_prob > 0 and not c.sensor_noise)
     paper4 = paper_table("table4_runaway_success.csv") if fault == "runaway" and n == 150 else {}
 
-    def matches(c: ConditionKey, p: float) -> bool:
-        return c[0] == n and c[3] == 0.0 and c[2] == p and (c[1] == fault or p == 0.0)
+    def matches(c: Condition, p: float) -> bool:
+        at_p = c.fault_prob == p and (c.fault == fault or p == 0.0)
+        return c.obstacles == n and c.sensor_noise == 0.0 and at_p
 
-    probs = sorted({c[2] for r in rows for c in r.conditions if matches(c, c[2])})
+    probs = sorted(
+        {c.fault_prob for r in rows for c in r.by_condition() if matches(c, c.fault_prob)}
+    )
     if probs == [0.0]:
         probs = []  # the clean column alone is Table 2's, not a fault table
     title = (
@@ -359,7 +368,7 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
         paper_name = paper_row(row)
         table.cells[row.label] = {}
         for i, p in enumerate(probs):
-            res = next((r for c, r in row.conditions.items() if matches(c, p)), None)
+            res = next((r for c, r in row.by_condition().items() if matches(c, p)), None)
             p4 = paper4.get(paper_name, {}).get(f"runaway_p{i + 1}")
             cell = _with_paper(success_cell(res, results_rng(res, seed)), p4) if res else None
             table.cells[row.label][f"p = {p:g}"] = cell
@@ -369,12 +378,14 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
 def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
     """Robustness: success (%) versus sensor-noise std (no faults) at :func:`stress_count`
     obstacles."""
-    n = stress_count(rows, lambda c: c[3] > 0 and c[2] == 0.0)
+    n = stress_count(rows, lambda c: c.sensor_noise > 0 and c.fault_prob == 0.0)
 
-    def matches(c: ConditionKey, s: float) -> bool:
-        return c[0] == n and c[2] == 0.0 and c[3] == s
+    def matches(c: Condition, s: float) -> bool:
+        return c.obstacles == n and c.fault_prob == 0.0 and c.sensor_noise == s
 
-    noises = sorted({c[3] for r in rows for c in r.conditions if matches(c, c[3])})
+    noises = sorted(
+        {c.sensor_noise for r in rows for c in r.by_condition() if matches(c, c.sensor_noise)}
+    )
     if noises == [0.0]:
         noises = []  # the clean column alone is Table 2's
     title = f"Robustness: success rate (%) at {n} obstacles versus sensor-noise std"
@@ -383,7 +394,7 @@ def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
     for row in rows:
         table.cells[row.label] = {}
         for s in noises:
-            res = next((r for c, r in row.conditions.items() if matches(c, s)), None)
+            res = next((r for c, r in row.by_condition().items() if matches(c, s)), None)
             table.cells[row.label][f"std {s:g}"] = (
                 success_cell(res, results_rng(res, seed)) if res else None
             )
