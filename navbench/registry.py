@@ -79,7 +79,12 @@ class Registry(Generic[T]):
             return
         self._plugins_loaded = True
         for point in entry_points(group=self.group):
-            if point.name in self._entries:
+            if point.name in self._entries:  # refused: a plugin never replaces what is there
+                warnings.warn(
+                    f"skipping {self.kind} plugin {point.name!r} ({point.value}): the name is "
+                    f"taken (by navbench or an earlier plugin); register it under another name",
+                    stacklevel=2,
+                )
                 continue
             try:
                 value = point.load()

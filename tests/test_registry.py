@@ -44,3 +44,23 @@ def test_entry_point_plugins_are_loaded(tmp_path, monkeypatch):
     assert entry.description == "A plugin environment for tests."
     assert entry.value(num_envs=3) == ("plugin-env", 3, {})
     sys.modules.pop("fake_nav_plugin", None)
+
+
+def test_a_plugin_that_takes_a_built_in_name_is_refused_in_one_line(tmp_path, monkeypatch):
+    (tmp_path / "fake_shadow_plugin.py").write_text("def td3():\n    return 'not navbench td3'\n")
+    dist = tmp_path / "fake_shadow_plugin-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-shadow\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text(
+        "[navbench.tests.shadow]\ntd3 = fake_shadow_plugin:td3\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    reg: Registry[str] = Registry("algorithm", "navbench.tests.shadow")
+    reg.register("td3", "navbench's td3")
+    with pytest.warns(UserWarning) as caught:
+        assert reg.get("td3") == "navbench's td3"  # the built-in stays
+    (warning,) = caught
+    message = str(warning.message)
+    assert "\n" not in message and "skipping algorithm plugin 'td3'" in message
+    assert "register it under another name" in message
+    sys.modules.pop("fake_shadow_plugin", None)

@@ -19,25 +19,33 @@ def main() -> None:
     command, a value out of range) told in one line and exit code 2, as every other bad input
     is; Ctrl-C outside a training exits 130."""
     try:
-        from typer._click import exceptions as clicks  # typer >= 0.16 vendors click
-    except ImportError:  # pragma: no cover - older typer, which uses click itself
-        from click import exceptions as clicks  # type: ignore[no-redef]
-
-    try:
         code = app(standalone_mode=False)  # a typer.Exit comes back as its exit code
-    except clicks.NoArgsIsHelpError as error:
-        error.show()
-        sys.exit(error.exit_code)
-    except clicks.UsageError as error:
-        where = f"{error.ctx.command_path}: " if error.ctx is not None else ""
-        print(f"error: {where}{error.format_message()} (see --help)", file=sys.stderr)
-        sys.exit(2)
-    except clicks.ClickException as error:
-        error.show()
-        sys.exit(error.exit_code)
     except KeyboardInterrupt:
         sys.exit(130)
+    except Exception as error:
+        kind = click_error_kind(error)
+        if kind is None:
+            raise
+        if kind == "UsageError" and getattr(error, "ctx", None) is not None:
+            where = f"{error.ctx.command_path}: "  # type: ignore[attr-defined]
+            message = error.format_message()  # type: ignore[attr-defined]
+            print(f"error: {where}{message} (see --help)", file=sys.stderr)
+            sys.exit(2)
+        error.show()  # type: ignore[attr-defined]
+        sys.exit(error.exit_code)  # type: ignore[attr-defined]
     sys.exit(code if isinstance(code, int) else 0)
+
+
+#: The click errors ``main`` tells apart, most specific first: typer raises click's own or,
+#: from typer 0.16 on, those of the click it vendors, so they are known by name, not imported.
+CLICK_ERRORS = ("NoArgsIsHelpError", "UsageError", "ClickException")
+
+
+def click_error_kind(error: BaseException) -> str | None:
+    """Which of :data:`CLICK_ERRORS` ``error`` is (the first its class derives from), or None
+    for any other exception."""
+    names = {cls.__name__ for cls in type(error).__mro__}
+    return next((kind for kind in CLICK_ERRORS if kind in names), None)
 
 
 if __name__ == "__main__":

@@ -171,8 +171,8 @@ def stop_on_interrupt(display: TrainDisplay) -> Iterator[Callable[[], bool]]:
 def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table:
     """Summary rows as a rich table that fits 100 columns: who, the condition (obstacles, then
     a fault and sensor noise where there is one), and every registered metric of ``kind``
-    (:attr:`~navbench.evaluation.metric.Metric.table`: ``outcome``, or ``motion`` for the
-    path, smoothness, clearance, pedestrian and decision-time metrics; a metric no row defines,
+    (:attr:`~navbench.evaluation.metric.Metric.table`: ``outcome``; ``motion`` for the path,
+    smoothness, clearance and decision-time metrics; ``pedestrians``; a metric no row defines,
     such as the pedestrian ones in a world without pedestrians, is left out). Rates in %, the
     success rate's 95 % interval in brackets, sigma the sensor-noise std. The CSV (``--out``)
     has every column."""
@@ -181,9 +181,11 @@ def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table
     shown = [m for m in metrics.METRICS if m.title and m.table == kind]
     if kind != "outcome":
         shown = [m for m in shown if any(r.get(m.name) == r.get(m.name) for r in rows)]
-    title = "evaluation on held-out scenarios (95 % intervals)"
-    if kind != "outcome":
-        title = "how they drove (means over episodes; the CSV has the intervals)"
+    title = {
+        "outcome": "evaluation on held-out scenarios (95 % intervals)",
+        "motion": "how they drove (means over episodes, m and s; the CSV has the intervals)",
+        "pedestrians": "pedestrians (means over episodes)",
+    }[kind]
     table = Table(title=title, box=None, pad_edge=False, header_style="bold")
     for name in ("algo", "seed", "condition", *(m.title for m in shown)):
         justify = "left" if name in ("algo", "condition") else "right"

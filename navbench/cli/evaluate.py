@@ -124,7 +124,10 @@ def evaluate(
 
     screen = console if console.is_terminal else Console(width=100)
     screen.print(evaluation_table(summary_rows))
-    screen.print(evaluation_table(summary_rows, "motion"))
+    for kind in ("motion", "pedestrians"):
+        table = evaluation_table(summary_rows, kind)
+        if len(table.columns) > 3:  # more than who and where
+            screen.print(table)
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     if resolved.tracker is not None:
         record_evaluation(resolved, episode_rows, summary_rows, files)

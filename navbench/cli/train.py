@@ -21,6 +21,7 @@ INTERRUPTED = 130
 
 
 def _shortcuts(
+    *,
     algo: str | None,
     noise_std: float | None,
     episodes: int | None,
@@ -122,8 +123,18 @@ def train(
                 )
             stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR, device)
         else:
-            flags = (algo, noise_std, episodes, seeds, obstacles, experiment, tracking_uri, out)
-            spec, tracker = _checked_spec(spec_file, set_, _shortcuts(*flags, device))
+            shortcuts = _shortcuts(
+                algo=algo,
+                noise_std=noise_std,
+                episodes=episodes,
+                seeds=seeds,
+                obstacles=obstacles,
+                experiment=experiment,
+                tracking_uri=tracking_uri,
+                out=out,
+                device=device,
+            )
+            spec, tracker = _checked_spec(spec_file, set_, shortcuts)
     start = time.perf_counter()
     with (
         stop_on_interrupt(display) as stop,

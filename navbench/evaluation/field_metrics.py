@@ -126,32 +126,35 @@ def _declare(
     report: str,
     **kw: Any,
 ) -> Metric:
-    """A field metric: a per-episode value, shown in ``evaluate``'s motion table and the
-    report's navigation-metrics tables."""
-    return Metric(name, meaning, title=title, report=report, episode=episode, table="motion", **kw)
+    """A field metric: a per-episode value, shown in one of ``evaluate``'s tables (``motion``
+    unless ``table`` says otherwise) and in the report's navigation-metrics tables."""
+    kw.setdefault("table", "motion")
+    return Metric(name, meaning, title=title, report=report, episode=episode, **kw)
 
 
 #: The field's metrics, in the order of their summary columns.
 FIELD_METRICS: tuple[Metric, ...] = (
     _declare("path_efficiency", "shortest path / path driven, successful episodes",
-             path_efficiency, "eff", "path efficiency", digits=3, limits=UNIT),
+             path_efficiency, "eff", "path efficiency", digits=2, limits=UNIT),
     _declare("soft_spl", "SoftSPL: progress to the goal x path efficiency, every episode",
-             soft_spl, "SoftSPL", "SoftSPL", digits=3, limits=UNIT),
+             soft_spl, "sSPL", "SoftSPL", digits=2, limits=UNIT),
     _declare("barn_score", "BARN's score: success x optimal time / clip(time, 2x, 8x optimal)"
-             " (at most 0.5)", barn_score, "BARN", "BARN score", digits=3, limits=(0.0, 0.5)),
+             " (at most 0.5)", barn_score, "BARN", "BARN score", digits=2, limits=(0.0, 0.5)),
     _declare("speed_jerk_mps3", "mean absolute jerk of the speed (m/s^3)",
-             speed_jerk, "jerk v", "speed jerk (m/s^3)", unit="m/s^3", digits=3),
+             speed_jerk, "jerk v", "speed jerk (m/s^3)", unit="m/s^3"),
     _declare("heading_jerk_rads3", "mean absolute jerk of the heading (rad/s^3)",
-             heading_jerk, "jerk h", "heading jerk (rad/s^3)", unit="rad/s^3", digits=3),
+             heading_jerk, "jerk h", "heading jerk (rad/s^3)", unit="rad/s^3"),
     _declare("command_change", "mean |change of command| per step (command units)",
-             command_change, "Δcmd", "command change", digits=3),
+             command_change, "Δcmd", "command change"),
     _declare("pedestrian_close_s", "time within 0.5 m of a pedestrian (s)",
-             pedestrian_close_time, "ped s", "near pedestrian (s)", unit="s", digits=1),
+             pedestrian_close_time, "near s", "near pedestrian (s)", unit="s", digits=1,
+             table="pedestrians"),
     _declare("pedestrian_close_fraction", "fraction of steps within 0.5 m of a pedestrian",
-             pedestrian_close_fraction, "ped %", "near pedestrian (% of steps)",
-             scale=100.0, digits=1, limits=UNIT),
+             pedestrian_close_fraction, "near %", "near pedestrian (% of steps)",
+             scale=100.0, digits=1, limits=UNIT, table="pedestrians"),
     _declare("min_pedestrian_separation_m", "smallest robot-pedestrian separation (m)",
-             pedestrian_separation, "sep m", "min pedestrian separation (m)", unit="m"),
+             pedestrian_separation, "sep m", "min pedestrian separation (m)", unit="m",
+             table="pedestrians"),
     _declare("decision_ms", "the agent's compute time per decision (ms): its call's wall "
              "time shared among the robots it acted for", decision_time, "ms",
              "decision time (ms)", unit="ms", digits=3),

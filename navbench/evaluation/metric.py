@@ -52,7 +52,8 @@ class Metric:
             ``wilson``, ``<name>_low`` and ``<name>_high``.
         interval: how its 95 % interval is made (:data:`IntervalKind`).
         title: its column in ``navbench evaluate``'s tables ("" = not shown).
-        table: which of ``evaluate``'s tables shows it: ``outcome`` or ``motion``.
+        table: which of ``evaluate``'s tables shows it: ``outcome``, ``motion`` or
+            ``pedestrians`` (a table shown only where a metric in it is defined).
         report: its column title in the report's navigation-metrics tables ("" = not there).
         scale: what its value is multiplied by when shown (100 for a rate shown in %).
         digits: decimals shown.
@@ -73,7 +74,7 @@ class Metric:
     unit: str = ""
     episode: Callable[[Trajectory], float] | None = None
     interval: IntervalKind = "t"
-    table: Literal["outcome", "motion"] = "outcome"
+    table: Literal["outcome", "motion", "pedestrians"] = "outcome"
     report: str = ""
     scale: float = 1.0
     digits: int = 2

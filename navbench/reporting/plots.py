@@ -158,16 +158,20 @@ def training_curves_figure(
     """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8.0, 4.5), dpi=110, layout="constrained")
+    fig = Figure(figsize=(10.0, 4.5), dpi=110, layout="constrained")
     ax = fig.add_subplot()
-    for label, seeds in curves.items():
+    for k, (label, seeds) in enumerate(curves.items()):
         length = min(len(v) for _, v in seeds)
         if length == 0:
             continue
         smooth = np.stack([rolling_mean(v[:length], window) * scale for _, v in seeds])
         episodes = seeds[0][0][:length]
         seeds_text = f"{len(seeds)} seed" + ("s" if len(seeds) > 1 else "")
-        line = ax.plot(episodes, smooth.mean(axis=0), label=f"{label} ({seeds_text})")[0]
+        color, style = curve_style(k)
+        mean = smooth.mean(axis=0)
+        line = ax.plot(
+            episodes, mean, color=color, linestyle=style, label=f"{label} ({seeds_text})"
+        )[0]
         ax.fill_between(
             episodes,
             smooth.min(axis=0),
@@ -180,8 +184,19 @@ def training_curves_figure(
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside, over nothing
     return fig
+
+
+#: Line styles taken in turn once the ten colours are used up.
+LINE_STYLES = ("-", "--", ":", "-.")
+
+
+def curve_style(k: int) -> tuple[str, str]:
+    """Colour and line style of curve ``k``: the ten colours of ``tab10``, then each again
+    with the next line style, so 40 curves look different (a report of many rows had two runs
+    in one blue)."""
+    return f"C{k % 10}", LINE_STYLES[(k // 10) % len(LINE_STYLES)]
 
 
 def save_figure(fig: Any, path: str | Path) -> Path:

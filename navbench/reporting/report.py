@@ -44,7 +44,8 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
     for table in tables:
         out += [f"## {table.title}", ""]
         if table.empty:
-            out += [f"Nothing evaluated for this table yet: `{table.empty_hint}`.", ""]
+            hint = f": `{table.empty_hint}`" if table.empty_hint else ""
+            out += [f"Nothing evaluated for this table yet{hint}.", ""]
             continue
         paper = " | paper" if table.with_paper else ""
         header = ["run"] + [f"{c} (95 % CI; seeds, episodes){paper}" for c in table.columns]

@@ -312,11 +312,11 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     counts = sorted(measured | {100, 150, 200}) if measured & {100, 150, 200} else sorted(measured)
     counts = counts or [100, 150, 200]
     columns = [f"{n} obstacles" for n in counts]
-    t2 = Table(
-        "table2_success", "Table 2: success rate (%) without faults or noise", "%", columns, {}
-    )
+    hint = "navbench evaluate RUN"  # the run's own eval: section has its room's counts
+    title2 = "Table 2: success rate (%) without faults or noise"
+    t2 = Table("table2_success", title2, "%", columns, {}, hint)
     title3 = "Table 3: mean completion time (s) of successful episodes"
-    t3 = Table("table3_completion_time", title3, "s", columns, {})
+    t3 = Table("table3_completion_time", title3, "s", columns, {}, hint)
     for row in rows:
         paper_name = paper_row(row)
         clean = {c.obstacles: res for c, res in row.by_condition().items() if c.clean}

@@ -150,3 +150,19 @@ def test_a_usage_mistake_is_one_line_and_exit_2():
         lines = result.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error: navbench "), (args, lines)
         assert "╭" not in result.stderr and result.stdout == ""
+
+
+def test_click_errors_are_known_by_name_from_click_or_typers_vendored_copy():
+    import click
+
+    from navbench.cli import click_error_kind
+
+    assert click_error_kind(click.UsageError("no such option")) == "UsageError"
+    assert click_error_kind(click.BadParameter("x")) == "UsageError"  # a UsageError
+    assert click_error_kind(click.ClickException("x")) == "ClickException"
+    assert click_error_kind(ValueError("x")) is None
+
+    class UsageError(Exception):  # as typer >= 0.16 vendors it: another class, the same name
+        pass
+
+    assert click_error_kind(UsageError()) == "UsageError"

@@ -358,3 +358,30 @@ def test_a_row_lists_only_the_training_runs_that_gave_it_seeds():
     runs[2] = _run("done", "td3-new", params, {**group, "navbench.variant": "td3"})
     (row,) = collect(tracker, "x")
     assert (row.run_ids, row.label) == (["done"], "td3-new")
+
+
+def test_an_empty_table_2_or_3_says_what_to_run_not_two_backticks():
+    from navbench.reporting.report import to_markdown
+    from navbench.reporting.tables import ReportRow, build_tables
+
+    row = ReportRow("a", "td3", "r", "train")
+    stressed = [SeedResult("s", "0", {"success_rate": 0.5, "episodes": 10.0})]
+    row.conditions = {(150, "runaway", 0.1, 0.0): stressed}  # no clean condition at all
+    text = to_markdown(build_tables([row]), [row])
+    table3 = text.split("## Table 3")[1].split("##")[0]
+    assert "Nothing evaluated for this table yet: `navbench evaluate RUN`." in table3
+    assert "``" not in text
+
+
+def test_many_training_curves_each_get_their_own_look_and_the_legend_covers_none():
+    from navbench.reporting.plots import training_curves_figure
+
+    episodes = np.arange(50.0)
+    curves = {f"run-{k}": [(episodes, np.full(50, k / 12))] for k in range(12)}
+    fig = training_curves_figure(curves, "success", "twelve runs", window=5)
+    (ax,) = fig.axes
+    looks = [(line.get_color(), line.get_linestyle()) for line in ax.get_lines()]
+    assert len(looks) == 12 and len(set(looks)) == 12  # ddpg-preset and dl-td3 were both blue
+    fig.canvas.draw()
+    legend = ax.get_legend().get_window_extent()
+    assert legend.x0 >= ax.get_window_extent().x1  # beside the axes, over no curve
