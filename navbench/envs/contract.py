@@ -17,7 +17,8 @@ The trainer, the evaluator, the plots and the oracle use a *vector* env (gymnasi
 - ``state_dict()`` / ``load_state_dict()``: the complete state, so a training resumes exactly.
 
 navbench's worlds meet it (``navbench/IndoorNav-v0``, ``navbench/IndoorNavDynamic-v0``);
-:func:`check_env_contract` says what another environment lacks before anything is trained.
+:func:`check_env_contract` says what another environment lacks before anything is trained,
+and what it declares in its features (:mod:`navbench.envs.features`) but does not do.
 """
 
 from __future__ import annotations
@@ -115,9 +116,42 @@ def check_env_contract(name: str, params: dict[str, Any] | None = None) -> None:
             f"env.name: {name} cannot be built as a navbench vector env "
             f"(num_envs=2, autoreset_mode='SameStep'): {type(error).__name__}: {error}"
         ) from None
-    gaps = contract_gaps(env)
+    gaps = contract_gaps(env) or feature_gaps(name, params or {})
     if gaps:
         raise EnvContractError(
             f"env.name: {name} does not meet navbench's environment contract "
             f"(docs/environment.md); missing: {', '.join(gaps)}"
         )
+
+
+#: Non-neutral values that probe a declared condition keyword.
+_PROBES: dict[str, dict[str, Any]] = {
+    "action_fault": {"action_fault": "runaway", "action_fault_prob": 0.1},
+    "action_fault_prob": {"action_fault": "runaway", "action_fault_prob": 0.1},
+    "sensor_noise_std": {"sensor_noise_std": 0.05},
+}
+
+
+def feature_gaps(name: str, params: dict[str, Any]) -> list[str]:
+    """What the world ``name`` declares in its features but does not do: a condition keyword
+    it refuses, or a static map without ``core.obstacles``; empty if nothing."""
+    from navbench.envs.features import world_features
+    from navbench.envs.registration import make
+
+    features = world_features(name)
+    gaps = []
+    for key in features.conditions or ():
+        if key not in _PROBES:
+            continue
+        try:
+            env = make(name, num_envs=2, autoreset_mode="SameStep", **{**params, **_PROBES[key]})
+            env.reset(seed=[0, 1])
+            env.step(np.zeros((2, *env.single_action_space.shape), dtype=np.float32))
+        except Exception as error:
+            gaps.append(f"condition {key} (declared; {type(error).__name__}: {error})")
+    if features.static_map:
+        env = make(name, num_envs=2, autoreset_mode="SameStep", **params)
+        env.reset(seed=[0, 1])
+        if not hasattr(env.core, "obstacles"):
+            gaps.append("core.obstacles (declared: a static map)")
+    return gaps

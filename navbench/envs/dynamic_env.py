@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 from navbench.envs.dynamic import DynamicNavConfig, DynamicNavCore
+from navbench.envs.features import CONDITION_KEYWORDS, WorldFeatures
 from navbench.envs.gym_env import IndoorNavEnv, IndoorNavVectorEnv
 
 DYNAMIC_ENV_ID = "navbench/IndoorNavDynamic-v0"
@@ -24,3 +25,9 @@ class DynamicNavVectorEnv(IndoorNavVectorEnv):
 
     config_class: ClassVar[type[Any]] = DynamicNavConfig
     core_class: ClassVar[type[Any]] = DynamicNavCore
+    #: Moving obstacles: no static-map plan (no SPL, no oracle); drawn; every condition.
+    features: ClassVar[WorldFeatures] = WorldFeatures(
+        scene=True,
+        single_env="navbench.envs.dynamic_env:DynamicNavEnv",
+        conditions=CONDITION_KEYWORDS,
+    )

@@ -19,6 +19,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from navbench.envs.config import IndoorNavConfig
+from navbench.envs.features import CONDITION_KEYWORDS, WorldFeatures
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.scenario import Scenario
 from navbench.envs.trace import EpisodeTrace
@@ -208,6 +209,13 @@ class IndoorNavVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDA
     }
     config_class: ClassVar[type[Any]] = IndoorNavConfig
     core_class: ClassVar[type[Any]] = IndoorNavCore
+    #: A static map of cylinders (the oracle plans on it), drawn by navbench, every condition.
+    features: ClassVar[WorldFeatures] = WorldFeatures(
+        static_map=True,
+        scene=True,
+        single_env="navbench.envs.gym_env:IndoorNavEnv",
+        conditions=CONDITION_KEYWORDS,
+    )
 
     def __init__(
         self,

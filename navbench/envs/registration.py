@@ -47,11 +47,35 @@ PLUGIN_GROUP = "navbench.envs"
 
 
 def register_envs() -> None:
-    """Register navbench's worlds with gymnasium (idempotent)."""
+    """Register navbench's worlds with gymnasium, and the ``navbench.envs`` plugins' worlds by
+    their entry points' names (without importing them), so ``gym.make`` and
+    ``gym.make_vec`` work for every one (idempotent)."""
+    import functools
+
     for name, (single, vector, _) in WORLDS.items():
         env_id = f"{NAMESPACE}/{name}"
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=single, vector_entry_point=vector)
+    for point in entry_points(group=PLUGIN_GROUP):
+        if point.name not in gym.registry:
+            single_env = functools.partial(plugin_single_env, point.value)
+            gym.register(id=point.name, entry_point=single_env, vector_entry_point=point.value)
+
+
+def plugin_single_env(vector_entry_point: str, **params: Any) -> gym.Env:  # type: ignore[type-arg]
+    """The single env of a plugin world whose vector env is at ``vector_entry_point``
+    (``"module:attr"``): the one its features declare, else navbench's adapter of one robot
+    of its vector env (:class:`~navbench.envs.single.VectorAsSingleEnv`)."""
+    from gymnasium.envs.registration import load_env_creator
+
+    from navbench.envs.features import declared_features
+    from navbench.envs.single import VectorAsSingleEnv
+
+    factory = load_env_creator(vector_entry_point)
+    declared = declared_features(factory).single_env
+    if declared is not None:
+        return load_env_creator(declared)(**params)
+    return VectorAsSingleEnv(factory, **params)
 
 
 def is_navbench_world(name: str) -> bool:
@@ -132,12 +156,21 @@ class EnvRegistry:
         return iter([self.entry(name) for name in self.names()])
 
     def _load_plugins(self) -> None:
+        """Check each ``navbench.envs`` plugin that :func:`register_envs` registered: a broken
+        one is taken out of gymnasium's registry with a one-line warning, and so is one whose
+        id another world already has."""
         if self._plugins_loaded:
             return
         self._plugins_loaded = True
         register_envs()
         for point in entry_points(group=PLUGIN_GROUP):
-            if point.name in gym.registry:
+            spec = gym.registry.get(point.name)
+            if spec is not None and spec.vector_entry_point != point.value:
+                warnings.warn(
+                    f"skipping env plugin {point.name!r} ({point.value}): the id is taken "
+                    "(by navbench or another package); register it under another id",
+                    stacklevel=3,
+                )
                 continue
             try:
                 factory = point.load()
@@ -147,8 +180,8 @@ class EnvRegistry:
                 warnings.warn(
                     f"skipping env plugin {point.name!r} ({point.value}): {error}", stacklevel=3
                 )
+                gym.registry.pop(point.name, None)
                 continue
-            gym.register(id=point.name, vector_entry_point=factory)
 
 
 def _vector_factory(env_id: str) -> Callable[..., Any]:

@@ -214,7 +214,7 @@ def evaluate_agents(
             plans = None
             if spl and static:
                 if cond.obstacles not in shortest:
-                    shortest[cond.obstacles] = shortest_paths(seeds, params)
+                    shortest[cond.obstacles] = shortest_paths(seeds, params, env_name)
                 plans = shortest[cond.obstacles]
             results = run_episodes(agent.controller, seeds, params, env_name, plans)
             ident = {
@@ -232,22 +232,24 @@ def evaluate_agents(
 
 
 def plans_on_static_map(env_name: str) -> bool:
-    """Whether the oracle's static-map plan (and so SPL) applies to ``env_name``: only in
-    IndoorNav-v0, whose obstacles do not move."""
-    from navbench.envs import STATIC_WORLD, resolve
+    """Whether the oracle's static-map plan (and so SPL) applies to ``env_name``: whether the
+    world declares a static map (:class:`~navbench.envs.features.WorldFeatures`)."""
+    from navbench.envs.features import world_features
 
-    return resolve(env_name) == STATIC_WORLD
+    return world_features(env_name).static_map
 
 
-def shortest_paths(seeds: Sequence[int], env_params: dict[str, Any]) -> list[float]:
-    """The oracle's shortest path length (m) of each seeded scenario (inf: unsolvable)."""
+def shortest_paths(
+    seeds: Sequence[int], env_params: dict[str, Any], env_name: str = "navbench/IndoorNav-v0"
+) -> list[float]:
+    """The oracle's shortest path length (m) of each seeded scenario of the world
+    ``env_name`` (inf: unsolvable), planned on its static map with its own config."""
     from navbench.agents.baselines.oracle import plan_path
-    from navbench.envs import IndoorNavConfig, IndoorNavVectorEnv
+    from navbench.envs import make
 
-    env = IndoorNavVectorEnv(num_envs=len(seeds), **env_params)
+    env = make(env_name, num_envs=len(seeds), autoreset_mode="Disabled", **env_params)
     env.reset(seed=[int(s) for s in seeds])
-    config = IndoorNavConfig(**env_params)
-    core = env.core
+    core, config = env.core, env.config
     return [
         plan_path(core.obstacles[i], core.start[i], core.goal[i], config).length_m
         for i in range(len(seeds))

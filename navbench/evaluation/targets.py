@@ -161,8 +161,6 @@ def prepare_evaluation(
     condition (``flags`` as :func:`evaluation_plan` takes them), every condition checked as a
     valid env; a baseline or outside agent gets its MLflow run (in ``experiment``, else the
     world's). Raises ``ValueError`` / ``TrackingError`` / ``SpecError`` before anything runs."""
-    from navbench.envs.registration import world_config
-
     if (target is None) == (algo is None):
         raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
     world = env_from(env_from_source, tracking_uri, out) if env_from_source else None
@@ -176,14 +174,40 @@ def prepare_evaluation(
         resolved.env_name, resolved.env_params = world.env_name, dict(world.env_params)
         resolved.eval_defaults = world.eval_defaults
     conds, episodes = evaluation_plan(resolved, **flags)
-    config = world_config(resolved.env_name)
-    for cond in conds:  # every condition must be a valid env before anything runs
-        if config is not None:
-            config(**cond.env_params(resolved.env_params))
+    check_conditions(resolved.env_name, resolved.env_params, conds)
     if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
         name = experiment or (world.experiment if world else "navbench")
         attach_baseline_run(resolved, tracking_uri, out, name, conds, episodes)
     return resolved, conds, episodes
+
+
+#: The option that sets each condition keyword, for errors.
+_KEYWORD_OPTIONS = {
+    "n_obstacles": "--obstacles",
+    "action_fault": "--fault",
+    "action_fault_prob": "--fault-probs",
+    "sensor_noise_std": "--sensor-noise",
+}
+
+
+def check_conditions(env_name: str, env_params: dict[str, Any], conds: list[Any]) -> None:
+    """``ValueError`` (one line, naming the option) unless every condition is one the world
+    takes (its declared condition keywords) and a valid set of its parameters."""
+    from navbench.envs.features import refused_condition_keywords
+    from navbench.envs.registration import world_config
+
+    config = world_config(env_name)
+    for cond in conds:  # every condition must be a valid env before anything runs
+        params = cond.env_params(env_params)
+        refused = refused_condition_keywords(env_name, params)
+        if refused:
+            option = _KEYWORD_OPTIONS[refused[0]]
+            raise ValueError(
+                f"{option}: {env_name} does not take {refused[0]} (its features declare "
+                f"the conditions it takes); leave {option} out for this world"
+            )
+        if config is not None:
+            config(**params)
 
 
 def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
@@ -294,8 +318,7 @@ def baseline_target(
     """A registered non-learning controller on the world ``env_name`` with ``env_params``
     (default: the paper's room), built for that world's parameters."""
     from navbench.agents import ALGOS
-    from navbench.envs.config import IndoorNavConfig
-    from navbench.envs.registration import STATIC_WORLD, resolve, world_config
+    from navbench.envs.features import world_env_config, world_features
     from navbench.evaluation.conditions import Agent
 
     if algo not in ALGOS:
@@ -305,14 +328,16 @@ def baseline_target(
         raise ValueError(
             f"--algo: {algo} learns; train it (navbench train --algo {algo}) and evaluate the run"
         )
-    if algo == "oracle" and resolve(env_name) != STATIC_WORLD:
+    if algo == "oracle" and not world_features(env_name).static_map:
         raise ValueError(
-            f"--algo: the oracle plans on IndoorNav-v0's static map; not applicable to {env_name}"
+            f"--algo: the oracle plans on a static map; not applicable to {env_name}, which "
+            "declares none (its obstacles move, or it does not say WorldFeatures(static_map=True))"
         )
     params = dict(env_params or {})
-    world = world_config(env_name) or IndoorNavConfig
     # the conditions change counts, faults and noise only, never what the controller reads
-    controller = spec.make_controller(world(**{**params, "n_obstacles": 0}))
+    takes = world_features(env_name).conditions
+    empty = {"n_obstacles": 0} if takes is None or "n_obstacles" in takes else {}
+    controller = spec.make_controller(world_env_config(env_name, {**params, **empty}))
     agents = [Agent(algo, None, controller)]
     return EvaluationTarget(agents, params, env_name, None, None, kind="baseline")
 

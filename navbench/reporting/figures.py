@@ -66,7 +66,7 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path
     scenario; returns the PNGs written."""
     import tempfile
 
-    from navbench.envs.registration import world_config
+    from navbench.envs.features import world_env_config, world_features
     from navbench.evaluation.episodes import trace_episode
     from navbench.evaluation.seeds import EVALUATION_SEED_BASE
     from navbench.evaluation.targets import run_algo_and_env
@@ -80,19 +80,17 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path
         algo, env, _ = run_algo_and_env(tracker, row.run_id, Path(tmp))
         name = f"policy/{policy_file_name(algo, int(seed))}"
         policy = load_policy(tracker.download(run_id, name, Path(tmp) / "policy"))
-    world = world_config(env.name)
-    if world is None:  # another package's world: navbench does not know how to draw it
+    if not world_features(env.name).scene:  # the world does not say navbench can draw it
         return files
-    sites = world(**{**env.params(), "n_obstacles": 0}).n_sites
+    sites = world_env_config(env.name, {**env.params(), "n_obstacles": 0}).n_sites
     counts = [n for n in (100, 150, 200) if n <= sites]
     counts = counts or sorted({c.obstacles for c in row.by_condition()})[-3:]  # a smaller room
     for n in counts:
         params = {**env.params(), "n_obstacles": n}
         trace = trace_episode(policy, EVALUATION_SEED_BASE, params, env.name)
         title = f"{row.label} seed {seed}, {n} obstacles, held-out scenario {EVALUATION_SEED_BASE}"
-        files.append(
-            save_episode_png(out / f"trajectory_{n}.png", world(**params), trace, title=title)
-        )
+        config = world_env_config(env.name, params)
+        files.append(save_episode_png(out / f"trajectory_{n}.png", config, trace, title=title))
     return files
 
 

@@ -90,3 +90,39 @@ def test_an_env_that_misses_the_contract_is_refused_by_name():
         del gym.registry["tests/NoClearance-v0"]
     with pytest.raises(EnvContractError, match="CartPole-v1 cannot be built as a navbench"):
         check_env_contract("CartPole-v1")
+
+
+def test_a_world_is_held_to_what_its_features_declare():
+    """A declared condition keyword the world refuses, or a static map with no obstacles to
+    plan on, is named before anything trains."""
+    import gymnasium as gym
+
+    from navbench.envs import IndoorNavVectorEnv
+    from navbench.envs.contract import EnvContractError, check_env_contract
+    from navbench.envs.features import CONDITION_KEYWORDS, WorldFeatures, world_features
+
+    class Deaf(IndoorNavVectorEnv):
+        """Says it takes sensor noise; refuses it."""
+
+        features = WorldFeatures(static_map=True, conditions=CONDITION_KEYWORDS)
+
+        def __init__(self, num_envs=1, sensor_noise_std=0.0, **params):
+            if sensor_noise_std:
+                raise TypeError("no sensor noise here")
+            super().__init__(num_envs=num_envs, **params)
+
+    class Undeclared(IndoorNavVectorEnv):
+        """Declares nothing of its own: a base's declaration is not inherited."""
+
+    gym.register(id="tests/Deaf-v0", vector_entry_point=Deaf)
+    gym.register(id="tests/Undeclared-v0", vector_entry_point=Undeclared)
+    try:
+        refused = r"condition sensor_noise_std \(declared; TypeError"
+        with pytest.raises(EnvContractError, match=refused):
+            check_env_contract("tests/Deaf-v0", {"n_obstacles": 5})
+        assert world_features("tests/Deaf-v0").static_map
+        assert not world_features("tests/Undeclared-v0").static_map
+        assert world_features("navbench/IndoorNav-v0").static_map
+        assert not world_features("navbench/IndoorNavDynamic-v0").static_map
+    finally:
+        del gym.registry["tests/Deaf-v0"], gym.registry["tests/Undeclared-v0"]

@@ -19,7 +19,8 @@ def installed(tmp_path_factory):
     pip = [sys.executable, "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
     options = ["--no-deps", "--no-build-isolation", "--target", str(root / "site")]
     subprocess.run([*pip, *options, str(source)], check=True)
-    env = {**os.environ, "PYTHONPATH": str(root / "site")}
+    paths = [str(root / "site"), *filter(None, [os.environ.get("PYTHONPATH")])]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
     env.pop("MLFLOW_TRACKING_URI", None)
     return root, env
 
@@ -40,5 +41,22 @@ def test_the_world_is_listed_trained_and_evaluated(installed):
     small = ["--set", "algo.learning_starts=50", "--set", "algo.hidden=[16,16]"]
     _navbench(installed, "train", *world, *small, "--algo", "td3", "--episodes", "4")
     output = _navbench(installed, "evaluate", "latest", "--episodes", "4", "--obstacles", "0,12")
-    # SPL: navbench plans on its own static room only, so another world's is "n/a"
-    assert "td3" in output and "n/a" in output
+    # the corridor declares a static map: SPL is planned on it (navbench 0.2 said "n/a")
+    assert "td3" in output and "n/a" not in output and "SPL" in output
+
+
+def test_a_world_that_declares_a_static_map_gets_the_oracle_and_gym_make(installed):
+    """No change in evaluation or reporting: the corridor's features say what it offers."""
+    root, env = installed
+    corridor = ["--env-from", root / "corridor.yaml", "--episodes", "6", "--obstacles", "6"]
+    (root / "corridor.yaml").write_text("env:\n  name: corridor/Corridor-v0\n")
+    output = _navbench(installed, "evaluate", "--algo", "oracle", *corridor, "--runs", root / "o")
+    assert "oracle" in output and "n/a" not in output
+    code = (
+        "import gymnasium as gym, navbench; "
+        "e = gym.make('corridor/Corridor-v0'); o, _ = e.reset(seed=3); "
+        "print(o.shape, e.unwrapped.config.arena_size)"
+    )
+    made = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert made.returncode == 0, made.stderr
+    assert made.stdout.split() == ["(16,)", "(40.0,", "9.0)"]

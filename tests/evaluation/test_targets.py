@@ -129,3 +129,27 @@ def test_a_small_rooms_files_runs_and_tables_stay_in_that_room(tmp_path):
         "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 150 --sensor"
         in text
     )
+
+
+def test_a_condition_the_world_does_not_take_is_refused_by_its_option():
+    import gymnasium as gym
+
+    from navbench.envs import IndoorNavVectorEnv
+    from navbench.envs.features import WorldFeatures
+    from navbench.evaluation.conditions import Condition
+    from navbench.evaluation.targets import check_conditions
+
+    class Counted(IndoorNavVectorEnv):
+        """Takes an obstacle count, no faults, no sensor noise."""
+
+        features = WorldFeatures(static_map=True, conditions=("n_obstacles",))
+
+    gym.register(id="tests/Counted-v0", vector_entry_point=Counted)
+    try:
+        check_conditions("tests/Counted-v0", {}, [Condition(5, "none", 0.0, 0.0)])
+        with pytest.raises(ValueError, match=r"^--sensor-noise: tests/Counted-v0 does not take"):
+            check_conditions("tests/Counted-v0", {}, [Condition(5, "none", 0.0, 0.1)])
+        with pytest.raises(ValueError, match=r"^--fault: tests/Counted-v0 does not take"):
+            check_conditions("tests/Counted-v0", {}, [Condition(5, "runaway", 0.1, 0.0)])
+    finally:
+        del gym.registry["tests/Counted-v0"]
