@@ -1,8 +1,16 @@
-"""A trained agent's deterministic policy, runnable from its architecture and weights alone.
+"""A trained agent's deterministic policy, runnable from its architecture and weights alone,
+and its file.
 
-Reading and writing policy files is :mod:`navbench.training.checkpoints`' job; this module only
-runs the network, so any registered actor (TD3's tanh MLP, SAC's squashed Gaussian mean, a
-plugin's) evaluates without the code that trained it.
+Any registered actor (TD3's tanh MLP, SAC's squashed Gaussian mean, a plugin's) evaluates
+without the code that trained it. Policy files (the ``format`` key):
+
+- ``navbench-policy/2``: ``algo``, ``metadata``, ``architecture`` (actor kind, layer sizes,
+  activation, head, squashing: :class:`~navbench.agents.interface.ActorArchitecture`) and
+  ``weights`` ``[W0, b0, ...]``;
+- ``navbench-policy/1`` (no architecture): a ReLU MLP with a tanh output, as every policy of
+  navbench 0.1 (``examples/paper/policies/``) was.
+
+:func:`navbench.load_policy` reads these and trainer checkpoints alike.
 """
 
 from __future__ import annotations
@@ -68,6 +76,32 @@ class Policy:
 
     def save(self, path: str | Path) -> Path:
         """Write the policy file (format 2) atomically; returns the path."""
-        from navbench.training.checkpoints import save_policy
-
         return save_policy(path, self)
+
+
+POLICY_FORMAT = "navbench-policy/2"
+POLICY_FORMAT_1 = "navbench-policy/1"
+
+
+def save_policy(path: str | Path, policy: Policy) -> Path:
+    """Write ``policy`` as a format-2 policy file, atomically; returns the path."""
+    from navbench.checkpoint_io import save_checkpoint
+
+    state = {
+        "format": POLICY_FORMAT,
+        "algo": policy.algo,
+        "metadata": policy.metadata,
+        "architecture": policy.architecture.to_dict(),
+        "weights": policy.weights,
+    }
+    return save_checkpoint(path, state)
+
+
+def policy_from_state(state: dict[str, Any]) -> Policy:
+    """The policy a policy file's state holds (format 2, or format 1: a tanh ReLU MLP)."""
+    if state.get("format") == POLICY_FORMAT:
+        arch = ActorArchitecture.from_dict(state["architecture"])
+        return Policy(state["weights"], state["algo"], state["metadata"], arch)
+    if state.get("format") == POLICY_FORMAT_1:
+        return Policy(state["weights"], state["algo"], state["metadata"])
+    raise ValueError(f"not a navbench policy file (format {state.get('format')!r})")

@@ -167,7 +167,7 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
-        from navbench.reporting.plots import render_scene
+        from navbench.envs.drawing import render_scene
 
         return render_scene(self.config, self.trace(), heading=float(self._core.heading[0]))
 

@@ -1,6 +1,6 @@
 """The metrics the robot-navigation field reports beside success and SPL, each one
 :class:`~navbench.evaluation.metric.Metric` with a per-episode value computed from the episode's
-:class:`~navbench.evaluation.trajectory.Trajectory`:
+:class:`~navbench.envs.trajectory.Trajectory`:
 
 - path efficiency (shortest path / path driven, successful episodes) and Habitat's SoftSPL;
 - smoothness (as Arena-Rosnav reports it): mean absolute jerk of speed (m/s^3) and of heading
@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from navbench.envs.trajectory import Trajectory
 from navbench.evaluation.metric import NAN, Metric
-from navbench.evaluation.trajectory import Trajectory
 
 #: The range of a ratio or a fraction.
 UNIT = (0.0, 1.0)

@@ -27,8 +27,8 @@ import numpy as np
 from navbench.evaluation.stats import mean_interval, wilson_interval
 
 if TYPE_CHECKING:
-    from navbench.evaluation.episodes import EpisodeResult
-    from navbench.evaluation.trajectory import Trajectory
+    from navbench.envs.rollout import EpisodeResult
+    from navbench.envs.trajectory import Trajectory
 
 NAN = float("nan")
 Columns = dict[str, float]
@@ -46,7 +46,7 @@ class Metric:
             ``episodes.csv`` column.
         meaning: what it is, with its unit (``navbench list metrics``, the docs).
         unit: the unit of its value as stored ("" for a ratio or a count; rates are fractions).
-        episode: a :class:`~navbench.evaluation.trajectory.Trajectory` -> the episode's value
+        episode: a :class:`~navbench.envs.trajectory.Trajectory` -> the episode's value
             (NaN where it is undefined: such episodes are left out of the mean). The summary
             columns are then the mean over the episodes and, for ``interval`` ``t`` or
             ``wilson``, ``<name>_low`` and ``<name>_high``.

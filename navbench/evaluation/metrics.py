@@ -22,8 +22,8 @@ from navbench.evaluation.metric import NAN, Columns, Metric, aggregate
 from navbench.evaluation.stats import mean_interval, wilson_interval
 
 if TYPE_CHECKING:
-    from navbench.evaluation.episodes import EpisodeResult
-    from navbench.evaluation.trajectory import Trajectory
+    from navbench.envs.rollout import EpisodeResult
+    from navbench.envs.trajectory import Trajectory
 
 __all__ = [
     "METRICS",

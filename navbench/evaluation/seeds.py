@@ -1,30 +1,20 @@
-"""Scenario seeds: which scenarios training, validation and evaluation see.
-
-A scenario is fixed by its seed. Evaluation uses seeds ``EVALUATION_SEED_BASE + i``, the same
-for every algorithm and condition (paired comparisons); validation during training uses
-``VALIDATION_SEED_BASE + i``; training robots draw seeds at or above ``TRAINING_SEED_FLOOR``,
-so a held-out scenario is never a training one.
-"""
+"""Scenario seeds (navbench 0.2's module): the held-out ones are
+:mod:`navbench.envs.seeds`', the training robots' :mod:`navbench.training.seeds`'."""
 
 from __future__ import annotations
 
-from navbench.agents.common.seeding import ENV_BASE, derived_seed
+from navbench.envs.seeds import (
+    EVALUATION_SEED_BASE,
+    TRAINING_SEED_FLOOR,
+    VALIDATION_SEED_BASE,
+    evaluation_seeds,
+)
+from navbench.training.seeds import training_env_seed
 
-#: Training robots' scenario seeds are >= this; held-out seeds (evaluation, validation) are
-#: below it, so the two never coincide.
-TRAINING_SEED_FLOOR = 1 << 62
-#: First scenario seed of the held-out evaluation scenarios (scenario i has seed base + i).
-EVALUATION_SEED_BASE = 1_000_000_000
-#: First scenario seed of the validation scenarios used during training.
-VALIDATION_SEED_BASE = 2_000_000_000
-
-
-def training_env_seed(seed: int, robot: int) -> int:
-    """Scenario seed of training robot ``robot`` of the agent seeded ``seed`` (always
-    >= :data:`TRAINING_SEED_FLOOR`)."""
-    return TRAINING_SEED_FLOOR | derived_seed(seed, ENV_BASE + robot)
-
-
-def evaluation_seeds(episodes: int, base: int = EVALUATION_SEED_BASE) -> list[int]:
-    """The held-out scenario seeds ``base, base + 1, ...`` (disjoint from training seeds)."""
-    return list(range(base, base + episodes))
+__all__ = [
+    "EVALUATION_SEED_BASE",
+    "TRAINING_SEED_FLOOR",
+    "VALIDATION_SEED_BASE",
+    "evaluation_seeds",
+    "training_env_seed",
+]

@@ -67,8 +67,8 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path
     import tempfile
 
     from navbench.envs.features import world_env_config, world_features
+    from navbench.envs.seeds import EVALUATION_SEED_BASE
     from navbench.evaluation.episodes import trace_episode
-    from navbench.evaluation.seeds import EVALUATION_SEED_BASE
     from navbench.evaluation.targets import run_algo_and_env
     from navbench.reporting.plots import save_episode_png
     from navbench.training.checkpoints import load_policy

@@ -1,15 +1,12 @@
-"""Every file format navbench writes for agents: trainer checkpoints and policy files.
+"""Trainer checkpoints, and :func:`load_policy` for every file a policy comes from.
 
-Both are ``torch.save`` of plain containers, tensors and numbers, written atomically and read
-back with ``torch.load(weights_only=True)`` -- loading never unpickles code. numpy arrays are
-stored as tensors tagged ``{"__numpy__": tensor}`` and come back as arrays.
+Both kinds of file are navbench's safe torch files (:mod:`navbench.checkpoint_io`: loading
+never unpickles code); policy files are written beside the policy
+(:mod:`navbench.agents.policy`, ``navbench-policy/2`` and ``/1``) and re-exported here as
+navbench 0.2 had them.
 
 Formats (the ``format`` key):
 
-- ``navbench-policy/2``: ``algo``, ``metadata``, ``architecture`` (actor kind, layer sizes,
-  activation, head, squashing: :class:`~navbench.agents.interface.ActorArchitecture`) and
-  ``weights`` ``[W0, b0, ...]``. ``navbench-policy/1`` (no architecture) is a ReLU MLP with a
-  tanh output, as every policy of navbench 0.1 (``examples/paper/policies/``) was.
 - ``navbench-trainer/2``: the trainer's complete state (see
   :meth:`~navbench.training.trainer.PopulationTrainer.state_dict`), whose ``algo`` is a
   registered algorithm, ``configs`` that algorithm's config dicts, and ``policy`` every
@@ -20,70 +17,31 @@ Formats (the ``format`` key):
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
-from navbench.atomic import atomic_write_bytes
+from navbench.agents.policy import POLICY_FORMAT, POLICY_FORMAT_1, policy_from_state, save_policy
+from navbench.checkpoint_io import load_checkpoint, save_checkpoint
 
-_NUMPY = "__numpy__"
-
-
-def _pack(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return {_NUMPY: torch.from_numpy(np.ascontiguousarray(obj).copy())}
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, dict):
-        return {k: _pack(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        packed = [_pack(v) for v in obj]
-        return packed if isinstance(obj, list) else tuple(packed)
-    return obj
-
-
-def _unpack(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        if set(obj) == {_NUMPY}:
-            return obj[_NUMPY].numpy()
-        return {k: _unpack(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_unpack(v) for v in obj]
-    if isinstance(obj, tuple):
-        return tuple(_unpack(v) for v in obj)
-    return obj
-
-
-def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
-    """Write ``state`` to ``path`` atomically (temp file + rename); returns the path."""
-    buffer = io.BytesIO()
-    torch.save(_pack(state), buffer)
-    return atomic_write_bytes(path, buffer.getvalue())
-
-
-def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    """Read a file written by :func:`save_checkpoint` (``weights_only=True``)."""
-    try:
-        state = torch.load(Path(path), map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise
-    except Exception as error:
-        # one line, never torch's advice to load with weights_only=False (that would run code)
-        why = "it would run code to load" if "GLOBAL" in str(error) else "unreadable"
-        raise ValueError(
-            f"{path}: not a navbench policy or checkpoint ({why}); nothing in it was run"
-        ) from None
-    if not isinstance(state, dict):
-        raise ValueError(f"{path}: not a navbench policy or checkpoint (no navbench format)")
-    return _unpack(state)
-
+__all__ = [
+    "POLICY_FORMAT",
+    "POLICY_FORMAT_1",
+    "TRAINER_FORMAT",
+    "TRAINER_FORMAT_1",
+    "env_params_from_file",
+    "is_trainer_state",
+    "load_checkpoint",
+    "load_policy",
+    "on_cpu",
+    "plain_params",
+    "save_checkpoint",
+    "save_policy",
+    "upgrade_trainer_state",
+]
 
 # ------------------------------------------------------------------------------- formats
-POLICY_FORMAT = "navbench-policy/2"
-POLICY_FORMAT_1 = "navbench-policy/1"
 TRAINER_FORMAT = "navbench-trainer/2"
 TRAINER_FORMAT_1 = "navbench-trainer/1"
 
@@ -123,21 +81,6 @@ def upgrade_trainer_state(state: dict[str, Any]) -> dict[str, Any]:
     return {**state, "format": TRAINER_FORMAT, "algo": algo, "policy": policy}
 
 
-def save_policy(path: str | Path, policy: Any) -> Path:
-    """Write ``policy`` (a :class:`~navbench.agents.policy.Policy`) as a format-2 policy
-    file, atomically; returns the path."""
-    return save_checkpoint(
-        path,
-        {
-            "format": POLICY_FORMAT,
-            "algo": policy.algo,
-            "metadata": policy.metadata,
-            "architecture": policy.architecture.to_dict(),
-            "weights": policy.weights,
-        },
-    )
-
-
 def load_policy(path: str | Path, agent: int = 0) -> Any:
     """The deterministic :class:`~navbench.agents.policy.Policy` stored at ``path``: a policy
     file (format 1 or 2), or agent ``agent`` of a trainer checkpoint (its snapshot at the
@@ -146,11 +89,8 @@ def load_policy(path: str | Path, agent: int = 0) -> Any:
     from navbench.agents.policy import Policy
 
     state = load_checkpoint(path)
-    if state.get("format") == POLICY_FORMAT:
-        arch = ActorArchitecture.from_dict(state["architecture"])
-        return Policy(state["weights"], state["algo"], state["metadata"], arch)
-    if state.get("format") == POLICY_FORMAT_1:
-        return Policy(state["weights"], state["algo"], state["metadata"])
+    if state.get("format") in (POLICY_FORMAT, POLICY_FORMAT_1):
+        return policy_from_state(state)
     if not is_trainer_state(state):
         raise ValueError(f"{path}: neither a navbench policy nor a trainer checkpoint")
     state = upgrade_trainer_state(state)

@@ -81,7 +81,7 @@ class TrackedLoop:
         trainer: Any,
         observer: Any,
     ) -> None:
-        from navbench.evaluation.seeds import VALIDATION_SEED_BASE, evaluation_seeds
+        from navbench.envs.seeds import VALIDATION_SEED_BASE, evaluation_seeds
 
         self.spec, self.tracker, self.parent, self.children = spec, tracker, parent, children
         self.trainer, self.observer = trainer, observer
@@ -170,7 +170,7 @@ class TrackedLoop:
     def validate(self, agent: int, episode: int) -> None:
         """Log agent ``agent``'s success rate on the validation scenarios at ``episode`` (once
         per episode, also across a resume)."""
-        from navbench.evaluation.episodes import run_episodes, success_rate
+        from navbench.envs.rollout import run_episodes, success_rate
 
         if episode <= self.validated[agent]:
             return

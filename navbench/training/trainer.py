@@ -34,7 +34,6 @@ import torch
 
 from navbench.agents import ALGOS
 from navbench.agents.policy import Policy
-from navbench.evaluation.seeds import training_env_seed
 from navbench.profiling import phase
 from navbench.training.checkpoints import (
     TRAINER_FORMAT,
@@ -45,6 +44,7 @@ from navbench.training.checkpoints import (
     save_checkpoint,
     upgrade_trainer_state,
 )
+from navbench.training.seeds import training_env_seed
 
 #: Populations at least this large get all CPU cores for torch; a lone agent one thread
 #: (timed on 2 cores with the same populations at one and two threads: a second thread gains

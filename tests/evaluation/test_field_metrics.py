@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from navbench.envs.trajectory import Trajectory, TrajectoryRecorder
 from navbench.evaluation import field_metrics as fm
-from navbench.evaluation.trajectory import Trajectory, TrajectoryRecorder
 
 
 def _trajectory(xs, success=True, shortest=math.nan, **kw):

@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 #: Purposes of an agent's streams (an algorithm may add its own from 4 up, below ENV_BASE).
 INIT, ACT, REPLAY, TARGET = 0, 1, 2, 3
 #: Environment robots of an agent draw their scenario seeds from purpose ENV_BASE + robot
-#: (see :func:`navbench.evaluation.seeds.training_env_seed`).
+#: (see :func:`navbench.training.seeds.training_env_seed`).
 ENV_BASE = 1000
 
 

@@ -1,7 +1,6 @@
-"""What an evaluation episode did, step by step: the :class:`Trajectory` a per-episode metric is
-computed from (:mod:`navbench.evaluation.metrics`), and the :class:`TrajectoryRecorder` that
-keeps one for every robot of a batch while :func:`~navbench.evaluation.episodes.run_episodes`
-plays it.
+"""What an episode did, step by step: the :class:`Trajectory` a per-episode metric is computed
+from (:mod:`navbench.evaluation.metrics`), and the :class:`TrajectoryRecorder` that keeps one
+for every robot of a batch while :func:`~navbench.envs.rollout.run_episodes` plays it.
 
 Units: positions and distances in m, headings in rad, speeds in m/s, times in s; commands are
 the controller's actions clipped to [-1, 1] (turn, speed).
