@@ -60,8 +60,9 @@ class _Silent:
 
 
 def check_trainable(spec: RunSpec) -> None:
-    """Raise :class:`SpecError` if ``spec``'s algorithm cannot be trained, or its environment
-    does not meet navbench's contract (:mod:`navbench.envs.contract`)."""
+    """Raise :class:`SpecError` if ``spec``'s algorithm cannot be trained, its environment
+    does not meet navbench's contract (:mod:`navbench.envs.contract`), or its learner does not
+    meet the population contract (:mod:`navbench.agents.contract`)."""
     from navbench.agents import ALGOS
     from navbench.envs.contract import EnvContractError, check_env_contract
 
@@ -76,7 +77,25 @@ def check_trainable(spec: RunSpec) -> None:
         check_env_contract(spec.env.name, spec.env.params())
     except EnvContractError as error:
         raise SpecError([str(error)]) from None
+    check_learner(spec)
     check_device(spec.train.device)
+
+
+def check_learner(spec: RunSpec) -> None:
+    """Raise :class:`SpecError` (one line) unless the spec's algorithm builds a population
+    that meets navbench's population contract (:mod:`navbench.agents.contract`) on the
+    observation and action sizes of the spec's world."""
+    from navbench.agents.contract import PopulationContractError, check_population
+    from navbench.envs import make
+
+    env = make(spec.env.name, num_envs=1, **spec.env.params())
+    obs_dim = int(env.single_observation_space.shape[0])
+    act_dim = int(env.single_action_space.shape[0])
+    env.close()
+    try:
+        check_population(spec.algo.name, spec.algo.agent_config(), obs_dim, act_dim)
+    except PopulationContractError as error:
+        raise SpecError([str(error)]) from None
 
 
 def check_device(device: str) -> None:
