@@ -104,6 +104,29 @@ def test_format_1_policies_act_as_before(name):
 
 
 @pytest.mark.parametrize("algo", ["td3", "sac"])
+def test_a_navbench_0_2_checkpoint_resumes_and_its_policy_acts_as_then(algo):
+    """Files made by navbench 0.2 (tests/data/make_format2_fixtures.py, on an AMD EPYC): the
+    trainer continues with the same episodes, and its policy file gives the same actions (on
+    another CPU: within the tolerances above)."""
+    trainer = PopulationTrainer.from_checkpoint(DATA / f"trainer_format2_{algo}.pt")
+    got = _continue(trainer, 60)
+    expected = torch.load(DATA / f"trainer_format2_{algo}_continued.pt", weights_only=True)
+    assert len(got) == len(expected["records"]) > 5
+    for mine, theirs in zip(got, expected["records"], strict=True):
+        assert mine[:4] == theirs[:4]
+        assert abs(mine[4] - theirs[4]) <= RETURN_ATOL + RETURN_RTOL * abs(theirs[4])
+    assert trainer.population.updates == expected["updates"]
+    for a, b in zip(trainer.population.actor_weights(0), expected["actor"], strict=True):
+        torch.testing.assert_close(a, b, rtol=0.0, atol=STATE_ATOL)
+    torch.testing.assert_close(
+        torch.from_numpy(trainer.obs), expected["obs"], rtol=0.0, atol=STATE_ATOL
+    )
+    policy = navbench.load_policy(DATA / f"policy_format2_{algo}.pt")
+    actions = policy(expected["policy_obs"].numpy())
+    np.testing.assert_allclose(actions, expected["policy_actions"].numpy(), atol=ACTION_ATOL)
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac"])
 def test_format_2_policies_record_their_architecture(tmp_path, algo):
     config = ALGOS.get(algo).make_config(hidden=(8, 8), learning_starts=0, buffer_size=64)
     trainer = PopulationTrainer([config], [0], ENV, algo=algo)
