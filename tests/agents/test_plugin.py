@@ -29,7 +29,8 @@ def installed(tmp_path_factory):
     options = ["--no-deps", "--no-build-isolation", "--target", str(site)]
     subprocess.run([*pip, *options, str(source)], check=True)
     assert (site / "navbench_redq-0.1.0.dist-info" / "entry_points.txt").exists()
-    env = {**os.environ, "PYTHONPATH": str(site)}
+    paths = [str(site), *filter(None, [os.environ.get("PYTHONPATH")])]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
     env.pop("MLFLOW_TRACKING_URI", None)
     return root, env
 
@@ -69,8 +70,8 @@ def test_the_plugin_trains_evaluates_and_reports(installed):
     spec = yaml.safe_load(next((root / "runs" / "mlartifacts").rglob("spec.yaml")).read_text())
     assert spec["algo"]["ensemble"] == 3
     # its runs still evaluate once the plugin is gone: policy files need no training code
-    root, env = installed
-    bare = {k: v for k, v in env.items() if k != "PYTHONPATH"}
+    root, _ = installed
+    bare = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}  # no plugin
     evaluate = ["evaluate", "latest:redq-train", "--episodes", "3", "--obstacles", "0", "--runs"]
     result = subprocess.run(
         [str(NAVBENCH), *evaluate, "runs", "-q"], cwd=root, env=bare, capture_output=True, text=True

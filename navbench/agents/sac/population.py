@@ -41,22 +41,15 @@ from navbench.agents.common.networks import (
     critic_values,
     soft_update,
 )
+from navbench.agents.common.population_state import (
+    StateLayout,
+    load_population_state,
+    population_state,
+    retained_state,
+)
 from navbench.agents.common.replay import PopulationReplay, replay_updates
-from navbench.agents.common.seeding import (
-    ACT,
-    INIT,
-    TARGET,
-    agent_streams,
-    generator_states,
-    restore_generators,
-)
-from navbench.agents.common.selection import (
-    member_rows,
-    select_adam,
-    select_replay,
-    select_streams,
-    select_tensors,
-)
+from navbench.agents.common.seeding import ACT, INIT, TARGET, agent_streams
+from navbench.agents.common.selection import member_rows
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.sac.config import SACConfig
 from navbench.profiling import phase
@@ -269,56 +262,31 @@ class SACPopulation:
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: weights, targets, temperatures, Adam
         moments, replay, generator states and the update counter."""
-        return {
-            "actor": [p.detach().clone() for p in self.actor.parameters()],
-            "critic": [p.detach().clone() for p in self.critic.parameters()],
-            "critic_target": [p.clone() for p in self.critic_target.parameters()],
-            "log_alpha": self.log_alpha.detach().clone(),
-            "actor_opt": self.actor_opt.state_dict(),
-            "critic_opt": self.critic_opt.state_dict(),
-            "alpha_opt": self.alpha_opt.state_dict(),
-            "replay": self.replay.state_dict(),
-            "generators": generator_states(self._streams()),
-            "updates": self.updates,
-        }
+        return population_state(self, STATE)
 
-    @torch.no_grad()
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`state_dict` returned."""
-        for name in ("actor", "critic", "critic_target"):
-            for dst, src in zip(getattr(self, name).parameters(), state[name], strict=True):
-                dst.copy_(src)
-        self.log_alpha.copy_(state["log_alpha"])
-        self.actor_opt.load_state_dict(state["actor_opt"])
-        self.critic_opt.load_state_dict(state["critic_opt"])
-        self.alpha_opt.load_state_dict(state["alpha_opt"])
-        self.replay.load_state_dict(state["replay"])
-        restore_generators(self._streams(), state["generators"])
-        self.updates = int(state["updates"])
+        """Restore what :meth:`state_dict` returned (or navbench 0.2 wrote)."""
+        load_population_state(self, STATE, state)
 
     def retain(self, agents: Sequence[int]) -> SACPopulation:
         """A population of only ``agents`` (indices into this one), each continuing exactly
         as it would have here."""
         keep = list(agents)
         critics = member_rows(keep, self.agents, N_CRITICS)
-        state = self.state_dict()
         configs, seeds = [self.configs[k] for k in keep], [self.seeds[k] for k in keep]
         survivors = SACPopulation(configs, seeds, self.obs_dim, self.act_dim, self.device)
-        survivors.load_state_dict(
-            {
-                "actor": select_tensors(state["actor"], keep),
-                "critic": select_tensors(state["critic"], critics),
-                "critic_target": select_tensors(state["critic_target"], critics),
-                "log_alpha": state["log_alpha"][keep].clone(),
-                "actor_opt": select_adam(state["actor_opt"], keep),
-                "critic_opt": select_adam(state["critic_opt"], critics),
-                "alpha_opt": select_adam(state["alpha_opt"], keep),
-                "replay": select_replay(state["replay"], keep),
-                "generators": select_streams(state["generators"], keep),
-                "updates": state["updates"],
-            }
-        )
+        survivors.load_state_dict(retained_state(self.state_dict(), STATE, keep, critics))
         return survivors
 
     def _streams(self) -> list[list[torch.Generator]]:
         return [self.act_generators, self.update_generators, self.replay.generators]
+
+
+#: What a SAC population's state holds (navbench 0.2 wrote its generator groups as a list in
+#: this order).
+STATE = StateLayout(
+    networks={"actor": "agents", "critic": "critics", "critic_target": "critics"},
+    streams=("act", "update", "replay"),
+    optimisers={"actor_opt": "agents", "critic_opt": "critics", "alpha_opt": "agents"},
+    tensors={"log_alpha": "agents"},
+)

@@ -32,22 +32,15 @@ from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
 from navbench.agents.common.critic import fit_critics
 from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
+from navbench.agents.common.population_state import (
+    StateLayout,
+    load_population_state,
+    population_state,
+    retained_state,
+)
 from navbench.agents.common.replay import PopulationReplay, replay_updates
-from navbench.agents.common.seeding import (
-    ACT,
-    INIT,
-    TARGET,
-    agent_streams,
-    generator_states,
-    restore_generators,
-)
-from navbench.agents.common.selection import (
-    member_rows,
-    select_adam,
-    select_replay,
-    select_streams,
-    select_tensors,
-)
+from navbench.agents.common.seeding import ACT, INIT, TARGET, agent_streams
+from navbench.agents.common.selection import member_rows
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.td3.config import TD3Config
 from navbench.profiling import phase
@@ -214,57 +207,30 @@ class TD3Population:
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: weights, targets, Adam moments, replay,
         generator states and the update counter (tensors, ints and lists only)."""
-        return {
-            "actor": [p.detach().clone() for p in self.actor.parameters()],
-            "critic": [p.detach().clone() for p in self.critic.parameters()],
-            "actor_target": [p.clone() for p in self.actor_target.parameters()],
-            "critic_target": [p.clone() for p in self.critic_target.parameters()],
-            "actor_opt": self.actor_opt.state_dict(),
-            "critic_opt": self.critic_opt.state_dict(),
-            "replay": self.replay.state_dict(),
-            "generators": dict(zip(_STREAMS, generator_states(self._streams()), strict=True)),
-            "updates": self.updates,
-        }
+        return population_state(self, STATE)
 
-    @torch.no_grad()
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
-        for name in ("actor", "critic", "actor_target", "critic_target"):
-            for dst, src in zip(getattr(self, name).parameters(), state[name], strict=True):
-                dst.copy_(src)
-        self.actor_opt.load_state_dict(state["actor_opt"])
-        self.critic_opt.load_state_dict(state["critic_opt"])
-        self.replay.load_state_dict(state["replay"])
-        restore_generators(self._streams(), [state["generators"][name] for name in _STREAMS])
-        self.updates = int(state["updates"])
+        load_population_state(self, STATE, state)
 
     def retain(self, agents: Sequence[int]) -> TD3Population:
         """A population of only ``agents`` (indices into this one), each continuing exactly
         as it would have here."""
         keep = list(agents)
         critics = member_rows(keep, self.agents, self.n_critics)
-        state = self.state_dict()
         configs, seeds = [self.configs[k] for k in keep], [self.seeds[k] for k in keep]
         survivors = TD3Population(configs, seeds, self.obs_dim, self.act_dim, self.device)
-        streams = select_streams([state["generators"][name] for name in _STREAMS], keep)
-        survivors.load_state_dict(
-            {
-                "actor": select_tensors(state["actor"], keep),
-                "actor_target": select_tensors(state["actor_target"], keep),
-                "critic": select_tensors(state["critic"], critics),
-                "critic_target": select_tensors(state["critic_target"], critics),
-                "actor_opt": select_adam(state["actor_opt"], keep),
-                "critic_opt": select_adam(state["critic_opt"], critics),
-                "replay": select_replay(state["replay"], keep),
-                "generators": dict(zip(_STREAMS, streams, strict=True)),
-                "updates": state["updates"],
-            }
-        )
+        survivors.load_state_dict(retained_state(self.state_dict(), STATE, keep, critics))
         return survivors
 
     def _streams(self) -> list[list[torch.Generator]]:
         return [self.act_generators, self.target_generators, self.replay.generators]
 
 
-#: The names of a TD3 population's generator groups in its state (format 1 onwards).
-_STREAMS = ("act", "target", "replay")
+#: What a TD3 population's state holds (its generator groups' names: format 1 onwards).
+STATE = StateLayout(
+    networks={"actor": "agents", "critic": "critics", "actor_target": "agents",
+              "critic_target": "critics"},
+    streams=("act", "target", "replay"),
+    optimisers={"actor_opt": "agents", "critic_opt": "critics"},
+)  # fmt: skip

@@ -27,15 +27,13 @@ from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import OffPolicyConfig, per_agent_tensor, shared_config
 from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
-from navbench.agents.common.replay import PopulationReplay, replay_updates
-from navbench.agents.common.seeding import (
-    ACT,
-    INIT,
-    TARGET,
-    agent_streams,
-    generator_states,
-    restore_generators,
+from navbench.agents.common.population_state import (
+    StateLayout,
+    load_population_state,
+    population_state,
 )
+from navbench.agents.common.replay import PopulationReplay, replay_updates
+from navbench.agents.common.seeding import ACT, INIT, TARGET, agent_streams
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.registry import AlgoSpec
 
@@ -160,34 +158,23 @@ class REDQPopulation:
 
     def state_dict(self) -> dict[str, Any]:
         """Weights, targets, Adam moments, replay, generators and the update counter."""
-        nets = ("actor", "critic", "actor_target", "critic_target")
-        state: dict[str, Any] = {
-            name: [p.detach().clone() for p in getattr(self, name).parameters()] for name in nets
-        }
-        state |= {
-            "actor_opt": self.actor_opt.state_dict(),
-            "critic_opt": self.critic_opt.state_dict(),
-            "replay": self.replay.state_dict(),
-            "generators": generator_states(self._streams()),
-            "updates": self.updates,
-        }
-        return state
+        return population_state(self, STATE)
 
-    @torch.no_grad()
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
-        for name in ("actor", "critic", "actor_target", "critic_target"):
-            for dst, src in zip(getattr(self, name).parameters(), state[name], strict=True):
-                dst.copy_(src)
-        self.actor_opt.load_state_dict(state["actor_opt"])
-        self.critic_opt.load_state_dict(state["critic_opt"])
-        self.replay.load_state_dict(state["replay"])
-        restore_generators(self._streams(), state["generators"])
-        self.updates = int(state["updates"])
+        load_population_state(self, STATE, state)
 
     def _streams(self) -> list[list[torch.Generator]]:
         return [self.act_generators, self.subset_generators, self.replay.generators]
 
+
+#: What a REDQ population's state holds, for navbench's shared state helpers.
+STATE = StateLayout(
+    networks={"actor": "agents", "critic": "critics", "actor_target": "agents",
+              "critic_target": "critics"},
+    streams=("act", "subset", "replay"),
+    optimisers={"actor_opt": "agents", "critic_opt": "critics"},
+)  # fmt: skip
 
 #: The registration (the entry point ``redq`` in pyproject.toml names this object).
 REDQ = AlgoSpec(
