@@ -1,7 +1,8 @@
 """Parameters of IndoorNav-v0: every number of the environment contract, validated.
 
 Both dataclasses are frozen; a bad value raises ``ValueError`` whose message starts with the
-parameter's name and says what is allowed.
+parameter's name and says what is allowed. Each field is declared once (:func:`param`: default,
+description, bounds); the run spec's ``env:`` section is made from these declarations.
 """
 
 from __future__ import annotations
@@ -20,6 +21,13 @@ def _require(ok: bool, name: str, message: str) -> None:
         raise ValueError(f"{name}: {message}")
 
 
+def param(default: Any, description: str, **bounds: float) -> Any:
+    """A parameter, declared once: its default, what it is (with its unit) and its bounds
+    (``gt``, ``ge``, ``le``), which the checks below and the run spec's ``env:`` section
+    (:mod:`navbench.spec.sections`: schema, errors) both read."""
+    return field(default=default, metadata={"description": description, **bounds})
+
+
 @dataclass(frozen=True)
 class RewardConfig:
     """Weights of navbench's shaped reward (see :mod:`navbench.envs.indoor` for the terms).
@@ -35,12 +43,12 @@ class RewardConfig:
         time: cost (a positive number, subtracted) paid every step.
     """
 
-    progress: float = 1.0
-    proximity: float = 0.5
-    proximity_distance: float = 1.0
-    success: float = 100.0
-    collision: float = 100.0
-    time: float = 0.05
+    progress: float = param(1.0, "reward per metre gained toward the goal", ge=0)
+    proximity: float = param(0.5, "weight of the near-obstacle penalty", ge=0)
+    proximity_distance: float = param(1.0, "clearance (m) under which the penalty starts", gt=0)
+    success: float = param(100.0, "bonus on reaching the goal", ge=0)
+    collision: float = param(100.0, "penalty on contact", ge=0)
+    time: float = param(0.05, "cost paid every step", ge=0)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -65,25 +73,29 @@ class IndoorNavConfig:
     range drawn uniformly per episode.
     """
 
-    arena_size: tuple[float, float] = (60.0, 60.0)
-    obstacle_radius: float = 1.0
-    lattice_pitch: float = 3.0
-    n_obstacles: int | tuple[int, int] = 150
-    robot_radius: float = 0.25
-    max_speed: float = 2.0
-    dt: float = 1.0
-    max_accel: float = 1.0
-    max_turn: float = math.pi / 4
-    spawn_clearance: float = 0.5
-    min_start_goal_distance: float = 50.0
-    goal_tolerance: float = 1.0
-    max_steps: int = 300
-    n_rays: int = 12
-    sensor_range: float = 10.0
-    sensor_noise_std: float = 0.0
-    action_fault: ActionFault = "none"
-    action_fault_prob: float = 0.0
-    reward: RewardConfig = field(default_factory=RewardConfig)
+    arena_size: tuple[float, float] = param((60.0, 60.0), "arena width, height (m)")
+    obstacle_radius: float = param(1.0, "cylinder radius (m)", gt=0)
+    lattice_pitch: float = param(3.0, "obstacle lattice pitch (m)", gt=0)
+    n_obstacles: int | tuple[int, int] = param(
+        150, "cylinders per episode: a count, or a [low, high] range drawn per episode"
+    )
+    robot_radius: float = param(0.25, "robot disc radius (m)", gt=0)
+    max_speed: float = param(2.0, "top speed (m/s)", gt=0)
+    dt: float = param(1.0, "time step (s)", gt=0)
+    max_accel: float = param(1.0, "speed change per step at |a0| = 1 (m/s^2)", gt=0)
+    max_turn: float = param(math.pi / 4, "heading change per step at |a1| = 1 (rad)", gt=0)
+    spawn_clearance: float = param(0.5, "spare clearance at start/goal (m)", ge=0)
+    min_start_goal_distance: float = param(50.0, "least start-goal distance (m)", ge=0)
+    goal_tolerance: float = param(1.0, "success radius (m)", gt=0)
+    max_steps: int = param(300, "time limit (steps)", ge=1)
+    n_rays: int = param(12, "range sensors over the front half-plane", ge=2)
+    sensor_range: float = param(10.0, "sensor range (m)", gt=0)
+    sensor_noise_std: float = param(0.0, "Gaussian noise on the normalised readings", ge=0)
+    action_fault: ActionFault = param("none", "actuation fault mode")  # noqa: RUF009 (a field)
+    action_fault_prob: float = param(0.0, "per-step probability of the fault", ge=0, le=1)
+    reward: RewardConfig = field(
+        default_factory=RewardConfig, metadata={"description": "the shaped reward's weights"}
+    )
 
     def __post_init__(self) -> None:
         if isinstance(self.reward, dict):
@@ -98,22 +110,15 @@ class IndoorNavConfig:
             f"must be two numbers > 0 (width, height in m), got {self.arena_size!r}",
         )
         object.__setattr__(self, "arena_size", (float(size[0]), float(size[1])))
-        for name in (
-            "obstacle_radius",
-            "lattice_pitch",
-            "robot_radius",
-            "max_speed",
-            "dt",
-            "max_accel",
-            "max_turn",
-            "goal_tolerance",
-            "sensor_range",
-        ):
-            value = getattr(self, name)
-            _require(_positive(value), name, f"must be a finite number > 0, got {value!r}")
-        for name in ("spawn_clearance", "min_start_goal_distance", "sensor_noise_std"):
-            value = getattr(self, name)
-            _require(_non_negative(value), name, f"must be a finite number >= 0, got {value!r}")
+        for f in fields(self):  # the bounds each number declares
+            if f.type != "float":
+                continue
+            value = getattr(self, f.name)
+            if f.metadata.get("gt") == 0:
+                _require(_positive(value), f.name, f"must be a finite number > 0, got {value!r}")
+            elif f.metadata.get("ge") == 0 and f.name != "action_fault_prob":
+                message = f"must be a finite number >= 0, got {value!r}"
+                _require(_non_negative(value), f.name, message)
         _require(
             _is_int(self.max_steps) and self.max_steps >= 1,
             "max_steps",

@@ -3,12 +3,19 @@ models; unknown keys refused, every field typed, bounded and described)."""
 
 from __future__ import annotations
 
-import math
+import dataclasses
 import re
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_type_hints
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
 DEFAULT_EXPERIMENT = "navbench"
 DEFAULT_RUNS_DIR = Path("runs")
@@ -20,24 +27,41 @@ class Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
 
-class RewardSection(Section):
-    """Weights of the shaped reward (see the README's reward table)."""
+def config_fields(config: type[Any], defaults: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Pydantic fields for a section made from a parameter dataclass's declarations
+    (:func:`navbench.envs.config.param`: type, default, description, bounds), with the
+    section's own ``defaults`` where they differ."""
+    hints = get_type_hints(config)
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(config):
+        bounds = {k: f.metadata[k] for k in ("gt", "ge", "le") if k in f.metadata}
+        description = f.metadata.get("description", "")
+        if f.name in (defaults or {}):
+            spec = Field((defaults or {})[f.name], description=description, **bounds)
+        elif f.default is dataclasses.MISSING:
+            spec = Field(default_factory=f.default_factory, description=description, **bounds)
+        else:
+            spec = Field(f.default, description=description, **bounds)
+        out[f.name] = (hints[f.name], spec)
+    return out
 
-    progress: Annotated[
-        float, Field(ge=0, description="reward per metre gained toward the goal")
-    ] = 1.0
-    proximity: Annotated[float, Field(ge=0, description="weight of the near-obstacle penalty")] = (
-        0.5
+
+def _reward_section() -> type[Section]:
+    from navbench.envs.config import RewardConfig
+
+    return create_model(  # type: ignore[no-any-return]
+        "RewardSection",
+        __base__=Section,
+        __module__=__name__,
+        __doc__="Weights of the shaped reward (see the README's reward table).",
+        **config_fields(RewardConfig),
     )
-    proximity_distance: Annotated[
-        float, Field(gt=0, description="clearance (m) under which the penalty starts")
-    ] = 1.0
-    success: Annotated[float, Field(ge=0, description="bonus on reaching the goal")] = 100.0
-    collision: Annotated[float, Field(ge=0, description="penalty on contact")] = 100.0
-    time: Annotated[float, Field(ge=0, description="cost paid every step")] = 0.05
 
 
-class EnvSection(Section):
+RewardSection = _reward_section()
+
+
+class _EnvSectionBase(Section):
     """The training scenarios: the environment and its parameters. navbench's worlds take
     every field below (the environment contract's parameters) plus their own extra keys (e.g.
     ``n_pedestrians`` for ``navbench/IndoorNavDynamic-v0``); another package's environment
@@ -52,47 +76,6 @@ class EnvSection(Section):
             "e.g. navbench/IndoorNav-v0, or module:id"
         ),
     ] = "navbench/IndoorNav-v0"
-    n_obstacles: Annotated[
-        int | tuple[int, int],
-        Field(
-            description="cylinders per episode: a count, or a [low, high] range drawn per episode"
-        ),
-    ] = (100, 200)
-    arena_size: Annotated[tuple[float, float], Field(description="arena width, height (m)")] = (
-        60.0,
-        60.0,
-    )
-    obstacle_radius: Annotated[float, Field(gt=0, description="cylinder radius (m)")] = 1.0
-    lattice_pitch: Annotated[float, Field(gt=0, description="obstacle lattice pitch (m)")] = 3.0
-    robot_radius: Annotated[float, Field(gt=0, description="robot disc radius (m)")] = 0.25
-    max_speed: Annotated[float, Field(gt=0, description="top speed (m/s)")] = 2.0
-    dt: Annotated[float, Field(gt=0, description="time step (s)")] = 1.0
-    max_accel: Annotated[
-        float, Field(gt=0, description="speed change per step at |a0| = 1 (m/s^2)")
-    ] = 1.0
-    max_turn: Annotated[
-        float, Field(gt=0, description="heading change per step at |a1| = 1 (rad)")
-    ] = math.pi / 4
-    spawn_clearance: Annotated[
-        float, Field(ge=0, description="spare clearance at start/goal (m)")
-    ] = 0.5
-    min_start_goal_distance: Annotated[
-        float, Field(ge=0, description="least start-goal distance (m)")
-    ] = 50.0
-    goal_tolerance: Annotated[float, Field(gt=0, description="success radius (m)")] = 1.0
-    max_steps: Annotated[int, Field(ge=1, description="time limit (steps)")] = 300
-    n_rays: Annotated[int, Field(ge=2, description="range sensors over the front half-plane")] = 12
-    sensor_range: Annotated[float, Field(gt=0, description="sensor range (m)")] = 10.0
-    sensor_noise_std: Annotated[
-        float, Field(ge=0, description="Gaussian noise on the normalised readings")
-    ] = 0.0
-    action_fault: Annotated[
-        Literal["none", "delay", "runaway"], Field(description="actuation fault mode")
-    ] = "none"
-    action_fault_prob: Annotated[
-        float, Field(ge=0, le=1, description="per-step probability of the fault")
-    ] = 0.0
-    reward: RewardSection = Field(default_factory=RewardSection)
 
     @field_validator("name")
     @classmethod
@@ -138,6 +121,31 @@ class EnvSection(Section):
         if isinstance(data.get("n_obstacles"), list):
             data["n_obstacles"] = tuple(data["n_obstacles"])
         return data
+
+
+def _env_section() -> type[_EnvSectionBase]:
+    from navbench.envs.config import IndoorNavConfig
+
+    fields = config_fields(IndoorNavConfig, {"n_obstacles": (100, 200)})  # training draws
+    description = fields["reward"][1].description
+    fields["reward"] = (
+        RewardSection,
+        Field(default_factory=RewardSection, description=description),
+    )
+    order = ["n_obstacles", *(name for name in fields if name != "n_obstacles")]
+    return create_model(  # type: ignore[no-any-return]
+        "EnvSection",
+        __base__=_EnvSectionBase,
+        __module__=__name__,
+        __doc__=_EnvSectionBase.__doc__,
+        **{name: fields[name] for name in order},
+    )
+
+
+#: The ``env:`` section: ``name`` and IndoorNav's parameters as :mod:`navbench.envs.config`
+#: declares them (one source: defaults, descriptions, bounds), training drawing 100-200
+#: obstacles per episode.
+EnvSection = _env_section()
 
 
 class TrainSection(Section):
