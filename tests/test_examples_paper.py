@@ -98,3 +98,20 @@ def test_every_power_comparison_follows_from_the_committed_episodes():
 def test_the_power_policies_are_the_best_rows_ten_seeds():
     policies = _committed_policies(POWER / "policies")
     assert policies and all(len(files) == 10 for files in policies.values())
+
+
+def test_a_new_evaluation_of_a_committed_policy_shows_the_new_metrics(tmp_path):
+    """A navbench 0.1 policy file, evaluated today, gets the field's metrics too."""
+    from tests.conftest import invoke_ok
+
+    policy = PAPER / "policies" / "td3_seed0.pt"
+    out = tmp_path / "eval"
+    shown = invoke_ok(
+        "evaluate", policy, "--episodes", "20", "--obstacles", "100", "--runs", tmp_path / "r",
+        "--out", out,
+    )  # fmt: skip
+    for title in ("sSPL", "BARN", "jerk v", "Δcmd"):
+        assert title in shown, title
+    summary = pd.read_csv(out / "summary.csv").iloc[0]
+    assert 0.0 < summary["soft_spl"] <= 1.0 and 0.0 < summary["barn_score"] <= 0.5
+    assert 0.0 < summary["path_efficiency"] <= 1.0 and summary["speed_jerk_mps3"] >= 0.0
