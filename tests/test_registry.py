@@ -6,6 +6,9 @@ import textwrap
 import pytest
 
 from navbench.registry import Registry
+from tests.fake_plugins import install_fake_plugin
+
+GROUP, SHADOW = "navbench.tests.plugins", "navbench.tests.shadow"
 
 
 def test_register_get_and_errors():
@@ -21,24 +24,16 @@ def test_register_get_and_errors():
 
 
 def test_entry_point_plugins_are_loaded(tmp_path, monkeypatch):
-    # A fake installed distribution declaring an entry point in the group.
-    (tmp_path / "fake_nav_plugin.py").write_text(
-        textwrap.dedent(
-            '''
-            def make_env(num_envs=1, **params):
-                """A plugin environment for tests."""
-                return ("plugin-env", num_envs, params)
-            '''
-        )
+    source = textwrap.dedent(
+        '''
+        def make_env(num_envs=1, **params):
+            """A plugin environment for tests."""
+            return ("plugin-env", num_envs, params)
+        '''
     )
-    dist = tmp_path / "fake_nav_plugin-1.0.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-nav-plugin\nVersion: 1.0\n")
-    (dist / "entry_points.txt").write_text(
-        "[navbench.tests.plugins]\nPluginNav-v0 = fake_nav_plugin:make_env\n"
-    )
-    monkeypatch.syspath_prepend(str(tmp_path))
-    reg: Registry[object] = Registry("env", "navbench.tests.plugins")
+    entries = {"PluginNav-v0": "fake_nav_plugin:make_env"}
+    install_fake_plugin(tmp_path, monkeypatch, "fake_nav_plugin", source, GROUP, entries)
+    reg: Registry[object] = Registry("env", GROUP)
     assert "PluginNav-v0" in reg.names()
     entry = reg.entry("PluginNav-v0")
     assert entry.description == "A plugin environment for tests."
@@ -47,15 +42,10 @@ def test_entry_point_plugins_are_loaded(tmp_path, monkeypatch):
 
 
 def test_a_plugin_that_takes_a_built_in_name_is_refused_in_one_line(tmp_path, monkeypatch):
-    (tmp_path / "fake_shadow_plugin.py").write_text("def td3():\n    return 'not navbench td3'\n")
-    dist = tmp_path / "fake_shadow_plugin-1.0.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-shadow\nVersion: 1.0\n")
-    (dist / "entry_points.txt").write_text(
-        "[navbench.tests.shadow]\ntd3 = fake_shadow_plugin:td3\n"
-    )
-    monkeypatch.syspath_prepend(str(tmp_path))
-    reg: Registry[str] = Registry("algorithm", "navbench.tests.shadow")
+    source = "def td3():\n    return 'not navbench td3'\n"
+    entries = {"td3": "fake_shadow_plugin:td3"}
+    install_fake_plugin(tmp_path, monkeypatch, "fake_shadow_plugin", source, SHADOW, entries)
+    reg: Registry[str] = Registry("algorithm", SHADOW)
     reg.register("td3", "navbench's td3")
     with pytest.warns(UserWarning) as caught:
         assert reg.get("td3") == "navbench's td3"  # the built-in stays
@@ -63,4 +53,3 @@ def test_a_plugin_that_takes_a_built_in_name_is_refused_in_one_line(tmp_path, mo
     message = str(warning.message)
     assert "\n" not in message and "skipping algorithm plugin 'td3'" in message
     assert "register it under another name" in message
-    sys.modules.pop("fake_shadow_plugin", None)

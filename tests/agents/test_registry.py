@@ -11,6 +11,7 @@ from navbench.agents.registry import variant_label
 from navbench.registry import Registry
 from navbench.reporting.tables import ReportRow, paper_row
 from navbench.training.trainer import PopulationTrainer
+from tests.fake_plugins import install_fake_plugin
 
 
 def test_variants_share_classes_and_differ_in_settings():
@@ -68,26 +69,21 @@ def test_a_population_class_that_misses_the_interface_is_refused_by_name():
 
 
 def test_a_plugin_object_that_is_no_algospec_is_skipped_with_a_warning(tmp_path, monkeypatch):
-    (tmp_path / "fake_algo_plugin.py").write_text(
-        textwrap.dedent(
-            '''
-            from navbench.agents import AlgoSpec, TD3Config
+    source = textwrap.dedent(
+        '''
+        from navbench.agents import AlgoSpec, TD3Config
 
-            PATH = "navbench.agents.td3.population:TD3Population"
-            GOOD = AlgoSpec("a good plugin", TD3Config, PATH)
+        PATH = "navbench.agents.td3.population:TD3Population"
+        GOOD = AlgoSpec("a good plugin", TD3Config, PATH)
 
-            def not_a_spec():
-                """Not an AlgoSpec."""
-            '''
-        )
+        def not_a_spec():
+            """Not an AlgoSpec."""
+        '''
     )
-    dist = tmp_path / "fake_algo_plugin-1.0.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-algo-plugin\nVersion: 1.0\n")
-    (dist / "entry_points.txt").write_text(
-        "[navbench.tests.algos]\ngood = fake_algo_plugin:GOOD\nbad = fake_algo_plugin:not_a_spec\n"
+    entries = {"good": "fake_algo_plugin:GOOD", "bad": "fake_algo_plugin:not_a_spec"}
+    install_fake_plugin(
+        tmp_path, monkeypatch, "fake_algo_plugin", source, "navbench.tests.algos", entries
     )
-    monkeypatch.syspath_prepend(str(tmp_path))
     reg = Registry("algorithm", "navbench.tests.algos", accepts=lambda v: isinstance(v, AlgoSpec))
     with pytest.warns(
         UserWarning, match="skipping algorithm plugin 'bad'.*not a navbench algorithm"
