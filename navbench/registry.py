@@ -9,6 +9,7 @@ docstring. Entry points are loaded lazily, the first time a name is looked up or
 
 from __future__ import annotations
 
+import importlib
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -54,8 +55,11 @@ class Registry(Generic[T]):
         return self.entry(name).value
 
     def entry(self, name: str) -> Entry[T]:
-        """The :class:`Entry` registered as ``name``."""
+        """The :class:`Entry` registered as ``name``; a ``module:attr`` name imports the
+        module first (as gymnasium's ``module:id``; see :meth:`_import`)."""
         self._load_plugins()
+        if name not in self._entries and ":" in name:
+            self._import(name)
         try:
             return self._entries[name]
         except KeyError:
@@ -63,8 +67,30 @@ class Registry(Generic[T]):
             raise KeyError(f"unknown {self.kind} {name!r}; known: {known}") from None
 
     def __contains__(self, name: object) -> bool:
-        self._load_plugins()
-        return name in self._entries
+        try:
+            self.entry(str(name))
+        except KeyError:
+            return False
+        return True
+
+    def _import(self, name: str) -> None:
+        """Register ``module:attr``: import the module, then take what it registered as
+        ``attr``, or else its attribute ``attr`` (an object of this registry's kind), under
+        the whole name, so a spec that names it loads again in a fresh process."""
+        module, _, attr = name.rpartition(":")
+        try:
+            imported = importlib.import_module(module)
+        except ImportError as error:
+            message = f"unknown {self.kind} {name!r}: cannot import {module} ({error})"
+            raise KeyError(message) from None
+        if attr in self._entries:
+            found = self._entries[attr]
+            self._entries[name] = Entry(name, found.value, found.description)
+            return
+        value = getattr(imported, attr, None)
+        if value is None or (self.accepts is not None and not self.accepts(value)):
+            raise KeyError(f"unknown {self.kind} {name!r}: {module} has no {self.kind} {attr!r}")
+        self.register(name, value, _describe(value, name))
 
     def __iter__(self) -> Iterator[Entry[T]]:
         self._load_plugins()

@@ -133,11 +133,11 @@ def variant_label(algo: str, config: Any) -> str:
     """What a run of ``algo`` with ``config`` is called in run names and report rows: the
     name, with ``dl-`` when replay noise is on (``td3`` at noise 0.05 is ``dl-td3``) and
     ``-noise<std>`` when the noise is not the DL default 0.05; ``dl-ddpg`` without noise is
-    ``ddpg``."""
+    ``ddpg``; an algorithm named ``module:attr`` is called ``attr``."""
     from navbench.agents.common.config import DEFAULT_REPLAY_NOISE_STD
 
     noise = float(getattr(config, NOISE_FIELD, 0.0) or 0.0)
-    base = algo.removeprefix("dl-")
+    base = algo.rpartition(":")[2].removeprefix("dl-")  # module:attr is called attr
     if noise == 0.0:
         return base
     suffix = "" if noise == DEFAULT_REPLAY_NOISE_STD else f"-noise{noise:g}"

@@ -35,8 +35,10 @@ class AlgoSection(Section):
     def _known_algo(cls, name: str) -> str:
         from navbench.agents import ALGOS
 
-        if name not in ALGOS:
-            raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(ALGOS.names())}")
+        try:
+            ALGOS.entry(name)  # a module:attr name imports its module
+        except KeyError as error:
+            raise ValueError(error.args[0]) from None
         return name
 
     def overrides(self) -> dict[str, Any]:

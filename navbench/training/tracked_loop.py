@@ -63,8 +63,8 @@ def run_dir(spec: RunSpec, parent_id: str) -> Path:
 
 
 def policy_file_name(algo: str, seed: int) -> str:
-    """The file name of a seed's policy, e.g. ``dl-ddpg_seed0.pt``."""
-    return f"{algo}_seed{seed}.pt"
+    """The file name of a seed's policy, e.g. ``dl-ddpg_seed0.pt`` (``module:attr``: attr's)."""
+    return f"{algo.rpartition(':')[2]}_seed{seed}.pt"
 
 
 class TrackedLoop:

@@ -91,3 +91,37 @@ def test_a_plugin_object_that_is_no_algospec_is_skipped_with_a_warning(tmp_path,
         names = reg.names()
     assert names == ["good"] and reg.entry("good").description == "a good plugin"
     sys.modules.pop("fake_algo_plugin", None)
+
+
+def test_an_algorithm_is_named_by_module_and_attribute_as_a_world_is(tmp_path, monkeypatch):
+    import yaml
+    from typer.testing import CliRunner
+
+    from navbench.cli import app
+    from tests.tiny_specs import tiny_spec
+
+    (tmp_path / "my_algos.py").write_text(
+        "from navbench.agents import AlgoSpec, TD3Config\n"
+        "FAST = AlgoSpec('TD3 from my_algos', TD3Config,\n"
+        "                'navbench.agents.td3.population:TD3Population')\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    spec = tiny_spec(4, 0, 1, "by-path")
+    spec["algo"]["name"] = "my_algos:FAST"
+    spec["train"]["seeds"] = [0]
+    (tmp_path / "spec.yaml").write_text(yaml.safe_dump(spec))
+    runs = tmp_path / "runs"
+    try:
+        result = CliRunner().invoke(app, ["train", str(tmp_path / "spec.yaml"), "--out", str(runs)])
+        assert result.exit_code == 0, result.output
+        assert ALGOS.get("my_algos:FAST").description == "TD3 from my_algos"
+        evaluate = ["evaluate", "latest", "--episodes", "2", "--obstacles", "0"]
+        result = CliRunner().invoke(app, [*evaluate, "--runs", str(runs)])
+        assert result.exit_code == 0, result.output
+        assert "FAST" in result.output
+        bad = CliRunner().invoke(app, ["train", "--algo", "no_such_module:X", "--out", str(runs)])
+        assert bad.exit_code == 2
+        assert "cannot import no_such_module" in bad.output and len(bad.output.splitlines()) == 1
+    finally:
+        ALGOS._entries.pop("my_algos:FAST", None)
+        sys.modules.pop("my_algos", None)
