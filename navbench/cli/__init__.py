@@ -26,8 +26,9 @@ def main() -> None:
         kind = click_error_kind(error)
         if kind is None:
             raise
-        if kind == "UsageError" and getattr(error, "ctx", None) is not None:
-            where = f"{error.ctx.command_path}: "  # type: ignore[attr-defined]
+        if kind == "UsageError":
+            ctx = getattr(error, "ctx", None)
+            where = f"{ctx.command_path}: " if ctx is not None else ""
             message = error.format_message()  # type: ignore[attr-defined]
             print(f"error: {where}{message} (see --help)", file=sys.stderr)
             sys.exit(2)

@@ -71,41 +71,53 @@ def stopped_by_outage() -> Iterator[None]:
         raise fail(str(error), code=1) from None
 
 
+Algo = Annotated[str | None, typer.Option(help="Algorithm (navbench list algos).")]
+NoiseStd = Annotated[
+    float | None,
+    typer.Option(
+        help="Replay noise std of any off-policy learner (algo.noise_std; td3 -> dl-td3)."
+    ),
+]
+Episodes = Annotated[int | None, typer.Option(help="Training episodes per seed.")]
+Seeds = Annotated[str | None, typer.Option(help="Seeds, e.g. 0,1,2 (one agent each).")]
+Obstacles = Annotated[str | None, typer.Option(help="Obstacle count (150) or range (100-200).")]
+Experiment = Annotated[str | None, typer.Option(help="MLflow experiment.")]
+TrackingUri = Annotated[
+    str | None, typer.Option(help="MLflow tracking URI (default: sqlite under --out).")
+]
+Out = Annotated[
+    Path | None,
+    typer.Option("--runs", "--out", help=f"Folder of the local store (default: runs){OLD}."),
+]
+Device = Annotated[
+    str | None,
+    typer.Option(help="Where the agents learn: cpu (default) or cuda; with --resume too."),
+]
+Resume = Annotated[
+    str | None, typer.Option(help="Continue the training run with this MLflow run id.")
+]
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")]
+Profile = Annotated[
+    bool, typer.Option("--profile", help="At the end, print where the time went, by phase.")
+]
+
+
 @app.command()
 def train(
     spec_file: SpecFile = None,
-    algo: Annotated[str | None, typer.Option(help="Algorithm (navbench list algos).")] = None,
-    noise_std: Annotated[
-        float | None,
-        typer.Option(
-            help="Replay noise std of any off-policy learner (algo.noise_std; td3 -> dl-td3)."
-        ),
-    ] = None,
-    episodes: Annotated[int | None, typer.Option(help="Training episodes per seed.")] = None,
-    seeds: Annotated[str | None, typer.Option(help="Seeds, e.g. 0,1,2 (one agent each).")] = None,
-    obstacles: Annotated[
-        str | None, typer.Option(help="Obstacle count (150) or range (100-200).")
-    ] = None,
-    experiment: Annotated[str | None, typer.Option(help="MLflow experiment.")] = None,
-    tracking_uri: Annotated[
-        str | None, typer.Option(help="MLflow tracking URI (default: sqlite under --out).")
-    ] = None,
-    out: Annotated[
-        Path | None,
-        typer.Option("--runs", "--out", help=f"Folder of the local store (default: runs){OLD}."),
-    ] = None,
-    device: Annotated[
-        str | None,
-        typer.Option(help="Where the agents learn: cpu (default) or cuda; with --resume too."),
-    ] = None,
+    algo: Algo = None,
+    noise_std: NoiseStd = None,
+    episodes: Episodes = None,
+    seeds: Seeds = None,
+    obstacles: Obstacles = None,
+    experiment: Experiment = None,
+    tracking_uri: TrackingUri = None,
+    out: Out = None,
+    device: Device = None,
     set_: SetOption = None,
-    resume: Annotated[
-        str | None, typer.Option(help="Continue the training run with this MLflow run id.")
-    ] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
-    profile: Annotated[
-        bool, typer.Option("--profile", help="At the end, print where the time went, by phase.")
-    ] = False,
+    resume: Resume = None,
+    quiet: Quiet = False,
+    profile: Profile = False,
 ) -> None:
     """Train a population (one agent per seed) and track it in MLflow."""
     from navbench.cli.display import TrainDisplay, stop_on_interrupt

@@ -147,11 +147,22 @@ def feature_gaps(name: str, params: dict[str, Any]) -> list[str]:
             env = make(name, num_envs=2, autoreset_mode="SameStep", **{**params, **_PROBES[key]})
             env.reset(seed=[0, 1])
             env.step(np.zeros((2, *env.single_action_space.shape), dtype=np.float32))
+            env.close()
         except Exception as error:
             gaps.append(f"condition {key} (declared; {type(error).__name__}: {error})")
     if features.static_map:
         env = make(name, num_envs=2, autoreset_mode="SameStep", **params)
         env.reset(seed=[0, 1])
-        if not hasattr(env.core, "obstacles"):
-            gaps.append("core.obstacles (declared: a static map)")
+        needs = ("obstacles", "start", "goal")
+        gaps += [f"core.{k} (declared: a static map)" for k in needs if not hasattr(env.core, k)]
+        env.close()
+    if features.scene:
+        import gymnasium as gym
+
+        from navbench.envs.registration import resolve
+
+        single = gym.make(resolve(name), **params).unwrapped
+        if not callable(getattr(single, "trace", None)):
+            gaps.append("a single env with trace() (declared: a scene)")
+        single.close()
     return gaps

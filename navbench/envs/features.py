@@ -77,16 +77,34 @@ def world_env_config(name: str, params: dict[str, Any]) -> Any:
         env.close()
 
 
+#: The value of each condition keyword that asks for nothing (no obstacles, fault or noise).
+NEUTRAL: dict[str, Any] = {
+    "n_obstacles": 0,
+    "action_fault": "none",
+    "action_fault_prob": 0.0,
+    "sensor_noise_std": 0.0,
+}
+
+
 def refused_condition_keywords(name: str, params: dict[str, Any]) -> list[str]:
-    """The condition keywords in ``params`` that the world ``name`` does not take (a keyword
-    at its neutral value, no fault or no noise, is never refused)."""
+    """The condition keywords in ``params`` that the world ``name`` does not take and that ask
+    for something (a keyword at its :data:`NEUTRAL` value is never refused: it is left out,
+    see :func:`condition_params`)."""
     declared = world_features(name).conditions
     if declared is None:
         return []
-    taken = set(declared)
-    neutral = {"action_fault": "none", "action_fault_prob": 0.0, "sensor_noise_std": 0.0}
     return [
         key
         for key in CONDITION_KEYWORDS
-        if key in params and key not in taken and params[key] != neutral.get(key, object())
+        if key in params and key not in declared and params[key] != NEUTRAL[key]
     ]
+
+
+def condition_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
+    """``params`` for the world ``name``: without the condition keywords it does not take
+    (checked by :func:`refused_condition_keywords` to be neutral), so a world that takes no
+    faults never sees ``action_fault``."""
+    declared = world_features(name).conditions
+    if declared is None:
+        return dict(params)
+    return {k: v for k, v in params.items() if k in declared or k not in CONDITION_KEYWORDS}

@@ -157,15 +157,15 @@ class EnvRegistry:
 
     def _load_plugins(self) -> None:
         """Check each ``navbench.envs`` plugin that :func:`register_envs` registered: a broken
-        one is taken out of gymnasium's registry with a one-line warning, and so is one whose
-        id another world already has."""
+        one is taken out of gymnasium's registry with a one-line warning; one whose id another
+        world already has is skipped with one (the other world keeps the id)."""
         if self._plugins_loaded:
             return
         self._plugins_loaded = True
         register_envs()
         for point in entry_points(group=PLUGIN_GROUP):
             spec = gym.registry.get(point.name)
-            if spec is not None and spec.vector_entry_point != point.value:
+            if spec is not None and not _same_entry(spec.vector_entry_point, point.value):
                 warnings.warn(
                     f"skipping env plugin {point.name!r} ({point.value}): the id is taken "
                     "(by navbench or another package); register it under another id",
@@ -182,6 +182,16 @@ class EnvRegistry:
                 )
                 gym.registry.pop(point.name, None)
                 continue
+
+
+def _same_entry(registered: Any, declared: str) -> bool:
+    """Whether gymnasium's vector entry point ``registered`` (a ``"module:attr"`` string or
+    the object) is the entry point's ``declared`` ``"module:attr"`` (a plugin whose module
+    also calls ``gym.register`` for its id is no conflict)."""
+    if isinstance(registered, str):
+        return registered == declared
+    where = f"{getattr(registered, '__module__', '')}:{getattr(registered, '__qualname__', '')}"
+    return where == declared
 
 
 def _vector_factory(env_id: str) -> Callable[..., Any]:

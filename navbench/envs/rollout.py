@@ -104,7 +104,7 @@ def run_episodes(
     begin = getattr(controller, "begin", None)  # map-aware controllers (the oracle) plan here
     if begin is not None:
         begin(env.core)
-    tape = _EpisodeTape(info, env.config, env.core.goal)
+    tape = _EpisodeTape(info, env.config, env.core.goal, record=episode_values is not None)
     while tape.active.any():
         started = time.perf_counter()
         action = controller(obs)
@@ -123,7 +123,9 @@ def run_episodes(
 class _EpisodeTape:
     """The running totals and the trajectories of a batch of robots, one episode each."""
 
-    def __init__(self, info: dict[str, Any], config: Any, goal: NDArray[np.float64]) -> None:
+    def __init__(
+        self, info: dict[str, Any], config: Any, goal: NDArray[np.float64], record: bool
+    ) -> None:
         n = len(info["position"])
         self.dt = config.dt
         self.start = info["position"].copy()
@@ -135,7 +137,8 @@ class _EpisodeTape:
         self.path = np.zeros(n)
         self.clearance = info["clearance"].copy()
         self.returns = np.zeros(n)
-        self.recorder = TrajectoryRecorder(info, config, goal)
+        # the step-by-step record only where values are made of it (not for validation)
+        self.recorder = TrajectoryRecorder(info, config, goal) if record else None
 
     def step(
         self, action: Any, reward: Any, terminated: Any, truncated: Any, info: Any, seconds: float
@@ -143,7 +146,8 @@ class _EpisodeTape:
         """Count one step (``seconds``: the controller's call); returns which robots' episodes
         (counted or throw-away) ended."""
         active = self.active
-        self.recorder.step(action, info, seconds)
+        if self.recorder is not None:
+            self.recorder.step(action, info, seconds)
         moved = np.hypot(*(info["position"] - self.position).T)
         self.path += np.where(active, moved, 0.0)
         self.position = info["position"]
@@ -165,7 +169,7 @@ class _EpisodeTape:
     ) -> EpisodeResult:
         """Robot ``i``'s episode, with the ``values`` of its trajectory."""
         steps, success = int(self.steps[i]), bool(self.outcome["success"][i])
-        if values is not None:
+        if values is not None and self.recorder is not None:
             found = values(self.recorder.trajectory(i, steps, success, shortest_path_m))
         else:
             found = {}

@@ -3,7 +3,7 @@ from (:mod:`navbench.evaluation.metrics`), and the :class:`TrajectoryRecorder` t
 for every robot of a batch while :func:`~navbench.envs.rollout.run_episodes` plays it.
 
 Units: positions and distances in m, headings in rad, speeds in m/s, times in s; commands are
-the controller's actions clipped to [-1, 1] (turn, speed).
+the controller's actions clipped to [-1, 1] (``a[0]`` changes the speed, ``a[1]`` turns).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ class Trajectory:
         shortest_path_m: the oracle's shortest path from start to goal (m; inf: unsolvable;
             nan: not planned, as in worlds with moving obstacles).
         dt: the step length (s).
-        max_speed: the world's speed limit (m/s).
+        max_speed: the world's speed limit (m/s; NaN for a world whose config has none).
     """
 
     position: FloatArray
@@ -90,7 +90,8 @@ class TrajectoryRecorder:
             state[key] = np.asarray(info.get(key, np.full(n, np.nan)), dtype=np.float64).copy()
         if "pedestrians" in info:
             gap = np.linalg.norm(info["pedestrians"] - state["position"][:, None, :], axis=-1)
-            radii = self.config.robot_radius + getattr(self.config, "pedestrian_radius", 0.0)
+            radii = getattr(self.config, "robot_radius", 0.0)
+            radii += getattr(self.config, "pedestrian_radius", 0.0)
             state["pedestrian_gap"] = gap.min(axis=1, initial=np.inf) - radii
         return state
 
@@ -125,5 +126,5 @@ class TrajectoryRecorder:
             goal=self.goal[robot],
             shortest_path_m=shortest_path_m,
             dt=float(self.config.dt),
-            max_speed=float(self.config.max_speed),
+            max_speed=float(getattr(self.config, "max_speed", math.nan)),  # not in the contract
         )

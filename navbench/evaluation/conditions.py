@@ -72,16 +72,23 @@ class Condition(NamedTuple):
             int(match["obstacles"]), match["fault"], float(match["prob"]), float(match["noise"])
         )
 
-    def env_params(self, base: dict[str, Any]) -> dict[str, Any]:
-        """``base`` env parameters with this condition applied."""
+    def env_params(self, base: dict[str, Any], env_name: str | None = None) -> dict[str, Any]:
+        """``base`` env parameters with this condition applied; with ``env_name``, without the
+        condition keywords that world does not take
+        (:func:`~navbench.envs.features.condition_params`)."""
         fault = self.fault if self.fault_prob > 0 else "none"
-        return {
+        params = {
             **base,
             "n_obstacles": self.obstacles,
             "action_fault": fault,
             "action_fault_prob": self.fault_prob if fault != "none" else 0.0,
             "sensor_noise_std": self.sensor_noise,
         }
+        if env_name is None:
+            return params
+        from navbench.envs.features import condition_params
+
+        return condition_params(env_name, params)
 
 
 def parse_metric(name: str) -> tuple[Condition, str] | None:
@@ -210,7 +217,7 @@ def evaluate_agents(
         for cond in conds:
             if progress is not None:
                 progress(agent, cond)
-            params = cond.env_params(base_env)
+            params = cond.env_params(base_env, env_name)
             plans = None
             if spl and static:
                 if cond.obstacles not in shortest:

@@ -100,8 +100,11 @@ def pedestrian_close_fraction(t: Trajectory) -> float:
 
 
 def pedestrian_separation(t: Trajectory) -> float:
-    """Smallest distance between the robot's and a pedestrian's surfaces (m)."""
-    return NAN if t.pedestrian_gap is None else float(t.pedestrian_gap.min())
+    """Smallest distance between the robot's and a pedestrian's surfaces (m) after each step
+    (the states the close-time metrics count)."""
+    if t.pedestrian_gap is None or t.steps == 0:
+        return NAN
+    return float(t.pedestrian_gap[1:].min())
 
 
 def decision_time(t: Trajectory) -> float:

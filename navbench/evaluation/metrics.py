@@ -205,6 +205,9 @@ def register_metric(metric: Metric) -> Metric:
         raise ValueError(f"metric name: letters, digits and _ only, got {metric.name!r}")
     if metric_of_column(metric.name) is not None:
         raise ValueError(f"metric {metric.name!r} is already registered")
+    taken = set(logged_columns()) & set(metric.columns([]))
+    if taken:
+        raise ValueError(f"metric {metric.name!r}: column {sorted(taken)[0]!r} is another's")
     METRICS = (*METRICS, metric)
     return metric
 

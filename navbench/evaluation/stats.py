@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+#: two-sided 95 % normal quantile (kept for navbench 0.2's users; the intervals use scipy)
+Z95 = 1.959963984540054
+
 
 def wilson_interval(successes: int, trials: int) -> tuple[float, float]:
     """The 95 % Wilson score interval (fractions in [0, 1]) of ``successes`` out of ``trials``

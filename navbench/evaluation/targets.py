@@ -198,16 +198,16 @@ def check_conditions(env_name: str, env_params: dict[str, Any], conds: list[Any]
 
     config = world_config(env_name)
     for cond in conds:  # every condition must be a valid env before anything runs
-        params = cond.env_params(env_params)
-        refused = refused_condition_keywords(env_name, params)
+        refused = refused_condition_keywords(env_name, cond.env_params(env_params))
         if refused:
             option = _KEYWORD_OPTIONS[refused[0]]
+            hint = "--obstacles 0" if option == "--obstacles" else f"no {option}"
             raise ValueError(
                 f"{option}: {env_name} does not take {refused[0]} (its features declare "
-                f"the conditions it takes); leave {option} out for this world"
+                f"the conditions it takes); evaluate it with {hint}"
             )
         if config is not None:
-            config(**params)
+            config(**cond.env_params(env_params, env_name))
 
 
 def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:

@@ -25,9 +25,8 @@ def navigation_tables(rows: Sequence[ReportRow], seed: int = 0) -> list[Table]:
     for n in counts:
         cells = {}
         for row in rows:
-            clean = next(
-                (r for c, r in row.by_condition().items() if c.clean and c.obstacles == n), None
-            )
+            # the last clean condition at n, as Tables 2 and 3 take it
+            clean = {c.obstacles: r for c, r in row.by_condition().items() if c.clean}.get(n)
             cells[row.label] = {
                 m.report: mean_cell(clean, m.name, m.scale, seed) if clean else None
                 for m in reported

@@ -25,7 +25,8 @@ import numpy as np
 from navbench.agents.registry import NOISE_FIELD
 from navbench.atomic import atomic_write_text
 from navbench.evaluation.conditions import Condition
-from navbench.reporting.tables import NOT_CONFIGURATION, ReportRow
+from navbench.reporting.row_keys import NOT_CONFIGURATION
+from navbench.reporting.tables import ReportRow
 from navbench.tracking import Tracker
 
 #: Outcome codes, one character per episode.

@@ -90,7 +90,7 @@ def test_command_change_is_the_mean_absolute_step_over_both_components():
 
 
 def test_pedestrian_metrics_count_the_steps_that_end_too_close():
-    gaps = np.array([2.0, 0.4, 0.3, 1.0, 0.6])  # the start, then after each of 4 steps
+    gaps = np.array([0.1, 0.4, 0.3, 1.0, 0.6])  # the start (not counted), then 4 steps
     t = _trajectory([0, 1, 2, 3, 4], pedestrian_gap=gaps, dt=0.5)
     assert fm.pedestrian_close_time(t) == pytest.approx(2 * 0.5)
     assert fm.pedestrian_close_fraction(t) == pytest.approx(2 / 4)

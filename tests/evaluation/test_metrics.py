@@ -131,5 +131,7 @@ def test_a_metric_declared_here_alone_reaches_every_output(mean_speed_metric, tm
 def test_a_metric_name_is_registered_once():
     with pytest.raises(ValueError, match="metric 'spl' is already registered"):
         metrics.register_metric(metrics.Metric("spl", "again"))
+    with pytest.raises(ValueError, match="column 'time_low_s' is another's"):
+        metrics.register_metric(metrics.Metric("t", "", lambda r: {"t": 0.0, "time_low_s": 0.0}))
     with pytest.raises(ValueError, match="letters, digits and _ only"):
         metrics.register_metric(metrics.Metric("eval/x", "a slash would split the MLflow key"))

@@ -131,25 +131,41 @@ def test_a_small_rooms_files_runs_and_tables_stay_in_that_room(tmp_path):
     )
 
 
-def test_a_condition_the_world_does_not_take_is_refused_by_its_option():
+def test_a_world_gets_only_the_condition_keywords_it_takes():
+    """A world that declares it takes no counts, faults or noise never sees those keywords (its
+    factory would raise on them); asking for one is refused by its option."""
     import gymnasium as gym
 
     from navbench.envs import IndoorNavVectorEnv
-    from navbench.envs.features import WorldFeatures
-    from navbench.evaluation.conditions import Condition
-    from navbench.evaluation.targets import check_conditions
+    from navbench.envs.features import CONDITION_KEYWORDS, WorldFeatures
+    from navbench.evaluation.conditions import Condition, evaluate_agents
+    from navbench.evaluation.targets import baseline_target, check_conditions
 
-    class Counted(IndoorNavVectorEnv):
-        """Takes an obstacle count, no faults, no sensor noise."""
+    class Plain(IndoorNavVectorEnv):
+        """Its own five cylinders; no conditions."""
 
-        features = WorldFeatures(static_map=True, conditions=("n_obstacles",))
+        features = WorldFeatures(static_map=True, conditions=())
 
-    gym.register(id="tests/Counted-v0", vector_entry_point=Counted)
+        def __init__(self, num_envs=1, **params):
+            given = [key for key in CONDITION_KEYWORDS if key in params]
+            if given:
+                raise TypeError(f"unexpected keyword {given[0]}")
+            room = {"arena_size": (24.0, 24.0), "n_obstacles": 5, "min_start_goal_distance": 10.0}
+            super().__init__(num_envs=num_envs, **{**room, **params})
+
+    gym.register(id="tests/Plain-v0", vector_entry_point=Plain)
     try:
-        check_conditions("tests/Counted-v0", {}, [Condition(5, "none", 0.0, 0.0)])
-        with pytest.raises(ValueError, match=r"^--sensor-noise: tests/Counted-v0 does not take"):
-            check_conditions("tests/Counted-v0", {}, [Condition(5, "none", 0.0, 0.1)])
-        with pytest.raises(ValueError, match=r"^--fault: tests/Counted-v0 does not take"):
-            check_conditions("tests/Counted-v0", {}, [Condition(5, "runaway", 0.1, 0.0)])
+        clean = [Condition(0, "none", 0.0, 0.0)]
+        check_conditions("tests/Plain-v0", {}, clean)
+        target = baseline_target("reactive", "tests/Plain-v0")
+        _, summary = evaluate_agents(target.agents, clean, 4, {}, "tests/Plain-v0")
+        assert summary[0]["episodes"] == 4 and summary[0]["spl"] == summary[0]["spl"]
+        for cond, option in [
+            (Condition(100, "none", 0.0, 0.0), "--obstacles"),
+            (Condition(0, "none", 0.0, 0.1), "--sensor-noise"),
+            (Condition(0, "runaway", 0.1, 0.0), "--fault"),
+        ]:
+            with pytest.raises(ValueError, match=f"^{option}: tests/Plain-v0 does not take"):
+                check_conditions("tests/Plain-v0", {}, [cond])
     finally:
-        del gym.registry["tests/Counted-v0"]
+        del gym.registry["tests/Plain-v0"]

@@ -123,7 +123,8 @@ def test_a_navbench_0_2_checkpoint_resumes_and_its_policy_acts_as_then(algo):
     )
     policy = navbench.load_policy(DATA / f"policy_format2_{algo}.pt")
     actions = policy(expected["policy_obs"].numpy())
-    np.testing.assert_allclose(actions, expected["policy_actions"].numpy(), atol=ACTION_ATOL)
+    expected_actions = expected["policy_actions"].numpy()
+    np.testing.assert_allclose(actions, expected_actions, rtol=0.0, atol=ACTION_ATOL)
 
 
 @pytest.mark.parametrize("algo", ["td3", "sac"])
