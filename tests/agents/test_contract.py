@@ -90,19 +90,36 @@ def test_a_faulty_population_is_named(registered, population, hidden, message):
         check_population(name, _config(hidden), 16, 2)
 
 
-def test_navbench_train_refuses_the_transposed_plugin_in_one_line(registered, tmp_path):
-    from typer.testing import CliRunner
+def test_navbench_train_refuses_the_transposed_plugin_in_one_line(tmp_path):
+    """A plugin module of its own (named module:attr, in a navbench process of its own) whose
+    actor_weights use nn.Linear's layout: refused before any run is made."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
 
-    from navbench.cli import app
-
-    name = registered("tests-transposed", TransposedTD3)
+    (tmp_path / "transposed_plugin.py").write_text(
+        "import dataclasses\n"
+        "from navbench.agents import ALGOS\n"
+        "from navbench.agents.td3.population import TD3Population\n\n"
+        "class Transposed(TD3Population):\n"
+        "    def actor_weights(self, agent):\n"
+        "        return [w.T.contiguous() if w.ndim == 2 else w\n"
+        "                for w in super().actor_weights(agent)]\n\n"
+        "TRANSPOSED = dataclasses.replace(ALGOS.get('td3'), population=Transposed,\n"
+        "                                 description='td3 in nn.Linear layout')\n"
+    )
     spec = tiny_spec(4, 0, 1, "contract")
-    spec["algo"]["name"] = name
-    path = tmp_path / "spec.yaml"
-    path.write_text(yaml.safe_dump(spec))
-    result = CliRunner().invoke(app, ["train", str(path), "--out", str(tmp_path / "runs")])
-    assert result.exit_code == 2
-    lines = result.output.strip().splitlines()
+    spec["algo"]["name"] = "transposed_plugin:TRANSPOSED"
+    (tmp_path / "spec.yaml").write_text(yaml.safe_dump(spec))
+    paths = [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    navbench = Path(sys.executable).with_name("navbench")
+    command = [str(navbench), "train", "spec.yaml", "--runs", "runs"]
+    result = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert result.returncode == 2, result.stdout + result.stderr
+    lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "population does not meet navbench's population contract" in lines[0]
-    assert "W as (in, out)" in lines[0]
-    assert not (tmp_path / "runs" / "checkpoints").exists()  # no half-made run
+    assert "W as (in, out)" in lines[0] and result.stdout == ""
+    assert not (tmp_path / "runs").exists()  # no half-made run: not even the store
