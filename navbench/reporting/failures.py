@@ -63,7 +63,21 @@ def mean_cell(results: Sequence[SeedResult], key: str, scale: float, seed: int) 
         rng = results_rng(have, seed)
         picks = rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))
         low, high = (float(q) for q in np.quantile(values[picks].mean(axis=1), [0.025, 0.975]))
+        if low == high:  # every seed alike: the bootstrap across seeds is a point
+            low, high = (scale * b for b in _pooled_interval(have, key, episodes))
     return Cell(float(values.mean()), low, high, len(have), episodes)
+
+
+def _pooled_interval(results: Sequence[SeedResult], key: str, episodes: int) -> tuple[float, float]:
+    """Where seeds agree exactly: a rate's Wilson interval over all their episodes pooled; no
+    interval (NaN bounds) for any other statistic, never a zero-width one."""
+    from navbench.evaluation.metrics import metric_of_column
+
+    metric = metric_of_column(key)
+    if metric is None or metric.interval != "wilson" or not episodes:
+        return NAN, NAN
+    count = round(sum(float(r.stats[key]) * r.stats.get("episodes", 0) for r in results))
+    return wilson_interval(count, episodes)
 
 
 def _one_seed_interval(stats: dict[str, float], key: str, episodes: int) -> tuple[float, float]:

@@ -290,12 +290,16 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
 
 def stress_count(rows: Sequence[ReportRow], stressed: Callable[[Condition], bool]) -> int:
     """The obstacle count of the fault and noise tables: the paper's 150 where anything was
-    evaluated there under stress, else the count most evaluated under stress (a small room's),
-    else 150."""
+    evaluated there under stress, else the count most evaluated under stress (a small room's);
+    with nothing under stress, 150, or the largest count evaluated clean where every one is
+    below 150 (a small room's, so the empty table's hint is a command that runs there)."""
     counts = [c.obstacles for r in rows for c in r.by_condition() if stressed(c)]
-    if not counts or 150 in counts:
+    if 150 in counts:
         return 150
-    return max(set(counts), key=counts.count)
+    if counts:
+        return max(set(counts), key=counts.count)
+    clean = {c.obstacles for r in rows for c in r.by_condition() if c.clean}
+    return 150 if not clean or max(clean) >= 150 else max(clean)
 
 
 def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:

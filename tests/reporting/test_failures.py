@@ -58,3 +58,21 @@ def test_a_missing_interval_is_written_as_none_not_as_a_number():
     )
     spl = next(line for line in to_csv([table]).splitlines() if "SPL at 200" in line)
     assert ",0.8600,,," in spl and "nan" not in spl
+
+
+def test_seeds_that_agree_get_the_pooled_wilson_interval_or_none_never_a_point():
+    """Two seeds with no collision printed 0.0 [0.0, 0.0]; two with the same SPL, a point."""
+    from navbench.evaluation.stats import wilson_interval
+    from navbench.reporting.failures import mean_cell
+    from navbench.reporting.tables import SeedResult
+
+    seeds = [
+        SeedResult(f"s{k}", str(k), {"collision_rate": 0.0, "spl": 0.8, "episodes": 50.0})
+        for k in range(2)
+    ]
+    collisions = mean_cell(seeds, "collision_rate", 100.0, 0)
+    assert collisions.mean == 0.0 and collisions.low == 0.0
+    assert collisions.high == pytest.approx(100 * wilson_interval(0, 100)[1])
+    assert collisions.high > 3.0
+    spl = mean_cell(seeds, "spl", 1.0, 0)
+    assert spl.mean == pytest.approx(0.8) and spl.low != spl.low and spl.high != spl.high

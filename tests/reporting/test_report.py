@@ -288,7 +288,8 @@ def test_intervals_stay_honest_at_the_edges_and_empty_tables_say_what_to_run(tmp
     table3 = text.split("## Table 3")[1].split("##")[0]
     mean, low, high = (float(x) for x in re.findall(r"\| (\S+) \[(\S+), (\S+)\]", table3)[0])
     assert low < mean < high
-    assert "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 150" in text
+    # the room's own count (0 here), not the paper's 150 that this 24 m room cannot hold
+    assert "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 0 " in text
 
 
 def _run(run_id, name, params, tags, kind="train", metrics=None):
@@ -385,3 +386,19 @@ def test_many_training_curves_each_get_their_own_look_and_the_legend_covers_none
     fig.canvas.draw()
     legend = ax.get_legend().get_window_extent()
     assert legend.x0 >= ax.get_window_extent().x1  # beside the axes, over no curve
+
+
+def test_an_empty_fault_table_in_a_small_room_advises_a_count_that_fits_it():
+    """The quick room (0 / 6 / 12 obstacles) was told to run --obstacles 150 (64 sites)."""
+    from navbench.reporting.tables import ReportRow, build_tables
+
+    row = ReportRow("quick-train", "dl-ddpg", "r", "train")
+    one = [SeedResult("s", "0", {"success_rate": 0.9, "episodes": 200.0})]
+    row.conditions = {(n, "none", 0.0, 0.0): one for n in (0, 6, 12)}
+    _, _, faults, noise, *_ = build_tables([row])
+    assert faults.empty and "--obstacles 12 --fault runaway" in faults.empty_hint
+    assert "at 12 obstacles" in faults.title
+    assert noise.empty and "--obstacles 12 --sensor-noise" in noise.empty_hint
+    paper = ReportRow("paper-train", "td3", "p", "train")
+    paper.conditions = {(n, "none", 0.0, 0.0): one for n in (100, 200)}
+    assert "--obstacles 150" in build_tables([paper])[2].empty_hint  # the paper's room
