@@ -28,13 +28,16 @@ def spec_show(spec_file: SpecFile = None, set_: SetOption = None) -> None:
 def spec_validate(
     spec_file: Annotated[Path, typer.Argument(help="Spec file to check.")], set_: SetOption = None
 ) -> None:
-    """Check a spec; exit 0 if valid, 2 with one line per problem otherwise."""
+    """Check a spec as navbench train would (its fields, a baseline named to train, the world's
+    and the learner's contracts); exit 0 if valid, 2 with one line per problem otherwise."""
     from navbench.spec import load_spec
     from navbench.spec.explain import refuse_sweep_file
+    from navbench.training.run import check_trainable
 
     with bad_input():
         refuse_sweep_file(spec_file)
         spec = load_spec(spec_file, set_ or [])
+        check_trainable(spec)  # the check navbench train makes: one check for both
     seeds = len(spec.train.seeds)
     console.print(
         f"[green]valid[/]: {spec_file} ({spec.algo.name}, {spec.train.episodes} episodes "

@@ -173,10 +173,8 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     ),
     Metric(
         "min_clearance_m",
-        "smallest clearance to any surface over all the episodes (m)",
+        "smallest clearance to any surface over all the episodes (m; 0 once one collided)",
         _min_clearance,
-        "clear m",
-        lambda row: f"{row['min_clearance_m']:.2f}",
         unit="m",
         interval="none",
         report="min clearance (m)",
@@ -185,9 +183,8 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
         "mean_min_clearance_m",
         "an episode's smallest clearance (m), averaged over the episodes",
         _mean_min_clearance,
-        "clr",
+        "clear m",
         unit="m",
-        table="motion",
         report="mean min clearance (m)",
     ),
 )

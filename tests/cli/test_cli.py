@@ -166,3 +166,30 @@ def test_click_errors_are_known_by_name_from_click_or_typers_vendored_copy():
         pass
 
     assert click_error_kind(UsageError()) == "UsageError"
+
+
+def test_the_tables_clearance_is_the_mean_of_each_episodes_smallest(tmp_path):
+    """It showed the minimum over all episodes: 0.00 as soon as one episode collided."""
+    import pandas as pd
+
+    args = ["evaluate", "--algo", "reactive", "--episodes", "40", "--obstacles", "150"]
+    result = runner.invoke(app, [*args, "--runs", str(tmp_path / "r"), "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    summary = pd.read_csv(tmp_path / "summary.csv").iloc[0]
+    assert summary["min_clearance_m"] == 0.0 and summary["mean_min_clearance_m"] > 0.05
+    header, row = next(
+        (lines[i], lines[i + 1])
+        for lines in [result.output.splitlines()]
+        for i, line in enumerate(lines)
+        if "clear m" in line
+    )
+    assert header.split()[-2:] == ["clear", "m"]
+    assert row.split()[-1] == f"{summary['mean_min_clearance_m']:.2f}"
+
+
+def test_spec_validate_refuses_what_train_refuses(tmp_path):
+    spec = tmp_path / "oracle.yaml"
+    spec.write_text("algo:\n  name: oracle\n")
+    result = runner.invoke(app, ["spec", "validate", str(spec)])
+    assert result.exit_code == 2
+    assert "oracle is a baseline and does not train" in result.output

@@ -125,8 +125,9 @@ def test_a_small_rooms_files_runs_and_tables_stay_in_that_room(tmp_path):
     text = (tmp_path / "r" / "report.md").read_text()
     assert "| reactive-evaluate" in text
     assert "Table 4: success rate (%) at 4 obstacles under 'runaway' faults" in text
+    # the room's own count: 150 cylinders do not fit in this 24 m room
     assert (
-        "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 150 --sensor"
+        "Nothing evaluated for this table yet: `navbench evaluate RUN --obstacles 4 --sensor"
         in text
     )
 
