@@ -16,7 +16,8 @@ tracking) and checks, before a training starts, what would otherwise fail only l
 
 from __future__ import annotations
 
-import io
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -126,13 +127,15 @@ def _store_and_learn(pops: list[Any], obs: torch.Tensor, act: torch.Tensor, gen:
 def _check_state_round_trip(population: Any, build: Any, obs_dim: int, fail: Any) -> None:
     """``state_dict`` survives a safe torch file and the restored population continues
     exactly as the original does."""
-    buffer = io.BytesIO()
-    try:
-        torch.save(population.state_dict(), buffer)
-        buffer.seek(0)
-        state = torch.load(buffer, weights_only=True)
-    except Exception as error:
-        raise fail(f"state_dict() is not a plain, safe torch state ({error})") from None
+    from navbench.checkpoint_io import load_checkpoint, save_checkpoint
+
+    with tempfile.TemporaryDirectory() as folder:  # the way a trainer checkpoint holds it
+        try:
+            state = load_checkpoint(
+                save_checkpoint(Path(folder) / "state.pt", population.state_dict())
+            )
+        except Exception as error:
+            raise fail(f"state_dict() is not a plain, safe torch state ({error})") from None
     restored = build(list(population.seeds))
     restored.load_state_dict(state)
     generator = torch.Generator().manual_seed(9)

@@ -124,27 +124,28 @@ def check_env_contract(name: str, params: dict[str, Any] | None = None) -> None:
         )
 
 
-#: Non-neutral values that probe a declared condition keyword.
+#: Non-neutral values that probe the declared condition keywords (a fault's mode and
+#: probability together), by the keyword that names the probe.
 _PROBES: dict[str, dict[str, Any]] = {
     "action_fault": {"action_fault": "runaway", "action_fault_prob": 0.1},
-    "action_fault_prob": {"action_fault": "runaway", "action_fault_prob": 0.1},
     "sensor_noise_std": {"sensor_noise_std": 0.05},
 }
 
 
 def feature_gaps(name: str, params: dict[str, Any]) -> list[str]:
     """What the world ``name`` declares in its features but does not do: a condition keyword
-    it refuses, or a static map without ``core.obstacles``; empty if nothing."""
+    it refuses, a static map without ``core.obstacles`` / ``start`` / ``goal``, a scene
+    without a single env that has ``trace()``; empty if nothing."""
     from navbench.envs.features import world_features
     from navbench.envs.registration import make
 
     features = world_features(name)
     gaps = []
-    for key in features.conditions or ():
-        if key not in _PROBES:
+    for key, probe in _PROBES.items():
+        if not set(probe) & set(features.conditions or ()):
             continue
         try:
-            env = make(name, num_envs=2, autoreset_mode="SameStep", **{**params, **_PROBES[key]})
+            env = make(name, num_envs=2, autoreset_mode="SameStep", **{**params, **probe})
             env.reset(seed=[0, 1])
             env.step(np.zeros((2, *env.single_action_space.shape), dtype=np.float32))
             env.close()

@@ -104,7 +104,7 @@ def run_episodes(
     begin = getattr(controller, "begin", None)  # map-aware controllers (the oracle) plan here
     if begin is not None:
         begin(env.core)
-    tape = _EpisodeTape(info, env.config, env.core.goal, record=episode_values is not None)
+    tape = _EpisodeTape(info, env.config, env.core.goal, episode_values)
     while tape.active.any():
         started = time.perf_counter()
         action = controller(obs)
@@ -117,14 +117,18 @@ def run_episodes(
             tape.position = np.where(finished[:, None], env.core.position, tape.position)
     # math.nan itself where unplanned: results compare equal as they did (nan is nan)
     plans = [math.nan] * n if shortest_paths is None else [float(d) for d in shortest_paths]
-    return [tape.result(i, int(seeds[i]), plans[i], episode_values) for i in range(n)]
+    return [tape.result(i, int(seeds[i]), plans[i]) for i in range(n)]
 
 
 class _EpisodeTape:
     """The running totals and the trajectories of a batch of robots, one episode each."""
 
     def __init__(
-        self, info: dict[str, Any], config: Any, goal: NDArray[np.float64], record: bool
+        self,
+        info: dict[str, Any],
+        config: Any,
+        goal: NDArray[np.float64],
+        values: EpisodeValues | None,
     ) -> None:
         n = len(info["position"])
         self.dt = config.dt
@@ -138,7 +142,8 @@ class _EpisodeTape:
         self.clearance = info["clearance"].copy()
         self.returns = np.zeros(n)
         # the step-by-step record only where values are made of it (not for validation)
-        self.recorder = TrajectoryRecorder(info, config, goal) if record else None
+        self.values: EpisodeValues | None = values
+        self.recorder = TrajectoryRecorder(info, config, goal) if values is not None else None
 
     def step(
         self, action: Any, reward: Any, terminated: Any, truncated: Any, info: Any, seconds: float
@@ -164,15 +169,12 @@ class _EpisodeTape:
         self.active = active & ~done
         return finished
 
-    def result(
-        self, i: int, seed: int, shortest_path_m: float, values: EpisodeValues | None
-    ) -> EpisodeResult:
-        """Robot ``i``'s episode, with the ``values`` of its trajectory."""
+    def result(self, i: int, seed: int, shortest_path_m: float) -> EpisodeResult:
+        """Robot ``i``'s episode, with the values of its trajectory."""
         steps, success = int(self.steps[i]), bool(self.outcome["success"][i])
-        if values is not None and self.recorder is not None:
-            found = values(self.recorder.trajectory(i, steps, success, shortest_path_m))
-        else:
-            found = {}
+        found = {}
+        if self.values is not None and self.recorder is not None:
+            found = self.values(self.recorder.trajectory(i, steps, success, shortest_path_m))
         return EpisodeResult(
             seed=seed,
             success=success,

@@ -207,7 +207,6 @@ def evaluate_agents(
     """Evaluate every agent on every condition with the same held-out seeds; returns
     ``(episode_rows, summary_rows)`` (one row per episode / per agent and condition). With
     ``spl``, the oracle plans every scenario once (faults and noise do not change scenarios)."""
-
     seeds = evaluation_seeds(episodes)
     episode_rows: list[dict[str, Any]] = []
     summary_rows: list[dict[str, Any]] = []
