@@ -174,9 +174,10 @@ def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table
     (:attr:`~navbench.evaluation.metric.Metric.table`: ``outcome``; ``motion`` for the path,
     smoothness, clearance and decision-time metrics; ``pedestrians``; a metric no row defines,
     such as the pedestrian ones in a world without pedestrians, is left out). Rates in %, the
-    success rate's 95 % interval in brackets, sigma the sensor-noise std. The CSV (``--out``)
+    success rate's 95 % interval in brackets, conditions as ``12 obst., runaway 0.1, noise 0.05``. The CSV (``--out``)
     has every column."""
     from navbench.evaluation import metrics
+    from navbench.evaluation.conditions import Condition
 
     shown = [m for m in metrics.METRICS if m.title and m.table == kind]
     if kind != "outcome":
@@ -189,13 +190,11 @@ def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table
     table = Table(title=title, box=None, pad_edge=False, header_style="bold")
     for name in ("algo", "seed", "condition", *(m.title for m in shown)):
         justify = "left" if name in ("algo", "condition") else "right"
-        table.add_column(name, justify=justify, no_wrap=True)
+        # a long condition wraps onto a second line in a narrow terminal; nothing is cut
+        table.add_column(name, justify=justify, no_wrap=name != "condition")
     for r in rows:
-        condition = str(r["obstacles"])
-        if r["fault"] != "none" and r["fault_prob"] > 0:
-            condition += f" {r['fault']}={r['fault_prob']:g}"
-        if r["sensor_noise"] > 0:
-            condition += f" σ={r['sensor_noise']:g}"  # noqa: RUF001 (sigma: the noise std)
+        where = Condition(r["obstacles"], r["fault"], r["fault_prob"], r["sensor_noise"])
+        condition = where.label
         who = [r["algo"], "-" if r["seed"] is None else str(r["seed"]), condition]
         table.add_row(*who, *(m.cell(r) for m in shown))
     return table

@@ -114,7 +114,7 @@ def evaluate(
     def note(agent, cond) -> None:
         if not quiet:
             who = agent.algo if agent.seed is None else f"{agent.algo} seed {agent.seed}"
-            console.print(f"[dim]{who}: {cond.key}[/]", highlight=False)
+            console.print(f"[dim]{who}: {cond.label}[/]", highlight=False)
 
     episode_rows, summary_rows = evaluate_agents(
         resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note, spl=spl

@@ -51,6 +51,17 @@ class Condition(NamedTuple):
         return self
 
     @property
+    def label(self) -> str:
+        """The condition as people write it: ``12 obst.``, ``150 obst., runaway 0.1``,
+        ``150 obst., noise 0.05`` (a fault at probability 0 is no fault)."""
+        parts = [f"{self.obstacles} obst."]
+        if self.fault != "none" and self.fault_prob > 0:
+            parts.append(f"{self.fault} {self.fault_prob:g}")
+        if self.sensor_noise > 0:
+            parts.append(f"noise {self.sensor_noise:g}")
+        return ", ".join(parts)
+
+    @property
     def key(self) -> str:
         """A metric-name-safe label, e.g. ``obstacles_150/delay_0.1/noise_0`` (read back by
         :meth:`from_key`)."""

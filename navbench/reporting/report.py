@@ -70,6 +70,9 @@ def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
                     line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
             out.append("| " + " | ".join(line) + " |")
         out.append("")
+    notes = [f"- {row.label}: {note}" for row in rows for note in row.notes]
+    if notes:
+        out += ["## Which evaluation each number uses", "", *notes, ""]
     out += ["## Runs behind these numbers", ""]
     for row in rows:
         seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})

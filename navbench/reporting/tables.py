@@ -1,14 +1,9 @@
-"""The report's rows, cells and tables, from what MLflow holds.
+"""The report's cells and tables, from the rows of :mod:`navbench.reporting.rows`.
 
-Rows are the training runs of an experiment (one row per parent run, labelled by its run name;
-its seeds are the child runs; its variant, e.g. ``dl-td3`` for TD3 with replay noise, picks
-the paper's row beside it) and the baselines evaluated there. Every cell comes from the
-``eval/obstacles_<n>/<fault>_<p>/noise_<s>/<statistic>`` metrics that ``navbench evaluate``
-logged to each seed's run. A cell is the mean over seeds with a 95 % interval: a stratified
-bootstrap across seeds (seeds resampled, then each resampled seed's episodes resampled from
-its own success count) when there are several seeds, the Wilson interval of the single seed
-otherwise. The number of seeds and episodes behind each cell and the paper's number stand
-beside it. Every run id used is listed at the bottom.
+A cell is the mean over seeds with a 95 % interval: a stratified bootstrap across seeds (seeds
+resampled, then each resampled seed's episodes resampled from its own success count) when
+there are several seeds, the Wilson interval of the single seed otherwise. The number of seeds
+and episodes behind each cell and the paper's number stand beside it.
 """
 
 from __future__ import annotations
@@ -20,53 +15,25 @@ import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from navbench.evaluation.conditions import Condition, evaluation_metrics
+from navbench.evaluation.conditions import Condition
 from navbench.evaluation.stats import wilson_interval
-from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
-from navbench.redaction import mask_uri
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys  # noqa: F401 (0.2's home)
-from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
+from navbench.reporting.rows import (  # noqa: F401 (their home before navbench 0.4)
+    OWN_RUNS,
+    ReportRow,
+    SeedResult,
+    collect,
+    distinct_labels,
+)
 
 #: A report's condition (obstacles, fault, fault probability, sensor-noise std): the
 #: :class:`~navbench.evaluation.conditions.Condition` named tuple (this name is navbench 0.2's).
 ConditionKey = Condition
-#: Kinds of evaluation runs of their own (deterministic controllers, one row per agent).
-OWN_RUNS = ("baseline", "external")
 PAPER_ROWS = {"dl-ddpg": "DL-DDPG", "ddpg": "DDPG", "td3": "TD3"}
 BOOTSTRAP = 2000
-
-
-@dataclass(frozen=True)
-class SeedResult:
-    """One seed's evaluation of one condition (from MLflow)."""
-
-    run_id: str
-    seed: str
-    stats: dict[str, float]
-
-
-@dataclass
-class ReportRow:
-    """A training run (or baseline evaluation) and its seeds' results per condition."""
-
-    label: str
-    algo: str
-    run_id: str
-    kind: str
-    variant: str = ""
-    conditions: dict[Condition, list[SeedResult]] = field(default_factory=dict)
-    run_ids: list[str] = field(default_factory=list)  # the training runs that gave seeds
-    worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
-
-    def by_condition(self) -> dict[Condition, list[SeedResult]]:
-        """Its results per :class:`~navbench.evaluation.conditions.Condition` (keys given as
-        plain ``(obstacles, fault, p, std)`` tuples, as before navbench 0.3, become ones)."""
-        return {Condition(*c): res for c, res in self.conditions.items()}
 
 
 @dataclass(frozen=True)
@@ -80,89 +47,6 @@ class Cell:
     seeds: int
     episodes: int
     paper: float | None = None
-
-
-def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
-    """The experiment's training runs and baselines with their evaluation metrics.
-
-    A training run is a row (its seeds' runs hold the metrics). A baseline is deterministic
-    given the scenarios, so all evaluation runs of one baseline algorithm form one row: each
-    ``navbench evaluate --algo X`` adds its conditions, and a condition evaluated twice keeps
-    the newest numbers. An agent navbench did not train (an SB3 model, a ``module:function``)
-    is the same: one row per model file or callable."""
-    found = tracker.experiment_by_name(experiment)
-    if found is None:
-        where = mask_uri(tracker.uri)
-        raise TrackingError(f"--experiment: no experiment {experiment!r} in {where}")
-    runs = tracker.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
-    rows: dict[str, ReportRow] = {}
-    owners: dict[str, str] = {}  # run id -> row key
-    evaluated: set[str] = set()  # the runs with evaluated seeds (or their own results)
-    training_keys = training_row_keys(runs)
-    for run in runs:
-        kind = run.data.tags.get(KIND_TAG)
-        algo = run.data.tags.get("algo", "?")
-        if kind not in ("train", *OWN_RUNS):
-            continue
-        source = run.data.tags.get(SOURCE_TAG, "")
-        world = run.data.tags.get(EVAL_ENV_TAG, "")  # a baseline row per world it played
-        baseline_key = f"baseline:{algo}:{world}"
-        key = {"train": training_keys.get(run.info.run_id, ""), "baseline": baseline_key}
-        key = key.get(str(kind)) or f"external:{source}"
-        owners[run.info.run_id] = key
-        label = run.info.run_name or run.info.run_id
-        if kind == "external":
-            label = f"{algo} ({Path(source).name})" if source.endswith(".zip") else algo
-        variant = run.data.tags.get(VARIANT_TAG, algo)  # runs before navbench 0.2: the algo
-        row = rows.setdefault(key, ReportRow(label, algo, run.info.run_id, kind, variant))
-        if kind == "train":
-            row.run_ids.append(run.info.run_id)
-    for run in runs:
-        kind = run.data.tags.get(KIND_TAG)
-        parent = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
-        if kind not in ("seed", *OWN_RUNS) or parent not in owners:
-            continue
-        row = rows[owners[parent]]
-        seed = run.data.tags.get("seed", "-")
-        if EVAL_ENV_TAG in run.data.tags:
-            row.worlds.add(run.data.tags[EVAL_ENV_TAG])
-        per_condition = evaluation_metrics(run.data.metrics)
-        for cond, stats in per_condition.items():
-            result = SeedResult(run.info.run_id, seed, stats)
-            if kind in OWN_RUNS:
-                row.conditions[cond] = [result]  # runs come oldest first: the newest stays
-            else:
-                row.conditions.setdefault(cond, []).append(result)
-        if per_condition:
-            evaluated.add(parent)
-    _keep_evaluated_runs(rows.values(), evaluated, {run.info.run_id: run for run in runs})
-    found_rows = [r for r in rows.values() if r.conditions]
-    return sorted(distinct_labels(found_rows), key=lambda r: (r.algo, r.label))
-
-
-def _keep_evaluated_runs(rows: Any, evaluated: set[str], by_id: dict[str, Any]) -> None:
-    """Leave out of each row's runs the training runs none of whose seeds was evaluated (a
-    stopped run of the same configuration); a row named after such a run takes the name and
-    variant of the first run it keeps."""
-    for row in rows:
-        row.run_ids = [r for r in row.run_ids if r in evaluated]
-        if row.run_ids and row.run_id not in row.run_ids:
-            row.run_id = row.run_ids[0]
-            first = by_id[row.run_id]
-            row.label = first.info.run_name or row.run_id
-            row.variant = first.data.tags.get(VARIANT_TAG, row.algo)
-
-
-def distinct_labels(rows: Sequence[ReportRow]) -> list[ReportRow]:
-    """``rows`` with labels made distinct: rows that share a name but are different runs or
-    configurations get the first 8 characters of their (first) run id appended."""
-    count: dict[str, int] = {}
-    for row in rows:
-        count[row.label] = count.get(row.label, 0) + 1
-    for row in rows:
-        if count[row.label] > 1:
-            row.label = f"{row.label} [{row.run_id[:8]}]"
-    return list(rows)
 
 
 def paper_row(row: ReportRow) -> str:

@@ -134,11 +134,15 @@ def test_one_flag_name_per_meaning_old_spellings_still_work(tmp_path):
 def test_the_evaluation_table_fits_100_columns(tmp_path):
     args = ["evaluate", "--algo", "reactive", "--episodes", "3", "--obstacles", "100"]
     args += ["--fault", "runaway", "--fault-probs", "0,0.1", "--sensor-noise", "0,0.05"]
-    result = runner.invoke(app, [*args, "--runs", str(tmp_path / "runs"), "-q"])
+    result = runner.invoke(app, [*args, "--runs", str(tmp_path / "runs")])
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
     assert max(len(line) for line in lines) <= 100 and "…" not in result.output
-    assert any("runaway=0.1 σ=0.05" in line for line in lines)  # noqa: RUF001
+    # conditions named as people write them (the MLflow key was obstacles_100/runaway_0.1/...),
+    # in the progress lines and the table (where the longest wraps rather than being cut)
+    assert "reactive: 100 obst., runaway 0.1, noise 0.05" in lines
+    assert any(line.startswith("reactive") and "100 obst., noise 0.05 " in line for line in lines)
+    assert "obstacles_100" not in result.output
 
 
 def test_a_usage_mistake_is_one_line_and_exit_2():

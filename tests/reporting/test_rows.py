@@ -1,0 +1,85 @@
+"""The report's rows: one value per agent and condition, labels that say what differs."""
+
+import re
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from navbench.cli import app
+from tests.tiny_specs import tiny_spec
+
+runner = CliRunner()
+EXPERIMENT = "rows-test"
+
+
+def _train(folder, out, episodes):
+    spec = tiny_spec(episodes, 0, 2, EXPERIMENT)
+    spec["train"]["seeds"] = [0]
+    path = folder / f"spec{episodes}.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    result = runner.invoke(app, ["train", str(path), "--runs", str(out), "-q"])
+    assert result.exit_code == 0, result.output
+    return re.search(r"finished MLflow run (\w+)", result.output)[1]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """Two trainings of one name (8 and 9 episodes): the first evaluated clean at 2 obstacles
+    (4 episodes), then again with runaway faults at p = 0 and 0.5 (6 episodes); a report."""
+    folder = tmp_path_factory.mktemp("rows")
+    out = folder / "runs"
+    first, second = _train(folder, out, 8), _train(folder, out, 9)
+    common = ["--obstacles", "2", "--runs", str(out), "-q"]
+    for args in (
+        [first, "--episodes", "4"],
+        [first, "--episodes", "6", "--fault", "runaway", "--fault-probs", "0,0.5"],
+        [second, "--episodes", "4"],
+    ):
+        result = runner.invoke(app, ["evaluate", *args, *common])
+        assert result.exit_code == 0, result.output
+    target = folder / "report"
+    args = ["report", "--experiment", EXPERIMENT, "--runs", str(out), "--out", str(target)]
+    result = runner.invoke(app, [*args, "--no-figures"])
+    assert result.exit_code == 0, result.output
+    return (target / "report.md").read_text()
+
+
+def _cells(markdown, title_start, label):
+    """The cells of row ``label`` in the table whose title starts with ``title_start``."""
+    section = markdown.split(f"## {title_start}")[1].split("\n## ")[0]
+    line = next(ln for ln in section.splitlines() if ln.startswith(f"| {label} |"))
+    return [c.strip() for c in line.strip("|").split("|")][1:]
+
+
+def test_a_condition_evaluated_twice_has_one_value_in_every_table(report):
+    """Seen: Table 2 showed the 4-episode clean evaluation and Table 4's p = 0 column the
+    6-episode one of the same agent and condition; both now show the newer one, and the
+    report says which evaluation it used."""
+    label = "td3-train (episodes 8)"
+    clean = _cells(report, "Table 2", label)[0]
+    at_zero = _cells(report, "Table 4", label)[0]
+    assert clean.endswith("; 1, 6") and clean == at_zero
+    assert "`obstacles_2/none_0/noise_0` (4 episodes a seed)" in report
+    assert "later as `obstacles_2/runaway_0/noise_0` (6 episodes a seed); every table uses" in report
+
+
+def test_rows_of_one_name_are_told_apart_by_what_differs(report):
+    """Seen: ``td3-train [183a5a93]`` and ``td3-train [0f2c11de]``, told apart by run id."""
+    assert "| td3-train (episodes 9) |" in report
+    assert not re.search(r"td3-train[^|\n]*\[[0-9a-f]{8}\]", report)
+
+
+def test_rows_of_one_configuration_keep_the_run_id():
+    from navbench.reporting.rows import ReportRow, distinct_labels
+
+    rows = [ReportRow("td3-train", "td3", rid, "train") for rid in ("aaaaaaaa11", "bbbbbbbb22")]
+    rows.append(ReportRow("td3-train", "td3", "cccccccc33", "train"))
+    same = {"train.episodes": "8", "algo.name": "td3"}
+    settings = {"aaaaaaaa11": same, "bbbbbbbb22": same, "cccccccc33": {**same, "env.name": "X"}}
+    labels = [r.label for r in distinct_labels(rows, settings)]
+    assert labels == [
+        "td3-train (world -) [aaaaaaaa]",
+        "td3-train (world -) [bbbbbbbb]",
+        "td3-train (world X)",
+    ]
