@@ -253,6 +253,10 @@ class Tracker:
         """The experiment called ``name`` (None if there is none)."""
         return when_unlocked(lambda: self.client.get_experiment_by_name(name))
 
+    def experiment_name(self, experiment_id: str) -> str:
+        """The name of the experiment with id ``experiment_id``."""
+        return str(when_unlocked(lambda: self.client.get_experiment(experiment_id)).name)
+
     def experiments(self) -> list[Any]:
         """Every experiment in the store."""
         return when_unlocked(lambda: self.client.search_experiments())

@@ -31,8 +31,8 @@ EnvFrom = Annotated[
 Experiment = Annotated[
     str | None,
     typer.Option(
-        help="MLflow experiment of a baseline's or outside agent's run (default: the "
-        "--env-from spec's, else navbench)."
+        help="MLflow experiment of a baseline's or outside agent's run (default: that of "
+        "--env-from's spec, run or policy, else navbench)."
     ),
 ]
 
@@ -131,6 +131,7 @@ def evaluate(
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     if resolved.tracker is not None:
         record_evaluation(resolved, episode_rows, summary_rows, files)
-        console.print(f"logged to MLflow run {resolved.parent_run_id}")
+        where = f" (experiment {resolved.experiment})" if resolved.experiment else ""
+        console.print(f"logged to MLflow run {resolved.parent_run_id}{where}", highlight=False)
     for file in files:
         console.print(f"wrote {file}")

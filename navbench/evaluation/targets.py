@@ -65,6 +65,7 @@ class EvaluationTarget:
     kind: str = "train"  # "train", "baseline" or "external" (an agent navbench did not train)
     eval_defaults: Any = None  # a training run's EvalSection (its spec's eval: block)
     source: str = ""  # an external agent's file or module:function
+    experiment: str | None = None  # the MLflow experiment it was trained in, where known
 
 
 def resolve_target(target: str, tracking_uri: str | None, out: Path) -> EvaluationTarget:
@@ -116,6 +117,7 @@ def file_target(path: Path) -> EvaluationTarget:
     env = env_params_from_file(policy.metadata.get("env_params") or {})
     world = str(policy.metadata.get("env") or "IndoorNav-v0")
     target = EvaluationTarget([Agent(policy.algo, seed, policy)], env, world, None, None)
+    target.experiment = policy.metadata.get("experiment")
     if policy.metadata.get("eval"):  # the eval: section of the spec it was trained with
         from navbench.spec import EvalSection
 
@@ -135,16 +137,18 @@ class World:
 
 
 def env_from(source: str, tracking_uri: str | None, out: Path) -> World:
-    """The world of ``source``: a spec file (``.yaml``/``.yml``/``.toml``; its experiment
-    too), a policy file or trainer checkpoint, or a training run (id, ``latest``,
-    ``latest:<name>``) -- for evaluating a baseline or an outside agent there."""
+    """The world of ``source``: a spec file (``.yaml``/``.yml``/``.toml``), a policy file or
+    trainer checkpoint, or a training run (id, ``latest``, ``latest:<name>``) -- for
+    evaluating a baseline or an outside agent there; its experiment is the spec's, the run's
+    or the one the policy was trained in (``navbench`` where a file does not say)."""
     from navbench.spec import load_spec
 
     if Path(source).suffix in (".yaml", ".yml", ".toml"):
         spec = load_spec(source)
         return World(spec.env.name, spec.env.params(), spec.eval, spec.tracking.experiment)
     found = resolve_target(source, tracking_uri, out)
-    return World(found.env_name, found.env_params, found.eval_defaults)
+    experiment = found.experiment or "navbench"  # a policy file of navbench 0.2 names none
+    return World(found.env_name, found.env_params, found.eval_defaults, experiment)
 
 
 def prepare_evaluation(
@@ -178,6 +182,7 @@ def prepare_evaluation(
     if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
         name = experiment or (world.experiment if world else "navbench")
         attach_baseline_run(resolved, tracking_uri, out, name, conds, episodes)
+        resolved.experiment = name
     return resolved, conds, episodes
 
 
@@ -245,6 +250,7 @@ def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
             agents.append(Agent(algo, seed, load_policy(file), child.info.run_id))
     target = EvaluationTarget(agents, env.params(), env.name, parent_id, tracker)
     target.eval_defaults = eval_defaults
+    target.experiment = tracker.experiment_name(run.info.experiment_id)
     return target
 
 

@@ -225,6 +225,7 @@ class TrackedLoop:
             name = policy_file_name(self.spec.algo.name, self.trainer.seeds[agent])
             policy = self.trainer.policy(agent)
             policy.metadata["eval"] = self.spec.eval.model_dump(mode="json")  # its defaults
+            policy.metadata["experiment"] = self.spec.tracking.experiment  # for --env-from
             path = policy.save(folder / name)
             policies[agent] = path
             self.tracker.log_artifact(child, path, "policy")

@@ -73,3 +73,40 @@ def test_outside_agents_are_recognised_and_refused_clearly(tmp_path, sb3_model):
     result = runner.invoke(app, ["evaluate", str(junk), "--runs", str(tmp_path / "r")])
     assert result.exit_code == 2 and "not a Stable-Baselines3 model file" in result.output
     assert len(result.output.strip().splitlines()) == 1
+
+
+def test_every_agent_kind_joins_the_experiment_and_world_of_env_from(
+    tmp_path, sb3_model, monkeypatch
+):
+    """Seen: outside agents and the oracle put in a run's room with ``--env-from`` still went
+    to experiment ``navbench`` (a spec's experiment was joined, a run's or policy's not)."""
+    from navbench.tracking import Tracker
+
+    path, _ = sb3_model
+    (tmp_path / "my_controllers.py").write_text(
+        "import numpy as np\ndef straight(obs):\n    return np.tile([0.5, 0.0], (len(obs), 1))\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "runs"
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(tiny_spec(6, 3, 3, "joined")))
+    invoke_ok("train", spec, "--out", out, "-q")
+    policy = next((out / "checkpoints").glob("*/policies/td3_seed0.pt"))
+    common = ["--episodes", "2", "--obstacles", "0", "--runs", out, "-q"]
+    sources = [spec, "latest", policy, "latest"]
+    agents = [["--algo", "reactive"], ["--algo", "oracle"], [path], ["my_controllers:straight"]]
+    for agent, source in zip(agents, sources, strict=True):
+        invoke_ok("evaluate", *agent, "--env-from", source, *common)
+    tracker = Tracker.connect(None, out, create=False)
+    assert tracker.experiment_by_name("navbench") is None
+    joined = tracker.experiment_by_name("joined").experiment_id
+    own = tracker.search_runs([joined], "tags.`navbench.kind` != 'train'")
+    evaluations = [r for r in own if r.data.tags.get("navbench.kind") in ("baseline", "external")]
+    assert {r.data.tags["algo"] for r in evaluations} == {
+        "reactive",
+        "oracle",
+        "sb3-td3",
+        "my_controllers:straight",
+    }
+    room = "navbench/IndoorNav-v0 arena_size=24x24 max_steps=30 min_start_goal_distance=10"
+    assert {r.data.tags["navbench.eval_env"] for r in evaluations} == {room}
