@@ -12,7 +12,10 @@ from navbench.cli.app import app, bad_input, console
 
 @app.command()
 def report(
-    experiment: Annotated[str, typer.Option(help="MLflow experiment to report on.")] = "navbench",
+    experiment: Annotated[
+        str | None,
+        typer.Option(help="MLflow experiment to report on (default: the newest run's)."),
+    ] = None,
     out: Annotated[Path, typer.Option(help="Folder for the tables and figures.")] = Path(
         "runs/report"
     ),
@@ -56,13 +59,14 @@ def report(
                 raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
         if outcomes is not None and not compare:
             raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
-        source, labels = open_source(outcomes, experiment, tracking_uri, runs)
+        source, labels, experiment = open_source(outcomes, experiment, tracking_uri, runs)
         pairs = [parse_pair(text, labels) for text in compare or []]
         # the comparisons are checked before anything is written: a bad pair leaves no report
         if isinstance(source, list):  # the rows of an outcomes.csv
             comparisons = compare_pairs(source, pairs, per_task=True)
             files, _ = write_comparisons(source, comparisons, out, formats, figures)
         else:
+            _say_what_is_replaced(out, experiment)
             files = write_report(
                 source, experiment, out, formats, fault=fault, figures=figures, pairs=pairs
             )
@@ -71,12 +75,13 @@ def report(
 
 
 def open_source(
-    outcomes: Path | None, experiment: str, tracking_uri: str | None, runs: Path
-) -> tuple[Any, list[str]]:
-    """What the report is made from and its row labels: the rows of ``outcomes`` (a list)
-    when given, else the tracking store holding ``experiment``; ``ValueError`` naming the
-    option when it is not there."""
-    from navbench.reporting.report import collect
+    outcomes: Path | None, experiment: str | None, tracking_uri: str | None, runs: Path
+) -> tuple[Any, list[str], str]:
+    """What the report is made from, its row labels and its experiment: the rows of
+    ``outcomes`` (a list) when given, else the tracking store holding ``experiment`` (None:
+    the newest run's, said on the console); ``ValueError`` naming the option when it is not
+    there."""
+    from navbench.reporting.report import collect, newest_experiment
     from navbench.tracking import Tracker
 
     if outcomes is not None:
@@ -85,11 +90,35 @@ def open_source(
         if not outcomes.is_file():
             raise ValueError(f"--outcomes: no file {outcomes} (a report's outcomes.csv)")
         rows = read_outcomes_csv(outcomes)
-        return rows, [row.label for row in rows]
+        return rows, [row.label for row in rows], experiment or ""
     tracker = Tracker.connect(tracking_uri, runs, create=False)
+    if experiment is None:
+        experiment = newest_experiment(tracker)
+        others = sorted(
+            e.name for e in tracker.experiments() if e.name not in (experiment, "Default")
+        )
+        more = f"; also here: {', '.join(others)}" if others else ""
+        console.print(
+            f"report on experiment {experiment!r} (the newest run's; --experiment NAME for "
+            f"another{more})",
+            highlight=False,
+        )
     found = collect(tracker, experiment)
     if not found:
         raise ValueError(
             f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
         )
-    return tracker, [row.label for row in found]
+    return tracker, [row.label for row in found], experiment
+
+
+def _say_what_is_replaced(out: Path, experiment: str) -> None:
+    """A line on the console when ``out`` holds the report of another experiment."""
+    from navbench.reporting.report import reported_experiment
+
+    previous = reported_experiment(out)
+    if previous is not None and previous != experiment:
+        console.print(
+            f"[yellow]replacing the report of experiment {previous!r} in {out}[/] "
+            "(--out DIR keeps both)",
+            highlight=False,
+        )

@@ -30,9 +30,18 @@ __all__ = [
 ]
 
 
-def to_markdown(tables: Sequence[Table], rows: Sequence[ReportRow]) -> str:
-    """The report as Markdown: one table per paper table, then the run ids."""
+#: The line under a report's title that names its experiment (read back by
+#: :func:`reported_experiment`).
+EXPERIMENT_LINE = "Experiment: `{}`."
+
+
+def to_markdown(
+    tables: Sequence[Table], rows: Sequence[ReportRow], experiment: str | None = None
+) -> str:
+    """The report as Markdown: its experiment, one table per paper table, then the run ids."""
     out = ["# navbench report", ""]
+    if experiment is not None:
+        out += [EXPERIMENT_LINE.format(experiment), ""]
     worlds = sorted({w for row in rows for w in row.worlds})
     if len(worlds) > 1:
         out += [
@@ -153,7 +162,7 @@ def write_report(
         written, compared = write_comparisons(outcomes, comparisons, out, formats, figures)
         files += [write_outcomes_csv(out / "outcomes.csv", outcomes), *written]
     if "md" in formats:
-        text = to_markdown(tables, rows) + ("\n" + compared if compared else "")
+        text = to_markdown(tables, rows, experiment) + ("\n" + compared if compared else "")
         if pictures:
             text += "\n## Figures\n\n" + "".join(f"![{p.stem}]({p.name})\n" for p in pictures)
         files.append(atomic_write_text(out / "report.md", text))
@@ -187,6 +196,33 @@ def write_comparisons(
     if "csv" in formats:
         files.append(atomic_write_text(out / "comparisons.csv", comparisons_csv(comparisons)))
     return files, text
+
+
+def newest_experiment(tracker: Tracker) -> str:
+    """The experiment of the newest navbench run in the store (what a bare ``navbench report``
+    covers: what the user just made); ``TrackingError`` when the store holds none."""
+    from navbench.tracking import KIND_TAG
+
+    ids = [e.experiment_id for e in tracker.experiments()]
+    newest = tracker.search_runs(
+        ids, f"tags.`{KIND_TAG}` != ''", order_by=["attributes.start_time DESC"], max_results=1
+    )
+    if not newest:
+        raise TrackingError("--experiment: the store holds no navbench runs yet; train first")
+    return tracker.experiment_name(newest[0].info.experiment_id)
+
+
+def reported_experiment(folder: Path) -> str | None:
+    """The experiment of the report in ``folder`` (None where there is none, or it is older
+    than the line naming it)."""
+    path = folder / "report.md"
+    if not path.is_file():
+        return None
+    head, tail = EXPERIMENT_LINE.split("{}")
+    for line in path.read_text().splitlines()[:5]:
+        if line.startswith(head) and line.endswith(tail):
+            return line[len(head) : len(line) - len(tail)]
+    return None
 
 
 def _worlds(row: ReportRow) -> str:
