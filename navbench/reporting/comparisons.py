@@ -36,6 +36,7 @@ from scipy import stats
 
 from navbench.evaluation.conditions import Condition
 from navbench.reporting.outcomes import RowOutcomes
+from navbench.reporting.pairing import MIN_SEEDS_FOR_IMPROVEMENT, paired, resolve_label
 
 #: Bootstrap replicates of every interval.
 REPLICATES = 2000
@@ -72,6 +73,12 @@ class Comparison:
     iqm_a: Estimate  # %
     iqm_b: Estimate  # %
     level: Literal["scope", "task"] = "scope"
+    notes: tuple[str, ...] = ()  # which tasks were cut to shared scenarios or left out
+
+    @property
+    def improvement_estimated(self) -> bool:
+        """Whether each side has the seeds P(A > B) needs (:data:`MIN_SEEDS_FOR_IMPROVEMENT`)."""
+        return min(self.seeds_a, self.seeds_b) >= MIN_SEEDS_FOR_IMPROVEMENT
 
 
 def scope_of(cond: Condition) -> str:
@@ -90,7 +97,7 @@ def shared_tasks(a: RowOutcomes, b: RowOutcomes, scope: str) -> list[Condition]:
         for cond in set(a.conditions) & set(b.conditions)
         if scope_of(cond) == scope
         and a.first[cond] == b.first[cond]
-        and _episodes(a, cond) == _episodes(b, cond) > 0
+        and a.played(cond) == b.played(cond) > 0
     )
 
 
@@ -133,7 +140,7 @@ def compare(
         tuple(tasks),
         len(seeds_a),
         len(seeds_b),
-        min(_episodes(a, cond) for cond in tasks),
+        min(a.played(cond) for cond in tasks),
         _estimate(diffs, 100.0),
         _estimate(improvements, 1.0),
         _iqm(point_a, scores_a),
@@ -147,19 +154,21 @@ def compare_pairs(
     replicates: int = REPLICATES,
     per_task: bool = False,
 ) -> list[Comparison]:
-    """Every pair's comparison in every scope both rows share (rows named by label), and with
-    ``per_task`` each task of a scope of several on its own (``level`` "task", after its
-    scope); ``ValueError`` naming a label that is not a row."""
+    """Every pair's comparison in every scope both rows share (rows named by label), on the
+    scenarios both played (:func:`~navbench.reporting.pairing.paired`), and with ``per_task``
+    each task of a scope of several on its own (``level`` "task", after its scope);
+    ``ValueError`` naming a label that is not a row."""
     by_label = {row.label: row for row in rows}
     check_labels(pairs, list(by_label))
     out = []
     for left, right in pairs:
-        a, b = by_label[left], by_label[right]
+        a, b, notes = paired(by_label[left], by_label[right])
         found = False
         for scope in SCOPES:
             tasks = shared_tasks(a, b, scope)
+            said = tuple(f"{task_label(c)}: {n}" for c, n in notes.items() if scope_of(c) == scope)
             if tasks:
-                out.append(compare(a, b, tasks, scope, replicates))
+                out.append(replace(compare(a, b, tasks, scope, replicates), notes=said))
                 if per_task and len(tasks) > 1:
                     out += [
                         replace(compare(a, b, [task], scope, replicates, tasks), level="task")
@@ -167,9 +176,10 @@ def compare_pairs(
                     ]
                 found = True
         if not found:
+            why = "; ".join(f"{task_label(c)}: {n}" for c, n in notes.items())
             raise ValueError(
-                f"--compare: {left}:{right}: no condition both were evaluated in on the same "
-                "scenarios and episodes"
+                f"--compare: {left}:{right}: no condition both were evaluated in on shared "
+                f"scenarios{f' ({why})' if why else ''}"
             )
     return out
 
@@ -185,11 +195,14 @@ def check_labels(pairs: Sequence[tuple[str, str]], labels: Sequence[str]) -> Non
 
 def parse_pair(text: str, labels: Sequence[str]) -> tuple[str, str]:
     """``A:B`` as the pair (A, B) of two of ``labels`` (which may hold ``:`` themselves, as a
-    ``module:function`` agent's do); ``ValueError`` naming ``--compare`` otherwise."""
+    ``module:function`` agent's do; a row may be named without what tells it apart from rows
+    of other names, :func:`~navbench.reporting.pairing.resolve_label`); ``ValueError`` naming
+    ``--compare`` otherwise."""
     splits = [(text[:i], text[i + 1 :]) for i, c in enumerate(text) if c == ":"]
     for left, right in splits:
-        if left in labels and right in labels:
-            return left, right
+        found = resolve_label(left, labels), resolve_label(right, labels)
+        if found[0] is not None and found[1] is not None:
+            return found[0], found[1]
     if not splits or not all(splits[0]):
         raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
     check_labels([splits[0]], labels)
@@ -270,12 +283,6 @@ def _iqm(points: list[np.ndarray], replicates: list[np.ndarray]) -> Estimate:
     return Estimate(100 * float(value), 100 * float(low), 100 * float(high))
 
 
-def _episodes(row: RowOutcomes, cond: Condition) -> int:
-    """The scenarios every seed of ``row`` played in ``cond``; 0 when the seeds differ."""
-    lengths = {len(codes) for codes in row.conditions[cond].values()}
-    return lengths.pop() if len(lengths) == 1 else 0
-
-
 def task_label(cond: Condition) -> str:
     """A condition as the comparisons table shows it, e.g. ``150 obst., runaway 0.1``."""
     obstacles, fault, prob, noise = cond
@@ -323,16 +330,24 @@ def comparisons_markdown(comparisons: Sequence[Comparison]) -> str:
             f"{c.difference} | {_improvement_text(c)} | {c.iqm_a} | {c.iqm_b} |"
             for c in clean
         ]
+    notes = [f"- {c.a} against {c.b}, {c.scope}: {note}" for c in comparisons for note in c.notes]
+    if notes:
+        out += ["", "Scenarios of these comparisons:", "", *notes]
     return "\n".join(out) + "\n"
 
 
 def _improvement_text(c: Comparison) -> str:
+    """P(A > B) with its interval, or why it is not estimated."""
+    if not c.improvement_estimated:
+        return f"not estimated (needs {MIN_SEEDS_FOR_IMPROVEMENT} seeds a side)"
     return f"{c.improvement.value:.2f} [{c.improvement.low:.2f}, {c.improvement.high:.2f}]"
 
 
 def comparisons_csv(comparisons: Sequence[Comparison]) -> str:
     """The comparisons as CSV, one row per pair and scope (``level`` scope) or task of a scope
-    (``level`` task)."""
+    (``level`` task); P(A > B) is empty where a side has fewer than
+    :data:`~navbench.reporting.pairing.MIN_SEEDS_FOR_IMPROVEMENT` seeds, ``notes`` says which
+    tasks were cut to the scenarios both rows played or left out."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(
@@ -342,12 +357,14 @@ def comparisons_csv(comparisons: Sequence[Comparison]) -> str:
             for name in ("difference_pp", "p_improvement", "iqm_a", "iqm_b")
             for part in ("value", "low", "high")
         ]
+        + ["notes"]
     )
     for c in comparisons:
         values = [c.difference, c.improvement, c.iqm_a, c.iqm_b]
-        writer.writerow(
-            [c.a, c.b, c.scope, c.level, "; ".join(task_label(t) for t in c.tasks)]
-            + [c.seeds_a, c.seeds_b, c.episodes]
-            + [f"{x:.4f}" for e in values for x in (e.value, e.low, e.high)]
-        )
+        numbers = [f"{x:.4f}" for e in values for x in (e.value, e.low, e.high)]
+        if not c.improvement_estimated:
+            numbers[3:6] = ["", "", ""]  # P(A > B) with fewer seeds a side than it needs
+        tasks = "; ".join(task_label(t) for t in c.tasks)
+        where = [c.a, c.b, c.scope, c.level, tasks, c.seeds_a, c.seeds_b, c.episodes]
+        writer.writerow([*where, *numbers, "; ".join(c.notes)])
     return buffer.getvalue()

@@ -84,6 +84,12 @@ class RowOutcomes:
         self.conditions.setdefault(cond, {})[seed] = codes
         self.first[cond] = first
 
+    def played(self, cond: Condition) -> int:
+        """The scenarios every seed played in ``cond``; 0 when its seeds played different
+        numbers of them."""
+        lengths = {len(codes) for codes in self.conditions[cond].values()}
+        return lengths.pop() if len(lengths) == 1 else 0
+
     def seeds(self, conds: Sequence[Condition]) -> list[str]:
         """The seeds evaluated in every one of ``conds``, in seed order."""
         common = set.intersection(*(set(self.conditions[c]) for c in conds))

@@ -201,3 +201,67 @@ def test_a_pair_that_shares_no_condition_is_named():
     b = _row("b", [_codes(5, 10)], cond=(200, "none", 0.0, 0.0))
     with pytest.raises(ValueError, match=r"--compare: a:b: no condition both were evaluated in"):
         compare_pairs([a, b], [("a", "b")])
+
+
+def test_probability_of_improvement_needs_three_seeds_a_side():
+    """Seen: ``P(A > B) 1.00 [1.00, 1.00]`` with 2 seeds a side, a certainty the data cannot
+    give (two agents a side make four pairs)."""
+    import io
+
+    import pandas as pd
+
+    from navbench.reporting.comparisons import comparisons_csv, comparisons_markdown
+
+    two = compare_pairs(
+        [_row("a", [_codes(9, 10)] * 2), _row("b", [_codes(2, 10)] * 2)], [("a", "b")], 50
+    )
+    three = compare_pairs(
+        [_row("a", [_codes(9, 10)] * 3), _row("b", [_codes(2, 10)] * 3)], [("a", "b")], 50
+    )
+    assert "| not estimated (needs 3 seeds a side) |" in comparisons_markdown(two)
+    assert "| 1.00 [1.00, 1.00] |" in comparisons_markdown(three)
+    frame = pd.read_csv(io.StringIO(comparisons_csv(two + three)))
+    assert frame["p_improvement_value"].isna().tolist() == [True, False]
+    assert frame["difference_pp_value"].notna().all()
+
+
+def test_rows_with_other_episode_counts_are_compared_on_the_scenarios_both_played():
+    """Seen: 60 episodes against 100 from the same first scenario were 'not shared', so the
+    pair could not be compared; now the first 60 are, and the comparison says so."""
+    from navbench.reporting.comparisons import comparisons_markdown
+
+    a = _row("a", [_codes(30, 60)] * 3)
+    b = _row("b", [_codes(20, 100)] * 3)
+    (c,) = compare_pairs([a, b], [("a", "b")], replicates=50)
+    assert c.episodes == 60 and c.difference.value == pytest.approx(100 * (30 - 20) / 60)
+    assert c.notes == ("150 obst.: compared on the 60 scenarios both played (a played 60, b 100)",)
+    assert "- a against b, clean: 150 obst.: compared on the 60 scenarios" in comparisons_markdown(
+        [c]
+    )
+
+
+def test_a_task_left_out_of_a_comparison_is_named():
+    tasks = [(100, "none", 0.0, 0.0), (200, "none", 0.0, 0.0), (300, "none", 0.0, 0.0)]
+    a = _row("a", [_codes(5, 10)] * 3, tasks[0])
+    b = _row("b", [_codes(4, 10)] * 3, tasks[0])
+    a.add(tasks[1], "0", _codes(5, 10), 7)  # other scenarios than b's
+    b.add(tasks[1], "0", _codes(5, 10), 1_000_000_000)
+    for seed, n in (("0", 10), ("1", 12)):  # a's seeds played different counts
+        a.add(tasks[2], seed, _codes(5, n), 1_000_000_000)
+    b.add(tasks[2], "0", _codes(5, 10), 1_000_000_000)
+    (c,) = compare_pairs([a, b], [("a", "b")], replicates=50)
+    assert c.tasks == (tasks[0],)
+    assert c.notes == (
+        "200 obst.: left out: no scenario in common (a played 7 on, b 1000000000 on)",
+        "300 obst.: left out: the seeds of a played different scenario counts",
+    )
+
+
+def test_a_pair_may_name_rows_without_what_tells_them_apart():
+    from navbench.reporting.comparisons import parse_pair
+
+    labels = ["dl-ddpg-train (episodes 300)", "ddpg-train", "td3 (lr 1) [ab12cd34]", "td3 (lr 2)"]
+    assert parse_pair("dl-ddpg-train:ddpg-train", labels) == (labels[0], "ddpg-train")
+    assert parse_pair("ddpg-train:td3 (lr 2)", labels) == ("ddpg-train", "td3 (lr 2)")
+    with pytest.raises(ValueError, match=r"'td3' names 2 rows \(td3 \(lr 1\) \[ab12cd34\]; td3"):
+        parse_pair("td3:ddpg-train", labels)
