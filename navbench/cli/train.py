@@ -134,6 +134,12 @@ def train(
                     "--resume: continues a run as it was specified; drop the other options"
                 )
             stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR, device)
+            if stopped.restarted:
+                console.print(
+                    f"run {stopped.parent_run_id} stopped before its first checkpoint: training "
+                    "it again from the beginning under the same run (nothing is lost but time)",
+                    highlight=False,
+                )
         else:
             shortcuts = _shortcuts(
                 algo=algo,

@@ -131,7 +131,7 @@ def train(
     check_trainable(spec)
     tracker = tracker or Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
     from navbench import __version__
-    from navbench.training.trainer import PopulationTrainer, configure_torch_threads
+    from navbench.training.trainer import configure_torch_threads
 
     experiment = tracker.experiment_id(spec.tracking.experiment)
     config = spec.algo.agent_config()
@@ -167,8 +167,17 @@ def train(
             parent=parent,
         )
     configure_torch_threads(len(spec.train.seeds), spec.train.threads)
-    trainer = PopulationTrainer(
-        [config] * len(spec.train.seeds),
+    trainer = new_trainer(spec)
+    loop = TrackedLoop(spec, tracker, parent, children, trainer, observer or _Silent())
+    return loop.run(should_stop)
+
+
+def new_trainer(spec: RunSpec) -> Any:
+    """A :class:`~navbench.training.trainer.PopulationTrainer` of ``spec`` at its start."""
+    from navbench.training.trainer import PopulationTrainer
+
+    return PopulationTrainer(
+        [spec.algo.agent_config()] * len(spec.train.seeds),
         spec.train.seeds,
         spec.env.params(),
         spec.train.robots_per_agent,
@@ -176,8 +185,6 @@ def train(
         algo=spec.algo.name,
         device=spec.train.device,
     )
-    loop = TrackedLoop(spec, tracker, parent, children, trainer, observer or _Silent())
-    return loop.run(should_stop)
 
 
 def _on_device(spec: RunSpec, device: str) -> RunSpec:
@@ -202,14 +209,17 @@ class Resumable:
     parent_run_id: str
     children: dict[int, str]
     trainer: Any
+    restarted: bool = False  # stopped before its first checkpoint: trains again from the start
 
 
 def open_resume(
     run_id: str, tracking_uri: str | None, out: Path, device: str | None = None
 ) -> Resumable:
-    """Check that ``run_id`` is a stopped training run with a checkpoint and load it (on
-    ``device``, default the run's ``train.device``); raises :class:`TrackingError` (unknown
-    run, finished run, no checkpoint, no such device) before changing anything."""
+    """Check that ``run_id`` is a stopped training run and load its checkpoint (on ``device``,
+    default the run's ``train.device``), or, for a run stopped before its first checkpoint, a
+    trainer at its start (``restarted``: it trains again from the beginning under the same
+    runs, logging only the episodes MLflow does not hold yet); raises :class:`TrackingError`
+    (unknown run, finished run, no such device) before changing anything."""
     tracker = Tracker.connect(tracking_uri, out, create=False)
     run = tracker.get_run(run_id)
     if run.data.tags.get(KIND_TAG) != "train":
@@ -227,13 +237,7 @@ def open_resume(
     from navbench.training.trainer import PopulationTrainer, configure_torch_threads
 
     local = run_dir(spec, run_id) / CHECKPOINT_NAME
-    if not local.exists():  # another machine's run: fetch the checkpoint from the store
-        with tempfile.TemporaryDirectory() as tmp:
-            try:
-                fetched = tracker.download(run_id, f"checkpoints/{CHECKPOINT_NAME}", Path(tmp))
-            except Exception:
-                raise TrackingError(f"--resume: run {run_id} has no checkpoint yet") from None
-            atomic_write_bytes(local, fetched.read_bytes())
+    restarted = not local.exists() and not _fetch_checkpoint(tracker, run_id, local)
     configure_torch_threads(len(spec.train.seeds), spec.train.threads)
     if device is not None:  # a checkpoint holds CPU tensors: it continues on any device
         spec = _on_device(spec, device)
@@ -241,9 +245,29 @@ def open_resume(
         check_device(spec.train.device)
     except SpecError as error:
         raise TrackingError(f"--resume: {error.lines[0]}") from None
-    trainer = PopulationTrainer.from_checkpoint(local, spec.train.device)
     children = children_by_agent(tracker, run_id, run.info.experiment_id)
-    return Resumable(spec, tracker, run_id, children, trainer)
+    if restarted and len(children) != len(spec.train.seeds):
+        raise TrackingError(
+            f"--resume: run {run_id} stopped while it was being created (no checkpoint, "
+            f"{len(children)} of {len(spec.train.seeds)} seed runs); train it again"
+        )
+    if restarted:  # nothing was lost but time: the same numbers, under the same runs
+        trainer = new_trainer(spec)
+    else:
+        trainer = PopulationTrainer.from_checkpoint(local, spec.train.device)
+    return Resumable(spec, tracker, run_id, children, trainer, restarted)
+
+
+def _fetch_checkpoint(tracker: Tracker, run_id: str, local: Path) -> bool:
+    """Copy run ``run_id``'s checkpoint from the store (another machine's run) to ``local``;
+    False when the store holds none (the run stopped before its first)."""
+    names = {Path(a.path).name for a in tracker.list_artifacts(run_id, "checkpoints")}
+    if CHECKPOINT_NAME not in names:
+        return False
+    with tempfile.TemporaryDirectory() as tmp:
+        fetched = tracker.download(run_id, f"checkpoints/{CHECKPOINT_NAME}", Path(tmp))
+        atomic_write_bytes(local, fetched.read_bytes())
+    return True
 
 
 def children_by_agent(tracker: Tracker, run_id: str, experiment_id: str) -> dict[int, str]:

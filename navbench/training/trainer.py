@@ -271,13 +271,17 @@ class PopulationTrainer:
     ) -> bool:
         """Train until every agent has finished ``episodes`` episodes (records past an agent's
         budget are not reported). Returns True when done, False if ``should_stop`` stopped it
-        first (the state is then consistent and can be saved and resumed)."""
+        first (the state is then consistent and can be saved and resumed). Until an agent
+        retires, a later call may raise the budget; from then on it is fixed."""
         if episodes < 1:
             raise ValueError(f"episodes: must be >= 1, got {episodes}")
         if len(self.active) < self.agents and episodes != self.budget:
+            retired = [str(a) for a in range(self.agents) if a not in self.active]
             raise ValueError(
-                f"episodes: agents of this trainer retired at their budget of {self.budget}; "
-                "train on from a checkpoint saved before then, or build a new trainer"
+                f"episodes: agents {', '.join(retired)} of this trainer retired at their "
+                f"budget of {self.budget} (their learning state is gone); for {episodes}, "
+                "continue a checkpoint saved before any agent reached its budget (it takes "
+                "any larger budget) or train a new trainer"
             )
         self.budget = episodes
         start = time.perf_counter()

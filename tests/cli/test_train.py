@@ -179,25 +179,32 @@ def _histories(tracker, parent_id, key="episode_return"):
     }
 
 
-@pytest.mark.parametrize("how", ["ctrl-c", "crash"])
+@pytest.mark.parametrize("how", ["ctrl-c", "crash", "crash before the first checkpoint"])
 def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_path, how):
+    """Seen: a run killed before its first checkpoint could not be resumed ("no checkpoint
+    yet"); it now trains again from the start under the same run, to the same numbers."""
     _, straight_out, straight_id, _ = trained
     out = tmp_path / "runs"
     spec = load_spec(_spec_file(tmp_path), [f"tracking.out={out}"])
     calls = {"n": 0}
+    early = how == "crash before the first checkpoint"
 
     def interrupt():
         calls["n"] += 1
-        if calls["n"] <= 90:
+        if calls["n"] <= (20 if early else 90):
             return False
-        if how == "crash":  # dies mid-run: only the periodic checkpoint (step 50) survives
+        if how != "ctrl-c":  # dies mid-run: only the periodic checkpoint (step 50) survives
             raise RuntimeError("simulated crash")
         return True  # Ctrl-C: stops cleanly and saves a checkpoint first
 
-    if how == "crash":
+    if how != "ctrl-c":
         with pytest.raises(RuntimeError, match="simulated crash"):
             training_run.train(spec, should_stop=interrupt)
-        parent_id = next(iter((out / "checkpoints").iterdir())).name
+        (parent,) = _tracker(out).search_runs(
+            [e.experiment_id for e in _tracker(out).experiments()], "tags.`navbench.kind` = 'train'"
+        )
+        parent_id = parent.info.run_id
+        assert early != (out / "checkpoints" / parent_id / "trainer.pt").exists()
     else:
         first = training_run.train(spec, should_stop=interrupt)
         assert not first.finished and first.checkpoint.exists()
@@ -210,7 +217,10 @@ def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_p
     # a checkpoint continues on any device; naming one on resume is allowed and recorded
     result = runner.invoke(app, [*resume, "--device", "cpu"] if how == "ctrl-c" else resume)
     assert result.exit_code == 0, result.output
-    assert "resuming" in result.output
+    if early:
+        assert "stopped before its first checkpoint: training it again" in result.output
+    else:
+        assert "resuming" in result.output
     assert tracker.get_run(parent_id).data.tags["navbench.device"] == "cpu"
     for seed in (0, 1):
         for a, b in zip(

@@ -166,9 +166,24 @@ def test_a_checkpoint_taken_after_a_retirement_resumes_exactly(tmp_path):
 def test_a_trainer_with_retired_agents_keeps_its_budget(tmp_path):
     trainer = _trainer([3, 4, 5])
     assert not trainer.run(4, should_stop=lambda: len(trainer.active) < 3)
-    with pytest.raises(ValueError, match="retired at their budget of 4"):
+    with pytest.raises(ValueError, match="retired at their budget of 4") as refused:
         trainer.run(8)
+    # the README's `trainer.save(...)` then `.from_checkpoint(...).run(more)`: the error says
+    # how to go on (seen: it only said the agents had retired)
+    assert "continue a checkpoint saved before any agent reached its budget" in str(refused.value)
     state = trainer.state_dict()
     with pytest.raises(ValueError, match="load it into a new trainer"):
         trainer.load_state_dict(state)
     assert trainer.run(4)  # the same budget goes on
+
+
+def test_a_checkpoint_saved_before_any_agent_retired_takes_a_larger_budget(tmp_path):
+    straight = _trainer([3, 4, 5])
+    assert straight.run(8)
+    early = _trainer([3, 4, 5])
+    assert not early.run(4, should_stop=lambda: max(early.progress.episodes) >= 3)
+    more = PopulationTrainer.from_checkpoint(early.save(tmp_path / "early.pt"))
+    assert more.run(8)  # the budget of 4 was never reached: 8 is what it trains to
+    for agent in range(3):
+        for a, b in zip(more.policy(agent).weights, straight.policy(agent).weights, strict=True):
+            assert torch.equal(a, b)
