@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from navbench.gym_registration import register_when_gymnasium_loads
 
-__version__ = "0.1.0"
+__version__ = "0.3.0"
 __all__ = ["__version__", "load_policy"]
 
 register_when_gymnasium_loads()

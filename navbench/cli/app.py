@@ -58,7 +58,11 @@ def main(
     if version:
         from navbench import __version__
 
-        console.print(f"navbench {__version__}")
+        from navbench.agents.policy import POLICY_FORMAT
+        from navbench.training.checkpoints import TRAINER_FORMAT
+
+        formats = f"files: {POLICY_FORMAT}, {TRAINER_FORMAT}"
+        console.print(f"navbench {__version__} ({formats})", highlight=False)
         raise typer.Exit()
     if ctx.invoked_subcommand is None:  # bare `navbench`: the help, as a successful call
         console.print(ctx.get_help())

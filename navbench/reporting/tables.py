@@ -21,7 +21,7 @@ import numpy as np
 from navbench.evaluation.conditions import Condition
 from navbench.evaluation.stats import wilson_interval
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys  # noqa: F401 (0.2's home)
-from navbench.reporting.rows import (  # noqa: F401 (their home before navbench 0.4)
+from navbench.reporting.rows import (  # noqa: F401 (their home before navbench 0.3)
     OWN_RUNS,
     ReportRow,
     SeedResult,

@@ -83,8 +83,18 @@ def test_list_algos():
 def test_version_alone_and_a_bare_list_work():
     from navbench import __version__
 
+    import tomllib
+
     result = runner.invoke(app, ["--version"])
-    assert result.exit_code == 0 and result.output.strip() == f"navbench {__version__}"
+    formats = "files: navbench-policy/2, navbench-trainer/2"
+    assert result.exit_code == 0 and result.output.strip() == f"navbench {__version__} ({formats})"
+    # seen: 0.1.0 while the docs named the old file format "navbench 0.1"; the version moves
+    # with the formats (docs/algorithms.md, "Files") and is the package's
+    pyproject = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())
+    assert pyproject["project"]["version"] == __version__
+    docs = (Path(__file__).parents[2] / "docs" / "algorithms.md").read_text()
+    release = ".".join(__version__.split(".")[:2])
+    assert f"| {release} | `navbench-policy/2` | `navbench-trainer/2` |" in docs
     listed = runner.invoke(app, ["list"])
     assert listed.exit_code == 0
     assert "environments" in listed.output and "algorithms" in listed.output
