@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 app = typer.Typer(
     name="navbench",
@@ -33,8 +34,9 @@ errors = Console(stderr=True, soft_wrap=True)
 
 
 def fail(message: str, code: int = 2) -> typer.Exit:
-    """Print one error line to stderr and return the Exit to raise (exit code 2 = bad input)."""
-    errors.print(f"[bold red]error:[/] {message}", highlight=False)
+    """Print one error line to stderr and return the Exit to raise (exit code 2 = bad input);
+    the message is printed as it is (a row label's ``[1a2b3c4d]`` is no markup tag)."""
+    errors.print(f"[bold red]error:[/] {escape(message)}", highlight=False)
     return typer.Exit(code)
 
 

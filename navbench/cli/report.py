@@ -37,6 +37,14 @@ def report(
             "comparisons and their figures are written."
         ),
     ] = None,
+    trajectory_row: Annotated[
+        str | None,
+        typer.Option(
+            help="Row label (as the tables print it) of the trained row whose trajectories "
+            "trajectory_<n>.png draw; default: the one with the highest success rate without "
+            "faults or noise (ties: fewer collisions, then the label)."
+        ),
+    ] = None,
 ) -> None:
     """The paper's Tables 2-4, a robustness table and the figures, from MLflow.
 
@@ -47,15 +55,7 @@ def report(
 
     formats = [f.strip() for f in format_.split(",") if f.strip()]
     with bad_input():
-        if not formats or set(formats) - {"md", "csv"}:
-            raise ValueError(f"--format: expected md, csv or md,csv, got {format_!r}")
-        if fault not in ("delay", "runaway"):
-            raise ValueError(f"--fault: must be delay or runaway, got {fault!r}")
-        for text in compare or []:
-            if ":" not in text.strip(":"):
-                raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
-        if outcomes is not None and not compare:
-            raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
+        check_options(format_, fault, compare or [], outcomes, trajectory_row)
         source, labels = open_source(outcomes, experiment, tracking_uri, runs)
         pairs = [parse_pair(text, labels) for text in compare or []]
         # the comparisons are checked before anything is written: a bad pair leaves no report
@@ -64,10 +64,38 @@ def report(
             files, _ = write_comparisons(source, comparisons, out, formats, figures)
         else:
             files = write_report(
-                source, experiment, out, formats, fault=fault, figures=figures, pairs=pairs
+                source,
+                experiment,
+                out,
+                formats,
+                fault=fault,
+                figures=figures,
+                pairs=pairs,
+                trajectory=trajectory_row,
             )
     for file in files:
         console.print(f"wrote {file}")
+
+
+def check_options(
+    format_: str, fault: str, compare: list[str], outcomes: Path | None, row: str | None
+) -> None:
+    """``ValueError`` naming the first option of ``navbench report`` that is malformed or
+    does not go with the others; returns nothing when all are good."""
+    formats = [f.strip() for f in format_.split(",") if f.strip()]
+    if not formats or set(formats) - {"md", "csv"}:
+        raise ValueError(f"--format: expected md, csv or md,csv, got {format_!r}")
+    if fault not in ("delay", "runaway"):
+        raise ValueError(f"--fault: must be delay or runaway, got {fault!r}")
+    for text in compare:
+        if ":" not in text.strip(":"):
+            raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
+    if outcomes is not None and not compare:
+        raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
+    if outcomes is not None and row is not None:
+        raise ValueError(
+            "--trajectory-row: the trajectories are drawn from MLflow, not from --outcomes"
+        )
 
 
 def open_source(

@@ -44,12 +44,14 @@ def clean_conditions(rows: Sequence[RowOutcomes]) -> list[Condition]:
 
 def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:
     """Success (%) against replay-noise std, mean over seeds with 95 % intervals (seeds, then
-    scenarios, resampled), one panel per clean obstacle count."""
+    scenarios, resampled), one panel per clean obstacle count, the legend below the panels;
+    returns the figure."""
     from matplotlib.figure import Figure
 
     every = [row for curve in curves.values() for row in curve]
     conds = clean_conditions(every)
-    fig = Figure(figsize=(4.0 * max(1, len(conds)), 4.0), dpi=110, layout="constrained")
+    width = max(6.5, 4.0 * len(conds))  # the title fits one panel too
+    fig = Figure(figsize=(width, 4.6), dpi=110, layout="constrained")
     axes = fig.subplots(1, max(1, len(conds)), squeeze=False)[0]
     for ax, cond in zip(axes, conds, strict=False):
         for name, curve in curves.items():
@@ -66,14 +68,18 @@ def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:
         ax.set_xlabel("replay noise std")
         ax.set_ylabel("success (%)")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:  # below the panels, over none of their curves
+        fig.legend(
+            handles, labels, loc="outside lower center", ncol=min(3, len(handles)), fontsize=8
+        )
     fig.suptitle("Success versus replay noise (held-out scenarios, 95 % intervals)")
     return fig
 
 
 def profile_figure(rows: Sequence[RowOutcomes], cond: Condition) -> Any:
     """The performance profile of each row in ``cond``: the fraction of its seeds whose success
-    exceeds each level, with a 95 % band."""
+    exceeds each level, with a 95 % band, the legend beside the axes; returns the figure."""
     from matplotlib.figure import Figure
 
     cond = Condition(*cond)  # a plain tuple too
@@ -93,7 +99,7 @@ def profile_figure(rows: Sequence[RowOutcomes], cond: Condition) -> Any:
     ax.set_ylabel("fraction of seeds above")
     ax.set_title(f"Performance profile at {cond.obstacles} obstacles (held-out scenarios)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside, over nothing
     return fig
 
 

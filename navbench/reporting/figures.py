@@ -1,5 +1,6 @@
 """The report's figures: training curves over seeds (the paper's Figures 7-8) and one
-trajectory with its speed profile per obstacle count (Figure 9)."""
+trajectory with its speed profile per obstacle count (Figure 9), driven by the best trained
+row (:func:`trajectory_row`) or the one ``navbench report --trajectory-row`` names."""
 
 from __future__ import annotations
 
@@ -20,15 +21,22 @@ def _history(tracker: Tracker, run_id: str, key: str) -> tuple[np.ndarray, np.nd
     return np.asarray(steps, dtype=float), np.asarray(values, dtype=float)
 
 
-def write_figures(tracker: Tracker, rows: Sequence[ReportRow], out: Path) -> list[Path]:
+#: Option of ``navbench report`` that names the row whose trajectories are drawn.
+ROW_OPTION = "--trajectory-row"
+
+
+def write_figures(
+    tracker: Tracker, rows: Sequence[ReportRow], out: Path, trajectory: str | None = None
+) -> list[Path]:
     """Training reward and success curves (mean and band over seeds, the paper's Figures 7-8)
     and one trajectory with its speed profile at 100, 150 and 200 obstacles (Figure 9), drawn
-    with the first training run's first seed on the first held-out scenario (at the obstacle
-    counts evaluated, where the room is too small for 100-200)."""
+    with the first seed of :func:`trajectory_row` (the row labelled ``trajectory``, else the
+    best trained row) on the first held-out scenario (at the obstacle counts evaluated, where
+    the room is too small for 100-200). Returns the PNGs written."""
 
     from navbench.reporting.plots import save_figure, training_curves_figure
 
-    trained = [r for r in rows if r.kind == "train" and _seed_runs(r)]
+    trained = drawable_rows(rows)
     files: list[Path] = []
     if not trained:
         return files
@@ -57,13 +65,101 @@ def write_figures(tracker: Tracker, rows: Sequence[ReportRow], out: Path) -> lis
             out / "training_success.png",
         )
     )
-    return files + trajectory_figures(tracker, trained[0], out)
+    drawn = trajectory_row(rows, trajectory)
+    why = "best success" if len(trained) > 1 else "the only trained row"
+    why = f"named with {ROW_OPTION}" if trajectory is not None else why
+    return files + (trajectory_figures(tracker, drawn, out, why) if drawn else [])
 
 
-def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path]:
+def drawable_rows(rows: Sequence[ReportRow]) -> list[ReportRow]:
+    """The rows whose trajectory can be drawn: training rows with evaluated seeds (a policy
+    to drive), in the report's order."""
+    return [r for r in rows if r.kind == "train" and _seed_runs(r)]
+
+
+def clean_rates(row: ReportRow, counts: set[int] | None = None) -> tuple[float, float]:
+    """``(success rate, collision rate)`` (0-1) of ``row`` without faults or noise: the mean
+    over seeds at each clean obstacle count (of ``counts``; None: every one it was evaluated
+    at), then over the counts; NaN for a rate it has none of."""
+    clean = {c.obstacles: res for c, res in row.by_condition().items() if c.clean}
+    per_count = [res for n, res in clean.items() if counts is None or n in counts]
+
+    def mean_of(key: str) -> float:
+        values = [[r.stats[key] for r in res if key in r.stats] for res in per_count]
+        means = [float(np.mean(v)) for v in values if v]  # a count without it: none
+        return float(np.mean(means)) if means else float("nan")
+
+    return mean_of("success_rate"), mean_of("collision_rate")
+
+
+def trajectory_row(rows: Sequence[ReportRow], name: str | None = None) -> ReportRow | None:
+    """The row whose trajectories the report draws: the trained row labelled ``name`` (as the
+    tables print it), else the trained row with the highest success rate without faults or
+    noise (:func:`clean_rates`, at the obstacle counts every trained row was evaluated at, or
+    each row's own where they share none), ties to the lower collision rate, then the label.
+    None when no row was trained; ``ValueError`` naming :data:`ROW_OPTION` and listing the
+    choices when ``name`` is not a trained row."""
+    candidates = drawable_rows(rows)
+    if name is not None:
+        found = next((r for r in candidates if r.label == name), None)
+        if found is None:
+            choices = ", ".join(repr(r.label) for r in candidates) or "none (no trained row)"
+            raise ValueError(
+                f"{ROW_OPTION}: {name!r} is not a trained row of the report (a trajectory "
+                f"needs a policy to drive); choose one of: {choices}"
+            )
+        return found
+    if not candidates:
+        return None
+    shared = shared_clean_counts(candidates)
+
+    def rank(row: ReportRow) -> tuple[float, float, str]:
+        success, collisions = clean_rates(row, shared)
+        worst = float("inf")  # a rate the row has none of (NaN) ranks it last
+        return (
+            -success if success == success else worst,
+            collisions if collisions == collisions else worst,
+            row.label,
+        )
+
+    return min(candidates, key=rank)
+
+
+def shared_clean_counts(rows: Sequence[ReportRow]) -> set[int] | None:
+    """The obstacle counts every one of ``rows`` was evaluated at without faults or noise
+    (None when they share none: each row is then ranked on its own)."""
+    counts = [{c.obstacles for c in r.by_condition() if c.clean} for r in rows]
+    shared = set.intersection(*counts) if counts else set()
+    return shared or None
+
+
+def trajectory_note(rows: Sequence[ReportRow], name: str | None = None) -> str:
+    """One Markdown line saying which row ``trajectory_<n>.png`` show and why ("" when no row
+    was trained)."""
+    row = trajectory_row(rows, name)
+    if row is None:
+        return ""
+    seed = _seed_runs(row)[0][0]
+    if name is not None:
+        return f"Trajectories: row {row.label} (seed {seed}), named with `{ROW_OPTION}`.\n"
+    candidates = drawable_rows(rows)
+    if len(candidates) == 1:
+        return f"Trajectories: row {row.label} (seed {seed}), the only trained row.\n"
+    success, collisions = clean_rates(row, shared_clean_counts(candidates))
+    rates = f"{100 * success:.1f} % success" if success == success else "no clean success rate"
+    if collisions == collisions:
+        rates += f", {100 * collisions:.1f} % collisions"
+    return (
+        f"Trajectories: row {row.label} (seed {seed}), the trained row with the highest success "
+        f"rate without faults or noise ({rates}; ties: fewer collisions, then the label; "
+        f"another with `{ROW_OPTION} NAME`).\n"
+    )
+
+
+def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path, why: str = "") -> list[Path]:
     """One trajectory with its speed profile per obstacle count (100, 150, 200, or the three
     largest evaluated in a smaller room), driven by the row's first seed on the first held-out
-    scenario; returns the PNGs written."""
+    scenario, the title naming the row (and ``why`` it was drawn); returns the PNGs written."""
     import tempfile
 
     from navbench.envs.features import world_env_config, world_features
@@ -88,7 +184,8 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path) -> list[Path
     for n in counts:
         params = {**env.params(), "n_obstacles": n}
         trace = trace_episode(policy, EVALUATION_SEED_BASE, params, env.name)
-        title = f"{row.label} seed {seed}, {n} obstacles, held-out scenario {EVALUATION_SEED_BASE}"
+        label = f"{row.label} ({why})" if why else row.label
+        title = f"row {label}, seed {seed}, {n} obstacles, held-out scenario {EVALUATION_SEED_BASE}"
         config = world_env_config(env.name, params)
         files.append(save_episode_png(out / f"trajectory_{n}.png", config, trace, title=title))
     return files

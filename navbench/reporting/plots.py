@@ -28,15 +28,32 @@ if TYPE_CHECKING:
     from navbench.envs.config import IndoorNavConfig
 
 
-def episode_figure(config: IndoorNavConfig, trace: EpisodeTrace, title: str = "") -> Any:
-    """A two-panel figure: the map with the path coloured by speed, and speed versus time."""
-    from matplotlib.figure import Figure
+#: Space between the map's colour bar (its "speed (m/s)" label) and the speed panel, as a
+#: fraction of the mean panel width (constrained layout's ``wspace``; its default, 0.02, left
+#: the two "speed (m/s)" labels side by side).
+PANEL_SPACE = 0.1
 
-    fig = Figure(figsize=(11.5, 5.0), dpi=110, layout="constrained")
+
+def episode_figure(config: IndoorNavConfig, trace: EpisodeTrace, title: str = "") -> Any:
+    """A two-panel figure (returned, not saved): the map with the path coloured by speed, its
+    legend in a row above the map (over no obstacle, marker or path) and its colour bar at a
+    distance from the second panel, speed versus time."""
+    from matplotlib.figure import Figure
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    layout = ConstrainedLayoutEngine(wspace=PANEL_SPACE)
+    fig = Figure(figsize=(12.0, 5.2), dpi=110, layout=layout)
     grid = fig.add_gridspec(1, 2, width_ratios=[1.25, 1.0])
     ax_map = fig.add_subplot(grid[0])
     draw_scene(ax_map, config, trace)
-    ax_map.legend(loc="upper right", fontsize=8)
+    handles, _ = ax_map.get_legend_handles_labels()
+    ax_map.legend(  # outside the axes, in a row above them: it covers none of the map
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.01),
+        ncol=max(1, len(handles)),
+        fontsize=8,
+        frameon=False,
+    )
     ax_speed = fig.add_subplot(grid[1])
     times = np.arange(len(trace.speeds)) * trace.dt
     ax_speed.plot(times, trace.speeds, color="#1f77b4")

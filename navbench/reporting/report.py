@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from navbench.atomic import atomic_write_text
-from navbench.reporting.figures import write_figures
+from navbench.reporting.figures import trajectory_note, trajectory_row, write_figures
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.tables import ReportRow, Table, build_tables, collect
 from navbench.tracking import Tracker, TrackingError
@@ -123,15 +123,20 @@ def write_report(
     fault: str = "runaway",
     figures: bool = True,
     pairs: Sequence[tuple[str, str]] = (),
+    trajectory: str | None = None,
 ) -> list[Path]:
     """Collect, build and write the report (and its figures) into ``out``; with ``pairs``
     (row labels, A against B) also the paired comparisons (:func:`write_comparisons`) and the
-    episodes behind them (``outcomes.csv``). Returns the files written."""
+    episodes behind them (``outcomes.csv``); the trajectories are the row labelled
+    ``trajectory``'s (``ValueError`` before anything is written when no trained row has that
+    label), else the best trained row's
+    (:func:`~navbench.reporting.figures.trajectory_row`). Returns the files written."""
     rows = collect(tracker, experiment)
     if not rows:
         raise TrackingError(
             f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
         )
+    trajectory_row(rows, trajectory)  # a name that is no trained row's fails here
     tables = build_tables(rows, fault=fault)
     outcomes: list[RowOutcomes] = []
     comparisons: list[Comparison] = []
@@ -141,7 +146,7 @@ def write_report(
 
         outcomes = load_outcomes(tracker, rows)
         comparisons = compare_pairs(outcomes, pairs, per_task=True)
-    files = write_figures(tracker, rows, out) if figures else []
+    files = write_figures(tracker, rows, out, trajectory) if figures else []
     pictures = [f for f in files if f.suffix == ".png"]
     compared = ""
     if pairs:
@@ -152,7 +157,10 @@ def write_report(
     if "md" in formats:
         text = to_markdown(tables, rows) + ("\n" + compared if compared else "")
         if pictures:
-            text += "\n## Figures\n\n" + "".join(f"![{p.stem}]({p.name})\n" for p in pictures)
+            text += "\n## Figures\n\n"
+            if any(p.stem.startswith("trajectory_") for p in pictures):
+                text += trajectory_note(rows, trajectory) + "\n"
+            text += "".join(f"![{p.stem}]({p.name})\n" for p in pictures)
         files.append(atomic_write_text(out / "report.md", text))
     if "csv" in formats:
         files.append(atomic_write_text(out / "tables.csv", to_csv(tables)))

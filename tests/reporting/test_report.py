@@ -135,6 +135,7 @@ def test_markdown_has_every_table_the_paper_and_the_run_ids(store):
     ):
         data = (report_dir / f"{png}.png").read_bytes()
         assert data[:4] == b"\x89PNG" and f"({png}.png)" in text
+    assert "Trajectories: row td3-train (seed 0), the only trained row." in text
 
 
 def test_the_report_regenerates_the_same_tables(store):
@@ -161,11 +162,17 @@ def test_bad_report_input(store, tmp_path):
         (["--experiment", "nope"], "no experiment"),
         (["--format", "pdf"], "--format"),
         (["--fault", "stuck"], "--fault"),
+        # a baseline drives no policy: the error lists the trained rows to choose from
+        (
+            ["--experiment", "report-test", "--trajectory-row", "reactive-evaluate"],
+            "choose one of: 'td3-train'",
+        ),
     ):
         result = runner.invoke(
             app, ["report", "--runs", str(out), "--out", str(tmp_path / "r"), *args]
         )
         assert result.exit_code == 2 and needle in result.output, result.output
+        assert result.output.count("\n") == 1, result.output  # one error line
     assert not (tmp_path / "r").exists()
 
 
