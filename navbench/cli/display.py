@@ -174,8 +174,8 @@ def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table
     (:attr:`~navbench.evaluation.metric.Metric.table`: ``outcome``; ``motion`` for the path,
     smoothness, clearance and decision-time metrics; ``pedestrians``; a metric no row defines,
     such as the pedestrian ones in a world without pedestrians, is left out). Rates in %, the
-    success rate's 95 % interval in brackets, conditions as ``12 obst., runaway 0.1, noise 0.05``. The CSV (``--out``)
-    has every column."""
+    success rate's 95 % interval in brackets, conditions as people write them
+    (``12 obst., runaway 0.1, noise 0.05``). The CSV (``--out``) has every column."""
     from navbench.evaluation import metrics
     from navbench.evaluation.conditions import Condition
 

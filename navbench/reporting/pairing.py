@@ -75,4 +75,3 @@ def paired(a: RowOutcomes, b: RowOutcomes) -> tuple[RowOutcomes, RowOutcomes, di
             for seed, codes in row.conditions[cond].items():
                 cut.add(cond, seed, codes[offset : offset + end - start], start)
     return cut_a, cut_b, notes
-

@@ -81,9 +81,9 @@ def test_list_algos():
 
 
 def test_version_alone_and_a_bare_list_work():
-    from navbench import __version__
-
     import tomllib
+
+    from navbench import __version__
 
     result = runner.invoke(app, ["--version"])
     formats = "files: navbench-policy/2, navbench-trainer/2"

@@ -61,7 +61,8 @@ def test_a_condition_evaluated_twice_has_one_value_in_every_table(report):
     at_zero = _cells(report, "Table 4", label)[0]
     assert clean.endswith("; 1, 6") and clean == at_zero
     assert "`obstacles_2/none_0/noise_0` (4 episodes a seed)" in report
-    assert "later as `obstacles_2/runaway_0/noise_0` (6 episodes a seed); every table uses" in report
+    later = "later as `obstacles_2/runaway_0/noise_0` (6 episodes a seed); every table uses"
+    assert later in report
 
 
 def test_rows_of_one_name_are_told_apart_by_what_differs(report):
