@@ -1,8 +1,9 @@
 """What the terminal shows: the training progress display and the evaluation table (rich).
 
 On a terminal the trainer shows one live bar per seed (episodes done / total, recent success
-rate and return, steps/s, time left); elsewhere (logs, CI) it prints a plain line per seed each
-time another tenth of the run is done; ``quiet`` shows nothing but the final summary.
+rate and return, smoothed steps/s, time left); elsewhere (logs, CI) it prints a plain line per
+seed each time another tenth of the run is done, with the same numbers, the time elapsed and
+the time left; ``quiet`` shows nothing but the final summary.
 """
 
 from __future__ import annotations
@@ -25,6 +26,19 @@ from rich.progress import (
 )
 from rich.table import Table
 
+#: Weight of the newest steps/s reading in the smoothed one (an exponential moving average).
+SMOOTHING = 0.2
+
+
+def duration(seconds: float) -> str:
+    """``seconds`` as people read a duration: ``42 s``, ``3 min 05 s``, ``1 h 02 min``."""
+    whole = round(seconds)
+    if whole < 60:
+        return f"{whole} s"
+    if whole < 3600:
+        return f"{whole // 60} min {whole % 60:02d} s"
+    return f"{whole // 3600} h {whole % 3600 // 60:02d} min"
+
 
 class TrainDisplay:
     """A :class:`~navbench.training.run.TrainObserver` that draws with rich."""
@@ -39,6 +53,8 @@ class TrainDisplay:
         self.seeds: list[int] = []
         self.next_line: dict[int, int] = {}
         self.started_at = time.monotonic()
+        self.done_at_start: dict[int, int] = {}  # episodes each agent had when this began
+        self.sps: dict[int, float] = {}  # smoothed robot-steps/s per agent
 
     # context manager: the live display exists only while training runs
     def __enter__(self) -> TrainDisplay:
@@ -83,8 +99,10 @@ class TrainDisplay:
                 highlight=False,
                 soft_wrap=True,
             )
+        self.started_at = time.monotonic()
         for agent, seed in enumerate(self.seeds):
             done = min(episodes_done[agent], self.total)
+            self.done_at_start[agent] = done
             self.next_line[agent] = (done * 10 // self.total + 1) * self.total // 10
             if self.progress is not None:
                 self.tasks[agent] = self.progress.add_task(
@@ -92,18 +110,31 @@ class TrainDisplay:
                 )
 
     def progressed(self, agent: int, episodes: int, success: float, ret: float, sps: float) -> None:
+        previous = self.sps.get(agent)
+        sps = sps if previous is None else SMOOTHING * sps + (1 - SMOOTHING) * previous
+        self.sps[agent] = sps
         if self.progress is not None:
             self.progress.update(
                 self.tasks[agent], completed=episodes, success=success, ret=ret, sps=sps
             )
         elif not self.quiet and episodes >= self.next_line.get(agent, 0):
+            elapsed = time.monotonic() - self.started_at
             self.console.print(
                 f"seed {self.seeds[agent]}: {episodes}/{self.total} episodes, recent success "
-                f"{success:.0%}, return {ret:.1f}, {sps:.0f} steps/s",
+                f"{success:.0%}, return {ret:.1f}, {sps:.0f} steps/s, "
+                f"{duration(elapsed)} elapsed, {self._time_left(agent, episodes, elapsed)} left",
                 highlight=False,
                 soft_wrap=True,
             )
             self.next_line[agent] = episodes + max(1, self.total // 10)
+
+    def _time_left(self, agent: int, episodes: int, elapsed: float) -> str:
+        """The time agent ``agent`` needs for the rest of its episodes at this session's pace
+        ("?" before it has finished one here)."""
+        done_here = episodes - self.done_at_start.get(agent, 0)
+        if done_here <= 0:
+            return "?"
+        return duration(elapsed * max(self.total - episodes, 0) / done_here)
 
     def validated(self, agent: int, episode: int, success_rate: float) -> None:
         if not self.quiet:
@@ -156,7 +187,10 @@ def stop_on_interrupt(display: TrainDisplay) -> Iterator[Callable[[], bool]]:
         if requested["stop"]:
             raise KeyboardInterrupt
         requested["stop"] = True
-        display.console.print("[yellow]stopping after this step (Ctrl-C again to abort)...[/]")
+        if signum == signal.SIGTERM:  # from a scheduler or `kill`: nobody presses Ctrl-C
+            display.console.print("[yellow]terminated: stopping after this step...[/]")
+        else:
+            display.console.print("[yellow]stopping after this step (Ctrl-C again to abort)...[/]")
 
     for sig in (signal.SIGINT, signal.SIGTERM):
         with contextlib.suppress(ValueError):  # not the main thread: no handler

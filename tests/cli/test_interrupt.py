@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import yaml
 
 from tests.tiny_specs import tiny_spec
@@ -14,8 +15,10 @@ from tests.tiny_specs import tiny_spec
 NAVBENCH = Path(sys.executable).with_name("navbench")
 
 
-def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path):
-    # it exited 0, so `navbench train ... && navbench evaluate latest` evaluated an older run
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path, stop):
+    # it exited 0, so `navbench train ... && navbench evaluate latest` evaluated an older run;
+    # a SIGTERM (a scheduler, `kill`) was answered with "Ctrl-C again to abort"
     spec = tmp_path / "long.yaml"
     spec.write_text(yaml.safe_dump(tiny_spec(100_000, 0, 3, "interrupt")))
     env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
@@ -34,9 +37,11 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path):
         if line.startswith("training td3"):
             break
     time.sleep(1.0)
-    process.send_signal(signal.SIGINT)
+    process.send_signal(stop)
     rest, _ = process.communicate(timeout=120)
     output = "".join(seen) + rest
     assert process.returncode == 130, output
     assert list((tmp_path / "runs").glob("checkpoints/*/trainer.pt")), output
     assert "--resume" in output
+    said = "terminated: stopping after this step" if stop == signal.SIGTERM else "Ctrl-C again"
+    assert said in output and ("Ctrl-C" in output) == (stop == signal.SIGINT), output

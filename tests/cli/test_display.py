@@ -1,0 +1,40 @@
+"""The training display's plain lines (logs, CI): what they say and how steps/s is smoothed."""
+
+import io
+from types import SimpleNamespace
+
+from rich.console import Console
+
+from navbench.cli import display as shown
+
+
+def _spec(episodes):
+    algo = SimpleNamespace(name="td3", variant=lambda: "td3")
+    train = SimpleNamespace(episodes=episodes, seeds=[7])
+    return SimpleNamespace(
+        algo=algo,
+        train=train,
+        env=SimpleNamespace(name="w"),
+        tracking=SimpleNamespace(experiment="e"),
+    )
+
+
+def test_a_plain_progress_line_has_elapsed_time_time_left_and_a_smoothed_speed(monkeypatch):
+    """Seen: lines said only episodes, success, return and the last interval's steps/s."""
+    clock = iter([0.0, 0.0, 60.0, 120.0])
+    monkeypatch.setattr(shown.time, "monotonic", lambda: next(clock))
+    out = io.StringIO()
+    display = shown.TrainDisplay(Console(file=out, width=200), quiet=False)
+    display.started(_spec(100), "run", [20])  # resumed at episode 20
+    display.progressed(0, 30, 0.5, 1.0, 1000.0)  # 10 episodes in 60 s: 70 more take 7 min
+    display.progressed(0, 40, 0.5, 1.0, 0.0)
+    lines = out.getvalue().splitlines()
+    assert lines[1] == (
+        "seed 7: 30/100 episodes, recent success 50%, return 1.0, 1000 steps/s, "
+        "1 min 00 s elapsed, 7 min 00 s left"
+    )
+    assert "800 steps/s, 2 min 00 s elapsed, 6 min 00 s left" in lines[2]  # 0.2 of the drop
+
+
+def test_durations_read_as_people_write_them():
+    assert [shown.duration(s) for s in (4.4, 185, 3720)] == ["4 s", "3 min 05 s", "1 h 02 min"]
