@@ -29,7 +29,8 @@ def spec_validate(
     spec_file: Annotated[Path, typer.Argument(help="Spec file to check.")], set_: SetOption = None
 ) -> None:
     """Check a spec as navbench train would (its fields, a baseline named to train, the world's
-    and the learner's contracts); exit 0 if valid, 2 with one line per problem otherwise."""
+    and the learner's contracts); exit 0 if valid, 2 with one line per problem otherwise, every
+    problem at once. A sweep or campaign file is named, with the command that runs it."""
     from navbench.spec import load_spec
     from navbench.spec.explain import refuse_sweep_file
     from navbench.training.run import check_trainable

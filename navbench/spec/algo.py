@@ -7,6 +7,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from navbench.spec.keys import unknown_key
 from navbench.spec.sections import Section
 
 
@@ -77,10 +78,7 @@ class AlgoSection(Section):
             if key == NOISE_FIELD and key not in fields:
                 raise ValueError(f"{NOISE_KEY}: {self.name} has no replay to add noise to")
             if key not in fields:
-                raise ValueError(
-                    f"{key}: unknown key for {self.name} (its keys: {', '.join(keys)}; "
-                    "see navbench spec schema)"
-                )
+                raise ValueError(f"{key}: {unknown_key(key, keys, self.name)}")
         try:
             return algo.make_config(**overrides)
         except ValidationError as error:

@@ -5,6 +5,7 @@ default)."""
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -13,18 +14,28 @@ from navbench.spec.loading import load_spec, parse_set, read_spec_file
 from navbench.spec.run_spec import RunSpec
 
 #: Keys of a sweep file that a run spec does not have.
-SWEEP_KEYS = ("space", "base", "set", "direction", "sampler_seed", "study", "pruner")
+SWEEP_KEYS = ("space", "grid", "base", "set", "direction", "sampler_seed", "study", "pruner")
 
 
 def refuse_sweep_file(path: str | Path) -> None:
-    """Raise ``ValueError`` (one line) when ``path`` holds a sweep file, not a run spec."""
+    """Raise ``ValueError`` (one line) when ``path`` holds a sweep file (``space:``) or a
+    campaign file (``grid:``), not a run spec, saying what it is and the command that runs it."""
     data = read_spec_file(path)
     found = [key for key in SWEEP_KEYS if key in data]
-    if "space" in found:
-        raise ValueError(
-            f"spec file: {path} is a sweep file (it has {', '.join(found)}), not a run spec; "
-            f"run it with: navbench sweep {path}"
+    grid = data.get("grid")
+    if isinstance(grid, Mapping) and grid:
+        sizes = [len(v) if isinstance(v, list) else 1 for v in grid.values()]
+        what = (
+            f"a campaign file (a grid of {math.prod(sizes)} training runs over "
+            f"{', '.join(map(str, grid))})"
         )
+    elif "space" in found:
+        what = f"a sweep file (it has {', '.join(found)})"
+    else:
+        return
+    raise ValueError(
+        f"spec file: {path} is {what}, not a run spec; run it with: navbench sweep {path}"
+    )
 
 
 def explained(

@@ -3,16 +3,18 @@ validation with one line per problem (``section.field: what is wrong``)."""
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import tomllib
 import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
+from navbench.spec.keys import SCHEMA_HINT, unknown_key
 from navbench.spec.run_spec import RunSpec
 
 
@@ -82,30 +84,113 @@ def apply_overrides(
 
 def build_spec(data: Mapping[str, Any]) -> RunSpec:
     """Validate ``data`` into a :class:`RunSpec`; raises :class:`SpecError` with one line per
-    problem."""
+    problem, every problem of every section at once."""
     try:
         return RunSpec.model_validate(dict(data))
     except ValidationError as error:
-        raise SpecError(format_validation_error(error)) from None
+        raise SpecError(_every_problem(data, error)) from None
 
 
-def format_validation_error(error: ValidationError) -> list[str]:
-    """One line per pydantic error: ``section.field: message``."""
-    lines = []
+def _every_problem(data: Mapping[str, Any], error: ValidationError) -> list[str]:
+    """All of ``data``'s problems, ordered by section. pydantic runs a section's own checks
+    (the algorithm's hyperparameters, the world's contract) only once its fields are valid,
+    and those checks stop at their first problem; so each field found bad is set aside and
+    the rest validated again, until it validates or nothing more can be set aside."""
+    rest = copy.deepcopy(dict(data))
+    found: dict[str, int] = {}  # line -> its section's rank
+    order = list(RunSpec.model_fields)
+    current: ValidationError | None = error
+    while current is not None:
+        problems = validation_problems(current, RunSpec)
+        for path, message in problems:
+            rank = order.index(path[0]) if path and path[0] in order else len(order)
+            found.setdefault(_line(path, message), rank)
+        if not any([_set_aside(rest, path) for path, _ in problems]):
+            break
+        try:
+            RunSpec.model_validate(rest)
+            current = None
+        except ValidationError as again:
+            current = again
+    return sorted(found, key=found.__getitem__)  # stable: in the order found within a section
+
+
+def _set_aside(data: dict[str, Any], path: tuple[str, ...]) -> bool:
+    """Remove the key at ``path`` from ``data`` (a section whose ``name`` is bad, or whose
+    problem names no key of it, goes whole: its keys are checked against its name); whether
+    anything was removed."""
+    if len(path) == 2 and path[1] == "name":
+        path = path[:1]
+    node: Any = data
+    for i, part in enumerate(path):
+        if not isinstance(node, dict) or part not in node:
+            break
+        if i == len(path) - 1 or not isinstance(node[part], dict):
+            del node[part]
+            return True
+        node = node[part]
+    if path and path[0] in data:
+        del data[path[0]]
+        return True
+    return False
+
+
+def _line(path: tuple[str, ...], message: str) -> str:
+    return f"{'.'.join(path) or 'spec'}: {message}"
+
+
+def format_validation_error(
+    error: ValidationError,
+    model: type[BaseModel] | None = None,
+    owner: str = "the spec",
+    see: str | None = SCHEMA_HINT,
+) -> list[str]:
+    """One line per pydantic error: ``section.field: message`` (an unknown key of ``model``,
+    the model validated, with the nearest known key and the list of them)."""
+    problems = validation_problems(error, model, owner, see)
+    return list(dict.fromkeys(_line(path, message) for path, message in problems))
+
+
+def validation_problems(
+    error: ValidationError,
+    model: type[BaseModel] | None = None,
+    owner: str = "the spec",
+    see: str | None = SCHEMA_HINT,
+) -> list[tuple[tuple[str, ...], str]]:
+    """``(path, message)`` per pydantic error, ``path`` the keys to the bad field (``owner``
+    names ``model`` in the message of an unknown key at its top level)."""
+    problems = []
     for item in error.errors():
         loc = [str(p) for p in item["loc"] if not str(p).startswith(("function-after", "tuple["))]
-        loc = [p for p in loc if p not in ("int", "tuple[int, int]", "list[int]")]
-        where = ".".join(loc) or "spec"
+        path = tuple(p for p in loc if p not in ("int", "tuple[int, int]", "list[int]"))
         message = item["msg"]
         if item["type"] == "extra_forbidden":
-            message = "unknown key (see navbench spec schema for the allowed ones)"
+            keys = _keys_at(model, path[:-1])
+            if keys is None:
+                message = "unknown key (see navbench spec schema for the allowed ones)"
+            else:
+                section = f"the {'.'.join(path[:-1])} section" if path[:-1] else owner
+                message = unknown_key(path[-1], keys, section, see)
         message = message.removeprefix("Value error, ")
         # a contract error "field: message" raised for the whole section names its field
         head, sep, rest = message.partition(": ")
         if sep and head.replace("_", "").replace(".", "").isalnum() and " " not in head:
-            where, message = f"{where}.{head}", rest
-        lines.append(f"{where}: {message}")
-    return list(dict.fromkeys(lines))
+            path, message = (*path, *head.split(".")), rest
+        problems.append((path, message))
+    return problems
+
+
+def _keys_at(model: type[BaseModel] | None, path: tuple[str, ...]) -> list[str] | None:
+    """The field names of the section of ``model`` at ``path`` (None if not a section)."""
+    for part in path:
+        field = model.model_fields.get(part) if model is not None else None
+        if field is None:
+            return None
+        candidates = [field.annotation, *get_args(field.annotation)]
+        model = next(
+            (c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None
+        )
+    return list(model.model_fields) if model is not None else None
 
 
 def load_spec(

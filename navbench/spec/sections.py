@@ -17,6 +17,8 @@ from pydantic import (
     model_validator,
 )
 
+from navbench.spec.keys import unknown_key
+
 DEFAULT_EXPERIMENT = "navbench"
 DEFAULT_RUNS_DIR = Path("runs")
 
@@ -95,11 +97,10 @@ class _EnvSectionBase(Section):
         config_class = world_config(self.name)
         if config_class is not None:
             params = self.params()
-            unknown = sorted(set(params) - set(config_class.__dataclass_fields__))
+            keys = ["name", *config_class.__dataclass_fields__]
+            unknown = [key for key in params if key not in keys]
             if unknown:
-                raise ValueError(
-                    f"{unknown[0]}: unknown key for {self.name} (see navbench spec schema)"
-                )
+                raise ValueError(f"{unknown[0]}: {unknown_key(unknown[0], keys, self.name)}")
             try:
                 config_class(**params)
             except ValueError as error:

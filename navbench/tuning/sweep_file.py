@@ -141,7 +141,8 @@ def load_sweep(
     try:
         sweep = SweepSpec.model_validate(raw)
     except ValidationError as error:
-        raise SpecError([f"sweep.{line}" for line in format_validation_error(error)]) from None
+        lines = format_validation_error(error, SweepSpec, owner="a sweep file", see=None)
+        raise SpecError([f"sweep.{line}" for line in lines]) from None
     base_data: dict[str, Any] = {}
     if sweep.base is not None:
         base_path = (

@@ -100,6 +100,20 @@ def test_a_bad_search_dimension_is_refused(tmp_path):
     assert result.exit_code == 2 and "low <= high" in result.output
 
 
+def test_a_misspelt_sweep_key_gets_the_nearest_key_as_a_spec_key_does(tmp_path):
+    from navbench.spec import SpecError
+    from navbench.tuning.sweep_file import load_sweep
+
+    with pytest.raises(SpecError) as caught:
+        load_sweep(_files(tmp_path, {**SWEEP, "studdy": "x"}))
+    (line,) = caught.value.lines
+    assert line.startswith("sweep.studdy: unknown key for a sweep file; did you mean study?")
+    assert "its keys: base, set, space, grid" in line
+    bad = {**SWEEP, "space": {"algo.actr_lr": {"type": "float", "low": 0.1, "high": 0.2}}}
+    with pytest.raises(SpecError, match="did you mean actor_lr"):
+        load_sweep(_files(tmp_path, bad))
+
+
 class _FakeTrial:
     number = 0
 

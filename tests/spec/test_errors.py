@@ -1,0 +1,94 @@
+"""A bad spec is told in full: every problem at once, one line each, a misspelt key with the
+nearest known one; a sweep or campaign file given as a spec is named and its command given."""
+
+from pathlib import Path
+
+import pytest
+
+from navbench.spec import SpecError, build_spec
+from navbench.spec.explain import refuse_sweep_file
+from navbench.spec.keys import unknown_key
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _lines(data: dict) -> list[str]:
+    with pytest.raises(SpecError) as caught:
+        build_spec(data)
+    assert str(caught.value) == "\n".join(caught.value.lines)
+    return caught.value.lines
+
+
+def test_every_problem_of_a_spec_is_told_at_once_across_sections():
+    # it told algo.noise_std only: the algorithm's own checks ran once the section's fields
+    # were valid, and the world's contract likewise
+    lines = _lines(
+        {
+            "env": {"n_obstacls": 3, "robot_radius": -1},
+            "algo": {"gamma": 1.5, "noise_std": -0.1, "tau": 5},
+            "train": {"episodes": 0},
+            "trian": {},
+        }
+    )
+    fields = [line.split(": ")[0] for line in lines]
+    assert fields == [
+        "env.robot_radius",
+        "env.n_obstacls",
+        "algo.noise_std",
+        "algo.gamma",
+        "algo.tau",
+        "train.episodes",
+        "trian",
+    ], lines
+    assert "did you mean n_obstacles?" in lines[1] and "did you mean train?" in lines[-1]
+    assert "(dl-ddpg)" in lines[3]
+
+
+def test_a_bad_name_is_told_alone_not_with_the_keys_it_would_take():
+    lines = _lines({"algo": {"name": "ppo", "clip_range": 0.2}, "env": {"name": "Maze-v9"}})
+    assert [line.split(": ")[0] for line in lines] == ["env.name", "algo.name"], lines
+
+
+def test_one_problem_is_one_line_as_before():
+    assert len(_lines({"algo": {"name": "reactive", "noise_std": 0.1}})) == 1
+    assert len(_lines({"env": {"n_obstacles": 900}})) == 1
+
+
+@pytest.mark.parametrize(
+    ("data", "field", "meant", "listed"),
+    [
+        ({"env": {"max_sped": 1.0}}, "env.max_sped", "max_speed", "navbench/IndoorNav-v0"),
+        ({"env": {"reward": {"progres": 1.0}}}, "env.reward.progres", "progress", "collision"),
+        ({"train": {"epsiodes": 5}}, "train.epsiodes", "episodes", "validate_every"),
+        ({"tracking": {"experimnet": "x"}}, "tracking.experimnet", "experiment", "out"),
+        ({"algo": {"name": "sac", "alpha_rl": 0.1}}, "algo.alpha_rl", "alpha_lr", "sac"),
+        ({"trian": {"episodes": 5}}, "trian", "train", "tracking"),
+    ],
+)
+def test_a_misspelt_key_of_any_section_gets_the_nearest_key_and_the_list(
+    data, field, meant, listed
+):
+    (line,) = _lines(data)
+    assert line.startswith(f"{field}: unknown key for "), line
+    assert f"did you mean {meant}?" in line and "its keys: " in line and listed in line, line
+
+
+def test_unknown_key_names_the_nearest_key_only_when_one_is_near():
+    assert unknown_key("gama", ["gamma", "tau"], "td3") == (
+        "unknown key for td3; did you mean gamma? (its keys: gamma, tau; "
+        "see navbench spec schema --fields)"
+    )
+    assert "did you mean" not in unknown_key("zzz", ["gamma", "tau"], "td3", see=None)
+    assert unknown_key("zzz", ["gamma"], "td3", see=None).endswith("(its keys: gamma)")
+
+
+def test_a_campaign_file_is_named_with_its_runs_and_its_command():
+    path = EXAMPLES / "paper" / "campaign.yaml"
+    with pytest.raises(ValueError, match="campaign") as caught:
+        refuse_sweep_file(path)
+    message = str(caught.value)
+    assert "\n" not in message and f"run it with: navbench sweep {path}" in message
+    assert "9 training runs" in message and "algo.name, train.seeds" in message
+    with pytest.raises(ValueError, match="is a sweep file"):
+        refuse_sweep_file(EXAMPLES / "sweep.yaml")
+    refuse_sweep_file(EXAMPLES / "quick.yaml")  # a run spec passes
