@@ -9,18 +9,54 @@ from typing import Annotated
 import typer
 
 from navbench.cli.app import SetOption, SpecFile, bad_input, console, spec_app
+from navbench.cli.shortcuts import (
+    Algo,
+    Device,
+    Episodes,
+    Experiment,
+    NoiseStd,
+    Obstacles,
+    Out,
+    Seeds,
+    TrackingUri,
+    shortcuts,
+)
 
 
 @spec_app.command("show")
-def spec_show(spec_file: SpecFile = None, set_: SetOption = None) -> None:
+def spec_show(
+    spec_file: SpecFile = None,
+    algo: Algo = None,
+    noise_std: NoiseStd = None,
+    episodes: Episodes = None,
+    seeds: Seeds = None,
+    obstacles: Obstacles = None,
+    experiment: Experiment = None,
+    tracking_uri: TrackingUri = None,
+    out: Out = None,
+    device: Device = None,
+    set_: SetOption = None,
+) -> None:
     """Print the spec as it will be used (every hyperparameter resolved), as YAML with a
-    comment per value: file, flag, preset (the algorithm's) or default (navbench's)."""
+    comment per value: file, flag, preset (the algorithm's) or default (navbench's). Takes
+    navbench train's shortcut flags."""
     from navbench.spec.explain import explained, refuse_sweep_file
 
     with bad_input():
+        flags = shortcuts(
+            algo=algo,
+            noise_std=noise_std,
+            episodes=episodes,
+            seeds=seeds,
+            obstacles=obstacles,
+            experiment=experiment,
+            tracking_uri=tracking_uri,
+            out=out,
+            device=device,
+        )
         if spec_file is not None:
             refuse_sweep_file(spec_file)
-        text = explained(spec_file, set_ or [])
+        text = explained(spec_file, set_ or [], flags)
     print(text, end="")
 
 

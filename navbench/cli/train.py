@@ -12,50 +12,34 @@ from typing import Annotated, Any
 
 import typer
 
-from navbench.cli.app import OLD_OUT as OLD
 from navbench.cli.app import SetOption, SpecFile, app, bad_input, console, fail
 from navbench.cli.display import phase_table
+from navbench.cli.shortcuts import (
+    Algo,
+    Device,
+    Episodes,
+    Experiment,
+    NoiseStd,
+    Obstacles,
+    Out,
+    Seeds,
+    TrackingUri,
+    shortcuts,
+)
 
 #: The exit status of a training stopped before its budget (128 + SIGINT, as shells expect).
 INTERRUPTED = 130
 
 
-def _shortcuts(
-    *,
-    algo: str | None,
-    noise_std: float | None,
-    episodes: int | None,
-    seeds: str | None,
-    obstacles: str | None,
-    experiment: str | None,
-    tracking_uri: str | None,
-    out: Path | None,
-    device: str | None,
-) -> dict[str, object]:
-    from navbench.spec import parse_int_list, parse_obstacles
-
-    return {
-        "algo.name": algo,
-        "algo.noise_std": noise_std,
-        "train.episodes": episodes,
-        "train.seeds": parse_int_list(seeds, "--seeds") if seeds is not None else None,
-        "env.n_obstacles": parse_obstacles(obstacles) if obstacles is not None else None,
-        "tracking.experiment": experiment,
-        "tracking.tracking_uri": tracking_uri,
-        "tracking.out": str(out) if out is not None else None,
-        "train.device": device,
-    }
-
-
 def _checked_spec(
-    spec_file: Path | None, set_: list[str] | None, shortcuts: dict[str, object]
+    spec_file: Path | None, set_: list[str] | None, flags: dict[str, object]
 ) -> tuple[Any, Any]:
     """The spec to train, checked, and a tracker on its store (raises on bad input)."""
     from navbench.spec import load_spec
     from navbench.tracking import Tracker
     from navbench.training.run import check_trainable
 
-    spec = load_spec(spec_file, set_ or [], shortcuts)
+    spec = load_spec(spec_file, set_ or [], flags)
     check_trainable(spec)
     return spec, Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
 
@@ -71,28 +55,6 @@ def stopped_by_outage() -> Iterator[None]:
         raise fail(str(error), code=1) from None
 
 
-Algo = Annotated[str | None, typer.Option(help="Algorithm (navbench list algos).")]
-NoiseStd = Annotated[
-    float | None,
-    typer.Option(
-        help="Replay noise std of any off-policy learner (algo.noise_std; td3 -> dl-td3)."
-    ),
-]
-Episodes = Annotated[int | None, typer.Option(help="Training episodes per seed.")]
-Seeds = Annotated[str | None, typer.Option(help="Seeds, e.g. 0,1,2 (one agent each).")]
-Obstacles = Annotated[str | None, typer.Option(help="Obstacle count (150) or range (100-200).")]
-Experiment = Annotated[str | None, typer.Option(help="MLflow experiment.")]
-TrackingUri = Annotated[
-    str | None, typer.Option(help="MLflow tracking URI (default: sqlite under --out).")
-]
-Out = Annotated[
-    Path | None,
-    typer.Option("--runs", "--out", help=f"Folder of the local store (default: runs){OLD}."),
-]
-Device = Annotated[
-    str | None,
-    typer.Option(help="Where the agents learn: cpu (default) or cuda; with --resume too."),
-]
 Resume = Annotated[
     str | None, typer.Option(help="Continue the training run with this MLflow run id.")
 ]
@@ -135,7 +97,7 @@ def train(
                 )
             stopped = exp.open_resume(resume, tracking_uri, out or DEFAULT_RUNS_DIR, device)
         else:
-            shortcuts = _shortcuts(
+            flags = shortcuts(
                 algo=algo,
                 noise_std=noise_std,
                 episodes=episodes,
@@ -146,7 +108,7 @@ def train(
                 out=out,
                 device=device,
             )
-            spec, tracker = _checked_spec(spec_file, set_, shortcuts)
+            spec, tracker = _checked_spec(spec_file, set_, flags)
     start = time.perf_counter()
     with (
         stop_on_interrupt(display) as stop,

@@ -1,7 +1,9 @@
-"""``navbench spec``: a bad spec told in full, a campaign file named."""
+"""``navbench spec``: a bad spec told in full, a campaign file named, and ``spec show`` with
+train's shortcut flags."""
 
 from pathlib import Path
 
+import yaml
 from typer.testing import CliRunner
 
 from navbench.cli import app
@@ -33,3 +35,18 @@ def test_validate_of_a_campaign_file_says_what_it_is_and_how_to_run_it():
     (line,) = result.output.strip().splitlines()
     assert "is a campaign file (a grid of 9 training runs" in line
     assert line.endswith(f"run it with: navbench sweep {path}")
+
+
+def test_spec_show_takes_trains_shortcut_flags(tmp_path):
+    flags = ["--algo", "td3", "--episodes", "7", "--seeds", "4,5", "--obstacles", "10-20"]
+    flags += ["--noise-std", "0.1", "--experiment", "x", "--runs", str(tmp_path), "--device", "cpu"]
+    result = runner.invoke(app, ["spec", "show", str(EXAMPLES / "quick.yaml"), *flags])
+    assert result.exit_code == 0, result.output
+    data = yaml.safe_load(result.output)
+    assert data["algo"]["name"] == "td3" and data["algo"]["noise_std"] == 0.1
+    assert data["train"]["episodes"] == 7 and data["train"]["seeds"] == [4, 5]
+    assert data["env"]["n_obstacles"] == [10, 20] and data["tracking"]["out"] == str(tmp_path)
+    assert "  episodes: 7  # flag" in result.output and "  seeds: [4, 5]  # flag" in result.output
+    assert "  batch_size: 128  # file" in result.output
+    bad = runner.invoke(app, ["spec", "show", "--seeds", "0,x"])
+    assert bad.exit_code == 2 and "--seeds" in bad.output
