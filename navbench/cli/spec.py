@@ -7,8 +7,11 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich import box
+from rich.table import Table
+from rich.text import Text
 
-from navbench.cli.app import SetOption, SpecFile, bad_input, console, spec_app
+from navbench.cli.app import SetOption, SpecFile, bad_input, console, fail, spec_app
 from navbench.cli.shortcuts import (
     Algo,
     Device,
@@ -82,17 +85,68 @@ def spec_validate(
     )
 
 
+Fields = Annotated[
+    bool,
+    typer.Option(
+        "--fields", help="A table per section to read (field, type, default, meaning) instead."
+    ),
+]
+FieldsAlgo = Annotated[
+    str | None,
+    typer.Option(
+        "--algo", help="With --fields: this algorithm's hyperparameters (default: dl-ddpg)."
+    ),
+]
+
+
 @spec_app.command("schema")
 def spec_schema(
     out: Annotated[Path | None, typer.Option(help="Write the JSON schema here.")] = None,
+    fields: Fields = False,
+    algo: FieldsAlgo = None,
 ) -> None:
-    """The RunSpec JSON schema (for editors and validators), each algorithm's fields included."""
+    """The RunSpec JSON schema (for editors and validators), each algorithm's fields included;
+    with --fields, every field as a table: its type and bounds, default and meaning."""
     from navbench.atomic import atomic_write_text
     from navbench.spec import spec_json_schema
 
+    if fields:
+        if out is not None:
+            raise fail("--out: writes the JSON schema; --fields prints tables, drop one of them")
+        with bad_input():
+            _print_fields(algo)
+        return
+    if algo is not None:
+        raise fail("--algo: goes with --fields (the JSON schema has every algorithm's fields)")
     text = json.dumps(spec_json_schema(), indent=2)
     if out is None:
         print(text)
     else:
         atomic_write_text(out, text + "\n")
         console.print(f"schema written to {out}")
+
+
+def _print_fields(algo: str | None) -> None:
+    """A rich table per spec section; the algo one with ``algo``'s hyperparameters."""
+    from navbench.agents import ALGOS
+    from navbench.spec import AlgoSection
+    from navbench.spec.fields import spec_fields
+
+    name = algo or AlgoSection.model_fields["name"].default
+    for section, rows in spec_fields(name).items():
+        title = f"{section}: ({name})" if section == "algo" else f"{section}:"
+        table = Table(title=title, title_justify="left", box=box.SIMPLE_HEAD)
+        widest = max((len(row.key) for row in rows), default=5)
+        table.add_column("field", no_wrap=True, min_width=widest)
+        table.add_column("type", overflow="fold", max_width=16)  # folded, never cut short
+        table.add_column("default", overflow="fold", max_width=12)
+        table.add_column("meaning", overflow="fold", min_width=20)
+        for row in rows:  # Text: "[int, int]" is a value, not rich markup
+            table.add_row(*(Text(cell) for cell in (row.key, row.type, row.default, row.meaning)))
+        console.print(table)
+    others = ", ".join(entry.name for entry in ALGOS if entry.name != name)
+    console.print(
+        f"algo: takes the chosen algorithm's own keys; another's: navbench spec schema "
+        f"--fields --algo NAME ({others}). A key left out or null takes the preset's value.",
+        highlight=False,
+    )

@@ -1,6 +1,7 @@
-"""``navbench spec``: a bad spec told in full, a campaign file named, and ``spec show`` with
-train's shortcut flags."""
+"""``navbench spec``: a bad spec told in full, a campaign file named, the fields as tables,
+and ``spec show`` with train's shortcut flags."""
 
+import json
 from pathlib import Path
 
 import yaml
@@ -35,6 +36,26 @@ def test_validate_of_a_campaign_file_says_what_it_is_and_how_to_run_it():
     (line,) = result.output.strip().splitlines()
     assert "is a campaign file (a grid of 9 training runs" in line
     assert line.endswith(f"run it with: navbench sweep {path}")
+
+
+def test_schema_fields_prints_a_table_per_section():
+    result = runner.invoke(app, ["spec", "schema", "--fields"])
+    assert result.exit_code == 0, result.output
+    text = result.output
+    for title in ("env:", "algo: (dl-ddpg)", "train:", "eval:", "tracking:"):
+        assert title in text, title
+    rows = {line.split()[0]: line for line in text.splitlines() if line.strip()}
+    assert "float > 0" in rows["max_speed"] and "top speed (m/s)" in rows["max_speed"]
+    assert "[100, 200]" in rows["n_obstacles"] and "reward.collision" in rows
+    assert "float in [0, 1]" in rows["gamma"] and "0.99" in rows["gamma"]
+    assert "--fields --algo NAME" in text and "td3" in text
+    sac = runner.invoke(app, ["spec", "schema", "--fields", "--algo", "sac"])
+    assert sac.exit_code == 0 and "alpha_lr" in sac.output and "policy_delay" not in sac.output
+    unknown = runner.invoke(app, ["spec", "schema", "--fields", "--algo", "ppo"])
+    assert unknown.exit_code == 2 and "unknown algorithm 'ppo'" in unknown.output
+    assert runner.invoke(app, ["spec", "schema", "--algo", "sac"]).exit_code == 2
+    plain = runner.invoke(app, ["spec", "schema"])  # the JSON schema, as before
+    assert plain.exit_code == 0 and "properties" in json.loads(plain.output)
 
 
 def test_spec_show_takes_trains_shortcut_flags(tmp_path):
