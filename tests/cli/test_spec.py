@@ -1,0 +1,73 @@
+"""``navbench spec``: a bad spec told in full, a campaign file named, the fields as tables,
+and ``spec show`` with train's shortcut flags."""
+
+import json
+from pathlib import Path
+
+import yaml
+from typer.testing import CliRunner
+
+from navbench.cli import app
+
+runner = CliRunner()
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_validate_tells_every_problem_one_line_each(tmp_path):
+    spec = tmp_path / "bad.yaml"
+    spec.write_text("algo:\n  gamma: 1.5\n  noise_std: -0.1\nenv:\n  n_obstacls: 3\n")
+    result = runner.invoke(app, ["spec", "validate", str(spec)])
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert [line.split(": ")[1] for line in lines] == [
+        "env.n_obstacls",
+        "algo.noise_std",
+        "algo.gamma",
+    ]
+    assert all(line.startswith("error: ") for line in lines)
+    assert "did you mean n_obstacles?" in lines[0] and "Traceback" not in result.output
+
+
+def test_validate_of_a_campaign_file_says_what_it_is_and_how_to_run_it():
+    # it listed base, study, evaluate, set and grid as five unknown keys
+    path = EXAMPLES / "paper" / "campaign.yaml"
+    result = runner.invoke(app, ["spec", "validate", str(path)])
+    assert result.exit_code == 2
+    (line,) = result.output.strip().splitlines()
+    assert "is a campaign file (a grid of 9 training runs" in line
+    assert line.endswith(f"run it with: navbench sweep {path}")
+
+
+def test_schema_fields_prints_a_table_per_section():
+    result = runner.invoke(app, ["spec", "schema", "--fields"])
+    assert result.exit_code == 0, result.output
+    text = result.output
+    for title in ("env:", "algo: (dl-ddpg)", "train:", "eval:", "tracking:"):
+        assert title in text, title
+    rows = {line.split()[0]: line for line in text.splitlines() if line.strip()}
+    assert "float > 0" in rows["max_speed"] and "top speed (m/s)" in rows["max_speed"]
+    assert "[100, 200]" in rows["n_obstacles"] and "reward.collision" in rows
+    assert "float in [0, 1]" in rows["gamma"] and "0.99" in rows["gamma"]
+    assert "--fields --algo NAME" in text and "td3" in text
+    sac = runner.invoke(app, ["spec", "schema", "--fields", "--algo", "sac"])
+    assert sac.exit_code == 0 and "alpha_lr" in sac.output and "policy_delay" not in sac.output
+    unknown = runner.invoke(app, ["spec", "schema", "--fields", "--algo", "ppo"])
+    assert unknown.exit_code == 2 and "unknown algorithm 'ppo'" in unknown.output
+    assert runner.invoke(app, ["spec", "schema", "--algo", "sac"]).exit_code == 2
+    plain = runner.invoke(app, ["spec", "schema"])  # the JSON schema, as before
+    assert plain.exit_code == 0 and "properties" in json.loads(plain.output)
+
+
+def test_spec_show_takes_trains_shortcut_flags(tmp_path):
+    flags = ["--algo", "td3", "--episodes", "7", "--seeds", "4,5", "--obstacles", "10-20"]
+    flags += ["--noise-std", "0.1", "--experiment", "x", "--runs", str(tmp_path), "--device", "cpu"]
+    result = runner.invoke(app, ["spec", "show", str(EXAMPLES / "quick.yaml"), *flags])
+    assert result.exit_code == 0, result.output
+    data = yaml.safe_load(result.output)
+    assert data["algo"]["name"] == "td3" and data["algo"]["noise_std"] == 0.1
+    assert data["train"]["episodes"] == 7 and data["train"]["seeds"] == [4, 5]
+    assert data["env"]["n_obstacles"] == [10, 20] and data["tracking"]["out"] == str(tmp_path)
+    assert "  episodes: 7  # flag" in result.output and "  seeds: [4, 5]  # flag" in result.output
+    assert "  batch_size: 128  # file" in result.output
+    bad = runner.invoke(app, ["spec", "show", "--seeds", "0,x"])
+    assert bad.exit_code == 2 and "--seeds" in bad.output
