@@ -38,9 +38,13 @@ def sweep(
         loaded, base = load_sweep(sweep_file, study, episodes)
         check_reachable(tracking_uri or "")
         check_budget(loaded, base, storage or default_storage(out))
+    from navbench.training.budget import budget_warning
     from navbench.tuning.pruning import describe
 
     console.print(describe(loaded), highlight=False)
+    short = budget_warning(base, base.train.episodes)  # e.g. --episodes 150, 2 000 to start
+    if short is not None:
+        console.print(f"[yellow]warning:[/] each trial's {short}", highlight=False)
     result = run_sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )
@@ -53,6 +57,10 @@ def sweep(
     folder = out / "sweeps" / name
     for file in sorted(folder.glob("*")):
         console.print(f"wrote {file}")
+    best = folder / "best.yaml"
+    lines = best.read_text().splitlines() if best.is_file() else []
+    for line in (line for line in lines if line.startswith("# a tie")):
+        console.print(f"[yellow]{line.removeprefix('# ')}[/]", highlight=False)
     from navbench.redaction import mask_uri
 
     console.print(f"dashboard: optuna-dashboard {mask_uri(storage or default_storage(out))}")

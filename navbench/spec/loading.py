@@ -100,11 +100,13 @@ def _every_problem(data: Mapping[str, Any], error: ValidationError) -> list[str]
     found: dict[str, int] = {}  # line -> its section's rank
     order = list(RunSpec.model_fields)
     current: ValidationError | None = error
+    aside: set[tuple[str, ...]] = set()  # a field set aside takes its default: not the user's
     while current is not None:
-        problems = validation_problems(current, RunSpec)
+        problems = [(p, m) for p, m in validation_problems(current, RunSpec) if p not in aside]
         for path, message in problems:
             rank = order.index(path[0]) if path and path[0] in order else len(order)
             found.setdefault(_line(path, message), rank)
+        aside |= {path for path, _ in problems}
         if not any([_set_aside(rest, path) for path, _ in problems]):
             break
         try:

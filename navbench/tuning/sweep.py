@@ -346,8 +346,23 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
         else:  # trials of navbench before 0.2
             spec = trial_spec(base, best.params, f"best-of-{sweep.study}")
         header = f"# best of study {sweep.study}: trial {best.number}, objective {best.value:.4f}\n"
+        header += tie_note(complete, best.value)
         files.append(atomic_write_text(folder / "best.yaml", header + spec.to_yaml()))
     return files
+
+
+def tie_note(complete: Any, best: float) -> str:
+    """Comment lines for ``best.yaml`` when other finished trials scored the same as the best
+    one (then it is the first of them, not a better setting), else ""."""
+    tied = sum(t.value == best for t in complete)
+    if tied < 2:
+        return ""
+    every = "every finished trial" if tied == len(complete) else f"{tied} finished trials"
+    why = " (nothing learned: train longer with --episodes)" if best == 0 else ""
+    return (
+        f"# a tie: {every} scored {best:.4f}{why}; this is the first of them, not a better "
+        "setting\n"
+    )
 
 
 def _shown(sweep: SweepSpec, name: str, value: Any) -> Any:

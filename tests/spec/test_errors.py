@@ -92,3 +92,15 @@ def test_a_campaign_file_is_named_with_its_runs_and_its_command():
     with pytest.raises(ValueError, match="is a sweep file"):
         refuse_sweep_file(EXAMPLES / "sweep.yaml")
     refuse_sweep_file(EXAMPLES / "quick.yaml")  # a run spec passes
+
+
+def test_a_field_set_aside_is_not_blamed_again_for_its_default():
+    """Seen: ``learning_starts: 5000`` over a buffer of 2000 also gave a second line blaming
+    ``learning_starts: 100000`` -- the default that stood in once the bad value was set aside."""
+    from navbench.spec import SpecError, build_spec
+
+    with pytest.raises(SpecError) as refused:
+        build_spec({"algo": {"name": "td3", "learning_starts": 5000, "buffer_size": 2000}})
+    assert refused.value.lines == [
+        "algo.learning_starts: 5000 exceeds buffer_size 2000; learning could never start (td3)"
+    ]

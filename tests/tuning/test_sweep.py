@@ -235,3 +235,35 @@ def test_study_and_episodes_flags_override_the_file(tmp_path):
         app, ["sweep", str(sweep_file), "--episodes", "0", "--out", str(tmp_path / "none")]
     )
     assert refused.exit_code == 2 and not (tmp_path / "none").exists()
+
+
+def test_a_budget_that_ends_before_learning_warns_and_a_tie_at_zero_says_so(tmp_path):
+    """Seen: ``--episodes 150`` with ``learning_starts: 2000`` ran a whole study that learned
+    nothing, and ``best.yaml`` presented the first of its zero-scoring trials as the best."""
+    base = {**BASE, "algo": {**BASE["algo"], "learning_starts": 1900}}
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(base))
+    sweep_file = tmp_path / "sweep.yaml"
+    sweep_file.write_text(yaml.safe_dump({**SWEEP, "study": "early", "n_startup_trials": 1}))
+    out = tmp_path / "runs"
+    args = ["sweep", str(sweep_file), "--trials", "2", "--episodes", "4", "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "warning: each trial's learning starts after the budget ends: it never learns" in (
+        result.output
+    )
+    assert "(algo.learning_starts 1900 transitions" in result.output
+    best = (out / "sweeps" / "early" / "best.yaml").read_text()
+    tie = (
+        "a tie: every finished trial scored 0.0000 (nothing learned: train longer with --episodes)"
+    )
+    assert f"# {tie}" in best and tie in result.output
+
+
+def test_a_budget_with_time_to_learn_gets_no_warning():
+    from navbench.spec import build_spec
+    from navbench.training.budget import budget_warning, exploration_episodes
+
+    spec = build_spec(BASE)  # 100 transitions to start: a few random episodes of 30 steps
+    assert 1 < exploration_episodes(spec) < 10
+    assert budget_warning(spec, 100) is None
+    assert "at about episode" in budget_warning(spec, int(exploration_episodes(spec)) + 2)
