@@ -89,9 +89,9 @@ class _LockedOnce:
 def test_report_sweep_and_evaluation_calls_survive_a_locked_store(tmp_path: Path, monkeypatch):
     # they called MLflow's client directly and so skipped the tracker's locked-store retry
     from navbench import tracking
-    from navbench.evaluation.targets import latest_training_run
     from navbench.reporting.tables import collect
     from navbench.tracking import KIND_TAG
+    from navbench.training.run import latest_training_run
 
     monkeypatch.setattr(tracking.time, "sleep", lambda seconds: None)
     tracker = Tracker.connect(None, tmp_path)

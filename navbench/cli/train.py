@@ -94,7 +94,11 @@ Device = Annotated[
     typer.Option(help="Where the agents learn: cpu (default) or cuda; with --resume too."),
 ]
 Resume = Annotated[
-    str | None, typer.Option(help="Continue the training run with this MLflow run id.")
+    str | None,
+    typer.Option(
+        help="Continue the training run with this MLflow run id; 'latest': the newest one "
+        "that can be resumed ('latest:<run name>': of that name)."
+    ),
 ]
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")]
 Profile = Annotated[

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
+from navbench.training.run import resolve_latest
 
 #: The file or ``module:function`` behind an external agent's evaluation run.
 SOURCE_TAG = "navbench.source"
@@ -84,11 +85,7 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
     if path.suffix in (".pt", ".pth") or "/" in target:
         raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no file {target}")
     tracker = Tracker.connect(tracking_uri, out, create=False)
-    if target == "latest":
-        target = latest_training_run(tracker)
-    elif target.startswith("latest:"):
-        target = latest_training_run(tracker, target.removeprefix("latest:"))
-    return run_target(tracker, target)
+    return run_target(tracker, resolve_latest(tracker, target))
 
 
 def file_target(path: Path) -> EvaluationTarget:
@@ -373,23 +370,3 @@ def attach_baseline_run(
     target.parent_run_id = run_id
     target.tracker = tracker
     target.own_run = True
-
-
-def latest_training_run(tracker: Tracker, run_name: str | None = None) -> str:
-    """The id of the most recently started finished training run in the store (of that
-    ``run_name`` if given)."""
-    experiments = [e.experiment_id for e in tracker.experiments()]
-    query = f"tags.`{KIND_TAG}` = 'train' and attributes.status = 'FINISHED'"
-    if run_name is not None:
-        if "'" in run_name:
-            raise TrackingError(f"RUN_ID_OR_CHECKPOINT: a run name with a quote: {run_name}")
-        query += f" and attributes.run_name = '{run_name}'"
-    runs = tracker.search_runs(
-        experiments, query, order_by=["attributes.start_time DESC"], max_results=200
-    )
-    # a sweep's trials are not what a user means by "latest" (name one to evaluate it)
-    runs = [r for r in runs if run_name is not None or "navbench.trial" not in r.data.tags]
-    if not runs:
-        which = "training run" if run_name is None else f"training run named {run_name!r}"
-        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no finished {which} in the store yet")
-    return runs[0].info.run_id

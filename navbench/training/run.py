@@ -19,7 +19,7 @@ from typing import Any, Protocol
 
 from navbench.agents.registry import NOISE_FIELD
 from navbench.atomic import atomic_write_bytes
-from navbench.spec import RunSpec, SpecError, build_spec
+from navbench.spec import DEFAULT_RUNS_DIR, RunSpec, SpecError, build_spec
 from navbench.tracking import (
     GROUP_TAG,
     KIND_TAG,
@@ -29,6 +29,9 @@ from navbench.tracking import (
     git_commit,
 )
 from navbench.training.tracked_loop import CHECKPOINT_NAME, TrackedLoop, TrainOutcome, run_dir
+
+#: The tag that marks a sweep's trial run (``latest`` leaves them out unless named).
+TRIAL_TAG = "navbench.trial"
 
 
 class TrainObserver(Protocol):
@@ -208,9 +211,11 @@ def open_resume(
     run_id: str, tracking_uri: str | None, out: Path, device: str | None = None
 ) -> Resumable:
     """Check that ``run_id`` is a stopped training run with a checkpoint and load it (on
-    ``device``, default the run's ``train.device``); raises :class:`TrackingError` (unknown
-    run, finished run, no checkpoint, no such device) before changing anything."""
+    ``device``, default the run's ``train.device``); ``latest`` (``latest:<run name>``) is the
+    newest one that can be resumed (:func:`resolve_latest`). Raises :class:`TrackingError`
+    (unknown run, finished run, no checkpoint, no such device) before changing anything."""
     tracker = Tracker.connect(tracking_uri, out, create=False)
+    run_id = resolve_latest(tracker, run_id, resumable=True, out=out)
     run = tracker.get_run(run_id)
     if run.data.tags.get(KIND_TAG) != "train":
         raise TrackingError(f"--resume: run {run_id} is not a navbench training run")
@@ -279,3 +284,55 @@ def resume(
         run.spec, run.tracker, run.parent_run_id, run.children, run.trainer, observer or _Silent()
     )
     return loop.run(should_stop)
+
+
+def resolve_latest(
+    tracker: Tracker, target: str, *, resumable: bool = False, out: Path = DEFAULT_RUNS_DIR
+) -> str:
+    """``target`` as a run id: ``latest`` is the newest training run of the store and
+    ``latest:<run name>`` the newest of that name (:func:`latest_training_run`, finished ones
+    or, with ``resumable``, ones that can be resumed); anything else is returned as it is."""
+    if target == "latest":
+        return latest_training_run(tracker, resumable=resumable, out=out)
+    if target.startswith("latest:"):
+        name = target.removeprefix("latest:")
+        return latest_training_run(tracker, name, resumable=resumable, out=out)
+    return target
+
+
+def latest_training_run(
+    tracker: Tracker,
+    run_name: str | None = None,
+    *,
+    resumable: bool = False,
+    out: Path = DEFAULT_RUNS_DIR,
+) -> str:
+    """The id of the most recently started finished training run in the store (of that
+    ``run_name`` if given); with ``resumable``, of the most recently started one that can be
+    resumed instead: not finished, with a checkpoint under ``out`` or in the store. A sweep's
+    trials count only when named. Raises :class:`TrackingError` (one line) if there is none."""
+    option = "--resume" if resumable else "RUN_ID_OR_CHECKPOINT"
+    experiments = [e.experiment_id for e in tracker.experiments()]
+    status = "!=" if resumable else "="
+    query = f"tags.`{KIND_TAG}` = 'train' and attributes.status {status} 'FINISHED'"
+    if run_name is not None:
+        if "'" in run_name:
+            raise TrackingError(f"{option}: a run name with a quote: {run_name}")
+        query += f" and attributes.run_name = '{run_name}'"
+    runs = tracker.search_runs(
+        experiments, query, order_by=["attributes.start_time DESC"], max_results=200
+    )
+    # a sweep's trials are not what a user means by "latest" (name one to evaluate it)
+    ids = (r.info.run_id for r in runs if run_name is not None or TRIAL_TAG not in r.data.tags)
+    if resumable:
+        ids = (run_id for run_id in ids if has_checkpoint(tracker, run_id, out))
+    found = next(ids, None)
+    if found is None:
+        which = "training run" if run_name is None else f"training run named {run_name!r}"
+        if resumable:
+            raise TrackingError(
+                f"{option}: no stopped {which} with a checkpoint in the store "
+                "(nothing to resume; navbench train starts one)"
+            )
+        raise TrackingError(f"{option}: no finished {which} in the store yet")
+    return found

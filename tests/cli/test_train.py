@@ -179,6 +179,15 @@ def _histories(tracker, parent_id, key="episode_return"):
     }
 
 
+def _training_run(tracker, status):
+    """A training run with no checkpoint, started now, ended with ``status``."""
+    from navbench.tracking import KIND_TAG
+
+    run = tracker.start_run(tracker.experiment_id("tests"), "td3-train", {KIND_TAG: "train"}, {})
+    tracker.set_status(run, status)
+    return run
+
+
 @pytest.mark.parametrize("how", ["ctrl-c", "crash"])
 def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_path, how):
     _, straight_out, straight_id, _ = trained
@@ -204,7 +213,11 @@ def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_p
         parent_id = first.parent_run_id
     tracker = _tracker(out)
     assert tracker.get_run(parent_id).info.status == "KILLED"
-    resume = ["train", "--resume", parent_id, "--out", str(out)]
+    # newer runs `--resume latest` must pass over: finished, and stopped before a checkpoint
+    _training_run(tracker, "FINISHED")
+    _training_run(tracker, "KILLED")
+    target = "latest" if how == "ctrl-c" else parent_id
+    resume = ["train", "--resume", target, "--out", str(out)]
     refused = runner.invoke(app, [*resume, "--device", "gpu"])
     assert refused.exit_code == 2 and "--device: must be cpu or cuda" in refused.output
     # a checkpoint continues on any device; naming one on resume is allowed and recorded
@@ -294,6 +307,16 @@ def test_resume_of_an_unknown_run_in_an_existing_store(trained):
     _, out, _, _ = trained
     result = runner.invoke(app, ["train", "--resume", "0" * 32, "--out", str(out)])
     assert result.exit_code == 2 and "no run" in result.output and "Traceback" not in result.output
+
+
+def test_resume_latest_with_nothing_to_resume(trained):
+    _, out, _, _ = trained  # its only training run finished
+    result = runner.invoke(app, ["train", "--resume", "latest", "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert "--resume: no stopped training run with a checkpoint" in result.output
+    assert len(result.output.strip().splitlines()) == 1
+    named = runner.invoke(app, ["train", "--resume", "latest:nosuch", "--out", str(out)])
+    assert named.exit_code == 2 and "named 'nosuch'" in named.output
 
 
 def test_bad_evaluate_input_is_refused(trained, tmp_path):

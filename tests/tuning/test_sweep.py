@@ -79,7 +79,7 @@ def test_two_workers_then_a_resume(tmp_path):
     assert len(pd.read_csv(out / "sweeps" / "tiny" / "trials.csv")) == 4
     # a finished sweep leaves no run RUNNING, and `latest` is not one of its trials
     assert {r.info.status for r in runs} == {"FINISHED"}
-    from navbench.evaluation.targets import latest_training_run
+    from navbench.training.run import latest_training_run
 
     with pytest.raises(Exception, match="no finished training run"):
         latest_training_run(tracker)
