@@ -10,9 +10,26 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from typer.core import TyperGroup
+
+#: The order ``navbench --help`` lists the commands in: a user's workflow, not the alphabet.
+COMMAND_ORDER = ("train", "evaluate", "report", "sweep", "spec", "list", "ui", "bench", "demo")
+
+
+class WorkflowGroup(TyperGroup):
+    """The top-level command group, listing its commands in :data:`COMMAND_ORDER` (any other
+    after them, in the order they were added)."""
+
+    def list_commands(self, ctx: typer.Context) -> list[str]:  # type: ignore[override]
+        """The command names in workflow order."""
+        names = super().list_commands(ctx)
+        rank = {name: i for i, name in enumerate(COMMAND_ORDER)}
+        return sorted(names, key=lambda name: rank.get(name, len(rank)))
+
 
 app = typer.Typer(
     name="navbench",
+    cls=WorkflowGroup,
     help="Train, evaluate, tune and compare deep-RL agents for indoor robot navigation.",
     no_args_is_help=True,
     add_completion=False,

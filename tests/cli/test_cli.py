@@ -1,6 +1,7 @@
 """The command line as a user runs it (typer's CliRunner)."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -47,6 +48,15 @@ def test_bench_env_json_shape():
 def test_bench_env_rejects_bad_sizes():
     result = runner.invoke(app, ["bench", "env", "--sizes", "1,x"])
     assert result.exit_code == 2 and "--sizes" in result.output
+
+
+def test_help_lists_the_commands_in_workflow_order():
+    result = runner.invoke(app, ["--help"])
+    assert result.exit_code == 0, result.output
+    listed = result.output.split("Commands")[1].splitlines()
+    names = [m.group(1) for line in listed if (m := re.match(r"\W*([a-z]+)  ", line))]
+    expected = ["train", "evaluate", "report", "sweep", "spec", "list", "ui", "bench", "demo"]
+    assert names == expected, result.output
 
 
 def test_help_does_not_import_heavy_libraries():
