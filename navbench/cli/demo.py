@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import subprocess
 from pathlib import Path
 from typing import Annotated
 
@@ -11,6 +12,7 @@ import typer
 
 from navbench.cli.app import OLD_OUT as OLD
 from navbench.cli.app import app, console, fail
+from navbench.serving import ServerError, port_in_use, run_until_stopped, wait_until_answering
 
 
 @app.command()
@@ -45,12 +47,13 @@ def ui(
     """Start the MLflow UI on the same store, bound to 127.0.0.1."""
     import sys
 
+    from navbench.redaction import mask_uri
     from navbench.tracking import default_tracking_uri
 
     uri = tracking_uri or default_tracking_uri(out)
-    from navbench.redaction import mask_uri
-
-    console.print(f"MLflow UI for {mask_uri(uri)} at http://127.0.0.1:{port} (Ctrl-C to stop)")
+    url = f"http://127.0.0.1:{port}"
+    if port_in_use(port):
+        raise fail(f"--port: {url} is in use already; pick a free port with --port")
     command = [
         sys.executable,
         "-m",
@@ -66,33 +69,17 @@ def ui(
     if uri.startswith("sqlite:///"):
         command += ["--default-artifact-root", (out / "mlartifacts").resolve().as_uri()]
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}  # MLflow's dependencies' deprecations
-    raise typer.Exit(run_until_stopped(command, env))
+    where = mask_uri(uri)
 
+    def ready(child: subprocess.Popen[bytes]) -> None:
+        starting = f"starting the MLflow UI for {where} on {url} ..."
+        if not console.is_terminal:
+            console.print(starting, highlight=False)
+        with console.status(starting) if console.is_terminal else contextlib.nullcontext():
+            try:
+                wait_until_answering(url, child)
+            except ServerError as error:
+                raise fail(f"ui: the MLflow UI {error}", code=1) from None
+        console.print(f"MLflow UI for {where} at {url} (Ctrl-C to stop)", highlight=False)
 
-def run_until_stopped(command: list[str], env: dict[str, str]) -> int:
-    """Run ``command`` in a process group of its own until it ends or navbench gets Ctrl-C or
-    SIGTERM; then stop the whole group (MLflow's UI starts a server of its own), so nothing
-    is left behind. Returns the exit status (0 when stopped by the user)."""
-    import signal
-    import subprocess
-
-    child = subprocess.Popen(command, env=env, start_new_session=True)
-
-    def stop(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, stop)
-    try:
-        return child.wait()
-    except KeyboardInterrupt:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(child.pid, signal.SIGTERM)
-        try:
-            child.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(child.pid, signal.SIGKILL)
-            child.wait()
-        return 0
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    raise typer.Exit(run_until_stopped(command, env, ready))

@@ -397,11 +397,12 @@ def test_ui_serves_the_same_store_on_localhost(monkeypatch, tmp_path):
 
     seen = {}
 
-    def fake_run(command, env):
+    def fake_run(command, env, ready):
         seen["command"] = command
         return 0
 
     monkeypatch.setattr(demo, "run_until_stopped", fake_run)
+    monkeypatch.setattr(demo, "port_in_use", lambda port: False)
     result = runner.invoke(app, ["ui", "--out", str(tmp_path / "runs"), "--port", "5055"])
     assert result.exit_code == 0, result.output
     command = seen["command"]
