@@ -10,6 +10,11 @@ from pydantic import ConfigDict, Field, ValidationError, field_validator, model_
 from navbench.spec.sections import Section
 
 
+def evaluate_baseline_hint(name: str) -> str:
+    """How to evaluate baseline ``name``, for the errors that refuse to train one."""
+    return f"evaluate it with: navbench evaluate --algo {name}"
+
+
 class AlgoSection(Section):
     """The algorithm and its hyperparameters. ``name`` picks a registered algorithm whose own
     config validates every other key (``navbench spec schema`` lists each algorithm's); a key
@@ -56,7 +61,10 @@ class AlgoSection(Section):
         if ALGOS.get(self.name).learning:
             self.agent_config()
         elif self.overrides():
-            raise ValueError(f"{self.name} is a baseline and takes no hyperparameters")
+            raise ValueError(
+                f"{self.name} is a baseline: it takes no hyperparameters and does not train; "
+                + evaluate_baseline_hint(self.name)
+            )
         return self
 
     def agent_config(self) -> Any:

@@ -68,12 +68,13 @@ def check_trainable(spec: RunSpec) -> None:
     meet the population contract (:mod:`navbench.agents.contract`)."""
     from navbench.agents import ALGOS
     from navbench.envs.contract import EnvContractError, check_env_contract
+    from navbench.spec.algo import evaluate_baseline_hint
 
     if not ALGOS.get(spec.algo.name).learning:
         raise SpecError(
             [
                 f"algo.name: {spec.algo.name} is a baseline and does not train; "
-                f"evaluate it with: navbench evaluate --algo {spec.algo.name}"
+                + evaluate_baseline_hint(spec.algo.name)
             ]
         )
     try:

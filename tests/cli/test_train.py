@@ -17,6 +17,7 @@ from navbench.training import run as training_run
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 TINY = tiny_spec(episodes=12, validate_every=6, validation_episodes=5, experiment="tests")
 TINY["train"]["checkpoint_every"] = 50
@@ -260,7 +261,13 @@ def _assert_refused(result, out: Path, *needles):
         (["--set", "episodes"], ["--set", "section.field=value"]),
         (["--obstacles", "many"], ["--obstacles"]),
         (["--seeds", "0,x"], ["--seeds"]),
-        (["--algo", "reactive"], ["algo.name", "baseline"]),
+        (["--algo", "reactive"], ["algo.name", "baseline", "navbench evaluate --algo reactive"]),
+        # with hyperparameters (a spec file's, --noise-std) too, for every baseline
+        (
+            [str(EXAMPLES / "quick.yaml"), "--algo", "reactive"],
+            ["algo", "baseline", "navbench evaluate --algo reactive"],
+        ),
+        (["--algo", "oracle", "--noise-std", "0.1"], ["navbench evaluate --algo oracle"]),
         (["--tracking-uri", "http://127.0.0.1:9"], ["tracking_uri", "cannot reach"]),
         (["--resume", "0123456789abcdef"], ["no MLflow store"]),
         (["--device", "gpu"], ["train.device", "must be cpu or cuda"]),
@@ -365,7 +372,7 @@ def test_toml_specs_load(tmp_path):
     ["paper.yaml", "quick.yaml", "paper/dl-ddpg.yaml", "paper/ddpg.yaml", "paper/td3.yaml"],
 )
 def test_example_specs_are_valid(name):
-    path = Path(__file__).resolve().parents[2] / "examples" / name
+    path = EXAMPLES / name
     result = runner.invoke(app, ["spec", "validate", str(path)])
     assert result.exit_code == 0, result.output
 
