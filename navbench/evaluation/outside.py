@@ -5,8 +5,8 @@
   telling DDPG apart), it acts with ``model.predict(obs, deterministic=True)``. Needs
   ``stable-baselines3`` installed.
 - A Python callable named ``module:function`` (observations ``(N, 16)`` -> actions
-  ``(N, 2)`` in [-1, 1]); the module is imported as Python imports it (the current folder
-  and ``PYTHONPATH`` included).
+  ``(N, 2)`` in [-1, 1]); the module is found as ``python -m`` finds one: in the current
+  folder first, then on ``PYTHONPATH`` and the installed packages.
 
 Each becomes one agent of an :class:`~navbench.evaluation.targets.EvaluationTarget` with no
 seed, recorded like a baseline in an MLflow run of its own (kind ``external``).
@@ -14,11 +14,15 @@ seed, recorded like a baseline in an MLflow run of its own (kind ``external``).
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
+import os
+import sys
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -79,7 +83,7 @@ def load_callable(name: str) -> Callable[[NDArray[Any]], NDArray[Any]]:
     """The callable ``module:function``; ``ValueError`` naming what cannot be found."""
     module_name, _, attribute = name.partition(":")
     try:
-        module = importlib.import_module(module_name)
+        module = import_from_here(module_name)
     except ImportError as error:
         raise ValueError(f"{name}: cannot import {module_name} ({error})") from None
     function = module
@@ -90,6 +94,19 @@ def load_callable(name: str) -> Callable[[NDArray[Any]], NDArray[Any]]:
     if not callable(function):
         raise ValueError(f"{name}: {attribute} is not callable")
     return function  # type: ignore[return-value]
+
+
+def import_from_here(module_name: str) -> ModuleType:
+    """Import ``module_name`` with the current folder at the front of ``sys.path`` for that
+    import only, as ``python -m`` would find it (the ``navbench`` script's own ``sys.path``
+    starts with its bin folder, not the current one)."""
+    here = os.getcwd()
+    sys.path.insert(0, here)
+    try:
+        return importlib.import_module(module_name)
+    finally:
+        with contextlib.suppress(ValueError):
+            sys.path.remove(here)  # the first occurrence: the one put there above
 
 
 def looks_like_callable(target: str) -> bool:

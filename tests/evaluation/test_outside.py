@@ -1,6 +1,11 @@
 """Agents navbench did not train: a real Stable-Baselines3 TD3 trained here, and a
 ``module:function`` controller, evaluated on navbench's scenarios and reported beside its own."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -73,3 +78,33 @@ def test_outside_agents_are_recognised_and_refused_clearly(tmp_path, sb3_model):
     result = runner.invoke(app, ["evaluate", str(junk), "--runs", str(tmp_path / "r")])
     assert result.exit_code == 2 and "not a Stable-Baselines3 model file" in result.output
     assert len(result.output.strip().splitlines()) == 1
+
+
+def test_a_callable_in_the_current_folder_is_found_as_python_m_finds_it(tmp_path):
+    # the navbench script's sys.path starts with its bin folder: the user's file was not found
+    (tmp_path / "my_cwd_policy.py").write_text(
+        "import numpy as np\ndef act(obs):\n    return np.tile([0.5, 0.0], (len(obs), 1))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
+    assert str(tmp_path) not in env.get("PYTHONPATH", "")  # only the package's own, if any
+    navbench_script = Path(sys.executable).with_name("navbench")
+    evaluate = ["evaluate", "my_cwd_policy:act", "--episodes", "2", "--obstacles", "0"]
+    result = subprocess.run(
+        [str(navbench_script), *evaluate, "--no-spl", "--runs", "runs", "-q"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "my_cwd_policy:act" in result.stdout and "logged to MLflow run" in result.stdout
+
+
+def test_the_current_folder_is_on_the_path_for_that_import_only(tmp_path, monkeypatch):
+    (tmp_path / "my_here_policy.py").write_text("def act(obs):\n    return obs[:, :2]\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delitem(sys.modules, "my_here_policy", raising=False)
+    before = list(sys.path)
+    assert load_callable("my_here_policy:act").__module__ == "my_here_policy"
+    assert sys.path == before
