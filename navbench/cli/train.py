@@ -56,7 +56,11 @@ def stopped_by_outage() -> Iterator[None]:
 
 
 Resume = Annotated[
-    str | None, typer.Option(help="Continue the training run with this MLflow run id.")
+    str | None,
+    typer.Option(
+        help="Continue the training run with this MLflow run id; 'latest': the newest one "
+        "that can be resumed ('latest:<run name>': of that name)."
+    ),
 ]
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")]
 Profile = Annotated[

@@ -17,6 +17,7 @@ from navbench.training import run as training_run
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 TINY = tiny_spec(episodes=12, validate_every=6, validation_episodes=5, experiment="tests")
 TINY["train"]["checkpoint_every"] = 50
@@ -179,6 +180,16 @@ def _histories(tracker, parent_id, key="episode_return"):
     }
 
 
+def _training_run(tracker, status):
+    """A training run with no checkpoint, spec or seed runs, started now, ended with
+    ``status``."""
+    from navbench.tracking import KIND_TAG
+
+    run = tracker.start_run(tracker.experiment_id("tests"), "td3-train", {KIND_TAG: "train"}, {})
+    tracker.set_status(run, status)
+    return run
+
+
 @pytest.mark.parametrize("how", ["ctrl-c", "crash", "crash before the first checkpoint"])
 def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_path, how):
     """Seen: a run killed before its first checkpoint could not be resumed ("no checkpoint
@@ -211,7 +222,12 @@ def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_p
         parent_id = first.parent_run_id
     tracker = _tracker(out)
     assert tracker.get_run(parent_id).info.status == "KILLED"
-    resume = ["train", "--resume", parent_id, "--out", str(out)]
+    # newer runs `--resume latest` must pass over: finished, and stopped while it was being
+    # created (no spec, no seed runs); a run stopped before its first checkpoint is resumable
+    _training_run(tracker, "FINISHED")
+    _training_run(tracker, "KILLED")
+    target = parent_id if how == "crash" else "latest"
+    resume = ["train", "--resume", target, "--out", str(out)]
     refused = runner.invoke(app, [*resume, "--device", "gpu"])
     assert refused.exit_code == 2 and "--device: must be cpu or cuda" in refused.output
     # a checkpoint continues on any device; naming one on resume is allowed and recorded
@@ -257,7 +273,13 @@ def _assert_refused(result, out: Path, *needles):
         (["--set", "episodes"], ["--set", "section.field=value"]),
         (["--obstacles", "many"], ["--obstacles"]),
         (["--seeds", "0,x"], ["--seeds"]),
-        (["--algo", "reactive"], ["algo.name", "baseline"]),
+        (["--algo", "reactive"], ["algo.name", "baseline", "navbench evaluate --algo reactive"]),
+        # with hyperparameters (a spec file's, --noise-std) too, for every baseline
+        (
+            [str(EXAMPLES / "quick.yaml"), "--algo", "reactive"],
+            ["algo", "baseline", "navbench evaluate --algo reactive"],
+        ),
+        (["--algo", "oracle", "--noise-std", "0.1"], ["navbench evaluate --algo oracle"]),
         (["--tracking-uri", "http://127.0.0.1:9"], ["tracking_uri", "cannot reach"]),
         (["--resume", "0123456789abcdef"], ["no MLflow store"]),
         (["--device", "gpu"], ["train.device", "must be cpu or cuda"]),
@@ -306,6 +328,16 @@ def test_resume_of_an_unknown_run_in_an_existing_store(trained):
     assert result.exit_code == 2 and "no run" in result.output and "Traceback" not in result.output
 
 
+def test_resume_latest_with_nothing_to_resume(trained):
+    _, out, _, _ = trained  # its only training run finished
+    result = runner.invoke(app, ["train", "--resume", "latest", "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert "--resume: no stopped training run that can be resumed" in result.output
+    assert len(result.output.strip().splitlines()) == 1
+    named = runner.invoke(app, ["train", "--resume", "latest:nosuch", "--out", str(out)])
+    assert named.exit_code == 2 and "named 'nosuch'" in named.output
+
+
 def test_bad_evaluate_input_is_refused(trained, tmp_path):
     _, out, run_id, _ = trained
     cases = [
@@ -352,7 +384,7 @@ def test_toml_specs_load(tmp_path):
     ["paper.yaml", "quick.yaml", "paper/dl-ddpg.yaml", "paper/ddpg.yaml", "paper/td3.yaml"],
 )
 def test_example_specs_are_valid(name):
-    path = Path(__file__).resolve().parents[2] / "examples" / name
+    path = EXAMPLES / name
     result = runner.invoke(app, ["spec", "validate", str(path)])
     assert result.exit_code == 0, result.output
 
@@ -384,11 +416,12 @@ def test_ui_serves_the_same_store_on_localhost(monkeypatch, tmp_path):
 
     seen = {}
 
-    def fake_run(command, env):
+    def fake_run(command, env, ready):
         seen["command"] = command
         return 0
 
     monkeypatch.setattr(demo, "run_until_stopped", fake_run)
+    monkeypatch.setattr(demo, "port_in_use", lambda port: False)
     result = runner.invoke(app, ["ui", "--out", str(tmp_path / "runs"), "--port", "5055"])
     assert result.exit_code == 0, result.output
     command = seen["command"]
