@@ -38,8 +38,9 @@ services:
 test: install
 	$(BIN)/python -m pytest -q
 
+# The suite without the learning tests and the ones that start real servers (see README).
 test-fast: install
-	$(BIN)/python -m pytest -q -m "not learning"
+	$(BIN)/python -m pytest -q -m "not learning and not servers"
 
 lint: install
 	$(BIN)/ruff check navbench tests examples

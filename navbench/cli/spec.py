@@ -65,18 +65,40 @@ def spec_show(
 
 @spec_app.command("validate")
 def spec_validate(
-    spec_file: Annotated[Path, typer.Argument(help="Spec file to check.")], set_: SetOption = None
+    spec_file: Annotated[Path, typer.Argument(help="Spec file to check.")],
+    algo: Algo = None,
+    noise_std: NoiseStd = None,
+    episodes: Episodes = None,
+    seeds: Seeds = None,
+    obstacles: Obstacles = None,
+    experiment: Experiment = None,
+    tracking_uri: TrackingUri = None,
+    out: Out = None,
+    device: Device = None,
+    set_: SetOption = None,
 ) -> None:
     """Check a spec as navbench train would (its fields, a baseline named to train, the world's
-    and the learner's contracts); exit 0 if valid, 2 with one line per problem otherwise, every
-    problem at once. A sweep or campaign file is named, with the command that runs it."""
+    and the learner's contracts), with train's shortcut flags; exit 0 if valid, 2 with one line
+    per problem otherwise, every problem at once. A sweep or campaign file is named, with the
+    command that runs it."""
     from navbench.spec import load_spec
     from navbench.spec.explain import refuse_sweep_file
     from navbench.training.run import check_trainable
 
     with bad_input():
+        flags = shortcuts(
+            algo=algo,
+            noise_std=noise_std,
+            episodes=episodes,
+            seeds=seeds,
+            obstacles=obstacles,
+            experiment=experiment,
+            tracking_uri=tracking_uri,
+            out=out,
+            device=device,
+        )
         refuse_sweep_file(spec_file)
-        spec = load_spec(spec_file, set_ or [])
+        spec = load_spec(spec_file, set_ or [], flags)
         check_trainable(spec)  # the check navbench train makes: one check for both
     seeds = len(spec.train.seeds)
     console.print(

@@ -71,3 +71,13 @@ def test_spec_show_takes_trains_shortcut_flags(tmp_path):
     assert "  batch_size: 128  # file" in result.output
     bad = runner.invoke(app, ["spec", "show", "--seeds", "0,x"])
     assert bad.exit_code == 2 and "--seeds" in bad.output
+
+
+def test_validate_takes_trains_shortcut_flags():
+    """``spec validate`` checks what ``navbench train FILE --algo X`` would train."""
+    quick = Path(__file__).resolve().parents[2] / "examples" / "quick.yaml"
+    ok = runner.invoke(app, ["spec", "validate", str(quick), "--algo", "td3", "--episodes", "30"])
+    assert ok.exit_code == 0 and "(td3, 30 episodes x 1 seed)" in ok.output
+    baseline = runner.invoke(app, ["spec", "validate", str(quick), "--algo", "oracle"])
+    assert baseline.exit_code == 2
+    assert "evaluate it with: navbench evaluate --algo oracle" in baseline.output

@@ -11,6 +11,8 @@ import threading
 import time
 from pathlib import Path
 
+import pytest
+
 from navbench.serving import answers
 
 NAVBENCH = Path(sys.executable).with_name("navbench")
@@ -40,6 +42,7 @@ def _lines(stream) -> queue.Queue:
     return lines
 
 
+@pytest.mark.servers
 def test_the_ui_says_its_url_once_it_answers_and_sigterm_stops_it_and_its_server(tmp_path):
     port = _free_port()
     env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}

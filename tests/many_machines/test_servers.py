@@ -1,6 +1,7 @@
 """navbench against a real MLflow tracking server and a real PostgreSQL (tests/servers.py)."""
 
 import pandas as pd
+import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -9,6 +10,8 @@ from navbench.reporting.tables import collect
 from navbench.tracking import Tracker
 from tests.servers import create_database
 from tests.tiny_specs import tiny_spec
+
+pytestmark = pytest.mark.servers
 
 runner = CliRunner()
 

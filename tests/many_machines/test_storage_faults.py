@@ -18,6 +18,8 @@ from navbench.reporting.tables import collect
 from navbench.tracking import Tracker
 from tests.tiny_specs import tiny_spec
 
+pytestmark = pytest.mark.servers
+
 NAVBENCH = str(Path(sys.executable).with_name("navbench"))
 EPISODES = 40
 
