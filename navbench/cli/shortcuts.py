@@ -63,3 +63,23 @@ def shortcuts(
         "tracking.out": str(out) if out is not None else None,
         "train.device": device,
     }
+
+
+#: The parameter names of the shortcut flags, as the commands that take them name them.
+NAMES = (
+    "algo",
+    "noise_std",
+    "episodes",
+    "seeds",
+    "obstacles",
+    "experiment",
+    "tracking_uri",
+    "out",
+    "device",
+)
+
+
+def shortcuts_in(params: dict[str, object]) -> dict[str, object]:
+    """:func:`shortcuts` of a command's parameters (its ``locals()``: the other ones are
+    ignored)."""
+    return shortcuts(**{name: params[name] for name in NAMES})  # type: ignore[arg-type]

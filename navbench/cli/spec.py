@@ -22,7 +22,7 @@ from navbench.cli.shortcuts import (
     Out,
     Seeds,
     TrackingUri,
-    shortcuts,
+    shortcuts_in,
 )
 
 
@@ -46,17 +46,7 @@ def spec_show(
     from navbench.spec.explain import explained, refuse_sweep_file
 
     with bad_input():
-        flags = shortcuts(
-            algo=algo,
-            noise_std=noise_std,
-            episodes=episodes,
-            seeds=seeds,
-            obstacles=obstacles,
-            experiment=experiment,
-            tracking_uri=tracking_uri,
-            out=out,
-            device=device,
-        )
+        flags = shortcuts_in(locals())
         if spec_file is not None:
             refuse_sweep_file(spec_file)
         text = explained(spec_file, set_ or [], flags)
@@ -86,17 +76,7 @@ def spec_validate(
     from navbench.training.run import check_trainable
 
     with bad_input():
-        flags = shortcuts(
-            algo=algo,
-            noise_std=noise_std,
-            episodes=episodes,
-            seeds=seeds,
-            obstacles=obstacles,
-            experiment=experiment,
-            tracking_uri=tracking_uri,
-            out=out,
-            device=device,
-        )
+        flags = shortcuts_in(locals())
         refuse_sweep_file(spec_file)
         spec = load_spec(spec_file, set_ or [], flags)
         check_trainable(spec)  # the check navbench train makes: one check for both

@@ -24,7 +24,7 @@ from navbench.cli.shortcuts import (
     Out,
     Seeds,
     TrackingUri,
-    shortcuts,
+    shortcuts_in,
 )
 
 #: The exit status of a training stopped before its budget (128 + SIGINT, as shells expect).
@@ -107,17 +107,7 @@ def train(
                     highlight=False,
                 )
         else:
-            flags = shortcuts(
-                algo=algo,
-                noise_std=noise_std,
-                episodes=episodes,
-                seeds=seeds,
-                obstacles=obstacles,
-                experiment=experiment,
-                tracking_uri=tracking_uri,
-                out=out,
-                device=device,
-            )
+            flags = shortcuts_in(locals())
             spec, tracker = _checked_spec(spec_file, set_, flags)
     start = time.perf_counter()
     with (
