@@ -30,6 +30,9 @@ KIND_TAG = "navbench.kind"
 VARIANT_TAG = "navbench.variant"
 #: A training run's report group (``tracking.group``): the runs of a group are one report row.
 GROUP_TAG = "navbench.group"
+#: Set on a training run once a checkpoint of it reached the store: from then on a resume
+#: that finds no checkpoint is refused, never trained again from the start.
+CHECKPOINTED_TAG = "navbench.checkpointed"
 MAX_BATCH = 1000  # MLflow's limit of metrics per log_batch call
 
 

@@ -54,11 +54,10 @@ def report(
     Markdown and CSV with the paper's numbers beside, from the evaluations logged in MLflow.
     """
     from navbench.reporting.comparisons import compare_pairs, parse_pair
-    from navbench.reporting.report import write_comparisons, write_report
+    from navbench.reporting.report import reported_experiment, write_comparisons, write_report
 
-    formats = [f.strip() for f in format_.split(",") if f.strip()]
     with bad_input():
-        check_options(format_, fault, compare or [], outcomes, trajectory_row)
+        formats = check_options(format_, fault, compare or [], outcomes, trajectory_row)
         source, labels, experiment = open_source(outcomes, experiment, tracking_uri, runs)
         pairs = [parse_pair(text, labels) for text in compare or []]
         # the comparisons are checked before anything is written: a bad pair leaves no report
@@ -66,26 +65,26 @@ def report(
             comparisons = compare_pairs(source, pairs, per_task=True)
             files, _ = write_comparisons(source, comparisons, out, formats, figures)
         else:
-            _say_what_is_replaced(out, experiment)
+            previous = reported_experiment(out)
+            options = {"fault": fault, "figures": figures, "pairs": pairs}
             files = write_report(
-                source,
-                experiment,
-                out,
-                formats,
-                fault=fault,
-                figures=figures,
-                pairs=pairs,
-                trajectory=trajectory_row,
+                source, experiment, out, formats, **options, trajectory=trajectory_row
             )
+            if previous not in (None, experiment):
+                console.print(
+                    f"[yellow]replaced the report of experiment {previous!r} in {out}[/] "
+                    "(--out DIR keeps both)",
+                    highlight=False,
+                )
     for file in files:
         console.print(f"wrote {file}")
 
 
 def check_options(
     format_: str, fault: str, compare: list[str], outcomes: Path | None, row: str | None
-) -> None:
-    """``ValueError`` naming the first option of ``navbench report`` that is malformed or
-    does not go with the others; returns nothing when all are good."""
+) -> list[str]:
+    """The formats of ``--format`` (``["md", "csv"]``); ``ValueError`` naming the first
+    option of ``navbench report`` that is malformed or does not go with the others."""
     formats = [f.strip() for f in format_.split(",") if f.strip()]
     if not formats or set(formats) - {"md", "csv"}:
         raise ValueError(f"--format: expected md, csv or md,csv, got {format_!r}")
@@ -100,6 +99,7 @@ def check_options(
         raise ValueError(
             "--trajectory-row: the trajectories are drawn from MLflow, not from --outcomes"
         )
+    return formats
 
 
 def open_source(
@@ -127,7 +127,7 @@ def open_source(
         )
         more = f"; also here: {', '.join(others)}" if others else ""
         console.print(
-            f"report on experiment {experiment!r} (the newest run's; --experiment NAME for "
+            f"report on experiment {experiment!r} (the newest evaluation's; --experiment NAME for "
             f"another{more})",
             highlight=False,
         )
@@ -137,16 +137,3 @@ def open_source(
             f"--experiment: no evaluated runs in {experiment!r}; run navbench evaluate first"
         )
     return tracker, [row.label for row in found], experiment
-
-
-def _say_what_is_replaced(out: Path, experiment: str) -> None:
-    """A line on the console when ``out`` holds the report of another experiment."""
-    from navbench.reporting.report import reported_experiment
-
-    previous = reported_experiment(out)
-    if previous is not None and previous != experiment:
-        console.print(
-            f"[yellow]replacing the report of experiment {previous!r} in {out}[/] "
-            "(--out DIR keeps both)",
-            highlight=False,
-        )

@@ -42,13 +42,14 @@ def sweep(
     from navbench.tuning.pruning import describe
 
     console.print(describe(loaded), highlight=False)
-    short = budget_warning(base, base.train.episodes)  # e.g. --episodes 150, 2 000 to start
-    if short is not None:
+    varied = {*loaded.space, *(loaded.grid or {})} & {"algo.learning_starts", "train.episodes"}
+    short = None if varied else budget_warning(base, base.train.episodes)  # the base's budget
+    if short is not None:  # e.g. --episodes 150 with 2 000 transitions to start
         console.print(f"[yellow]warning:[/] each trial's {short}", highlight=False)
     result = run_sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )
-    from navbench.tuning.sweep import ROUNDS, finished_trials, unfinished
+    from navbench.tuning.sweep import ROUNDS, finished_trials, tie_note, unfinished
 
     name = result.study_name
     console.print(
@@ -57,10 +58,9 @@ def sweep(
     folder = out / "sweeps" / name
     for file in sorted(folder.glob("*")):
         console.print(f"wrote {file}")
-    best = folder / "best.yaml"
-    lines = best.read_text().splitlines() if best.is_file() else []
-    for line in (line for line in lines if line.startswith("# a tie")):
-        console.print(f"[yellow]{line.removeprefix('# ')}[/]", highlight=False)
+    tie = tie_note(result)
+    if tie:
+        console.print(f"[yellow]{tie}[/]", highlight=False)
     from navbench.redaction import mask_uri
 
     console.print(f"dashboard: optuna-dashboard {mask_uri(storage or default_storage(out))}")

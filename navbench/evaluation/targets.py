@@ -11,7 +11,10 @@ from pathlib import Path
 from typing import Any
 
 from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
-from navbench.training.run import resolve_latest
+from navbench.training.run import (  # noqa: F401 (latest_training_run: its home before 0.3)
+    latest_training_run,
+    resolve_latest,
+)
 
 #: The file or ``module:function`` behind an external agent's evaluation run.
 SOURCE_TAG = "navbench.source"

@@ -163,24 +163,36 @@ def compare_pairs(
     out = []
     for left, right in pairs:
         a, b, notes = paired(by_label[left], by_label[right])
-        found = False
+        said = {c: f"{task_label(c)}: {n}" for c, n in notes.items()}
+        mine = []
         for scope in SCOPES:
             tasks = shared_tasks(a, b, scope)
-            said = tuple(f"{task_label(c)}: {n}" for c, n in notes.items() if scope_of(c) == scope)
-            if tasks:
-                out.append(replace(compare(a, b, tasks, scope, replicates), notes=said))
-                if per_task and len(tasks) > 1:
-                    out += [
-                        replace(compare(a, b, [task], scope, replicates, tasks), level="task")
-                        for task in tasks
-                    ]
-                found = True
-        if not found:
-            why = "; ".join(f"{task_label(c)}: {n}" for c, n in notes.items())
+            if not tasks:
+                continue
+            scope_notes = tuple(said[c] for c in said if scope_of(c) == scope)
+            mine.append(replace(compare(a, b, tasks, scope, replicates), notes=scope_notes))
+            if per_task and len(tasks) > 1:
+                mine += [
+                    replace(
+                        compare(a, b, [task], scope, replicates, tasks),
+                        level="task",
+                        notes=(said[task],) if task in said else (),
+                    )
+                    for task in tasks
+                ]
+        compared = {c.scope for c in mine}
+        unpaired = tuple(
+            f"{scope_of(c)}: {n}" for c, n in said.items() if scope_of(c) not in compared
+        )
+        if not mine:
+            why = "; ".join(said.values())
             raise ValueError(
                 f"--compare: {left}:{right}: no condition both were evaluated in on shared "
                 f"scenarios{f' ({why})' if why else ''}"
             )
+        # a scope none of whose tasks could be paired is named beside the pair's first one
+        mine[0] = replace(mine[0], notes=mine[0].notes + unpaired)
+        out += mine
     return out
 
 
@@ -199,10 +211,17 @@ def parse_pair(text: str, labels: Sequence[str]) -> tuple[str, str]:
     of other names, :func:`~navbench.reporting.pairing.resolve_label`); ``ValueError`` naming
     ``--compare`` otherwise."""
     splits = [(text[:i], text[i + 1 :]) for i, c in enumerate(text) if c == ":"]
+    ambiguous: list[ValueError] = []
     for left, right in splits:
-        found = resolve_label(left, labels), resolve_label(right, labels)
+        try:
+            found = resolve_label(left, labels), resolve_label(right, labels)
+        except ValueError as error:  # a name of several rows: another split may still do
+            ambiguous.append(error)
+            continue
         if found[0] is not None and found[1] is not None:
             return found[0], found[1]
+    if ambiguous:
+        raise ambiguous[0]
     if not splits or not all(splits[0]):
         raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
     check_labels([splits[0]], labels)

@@ -207,17 +207,20 @@ def write_comparisons(
 
 
 def newest_experiment(tracker: Tracker) -> str:
-    """The experiment of the newest navbench run in the store (what a bare ``navbench report``
-    covers: what the user just made); ``TrackingError`` when the store holds none."""
+    """The experiment of the newest evaluated navbench run in the store (what a bare
+    ``navbench report`` covers: what the user just made; a newer training not evaluated yet,
+    or a sweep, has nothing to report); ``TrackingError`` when the store holds none."""
+    from navbench.evaluation.conditions import parse_metric
     from navbench.tracking import KIND_TAG
 
     ids = [e.experiment_id for e in tracker.experiments()]
-    newest = tracker.search_runs(
-        ids, f"tags.`{KIND_TAG}` != ''", order_by=["attributes.start_time DESC"], max_results=1
+    runs = tracker.search_runs(
+        ids, f"tags.`{KIND_TAG}` != 'train'", order_by=["attributes.start_time DESC"]
     )
-    if not newest:
-        raise TrackingError("--experiment: the store holds no navbench runs yet; train first")
-    return tracker.experiment_name(newest[0].info.experiment_id)
+    for run in runs:  # seeds of trainings, baselines' and outside agents' own runs
+        if any(parse_metric(key) is not None for key in run.data.metrics):
+            return tracker.experiment_name(run.info.experiment_id)
+    raise TrackingError("--experiment: the store holds no evaluated runs yet; evaluate first")
 
 
 def reported_experiment(folder: Path) -> str | None:

@@ -11,7 +11,6 @@ the numbers of an uninterrupted run, and never logs a metric step twice.
 
 from __future__ import annotations
 
-import json
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,8 +19,9 @@ from typing import Any, Protocol
 
 from navbench.agents.registry import NOISE_FIELD
 from navbench.atomic import atomic_write_bytes
-from navbench.spec import DEFAULT_RUNS_DIR, RunSpec, SpecError, build_spec
+from navbench.spec import RunSpec, SpecError, build_spec
 from navbench.tracking import (
+    CHECKPOINTED_TAG,
     GROUP_TAG,
     KIND_TAG,
     VARIANT_TAG,
@@ -29,10 +29,15 @@ from navbench.tracking import (
     TrackingError,
     git_commit,
 )
+from navbench.training.stored_runs import (  # noqa: F401 (their home before navbench 0.3)
+    TRIAL_TAG,
+    can_resume,
+    children_by_agent,
+    has_checkpoint,
+    latest_training_run,
+    resolve_latest,
+)
 from navbench.training.tracked_loop import CHECKPOINT_NAME, TrackedLoop, TrainOutcome, run_dir
-
-#: The tag that marks a sweep's trial run (``latest`` leaves them out unless named).
-TRIAL_TAG = "navbench.trial"
 
 
 class TrainObserver(Protocol):
@@ -254,16 +259,29 @@ def open_resume(
     except SpecError as error:
         raise TrackingError(f"--resume: {error.lines[0]}") from None
     children = children_by_agent(tracker, run_id, run.info.experiment_id)
-    if restarted and len(children) != len(spec.train.seeds):
-        raise TrackingError(
-            f"--resume: run {run_id} stopped while it was being created (no checkpoint, "
-            f"{len(children)} of {len(spec.train.seeds)} seed runs); train it again"
-        )
     if restarted:  # nothing was lost but time: the same numbers, under the same runs
+        _check_restart(run, spec, len(children), out)
         trainer = new_trainer(spec)
     else:
         trainer = PopulationTrainer.from_checkpoint(local, spec.train.device)
     return Resumable(spec, tracker, run_id, children, trainer, restarted)
+
+
+def _check_restart(run: Any, spec: RunSpec, children: int, out: Path) -> None:
+    """:class:`TrackingError` unless a run without a checkpoint in reach can be trained again
+    from the start: its first checkpoint never reached the store (:data:`CHECKPOINTED_TAG`) and
+    every seed's run was made."""
+    run_id = run.info.run_id
+    if CHECKPOINTED_TAG in run.data.tags:
+        raise TrackingError(
+            f"--resume: run {run_id}'s checkpoint is neither under {out} nor in the store (it "
+            "was saved where the run trained: resume it there, or give --runs that folder)"
+        )
+    if children != len(spec.train.seeds):
+        raise TrackingError(
+            f"--resume: run {run_id} stopped while it was being created (no checkpoint, "
+            f"{children} of {len(spec.train.seeds)} seed runs); train it again"
+        )
 
 
 def _fetch_checkpoint(tracker: Tracker, run_id: str, local: Path) -> bool:
@@ -276,39 +294,6 @@ def _fetch_checkpoint(tracker: Tracker, run_id: str, local: Path) -> bool:
         fetched = tracker.download(run_id, f"checkpoints/{CHECKPOINT_NAME}", Path(tmp))
         atomic_write_bytes(local, fetched.read_bytes())
     return True
-
-
-def children_by_agent(tracker: Tracker, run_id: str, experiment_id: str) -> dict[int, str]:
-    """The seed runs of training run ``run_id``: agent index -> run id."""
-    return {
-        int(child.data.tags["agent"]): child.info.run_id
-        for child in tracker.children(run_id, experiment_id)
-    }
-
-
-def can_resume(tracker: Tracker, run_id: str, out: Path) -> bool:
-    """Whether :func:`open_resume` can continue training run ``run_id``: it has a checkpoint,
-    or it stopped before its first one with its spec and every seed's run made (it then trains
-    again from the start)."""
-    if has_checkpoint(tracker, run_id, out):
-        return True
-    run = tracker.get_run(run_id)
-    if "spec.yaml" not in {a.path for a in tracker.list_artifacts(run_id)}:
-        return False
-    seeds = json.loads(run.data.params.get("train.seeds", "[]"))
-    return len(children_by_agent(tracker, run_id, run.info.experiment_id)) == len(seeds)
-
-
-def has_checkpoint(tracker: Tracker, run_id: str, out: Path) -> bool:
-    """Whether training run ``run_id`` has a checkpoint to resume from, here (under ``out``)
-    or in the tracking store."""
-    from navbench.spec import TrackingSection
-
-    spec_out = RunSpec().model_copy(update={"tracking": TrackingSection(out=out)})
-    if (run_dir(spec_out, run_id) / CHECKPOINT_NAME).exists():
-        return True
-    stored = tracker.list_artifacts(run_id, "checkpoints")
-    return any(Path(a.path).name == CHECKPOINT_NAME for a in stored)
 
 
 def resume(
@@ -324,56 +309,3 @@ def resume(
         run.spec, run.tracker, run.parent_run_id, run.children, run.trainer, observer or _Silent()
     )
     return loop.run(should_stop)
-
-
-def resolve_latest(
-    tracker: Tracker, target: str, *, resumable: bool = False, out: Path = DEFAULT_RUNS_DIR
-) -> str:
-    """``target`` as a run id: ``latest`` is the newest training run of the store and
-    ``latest:<run name>`` the newest of that name (:func:`latest_training_run`, finished ones
-    or, with ``resumable``, ones that can be resumed); anything else is returned as it is."""
-    if target == "latest":
-        return latest_training_run(tracker, resumable=resumable, out=out)
-    if target.startswith("latest:"):
-        name = target.removeprefix("latest:")
-        return latest_training_run(tracker, name, resumable=resumable, out=out)
-    return target
-
-
-def latest_training_run(
-    tracker: Tracker,
-    run_name: str | None = None,
-    *,
-    resumable: bool = False,
-    out: Path = DEFAULT_RUNS_DIR,
-) -> str:
-    """The id of the most recently started finished training run in the store (of that
-    ``run_name`` if given); with ``resumable``, of the most recently started one that can be
-    resumed instead: not finished, and with a checkpoint or complete enough to train again
-    (:func:`can_resume`). A sweep's trials count only when named. Raises
-    :class:`TrackingError` (one line) if there is none."""
-    option = "--resume" if resumable else "RUN_ID_OR_CHECKPOINT"
-    experiments = [e.experiment_id for e in tracker.experiments()]
-    status = "!=" if resumable else "="
-    query = f"tags.`{KIND_TAG}` = 'train' and attributes.status {status} 'FINISHED'"
-    if run_name is not None:
-        if "'" in run_name:
-            raise TrackingError(f"{option}: a run name with a quote: {run_name}")
-        query += f" and attributes.run_name = '{run_name}'"
-    runs = tracker.search_runs(
-        experiments, query, order_by=["attributes.start_time DESC"], max_results=200
-    )
-    # a sweep's trials are not what a user means by "latest" (name one to evaluate it)
-    ids = (r.info.run_id for r in runs if run_name is not None or TRIAL_TAG not in r.data.tags)
-    if resumable:
-        ids = (run_id for run_id in ids if can_resume(tracker, run_id, out))
-    found = next(ids, None)
-    if found is None:
-        which = "training run" if run_name is None else f"training run named {run_name!r}"
-        if resumable:
-            raise TrackingError(
-                f"{option}: no stopped {which} that can be resumed in the store "
-                "(nothing to resume; navbench train starts one)"
-            )
-        raise TrackingError(f"{option}: no finished {which} in the store yet")
-    return found

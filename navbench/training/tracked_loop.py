@@ -26,7 +26,7 @@ from typing import Any
 from navbench.profiling import phase
 from navbench.redaction import mask_uri
 from navbench.spec import RunSpec
-from navbench.tracking import Tracker, TrackingError
+from navbench.tracking import CHECKPOINTED_TAG, Tracker, TrackingError
 from navbench.training.metric_buffer import MetricBuffer
 
 CHECKPOINT_NAME = "trainer.pt"
@@ -100,6 +100,7 @@ class TrackedLoop:
             spec.train.validation_episodes, VALIDATION_SEED_BASE
         )
         self.last_save = trainer.progress.vector_steps
+        self.checkpointed = CHECKPOINTED_TAG in tracker.get_run(parent).data.tags
         self.clock = (time.perf_counter(), trainer.progress.vector_steps)
 
     def run(self, should_stop: Callable[[], bool] | None) -> TrainOutcome:
@@ -193,9 +194,16 @@ class TrackedLoop:
             if sent:
                 self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
                 self.unsent.unlink(missing_ok=True)
+                self._mark_checkpointed()
             else:
                 self.buffer.spool(self.unsent)
         self.observer.checkpointed(self.checkpoint)
+
+    def _mark_checkpointed(self) -> None:
+        """Tag the run once its first checkpoint is in the store (:data:`CHECKPOINTED_TAG`)."""
+        if not self.checkpointed:
+            self.tracker.set_tag(self.parent, CHECKPOINTED_TAG, "1")
+            self.checkpointed = True
 
     def _await_tracking(self, limit: float | None = None) -> None:
         """Return once every queued metric is sent and the last checkpoint copied to the run;
@@ -215,6 +223,7 @@ class TrackedLoop:
         if self.unsent.exists():  # metrics sent: the checkpoint written meanwhile goes too
             self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
             self.unsent.unlink()
+            self._mark_checkpointed()
 
     def save_policies(self) -> dict[int, Path]:
         """Write every agent's policy file and log it to its seed's run and the parent run;

@@ -346,23 +346,28 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
         else:  # trials of navbench before 0.2
             spec = trial_spec(base, best.params, f"best-of-{sweep.study}")
         header = f"# best of study {sweep.study}: trial {best.number}, objective {best.value:.4f}\n"
-        header += tie_note(complete, best.value)
+        tie = tie_note(study)
+        header += f"# {tie}\n" if tie else ""
         files.append(atomic_write_text(folder / "best.yaml", header + spec.to_yaml()))
     return files
 
 
-def tie_note(complete: Any, best: float) -> str:
-    """Comment lines for ``best.yaml`` when other finished trials scored the same as the best
-    one (then it is the first of them, not a better setting), else ""."""
+def tie_note(study: Any) -> str:
+    """One line when other finished trials of ``study`` scored the same as its best one (then
+    ``best.yaml`` is the first of them, not a better setting; at zero nothing was learned),
+    else ""."""
+    from optuna.trial import TrialState
+
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    if not complete:
+        return ""
+    best = study.best_value
     tied = sum(t.value == best for t in complete)
     if tied < 2:
         return ""
     every = "every finished trial" if tied == len(complete) else f"{tied} finished trials"
     why = " (nothing learned: train longer with --episodes)" if best == 0 else ""
-    return (
-        f"# a tie: {every} scored {best:.4f}{why}; this is the first of them, not a better "
-        "setting\n"
-    )
+    return f"a tie: {every} scored {best:.4f}{why}; this is the first of them, not a better setting"
 
 
 def _shown(sweep: SweepSpec, name: str, value: Any) -> Any:

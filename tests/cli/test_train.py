@@ -222,6 +222,8 @@ def test_resume_after_an_interruption_equals_an_uninterrupted_run(trained, tmp_p
         parent_id = first.parent_run_id
     tracker = _tracker(out)
     assert tracker.get_run(parent_id).info.status == "KILLED"
+    # a checkpoint in the store marks the run: it is never trained again from the start
+    assert ("navbench.checkpointed" in tracker.get_run(parent_id).data.tags) != early
     # newer runs `--resume latest` must pass over: finished, and stopped while it was being
     # created (no spec, no seed runs); a run stopped before its first checkpoint is resumable
     _training_run(tracker, "FINISHED")
@@ -328,11 +330,44 @@ def test_resume_of_an_unknown_run_in_an_existing_store(trained):
     assert result.exit_code == 2 and "no run" in result.output and "Traceback" not in result.output
 
 
+def test_resume_refuses_a_run_that_may_be_training_and_one_whose_checkpoint_is_out_of_reach(
+    tmp_path,
+):
+    """Review: ``latest`` took a RUNNING run (it may be training in another terminal), and a run
+    whose checkpoint lives on another machine would have been trained again from the start."""
+    out = tmp_path / "runs"
+    spec = load_spec(_spec_file(tmp_path), [f"tracking.out={out}"])
+    calls = {"n": 0}
+
+    def crash():
+        calls["n"] += 1
+        if calls["n"] > 5:  # before the first checkpoint
+            raise RuntimeError("simulated crash")
+        return False
+
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        training_run.train(spec, should_stop=crash)
+    tracker = _tracker(out)
+    (run,) = tracker.search_runs(
+        [e.experiment_id for e in tracker.experiments()], "tags.`navbench.kind` = 'train'"
+    )
+    run_id = run.info.run_id
+    tracker.set_status(run_id, "RUNNING")  # as kill -9 leaves it, or a training going on
+    latest = runner.invoke(app, ["train", "--resume", "latest", "--out", str(out)])
+    assert latest.exit_code == 2 and f"run {run_id} is marked RUNNING" in latest.output
+    assert "resume it by its id" in latest.output
+    tracker.set_tag(run_id, "navbench.checkpointed", "1")  # its checkpoint went elsewhere
+    named = runner.invoke(app, ["train", "--resume", run_id, "--out", str(out)])
+    assert named.exit_code == 2, named.output
+    assert "checkpoint is neither under" in named.output and "Traceback" not in named.output
+
+
 def test_resume_latest_with_nothing_to_resume(trained):
     _, out, _, _ = trained  # its only training run finished
     result = runner.invoke(app, ["train", "--resume", "latest", "--out", str(out)])
     assert result.exit_code == 2, result.output
     assert "--resume: no stopped training run that can be resumed" in result.output
+    assert "navbench train starts one" in result.output
     assert len(result.output.strip().splitlines()) == 1
     named = runner.invoke(app, ["train", "--resume", "latest:nosuch", "--out", str(out)])
     assert named.exit_code == 2 and "named 'nosuch'" in named.output

@@ -265,3 +265,37 @@ def test_a_pair_may_name_rows_without_what_tells_them_apart():
     assert parse_pair("ddpg-train:td3 (lr 2)", labels) == ("ddpg-train", "td3 (lr 2)")
     with pytest.raises(ValueError, match=r"'td3' names 2 rows \(td3 \(lr 1\) \[ab12cd34\]; td3"):
         parse_pair("td3:ddpg-train", labels)
+
+
+def test_a_scope_none_of_whose_tasks_pair_is_named_and_task_rows_carry_their_notes():
+    """Review: a runaway task played on other scenarios vanished with its whole scope, and the
+    task-level rows of a cut task had no note."""
+    runaway = (150, "runaway", 0.1, 0.0)
+    tasks = [CLEAN, (200, "none", 0.0, 0.0)]
+    a = _row("a", [_codes(5, 10)] * 3)
+    b = _row("b", [_codes(4, 20)] * 3)
+    for seed in "012":
+        a.add(tasks[1], seed, _codes(5, 10), 1_000_000_000)
+        b.add(tasks[1], seed, _codes(5, 10), 1_000_000_000)
+        a.add(runaway, seed, _codes(5, 10), 1_000_000_000)
+        b.add(runaway, seed, _codes(5, 10), 5)
+    found = compare_pairs([a, b], [("a", "b")], replicates=20, per_task=True)
+    assert [(c.scope, c.level) for c in found] == [
+        ("clean", "scope"),
+        ("clean", "task"),
+        ("clean", "task"),
+    ]
+    cut = "150 obst.: compared on the 10 scenarios both played (a played 10, b 20)"
+    assert found[0].notes == (
+        cut,
+        "runaway: 150 obst., runaway 0.1: left out: no scenario in common (a played 1000000000 "
+        "on, b 5 on)",
+    )
+    assert found[1].notes == (cut,) and found[2].notes == ()
+
+
+def test_an_ambiguous_split_does_not_hide_one_that_resolves():
+    from navbench.reporting.comparisons import parse_pair
+
+    labels = ["td3 (lr 1)", "td3 (lr 2)", "td3:x"]
+    assert parse_pair("td3:x:td3 (lr 1)", labels) == ("td3:x", "td3 (lr 1)")
