@@ -5,6 +5,7 @@ vector env; :data:`ENVS` lists what navbench can train on (see :mod:`.registrati
 :mod:`.contract` says what navbench needs from an environment and checks it. Importing
 ``navbench`` registers ``navbench/IndoorNav-v0`` and ``navbench/IndoorNavDynamic-v0`` with
 gymnasium; the simulator modules are imported on first use of their names.
+:func:`load_map` reads a ROS / Nav2 occupancy-grid map (:mod:`.occupancy`).
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ _LAZY = {
     "DynamicNavConfig": "navbench.envs.dynamic",
     "DynamicNavEnv": "navbench.envs.dynamic_env",
     "DynamicNavVectorEnv": "navbench.envs.dynamic_env",
+    "MapError": "navbench.envs.occupancy",
+    "OccupancyMap": "navbench.envs.occupancy",
+    "load_map": "navbench.envs.occupancy",
 }
 
 __all__ = [
@@ -42,9 +46,12 @@ __all__ = [
     "IndoorNavCore",
     "IndoorNavEnv",
     "IndoorNavVectorEnv",
+    "MapError",
+    "OccupancyMap",
     "RewardConfig",
     "Scenario",
     "lattice_sites",
+    "load_map",
     "make",
     "register",
     "resolve",
