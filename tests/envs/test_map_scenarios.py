@@ -1,0 +1,82 @@
+"""Starts and goals on a map: in free space where the robot fits, in one connected region, far
+enough apart, or between stations; a map where none fit is one clear line."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from PIL import Image
+from scipy import ndimage
+
+from navbench.envs.map_scenarios import draw, map_room
+from navbench.envs.occupancy import MapError, load_map
+
+MAPS = Path(__file__).resolve().parents[2] / "navbench" / "data" / "maps"
+
+
+def _map(folder, free, resolution=0.1):
+    """A map whose free cells are ``free`` (bool, row 0 at the bottom), the rest occupied."""
+    Image.fromarray(np.where(np.flipud(free), 254, 0).astype(np.uint8)).save(folder / "m.png")
+    data = {"image": "m.png", "resolution": resolution, "origin": [1.0, -2.0, 0.0], "negate": 0}
+    (folder / "m.yaml").write_text(
+        yaml.safe_dump({**data, "occupied_thresh": 0.65, "free_thresh": 0.196})
+    )
+    return load_map(folder / "m.yaml")
+
+
+def test_starts_and_goals_in_the_willow_office_fit_the_robot_and_are_far_apart():
+    office = load_map(MAPS / "willow" / "willow-full.yaml")
+    room = map_room(office, robot_radius=0.3, spawn_clearance=0.2)
+    rng = np.random.default_rng(0)
+    labels, _ = ndimage.label(office.free())
+    regions = set()
+    for _ in range(40):
+        episode = draw(room, rng, min_distance=15.0)
+        (sx, sy), (gx, gy) = episode["start"], episode["goal"]
+        assert np.hypot(gx - sx, gy - sy) >= 15.0
+        clear = room.obstacles.clearance(np.array([sx, gx]), np.array([sy, gy]), 2.0)
+        assert (clear >= 0.5).all()
+        row, col = room.obstacles.cell_of(np.array([sx, gx]), np.array([sy, gy]))
+        regions |= set(labels[row, col].tolist())
+    assert len(regions) == 1  # one connected region of free space
+
+
+def test_only_the_largest_region_where_the_robot_fits_is_used(tmp_path):
+    free = np.zeros((20, 60), dtype=bool)
+    free[2:18, 2:30] = True  # the larger room
+    free[2:10, 40:50] = True  # a closet apart from it
+    room = map_room(_map(tmp_path, free), robot_radius=0.2, spawn_clearance=0.0)
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        episode = draw(room, rng, min_distance=1.0)
+        assert all(1.0 + 0.2 < x < 1.0 + 3.0 for x in (episode["start"][0], episode["goal"][0]))
+
+
+def test_a_map_where_no_robot_fits_or_nothing_is_far_enough_apart_is_named(tmp_path):
+    free = np.zeros((10, 10), dtype=bool)
+    free[4:6, 4:6] = True  # 0.2 m of free space
+    with pytest.raises(MapError, match=r"m.yaml: no free space where a robot of radius 0.3 m"):
+        map_room(_map(tmp_path, free), robot_radius=0.3, spawn_clearance=0.0)
+    free[1:9, 1:9] = True  # 0.8 m across
+    room = map_room(_map(tmp_path, free), robot_radius=0.1, spawn_clearance=0.0)
+    with pytest.raises(MapError, match=r"no two points of its free space are 5 m apart"):
+        draw(room, np.random.default_rng(0), min_distance=5.0)
+
+
+def test_stations_make_a_delivery_round_and_one_in_a_wall_is_named(tmp_path):
+    free = np.zeros((30, 30), dtype=bool)
+    free[1:29, 1:29] = True
+    occupancy = _map(tmp_path, free)
+    stops = [{"name": "dock", "x": 1.5, "y": -1.5}, {"name": "ward", "x": 3.5, "y": 0.5}]
+    (tmp_path / "stations.yaml").write_text(yaml.safe_dump(stops))
+    room = map_room(occupancy, 0.2, 0.0, tmp_path / "stations.yaml")
+    episodes = [draw(room, np.random.default_rng(s), 0.0) for s in range(10)]
+    assert {(e["start"], e["goal"]) for e in episodes} == {
+        ((1.5, -1.5), (3.5, 0.5)),
+        ((3.5, 0.5), (1.5, -1.5)),
+    }
+    stops.append({"name": "lift", "x": 1.02, "y": 0.0})  # in the wall on the left
+    (tmp_path / "stations.yaml").write_text(yaml.safe_dump(stops))
+    with pytest.raises(MapError, match=r"stations.yaml: station 'lift' at \(1.02, 0\) m is not"):
+        map_room(occupancy, 0.2, 0.0, tmp_path / "stations.yaml")
