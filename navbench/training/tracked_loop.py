@@ -88,6 +88,7 @@ class TrackedLoop:
         self.checkpoint = run_dir(spec, parent) / CHECKPOINT_NAME
         self.unsent = self.checkpoint.with_name(UNSENT_NAME)
         self.buffer = MetricBuffer(tracker)
+        self.checkpointed = CHECKPOINTED_TAG in tracker.get_run(parent).data.tags
         if self.unsent.exists():  # a run stopped by an outage: its rows go first
             self.buffer.load(self.unsent)
             self._await_tracking()
@@ -100,7 +101,6 @@ class TrackedLoop:
             spec.train.validation_episodes, VALIDATION_SEED_BASE
         )
         self.last_save = trainer.progress.vector_steps
-        self.checkpointed = CHECKPOINTED_TAG in tracker.get_run(parent).data.tags
         self.clock = (time.perf_counter(), trainer.progress.vector_steps)
 
     def run(self, should_stop: Callable[[], bool] | None) -> TrainOutcome:
