@@ -9,45 +9,52 @@ import typer
 
 from navbench.cli.app import app, bad_input, console
 
+Experiment = Annotated[
+    str | None,
+    typer.Option(help="MLflow experiment to report on (default: the newest evaluated run's)."),
+]
+Out = Annotated[Path, typer.Option(help="Folder for the tables and figures.")]
+Formats = Annotated[str, typer.Option("--format", help="md, csv or md,csv.")]
+Fault = Annotated[str, typer.Option(help="Fault mode of Table 4: runaway (the paper's) or delay.")]
+Figures = Annotated[bool, typer.Option(help="Draw the figures too.")]
+TrackingUri = Annotated[str | None, typer.Option(help="MLflow tracking URI.")]
+Runs = Annotated[Path, typer.Option(help="Folder of the local store.")]
+Compare = Annotated[
+    list[str] | None,
+    typer.Option(
+        help="A:B, two row labels: the paired comparison of A against B on the same "
+        "scenarios (repeatable); adds comparisons.md/.csv, outcomes.csv and figures."
+    ),
+]
+Outcomes = Annotated[
+    Path | None,
+    typer.Option(
+        help="Compare from this outcomes.csv (a report's) instead of MLflow: only the "
+        "comparisons and their figures are written."
+    ),
+]
+TrajectoryRow = Annotated[
+    str | None,
+    typer.Option(
+        help="Row label (as the tables print it) of the trained row whose trajectories "
+        "trajectory_<n>.png draw; default: the one with the highest success rate without "
+        "faults or noise (ties: fewer collisions, then the label)."
+    ),
+]
+
 
 @app.command()
 def report(
-    experiment: Annotated[
-        str | None,
-        typer.Option(help="MLflow experiment to report on (default: the newest run's)."),
-    ] = None,
-    out: Annotated[Path, typer.Option(help="Folder for the tables and figures.")] = Path(
-        "runs/report"
-    ),
-    format_: Annotated[str, typer.Option("--format", help="md, csv or md,csv.")] = "md,csv",
-    fault: Annotated[
-        str, typer.Option(help="Fault mode of Table 4: runaway (the paper's) or delay.")
-    ] = "runaway",
-    figures: Annotated[bool, typer.Option(help="Draw the figures too.")] = True,
-    tracking_uri: Annotated[str | None, typer.Option(help="MLflow tracking URI.")] = None,
-    runs: Annotated[Path, typer.Option(help="Folder of the local store.")] = Path("runs"),
-    compare: Annotated[
-        list[str] | None,
-        typer.Option(
-            help="A:B, two row labels: the paired comparison of A against B on the same "
-            "scenarios (repeatable); adds comparisons.md/.csv, outcomes.csv and figures."
-        ),
-    ] = None,
-    outcomes: Annotated[
-        Path | None,
-        typer.Option(
-            help="Compare from this outcomes.csv (a report's) instead of MLflow: only the "
-            "comparisons and their figures are written."
-        ),
-    ] = None,
-    trajectory_row: Annotated[
-        str | None,
-        typer.Option(
-            help="Row label (as the tables print it) of the trained row whose trajectories "
-            "trajectory_<n>.png draw; default: the one with the highest success rate without "
-            "faults or noise (ties: fewer collisions, then the label)."
-        ),
-    ] = None,
+    experiment: Experiment = None,
+    out: Out = Path("runs/report"),
+    format_: Formats = "md,csv",
+    fault: Fault = "runaway",
+    figures: Figures = True,
+    tracking_uri: TrackingUri = None,
+    runs: Runs = Path("runs"),
+    compare: Compare = None,
+    outcomes: Outcomes = None,
+    trajectory_row: TrajectoryRow = None,
 ) -> None:
     """The paper's Tables 2-4, a robustness table and the figures, from MLflow.
 

@@ -54,11 +54,16 @@ class Condition(NamedTuple):
     def label(self) -> str:
         """The condition as people write it: ``12 obst.``, ``150 obst., runaway 0.1``,
         ``150 obst., noise 0.05`` (a fault at probability 0 is no fault)."""
+        return self.described()
+
+    def described(self, noise: str = "noise") -> str:
+        """:attr:`label` with the sensor noise called ``noise`` (``sensor noise`` in the
+        comparisons' tables)."""
         parts = [f"{self.obstacles} obst."]
         if self.fault != "none" and self.fault_prob > 0:
             parts.append(f"{self.fault} {self.fault_prob:g}")
         if self.sensor_noise > 0:
-            parts.append(f"noise {self.sensor_noise:g}")
+            parts.append(f"{noise} {self.sensor_noise:g}")
         return ", ".join(parts)
 
     @property

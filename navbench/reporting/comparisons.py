@@ -304,13 +304,7 @@ def _iqm(points: list[np.ndarray], replicates: list[np.ndarray]) -> Estimate:
 
 def task_label(cond: Condition) -> str:
     """A condition as the comparisons table shows it, e.g. ``150 obst., runaway 0.1``."""
-    obstacles, fault, prob, noise = cond
-    parts = [f"{obstacles} obst."]
-    if fault != "none" and prob > 0:
-        parts.append(f"{fault} {prob:g}")
-    if noise > 0:
-        parts.append(f"sensor noise {noise:g}")
-    return ", ".join(parts)
+    return Condition(*cond).described(noise="sensor noise")
 
 
 def comparisons_markdown(comparisons: Sequence[Comparison]) -> str:

@@ -13,6 +13,7 @@ row's :attr:`ReportRow.notes` say so.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -200,9 +201,7 @@ def distinct_labels(
         if len(same) < 2:
             continue
         named = {id(row): _differences(row, same, settings) for row in same}
-        counts: dict[str, int] = {}
-        for text in named.values():
-            counts[text] = counts.get(text, 0) + 1
+        counts = Counter(named.values())
         for row in same:
             text = named[id(row)]
             told = f" ({text})" if text else ""

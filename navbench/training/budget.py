@@ -39,20 +39,27 @@ def exploration_episodes(spec: Any) -> float | None:
     """About how many of each agent's episodes pass before it learns (its config's
     ``learning_starts`` over the mean length of a random episode in the spec's world); None
     for a learner without ``learning_starts``."""
+    found = _exploration(spec)
+    return None if found is None else found[1]
+
+
+def _exploration(spec: Any) -> tuple[int, float] | None:
+    """The spec's ``learning_starts`` and the episodes they take (see
+    :func:`exploration_episodes`); None without ``learning_starts``."""
     starts = getattr(spec.algo.agent_config(), "learning_starts", None)
     if not starts:
         return None
-    return starts / random_episode_steps(spec.env.name, spec.env.params())
+    return starts, starts / random_episode_steps(spec.env.name, spec.env.params())
 
 
 def budget_warning(spec: Any, episodes: int) -> str | None:
     """One line when about :data:`WARN_SHARE` or more of a budget of ``episodes`` episodes per
     agent goes by before learning starts (naming both numbers and the fields to change),
     else None."""
-    before = exploration_episodes(spec)
-    if before is None or before < WARN_SHARE * episodes:
+    found = _exploration(spec)
+    if found is None or found[1] < WARN_SHARE * episodes:
         return None
-    starts = spec.algo.agent_config().learning_starts
+    starts, before = found
     when = (
         "after the budget ends: it never learns"
         if before >= episodes
