@@ -78,13 +78,20 @@ class Sweep:
 def _wait_for_running_trials(storage, study, count, timeout_s=120):
     """Wait until ``count`` trials of ``study`` run and have recorded their MLflow run."""
     import optuna
+    from sqlalchemy.exc import SQLAlchemyError
 
+    # one storage (one connection pool) for the whole wait: a storage per poll left a pool of
+    # connections behind each time, and PostgreSQL ran out of clients ("too many clients")
+    rdb = None
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         try:
-            trials = optuna.load_study(study_name=study, storage=storage).get_trials()
+            rdb = rdb or optuna.storages.RDBStorage(storage)
+            trials = optuna.load_study(study_name=study, storage=rdb).get_trials()
         except KeyError:  # not created yet
             trials = []
+        except SQLAlchemyError:  # its tables were being created by a worker: the next poll
+            rdb, trials = None, []
         running = [
             t for t in trials if t.state.name == "RUNNING" and "mlflow_run_id" in t.user_attrs
         ]
