@@ -29,9 +29,9 @@ _LAZY = {
     "DynamicNavConfig": "navbench.envs.dynamic",
     "DynamicNavEnv": "navbench.envs.dynamic_env",
     "DynamicNavVectorEnv": "navbench.envs.dynamic_env",
-    "MapError": "navbench.envs.occupancy",
-    "OccupancyMap": "navbench.envs.occupancy",
-    "load_map": "navbench.envs.occupancy",
+    "MapError": "navbench.envs.mapworld.occupancy",
+    "OccupancyMap": "navbench.envs.mapworld.occupancy",
+    "load_map": "navbench.envs.mapworld.occupancy",
 }
 
 __all__ = [

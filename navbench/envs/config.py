@@ -196,6 +196,11 @@ class IndoorNavConfig:
         return math.hypot(*self.arena_size)
 
     @property
+    def goal_scale(self) -> float:
+        """The distance (m) the observation's goal range is divided by: the arena's diagonal."""
+        return self.arena_diagonal
+
+    @property
     def ray_angles(self) -> tuple[float, ...]:
         """Sensor ray angles (rad, relative to the heading), evenly over [-pi/2, pi/2]."""
         n = self.n_rays

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navbench.envs.config import IndoorNavConfig, _require
-from navbench.envs.geometry import ray_box_exit, ray_circle_entry
+from navbench.envs.geometry import ray_circle_entry
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.scenario import ScenarioBatch
 
@@ -127,14 +127,15 @@ class DynamicNavCore(IndoorNavCore):
         p = cfg.n_pedestrians
         if p == 0:
             return
-        pr, width, height = cfg.pedestrian_radius, *cfg.arena_size
+        pr = cfg.pedestrian_radius
+        low, high = self._walking_box(robot)
         keep_away = np.stack([self.start[robot], self.goal[robot]])
         chosen: list[FloatArray] = []
         for _ in range(SPAWN_BLOCKS):
-            xy = rng.uniform((pr, pr), (width - pr, height - pr), size=(SPAWN_BLOCK, 2))
+            xy = rng.uniform(low, high, size=(SPAWN_BLOCK, 2))
             near = np.hypot(*(xy[:, None, :] - keep_away[None]).transpose(2, 0, 1)).min(axis=1)
             rows = np.full(SPAWN_BLOCK, robot)
-            clear = self.cells.clearance(rows, xy[:, 0], xy[:, 1], pr) >= pr
+            clear = self._static_clearance(rows, xy[:, 0], xy[:, 1], pr) >= pr
             chosen += list(xy[clear & (near >= cfg.pedestrian_spawn_distance)])
             if len(chosen) >= p:
                 break
@@ -143,6 +144,12 @@ class DynamicNavCore(IndoorNavCore):
         self.ped_position[robot] = np.asarray(chosen[:p]).reshape(p, 2)
         self.ped_heading[robot] = rng.uniform(-math.pi, math.pi, size=p)
         self.ped_speed[robot] = rng.uniform(*cfg.pedestrian_speed, size=p)
+
+    def _walking_box(self, robot: int) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The box ``(low, high)`` (m) where pedestrians of robot ``robot``'s world are drawn:
+        the arena less a pedestrian's radius (a map world: its room's bounding box)."""
+        pr, (width, height) = self.config.pedestrian_radius, self.config.arena_size
+        return (pr, pr), (width - pr, height - pr)
 
     # ------------------------------------------------------------------------- walking
     def _moving_contact(
@@ -170,18 +177,14 @@ class DynamicNavCore(IndoorNavCore):
         """Advance the pedestrians of ``idx`` one step; a blocked one stays and turns away."""
         cfg = self.config
         p = cfg.n_pedestrians
-        pr, width, height = cfg.pedestrian_radius, *cfg.arena_size
+        pr = cfg.pedestrian_radius
         x, y = self.ped_position[idx, :, 0].ravel(), self.ped_position[idx, :, 1].ravel()
         heading = self.ped_heading[idx].ravel()
         length = self.ped_speed[idx].ravel() * cfg.dt
         ux, uy = np.cos(heading), np.sin(heading)
         owners = np.repeat(idx, p)
-        contact = np.minimum(
-            self.cells.swept_contact(
-                owners, x, y, ux, uy, length, pr, cfg.pedestrian_speed[1] * cfg.dt
-            ),
-            ray_box_exit(x, y, ux, uy, pr, width - pr, pr, height - pr),
-        )
+        longest = cfg.pedestrian_speed[1] * cfg.dt
+        contact = self._static_contact(owners, x, y, ux, uy, length, pr, longest)
         blocked = contact <= length
         step = np.where(blocked, 0.0, length)
         self.ped_position[idx, :, 0] = (x + step * ux).reshape(-1, p)

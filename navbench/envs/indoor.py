@@ -90,17 +90,7 @@ class IndoorNavCore:
         self.ray_angles = np.asarray(config.ray_angles, dtype=np.float64)
         self._ray_cos = np.cos(self.ray_angles)[None, :]
         self._ray_sin = np.sin(self.ray_angles)[None, :]
-        width, height = config.arena_size
-        self.cells = ObstacleCells(
-            n,
-            width,
-            height,
-            config.lattice_pitch,
-            config.obstacle_radius,
-            reach=max(config.sensor_range, 2 * config.lattice_pitch) + config.max_speed * config.dt,
-        )
-        self.sampler = ScenarioSampler(config, self.cells)
-        self.obstacles = Layouts(self.sampler.sites, n)
+        self._build_world()
         self.position = np.zeros((n, 2))
         self.heading = np.zeros(n)
         self.speed = np.zeros(n)
@@ -255,11 +245,8 @@ class IndoorNavCore:
         length = v * cfg.dt
         px, py = self.position[idx, 0], self.position[idx, 1]
 
-        width, height = cfg.arena_size
-        rr = cfg.robot_radius
-        contact = np.minimum(
-            self.cells.swept_contact(idx, px, py, ux, uy, length, rr, self._max_step),
-            ray_box_exit(px, py, ux, uy, rr, width - rr, rr, height - rr),
+        contact = self._static_contact(
+            idx, px, py, ux, uy, length, cfg.robot_radius, self._max_step
         )
         moving = self._moving_contact(idx, px, py, ux * length, uy * length)
         if moving is not None:
@@ -292,6 +279,63 @@ class IndoorNavCore:
             "time": np.full(len(idx), -w.time),
         }
 
+    # ------------------------------------------------------------------- the static world
+    def _build_world(self) -> None:
+        """The static world: the lattice's cylinders of every robot (``cells``), the scenario
+        sampler and the layouts (``obstacles``). A world of another kind (a map) builds its own."""
+        cfg, n = self.config, self.num_robots
+        width, height = cfg.arena_size
+        self.cells = ObstacleCells(
+            n,
+            width,
+            height,
+            cfg.lattice_pitch,
+            cfg.obstacle_radius,
+            reach=max(cfg.sensor_range, 2 * cfg.lattice_pitch) + cfg.max_speed * cfg.dt,
+        )
+        self.sampler = ScenarioSampler(cfg, self.cells)
+        self.obstacles = Layouts(self.sampler.sites, n)
+
+    def _static_contact(
+        self,
+        owners: IntArray,
+        px: FloatArray,
+        py: FloatArray,
+        ux: FloatArray,
+        uy: FloatArray,
+        length: FloatArray,
+        radius: float,
+        max_length: float,
+    ) -> FloatArray:
+        """Distance (m) a disc of ``radius`` in robot ``owners[i]``'s world travels from
+        ``(px, py)`` along the unit vector ``(ux, uy)`` before touching a cylinder or a wall
+        (``inf``: none within ``length``, itself at most ``max_length``)."""
+        width, height = self.config.arena_size
+        r = radius
+        return np.minimum(
+            self.cells.swept_contact(owners, px, py, ux, uy, length, r, max_length),
+            ray_box_exit(px, py, ux, uy, r, width - r, r, height - r),
+        )
+
+    def _static_readings(
+        self, idx: IntArray, xs: FloatArray, ys: FloatArray, dx: FloatArray, dy: FloatArray
+    ) -> FloatArray:
+        """Range (m) along each ray ``(len(idx), n_rays)`` from ``(xs, ys)`` along ``(dx, dy)``
+        to the nearest cylinder or wall surface (may exceed the sensor's range)."""
+        width, height = self.config.arena_size
+        to_cylinder = self.cells.cast_rays(idx[:, None], xs, ys, dx, dy, self.config.sensor_range)
+        return np.minimum(to_cylinder, ray_box_exit(xs, ys, dx, dy, 0.0, width, 0.0, height))
+
+    def _static_clearance(
+        self, idx: IntArray, x: FloatArray, y: FloatArray, cap: float
+    ) -> FloatArray:
+        """Distance (m) from each point of robot ``idx[i]``'s world to the nearest cylinder or
+        wall surface (exact up to ``cap``, at most about ``cap`` beyond)."""
+        width, height = self.config.arena_size
+        to_cylinders = self.cells.clearance(idx, x, y, cap)
+        to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
+        return np.minimum(to_cylinders, to_walls)
+
     # ------------------------------------------------------------------- moving obstacles
     def _moving_contact(
         self, idx: IntArray, px: FloatArray, py: FloatArray, mx: FloatArray, my: FloatArray
@@ -317,7 +361,6 @@ class IndoorNavCore:
     def _sense(self, idx: IntArray) -> None:
         """Recompute readings, clearance, goal distance and observation of ``idx``."""
         cfg = self.config
-        width, height = cfg.arena_size
         x, y = self.position[idx, 0], self.position[idx, 1]
         psi = self.heading[idx]
         c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
@@ -325,9 +368,7 @@ class IndoorNavCore:
         dx = c * self._ray_cos - s * self._ray_sin
         dy = s * self._ray_cos + c * self._ray_sin
         xs, ys = x[:, None], y[:, None]
-        to_cylinder = self.cells.cast_rays(idx[:, None], xs, ys, dx, dy, cfg.sensor_range)
-        to_wall = ray_box_exit(xs, ys, dx, dy, 0.0, width, 0.0, height)
-        readings = np.minimum(np.minimum(to_cylinder, to_wall), cfg.sensor_range)
+        readings = np.minimum(self._static_readings(idx, xs, ys, dx, dy), cfg.sensor_range)
         moving = self._moving_readings(idx, xs, ys, dx, dy)
         if moving is not None:
             readings = np.minimum(readings, moving)
@@ -335,9 +376,7 @@ class IndoorNavCore:
 
         rr = cfg.robot_radius
         cap = self.clearance_cap
-        to_cylinders = self.cells.clearance(idx, x, y, cap + rr)
-        to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
-        nearest = np.minimum(to_cylinders, to_walls)
+        nearest = self._static_clearance(idx, x, y, cap + rr)
         moving_clearance = self._moving_clearance(idx, x, y)
         if moving_clearance is not None:
             nearest = np.minimum(nearest, moving_clearance)
@@ -360,7 +399,7 @@ class IndoorNavCore:
         r = cfg.n_rays
         obs = self.obs
         obs[idx, :r] = normalised
-        obs[idx, r] = np.minimum(dist / cfg.arena_diagonal, 1.0)
+        obs[idx, r] = np.minimum(dist / cfg.goal_scale, 1.0)
         obs[idx, r + 1] = sin_b
         obs[idx, r + 2] = cos_b
         obs[idx, r + 3] = self.speed[idx] / cfg.max_speed

@@ -41,7 +41,7 @@ class ReactiveController:
         # A direction is as open as its neighbours allow: the body is wider than a ray.
         padded = np.pad(readings, ((0, 0), (1, 1)), mode="edge")
         free = np.minimum(np.minimum(padded[:, :-2], padded[:, 1:-1]), padded[:, 2:])
-        goal_distance = obs[:, r] * cfg.arena_diagonal
+        goal_distance = obs[:, r] * cfg.goal_scale
         bearing = np.arctan2(obs[:, r + 1], obs[:, r + 2])
         speed = obs[:, r + 3] * cfg.max_speed
 

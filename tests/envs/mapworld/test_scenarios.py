@@ -9,10 +9,10 @@ import yaml
 from PIL import Image
 from scipy import ndimage
 
-from navbench.envs.map_scenarios import draw, map_room
-from navbench.envs.occupancy import MapError, load_map
+from navbench.envs.mapworld.occupancy import MapError, load_map
+from navbench.envs.mapworld.scenarios import draw, map_room
 
-MAPS = Path(__file__).resolve().parents[2] / "navbench" / "data" / "maps"
+MAPS = Path(__file__).resolve().parents[3] / "navbench" / "data" / "maps"
 
 
 def _map(folder, free, resolution=0.1):

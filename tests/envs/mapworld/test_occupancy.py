@@ -8,10 +8,10 @@ import pytest
 import yaml
 from PIL import Image
 
-from navbench.envs.occupancy import FREE, OCCUPIED, UNKNOWN, MapError, load_map
+from navbench.envs.mapworld.occupancy import FREE, OCCUPIED, UNKNOWN, MapError, load_map
 
-NAV2 = Path(__file__).resolve().parents[1] / "data" / "nav2-testmap"
-MAPS = Path(__file__).resolve().parents[2] / "navbench" / "data" / "maps"
+NAV2 = Path(__file__).resolve().parents[2] / "data" / "nav2-testmap"
+MAPS = Path(__file__).resolve().parents[3] / "navbench" / "data" / "maps"
 EXPECTED = np.loadtxt(NAV2 / "expected_grid.csv", delimiter=",", comments="#", dtype=np.int8)
 
 

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from navbench.envs.grid_geometry import GridObstacles
-from navbench.envs.occupancy import MapError, OccupancyMap
+from navbench.envs.mapworld.grid_geometry import GridObstacles
+from navbench.envs.mapworld.occupancy import MapError, OccupancyMap
 
 #: Draws per episode before a map is called too tight for its distance (see :func:`draw`).
 ATTEMPTS = 200

@@ -3,10 +3,10 @@ swept along a step, and the clearance of a point, vectorised over many robots.
 
 A cell ``(row, col)`` is the closed square ``[ox + col r, ox + (col + 1) r] x [oy + row r,
 oy + (row + 1) r]`` (``r`` the resolution, row 0 at the bottom, as
-:class:`~navbench.envs.occupancy.OccupancyMap` stores it). A cell is *blocked* where the map is
-not free (occupied or unknown: unknown space is not drivable), and everything outside the grid
-is blocked too. Touching counts: a ray that grazes a blocked corner hits it there, and a disc
-touches a cell when its distance to the square is its radius.
+:class:`~navbench.envs.mapworld.occupancy.OccupancyMap` stores it). A cell is *blocked*
+where the map is not free (occupied or unknown: unknown space is not drivable), and everything
+outside the grid is blocked too. Touching counts: a ray that grazes a blocked corner hits it
+there, and a disc touches a cell when its distance to the square is its radius.
 
 * :meth:`GridObstacles.cast_rays` walks each ray cell by cell (Amanatides and Woo's traversal;
   where it passes exactly through a corner, all three cells beyond are tested).

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from navbench.envs.grid_geometry import GridObstacles
+from navbench.envs.mapworld.grid_geometry import GridObstacles
 
 
 def _reference_ray(grid, ox, oy, dx, dy, max_range):
