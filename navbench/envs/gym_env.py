@@ -185,6 +185,7 @@ class IndoorNavEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             outcome=outcome,
             dt=self.config.dt,
             pedestrians=np.stack(self._walkers) if self._walkers else None,
+            map_index=int(core.map_index[0]) if hasattr(core, "map_index") else None,
         )
 
 

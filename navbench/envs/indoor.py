@@ -153,8 +153,14 @@ class IndoorNavCore:
                 self._seeded[robot] = True
                 self._fault_draws.restart(np.array([robot]))
                 self._sensor_draws.restart(np.array([robot]))
-        scenarios = self.sampler.sample(robots, [self.scenario_rngs[r] for r in robots], options)
-        self._load(robots, scenarios)
+        self._load(robots, self._sample(robots, options))
+
+    def _sample(
+        self, robots: IntArray, options: Sequence[Mapping[str, Any] | None]
+    ) -> ScenarioBatch:
+        """One scenario per robot of ``robots``, drawn from its scenario generator (what
+        ``options[i]`` fixes is kept), its layout loaded into the world."""
+        return self.sampler.sample(robots, [self.scenario_rngs[r] for r in robots], options)
 
     def _load(self, robots: IntArray, batch: ScenarioBatch) -> None:
         self.obstacles.assign(robots, batch)
@@ -453,7 +459,7 @@ class IndoorNavCore:
             "reward_terms": {k: v.copy() for k, v in self.reward_terms.items()},
             "occupied": self.obstacles.occupied.copy(),
             "explicit": {r: c.copy() for r, c in self.obstacles.explicit.items()},
-            "cells": self.cells._cells.copy(),
+            **self._world_state(),
             "scenario_rngs": [g.bit_generator.state for g in self.scenario_rngs],
             "noise_rngs": [g.bit_generator.state for g in self.noise_rngs],
             "draws": {
@@ -461,6 +467,16 @@ class IndoorNavCore:
                 for name, d in (("fault", self._fault_draws), ("sensor", self._sensor_draws))
             },
         }
+
+    def _world_state(self) -> dict[str, Any]:
+        """The static world's part of :meth:`state_dict`: every robot's cylinder grid."""
+        return {"cells": self.cells._cells.copy()}
+
+    def _load_world_state(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`_world_state` returned."""
+        cells = np.asarray(state["cells"])
+        self.cells._cells = cells.copy()
+        self.cells.slots = cells.shape[3]
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned (same number of robots and config)."""
@@ -475,9 +491,7 @@ class IndoorNavCore:
             self.reward_terms[k][...] = v
         self.obstacles.occupied[...] = state["occupied"]
         self.obstacles.explicit = {int(r): np.asarray(c) for r, c in state["explicit"].items()}
-        cells = np.asarray(state["cells"])
-        self.cells._cells = cells.copy()
-        self.cells.slots = cells.shape[3]
+        self._load_world_state(state)
         self.scenario_rngs = generators_from_states(state["scenario_rngs"])
         self.noise_rngs = generators_from_states(state["noise_rngs"])
         for name, draws in (("fault", self._fault_draws), ("sensor", self._sensor_draws)):

@@ -1,10 +1,10 @@
 """navbench's worlds in gymnasium's registry, and a view of that registry for navbench.
 
 There is one environment registry: gymnasium's. ``import navbench`` registers navbench's worlds
-(``navbench/IndoorNav-v0``, ``navbench/IndoorNavDynamic-v0``), each with a single-env entry
-point and a native vector entry point, so ``gym.make``, ``gym.make_vec``,
-``gym.make("navbench:navbench/IndoorNav-v0")``, ``gym.register_envs(navbench)`` and
-rl-baselines3-zoo's ``--gym-packages navbench`` all work. Another package adds a world the
+(``navbench/IndoorNav-v0``, ``navbench/IndoorNavDynamic-v0``, ``navbench/IndoorNavMap-v0``),
+each with a single-env entry point and a native vector entry point, so ``gym.make``,
+``gym.make_vec``, ``gym.make("navbench:navbench/IndoorNav-v0")``, ``gym.register_envs(navbench)``
+and rl-baselines3-zoo's ``--gym-packages navbench`` all work. Another package adds a world the
 gymnasium way (``gym.register(id=..., vector_entry_point=...)`` when it is imported, then
 ``env.name: "its_module:its/Env-v0"`` or an id already registered), or through navbench's
 ``navbench.envs`` entry-point group (the entry point's name is the id, its object a vector-env
@@ -39,6 +39,11 @@ WORLDS = {
         "navbench.envs.dynamic_env:DynamicNavEnv",
         "navbench.envs.dynamic_env:DynamicNavVectorEnv",
         "navbench.envs.dynamic:DynamicNavConfig",
+    ),
+    "IndoorNavMap-v0": (
+        "navbench.envs.mapworld.env:MapNavEnv",
+        "navbench.envs.mapworld.env:MapNavVectorEnv",
+        "navbench.envs.mapworld.config:MapNavConfig",
     ),
 }
 #: The world of IndoorNav-v0, whose static map the oracle plans on.

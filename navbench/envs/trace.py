@@ -23,3 +23,4 @@ class EpisodeTrace:
     outcome: str = ""
     dt: float = 1.0
     pedestrians: NDArray[np.float64] | None = None  # (steps + 1, P, 2) in a dynamic world
+    map_index: int | None = None  # a map world: the episode's map (index in config.maps)

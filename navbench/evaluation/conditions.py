@@ -266,16 +266,13 @@ def shortest_paths(
 ) -> list[float]:
     """The oracle's shortest path length (m) of each seeded scenario of the world
     ``env_name`` (inf: unsolvable), planned on its static map with its own config."""
-    from navbench.agents.baselines.oracle import plan_path
+    from navbench.agents.baselines.oracle import plan_for
     from navbench.envs import make
 
     env = make(env_name, num_envs=len(seeds), autoreset_mode="Disabled", **env_params)
     env.reset(seed=[int(s) for s in seeds])
     core, config = env.core, env.config
-    return [
-        plan_path(core.obstacles[i], core.start[i], core.goal[i], config).length_m
-        for i in range(len(seeds))
-    ]
+    return [plan_for(core, i, config, 0.25, 0.0).length_m for i in range(len(seeds))]
 
 
 def write_csvs(

@@ -1,5 +1,7 @@
 """``oracle``: a planner that sees the whole map, and the robot following its plan.
 
+(The grid planner itself is :mod:`navbench.envs.planning`; a map world gives its own grid.)
+
 Planning: the room is rasterised at ``resolution`` metres; a cell is free when its centre is at
 least ``robot_radius + margin`` from every wall and cylinder surface (the configuration space of
 the robot's centre). Dijkstra on the 8-connected free cells (scipy) finds the shortest grid
@@ -17,28 +19,15 @@ everything), not the observation.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from navbench.envs.config import IndoorNavConfig
+from navbench.envs.planning import Plan, plan_on_grid
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Plan:
-    """A planned path: ``waypoints`` ``(K, 2)`` from start to goal (m), its length (m); None
-    waypoints when the goal cannot be reached."""
-
-    waypoints: FloatArray | None
-    length_m: float
-
-    @property
-    def solvable(self) -> bool:
-        """Whether a collision-free path exists (at the planning margin)."""
-        return self.waypoints is not None
 
 
 def free_cells(
@@ -66,34 +55,6 @@ def free_cells(
     return free, xs, ys
 
 
-def _nearest_free(free: NDArray[np.bool_], xs: FloatArray, ys: FloatArray, p: FloatArray) -> int:
-    """Flat index of the free cell nearest to point ``p`` (-1 if there is none)."""
-    fi, fj = np.nonzero(free)
-    if fi.size == 0:
-        return -1
-    d = (xs[fi] - p[0]) ** 2 + (ys[fj] - p[1]) ** 2
-    k = int(np.argmin(d))
-    return int(fi[k] * ys.size + fj[k])
-
-
-def _segment_free(
-    free: NDArray[np.bool_],
-    xs: FloatArray,
-    ys: FloatArray,
-    a: FloatArray,
-    b: FloatArray,
-    resolution: float,
-) -> bool:
-    """Whether the straight segment a-b stays in free cells (sampled at half a cell)."""
-    n = max(2, int(np.hypot(*(b - a)) / (resolution / 2)) + 2)
-    t = np.linspace(0.0, 1.0, n)
-    px = a[0] + t * (b[0] - a[0])
-    py = a[1] + t * (b[1] - a[1])
-    i = np.clip(np.round(px / resolution - 0.5).astype(int), 0, xs.size - 1)
-    j = np.clip(np.round(py / resolution - 0.5).astype(int), 0, ys.size - 1)
-    return bool(free[i, j].all())
-
-
 def plan_path(
     obstacles: FloatArray,
     start: FloatArray,
@@ -102,56 +63,23 @@ def plan_path(
     resolution: float = 0.25,
     margin: float = 0.0,
 ) -> Plan:
-    """The shortest collision-free path for the robot's centre from ``start`` to ``goal``
-    (see the module docstring); ``Plan(None, inf)`` when there is none."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
-
+    """The shortest collision-free path for the robot's centre from ``start`` to ``goal`` among
+    the cylinders ``obstacles`` (see the module docstring); ``Plan(None, inf)`` when there is
+    none."""
     free, xs, ys = free_cells(obstacles, config, resolution, margin)
-    nx, ny = free.shape
-    index = np.arange(nx * ny).reshape(nx, ny)
-    rows, cols, weights = [], [], []
-    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-        si, sj = slice(0, nx - di), slice(max(0, -dj), ny - max(0, dj))
-        ti, tj = slice(di, nx), slice(max(0, dj), ny - max(0, -dj))
-        both = free[si, sj] & free[ti, tj]
-        if di and dj:  # a diagonal step may not squeeze between two blocked cells
-            both &= free[ti, sj] & free[si, tj]
-        rows.append(index[si, sj][both])
-        cols.append(index[ti, tj][both])
-        weights.append(np.full(int(both.sum()), resolution * math.hypot(di, dj)))
-    graph = coo_matrix(
-        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(nx * ny, nx * ny),
-    ).tocsr()
-    source = _nearest_free(free, xs, ys, np.asarray(start, dtype=float))
-    target = _nearest_free(free, xs, ys, np.asarray(goal, dtype=float))
-    if source < 0 or target < 0:
-        return Plan(None, math.inf)
-    dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
-    if not np.isfinite(dist[target]):
-        return Plan(None, math.inf)
-    cells = [target]
-    while cells[-1] != source:
-        cells.append(int(pred[cells[-1]]))
-    cells.reverse()
-    ci, cj = np.divmod(np.asarray(cells), ny)
-    points = np.stack([xs[ci], ys[cj]], axis=1)
-    points = np.vstack(
-        [np.asarray(start, dtype=float), points[1:-1], np.asarray(goal, dtype=float)]
-    )
-    # string pulling: keep a corner only where the shortcut past it would leave free space
-    kept = [points[0]]
-    k = 0
-    while k < len(points) - 1:
-        far = len(points) - 1
-        while far > k + 1 and not _segment_free(free, xs, ys, points[k], points[far], resolution):
-            far -= 1
-        kept.append(points[far])
-        k = far
-    waypoints = np.asarray(kept)
-    length = float(np.hypot(*np.diff(waypoints, axis=0).T).sum())
-    return Plan(waypoints, length)
+    return plan_on_grid(free, xs, ys, start, goal, resolution)
+
+
+def plan_for(core: Any, robot: int, config: Any, resolution: float, margin: float) -> Plan:
+    """The plan of robot ``robot``'s episode in a world's ``core``: on the configuration space
+    its ``free_space(robot, resolution, keep_out)`` gives (a map world), else among its
+    cylinders ``core.obstacles[robot]`` (IndoorNav's room)."""
+    start, goal = core.start[robot], core.goal[robot]
+    space = getattr(core, "free_space", None)
+    if space is None:
+        return plan_path(core.obstacles[robot], start, goal, config, resolution, margin)
+    grid = space(robot, resolution, config.robot_radius + margin)
+    return plan_on_grid(grid.free, grid.xs, grid.ys, start, goal, grid.resolution, grid.graph)
 
 
 class OracleController:
@@ -190,14 +118,7 @@ class OracleController:
         for i in range(core.num_robots):  # type: ignore[attr-defined]
             # the widest berth that still finds a way: margin, then half of it, then none
             for margin in (self.margin, self.margin / 2, 0.0):
-                plan = plan_path(
-                    core.obstacles[i],  # type: ignore[attr-defined]
-                    core.start[i],  # type: ignore[attr-defined]
-                    core.goal[i],  # type: ignore[attr-defined]
-                    self.config,
-                    self.resolution,
-                    margin,
-                )
+                plan = plan_for(core, i, self.config, self.resolution, margin)
                 if plan.solvable:
                     break
             plans.append(plan)

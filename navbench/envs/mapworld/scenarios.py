@@ -15,9 +15,9 @@ map's frame (m). Each must lie in the room; an episode then runs between two of 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,6 +47,7 @@ class MapRoom:
     margin: float  # the clearance a start or goal needs (m)
     cells: NDArray[np.int64]  # (K, 2) rows and columns of the room's cells
     stations: tuple[Station, ...] = ()
+    _free: dict[float, FreeSpace] = field(default_factory=dict, repr=False)
 
     @property
     def extent_m(self) -> float:
@@ -54,6 +55,35 @@ class MapRoom:
         rows, cols = self.cells[:, 0], self.cells[:, 1]
         res = self.occupancy.resolution
         return math.hypot((cols.max() - cols.min() + 1) * res, (rows.max() - rows.min() + 1) * res)
+
+    def free_space(self, keep_out: float) -> FreeSpace:
+        """The robot centre's configuration space at the map's resolution: cell centres at
+        least ``keep_out`` (m) from every blocked square (the distance between cell centres
+        less half a cell: exact along the axes, up to 0.21 of a cell short diagonally), with
+        its graph for the planner; computed once per ``keep_out``."""
+        if keep_out not in self._free:
+            from scipy import ndimage
+
+            from navbench.envs.planning import grid_graph
+
+            res, (ox, oy) = self.occupancy.resolution, self.occupancy.origin[:2]
+            centre = ndimage.distance_transform_edt(~self.obstacles.padded)[1:-1, 1:-1] * res
+            free = (centre - res / 2 >= keep_out).T  # indexed (x, y), as the planner does
+            xs = ox + (np.arange(free.shape[0]) + 0.5) * res
+            ys = oy + (np.arange(free.shape[1]) + 0.5) * res
+            self._free[keep_out] = FreeSpace(free, xs, ys, res, grid_graph(free, res))
+        return self._free[keep_out]
+
+
+class FreeSpace(NamedTuple):
+    """Where the robot's centre may be (``free[i, j]`` at cell centres ``xs[i], ys[j]``, m),
+    the cells' spacing (m) and their graph (:func:`navbench.envs.planning.grid_graph`)."""
+
+    free: NDArray[np.bool_]
+    xs: NDArray[np.float64]
+    ys: NDArray[np.float64]
+    resolution: float
+    graph: Any
 
 
 def blocked_cells(occupancy: OccupancyMap) -> NDArray[np.bool_]:

@@ -1,0 +1,163 @@
+"""Parameters of IndoorNavMap-v0: IndoorNav's robot, sensors, reward, faults and pedestrians,
+on one or more occupancy-grid maps, with defaults for an indoor delivery robot.
+
+Every parameter of :class:`~navbench.envs.dynamic.DynamicNavConfig` keeps its meaning and
+declaration; the map world changes the defaults that suit a building rather than the paper's
+60 m room (why each value: ``docs/environment.md``, "The map world's defaults") and adds
+``map``, ``stations`` and ``goal_distance_scale``. ``arena_size`` is the map's (the largest
+width and height of the maps given) and ``n_obstacles`` is 0: a map's obstacles are its walls.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from navbench.envs.config import IndoorNavConfig, RewardConfig, _require, param
+from navbench.envs.dynamic import DynamicNavConfig
+from navbench.envs.mapworld.occupancy import MapError, OccupancyMap, load_map
+
+#: The maps navbench ships (``navbench/data/maps/``), by the name a spec may give instead of
+#: a path.
+PACKAGED_MAPS = {
+    "depot": "depot/depot.yaml",
+    "willow": "willow/willow-full.yaml",
+    "tb3-sandbox": "tb3-sandbox/tb3_sandbox.yaml",
+}
+MAPS_DIR = Path(__file__).resolve().parents[2] / "data" / "maps"
+
+
+def _redefault(name: str, value: Any) -> Any:
+    """IndoorNav's declaration of ``name`` (description, bounds) with the map world's
+    default ``value``."""
+    declared = IndoorNavConfig.__dataclass_fields__[name]
+    return field(default=value, metadata=declared.metadata)
+
+
+def map_path(name: str) -> Path:
+    """The YAML file a ``map`` entry names: a packaged map's name, or a path (relative to the
+    working directory)."""
+    return MAPS_DIR / PACKAGED_MAPS[name] if name in PACKAGED_MAPS else Path(name)
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_map(path: str, mtime: float) -> OccupancyMap:
+    del mtime  # part of the key: an edited file is read again
+    return load_map(path)
+
+
+def occupancy_of(name: str) -> OccupancyMap:
+    """The loaded map a ``map`` entry names (read once per file version); ``MapError``
+    naming the file and the fix when it cannot be read."""
+    path = map_path(name)
+    try:
+        mtime = path.stat().st_mtime
+    except OSError:
+        known = ", ".join(PACKAGED_MAPS)
+        raise MapError(
+            f"{name}: no such map file; give a map YAML's path or a packaged map ({known})"
+        ) from None
+    return _cached_map(str(path), mtime)
+
+
+def _delivery_reward() -> RewardConfig:
+    return RewardConfig(proximity_distance=0.3)
+
+
+@dataclass(frozen=True)
+class MapNavConfig(DynamicNavConfig):
+    """IndoorNav's parameters on occupancy-grid maps (units: m, s, rad).
+
+    ``map`` is one map (a YAML path or a packaged map's name) or a list of them, one drawn
+    uniformly per episode; ``stations`` an optional YAML file of named stops (with one map:
+    episodes run between two of them).
+    """
+
+    arena_size: tuple[float, float] | None = param(  # type: ignore[assignment]
+        None, "set from the map: its width, height (m); leave it out"
+    )
+    n_obstacles: int | tuple[int, int] = _redefault("n_obstacles", 0)
+    robot_radius: float = _redefault("robot_radius", 0.25)
+    max_speed: float = _redefault("max_speed", 1.0)
+    dt: float = _redefault("dt", 0.25)
+    max_accel: float = _redefault("max_accel", 1.0)
+    max_turn: float = _redefault("max_turn", math.pi / 8)
+    spawn_clearance: float = _redefault("spawn_clearance", 0.2)
+    min_start_goal_distance: float = _redefault("min_start_goal_distance", 5.0)
+    goal_tolerance: float = _redefault("goal_tolerance", 0.5)
+    max_steps: int = _redefault("max_steps", 600)
+    sensor_range: float = _redefault("sensor_range", 5.0)
+    reward: RewardConfig = field(
+        default_factory=_delivery_reward,
+        metadata=IndoorNavConfig.__dataclass_fields__["reward"].metadata,
+    )
+    n_pedestrians: int = 0
+    pedestrian_spawn_distance: float = 2.0
+    map: str | tuple[str, ...] = param(
+        "depot", "map YAML file(s) (ROS map_server format) or packaged map names"
+    )
+    stations: str | None = param(None, "YAML file of named stops (name, x, y in m); one map only")
+    goal_distance_scale: float = param(50.0, "distance (m) the goal range is divided by", gt=0)
+
+    def __post_init__(self) -> None:
+        names = (self.map,) if isinstance(self.map, str) else tuple(self.map)
+        _require(
+            len(names) >= 1 and all(isinstance(n, str) and n for n in names),
+            "map",
+            f"must be a map YAML path, a packaged map's name or a list of them, got {self.map!r}",
+        )
+        object.__setattr__(self, "map", names[0] if len(names) == 1 else names)
+        _require(
+            self.stations is None or len(names) == 1,
+            "stations",
+            "a stations file belongs to one map; give one map with it",
+        )
+        size = self._extent([occupancy_of(n) for n in names])
+        given = self.arena_size
+        _require(
+            given is None or tuple(float(v) for v in given) == size,
+            "arena_size",
+            f"is the map's ({size[0]:g}x{size[1]:g} m) in the map world; leave it out",
+        )
+        object.__setattr__(self, "arena_size", size)
+        _require(
+            self.n_obstacles == 0,
+            "n_obstacles",
+            "the map world has no cylinders (its obstacles are the map's); leave it out",
+        )
+        super().__post_init__()
+
+    @staticmethod
+    def _extent(maps: list[OccupancyMap]) -> tuple[float, float]:
+        return (max(m.size_m[0] for m in maps), max(m.size_m[1] for m in maps))
+
+    @property
+    def maps(self) -> tuple[str, ...]:
+        """The maps, as given (one or more)."""
+        return (self.map,) if isinstance(self.map, str) else tuple(self.map)
+
+    def occupancy(self, index: int) -> OccupancyMap:
+        """The loaded map of index ``index`` in :attr:`maps`."""
+        return occupancy_of(self.maps[index])
+
+    @property
+    def goal_scale(self) -> float:
+        """The distance (m) the observation's goal range is divided by: the same on every map,
+        so a policy trained on some maps reads others alike."""
+        return self.goal_distance_scale
+
+
+#: The fields whose default the map world changes (the run spec leaves them to the world).
+REDEFAULTED = tuple(
+    f.name
+    for f in fields(MapNavConfig)
+    if f.name in IndoorNavConfig.__dataclass_fields__
+    and (f.default, f.default_factory)
+    != (
+        IndoorNavConfig.__dataclass_fields__[f.name].default,
+        IndoorNavConfig.__dataclass_fields__[f.name].default_factory,
+    )
+)
