@@ -287,10 +287,14 @@ def evaluation_plan(
     (``navbench evaluate``'s comma-separated strings) or else the training run's ``eval:``
     section, else navbench's defaults (1 000 episodes at 100, 150, 200 obstacles, no faults,
     no noise). ``ValueError`` naming the option when one is bad."""
+    from navbench.envs.features import world_features
     from navbench.evaluation.conditions import listed, parse_conditions
     from navbench.spec import EvalSection
 
     plan = target.eval_defaults or EvalSection()
+    takes = world_features(target.env_name).conditions
+    if obstacles is None and takes is not None and "n_obstacles" not in takes:
+        obstacles = "0"  # a world without cylinder counts (a map) has one obstacle setting
     conds = parse_conditions(
         obstacles if obstacles is not None else listed(plan.obstacles),
         fault if fault is not None else plan.fault,

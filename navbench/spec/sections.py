@@ -96,6 +96,7 @@ class _EnvSectionBase(Section):
 
         config_class = world_config(self.name)
         if config_class is not None:
+            self._take_world_defaults(config_class)
             params = self.params()
             keys = ["name", *config_class.__dataclass_fields__]
             unknown = [key for key in params if key not in keys]
@@ -106,6 +107,29 @@ class _EnvSectionBase(Section):
             except ValueError as error:
                 raise ValueError(str(error)) from None
         return self
+
+    def _take_world_defaults(self, config_class: type[Any]) -> None:
+        """Fields the spec leaves out take the world's own defaults where it declares other
+        ones than IndoorNav's (the map world: a delivery robot's speed, time step, ...), so the
+        resolved spec (``spec.yaml``) holds the values the world ran with."""
+        from navbench.envs.config import IndoorNavConfig
+
+        base = IndoorNavConfig.__dataclass_fields__
+        for key, own in config_class.__dataclass_fields__.items():
+            if (
+                key in self.model_fields_set
+                or key not in base
+                or key not in type(self).model_fields
+            ):
+                continue
+            if (own.default, own.default_factory) == (base[key].default, base[key].default_factory):
+                continue
+            value = (
+                own.default if own.default_factory is dataclasses.MISSING else own.default_factory()
+            )
+            if dataclasses.is_dataclass(value):
+                value = RewardSection(**dataclasses.asdict(value))
+            self.__dict__[key] = value  # a default: not marked as set
 
     def params(self) -> dict[str, Any]:
         """Keyword parameters for the environment: for navbench's worlds every field but
@@ -133,6 +157,8 @@ def _env_section() -> type[_EnvSectionBase]:
         RewardSection,
         Field(default_factory=RewardSection, description=description),
     )
+    # a map world's size is its map's: its resolved spec holds none
+    fields["arena_size"] = (tuple[float, float] | None, fields["arena_size"][1])
     order = ["n_obstacles", *(name for name in fields if name != "n_obstacles")]
     return create_model(  # type: ignore[no-any-return]
         "EnvSection",
