@@ -21,6 +21,14 @@ NoiseStd = Annotated[
 Episodes = Annotated[int | None, typer.Option(help="Training episodes per seed.")]
 Seeds = Annotated[str | None, typer.Option(help="Seeds, e.g. 0,1,2 (one agent each).")]
 Obstacles = Annotated[str | None, typer.Option(help="Obstacle count (150) or range (100-200).")]
+MapOption = Annotated[
+    str | None,
+    typer.Option(
+        "--map",
+        help="Train on floor plans: a ROS map YAML, a packaged map (depot, willow, "
+        "tb3-sandbox) or several, comma-separated (env.name navbench/IndoorNavMap-v0, env.map).",
+    ),
+]
 Experiment = Annotated[str | None, typer.Option(help="MLflow experiment.")]
 TrackingUri = Annotated[
     str | None, typer.Option(help="MLflow tracking URI (default: sqlite under --out).")
@@ -42,6 +50,7 @@ def shortcuts(
     episodes: int | None,
     seeds: str | None,
     obstacles: str | None,
+    map_: str | None,
     experiment: str | None,
     tracking_uri: str | None,
     out: Path | None,
@@ -58,6 +67,7 @@ def shortcuts(
         "train.episodes": episodes,
         "train.seeds": parse_int_list(seeds, "--seeds") if seeds is not None else None,
         "env.n_obstacles": parse_obstacles(obstacles) if obstacles is not None else None,
+        **map_fields(map_),
         "tracking.experiment": experiment,
         "tracking.tracking_uri": tracking_uri,
         "tracking.out": str(out) if out is not None else None,
@@ -72,11 +82,24 @@ NAMES = (
     "episodes",
     "seeds",
     "obstacles",
+    "map_",
     "experiment",
     "tracking_uri",
     "out",
     "device",
 )
+
+
+def map_fields(maps: str | None) -> dict[str, object]:
+    """The spec fields ``--map`` sets: the map world and its map(s) (a list when several are
+    given, comma-separated); none without it."""
+    if maps is None:
+        return {}
+    names = [m.strip() for m in maps.split(",") if m.strip()]
+    return {
+        "env.name": "navbench/IndoorNavMap-v0",
+        "env.map": names[0] if len(names) == 1 else names,
+    }
 
 
 def shortcuts_in(params: dict[str, object]) -> dict[str, object]:

@@ -19,6 +19,7 @@ from navbench.cli.shortcuts import (
     Device,
     Episodes,
     Experiment,
+    MapOption,
     NoiseStd,
     Obstacles,
     Out,
@@ -76,6 +77,7 @@ def train(
     episodes: Episodes = None,
     seeds: Seeds = None,
     obstacles: Obstacles = None,
+    map_: MapOption = None,
     experiment: Experiment = None,
     tracking_uri: TrackingUri = None,
     out: Out = None,
@@ -94,7 +96,7 @@ def train(
     display = TrainDisplay(console, quiet=quiet)
     with bad_input():  # everything that can be wrong with the input is checked here
         if resume is not None:
-            given = (spec_file, algo, noise_std, episodes, seeds, obstacles, experiment)
+            given = (spec_file, algo, noise_std, episodes, seeds, obstacles, map_, experiment)
             if set_ or any(v is not None for v in given):
                 raise ValueError(
                     "--resume: continues a run as it was specified; drop the other options"

@@ -17,6 +17,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from navbench.envs.config import IndoorNavConfig
+    from navbench.envs.mapworld.occupancy import OccupancyMap
 
 
 def draw_scene(
@@ -31,7 +32,12 @@ def draw_scene(
     from matplotlib.patches import Circle, Rectangle
 
     width, height = config.arena_size
-    ax.add_patch(Rectangle((0, 0), width, height, fill=False, linewidth=2.0, edgecolor="black"))
+    (x0, y0), (x1, y1) = (0.0, 0.0), (width, height)
+    occupancy = getattr(config, "occupancy", None)
+    if occupancy is not None and trace.map_index is not None:  # a map world: its floor plan
+        (x0, y0), (x1, y1) = draw_map(ax, occupancy(trace.map_index))
+    else:
+        ax.add_patch(Rectangle((0, 0), width, height, fill=False, linewidth=2.0, edgecolor="black"))
     cylinders = [Circle((x, y), config.obstacle_radius) for x, y in trace.obstacles]
     ax.add_collection(
         PatchCollection(cylinders, facecolor="#9a9a9a", edgecolor="#555555", linewidth=0.5)
@@ -64,11 +70,29 @@ def draw_scene(
         )
     if trace.pedestrians is not None:
         draw_pedestrians(ax, trace.pedestrians, float(getattr(config, "pedestrian_radius", 0.3)))
-    ax.set_xlim(-1, width + 1)
-    ax.set_ylim(-1, height + 1)
+    ax.set_xlim(x0 - 1, x1 + 1)
+    ax.set_ylim(y0 - 1, y1 + 1)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+
+
+def draw_map(ax: Axes, occupancy: OccupancyMap) -> tuple[tuple[float, float], ...]:
+    """An occupancy-grid map as Nav2 tools show it (free white, occupied black, unknown grey)
+    in the map frame; returns its lower-left and upper-right corners (m)."""
+    shade = np.where(occupancy.grid == 0, 1.0, np.where(occupancy.grid < 0, 0.8, 0.15))
+    (ox, oy), (w, h) = occupancy.origin[:2], occupancy.size_m
+    ax.imshow(
+        shade,
+        origin="lower",
+        extent=(ox, ox + w, oy, oy + h),
+        cmap="gray",
+        vmin=0.0,
+        vmax=1.0,
+        interpolation="nearest",
+        zorder=0,
+    )
+    return (ox, oy), (ox + w, oy + h)
 
 
 def draw_pedestrians(ax: Axes, walkers: NDArray[np.float64], radius: float) -> None:
