@@ -36,6 +36,8 @@ def env_table(result: dict[str, Any]) -> str:
     for n, sps in result["vector"].items():
         lines.append(f"| native vector env | {n} | {sps:,.0f} |")
     lines.append(f"| single env (`gymnasium.make`) | 1 | {result['single']:,.0f} |")
+    for n, sps in result.get("map", {}).items():
+        lines.append(f"| map world, Willow office (native vector env) | {n} | {sps:,.0f} |")
     return "\n".join(lines)
 
 

@@ -21,15 +21,25 @@ def bench_env_command(
     ] = "1,64,1024",
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
     env: Annotated[str, typer.Option(help="World (navbench list envs).")] = "navbench/IndoorNav-v0",
+    map_sizes: Annotated[
+        str,
+        typer.Option(
+            help="Robot counts N of the map world's row (the Willow office); '' for none."
+        ),
+    ] = "1024",
 ) -> None:
-    """Robot-steps per second of the native vector env (N = 1, 64, 1024) and the single env."""
+    """Robot-steps per second of the native vector env (N = 1, 64, 1024), the single env, and
+    the map world on the Willow office (N = 1024), in one run."""
     from navbench.bench import bench_env
 
     counts = parse_counts(sizes, "--sizes")
+    on_map = parse_counts(map_sizes, "--map-sizes") if map_sizes.strip() else []
     if not as_json:
         console.print(f"[dim]timing {env} at {obstacles} obstacles, {repeats} repeats...[/]")
     try:
-        result = bench_env(sizes=counts, obstacles=obstacles, repeats=repeats, env=env)
+        result = bench_env(
+            sizes=counts, obstacles=obstacles, repeats=repeats, env=env, map_sizes=on_map
+        )
     except (ValueError, KeyError) as error:
         raise fail(str(error.args[0] if isinstance(error, KeyError) else error)) from None
     if as_json:
@@ -39,6 +49,8 @@ def bench_env_command(
     for n, sps in result["vector"].items():  # type: ignore[union-attr]
         table.add_row("vector (native)", n, f"{sps:,.0f}")
     table.add_row("single (gymnasium.make)", "1", f"{result['single']:,.0f}")
+    for n, sps in result.get("map", {}).items():  # type: ignore[attr-defined]
+        table.add_row("map world, Willow office (vector)", n, f"{sps:,.0f}")
     console.print(table)
 
 

@@ -49,3 +49,16 @@ def test_bench_train_refuses_a_baseline_in_one_line():
     result = CliRunner().invoke(app, ["bench", "train", "--algos", "td3,oracle", "--no-sb3"])
     assert result.exit_code != 0
     assert "--algos: 'oracle' is not a learning algorithm" in result.output
+
+
+def test_bench_env_times_the_map_world_on_the_willow_office_in_the_same_run():
+    args = ["bench", "env", "--sizes", "2", "--map-sizes", "3", "--repeats", "1", "--json"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert set(data["vector"]) == {"2"} and set(data["map"]) == {"3"}
+    assert data["map"]["3"] > 0.0
+    table = CliRunner().invoke(
+        app, ["bench", "env", "--sizes", "2", "--map-sizes", "", "--repeats", "1"]
+    )
+    assert table.exit_code == 0 and "Willow" not in table.output

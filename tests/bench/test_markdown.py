@@ -15,7 +15,7 @@ TRAIN = {
     "threads": {"td3": {"1": 1, "8": 2}, "sac": {"1": 1, "8": 2}},
     "sb3_td3": 300.0,
 }
-ENV = {"vector": {"1": 3500.0, "64": 80000.0}, "single": 3000.0}
+ENV = {"vector": {"1": 3500.0, "64": 80000.0}, "single": 3000.0, "map": {"1024": 9000.0}}
 
 
 def test_the_training_table_says_fractions_of_the_floor_and_of_sb3():
@@ -32,6 +32,7 @@ def test_the_block_replaces_only_what_is_between_the_markers():
     assert new.startswith("# title\nbefore\n") and new.endswith("\nafter\n")
     assert "old numbers" not in new and "| native vector env | 64 | 80,000 |" in new
     assert "at commit 0123456" in new
+    assert "| map world, Willow office (native vector env) | 1024 | 9,000 |" in new
     assert replace_block(new, block) == new  # regenerating is idempotent
     with pytest.raises(ValueError, match="needs one"):
         replace_block("no markers here", block)

@@ -1,0 +1,28 @@
+# A first run on a real floor plan: TD3 on the goods depot (navbench/data/maps/depot, 30 x 15 m),
+# 8 robots per agent and faster learning rates, as examples/quick.yaml does in the small room.
+#   navbench train examples/maps/depot-quick.yaml
+#   navbench evaluate latest
+env:
+  name: navbench/IndoorNavMap-v0
+  map: depot
+  max_steps: 240
+algo:
+  name: td3
+  learning_starts: 4000
+  updates_per_step: 2
+  batch_size: 128
+  buffer_size: 100000
+  actor_lr: 0.001
+  critic_lr: 0.001
+  hidden: [64, 64]
+train:
+  episodes: 2000
+  seeds: [0]
+  robots_per_agent: 8
+  validate_every: 500
+  validation_episodes: 100
+  checkpoint_every: 4000
+eval:
+  episodes: 200
+tracking:
+  experiment: maps-quick
