@@ -66,6 +66,13 @@ SensorNoise = Annotated[
     typer.Option(help="Sensor noise stds, e.g. 0,0.05,0.1 (default: the run's eval:)."),
 ]
 
+Maps = Annotated[
+    str | None,
+    typer.Option(
+        help="A map world's maps to play instead of its own, comma-separated (map YAMLs or "
+        "packaged names): maps never trained on (default: the run's maps, each scored apart)."
+    ),
+]
 Out = Annotated[Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")]
 
 TrackingUri = Annotated[str | None, typer.Option(help="MLflow tracking URI.")]
@@ -88,6 +95,7 @@ def evaluate(
     fault: Fault = None,
     fault_prob: FaultProbs = None,
     sensor_noise: SensorNoise = None,
+    maps: Maps = None,
     out: Out = None,
     tracking_uri: TrackingUri = None,
     runs: Runs = Path("runs"),
@@ -108,7 +116,7 @@ def evaluate(
     flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
     with bad_input():
         resolved, conds, episodes = exp.prepare_evaluation(
-            target, algo, env_from, experiment, tracking_uri, runs, **flags
+            target, algo, env_from, experiment, tracking_uri, runs, maps, **flags
         )
 
     def note(agent, cond) -> None:

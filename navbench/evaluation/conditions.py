@@ -1,6 +1,7 @@
 """Evaluation conditions and the evaluation of many agents on them.
 
-A condition is one scenario family (obstacle count, fault mode and probability, sensor noise);
+A condition is one scenario family (obstacle count, fault mode and probability, sensor noise,
+and in a map world the map);
 every agent plays the same held-out scenario seeds in every condition, so results pair up
 across agents and conditions. Per condition the statistics are the success rate with a Wilson
 95 % interval, collision and timeout rates, completion time, path length, clearance and SPL.
@@ -20,24 +21,35 @@ from navbench.evaluation.seeds import evaluation_seeds
 
 _KEY = re.compile(
     r"^obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
-    r"/noise_(?P<noise>[0-9.e+-]+)$"
+    r"/noise_(?P<noise>[0-9.e+-]+)(?:/map_(?P<map>[A-Za-z0-9_.-]+))?$"
 )
+#: The place of the conditions pooled over every map a row was evaluated on (the report's).
+POOLED = "all maps"
 
 
 class Condition(NamedTuple):
-    """One evaluation scenario family: obstacle count, fault mode/probability, sensor noise.
+    """One evaluation scenario family: obstacle count, fault mode/probability, sensor noise,
+    and the map (a map world's; its :func:`map_label`, ``""`` in a world without maps).
 
     A named tuple, so a condition is also the ``(obstacles, fault, fault_prob, sensor_noise)``
-    key that reports and ``outcomes.csv`` have always used; its ``repr`` is the plain tuple's,
-    because the report's bootstrap streams are seeded from it (the published intervals)."""
+    key that reports and ``outcomes.csv`` have always used (with the map after them where there
+    is one); its ``repr`` is the plain tuple's (without an empty map), because the report's
+    bootstrap streams are seeded from it (the published intervals)."""
 
     obstacles: int
     fault: str
     fault_prob: float
     sensor_noise: float
+    map: str = ""
 
     def __repr__(self) -> str:
-        return tuple.__repr__(self)
+        return tuple.__repr__(self if self.map else self[:4])
+
+    @property
+    def place(self) -> int | str:
+        """Where the condition plays: its map (a map world), else its obstacle count; the
+        report's columns."""
+        return self.map or self.obstacles
 
     @property
     def clean(self) -> bool:
@@ -47,7 +59,7 @@ class Condition(NamedTuple):
     def normalised(self) -> Condition:
         """The same condition with a fault at probability 0 written as no fault (``none``)."""
         if self.fault != "none" and self.fault_prob == 0.0:
-            return Condition(self.obstacles, "none", 0.0, self.sensor_noise)
+            return Condition(self.obstacles, "none", 0.0, self.sensor_noise, self.map)
         return self
 
     @property
@@ -59,7 +71,7 @@ class Condition(NamedTuple):
     def described(self, noise: str = "noise") -> str:
         """:attr:`label` with the sensor noise called ``noise`` (``sensor noise`` in the
         comparisons' tables)."""
-        parts = [f"{self.obstacles} obst."]
+        parts = [self.map if self.map else f"{self.obstacles} obst."]
         if self.fault != "none" and self.fault_prob > 0:
             parts.append(f"{self.fault} {self.fault_prob:g}")
         if self.sensor_noise > 0:
@@ -71,7 +83,8 @@ class Condition(NamedTuple):
         """A metric-name-safe label, e.g. ``obstacles_150/delay_0.1/noise_0`` (read back by
         :meth:`from_key`)."""
         fault = f"{self.fault}_{self.fault_prob:g}"
-        return f"obstacles_{self.obstacles}/{fault}/noise_{self.sensor_noise:g}"
+        where = f"/map_{self.map}" if self.map else ""
+        return f"obstacles_{self.obstacles}/{fault}/noise_{self.sensor_noise:g}{where}"
 
     def metric(self, statistic: str) -> str:
         """The MLflow metric name of ``statistic`` in this condition:
@@ -85,7 +98,11 @@ class Condition(NamedTuple):
         if match is None:
             return None
         return cls(
-            int(match["obstacles"]), match["fault"], float(match["prob"]), float(match["noise"])
+            int(match["obstacles"]),
+            match["fault"],
+            float(match["prob"]),
+            float(match["noise"]),
+            match["map"] or "",
         )
 
     def env_params(self, base: dict[str, Any], env_name: str | None = None) -> dict[str, Any]:
@@ -100,11 +117,55 @@ class Condition(NamedTuple):
             "action_fault_prob": self.fault_prob if fault != "none" else 0.0,
             "sensor_noise_std": self.sensor_noise,
         }
+        if self.map:
+            params["map"] = map_entry(base.get("map"), self.map)
         if env_name is None:
             return params
         from navbench.envs.features import condition_params
 
         return condition_params(env_name, params)
+
+
+def place_name(place: int | str) -> str:
+    """A condition's :attr:`~Condition.place` as a column says it: ``150 obstacles``, or the
+    map's name."""
+    return f"{place} obstacles" if isinstance(place, int) else str(place)
+
+
+def place_order(place: int | str) -> tuple[int, int, str]:
+    """A sort key of places: obstacle counts in order, then maps by name, the pooled last."""
+    if isinstance(place, int):
+        return (0, place, "")
+    return (2, 0, place) if place == POOLED else (1, 0, place)
+
+
+def map_label(entry: str) -> str:
+    """The name of a map in condition keys and tables: a packaged map's name, else the YAML
+    file's stem (``maps/office.yaml`` -> ``office``), with characters other than letters,
+    digits, ``_``, ``.`` and ``-`` as ``_``."""
+    return re.sub(
+        r"[^A-Za-z0-9_.-]", "_", Path(entry).stem if entry.endswith((".yaml", ".yml")) else entry
+    )
+
+
+def map_entry(maps: Any, label: str) -> str:
+    """The entry of ``maps`` (a map world's ``map`` parameter: one entry or a list) whose
+    :func:`map_label` is ``label``; ``ValueError`` if none is."""
+    entries = [maps] if isinstance(maps, str) else list(maps or ())
+    for entry in entries:
+        if map_label(entry) == label:
+            return str(entry)
+    raise ValueError(f"map {label!r}: not one of this world's maps ({', '.join(entries)})")
+
+
+def with_maps(conds: Sequence[Condition], maps: Any) -> list[Condition]:
+    """Each condition once per map of ``maps`` (a map world's ``map`` parameter); ``ValueError``
+    when two maps have the same name."""
+    entries = [maps] if isinstance(maps, str) else list(maps)
+    labels = [map_label(e) for e in entries]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"--maps: two maps share a name ({', '.join(entries)}); rename one file")
+    return [c._replace(map=label) for c in conds for label in labels]
 
 
 def parse_metric(name: str) -> tuple[Condition, str] | None:
@@ -226,7 +287,7 @@ def evaluate_agents(
     seeds = evaluation_seeds(episodes)
     episode_rows: list[dict[str, Any]] = []
     summary_rows: list[dict[str, Any]] = []
-    shortest: dict[int, list[float]] = {}
+    shortest: dict[int | str, list[float]] = {}
     static = plans_on_static_map(env_name)  # else SPL is not applicable (moving obstacles)
     for agent in agents:
         for cond in conds:
@@ -235,9 +296,9 @@ def evaluate_agents(
             params = cond.env_params(base_env, env_name)
             plans = None
             if spl and static:
-                if cond.obstacles not in shortest:
-                    shortest[cond.obstacles] = shortest_paths(seeds, params, env_name)
-                plans = shortest[cond.obstacles]
+                if cond.place not in shortest:
+                    shortest[cond.place] = shortest_paths(seeds, params, env_name)
+                plans = shortest[cond.place]
             results = run_episodes(agent.controller, seeds, params, env_name, plans)
             ident = {
                 "algo": agent.algo,
@@ -247,6 +308,7 @@ def evaluate_agents(
                 "fault": cond.fault,
                 "fault_prob": cond.fault_prob,
                 "sensor_noise": cond.sensor_noise,
+                **({"map": cond.map} if cond.map else {}),
             }
             episode_rows += [{**ident, **r.row()} for r in results]
             summary_rows.append({**ident, **summarize(results), "spl_applicable": static})

@@ -22,7 +22,13 @@ SOURCE_TAG = "navbench.source"
 EVAL_ENV_TAG = "navbench.eval_env"
 
 #: Parameters that are an evaluation's conditions, not its world.
-_CONDITION_PARAMS = ("n_obstacles", "action_fault", "action_fault_prob", "sensor_noise_std")
+_CONDITION_PARAMS = (
+    "n_obstacles",
+    "action_fault",
+    "action_fault_prob",
+    "sensor_noise_std",
+    "map",  # a map world's maps are its conditions' places
+)
 
 
 def world_label(env_name: str, env_params: dict[str, Any]) -> str:
@@ -158,12 +164,14 @@ def prepare_evaluation(
     experiment: str | None,
     tracking_uri: str | None,
     out: Path,
+    maps: str | None = None,
     **flags: Any,
 ) -> tuple[EvaluationTarget, list[Any], int]:
     """What ``navbench evaluate`` runs: the target (a run, file, outside agent, or the
     baseline ``algo``), in its world or ``env_from_source``'s, the conditions and episodes per
     condition (``flags`` as :func:`evaluation_plan` takes them), every condition checked as a
-    valid env; a baseline or outside agent gets its MLflow run (in ``experiment``, else the
+    valid env (``maps``: the maps to play instead of the world's, comma-separated); a baseline
+    or outside agent gets its MLflow run (in ``experiment``, else the
     world's). Raises ``ValueError`` / ``TrackingError`` / ``SpecError`` before anything runs."""
     if (target is None) == (algo is None):
         raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
@@ -177,6 +185,8 @@ def prepare_evaluation(
             raise ValueError("--env-from: a trained agent plays its own world; drop it")
         resolved.env_name, resolved.env_params = world.env_name, dict(world.env_params)
         resolved.eval_defaults = world.eval_defaults
+    if maps is not None:
+        resolved.env_params = {**resolved.env_params, "map": maps_option(resolved.env_name, maps)}
     conds, episodes = evaluation_plan(resolved, **flags)
     check_conditions(resolved.env_name, resolved.env_params, conds)
     if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
@@ -184,6 +194,20 @@ def prepare_evaluation(
         attach_baseline_run(resolved, tracking_uri, out, name, conds, episodes)
         resolved.experiment = name
     return resolved, conds, episodes
+
+
+def maps_option(env_name: str, maps: str) -> str | tuple[str, ...]:
+    """The ``map`` parameter ``--maps`` gives (one entry or several); ``ValueError`` naming the
+    option for a world without maps or an empty list."""
+    from navbench.envs.registration import world_config
+
+    config = world_config(env_name)
+    if config is None or "map" not in config.__dataclass_fields__:
+        raise ValueError(f"--maps: {env_name} has no maps; it is for navbench/IndoorNavMap-v0")
+    entries = tuple(m.strip() for m in maps.split(",") if m.strip())
+    if not entries:
+        raise ValueError("--maps: expected map YAML files or packaged map names, comma-separated")
+    return entries[0] if len(entries) == 1 else entries
 
 
 #: The option that sets each condition keyword, for errors.
@@ -288,7 +312,7 @@ def evaluation_plan(
     section, else navbench's defaults (1 000 episodes at 100, 150, 200 obstacles, no faults,
     no noise). ``ValueError`` naming the option when one is bad."""
     from navbench.envs.features import world_features
-    from navbench.evaluation.conditions import listed, parse_conditions
+    from navbench.evaluation.conditions import listed, parse_conditions, with_maps
     from navbench.spec import EvalSection
 
     plan = target.eval_defaults or EvalSection()
@@ -301,6 +325,9 @@ def evaluation_plan(
         fault_probs if fault_probs is not None else listed(plan.fault_probs),
         sensor_noise if sensor_noise is not None else listed(plan.sensor_noise),
     )
+    maps = target.env_params.get("map")
+    if maps is not None and takes is not None and "n_obstacles" not in takes:
+        conds = with_maps(conds, maps)  # a map world: every condition on each of its maps
     return conds, episodes if episodes is not None else plan.episodes
 
 

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from navbench.evaluation.conditions import Condition
+from navbench.evaluation.conditions import Condition, place_name
 from navbench.reporting.comparisons import mean_success, performance_profile, scope_of
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.plots import save_figure
@@ -64,7 +64,7 @@ def noise_curve_figure(curves: dict[str, list[RowOutcomes]]) -> Any:
             ax.errorbar(
                 noise, mean, yerr=errors, marker="o", capsize=3, label=f"{name} ({shown} seeds)"
             )
-        ax.set_title(f"{cond.obstacles} obstacles")
+        ax.set_title(place_name(cond.place))
         ax.set_xlabel("replay noise std")
         ax.set_ylabel("success (%)")
         ax.grid(alpha=0.3)
@@ -97,7 +97,7 @@ def profile_figure(rows: Sequence[RowOutcomes], cond: Condition) -> Any:
         ax.fill_between(100 * levels, low, high, step="post", alpha=0.15, color=line[0].get_color())
     ax.set_xlabel("success rate level (%)")
     ax.set_ylabel("fraction of seeds above")
-    ax.set_title(f"Performance profile at {cond.obstacles} obstacles (held-out scenarios)")
+    ax.set_title(f"Performance profile at {place_name(cond.place)} (held-out scenarios)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside, over nothing
     return fig

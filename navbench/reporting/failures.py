@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from navbench.evaluation.conditions import place_order
 from navbench.evaluation.stats import wilson_interval
 from navbench.reporting.tables import (
     BOOTSTRAP,
@@ -31,12 +32,12 @@ def failures_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
     """SPL (0-1) and the collision and time-out rates (%) at each clean obstacle count of
     Table 2 that a row was evaluated at: mean over seeds, 95 % bootstrap across seeds (one
     seed: see :func:`mean_cell`)."""
-    counts = sorted({c.obstacles for r in rows for c in r.by_condition() if c.clean})
+    counts = sorted({c.place for r in rows for c in r.by_condition() if c.clean}, key=place_order)
     columns = [f"{label} at {n}" for n in counts for _, label, _ in STATISTICS]
     title = "Success weighted by path length (SPL) and failures without faults or noise"
     table = Table("spl_and_failures", title, "SPL / %", columns, {}, with_paper=False)
     for row in rows:
-        clean = {c.obstacles: res for c, res in row.by_condition().items() if c.clean}
+        clean = {c.place: res for c, res in row.by_condition().items() if c.clean}
         table.cells[row.label] = {}
         for n in counts:
             for key, label, scale in STATISTICS:

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from navbench.evaluation.conditions import place_name
 from navbench.reporting.tables import ReportRow
 from navbench.tracking import Tracker
 
@@ -77,11 +79,11 @@ def drawable_rows(rows: Sequence[ReportRow]) -> list[ReportRow]:
     return [r for r in rows if r.kind == "train" and _seed_runs(r)]
 
 
-def clean_rates(row: ReportRow, counts: set[int] | None = None) -> tuple[float, float]:
+def clean_rates(row: ReportRow, counts: set[int | str] | None = None) -> tuple[float, float]:
     """``(success rate, collision rate)`` (0-1) of ``row`` without faults or noise: the mean
     over seeds at each clean obstacle count (of ``counts``; None: every one it was evaluated
     at), then over the counts; NaN for a rate it has none of."""
-    clean = {c.obstacles: res for c, res in row.by_condition().items() if c.clean}
+    clean = {c.place: res for c, res in row.by_condition().items() if c.clean}
     per_count = [res for n, res in clean.items() if counts is None or n in counts]
 
     def mean_of(key: str) -> float:
@@ -125,10 +127,10 @@ def trajectory_row(rows: Sequence[ReportRow], name: str | None = None) -> Report
     return min(candidates, key=rank)
 
 
-def shared_clean_counts(rows: Sequence[ReportRow]) -> set[int] | None:
+def shared_clean_counts(rows: Sequence[ReportRow]) -> set[int | str] | None:
     """The obstacle counts every one of ``rows`` was evaluated at without faults or noise
     (None when they share none: each row is then ranked on its own)."""
-    counts = [{c.obstacles for c in r.by_condition() if c.clean} for r in rows]
+    counts = [{c.place for c in r.by_condition() if c.clean} for r in rows]
     shared = set.intersection(*counts) if counts else set()
     return shared or None
 
@@ -178,17 +180,41 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path, why: str = "
         policy = load_policy(tracker.download(run_id, name, Path(tmp) / "policy"))
     if not world_features(env.name).scene:  # the world does not say navbench can draw it
         return files
-    sites = world_env_config(env.name, {**env.params(), "n_obstacles": 0}).n_sites
+    label = f"{row.label} ({why})" if why else row.label
+    for place, params in _drawn_places(row, env.name, env.params()):
+        trace = trace_episode(policy, EVALUATION_SEED_BASE, params, env.name)
+        where = place_name(place)
+        title = f"row {label}, seed {seed}, {where}, held-out scenario {EVALUATION_SEED_BASE}"
+        config = world_env_config(env.name, params)
+        files.append(save_episode_png(out / f"trajectory_{place}.png", config, trace, title=title))
+    return files
+
+
+def _drawn_places(
+    row: ReportRow, env_name: str, params: dict[str, Any]
+) -> list[tuple[int | str, dict[str, Any]]]:
+    """Where the report draws ``row``'s episodes, with the env parameters of each: every map it
+    was evaluated on whose file the run's world names (or a packaged one), else the paper's
+    obstacle counts that fit the room (a smaller room: its three largest evaluated counts)."""
+    from navbench.envs.features import world_env_config
+    from navbench.envs.mapworld.config import PACKAGED_MAPS
+    from navbench.evaluation.conditions import POOLED, map_entry
+
+    maps = sorted({c.map for c in row.by_condition() if c.map and c.map != POOLED})
+    if maps:
+        drawn = []
+        for label in maps:
+            try:
+                entry = map_entry(params.get("map"), label)
+            except ValueError:  # a map it was only evaluated on: drawn if navbench ships it
+                entry = label if label in PACKAGED_MAPS else None
+            if entry is not None:
+                drawn.append((label, {**params, "map": entry}))
+        return drawn  # type: ignore[return-value]
+    sites = world_env_config(env_name, {**params, "n_obstacles": 0}).n_sites
     counts = [n for n in (100, 150, 200) if n <= sites]
     counts = counts or sorted({c.obstacles for c in row.by_condition()})[-3:]  # a smaller room
-    for n in counts:
-        params = {**env.params(), "n_obstacles": n}
-        trace = trace_episode(policy, EVALUATION_SEED_BASE, params, env.name)
-        label = f"{row.label} ({why})" if why else row.label
-        title = f"row {label}, seed {seed}, {n} obstacles, held-out scenario {EVALUATION_SEED_BASE}"
-        config = world_env_config(env.name, params)
-        files.append(save_episode_png(out / f"trajectory_{n}.png", config, trace, title=title))
-    return files
+    return [(n, {**params, "n_obstacles": n}) for n in counts]
 
 
 def _seed_runs(row: ReportRow) -> list[tuple[str, str]]:

@@ -136,10 +136,13 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
             path = tracker.download(run_id, f"{folder}/episodes.csv", Path(tmp))
             frame = pd.read_csv(path, dtype={"seed": str})
         frame["seed"] = frame["seed"].fillna("-")
-        keys = ["seed", "obstacles", "fault", "fault_prob", "sensor_noise"]
-        for (seed, obstacles, fault, prob, noise), group in frame.groupby(keys, sort=False):
+        if "map" not in frame.columns:  # a world without maps (and every navbench before 0.4)
+            frame["map"] = ""
+        frame["map"] = frame["map"].fillna("").astype(str)
+        keys = ["seed", "obstacles", "fault", "fault_prob", "sensor_noise", "map"]
+        for (seed, obstacles, fault, prob, noise, where), group in frame.groupby(keys, sort=False):
             group = group.sort_values("scenario_seed")
-            cond = Condition(int(obstacles), str(fault), float(prob), float(noise))
+            cond = Condition(int(obstacles), str(fault), float(prob), float(noise), str(where))
             codes = np.where(
                 group["success"].astype(bool),
                 SUCCESS,
@@ -155,15 +158,17 @@ def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
     """Write every row's outcomes to one CSV (atomically); returns the path."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(_COLUMNS)
+    maps = any(cond.map for row in rows for cond in row.conditions)
+    writer.writerow([*_COLUMNS, "map"] if maps else _COLUMNS)  # a map column only where maps are
     for row in rows:
         for cond in sorted(row.conditions):
             for seed in sorted(row.conditions[cond], key=_seed_order):
                 codes = row.conditions[cond][seed]
-                obstacles, fault, prob, noise = cond
+                obstacles, fault, prob, noise = cond[:4]
                 named = [row.label, row.algo, row.variant, f"{row.replay_noise:g}", row.setup]
                 where = [obstacles, fault, f"{prob:g}", f"{noise:g}", row.first[cond]]
-                writer.writerow([*named, seed, *where, len(codes), codes])
+                line = [*named, seed, *where, len(codes), codes]
+                writer.writerow([*line, cond.map] if maps else line)
     return atomic_write_text(path, buffer.getvalue())
 
 
@@ -190,6 +195,7 @@ def read_outcomes_csv(path: Path) -> list[RowOutcomes]:
                     record["fault"],
                     float(record["fault_prob"]),
                     float(record["sensor_noise"]),
+                    record.get("map") or "",
                 )
                 row = rows.setdefault(
                     record["row"],

@@ -19,7 +19,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from navbench.evaluation.conditions import Condition, evaluation_metrics
+import numpy as np
+
+from navbench.evaluation.conditions import POOLED, Condition, evaluation_metrics
 from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
 from navbench.redaction import mask_uri
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys
@@ -56,8 +58,54 @@ class ReportRow:
 
     def by_condition(self) -> dict[Condition, list[SeedResult]]:
         """Its results per :class:`~navbench.evaluation.conditions.Condition` (keys given as
-        plain ``(obstacles, fault, p, std)`` tuples, as before navbench 0.3, become ones)."""
-        return {Condition(*c): res for c, res in self.conditions.items()}
+        plain ``(obstacles, fault, p, std)`` tuples, as before navbench 0.3, become ones), with
+        the conditions played on several maps pooled over them (:func:`pooled_conditions`)."""
+        conds = {Condition(*c): res for c, res in self.conditions.items()}
+        return {**conds, **pooled_conditions(conds)}
+
+
+#: The statistics pooled over maps, weighted by episodes (per-episode rates and means);
+#: ``mean_time_s`` is weighted by successes. Others (intervals, medians) are not pooled.
+POOLED_BY_EPISODE = ("success_rate", "collision_rate", "timeout_rate", "spl")
+
+
+def pooled_conditions(
+    conds: dict[Condition, list[SeedResult]],
+) -> dict[Condition, list[SeedResult]]:
+    """Each condition played on two or more maps, pooled over them (its map :data:`POOLED`):
+    per seed run that played it on every one of those maps, the episodes together (rates and
+    SPL weighted by episodes, the completion time by successes)."""
+    groups: dict[Condition, list[list[SeedResult]]] = {}
+    for cond, results in conds.items():
+        if cond.map and cond.map != POOLED:
+            groups.setdefault(cond._replace(map=POOLED), []).append(results)
+    out = {}
+    for cond, per_map in groups.items():
+        if len(per_map) < 2:
+            continue
+        by_run = [{r.run_id: r for r in results} for results in per_map]
+        shared = set.intersection(*(set(runs) for runs in by_run))
+        pooled = [_pooled([runs[run] for runs in by_run]) for run in sorted(shared)]
+        if pooled:
+            out[cond] = sorted(pooled, key=lambda r: r.seed)
+    return out
+
+
+def _pooled(results: list[SeedResult]) -> SeedResult:
+    """One seed run's results on several maps as one (see :func:`pooled_conditions`)."""
+    episodes = np.array([r.stats.get("episodes", 0.0) for r in results], dtype=float)
+    stats: dict[str, float] = {"episodes": float(episodes.sum())}
+    for key in POOLED_BY_EPISODE:
+        if all(key in r.stats for r in results):
+            values = np.array([r.stats[key] for r in results])
+            stats[key] = float((values * episodes).sum() / episodes.sum())
+    wins = episodes * np.array([r.stats.get("success_rate", 0.0) for r in results])
+    pairs = zip(wins, results, strict=True)
+    timed = [(w, r.stats["mean_time_s"]) for w, r in pairs if "mean_time_s" in r.stats]
+    if timed and sum(w for w, _ in timed) > 0:
+        stats["mean_time_s"] = sum(w * t for w, t in timed) / sum(w for w, _ in timed)
+        stats["time_low_s"] = stats["time_high_s"] = float("nan")  # no one seed's own interval
+    return SeedResult(results[0].run_id, results[0].seed, stats)
 
 
 def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:

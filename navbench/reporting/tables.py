@@ -18,7 +18,7 @@ from importlib import resources
 
 import numpy as np
 
-from navbench.evaluation.conditions import Condition
+from navbench.evaluation.conditions import POOLED, Condition, place_name, place_order
 from navbench.evaluation.stats import wilson_interval
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys  # noqa: F401 (0.2's home)
 from navbench.reporting.rows import (  # noqa: F401 (their home before navbench 0.3)
@@ -139,8 +139,18 @@ def build_tables(rows: Sequence[ReportRow], fault: str = "runaway", seed: int = 
     from navbench.reporting.navigation import navigation_tables
 
     t2, t3 = clean_tables(rows, seed)
-    tables = [t2, t3, fault_table(rows, fault, seed), noise_table(rows, seed)]
-    return [*tables, failures_table(rows, seed), *navigation_tables(rows, seed)]
+    stressed = [fault_table(rows, fault, seed, p) for p in map_places(rows)] or [
+        fault_table(rows, fault, seed)
+    ]
+    stressed += [noise_table(rows, seed, p) for p in map_places(rows)] or [noise_table(rows, seed)]
+    return [t2, t3, *stressed, failures_table(rows, seed), *navigation_tables(rows, seed)]
+
+
+def map_places(rows: Sequence[ReportRow]) -> list[str]:
+    """The maps the rows were evaluated on, by name, and the pooled place where there are
+    several (a map world: one fault and one noise table each); none in a world without maps."""
+    places = {c.place for r in rows for c in r.by_condition() if c.map}
+    return sorted(places, key=place_order)  # type: ignore[arg-type]
 
 
 def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table]:
@@ -148,10 +158,13 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     paper's 100 / 150 / 200 obstacles plus whatever else was evaluated."""
     paper2 = paper_table("table2_success.csv")
     paper3 = paper_table("table3_completion_time_s.csv")
-    measured = {c.obstacles for r in rows for c in r.by_condition() if c.clean}
-    counts = sorted(measured | {100, 150, 200}) if measured & {100, 150, 200} else sorted(measured)
+    measured = {c.place for r in rows for c in r.by_condition() if c.clean}
+    paper_counts = {100, 150, 200}
+    counts = sorted(
+        measured | paper_counts if measured & paper_counts else measured, key=place_order
+    )
     counts = counts or [100, 150, 200]
-    columns = [f"{n} obstacles" for n in counts]
+    columns = [place_name(n) for n in counts]
     hint = "navbench evaluate RUN"  # the run's own eval: section has its room's counts
     title2 = "Table 2: success rate (%) without faults or noise"
     t2 = Table("table2_success", title2, "%", columns, {}, hint)
@@ -159,7 +172,7 @@ def clean_tables(rows: Sequence[ReportRow], seed: int = 0) -> tuple[Table, Table
     t3 = Table("table3_completion_time", title3, "s", columns, {}, hint)
     for row in rows:
         paper_name = paper_row(row)
-        clean = {c.obstacles: res for c, res in row.by_condition().items() if c.clean}
+        clean = {c.place: res for c, res in row.by_condition().items() if c.clean}
         t2.cells[row.label], t3.cells[row.label] = {}, {}
         for n, col in zip(counts, columns, strict=True):
             res = clean.get(n)
@@ -177,26 +190,32 @@ def stress_count(rows: Sequence[ReportRow], stressed: Callable[[Condition], bool
     evaluated there under stress, else the count most evaluated under stress (a small room's);
     with nothing under stress, 150, or the largest count evaluated clean where every one is
     below 150 (a small room's, so the empty table's hint is a command that runs there)."""
-    counts = [c.obstacles for r in rows for c in r.by_condition() if stressed(c)]
+    counts = [c.obstacles for r in rows for c in r.by_condition() if stressed(c) and not c.map]
     if 150 in counts:
         return 150
     if counts:
         return max(set(counts), key=counts.count)
-    clean = {c.obstacles for r in rows for c in r.by_condition() if c.clean}
+    clean = {c.obstacles for r in rows for c in r.by_condition() if c.clean and not c.map}
     return 150 if not clean or max(clean) >= 150 else max(clean)
 
 
-def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
+def fault_table(
+    rows: Sequence[ReportRow], fault: str, seed: int = 0, place: int | str | None = None
+) -> Table:
     """Table 4: success (%) per probability of ``fault`` (p = 0 is the clean condition) at
-    :func:`stress_count` obstacles; for ``runaway`` the paper's columns are paired with ours in
-    increasing order, for ``delay`` no paper number stands beside them (the paper's faults are
-    runaway ones, at 150 obstacles)."""
-    n = stress_count(rows, lambda c: c.fault == fault and c.fault_prob > 0 and not c.sensor_noise)
+    ``place`` (a map; None: :func:`stress_count` obstacles); for ``runaway`` the paper's
+    columns are paired with ours in increasing order, for ``delay`` no paper number stands
+    beside them (the paper's faults are runaway ones, at 150 obstacles)."""
+    n = place
+    if n is None:
+        n = stress_count(
+            rows, lambda c: c.fault == fault and c.fault_prob > 0 and not c.sensor_noise
+        )
     paper4 = paper_table("table4_runaway_success.csv") if fault == "runaway" and n == 150 else {}
 
     def matches(c: Condition, p: float) -> bool:
         at_p = c.fault_prob == p and (c.fault == fault or p == 0.0)
-        return c.obstacles == n and c.sensor_noise == 0.0 and at_p
+        return c.place == n and c.sensor_noise == 0.0 and at_p
 
     probs = sorted(
         {c.fault_prob for r in rows for c in r.by_condition() if matches(c, c.fault_prob)}
@@ -204,10 +223,12 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
     if probs == [0.0]:
         probs = []  # the clean column alone is Table 2's, not a fault table
     title = (
-        f"Table 4: success rate (%) at {n} obstacles under '{fault}' faults (per-step probability)"
+        f"Table 4: success rate (%) at {place_name(n)} under '{fault}' faults "
+        "(per-step probability)"
     )
-    hint = f"navbench evaluate RUN --obstacles {n} --fault {fault} --fault-probs 0,0.05,0.1,0.2"
-    table = Table("table4_fault_success", title, "%", [f"p = {p:g}" for p in probs], {}, hint)
+    hint = f"navbench evaluate RUN {_where(n)} --fault {fault} --fault-probs 0,0.05,0.1,0.2"
+    name = "table4_fault_success" + (f"_{n}" if isinstance(n, str) else "")
+    table = Table(name, title, "%", [f"p = {p:g}" for p in probs], {}, hint)
     for row in rows:
         paper_name = paper_row(row)
         table.cells[row.label] = {}
@@ -219,22 +240,25 @@ def fault_table(rows: Sequence[ReportRow], fault: str, seed: int = 0) -> Table:
     return table
 
 
-def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
-    """Robustness: success (%) versus sensor-noise std (no faults) at :func:`stress_count`
-    obstacles."""
-    n = stress_count(rows, lambda c: c.sensor_noise > 0 and c.fault_prob == 0.0)
+def noise_table(rows: Sequence[ReportRow], seed: int = 0, place: int | str | None = None) -> Table:
+    """Robustness: success (%) versus sensor-noise std (no faults) at ``place`` (a map; None:
+    :func:`stress_count` obstacles)."""
+    n = place
+    if n is None:
+        n = stress_count(rows, lambda c: c.sensor_noise > 0 and c.fault_prob == 0.0)
 
     def matches(c: Condition, s: float) -> bool:
-        return c.obstacles == n and c.fault_prob == 0.0 and c.sensor_noise == s
+        return c.place == n and c.fault_prob == 0.0 and c.sensor_noise == s
 
     noises = sorted(
         {c.sensor_noise for r in rows for c in r.by_condition() if matches(c, c.sensor_noise)}
     )
     if noises == [0.0]:
         noises = []  # the clean column alone is Table 2's
-    title = f"Robustness: success rate (%) at {n} obstacles versus sensor-noise std"
-    hint = f"navbench evaluate RUN --obstacles {n} --sensor-noise 0,0.05,0.1"
-    table = Table("robustness_sensor_noise", title, "%", [f"std {s:g}" for s in noises], {}, hint)
+    title = f"Robustness: success rate (%) at {place_name(n)} versus sensor-noise std"
+    hint = f"navbench evaluate RUN {_where(n)} --sensor-noise 0,0.05,0.1"
+    name = "robustness_sensor_noise" + (f"_{n}" if isinstance(n, str) else "")
+    table = Table(name, title, "%", [f"std {s:g}" for s in noises], {}, hint)
     for row in rows:
         table.cells[row.label] = {}
         for s in noises:
@@ -243,6 +267,13 @@ def noise_table(rows: Sequence[ReportRow], seed: int = 0) -> Table:
                 success_cell(res, results_rng(res, seed)) if res else None
             )
     return table
+
+
+def _where(place: int | str) -> str:
+    """The option of ``navbench evaluate`` that plays ``place``: an obstacle count or a map."""
+    if place == POOLED:
+        return "--maps MAP,MAP"
+    return f"--maps {place}" if isinstance(place, str) else f"--obstacles {place}"
 
 
 def _with_paper(cell: Cell, paper: float | None) -> Cell:
