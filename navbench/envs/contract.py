@@ -107,10 +107,13 @@ def contract_gaps(env: Any) -> list[str]:
 def check_env_contract(name: str, params: dict[str, Any] | None = None) -> None:
     """Raise :class:`EnvContractError` (one line naming what is missing) unless the registered
     env ``name`` built with ``params`` meets navbench's contract."""
+    from navbench.envs.mapworld.occupancy import MapError
     from navbench.envs.registration import make
 
     try:
         env = make(name, num_envs=2, autoreset_mode="SameStep", **(params or {}))
+    except MapError:
+        raise  # a bad map: its own line names the file and the fix
     except Exception as error:
         raise EnvContractError(
             f"env.name: {name} cannot be built as a navbench vector env "

@@ -19,6 +19,7 @@ from typing import Any
 from navbench.envs.config import IndoorNavConfig, RewardConfig, _require, param
 from navbench.envs.dynamic import DynamicNavConfig
 from navbench.envs.mapworld.occupancy import MapError, OccupancyMap, load_map
+from navbench.envs.mapworld.scenarios import MapRoom, map_room
 
 #: The maps navbench ships (``navbench/data/maps/``), by the name a spec may give instead of
 #: a path.
@@ -61,6 +62,21 @@ def occupancy_of(name: str) -> OccupancyMap:
             f"{name}: no such map file; give a map YAML's path or a packaged map ({known})"
         ) from None
     return _cached_map(str(path), mtime)
+
+
+@functools.lru_cache(maxsize=32)
+def room_of(
+    name: str, robot_radius: float, spawn_clearance: float, stations: str | None = None
+) -> MapRoom:
+    """The room (where a robot fits) of the map a ``map`` entry names, with its stations
+    (computed once per map and robot); ``MapError`` naming the file and the fix when there is
+    none."""
+    return map_room(
+        occupancy_of(name),
+        robot_radius,
+        spawn_clearance,
+        None if stations is None else map_path(stations),
+    )
 
 
 def _delivery_reward() -> RewardConfig:
@@ -116,6 +132,7 @@ class MapNavConfig(DynamicNavConfig):
             "a stations file belongs to one map; give one map with it",
         )
         size = self._extent([occupancy_of(n) for n in names])
+        self._check_rooms(names)
         given = self.arena_size
         _require(
             given is None or tuple(float(v) for v in given) == size,
@@ -129,6 +146,18 @@ class MapNavConfig(DynamicNavConfig):
             "the map world has no cylinders (its obstacles are the map's); leave it out",
         )
         super().__post_init__()
+
+    def _check_rooms(self, names: tuple[str, ...]) -> None:
+        """``MapError`` (naming the file and the fix) unless the robot fits on every map and,
+        without stations, two points of each room lie ``min_start_goal_distance`` apart."""
+        for name in names:
+            room = room_of(name, self.robot_radius, self.spawn_clearance, self.stations)
+            if not room.stations and room.extent_m < self.min_start_goal_distance:
+                raise MapError(
+                    f"{room.occupancy.source}: no two points of its free space are "
+                    f"{self.min_start_goal_distance:g} m apart (it spans {room.extent_m:.1f} m);"
+                    " use a smaller env.min_start_goal_distance"
+                )
 
     @staticmethod
     def _extent(maps: list[OccupancyMap]) -> tuple[float, float]:

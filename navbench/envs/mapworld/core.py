@@ -26,8 +26,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navbench.envs.dynamic import DynamicNavCore
-from navbench.envs.mapworld.config import MapNavConfig, map_path
-from navbench.envs.mapworld.scenarios import FreeSpace, MapRoom, draw, map_room
+from navbench.envs.mapworld.config import MapNavConfig, room_of
+from navbench.envs.mapworld.scenarios import FreeSpace, MapRoom, draw_many
 from navbench.envs.scenario import Layouts, ScenarioBatch
 
 IntArray = NDArray[np.int64]
@@ -43,10 +43,8 @@ class MapNavCore(DynamicNavCore):
 
     def _build_world(self) -> None:
         cfg, n = self.config, self.num_robots
-        stations = None if cfg.stations is None else map_path(cfg.stations)
         self.rooms: list[MapRoom] = [
-            map_room(cfg.occupancy(i), cfg.robot_radius, cfg.spawn_clearance, stations)
-            for i in range(len(cfg.maps))
+            room_of(name, cfg.robot_radius, cfg.spawn_clearance, cfg.stations) for name in cfg.maps
         ]
         self.map_index = np.zeros(n, dtype=np.int64)
         self.obstacles = Layouts(np.zeros((0, 2)), n)  # no cylinders
@@ -55,26 +53,31 @@ class MapNavCore(DynamicNavCore):
     def _sample(
         self, robots: IntArray, options: Sequence[Mapping[str, Any] | None]
     ) -> ScenarioBatch:
-        """One scenario per robot of ``robots`` from its scenario generator; what
-        ``options[i]`` fixes replaces what is drawn."""
-        b = len(robots)
-        start, goal = np.zeros((b, 2)), np.zeros((b, 2))
-        heading, speed = np.zeros(b), np.zeros(b)
-        maps = np.zeros(b, dtype=np.int64)
-        for i, robot in enumerate(robots.tolist()):
-            rng = self.scenario_rngs[robot]
-            given = self._checked_options(options[i])
-            if "map" in given:
-                maps[i] = given["map"]
-            elif len(self.rooms) > 1:
-                maps[i] = rng.integers(len(self.rooms))
-            drawn = draw(self.rooms[maps[i]], rng, self.config.min_start_goal_distance)
-            start[i] = given.get("start", drawn["start"])
-            goal[i] = given.get("goal", drawn["goal"])
-            heading[i] = given.get("heading", drawn["heading"])
-            speed[i] = given.get("speed", 0.0)
+        """One scenario per robot of ``robots`` from its scenario generator: its map (when
+        there are several), then its start, goal and heading (:func:`draw_many`, robots of a
+        map together); what ``options[i]`` fixes replaces what is drawn."""
+        given = [self._checked_options(o) for o in options]
+        rngs = [self.scenario_rngs[r] for r in robots.tolist()]
+        maps = np.zeros(len(robots), dtype=np.int64)
+        if len(self.rooms) > 1:
+            maps = np.array([rng.integers(len(self.rooms)) for rng in rngs], dtype=np.int64)
+        maps = np.array([g.get("map", m) for g, m in zip(given, maps, strict=True)], dtype=np.int64)
+        start, goal = np.zeros((len(robots), 2)), np.zeros((len(robots), 2))
+        heading = np.zeros(len(robots))
+        for m in np.unique(maps).tolist():
+            rows = np.flatnonzero(maps == m)
+            drawn = draw_many(
+                self.rooms[m], [rngs[i] for i in rows], self.config.min_start_goal_distance
+            )
+            start[rows], goal[rows], heading[rows] = drawn
+        speed = np.zeros(len(robots))
+        for i, fixed in enumerate(given):
+            start[i] = fixed.get("start", start[i])
+            goal[i] = fixed.get("goal", goal[i])
+            heading[i] = fixed.get("heading", heading[i])
+            speed[i] = fixed.get("speed", 0.0)
         self.map_index[robots] = maps
-        empty = np.zeros((b, 0), dtype=bool)
+        empty = np.zeros((len(robots), 0), dtype=bool)
         return ScenarioBatch(empty, {}, start, goal, heading, speed)
 
     def _checked_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navbench.envs.geometry import ray_circle_entry
+from navbench.envs.mapworld import grid_kernels
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -62,7 +63,22 @@ class GridObstacles:
         self, px: FloatArray, py: FloatArray, dx: FloatArray, dy: FloatArray, max_range: float
     ) -> FloatArray:
         """Distance (m) from each ``(px, py)`` along ``(dx, dy)`` to the first blocked cell,
-        at most ``max_range`` (0 where the point lies in or on a blocked cell)."""
+        at most ``max_range`` (0 where the point lies in or on a blocked cell); arrays of one
+        shape (or broadcastable to ``dx``'s)."""
+        if not grid_kernels.AVAILABLE:
+            return self.cast_rays_numpy(px, py, dx, dy, max_range)
+        shape = np.broadcast_shapes(np.shape(px), np.shape(py), np.shape(dx), np.shape(dy))
+        flat = [grid_kernels.flat(a, shape) for a in (px, py, dx, dy)]
+        out = np.empty(flat[0].size)
+        ox, oy = self.origin
+        grid_kernels.cast_rays(self.padded, self.resolution, ox, oy, *flat, float(max_range), out)
+        return out.reshape(shape)
+
+    def cast_rays_numpy(
+        self, px: FloatArray, py: FloatArray, dx: FloatArray, dy: FloatArray, max_range: float
+    ) -> FloatArray:
+        """:meth:`cast_rays` in numpy, every ray cell by cell as whole-array passes: the
+        reference the compiled kernel equals, and the fallback without numba."""
         res = self.resolution
         u = (np.asarray(px, dtype=np.float64) - self.origin[0]) / res
         v = (np.asarray(py, dtype=np.float64) - self.origin[1]) / res
@@ -133,7 +149,28 @@ class GridObstacles:
     ) -> FloatArray:
         """Distance (m) a disc of ``disc_radius`` travels from ``(px, py)`` along ``(ux, uy)``
         before touching a blocked cell (0 if it touches one already); ``inf`` if it covers
-        ``length`` (at most ``max_length``) without contact."""
+        ``length`` (at most ``max_length``) without contact (1-D arrays)."""
+        if not grid_kernels.AVAILABLE:
+            return self.swept_contact_numpy(px, py, ux, uy, length, disc_radius, max_length)
+        shape = (len(px),)
+        flat = [grid_kernels.flat(a, shape) for a in (px, py, ux, uy, length)]
+        out = np.empty(shape)
+        ox, oy = self.origin
+        r, longest = float(disc_radius), float(max_length)
+        grid_kernels.swept_contact(self.padded, self.resolution, ox, oy, *flat, r, longest, out)
+        return out
+
+    def swept_contact_numpy(
+        self,
+        px: FloatArray,
+        py: FloatArray,
+        ux: FloatArray,
+        uy: FloatArray,
+        length: FloatArray,
+        disc_radius: float,
+        max_length: float,
+    ) -> FloatArray:
+        """:meth:`swept_contact` in numpy (the reference, and the fallback without numba)."""
         px, py = np.asarray(px, dtype=np.float64), np.asarray(py, dtype=np.float64)
         x_lo = np.minimum(px, px + ux * length) - disc_radius
         y_lo = np.minimum(py, py + uy * length) - disc_radius
@@ -151,7 +188,18 @@ class GridObstacles:
 
     def clearance(self, px: FloatArray, py: FloatArray, cap: float) -> FloatArray:
         """Distance (m) from each point to the nearest blocked square, at most ``cap`` (0 in or
-        on one)."""
+        on one; 1-D arrays)."""
+        if not grid_kernels.AVAILABLE:
+            return self.clearance_numpy(px, py, cap)
+        shape = (len(px),)
+        out = np.empty(shape)
+        x, y = grid_kernels.flat(px, shape), grid_kernels.flat(py, shape)
+        ox, oy = self.origin
+        grid_kernels.clearance(self.padded, self.resolution, ox, oy, x, y, float(cap), out)
+        return out
+
+    def clearance_numpy(self, px: FloatArray, py: FloatArray, cap: float) -> FloatArray:
+        """:meth:`clearance` in numpy (the reference, and the fallback without numba)."""
         px, py = np.asarray(px, dtype=np.float64), np.asarray(py, dtype=np.float64)
         x0, y0, blocked = self._window(px - cap, py - cap, 2.0 * cap)
         ex = np.maximum(np.maximum(x0 - px[:, None], px[:, None] - (x0 + self.resolution)), 0.0)

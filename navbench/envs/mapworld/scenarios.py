@@ -14,7 +14,9 @@ map's frame (m). Each must lie in the room; an episode then runs between two of 
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -25,8 +27,9 @@ from numpy.typing import NDArray
 from navbench.envs.mapworld.grid_geometry import GridObstacles
 from navbench.envs.mapworld.occupancy import MapError, OccupancyMap
 
-#: Draws per episode before a map is called too tight for its distance (see :func:`draw`).
-ATTEMPTS = 200
+#: Candidate pairs per episode before a map is called too tight for its distance (see
+#: :func:`draw_many`), and candidate pairs drawn at a time.
+ATTEMPTS, PAIRS = 256, 16
 
 
 @dataclass(frozen=True)
@@ -49,12 +52,19 @@ class MapRoom:
     stations: tuple[Station, ...] = ()
     _free: dict[float, FreeSpace] = field(default_factory=dict, repr=False)
 
-    @property
+    @functools.cached_property
     def extent_m(self) -> float:
         """The diagonal of the room's bounding box (m): no two of its points are farther."""
         rows, cols = self.cells[:, 0], self.cells[:, 1]
         res = self.occupancy.resolution
         return math.hypot((cols.max() - cols.min() + 1) * res, (rows.max() - rows.min() + 1) * res)
+
+    @functools.cached_property
+    def mask(self) -> NDArray[np.bool_]:
+        """Which cells of the map are the room's (the map's shape)."""
+        inside = np.zeros(self.occupancy.grid.shape, dtype=bool)
+        inside[self.cells[:, 0], self.cells[:, 1]] = True
+        return inside
 
     def free_space(self, keep_out: float) -> FreeSpace:
         """The robot centre's configuration space at the map's resolution: cell centres at
@@ -156,8 +166,7 @@ def load_stations(path: Path, room: MapRoom) -> tuple[Station, ...]:
 def in_room(room: MapRoom, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Whether points lie in a cell of the room with the clearance a start or goal needs."""
     row, col = room.obstacles.cell_of(x, y)
-    inside = np.zeros(room.occupancy.grid.shape, dtype=bool)
-    inside[room.cells[:, 0], room.cells[:, 1]] = True
+    inside = room.mask
     ok = (row >= 0) & (row < inside.shape[0]) & (col >= 0) & (col < inside.shape[1])
     ok[ok] = inside[row[ok], col[ok]]
     clear = room.obstacles.clearance(x, y, room.margin + 1.0) >= room.margin
@@ -165,29 +174,75 @@ def in_room(room: MapRoom, x: NDArray[np.float64], y: NDArray[np.float64]) -> ND
 
 
 def draw(room: MapRoom, rng: np.random.Generator, min_distance: float) -> dict[str, Any]:
-    """One episode's ``start`` and ``goal`` (m, map frame) and the start ``heading`` (rad):
-    two stations, or two points of the room at least ``min_distance`` apart; ``MapError`` when
-    the room has no two points that far apart (or :data:`ATTEMPTS` draws find none)."""
-    heading = rng.uniform(-math.pi, math.pi)
+    """One episode's ``start`` and ``goal`` (m, map frame) and the start ``heading`` (rad), as
+    :func:`draw_many` draws them for a robot alone."""
+    start, goal, heading = draw_many(room, [rng], min_distance)
+    return {"start": tuple(start[0]), "goal": tuple(goal[0]), "heading": float(heading[0])}
+
+
+def draw_many(
+    room: MapRoom, rngs: Sequence[np.random.Generator], min_distance: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Each robot's ``start`` and ``goal`` ``(B, 2)`` (m) and ``heading`` ``(B,)`` (rad), from
+    its own generator ``rngs[i]`` alone (the same whether it is drawn alone or among many):
+    one block of uniforms, ``rng.random(1 + 6 * PAIRS)``, gives the heading and
+    :data:`PAIRS` candidate pairs (two of the room's cells and a point in each); the first pair
+    at least ``min_distance`` apart with both points in the room (:func:`in_room`) is used, else
+    another block (rejection sampling: uniform over the valid pairs). With stations, two
+    distinct stations instead. ``MapError`` when the room has no two points that far apart (or
+    :data:`ATTEMPTS` candidates find none)."""
+    blocks = np.stack([rng.random(1 + 6 * PAIRS) for rng in rngs])
+    heading = -math.pi + 2.0 * math.pi * blocks[:, 0]
     if room.stations:
-        i, j = rng.choice(len(room.stations), size=2, replace=False)
-        a, b = room.stations[i], room.stations[j]
-        return {"start": (a.x, a.y), "goal": (b.x, b.y), "heading": heading}
+        count = len(room.stations)
+        first = np.floor(blocks[:, 1] * count).astype(np.int64)
+        second = np.floor(blocks[:, 2] * (count - 1)).astype(np.int64)
+        second += second >= first
+        places = np.array([(st.x, st.y) for st in room.stations])
+        return places[first], places[second], heading
     if room.extent_m < min_distance:
         raise MapError(
             f"{room.occupancy.source}: no two points of its free space are "
             f"{min_distance:g} m apart (it spans {room.extent_m:.1f} m); use a smaller "
             "env.min_start_goal_distance"
         )
-    res = room.occupancy.resolution
-    for _ in range(ATTEMPTS):
-        picks = room.cells[rng.integers(0, len(room.cells), size=2)]
-        offsets = rng.random((2, 2))
-        x = room.occupancy.origin[0] + (picks[:, 1] + offsets[:, 0]) * res
-        y = room.occupancy.origin[1] + (picks[:, 0] + offsets[:, 1]) * res
-        if math.hypot(x[1] - x[0], y[1] - y[0]) >= min_distance and in_room(room, x, y).all():
-            return {"start": (x[0], y[0]), "goal": (x[1], y[1]), "heading": heading}
-    raise MapError(
-        f"{room.occupancy.source}: {ATTEMPTS} draws found no start and goal "
-        f"{min_distance:g} m apart in its free space; use a smaller env.min_start_goal_distance"
-    )
+    start, goal, found = _first_pairs(room, blocks[:, 1:], min_distance)
+    for i in np.flatnonzero(~found):
+        for _ in range(ATTEMPTS // PAIRS):
+            more = rngs[i].random((1, 6 * PAIRS))
+            s, g, ok = _first_pairs(room, more, min_distance)
+            if ok[0]:
+                start[i], goal[i], found[i] = s[0], g[0], True
+                break
+        else:
+            raise MapError(
+                f"{room.occupancy.source}: {ATTEMPTS} draws found no start and goal "
+                f"{min_distance:g} m apart in its free space; use a smaller "
+                "env.min_start_goal_distance"
+            )
+    return start, goal, heading
+
+
+def _first_pairs(
+    room: MapRoom, uniforms: NDArray[np.float64], min_distance: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The first valid candidate pair of each row of ``uniforms`` (``(B, 6 * PAIRS)``: per
+    pair the two cells' picks and the two points' offsets in them): ``(start, goal, found)``."""
+    b = len(uniforms)
+    u = uniforms.reshape(b, PAIRS, 6)
+    picks = np.minimum(np.floor(u[..., :2] * len(room.cells)).astype(np.int64), len(room.cells) - 1)
+    cells = room.cells[picks]  # (B, P, 2 points, [row, col])
+    res, (ox, oy) = room.occupancy.resolution, room.occupancy.origin[:2]
+    x = ox + (cells[..., 1] + u[..., 2:4]) * res  # (B, P, 2 points)
+    y = oy + (cells[..., 0] + u[..., 4:6]) * res
+    apart = np.hypot(x[..., 1] - x[..., 0], y[..., 1] - y[..., 0]) >= min_distance
+    valid = np.zeros((b, PAIRS), dtype=bool)
+    rows, pairs = np.nonzero(apart)
+    if rows.size:
+        inside = in_room(room, x[rows, pairs].ravel(), y[rows, pairs].ravel()).reshape(-1, 2)
+        valid[rows, pairs] = inside.all(axis=1)
+    first = np.argmax(valid, axis=1)
+    every = np.arange(b)
+    start = np.stack([x[every, first, 0], y[every, first, 0]], axis=1)
+    goal = np.stack([x[every, first, 1], y[every, first, 1]], axis=1)
+    return start, goal, valid.any(axis=1)

@@ -1,0 +1,172 @@
+"""Compiled kernels of :class:`~navbench.envs.mapworld.grid_geometry.GridObstacles`: rays,
+swept discs and clearance against a grid's blocked cells, one point at a time, with numba.
+
+Each kernel does, per point, exactly the floating-point operations of the numpy code in
+:mod:`~navbench.envs.mapworld.grid_geometry` in the same order (no fast-math, numpy's error
+model: ``x / 0`` is ``inf``), so its results are the numpy code's bit for bit (tested on
+thousands of random poses); numpy's code stays the reference and the fallback where numba is
+not installed. Why numba: the numpy code walks every ray cell by cell as whole-array passes, so
+its cost is the longest ray's (a 5 m ray on a 5 cm map: 200 passes of a dozen array
+operations) times Python's overhead; compiled, each ray stops where it hits.
+
+``padded`` is the grid of blocked cells with a ring of blocked cells around it (index ``(row +
+1, col + 1)``); ``res`` the cell size (m); ``ox, oy`` the grid's lower-left corner (m).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+try:
+    from numba import njit
+except ImportError:  # pragma: no cover - numba is a dependency; numpy's code is the fallback
+    njit = None
+
+AVAILABLE = njit is not None
+_jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy")
+
+
+@_jit
+def _blocked(padded: Any, row: int, col: int) -> bool:
+    r = min(max(row + 1, 0), padded.shape[0] - 1)
+    c = min(max(col + 1, 0), padded.shape[1] - 1)
+    return bool(padded[r, c])
+
+
+@_jit
+def _cast(padded, res, ox, oy, px, py, dx, dy, max_range, iters):  # type: ignore[no-untyped-def]
+    u = (px - ox) / res
+    v = (py - oy) / res
+    col = math.floor(u)
+    row = math.floor(v)
+    sx = 1 if dx > 0 else (-1 if dx < 0 else 0)
+    sy = 1 if dy > 0 else (-1 if dy < 0 else 0)
+    step_x = res / abs(dx) if sx != 0 else math.inf
+    step_y = res / abs(dy) if sy != 0 else math.inf
+    next_x = ((col + 1 - u) if sx > 0 else (u - col)) * step_x if sx != 0 else math.inf
+    next_y = ((row + 1 - v) if sy > 0 else (v - row)) * step_y if sy != 0 else math.inf
+    on_u, on_v = u == col, v == row
+    touched = _blocked(padded, row, col)
+    touched = touched or (on_u and _blocked(padded, row, col - 1))
+    touched = touched or (on_v and _blocked(padded, row - 1, col))
+    if touched or (on_u and on_v and _blocked(padded, row - 1, col - 1)):
+        return 0.0
+    for _ in range(iters):
+        t = min(next_x, next_y)
+        across_x, across_y = next_x <= t, next_y <= t
+        hit = (across_x and _blocked(padded, row, col + sx)) or (
+            across_y and _blocked(padded, row + sy, col)
+        )
+        hit = hit or (across_x and across_y and _blocked(padded, row + sy, col + sx))
+        if hit and t <= max_range:
+            return min(t, max_range)
+        if t > max_range:
+            return max_range
+        if across_x:
+            col += sx
+            next_x = next_x + step_x
+        if across_y:
+            row += sy
+            next_y = next_y + step_y
+    return max_range
+
+
+@_jit
+def cast_rays(padded, res, ox, oy, px, py, dx, dy, max_range, out):  # type: ignore[no-untyped-def]
+    """Fill ``out[i]`` with the range (m) along ``(dx[i], dy[i])`` from ``(px[i], py[i])`` to
+    the first blocked cell, at most ``max_range`` (flat float64 arrays)."""
+    iters = 2 * math.ceil(max_range / res) + 4
+    for i in range(px.shape[0]):
+        out[i] = _cast(padded, res, ox, oy, px[i], py[i], dx[i], dy[i], max_range, iters)
+
+
+@_jit
+def _box_entry(ox, oy, dx, dy, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
+    inside_x = ox >= x0 and ox <= x1
+    inside_y = oy >= y0 and oy <= y1
+    if dx == 0:
+        lo_x, hi_x = (-math.inf, math.inf) if inside_x else (math.inf, -math.inf)
+    else:
+        tx0, tx1 = (x0 - ox) / dx, (x1 - ox) / dx
+        lo_x, hi_x = min(tx0, tx1), max(tx0, tx1)
+    if dy == 0:
+        lo_y, hi_y = (-math.inf, math.inf) if inside_y else (math.inf, -math.inf)
+    else:
+        ty0, ty1 = (y0 - oy) / dy, (y1 - oy) / dy
+        lo_y, hi_y = min(ty0, ty1), max(ty0, ty1)
+    enter, leave = max(lo_x, lo_y), min(hi_x, hi_y)
+    return max(enter, 0.0) if enter <= leave and leave >= 0 else math.inf
+
+
+@_jit
+def _circle_entry(ox, oy, dx, dy, cx, cy, radius):  # type: ignore[no-untyped-def]
+    ocx, ocy = cx - ox, cy - oy
+    b = ocx * dx + ocy * dy
+    c = ocx * ocx + ocy * ocy - radius * radius
+    disc = b * b - c
+    if c <= 0.0:
+        return 0.0
+    if disc >= 0.0 and b >= 0.0:
+        return b - math.sqrt(max(disc, 0.0))
+    return math.inf
+
+
+@_jit
+def swept_contact(padded, res, ox, oy, px, py, ux, uy, length, r, max_length, out):  # type: ignore[no-untyped-def]
+    """Fill ``out[i]`` with the distance (m) a disc of radius ``r`` travels from ``(px[i],
+    py[i])`` along ``(ux[i], uy[i])`` before touching a blocked cell, ``inf`` if it covers
+    ``length[i]`` without contact (``max_length`` bounds every length)."""
+    k = math.ceil((max_length + 2.0 * r) / res) + 3
+    for i in range(px.shape[0]):
+        x, y, dx, dy = px[i], py[i], ux[i], uy[i]
+        col0 = math.floor((min(x, x + dx * length[i]) - r - ox) / res)
+        row0 = math.floor((min(y, y + dy * length[i]) - r - oy) / res)
+        best = math.inf
+        for a in range(-1, k - 1):
+            for b in range(-1, k - 1):
+                row, col = row0 + a, col0 + b
+                if not _blocked(padded, row, col):
+                    continue
+                x0, y0 = ox + col * res, oy + row * res
+                t = min(
+                    _box_entry(x, y, dx, dy, x0 - r, y0, x0 + res + r, y0 + res),
+                    _box_entry(x, y, dx, dy, x0, y0 - r, x0 + res, y0 + res + r),
+                )
+                t = min(t, _circle_entry(x, y, dx, dy, x0, y0, r))
+                t = min(t, _circle_entry(x, y, dx, dy, x0 + res, y0, r))
+                t = min(t, _circle_entry(x, y, dx, dy, x0, y0 + res, r))
+                t = min(t, _circle_entry(x, y, dx, dy, x0 + res, y0 + res, r))
+                best = min(best, t)
+        out[i] = best if best <= length[i] else math.inf
+
+
+@_jit
+def clearance(padded, res, ox, oy, px, py, cap, out):  # type: ignore[no-untyped-def]
+    """Fill ``out[i]`` with the distance (m) from ``(px[i], py[i])`` to the nearest blocked
+    square, at most ``cap``."""
+    k = math.ceil(2.0 * cap / res) + 3
+    for i in range(px.shape[0]):
+        x, y = px[i], py[i]
+        col0 = math.floor((x - cap - ox) / res)
+        row0 = math.floor((y - cap - oy) / res)
+        best = math.inf
+        for a in range(-1, k - 1):
+            for b in range(-1, k - 1):
+                row, col = row0 + a, col0 + b
+                if not _blocked(padded, row, col):
+                    continue
+                x0, y0 = ox + col * res, oy + row * res
+                ex = max(max(x0 - x, x - (x0 + res)), 0.0)
+                ey = max(max(y0 - y, y - (y0 + res)), 0.0)
+                best = min(best, math.sqrt(ex * ex + ey * ey))
+        out[i] = min(best, cap)
+
+
+def flat(values: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """``values`` broadcast to ``shape`` as a contiguous flat float64 array."""
+    return np.ascontiguousarray(
+        np.broadcast_to(np.asarray(values, dtype=np.float64), shape)
+    ).ravel()

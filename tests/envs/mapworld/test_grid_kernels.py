@@ -1,0 +1,46 @@
+"""The compiled grid kernels give the numpy code's numbers bit for bit, on thousands of random
+poses over a real map (inside, on cell edges, axis-aligned, outside the grid)."""
+
+import numpy as np
+import pytest
+
+from navbench.envs.mapworld import grid_kernels
+from navbench.envs.mapworld.config import room_of
+
+pytestmark = pytest.mark.skipif(not grid_kernels.AVAILABLE, reason="numba is not installed")
+
+
+@pytest.fixture(scope="module")
+def poses():
+    grid = room_of("willow", 0.25, 0.2).obstacles
+    rng = np.random.default_rng(7)
+    n = 5000
+    x, y = rng.uniform(-2.0, 60.0, n), rng.uniform(-2.0, 55.0, n)
+    x[:500] = np.round(x[:500] * 10) / 10  # on cell edges (0.1 m cells)
+    y[250:750] = np.round(y[250:750] * 10) / 10
+    angle = rng.uniform(-np.pi, np.pi, n)
+    angle[:100] = np.pi / 2 * rng.integers(0, 4, 100)  # along the axes
+    angle[100:200] = np.pi / 4 + np.pi / 2 * rng.integers(0, 4, 100)  # through corners
+    return grid, x, y, np.cos(angle), np.sin(angle), rng.uniform(0.0, 0.3, n)
+
+
+def test_rays_are_the_numpy_codes(poses):
+    grid, x, y, dx, dy, _ = poses
+    compiled = grid.cast_rays(x, y, dx, dy, 5.0)
+    np.testing.assert_array_equal(compiled, grid.cast_rays_numpy(x, y, dx, dy, 5.0))
+    assert (compiled < 5.0).mean() > 0.3 and (compiled == 0.0).any()  # hits, and starts inside
+
+
+def test_swept_discs_are_the_numpy_codes(poses):
+    grid, x, y, dx, dy, length = poses
+    compiled = grid.swept_contact(x, y, dx, dy, length, 0.25, 0.3)
+    reference = grid.swept_contact_numpy(x, y, dx, dy, length, 0.25, 0.3)
+    np.testing.assert_array_equal(compiled, reference)
+    assert np.isfinite(compiled).any() and np.isinf(compiled).any()
+
+
+def test_clearances_are_the_numpy_codes(poses):
+    grid, x, y, *_ = poses
+    compiled = grid.clearance(x, y, 1.25)
+    np.testing.assert_array_equal(compiled, grid.clearance_numpy(x, y, 1.25))
+    assert ((compiled > 0.0) & (compiled < 1.25)).any()

@@ -1,0 +1,131 @@
+"""Real buildings through the whole pipeline: train on a map, evaluate on each of its maps and on
+one never trained on, report one column and table per map and a pooled one."""
+
+import re
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from navbench.cli import app
+from navbench.evaluation.conditions import POOLED, Condition, map_label, parse_metric
+from navbench.reporting.outcomes import read_outcomes_csv, write_outcomes_csv
+from navbench.reporting.rows import ReportRow, SeedResult, pooled_conditions
+
+runner = CliRunner()
+EXPERIMENT = "maps-test"
+
+
+def _spec(folder):
+    spec = {
+        "env": {"name": "navbench/IndoorNavMap-v0", "map": "depot", "max_steps": 400},
+        "algo": {"name": "td3", "learning_starts": 5000, "batch_size": 16, "hidden": [16, 16]},
+        "train": {"episodes": 2, "seeds": [0, 1], "validate_every": 0, "validation_episodes": 2},
+        "tracking": {"experiment": EXPERIMENT},
+    }
+    path = folder / "maps.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """TD3 trained on the depot, evaluated there (3 episodes, clean and sensor noise 0.1) and
+    on the Willow office it never saw; the oracle on both; the report."""
+    folder = tmp_path_factory.mktemp("maps")
+    out = folder / "runs"
+    result = runner.invoke(app, ["train", str(_spec(folder)), "--runs", str(out), "-q"])
+    assert result.exit_code == 0, result.output
+    run = re.search(r"finished MLflow run (\w+)", result.output)[1]
+    common = ["--episodes", "3", "--runs", str(out), "-q"]
+    for args in (
+        [run, "--sensor-noise", "0,0.1"],
+        [run, "--maps", "willow"],
+        ["--algo", "oracle", "--env-from", run, "--maps", "depot,willow"],
+    ):
+        result = runner.invoke(app, ["evaluate", *args, *common])
+        assert result.exit_code == 0, result.output
+    target = folder / "report"
+    args = ["report", "--experiment", EXPERIMENT, "--runs", str(out), "--out", str(target)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return target
+
+
+def _header(markdown, title_start):
+    section = markdown.split(f"## {title_start}")[1].split("\n## ")[0]
+    return next(ln for ln in section.splitlines() if ln.startswith("| run |"))
+
+
+def test_table_2_has_a_column_per_map_and_the_pooled_one(report):
+    markdown = (report / "report.md").read_text()
+    header = _header(markdown, "Table 2")
+    for place in ("depot", "willow", POOLED):
+        assert f"| {place} (95 % CI" in header
+    assert "obstacles" not in header  # a map world has no cylinder counts
+    oracle = next(ln for ln in markdown.splitlines() if ln.startswith("| oracle-evaluate |"))
+    assert "100.0" in oracle and "; 1, 6 |" in oracle  # pooled: the 3 + 3 episodes of its maps
+
+
+def test_each_map_and_the_pooled_one_gets_its_own_noise_table(report):
+    markdown = (report / "report.md").read_text()
+    for place in ("depot", "willow", POOLED):
+        assert f"## Robustness: success rate (%) at {place} versus sensor-noise std" in markdown
+    noise = _header(markdown, "Robustness: success rate (%) at depot")
+    assert "std 0.1" in noise
+    assert "navbench evaluate RUN --maps depot --fault runaway" in markdown
+
+
+def test_the_report_draws_each_map_it_can_with_the_path(report):
+    for name in ("depot", "willow"):
+        assert (report / f"trajectory_{name}.png").stat().st_size > 10_000
+
+
+def test_a_map_conditions_key_reads_back_and_keeps_the_paper_repr():
+    cond = Condition(0, "none", 0.0, 0.05, "willow")
+    assert cond.key == "obstacles_0/none_0/noise_0.05/map_willow"
+    assert parse_metric(cond.metric("success_rate")) == (cond, "success_rate")
+    assert cond.label == "willow, noise 0.05"
+    # the lattice's conditions keep the plain 4-tuple repr the published intervals are seeded from
+    assert repr(Condition(150, "runaway", 0.1, 0.0)) == "(150, 'runaway', 0.1, 0.0)"
+    assert (
+        map_label("some/dir/office.yaml") == "office" and map_label("tb3-sandbox") == "tb3-sandbox"
+    )
+
+
+def test_pooling_weights_each_map_by_its_episodes():
+    def seed(run, rate, episodes, time):
+        stats = {"success_rate": rate, "episodes": episodes, "mean_time_s": time}
+        return SeedResult(run, "0", stats)
+
+    depot, office = (
+        Condition(0, "none", 0.0, 0.0, "depot"),
+        Condition(0, "none", 0.0, 0.0, "office"),
+    )
+    pooled = pooled_conditions(
+        {depot: [seed("r", 1.0, 10, 20.0)], office: [seed("r", 0.5, 30, 60.0)]}
+    )
+    (result,) = pooled[depot._replace(map=POOLED)]
+    assert result.stats["episodes"] == 40
+    assert result.stats["success_rate"] == pytest.approx((10 + 15) / 40)
+    assert result.stats["mean_time_s"] == pytest.approx((10 * 20 + 15 * 60) / 25)
+    alone = pooled_conditions({depot: [seed("r", 1.0, 10, 20.0)]})
+    assert alone == {}  # one map: nothing to pool
+    row = ReportRow("x", "td3", "r", "train", conditions={depot: [seed("r", 1.0, 10, 20.0)]})
+    assert set(row.by_condition()) == {depot}
+
+
+def test_outcomes_with_maps_round_trip_and_files_without_the_column_still_load(report, tmp_path):
+    from navbench.reporting.outcomes import RowOutcomes
+
+    row = RowOutcomes("td3", "td3", "td3", 0.0, "")
+    row.add(Condition(0, "none", 0.0, 0.0, "depot"), "0", "SCT", 1)
+    row.add(Condition(0, "none", 0.0, 0.0, "willow"), "0", "SS", 1)
+    path = write_outcomes_csv(tmp_path / "outcomes.csv", [row])
+    (back,) = read_outcomes_csv(path)
+    assert back.conditions == row.conditions
+    lattice = RowOutcomes("td3", "td3", "td3", 0.0, "")
+    lattice.add(Condition(150, "none", 0.0, 0.0), "0", "SC", 1)
+    plain = write_outcomes_csv(tmp_path / "plain.csv", [lattice])
+    assert "map" not in plain.read_text().splitlines()[0].split(",")
+    assert read_outcomes_csv(plain)[0].conditions == lattice.conditions
