@@ -84,7 +84,7 @@ class Comparison:
 def scope_of(cond: Condition) -> str:
     """The scope a condition belongs to: ``clean`` (no fault, no sensor noise), ``sensor
     noise``, or the fault's name (``runaway``, ``delay``)."""
-    _, fault, prob, noise = cond
+    _, fault, prob, noise = tuple(cond)[:4]  # a map (the fifth) is no scope
     if fault != "none" and prob > 0:
         return fault
     return "sensor noise" if noise > 0 else "clean"

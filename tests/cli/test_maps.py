@@ -1,0 +1,38 @@
+"""`--map` on the command line: a real building by name or path, and a bad map refused in one
+line before anything is made."""
+
+from typer.testing import CliRunner
+
+from navbench.cli import app
+
+runner = CliRunner()
+
+
+def test_spec_show_with_map_takes_the_map_worlds_own_defaults():
+    result = runner.invoke(app, ["spec", "show", "--map", "willow,depot"])
+    assert result.exit_code == 0, result.output
+    assert 'name: "navbench/IndoorNavMap-v0"  # flag' in result.output
+    assert "max_speed: 1.0  # default" in result.output  # a delivery robot's, not the room's 2.0
+    assert '- "willow"' in result.output or '["willow", "depot"]' in result.output
+
+
+def test_a_bad_map_is_one_line_naming_the_file_and_nothing_is_made(tmp_path):
+    bad = tmp_path / "office.yaml"
+    bad.write_text("image: office.pgm\nresolution: 0\norigin: [0, 0, 0]\nnegate: 0\n")
+    for maps, message in (
+        (str(tmp_path / "nowhere.yaml"), "nowhere.yaml: no such map file"),
+        (str(bad), "office.yaml"),
+    ):
+        runs = tmp_path / "runs"
+        result = runner.invoke(app, ["train", "--map", maps, "--runs", str(runs), "-q"])
+        assert result.exit_code == 2, result.output
+        lines = [ln for ln in result.output.splitlines() if ln.strip()]
+        assert len(lines) == 1 and message in lines[0], result.output
+        assert not runs.exists()
+
+
+def test_evaluate_maps_is_refused_in_one_line_for_a_world_without_maps(tmp_path):
+    args = ["evaluate", "--algo", "reactive", "--maps", "willow", "--runs", str(tmp_path)]
+    result = runner.invoke(app, [*args, "--episodes", "1"])
+    assert result.exit_code == 2
+    assert "--maps: navbench/IndoorNav-v0 has no maps" in result.output
