@@ -45,6 +45,17 @@ class Condition(NamedTuple):
     def __repr__(self) -> str:
         return tuple.__repr__(self if self.map else self[:4])
 
+    # Without a map a condition is its four-tuple: equal to it and hashed as it, so keys
+    # written as plain tuples (navbench 0.2's, a user's) still find it.
+    def __eq__(self, other: object) -> bool:
+        return _plain(self) == (_plain(other) if isinstance(other, tuple) else other)
+
+    def __ne__(self, other: object) -> bool:
+        return not self == other
+
+    def __hash__(self) -> int:
+        return hash(_plain(self))
+
     @property
     def place(self) -> int | str:
         """Where the condition plays: its map (a map world), else its obstacle count; the
@@ -124,6 +135,11 @@ class Condition(NamedTuple):
         from navbench.envs.features import condition_params
 
         return condition_params(env_name, params)
+
+
+def _plain(cond: tuple[Any, ...]) -> tuple[Any, ...]:
+    """A condition as a plain tuple: its four fields where it has no map."""
+    return tuple(cond[:4]) if len(cond) == 5 and not cond[4] else tuple(cond)
 
 
 def place_name(place: int | str) -> str:

@@ -158,7 +158,7 @@ def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
     """Write every row's outcomes to one CSV (atomically); returns the path."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    maps = any(cond.map for row in rows for cond in row.conditions)
+    maps = any(Condition(*cond).map for row in rows for cond in row.conditions)
     writer.writerow([*_COLUMNS, "map"] if maps else _COLUMNS)  # a map column only where maps are
     for row in rows:
         for cond in sorted(row.conditions):
@@ -168,7 +168,7 @@ def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
                 named = [row.label, row.algo, row.variant, f"{row.replay_noise:g}", row.setup]
                 where = [obstacles, fault, f"{prob:g}", f"{noise:g}", row.first[cond]]
                 line = [*named, seed, *where, len(codes), codes]
-                writer.writerow([*line, cond.map] if maps else line)
+                writer.writerow([*line, Condition(*cond).map] if maps else line)
     return atomic_write_text(path, buffer.getvalue())
 
 

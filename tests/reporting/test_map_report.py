@@ -88,6 +88,9 @@ def test_a_map_conditions_key_reads_back_and_keeps_the_paper_repr():
     assert cond.label == "willow, noise 0.05"
     # the lattice's conditions keep the plain 4-tuple repr the published intervals are seeded from
     assert repr(Condition(150, "runaway", 0.1, 0.0)) == "(150, 'runaway', 0.1, 0.0)"
+    # and are their plain 4-tuples as dictionary keys (navbench 0.2's, a user's)
+    assert {(150, "none", 0.0, 0.0): 1}[Condition(150, "none", 0.0, 0.0)] == 1
+    assert Condition(0, "none", 0.0, 0.05) != cond
     assert (
         map_label("some/dir/office.yaml") == "office" and map_label("tb3-sandbox") == "tb3-sandbox"
     )
