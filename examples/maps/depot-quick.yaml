@@ -1,13 +1,13 @@
-# A first run on a real floor plan: TD3 on the goods depot (navbench/data/maps/depot, 30 x 15 m),
+# A first run on a real floor plan: SAC on the goods depot (navbench/data/maps/depot, 30 x 15 m),
 # 8 robots per agent and faster learning rates, as examples/quick.yaml does in the small room.
+# The map world's own defaults (a delivery robot: 1 m/s, dt 0.5 s, a 5 m lidar) apply.
 #   navbench train examples/maps/depot-quick.yaml
 #   navbench evaluate latest
 env:
   name: navbench/IndoorNavMap-v0
   map: depot
-  max_steps: 240
 algo:
-  name: td3
+  name: sac
   learning_starts: 4000
   updates_per_step: 2
   batch_size: 128
@@ -16,7 +16,7 @@ algo:
   critic_lr: 0.001
   hidden: [64, 64]
 train:
-  episodes: 2000
+  episodes: 3000
   seeds: [0]
   robots_per_agent: 8
   validate_every: 500
@@ -24,5 +24,6 @@ train:
   checkpoint_every: 4000
 eval:
   episodes: 200
+  sensor_noise: [0.0, 0.1]
 tracking:
   experiment: maps-quick

@@ -62,8 +62,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navbench.envs.config import IndoorNavConfig
+from navbench.envs.core_state import core_state, restore_core_state
 from navbench.envs.geometry import ObstacleCells, clamp, ray_box_exit, ray_circle_entry
-from navbench.envs.noise_streams import BlockDraws, generators_from_states, make_generators
+from navbench.envs.noise_streams import BlockDraws, make_generators
 from navbench.envs.scenario import Layouts, ScenarioBatch, ScenarioSampler
 
 #: Smallest clearance (m) above which ``info["clearance"]`` is capped.
@@ -432,41 +433,10 @@ class IndoorNavCore:
         }
 
     # -------------------------------------------------------------------------------- state
-    _ARRAYS = (
-        "position",
-        "heading",
-        "speed",
-        "goal",
-        "start",
-        "steps",
-        "distance",
-        "clearance",
-        "readings",
-        "executed_action",
-        "action_replaced",
-        "is_success",
-        "collision",
-        "obs",
-        "seeds",
-        "_seeded",
-    )
-
     def state_dict(self) -> dict[str, Any]:
         """The complete simulator state (numpy arrays, generator states and plain values), so
         that :meth:`load_state_dict` continues with exactly the same numbers."""
-        return {
-            "arrays": {name: getattr(self, name).copy() for name in self._ARRAYS},
-            "reward_terms": {k: v.copy() for k, v in self.reward_terms.items()},
-            "occupied": self.obstacles.occupied.copy(),
-            "explicit": {r: c.copy() for r, c in self.obstacles.explicit.items()},
-            **self._world_state(),
-            "scenario_rngs": [g.bit_generator.state for g in self.scenario_rngs],
-            "noise_rngs": [g.bit_generator.state for g in self.noise_rngs],
-            "draws": {
-                name: (d.buffer.copy(), d.cursor.copy())
-                for name, d in (("fault", self._fault_draws), ("sensor", self._sensor_draws))
-            },
-        }
+        return core_state(self)
 
     def _world_state(self) -> dict[str, Any]:
         """The static world's part of :meth:`state_dict`: every robot's cylinder grid."""
@@ -480,21 +450,4 @@ class IndoorNavCore:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned (same number of robots and config)."""
-        arrays = state["arrays"]
-        if arrays["position"].shape != self.position.shape:
-            raise ValueError(
-                f"state: saved for {len(arrays['position'])} robots, this env has {self.num_robots}"
-            )
-        for name in self._ARRAYS:
-            getattr(self, name)[...] = arrays[name]
-        for k, v in state["reward_terms"].items():
-            self.reward_terms[k][...] = v
-        self.obstacles.occupied[...] = state["occupied"]
-        self.obstacles.explicit = {int(r): np.asarray(c) for r, c in state["explicit"].items()}
-        self._load_world_state(state)
-        self.scenario_rngs = generators_from_states(state["scenario_rngs"])
-        self.noise_rngs = generators_from_states(state["noise_rngs"])
-        for name, draws in (("fault", self._fault_draws), ("sensor", self._sensor_draws)):
-            buffer, cursor = state["draws"][name]
-            draws.buffer[...] = buffer
-            draws.cursor[...] = cursor
+        restore_core_state(self, state)

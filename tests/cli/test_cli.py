@@ -37,10 +37,11 @@ def test_demo_rejects_too_many_obstacles(tmp_path):
 
 
 def test_bench_env_json_shape():
-    result = runner.invoke(app, ["bench", "env", "--json", "--repeats", "1", "--sizes", "1,4"])
+    args = ["bench", "env", "--json", "--repeats", "1", "--sizes", "1,4", "--map-sizes", "2"]
+    result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
-    assert set(data) == {"vector", "single"}
+    assert set(data) == {"vector", "single", "map"} and set(data["map"]) == {"2"}
     assert set(data["vector"]) == {"1", "4"}
     assert all(v > 0 for v in data["vector"].values()) and data["single"] > 0
 

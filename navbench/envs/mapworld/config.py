@@ -98,13 +98,13 @@ class MapNavConfig(DynamicNavConfig):
     n_obstacles: int | tuple[int, int] = _redefault("n_obstacles", 0)
     robot_radius: float = _redefault("robot_radius", 0.25)
     max_speed: float = _redefault("max_speed", 1.0)
-    dt: float = _redefault("dt", 0.25)
+    dt: float = _redefault("dt", 0.5)
     max_accel: float = _redefault("max_accel", 1.0)
-    max_turn: float = _redefault("max_turn", math.pi / 8)
+    max_turn: float = _redefault("max_turn", math.pi / 6)
     spawn_clearance: float = _redefault("spawn_clearance", 0.2)
     min_start_goal_distance: float = _redefault("min_start_goal_distance", 5.0)
     goal_tolerance: float = _redefault("goal_tolerance", 0.5)
-    max_steps: int = _redefault("max_steps", 600)
+    max_steps: int = _redefault("max_steps", 300)
     sensor_range: float = _redefault("sensor_range", 5.0)
     reward: RewardConfig = field(
         default_factory=_delivery_reward,
