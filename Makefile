@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.navbench-installed
 
-.PHONY: install run paper power services test test-fast lint bench clean
+.PHONY: install run map paper power services test test-fast lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ run: install
 	$(BIN)/navbench train examples/quick.yaml
 	$(BIN)/navbench evaluate latest --episodes 200 --obstacles 0,6,12 --out runs/quick-evaluation
 	$(BIN)/navbench demo --obstacles 150 --out runs/demo.png
+
+# SAC on a real floor plan (the goods depot, or MAP=path/to/map.yaml), evaluated per map.
+map: install
+	$(BIN)/navbench train examples/maps/depot-quick.yaml $(if $(MAP),--map $(MAP))
+	$(BIN)/navbench evaluate latest --out runs/map-evaluation
 
 # The whole reproduction behind examples/paper/ (train, sweep, evaluate, report): ~2 hours on
 # 2 cores. examples/paper/reproduce.sh lists the exact commands.

@@ -176,3 +176,24 @@ def test_an_unreadable_image_names_the_file(tmp_path):
     )
     with pytest.raises(MapError, match=r"gone\.pgm"):
         make(MAP_ID, num_envs=1, map=str(tmp_path / "m.yaml"))
+
+
+def test_a_delivery_round_runs_between_the_stations_of_its_file(tmp_path):
+    stations = tmp_path / "stations.yaml"
+    stations.write_text(
+        yaml.safe_dump(
+            [
+                {"name": "dock", "x": 2.0, "y": 3.0},
+                {"name": "shelf", "x": 20.0, "y": 9.0},
+                {"name": "office", "x": 12.0, "y": 12.0},
+            ]
+        )
+    )
+    env = make(MAP_ID, num_envs=30, map="depot", stations=str(stations))
+    env.reset(seed=0)
+    stops = {(2.0, 3.0), (20.0, 9.0), (12.0, 12.0)}
+    pairs = {(tuple(s), tuple(g)) for s, g in zip(env.core.start, env.core.goal, strict=True)}
+    assert all(s in stops and g in stops and s != g for s, g in pairs)
+    assert len(pairs) > 3  # different rounds from different seeds
+    with pytest.raises(ValueError, match="stations: a stations file belongs to one map"):
+        make(MAP_ID, map=["depot", "willow"], stations=str(stations))
