@@ -82,6 +82,14 @@ def to_markdown(
     notes = [f"- {row.label}: {note}" for row in rows for note in row.notes]
     if notes:
         out += ["## Which evaluation each number uses", "", *notes, ""]
+    unseen = [
+        f"- {row.label} (trained on {', '.join(row.trained_on)}): {', '.join(row.unseen_maps())}"
+        for row in rows
+        if row.unseen_maps()
+    ]
+    if unseen:
+        title = "## Maps never trained on (their columns measure generalization)"
+        out += [title, "", *unseen, ""]
     out += ["## Runs behind these numbers", ""]
     for row in rows:
         seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})
@@ -93,7 +101,8 @@ def to_markdown(
         listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
         what = row.algo if row.variant in ("", row.algo) else f"{row.algo} as {row.variant}"
         runs = ", ".join(f"`{rid}`" for rid in row.run_ids or [row.run_id])
-        out.append(f"- {row.label} ({what}): {runs}; {listed}{_worlds(row)}")
+        maps = f"; trained on maps: {', '.join(row.trained_on)}" if row.trained_on else ""
+        out.append(f"- {row.label} ({what}): {runs}; {listed}{_worlds(row)}{maps}")
     return "\n".join(out) + "\n"
 
 

@@ -55,6 +55,15 @@ class ReportRow:
     run_ids: list[str] = field(default_factory=list)  # the training runs that gave seeds
     worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
     notes: list[str] = field(default_factory=list)  # which evaluation a cell uses, and why
+    trained_on: tuple[str, ...] = ()  # a map world's training maps (their names)
+
+    def unseen_maps(self) -> list[str]:
+        """The maps it was evaluated on but never trained on (a trained row of a map world:
+        the generalization protocol's held-out maps)."""
+        if not self.trained_on:
+            return []
+        played = {c.map for c in self.by_condition() if c.map and c.map != POOLED}
+        return sorted(played - set(self.trained_on))
 
     def by_condition(self) -> dict[Condition, list[SeedResult]]:
         """Its results per :class:`~navbench.evaluation.conditions.Condition` (keys given as
@@ -143,9 +152,26 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
             evaluated.add(parent)
     by_id = {run.info.run_id: run for run in runs}
     _keep_evaluated_runs(rows.values(), evaluated, by_id)
+    for row in rows.values():
+        if row.kind == "train" and row.run_id in by_id:
+            row.trained_on = training_maps(by_id[row.run_id].data.params)
     found_rows = [r for r in rows.values() if r.conditions]
     labelled = distinct_labels(found_rows, {r.run_id: _settings(r, by_id) for r in found_rows})
     return sorted(labelled, key=lambda r: (r.algo, r.label))
+
+
+def training_maps(params: dict[str, str]) -> tuple[str, ...]:
+    """The names of the maps a training run's logged ``env.map`` parameter names (one entry,
+    or a list as MLflow logs it); none for a world without maps."""
+    import ast
+
+    from navbench.evaluation.conditions import map_label
+
+    value = params.get("env.map")
+    if not value:
+        return ()
+    entries = ast.literal_eval(value) if value.startswith(("[", "(")) else [value]
+    return tuple(map_label(str(e)) for e in entries)
 
 
 def _rows_of(runs: Sequence[Any]) -> tuple[dict[str, ReportRow], dict[str, str]]:

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from navbench.cli import app
 from navbench.evaluation.conditions import POOLED, Condition, map_label, parse_metric
 from navbench.reporting.outcomes import read_outcomes_csv, write_outcomes_csv
-from navbench.reporting.rows import ReportRow, SeedResult, pooled_conditions
+from navbench.reporting.rows import ReportRow, SeedResult, pooled_conditions, training_maps
 
 runner = CliRunner()
 EXPERIMENT = "maps-test"
@@ -65,6 +65,15 @@ def test_table_2_has_a_column_per_map_and_the_pooled_one(report):
     assert "obstacles" not in header  # a map world has no cylinder counts
     oracle = next(ln for ln in markdown.splitlines() if ln.startswith("| oracle-evaluate |"))
     assert "100.0" in oracle and "; 1, 6 |" in oracle  # pooled: the 3 + 3 episodes of its maps
+
+
+def test_the_maps_a_row_never_trained_on_are_named(report):
+    markdown = (report / "report.md").read_text()
+    assert "## Maps never trained on" in markdown
+    assert "- td3-train (trained on depot): willow" in markdown
+    assert "trained on maps: depot" in markdown
+    logged = {"env.map": "['depot', 'maps/office.yaml']"}  # a list, as MLflow logs it
+    assert training_maps(logged) == ("depot", "office") and training_maps({}) == ()
 
 
 def test_each_map_and_the_pooled_one_gets_its_own_noise_table(report):
