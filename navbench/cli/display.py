@@ -227,9 +227,7 @@ def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table
         # a long condition wraps onto a second line in a narrow terminal; nothing is cut
         table.add_column(name, justify=justify, no_wrap=name != "condition")
     for r in rows:
-        where = Condition(
-            r["obstacles"], r["fault"], r["fault_prob"], r["sensor_noise"], r.get("map", "")
-        )
+        where = Condition.of_row(r)
         condition = where.label
         who = [r["algo"], "-" if r["seed"] is None else str(r["seed"]), condition]
         table.add_row(*who, *(m.cell(r) for m in shown))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from typing import Any, Literal
 
 ActionFault = Literal["none", "delay", "runaway"]
@@ -209,6 +209,22 @@ class IndoorNavConfig:
     def to_dict(self) -> dict[str, Any]:
         """The parameters as plain Python values (for logging and specs)."""
         return asdict(self)
+
+
+def own_defaults(config_class: type[Any]) -> dict[str, Any]:
+    """The defaults a world's parameter dataclass declares in place of IndoorNav's, by field
+    (the map world: a delivery robot's speed, time step, ...): what a run spec that leaves
+    those fields out gives that world."""
+    base = IndoorNavConfig.__dataclass_fields__
+    out = {}
+    for key, own in config_class.__dataclass_fields__.items():
+        if key not in base or (own.default, own.default_factory) == (
+            base[key].default,
+            base[key].default_factory,
+        ):
+            continue
+        out[key] = own.default if own.default_factory is MISSING else own.default_factory()
+    return out
 
 
 def _is_number(value: Any) -> bool:

@@ -103,6 +103,13 @@ class Condition(NamedTuple):
         return f"eval/{self.key}/{statistic}"
 
     @classmethod
+    def of_row(cls, row: dict[str, Any]) -> Condition:
+        """The condition of an evaluation's episode or summary row (its ``obstacles``,
+        ``fault``, ``fault_prob``, ``sensor_noise`` and, on a map, ``map``)."""
+        where = (row["obstacles"], row["fault"], row["fault_prob"], row["sensor_noise"])
+        return cls(*where, row.get("map", ""))
+
+    @classmethod
     def from_key(cls, key: str) -> Condition | None:
         """The condition whose :attr:`key` is ``key`` (None if it is not one)."""
         match = _KEY.match(key)

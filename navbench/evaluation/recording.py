@@ -32,13 +32,7 @@ def log_evaluation(
     for row in summary_rows:
         if row["run_id"] is None:
             continue
-        cond = Condition(
-            row["obstacles"],
-            row["fault"],
-            row["fault_prob"],
-            row["sensor_noise"],
-            row.get("map", ""),
-        )
+        cond = Condition.of_row(row)
         metrics = [
             (cond.metric(name), float(row[name]), 0)
             for name in stats

@@ -317,8 +317,9 @@ def evaluation_plan(
 
     plan = target.eval_defaults or EvalSection()
     takes = world_features(target.env_name).conditions
-    if obstacles is None and takes is not None and "n_obstacles" not in takes:
-        obstacles = "0"  # a world without cylinder counts (a map) has one obstacle setting
+    without_counts = takes is not None and "n_obstacles" not in takes  # a map world
+    if obstacles is None and without_counts:
+        obstacles = "0"  # a world without cylinder counts has one obstacle setting
     conds = parse_conditions(
         obstacles if obstacles is not None else listed(plan.obstacles),
         fault if fault is not None else plan.fault,
@@ -326,7 +327,7 @@ def evaluation_plan(
         sensor_noise if sensor_noise is not None else listed(plan.sensor_noise),
     )
     maps = target.env_params.get("map")
-    if maps is not None and takes is not None and "n_obstacles" not in takes:
+    if maps is not None and without_counts:
         conds = with_maps(conds, maps)  # a map world: every condition on each of its maps
     return conds, episodes if episodes is not None else plan.episodes
 

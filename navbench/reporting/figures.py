@@ -198,9 +198,9 @@ def _drawn_places(
     obstacle counts that fit the room (a smaller room: its three largest evaluated counts)."""
     from navbench.envs.features import world_env_config
     from navbench.envs.mapworld.config import PACKAGED_MAPS
-    from navbench.evaluation.conditions import POOLED, map_entry
+    from navbench.evaluation.conditions import map_entry
 
-    maps = sorted({c.map for c in row.by_condition() if c.map and c.map != POOLED})
+    maps = row.maps()
     if maps:
         drawn = []
         for label in maps:

@@ -62,8 +62,11 @@ class ReportRow:
         the generalization protocol's held-out maps)."""
         if not self.trained_on:
             return []
-        played = {c.map for c in self.by_condition() if c.map and c.map != POOLED}
-        return sorted(played - set(self.trained_on))
+        return sorted(set(self.maps()) - set(self.trained_on))
+
+    def maps(self) -> list[str]:
+        """The maps it was evaluated on, by name (none in a world without maps)."""
+        return sorted({Condition(*c).map for c in self.conditions} - {""})
 
     def by_condition(self) -> dict[Condition, list[SeedResult]]:
         """Its results per :class:`~navbench.evaluation.conditions.Condition` (keys given as

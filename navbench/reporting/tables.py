@@ -139,10 +139,9 @@ def build_tables(rows: Sequence[ReportRow], fault: str = "runaway", seed: int = 
     from navbench.reporting.navigation import navigation_tables
 
     t2, t3 = clean_tables(rows, seed)
-    stressed = [fault_table(rows, fault, seed, p) for p in map_places(rows)] or [
-        fault_table(rows, fault, seed)
-    ]
-    stressed += [noise_table(rows, seed, p) for p in map_places(rows)] or [noise_table(rows, seed)]
+    places: list[int | str | None] = [*map_places(rows)] or [None]  # None: the stress count
+    stressed = [fault_table(rows, fault, seed, p) for p in places]
+    stressed += [noise_table(rows, seed, p) for p in places]
     return [t2, t3, *stressed, failures_table(rows, seed), *navigation_tables(rows, seed)]
 
 

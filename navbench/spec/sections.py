@@ -112,21 +112,11 @@ class _EnvSectionBase(Section):
         """Fields the spec leaves out take the world's own defaults where it declares other
         ones than IndoorNav's (the map world: a delivery robot's speed, time step, ...), so the
         resolved spec (``spec.yaml``) holds the values the world ran with."""
-        from navbench.envs.config import IndoorNavConfig
+        from navbench.envs.config import own_defaults
 
-        base = IndoorNavConfig.__dataclass_fields__
-        for key, own in config_class.__dataclass_fields__.items():
-            if (
-                key in self.model_fields_set
-                or key not in base
-                or key not in type(self).model_fields
-            ):
+        for key, value in own_defaults(config_class).items():
+            if key in self.model_fields_set or key not in type(self).model_fields:
                 continue
-            if (own.default, own.default_factory) == (base[key].default, base[key].default_factory):
-                continue
-            value = (
-                own.default if own.default_factory is dataclasses.MISSING else own.default_factory()
-            )
             if dataclasses.is_dataclass(value):
                 value = RewardSection(**dataclasses.asdict(value))
             self.__dict__[key] = value  # a default: not marked as set

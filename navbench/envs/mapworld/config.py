@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -177,16 +177,3 @@ class MapNavConfig(DynamicNavConfig):
         """The distance (m) the observation's goal range is divided by: the same on every map,
         so a policy trained on some maps reads others alike."""
         return self.goal_distance_scale
-
-
-#: The fields whose default the map world changes (the run spec leaves them to the world).
-REDEFAULTED = tuple(
-    f.name
-    for f in fields(MapNavConfig)
-    if f.name in IndoorNavConfig.__dataclass_fields__
-    and (f.default, f.default_factory)
-    != (
-        IndoorNavConfig.__dataclass_fields__[f.name].default,
-        IndoorNavConfig.__dataclass_fields__[f.name].default_factory,
-    )
-)

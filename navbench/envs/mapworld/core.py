@@ -9,7 +9,7 @@ map changes is the static world:
   its first contact with one, the clearance is the distance to the nearest one
   (:class:`~navbench.envs.mapworld.grid_geometry.GridObstacles`, exact);
 * an episode's map is drawn first (``rng.integers(len(maps))``, only when there are several),
-  then its start, goal and heading (:func:`~navbench.envs.mapworld.scenarios.draw`), all from
+  then its start, goal and heading (:func:`~navbench.envs.mapworld.scenarios.draw_many`), all from
   the robot's scenario generator;
 * the goal range is divided by ``goal_distance_scale`` (the same on every map);
 * pedestrians are drawn in the map room's bounding box where they clear every blocked cell.
@@ -160,13 +160,9 @@ class MapNavCore(DynamicNavCore):
         return out
 
     def _walking_box(self, robot: int) -> tuple[tuple[float, float], tuple[float, float]]:
-        room = self.rooms[int(self.map_index[robot])]
-        res, (ox, oy) = room.occupancy.resolution, room.occupancy.origin[:2]
-        rows, cols = room.cells[:, 0], room.cells[:, 1]
+        (x0, y0), (x1, y1) = self.rooms[int(self.map_index[robot])].bounds
         pr = self.config.pedestrian_radius
-        low = (ox + cols.min() * res + pr, oy + rows.min() * res + pr)
-        high = (ox + (cols.max() + 1) * res - pr, oy + (rows.max() + 1) * res - pr)
-        return low, high
+        return (x0 + pr, y0 + pr), (x1 - pr, y1 - pr)
 
     # ------------------------------------------------------------------- oracle and state
     def free_space(self, robot: int, resolution: float, keep_out: float) -> FreeSpace:

@@ -49,15 +49,23 @@ class MapRoom:
     obstacles: GridObstacles
     margin: float  # the clearance a start or goal needs (m)
     cells: NDArray[np.int64]  # (K, 2) rows and columns of the room's cells
+    centre_m: NDArray[np.float64]  # each cell centre's distance to the nearest blocked centre
     stations: tuple[Station, ...] = ()
     _free: dict[float, FreeSpace] = field(default_factory=dict, repr=False)
 
     @functools.cached_property
+    def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The room's bounding box: its lower-left and upper-right corners (m, map frame)."""
+        rows, cols = self.cells[:, 0], self.cells[:, 1]
+        res, (ox, oy) = self.occupancy.resolution, self.occupancy.origin[:2]
+        low = (ox + cols.min() * res, oy + rows.min() * res)
+        return low, (ox + (cols.max() + 1) * res, oy + (rows.max() + 1) * res)
+
+    @functools.cached_property
     def extent_m(self) -> float:
         """The diagonal of the room's bounding box (m): no two of its points are farther."""
-        rows, cols = self.cells[:, 0], self.cells[:, 1]
-        res = self.occupancy.resolution
-        return math.hypot((cols.max() - cols.min() + 1) * res, (rows.max() - rows.min() + 1) * res)
+        (x0, y0), (x1, y1) = self.bounds
+        return math.hypot(x1 - x0, y1 - y0)
 
     @functools.cached_property
     def mask(self) -> NDArray[np.bool_]:
@@ -72,13 +80,10 @@ class MapRoom:
         less half a cell: exact along the axes, up to 0.21 of a cell short diagonally), with
         its graph for the planner; computed once per ``keep_out``."""
         if keep_out not in self._free:
-            from scipy import ndimage
-
             from navbench.envs.planning import grid_graph
 
             res, (ox, oy) = self.occupancy.resolution, self.occupancy.origin[:2]
-            centre = ndimage.distance_transform_edt(~self.obstacles.padded)[1:-1, 1:-1] * res
-            free = (centre - res / 2 >= keep_out).T  # indexed (x, y), as the planner does
+            free = (self.centre_m - res / 2 >= keep_out).T  # indexed (x, y), as the planner does
             xs = ox + (np.arange(free.shape[0]) + 0.5) * res
             ys = oy + (np.arange(free.shape[1]) + 0.5) * res
             self._free[keep_out] = FreeSpace(free, xs, ys, res, grid_graph(free, res))
@@ -131,7 +136,7 @@ def map_room(
         )
     sizes = np.bincount(labels.ravel())[1:]
     cells = np.argwhere(labels == 1 + int(np.argmax(sizes)))
-    room = MapRoom(occupancy, obstacles, margin, cells)
+    room = MapRoom(occupancy, obstacles, margin, cells, centre_to_blocked)
     if stations is not None:
         room.stations = load_stations(stations, room)
     return room
@@ -169,7 +174,7 @@ def in_room(room: MapRoom, x: NDArray[np.float64], y: NDArray[np.float64]) -> ND
     inside = room.mask
     ok = (row >= 0) & (row < inside.shape[0]) & (col >= 0) & (col < inside.shape[1])
     ok[ok] = inside[row[ok], col[ok]]
-    clear = room.obstacles.clearance(x, y, room.margin + 1.0) >= room.margin
+    clear = room.obstacles.clearance(x, y, room.margin) >= room.margin  # exact up to the cap
     return ok & clear
 
 
