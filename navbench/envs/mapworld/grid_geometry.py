@@ -46,6 +46,7 @@ class GridObstacles:
         # one ring of blocked cells around the grid: outside is blocked, indices stay in range
         self.padded = np.ones((self.rows + 2, self.cols + 2), dtype=bool)
         self.padded[1:-1, 1:-1] = blocked
+        self.centre_distance = _centre_distance(self.padded, self.resolution)
 
     def is_blocked(self, row: IntArray, col: IntArray) -> NDArray[np.bool_]:
         """Whether cells ``(row, col)`` are blocked (any index outside the grid is)."""
@@ -71,6 +72,7 @@ class GridObstacles:
         flat = [grid_kernels.flat(a, shape) for a in (px, py, dx, dy)]
         out = np.empty(flat[0].size)
         ox, oy = self.origin
+        grid_kernels.use_threads(len(out))
         grid_kernels.cast_rays(self.padded, self.resolution, ox, oy, *flat, float(max_range), out)
         return out.reshape(shape)
 
@@ -157,6 +159,7 @@ class GridObstacles:
         out = np.empty(shape)
         ox, oy = self.origin
         r, longest = float(disc_radius), float(max_length)
+        grid_kernels.use_threads(len(out))
         grid_kernels.swept_contact(self.padded, self.resolution, ox, oy, *flat, r, longest, out)
         return out
 
@@ -195,7 +198,10 @@ class GridObstacles:
         out = np.empty(shape)
         x, y = grid_kernels.flat(px, shape), grid_kernels.flat(py, shape)
         ox, oy = self.origin
-        grid_kernels.clearance(self.padded, self.resolution, ox, oy, x, y, float(cap), out)
+        grid_kernels.use_threads(len(out))
+        grid_kernels.clearance(
+            self.padded, self.centre_distance, self.resolution, ox, oy, x, y, float(cap), out
+        )
         return out
 
     def clearance_numpy(self, px: FloatArray, py: FloatArray, cap: float) -> FloatArray:
@@ -206,6 +212,14 @@ class GridObstacles:
         ey = np.maximum(np.maximum(y0 - py[:, None], py[:, None] - (y0 + self.resolution)), 0.0)
         d = np.where(blocked, np.sqrt(ex * ex + ey * ey), np.inf).min(axis=-1)
         return np.minimum(d, cap)
+
+
+def _centre_distance(padded: NDArray[np.bool_], resolution: float) -> FloatArray:
+    """Each padded cell centre's distance (m) to the nearest blocked cell centre (0 on a blocked
+    cell): the bound with which the clearance kernel narrows its search."""
+    from scipy import ndimage
+
+    return np.asarray(ndimage.distance_transform_edt(~padded), dtype=np.float64) * resolution
 
 
 def _ray_box_entry(ox: Any, oy: Any, dx: Any, dy: Any, x0: Any, y0: Any, x1: Any, y1: Any) -> Any:

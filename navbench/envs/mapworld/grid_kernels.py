@@ -21,12 +21,30 @@ from typing import Any
 import numpy as np
 
 try:
-    from numba import njit
+    import numba
+    from numba import njit, prange
 except ImportError:  # pragma: no cover - numba is a dependency; numpy's code is the fallback
-    njit = None
+    numba, njit, prange = None, None, range
 
 AVAILABLE = njit is not None
 _jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy")
+# the per-point loops, spread over numba's threads (each point's numbers are the same whichever
+# thread computes them)
+_loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy", parallel=True)
+
+#: Calls with fewer points than this run on one thread: a training loop's few dozen robots gain
+#: nothing from more (a 900-episode depot run took 1 min 57 s on one thread, 2 min 12 s on two),
+#: while the benchmark's 1 024 robots step 1.3x as fast on two cores as on one.
+PARALLEL_MIN_POINTS = 1024
+
+
+def use_threads(points: int) -> None:
+    """Let the next kernel call spread ``points`` points over numba's threads: one thread below
+    :data:`PARALLEL_MIN_POINTS`, all of them (``NUMBA_NUM_THREADS``, default the CPU count)
+    from there."""
+    if numba is not None:
+        many = points >= PARALLEL_MIN_POINTS
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if many else 1)
 
 
 @_jit
@@ -74,12 +92,12 @@ def _cast(padded, res, ox, oy, px, py, dx, dy, max_range, iters):  # type: ignor
     return max_range
 
 
-@_jit
+@_loop
 def cast_rays(padded, res, ox, oy, px, py, dx, dy, max_range, out):  # type: ignore[no-untyped-def]
     """Fill ``out[i]`` with the range (m) along ``(dx[i], dy[i])`` from ``(px[i], py[i])`` to
     the first blocked cell, at most ``max_range`` (flat float64 arrays)."""
     iters = 2 * math.ceil(max_range / res) + 4
-    for i in range(px.shape[0]):
+    for i in prange(px.shape[0]):
         out[i] = _cast(padded, res, ox, oy, px[i], py[i], dx[i], dy[i], max_range, iters)
 
 
@@ -114,13 +132,13 @@ def _circle_entry(ox, oy, dx, dy, cx, cy, radius):  # type: ignore[no-untyped-de
     return math.inf
 
 
-@_jit
+@_loop
 def swept_contact(padded, res, ox, oy, px, py, ux, uy, length, r, max_length, out):  # type: ignore[no-untyped-def]
     """Fill ``out[i]`` with the distance (m) a disc of radius ``r`` travels from ``(px[i],
     py[i])`` along ``(ux[i], uy[i])`` before touching a blocked cell, ``inf`` if it covers
     ``length[i]`` without contact (``max_length`` bounds every length)."""
     k = math.ceil((max_length + 2.0 * r) / res) + 3
-    for i in range(px.shape[0]):
+    for i in prange(px.shape[0]):
         x, y, dx, dy = px[i], py[i], ux[i], uy[i]
         col0 = math.floor((min(x, x + dx * length[i]) - r - ox) / res)
         row0 = math.floor((min(y, y + dy * length[i]) - r - oy) / res)
@@ -143,26 +161,49 @@ def swept_contact(padded, res, ox, oy, px, py, ux, uy, length, r, max_length, ou
         out[i] = best if best <= length[i] else math.inf
 
 
-@_jit
-def clearance(padded, res, ox, oy, px, py, cap, out):  # type: ignore[no-untyped-def]
+@_loop
+def clearance(padded, centre, res, ox, oy, px, py, cap, out):  # type: ignore[no-untyped-def]
     """Fill ``out[i]`` with the distance (m) from ``(px[i], py[i])`` to the nearest blocked
-    square, at most ``cap``."""
-    k = math.ceil(2.0 * cap / res) + 3
-    for i in range(px.shape[0]):
+    square, at most ``cap``; ``centre`` is each padded cell centre's distance (m) to the nearest
+    blocked centre.
+
+    A point of a cell whose centre is ``d`` from the nearest blocked centre is at most ``d +
+    res / sqrt(2)`` from that square and at least ``d - res sqrt(2)`` from every blocked square
+    (a point and a square's points lie within ``res / sqrt(2)`` of their centres), so only the
+    squares within ``min(cap, d + res / sqrt(2))`` are searched, and none where the lower bound
+    reaches ``cap``: the nearest square is the same one the full search over ``cap`` finds.
+    """
+    near, far = 0.70711 * res, 1.41422 * res  # just above res / sqrt(2) and res sqrt(2)
+    for i in prange(px.shape[0]):
         x, y = px[i], py[i]
-        col0 = math.floor((x - cap - ox) / res)
-        row0 = math.floor((y - cap - oy) / res)
-        best = math.inf
-        for a in range(-1, k - 1):
-            for b in range(-1, k - 1):
-                row, col = row0 + a, col0 + b
-                if not _blocked(padded, row, col):
-                    continue
-                x0, y0 = ox + col * res, oy + row * res
-                ex = max(max(x0 - x, x - (x0 + res)), 0.0)
-                ey = max(max(y0 - y, y - (y0 + res)), 0.0)
-                best = min(best, math.sqrt(ex * ex + ey * ey))
-        out[i] = min(best, cap)
+        reach = cap
+        row = math.floor((y - oy) / res) + 1
+        col = math.floor((x - ox) / res) + 1
+        if 0 < row < padded.shape[0] - 1 and 0 < col < padded.shape[1] - 1:
+            d = centre[row, col]
+            if d - far >= cap:
+                out[i] = cap
+                continue
+            reach = min(cap, d + near)
+        out[i] = min(_nearest_square(padded, res, ox, oy, x, y, reach), cap)
+
+
+@_jit
+def _nearest_square(padded, res, ox, oy, x, y, reach):  # type: ignore[no-untyped-def]
+    k = math.ceil(2.0 * reach / res) + 3
+    col0 = math.floor((x - reach - ox) / res)
+    row0 = math.floor((y - reach - oy) / res)
+    best = math.inf
+    for a in range(-1, k - 1):
+        for b in range(-1, k - 1):
+            row, col = row0 + a, col0 + b
+            if not _blocked(padded, row, col):
+                continue
+            x0, y0 = ox + col * res, oy + row * res
+            ex = max(max(x0 - x, x - (x0 + res)), 0.0)
+            ey = max(max(y0 - y, y - (y0 + res)), 0.0)
+            best = min(best, math.sqrt(ex * ex + ey * ey))
+    return best
 
 
 def flat(values: Any, shape: tuple[int, ...]) -> np.ndarray:

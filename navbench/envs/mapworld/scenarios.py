@@ -122,8 +122,7 @@ def map_room(
     res = occupancy.resolution
     obstacles = GridObstacles(blocked, res, occupancy.origin[:2])
     margin = robot_radius + spawn_clearance
-    padded = np.pad(~blocked, 1, constant_values=False)  # outside the grid is blocked
-    centre_to_blocked = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * res
+    centre_to_blocked = obstacles.centre_distance[1:-1, 1:-1]  # outside the grid is blocked
     # every point of a cell whose centre is d from a blocked centre is >= d - res sqrt(2) from
     # that square (each is within res / sqrt(2) of its centre)
     fits = centre_to_blocked - res * math.sqrt(2) >= margin

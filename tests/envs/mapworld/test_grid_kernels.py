@@ -39,8 +39,14 @@ def test_swept_discs_are_the_numpy_codes(poses):
     assert np.isfinite(compiled).any() and np.isinf(compiled).any()
 
 
-def test_clearances_are_the_numpy_codes(poses):
+@pytest.mark.parametrize("cap", [0.3, 1.25, 4.0])
+def test_clearances_are_the_numpy_codes(poses, cap):
+    """The compiled search narrowed by the distance transform finds the full search's nearest
+    square, whether the bound settles a point at ``cap`` outright or only shrinks its window."""
     grid, x, y, *_ = poses
-    compiled = grid.clearance(x, y, 1.25)
-    np.testing.assert_array_equal(compiled, grid.clearance_numpy(x, y, 1.25))
-    assert ((compiled > 0.0) & (compiled < 1.25)).any()
+    compiled = grid.clearance(x, y, cap)
+    np.testing.assert_array_equal(compiled, grid.clearance_numpy(x, y, cap))
+    assert ((compiled > 0.0) & (compiled < cap)).any()
+    assert (compiled == 0.0).any()
+    if cap < 2.0:  # no point of the office is 2 m from every wall and unknown cell
+        assert (compiled == cap).any()
