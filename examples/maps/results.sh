@@ -1,24 +1,76 @@
 #!/usr/bin/env bash
-# The results in examples/maps/results/ (README, "Real buildings"), as far as they go: five
-# seeds of SAC trained on the goods depot, evaluated on 200 held-out scenarios there and on the
-# Willow office it never trained on (clean and with sensor noise 0.1), beside the oracle and the
-# reactive baseline on the same scenarios, and the report. Run from the repository root after
-# `make install`; everything goes to MLflow under $RUNS (experiment maps). About 15 minutes on
-# 2 cores. A stopped training continues with `navbench train --resume latest --runs $RUNS`.
+# The results in examples/maps/results/ (README, "Real buildings"): five seeds each of SAC and
+# TD3 trained on the goods depot and on the Willow office (sac-depot.yaml, td3-depot.yaml,
+# sac-willow.yaml, td3-willow.yaml), each evaluated on 200 held-out scenarios of both maps (the
+# one it trained on and the one it never saw), clean and with sensor noise 0.1, beside the
+# oracle and the reactive baseline on the same scenarios, and the report. Run from the
+# repository root after `make install`; everything goes to MLflow under $RUNS (experiment
+# maps). Two trainings run side by side, one thread each (LANES=1: one after the other);
+# about an hour on 2 cores.
+#
+# Safe to stop: run it again and it skips what is finished and resumes a stopped training from
+# its last checkpoint (navbench train --resume latest:<run name>).
 set -euo pipefail
 NB=${NAVBENCH:-.venv/bin/navbench}
 HERE=examples/maps
 OUT=${OUT:-$HERE/results}
 RUNS=${RUNS:-runs}
+LANES=${LANES:-2}
+MAPS=depot,willow
+mkdir -p "$RUNS"
 
-$NB train "$HERE/sac-depot.yaml" --runs "$RUNS" -q
-run=$(ls -td "$RUNS"/checkpoints/*/policies | head -1)  # the training just finished
-$NB evaluate latest:sac-train --maps depot,willow --episodes 200 --sensor-noise 0,0.1 \
-  --runs "$RUNS" -q
-for algo in oracle reactive; do
-  $NB evaluate --algo "$algo" --env-from "$HERE/sac-depot.yaml" --maps depot,willow \
-    --episodes 200 --sensor-noise 0,0.1 --runs "$RUNS" -q
-done
+# train SPEC NAME, then evaluate it on both maps; marks in $RUNS say how far it got
+train_and_evaluate() {
+  local spec=$1 name=$2 mark="$RUNS/maps-$2"
+  [[ -f $mark.done ]] && return
+  if [[ -f $mark.started ]]; then
+    $NB train "$spec" --runs "$RUNS" --set train.threads=1 --resume "latest:$name" -q
+  else
+    touch "$mark.started"
+    $NB train "$spec" --runs "$RUNS" --set train.threads=1 -q
+  fi
+  $NB evaluate "latest:$name" --maps $MAPS --episodes 200 --sensor-noise 0,0.1 --runs "$RUNS" -q
+  touch "$mark.done"
+}
+
+lane() { # pairs of spec and run name, one after the other
+  while (($#)); do
+    train_and_evaluate "$HERE/$1.yaml" "$2"
+    shift 2
+  done
+}
+
+if ((LANES > 1)); then
+  lane sac-depot sac-depot-train sac-willow sac-willow-train &
+  sac=$!
+  lane td3-depot td3-depot-train td3-willow td3-willow-train &
+  td3=$!
+  wait $sac
+  wait $td3
+else
+  lane sac-depot sac-depot-train sac-willow sac-willow-train \
+    td3-depot td3-depot-train td3-willow td3-willow-train
+fi
+
+if [[ ! -f $RUNS/maps-baselines.done ]]; then
+  for algo in oracle reactive; do
+    $NB evaluate --algo "$algo" --env-from "$HERE/sac-depot.yaml" --maps $MAPS \
+      --episodes 200 --sensor-noise 0,0.1 --runs "$RUNS" -q
+  done
+  touch "$RUNS/maps-baselines.done"
+fi
+
 $NB report --experiment maps --runs "$RUNS" --out "$OUT"
-mkdir -p "$OUT/policies"
-cp "$run"/*.pt "$OUT/policies/"
+# each training's policies, by run name (policies/<run name>/<algo>_seed<k>.pt)
+PY=${PYTHON:-.venv/bin/python}
+for name in sac-depot-train td3-depot-train sac-willow-train td3-willow-train; do
+  run=$($PY -c 'import sys
+from pathlib import Path
+from navbench.tracking import Tracker
+from navbench.training.stored_runs import resolve_latest
+out = Path(sys.argv[1])
+print(resolve_latest(Tracker.connect(None, out, create=False), "latest:" + sys.argv[2], out=out))
+' "$RUNS" "$name")
+  mkdir -p "$OUT/policies/$name"
+  cp "$RUNS/checkpoints/$run/policies/"*.pt "$OUT/policies/$name/"
+done

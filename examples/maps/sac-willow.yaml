@@ -27,3 +27,4 @@ eval:
   sensor_noise: [0.0, 0.1]
 tracking:
   experiment: maps
+  run_name: "{variant}-willow-train"

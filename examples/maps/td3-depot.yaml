@@ -31,3 +31,4 @@ eval:
   sensor_noise: [0.0, 0.1]
 tracking:
   experiment: maps
+  run_name: "{variant}-depot-train"
