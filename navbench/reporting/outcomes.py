@@ -62,6 +62,9 @@ class RowOutcomes:
     setup: str  # the training configuration apart from the algorithm and its replay noise
     conditions: dict[Condition, dict[str, str]] = field(default_factory=dict)
     first: dict[Condition, int] = field(default_factory=dict)
+    #: each scenario's shortest path over its straight start-goal line, per condition, where
+    #: the episodes say (a static map's; from MLflow only, not kept in outcomes.csv)
+    detours: dict[Condition, np.ndarray] = field(default_factory=dict, compare=False)
 
     def success(self, cond: Condition, seeds: Sequence[str] | None = None) -> np.ndarray:
         """Successes of ``cond`` as a (seeds, scenarios) array of 0.0 / 1.0: of ``seeds`` in
@@ -152,6 +155,9 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
             if np.any(np.diff(scenarios) != 1):
                 raise ValueError(f"{folder}: scenario seeds of {cond.key} are not consecutive")
             out.add(cond, str(seed), "".join(codes), int(scenarios[0]))
+            if "shortest_path_m" in group.columns:
+                straight = group["start_goal_distance_m"].to_numpy(dtype=float)
+                out.detours[cond.normalised()] = group["shortest_path_m"].to_numpy(float) / straight
 
 
 def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from navbench.atomic import atomic_write_text
 from navbench.reporting.figures import trajectory_note, trajectory_row, write_figures
 from navbench.reporting.outcomes import RowOutcomes
-from navbench.reporting.tables import ReportRow, Table, build_tables, collect
+from navbench.reporting.tables import ReportRow, Table, build_tables, collect, map_places
 from navbench.tracking import Tracker, TrackingError
 
 if TYPE_CHECKING:
@@ -167,6 +167,12 @@ def write_report(
 
         outcomes = load_outcomes(tracker, rows)
         comparisons = compare_pairs(outcomes, pairs, per_task=True)
+    if map_places(rows):  # success by detour needs each scenario's shortest path
+        from navbench.reporting.detours import detour_table
+        from navbench.reporting.outcomes import load_outcomes
+
+        detours = detour_table(outcomes or load_outcomes(tracker, rows))
+        tables += [] if detours.empty else [detours]
     files = write_figures(tracker, rows, out, trajectory) if figures else []
     pictures = [f for f in files if f.suffix == ".png"]
     compared = ""

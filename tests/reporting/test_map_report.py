@@ -141,3 +141,14 @@ def test_outcomes_with_maps_round_trip_and_files_without_the_column_still_load(r
     plain = write_outcomes_csv(tmp_path / "plain.csv", [lattice])
     assert "map" not in plain.read_text().splitlines()[0].split(",")
     assert read_outcomes_csv(plain)[0].conditions == lattice.conditions
+
+
+def test_the_report_splits_each_maps_success_by_detour(report):
+    markdown = (report / "report.md").read_text()
+    header = _header(markdown, "Success (%) by detour")
+    for place in ("depot", "willow"):
+        assert f"| {place}, path/line < 1.1 (95 % CI" in header
+    section = markdown.split("## Success (%) by detour")[1].split("\n## ")[0]
+    oracle = next(ln for ln in section.splitlines() if ln.startswith("| oracle-evaluate |"))
+    counts = [int(m) for m in re.findall(r"; 1, (\d+)", oracle)]
+    assert sum(counts) == 6  # each map's 3 scenarios fall in one class or another
