@@ -2,7 +2,7 @@
 own stage or the stages below it, never upward (the README's "Layout").
 
     common (files, registry, tracking, profiling) < envs < agents < spec < training
-    < evaluation < reporting < tuning, bench < cli
+    < evaluation < reporting, deploy < tuning, bench < cli
 
 Imports inside functions count too: a lazy import is still a dependency.
 """
@@ -20,6 +20,7 @@ RANKS = {
     "training": 4,
     "evaluation": 5,
     "reporting": 6,
+    "deploy": 6,
     "tuning": 7,
     "bench": 7,
     "cli": 8,

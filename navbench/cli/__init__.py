@@ -8,10 +8,22 @@ libraries (torch, mlflow, gymnasium, matplotlib) are imported inside the command
 
 import sys
 
-from navbench.cli import bench, demo, evaluate, lists, report, spec, sweep, train
+from navbench.cli import bench, demo, evaluate, export, lists, report, spec, sweep, train
 from navbench.cli.app import app
 
-__all__ = ["app", "bench", "demo", "evaluate", "lists", "main", "report", "spec", "sweep", "train"]
+__all__ = [
+    "app",
+    "bench",
+    "demo",
+    "evaluate",
+    "export",
+    "lists",
+    "main",
+    "report",
+    "spec",
+    "sweep",
+    "train",
+]
 
 
 def main() -> None:

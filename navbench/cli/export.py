@@ -1,0 +1,54 @@
+"""``navbench export``: a trained policy as a stand-alone ONNX or TorchScript model."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from navbench.cli.app import app, console, fail
+
+
+@app.command()
+def export(
+    target: Annotated[
+        str,
+        typer.Argument(
+            metavar="POLICY",
+            help="A policy file, trainer checkpoint, training run id, 'latest' or "
+            "'latest:<run name>'.",
+        ),
+    ],
+    format_: Annotated[
+        str, typer.Option("--format", help="onnx (ONNX Runtime) or torchscript.")
+    ] = "onnx",
+    out: Annotated[
+        Path | None, typer.Option(help="File to write (default: runs/export/<algo>.onnx|.pt).")
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="Which seed of a run or checkpoint (default: its first).")
+    ] = None,
+    tracking_uri: Annotated[str | None, typer.Option(help="MLflow store of a run.")] = None,
+    runs: Annotated[Path, typer.Option("--runs", help="Folder of the local store.")] = Path(
+        "runs"
+    ),
+) -> None:
+    """Export a policy's deterministic actor (obs (batch, 16) -> action (batch, 2)) with its
+    metadata, checked against the policy on 10 000 observations of real episodes."""
+    from navbench.deploy.export import FORMATS, ExportError, export_policy, target_policy
+
+    try:
+        if format_ not in FORMATS:
+            raise ExportError(f"--format: expected one of {', '.join(FORMATS)}, got {format_!r}")
+        policy, source = target_policy(target, seed, tracking_uri, runs)
+        suffix = ".onnx" if format_ == "onnx" else ".pt"
+        path = out or runs / "export" / f"{policy.algo}{suffix}"
+        with console.status(f"exporting and checking {policy.algo} as {format_}"):
+            result = export_policy(policy, path, format_, source)
+    except ExportError as error:
+        raise fail(str(error)) from None
+    console.print(
+        f"{result.format}: [bold]{result.path}[/] (matches the policy within "
+        f"{result.max_abs_diff:.1e} on {result.checked} observations)"
+    )

@@ -1,0 +1,78 @@
+"""A 2-D laser scan, the goal and the speed as a navbench observation: what a robot's driver
+feeds an exported policy (``sensor_msgs/LaserScan`` fields, the goal in the robot's frame).
+
+Each of the world's rays reads the scan's beam nearest its angle (a dense scan, whose beams
+include the ray angles, gives exactly the world's readings). The scan is taken to be in the
+robot's frame, centred where navbench measures rays from (transform it first if the scanner
+is mounted elsewhere). Readings follow ROS's REP 117: ``+inf`` (no return) is the sensor's
+full range; ``-inf`` (too close), NaN (no valid return) and anything below ``range_min`` are
+read as 0 m, an obstacle at the robot: a driver should stop rather than drive blind.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navbench.deploy.layout import ObservationLayout
+
+
+def scan_observation(
+    layout: ObservationLayout,
+    ranges: Sequence[float] | NDArray[Any],
+    angle_min: float,
+    angle_increment: float,
+    range_max: float,
+    goal_xy: tuple[float, float],
+    speed: float,
+    range_min: float = 0.0,
+) -> NDArray[np.float32]:
+    """The observation ``(layout.obs_dim,)`` of a scan (``ranges`` in m from ``angle_min``,
+    ``angle_increment`` rad apart, counter-clockwise from the heading), the goal at
+    ``goal_xy`` (m; x ahead, y to the left) and the robot's ``speed`` (m/s). ``ValueError``
+    naming the field when the scan does not cover the world's rays or reaches less far than
+    its sensor (``range_max`` below ``layout.sensor_range_m``: a free beam would read as
+    farther than the scanner can see)."""
+    ranges = np.asarray(ranges, dtype=np.float64)
+    if ranges.ndim != 1 or ranges.size == 0:
+        raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
+    if not angle_increment > 0:
+        raise ValueError(f"angle_increment: must be > 0 (rad), got {angle_increment}")
+    if range_max < layout.sensor_range_m:
+        raise ValueError(
+            f"range_max: {range_max:g} m is below the policy's sensor range "
+            f"{layout.sensor_range_m:g} m; train with env.sensor_range={range_max:g}"
+        )
+    beams = _nearest_beams(layout, ranges.size, angle_min, angle_increment)
+    read = ranges[beams]
+    read = np.where(np.isposinf(read), layout.sensor_range_m, read)
+    read = np.where(np.isfinite(read) & (read >= range_min), read, 0.0)
+    readings = np.minimum(read, layout.sensor_range_m) / layout.sensor_range_m
+    gx, gy = float(goal_xy[0]), float(goal_xy[1])
+    dist = math.hypot(gx, gy)
+    sin_b, cos_b = (gy / dist, gx / dist) if dist > 0 else (0.0, 1.0)
+    tail = [min(dist / layout.goal_scale_m, 1.0), sin_b, cos_b, speed / layout.max_speed_mps]
+    obs = np.concatenate([readings, np.clip(tail, [0.0, -1.0, -1.0, 0.0], 1.0)])
+    return obs.astype(np.float32)
+
+
+def _nearest_beams(
+    layout: ObservationLayout, count: int, angle_min: float, angle_increment: float
+) -> NDArray[np.int64]:
+    """The index of the beam nearest each ray angle; ``ValueError`` when a ray lies more than
+    half a beam outside the scan."""
+    angles = np.asarray(layout.ray_angles_rad)
+    position = (angles - angle_min) / angle_increment
+    beams = np.rint(position).astype(np.int64)
+    outside = (beams < 0) | (beams >= count)
+    if outside.any():
+        angle_max = angle_min + angle_increment * (count - 1)
+        raise ValueError(
+            f"angle_min: the scan covers {angle_min:.3f} to {angle_max:.3f} rad, the policy's "
+            f"rays {angles.min():.3f} to {angles.max():.3f} rad; use a scan that covers them"
+        )
+    return beams

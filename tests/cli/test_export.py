@@ -1,0 +1,59 @@
+"""`navbench export`: a committed policy leaves navbench as ONNX or TorchScript; a bad path, an
+architecture navbench cannot run, a seed the file lacks or a missing onnx package is one line
+and writes nothing."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import onnx
+import torch
+from typer.testing import CliRunner
+
+from navbench.cli import app
+
+runner = CliRunner()
+ROOT = Path(__file__).resolve().parents[2]
+DDPG = ROOT / "examples" / "paper" / "policies" / "ddpg_seed0.pt"
+
+
+def _one_line(result, message):
+    lines = [ln for ln in result.output.splitlines() if ln.strip()]
+    assert result.exit_code == 2 and len(lines) == 1, result.output
+    assert message in lines[0], result.output
+
+
+def test_a_committed_paper_policy_exports_to_onnx(tmp_path):
+    out = tmp_path / "ddpg.onnx"
+    result = runner.invoke(app, ["export", str(DDPG), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "matches the policy within" in result.output and "10000 observations" in result.output
+    meta = {p.key: p.value for p in onnx.load(out).metadata_props}
+    assert meta["navbench.algo"] == "ddpg" and str(DDPG) in meta["navbench.source"]
+
+
+def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
+    out = tmp_path / "x.onnx"
+    _one_line(runner.invoke(app, ["export", "nowhere.pt", "--out", str(out)]), "POLICY: no file")
+    strange = tmp_path / "strange.pt"
+    state = torch.load(DDPG, weights_only=True)
+    state["format"], state["architecture"] = "navbench-policy/2", {"kind": "transformer"}
+    torch.save(state, strange)
+    result = runner.invoke(app, ["export", str(strange), "--out", str(out)])
+    _one_line(result, "unknown kind 'transformer'")
+    result = runner.invoke(app, ["export", str(DDPG), "--seed", "7", "--out", str(out)])
+    _one_line(result, "--seed:")
+    result = runner.invoke(app, ["export", str(DDPG), "--format", "tflite", "--out", str(out)])
+    _one_line(result, "--format: expected one of onnx, torchscript")
+    assert not out.exists()
+
+
+def test_a_missing_onnx_package_is_one_line(tmp_path):
+    out = tmp_path / "x.onnx"
+    hide_onnx = "import sys; sys.modules['onnx'] = None; from navbench.cli import main; main()"
+    command = [sys.executable, "-c", hide_onnx, "export", str(DDPG), "--out", str(out)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    lines = [ln for ln in (done.stdout + done.stderr).splitlines() if ln.strip()]
+    assert done.returncode == 2 and len(lines) == 1, lines
+    assert "the onnx package is not installed; pip install 'navbench[deploy]'" in lines[0]
+    assert not out.exists()

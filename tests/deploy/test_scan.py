@@ -1,0 +1,95 @@
+"""The scan adapter: a dense laser scan cast in the world at the robot's pose, with the goal in
+the robot's frame and its speed, gives the world's own observation; bad scans get one line."""
+
+import math
+
+import numpy as np
+import pytest
+
+from navbench.deploy import observation_layout, scan_observation
+from navbench.envs import make
+
+#: Beams per gap between two of the world's rays (the world's rays are among the beams).
+DENSITY = 8
+
+
+def _dense_scan(core, robot, n_rays):
+    """A full-circle scan of the world's geometry (static obstacles and walls) from the
+    robot's pose, as a ``LaserScan`` would give it."""
+    increment = math.pi / ((n_rays - 1) * DENSITY)
+    angle_min = -math.pi
+    count = round(2 * math.pi / increment)
+    angles = angle_min + increment * np.arange(count)
+    psi = core.heading[robot] + angles
+    x, y = core.position[robot]
+    idx = np.array([robot])
+    ranges = core._static_readings(
+        idx, np.full((1, 1), x), np.full((1, 1), y), np.cos(psi)[None, :], np.sin(psi)[None, :]
+    )[0]
+    return ranges, angle_min, increment
+
+
+def _goal_in_robot_frame(core, robot):
+    dx, dy = core.goal[robot] - core.position[robot]
+    c, s = math.cos(core.heading[robot]), math.sin(core.heading[robot])
+    return (c * dx + s * dy, -s * dx + c * dy)
+
+
+@pytest.mark.parametrize(
+    "world, params",
+    [
+        ("navbench/IndoorNav-v0", {"n_obstacles": 150}),
+        ("navbench/IndoorNavMap-v0", {"map": "willow"}),
+    ],
+)
+def test_a_dense_scan_cast_in_the_world_gives_the_worlds_observation(world, params):
+    env = make(world, num_envs=6, **params)
+    obs, _ = env.reset(seed=list(range(6)))
+    rng = np.random.default_rng(0)
+    for _ in range(4):  # robots under way: speed, heading and goal bearing all non-trivial
+        obs, *_ = env.step(rng.uniform(-0.2, 1.0, (6, 2)).astype(np.float32))
+    core = env.core
+    layout = observation_layout(world, params)
+    for robot in range(6):
+        ranges, angle_min, increment = _dense_scan(core, robot, layout.n_rays)
+        adapted = scan_observation(
+            layout,
+            ranges,
+            angle_min,
+            increment,
+            range_max=layout.sensor_range_m,
+            goal_xy=_goal_in_robot_frame(core, robot),
+            speed=float(core.speed[robot]),
+        )
+        np.testing.assert_allclose(adapted, obs[robot], rtol=0, atol=1e-6)
+
+
+def _layout():
+    return observation_layout("navbench/IndoorNav-v0")
+
+
+def test_readings_follow_rep_117():
+    layout = _layout()
+    ranges = np.full(181, 4.0)
+    ranges[0], ranges[15], ranges[30], ranges[45] = np.inf, -np.inf, np.nan, 0.01
+    obs = scan_observation(
+        layout, ranges, -math.pi / 2, math.pi / 180, 12.0, (3.0, 0.0), 1.0, range_min=0.05
+    )
+    # rays at -90, -73.6, -57.3, -40.9 degrees read beams 0, 16, 33, 49: only beam 0 is special
+    assert obs[0] == 1.0  # no return: the full range
+    assert obs[1] == pytest.approx(0.4)
+    ranges[[16, 33, 49]] = -np.inf, np.nan, 0.01
+    obs = scan_observation(
+        layout, ranges, -math.pi / 2, math.pi / 180, 12.0, (3.0, 0.0), 1.0, range_min=0.05
+    )
+    assert obs[1:4].tolist() == [0.0, 0.0, 0.0]  # too close, invalid, below range_min: 0 m
+    assert obs[12:16] == pytest.approx([3.0 / layout.goal_scale_m, 0.0, 1.0, 0.5])
+
+
+def test_a_scan_that_misses_the_rays_or_sees_less_far_is_refused_in_one_line():
+    layout = _layout()
+    front = np.full(91, 3.0)  # -45 to +45 degrees only
+    with pytest.raises(ValueError, match=r"^angle_min: the scan covers -0.785 to 0.785 rad"):
+        scan_observation(layout, front, -math.pi / 4, math.pi / 180, 12.0, (1.0, 0.0), 0.0)
+    with pytest.raises(ValueError, match=r"^range_max: 3.5 m is below the policy's sensor range"):
+        scan_observation(layout, np.ones(360), -math.pi, math.pi / 180, 3.5, (1.0, 0.0), 0.0)
