@@ -30,9 +30,7 @@ def export(
         int | None, typer.Option(help="Which seed of a run or checkpoint (default: its first).")
     ] = None,
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow store of a run.")] = None,
-    runs: Annotated[Path, typer.Option("--runs", help="Folder of the local store.")] = Path(
-        "runs"
-    ),
+    runs: Annotated[Path, typer.Option("--runs", help="Folder of the local store.")] = Path("runs"),
 ) -> None:
     """Export a policy's deterministic actor (obs (batch, 16) -> action (batch, 2)) with its
     metadata, checked against the policy on 10 000 observations of real episodes."""
