@@ -1,0 +1,102 @@
+"""examples/deploy/: a committed paper policy, exported to ONNX, drives held-out scenarios in a
+clean environment (numpy and onnxruntime only: no torch, no navbench) to the outcome
+navbench evaluate gives them, step for step."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from navbench import load_policy
+from navbench.deploy import export_policy
+from navbench.deploy.scenario import scenario_of
+from navbench.evaluation.episodes import evaluation_seeds, run_episodes
+
+ROOT = Path(__file__).resolve().parents[1]
+DRIVE = ROOT / "examples" / "deploy" / "drive.py"
+POLICY = ROOT / "examples" / "paper" / "policies" / "td3_seed0.pt"
+#: What drive.py may import beyond the standard library: numpy, onnxruntime and its own needs.
+ALLOWED = ("numpy", "onnxruntime", "flatbuffers", "packaging", "google.protobuf")
+PARAMS = {"n_obstacles": 150}
+EPISODES = 12
+
+
+def _clean_site(folder: Path) -> Path:
+    """A folder holding only the allowed packages (links to the installed ones)."""
+    folder.mkdir()
+    for name in ALLOWED:
+        top = name.split(".")[0]
+        package = Path(importlib.import_module(name).__file__).parent
+        while package.name != top:
+            package = package.parent
+        for path in (package, package.with_name(f"{top}.libs")):
+            if path.exists() and not (folder / path.name).exists():
+                (folder / path.name).symlink_to(path)
+    return folder
+
+
+def _run_clean(site: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """``python -S -E``: no site-packages, no PYTHONPATH; only ``site`` on the path."""
+    boot = (
+        "import runpy, sys; sys.path.insert(0, sys.argv.pop(1)); sys.argv.pop(0); "
+        "runpy.run_path(sys.argv[0], run_name='__main__')"
+    )
+    command = [sys.executable, "-S", "-E", "-c", boot, str(site), *args]
+    return subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=site.parent)
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("deploy")
+    site = _clean_site(folder / "site")
+    probe = folder / "probe.py"
+    probe.write_text("import torch\n")
+    assert _run_clean(site, str(probe)).returncode != 0  # torch is out of reach there
+    probe.write_text("import navbench\n")
+    assert _run_clean(site, str(probe)).returncode != 0  # so is navbench
+    return folder, site
+
+
+def test_the_onnx_policy_drives_each_scenario_as_navbench_evaluate_does(clean):
+    folder, site = clean
+    policy = load_policy(POLICY)
+    model = export_policy(policy, folder / "td3.onnx").path
+    seeds = evaluation_seeds(EPISODES)
+    expected = run_episodes(policy, seeds, PARAMS, "navbench/IndoorNav-v0")
+    outcomes = set()
+    for seed, episode in zip(seeds, expected, strict=True):
+        scenario = folder / f"scenario_{seed}.json"
+        scenario.write_text(json.dumps(scenario_of(seed, PARAMS)))
+        done = _run_clean(site, str(DRIVE), str(model), str(scenario))
+        assert done.returncode == 0, done.stderr
+        driven = json.loads(done.stdout)
+        outcome = "success" if episode.success else "collision" if episode.collision else "timeout"
+        assert (driven["outcome"], driven["steps"]) == (outcome, episode.steps), seed
+        outcomes.add(outcome)
+    assert {"success", "collision"} <= outcomes  # both kinds of ending are reproduced
+
+
+def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
+    folder, site = clean
+    other = folder / "other.onnx"
+    import onnx
+    from onnx import TensorProto, helper
+
+    node = helper.make_node("Identity", ["obs"], ["action"])
+    graph = helper.make_graph(
+        [node],
+        "g",
+        [helper.make_tensor_value_info("obs", TensorProto.FLOAT, [1, 2])],
+        [helper.make_tensor_value_info("action", TensorProto.FLOAT, [1, 2])],
+    )
+    onnx.save(helper.make_model(graph, opset_imports=[helper.make_opsetid("", 18)]), other)
+    scenario = folder / "s.json"
+    scenario.write_text(json.dumps(scenario_of(evaluation_seeds(1)[0], PARAMS)))
+    done = _run_clean(site, str(DRIVE), str(other), str(scenario))
+    assert done.returncode != 0
+    assert done.stderr.strip().endswith("not a navbench export (no navbench.layout metadata)")
