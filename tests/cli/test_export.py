@@ -2,15 +2,20 @@
 architecture navbench cannot run, a seed the file lacks or a missing onnx package is one line
 and writes nothing."""
 
+import json
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import onnx
+import pytest
 import torch
+import yaml
 from typer.testing import CliRunner
 
 from navbench.cli import app
+from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parents[2]
@@ -57,3 +62,20 @@ def test_a_missing_onnx_package_is_one_line(tmp_path):
     assert done.returncode == 2 and len(lines) == 1, lines
     assert "the onnx package is not installed; pip install 'navbench[deploy]'" in lines[0]
     assert not out.exists()
+
+
+def test_a_training_runs_seed_exports_with_its_run_as_the_source(tmp_path):
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(tiny_spec(4, 0, 2, "export-test")))
+    runs = tmp_path / "runs"
+    result = runner.invoke(app, ["train", str(spec), "--runs", str(runs), "-q"])
+    assert result.exit_code == 0, result.output
+    run = re.search(r"finished MLflow run (\w+)", result.output)[1]
+    out = tmp_path / "seed1.onnx"
+    args = ["export", "latest", "--seed", "1", "--runs", str(runs), "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    meta = {p.key: p.value for p in onnx.load(out).metadata_props}
+    assert meta["navbench.source"] == f"{run} (seed 1)" and meta["navbench.seed"] == "1"
+    layout = json.loads(meta["navbench.layout"])
+    assert layout["goal_scale_m"] == pytest.approx(24.0 * 2**0.5)  # the run's 24 m room
