@@ -8,7 +8,7 @@ libraries (torch, mlflow, gymnasium, matplotlib) are imported inside the command
 
 import sys
 
-from navbench.cli import bench, demo, evaluate, export, lists, report, spec, sweep, train
+from navbench.cli import bench, demo, evaluate, export, lists, render, report, spec, sweep, train
 from navbench.cli.app import app
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "export",
     "lists",
     "main",
+    "render",
     "report",
     "spec",
     "sweep",

@@ -83,6 +83,15 @@ Spl = Annotated[bool, typer.Option(help="Plan every scenario with the oracle for
 
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="Only the table.")]
 
+Videos = Annotated[
+    int,
+    typer.Option(
+        min=0,
+        help="Log this many episode videos (MP4) per condition and seed to the run's MLflow "
+        "artifacts (videos/<condition>/), from the first held-out scenario on.",
+    ),
+]
+
 
 @app.command()
 def evaluate(
@@ -101,6 +110,7 @@ def evaluate(
     runs: Runs = Path("runs"),
     spl: Spl = True,
     quiet: Quiet = False,
+    videos: Videos = 0,
 ) -> None:
     """Evaluate policies or a baseline on held-out scenarios, with 95 % intervals.
 
@@ -118,6 +128,11 @@ def evaluate(
         resolved, conds, episodes = exp.prepare_evaluation(
             target, algo, env_from, experiment, tracking_uri, runs, maps, **flags
         )
+        if videos and resolved.tracker is None:
+            raise ValueError(
+                "--videos: videos go to an MLflow run; evaluate a training run or a baseline, "
+                "or film a file with navbench render"
+            )
 
     def note(agent, cond) -> None:
         if not quiet:
@@ -141,5 +156,11 @@ def evaluate(
         record_evaluation(resolved, episode_rows, summary_rows, files)
         where = f" (experiment {resolved.experiment})" if resolved.experiment else ""
         console.print(f"logged to MLflow run {resolved.parent_run_id}{where}", highlight=False)
+        if videos:
+            from navbench.evaluation.videos import log_videos
+
+            with console.status(f"filming {videos} episode(s) per condition and seed"):
+                logged = log_videos(resolved, conds, videos)
+            console.print(f"logged {len(logged)} videos under videos/", highlight=False)
     for file in files:
         console.print(f"wrote {file}")

@@ -173,6 +173,27 @@ def prepare_evaluation(
     valid env (``maps``: the maps to play instead of the world's, comma-separated); a baseline
     or outside agent gets its MLflow run (in ``experiment``, else the
     world's). Raises ``ValueError`` / ``TrackingError`` / ``SpecError`` before anything runs."""
+    resolved, world = resolve_agents(target, algo, env_from_source, tracking_uri, out, maps)
+    conds, episodes = evaluation_plan(resolved, **flags)
+    check_conditions(resolved.env_name, resolved.env_params, conds)
+    if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
+        name = experiment or (world.experiment if world else "navbench")
+        attach_baseline_run(resolved, tracking_uri, out, name, conds, episodes)
+        resolved.experiment = name
+    return resolved, conds, episodes
+
+
+def resolve_agents(
+    target: str | None,
+    algo: str | None,
+    env_from_source: str | None,
+    tracking_uri: str | None,
+    out: Path,
+    maps: str | None = None,
+) -> tuple[EvaluationTarget, World | None]:
+    """The agents ``navbench evaluate`` (or ``render``) plays: the target or the baseline
+    ``algo``, in its world or ``env_from_source``'s (returned too), on ``maps`` where given;
+    ``ValueError`` / ``TrackingError`` for what cannot be."""
     if (target is None) == (algo is None):
         raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
     world = env_from(env_from_source, tracking_uri, out) if env_from_source else None
@@ -187,13 +208,7 @@ def prepare_evaluation(
         resolved.eval_defaults = world.eval_defaults
     if maps is not None:
         resolved.env_params = {**resolved.env_params, "map": maps_option(resolved.env_name, maps)}
-    conds, episodes = evaluation_plan(resolved, **flags)
-    check_conditions(resolved.env_name, resolved.env_params, conds)
-    if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
-        name = experiment or (world.experiment if world else "navbench")
-        attach_baseline_run(resolved, tracking_uri, out, name, conds, episodes)
-        resolved.experiment = name
-    return resolved, conds, episodes
+    return resolved, world
 
 
 def maps_option(env_name: str, maps: str) -> str | tuple[str, ...]:

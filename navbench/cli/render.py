@@ -1,0 +1,79 @@
+"""``navbench render``: videos of an agent's held-out episodes (MP4 or GIF)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from navbench.cli.app import app, bad_input, console
+from navbench.cli.evaluate import Baseline, EnvFrom, Runs, Target, TrackingUri
+
+
+@app.command()
+def render(
+    target: Target = None,
+    algo: Baseline = None,
+    env_from: EnvFrom = None,
+    episodes: Annotated[int, typer.Option(min=1, help="Held-out scenarios to film.")] = 1,
+    scenarios: Annotated[
+        str | None,
+        typer.Option(
+            help="Scenario seeds to film, comma-separated (default: the first --episodes of "
+            "navbench evaluate's, from 1000000000)."
+        ),
+    ] = None,
+    obstacles: Annotated[int | None, typer.Option(help="Cylinders in the room.")] = None,
+    map_: Annotated[
+        str | None, typer.Option("--map", help="A map world's map (YAML or packaged name).")
+    ] = None,
+    sensor_noise: Annotated[float | None, typer.Option(help="Sensor noise std.")] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="Which seed of a run or checkpoint (default: its first).")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="The video: .mp4 or .gif.")] = Path(
+        "runs/videos/episode.mp4"
+    ),
+    fps: Annotated[
+        float, typer.Option(min=0, help="Frames per second (0: one step per dt, real time).")
+    ] = 0,
+    tracking_uri: TrackingUri = None,
+    runs: Runs = Path("runs"),
+) -> None:
+    """Film any agent navbench evaluates (policy, run, SB3 model, module:function, oracle,
+    reactive) on held-out scenarios of its world: floor plan or room, people, the robot with
+    its rays, the goal, the path so far, a caption."""
+    from navbench.envs.seeds import evaluation_seeds
+    from navbench.evaluation.targets import resolve_agents
+    from navbench.evaluation.videos import render_agent
+
+    with bad_input():
+        if out.suffix.lower() not in (".mp4", ".gif"):
+            raise ValueError(f"--out: a video is .mp4 or .gif, got {out.name}")
+        resolved, _ = resolve_agents(target, algo, env_from, tracking_uri, runs, map_)
+        agents = resolved.agents
+        agent = agents[0] if seed is None else next((a for a in agents if a.seed == seed), None)
+        if agent is None:
+            raise ValueError(f"--seed: the target has seeds {[a.seed for a in agents]}")
+        seeds = evaluation_seeds(episodes) if scenarios is None else _seeds(scenarios)
+        params = dict(resolved.env_params)
+        if obstacles is not None:
+            params["n_obstacles"] = obstacles
+        if sensor_noise is not None:
+            params["sensor_noise_std"] = sensor_noise
+        with console.status(f"filming {len(seeds)} episode(s)"):
+            path, films = render_agent(agent, resolved.env_name, params, seeds, out, fps)
+    for film in films:
+        console.print(f"scenario {film.seed}: {film.trace.outcome} after {film.steps} steps")
+    console.print(f"video: [bold]{path}[/]")
+
+
+def _seeds(text: str) -> list[int]:
+    try:
+        seeds = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise ValueError(f"--scenarios: expected comma-separated seeds, got {text!r}") from None
+    if not seeds:
+        raise ValueError("--scenarios: expected at least one seed")
+    return seeds

@@ -1,0 +1,41 @@
+"""`navbench render` films any agent; `navbench evaluate --videos N` logs N episode videos per
+condition to the run's MLflow artifacts."""
+
+from pathlib import Path
+
+import imageio.v3 as iio
+from typer.testing import CliRunner
+
+from navbench.cli import app
+
+runner = CliRunner()
+POLICY = Path(__file__).resolve().parents[2] / "examples" / "paper" / "policies" / "td3_seed0.pt"
+
+
+def test_render_films_chosen_scenarios_of_a_policy(tmp_path):
+    out = tmp_path / "td3.gif"
+    args = ["render", str(POLICY), "--obstacles", "150", "--scenarios", "1000000003,1000000000"]
+    result = runner.invoke(app, [*args, "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "scenario 1000000003: collision after 23 steps" in result.output
+    assert "scenario 1000000000: success after 47 steps" in result.output
+    assert len(iio.imread(out, index=None)) == 23 + 47
+
+
+def test_evaluate_logs_videos_per_condition(tmp_path):
+    runs = tmp_path / "runs"
+    args = ["evaluate", "--algo", "reactive", "--episodes", "2", "--obstacles", "0,150"]
+    result = runner.invoke(app, [*args, "--videos", "1", "--runs", str(runs), "-q"])
+    assert result.exit_code == 0, result.output
+    assert "logged 2 videos under videos/" in result.output
+    found = sorted(p.relative_to(runs) for p in runs.rglob("*.mp4"))
+    assert [p.parent.name for p in found] == ["noise_0", "noise_0"]
+    assert {p.parts[-4] for p in found} == {"obstacles_0", "obstacles_150"}
+    assert all(p.name == "reactive_scenario1000000000.mp4" for p in found)
+
+
+def test_evaluate_videos_of_a_policy_file_are_refused_in_one_line(tmp_path):
+    args = ["evaluate", str(POLICY), "--episodes", "1", "--videos", "1", "--runs", str(tmp_path)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2
+    assert result.output.startswith("error: --videos: videos go to an MLflow run")
