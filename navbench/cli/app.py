@@ -14,7 +14,19 @@ from rich.markup import escape
 from typer.core import TyperGroup
 
 #: The order ``navbench --help`` lists the commands in: a user's workflow, not the alphabet.
-COMMAND_ORDER = ("train", "evaluate", "report", "sweep", "spec", "list", "ui", "bench", "demo")
+COMMAND_ORDER = (
+    "train",
+    "evaluate",
+    "render",
+    "report",
+    "export",
+    "sweep",
+    "spec",
+    "list",
+    "ui",
+    "bench",
+    "demo",
+)
 
 
 class WorkflowGroup(TyperGroup):

@@ -56,7 +56,8 @@ def test_help_lists_the_commands_in_workflow_order():
     assert result.exit_code == 0, result.output
     listed = result.output.split("Commands")[1].splitlines()
     names = [m.group(1) for line in listed if (m := re.match(r"\W*([a-z]+)  ", line))]
-    expected = ["train", "evaluate", "report", "sweep", "spec", "list", "ui", "bench", "demo"]
+    expected = ["train", "evaluate", "render", "report", "export", "sweep", "spec", "list"]
+    expected += ["ui", "bench", "demo"]
     assert names == expected, result.output
 
 
