@@ -100,3 +100,31 @@ def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
     done = _run_clean(site, str(DRIVE), str(other), str(scenario))
     assert done.returncode != 0
     assert done.stderr.strip().endswith("not a navbench export (no navbench.layout metadata)")
+
+
+def test_the_scripts_observation_is_navbench_deploys():
+    """drive.py's numpy copy of the scan adapter reads every scan as navbench.deploy does,
+    invalid readings, full circles from 0 and goals behind included."""
+    import math
+    import runpy
+
+    import numpy as np
+
+    from navbench.deploy import observation_layout, scan_observation
+
+    observation = runpy.run_path(str(DRIVE))["observation"]
+    rng = np.random.default_rng(3)
+    layout = observation_layout("navbench/IndoorNav-v0")
+    described = layout.describe()
+    for trial in range(200):
+        count = int(rng.integers(200, 800))
+        full = trial % 2 == 0
+        start = 0.0 if full else -math.pi / 2 - 0.01
+        increment = (2 * math.pi if full else math.pi + 0.05) / count
+        ranges = rng.uniform(0.0, 15.0, count)
+        ranges[rng.random(count) < 0.1] = rng.choice([np.inf, -np.inf, np.nan])
+        goal = tuple(rng.uniform(-80, 80, 2))
+        speed = float(rng.uniform(-0.5, 3.0))
+        args = (ranges, start, increment, 12.0, goal, speed)
+        expected = scan_observation(layout, *args, range_min=0.1)
+        np.testing.assert_array_equal(observation(described, *args, range_min=0.1), expected)

@@ -42,25 +42,35 @@ class OnnxPolicy:
         return self.session.run(["action"], {"obs": np.asarray(obs, dtype=np.float32)})[0]
 
 
-def observation(layout, ranges, angle_min, angle_increment, range_max, goal_xy, speed):
+def observation(
+    layout, ranges, angle_min, angle_increment, range_max, goal_xy, speed, range_min=0.0
+):
     """The policy's observation from a scan (``sensor_msgs/LaserScan`` fields), the goal
-    ``(x ahead, y left)`` in m and the speed in m/s: each ray reads the beam nearest its angle;
-    +inf (no return) is the full range, other invalid readings 0 m (REP 117)."""
+    ``(x ahead, y left)`` in m and the speed in m/s, as navbench.deploy.scan_observation makes
+    it: each ray reads the beam nearest its angle (a 360-degree scan may start anywhere); +inf
+    (no return) is the full range; -inf, NaN and readings below ``range_min`` are 0 m (REP
+    117)."""
     sensor = layout["sensor_range_m"]
     if range_max < sensor:
         raise ValueError(f"range_max: {range_max} m is below the policy's {sensor} m")
     ranges = np.asarray(ranges, dtype=np.float64)
-    beams = np.rint((np.asarray(layout["ray_angles_rad"]) - angle_min) / angle_increment)
-    beams = beams.astype(int)
+    offset = np.asarray(layout["ray_angles_rad"]) - angle_min
+    full_circle = len(ranges) * angle_increment >= 2 * math.pi - 1e-9
+    if full_circle:
+        offset = np.mod(offset, 2 * math.pi)
+    beams = np.rint(offset / angle_increment).astype(int)
+    if full_circle:
+        beams = np.mod(beams, len(ranges))
     if beams.min() < 0 or beams.max() >= len(ranges):
-        raise ValueError("angle_min: the scan does not cover the policy's rays")
+        raise ValueError("angle_min, angle_increment: the scan does not cover the policy's rays")
     read = ranges[beams]
     read = np.where(np.isposinf(read), sensor, read)
-    read = np.where(np.isfinite(read), read, 0.0)
+    read = np.where(np.isfinite(read) & (read >= range_min), read, 0.0)
     gx, gy = goal_xy
     dist = math.hypot(gx, gy)
     sin_b, cos_b = (gy / dist, gx / dist) if dist > 0 else (0.0, 1.0)
     tail = [min(dist / layout["goal_scale_m"], 1.0), sin_b, cos_b, speed / layout["max_speed_mps"]]
+    tail = np.clip(tail, [0.0, -1.0, -1.0, 0.0], 1.0)
     return np.concatenate([np.minimum(read, sensor) / sensor, tail]).astype(np.float32)
 
 

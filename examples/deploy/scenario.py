@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from navbench.atomic import atomic_write_text
 from navbench.deploy.scenario import scenario_of
 
 
@@ -22,8 +23,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default="scenario.json", help="the JSON file to write")
     args = parser.parse_args(argv)
     scenario = scenario_of(args.seed, {"n_obstacles": args.obstacles})
-    with open(args.out, "w") as handle:
-        json.dump(scenario, handle, indent=1)
+    atomic_write_text(args.out, json.dumps(scenario, indent=1))
     print(f"scenario {args.seed}: {args.out}")
 
 

@@ -128,11 +128,8 @@ def evaluate(
         resolved, conds, episodes = exp.prepare_evaluation(
             target, algo, env_from, experiment, tracking_uri, runs, maps, **flags
         )
-        if videos and resolved.tracker is None:
-            raise ValueError(
-                "--videos: videos go to an MLflow run; evaluate a training run or a baseline, "
-                "or film a file with navbench render"
-            )
+        if videos:
+            _check_videos(resolved)
 
     def note(agent, cond) -> None:
         if not quiet:
@@ -157,10 +154,28 @@ def evaluate(
         where = f" (experiment {resolved.experiment})" if resolved.experiment else ""
         console.print(f"logged to MLflow run {resolved.parent_run_id}{where}", highlight=False)
         if videos:
-            from navbench.evaluation.videos import log_videos
-
-            with console.status(f"filming {videos} episode(s) per condition and seed"):
-                logged = log_videos(resolved, conds, videos)
-            console.print(f"logged {len(logged)} videos under videos/", highlight=False)
+            _log_videos(resolved, conds, videos, episodes)
     for file in files:
         console.print(f"wrote {file}")
+
+
+def _check_videos(resolved) -> None:
+    """``ValueError`` (before anything is evaluated) unless ``--videos`` can be made: a run to
+    log them to and a world navbench draws."""
+    from navbench.envs.features import world_features
+
+    if resolved.tracker is None:
+        raise ValueError(
+            "--videos: videos go to an MLflow run; evaluate a training run or a baseline, "
+            "or film a file with navbench render"
+        )
+    if not world_features(resolved.env_name).scene:
+        raise ValueError(f"--videos: {resolved.env_name} draws no scene, so it has no videos")
+
+
+def _log_videos(resolved, conds, count: int, episodes: int) -> None:
+    from navbench.evaluation.videos import log_videos
+
+    with bad_input(), console.status(f"filming {count} episode(s) per condition and seed"):
+        logged = log_videos(resolved, conds, count, episodes)
+    console.print(f"logged {len(logged)} videos under videos/", highlight=False)

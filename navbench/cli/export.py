@@ -32,8 +32,8 @@ def export(
     tracking_uri: Annotated[str | None, typer.Option(help="MLflow store of a run.")] = None,
     runs: Annotated[Path, typer.Option("--runs", help="Folder of the local store.")] = Path("runs"),
 ) -> None:
-    """Export a policy's deterministic actor (obs (batch, 16) -> action (batch, 2)) with its
-    metadata, checked against the policy on 10 000 observations of real episodes."""
+    """Export a policy's deterministic actor (obs (batch, n_rays + 4) -> action (batch, 2))
+    with its metadata, checked against the policy on 10 000 observations of real episodes."""
     from navbench.deploy.export import FORMATS, ExportError, export_policy, target_policy
 
     try:

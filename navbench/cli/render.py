@@ -24,7 +24,10 @@ def render(
             "navbench evaluate's, from 1000000000)."
         ),
     ] = None,
-    obstacles: Annotated[int | None, typer.Option(help="Cylinders in the room.")] = None,
+    obstacles: Annotated[
+        int | None,
+        typer.Option(help="Cylinders in the room (default: the first of the run's eval: counts)."),
+    ] = None,
     map_: Annotated[
         str | None, typer.Option("--map", help="A map world's map (YAML or packaged name).")
     ] = None,
@@ -45,7 +48,7 @@ def render(
     reactive) on held-out scenarios of its world: floor plan or room, people, the robot with
     its rays, the goal, the path so far, a caption."""
     from navbench.envs.seeds import evaluation_seeds
-    from navbench.evaluation.targets import resolve_agents
+    from navbench.evaluation.targets import evaluation_plan, resolve_agents
     from navbench.evaluation.videos import render_agent
 
     with bad_input():
@@ -57,11 +60,15 @@ def render(
         if agent is None:
             raise ValueError(f"--seed: the target has seeds {[a.seed for a in agents]}")
         seeds = evaluation_seeds(episodes) if scenarios is None else _seeds(scenarios)
-        params = dict(resolved.env_params)
-        if obstacles is not None:
-            params["n_obstacles"] = obstacles
-        if sensor_noise is not None:
-            params["sensor_noise_std"] = sensor_noise
+        # the first of evaluate's conditions, faults off, noise as asked: what its table counts
+        conds, _ = evaluation_plan(
+            resolved,
+            obstacles=None if obstacles is None else str(obstacles),
+            fault="none",
+            fault_probs="0",
+            sensor_noise=str(sensor_noise or 0.0),
+        )
+        params = conds[0].env_params(resolved.env_params, resolved.env_name)
         with console.status(f"filming {len(seeds)} episode(s)"):
             path, films = render_agent(agent, resolved.env_name, params, seeds, out, fps)
     for film in films:

@@ -118,23 +118,27 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
 def policy_world(policy: Policy) -> tuple[str, dict[str, Any]]:
     """The world a policy was trained in and its parameters (a policy file of navbench 0.1
     names no parameters: the world's defaults)."""
+    from navbench.envs.registration import resolve
     from navbench.training.checkpoints import env_params_from_file
 
-    env = str(policy.metadata.get("env") or "IndoorNav-v0")
+    env = resolve(str(policy.metadata.get("env") or "IndoorNav-v0"))
     return env, env_params_from_file(policy.metadata.get("env_params") or {})
 
 
 def episode_observations(
-    policy: Policy, count: int = CHECKED_OBSERVATIONS, robots: int = 100
+    policy: Policy,
+    count: int = CHECKED_OBSERVATIONS,
+    robots: int = 100,
+    seed_base: int = CHECK_SEED_BASE,
 ) -> NDArray[np.float32]:
     """``count`` observations ``(count, obs_dim)`` the policy meets driving its own world:
-    ``robots`` robots on check scenarios (from :data:`CHECK_SEED_BASE`), each observation as
-    the env gives it, step after step (finished robots restart on new scenarios)."""
+    ``robots`` robots on scenarios from ``seed_base`` on, each observation as the env gives
+    it, step after step (finished robots restart on new scenarios)."""
     from navbench.envs import make
 
     env_name, params = policy_world(policy)
     env = make(env_name, num_envs=robots, **params)
-    obs, _ = env.reset(seed=[CHECK_SEED_BASE + i for i in range(robots)])
+    obs, _ = env.reset(seed=[seed_base + i for i in range(robots)])
     seen = [obs]
     while sum(len(o) for o in seen) < count:
         obs, *_ = env.step(policy(obs))
@@ -157,6 +161,8 @@ def export_policy(
     if fmt not in FORMATS:
         raise ExportError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
     out = Path(out)
+    if fmt == "onnx":
+        _onnx_packages()  # a missing package is told before any episode runs
     metadata = export_metadata(policy, source)
     obs = episode_observations(policy) if observations is None else observations
     module = ActorModule(policy).eval()
@@ -194,15 +200,24 @@ def _quiet_exporter() -> Iterator[None]:
         logger.setLevel(level)
 
 
+def _onnx_packages() -> None:
+    """:class:`ExportError` naming the first of onnx, onnxscript (torch's exporter needs it)
+    and onnxruntime (the check runs it) that is not installed."""
+    import importlib
+
+    for name in ("onnx", "onnxscript", "onnxruntime"):
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            raise ExportError(
+                f"--format onnx: the {name} package is not installed; "
+                "pip install 'navbench[deploy]'"
+            ) from None
+
+
 def _onnx_bytes(module: ActorModule, obs_dim: int, metadata: dict[str, str]) -> bytes:
-    try:
-        import onnx
-        import onnxscript  # noqa: F401 (torch's ONNX exporter needs it)
-    except ImportError as error:
-        raise ExportError(
-            f"--format onnx: the {error.name} package is not installed; "
-            "pip install 'navbench[deploy]'"
-        ) from None
+    import onnx
+
     example = torch.zeros(2, obs_dim)
     batch = torch.export.Dim("batch")
     program = torch.onnx.export(
@@ -222,13 +237,8 @@ def _onnx_bytes(module: ActorModule, obs_dim: int, metadata: dict[str, str]) -> 
 
 
 def _run_onnx(data: bytes, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-    try:
-        import onnxruntime
-    except ImportError:
-        raise ExportError(
-            "--format onnx: the onnxruntime package is not installed (it checks the export); "
-            "pip install 'navbench[deploy]'"
-        ) from None
+    import onnxruntime
+
     session = onnxruntime.InferenceSession(data, providers=["CPUExecutionProvider"])
     return np.asarray(session.run(["action"], {"obs": obs})[0])
 

@@ -33,10 +33,14 @@ def scan_observation(
 ) -> NDArray[np.float32]:
     """The observation ``(layout.obs_dim,)`` of a scan (``ranges`` in m from ``angle_min``,
     ``angle_increment`` rad apart, counter-clockwise from the heading), the goal at
-    ``goal_xy`` (m; x ahead, y to the left) and the robot's ``speed`` (m/s). ``ValueError``
+    ``goal_xy`` (m; x ahead, y to the left) and the robot's ``speed`` (m/s; the observation
+    clips it to [0, max_speed], as the goal range to at most 1). ``ValueError``
     naming the field when the scan does not cover the world's rays or reaches less far than
     its sensor (``range_max`` below ``layout.sensor_range_m``: a free beam would read as
     farther than the scanner can see)."""
+    for name, value in (("range_max", range_max), ("speed", speed), ("goal_xy", goal_xy)):
+        if not np.isfinite(np.asarray(value, dtype=np.float64)).all():
+            raise ValueError(f"{name}: must be finite, got {value!r}")
     ranges = np.asarray(ranges, dtype=np.float64)
     if ranges.ndim != 1 or ranges.size == 0:
         raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
@@ -66,13 +70,19 @@ def _nearest_beams(
     """The index of the beam nearest each ray angle; ``ValueError`` when a ray lies more than
     half a beam outside the scan."""
     angles = np.asarray(layout.ray_angles_rad)
-    position = (angles - angle_min) / angle_increment
-    beams = np.rint(position).astype(np.int64)
+    offset = angles - angle_min
+    full_circle = count * angle_increment >= 2.0 * math.pi - 1e-9
+    if full_circle:  # a 360-degree scanner may start anywhere (0 to 2 pi, say)
+        offset = np.mod(offset, 2.0 * math.pi)
+    beams = np.rint(offset / angle_increment).astype(np.int64)
+    if full_circle:
+        beams = np.mod(beams, count)
     outside = (beams < 0) | (beams >= count)
     if outside.any():
         angle_max = angle_min + angle_increment * (count - 1)
         raise ValueError(
-            f"angle_min: the scan covers {angle_min:.3f} to {angle_max:.3f} rad, the policy's "
-            f"rays {angles.min():.3f} to {angles.max():.3f} rad; use a scan that covers them"
+            f"angle_min, angle_increment: the scan covers {angle_min:.3f} to {angle_max:.3f} "
+            f"rad, the policy's rays {angles.min():.3f} to {angles.max():.3f} rad; use a scan "
+            "that covers them"
         )
     return beams

@@ -21,12 +21,20 @@ def scenario_of(
     if name != "navbench/IndoorNav-v0":
         raise ValueError(f"env: {name} is not the lattice room; only its scenarios export")
     params = dict(env_params or {})
-    if params.get("sensor_noise_std") or params.get("action_fault", "none") != "none":
-        raise ValueError("env: a scenario with faults or sensor noise does not export")
+    if params.get("sensor_noise_std"):
+        raise ValueError("sensor_noise_std: its draws are navbench's own; export a clean scenario")
+    if params.get("action_fault", "none") != "none":
+        raise ValueError("action_fault: its draws are navbench's own; export a clean scenario")
     vector = make(name, num_envs=1, autoreset_mode="Disabled", **params)
-    vector.reset(seed=[int(seed)])
-    core, cfg = vector.core, vector.config
-    scenario = {
+    try:
+        vector.reset(seed=[int(seed)])
+        return _scenario(vector.core, vector.config, name, int(seed))
+    finally:
+        vector.close()
+
+
+def _scenario(core: Any, cfg: Any, name: str, seed: int) -> dict[str, Any]:
+    return {
         "world": name,
         "seed": int(seed),
         "arena_size_m": list(cfg.arena_size),
@@ -39,8 +47,6 @@ def scenario_of(
         "heading_rad": float(core.heading[0]),
         "goal_m": core.goal[0].tolist(),
     }
-    vector.close()
-    return scenario
 
 
 __all__ = ["scenario_of"]

@@ -6,7 +6,10 @@ with imageio: MP4 (H.264 through imageio-ffmpeg) or GIF.
 
 An episode of ``steps`` steps makes ``steps`` frames, frame ``k`` the world after step ``k +
 1``. The scenarios are navbench evaluate's (robot ``i`` of a batch seeded ``s`` plays
-scenario ``s``), so a video shows the very episode a table counts.
+scenario ``s``); played in the evaluation's own batch (``evaluate --videos``) a video is the
+very episode a table counts, and filmed in a batch of another size (``navbench render``) the
+same scenario, where a learned policy's products may round differently (its episode can end
+apart from the counted one after a long drive).
 """
 
 from __future__ import annotations
@@ -243,11 +246,17 @@ def write_video(
     handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=suffix)
     os.close(handle)
     try:
-        frames = np.stack([f for film in films for f in FrameDrawer(config, film, label).frames()])
-        if suffix == ".gif":
-            iio.imwrite(name, frames, extension=".gif", duration=1000.0 / rate, loop=0)
-        else:
-            iio.imwrite(name, frames, plugin="FFMPEG", fps=rate, codec="libx264", quality=7)
+        drawn = (f for film in films for f in FrameDrawer(config, film, label).frames())
+        if suffix == ".gif":  # GIFs are for short clips: their frames are quantized together
+            iio.imwrite(name, np.stack(list(drawn)), extension=".gif", duration=1000 / rate, loop=0)
+        else:  # MP4 frames stream to the encoder, one at a time
+            import imageio.v2
+
+            with imageio.v2.get_writer(
+                name, format="FFMPEG", mode="I", fps=rate, codec="libx264", quality=7
+            ) as writer:
+                for frame in drawn:
+                    writer.append_data(frame)
         os.chmod(name, 0o644)
         os.replace(name, path)
     finally:
@@ -269,33 +278,36 @@ def render_agent(
     from navbench.envs.features import world_env_config, world_features
 
     if not world_features(env_name).scene:
-        raise ValueError(f"--env-from: {env_name} draws no scene, so it has no video")
+        raise ValueError(f"env: {env_name} draws no scene (WorldFeatures.scene), so no video")
     films = film_episodes(agent.controller, seeds, env_params, env_name)
     label = agent.algo if agent.seed is None else f"{agent.algo} seed {agent.seed}"
     config = world_env_config(env_name, env_params)
     return write_video(out, config, films, label, fps), films
 
 
-def log_videos(target: Any, conds: Sequence[Any], count: int, fps: float = 0) -> list[str]:
-    """Film ``count`` held-out episodes (the first scenarios of the evaluation) per agent of
-    ``target`` (an :class:`~navbench.evaluation.targets.EvaluationTarget` with a tracker) and
-    condition of ``conds``, and log each as an MP4 artifact of its MLflow run
+def log_videos(
+    target: Any, conds: Sequence[Any], count: int, episodes: int, fps: float = 0
+) -> list[str]:
+    """Film the first ``count`` held-out episodes of an evaluation of ``episodes`` per agent
+    of ``target`` (an :class:`~navbench.evaluation.targets.EvaluationTarget` with a tracker)
+    and condition of ``conds``, and log each as an MP4 artifact of its MLflow run
     (``videos/<condition key>/<algo>[_seed<k>]_scenario<seed>.mp4``); returns the artifact
-    paths."""
+    paths. The whole evaluation batch is played (a policy's products round differently at
+    other batch sizes), so the videos are the counted episodes exactly."""
     import tempfile
 
     from navbench.envs.features import world_env_config
     from navbench.envs.seeds import evaluation_seeds
 
     logged = []
-    seeds = evaluation_seeds(count)
+    seeds = evaluation_seeds(max(episodes, count))
     with tempfile.TemporaryDirectory() as tmp:
         for cond in conds:
             params = cond.env_params(target.env_params, target.env_name)
             config = world_env_config(target.env_name, params)
             folder = f"videos/{cond.key}"
             for agent in target.agents:
-                films = film_episodes(agent.controller, seeds, params, target.env_name)
+                films = film_episodes(agent.controller, seeds, params, target.env_name)[:count]
                 who = agent.algo if agent.seed is None else f"{agent.algo}_seed{agent.seed}"
                 label = who.replace("_seed", " seed ")
                 for film in films:

@@ -171,8 +171,11 @@ def write_report(
         from navbench.reporting.detours import detour_table
         from navbench.reporting.outcomes import load_outcomes
 
-        detours = detour_table(outcomes or load_outcomes(tracker, rows))
-        tables += [] if detours.empty else [detours]
+        try:
+            detours = detour_table(outcomes or load_outcomes(tracker, rows))
+        except ValueError:  # episodes that do not line up: the other tables stand without it
+            detours = None
+        tables += [] if detours is None or detours.empty else [detours]
     files = write_figures(tracker, rows, out, trajectory) if figures else []
     pictures = [f for f in files if f.suffix == ".png"]
     compared = ""

@@ -30,7 +30,7 @@ def td3():
 @pytest.fixture(scope="module")
 def fresh(td3):
     """Observations of episodes other than the export's own check (other robots, later)."""
-    return episode_observations(td3, count=20_000, robots=50)[10_000:]
+    return episode_observations(td3, count=10_000, robots=50, seed_base=4_100_000_000)
 
 
 def test_onnx_export_acts_as_the_policy_at_any_batch_size(td3, fresh, tmp_path):
@@ -53,7 +53,7 @@ def test_the_onnx_file_says_what_it_reads_and_does(td3, tmp_path):
     path = export_policy(td3, tmp_path / "td3.onnx", "onnx", source="run abc").path
     meta = {p.key: p.value for p in onnx.load(path).metadata_props}
     assert meta["navbench.algo"] == "td3" and meta["navbench.source"] == "run abc"
-    assert meta["navbench.env"] == "IndoorNav-v0"
+    assert meta["navbench.env"] == "navbench/IndoorNav-v0"
     layout = json.loads(meta["navbench.layout"])
     expected = observation_layout("IndoorNav-v0")
     assert layout["sensor_range_m"] == 10.0 and layout["max_speed_mps"] == expected.max_speed_mps

@@ -89,7 +89,35 @@ def test_readings_follow_rep_117():
 def test_a_scan_that_misses_the_rays_or_sees_less_far_is_refused_in_one_line():
     layout = _layout()
     front = np.full(91, 3.0)  # -45 to +45 degrees only
-    with pytest.raises(ValueError, match=r"^angle_min: the scan covers -0.785 to 0.785 rad"):
+    with pytest.raises(
+        ValueError, match=r"^angle_min, angle_increment: the scan covers -0.785 to 0.785 rad"
+    ):
         scan_observation(layout, front, -math.pi / 4, math.pi / 180, 12.0, (1.0, 0.0), 0.0)
     with pytest.raises(ValueError, match=r"^range_max: 3.5 m is below the policy's sensor range"):
         scan_observation(layout, np.ones(360), -math.pi, math.pi / 180, 3.5, (1.0, 0.0), 0.0)
+
+
+def test_a_full_circle_scan_may_start_anywhere():
+    """A 360-degree scanner from 0 to 2 pi (TurtleBot3's LDS) reads the rays behind 0 rad on
+    the far end of its scan."""
+    layout = _layout()
+    angles = np.deg2rad(np.arange(360))
+    ranges = 1.0 + np.abs(np.sin(angles))  # a different reading at every beam
+    from_zero = scan_observation(layout, ranges, 0.0, math.pi / 180, 12.0, (1.0, 0.0), 0.0)
+    shifted = np.roll(ranges, 180)  # the same scan written from -pi
+    from_minus_pi = scan_observation(layout, shifted, -math.pi, math.pi / 180, 12.0, (1, 0), 0)
+    np.testing.assert_array_equal(from_zero, from_minus_pi)
+    assert from_zero[0] == pytest.approx(2.0 / 10.0)  # -90 degrees is beam 270: 1 + 1
+
+
+def test_non_finite_inputs_are_named():
+    layout = _layout()
+    scan = np.ones(181)
+    for field, kwargs in (
+        ("range_max", {"range_max": math.nan}),
+        ("speed", {"speed": math.nan}),
+        ("goal_xy", {"goal_xy": (math.inf, 0.0)}),
+    ):
+        args = {"range_max": 12.0, "goal_xy": (1.0, 0.0), "speed": 0.0, **kwargs}
+        with pytest.raises(ValueError, match=f"^{field}: must be finite"):
+            scan_observation(layout, scan, -math.pi / 2, math.pi / 180, **args)

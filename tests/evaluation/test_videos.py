@@ -82,3 +82,19 @@ def test_render_refuses_a_bad_file_name_in_one_line(tmp_path):
     assert result.exit_code == 2
     assert result.output.strip() == "error: --out: a video is .mp4 or .gif, got episode.avi"
     assert not out.exists()
+
+
+def test_evaluate_videos_film_the_evaluations_own_batch(td3):
+    """A policy's matrix products round differently at other batch sizes (scenario 1000000002
+    ends a step apart filmed in a batch of 3 and of 20), so evaluate --videos films the
+    evaluation's whole batch and keeps the first: those are the counted episodes exactly."""
+    seeds = evaluation_seeds(20)
+    counted = run_episodes(td3, seeds, ROOM, "navbench/IndoorNav-v0")
+    in_batch = film_episodes(td3, seeds, ROOM, "navbench/IndoorNav-v0")[:3]
+    alone = film_episodes(td3, seeds[:3], ROOM, "navbench/IndoorNav-v0")
+    for batch, single, episode in zip(in_batch, alone, counted[:3], strict=True):
+        assert batch.steps == episode.steps
+        driven = np.hypot(*np.diff(batch.trace.path, axis=0).T).sum()
+        assert driven == pytest.approx(episode.path_length_m, rel=1e-12)
+        np.testing.assert_array_equal(single.trace.start, batch.trace.start)  # one scenario
+        np.testing.assert_array_equal(single.trace.goal, batch.trace.goal)

@@ -72,7 +72,7 @@ class GridObstacles:
         flat = [grid_kernels.flat(a, shape) for a in (px, py, dx, dy)]
         out = np.empty(flat[0].size)
         ox, oy = self.origin
-        grid_kernels.use_threads(len(out))
+        grid_kernels.use_threads(shape[0] if shape else 1)  # robots, each with its rays
         grid_kernels.cast_rays(self.padded, self.resolution, ox, oy, *flat, float(max_range), out)
         return out.reshape(shape)
 

@@ -1,10 +1,11 @@
 """Compiled kernels of :class:`~navbench.envs.mapworld.grid_geometry.GridObstacles`: rays,
 swept discs and clearance against a grid's blocked cells, one point at a time, with numba.
 
-Each kernel does, per point, exactly the floating-point operations of the numpy code in
-:mod:`~navbench.envs.mapworld.grid_geometry` in the same order (no fast-math, numpy's error
-model: ``x / 0`` is ``inf``), so its results are the numpy code's bit for bit (tested on
-thousands of random poses); numpy's code stays the reference and the fallback where numba is
+Each kernel gives, per point, the numpy code's result of
+:mod:`~navbench.envs.mapworld.grid_geometry` bit for bit (tested on thousands of random
+poses): rays and swept discs do its floating-point operations in its order (no fast-math,
+numpy's error model: ``x / 0`` is ``inf``); the clearance leaves out only squares that cannot
+be the nearest; numpy's code stays the reference and the fallback where numba is
 not installed. Why numba: the numpy code walks every ray cell by cell as whole-array passes, so
 its cost is the longest ray's (a 5 m ray on a 5 cm map: 200 passes of a dozen array
 operations) times Python's overhead; compiled, each ray stops where it hits.
@@ -32,18 +33,18 @@ _jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="num
 # thread computes them)
 _loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy", parallel=True)
 
-#: Calls with fewer points than this run on one thread: a training loop's few dozen robots gain
+#: Calls for fewer robots than this run on one thread: a training loop's few dozen robots gain
 #: nothing from more (a 900-episode depot run took 1 min 57 s on one thread, 2 min 12 s on two),
 #: while the benchmark's 1 024 robots step 1.3x as fast on two cores as on one.
-PARALLEL_MIN_POINTS = 1024
+PARALLEL_MIN_ROBOTS = 1024
 
 
-def use_threads(points: int) -> None:
-    """Let the next kernel call spread ``points`` points over numba's threads: one thread below
-    :data:`PARALLEL_MIN_POINTS`, all of them (``NUMBA_NUM_THREADS``, default the CPU count)
-    from there."""
+def use_threads(robots: int) -> None:
+    """Let the next kernel call for ``robots`` robots (each with its rays) spread them over
+    numba's threads: one thread below :data:`PARALLEL_MIN_ROBOTS`, all of them
+    (``NUMBA_NUM_THREADS``, default the CPU count) from there."""
     if numba is not None:
-        many = points >= PARALLEL_MIN_POINTS
+        many = robots >= PARALLEL_MIN_ROBOTS
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if many else 1)
 
 

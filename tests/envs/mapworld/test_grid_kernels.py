@@ -44,8 +44,10 @@ def test_clearances_are_the_numpy_codes(poses, cap):
     """The compiled search narrowed by the distance transform finds the full search's nearest
     square, whether the bound settles a point at ``cap`` outright or only shrinks its window."""
     grid, x, y, *_ = poses
-    compiled = grid.clearance(x, y, cap)
+    compiled = grid.clearance(x, y, cap)  # 5 000 points: spread over numba's threads
     np.testing.assert_array_equal(compiled, grid.clearance_numpy(x, y, cap))
+    one_thread = grid.clearance(x[:300], y[:300], cap)  # below PARALLEL_MIN_ROBOTS
+    np.testing.assert_array_equal(one_thread, compiled[:300])
     assert ((compiled > 0.0) & (compiled < cap)).any()
     assert (compiled == 0.0).any()
     if cap < 2.0:  # no point of the office is 2 m from every wall and unknown cell
