@@ -1,6 +1,6 @@
-"""The committed map results (examples/maps/results/): the five SAC policies trained on the depot
-load and still score as the report says, on fresh scenarios of the depot and of the Willow
-office they never trained on."""
+"""The committed map results (examples/maps/results/): the policies of SAC and TD3 trained on
+the depot and on the Willow office load and still score as the report says, on fresh
+scenarios of both maps (the one each trained on and the one it never saw)."""
 
 from __future__ import annotations
 
@@ -17,17 +17,17 @@ RESULTS = Path(__file__).resolve().parents[1] / "examples" / "maps" / "results"
 # scenarios used by no training, validation or evaluation run (those start at 1e9 and 2e9)
 FRESH_SEED_BASE = 3_000_000_000
 EPISODES = 60
+ROWS = ("sac-depot-train", "td3-depot-train", "sac-willow-train", "td3-willow-train")
 
 
 @pytest.mark.parametrize("place", ["depot", "willow"])
-def test_committed_map_policies_match_the_committed_table(place):
+@pytest.mark.parametrize("row", ROWS)
+def test_committed_map_policies_match_the_committed_table(row, place):
     tables = pd.read_csv(RESULTS / "tables.csv")
     cell = tables[
-        (tables["table"] == "table2_success")
-        & (tables["run"] == "sac-train")
-        & (tables["column"] == place)
+        (tables["table"] == "table2_success") & (tables["run"] == row) & (tables["column"] == place)
     ].iloc[0]
-    policies = sorted((RESULTS / "policies").glob("sac_seed*.pt"))
+    policies = sorted((RESULTS / "policies" / row).glob("*_seed*.pt"))
     assert len(policies) == 5
     seeds = evaluation_seeds(EPISODES, FRESH_SEED_BASE)
     params = {"map": place}

@@ -1,9 +1,8 @@
 # Five seeds of TD3 on the Willow Garage office (navbench/data/maps/willow, 58 x 53 m), with
 # sac-depot.yaml's settings, for the results in examples/maps/.
-# One change from the paper preset: exploration noise 0.3, not 0.1. At 0.1 (and at 0.5) TD3's
-# deterministic actor learns to stand still here: a single seed of 1 500 episodes validated at
-# 0 % throughout at 0.1 (dt 0.25 and 0.5) and at 0.5, and at 32-37 % from 1 200 episodes on at
-# 0.3 (navbench train with --episodes 1500 and algo.exploration_std set, validation every 300).
+# One change from the paper preset: exploration noise 0.3, not 0.1, as td3-depot.yaml (on the
+# depot TD3 learned to stand still at 0.1 and at 0.5). In the office it still does: every seed
+# of these results times out in every held-out episode (README, "Real buildings").
 #   navbench train examples/maps/td3-willow.yaml
 #   navbench evaluate latest
 env:

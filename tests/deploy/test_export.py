@@ -19,7 +19,7 @@ from navbench.deploy.export import ExportError, episode_observations
 
 ROOT = Path(__file__).resolve().parents[2]
 TD3 = ROOT / "examples" / "paper" / "policies" / "td3_seed0.pt"
-SAC_MAP = ROOT / "examples" / "maps" / "results" / "policies" / "sac_seed0.pt"
+SAC_MAP = ROOT / "examples" / "maps" / "results" / "policies" / "sac-depot-train" / "sac_seed0.pt"
 
 
 @pytest.fixture(scope="module")
