@@ -2,6 +2,7 @@
 ``module:function`` controller, evaluated on navbench's scenarios and reported beside its own."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -145,3 +146,19 @@ def test_the_current_folder_is_on_the_path_for_that_import_only(tmp_path, monkey
     before = list(sys.path)
     assert load_callable("my_here_policy:act").__module__ == "my_here_policy"
     assert sys.path == before
+
+
+def test_render_films_an_sb3_model_and_a_callable(tmp_path, sb3_model, monkeypatch):
+    import imageio.v3 as iio
+
+    path, _ = sb3_model
+    (tmp_path / "my_drivers.py").write_text(
+        "import numpy as np\ndef straight(obs):\n    return np.tile([0.5, 0.0], (len(obs), 1))\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for target, name in ((str(path), "sb3.gif"), ("my_drivers:straight", "straight.gif")):
+        out = tmp_path / name
+        result = runner.invoke(app, ["render", target, "--obstacles", "5", "--out", str(out)])
+        assert result.exit_code == 0, result.output
+        steps = int(re.search(r"after (\d+) steps", result.output)[1])
+        assert len(iio.imread(out, index=None)) == steps
