@@ -6,14 +6,35 @@
 # oracle and the reactive baseline on the same scenarios, and the report. Run from the
 # repository root after `make install`; everything goes to MLflow under $RUNS (experiment
 # maps). Two trainings run side by side, one thread each (LANES=1: one after the other);
-# about an hour on 2 cores.
+# about 70 minutes on 2 cores.
+#
+# `bash examples/maps/results.sh people` makes examples/maps/results-people/ the same way:
+# SAC and TD3 trained on the depot with 4 people walking it (sac-depot-people.yaml,
+# td3-depot-people.yaml), evaluated with 4 people on both maps (experiment maps-people).
 #
 # Safe to stop: run it again and it skips what is finished and resumes a stopped training from
 # its last checkpoint (navbench train --resume latest:<run name>).
 set -euo pipefail
 NB=${NAVBENCH:-.venv/bin/navbench}
 HERE=examples/maps
-OUT=${OUT:-$HERE/results}
+SET=${1:-plain}
+case $SET in
+plain)
+  EXPERIMENT=maps BASELINE_SPEC=sac-depot DEFAULT_OUT=$HERE/results
+  SAC_LANE=(sac-depot sac-depot-train sac-willow sac-willow-train)
+  TD3_LANE=(td3-depot td3-depot-train td3-willow td3-willow-train)
+  ;;
+people)
+  EXPERIMENT=maps-people BASELINE_SPEC=sac-depot-people DEFAULT_OUT=$HERE/results-people
+  SAC_LANE=(sac-depot-people sac-depot-people-train)
+  TD3_LANE=(td3-depot-people td3-depot-people-train)
+  ;;
+*)
+  echo "usage: results.sh [plain|people]" >&2
+  exit 2
+  ;;
+esac
+OUT=${OUT:-$DEFAULT_OUT}
 RUNS=${RUNS:-runs}
 LANES=${LANES:-2}
 MAPS=depot,willow
@@ -41,29 +62,28 @@ lane() { # pairs of spec and run name, one after the other
 }
 
 if ((LANES > 1)); then
-  lane sac-depot sac-depot-train sac-willow sac-willow-train &
+  lane "${SAC_LANE[@]}" &
   sac=$!
-  lane td3-depot td3-depot-train td3-willow td3-willow-train &
+  lane "${TD3_LANE[@]}" &
   td3=$!
   wait $sac
   wait $td3
 else
-  lane sac-depot sac-depot-train sac-willow sac-willow-train \
-    td3-depot td3-depot-train td3-willow td3-willow-train
+  lane "${SAC_LANE[@]}" "${TD3_LANE[@]}"
 fi
 
-if [[ ! -f $RUNS/maps-baselines.done ]]; then
+if [[ ! -f $RUNS/$EXPERIMENT-baselines.done ]]; then
   for algo in oracle reactive; do
-    $NB evaluate --algo "$algo" --env-from "$HERE/sac-depot.yaml" --maps $MAPS \
+    $NB evaluate --algo "$algo" --env-from "$HERE/$BASELINE_SPEC.yaml" --maps $MAPS \
       --episodes 200 --sensor-noise 0,0.1 --runs "$RUNS" -q
   done
-  touch "$RUNS/maps-baselines.done"
+  touch "$RUNS/$EXPERIMENT-baselines.done"
 fi
 
-$NB report --experiment maps --runs "$RUNS" --out "$OUT"
+$NB report --experiment "$EXPERIMENT" --runs "$RUNS" --out "$OUT"
 # each training's policies, by run name (policies/<run name>/<algo>_seed<k>.pt)
 PY=${PYTHON:-.venv/bin/python}
-for name in sac-depot-train td3-depot-train sac-willow-train td3-willow-train; do
+for name in "${SAC_LANE[@]:1:1}" "${SAC_LANE[@]:3:1}" "${TD3_LANE[@]:1:1}" "${TD3_LANE[@]:3:1}"; do
   run=$($PY -c 'import sys
 from pathlib import Path
 from navbench.tracking import Tracker

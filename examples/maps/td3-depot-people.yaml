@@ -1,0 +1,35 @@
+# Five seeds of TD3 on the goods depot (navbench/data/maps/depot, 30 x 15 m) with 4 people,
+# sac-depot.yaml's settings, for the results in examples/maps/.
+# One change from the paper preset: exploration noise 0.3, not 0.1. At 0.1 (and at 0.5) TD3's
+# deterministic actor learns to stand still here: a single seed of 1 500 episodes validated at
+# 0 % throughout at 0.1 (dt 0.25 and 0.5) and at 0.5, and at 32-37 % from 1 200 episodes on at
+# 0.3 (navbench train with --episodes 1500 and algo.exploration_std set, validation every 300).
+#   navbench train examples/maps/td3-depot-people.yaml
+#   navbench evaluate latest
+env:
+  name: navbench/IndoorNavMap-v0
+  map: depot
+  n_pedestrians: 4
+algo:
+  name: td3
+  learning_starts: 4000
+  updates_per_step: 2
+  batch_size: 128
+  buffer_size: 100000
+  actor_lr: 0.001
+  critic_lr: 0.001
+  hidden: [64, 64]
+  exploration_std: 0.3
+train:
+  episodes: 3000
+  seeds: [0, 1, 2, 3, 4]
+  robots_per_agent: 8
+  validate_every: 500
+  validation_episodes: 100
+  checkpoint_every: 4000
+eval:
+  episodes: 200
+  sensor_noise: [0.0, 0.1]
+tracking:
+  experiment: maps-people
+  run_name: "{variant}-depot-people-train"
