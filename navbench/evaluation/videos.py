@@ -18,12 +18,16 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from navbench.envs.trace import EpisodeTrace
+
+if TYPE_CHECKING:
+    from navbench.evaluation.conditions import Agent, Condition
+    from navbench.evaluation.targets import EvaluationTarget
 
 #: Formats :func:`write_video` writes, by file suffix.
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -265,7 +269,7 @@ def write_video(
 
 
 def render_agent(
-    agent: Any,
+    agent: Agent,
     env_name: str,
     env_params: dict[str, Any],
     seeds: Sequence[int],
@@ -286,7 +290,11 @@ def render_agent(
 
 
 def log_videos(
-    target: Any, conds: Sequence[Any], count: int, episodes: int, fps: float = 0
+    target: EvaluationTarget,
+    conds: Sequence[Condition],
+    count: int,
+    episodes: int,
+    fps: float = 0,
 ) -> list[str]:
     """Film the first ``count`` held-out episodes of an evaluation of ``episodes`` per agent
     of ``target`` (an :class:`~navbench.evaluation.targets.EvaluationTarget` with a tracker)
@@ -313,6 +321,7 @@ def log_videos(
                 for film in films:
                     name = Path(tmp) / f"{who}_scenario{film.seed}.mp4"
                     write_video(name, config, [film], f"{label}, {cond.label}", fps)
+                    assert target.tracker is not None and target.parent_run_id is not None
                     target.tracker.log_artifact(target.parent_run_id, name, folder)
                     logged.append(f"{folder}/{name.name}")
     return logged

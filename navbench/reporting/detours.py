@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from navbench.evaluation.conditions import place_order
+from navbench.evaluation.conditions import Condition, place_order
 from navbench.reporting.outcomes import SUCCESS, RowOutcomes
 from navbench.reporting.rows import SeedResult
 from navbench.reporting.tables import Cell, Table, results_rng, success_cell
@@ -53,12 +53,12 @@ def detour_table(outcomes: Sequence[RowOutcomes], seed: int = 0) -> Table:
     return table
 
 
-def _class_cell(row: RowOutcomes, cond: object, chosen: np.ndarray, seed: int) -> Cell | None:
+def _class_cell(row: RowOutcomes, cond: Condition, chosen: np.ndarray, seed: int) -> Cell | None:
     episodes = int(chosen.sum())
     if episodes == 0:
         return None
     results = []
-    for name, codes in row.conditions[cond].items():  # type: ignore[index]
+    for name, codes in row.conditions[cond].items():
         if len(codes) != len(chosen):  # a seed that played other scenarios
             continue
         wins = np.frombuffer(codes.encode(), dtype=np.uint8) == ord(SUCCESS)
