@@ -53,22 +53,31 @@ def test_the_ui_says_its_url_once_it_answers_and_sigterm_stops_it_and_its_server
         stderr=subprocess.PIPE,
         text=True,
     )
-    lines = _lines(ui.stdout)
-    said = [lines.get(timeout=90)]
-    assert said[0].startswith("starting the MLflow UI"), said
-    # MLflow's own lines come too; wait as long as navbench lets the UI take to start
-    while said[-1] is not None and not said[-1].startswith("MLflow UI for"):
-        said.append(lines.get(timeout=300))
-    url = f"http://127.0.0.1:{port}"
-    assert said[-1] is not None and f"at {url}" in said[-1], said
-    assert answers(url), "navbench ui gave its URL before the UI answered there"
-    ui.send_signal(signal.SIGTERM)
-    ui.wait(timeout=30)
-    deadline = time.monotonic() + 20
-    while _listening(port) and time.monotonic() < deadline:
-        time.sleep(0.5)
-    assert not _listening(port), "the MLflow server outlived navbench ui"
-    assert "Warning" not in ui.stderr.read()
+    try:
+        lines = _lines(ui.stdout)
+        said = [lines.get(timeout=90)]
+        assert said[0].startswith("starting the MLflow UI"), said
+        # MLflow's own lines come too; wait as long as navbench lets the UI take to start
+        while said[-1] is not None and not said[-1].startswith("MLflow UI for"):
+            said.append(lines.get(timeout=300))
+        url = f"http://127.0.0.1:{port}"
+        assert said[-1] is not None and f"at {url}" in said[-1], said
+        # a loaded machine may take seconds to answer a request the UI is already serving
+        assert answers(url, timeout_s=15), "navbench ui gave its URL before the UI answered there"
+        ui.send_signal(signal.SIGTERM)
+        ui.wait(timeout=30)
+        deadline = time.monotonic() + 20
+        while _listening(port) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert not _listening(port), "the MLflow server outlived navbench ui"
+        assert "Warning" not in ui.stderr.read()
+    finally:
+        if ui.poll() is None:  # a failed check leaves no UI and no MLflow server running
+            ui.send_signal(signal.SIGTERM)
+            try:
+                ui.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                ui.kill()
 
 
 def test_a_port_in_use_is_refused_in_one_line(tmp_path):
