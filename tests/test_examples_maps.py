@@ -1,6 +1,7 @@
-"""The committed map results (examples/maps/results/): the policies of SAC and TD3 trained on
-the depot and on the Willow office load and still score as the report says, on fresh
-scenarios of both maps (the one each trained on and the one it never saw)."""
+"""The committed map results (examples/maps/results/, results-people/): the policies of SAC and
+TD3 trained on the depot and on the Willow office (and of SAC trained on the depot with
+people) load and still score as the report says, on fresh scenarios of both maps (the one
+each trained on and the one it never saw)."""
 
 from __future__ import annotations
 
@@ -13,24 +14,32 @@ import pytest
 from navbench import load_policy
 from navbench.evaluation.episodes import evaluation_seeds, run_episodes, success_rate
 
-RESULTS = Path(__file__).resolve().parents[1] / "examples" / "maps" / "results"
+MAPS = Path(__file__).resolve().parents[1] / "examples" / "maps"
 # scenarios used by no training, validation or evaluation run (those start at 1e9 and 2e9)
 FRESH_SEED_BASE = 3_000_000_000
 EPISODES = 60
-ROWS = ("sac-depot-train", "td3-depot-train", "sac-willow-train", "td3-willow-train")
+#: (results folder, report row, the world's parameters besides the map)
+ROWS = [
+    ("results", "sac-depot-train", {}),
+    ("results", "td3-depot-train", {}),
+    ("results", "sac-willow-train", {}),
+    ("results", "td3-willow-train", {}),
+    ("results-people", "sac-depot-people-train", {"n_pedestrians": 4}),
+]
 
 
 @pytest.mark.parametrize("place", ["depot", "willow"])
-@pytest.mark.parametrize("row", ROWS)
-def test_committed_map_policies_match_the_committed_table(row, place):
-    tables = pd.read_csv(RESULTS / "tables.csv")
+@pytest.mark.parametrize(("folder", "row", "world"), ROWS)
+def test_committed_map_policies_match_the_committed_table(folder, row, world, place):
+    results = MAPS / folder
+    tables = pd.read_csv(results / "tables.csv")
     cell = tables[
         (tables["table"] == "table2_success") & (tables["run"] == row) & (tables["column"] == place)
     ].iloc[0]
-    policies = sorted((RESULTS / "policies" / row).glob("*_seed*.pt"))
+    policies = sorted((results / "policies" / row).glob("*_seed*.pt"))
     assert len(policies) == 5
     seeds = evaluation_seeds(EPISODES, FRESH_SEED_BASE)
-    params = {"map": place}
+    params = {"map": place, **world}
     rates = [
         100 * success_rate(run_episodes(load_policy(p), seeds, params, "navbench/IndoorNavMap-v0"))
         for p in policies
