@@ -1,7 +1,7 @@
 """The committed map results (examples/maps/results/, results-people/): the policies of SAC and
-TD3 trained on the depot and on the Willow office (and of SAC trained on the depot with
-people) load and still score as the report says, on fresh scenarios of both maps (the one
-each trained on and the one it never saw)."""
+TD3 trained on the depot and on the Willow office (and on the depot with people) load and
+still score as the report says, on fresh scenarios of both maps (the one each trained on and
+the one it never saw)."""
 
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ ROWS = [
     ("results", "sac-willow-train", {}),
     ("results", "td3-willow-train", {}),
     ("results-people", "sac-depot-people-train", {"n_pedestrians": 4}),
+    ("results-people", "td3-depot-people-train", {"n_pedestrians": 4}),
 ]
 
 
