@@ -6,7 +6,7 @@
 # oracle and the reactive baseline on the same scenarios, and the report. Run from the
 # repository root after `make install`; everything goes to MLflow under $RUNS (experiment
 # maps). Two trainings run side by side, one thread each (LANES=1: one after the other);
-# about 70 minutes on 2 cores.
+# about an hour on 2 cores (59 minutes for examples/maps/results/).
 #
 # `bash examples/maps/results.sh people` makes examples/maps/results-people/ the same way:
 # SAC and TD3 trained on the depot with 4 people walking it (sac-depot-people.yaml,

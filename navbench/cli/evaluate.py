@@ -162,15 +162,14 @@ def evaluate(
 def _check_videos(resolved) -> None:
     """``ValueError`` (before anything is evaluated) unless ``--videos`` can be made: a run to
     log them to and a world navbench draws."""
-    from navbench.envs.features import world_features
+    from navbench.evaluation.videos import require_scene
 
     if resolved.tracker is None:
         raise ValueError(
             "--videos: videos go to an MLflow run; evaluate a training run or a baseline, "
             "or film a file with navbench render"
         )
-    if not world_features(resolved.env_name).scene:
-        raise ValueError(f"--videos: {resolved.env_name} draws no scene, so it has no videos")
+    require_scene(resolved.env_name, "--videos")
 
 
 def _log_videos(resolved, conds, count: int, episodes: int) -> None:

@@ -48,11 +48,11 @@ def render(
     reactive) on held-out scenarios of its world: floor plan or room, people, the robot with
     its rays, the goal, the path so far, a caption."""
     from navbench.envs.seeds import evaluation_seeds
-    from navbench.evaluation.targets import evaluation_plan, resolve_agents
-    from navbench.evaluation.videos import render_agent
+    from navbench.evaluation.targets import resolve_agents
+    from navbench.evaluation.videos import VIDEO_SUFFIXES, render_agent
 
     with bad_input():
-        if out.suffix.lower() not in (".mp4", ".gif"):
+        if out.suffix.lower() not in VIDEO_SUFFIXES:
             raise ValueError(f"--out: a video is .mp4 or .gif, got {out.name}")
         resolved, _ = resolve_agents(target, algo, env_from, tracking_uri, runs, map_)
         agents = resolved.agents
@@ -60,20 +60,27 @@ def render(
         if agent is None:
             raise ValueError(f"--seed: the target has seeds {[a.seed for a in agents]}")
         seeds = evaluation_seeds(episodes) if scenarios is None else _seeds(scenarios)
-        # the first of evaluate's conditions, faults off, noise as asked: what its table counts
-        conds, _ = evaluation_plan(
-            resolved,
-            obstacles=None if obstacles is None else str(obstacles),
-            fault="none",
-            fault_probs="0",
-            sensor_noise=str(sensor_noise or 0.0),
-        )
-        params = conds[0].env_params(resolved.env_params, resolved.env_name)
+        params = _filmed_world(resolved, obstacles, sensor_noise)
         with console.status(f"filming {len(seeds)} episode(s)"):
             path, films = render_agent(agent, resolved.env_name, params, seeds, out, fps)
     for film in films:
         console.print(f"scenario {film.seed}: {film.trace.outcome} after {film.steps} steps")
     console.print(f"video: [bold]{path}[/]")
+
+
+def _filmed_world(resolved, obstacles: int | None, sensor_noise: float | None) -> dict:
+    """The world's parameters in the first of evaluate's conditions, faults off, the obstacle
+    count and noise as asked: the world its table counts."""
+    from navbench.evaluation.targets import evaluation_plan
+
+    conds, _ = evaluation_plan(
+        resolved,
+        obstacles=None if obstacles is None else str(obstacles),
+        fault="none",
+        fault_probs="0",
+        sensor_noise=str(sensor_noise or 0.0),
+    )
+    return conds[0].env_params(resolved.env_params, resolved.env_name)
 
 
 def _seeds(text: str) -> list[int]:

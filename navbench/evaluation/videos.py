@@ -268,6 +268,15 @@ def write_video(
     return path
 
 
+def require_scene(env_name: str, field: str = "env") -> None:
+    """``ValueError`` naming ``field`` unless navbench draws ``env_name``'s episodes
+    (:class:`~navbench.envs.features.WorldFeatures` ``scene``)."""
+    from navbench.envs.features import world_features
+
+    if not world_features(env_name).scene:
+        raise ValueError(f"{field}: {env_name} draws no scene (WorldFeatures.scene), so no video")
+
+
 def render_agent(
     agent: Agent,
     env_name: str,
@@ -279,10 +288,9 @@ def render_agent(
     """Film ``agent`` (an :class:`~navbench.evaluation.conditions.Agent`) on scenarios
     ``seeds`` of ``env_name`` with ``env_params`` and write the video ``out``; returns the
     file and the films."""
-    from navbench.envs.features import world_env_config, world_features
+    from navbench.envs.features import world_env_config
 
-    if not world_features(env_name).scene:
-        raise ValueError(f"env: {env_name} draws no scene (WorldFeatures.scene), so no video")
+    require_scene(env_name)
     films = film_episodes(agent.controller, seeds, env_params, env_name)
     label = agent.algo if agent.seed is None else f"{agent.algo} seed {agent.seed}"
     config = world_env_config(env_name, env_params)
