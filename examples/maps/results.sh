@@ -9,8 +9,9 @@
 # about an hour on 2 cores (59 minutes for examples/maps/results/).
 #
 # `bash examples/maps/results.sh people` makes examples/maps/results-people/ the same way:
-# SAC and TD3 trained on the depot with 4 people walking it (sac-depot-people.yaml,
-# td3-depot-people.yaml), evaluated with 4 people on both maps (experiment maps-people).
+# SAC and TD3 trained on the depot and on the office with 4 people walking them
+# (sac-depot-people.yaml, td3-depot-people.yaml, sac-willow-people.yaml, td3-willow-people.yaml),
+# evaluated with 4 people on both maps (experiment maps-people).
 #
 # Safe to stop: run it again and it skips what is finished and resumes a stopped training from
 # its last checkpoint (navbench train --resume latest:<run name>).
@@ -26,8 +27,8 @@ plain)
   ;;
 people)
   EXPERIMENT=maps-people BASELINE_SPEC=sac-depot-people DEFAULT_OUT=$HERE/results-people
-  SAC_LANE=(sac-depot-people sac-depot-people-train)
-  TD3_LANE=(td3-depot-people td3-depot-people-train)
+  SAC_LANE=(sac-depot-people sac-depot-people-train sac-willow-people sac-willow-people-train)
+  TD3_LANE=(td3-depot-people td3-depot-people-train td3-willow-people td3-willow-people-train)
   ;;
 *)
   echo "usage: results.sh [plain|people]" >&2

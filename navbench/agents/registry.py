@@ -21,6 +21,26 @@ from navbench.registry import Registry
 
 #: The spec key of replay noise (``algo.noise_std``, ``--noise-std``) and its config field.
 NOISE_KEY, NOISE_FIELD = "noise_std", "replay_noise_std"
+#: The spec keys of the replay-noise options (``algo.noise_std``, ``algo.noise_target``,
+#: ``algo.noise_clipped``) by config field: the spec names them without ``replay_``.
+NOISE_KEYS = {
+    NOISE_FIELD: NOISE_KEY,
+    "replay_noise_target": "noise_target",
+    "replay_noise_clipped": "noise_clipped",
+}
+#: The tag of a training run saying what its replay noise perturbs when not every component
+#: unclipped (:func:`noise_kind`).
+NOISE_KIND_TAG = "replay_noise_kind"
+
+
+def spec_key(field: str) -> str:
+    """The key a run spec's ``algo:`` section gives config field ``field``."""
+    return NOISE_KEYS.get(field, field)
+
+
+def config_field(key: str) -> str:
+    """The config field of the ``algo:`` section's key ``key`` (inverse of :func:`spec_key`)."""
+    return next((field for field, k in NOISE_KEYS.items() if k == key), key)
 
 
 @dataclass(frozen=True)
@@ -132,8 +152,9 @@ def register(name: str, spec: AlgoSpec, description: str | None = None) -> AlgoS
 def variant_label(algo: str, config: Any) -> str:
     """What a run of ``algo`` with ``config`` is called in run names and report rows: the
     name, with ``dl-`` when replay noise is on (``td3`` at noise 0.05 is ``dl-td3``) and
-    ``-noise<std>`` when the noise is not the DL default 0.05; ``dl-ddpg`` without noise is
-    ``ddpg``; an algorithm named ``module:attr`` is called ``attr``."""
+    ``-noise<std>`` when the noise is not the DL default 0.05, then what it perturbs when not
+    every component (:func:`noise_kind`, e.g. ``dl-td3-noise0.02-rays-clipped``); ``dl-ddpg``
+    without noise is ``ddpg``; an algorithm named ``module:attr`` is called ``attr``."""
     from navbench.agents.common.config import DEFAULT_REPLAY_NOISE_STD
 
     noise = float(getattr(config, NOISE_FIELD, 0.0) or 0.0)
@@ -141,4 +162,17 @@ def variant_label(algo: str, config: Any) -> str:
     if noise == 0.0:
         return base
     suffix = "" if noise == DEFAULT_REPLAY_NOISE_STD else f"-noise{noise:g}"
-    return f"dl-{base}{suffix}"
+    kind = noise_kind(config)
+    return f"dl-{base}{suffix}{'-' + kind if kind else ''}"
+
+
+def noise_kind(config: Any) -> str:
+    """What a config's replay noise perturbs, as run names and report rows say it: "" for
+    every component unclipped (the paper's reading), else ``rays``, ``all`` or ``obs<i>+<j>``
+    (the indices), with ``-clipped`` when perturbed components are clipped."""
+    target = getattr(config, "replay_noise_target", "all")
+    clipped = bool(getattr(config, "replay_noise_clipped", False))
+    if target == "all" and not clipped:
+        return ""
+    named = target if isinstance(target, str) else "obs" + "+".join(str(i) for i in target)
+    return f"{named}-clipped" if clipped else named

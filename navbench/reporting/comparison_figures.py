@@ -20,18 +20,30 @@ MIN_LEVELS = 3
 
 
 def noise_curves(rows: Sequence[RowOutcomes]) -> dict[str, list[RowOutcomes]]:
-    """Rows grouped into replay-noise curves: one per algorithm (without ``dl-``) and training
-    setup with at least :data:`MIN_LEVELS` noise levels, each sorted by noise; the key is the
-    algorithm, with the setup when one algorithm has several curves."""
-    groups: dict[tuple[str, str], dict[float, RowOutcomes]] = {}
+    """Rows grouped into replay-noise curves: one per algorithm (without ``dl-``), training
+    setup and what the noise perturbs (the row without noise starts each of its setup's
+    curves) with at least :data:`MIN_LEVELS` noise levels, each sorted by noise; the key is the
+    algorithm, then what the noise perturbs where it is not every component (``td3
+    rays-clipped``), with the setup when one such name has several curves."""
+    kinds = {(r.base, r.setup): set() for r in rows if r.setup}
     for row in rows:
-        if row.setup:
-            groups.setdefault((row.base, row.setup), {}).setdefault(row.replay_noise, row)
+        if row.setup and row.replay_noise > 0:
+            kinds[(row.base, row.setup)].add(row.replay_noise_kind)
+    groups: dict[tuple[str, str, str], dict[float, RowOutcomes]] = {}
+    for row in rows:
+        if not row.setup:
+            continue
+        mine = kinds[(row.base, row.setup)] if row.replay_noise == 0 else {row.replay_noise_kind}
+        for kind in mine:
+            groups.setdefault((row.base, kind, row.setup), {}).setdefault(row.replay_noise, row)
     kept = {k: v for k, v in groups.items() if len(v) >= MIN_LEVELS}
-    bases = [base for base, _ in kept]
+    names = {key: f"{key[0]} {key[1]}".strip() for key in kept}
+    taken = list(names.values())
     return {
-        (base if bases.count(base) == 1 else f"{base} ({setup})"): [v[n] for n in sorted(v)]
-        for (base, setup), v in sorted(kept.items())
+        (name if taken.count(name) == 1 else f"{name} ({key[2]})"): [
+            kept[key][n] for n in sorted(kept[key])
+        ]
+        for key, name in sorted(names.items())
     }
 
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from navbench.agents.registry import NOISE_FIELD
+from navbench.agents.registry import NOISE_FIELD, NOISE_KIND_TAG
 from navbench.atomic import atomic_write_text
 from navbench.evaluation.conditions import Condition
 from navbench.reporting.row_keys import NOT_CONFIGURATION
@@ -31,8 +31,9 @@ from navbench.tracking import Tracker
 
 #: Outcome codes, one character per episode.
 SUCCESS, COLLISION, TIMEOUT = "S", "C", "T"
-#: Parameters that name the algorithm or its replay noise (what a noise curve varies).
-_ALGORITHM = ("algo.name", "algo.noise_std")
+#: Parameters that name the algorithm or its replay noise (what a noise curve varies; what the
+#: noise perturbs is the row's ``replay_noise_kind``).
+_ALGORITHM = ("algo.name", "algo.noise_std", "algo.noise_target", "algo.noise_clipped")
 _COLUMNS = [
     "row",
     "algo",
@@ -65,6 +66,9 @@ class RowOutcomes:
     #: each scenario's shortest path over its straight start-goal line, per condition, where
     #: the episodes say (a static map's; from MLflow only, not kept in outcomes.csv)
     detours: dict[Condition, np.ndarray] = field(default_factory=dict, compare=False)
+    #: what the replay noise perturbs when not every component unclipped, e.g.
+    #: ``rays-clipped`` (:func:`~navbench.agents.registry.noise_kind`); "" otherwise
+    replay_noise_kind: str = ""
 
     def success(self, cond: Condition, seeds: Sequence[str] | None = None) -> np.ndarray:
         """Successes of ``cond`` as a (seeds, scenarios) array of 0.0 / 1.0: of ``seeds`` in
@@ -118,6 +122,7 @@ def load_outcomes(tracker: Tracker, rows: Sequence[ReportRow]) -> list[RowOutcom
         params = first.params if row.kind == "train" else {}
         noise = float(first.tags.get(NOISE_FIELD, 0)) if row.kind == "train" else 0.0
         out = RowOutcomes(row.label, row.algo, row.variant or row.algo, noise, _setup(params))
+        out.replay_noise_kind = first.tags.get(NOISE_KIND_TAG, "") if noise > 0 else ""
         for run_id in runs:
             _add_run(tracker, run_id, out)
         if out.conditions:
@@ -165,7 +170,10 @@ def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     maps = any(Condition(*cond).map for row in rows for cond in row.conditions)
-    writer.writerow([*_COLUMNS, "map"] if maps else _COLUMNS)  # a map column only where maps are
+    kinds = any(row.replay_noise_kind for row in rows)
+    # a column of what replay noise perturbs only where a row says, a map column where maps are
+    columns = [*_COLUMNS, *(["replay_noise_kind"] if kinds else []), *(["map"] if maps else [])]
+    writer.writerow(columns)
     for row in rows:
         for cond in sorted(row.conditions):
             for seed in sorted(row.conditions[cond], key=_seed_order):
@@ -174,6 +182,7 @@ def write_outcomes_csv(path: Path, rows: Sequence[RowOutcomes]) -> Path:
                 named = [row.label, row.algo, row.variant, f"{row.replay_noise:g}", row.setup]
                 where = [obstacles, fault, f"{prob:g}", f"{noise:g}", row.first[cond]]
                 line = [*named, seed, *where, len(codes), codes]
+                line += [row.replay_noise_kind] if kinds else []
                 writer.writerow([*line, Condition(*cond).map] if maps else line)
     return atomic_write_text(path, buffer.getvalue())
 
@@ -211,6 +220,7 @@ def read_outcomes_csv(path: Path) -> list[RowOutcomes]:
                         record["variant"],
                         float(record["replay_noise"]),
                         record["setup"],
+                        replay_noise_kind=record.get("replay_noise_kind") or "",
                     ),
                 )
                 row.add(cond, record["seed"], codes, int(record["first_scenario"]))

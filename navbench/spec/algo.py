@@ -49,8 +49,12 @@ class AlgoSection(Section):
 
     def overrides(self) -> dict[str, Any]:
         """The hyperparameters set in the spec (non-null keys), as config fields (``noise_std``
-        becomes ``replay_noise_std``)."""
-        data = {k: v for k, v in (self.model_extra or {}).items() if v is not None}
+        becomes ``replay_noise_std``, ``noise_target`` ``replay_noise_target``, ``noise_clipped``
+        ``replay_noise_clipped``)."""
+        from navbench.agents.registry import config_field
+
+        extra = (self.model_extra or {}).items()
+        data = {config_field(k): v for k, v in extra if v is not None}
         if self.noise_std is not None:
             data["replay_noise_std"] = self.noise_std
         return data
@@ -72,26 +76,29 @@ class AlgoSection(Section):
         """The resolved config of a learning algorithm (an instance of its config class);
         ``ValueError`` naming the field and the algorithm otherwise."""
         from navbench.agents import ALGOS
-        from navbench.agents.registry import NOISE_FIELD, NOISE_KEY
+        from navbench.agents.registry import NOISE_KEY, NOISE_KEYS, spec_key
 
         algo = ALGOS.get(self.name)
         if algo.config is None:
             raise ValueError(f"{self.name} does not learn")
         fields = algo.config.model_fields
-        if self.noise_std is not None and (self.model_extra or {}).get(NOISE_FIELD) is not None:
-            raise ValueError(f"{NOISE_KEY}: set replay noise once, as {NOISE_KEY} only")
+        extra = self.model_extra or {}
+        for field, key in NOISE_KEYS.items():  # the config's own name, or the spec's: once
+            given = self.noise_std if key == NOISE_KEY else extra.get(key)
+            if given is not None and extra.get(field) is not None:
+                raise ValueError(f"{key}: set replay noise once, as {key} only")
         overrides = self.overrides()
-        keys = [NOISE_KEY if f == NOISE_FIELD else f for f in fields]  # fixed ones too
-        for key in overrides:
-            if key == NOISE_FIELD and key not in fields:
-                raise ValueError(f"{NOISE_KEY}: {self.name} has no replay to add noise to")
-            if key not in fields:
-                raise ValueError(f"{key}: {unknown_key(key, keys, self.name)}")
+        keys = [spec_key(f) for f in fields]  # fixed ones too
+        for field in overrides:
+            if field in NOISE_KEYS and field not in fields:
+                raise ValueError(f"{spec_key(field)}: {self.name} has no replay to add noise to")
+            if field not in fields:
+                raise ValueError(f"{field}: {unknown_key(field, keys, self.name)}")
         try:
             return algo.make_config(**overrides)
         except ValidationError as error:
             item = error.errors()[0]
-            where = ".".join(str(p) for p in item["loc"])
+            where = ".".join(spec_key(str(p)) for p in item["loc"])
             message = item["msg"].removeprefix("Value error, ")
             raise ValueError(f"{where + ': ' if where else ''}{message} ({self.name})") from None
         except ValueError as error:

@@ -10,6 +10,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from navbench.agents.registry import spec_key
 from navbench.spec.loading import load_spec, parse_set, read_spec_file
 from navbench.spec.run_spec import RunSpec
 
@@ -52,8 +53,8 @@ def explained(
     lines = []
     for section, values in spec.model_dump(mode="json").items():
         lines.append(f"{section}:")
-        if section == "algo":  # the spec calls replay noise noise_std
-            named = {("noise_std" if k == "replay_noise_std" else k): v for k, v in algo.items()}
+        if section == "algo":  # the spec calls replay noise noise_std (and so on)
+            named = {spec_key(k): v for k, v in algo.items()}
             values = {"name": values["name"], "preset": values["preset"], **named}
         for key, value in values.items():
             dotted = f"{section}.{key}"

@@ -47,10 +47,11 @@ def spec_fields(algo: str | None = None) -> dict[str, list[FieldRow]]:
 
 def algo_fields(name: str) -> list[FieldRow]:
     """The hyperparameters of the registered algorithm ``name`` (none for a baseline), as its
-    ``algo:`` section names them (replay noise: ``noise_std``), each with the value the
+    ``algo:`` section names them (replay noise: ``noise_std``, ``noise_target``,
+    ``noise_clipped``), each with the value the
     algorithm starts from as its default; a field it fixes is said to be fixed."""
     from navbench.agents import ALGOS
-    from navbench.agents.registry import NOISE_FIELD, NOISE_KEY
+    from navbench.agents.registry import NOISE_FIELD, NOISE_KEY, spec_key
 
     algo = ALGOS.get(name)
     if algo.config is None:
@@ -58,7 +59,7 @@ def algo_fields(name: str) -> list[FieldRow]:
     start = algo.make_config().model_dump(mode="json")
     rows = []
     for field_name, field in algo.config.model_fields.items():
-        key, meaning = field_name, field.description or ""
+        key, meaning = spec_key(field_name), field.description or ""
         if field_name == NOISE_FIELD:
             key, meaning = NOISE_KEY, AlgoSection.model_fields[NOISE_KEY].description or ""
         if field_name in algo.fixed:

@@ -64,7 +64,7 @@ def spec_json_schema() -> dict[str, Any]:
     algorithm (``name`` fixed, its config's own fields with the values it starts from;
     ``noise_std`` for replay noise; a field the algorithm fixes admits only its value)."""
     from navbench.agents import ALGOS
-    from navbench.agents.registry import NOISE_FIELD, NOISE_KEY
+    from navbench.agents.registry import spec_key
 
     schema = RunSpec.model_json_schema()
     defs = schema.setdefault("$defs", {})
@@ -82,7 +82,7 @@ def spec_json_schema() -> dict[str, Any]:
             defs.update(config_schema.pop("$defs", {}))
             start = algo.make_config().model_dump(mode="json")
             for field, field_schema in config_schema["properties"].items():
-                key = NOISE_KEY if field == NOISE_FIELD else field
+                key = spec_key(field)
                 if field in algo.fixed:  # only its own value (or null) is accepted
                     value = algo.fixed[field]
                     field_schema = {"description": f"fixed at {value!r} by {entry.name}"}

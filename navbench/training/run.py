@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from navbench.agents.registry import NOISE_FIELD
+from navbench.agents.registry import NOISE_FIELD, NOISE_KIND_TAG, noise_kind
 from navbench.atomic import atomic_write_bytes
 from navbench.spec import RunSpec, SpecError, build_spec
 from navbench.tracking import (
@@ -155,6 +155,9 @@ def train(
     }
     if hasattr(config, NOISE_FIELD):
         base_tags[NOISE_FIELD] = f"{getattr(config, NOISE_FIELD):g}"
+        kind = noise_kind(config)
+        if kind and getattr(config, NOISE_FIELD) > 0:  # what the noise perturbs, if not all
+            base_tags[NOISE_KIND_TAG] = kind
     if spec.tracking.group:
         base_tags[GROUP_TAG] = spec.tracking.group
     params = spec.flat()

@@ -26,6 +26,8 @@ def test_sac_and_td3_with_replay_noise_train_evaluate_and_report(tmp_path):
     # a run name may hold the variant: the paper preset's runs are "{variant}-preset-train"
     named = ["--set", "tracking.run_name={variant}-tiny", "--episodes", "2", "--seeds", "0"]
     invoke_ok("train", spec, "--algo", "ddpg", "--noise-std", "0.1", *named, "--out", out, "-q")
+    rays = ["--set", "algo.noise_target=rays", "--set", "algo.noise_clipped=true"]
+    invoke_ok("train", spec, "--algo", "ddpg", "--noise-std", "0.1", *rays, *named, "--out", out)
     for name in ("sac-train", "dl-td3-train"):
         invoke_ok(
             "evaluate", f"latest:{name}", "--episodes", "6", "--obstacles", "0,5", "--runs", out
@@ -39,6 +41,8 @@ def test_sac_and_td3_with_replay_noise_train_evaluate_and_report(tmp_path):
     assert tags["dl-td3-train"]["replay_noise_std"] == "0.05"
     assert tags["sac-train"]["navbench.variant"] == "sac"
     assert tags["dl-ddpg-noise0.1-tiny"]["replay_noise_std"] == "0.1"
+    assert "replay_noise_kind" not in tags["dl-ddpg-noise0.1-tiny"]  # every component
+    assert tags["dl-ddpg-noise0.1-rays-clipped-tiny"]["replay_noise_kind"] == "rays-clipped"
     report = tmp_path / "report"
     invoke_ok("report", "--experiment", "algos", "--out", report, "--runs", out)
     text = (report / "report.md").read_text()
@@ -115,6 +119,11 @@ def test_spec_schema_lists_each_algorithms_own_fields(tmp_path):
             ["--noise-std", "0.1", "--set", "algo.replay_noise_std=0.2"],
             ["algo.noise_std", "set replay noise once"],
         ),
+        (
+            ["--algo", "td3", "--set", "algo.noise_target=ray"],
+            ["algo.noise_target", "must be all, rays or a list of observation indices", "td3"],
+        ),
+        (["--algo", "oracle", "--set", "algo.noise_clipped=true"], ["algo", "baseline"]),
     ],
 )
 def test_a_bad_hyperparameter_names_the_field_and_the_algorithm(tmp_path, args, needles):

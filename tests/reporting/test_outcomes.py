@@ -28,6 +28,17 @@ def test_outcomes_survive_the_csv_round_trip(tmp_path):
     assert back[0].success(CLEAN_200).tolist() == [[1, 1, 0, 0], [1, 0, 1, 1], [0, 0, 0, 1]]
 
 
+def test_what_replay_noise_perturbs_survives_the_round_trip_and_old_files_lack_it(tmp_path):
+    rays = _row("dl-td3-rays-clipped-train", "dl-td3", 0.05)
+    rays.replay_noise_kind = "rays-clipped"
+    plain = [_row("ddpg-train", "ddpg", 0.0), _row("dl-td3-train", "dl-td3", 0.05)]
+    old = write_outcomes_csv(tmp_path / "old.csv", plain)
+    assert "replay_noise_kind" not in old.read_text().splitlines()[0]  # as navbench 0.4 wrote
+    assert [r.replay_noise_kind for r in read_outcomes_csv(old)] == ["", ""]
+    back = read_outcomes_csv(write_outcomes_csv(tmp_path / "new.csv", [*plain, rays]))
+    assert [r.replay_noise_kind for r in back] == ["", "", "rays-clipped"]
+
+
 def test_a_malformed_outcomes_line_is_named(tmp_path):
     path = write_outcomes_csv(tmp_path / "outcomes.csv", [_row("a", "td3", 0.0)])
     lines = path.read_text().splitlines()
@@ -59,6 +70,19 @@ def test_noise_curves_need_three_levels_of_one_algorithm_and_setup(tmp_path, mon
     write_comparison_figures(rows, tmp_path)
     drawn = [row.label for row in drawn]
     assert "dl-ddpg-0.2" not in drawn and "dl-ddpg" in drawn
+
+
+def test_ray_only_noise_makes_its_own_curve_from_the_same_noiseless_row():
+    rows = [_row("td3", "td3", 0.0)]
+    for noise in (0.02, 0.05, 0.1):
+        rows.append(_row(f"dl-td3-{noise}", "dl-td3", noise))
+        rows.append(_row(f"dl-td3-{noise}-rays", "dl-td3", noise))
+        rows[-1].replay_noise_kind = "rays-clipped"
+    curves = noise_curves(rows)
+    assert {k: [r.label for r in v] for k, v in curves.items()} == {
+        "td3": ["td3", "dl-td3-0.02", "dl-td3-0.05", "dl-td3-0.1"],
+        "td3 rays-clipped": ["td3", "dl-td3-0.02-rays", "dl-td3-0.05-rays", "dl-td3-0.1-rays"],
+    }
 
 
 def test_a_csv_that_is_not_an_outcomes_file_is_refused_in_one_line(tmp_path):

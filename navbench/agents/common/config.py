@@ -9,7 +9,11 @@ SB3).
 
 Replay noise (the paper's idea, DL-*) is ``replay_noise_std``: the std of the Gaussian noise
 added to s and s' of every transition as it is stored (observation units; 0 = plain replay).
-It is an option of the replay buffer, so every off-policy learner has it.
+``replay_noise_target`` says which components it touches (``all``, the paper's literal reading
+and the default; ``rays``, the range readings only, as test-time sensor noise; or a list of
+observation indices) and ``replay_noise_clipped`` whether perturbed components are clipped to the
+range they take at test time (rays [0, 1]). They are options of the replay buffer, so every
+off-policy learner has them.
 
 Fields listed in a config's ``shared_fields`` fix array shapes or the update schedule and must
 be equal across the agents of one population; the others may differ per agent.
@@ -21,8 +25,11 @@ from typing import Annotated, Any, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-#: DL-* variants' default replay noise std (observation units; the paper's command line).
+#: DL-* variants' default replay noise std (observation units; navbench's choice: the paper
+#: states no value).
 DEFAULT_REPLAY_NOISE_STD = 0.05
+#: What replay noise may perturb by name: every component, or the range readings only.
+NOISE_TARGETS = ("all", "rays")
 
 
 class LearnerConfig(BaseModel):
@@ -46,6 +53,13 @@ class LearnerConfig(BaseModel):
         """The fields that may differ per agent (every field not in ``shared_fields``)."""
         return tuple(name for name in cls.model_fields if name not in cls.shared_fields)
 
+    @classmethod
+    def per_agent_numbers(cls) -> tuple[str, ...]:
+        """The per-agent fields that are numbers (one tensor each over a population; what
+        replay noise perturbs, for one, is not)."""
+        fields = cls.model_fields
+        return tuple(n for n in cls.per_agent_fields() if fields[n].annotation in (float, int))
+
 
 class OffPolicyConfig(LearnerConfig):
     """Hyperparameters of an off-policy actor-critic learner with a replay buffer.
@@ -60,6 +74,9 @@ class OffPolicyConfig(LearnerConfig):
             agent acts uniformly at random.
         replay_noise_std: std of the Gaussian noise added to s and s' when a transition is
             stored (DL-* variants; 0 = plain replay).
+        replay_noise_target: what it perturbs: ``all`` components, the ``rays`` only, or a
+            tuple of observation indices.
+        replay_noise_clipped: whether perturbed components are clipped to their test-time range.
         hidden: widths of the hidden layers of actor and critics (*shared*).
         updates_per_step: gradient updates per vector-env step (*shared*).
     """
@@ -85,6 +102,20 @@ class OffPolicyConfig(LearnerConfig):
         float,
         Field(ge=0, description="std of the Gaussian noise added to s and s' as stored (DL-*)"),
     ] = 0.0
+    replay_noise_target: Annotated[
+        str | tuple[int, ...],
+        Field(
+            description="what replay noise perturbs: all (every component of s and s'), rays "
+            "(the range readings only) or a list of observation indices"
+        ),
+    ] = "all"
+    replay_noise_clipped: Annotated[
+        bool,
+        Field(
+            description="clip perturbed components to the range they take at test time "
+            "(rays, goal range and speed [0, 1], bearing [-1, 1])"
+        ),
+    ] = False
     hidden: Annotated[
         tuple[int, ...], Field(min_length=1, description="hidden layer widths (actor, critics)")
     ] = (128, 128)
@@ -98,6 +129,22 @@ class OffPolicyConfig(LearnerConfig):
         if any(h < 1 for h in hidden):
             raise ValueError(f"must be positive layer widths, got {list(hidden)}")
         return hidden
+
+    @field_validator("replay_noise_target")
+    @classmethod
+    def _known_target(cls, target: str | tuple[int, ...]) -> str | tuple[int, ...]:
+        if isinstance(target, str):
+            if target not in NOISE_TARGETS:
+                raise ValueError(
+                    f"must be all, rays or a list of observation indices, got {target!r}"
+                )
+            return target
+        if not target or min(target) < 0 or len(set(target)) != len(target):
+            raise ValueError(
+                f"must be a non-empty list of distinct observation indices (0 and up), got "
+                f"{list(target)}"
+            )
+        return tuple(sorted(target))
 
     @model_validator(mode="after")
     def _learning_can_start(self) -> OffPolicyConfig:

@@ -13,6 +13,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from navbench.agents.common.replay_noise import ReplayNoise
 from navbench.profiling import phase
 
 
@@ -28,6 +29,9 @@ class PopulationReplay:
             transition is stored* (DL-DDPG); 0 stores transitions unchanged (DDPG, TD3). Actions,
             rewards and done flags are always stored untouched.
         device: where the transitions live (the generators stay on the CPU).
+        perturb: per agent, its :class:`~navbench.agents.common.replay_noise.ReplayNoise`
+            (what it perturbs and whether it clips); default: every component, unclipped, at
+            ``perturb_std``.
     """
 
     def __init__(
@@ -39,12 +43,14 @@ class PopulationReplay:
         generators: Sequence[torch.Generator],
         perturb_std: Sequence[float],
         device: torch.device | str | None = None,
+        perturb: Sequence[ReplayNoise] | None = None,
     ) -> None:
         self.agents = agents
         self.device = torch.device(device or "cpu")
         self.capacity = capacity
         self.generators = list(generators)
         self.perturb_std = [float(s) for s in perturb_std]
+        self.perturb = list(perturb or [ReplayNoise(std) for std in self.perturb_std])
         self.obs = torch.zeros(agents, capacity, obs_dim, device=self.device)
         self.next_obs = torch.zeros(agents, capacity, obs_dim, device=self.device)
         self.action = torch.zeros(agents, capacity, act_dim, device=self.device)
@@ -68,11 +74,10 @@ class PopulationReplay:
             )
         if any(std > 0.0 for std in self.perturb_std):
             obs, next_obs = obs.clone(), next_obs.clone()
-            for k, std in enumerate(self.perturb_std):
+            for k, (std, noise) in enumerate(zip(self.perturb_std, self.perturb, strict=True)):
                 if std > 0.0:
-                    g = self.generators[k]
-                    obs[k] += std * torch.randn(obs.shape[1:], generator=g).to(obs.device)
-                    next_obs[k] += std * torch.randn(next_obs.shape[1:], generator=g).to(obs.device)
+                    noise.apply(obs[k], self.generators[k])
+                    noise.apply(next_obs[k], self.generators[k])
         end = self.position + m
         slots: slice | Tensor = (
             slice(self.position, end)
@@ -97,13 +102,16 @@ class PopulationReplay:
         device: torch.device | str | None = None,
     ) -> PopulationReplay:
         """The replay of a population: capacity ``buffer_size`` (shared), each agent's replay
-        noise ``replay_noise_std`` and its own REPLAY stream, on ``device``."""
+        noise (``replay_noise_std``, its target and clipping) and its own REPLAY stream, on
+        ``device``; ``ValueError`` naming ``replay_noise_target`` when it does not fit
+        ``obs_dim``."""
         from navbench.agents.common.seeding import REPLAY, agent_streams
 
-        noise = [c.replay_noise_std for c in configs]
+        noise = [ReplayNoise.of(c, obs_dim) for c in configs]
         streams = agent_streams(seeds, REPLAY)
         capacity = configs[0].buffer_size
-        return cls(len(configs), capacity, obs_dim, act_dim, streams, noise, device)
+        stds = [n.std for n in noise]
+        return cls(len(configs), capacity, obs_dim, act_dim, streams, stds, device, noise)
 
     def ready(self, learning_starts: int) -> bool:
         """Whether at least ``learning_starts`` (and at least one) transitions are stored."""

@@ -80,7 +80,7 @@ class TD3Population:
         self.smoothing = any(c.policy_noise > 0 for c in self.configs)
         per_agent = {
             name: per_agent_tensor(configs, name).to(device)
-            for name in TD3Config.per_agent_fields()
+            for name in TD3Config.per_agent_numbers()
         }
         self.hp = per_agent
 
