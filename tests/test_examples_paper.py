@@ -77,7 +77,8 @@ def test_committed_policies_match_the_committed_table(report, name):
 def test_every_power_comparison_follows_from_the_committed_episodes():
     """``comparisons.csv`` is what ``navbench report --outcomes outcomes.csv --compare ...``
     computes from the committed per-episode outcomes: every comparison can be checked."""
-    from navbench.reporting.comparisons import compare_pairs, comparisons_csv
+    from navbench.reporting.comparison_tables import comparisons_csv
+    from navbench.reporting.comparisons import compare_pairs
     from navbench.reporting.outcomes import read_outcomes_csv
 
     committed = pd.read_csv(POWER / "comparisons.csv")
@@ -93,6 +94,24 @@ def test_every_power_comparison_follows_from_the_committed_episodes():
     exact = [c for c in committed.columns if c not in estimates]
     pd.testing.assert_frame_equal(again[exact], committed[exact])
     np.testing.assert_allclose(again[estimates], committed[estimates], rtol=0, atol=1.01e-4)
+
+
+def test_every_power_retention_follows_from_the_committed_episodes():
+    """``retention.csv`` (each row's drop from its own clean success at 150 obstacles, and the
+    ratio) is what the report computes from the committed outcomes."""
+    from navbench.reporting.outcomes import read_outcomes_csv
+    from navbench.reporting.retention import retention_csv, retention_rows
+
+    committed = pd.read_csv(POWER / "retention.csv")
+    again = pd.read_csv(
+        io.StringIO(retention_csv(retention_rows(read_outcomes_csv(POWER / "outcomes.csv"))))
+    )
+    estimates = [c for c in committed.columns if c.endswith(("_value", "_low", "_high"))]
+    exact = [c for c in committed.columns if c not in estimates]
+    pd.testing.assert_frame_equal(again[exact], committed[exact])
+    np.testing.assert_allclose(again[estimates], committed[estimates], rtol=0, atol=1.01e-4)
+    # every trained row and baseline, every condition with a fault or sensor noise (11)
+    assert committed.groupby("row").size().eq(11).all() and committed["row"].nunique() == 15
 
 
 def test_the_power_policies_are_the_best_rows_ten_seeds():

@@ -1,31 +1,31 @@
 """Paired comparisons of two report rows on the same held-out scenarios.
 
 For a pair (A, B) and a *scope* (a family of conditions, e.g. the clean conditions at 100,
-150 and 200 obstacles; each condition is a *task*, as rliable calls them), three statistics,
-each with a 95 % percentile interval from one stratified bootstrap:
+150 and 200 obstacles; each condition is a *task*, as rliable calls them), these statistics,
+each with a 95 % percentile interval from one two-level bootstrap
+(:mod:`~navbench.reporting.bootstrap`: in each replicate each row's seeds are resampled once
+for every task of the scope, independently for A and B, since seed k of A and seed k of B are
+different agents; then each task's scenarios, *the same draw for both rows*, the pairing;
+rliable's stratified bootstrap resamples runs only, so this one is written here):
 
 - the **difference** in success, A minus B, in percentage points: the mean over tasks of A's
-  mean success minus B's on the same scenarios;
+  mean success minus B's on the same scenarios, with a second test over seeds alone beside
+  it (:mod:`~navbench.reporting.seed_tests`: Welch's t interval and a permutation p-value);
 - the **probability of improvement** P(A > B) as rliable defines it: per task, the chance that
   a random seed of A has a higher success rate than a random seed of B (ties count half; the
   Mann-Whitney U statistic over ``n_A * n_B``, :func:`scipy.stats.mannwhitneyu`), averaged
   over tasks;
 - the **interquartile mean** (IQM) of each row's per-seed success rates over the scope's
-  seeds and tasks (:func:`scipy.stats.trim_mean` at 25 %).
+  seeds and tasks (:func:`scipy.stats.trim_mean` at 25 %);
+- under faults and sensor noise, the **drop difference**: A's drop from its own clean success
+  at the same place minus B's (:mod:`~navbench.reporting.retention`), with the same second
+  test.
 
-The bootstrap goes two levels down. In each replicate, each row's seeds are resampled once
-(with replacement, independently for A and B: seed k of A and seed k of B are different
-agents), and the same draw serves every task of the scope, since one agent plays them all;
-then, in each task, the scenarios are resampled, *the same draw for both rows* (the pairing),
-and every drawn seed is scored on the drawn scenarios. rliable's own
-bootstrap resamples runs only, so this one is written here, on numpy, in a few lines (the
-point estimates are checked against rliable's in the tests).
+The point estimates of P(A > B) and the IQM are checked against rliable's in the tests.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -35,25 +35,21 @@ import numpy as np
 from scipy import stats
 
 from navbench.evaluation.conditions import Condition
+from navbench.reporting.bootstrap import (
+    REPLICATES,
+    Estimate,
+    drawn_rates,
+    scenario_weights,
+    seed_draws,
+    task_mean,
+)
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.pairing import MIN_SEEDS_FOR_IMPROVEMENT, paired, resolve_label
+from navbench.reporting.retention import drop_difference, drops
+from navbench.reporting.seed_tests import agree_about_zero, permutation_p, welch_interval
 
-#: Bootstrap replicates of every interval.
-REPLICATES = 2000
 #: The scopes of a comparison, in report order.
 SCOPES = ("clean", "sensor noise", "runaway", "delay")
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """A statistic and its 95 % interval."""
-
-    value: float
-    low: float
-    high: float
-
-    def __str__(self) -> str:
-        return f"{self.value:.1f} [{self.low:.1f}, {self.high:.1f}]"
 
 
 @dataclass(frozen=True)
@@ -74,6 +70,29 @@ class Comparison:
     iqm_b: Estimate  # %
     level: Literal["scope", "task"] = "scope"
     notes: tuple[str, ...] = ()  # which tasks were cut to shared scenarios or left out
+    #: the second test of the difference (:mod:`~navbench.reporting.seed_tests`): Welch's t
+    #: interval over the seeds' scores (pp) and the permutation p-value; None where a side has
+    #: too few seeds
+    welch: Estimate | None = None
+    p_permutation: float | None = None
+    #: A's drop from its clean success minus B's (pp; :mod:`~navbench.reporting.retention`),
+    #: with the same second test; None in the clean scope or without the clean references
+    drop_difference: Estimate | None = None
+    drop_welch: Estimate | None = None
+    drop_p: float | None = None
+
+    @property
+    def tests_agree(self) -> bool | None:
+        """Whether the bootstrap, Welch's interval and the permutation test say the same
+        about a zero difference in success (None: no second test)."""
+        return agree_about_zero(self.difference, self.welch, self.p_permutation)
+
+    @property
+    def drop_tests_agree(self) -> bool | None:
+        """The same for the drop difference (None: no drop difference or no second test)."""
+        if self.drop_difference is None:
+            return None
+        return agree_about_zero(self.drop_difference, self.drop_welch, self.drop_p)
 
     @property
     def improvement_estimated(self) -> bool:
@@ -119,20 +138,35 @@ def compare(
     seeds_a, seeds_b = a.seeds(seeds_of or tasks), b.seeds(seeds_of or tasks)
     if not seeds_a or not seeds_b:
         raise ValueError(f"--compare: {a.label}:{b.label}: no seed evaluated in every {scope} task")
-    picks_a = _seed_draws(len(seeds_a), replicates, rng)  # one draw per replicate, every task
-    picks_b = _seed_draws(len(seeds_b), replicates, rng)
+    picks_a = seed_draws(len(seeds_a), replicates, rng)  # one draw per replicate, every task
+    picks_b = seed_draws(len(seeds_b), replicates, rng)
     diffs, improvements, scores_a, scores_b = [], [], [], []
     point_a, point_b = [], []
     for cond in tasks:
         sa, sb = a.success(cond, seeds_a), b.success(cond, seeds_b)
-        weights = _scenario_weights(sa.shape[1], replicates, rng)  # one draw for both rows
-        ra, rb = _rates(sa, weights, picks_a), _rates(sb, weights, picks_b)
+        weights = scenario_weights(sa.shape[1], replicates, rng)  # one draw for both rows
+        ra, rb = drawn_rates(sa, weights, picks_a), drawn_rates(sb, weights, picks_b)
         diffs.append((ra.mean(axis=1) - rb.mean(axis=1), sa.mean() - sb.mean()))
         improvements.append((_improvement(ra, rb), _improvement(sa.mean(1), sb.mean(1))))
         scores_a.append(ra)
         scores_b.append(rb)
         point_a.append(sa.mean(axis=1))
         point_b.append(sb.mean(axis=1))
+    key_tests = f"{key}|seeds"
+    scores_of_a, scores_of_b = np.mean(point_a, axis=0), np.mean(point_b, axis=0)
+    second = {
+        "welch": welch_interval(scores_of_a, scores_of_b),
+        "p_permutation": permutation_p(scores_of_a, scores_of_b, key_tests),
+    }
+    drop = drop_difference(a, b, tasks, (seeds_a, seeds_b), replicates)
+    if drop is not None:
+        drops_a = np.mean([drops(a, t, seeds_a) for t in tasks], axis=0)
+        drops_b = np.mean([drops(b, t, seeds_b) for t in tasks], axis=0)
+        second |= {
+            "drop_difference": drop,
+            "drop_welch": welch_interval(drops_a, drops_b),
+            "drop_p": permutation_p(drops_a, drops_b, f"{key_tests}|drop"),
+        }
     return Comparison(
         a.label,
         b.label,
@@ -141,10 +175,11 @@ def compare(
         len(seeds_a),
         len(seeds_b),
         min(a.played(cond) for cond in tasks),
-        _estimate(diffs, 100.0),
-        _estimate(improvements, 1.0),
+        task_mean(diffs, 100.0),
+        task_mean(improvements, 1.0),
         _iqm(point_a, scores_a),
         _iqm(point_b, scores_b),
+        **second,
     )
 
 
@@ -233,7 +268,7 @@ def mean_success(row: RowOutcomes, cond: Condition, replicates: int = REPLICATES
     then scenarios) as the comparisons."""
     rng = np.random.default_rng(zlib.crc32(f"{row.label}|{cond}".encode()))
     rates, success = _resampled(row, cond, replicates, rng)
-    return _estimate([(rates.mean(axis=1), success.mean())], 100.0)
+    return task_mean([(rates.mean(axis=1), success.mean())], 100.0)
 
 
 def performance_profile(
@@ -256,42 +291,14 @@ def _resampled(
     """One row's per-seed success rates in ``cond`` in each replicate (replicates, seeds) and
     its (seeds, scenarios) successes."""
     success = row.success(cond)
-    weights = _scenario_weights(success.shape[1], replicates, rng)
-    return _rates(success, weights, _seed_draws(len(success), replicates, rng)), success
-
-
-def _seed_draws(seeds: int, replicates: int, rng: np.random.Generator) -> np.ndarray:
-    """Seed indices drawn with replacement, (replicates, seeds)."""
-    return rng.integers(0, seeds, size=(replicates, seeds))
-
-
-def _scenario_weights(episodes: int, replicates: int, rng: np.random.Generator) -> np.ndarray:
-    """How often each scenario is drawn (with replacement) in each replicate, (replicates,
-    episodes)."""
-    draws = rng.integers(0, episodes, size=(replicates, episodes))
-    weights = np.zeros((replicates, episodes))
-    np.add.at(weights, (np.arange(replicates)[:, None], draws), 1.0)
-    return weights
-
-
-def _rates(success: np.ndarray, weights: np.ndarray, picks: np.ndarray) -> np.ndarray:
-    """The success rates of the drawn seeds on the drawn scenarios, (replicates, seeds)."""
-    every = weights @ success.T / success.shape[1]  # every seed under each replicate's draw
-    return np.take_along_axis(every, picks, axis=1)
+    weights = scenario_weights(success.shape[1], replicates, rng)
+    return drawn_rates(success, weights, seed_draws(len(success), replicates, rng)), success
 
 
 def _improvement(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """P(a > b) over the last axis of each (ties half): U / (n_a * n_b)."""
     u = stats.mannwhitneyu(a, b, axis=-1, method="asymptotic").statistic
     return np.asarray(u) / (a.shape[-1] * b.shape[-1])
-
-
-def _estimate(per_task: list[tuple[np.ndarray, float]], scale: float) -> Estimate:
-    """The mean over tasks of a statistic and of its replicates, as an :class:`Estimate`."""
-    replicates = np.mean([r for r, _ in per_task], axis=0)
-    point = float(np.mean([p for _, p in per_task]))
-    low, high = np.quantile(replicates, [0.025, 0.975])
-    return Estimate(scale * point, scale * float(low), scale * float(high))
 
 
 def _iqm(points: list[np.ndarray], replicates: list[np.ndarray]) -> Estimate:
@@ -305,79 +312,3 @@ def _iqm(points: list[np.ndarray], replicates: list[np.ndarray]) -> Estimate:
 def task_label(cond: Condition) -> str:
     """A condition as the comparisons table shows it, e.g. ``150 obst., runaway 0.1``."""
     return Condition(*cond).described(noise="sensor noise")
-
-
-def comparisons_markdown(comparisons: Sequence[Comparison]) -> str:
-    """The comparisons as a Markdown section (a table and how to read it)."""
-    out = [
-        "## Comparisons (paired, on the same held-out scenarios)",
-        "",
-        "Difference: success of A minus B in percentage points, mean over the scope's tasks. "
-        "P(A > B): rliable's probability of improvement. IQM: interquartile mean of the "
-        "per-seed success rates over seeds and tasks (%). 95 % intervals: stratified "
-        "bootstrap over seeds, then scenarios (shared by A and B).",
-        "",
-        "| A | B | scope | tasks | seeds A, B | difference (pp) | P(A > B) | IQM A | IQM B |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for c in (c for c in comparisons if c.level == "scope"):
-        tasks = "; ".join(task_label(t) for t in c.tasks)
-        out.append(
-            f"| {c.a} | {c.b} | {c.scope} | {tasks} | {c.seeds_a}, {c.seeds_b} | "
-            f"{c.difference} | {_improvement_text(c)} | {c.iqm_a} | {c.iqm_b} |"
-        )
-    clean = [c for c in comparisons if c.level == "task" and c.scope == "clean"]
-    if clean:
-        out += [
-            "",
-            "### Clean conditions one by one",
-            "",
-            "The clean scope's tasks on their own (comparisons.csv has every scope's, level "
-            "`task`).",
-            "",
-            "| A | B | task | seeds A, B | difference (pp) | P(A > B) | IQM A | IQM B |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        out += [
-            f"| {c.a} | {c.b} | {task_label(c.tasks[0])} | {c.seeds_a}, {c.seeds_b} | "
-            f"{c.difference} | {_improvement_text(c)} | {c.iqm_a} | {c.iqm_b} |"
-            for c in clean
-        ]
-    notes = [f"- {c.a} against {c.b}, {c.scope}: {note}" for c in comparisons for note in c.notes]
-    if notes:
-        out += ["", "Scenarios of these comparisons:", "", *notes]
-    return "\n".join(out) + "\n"
-
-
-def _improvement_text(c: Comparison) -> str:
-    """P(A > B) with its interval, or why it is not estimated."""
-    if not c.improvement_estimated:
-        return f"not estimated (needs {MIN_SEEDS_FOR_IMPROVEMENT} seeds a side)"
-    return f"{c.improvement.value:.2f} [{c.improvement.low:.2f}, {c.improvement.high:.2f}]"
-
-
-def comparisons_csv(comparisons: Sequence[Comparison]) -> str:
-    """The comparisons as CSV, one row per pair and scope (``level`` scope) or task of a scope
-    (``level`` task); P(A > B) is empty where a side has fewer than
-    :data:`~navbench.reporting.pairing.MIN_SEEDS_FOR_IMPROVEMENT` seeds, ``notes`` says which
-    tasks were cut to the scenarios both rows played or left out."""
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(
-        ["a", "b", "scope", "level", "tasks", "seeds_a", "seeds_b", "episodes"]
-        + [
-            f"{name}_{part}"
-            for name in ("difference_pp", "p_improvement", "iqm_a", "iqm_b")
-            for part in ("value", "low", "high")
-        ]
-        + ["notes"]
-    )
-    for c in comparisons:
-        values = [c.difference, c.improvement, c.iqm_a, c.iqm_b]
-        numbers = [f"{x:.4f}" for e in values for x in (e.value, e.low, e.high)]
-        if not c.improvement_estimated:
-            numbers[3:6] = ["", "", ""]  # P(A > B) with fewer seeds a side than it needs
-        tasks = "; ".join(task_label(t) for t in c.tasks)
-        where = [c.a, c.b, c.scope, c.level, tasks, c.seeds_a, c.seeds_b, c.episodes]
-        writer.writerow([*where, *numbers, "; ".join(c.notes)])
-    return buffer.getvalue()

@@ -205,22 +205,28 @@ def write_comparisons(
     figures: bool = True,
 ) -> tuple[list[Path], str]:
     """``comparisons`` (:func:`~navbench.reporting.comparisons.compare_pairs` of ``outcomes``)
-    as ``comparisons.md`` / ``.csv`` and, with ``figures``, success versus replay noise and the
-    performance profile at 200 obstacles, into ``out``; returns the files and the
-    comparisons' Markdown."""
+    and every row's retention as ``comparisons.md`` / ``.csv`` and ``retention.csv`` and, with
+    ``figures``, success versus replay noise and the performance profile at 200 obstacles, into
+    ``out``; returns the files and the comparisons' Markdown."""
     from navbench.reporting.comparison_figures import write_comparison_figures
-    from navbench.reporting.comparisons import comparisons_csv, comparisons_markdown
+    from navbench.reporting.comparison_tables import comparisons_csv, comparisons_markdown
+    from navbench.reporting.retention import retention_csv, retention_markdown, retention_rows
 
     out.mkdir(parents=True, exist_ok=True)
     files = write_comparison_figures(outcomes, out) if figures else []
+    retention = retention_rows(outcomes)
     text = comparisons_markdown(comparisons)
     if files:
         text += "\n### Figures of the comparisons\n\n"
         text += "".join(f"![{p.stem}]({p.name})\n" for p in files)
+    if retention:
+        text += "\n" + retention_markdown(retention)
     if "md" in formats:
         files.append(atomic_write_text(out / "comparisons.md", "# navbench comparisons\n\n" + text))
     if "csv" in formats:
         files.append(atomic_write_text(out / "comparisons.csv", comparisons_csv(comparisons)))
+        if retention:
+            files.append(atomic_write_text(out / "retention.csv", retention_csv(retention)))
     return files, text
 
 

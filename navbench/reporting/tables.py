@@ -1,6 +1,6 @@
 """The report's cells and tables, from the rows of :mod:`navbench.reporting.rows`.
 
-A cell is the mean over seeds with a 95 % interval: a stratified bootstrap across seeds (seeds
+A cell is the mean over seeds with a 95 % interval: a two-level bootstrap across seeds (seeds
 resampled, then each resampled seed's episodes resampled from its own success count) when
 there are several seeds, the Wilson interval of the single seed otherwise. The number of seeds
 and episodes behind each cell and the paper's number stand beside it.
@@ -66,7 +66,7 @@ def results_rng(results: Sequence[SeedResult], seed: int = 0) -> np.random.Gener
 
 
 def success_cell(results: Sequence[SeedResult], rng: np.random.Generator) -> Cell:
-    """Success rate (%) over seeds: stratified bootstrap across seeds, Wilson for one seed;
+    """Success rate (%) over seeds: two-level bootstrap across seeds, Wilson for one seed;
     where the bootstrap degenerates to a point (every seed at 0 % or every seed at 100 %), the
     Wilson interval of all the episodes pooled (a binomial bound, never a zero-width one)."""
     rates = np.array([r.stats["success_rate"] for r in results])

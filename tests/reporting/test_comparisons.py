@@ -210,7 +210,7 @@ def test_probability_of_improvement_needs_three_seeds_a_side():
 
     import pandas as pd
 
-    from navbench.reporting.comparisons import comparisons_csv, comparisons_markdown
+    from navbench.reporting.comparison_tables import comparisons_csv, comparisons_markdown
 
     two = compare_pairs(
         [_row("a", [_codes(9, 10)] * 2), _row("b", [_codes(2, 10)] * 2)], [("a", "b")], 50
@@ -228,7 +228,7 @@ def test_probability_of_improvement_needs_three_seeds_a_side():
 def test_rows_with_other_episode_counts_are_compared_on_the_scenarios_both_played():
     """Seen: 60 episodes against 100 from the same first scenario were 'not shared', so the
     pair could not be compared; now the first 60 are, and the comparison says so."""
-    from navbench.reporting.comparisons import comparisons_markdown
+    from navbench.reporting.comparison_tables import comparisons_markdown
 
     a = _row("a", [_codes(30, 60)] * 3)
     b = _row("b", [_codes(20, 100)] * 3)

@@ -1,0 +1,68 @@
+"""A second test beside the bootstrap, over seeds alone: Welch's t interval and a
+permutation p-value for the difference of two rows' mean per-seed scores.
+
+The bootstrap (:mod:`navbench.reporting.bootstrap`) resamples seeds and scenarios; these treat
+each seed's score (its success rate, mean over a scope's tasks) as one observation and ask
+only how far the seeds of A and B are apart. With ten or five seeds a side they are the more
+cautious reading: a comparison whose bootstrap interval excludes zero while Welch's interval
+or the permutation test does not is marked, and the README's wording follows the cautious one.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+import zlib
+
+import numpy as np
+from scipy import stats
+
+from navbench.reporting.bootstrap import Estimate
+
+#: Random relabellings of the permutation test when the exact set is larger.
+PERMUTATIONS = 20_000
+#: The level below which a permutation p-value calls a difference non-zero.
+ALPHA = 0.05
+
+
+def welch_interval(a: np.ndarray, b: np.ndarray, scale: float = 100.0) -> Estimate | None:
+    """Mean of ``a`` minus mean of ``b`` (per-seed scores, 0-1) times ``scale``, with its
+    95 % Welch t interval (unequal variances); None with fewer than two seeds a side or no
+    spread at all."""
+    if len(a) < 2 or len(b) < 2 or np.var(a) + np.var(b) == 0.0:
+        return None
+    with warnings.catch_warnings():  # seeds all alike: no spread, no interval (None below)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        low, high = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return None
+    point = float(np.mean(a) - np.mean(b))
+    return Estimate(scale * point, scale * float(low), scale * float(high))
+
+
+def permutation_p(a: np.ndarray, b: np.ndarray, key: str) -> float | None:
+    """The two-sided p-value of the difference of means of ``a`` and ``b`` when the seeds'
+    labels are exchanged (every relabelling when there are at most :data:`PERMUTATIONS`, else
+    that many drawn with a generator seeded by ``key``); None with fewer than two seeds a
+    side."""
+    if len(a) < 2 or len(b) < 2:
+        return None
+    result = stats.permutation_test(
+        (np.asarray(a, float), np.asarray(b, float)),
+        lambda x, y, axis: np.mean(x, axis=axis) - np.mean(y, axis=axis),
+        permutation_type="independent",
+        vectorized=True,
+        n_resamples=PERMUTATIONS,
+        alternative="two-sided",
+        random_state=np.random.default_rng(zlib.crc32(key.encode())),
+    )
+    return float(result.pvalue)
+
+
+def agree_about_zero(bootstrap: Estimate, welch: Estimate | None, p: float | None) -> bool | None:
+    """Whether the bootstrap interval, Welch's interval and the permutation test all say the
+    same about zero (each: the difference is or is not told apart from zero); None when the
+    second test could not be made."""
+    if welch is None or p is None:
+        return None
+    return bootstrap.excludes_zero == welch.excludes_zero == (p < ALPHA)
