@@ -1,5 +1,5 @@
 """The committed map results (examples/maps/results/, results-people/): the policies of SAC and
-TD3 trained on the depot and on the Willow office (and on the depot with people) load and
+TD3 trained on the depot and on the Willow office, without and with people, load and
 still score as the report says, on fresh scenarios of both maps (the one each trained on and
 the one it never saw)."""
 
@@ -26,6 +26,8 @@ ROWS = [
     ("results", "td3-willow-train", {}),
     ("results-people", "sac-depot-people-train", {"n_pedestrians": 4}),
     ("results-people", "td3-depot-people-train", {"n_pedestrians": 4}),
+    ("results-people", "sac-willow-people-train", {"n_pedestrians": 4}),
+    ("results-people", "td3-willow-people-train", {"n_pedestrians": 4}),
 ]
 
 

@@ -27,10 +27,11 @@ Compare = Annotated[
     ),
 ]
 Outcomes = Annotated[
-    Path | None,
+    list[Path] | None,
     typer.Option(
         help="Compare from this outcomes.csv (a report's) instead of MLflow: only the "
-        "comparisons and their figures are written."
+        "comparisons and their figures are written (repeatable: the rows of several reports "
+        "together, written to outcomes.csv)."
     ),
 ]
 TrajectoryRow = Annotated[
@@ -71,6 +72,10 @@ def report(
         if isinstance(source, list):  # the rows of an outcomes.csv
             comparisons = compare_pairs(source, pairs, per_task=True)
             files, _ = write_comparisons(source, comparisons, out, formats, figures)
+            if len(outcomes or []) > 1:  # the rows of several files: one file behind them
+                from navbench.reporting.outcomes import write_outcomes_csv
+
+                files.append(write_outcomes_csv(out / "outcomes.csv", source))
         else:
             previous = reported_experiment(out)
             options = {"fault": fault, "figures": figures, "pairs": pairs}
@@ -88,7 +93,7 @@ def report(
 
 
 def check_options(
-    format_: str, fault: str, compare: list[str], outcomes: Path | None, row: str | None
+    format_: str, fault: str, compare: list[str], outcomes: list[Path] | None, row: str | None
 ) -> list[str]:
     """The formats of ``--format`` (``["md", "csv"]``); ``ValueError`` naming the first
     option of ``navbench report`` that is malformed or does not go with the others."""
@@ -100,9 +105,9 @@ def check_options(
     for text in compare:
         if ":" not in text.strip(":"):
             raise ValueError(f"--compare: expected A:B (two row labels), got {text!r}")
-    if outcomes is not None and not compare:
+    if outcomes and not compare:
         raise ValueError("--outcomes: give the pairs to compare with --compare A:B")
-    if outcomes is not None and row is not None:
+    if outcomes and row is not None:
         raise ValueError(
             "--trajectory-row: the trajectories are drawn from MLflow, not from --outcomes"
         )
@@ -110,21 +115,19 @@ def check_options(
 
 
 def open_source(
-    outcomes: Path | None, experiment: str | None, tracking_uri: str | None, runs: Path
+    outcomes: list[Path] | None, experiment: str | None, tracking_uri: str | None, runs: Path
 ) -> tuple[Any, list[str], str]:
-    """What the report is made from, its row labels and its experiment: the rows of
-    ``outcomes`` (a list) when given, else the tracking store holding ``experiment`` (None:
-    the newest run's, said on the console); ``ValueError`` naming the option when it is not
-    there."""
+    """What the report is made from, its row labels and its experiment: the rows of the
+    ``outcomes`` files (a list) when given, else the tracking store holding ``experiment``
+    (None: the newest run's, said on the console); ``ValueError`` naming the option when it is
+    not there."""
     from navbench.reporting.report import collect, newest_experiment
     from navbench.tracking import Tracker
 
-    if outcomes is not None:
-        from navbench.reporting.outcomes import read_outcomes_csv
+    if outcomes:
+        from navbench.reporting.outcomes import read_outcomes_files
 
-        if not outcomes.is_file():
-            raise ValueError(f"--outcomes: no file {outcomes} (a report's outcomes.csv)")
-        rows = read_outcomes_csv(outcomes)
+        rows = read_outcomes_files(outcomes)
         return rows, [row.label for row in rows], experiment or ""
     tracker = Tracker.connect(tracking_uri, runs, create=False)
     if experiment is None:

@@ -229,6 +229,26 @@ def read_outcomes_csv(path: Path) -> list[RowOutcomes]:
     return list(rows.values())
 
 
+def read_outcomes_files(paths: Sequence[Path]) -> list[RowOutcomes]:
+    """The rows of several outcomes CSVs together (reports of other experiments or stores);
+    ``ValueError`` naming ``--outcomes`` and the files when one is missing or two hold a row of
+    the same label."""
+    rows: list[RowOutcomes] = []
+    found: dict[str, Path] = {}
+    for path in paths:
+        if not path.is_file():
+            raise ValueError(f"--outcomes: no file {path} (a report's outcomes.csv)")
+        for row in read_outcomes_csv(path):
+            if row.label in found:
+                raise ValueError(
+                    f"--outcomes: row {row.label!r} is in {found[row.label]} and in {path}; "
+                    "give each row once"
+                )
+            found[row.label] = path
+            rows.append(row)
+    return rows
+
+
 def _setup(params: dict[str, Any]) -> str:
     """A short key of the training configuration apart from the algorithm and its replay
     noise (runs of one setup make one noise curve); "" for baselines."""

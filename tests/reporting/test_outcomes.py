@@ -112,6 +112,36 @@ def test_bad_comparison_options_get_one_line(tmp_path, monkeypatch, args, needle
     assert not (tmp_path / "rep").exists()
 
 
+def test_rows_of_several_outcomes_files_are_compared_together(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from navbench.cli import app
+
+    monkeypatch.chdir(tmp_path)
+    write_outcomes_csv(tmp_path / "old.csv", [_row("ddpg-train", "ddpg", 0.0)])
+    rays = _row("dl-ddpg-rays-clipped-train", "dl-ddpg", 0.05)
+    rays.replay_noise_kind = "rays-clipped"
+    write_outcomes_csv(tmp_path / "new.csv", [rays])
+    both = ["--outcomes", "old.csv", "--outcomes", "new.csv"]
+    pair = ["--compare", "dl-ddpg-rays-clipped-train:ddpg-train", "--no-figures"]
+    result = CliRunner().invoke(app, ["report", *both, *pair, "--out", "rep"])
+    assert result.exit_code == 0, result.output
+    assert (
+        "| dl-ddpg-rays-clipped-train | ddpg-train | clean |"
+        in (tmp_path / "rep" / "comparisons.md").read_text()
+    )
+    merged = read_outcomes_csv(tmp_path / "rep" / "outcomes.csv")  # one file behind them
+    assert [(r.label, r.replay_noise_kind) for r in merged] == [
+        ("ddpg-train", ""),
+        ("dl-ddpg-rays-clipped-train", "rays-clipped"),
+    ]
+    again = ["--outcomes", "old.csv", "--outcomes", "old.csv", *pair]
+    result = CliRunner().invoke(app, ["report", *again, "--out", "rep2"])
+    assert result.exit_code == 2
+    assert "--outcomes: row 'ddpg-train' is in old.csv and in old.csv" in result.output
+    assert not (tmp_path / "rep2").exists()
+
+
 def test_seeds_of_one_condition_must_share_their_scenarios_and_probability_0_is_clean():
     row = RowOutcomes("a", "td3", "td3", 0.0, "s")
     row.add((150, "runaway", 0.0, 0.0), "0", "SS", 7)
