@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The powered answer behind examples/paper/power/ (README, "Ten seeds: does replay noise help?"):
-# three campaigns on the held-out scenarios of the reproduction, the two baselines on the same
+# four campaigns on the held-out scenarios of the reproduction, the two baselines on the same
 # scenarios, and the report with its paired comparisons. Run from the repository root after
 # `make install` (`make power` runs it). Everything goes to MLflow under runs/ (experiment
 # paper-power; the campaigns' optuna studies in runs/optuna.db).
@@ -18,10 +18,12 @@ OUT=${OUT:-$HERE/power}
 
 # 1. Ten seeds each of DDPG, DL-DDPG, TD3, DL-TD3 and SAC (the shared setup, 10 000 episodes);
 #    DDPG and DL-DDPG with the paper's own preset (5 seeds); DL-DDPG and DL-TD3 at replay noise
-#    0.02, 0.1 and 0.2 (5 seeds). Each grid point is evaluated when it completes.
+#    0.02, 0.1 and 0.2 (5 seeds); DL-DDPG and DL-TD3 with replay noise on the rays only,
+#    clipped, at 0.02, 0.05 and 0.1 (10 seeds, ray-noise.yaml). Each grid point is evaluated
+#    when it completes.
 #    Each campaign's trials table (state, duration_s, MLflow run) is kept beside the report.
 mkdir -p "$OUT"
-for campaign in ten-seeds paper-preset noise-curve; do
+for campaign in ten-seeds paper-preset noise-curve ray-noise; do
   $NB sweep "$HERE/$campaign.yaml" --workers "$WORKERS"
   study=$(sed -n 's/^study: *//p' "$HERE/$campaign.yaml")
   cp "runs/sweeps/$study/trials.csv" "$OUT/trials-$campaign.csv"
@@ -55,6 +57,13 @@ pairs=(
 for base in ddpg td3; do
   for noise in 0.02 0.1 0.2; do
     pairs+=("dl-$base-noise$noise-train:$base-train")
+  done
+  # replay noise on the rays only, clipped (ray-noise.yaml): against no noise, and against the
+  # same std on every component
+  pairs+=("dl-$base-rays-clipped-train:$base-train" "dl-$base-rays-clipped-train:dl-$base-train")
+  for noise in 0.02 0.1; do
+    rays="dl-$base-noise$noise-rays-clipped-train"
+    pairs+=("$rays:$base-train" "$rays:dl-$base-noise$noise-train")
   done
 done
 compare=()
