@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.navbench-installed
 
-.PHONY: install run map paper power services test test-fast lint bench clean
+.PHONY: install run map paper power services test test-fast lint bench docs clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -36,7 +36,8 @@ paper: install
 power: install
 	bash examples/paper/power.sh
 
-# PostgreSQL for the many-machine tests (Debian's package; without it they are skipped).
+# PostgreSQL for the many-machine tests and Chromium for the site's test (Debian's packages;
+# without them those tests are skipped, and fail under CI).
 services:
 	bash .ci/services
 
@@ -54,6 +55,11 @@ lint: install
 bench: install
 	$(BIN)/navbench bench env
 	$(BIN)/navbench bench train
+
+# The documentation site (docs/, mkdocs.yml) into runs/site/, strict: a broken link or
+# reference, or a page left out of the navigation, fails the build.
+docs: install
+	$(BIN)/mkdocs build --strict --quiet
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
