@@ -49,8 +49,8 @@ test-fast: install
 	$(BIN)/python -m pytest -q -m "not learning and not servers"
 
 lint: install
-	$(BIN)/ruff check navbench tests examples
-	$(BIN)/ruff format --check navbench tests examples
+	$(BIN)/ruff check navbench tests examples docs
+	$(BIN)/ruff format --check navbench tests examples docs
 
 bench: install
 	$(BIN)/navbench bench env

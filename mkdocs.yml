@@ -10,6 +10,7 @@ hooks:
   - docs/hooks.py
 theme:
   name: material
+  font: false  # system fonts: the site needs no network (no Google Fonts)
   features:
     - navigation.sections
     - navigation.top

@@ -47,7 +47,9 @@ def cli_reference() -> str:
             return
         ctx = context(command, info_name=path[-1])
         level = "###" if len(path) > 2 else "##"
-        pieces = " ".join(f"[{p.name.upper()}]" if not p.required else p.name.upper() for p in _arguments(command))
+        pieces = " ".join(
+            p.name.upper() if p.required else f"[{p.name.upper()}]" for p in _arguments(command)
+        )
         out.extend([f"{level} `{name}`", "", (command.help or "").strip(), ""])
         out.extend(["```text", f"{name} [OPTIONS] {pieces}".rstrip(), "```", ""])
         rows = [_option_row(p) for p in command.params if not getattr(p, "hidden", False)]
@@ -84,19 +86,23 @@ def spec_reference() -> str:
     for section, rows in spec_fields().items():
         if section == "algo":
             rows = [r for r in rows if r.key in ("name", "preset")]
-        out.extend([f"## `{section}:`", "", "| key | type | default | meaning |", "|---|---|---|---|"])
-        out.extend(f"| `{r.key}` | {_cell(r.type)} | {_cell(r.default)} | {_cell(r.meaning)} |" for r in rows)
-        out.append("")
+        out.extend([f"## `{section}:`", "", *_field_table(rows), ""])
     out.extend(["## `algo:` of each algorithm", ""])
     for entry in ALGOS:
         rows = algo_fields(entry.name)
         if not rows:
             continue
         out.extend([f"### `{entry.name}`", "", _cell(entry.description), ""])
-        out.extend(["| key | type | default | meaning |", "|---|---|---|---|"])
-        out.extend(f"| `{r.key}` | {_cell(r.type)} | {_cell(r.default)} | {_cell(r.meaning)} |" for r in rows)
-        out.append("")
+        out.extend([*_field_table(rows), ""])
     return "\n".join(out)
+
+
+def _field_table(rows: Any) -> list[str]:
+    """Spec field rows as a Markdown table: key, type, default, meaning."""
+    head = ["| key | type | default | meaning |", "|---|---|---|---|"]
+    return head + [
+        f"| `{r.key}` | {_cell(r.type)} | {_cell(r.default)} | {_cell(r.meaning)} |" for r in rows
+    ]
 
 
 def metrics_reference() -> str:
@@ -122,10 +128,9 @@ def registries_reference() -> str:
     from navbench.envs import ENVS
 
     out = ["## Algorithms", "", "| name | learns | description |", "|---|---|---|"]
-    out += [
-        f"| `{e.name}` | {'yes' if e.value.learning else 'no (baseline)'} | {_cell(e.description)} |"
-        for e in ALGOS
-    ]
+    for e in ALGOS:
+        learns = "yes" if e.value.learning else "no (baseline)"
+        out.append(f"| `{e.name}` | {learns} | {_cell(e.description)} |")
     out += ["", "## Worlds", "", "| id | description |", "|---|---|"]
     out += [f"| `{e.name}` | {_cell(e.description)} |" for e in ENVS]
     return "\n".join(out) + "\n"

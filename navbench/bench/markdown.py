@@ -1,8 +1,10 @@
-"""The README's speed tables, rendered from benchmark results (``navbench bench readme``).
+"""The speed tables of docs/background/speed.md, rendered from benchmark results
+(``navbench bench readme``).
 
-The tables live in the README between :data:`START` and :data:`END`; ``navbench bench readme
---write README.md`` re-measures both benchmarks and replaces what is between the markers, so the
-published numbers always come from the command printed beside them.
+The tables live in docs/background/speed.md between :data:`START` and :data:`END`;
+``navbench bench readme --write docs/background/speed.md`` re-measures both benchmarks and
+replaces what is between the markers, so the published numbers always come from the command
+printed beside them.
 """
 
 from __future__ import annotations
@@ -77,7 +79,8 @@ def readme_block(env: dict[str, Any], train: dict[str, Any], commit: str) -> str
     return "\n".join(
         [
             START,
-            f"Measured by `navbench bench readme --write README.md` on {when} at commit "
+            "Measured by `navbench bench readme --write docs/background/speed.md` on "
+            f"{when} at commit "
             f"{commit[:7]}, on {_machine()} (medians; `navbench bench env --json` and "
             "`navbench bench train --json` give the same figures alone).",
             "",

@@ -137,10 +137,12 @@ def profile_table(profile: dict[str, dict[str, float]], algo: str) -> Table:
 def bench_readme_command(
     write: Annotated[
         Path | None,
-        typer.Option(help="Replace the marked speed block of this file (e.g. README.md)."),
+        typer.Option(
+            help="Replace the marked speed block of this file (e.g. docs/background/speed.md)."
+        ),
     ] = None,
 ) -> None:
-    """Both benchmarks at their defaults, as the README's speed tables (Markdown).
+    """Both benchmarks at their defaults, as docs/background/speed.md's tables (Markdown).
 
     Prints the block; with --write, replaces the block between the file's
     '<!-- navbench bench readme: start -->' and '... end -->' lines.

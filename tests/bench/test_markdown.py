@@ -1,4 +1,5 @@
-"""The README's speed block: rendered from results, swapped in between its markers."""
+"""The speed block of docs/background/speed.md: rendered from results, swapped in between its
+markers."""
 
 from pathlib import Path
 
@@ -46,6 +47,6 @@ def test_writing_into_a_file_without_markers_fails_before_timing(tmp_path):
     assert target.read_text() == "# no speed block\n"
 
 
-def test_the_readme_has_the_speed_block():
-    readme = (Path(__file__).parents[2] / "README.md").read_text()
-    replace_block(readme, "")  # raises if the markers are missing
+def test_the_speed_page_has_the_speed_block():
+    page = (Path(__file__).parents[2] / "docs" / "background" / "speed.md").read_text()
+    replace_block(page, "")  # raises if the markers are missing
