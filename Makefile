@@ -49,8 +49,8 @@ test-fast: install
 	$(BIN)/python -m pytest -q -m "not learning and not servers"
 
 lint: install
-	$(BIN)/ruff check navbench tests examples docs
-	$(BIN)/ruff format --check navbench tests examples docs
+	$(BIN)/ruff check navbench tests examples docs/hooks.py
+	$(BIN)/ruff format --check navbench tests examples docs/hooks.py
 
 bench: install
 	$(BIN)/navbench bench env

@@ -19,7 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 GROUPS = {"spec", "bench", "list"}
 #: Every page a reader is sent to: the README, the site's pages, the examples' READMEs.
-PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md")), *sorted(ROOT.glob("examples/*/README.md"))]
+PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
+PAGES += sorted(ROOT.glob("examples/*/README.md"))
 #: What the Python blocks' budgets become when the tests run them (``episodes=10_000``: 3).
 SMALL_BUDGETS = [(re.compile(r"\bepisodes=[\d_]+"), "episodes=3")]
 

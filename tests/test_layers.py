@@ -1,5 +1,5 @@
 """The import graph follows the stages a run passes through: a module imports only from its
-own stage or the stages below it, never upward (the README's "Layout").
+own stage or the stages below it, never upward (docs/background/layout.md).
 
     common (files, registry, tracking, profiling) < envs < agents < spec < training
     < evaluation < reporting, deploy < tuning, bench < cli

@@ -10,7 +10,7 @@ observation (``observation``, as navbench.deploy.scan_observation makes it); the
 the action; the action is a speed and a turn over one step (``command``). Here the scan comes
 from a small simulation of navbench's lattice room (``LatticeRoom``: the same geometry and
 kinematics, in numpy), so the drive can be checked against ``navbench evaluate`` on the same
-scenario. On a robot, a ROS 2 node does the same in its scan callback (the README's "From
+scenario. On a robot, a ROS 2 node does the same in its scan callback (docs/how-to/export.md, "From
 benchmark to robot").
 """
 

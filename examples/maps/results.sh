@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The results in examples/maps/results/ (README, "Real buildings"): five seeds each of SAC and
+# The results in examples/maps/results/ (docs/how-to/own-map.md): five seeds each of SAC and
 # TD3 trained on the goods depot and on the Willow office (sac-depot.yaml, td3-depot.yaml,
 # sac-willow.yaml, td3-willow.yaml), each evaluated on 200 held-out scenarios of both maps (the
 # one it trained on and the one it never saw), clean and with sensor noise 0.1, beside the

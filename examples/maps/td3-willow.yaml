@@ -2,7 +2,7 @@
 # sac-depot.yaml's settings, for the results in examples/maps/.
 # One change from the paper preset: exploration noise 0.3, not 0.1, as td3-depot.yaml (on the
 # depot TD3 learned to stand still at 0.1 and at 0.5). In the office it still does: every seed
-# of these results times out in every held-out episode (README, "Real buildings").
+# of these results times out in every held-out episode (docs/how-to/own-map.md).
 #   navbench train examples/maps/td3-willow.yaml
 #   navbench evaluate latest
 env:

@@ -3,7 +3,7 @@
 # trained like dl-ddpg.yaml (reported seeds 0-2, 4 000 episodes).
 # The environment is the paper's (100-200 obstacles drawn per episode, 50 m start-goal); the
 # training setup is shared by DL-DDPG, DDPG and TD3 (ddpg.yaml, td3.yaml differ only in
-# algo.name), with these documented deviations from the paper's preset (README, "Reproducing
+# algo.name), with these documented deviations from the paper's preset (docs/background/reproduction.md, "Reproducing
 # the paper"):
 #   - learning starts after 5 000 transitions, not once the 100 000-transition pool is full
 #     (with a full pool first, ~9 000 of the 10 000 episodes would be random driving);

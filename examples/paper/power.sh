@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# The powered answer behind examples/paper/power/ (README, "Ten seeds: does replay noise help?"):
+# The powered answer behind examples/paper/power/ (docs/background/reproduction.md, "Ten seeds: does replay noise help?"):
 # four campaigns on the held-out scenarios of the reproduction, the two baselines on the same
 # scenarios, and the report with its paired comparisons. Run from the repository root after
 # `make install` (`make power` runs it). Everything goes to MLflow under runs/ (experiment
 # paper-power; the campaigns' optuna studies in runs/optuna.db).
 #
-# It is long (about 7 hours on the 2-core machine of the README with two workers: the trials'
+# It is long (about 7 hours on the 2-core project machine of docs/getting-started.md with two workers: the trials'
 # duration_s in power/trials-*.csv add up to 14.4 worker-hours, restarts included; one 10-seed
 # population of 10 000 episodes with its evaluations took about an hour beside another) and
 # safe to stop: run it again and each campaign skips its finished grid points and resumes a

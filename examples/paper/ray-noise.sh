@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The strongest objection to the answer, tested (README, "Ten seeds: does replay noise help?"):
+# The strongest objection to the answer, tested (docs/background/reproduction.md, "Ten seeds: does replay noise help?"):
 # DL-DDPG and DL-TD3 with replay noise on the 12 rays only, clipped to [0, 1] like test-time
 # sensor noise, at std 0.02, 0.05 and 0.1, ten seeds each (ray-noise.yaml), then compared with
 # the committed rows of examples/paper/power/ (DDPG, TD3 and the full-noise DL-* rows, same

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The exact commands behind examples/paper/ (README, "Reproducing the paper"). Run from the
+# The exact commands behind examples/paper/ (docs/background/reproduction.md, "Reproducing the paper"). Run from the
 # repository root after `make install`; everything is recorded in MLflow under runs/ (experiment
-# paper-reproduction; the sweep in paper-sweep). On the 2-core machine of the README this took
+# paper-reproduction; the sweep in paper-sweep). On the 2-core project machine of docs/getting-started.md this took
 # about two hours. Every run is deterministic given its spec (checked: a run's
 # numbers do not depend on what runs beside it), so the order and overlap below only set the
 # wall time.

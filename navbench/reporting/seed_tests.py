@@ -5,7 +5,7 @@ The bootstrap (:mod:`navbench.reporting.bootstrap`) resamples seeds and scenario
 each seed's score (its success rate, mean over a scope's tasks) as one observation and ask
 only how far the seeds of A and B are apart. With ten or five seeds a side they are the more
 cautious reading: a comparison whose bootstrap interval excludes zero while Welch's interval
-or the permutation test does not is marked, and the README's wording follows the cautious one.
+or the permutation test does not is marked, and the published wording follows the cautious one.
 """
 
 from __future__ import annotations

@@ -55,7 +55,7 @@ def _reward_section() -> type[Section]:
         "RewardSection",
         __base__=Section,
         __module__=__name__,
-        __doc__="Weights of the shaped reward (see the README's reward table).",
+        __doc__="Weights of the shaped reward (see docs/environment.md, 'Reward').",
         **config_fields(RewardConfig),
     )
 
