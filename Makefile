@@ -44,9 +44,10 @@ services:
 test: install
 	$(BIN)/python -m pytest -q
 
-# The suite without the learning tests and the ones that start real servers (see README).
+# The suite without the learning tests, the ones that start real servers and the ones that
+# score the committed policies again.
 test-fast: install
-	$(BIN)/python -m pytest -q -m "not learning and not servers"
+	$(BIN)/python -m pytest -q -m "not learning and not servers and not results"
 
 lint: install
 	$(BIN)/ruff check navbench tests examples docs/hooks.py

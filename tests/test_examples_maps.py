@@ -14,6 +14,7 @@ import pytest
 from navbench import load_policy
 from navbench.evaluation.episodes import evaluation_seeds, run_episodes, success_rate
 
+pytestmark = pytest.mark.results
 MAPS = Path(__file__).resolve().parents[1] / "examples" / "maps"
 # scenarios used by no training, validation or evaluation run (those start at 1e9 and 2e9)
 FRESH_SEED_BASE = 3_000_000_000
