@@ -32,10 +32,12 @@ def bench_env(
     native vector env (default next-step autoreset, so resets are part of the cost) for each
     N, the single ``gymnasium.make`` env (with gymnasium's default wrappers, reset by hand on
     episode end), and the map world's vector env for each N of ``map_sizes`` (none: no
-    ``"map"``), timed in the same run.
+    ``"map"``), timed in the same run, and ``"machine"``: what they ran on
+    (:func:`~navbench.bench.machine.machine_info`).
     """
     import gymnasium as gym
 
+    from navbench.bench.machine import machine_info
     from navbench.envs import resolve
 
     rng = np.random.default_rng(seed)
@@ -58,7 +60,9 @@ def bench_env(
         return len(single_actions)
 
     result: dict[str, object] = {"vector": vector, "single": median_rate(run_single, repeats)}
-    return {**result, "map": on_map} if on_map else result
+    if on_map:
+        result["map"] = on_map
+    return {**result, "machine": machine_info()}
 
 
 def _vector_rate(

@@ -9,27 +9,13 @@ printed beside them.
 
 from __future__ import annotations
 
-import os
-import platform
 import time
-from pathlib import Path
 from typing import Any
+
+from navbench.bench.machine import machine_info, machine_line
 
 START = "<!-- navbench bench readme: start -->"
 END = "<!-- navbench bench readme: end -->"
-
-
-def _machine() -> str:
-    """The CPU model and core count, as this machine reports them."""
-    model = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} cores"
 
 
 def env_table(result: dict[str, Any]) -> str:
@@ -81,7 +67,8 @@ def readme_block(env: dict[str, Any], train: dict[str, Any], commit: str) -> str
             START,
             "Measured by `navbench bench readme --write docs/background/speed.md` on "
             f"{when} at commit "
-            f"{commit[:7]}, on {_machine()} (medians; `navbench bench env --json` and "
+            f"{commit[:7]}, on {machine_line(train.get('machine') or machine_info())} (medians; "
+            "`navbench bench env --json` and "
             "`navbench bench train --json` give the same figures alone).",
             "",
             "Robot-steps per second at 200 obstacles, uniform random actions:",

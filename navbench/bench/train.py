@@ -97,9 +97,12 @@ def bench_train(
     timed, ``"floor"``, ``"matmul_gflops"`` and ``"threads"`` (``{algo: {str(K): value}}``),
     ``"profile"`` with ``profile`` (``{algo: {str(K): {phase: ms per step}}}``), and
     ``"sb3_td3"`` (SB3's TD3 env-steps/s on the same env, networks, batch, buffer, noise and
-    update schedule, one thread: its fastest setting here) or ``"sb3_skipped": why``.
+    update schedule, one thread: its fastest setting here) or ``"sb3_skipped": why``, and
+    ``"machine"``: what they ran on (:func:`~navbench.bench.machine.machine_info`).
     """
     import torch
+
+    from navbench.bench.machine import machine_info
 
     result: dict[str, Any] = {}
     extras: dict[str, dict[str, dict[str, Any]]] = {
@@ -123,4 +126,4 @@ def bench_train(
     elif include_sb3:
         torch.set_num_threads(1)
         result["sb3_td3"] = bench_sb3_td3(obstacles, steps, repeats, WARMUP, seed)
-    return result
+    return {**result, "machine": machine_info()}

@@ -58,6 +58,7 @@ def test_bench_env_times_the_map_world_on_the_willow_office_in_the_same_run():
     data = json.loads(result.output)
     assert set(data["vector"]) == {"2"} and set(data["map"]) == {"3"}
     assert data["map"]["3"] > 0.0
+    assert data["machine"]["cpu"]["cores"] == os.cpu_count()  # what the figures ran on
     table = CliRunner().invoke(
         app, ["bench", "env", "--sizes", "2", "--map-sizes", "", "--repeats", "1"]
     )

@@ -1,0 +1,98 @@
+"""What a benchmark ran on: the CPU and the numeric libraries that decide its speed.
+
+Speed figures mean something only beside the machine that made them (Intel and AMD CPUs rank
+torch's kernels differently, and shared machines change speed by the hour), so every
+``navbench bench`` result carries this record and the speed page prints it beside its tables.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import re
+from pathlib import Path
+from typing import Any
+
+#: The CPU flags that select kernels for the stacked products and the elementwise passes.
+FLAGS = ("sse4_2", "fma", "avx2", "avx512f", "avx512bw", "avx512_vnni", "avx512_bf16", "amx_tile")
+
+
+def cpu_info(cpuinfo: str | None = None) -> dict[str, Any]:
+    """The CPU's model, vendor, family/model numbers, logical cores and which of
+    :data:`FLAGS` it has, from ``/proc/cpuinfo`` (``cpuinfo``: its text, for tests); the
+    platform's processor name where there is no such file."""
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            cpuinfo = ""
+    fields: dict[str, str] = {}
+    for line in cpuinfo.splitlines():
+        key, sep, value = line.partition(":")
+        if sep and key.strip() not in fields:  # the first processor's
+            fields[key.strip()] = value.strip()
+    flags = set(fields.get("flags", "").split())
+    return {
+        "model": fields.get("model name") or platform.processor() or platform.machine(),
+        "vendor": fields.get("vendor_id", ""),
+        "family": fields.get("cpu family", ""),
+        "model_number": fields.get("model", ""),
+        "cores": os.cpu_count(),
+        "flags": [f for f in FLAGS if f in flags],
+    }
+
+
+def torch_blas(config: str | None = None) -> str:
+    """The BLAS torch's CPU build uses, with its version where the build says it (from
+    ``torch.__config__.show()``; ``config``: its text, for tests)."""
+    if config is None:
+        import torch
+
+        config = torch.__config__.show()
+    named = re.search(r"BLAS_INFO=(\w+)", config)
+    version = re.search(r"Math Kernel Library Version ([\d.]+)", config)
+    blas = named.group(1) if named else "unknown"
+    return f"{blas} {version.group(1)}" if blas == "mkl" and version else blas
+
+
+def machine_info() -> dict[str, Any]:
+    """This machine as a benchmark result records it: the CPU (:func:`cpu_info`), torch's
+    version, CPU capability (the vector kernels it dispatches to) and BLAS, numpy's BLAS,
+    torch's intra- and inter-op threads, numba's version and threads."""
+    import numpy as np
+    import torch
+
+    try:
+        blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        numpy_blas = f"{blas.get('name', '?')} {blas.get('version', '')}".strip()
+    except Exception:  # an older numpy without the dicts mode
+        numpy_blas = "unknown"
+    info: dict[str, Any] = {
+        "cpu": cpu_info(),
+        "torch": torch.__version__,
+        "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "torch_blas": torch_blas(),
+        "numpy_blas": numpy_blas,
+        "torch_threads": torch.get_num_threads(),
+        "torch_interop_threads": torch.get_num_interop_threads(),
+    }
+    try:
+        import numba
+
+        info |= {"numba": numba.__version__, "numba_threads": numba.config.NUMBA_NUM_THREADS}
+    except ImportError:
+        pass
+    return info
+
+
+def machine_line(info: dict[str, Any]) -> str:
+    """One line naming the machine of a result, for the speed page: CPU, cores, flags, torch's
+    capability and BLAS, threads."""
+    cpu = info["cpu"]
+    flags = ", ".join(f.upper() for f in cpu["flags"] if f.startswith(("avx", "amx"))) or "none"
+    numba = f", numba {info['numba_threads']} threads" if "numba_threads" in info else ""
+    return (
+        f"{cpu['model']} ({cpu['vendor']} family {cpu['family']} model {cpu['model_number']}), "
+        f"{cpu['cores']} cores, {flags}; torch {info['torch']} ({info['torch_cpu_capability']}, "
+        f"{info['torch_blas']}, {info['torch_threads']} threads){numba}"
+    )
