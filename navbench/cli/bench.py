@@ -54,6 +54,10 @@ def bench_env_command(
     console.print(table)
 
 
+#: Timed steps of ``navbench bench train --long``.
+LONG_STEPS = 20_000
+
+
 @bench_app.command("train")
 def bench_train_command(
     obstacles: Annotated[int, typer.Option(help="Cylinders per world.")] = 150,
@@ -65,13 +69,22 @@ def bench_train_command(
     profile: Annotated[
         bool, typer.Option("--profile", help="Also print where a step's time goes, by phase.")
     ] = False,
+    long: Annotated[
+        bool,
+        typer.Option(
+            "--long",
+            help=f"A long run: {LONG_STEPS:,} timed steps, one repeat (slow-downs that appear "
+            "deep into training show; overrides --steps and --repeats).",
+        ),
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
 ) -> None:
     """Agent-steps per second of training for populations of K agents, against SB3.
 
     One update per step; beside each figure, the floor (the step's matrix products alone, timed
     on this machine) and the fraction of it reached. Stable-Baselines3's TD3 runs on the same
-    env in the same run.
+    env in the same run. --long times 20 000 steps, where short runs miss what happens deep
+    into training.
     """
     from navbench.agents import ALGOS
     from navbench.bench import bench_train
@@ -82,8 +95,13 @@ def bench_train_command(
         if name not in ALGOS or not ALGOS.get(name).learning:
             learners = ", ".join(n for n in ALGOS.names() if ALGOS.get(n).learning)
             raise fail(f"--algos: {name!r} is not a learning algorithm (one of: {learners})")
+    if long:
+        steps, repeats = LONG_STEPS, 1
     if not as_json:
-        console.print(f"[dim]timing training at {obstacles} obstacles, {repeats} repeats...[/]")
+        console.print(
+            f"[dim]timing training at {obstacles} obstacles, {steps:,} steps, "
+            f"{repeats} repeats...[/]"
+        )
     result = bench_train(
         sizes=counts,
         obstacles=obstacles,

@@ -63,3 +63,20 @@ def test_bench_env_times_the_map_world_on_the_willow_office_in_the_same_run():
         app, ["bench", "env", "--sizes", "2", "--map-sizes", "", "--repeats", "1"]
     )
     assert table.exit_code == 0 and "Willow" not in table.output
+
+
+def test_the_long_preset_times_twenty_thousand_steps_in_one_repeat(monkeypatch):
+    import navbench.bench as bench
+    from navbench.cli.bench import LONG_STEPS
+
+    asked = {}
+
+    def timed(**kwargs):  # the run itself takes minutes: what it is asked for is the point
+        asked.update(kwargs)
+        return {"navbench": {"1": 1.0}, "floor": {}, "threads": {}, "sb3_skipped": "no"}
+
+    monkeypatch.setattr(bench, "bench_train", timed)
+    args = ["bench", "train", "--long", "--steps", "10", "--sizes", "1", "--no-sb3", "--json"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert LONG_STEPS >= 20_000 and (asked["steps"], asked["repeats"]) == (LONG_STEPS, 1)
