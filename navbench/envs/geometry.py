@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navbench.envs import cell_kernels
+
 FloatArray = NDArray[np.float64]
 
 #: Coordinate of the empty-slot sentinel: a cylinder this far away is never hit within range.
@@ -158,6 +160,8 @@ class ObstacleCells:
         self.nx_padded = self.nx + 2 * self.pad
         self.ny_padded = self.ny + 2 * self.pad
         self.slots = 1
+        #: whether ray casting runs compiled (:mod:`~navbench.envs.cell_kernels`); False: numpy
+        self.compiled = True
         self._cells = np.full((num_robots, self.nx_padded, self.ny_padded, 1, 2), EMPTY_SLOT)
 
     @property
@@ -290,13 +294,33 @@ class ObstacleCells:
         starts beyond ``max_range`` or beyond its nearest hit, and finished rays are dropped
         from the working set whenever they make up a good share of it.
         """
-        h = self.cell_size
         shape = np.broadcast_shapes(np.shape(robots), np.shape(ox), np.shape(dx))
         robots, ox, oy, dx, dy = (
             np.broadcast_to(a, shape).ravel() for a in (robots, ox, oy, dx, dy)
         )
         if ox.size * self.nx * self.ny * self.slots <= BRUTE_FORCE_TESTS:
             return self._cast_rays_all_cells(robots, ox, oy, dx, dy).reshape(shape)
+        if self.compiled and cell_kernels.AVAILABLE:
+            out = np.empty(ox.size)
+            flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (ox, oy, dx, dy)]
+            cell_kernels.use_threads(shape[0] if shape else 1)  # robots, each with its rays
+            args = cell_kernels.kernel_args(self, max_range)
+            cell_kernels.cast_rays(*args, robots.astype(np.int64), *flat, out)
+            return out.reshape(shape)
+        return self._cast_rays_traversal(robots, ox, oy, dx, dy, max_range).reshape(shape)
+
+    def _cast_rays_traversal(
+        self,
+        robots: NDArray[np.int64],
+        ox: FloatArray,
+        oy: FloatArray,
+        dx: FloatArray,
+        dy: FloatArray,
+        max_range: float,
+    ) -> FloatArray:
+        """:meth:`cast_rays` in numpy, flat rays: the cells' traversal as whole-array passes
+        (the reference of :mod:`~navbench.envs.cell_kernels`)."""
+        h = self.cell_size
         ix = np.floor(ox / h).astype(np.int64)
         iy = np.floor(oy / h).astype(np.int64)
         # Working set, one row per quantity so that dropping finished rays is one take each.
@@ -345,7 +369,7 @@ class ObstacleCells:
                     state = np.take(state, keep, axis=1)
                     moves = np.take(moves, keep, axis=1)
         result[moves[0]] = state[8]
-        return result.reshape(shape)
+        return result
 
     def _cast_rays_all_cells(
         self,

@@ -21,31 +21,14 @@ from typing import Any
 
 import numpy as np
 
-try:
-    import numba
-    from numba import njit, prange
-except ImportError:  # pragma: no cover - numba is a dependency; numpy's code is the fallback
-    numba, njit, prange = None, None, range
-
-AVAILABLE = njit is not None
-_jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy")
-# the per-point loops, spread over numba's threads (each point's numbers are the same whichever
-# thread computes them)
-_loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy", parallel=True)
-
-#: Calls for fewer robots than this run on one thread: a training loop's few dozen robots gain
-#: nothing from more (a 900-episode depot run took 1 min 57 s on one thread, 2 min 12 s on two),
-#: while the benchmark's 1 024 robots step 1.3x as fast on two cores as on one.
-PARALLEL_MIN_ROBOTS = 1024
-
-
-def use_threads(robots: int) -> None:
-    """Let the next kernel call for ``robots`` robots (each with its rays) spread them over
-    numba's threads: one thread below :data:`PARALLEL_MIN_ROBOTS`, all of them
-    (``NUMBA_NUM_THREADS``, default the CPU count) from there."""
-    if numba is not None:
-        many = robots >= PARALLEL_MIN_ROBOTS
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if many else 1)
+from navbench.envs.compiled import (  # noqa: F401 (the map world's names since 0.4)
+    AVAILABLE,
+    PARALLEL_MIN_ROBOTS,
+    _jit,
+    _loop,
+    prange,
+    use_threads,
+)
 
 
 @_jit

@@ -1,0 +1,89 @@
+"""Compiled ray casting for :class:`~navbench.envs.geometry.ObstacleCells` (the lattice room's
+cylinders), one ray at a time, with numba.
+
+Each ray walks the cells it crosses in order (Amanatides-Woo, as the numpy code does in whole
+array passes) and tests each cell's cylinders with the numpy code's floating-point operations
+in its order (no fast-math, numpy's error model), so every distance within the ray's range is
+the numpy code's bit for bit (tested on thousands of random rays); where the numpy code's
+working set carries a finished ray a few cells on, it may report a farther hit beyond the
+range where this says none, and both mean "nothing within range" (the readings are clipped to
+it). Why compiled: the numpy traversal costs the longest ray's cell count in passes of a
+dozen array operations each; here each ray stops at its own hit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from navbench.envs.compiled import AVAILABLE, _jit, _loop, prange, use_threads
+
+__all__ = ["AVAILABLE", "cast_rays", "use_threads"]
+
+#: Length standing in for "never" along an axis a ray does not move on (geometry.NEVER).
+_NEVER = 1.0e300
+
+
+@_jit
+def _cast(table, slots, nx_padded, ny_padded, pad, h, r2, limit, max_cells, robot, ox, oy, dx, dy):  # type: ignore[no-untyped-def]
+    ix = math.floor(ox / h)
+    iy = math.floor(oy / h)
+    next_x = ((ix + (1.0 if dx > 0.0 else 0.0)) * h - ox) / dx if dx != 0.0 else math.inf
+    next_y = ((iy + (1.0 if dy > 0.0 else 0.0)) * h - oy) / dy if dy != 0.0 else math.inf
+    delta_x = h / abs(dx) if dx != 0.0 else _NEVER
+    delta_y = h / abs(dy) if dy != 0.0 else _NEVER
+    row = (robot * nx_padded + ix + pad) * ny_padded + iy + pad
+    move_y = 1 if dy > 0.0 else -1
+    move_x = ny_padded if dx > 0.0 else -ny_padded
+    best = math.inf
+    for _ in range(max_cells):
+        for s in range(slots):
+            k = row * slots + s
+            ocx = table[k, 0] - ox
+            ocy = table[k, 1] - oy
+            b = ocx * dx + ocy * dy
+            t = b - math.sqrt(b * b - (ocx * ocx + ocy * ocy - r2))  # NaN: a miss
+            t += _NEVER * (1.0 if t < 0.0 else 0.0)  # behind: never the nearest
+            if t < best:
+                best = t
+        if min(next_x, next_y) > min(best, limit):
+            break
+        if next_x < next_y:
+            row += move_x
+            next_x += delta_x
+        else:
+            row += move_y
+            next_y += delta_y
+    return best
+
+
+@_loop
+def cast_rays(
+    table, slots, nx_padded, ny_padded, pad, h, r2, limit, max_cells, robots, ox, oy, dx, dy, out
+):  # type: ignore[no-untyped-def]
+    """Distance (m) along each ray to its first cylinder surface into ``out`` (flat arrays of
+    one length: ``robots``, origins ``ox, oy`` inside the arena, unit directions ``dx, dy``);
+    ``inf`` where none is within ``limit``. The other arguments are the cells' layout
+    (:class:`~navbench.envs.geometry.ObstacleCells`)."""
+    for i in prange(out.size):
+        out[i] = _cast(
+            table, slots, nx_padded, ny_padded, pad, h, r2, limit, max_cells,
+            robots[i], ox[i], oy[i], dx[i], dy[i],
+        )  # fmt: skip
+
+
+def kernel_args(cells: Any, max_range: float) -> tuple[Any, ...]:
+    """The layout arguments of :func:`cast_rays` for ``cells`` and a ray range (m)."""
+    limit = min(max_range, cells.reach)
+    r2 = cells.radius * cells.radius
+    return (
+        cells.table,
+        cells.slots,
+        cells.nx_padded,
+        cells.ny_padded,
+        cells.pad,
+        cells.cell_size,
+        r2,
+        limit,
+        cells.max_ray_cells,
+    )

@@ -1,0 +1,39 @@
+"""numba for the worlds' compiled kernels: the decorators every kernel module uses, and how
+many of numba's threads a call gets.
+
+Kernels compile with ``cache=True`` and numpy's error model (``x / 0`` is ``inf``, no
+exception) and without fast-math, so they do the numpy code's floating-point operations
+exactly; ``_loop`` kernels spread their points over numba's threads. Without numba the
+decorators leave the Python functions as they are and ``AVAILABLE`` is False: callers then
+use their numpy code.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+try:
+    import numba
+    from numba import njit, prange
+except ImportError:  # pragma: no cover - numba is a dependency; numpy's code is the fallback
+    numba, njit, prange = None, None, range
+
+AVAILABLE = njit is not None
+_jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy")
+# the per-point loops, spread over numba's threads (each point's numbers are the same whichever
+# thread computes them)
+_loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy", parallel=True)
+
+#: Calls for fewer robots than this run on one thread: a training loop's few dozen robots gain
+#: nothing from more (a 900-episode depot run took 1 min 57 s on one thread, 2 min 12 s on two),
+#: while the benchmark's 1 024 robots step 1.3x as fast on two cores as on one.
+PARALLEL_MIN_ROBOTS = 1024
+
+
+def use_threads(robots: int) -> None:
+    """Let the next kernel call for ``robots`` robots (each with its rays) spread them over
+    numba's threads: one thread below :data:`PARALLEL_MIN_ROBOTS`, all of them
+    (``NUMBA_NUM_THREADS``, default the CPU count) from there."""
+    if numba is not None:
+        many = robots >= PARALLEL_MIN_ROBOTS
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if many else 1)

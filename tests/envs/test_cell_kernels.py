@@ -1,0 +1,63 @@
+"""The compiled ray casting of the lattice room's cells against the numpy traversal: the same
+distances bit for bit within the sensor's range, on thousands of random rays, on lattice
+layouts (one cylinder per cell) and on random ones (several per cell)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from navbench.envs import cell_kernels
+from navbench.envs.geometry import ObstacleCells
+
+pytestmark = pytest.mark.skipif(not cell_kernels.AVAILABLE, reason="numba is not installed")
+RANGE = 10.0
+
+
+def _both(cells, robots, ox, oy, dx, dy):
+    """The compiled and the numpy casts of the same rays."""
+    cells.compiled = True
+    compiled = cells.cast_rays(robots, ox, oy, dx, dy, RANGE)
+    cells.compiled = False
+    reference = cells.cast_rays(robots, ox, oy, dx, dy, RANGE)
+    cells.compiled = True
+    return compiled, reference
+
+
+def _rays(rng, n, per_robot, size=60.0):
+    ox = rng.uniform(0.3, size - 0.3, size=(n, 1))
+    oy = rng.uniform(0.3, size - 0.3, size=(n, 1))
+    angles = rng.uniform(-math.pi, math.pi, size=(n, per_robot))
+    angles[:, :4] = [0.0, math.pi / 2, math.pi, -math.pi / 2]  # along the grid's axes too
+    return ox, oy, np.cos(angles), np.sin(angles)
+
+
+def _agree(compiled, reference):
+    within = (compiled <= RANGE) | (reference <= RANGE)
+    assert within.mean() > 0.3  # the check covers many hits
+    np.testing.assert_array_equal(compiled[within], reference[within])  # bit for bit
+    assert (compiled[~within] > RANGE).all() and (reference[~within] > RANGE).all()
+
+
+def test_lattice_layouts_cast_the_numpy_distances_bit_for_bit():
+    rng = np.random.default_rng(11)
+    n = 300
+    cells = ObstacleCells(n, 60.0, 60.0, 3.0, 1.0, reach=12.0)
+    sites = np.stack(np.meshgrid(np.arange(20) * 3 + 1.5, np.arange(20) * 3 + 1.5, indexing="ij"))
+    sites = sites.reshape(2, -1).T
+    shape = cells.lattice_shape(sites)
+    assert shape == (20, 20)
+    occupied = rng.random((n, len(sites))) < rng.uniform(0.1, 0.5, size=(n, 1))
+    cells.set_lattice(np.arange(n), occupied, sites, shape)
+    robots = np.arange(n)[:, None]
+    _agree(*_both(cells, robots, *_rays(rng, n, 12)))
+
+
+def test_random_layouts_with_several_cylinders_per_cell_agree_too():
+    rng = np.random.default_rng(12)
+    n = 120
+    cells = ObstacleCells(n, 60.0, 60.0, 3.0, 1.0, reach=12.0)
+    layouts = [rng.uniform(-1.0, 61.0, size=(rng.integers(50, 300), 2)) for _ in range(n)]
+    cells.set_obstacles(np.arange(n), layouts)
+    assert cells.slots > 1
+    _agree(*_both(cells, np.arange(n)[:, None], *_rays(rng, n, 40)))
