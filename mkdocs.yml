@@ -57,6 +57,7 @@ nav:
       - Baselines: how-to/baselines.md
       - Sweeps and campaigns: how-to/sweeps.md
       - Export to a robot: how-to/export.md
+      - Episode videos: how-to/videos.md
       - Read the report: how-to/report.md
   - Reference:
       - Commands: reference/cli.md
