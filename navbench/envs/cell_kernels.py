@@ -87,3 +87,42 @@ def kernel_args(cells: Any, max_range: float) -> tuple[Any, ...]:
         limit,
         cells.max_ray_cells,
     )
+
+
+@_loop
+def clearance(table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots, px, py, cap, out):  # type: ignore[no-untyped-def]
+    """Distance (m) from each point ``(px, py)`` of robot ``robots[i]``'s world to the nearest
+    cylinder surface, capped at ``cap``, into ``out``: the nearest of the cylinders registered
+    in the block of cells the numpy code searches, with its operations (so the same number)."""
+    n_off = math.floor(2.0 * cap / h) + 2
+    for i in prange(out.size):
+        ix0 = min(max(math.floor((px[i] - cap) / h), -pad), nx + pad - n_off)
+        iy0 = min(max(math.floor((py[i] - cap) / h), -pad), ny + pad - n_off)
+        base = robots[i] * nx_padded
+        best = math.inf
+        for a in range(n_off):
+            for b in range(n_off):
+                row = (base + ix0 + a + pad) * ny_padded + iy0 + b + pad
+                for s in range(slots):
+                    k = row * slots + s
+                    ex = table[k, 0] - px[i]
+                    ey = table[k, 1] - py[i]
+                    d2 = ex * ex + ey * ey
+                    if d2 < best:
+                        best = d2
+        out[i] = min(math.sqrt(best) - radius, cap)
+
+
+def clearance_args(cells: Any) -> tuple[Any, ...]:
+    """The layout arguments of :func:`clearance` for ``cells``."""
+    return (
+        cells.table,
+        cells.slots,
+        cells.nx_padded,
+        cells.ny_padded,
+        cells.pad,
+        cells.nx,
+        cells.ny,
+        cells.cell_size,
+        cells.radius,
+    )

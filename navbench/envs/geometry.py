@@ -32,6 +32,8 @@ FloatArray = NDArray[np.float64]
 EMPTY_SLOT = 1.0e6
 #: Ray-cylinder tests below which a ray is tested against all of its robot's cells at once.
 BRUTE_FORCE_TESTS = 20_000
+#: Points below which a clearance query stays in numpy (a call's fixed cost exceeds its work).
+COMPILED_MIN_POINTS = 8
 #: Length standing in for "never" along an axis a ray does not move on (finite, so 0 * it = 0).
 NEVER = 1.0e300
 
@@ -416,6 +418,13 @@ class ObstacleCells:
         self, robots: NDArray[np.int64], px: FloatArray, py: FloatArray, cap: float
     ) -> FloatArray:
         """Distance (m) from each point to the nearest cylinder surface, capped at ``cap``."""
+        if self.compiled and cell_kernels.AVAILABLE and len(px) >= COMPILED_MIN_POINTS:
+            out = np.empty(len(px))
+            cell_kernels.use_threads(len(px))
+            flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (px, py)]
+            owners = np.ascontiguousarray(robots, dtype=np.int64)
+            cell_kernels.clearance(*cell_kernels.clearance_args(self), owners, *flat, cap, out)
+            return out
         cx, cy = self._block_centres(robots, px - cap, py - cap, 2.0 * cap)
         ex, ey = cx - px[:, None], cy - py[:, None]
         d = np.sqrt((ex * ex + ey * ey).min(axis=-1)) - self.radius

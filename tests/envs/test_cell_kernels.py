@@ -61,3 +61,20 @@ def test_random_layouts_with_several_cylinders_per_cell_agree_too():
     cells.set_obstacles(np.arange(n), layouts)
     assert cells.slots > 1
     _agree(*_both(cells, np.arange(n)[:, None], *_rays(rng, n, 40)))
+
+
+@pytest.mark.parametrize("cap", [0.5, 1.25, 3.0])
+def test_compiled_clearance_is_the_numpy_clearance_bit_for_bit(cap):
+    rng = np.random.default_rng(13)
+    n = 200
+    cells = ObstacleCells(n, 60.0, 60.0, 3.0, 1.0, reach=12.0)
+    layouts = [rng.uniform(-1.0, 61.0, size=(rng.integers(0, 250), 2)) for _ in range(n)]
+    cells.set_obstacles(np.arange(n), layouts)
+    owners = rng.integers(0, n, 5000)
+    px, py = rng.uniform(0.0, 60.0, 5000), rng.uniform(0.0, 60.0, 5000)
+    cells.compiled = True
+    compiled = cells.clearance(owners, px, py, cap)
+    cells.compiled = False
+    reference = cells.clearance(owners, px, py, cap)
+    np.testing.assert_array_equal(compiled, reference)
+    assert (compiled < cap).mean() > 0.1 and (compiled == cap).any()
