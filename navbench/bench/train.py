@@ -104,6 +104,8 @@ def bench_train(
 
     from navbench.bench.machine import machine_info
 
+    machine = machine_info()  # before SB3's row sets torch to one thread
+
     result: dict[str, Any] = {}
     extras: dict[str, dict[str, dict[str, Any]]] = {
         "floor": {},
@@ -126,4 +128,4 @@ def bench_train(
     elif include_sb3:
         torch.set_num_threads(1)
         result["sb3_td3"] = bench_sb3_td3(obstacles, steps, repeats, WARMUP, seed)
-    return {**result, "machine": machine_info()}
+    return {**result, "machine": machine}
