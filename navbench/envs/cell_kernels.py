@@ -72,23 +72,6 @@ def cast_rays(
         )  # fmt: skip
 
 
-def kernel_args(cells: Any, max_range: float) -> tuple[Any, ...]:
-    """The layout arguments of :func:`cast_rays` for ``cells`` and a ray range (m)."""
-    limit = min(max_range, cells.reach)
-    r2 = cells.radius * cells.radius
-    return (
-        cells.table,
-        cells.slots,
-        cells.nx_padded,
-        cells.ny_padded,
-        cells.pad,
-        cells.cell_size,
-        r2,
-        limit,
-        cells.max_ray_cells,
-    )
-
-
 @_loop
 def clearance(table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots, px, py, cap, out):  # type: ignore[no-untyped-def]
     """Distance (m) from each point ``(px, py)`` of robot ``robots[i]``'s world to the nearest
@@ -113,16 +96,18 @@ def clearance(table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots
         out[i] = min(math.sqrt(best) - radius, cap)
 
 
+def _layout(cells: Any) -> tuple[Any, ...]:
+    """The cells' table and its shape, as every kernel here takes them."""
+    return (cells.table, cells.slots, cells.nx_padded, cells.ny_padded, cells.pad)
+
+
+def kernel_args(cells: Any, max_range: float) -> tuple[Any, ...]:
+    """The layout arguments of :func:`cast_rays` for ``cells`` and a ray range (m)."""
+    limit = min(max_range, cells.reach)
+    r2 = cells.radius * cells.radius
+    return (*_layout(cells), cells.cell_size, r2, limit, cells.max_ray_cells)
+
+
 def clearance_args(cells: Any) -> tuple[Any, ...]:
     """The layout arguments of :func:`clearance` for ``cells``."""
-    return (
-        cells.table,
-        cells.slots,
-        cells.nx_padded,
-        cells.ny_padded,
-        cells.pad,
-        cells.nx,
-        cells.ny,
-        cells.cell_size,
-        cells.radius,
-    )
+    return (*_layout(cells), cells.nx, cells.ny, cells.cell_size, cells.radius)
