@@ -72,6 +72,27 @@ def cast_rays(
         )  # fmt: skip
 
 
+@_jit
+def _clearance_at(
+    table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robot, x, y, cap, n_off
+):  # type: ignore[no-untyped-def]
+    ix0 = min(max(math.floor((x - cap) / h), -pad), nx + pad - n_off)
+    iy0 = min(max(math.floor((y - cap) / h), -pad), ny + pad - n_off)
+    base = robot * nx_padded
+    best = math.inf
+    for a in range(n_off):
+        for b in range(n_off):
+            row = (base + ix0 + a + pad) * ny_padded + iy0 + b + pad
+            for s in range(slots):
+                k = row * slots + s
+                ex = table[k, 0] - x
+                ey = table[k, 1] - y
+                d2 = ex * ex + ey * ey
+                if d2 < best:
+                    best = d2
+    return min(math.sqrt(best) - radius, cap)
+
+
 @_loop
 def clearance(table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots, px, py, cap, out):  # type: ignore[no-untyped-def]
     """Distance (m) from each point ``(px, py)`` of robot ``robots[i]``'s world to the nearest
@@ -79,21 +100,58 @@ def clearance(table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots
     in the block of cells the numpy code searches, with its operations (so the same number)."""
     n_off = math.floor(2.0 * cap / h) + 2
     for i in prange(out.size):
-        ix0 = min(max(math.floor((px[i] - cap) / h), -pad), nx + pad - n_off)
-        iy0 = min(max(math.floor((py[i] - cap) / h), -pad), ny + pad - n_off)
-        base = robots[i] * nx_padded
-        best = math.inf
-        for a in range(n_off):
-            for b in range(n_off):
-                row = (base + ix0 + a + pad) * ny_padded + iy0 + b + pad
-                for s in range(slots):
-                    k = row * slots + s
-                    ex = table[k, 0] - px[i]
-                    ey = table[k, 1] - py[i]
-                    d2 = ex * ex + ey * ey
-                    if d2 < best:
-                        best = d2
-        out[i] = min(math.sqrt(best) - radius, cap)
+        out[i] = _clearance_at(
+            table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius,
+            robots[i], px[i], py[i], cap, n_off,
+        )  # fmt: skip
+
+
+@_loop
+def first_valid_pairs(
+    table,
+    slots,
+    nx_padded,
+    ny_padded,
+    pad,
+    nx,
+    ny,
+    h,
+    radius,
+    robots,
+    uniforms,
+    width,
+    height,
+    margin,
+    min_d2,
+    found,
+    pairs,
+):  # type: ignore[no-untyped-def]
+    """Each robot's first candidate (start, goal) pair, in draw order, whose points are at
+    least ``sqrt(min_d2)`` apart and both ``margin`` clear of every cylinder, into ``found``
+    (B,) and ``pairs`` (B, 4: start x, y, goal x, y); ``uniforms`` (B, 4 P) holds each pair's
+    four uniforms. The numpy code's operations, pair by pair, stopping at the first valid."""
+    n_off = math.floor(2.0 * margin / h) + 2
+    span_x = width - 2.0 * margin
+    span_y = height - 2.0 * margin
+    for i in prange(found.size):
+        found[i] = False
+        for p in range(uniforms.shape[1] // 4):
+            sx = margin + span_x * uniforms[i, 4 * p]
+            sy = margin + span_y * uniforms[i, 4 * p + 1]
+            gx = margin + span_x * uniforms[i, 4 * p + 2]
+            gy = margin + span_y * uniforms[i, 4 * p + 3]
+            ex = sx - gx
+            ey = sy - gy
+            if not ex * ex + ey * ey >= min_d2:
+                continue
+            layout = (table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots[i])
+            if _clearance_at(*layout, sx, sy, margin, n_off) < margin:
+                continue
+            if _clearance_at(*layout, gx, gy, margin, n_off) < margin:
+                continue
+            found[i] = True
+            pairs[i, 0], pairs[i, 1], pairs[i, 2], pairs[i, 3] = sx, sy, gx, gy
+            break
 
 
 def _layout(cells: Any) -> tuple[Any, ...]:

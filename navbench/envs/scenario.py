@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navbench.envs import cell_kernels
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.geometry import ObstacleCells
 
@@ -214,6 +215,8 @@ class ScenarioSampler:
         """
         width, height = self.config.arena_size
         m = self.margin
+        if self.cells.compiled and cell_kernels.AVAILABLE and not any(fixed):
+            return self._first_valid_pairs_compiled(robots, uniforms)
         u = uniforms.reshape(len(robots), SPAWN_PAIRS, 4)
         # planes (B, P) of start x, start y, goal x, goal y (whole planes: fast broadcasting)
         pairs = np.empty((4, len(robots), SPAWN_PAIRS))
@@ -240,6 +243,28 @@ class ScenarioSampler:
             if "start" in f and "goal" in f:
                 found[i] = True
         return found, first[:, :2].copy(), first[:, 2:].copy()
+
+    def _first_valid_pairs_compiled(
+        self, robots: NDArray[np.int64], uniforms: NDArray[np.float64]
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`_first_valid_pairs` without given points, compiled
+        (:func:`~navbench.envs.cell_kernels.first_valid_pairs`: the same pairs)."""
+        width, height = self.config.arena_size
+        found = np.empty(len(robots), dtype=np.bool_)
+        pairs = np.zeros((len(robots), 4))
+        cell_kernels.use_threads(len(robots))
+        cell_kernels.first_valid_pairs(
+            *cell_kernels.clearance_args(self.cells),
+            np.ascontiguousarray(robots, dtype=np.int64),
+            np.ascontiguousarray(uniforms, dtype=np.float64),
+            float(width),
+            float(height),
+            self.margin,
+            self.config.min_start_goal_distance**2,
+            found,
+            pairs,
+        )
+        return found, pairs[:, :2].copy(), pairs[:, 2:].copy()
 
     def _clear_pairs(
         self,

@@ -78,3 +78,28 @@ def test_compiled_clearance_is_the_numpy_clearance_bit_for_bit(cap):
     reference = cells.clearance(owners, px, py, cap)
     np.testing.assert_array_equal(compiled, reference)
     assert (compiled < cap).mean() > 0.1 and (compiled == cap).any()
+
+
+def test_compiled_spawn_pairs_are_the_numpy_ones():
+    from navbench.envs.config import IndoorNavConfig
+    from navbench.envs.scenario import SPAWN_PAIRS, ScenarioSampler
+
+    rng = np.random.default_rng(14)
+    n = 400
+    config = IndoorNavConfig(n_obstacles=(100, 400))
+    cells = ObstacleCells(n, 60.0, 60.0, 3.0, 1.0, reach=12.0)
+    sampler = ScenarioSampler(config, cells)
+    occupied = rng.random((n, len(sampler.sites))) < rng.uniform(0.2, 1.0, size=(n, 1))
+    cells.set_lattice(np.arange(n), occupied, sampler.sites, sampler._lattice_shape)
+    robots = np.arange(n)
+    uniforms = rng.random((n, 4 * SPAWN_PAIRS))
+    uniforms[:20] = rng.random((20, 4 * SPAWN_PAIRS)) * 0.05  # no pair 50 m apart: none found
+    fixed = [{}] * n
+    cells.compiled = True
+    found, starts, goals = sampler._first_valid_pairs(robots, uniforms, fixed)
+    cells.compiled = False
+    found_np, starts_np, goals_np = sampler._first_valid_pairs(robots, uniforms, fixed)
+    np.testing.assert_array_equal(found, found_np)
+    assert 0 < found.sum() < n - 20 and not found[:20].any()  # full lattices fail too
+    np.testing.assert_array_equal(starts[found], starts_np[found])
+    np.testing.assert_array_equal(goals[found], goals_np[found])
