@@ -60,7 +60,7 @@ bench: install
 # The documentation site (docs/, mkdocs.yml) into runs/site/, strict: a broken link or
 # reference, or a page left out of the navigation, fails the build.
 docs: install
-	$(BIN)/mkdocs build --strict --quiet
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

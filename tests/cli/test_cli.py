@@ -41,7 +41,7 @@ def test_bench_env_json_shape():
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
-    assert set(data) == {"vector", "single", "map"} and set(data["map"]) == {"2"}
+    assert set(data) == {"vector", "single", "map", "machine"} and set(data["map"]) == {"2"}
     assert set(data["vector"]) == {"1", "4"}
     assert all(v > 0 for v in data["vector"].values()) and data["single"] > 0
 
@@ -81,7 +81,8 @@ def test_bench_train_json_shape():
     # the keys of navbench 0.1 keep their meaning (TD3, SB3); the rest were added beside them
     assert {"navbench", "sb3_td3"} <= set(data)
     assert set(data["navbench"]) == {"1", "2"} and data["sb3_td3"] > 0
-    assert set(data) == {"navbench", "sac", "sb3_td3", "floor", "matmul_gflops", "threads"}
+    keys = {"navbench", "sac", "sb3_td3", "floor", "matmul_gflops", "threads", "machine"}
+    assert set(data) == keys
     assert set(data["floor"]) == {"td3", "sac"} and set(data["floor"]["sac"]) == {"1", "2"}
 
 
