@@ -1,14 +1,17 @@
-"""Compiled ray casting for :class:`~navbench.envs.geometry.ObstacleCells` (the lattice room's
-cylinders), one ray at a time, with numba.
+"""Compiled ray casting, clearance and spawn search for
+:class:`~navbench.envs.geometry.ObstacleCells` (the lattice room's cylinders), one ray or point
+at a time, with numba.
 
 Each ray walks the cells it crosses in order (Amanatides-Woo, as the numpy code does in whole
 array passes) and tests each cell's cylinders with the numpy code's floating-point operations
 in its order (no fast-math, numpy's error model), so every distance within the ray's range is
-the numpy code's bit for bit (tested on thousands of random rays); where the numpy code's
-working set carries a finished ray a few cells on, it may report a farther hit beyond the
-range where this says none, and both mean "nothing within range" (the readings are clipped to
-it). Why compiled: the numpy traversal costs the longest ray's cell count in passes of a
-dozen array operations each; here each ray stops at its own hit.
+the numpy code's bit for bit (tested on thousands of random rays). Beyond the range the two
+may say "none" differently (the numpy code's working set carries a finished ray a few cells
+on and may report a farther hit; it scores a cylinder behind the ray at its distance plus
+1e300, which this leaves out): both are above the range, and the readings are clipped to it.
+Clearance and the spawn search give the numpy code's numbers exactly. Why compiled: the numpy
+traversal costs the longest ray's cell count in passes of a dozen array operations each; here
+each ray stops at its own hit, and a miss costs no square root.
 """
 
 from __future__ import annotations
@@ -42,10 +45,11 @@ def _cast(table, slots, nx_padded, ny_padded, pad, h, r2, limit, max_cells, robo
             ocx = table[k, 0] - ox
             ocy = table[k, 1] - oy
             b = ocx * dx + ocy * dy
-            t = b - math.sqrt(b * b - (ocx * ocx + ocy * ocy - r2))  # NaN: a miss
-            t += _NEVER * (1.0 if t < 0.0 else 0.0)  # behind: never the nearest
-            if t < best:
-                best = t
+            disc = b * b - (ocx * ocx + ocy * ocy - r2)
+            if disc >= 0.0:  # else the numpy code's NaN: a miss
+                t = b - math.sqrt(disc)
+                if 0.0 <= t < best:  # behind (numpy: t + NEVER) is beyond any range
+                    best = t
         if min(next_x, next_y) > min(best, limit):
             break
         if next_x < next_y:
