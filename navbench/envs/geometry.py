@@ -162,7 +162,8 @@ class ObstacleCells:
         self.nx_padded = self.nx + 2 * self.pad
         self.ny_padded = self.ny + 2 * self.pad
         self.slots = 1
-        #: whether ray casting runs compiled (:mod:`~navbench.envs.cell_kernels`); False: numpy
+        #: whether ray casting, clearance and the spawn search run compiled
+        #: (:mod:`~navbench.envs.cell_kernels`, the same numbers); False: numpy
         self.compiled = True
         self._cells = np.full((num_robots, self.nx_padded, self.ny_padded, 1, 2), EMPTY_SLOT)
 

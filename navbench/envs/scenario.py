@@ -213,10 +213,10 @@ class ScenarioSampler:
 
         Returns ``(found (B,), starts (B, 2), goals (B, 2))``; rows not found are meaningless.
         """
-        width, height = self.config.arena_size
-        m = self.margin
         if self.cells.compiled and cell_kernels.AVAILABLE and not any(fixed):
             return self._first_valid_pairs_compiled(robots, uniforms)
+        width, height = self.config.arena_size
+        m = self.margin
         u = uniforms.reshape(len(robots), SPAWN_PAIRS, 4)
         # planes (B, P) of start x, start y, goal x, goal y (whole planes: fast broadcasting)
         pairs = np.empty((4, len(robots), SPAWN_PAIRS))

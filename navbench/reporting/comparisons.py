@@ -29,7 +29,7 @@ from __future__ import annotations
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from scipy import stats
@@ -45,7 +45,7 @@ from navbench.reporting.bootstrap import (
 )
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.pairing import MIN_SEEDS_FOR_IMPROVEMENT, paired, resolve_label
-from navbench.reporting.retention import drop_difference, drops
+from navbench.reporting.retention import DropDifference, drop_difference
 from navbench.reporting.seed_tests import agree_about_zero, permutation_p, welch_interval
 
 #: The scopes of a comparison, in report order.
@@ -152,21 +152,8 @@ def compare(
         scores_b.append(rb)
         point_a.append(sa.mean(axis=1))
         point_b.append(sb.mean(axis=1))
-    key_tests = f"{key}|seeds"
-    scores_of_a, scores_of_b = np.mean(point_a, axis=0), np.mean(point_b, axis=0)
-    second = {
-        "welch": welch_interval(scores_of_a, scores_of_b),
-        "p_permutation": permutation_p(scores_of_a, scores_of_b, key_tests),
-    }
+    scores = (np.mean(point_a, axis=0), np.mean(point_b, axis=0))
     drop = drop_difference(a, b, tasks, (seeds_a, seeds_b), replicates)
-    if drop is not None:
-        drops_a = np.mean([drops(a, t, seeds_a) for t in tasks], axis=0)
-        drops_b = np.mean([drops(b, t, seeds_b) for t in tasks], axis=0)
-        second |= {
-            "drop_difference": drop,
-            "drop_welch": welch_interval(drops_a, drops_b),
-            "drop_p": permutation_p(drops_a, drops_b, f"{key_tests}|drop"),
-        }
     return Comparison(
         a.label,
         b.label,
@@ -179,8 +166,27 @@ def compare(
         task_mean(improvements, 1.0),
         _iqm(point_a, scores_a),
         _iqm(point_b, scores_b),
-        **second,
+        **_second_tests(scores, drop, f"{key}|seeds"),
     )
+
+
+def _second_tests(
+    scores: tuple[np.ndarray, np.ndarray], drop: DropDifference | None, key: str
+) -> dict[str, Any]:
+    """The :class:`Comparison` fields of the second test: Welch's interval and the permutation
+    p-value of the per-seed scores, and with ``drop`` the drop difference and the same test of
+    the per-seed drops (the permutations' generators seeded by ``key``)."""
+    out: dict[str, Any] = {
+        "welch": welch_interval(*scores),
+        "p_permutation": permutation_p(*scores, key),
+    }
+    if drop is not None:
+        out |= {
+            "drop_difference": drop.estimate,
+            "drop_welch": welch_interval(drop.drops_a, drop.drops_b),
+            "drop_p": permutation_p(drop.drops_a, drop.drops_b, f"{key}|drop"),
+        }
+    return out
 
 
 def compare_pairs(

@@ -95,10 +95,14 @@ def retention_rows(rows: Sequence[RowOutcomes], replicates: int = REPLICATES) ->
     ]
 
 
-def drops(row: RowOutcomes, cond: Condition, seeds: Sequence[str]) -> np.ndarray:
-    """Each of ``seeds``' drop in ``cond`` (0-1: clean success minus success under ``cond``
-    on the same scenarios)."""
-    return row.success(reference(cond), seeds).mean(axis=1) - row.success(cond, seeds).mean(1)
+@dataclass(frozen=True)
+class DropDifference:
+    """A's drop minus B's (pp, with its 95 % interval) and each seed's own drop (0-1, mean over
+    the tasks), the second test's observations."""
+
+    estimate: Estimate
+    drops_a: np.ndarray
+    drops_b: np.ndarray
 
 
 def drop_difference(
@@ -107,26 +111,29 @@ def drop_difference(
     tasks: Sequence[Condition],
     seeds: tuple[Sequence[str], Sequence[str]],
     replicates: int = REPLICATES,
-) -> Estimate | None:
+) -> DropDifference | None:
     """A's drop minus B's (pp), mean over ``tasks``, by the given seeds of each, with its 95 %
     interval (seeds drawn once per replicate for every task, each task's scenarios once for
-    both rows and both conditions); None unless both rows have every task's clean reference on
-    the same scenarios."""
+    both rows and both conditions), and each seed's drop; None unless both rows have every
+    task's clean reference on the same scenarios."""
     if not tasks or not all(has_reference(r, t) for r in (a, b) for t in tasks):
         return None
     rng = np.random.default_rng(zlib.crc32(f"drop|{a.label}|{b.label}|{tasks}".encode()))
     picks = [seed_draws(len(s), replicates, rng) for s in seeds]
     per_task = []
+    per_seed: tuple[list[np.ndarray], list[np.ndarray]] = ([], [])
     for cond in tasks:
         weights = scenario_weights(a.played(cond), replicates, rng)
         drawn, point = [], []
-        for row, chosen, pick in zip((a, b), seeds, picks, strict=True):
+        for row, chosen, pick, mine in zip((a, b), seeds, picks, per_seed, strict=True):
             clean, under = row.success(reference(cond), chosen), row.success(cond, chosen)
             rates = drawn_rates(clean, weights, pick) - drawn_rates(under, weights, pick)
             drawn.append(rates.mean(axis=1))
             point.append(clean.mean() - under.mean())
+            mine.append(clean.mean(axis=1) - under.mean(axis=1))
         per_task.append((drawn[0] - drawn[1], point[0] - point[1]))
-    return task_mean(per_task, 100.0)
+    drops_a, drops_b = (np.mean(mine, axis=0) for mine in per_seed)
+    return DropDifference(task_mean(per_task, 100.0), drops_a, drops_b)
 
 
 def _ratio(replicates: np.ndarray, point: float) -> Estimate:

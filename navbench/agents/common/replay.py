@@ -31,7 +31,7 @@ class PopulationReplay:
         device: where the transitions live (the generators stay on the CPU).
         perturb: per agent, its :class:`~navbench.agents.common.replay_noise.ReplayNoise`
             (what it perturbs and whether it clips); default: every component, unclipped, at
-            ``perturb_std``.
+            ``perturb_std`` (which ``perturb``, when given, replaces).
     """
 
     def __init__(
@@ -49,8 +49,7 @@ class PopulationReplay:
         self.device = torch.device(device or "cpu")
         self.capacity = capacity
         self.generators = list(generators)
-        self.perturb_std = [float(s) for s in perturb_std]
-        self.perturb = list(perturb or [ReplayNoise(std) for std in self.perturb_std])
+        self.perturb = list(perturb or [ReplayNoise(float(std)) for std in perturb_std])
         self.obs = torch.zeros(agents, capacity, obs_dim, device=self.device)
         self.next_obs = torch.zeros(agents, capacity, obs_dim, device=self.device)
         self.action = torch.zeros(agents, capacity, act_dim, device=self.device)
@@ -72,10 +71,10 @@ class PopulationReplay:
             raise ValueError(
                 f"buffer_size: {self.capacity} is smaller than one step's {m} transitions"
             )
-        if any(std > 0.0 for std in self.perturb_std):
+        if any(noise.std > 0.0 for noise in self.perturb):
             obs, next_obs = obs.clone(), next_obs.clone()
-            for k, (std, noise) in enumerate(zip(self.perturb_std, self.perturb, strict=True)):
-                if std > 0.0:
+            for k, noise in enumerate(self.perturb):
+                if noise.std > 0.0:
                     noise.apply(obs[k], self.generators[k])
                     noise.apply(next_obs[k], self.generators[k])
         end = self.position + m
@@ -112,6 +111,11 @@ class PopulationReplay:
         capacity = configs[0].buffer_size
         stds = [n.std for n in noise]
         return cls(len(configs), capacity, obs_dim, act_dim, streams, stds, device, noise)
+
+    @property
+    def perturb_std(self) -> list[float]:
+        """Each agent's replay-noise std (observation units; 0: stored unchanged)."""
+        return [noise.std for noise in self.perturb]
 
     def ready(self, learning_starts: int) -> bool:
         """Whether at least ``learning_starts`` (and at least one) transitions are stored."""
