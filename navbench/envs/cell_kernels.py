@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from navbench.envs.compiled import AVAILABLE, _jit, _loop, prange, use_threads
+from navbench.compiled import AVAILABLE, _jit, _loop, prange, use_threads
 
 __all__ = ["AVAILABLE", "cast_rays", "use_threads"]
 

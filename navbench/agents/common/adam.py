@@ -4,8 +4,10 @@ The arithmetic is ``torch.optim.Adam``'s (single-tensor path, default betas and 
 that the learning rate may differ along the member axis; it is elementwise, so members are
 updated independently of each other.
 
-The moments live in flat buffers and a step is ten in-place whole-buffer operations (multi-
-threaded; nothing is allocated when the gradients are written into :attr:`grads`). Parameters
+The moments live in flat buffers and a step is three whole-buffer passes on a CPU (the compiled
+loops of :mod:`~navbench.agents.common.adam_kernels` around torch's square root, with torch's
+operations' numbers) or ten in-place torch operations elsewhere (nothing is allocated when the
+gradients are written into :attr:`grads`). Parameters
 that are adjacent views of one tensor -- every
 :class:`~navbench.agents.common.networks.StackedMLP` -- are updated in that tensor directly;
 any other list of tensors is gathered into a buffer and written back.
@@ -26,6 +28,9 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor
 
+from navbench.agents.common import adam_kernels
+from navbench.agents.common.adam_kernels import matches_torch
+
 
 def flat_view(tensors: Sequence[Tensor]) -> Tensor | None:
     """The 1-D tensor whose consecutive pieces are exactly ``tensors`` (contiguous and adjacent
@@ -43,6 +48,9 @@ def flat_view(tensors: Sequence[Tensor]) -> Tensor | None:
     return base.as_strided((offset - first.storage_offset(),), (1,), first.storage_offset())
 
 
+#: The steps' torch operations (other devices, or where the compiled passes differ from them).
+_TORCH_PASSES = (adam_kernels.torch_moments, adam_kernels.torch_apply)
+_FUSED_PASSES = (adam_kernels.moments, adam_kernels.apply)
 #: Steps between two flushes of subnormal moments to zero.
 FLUSH_EVERY = 16
 #: The smallest normal float32: Adam's zero second moments are raised to it before the sqrt.
@@ -101,6 +109,8 @@ class StackedAdam:
         # the second moment; raising them to _TINY first costs one cheap pass and no change
         self._raise_zeros = zero_safe(eps, betas[1])
         self._grad_views = self._split(self._grad)
+        #: whether a step runs as adam_kernels' compiled passes (same numbers, fewer passes)
+        self._fused = like.device.type == "cpu" and like.dtype == torch.float32 and matches_torch()
 
     @property
     def lr(self) -> Tensor:
@@ -146,23 +156,16 @@ class StackedAdam:
         if grads is not None:
             torch.cat([g.reshape(-1) for g in grads], out=grad)
         m, v, denom, ratio = self._exp_avg, self._exp_avg_sq, self._scratch, self._ratio
-        if self.step_count % FLUSH_EVERY == 0:
-            for moment in (m, v):
-                moment.masked_fill_(moment.abs() < _TINY, 0.0)
-        m.lerp_(grad, 1.0 - beta1)
-        v.mul_(beta2).addcmul_(grad, grad, value=1.0 - beta2)
-        if self._raise_zeros:
-            torch.clamp_min(v, _TINY, out=denom).sqrt_()
-        else:
-            torch.sqrt(v, out=denom)
-        denom.div_(bias2_sqrt).add_(self.eps)
-        torch.div(m, denom, out=ratio)
-        ratio.mul_(self._lr_flat)
-        if self._flat_params is not None:
-            self._flat_params.add_(ratio, alpha=-1.0 / bias1)
-            return
-        for p, piece in zip(self.params, self._split(ratio), strict=True):
-            p.add_(piece, alpha=-1.0 / bias1)
+        flush = self.step_count % FLUSH_EVERY == 0
+        moments, apply = _FUSED_PASSES if self._fused else _TORCH_PASSES
+        moments(grad, m, v, denom, self.betas, _TINY, flush, self._raise_zeros)
+        denom.sqrt_()
+        flat, alpha = self._flat_params, -1.0 / bias1
+        apply(denom, m, self._lr_flat, ratio if flat is None else flat, bias2_sqrt, self.eps,
+              alpha, flat is not None)  # fmt: skip
+        if flat is None:
+            for p, piece in zip(self.params, self._split(ratio), strict=True):
+                p.add_(piece, alpha=alpha)
 
     def state_dict(self) -> dict[str, object]:
         """Moments, step count and learning rates (tensors and ints only)."""

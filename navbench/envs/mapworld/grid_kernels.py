@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from navbench.envs.compiled import (  # noqa: F401 (the map world's names since 0.4)
+from navbench.compiled import (  # noqa: F401 (the map world's names since 0.4)
     AVAILABLE,
     PARALLEL_MIN_ROBOTS,
     _jit,

@@ -1,0 +1,188 @@
+"""Adam's elementwise passes fused into two compiled loops, with torch's rounding.
+
+:class:`~navbench.agents.common.adam.StackedAdam` written as torch operations makes ten passes
+over buffers as long as all the parameters; from K = 8 agents those passes were the largest
+single item of a training step. Here a step is three passes: :func:`moments` (the subnormal
+flush, the first and second moments and the clamp before the square root, in one loop),
+torch's own ``sqrt_`` (kept: torch's CPU square root is not the correctly rounded one on every
+build, so it is not rewritten), and :func:`apply` (bias corrections, the ratio, the per-member
+learning rate and the weight update, in one loop).
+
+Each element gets the operations torch's CPU kernels do, in their order and with their
+rounding: ``lerp_`` with a weight under 0.5 is ``fma(w, end - self, self)``, ``addcmul_`` is
+``fma(value * t1, t2, self)``, ``add_(x, alpha)`` is ``fma(x, alpha, self)``; scalars are
+rounded to float32 first, as torch does for a float32 tensor. Whether this machine's torch
+rounds that way is checked once per process on a probe (:func:`matches_torch`); where it does
+not (another build, another CPU), :class:`StackedAdam` keeps its torch operations. Elementwise,
+so member ``m``'s numbers never depend on the other members or on where its slice starts. The
+loops run on one thread: numba's threads beside torch's slowed a K = 8 step down.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+from typing import Any
+
+import numpy as np
+import torch
+
+from navbench.compiled import AVAILABLE
+
+if AVAILABLE:
+    from numba import njit, types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
+        """``a * b + c`` rounded once (float32): the fused multiply-add torch's kernels use."""
+        sig = types.float32(types.float32, types.float32, types.float32)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.fma(*args)
+
+        return sig, codegen
+
+    def _moments(grad, m, v, denom, weight, beta2, value, tiny, flush, raise_zeros):  # type: ignore[no-untyped-def]
+        zero = np.float32(0.0)
+        for i in range(grad.size):
+            mi, vi, g = m[i], v[i], grad[i]
+            if flush:  # masked_fill_(abs() < tiny, 0)
+                if abs(mi) < tiny:
+                    mi = zero
+                if abs(vi) < tiny:
+                    vi = zero
+            mi = _fma(weight, g - mi, mi)  # m.lerp_(g, weight)
+            vi = _fma(value * g, g, vi * beta2)  # v.mul_(beta2).addcmul_(g, g, value)
+            m[i], v[i] = mi, vi
+            denom[i] = tiny if raise_zeros and vi < tiny else vi  # clamp_min (NaN stays NaN)
+
+    def _apply(denom, m, lr, out, bias2_sqrt, eps, alpha, accumulate):  # type: ignore[no-untyped-def]
+        for i in range(out.size):
+            ratio = (m[i] / (denom[i] / bias2_sqrt + eps)) * lr[i]
+            out[i] = _fma(ratio, alpha, out[i]) if accumulate else ratio
+
+    _moments_kernel = njit(cache=True, error_model="numpy")(_moments)
+    _apply_kernel = njit(cache=True, error_model="numpy")(_apply)
+
+
+def _f32(x: float) -> np.float32:
+    return np.float32(x)
+
+
+def moments(
+    grad: torch.Tensor,
+    m: torch.Tensor,
+    v: torch.Tensor,
+    denom: torch.Tensor,
+    betas: tuple[float, float],
+    tiny: float,
+    flush: bool,
+    raise_zeros: bool,
+) -> None:
+    """Update the moments ``m``, ``v`` in place from ``grad`` (after flushing moments below
+    ``tiny`` to zero when ``flush``) and write ``v`` (raised to ``tiny`` when ``raise_zeros``)
+    into ``denom``, ready for its square root. All flat float32 CPU tensors of one length."""
+    beta1, beta2 = betas
+    arrays = (t.numpy() for t in (grad, m, v, denom))
+    scalars = (_f32(1.0 - beta1), _f32(beta2), _f32(1.0 - beta2), _f32(tiny))
+    _moments_kernel(*arrays, *scalars, flush, raise_zeros)
+
+
+def apply(
+    denom: torch.Tensor,
+    m: torch.Tensor,
+    lr: torch.Tensor,
+    out: torch.Tensor,
+    bias2_sqrt: float,
+    eps: float,
+    alpha: float,
+    accumulate: bool,
+) -> None:
+    """With ``denom`` holding ``sqrt(v)``: ``out += alpha * lr * m / (denom / bias2_sqrt +
+    eps)`` when ``accumulate`` (``out``: the flat parameters), else ``out = lr * m / (...)``.
+    Flat float32 CPU tensors of one length."""
+    arrays = (t.numpy() for t in (denom, m, lr, out))
+    _apply_kernel(*arrays, _f32(bias2_sqrt), _f32(eps), _f32(alpha), accumulate)
+
+
+def torch_moments(
+    grad: torch.Tensor,
+    m: torch.Tensor,
+    v: torch.Tensor,
+    denom: torch.Tensor,
+    betas: tuple[float, float],
+    tiny: float,
+    flush: bool,
+    raise_zeros: bool,
+) -> None:
+    """:func:`moments` as the torch operations it stands for (the reference, and the path on
+    other devices or where :func:`matches_torch` is False)."""
+    beta1, beta2 = betas
+    if flush:
+        for moment in (m, v):
+            moment.masked_fill_(moment.abs() < tiny, 0.0)
+    m.lerp_(grad, 1.0 - beta1)
+    v.mul_(beta2).addcmul_(grad, grad, value=1.0 - beta2)
+    if raise_zeros:
+        torch.clamp_min(v, tiny, out=denom)
+    else:
+        denom.copy_(v)
+
+
+def torch_apply(
+    denom: torch.Tensor,
+    m: torch.Tensor,
+    lr: torch.Tensor,
+    out: torch.Tensor,
+    bias2_sqrt: float,
+    eps: float,
+    alpha: float,
+    accumulate: bool,
+) -> None:
+    """:func:`apply` as the torch operations it stands for (``denom`` is used as scratch)."""
+    denom.div_(bias2_sqrt).add_(eps)
+    ratio = torch.div(m, denom, out=denom).mul_(lr)
+    if accumulate:
+        out.add_(ratio, alpha=alpha)
+    else:
+        out.copy_(ratio)
+
+
+def reference_step(
+    fused: bool, params: torch.Tensor, state: tuple[torch.Tensor, ...], step: int, flush: bool
+) -> None:
+    """One Adam step (default betas and eps) of flat ``params`` with ``state = (grad, m, v,
+    denom, lr)``, through the compiled passes (``fused``) or the torch operations."""
+    grad, m, v, denom, lr = state
+    tiny = torch.finfo(torch.float32).tiny
+    first, second = (moments, apply) if fused else (torch_moments, torch_apply)
+    first(grad, m, v, denom, (0.9, 0.999), tiny, flush, True)
+    denom.sqrt_()
+    bias2_sqrt = math.sqrt(1.0 - 0.999**step)
+    second(denom, m, lr, params, bias2_sqrt, 1e-8, -1.0 / (1.0 - 0.9**step), True)
+
+
+@cache
+def matches_torch() -> bool:
+    """Whether the compiled passes give torch's operations' numbers bit for bit on this
+    machine: a few steps on a probe of random values, zeros and subnormals, its length not a
+    multiple of any vector width, both sides from the same start (about 10 ms, once)."""
+    if not AVAILABLE:
+        return False
+    size = 4_099
+    generator = torch.Generator().manual_seed(0)
+    start = torch.randn(size, generator=generator) * 0.1
+    lr = torch.full((size,), 1e-3)
+    lr[size // 3 :] = 3e-4
+    sides = []
+    for fused in (True, False):
+        params = start.clone()
+        grad, m, v, denom = (torch.zeros(size) for _ in range(4))
+        gen = torch.Generator().manual_seed(1)
+        for step in range(1, 5):
+            grad.copy_(torch.randn(size, generator=gen) * 1e-2)
+            grad[:97], grad[97:131] = 0.0, 1e-37  # ReLUs that never fire; subnormal moments
+            reference_step(fused, params, (grad, m, v, denom, lr), step, flush=step == 3)
+        sides.append((params, m, v))
+    return all(torch.equal(a, b) for a, b in zip(*sides, strict=True))
