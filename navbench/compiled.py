@@ -33,7 +33,10 @@ PARALLEL_MIN_ROBOTS = 1024
 def use_threads(robots: int) -> None:
     """Let the next kernel call for ``robots`` robots (each with its rays) spread them over
     numba's threads: one thread below :data:`PARALLEL_MIN_ROBOTS`, all of them
-    (``NUMBA_NUM_THREADS``, default the CPU count) from there."""
+    (``NUMBA_NUM_THREADS``, default the CPU count) from there. Set only when it changes (a
+    setting costs a few microseconds, as much as a small kernel call)."""
     if numba is not None:
         many = robots >= PARALLEL_MIN_ROBOTS
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if many else 1)
+        threads = numba.config.NUMBA_NUM_THREADS if many else 1
+        if numba.get_num_threads() != threads:
+            numba.set_num_threads(threads)

@@ -1,4 +1,4 @@
-"""Compiled ray casting, clearance and spawn search for
+"""Compiled ray casting, swept-disc contact, clearance and spawn search for
 :class:`~navbench.envs.geometry.ObstacleCells` (the lattice room's cylinders), one ray or point
 at a time, with numba.
 
@@ -9,9 +9,12 @@ the numpy code's bit for bit (tested on thousands of random rays). Beyond the ra
 may say "none" differently (the numpy code's working set carries a finished ray a few cells
 on and may report a farther hit; it scores a cylinder behind the ray at its distance plus
 1e300, which this leaves out): both are above the range, and the readings are clipped to it.
-Clearance and the spawn search give the numpy code's numbers exactly. Why compiled: the numpy
-traversal costs the longest ray's cell count in passes of a dozen array operations each; here
-each ray stops at its own hit, and a miss costs no square root.
+Swept contact, clearance and the spawn search give the numpy code's numbers exactly; the
+kernels ending in ``_in_box`` and :func:`cast_fans` add the arena's walls as
+:mod:`~navbench.envs.arena` does in numpy. Why compiled: the numpy traversal costs the longest
+ray's cell count in passes of a dozen array operations each; here each ray stops at its own
+hit, and a miss costs no square root; and a small world's step is a few kernel calls instead of
+dozens of numpy calls on arrays of a few robots.
 """
 
 from __future__ import annotations
@@ -110,6 +113,88 @@ def clearance(table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots
         )  # fmt: skip
 
 
+@_jit
+def _swept_at(
+    table,
+    slots,
+    nx_padded,
+    ny_padded,
+    pad,
+    nx,
+    ny,
+    h,
+    r2,
+    robot,
+    px,
+    py,
+    ux,
+    uy,
+    length,
+    disc_radius,
+    n_off,
+):  # type: ignore[no-untyped-def]
+    x_lo = min(px, px + ux * length) - disc_radius
+    y_lo = min(py, py + uy * length) - disc_radius
+    ix0 = min(max(math.floor(x_lo / h), -pad), nx + pad - n_off)
+    iy0 = min(max(math.floor(y_lo / h), -pad), ny + pad - n_off)
+    base = robot * nx_padded
+    best = math.inf
+    for a in range(n_off):
+        for b in range(n_off):
+            row = (base + ix0 + a + pad) * ny_padded + iy0 + b + pad
+            for s in range(slots):
+                k = row * slots + s
+                ocx = table[k, 0] - px
+                ocy = table[k, 1] - py
+                along = ocx * ux + ocy * uy
+                c = ocx * ocx + ocy * ocy - r2
+                disc = along * along - c
+                if c <= 0.0:  # already touching
+                    t = 0.0
+                elif disc >= 0.0 and along >= 0.0:
+                    t = along - math.sqrt(disc)
+                else:
+                    t = math.inf
+                if t < best:
+                    best = t
+    return best if best <= length else math.inf
+
+
+@_loop
+def swept_contact(
+    table,
+    slots,
+    nx_padded,
+    ny_padded,
+    pad,
+    nx,
+    ny,
+    h,
+    radius,
+    robots,
+    px,
+    py,
+    ux,
+    uy,
+    length,
+    disc_radius,
+    max_length,
+    out,
+):  # type: ignore[no-untyped-def]
+    """Distance (m) a disc of ``disc_radius`` of robot ``robots[i]``'s world travels from
+    ``(px, py)`` along the unit vector ``(ux, uy)`` before touching a cylinder, ``inf`` if it
+    covers ``length`` (at most ``max_length``) without contact, into ``out``: the cylinders of
+    the block of cells the numpy code searches, with its operations (so the same number)."""
+    reach = radius + disc_radius
+    r2 = reach * reach
+    n_off = math.floor((max_length + 2.0 * disc_radius) / h) + 2
+    for i in prange(out.size):
+        out[i] = _swept_at(
+            table, slots, nx_padded, ny_padded, pad, nx, ny, h, r2,
+            robots[i], px[i], py[i], ux[i], uy[i], length[i], disc_radius, n_off,
+        )  # fmt: skip
+
+
 @_loop
 def first_valid_pairs(
     table,
@@ -156,6 +241,77 @@ def first_valid_pairs(
             found[i] = True
             pairs[i, 0], pairs[i, 1], pairs[i, 2], pairs[i, 3] = sx, sy, gx, gy
             break
+
+
+@_jit
+def _fmax(a, b):  # type: ignore[no-untyped-def]
+    return a if a >= b or b != b else b  # np.fmax: a NaN loses
+
+
+@_jit
+def _box_exit(ox, oy, dx, dy, x0, x1, y0, y1):  # type: ignore[no-untyped-def]
+    """geometry.ray_box_exit for one ray, with its operations."""
+    tx = _fmax((x1 - ox) / dx, (x0 - ox) / dx)
+    ty = _fmax((y1 - oy) / dy, (y0 - oy) / dy)
+    t = tx if tx <= ty else ty
+    return t if t >= 0.0 else 0.0
+
+
+@_loop
+def cast_fans(
+    table, slots, nx_padded, ny_padded, pad, h, r2, limit, max_cells, robots, ox, oy, dx, dy,
+    x0, x1, y0, y1, out,
+):  # type: ignore[no-untyped-def]  # fmt: skip
+    """Distance (m) along ray ``j`` of robot ``i``'s fan (origin ``ox[i], oy[i]`` inside the
+    box, unit direction ``dx[i, j], dy[i, j]``) to the nearest cylinder of robot
+    ``robots[i]``'s world or wall of the box ``[x0, x1] x [y0, y1]``, into ``out[i, j]``."""
+    for i in prange(robots.size):
+        for j in range(dx.shape[1]):
+            t = _cast(
+                table, slots, nx_padded, ny_padded, pad, h, r2, limit, max_cells,
+                robots[i], ox[i], oy[i], dx[i, j], dy[i, j],
+            )  # fmt: skip
+            wall = _box_exit(ox[i], oy[i], dx[i, j], dy[i, j], x0, x1, y0, y1)
+            out[i, j] = t if t <= wall else wall
+
+
+@_loop
+def swept_contact_in_box(
+    table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots, px, py, ux, uy, length,
+    disc_radius, max_length, x0, x1, y0, y1, out,
+):  # type: ignore[no-untyped-def]  # fmt: skip
+    """:func:`swept_contact`, or the distance to the walls of the box ``[x0, x1] x [y0, y1]``
+    (the disc centre's box) where that is nearer, into ``out``."""
+    reach = radius + disc_radius
+    r2 = reach * reach
+    n_off = math.floor((max_length + 2.0 * disc_radius) / h) + 2
+    for i in prange(out.size):
+        t = _swept_at(
+            table, slots, nx_padded, ny_padded, pad, nx, ny, h, r2,
+            robots[i], px[i], py[i], ux[i], uy[i], length[i], disc_radius, n_off,
+        )  # fmt: skip
+        wall = _box_exit(px[i], py[i], ux[i], uy[i], x0, x1, y0, y1)
+        out[i] = t if t <= wall else wall
+
+
+@_loop
+def clearance_in_box(
+    table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots, px, py, cap, width,
+    height, out,
+):  # type: ignore[no-untyped-def]  # fmt: skip
+    """:func:`clearance`, or the distance to the walls of ``[0, width] x [0, height]`` where
+    that is nearer, into ``out``."""
+    n_off = math.floor(2.0 * cap / h) + 2
+    for i in prange(out.size):
+        x, y = px[i], py[i]
+        d = _clearance_at(
+            table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius,
+            robots[i], x, y, cap, n_off,
+        )  # fmt: skip
+        across = x if x <= width - x else width - x
+        along = y if y <= height - y else height - y
+        wall = across if across <= along else along
+        out[i] = d if d <= wall else wall
 
 
 def _layout(cells: Any) -> tuple[Any, ...]:

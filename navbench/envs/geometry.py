@@ -32,8 +32,6 @@ FloatArray = NDArray[np.float64]
 EMPTY_SLOT = 1.0e6
 #: Ray-cylinder tests below which a ray is tested against all of its robot's cells at once.
 BRUTE_FORCE_TESTS = 20_000
-#: Points below which a clearance query stays in numpy (a call's fixed cost exceeds its work).
-COMPILED_MIN_POINTS = 8
 #: Length standing in for "never" along an axis a ray does not move on (finite, so 0 * it = 0).
 NEVER = 1.0e300
 
@@ -301,8 +299,6 @@ class ObstacleCells:
         robots, ox, oy, dx, dy = (
             np.broadcast_to(a, shape).ravel() for a in (robots, ox, oy, dx, dy)
         )
-        if ox.size * self.nx * self.ny * self.slots <= BRUTE_FORCE_TESTS:
-            return self._cast_rays_all_cells(robots, ox, oy, dx, dy).reshape(shape)
         if self.compiled and cell_kernels.AVAILABLE:
             out = np.empty(ox.size)
             flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (ox, oy, dx, dy)]
@@ -310,6 +306,8 @@ class ObstacleCells:
             args = cell_kernels.kernel_args(self, max_range)
             cell_kernels.cast_rays(*args, robots.astype(np.int64), *flat, out)
             return out.reshape(shape)
+        if ox.size * self.nx * self.ny * self.slots <= BRUTE_FORCE_TESTS:
+            return self._cast_rays_all_cells(robots, ox, oy, dx, dy).reshape(shape)
         return self._cast_rays_traversal(robots, ox, oy, dx, dy, max_range).reshape(shape)
 
     def _cast_rays_traversal(
@@ -407,6 +405,14 @@ class ObstacleCells:
         All arrays have shape ``(B,)``; ``max_length`` bounds every ``length`` (it sizes the block
         of cells searched).
         """
+        if self.compiled and cell_kernels.AVAILABLE:
+            out = np.empty(len(px))
+            cell_kernels.use_threads(len(px))
+            flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (px, py, ux, uy, length)]
+            owners = np.ascontiguousarray(robots, dtype=np.int64)
+            args = (*cell_kernels.clearance_args(self), owners, *flat, disc_radius, max_length)
+            cell_kernels.swept_contact(*args, out)
+            return out
         x_lo = np.minimum(px, px + ux * length) - disc_radius
         y_lo = np.minimum(py, py + uy * length) - disc_radius
         cx, cy = self._block_centres(robots, x_lo, y_lo, max_length + 2.0 * disc_radius)
@@ -419,7 +425,7 @@ class ObstacleCells:
         self, robots: NDArray[np.int64], px: FloatArray, py: FloatArray, cap: float
     ) -> FloatArray:
         """Distance (m) from each point to the nearest cylinder surface, capped at ``cap``."""
-        if self.compiled and cell_kernels.AVAILABLE and len(px) >= COMPILED_MIN_POINTS:
+        if self.compiled and cell_kernels.AVAILABLE:
             out = np.empty(len(px))
             cell_kernels.use_threads(len(px))
             flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (px, py)]

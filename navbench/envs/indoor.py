@@ -61,9 +61,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navbench.envs import arena
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.core_state import core_state, restore_core_state
-from navbench.envs.geometry import ObstacleCells, clamp, ray_box_exit, ray_circle_entry
+from navbench.envs.geometry import ObstacleCells, clamp, ray_circle_entry
 from navbench.envs.noise_streams import BlockDraws, make_generators
 from navbench.envs.scenario import Layouts, ScenarioBatch, ScenarioSampler
 
@@ -317,31 +318,24 @@ class IndoorNavCore:
         """Distance (m) a disc of ``radius`` in robot ``owners[i]``'s world travels from
         ``(px, py)`` along the unit vector ``(ux, uy)`` before touching a cylinder or a wall
         (``inf``: none within ``length``, itself at most ``max_length``)."""
-        width, height = self.config.arena_size
-        r = radius
-        return np.minimum(
-            self.cells.swept_contact(owners, px, py, ux, uy, length, r, max_length),
-            ray_box_exit(px, py, ux, uy, r, width - r, r, height - r),
-        )
+        size = self.config.arena_size
+        return arena.contact(self.cells, size, owners, px, py, ux, uy, length, radius, max_length)
 
     def _static_readings(
         self, idx: IntArray, xs: FloatArray, ys: FloatArray, dx: FloatArray, dy: FloatArray
     ) -> FloatArray:
-        """Range (m) along each ray ``(len(idx), n_rays)`` from ``(xs, ys)`` along ``(dx, dy)``
-        to the nearest cylinder or wall surface (may exceed the sensor's range)."""
-        width, height = self.config.arena_size
-        to_cylinder = self.cells.cast_rays(idx[:, None], xs, ys, dx, dy, self.config.sensor_range)
-        return np.minimum(to_cylinder, ray_box_exit(xs, ys, dx, dy, 0.0, width, 0.0, height))
+        """Range (m) along each ray ``(len(idx), n_rays)`` from ``(xs, ys)`` (``(len(idx), 1)``)
+        along ``(dx, dy)`` to the nearest cylinder or wall surface (may exceed the sensor's
+        range)."""
+        size, max_range = self.config.arena_size, self.config.sensor_range
+        return arena.readings(self.cells, size, idx, xs[:, 0], ys[:, 0], dx, dy, max_range)
 
     def _static_clearance(
         self, idx: IntArray, x: FloatArray, y: FloatArray, cap: float
     ) -> FloatArray:
         """Distance (m) from each point of robot ``idx[i]``'s world to the nearest cylinder or
         wall surface (exact up to ``cap``, at most about ``cap`` beyond)."""
-        width, height = self.config.arena_size
-        to_cylinders = self.cells.clearance(idx, x, y, cap)
-        to_walls = np.minimum(np.minimum(x, width - x), np.minimum(y, height - y))
-        return np.minimum(to_cylinders, to_walls)
+        return arena.clearance(self.cells, self.config.arena_size, idx, x, y, cap)
 
     # ------------------------------------------------------------------- moving obstacles
     def _moving_contact(

@@ -103,3 +103,38 @@ def test_compiled_spawn_pairs_are_the_numpy_ones():
     assert 0 < found.sum() < n - 20 and not found[:20].any()  # full lattices fail too
     np.testing.assert_array_equal(starts[found], starts_np[found])
     np.testing.assert_array_equal(goals[found], goals_np[found])
+
+
+@pytest.mark.parametrize("slots", ["lattice", "random"])
+def test_compiled_swept_contact_is_the_numpy_contact_bit_for_bit(slots):
+    """Steps of every length up to the longest, from points near and touching cylinders, on
+    lattice layouts (one cylinder per cell) and random ones (several per cell)."""
+    rng = np.random.default_rng(15)
+    n = 300
+    cells = ObstacleCells(n, 60.0, 60.0, 3.0, 1.0, reach=12.0)
+    if slots == "lattice":
+        sites = np.stack(np.meshgrid(*[np.arange(20) * 3 + 1.5] * 2, indexing="ij"))
+        sites = sites.reshape(2, -1).T
+        occupied = rng.random((n, len(sites))) < rng.uniform(0.1, 0.6, size=(n, 1))
+        cells.set_lattice(np.arange(n), occupied, sites, cells.lattice_shape(sites))
+    else:
+        layouts = [rng.uniform(-1.0, 61.0, size=(rng.integers(0, 300), 2)) for _ in range(n)]
+        cells.set_obstacles(np.arange(n), layouts)
+        assert cells.slots > 1
+    points = 6000
+    owners = rng.integers(0, n, points)
+    px, py = rng.uniform(0.3, 59.7, points), rng.uniform(0.3, 59.7, points)
+    psi = rng.uniform(-np.pi, np.pi, points)
+    ux, uy = np.cos(psi), np.sin(psi)
+    length = rng.uniform(0.0, 0.5, points)
+    length[:200] = 0.5  # the longest step
+    ux[200:300], uy[200:300] = 1.0, 0.0  # along an axis
+    args = (owners, px, py, ux, uy, length, 0.3, 0.5)
+    cells.compiled = True
+    compiled = cells.swept_contact(*args)
+    cells.compiled = False
+    reference = cells.swept_contact(*args)
+    cells.compiled = True
+    np.testing.assert_array_equal(compiled, reference)
+    hit = np.isfinite(reference)
+    assert 0.02 < hit.mean() < 0.9 and (reference[hit] == 0.0).any()  # contacts, some at once

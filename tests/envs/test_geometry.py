@@ -162,6 +162,7 @@ def test_few_rays_take_the_all_cells_path_with_the_same_results(monkeypatch):
     rng = np.random.default_rng(8)
     layouts = [rng.uniform(0.0, 60.0, size=(150, 2)) for _ in range(3)]
     cells = _cells(layouts, n=3)
+    cells.compiled = False  # the numpy paths
     ox, oy = rng.uniform(1, 59, (3, 1)), rng.uniform(1, 59, (3, 1))
     angles = rng.uniform(-math.pi, math.pi, (3, 12))
     args = (np.arange(3)[:, None], ox, oy, np.cos(angles), np.sin(angles), 10.0)
