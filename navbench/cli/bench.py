@@ -1,4 +1,5 @@
-"""``navbench bench env``, ``train`` and ``readme``: throughput tables (or JSON, or Markdown)."""
+"""``navbench bench env``, ``train``, ``run`` and ``readme``: throughput tables (or JSON, or
+Markdown)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from navbench.cli.app import bench_app, console, fail, parse_counts
+from navbench.cli.app import SetOption, bad_input, bench_app, console, fail, parse_counts
 
 
 @bench_app.command("env")
@@ -149,6 +150,56 @@ def profile_table(profile: dict[str, dict[str, float]], algo: str) -> Table:
     for name in [*phases, "other", "total"]:
         table.add_row(name, *[f"{profile[k].get(name, 0.0):.3f}" for k in sizes])
     return table
+
+
+@bench_app.command("run")
+def bench_run_command(
+    spec_file: Annotated[Path, typer.Argument(help="The run spec, e.g. examples/paper/td3.yaml.")],
+    seed: Annotated[int, typer.Option(help="The one seed trained.")] = 0,
+    episodes: Annotated[
+        int | None, typer.Option(min=1, help="Episodes (default: the spec's).")
+    ] = None,
+    sb3: Annotated[
+        bool, typer.Option(help="Then Stable-Baselines3 on as many robot-steps (TD3, DDPG).")
+    ] = True,
+    set_: SetOption = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
+) -> None:
+    """One seed of a spec trained end to end (validations, logging, checkpoints; a temporary
+    store), then Stable-Baselines3's TD3 or DDPG with the spec's settings on as many
+    robot-steps, one after the other: wall times and the ratio."""
+    from navbench.bench.end_to_end import SB3_ALGOS, bench_end_to_end
+    from navbench.bench.sb3 import SB3_MISSING, sb3_installed
+    from navbench.spec import load_spec
+
+    with bad_input():
+        spec = load_spec(spec_file, set_ or [])
+    if sb3 and not sb3_installed():
+        raise fail(f"--sb3: {SB3_MISSING}; or pass --no-sb3")
+    if sb3 and spec.algo.name not in SB3_ALGOS:
+        raise fail(
+            f"--sb3: SB3 runs {', '.join(SB3_ALGOS)} specs, not {spec.algo.name}; pass --no-sb3"
+        )
+    if not as_json:
+        console.print(f"[dim]training {spec_file} with seed {seed}, then SB3 (minutes)...[/]")
+    result = bench_end_to_end(spec, seed=seed, episodes=episodes, sb3=sb3)
+    if as_json:
+        print(json.dumps(result))
+        return
+    table = Table(
+        "trainer", "wall s", "robot-steps", "robot-steps/s", "vs SB3", title=str(spec_file)
+    )
+    for name in ("navbench", "sb3"):
+        if name in result:
+            side = result[name]
+            ratio = (
+                f"{result['speedup']:.2f}x" if name == "navbench" and "speedup" in result else ""
+            )
+            rate = side["robot_steps"] / side["seconds"]
+            table.add_row(
+                name, f"{side['seconds']:.1f}", f"{side['robot_steps']:,}", f"{rate:,.0f}", ratio
+            )
+    console.print(table)
 
 
 @bench_app.command("readme")

@@ -55,6 +55,8 @@ class TrainOutcome:
     artifact_uri: str = ""
     tracking_uri: str = ""
     episodes: list[int] = field(default_factory=list)
+    #: steps of the vector env taken so far (each moves every robot of every agent once)
+    vector_steps: int = 0
 
 
 def run_dir(spec: RunSpec, parent_id: str) -> Path:
@@ -138,6 +140,7 @@ class TrackedLoop:
             artifact_uri=self.tracker.get_run(self.parent).info.artifact_uri,
             tracking_uri=self.tracker.uri,
             episodes=[min(e, total) for e in self.trainer.progress.episodes],
+            vector_steps=self.trainer.progress.vector_steps,
         )
 
     def on_records(self, records: list[Any]) -> None:

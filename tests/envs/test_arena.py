@@ -56,7 +56,7 @@ def test_contact_is_the_numpy_contact():
     args = (owners, px, py, np.cos(psi), np.sin(psi), length, 0.3, 0.5)
     compiled, reference = _both(cells, arena.contact, *args)
     np.testing.assert_array_equal(compiled, reference)
-    assert (reference[:100] == 0.0).any() and 0.05 < np.isfinite(reference).mean()
+    assert (reference[:100] == 0.0).any() and np.isfinite(reference).mean() > 0.05
 
 
 def test_clearance_is_the_numpy_clearance():
