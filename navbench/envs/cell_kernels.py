@@ -26,7 +26,7 @@ from navbench.compiled import AVAILABLE, _jit, _loop, prange, use_threads
 
 __all__ = ["AVAILABLE", "cast_rays", "use_threads"]
 
-#: Length standing in for "never" along an axis a ray does not move on (geometry.NEVER).
+#: Length standing in for "never" along an axis a ray does not move on (cell_rays.NEVER).
 _NEVER = 1.0e300
 
 

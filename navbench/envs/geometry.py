@@ -24,16 +24,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from navbench.envs import cell_kernels
+from navbench.envs import cell_kernels, cell_rays
 
 FloatArray = NDArray[np.float64]
 
 #: Coordinate of the empty-slot sentinel: a cylinder this far away is never hit within range.
 EMPTY_SLOT = 1.0e6
-#: Ray-cylinder tests below which a ray is tested against all of its robot's cells at once.
-BRUTE_FORCE_TESTS = 20_000
-#: Length standing in for "never" along an axis a ray does not move on (finite, so 0 * it = 0).
-NEVER = 1.0e300
 
 
 def clamp(x: Any, low: Any, high: Any) -> Any:
@@ -86,36 +82,6 @@ def ray_box_exit(
         tx = np.fmax((x_max - ox) / dx, (x_min - ox) / dx)
         ty = np.fmax((y_max - oy) / dy, (y_min - oy) / dy)
     return np.maximum(np.minimum(tx, ty), 0.0)
-
-
-def _ray_hits(
-    cx: FloatArray,
-    cy: FloatArray,
-    ox: FloatArray,
-    oy: FloatArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    r2: float,
-) -> FloatArray:
-    """Ray-circle entry distances for origins outside every circle (radius**2 = ``r2``): a hit
-    has t >= 0; a miss gives NaN (skipped by ``np.fmin``), a circle behind a huge t."""
-    ocx = cx - ox
-    ocy = cy - oy
-    b = ocx * dx + ocy * dy
-    t = b - np.sqrt(b * b - (ocx * ocx + ocy * ocy - r2))
-    t += NEVER * (t < 0.0)  # arithmetic, not a mask: random masks branch badly
-    return t
-
-
-def _nearest_hit(
-    centres: FloatArray, ox: FloatArray, oy: FloatArray, dx: FloatArray, dy: FloatArray, r2: float
-) -> FloatArray:
-    """For rays ``(A,)`` and candidate centres ``(A, K, 2)``: the nearest hit of each ray
-    (``inf`` if none), as :func:`_ray_hits` over the candidates."""
-    t = _ray_hits(
-        centres[..., 0], centres[..., 1], ox[:, None], oy[:, None], dx[:, None], dy[:, None], r2
-    )
-    return np.fmin.reduce(t, axis=1, initial=np.inf)
 
 
 class ObstacleCells:
@@ -306,87 +272,9 @@ class ObstacleCells:
             args = cell_kernels.kernel_args(self, max_range)
             cell_kernels.cast_rays(*args, robots.astype(np.int64), *flat, out)
             return out.reshape(shape)
-        if ox.size * self.nx * self.ny * self.slots <= BRUTE_FORCE_TESTS:
-            return self._cast_rays_all_cells(robots, ox, oy, dx, dy).reshape(shape)
-        return self._cast_rays_traversal(robots, ox, oy, dx, dy, max_range).reshape(shape)
-
-    def _cast_rays_traversal(
-        self,
-        robots: NDArray[np.int64],
-        ox: FloatArray,
-        oy: FloatArray,
-        dx: FloatArray,
-        dy: FloatArray,
-        max_range: float,
-    ) -> FloatArray:
-        """:meth:`cast_rays` in numpy, flat rays: the cells' traversal as whole-array passes
-        (the reference of :mod:`~navbench.envs.cell_kernels`)."""
-        h = self.cell_size
-        ix = np.floor(ox / h).astype(np.int64)
-        iy = np.floor(oy / h).astype(np.int64)
-        # Working set, one row per quantity so that dropping finished rays is one take each.
-        # Steps along an axis the ray does not move on get a huge finite length (never taken,
-        # and 0 * length stays 0).
-        state = np.empty((9, ox.size))
-        state[0], state[1], state[2], state[3] = ox, oy, dx, dy
-        with np.errstate(divide="ignore", invalid="ignore"):
-            state[4] = np.where(dx != 0.0, ((ix + (dx > 0.0)) * h - ox) / dx, np.inf)
-            state[5] = np.where(dy != 0.0, ((iy + (dy > 0.0)) * h - oy) / dy, np.inf)
-            state[6] = np.where(dx != 0.0, h / np.abs(dx), NEVER)
-            state[7] = np.where(dy != 0.0, h / np.abs(dy), NEVER)
-        state[8] = np.inf  # nearest hit so far
-        moves = np.empty((4, ox.size), dtype=np.int64)
-        moves[0] = np.arange(ox.size)  # which ray
-        moves[1] = self.cell_row(robots, ix, iy)  # current cell
-        moves[3] = np.where(dy > 0.0, 1, -1)  # row change for a step along y
-        moves[2] = np.where(dx > 0.0, self.ny_padded, -self.ny_padded) - moves[3]
-        result = np.full(ox.size, np.inf)
-        slots = np.arange(self.slots)
-        table = self.table
-        r2 = self.radius * self.radius
-        limit = min(max_range, self.reach)
-        with np.errstate(invalid="ignore"):
-            for _ in range(self.max_ray_cells):
-                ox, oy, dx, dy, next_x, next_y, delta_x, delta_y, best = state
-                alive, row, move_x_minus_y, move_y = moves
-                if self.slots == 1:
-                    centres = np.take(table, row, axis=0)  # (A, 2)
-                    t = _ray_hits(centres[:, 0], centres[:, 1], ox, oy, dx, dy, r2)
-                else:
-                    centres = np.take(table, (row * self.slots)[:, None] + slots, axis=0)
-                    t = _nearest_hit(centres, ox, oy, dx, dy, r2)
-                np.fmin(best, t, out=best)
-                go_x = next_x < next_y
-                going = np.minimum(next_x, next_y) <= np.minimum(best, limit)
-                n_going = int(np.count_nonzero(going))
-                if n_going == 0:
-                    break
-                row += move_y + go_x * move_x_minus_y
-                next_x += go_x * delta_x
-                next_y += ~go_x * delta_y
-                if n_going < 0.6 * going.size:
-                    result[alive] = best
-                    keep = np.flatnonzero(going)
-                    state = np.take(state, keep, axis=1)
-                    moves = np.take(moves, keep, axis=1)
-        result[moves[0]] = state[8]
-        return result
-
-    def _cast_rays_all_cells(
-        self,
-        robots: NDArray[np.int64],
-        ox: FloatArray,
-        oy: FloatArray,
-        dx: FloatArray,
-        dy: FloatArray,
-    ) -> FloatArray:
-        """:meth:`cast_rays` for few rays: every ray against every slot of its robot's arena
-        cells (fewer numpy calls than the traversal; same hits)."""
-        pad = self.pad
-        inner = self._cells[robots, pad : pad + self.nx, pad : pad + self.ny]
-        centres = inner.reshape(len(robots), -1, 2)  # (A, C*S, 2)
-        with np.errstate(invalid="ignore"):
-            return _nearest_hit(centres, ox, oy, dx, dy, self.radius * self.radius)
+        if ox.size * self.nx * self.ny * self.slots <= cell_rays.BRUTE_FORCE_TESTS:
+            return cell_rays.cast_all_cells(self, robots, ox, oy, dx, dy).reshape(shape)
+        return cell_rays.cast_traversal(self, robots, ox, oy, dx, dy, max_range).reshape(shape)
 
     def swept_contact(
         self,

@@ -157,7 +157,7 @@ def test_many_cylinders_in_one_cell_grow_the_slots():
 
 
 def test_few_rays_take_the_all_cells_path_with_the_same_results(monkeypatch):
-    import navbench.envs.geometry as geometry
+    import navbench.envs.cell_rays as cell_rays
 
     rng = np.random.default_rng(8)
     layouts = [rng.uniform(0.0, 60.0, size=(150, 2)) for _ in range(3)]
@@ -166,9 +166,9 @@ def test_few_rays_take_the_all_cells_path_with_the_same_results(monkeypatch):
     ox, oy = rng.uniform(1, 59, (3, 1)), rng.uniform(1, 59, (3, 1))
     angles = rng.uniform(-math.pi, math.pi, (3, 12))
     args = (np.arange(3)[:, None], ox, oy, np.cos(angles), np.sin(angles), 10.0)
-    monkeypatch.setattr(geometry, "BRUTE_FORCE_TESTS", 10**9)
+    monkeypatch.setattr(cell_rays, "BRUTE_FORCE_TESTS", 10**9)
     everything = cells.cast_rays(*args)
-    monkeypatch.setattr(geometry, "BRUTE_FORCE_TESTS", 0)
+    monkeypatch.setattr(cell_rays, "BRUTE_FORCE_TESTS", 0)
     traversal = cells.cast_rays(*args)
     np.testing.assert_allclose(
         np.minimum(everything, 10.0), np.minimum(traversal, 10.0), rtol=0, atol=1e-12
