@@ -243,6 +243,41 @@ def first_valid_pairs(
             break
 
 
+@_loop
+def lattice_layouts(
+    table,
+    nx_padded,
+    ny_padded,
+    pad,
+    robots,
+    keys,
+    thresholds,
+    counts,
+    sites,
+    sx,
+    sy,
+    empty,
+    occupied,
+):  # type: ignore[no-untyped-def]
+    """Each robot's lattice layout from its keys: site ``s = ix * sy + iy`` is occupied when
+    ``counts[i] > 0`` and its key is at most ``thresholds[i]`` (the ``counts[i]``-th smallest
+    key: numpy's vectorised sort finds it faster than a selection here), into ``occupied``
+    (B, sx * sy), and written into the cells' one-slot ``table`` with ``set_lattice``'s
+    arithmetic (``x * 1 + empty * 0``, ``x * 0 + empty * 1``: no branch per site)."""
+    for i in prange(robots.size):
+        threshold, some = thresholds[i], counts[i] > 0
+        for ix in range(sx):
+            row = (robots[i] * nx_padded + ix + pad) * ny_padded + pad
+            for iy in range(sy):
+                s = ix * sy + iy
+                occ = some and keys[i, s] <= threshold
+                occupied[i, s] = occ
+                full = 1.0 if occ else 0.0
+                free = empty * (1.0 - full)
+                table[row + iy, 0] = sites[s, 0] * full + free
+                table[row + iy, 1] = sites[s, 1] * full + free
+
+
 @_jit
 def _fmax(a, b):  # type: ignore[no-untyped-def]
     return a if a >= b or b != b else b  # np.fmax: a NaN loses

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from navbench.envs import cell_kernels
 from navbench.envs.config import IndoorNavConfig
-from navbench.envs.geometry import ObstacleCells
+from navbench.envs.geometry import EMPTY_SLOT, ObstacleCells
 
 #: Candidate (start, goal) pairs drawn per batch of the rejection sampler.
 SPAWN_PAIRS = 256
@@ -160,20 +160,8 @@ class ScenarioSampler:
         else:
             counts = np.full(len(rngs), count)
         keys = draws[:, 1 : 1 + n_sites]
-        if n_sites:
-            # a site is occupied when its key is among the robot's `count` smallest
-            threshold = np.sort(keys, axis=1)[np.arange(len(rngs)), np.maximum(counts - 1, 0)]
-            occupied = (keys <= threshold[:, None]) & (counts[:, None] > 0)
-        else:
-            occupied = np.zeros(keys.shape, dtype=bool)
         explicit = {i: f["obstacles"] for i, f in enumerate(fixed) if "obstacles" in f}
-        if explicit or self._lattice_shape is None:
-            layouts = [
-                explicit[i] if i in explicit else self.sites[row] for i, row in enumerate(occupied)
-            ]
-            self.cells.set_obstacles(robots, layouts)
-        else:
-            self.cells.set_lattice(robots, occupied, self.sites, self._lattice_shape)
+        occupied = self._load_layouts(robots, keys, counts, explicit)
         for robot, f in zip(robots, fixed, strict=True):
             if "start" in f:
                 self._check_start(int(robot), f["start"])
@@ -201,6 +189,40 @@ class ScenarioSampler:
                 headings[i] = f.get("heading", headings[i])
                 speeds[i] = f.get("speed", 0.0)
         return ScenarioBatch(occupied, explicit, starts, goals, headings, speeds)
+
+    def _load_layouts(
+        self,
+        robots: NDArray[np.int64],
+        keys: NDArray[np.float64],
+        counts: NDArray[np.int64],
+        explicit: Mapping[int, NDArray[np.float64]],
+    ) -> NDArray[np.bool_]:
+        """Which lattice sites ``(B, n_sites)`` each robot's layout occupies (a site is when
+        its key is among the robot's ``counts[i]`` smallest), loaded into the cells with the
+        ``explicit`` layouts (by row) in their place."""
+        cells, shape = self.cells, self._lattice_shape
+        if keys.shape[1]:
+            threshold = np.sort(keys, axis=1)[np.arange(len(keys)), np.maximum(counts - 1, 0)]
+        whole = shape is not None and cells.slots == 1 and shape == (cells.nx, cells.ny)
+        if keys.shape[1] and not explicit and whole and cells.compiled and cell_kernels.AVAILABLE:
+            occupied = np.empty(keys.shape, dtype=np.bool_)
+            cell_kernels.use_threads(len(robots))
+            cell_kernels.lattice_layouts(
+                cells.table, cells.nx_padded, cells.ny_padded, cells.pad,
+                np.ascontiguousarray(robots, dtype=np.int64), np.ascontiguousarray(keys),
+                threshold, counts.astype(np.int64), self.sites, *shape, EMPTY_SLOT, occupied,
+            )  # fmt: skip
+            return occupied
+        if keys.shape[1]:
+            occupied = (keys <= threshold[:, None]) & (counts[:, None] > 0)
+        else:
+            occupied = np.zeros(keys.shape, dtype=bool)
+        if explicit or shape is None:
+            layouts = [explicit.get(i, self.sites[row]) for i, row in enumerate(occupied)]
+            cells.set_obstacles(robots, layouts)
+        else:
+            cells.set_lattice(robots, occupied, self.sites, shape)
+        return occupied
 
     def _first_valid_pairs(
         self,

@@ -138,3 +138,30 @@ def test_compiled_swept_contact_is_the_numpy_contact_bit_for_bit(slots):
     np.testing.assert_array_equal(compiled, reference)
     hit = np.isfinite(reference)
     assert 0.02 < hit.mean() < 0.9 and (reference[hit] == 0.0).any()  # contacts, some at once
+
+
+def test_compiled_lattice_layouts_are_the_numpy_ones():
+    """The same occupied sites and the same cells for every count from none to all, ties
+    among the keys included."""
+    from navbench.envs.config import IndoorNavConfig
+    from navbench.envs.scenario import ScenarioSampler
+
+    rng = np.random.default_rng(16)
+    n = 300
+    config = IndoorNavConfig(n_obstacles=(0, 400))
+    sites = 400  # the default arena's lattice: 20 x 20
+    counts = rng.integers(0, sites + 1, n)
+    counts[:3] = [0, sites, 1]
+    sides = {}
+    for compiled in (True, False):
+        cells = ObstacleCells(n, 60.0, 60.0, 3.0, 1.0, reach=12.0)
+        cells.compiled = compiled
+        sampler = ScenarioSampler(config, cells)
+        assert len(sampler.sites) == sites
+        keys = np.random.default_rng(17).random((n, sites))
+        keys[3:10, :50] = 0.5  # ties
+        occupied = sampler._load_layouts(np.arange(n), keys, counts, {})
+        sides[compiled] = (occupied, cells.table.copy())
+    np.testing.assert_array_equal(sides[True][0], sides[False][0])
+    np.testing.assert_array_equal(sides[True][1], sides[False][1])
+    assert sides[True][0].sum(axis=1)[0] == 0 and sides[True][0][1].all()
