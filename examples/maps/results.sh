@@ -31,11 +31,13 @@ SET=${1:-plain}
 case $SET in
 plain)
   EXPERIMENT=maps BASELINE_SPEC=sac-depot DEFAULT_OUT=$HERE/results
+  MAPS=depot,willow NOISE=0,0.1 MARKS=maps
   SAC_LANE=(sac-depot sac-depot-train sac-willow sac-willow-train)
   TD3_LANE=(td3-depot td3-depot-train td3-willow td3-willow-train)
   ;;
 people)
   EXPERIMENT=maps-people BASELINE_SPEC=sac-depot-people DEFAULT_OUT=$HERE/results-people
+  MAPS=depot,willow NOISE=0,0.1 MARKS=maps
   SAC_LANE=(sac-depot-people sac-depot-people-train sac-willow-people sac-willow-people-train)
   TD3_LANE=(td3-depot-people td3-depot-people-train td3-willow-people td3-willow-people-train)
   ;;
@@ -60,7 +62,6 @@ esac
 OUT=${OUT:-$DEFAULT_OUT}
 RUNS=${RUNS:-runs}
 LANES=${LANES:-2}
-MAPS=${MAPS:-depot,willow} NOISE=${NOISE:-0,0.1} MARKS=${MARKS:-maps}
 mkdir -p "$RUNS"
 
 # train SPEC NAME (a DL-* name: with the ray-noise settings, in the set's experiment), then
@@ -74,7 +75,7 @@ train_and_evaluate() {
   fi
   [[ -f $mark.done ]] && return
   if [[ -f $mark.started ]]; then
-    $NB train "$spec" "${args[@]}" --resume "latest:$name" -q
+    $NB train --runs "$RUNS" --resume "latest:$name" -q # the run keeps its stored spec
   else
     touch "$mark.started"
     $NB train "$spec" "${args[@]}" -q
@@ -114,7 +115,7 @@ compare=()
 if [[ $EXPERIMENT == maps-ray-noise ]]; then # each DL-* against its base, paired
   compare=(--compare "${SAC_LANE[3]}:${SAC_LANE[1]}" --compare "${TD3_LANE[3]}:${TD3_LANE[1]}")
 fi
-$NB report --experiment "$EXPERIMENT" --runs "$RUNS" --out "$OUT" "${compare[@]}"
+$NB report --experiment "$EXPERIMENT" --runs "$RUNS" --out "$OUT" ${compare[@]+"${compare[@]}"}
 # each training's policies, by run name (policies/<run name>/<algo>_seed<k>.pt)
 PY=${PYTHON:-.venv/bin/python}
 for name in "${SAC_LANE[@]:1:1}" "${SAC_LANE[@]:3:1}" "${TD3_LANE[@]:1:1}" "${TD3_LANE[@]:3:1}"; do

@@ -58,12 +58,15 @@ def sb3_model(spec: Any, seed: int) -> Any:
     robots = spec.train.robots_per_agent
     env = make_vec_env(resolve(spec.env.name), robots, seed=seed, env_kwargs=spec.env.params())
     settings: dict[str, Any] = {}
+    network: dict[str, Any] = {"net_arch": list(config.hidden)}
     if spec.algo.name == "td3":
         settings = {
             "policy_delay": config.policy_delay,
             "target_policy_noise": config.policy_noise,
             "target_noise_clip": config.noise_clip,
         }
+        network["n_critics"] = config.n_critics
+    act = env.action_space.shape
     model_class = getattr(stable_baselines3, SB3_ALGOS[spec.algo.name])
     return model_class(
         "MlpPolicy",
@@ -76,8 +79,8 @@ def sb3_model(spec: Any, seed: int) -> Any:
         gamma=config.gamma,
         train_freq=1,
         gradient_steps=config.updates_per_step,
-        action_noise=NormalActionNoise(np.zeros(2), config.exploration_std * np.ones(2)),
-        policy_kwargs={"net_arch": list(config.hidden)},
+        action_noise=NormalActionNoise(np.zeros(act), config.exploration_std * np.ones(act)),
+        policy_kwargs=network,
         seed=seed,
         device="cpu",
         verbose=0,
@@ -107,6 +110,8 @@ def bench_end_to_end(
     when SB3 ran), what was run and the machine (JSON-ready)."""
     from navbench.bench.machine import machine_info
 
+    if seed < 0 or (episodes is not None and episodes < 1):
+        raise ValueError(f"seed {seed} and episodes {episodes}: need seed >= 0, episodes >= 1")
     if spec.algo.name not in SB3_ALGOS:
         sb3 = False
     with tempfile.TemporaryDirectory(prefix="navbench-bench-run-") as folder:

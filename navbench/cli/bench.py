@@ -155,7 +155,7 @@ def profile_table(profile: dict[str, dict[str, float]], algo: str) -> Table:
 @bench_app.command("run")
 def bench_run_command(
     spec_file: Annotated[Path, typer.Argument(help="The run spec, e.g. examples/paper/td3.yaml.")],
-    seed: Annotated[int, typer.Option(help="The one seed trained.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="The one seed trained.")] = 0,
     episodes: Annotated[
         int | None, typer.Option(min=1, help="Episodes (default: the spec's).")
     ] = None,
@@ -171,9 +171,11 @@ def bench_run_command(
     from navbench.bench.end_to_end import SB3_ALGOS, bench_end_to_end
     from navbench.bench.sb3 import SB3_MISSING, sb3_installed
     from navbench.spec import load_spec
+    from navbench.training.run import check_trainable
 
     with bad_input():
         spec = load_spec(spec_file, set_ or [])
+        check_trainable(spec)
     if sb3 and not sb3_installed():
         raise fail(f"--sb3: {SB3_MISSING}; or pass --no-sb3")
     if sb3 and spec.algo.name not in SB3_ALGOS:
@@ -181,7 +183,8 @@ def bench_run_command(
             f"--sb3: SB3 runs {', '.join(SB3_ALGOS)} specs, not {spec.algo.name}; pass --no-sb3"
         )
     if not as_json:
-        console.print(f"[dim]training {spec_file} with seed {seed}, then SB3 (minutes)...[/]")
+        then = ", then SB3" if sb3 else ""
+        console.print(f"[dim]training {spec_file} with seed {seed}{then} (minutes)...[/]")
     result = bench_end_to_end(spec, seed=seed, episodes=episodes, sb3=sb3)
     if as_json:
         print(json.dumps(result))

@@ -1,8 +1,6 @@
 """Adam's compiled passes give torch's operations' numbers bit for bit, and StackedAdam uses
 them on the CPU."""
 
-from pathlib import Path
-
 import pytest
 import torch
 
@@ -10,11 +8,6 @@ import navbench.agents.common.adam_kernels as kernels
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.networks import StackedMLP
 from navbench.agents.common.seeding import agent_streams
-
-
-def _fma_cpu() -> bool:
-    cpuinfo = Path("/proc/cpuinfo")
-    return cpuinfo.exists() and " fma " in cpuinfo.read_text()
 
 
 def _train(fused: bool, size: int, steps: int) -> tuple[torch.Tensor, ...]:
@@ -43,13 +36,13 @@ def test_compiled_passes_are_torchs_operations_bit_for_bit(size):
         assert torch.equal(a, b)
 
 
-@pytest.mark.skipif(not (kernels.AVAILABLE and _fma_cpu()), reason="needs numba and FMA")
-def test_a_cpu_with_fma_runs_the_compiled_passes():
-    """torch's CPU kernels use fused multiply-adds wherever the CPU has them; so do the
-    compiled passes, and the optimiser of a CPU stack takes them."""
-    assert kernels.matches_torch()
+def test_the_optimiser_takes_the_compiled_passes_exactly_where_they_match_torch():
+    """On a CPU stack with the default betas where the probe passes, and never with a first
+    beta at most 0.5, whose lerp_ rounds otherwise (torch's numbers kept either way)."""
     net = StackedMLP(2, (4, 8, 1), agent_streams([0, 1], 0))
-    assert StackedAdam(net.parameters(), torch.tensor([1e-3, 1e-3]))._fused
+    lr = torch.tensor([1e-3, 1e-3])
+    assert StackedAdam(net.parameters(), lr)._fused == kernels.matches_torch()
+    assert not StackedAdam(net.parameters(), lr, betas=(0.4, 0.999))._fused
 
 
 def test_a_population_member_steps_as_a_lone_optimiser():

@@ -39,9 +39,18 @@ def test_sb3_gets_the_specs_hyperparameters_and_robots():
     assert model.learning_rate == pytest.approx(3e-4)
     assert (model.policy_delay, model.target_policy_noise) == (2, 0.2)
     assert model.policy.net_arch == [128, 128]
+    assert model.policy.critic.n_critics == config.n_critics == 2
 
 
 def test_a_learner_sb3_does_not_have_is_refused_in_one_line():
     result = CliRunner().invoke(app, ["bench", "run", "examples/quick.yaml"])
     assert result.exit_code == 2
     assert "--sb3: SB3 runs td3, ddpg specs, not dl-ddpg; pass --no-sb3" in result.output
+
+
+def test_a_baseline_spec_is_refused_in_one_line_before_anything_runs(tmp_path):
+    spec = tmp_path / "oracle.yaml"
+    spec.write_text("algo:\n  name: oracle\n")
+    result = CliRunner().invoke(app, ["bench", "run", str(spec), "--no-sb3"])
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output and "algo.name" in result.output

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from navbench.envs import cell_kernels
+from navbench.envs import cell_rays as geometry_rays
 from navbench.envs.geometry import ObstacleCells
 
 pytestmark = pytest.mark.skipif(not cell_kernels.AVAILABLE, reason="numba is not installed")
@@ -165,3 +166,21 @@ def test_compiled_lattice_layouts_are_the_numpy_ones():
     np.testing.assert_array_equal(sides[True][0], sides[False][0])
     np.testing.assert_array_equal(sides[True][1], sides[False][1])
     assert sides[True][0].sum(axis=1)[0] == 0 and sides[True][0][1].all()
+
+
+def test_a_lone_robots_rays_are_the_all_cells_numbers_too():
+    """A single env's few rays took numpy's all-cells path before they ran compiled: the same
+    readings within range on lattice layouts."""
+    rng = np.random.default_rng(18)
+    got = []
+    for _ in range(60):
+        cells = ObstacleCells(1, 60.0, 60.0, 3.0, 1.0, reach=12.0)
+        sites = np.stack(np.meshgrid(*[np.arange(20) * 3 + 1.5] * 2, indexing="ij"))
+        sites = sites.reshape(2, -1).T
+        occupied = rng.random((1, len(sites))) < rng.uniform(0.4, 0.9)
+        cells.set_lattice(np.zeros(1, dtype=np.int64), occupied, sites, cells.lattice_shape(sites))
+        ox, oy, dx, dy = _rays(rng, 1, 12)
+        robots = np.zeros((1, 1), dtype=np.int64)
+        assert ox.size * cells.nx * cells.ny <= geometry_rays.BRUTE_FORCE_TESTS  # all cells
+        got.append(_both(cells, robots, ox, oy, dx, dy))
+    _agree(*(np.concatenate([pair[side] for pair in got]) for side in (0, 1)))

@@ -6,7 +6,7 @@ updated independently of each other.
 
 The moments live in flat buffers and a step is three whole-buffer passes on a CPU (the compiled
 loops of :mod:`~navbench.agents.common.adam_kernels` around torch's square root, with torch's
-operations' numbers) or ten in-place torch operations elsewhere (nothing is allocated when the
+operations' numbers) or a dozen in-place torch operations elsewhere (nothing is allocated when the
 gradients are written into :attr:`grads`). Parameters
 that are adjacent views of one tensor -- every
 :class:`~navbench.agents.common.networks.StackedMLP` -- are updated in that tensor directly;
@@ -110,7 +110,13 @@ class StackedAdam:
         self._raise_zeros = zero_safe(eps, betas[1])
         self._grad_views = self._split(self._grad)
         #: whether a step runs as adam_kernels' compiled passes (same numbers, fewer passes)
-        self._fused = like.device.type == "cpu" and like.dtype == torch.float32 and matches_torch()
+        # (torch's lerp_ rounds as the compiled loop does for weights 1 - beta1 under 0.5)
+        self._fused = (
+            like.device.type == "cpu"
+            and like.dtype == torch.float32
+            and betas[0] > 0.5
+            and matches_torch()
+        )
 
     @property
     def lr(self) -> Tensor:
