@@ -17,6 +17,7 @@ set:
   tracking.experiment: paper-power
   train.episodes: 10000
   train.threads: 1
+  train.checkpoint_every: 5000  # 20 000 steps were ~50 CPU-minutes here: a stop lost that much
   algo.noise_target: rays
   algo.noise_clipped: true
 grid:
