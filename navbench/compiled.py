@@ -1,5 +1,5 @@
-"""numba for the worlds' compiled kernels: the decorators every kernel module uses, and how
-many of numba's threads a call gets.
+"""numba for navbench's compiled kernels (the worlds' geometry, Adam's passes): the decorators
+every kernel module uses, and how many of numba's threads a call gets.
 
 Kernels compile with ``cache=True`` and numpy's error model (``x / 0`` is ``inf``, no
 exception) and without fast-math, so they do the numpy code's floating-point operations

@@ -161,41 +161,6 @@ def _swept_at(
 
 
 @_loop
-def swept_contact(
-    table,
-    slots,
-    nx_padded,
-    ny_padded,
-    pad,
-    nx,
-    ny,
-    h,
-    radius,
-    robots,
-    px,
-    py,
-    ux,
-    uy,
-    length,
-    disc_radius,
-    max_length,
-    out,
-):  # type: ignore[no-untyped-def]
-    """Distance (m) a disc of ``disc_radius`` of robot ``robots[i]``'s world travels from
-    ``(px, py)`` along the unit vector ``(ux, uy)`` before touching a cylinder, ``inf`` if it
-    covers ``length`` (at most ``max_length``) without contact, into ``out``: the cylinders of
-    the block of cells the numpy code searches, with its operations (so the same number)."""
-    reach = radius + disc_radius
-    r2 = reach * reach
-    n_off = math.floor((max_length + 2.0 * disc_radius) / h) + 2
-    for i in prange(out.size):
-        out[i] = _swept_at(
-            table, slots, nx_padded, ny_padded, pad, nx, ny, h, r2,
-            robots[i], px[i], py[i], ux[i], uy[i], length[i], disc_radius, n_off,
-        )  # fmt: skip
-
-
-@_loop
 def first_valid_pairs(
     table,
     slots,
@@ -315,8 +280,11 @@ def swept_contact_in_box(
     table, slots, nx_padded, ny_padded, pad, nx, ny, h, radius, robots, px, py, ux, uy, length,
     disc_radius, max_length, x0, x1, y0, y1, out,
 ):  # type: ignore[no-untyped-def]  # fmt: skip
-    """:func:`swept_contact`, or the distance to the walls of the box ``[x0, x1] x [y0, y1]``
-    (the disc centre's box) where that is nearer, into ``out``."""
+    """Distance (m) a disc of ``disc_radius`` of robot ``robots[i]``'s world travels from
+    ``(px, py)`` along the unit vector ``(ux, uy)`` before touching a cylinder (the cylinders of
+    the block of cells the numpy code searches, with its operations) or a wall of the box
+    ``[x0, x1] x [y0, y1]`` (the disc centre's box; an infinite box has none), into ``out``:
+    ``inf`` where it covers ``length`` (at most ``max_length``) without contact."""
     reach = radius + disc_radius
     r2 = reach * reach
     n_off = math.floor((max_length + 2.0 * disc_radius) / h) + 2

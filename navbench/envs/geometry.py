@@ -298,8 +298,9 @@ class ObstacleCells:
             cell_kernels.use_threads(len(px))
             flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (px, py, ux, uy, length)]
             owners = np.ascontiguousarray(robots, dtype=np.int64)
+            unbounded = (-math.inf, math.inf, -math.inf, math.inf)  # no walls: cylinders only
             args = (*cell_kernels.clearance_args(self), owners, *flat, disc_radius, max_length)
-            cell_kernels.swept_contact(*args, out)
+            cell_kernels.swept_contact_in_box(*args, *unbounded, out)
             return out
         x_lo = np.minimum(px, px + ux * length) - disc_radius
         y_lo = np.minimum(py, py + uy * length) - disc_radius

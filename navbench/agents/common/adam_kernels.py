@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from navbench.compiled import AVAILABLE
+from navbench.compiled import AVAILABLE, _jit
 
 if AVAILABLE:
-    from numba import njit, types
+    from numba import types
     from numba.extending import intrinsic
 
     @intrinsic
@@ -62,8 +62,8 @@ if AVAILABLE:
             ratio = (m[i] / (denom[i] / bias2_sqrt + eps)) * lr[i]
             out[i] = _fma(ratio, alpha, out[i]) if accumulate else ratio
 
-    _moments_kernel = njit(cache=True, error_model="numpy")(_moments)
-    _apply_kernel = njit(cache=True, error_model="numpy")(_apply)
+    _moments_kernel = _jit(_moments)
+    _apply_kernel = _jit(_apply)
 
 
 def _f32(x: float) -> np.float32:
