@@ -17,9 +17,16 @@ from navbench.spec.sections import (
     TrainSection,
 )
 
-#: The spec fields (section.field) that say where and how fast a run runs, not what it
-#: computes: two runs that differ only in these are the same configuration.
-RUNTIME_FIELDS = ("train.threads", "train.device", "tracking.out", "tracking.tracking_uri")
+#: The spec fields (section.field) that say where, how fast and how safely a run runs, not
+#: what it computes: two runs that differ only in these are the same configuration (a
+#: checkpoint's cadence decides how much a stop loses, not what is learned).
+RUNTIME_FIELDS = (
+    "train.threads",
+    "train.device",
+    "train.checkpoint_every",
+    "tracking.out",
+    "tracking.tracking_uri",
+)
 
 
 class RunSpec(Section):

@@ -4,6 +4,7 @@ validations, whose objective is the final validation success rate averaged over 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -160,6 +161,7 @@ def continue_run(
             return None
         if has_checkpoint(tracker, run_id, spec.tracking.out):
             stopped = open_resume(run_id, tracker.uri, spec.tracking.out)
+            stopped = replace(stopped, spec=with_runtime_of(stopped.spec, spec))
             take_over(run_id, trial, tracker)
             say(
                 f"trial {trial.number}: resuming run {run_id} of its grid point from its checkpoint"
@@ -182,6 +184,15 @@ def last_logged(tracker: Any, run: Any) -> float:
         history = tracker.metric_history(children[min(children)], "env_steps")
         stamps += [m.timestamp for m in history]
     return max(stamps) / 1000.0
+
+
+def with_runtime_of(stopped: Any, campaign: Any) -> Any:
+    """The spec ``stopped`` (a stopped run's) checkpointing as ``campaign`` (the campaign's
+    spec of the grid point) now says: a campaign file's changed ``train.checkpoint_every``
+    applies to the points it resumes as to the ones it starts (it changes no number)."""
+    every = campaign.train.checkpoint_every
+    train = stopped.train.model_copy(update={"checkpoint_every": every})
+    return stopped.model_copy(update={"train": train})
 
 
 def configuration(dump: dict[str, Any]) -> dict[str, Any]:

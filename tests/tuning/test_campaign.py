@@ -274,9 +274,11 @@ def test_a_run_still_logging_is_not_taken_over_and_a_quiet_one_is(tmp_path):
     resumed = continue_run([run], trial, spec, tracker, pruning, quiet_s=0)
     assert resumed.parent_run_id == run_id and attrs["mlflow_run_id"] == run_id
     assert tracker.get_run(run_id).data.tags["navbench.trial"] == "7"
-    # where a grid point runs is not what it is: another store, threads or device is the same
+    # where a grid point runs is not what it is: another store, threads, device or checkpoint
+    # cadence is the same
     dumped = spec.model_dump(mode="json")
     moved = {**dumped, "train": {**dumped["train"], "threads": 1, "device": "cuda"}}
+    moved["train"]["checkpoint_every"] = 7  # how often it checkpoints changes no number
     moved["tracking"] = {**dumped["tracking"], "out": "/elsewhere"}
     assert configuration(moved) == configuration(dumped)
     longer = {**dumped, "train": {**dumped["train"], "episodes": 99}}
@@ -301,3 +303,15 @@ def test_every_campaign_worker_may_take_every_remaining_point(tmp_path):
         update={"grid": {}, "space": {"algo.tau": {"type": "float", "low": 0.1, "high": 0.2}}}
     )
     assert worker_shares(search, 5, 2) == [3, 2]
+
+
+def test_a_resumed_point_checkpoints_as_the_campaign_file_now_says(tmp_path):
+    from navbench.tuning.trial import with_runtime_of
+
+    spec = load_sweep(_files(tmp_path))[1]
+    stored = spec.model_copy(
+        update={"train": spec.train.model_copy(update={"checkpoint_every": 9})}
+    )
+    resumed = with_runtime_of(stored, spec)
+    assert resumed.train.checkpoint_every == spec.train.checkpoint_every != 9
+    assert resumed.model_copy(update={"train": stored.train}) == stored  # nothing else changes
