@@ -10,6 +10,7 @@ use their numpy code.
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 try:
@@ -30,13 +31,19 @@ _loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="nu
 PARALLEL_MIN_ROBOTS = 1024
 
 
+#: The thread count this Python thread last gave numba (numba's setting is per thread).
+_set = threading.local()
+
+
 def use_threads(robots: int) -> None:
     """Let the next kernel call for ``robots`` robots (each with its rays) spread them over
     numba's threads: one thread below :data:`PARALLEL_MIN_ROBOTS`, all of them
     (``NUMBA_NUM_THREADS``, default the CPU count) from there. Set only when it changes (a
-    setting costs a few microseconds, as much as a small kernel call)."""
+    setting, and even asking numba for the current one, costs a few microseconds: as much as
+    a small kernel call)."""
     if numba is not None:
         many = robots >= PARALLEL_MIN_ROBOTS
         threads = numba.config.NUMBA_NUM_THREADS if many else 1
-        if numba.get_num_threads() != threads:
+        if getattr(_set, "threads", None) != threads:
             numba.set_num_threads(threads)
+            _set.threads = threads

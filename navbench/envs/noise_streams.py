@@ -3,11 +3,14 @@ fault and sensor-noise numbers drawn from them a block of steps at a time."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from navbench.envs.pcg64_rows import uniform_rows
 
 #: Steps of fault and sensor-noise random numbers drawn per call to a robot's generator.
 DRAW_BLOCK = 64
@@ -41,10 +44,14 @@ class BlockDraws:
 
     def take(self, robots: IntArray, rngs: Sequence[np.random.Generator]) -> FloatArray:
         shape = self.buffer.shape[1:]
-        for r in robots[self.cursor[robots] >= DRAW_BLOCK]:
-            rng = rngs[r]
-            self.buffer[r] = rng.standard_normal(shape) if self.normal else rng.random(shape)
-            self.cursor[r] = 0
+        empty = robots[self.cursor[robots] >= DRAW_BLOCK]
+        if self.normal:
+            for r in empty:
+                self.buffer[r] = rngs[r].standard_normal(shape)
+        elif empty.size:  # rng.random(shape) of each, in one call
+            rows = uniform_rows([rngs[r] for r in empty], math.prod(shape))
+            self.buffer[empty] = rows.reshape(len(empty), *shape)
+        self.cursor[empty] = 0
         rows = self.buffer[robots, self.cursor[robots]]
         self.cursor[robots] += 1
         return rows

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from navbench.envs import cell_kernels
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.geometry import EMPTY_SLOT, ObstacleCells
+from navbench.envs.pcg64_rows import uniform_rows
 
 #: Candidate (start, goal) pairs drawn per batch of the rejection sampler.
 SPAWN_PAIRS = 256
@@ -151,9 +152,7 @@ class ScenarioSampler:
         cfg = self.config
         fixed = [check_scenario_options(o, cfg) if o else {} for o in options]
         n_sites = len(self.sites)
-        draws = np.empty((len(rngs), 2 + n_sites + 4 * SPAWN_PAIRS))
-        for rng, row in zip(rngs, draws, strict=True):
-            rng.random(out=row)
+        draws = uniform_rows(rngs, 2 + n_sites + 4 * SPAWN_PAIRS)  # row i: rngs[i].random(...)
         count = cfg.n_obstacles
         if isinstance(count, tuple):
             counts = count[0] + np.floor(draws[:, 0] * (count[1] - count[0] + 1)).astype(int)

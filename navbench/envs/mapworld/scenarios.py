@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from navbench.envs.mapworld.grid_geometry import GridObstacles
 from navbench.envs.mapworld.occupancy import MapError, OccupancyMap
+from navbench.envs.pcg64_rows import uniform_rows
 
 #: Candidate pairs per episode before a map is called too tight for its distance (see
 #: :func:`draw_many`), and candidate pairs drawn at a time.
@@ -195,7 +196,7 @@ def draw_many(
     another block (rejection sampling: uniform over the valid pairs). With stations, two
     distinct stations instead. ``MapError`` when the room has no two points that far apart (or
     :data:`ATTEMPTS` candidates find none)."""
-    blocks = np.stack([rng.random(1 + 6 * PAIRS) for rng in rngs])
+    blocks = uniform_rows(rngs, 1 + 6 * PAIRS)  # row i: rngs[i].random(1 + 6 * PAIRS)
     heading = -math.pi + 2.0 * math.pi * blocks[:, 0]
     if room.stations:
         count = len(room.stations)

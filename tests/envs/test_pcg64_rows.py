@@ -1,0 +1,46 @@
+import numpy as np
+import pytest
+
+from navbench.envs import pcg64_rows
+from navbench.envs.noise_streams import generators_from_states
+from navbench.envs.pcg64_rows import fill_rows, kernel_matches_numpy, uniform_rows
+
+
+def _pairs(count: int, seed: int = 0) -> tuple[list, list]:
+    """``count`` generators at assorted points of their streams, and twins of them."""
+    seeds = np.random.default_rng(seed).integers(0, 2**63, count)
+    first = [np.random.default_rng(int(s)) for s in seeds]
+    for k, g in enumerate(first):
+        g.random(k % 7)  # somewhere along the stream
+    twins = generators_from_states([g.bit_generator.state for g in first])
+    return first, twins
+
+
+def test_the_compiled_kernel_is_checked_and_used_here():
+    """numpy 2 with numba (the project's pins): the probe passes, so rows are compiled."""
+    assert kernel_matches_numpy()
+
+
+@pytest.mark.parametrize("width", [0, 1, 2, 53, 1426])
+def test_rows_are_numpy_s_numbers_and_each_generator_goes_on_as_numpy_s(width):
+    rngs, twins = _pairs(300, seed=width)
+    rows = uniform_rows(rngs, width)
+    assert rows.shape == (300, width)
+    assert np.array_equal(rows, np.stack([t.random(width) for t in twins]))
+    # the state written back: the next numbers, of every kind, are numpy's
+    for g, t in zip(rngs, twins, strict=True):
+        assert g.random() == t.random() and g.integers(0, 10**9) == t.integers(0, 10**9)
+    assert [g.bit_generator.state for g in rngs] == [t.bit_generator.state for t in twins]
+
+
+def test_a_generator_named_twice_continues_where_its_first_row_ended():
+    (rng,), (twin,) = _pairs(1)
+    rows = np.empty((2, 10))
+    fill_rows(np.array([pcg64_rows._bitgen(rng)] * 2, dtype=np.uint64), rows)
+    assert np.array_equal(rows.ravel(), twin.random(20))
+
+
+def test_generators_of_another_kind_take_numpy_s_calls():
+    rngs = [np.random.Generator(np.random.Philox(k)) for k in range(3)]
+    twins = [np.random.Generator(np.random.Philox(k)) for k in range(3)]
+    assert np.array_equal(uniform_rows(rngs, 5), np.stack([t.random(5) for t in twins]))

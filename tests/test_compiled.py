@@ -1,0 +1,34 @@
+import threading
+
+import numba
+import pytest
+
+from navbench.compiled import PARALLEL_MIN_ROBOTS, use_threads
+
+pytestmark = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="one CPU")
+
+
+def test_kernel_calls_get_one_thread_for_few_robots_and_all_for_many():
+    use_threads(PARALLEL_MIN_ROBOTS)
+    assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS
+    use_threads(3)
+    assert numba.get_num_threads() == 1
+    use_threads(3)  # remembered, not asked again: still right
+    assert numba.get_num_threads() == 1
+
+
+def test_each_python_thread_gets_its_own_setting():
+    """numba's thread count is per Python thread: a thread whose kernels were never set up
+    starts from all threads, whatever another thread set."""
+    use_threads(3)
+    seen = []
+
+    def worker() -> None:
+        seen.append(numba.get_num_threads())
+        use_threads(3)
+        seen.append(numba.get_num_threads())
+
+    thread = threading.Thread(target=worker)
+    thread.start()
+    thread.join()
+    assert seen == [numba.config.NUMBA_NUM_THREADS, 1]
