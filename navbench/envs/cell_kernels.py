@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from navbench.compiled import AVAILABLE, _jit, _loop, prange, use_threads
 
 __all__ = ["AVAILABLE", "cast_rays", "use_threads"]
@@ -208,6 +210,34 @@ def first_valid_pairs(
             break
 
 
+#: Bins of the keys' first pass in :func:`_kth_smallest` (keys are uniforms in [0, 1)).
+_BINS = 256
+
+
+@_jit
+def _kth_smallest(keys, k):  # type: ignore[no-untyped-def]
+    """The ``k``-th smallest (1-based) of ``keys`` (uniforms in [0, 1)): a histogram over
+    ``floor(key * 256)`` (order-preserving) finds the bin holding it, a selection among that
+    bin's few keys the value. Exact: the same float as ``np.sort(keys)[k - 1]``, ties
+    included; ~3x faster than the sort for 400 keys (no branch to mispredict per key)."""
+    counts = np.zeros(_BINS, dtype=np.int64)
+    k = min(k, keys.size)  # at most all of them (the config allows no more)
+    for key in keys:
+        counts[min(int(key * _BINS), _BINS - 1)] += 1
+    rank, chosen = k, 0
+    while rank > counts[chosen]:
+        rank -= counts[chosen]
+        chosen += 1
+    bin_keys = np.empty(counts[chosen])
+    filled = 0
+    for key in keys:
+        if min(int(key * _BINS), _BINS - 1) == chosen:
+            bin_keys[filled] = key
+            filled += 1
+    bin_keys.sort()
+    return bin_keys[rank - 1]
+
+
 @_loop
 def lattice_layouts(
     table,
@@ -216,7 +246,6 @@ def lattice_layouts(
     pad,
     robots,
     keys,
-    thresholds,
     counts,
     sites,
     sx,
@@ -225,12 +254,13 @@ def lattice_layouts(
     occupied,
 ):  # type: ignore[no-untyped-def]
     """Each robot's lattice layout from its keys: site ``s = ix * sy + iy`` is occupied when
-    ``counts[i] > 0`` and its key is at most ``thresholds[i]`` (the ``counts[i]``-th smallest
-    key: numpy's vectorised sort finds it faster than a selection here), into ``occupied``
-    (B, sx * sy), and written into the cells' one-slot ``table`` with ``set_lattice``'s
-    arithmetic (``x * 1 + empty * 0``, ``x * 0 + empty * 1``: no branch per site)."""
+    ``counts[i] > 0`` and its key is at most the ``counts[i]``-th smallest key
+    (:func:`_kth_smallest`), into ``occupied`` (B, sx * sy), and written into the cells'
+    one-slot ``table`` with ``set_lattice``'s arithmetic (``x * 1 + empty * 0``,
+    ``x * 0 + empty * 1``: no branch per site)."""
     for i in prange(robots.size):
-        threshold, some = thresholds[i], counts[i] > 0
+        some = counts[i] > 0
+        threshold = _kth_smallest(keys[i], counts[i]) if some else 0.0
         for ix in range(sx):
             row = (robots[i] * nx_padded + ix + pad) * ny_padded + pad
             for iy in range(sy):

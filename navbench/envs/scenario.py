@@ -200,8 +200,6 @@ class ScenarioSampler:
         its key is among the robot's ``counts[i]`` smallest), loaded into the cells with the
         ``explicit`` layouts (by row) in their place."""
         cells, shape = self.cells, self._lattice_shape
-        if keys.shape[1]:
-            threshold = np.sort(keys, axis=1)[np.arange(len(keys)), np.maximum(counts - 1, 0)]
         whole = shape is not None and cells.slots == 1 and shape == (cells.nx, cells.ny)
         if keys.shape[1] and not explicit and whole and cells.compiled and cell_kernels.AVAILABLE:
             occupied = np.empty(keys.shape, dtype=np.bool_)
@@ -209,10 +207,11 @@ class ScenarioSampler:
             cell_kernels.lattice_layouts(
                 cells.table, cells.nx_padded, cells.ny_padded, cells.pad,
                 np.ascontiguousarray(robots, dtype=np.int64), np.ascontiguousarray(keys),
-                threshold, counts.astype(np.int64), self.sites, *shape, EMPTY_SLOT, occupied,
+                counts.astype(np.int64), self.sites, *shape, EMPTY_SLOT, occupied,
             )  # fmt: skip
             return occupied
         if keys.shape[1]:
+            threshold = np.sort(keys, axis=1)[np.arange(len(keys)), np.maximum(counts - 1, 0)]
             occupied = (keys <= threshold[:, None]) & (counts[:, None] > 0)
         else:
             occupied = np.zeros(keys.shape, dtype=bool)

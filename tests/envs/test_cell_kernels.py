@@ -184,3 +184,20 @@ def test_a_lone_robots_rays_are_the_all_cells_numbers_too():
         assert ox.size * cells.nx * cells.ny <= geometry_rays.BRUTE_FORCE_TESTS  # all cells
         got.append(_both(cells, robots, ox, oy, dx, dy))
     _agree(*(np.concatenate([pair[side] for pair in got]) for side in (0, 1)))
+
+
+@pytest.mark.parametrize(
+    "keys",
+    [
+        np.random.default_rng(3).random(400),
+        np.full(400, 0.25),  # all tied
+        np.random.default_rng(4).uniform(0.5, 0.5 + 1 / 1024, 400),  # all in one bin
+        np.concatenate([np.full(7, np.nextafter(1.0, 0.0)), np.zeros(5), [0.5]]),  # the ends
+    ],
+)
+def test_the_kth_smallest_key_is_the_sorted_one(keys):
+    from navbench.envs.cell_kernels import _kth_smallest
+
+    ordered = np.sort(keys)
+    for k in range(1, keys.size + 1):
+        assert _kth_smallest(keys, k) == ordered[k - 1]
