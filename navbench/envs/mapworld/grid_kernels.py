@@ -157,19 +157,62 @@ def clearance(padded, centre, res, ox, oy, px, py, cap, out):  # type: ignore[no
     squares within ``min(cap, d + res / sqrt(2))`` are searched, and none where the lower bound
     reaches ``cap``: the nearest square is the same one the full search over ``cap`` finds.
     """
-    near, far = 0.70711 * res, 1.41422 * res  # just above res / sqrt(2) and res sqrt(2)
     for i in prange(px.shape[0]):
-        x, y = px[i], py[i]
-        reach = cap
-        row = math.floor((y - oy) / res) + 1
-        col = math.floor((x - ox) / res) + 1
-        if 0 < row < padded.shape[0] - 1 and 0 < col < padded.shape[1] - 1:
-            d = centre[row, col]
-            if d - far >= cap:
-                out[i] = cap
+        out[i] = _clearance_of(padded, centre, res, ox, oy, px[i], py[i], cap)
+
+
+@_jit
+def _clearance_of(padded, centre, res, ox, oy, x, y, cap):  # type: ignore[no-untyped-def]
+    """:func:`clearance` of one point."""
+    near, far = 0.70711 * res, 1.41422 * res  # just above res / sqrt(2) and res sqrt(2)
+    reach = cap
+    row = math.floor((y - oy) / res) + 1
+    col = math.floor((x - ox) / res) + 1
+    if 0 < row < padded.shape[0] - 1 and 0 < col < padded.shape[1] - 1:
+        d = centre[row, col]
+        if d - far >= cap:
+            return cap
+        reach = min(cap, d + near)
+    return min(_nearest_square(padded, res, ox, oy, x, y, reach), cap)
+
+
+@_jit
+def _in_room(padded, centre, mask, res, ox, oy, margin, x, y):  # type: ignore[no-untyped-def]
+    """scenarios.in_room for one point: in a cell of the room (``mask``) and ``margin`` clear."""
+    row = math.floor((y - oy) / res)
+    col = math.floor((x - ox) / res)
+    if not (0 <= row < mask.shape[0] and 0 <= col < mask.shape[1] and mask[row, col]):
+        return False
+    return _clearance_of(padded, centre, res, ox, oy, x, y, margin) >= margin
+
+
+@_jit
+def first_pairs(
+    padded, centre, mask, cells, res, ox, oy, margin, min_distance, uniforms, found, points
+):  # type: ignore[no-untyped-def]
+    """Each row's first candidate (start, goal) pair, in draw order, at least ``min_distance``
+    apart with both points in the room (scenarios._first_pairs: per pair six uniforms, the
+    two cells' picks among ``cells`` (row, col) and the points' offsets in them), into
+    ``found`` (B,) and ``points`` (B, 4: start x, y, goal x, y); numpy's operations, pair by
+    pair, stopping at the first valid."""
+    count = cells.shape[0]
+    for i in range(found.size):
+        found[i] = False
+        for p in range(uniforms.shape[1] // 6):
+            u = uniforms[i, 6 * p : 6 * p + 6]
+            first = min(math.floor(u[0] * count), count - 1)
+            second = min(math.floor(u[1] * count), count - 1)
+            sx = ox + (cells[first, 1] + u[2]) * res
+            gx = ox + (cells[second, 1] + u[3]) * res
+            sy = oy + (cells[first, 0] + u[4]) * res
+            gy = oy + (cells[second, 0] + u[5]) * res
+            if not math.hypot(gx - sx, gy - sy) >= min_distance:
                 continue
-            reach = min(cap, d + near)
-        out[i] = min(_nearest_square(padded, res, ox, oy, x, y, reach), cap)
+            room = (padded, centre, mask, res, ox, oy, margin)
+            if _in_room(*room, sx, sy) and _in_room(*room, gx, gy):
+                found[i] = True
+                points[i, 0], points[i, 1], points[i, 2], points[i, 3] = sx, sy, gx, gy
+                break
 
 
 @_jit
@@ -192,6 +235,8 @@ def _nearest_square(padded, res, ox, oy, x, y, reach):  # type: ignore[no-untype
 
 def flat(values: Any, shape: tuple[int, ...]) -> np.ndarray:
     """``values`` broadcast to ``shape`` as a contiguous flat float64 array."""
+    if isinstance(values, np.ndarray) and values.shape == shape and values.dtype == np.float64:
+        return np.ascontiguousarray(values).ravel()  # no broadcast: ~5 us a call saved
     return np.ascontiguousarray(
         np.broadcast_to(np.asarray(values, dtype=np.float64), shape)
     ).ravel()

@@ -24,6 +24,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from navbench.envs.mapworld import grid_kernels
 from navbench.envs.mapworld.grid_geometry import GridObstacles
 from navbench.envs.mapworld.occupancy import MapError, OccupancyMap
 from navbench.envs.pcg64_rows import uniform_rows
@@ -232,7 +233,25 @@ def _first_pairs(
     room: MapRoom, uniforms: NDArray[np.float64], min_distance: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """The first valid candidate pair of each row of ``uniforms`` (``(B, 6 * PAIRS)``: per
-    pair the two cells' picks and the two points' offsets in them): ``(start, goal, found)``."""
+    pair the two cells' picks and the two points' offsets in them): ``(start, goal, found)``
+    (compiled where numba is, :func:`_first_pairs_numpy`'s numbers)."""
+    if not grid_kernels.AVAILABLE:
+        return _first_pairs_numpy(room, uniforms, min_distance)
+    grid = room.obstacles
+    found = np.empty(len(uniforms), dtype=np.bool_)
+    points = np.zeros((len(uniforms), 4))
+    grid_kernels.first_pairs(
+        grid.padded, grid.centre_distance, room.mask, np.ascontiguousarray(room.cells),
+        grid.resolution, *grid.origin, room.margin, float(min_distance),
+        np.ascontiguousarray(uniforms, dtype=np.float64), found, points,
+    )  # fmt: skip
+    return points[:, :2], points[:, 2:], found
+
+
+def _first_pairs_numpy(
+    room: MapRoom, uniforms: NDArray[np.float64], min_distance: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`_first_pairs` in numpy (the reference, and the fallback without numba)."""
     b = len(uniforms)
     u = uniforms.reshape(b, PAIRS, 6)
     picks = np.minimum(np.floor(u[..., :2] * len(room.cells)).astype(np.int64), len(room.cells) - 1)
@@ -240,12 +259,19 @@ def _first_pairs(
     res, (ox, oy) = room.occupancy.resolution, room.occupancy.origin[:2]
     x = ox + (cells[..., 1] + u[..., 2:4]) * res  # (B, P, 2 points)
     y = oy + (cells[..., 0] + u[..., 4:6]) * res
-    apart = np.hypot(x[..., 1] - x[..., 0], y[..., 1] - y[..., 0]) >= min_distance
+    untried = np.hypot(x[..., 1] - x[..., 0], y[..., 1] - y[..., 0]) >= min_distance
     valid = np.zeros((b, PAIRS), dtype=bool)
-    rows, pairs = np.nonzero(apart)
-    if rows.size:
+    # each row's pairs far enough apart are tested in order, and none after its first in the
+    # room (nearly every pair is: the room's cells fit the robot): the same first valid pair
+    # as testing them all, at a pair or two a row
+    pending = untried.any(axis=1)
+    while pending.any():
+        rows = np.flatnonzero(pending)
+        pairs = np.argmax(untried[rows], axis=1)
         inside = in_room(room, x[rows, pairs].ravel(), y[rows, pairs].ravel()).reshape(-1, 2)
-        valid[rows, pairs] = inside.all(axis=1)
+        valid[rows, pairs] = ok = inside.all(axis=1)
+        untried[rows, pairs] = False
+        pending[rows] = ~ok & untried[rows].any(axis=1)
     first = np.argmax(valid, axis=1)
     every = np.arange(b)
     start = np.stack([x[every, first, 0], y[every, first, 0]], axis=1)

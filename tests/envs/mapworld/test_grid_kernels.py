@@ -52,3 +52,30 @@ def test_clearances_are_the_numpy_codes(poses, cap):
     assert (compiled == 0.0).any()
     if cap < 2.0:  # no point of the office is 2 m from every wall and unknown cell
         assert (compiled == cap).any()
+
+
+@pytest.mark.parametrize("min_distance", [0.0, 3.0, 25.0, 80.0])
+@pytest.mark.parametrize("margin", [None, 0.9])
+def test_first_spawn_pairs_are_the_numpy_codes(min_distance, margin):
+    """The compiled search stops at each row's first valid pair; the numpy code tests them all
+    and takes the first: the same pairs, and the same rows without one (80 m: none is). With
+    a margin wider than the room's cells were chosen for, many points are not clear."""
+    import dataclasses
+
+    from navbench.envs.mapworld.scenarios import PAIRS, _first_pairs, _first_pairs_numpy, in_room
+
+    room = room_of("willow", 0.25, 0.2)
+    if margin is not None:
+        room = dataclasses.replace(room, margin=margin)
+        (ox, oy), res = room.obstacles.origin, room.obstacles.resolution
+        x, y = ox + (room.cells[:, 1] + 0.5) * res, oy + (room.cells[:, 0] + 0.5) * res
+        assert 0.1 < in_room(room, x, y).mean() < 0.9  # of the room's cell centres
+    uniforms = np.random.default_rng(11).random((2000, 6 * PAIRS))
+    compiled = _first_pairs(room, uniforms, min_distance)
+    reference = _first_pairs_numpy(room, uniforms, min_distance)
+    found = reference[2]
+    np.testing.assert_array_equal(compiled[2], found)
+    for got, wanted in zip(compiled[:2], reference[:2], strict=True):
+        np.testing.assert_array_equal(got[found], wanted[found])
+    if margin is None:  # every pair far enough apart is in the room: the first one is taken
+        assert found.all() if min_distance <= 3.0 else not found.all()
