@@ -143,11 +143,11 @@ class MapNavCore(DynamicNavCore):
     def _static_readings(
         self, idx: IntArray, xs: FloatArray, ys: FloatArray, dx: FloatArray, dy: FloatArray
     ) -> FloatArray:
-        xs, ys = np.broadcast_to(xs, dx.shape), np.broadcast_to(ys, dx.shape)
+        x, y = xs[:, 0], ys[:, 0]  # each robot's fan starts at its centre
         out = np.empty(dx.shape)
         for rows, room in self._by_map(idx):
-            out[rows] = room.obstacles.cast_rays(
-                xs[rows], ys[rows], dx[rows], dy[rows], self.config.sensor_range
+            out[rows] = room.obstacles.cast_fans(
+                x[rows], y[rows], dx[rows], dy[rows], float(self.config.sensor_range)
             )
         return out
 

@@ -76,6 +76,21 @@ class GridObstacles:
         grid_kernels.cast_rays(self.padded, self.resolution, ox, oy, *flat, float(max_range), out)
         return out.reshape(shape)
 
+    def cast_fans(
+        self, px: FloatArray, py: FloatArray, dx: FloatArray, dy: FloatArray, max_range: float
+    ) -> FloatArray:
+        """:meth:`cast_rays` for ``(B, R)`` fans of rays from ``(B,)`` origins: ``out[i, j]``
+        along ``(dx[i, j], dy[i, j])`` from ``(px[i], py[i])``."""
+        if not grid_kernels.AVAILABLE:
+            xs, ys = (np.broadcast_to(np.asarray(a)[:, None], np.shape(dx)) for a in (px, py))
+            return self.cast_rays_numpy(xs, ys, dx, dy, max_range)
+        out = np.empty(np.shape(dx))
+        ox, oy = self.origin
+        points = [np.ascontiguousarray(a, dtype=np.float64) for a in (px, py, dx, dy)]
+        grid_kernels.use_threads(len(px))
+        grid_kernels.cast_fans(self.padded, self.resolution, ox, oy, *points, max_range, out)
+        return out
+
     def cast_rays_numpy(
         self, px: FloatArray, py: FloatArray, dx: FloatArray, dy: FloatArray, max_range: float
     ) -> FloatArray:

@@ -85,6 +85,18 @@ def cast_rays(padded, res, ox, oy, px, py, dx, dy, max_range, out):  # type: ign
         out[i] = _cast(padded, res, ox, oy, px[i], py[i], dx[i], dy[i], max_range, iters)
 
 
+@_loop
+def cast_fans(padded, res, ox, oy, px, py, dx, dy, max_range, out):  # type: ignore[no-untyped-def]
+    """:func:`cast_rays` for fans of rays: ``out[i, j]`` along ``(dx[i, j], dy[i, j])`` from
+    ``(px[i], py[i])`` (no origin copied once per ray)."""
+    iters = 2 * math.ceil(max_range / res) + 4
+    for i in prange(px.shape[0]):
+        for j in range(dx.shape[1]):
+            out[i, j] = _cast(
+                padded, res, ox, oy, px[i], py[i], dx[i, j], dy[i, j], max_range, iters
+            )
+
+
 @_jit
 def _box_entry(ox, oy, dx, dy, x0, y0, x1, y1):  # type: ignore[no-untyped-def]
     inside_x = ox >= x0 and ox <= x1

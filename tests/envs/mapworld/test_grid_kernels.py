@@ -31,6 +31,18 @@ def test_rays_are_the_numpy_codes(poses):
     assert (compiled < 5.0).mean() > 0.3 and (compiled == 0.0).any()  # hits, and starts inside
 
 
+@pytest.mark.parametrize("compiled", [True, False])
+def test_fans_of_rays_are_the_rays_one_by_one(poses, compiled, monkeypatch):
+    monkeypatch.setattr(grid_kernels, "AVAILABLE", compiled)
+    grid, x, y, dx, dy, _ = poses
+    fans = (dx[:4800].reshape(400, 12), dy[:4800].reshape(400, 12))
+    got = grid.cast_fans(x[:400], y[:400], *fans, 5.0)
+    origins = (np.repeat(x[:400, None], 12, axis=1), np.repeat(y[:400, None], 12, axis=1))
+    one_by_one = grid.cast_rays_numpy(*origins, *fans, 5.0)
+    np.testing.assert_array_equal(got, one_by_one)
+    assert (got < 5.0).mean() > 0.3
+
+
 def test_swept_discs_are_the_numpy_codes(poses):
     grid, x, y, dx, dy, length = poses
     compiled = grid.swept_contact(x, y, dx, dy, length, 0.25, 0.3)
