@@ -67,6 +67,7 @@ from navbench.envs.core_state import core_state, restore_core_state
 from navbench.envs.geometry import ObstacleCells, clamp, ray_circle_entry
 from navbench.envs.noise_streams import BlockDraws, make_generators
 from navbench.envs.scenario import Layouts, ScenarioBatch, ScenarioSampler
+from navbench.envs.sensing import Scales, SensedState, observe
 
 #: Smallest clearance (m) above which ``info["clearance"]`` is capped.
 CLEARANCE_CAP = 1.0
@@ -381,29 +382,16 @@ class IndoorNavCore:
         moving_clearance = self._moving_clearance(idx, x, y)
         if moving_clearance is not None:
             nearest = np.minimum(nearest, moving_clearance)
-        self.clearance[idx] = clamp(nearest - rr, 0.0, cap)
-
-        gdx, gdy = self.goal[idx, 0] - x, self.goal[idx, 1] - y
-        dist = np.hypot(gdx, gdy)
-        self.distance[idx] = dist
-        c, s = c[:, 0], s[:, 0]
-        forward = c * gdx + s * gdy
-        left = c * gdy - s * gdx
-        safe = np.where(dist > 0.0, dist, 1.0)
-        sin_b = np.where(dist > 0.0, left / safe, 0.0)
-        cos_b = np.where(dist > 0.0, forward / safe, 1.0)
-
-        normalised = readings / cfg.sensor_range
+        noise = None
         if cfg.sensor_noise_std > 0:
             noise = self._sensor_draws.take(idx, self.noise_rngs)
-            normalised = clamp(normalised + cfg.sensor_noise_std * noise, 0.0, 1.0)
-        r = cfg.n_rays
-        obs = self.obs
-        obs[idx, :r] = normalised
-        obs[idx, r] = np.minimum(dist / cfg.goal_scale, 1.0)
-        obs[idx, r + 1] = sin_b
-        obs[idx, r + 2] = cos_b
-        obs[idx, r + 3] = self.speed[idx] / cfg.max_speed
+        scales = Scales(
+            cfg.sensor_range, cfg.goal_scale, cfg.max_speed, rr, cap, cfg.sensor_noise_std
+        )
+        sensed = SensedState(self.obs, self.distance, self.clearance)
+        pose = (x, y, c[:, 0], s[:, 0])
+        goal = (self.goal[idx, 0], self.goal[idx, 1])
+        observe(sensed, idx, pose, goal, readings, nearest, self.speed[idx], noise, scales)
 
     # --------------------------------------------------------------------------------- info
     def info(self, robots: IntArray | None = None) -> dict[str, Any]:
