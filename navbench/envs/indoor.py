@@ -64,7 +64,8 @@ from numpy.typing import NDArray
 from navbench.envs import arena
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.core_state import core_state, restore_core_state
-from navbench.envs.geometry import ObstacleCells, clamp, ray_circle_entry
+from navbench.envs.geometry import ObstacleCells, clamp
+from navbench.envs.motion import Motion, advance
 from navbench.envs.noise_streams import BlockDraws, make_generators
 from navbench.envs.scenario import Layouts, ScenarioBatch, ScenarioSampler
 from navbench.envs.sensing import Scales, SensedState, observe
@@ -260,16 +261,9 @@ class IndoorNavCore:
         moving = self._moving_contact(idx, px, py, ux * length, uy * length)
         if moving is not None:
             contact = np.minimum(contact, moving)
-        gx, gy = self.goal[idx, 0], self.goal[idx, 1]
-        reach = ray_circle_entry(px, py, ux, uy, gx, gy, cfg.goal_tolerance)
-        success = (reach <= length) & (reach <= contact)
-        collision = (contact <= length) & ~success
-        travel = np.minimum(length, contact)
-        self.position[idx, 0] = px + travel * ux
-        self.position[idx, 1] = py + travel * uy
-        self.heading[idx] = psi
-        self.speed[idx] = np.where(collision, 0.0, v)
-        return success, collision
+        goal = (self.goal[idx, 0], self.goal[idx, 1])
+        state = Motion(self.position, self.heading, self.speed)
+        return advance(state, idx, (psi, v, ux, uy, length), contact, goal, cfg.goal_tolerance)
 
     def _reward_terms(
         self,

@@ -1,0 +1,111 @@
+"""The end of an IndoorNav robot's step: from its turned heading, speed and first contact to
+where it stops, and whether it reached its goal or collided.
+
+A robot at ``(px, py)`` moving along the unit vector ``(ux, uy)`` for ``length = v dt`` metres
+with its first contact ``contact`` metres ahead (``inf``: none) reaches its goal when the goal
+disc (``tolerance``) is entered (:func:`~navbench.envs.geometry.ray_circle_entry`) no later than
+both; it collides when the contact comes within ``length`` and it did not reach the goal. It
+travels ``min(length, contact)``; a collision stops it (speed 0).
+
+:func:`advance` is one compiled loop where numba is (two dozen numpy operations on a few robots
+were ~30 us of a single robot's ~300 us step); :func:`advance_numpy` is the reference and the
+fallback, with the same floating-point operations (the same numbers, tested).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navbench.compiled import AVAILABLE, _jit
+from navbench.envs.geometry import ray_circle_entry
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+Flags = NDArray[np.bool_]
+
+
+@dataclass
+class Motion:
+    """The robots' kinematic state, rows by robot: ``position`` (N, 2) m, ``heading`` (N,)
+    rad, ``speed`` (N,) m/s."""
+
+    position: FloatArray
+    heading: FloatArray
+    speed: FloatArray
+
+
+def advance(
+    state: Motion,
+    idx: IntArray,
+    step: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    contact: FloatArray,
+    goal: tuple[FloatArray, FloatArray],
+    tolerance: float,
+) -> tuple[Flags, Flags]:
+    """Move the robots ``idx`` of ``state`` to the end of their step and return ``(success,
+    collision)``: ``step`` is their ``(psi, v, ux, uy, length)`` (new heading in rad, speed
+    in m/s, unit direction, metres to travel), ``contact`` their first contact (m), ``goal``
+    their ``(gx, gy)``."""
+    if not AVAILABLE:
+        return advance_numpy(state, idx, step, contact, goal, tolerance)
+    n = len(idx)
+    success, collision = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (*step, contact, *goal)]
+    rows = np.ascontiguousarray(idx, dtype=np.int64)
+    _advance(state.position, state.heading, state.speed, rows, *flat, tolerance, success, collision)
+    return success, collision
+
+
+def advance_numpy(
+    state: Motion,
+    idx: IntArray,
+    step: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    contact: FloatArray,
+    goal: tuple[FloatArray, FloatArray],
+    tolerance: float,
+) -> tuple[Flags, Flags]:
+    """:func:`advance` in numpy (the reference)."""
+    psi, v, ux, uy, length = step
+    px, py = state.position[idx, 0], state.position[idx, 1]
+    reach = ray_circle_entry(px, py, ux, uy, goal[0], goal[1], tolerance)
+    success = (reach <= length) & (reach <= contact)
+    collision = (contact <= length) & ~success
+    travel = np.minimum(length, contact)
+    state.position[idx, 0] = px + travel * ux
+    state.position[idx, 1] = py + travel * uy
+    state.heading[idx] = psi
+    state.speed[idx] = np.where(collision, 0.0, v)
+    return success, collision
+
+
+@_jit
+def _advance(
+    position, heading, speed, idx, psi, v, ux, uy, length, contact, gx, gy, tolerance, success,
+    collision,
+):  # type: ignore[no-untyped-def]  # fmt: skip
+    r2 = tolerance * tolerance
+    for i in range(idx.size):
+        row = idx[i]
+        px, py = position[row, 0], position[row, 1]
+        ocx, ocy = gx[i] - px, gy[i] - py  # ray_circle_entry's operations
+        b = ocx * ux[i] + ocy * uy[i]
+        c = ocx * ocx + ocy * ocy - r2
+        disc = b * b - c
+        if c <= 0.0:
+            reach = 0.0
+        elif disc >= 0.0 and b >= 0.0:
+            reach = b - math.sqrt(max(disc, 0.0))
+        else:
+            reach = math.inf
+        hit = contact[i]
+        success[i] = reach <= length[i] and reach <= hit
+        collision[i] = hit <= length[i] and not success[i]
+        travel = min(length[i], hit)
+        position[row, 0] = px + travel * ux[i]
+        position[row, 1] = py + travel * uy[i]
+        heading[row] = psi[i]
+        speed[row] = 0.0 if collision[i] else v[i]
