@@ -25,6 +25,19 @@ _jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="num
 # thread computes them)
 _loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy", parallel=True)
 
+def launch_threads() -> None:
+    """Start numba's thread pool now (once per process; a no-op after). With numba's OpenMP
+    layer the start sets OpenMP's thread count, which torch shares: started after
+    ``torch.set_num_threads``, it silently gave a one-thread run numba's thread count (two
+    torch threads per worker, so two workers on two cores ran four). Call it before setting
+    torch's threads; navbench does (:func:`navbench.training.trainer.configure_torch_threads`
+    and this module's import)."""
+    if numba is not None:
+        numba.get_num_threads()  # launches the pool
+
+
+launch_threads()
+
 #: Calls for fewer robots than this run on one thread: a training loop's few dozen robots gain
 #: nothing from more (a 900-episode depot run took 1 min 57 s on one thread, 2 min 12 s on two),
 #: while the benchmark's 1 024 robots step 1.3x as fast on two cores as on one.

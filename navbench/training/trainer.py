@@ -57,6 +57,9 @@ def configure_torch_threads(agents: int, threads: int | None = None) -> int:
     rule above); returns the number set."""
     import os
 
+    from navbench.compiled import launch_threads
+
+    launch_threads()  # before torch's setting: its start would overwrite it
     if threads is None:
         threads = (os.cpu_count() or 1) if agents >= MULTITHREAD_AGENTS else 1
     torch.set_num_threads(max(1, int(threads)))

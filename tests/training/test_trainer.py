@@ -1,5 +1,9 @@
 """The trainer: exact resume, agent independence, policies."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import torch
@@ -187,3 +191,23 @@ def test_a_checkpoint_saved_before_any_agent_retired_takes_a_larger_budget(tmp_p
     for agent in range(3):
         for a, b in zip(more.policy(agent).weights, straight.policy(agent).weights, strict=True):
             assert torch.equal(a, b)
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one CPU: one thread either way")
+def test_a_one_thread_run_keeps_one_thread_once_the_env_kernels_start():
+    """numba's OpenMP pool, started by the env's first kernel call, set OpenMP's (torch's)
+    thread count to all cores: a one-thread training ran two, and two campaign workers four."""
+    script = (
+        "import torch\n"
+        "from navbench.training.trainer import PopulationTrainer, configure_torch_threads\n"
+        "from navbench.agents import ALGOS\n"
+        "configure_torch_threads(1)\n"
+        "config = ALGOS.get('td3').make_config(learning_starts=8)\n"
+        "trainer = PopulationTrainer([config], [0], {'n_obstacles': 20}, algo='td3')\n"
+        "for _ in range(12):\n"
+        "    trainer.step()\n"
+        "print(torch.get_num_threads())\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-1] == "1"
