@@ -25,6 +25,7 @@ _jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="num
 # thread computes them)
 _loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy", parallel=True)
 
+
 def launch_threads() -> None:
     """Start numba's thread pool now (once per process; a no-op after). With numba's OpenMP
     layer the start sets OpenMP's thread count, which torch shares: started after

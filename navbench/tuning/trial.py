@@ -139,26 +139,31 @@ def earlier_runs(trial: Any, spec: Any, tracker: Any) -> list[Any]:
 def continue_run(
     runs: list[Any], trial: Any, spec: Any, tracker: Any, pruning: TrialPruning, quiet_s: float
 ) -> Any | None:
-    """Take over the newest of ``runs`` (failed trials' runs of this grid point) worth it: a
-    finished training is kept as it is (its trial failed later, e.g. while evaluating), a
-    stopped one is resumed from its checkpoint (the same numbers as never stopping), one
-    without a checkpoint yet is marked FAILED and an older one looked at. Returns the
-    training's outcome, or None (train anew) when there is none or the newest run logged
-    anything in the last ``quiet_s`` seconds (its worker may live on: a database outage longer
-    than the heartbeat fails live trials too)."""
+    """Take over one of ``runs`` (failed trials' runs of this grid point, newest first): a
+    finished training is kept as it is (its trial failed later, e.g. while evaluating);
+    otherwise the stopped run that got furthest (most episodes logged; the newest among equals)
+    is resumed from its checkpoint (the same numbers as never stopping), and one without a
+    checkpoint yet is marked FAILED and the next looked at. Returns the training's outcome, or
+    None (train anew) when there is none or any of them logged in the last ``quiet_s``
+    seconds (its worker may live on: a database outage longer than the heartbeat fails live
+    trials too)."""
     from navbench.training.run import children_by_agent, has_checkpoint, open_resume, resume
     from navbench.training.tracked_loop import TrainOutcome
 
     for run in runs:
-        run_id = run.info.run_id
         if run.info.status == "FINISHED":
+            run_id = run.info.run_id
             take_over(run_id, trial, tracker)
             say(f"trial {trial.number}: run {run_id} of its grid point finished training; kept")
             children = children_by_agent(tracker, run_id, run.info.experiment_id)
             return TrainOutcome(run_id, children, True, Path())
-        if time.time() - last_logged(tracker, run) < quiet_s:
-            say(f"trial {trial.number}: run {run_id} of its grid point is still logging; anew")
+    logs = {run.info.run_id: episodes_logged(tracker, run) for run in runs}
+    for run in runs:
+        if time.time() - logs[run.info.run_id][0] < quiet_s:
+            say(f"trial {trial.number}: run {run.info.run_id} of its grid point is still logging")
             return None
+    for run in sorted(runs, key=lambda r: -logs[r.info.run_id][1]):  # stable: newest first
+        run_id = run.info.run_id
         if has_checkpoint(tracker, run_id, spec.tracking.out):
             stopped = open_resume(run_id, tracker.uri, spec.tracking.out)
             stopped = replace(stopped, spec=with_runtime_of(stopped.spec, spec))
@@ -173,17 +178,18 @@ def continue_run(
     return None
 
 
-def last_logged(tracker: Any, run: Any) -> float:
+def episodes_logged(tracker: Any, run: Any) -> tuple[float, int]:
     """When (Unix seconds) a training run's first seed last logged an episode (its start if
-    none has)."""
+    none has), and how many episodes it has logged."""
     from navbench.training.run import children_by_agent
 
     children = children_by_agent(tracker, run.info.run_id, run.info.experiment_id)
-    stamps = [run.info.start_time]
+    stamps, count = [run.info.start_time], 0
     if children:
         history = tracker.metric_history(children[min(children)], "env_steps")
         stamps += [m.timestamp for m in history]
-    return max(stamps) / 1000.0
+        count = len(history)
+    return max(stamps) / 1000.0, count
 
 
 def with_runtime_of(stopped: Any, campaign: Any) -> Any:

@@ -315,3 +315,28 @@ def test_a_resumed_point_checkpoints_as_the_campaign_file_now_says(tmp_path):
     resumed = with_runtime_of(stored, spec)
     assert resumed.train.checkpoint_every == spec.train.checkpoint_every != 9
     assert resumed.model_copy(update={"train": stored.train}) == stored  # nothing else changes
+
+
+def test_the_stopped_run_that_got_furthest_is_resumed_not_the_newest(tmp_path):
+    """A restart that trained a point anew for a minute leaves a newer run with a checkpoint
+    of a few episodes beside the old one of thousands: the old one goes on."""
+    from types import SimpleNamespace
+
+    from navbench.training.run import train
+    from navbench.tuning.trial import TrialPruning, continue_run
+
+    spec = load_sweep(_files(tmp_path))[1]
+    out = tmp_path / "runs"
+    spec = spec.model_copy(update={"tracking": spec.tracking.model_copy(update={"out": out})})
+    tracker = Tracker.connect(None, out)
+    further = train(spec, tracker=tracker).parent_run_id
+    short = spec.model_copy(update={"train": spec.train.model_copy(update={"episodes": 1})})
+    newer = train(short, tracker=tracker).parent_run_id
+    for run_id in (further, newer):
+        tracker.set_status(run_id, "RUNNING")  # as killed workers leave them
+    attrs = {}
+    trial = SimpleNamespace(number=9, set_user_attr=attrs.__setitem__)
+    pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
+    runs = [tracker.get_run(newer), tracker.get_run(further)]  # newest first
+    resumed = continue_run(runs, trial, spec, tracker, pruning, quiet_s=0)
+    assert resumed.parent_run_id == further and attrs["mlflow_run_id"] == further
