@@ -31,13 +31,12 @@ def launch_threads() -> None:
     layer the start sets OpenMP's thread count, which torch shares: started after
     ``torch.set_num_threads``, it silently gave a one-thread run numba's thread count (two
     torch threads per worker, so two workers on two cores ran four). Call it before setting
-    torch's threads; navbench does (:func:`navbench.training.trainer.configure_torch_threads`
-    and this module's import)."""
+    torch's threads, as :func:`navbench.training.trainer.configure_torch_threads` does. Not
+    at import: GNU OpenMP kills a ``fork``-ed child of a process whose pool has started as
+    soon as the child runs a parallel kernel (gymnasium's async vector env forks)."""
     if numba is not None:
         numba.get_num_threads()  # launches the pool
 
-
-launch_threads()
 
 #: Calls for fewer robots than this run on one thread: a training loop's few dozen robots gain
 #: nothing from more (a 900-episode depot run took 1 min 57 s on one thread, 2 min 12 s on two),
@@ -61,3 +60,16 @@ def use_threads(robots: int) -> None:
         if getattr(_set, "threads", None) != threads:
             numba.set_num_threads(threads)
             _set.threads = threads
+
+
+@_jit
+def np_min(a, b):  # type: ignore[no-untyped-def]
+    """``np.minimum`` of two floats in a kernel: a NaN wins, and on a tie (``-0.0`` and
+    ``0.0``) the second, as numpy's does (Python's ``min`` keeps the first and drops NaNs)."""
+    return a if a < b or a != a else b
+
+
+@_jit
+def np_max(a, b):  # type: ignore[no-untyped-def]
+    """``np.maximum`` of two floats in a kernel (see :func:`np_min`)."""
+    return a if a > b or a != a else b

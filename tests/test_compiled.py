@@ -1,3 +1,5 @@
+import subprocess
+import sys
 import threading
 
 import numba
@@ -32,3 +34,19 @@ def test_each_python_thread_gets_its_own_setting():
     thread.start()
     thread.join()
     assert seen == [numba.config.NUMBA_NUM_THREADS, 1]
+
+
+def test_an_env_runs_in_a_forked_child_of_a_process_that_imported_navbench():
+    """gymnasium's async vector env forks: importing navbench (in a fresh process, as a user's
+    script does) must not start numba's OpenMP pool, which makes GNU OpenMP kill a forked
+    child at its first parallel kernel."""
+    script = (
+        "import gymnasium as gym\n"
+        "import navbench\n"
+        "envs = gym.make_vec('navbench/IndoorNav-v0', num_envs=2, vectorization_mode='async')\n"
+        "obs, _ = envs.reset(seed=0)\n"
+        "envs.close()\n"
+        "print(obs.shape)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout.split("\n")[-2] == "(2, 16)", done.stderr

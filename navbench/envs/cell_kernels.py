@@ -221,7 +221,7 @@ def _kth_smallest(keys, k):  # type: ignore[no-untyped-def]
     bin's few keys the value. Exact: the same float as ``np.sort(keys)[k - 1]``, ties
     included; ~3x faster than the sort for 400 keys (no branch to mispredict per key)."""
     counts = np.zeros(_BINS, dtype=np.int64)
-    k = min(k, keys.size)  # at most all of them (the config allows no more)
+    k = min(max(k, 1), keys.size)  # 1 .. all of them (the layouts ask for no other)
     for key in keys:
         counts[min(int(key * _BINS), _BINS - 1)] += 1
     rank, chosen = k, 0

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from navbench.compiled import AVAILABLE, _jit
+from navbench.compiled import AVAILABLE, _jit, np_max, np_min
 from navbench.envs.geometry import ray_circle_entry
 
 FloatArray = NDArray[np.float64]
@@ -54,7 +54,8 @@ def advance(
         return advance_numpy(state, idx, step, contact, goal, tolerance)
     n = len(idx)
     success, collision = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
-    flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (*step, contact, *goal)]
+    start = (state.position[idx, 0], state.position[idx, 1])  # all read before any is written
+    flat = [np.ascontiguousarray(a, dtype=np.float64) for a in (*start, *step, contact, *goal)]
     rows = np.ascontiguousarray(idx, dtype=np.int64)
     _advance(state.position, state.heading, state.speed, rows, *flat, tolerance, success, collision)
     return success, collision
@@ -84,13 +85,13 @@ def advance_numpy(
 
 @_jit
 def _advance(
-    position, heading, speed, idx, psi, v, ux, uy, length, contact, gx, gy, tolerance, success,
-    collision,
+    position, heading, speed, idx, start_x, start_y, psi, v, ux, uy, length, contact, gx, gy,
+    tolerance, success, collision,
 ):  # type: ignore[no-untyped-def]  # fmt: skip
     r2 = tolerance * tolerance
     for i in range(idx.size):
         row = idx[i]
-        px, py = position[row, 0], position[row, 1]
+        px, py = start_x[i], start_y[i]
         ocx, ocy = gx[i] - px, gy[i] - py  # ray_circle_entry's operations
         b = ocx * ux[i] + ocy * uy[i]
         c = ocx * ocx + ocy * ocy - r2
@@ -98,13 +99,13 @@ def _advance(
         if c <= 0.0:
             reach = 0.0
         elif disc >= 0.0 and b >= 0.0:
-            reach = b - math.sqrt(max(disc, 0.0))
+            reach = b - math.sqrt(np_max(disc, 0.0))
         else:
             reach = math.inf
         hit = contact[i]
         success[i] = reach <= length[i] and reach <= hit
         collision[i] = hit <= length[i] and not success[i]
-        travel = min(length[i], hit)
+        travel = np_min(length[i], hit)
         position[row, 0] = px + travel * ux[i]
         position[row, 1] = py + travel * uy[i]
         heading[row] = psi[i]

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from navbench.compiled import AVAILABLE, _jit
+from navbench.compiled import AVAILABLE, _jit, np_max, np_min
 from navbench.envs.geometry import clamp
 
 FloatArray = NDArray[np.float64]
@@ -127,7 +127,7 @@ def _observe(
     rays = readings.shape[1]
     for i in range(idx.size):
         row = idx[i]
-        clearance[row] = min(max(nearest[i] - robot_radius, 0.0), cap)
+        clearance[row] = np_min(np_max(nearest[i] - robot_radius, 0.0), cap)
         gdx = gx[i] - x[i]
         gdy = gy[i] - y[i]
         dist = math.hypot(gdx, gdy)
@@ -138,9 +138,9 @@ def _observe(
         for j in range(rays):
             value = readings[i, j] / sensor_range
             if noise_std > 0.0:
-                value = min(max(value + noise_std * noise[i, j], 0.0), 1.0)
+                value = np_min(np_max(value + noise_std * noise[i, j], 0.0), 1.0)
             obs[row, j] = value
-        obs[row, rays] = min(dist / goal_scale, 1.0)
+        obs[row, rays] = np_min(dist / goal_scale, 1.0)
         obs[row, rays + 1] = sin_b
         obs[row, rays + 2] = cos_b
         obs[row, rays + 3] = speed[i] / max_speed

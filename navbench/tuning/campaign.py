@@ -16,6 +16,8 @@ import time
 import warnings
 from typing import Any
 
+from navbench.tuning.stopping import STOP, TrialStoppedError
+
 #: Seconds between two looks at the trial of the same grid point that runs elsewhere.
 WAIT_S = 5.0
 #: The user attribute naming a trial's grid point (the indices of its values, as JSON).
@@ -62,6 +64,8 @@ def claim(trial: Any, sweep: Any, study: Any) -> bool:
         earlier = [t for t in others if t.state == TrialState.RUNNING and t.number < trial.number]
         if not earlier:
             return True
+        if STOP.is_set():  # asked to stop while waiting: take nothing
+            raise TrialStoppedError(f"trial {trial.number}: stopped while waiting for its point")
         with warnings.catch_warnings():  # experimental in optuna 5, stable in behaviour
             warnings.simplefilter("ignore", ExperimentalWarning)
             fail_stale_trials(study)  # a killed worker's trial fails here, after its heartbeat

@@ -28,8 +28,9 @@ from navbench.redaction import mask_uri
 from navbench.spec import RunSpec, build_spec
 from navbench.tuning.campaign import STOOD_DOWN, done_points, grid_sampler, requeue_failed
 from navbench.tuning.pruning import make_pruner
+from navbench.tuning.stopping import STOP, pass_on_to, stop_when_asked
 from navbench.tuning.sweep_file import SweepSpec, load_sweep, trial_spec
-from navbench.tuning.trial import run_trial
+from navbench.tuning.trial import run_trial, say
 
 __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
 
@@ -177,7 +178,13 @@ def run_worker(
             with contextlib.suppress(Exception):
                 tracker.set_tag(trial.user_attrs["mlflow_run_id"], "navbench.trial_state", "FAIL")
 
-    study.optimize(objective, n_trials=trials, callbacks=[mark_failed], catch=(Exception,))
+    def stop_if_asked(study: Any, trial: Any) -> None:
+        if STOP.is_set():
+            study.stop()
+
+    with stop_when_asked():
+        callbacks = [mark_failed, stop_if_asked]
+        study.optimize(objective, n_trials=trials, callbacks=callbacks, catch=(Exception,))
 
 
 def run_sweep(
@@ -208,15 +215,17 @@ def run_sweep(
     tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
     worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
     remaining, stalled = work_left(optuna_study, sweep, trials), 0
-    while remaining > 0 and stalled < ROUNDS:  # again for the work of trials that failed
+    while remaining > 0 and stalled < ROUNDS and not STOP.is_set():  # again for failed work
         _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
         before, remaining = remaining, work_left(optuna_study, sweep, trials)
         stalled = stalled + 1 if remaining >= before else 0
+    if STOP.is_set():
+        say("sweep stopped: the same command resumes it from the trials' checkpoints")
     optuna_study = create_study(sweep, url)
     close_failed_runs(optuna_study, tracker, experiment_id)
     write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
     # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
-    tracker.set_status(parent, "FINISHED")
+    tracker.set_status(parent, "KILLED" if STOP.is_set() else "FINISHED")
     return optuna_study
 
 
@@ -283,8 +292,9 @@ def _run_workers(
         processes = [context.Process(target=run_worker, args=a) for a in args]
         for p in processes:
             p.start()
-        for p in processes:
-            p.join()
+        with pass_on_to(processes, say):
+            for p in processes:
+                p.join()
 
 
 def close_failed_runs(study: Any, tracker: Any, experiment_id: str) -> list[str]:

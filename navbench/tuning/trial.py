@@ -8,6 +8,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from navbench.tuning.stopping import STOP, TrialStoppedError
+
 
 class TrialPruning:
     """Reports the seeds' mean validation success at each validation point to optuna (and to
@@ -41,6 +43,10 @@ class TrialPruning:
             self.tracker.log_metrics(self.run_id, [("intermediate_value", mean, episode)])
             if self.trial.should_prune():
                 self.pruned = True
+
+    def should_stop(self) -> bool:
+        """Whether the training should stop now: pruned, or the worker asked to stop."""
+        return self.pruned or STOP.is_set()
 
 
 def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> float:
@@ -80,12 +86,15 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
         outcome = train(
             spec,
             observer=pruning,
-            should_stop=lambda: pruning.pruned,
+            should_stop=pruning.should_stop,
             tracker=tracker,
             parent_run_id=parent,
             extra_tags={"navbench.trial": str(trial.number), "navbench.study": sweep.study},
         )
     run = outcome.parent_run_id
+    if not outcome.finished and not pruning.pruned:
+        say(f"trial {trial.number}: stopped at its checkpoint (run again to resume it)")
+        raise TrialStoppedError(f"trial {trial.number} stopped")
     if pruning.pruned:
         tracker.set_tag(run, "navbench.trial_state", "PRUNED")
         say(f"trial {trial.number} pruned at episode {max(pruning.rates, default=0)}")
@@ -144,9 +153,9 @@ def continue_run(
     otherwise the stopped run that got furthest (most episodes logged; the newest among equals)
     is resumed from its checkpoint (the same numbers as never stopping), and one without a
     checkpoint yet is marked FAILED and the next looked at. Returns the training's outcome, or
-    None (train anew) when there is none or any of them logged in the last ``quiet_s``
-    seconds (its worker may live on: a database outage longer than the heartbeat fails live
-    trials too)."""
+    None (train anew) when there is none or any of them still says RUNNING and logged in the
+    last ``quiet_s`` seconds (its worker may live on: a database outage longer than the
+    heartbeat fails live trials too; a run that stopped itself says KILLED)."""
     from navbench.training.run import children_by_agent, has_checkpoint, open_resume, resume
     from navbench.training.tracked_loop import TrainOutcome
 
@@ -158,8 +167,8 @@ def continue_run(
             children = children_by_agent(tracker, run_id, run.info.experiment_id)
             return TrainOutcome(run_id, children, True, Path())
     logs = {run.info.run_id: episodes_logged(tracker, run) for run in runs}
-    for run in runs:
-        if time.time() - logs[run.info.run_id][0] < quiet_s:
+    for run in runs:  # a run that stopped itself (KILLED) has no worker left
+        if run.info.status == "RUNNING" and time.time() - logs[run.info.run_id][0] < quiet_s:
             say(f"trial {trial.number}: run {run.info.run_id} of its grid point is still logging")
             return None
     for run in sorted(runs, key=lambda r: -logs[r.info.run_id][1]):  # stable: newest first
@@ -171,7 +180,7 @@ def continue_run(
             say(
                 f"trial {trial.number}: resuming run {run_id} of its grid point from its checkpoint"
             )
-            return resume(stopped, observer=pruning, should_stop=lambda: pruning.pruned)
+            return resume(stopped, observer=pruning, should_stop=pruning.should_stop)
         tracker.set_tag(run_id, "navbench.trial_state", "FAIL")
         tracker.set_status(run_id, "FAILED")
         say(f"trial {trial.number}: run {run_id} of its grid point had no checkpoint yet")

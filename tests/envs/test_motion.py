@@ -44,3 +44,21 @@ def test_compiled_steps_end_where_the_numpy_ones_do():
     success, collision = got_flags
     assert success.any() and collision.any() and not (success & collision).any()
     assert success[100:150].all()
+
+
+def test_a_robot_named_twice_and_a_nan_contact_end_as_numpy_s_do():
+    """numpy reads every start before it writes (the last write wins) and its minimum keeps a
+    NaN: so does the kernel."""
+    idx = np.array([0, 0, 1])
+    step = (np.zeros(3), np.full(3, 1.0), np.ones(3), np.zeros(3), np.array([0.1, 0.2, 0.3]))
+    contact = np.array([np.inf, np.inf, np.nan])
+    goal = (np.full(3, 50.0), np.full(3, 50.0))
+    ends = []
+    for move in (advance, advance_numpy):
+        state = Motion(np.zeros((2, 2)) + 1.0, np.zeros(2), np.zeros(2))
+        flags = move(state, idx, step, contact, goal, 0.1)
+        ends.append((state.position, flags))
+    np.testing.assert_array_equal(ends[0][0], ends[1][0])
+    assert ends[0][0][0, 0] == 1.2 and np.isnan(ends[0][0][1]).all()
+    for a, b in zip(ends[0][1], ends[1][1], strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -22,6 +22,7 @@ def _inputs(n: int, rays: int, seed: int):
     nearest[20:40] = 0.25  # touching: clearance exactly 0
     speed = rng.uniform(0.0, 1.0, n)
     noise = rng.standard_normal((n, rays)) * 3  # pushes readings past both ends
+    readings[40:60, 2], noise[40:60, 2] = -0.0, -0.0  # a tie of signed zeros: numpy's is +0
     return idx, (x, y, np.cos(psi), np.sin(psi)), (gx, gy), readings, nearest, speed, noise
 
 

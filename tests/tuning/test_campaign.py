@@ -2,6 +2,7 @@
 
 import threading
 import time
+from pathlib import Path
 
 import optuna
 import pandas as pd
@@ -340,3 +341,57 @@ def test_the_stopped_run_that_got_furthest_is_resumed_not_the_newest(tmp_path):
     runs = [tracker.get_run(newer), tracker.get_run(further)]  # newest first
     resumed = continue_run(runs, trial, spec, tracker, pruning, quiet_s=0)
     assert resumed.parent_run_id == further and attrs["mlflow_run_id"] == further
+
+
+def test_a_terminated_sweep_stops_its_workers_at_checkpoints_and_resumes_there(tmp_path):
+    """SIGTERM to `navbench sweep --workers 2` (a scheduler, `kill`): each worker's trial
+    checkpoints and stops, the parent waits for them and exits, no worker is left running,
+    and the same command resumes the stopped trainings from their checkpoints."""
+    import signal
+    import subprocess
+    import sys
+
+    long = {**BASE, "train": {**BASE["train"], "episodes": 100_000, "checkpoint_every": 10**6}}
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(long))
+    path = tmp_path / "campaign.yaml"
+    path.write_text(yaml.safe_dump({**CAMPAIGN, "evaluate": False}))
+    out = tmp_path / "runs"
+    navbench = str(Path(sys.executable).parent / "navbench")
+    command = [navbench, "sweep", str(path), "--workers", "2"]
+    command += ["--out", str(out)]
+
+    def start_and_terminate() -> tuple[str, list[int]]:
+        sweep = subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        lines = []
+        while sum("started:" in line for line in lines) < 2:  # both workers are training
+            lines.append(sweep.stdout.readline())
+            assert sweep.poll() is None, "".join(lines)
+        time.sleep(3)
+        workers = [
+            int(p)
+            for p in subprocess.run(
+                ["pgrep", "-P", str(sweep.pid)], capture_output=True, text=True
+            ).stdout.split()
+        ]
+        sweep.send_signal(signal.SIGTERM)
+        rest, _ = sweep.communicate(timeout=120)
+        return "".join(lines) + rest, workers
+
+    first, workers = start_and_terminate()
+    assert first.count("stopped at its checkpoint") == 2, first
+    assert "sweep stopped: the same command resumes it" in first
+    deadline = time.time() + 20  # the workers (and multiprocessing's resource tracker)
+    while [p for p in workers if _alive(p)] and time.time() < deadline:
+        time.sleep(0.2)
+    assert len(workers) >= 2 and not [p for p in workers if _alive(p)]  # none left behind
+    assert len(list((out / "checkpoints").glob("*/trainer.pt"))) == 2
+    again, _ = start_and_terminate()
+    assert again.count("from its checkpoint") == 2, again
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a zombie does not)."""
+    status = Path(f"/proc/{pid}/status")
+    return status.exists() and "zombie" not in status.read_text().lower()
