@@ -56,22 +56,26 @@ def _cast(padded, res, ox, oy, px, py, dx, dy, max_range, iters):  # type: ignor
     touched = touched or (on_v and _blocked(padded, row - 1, col))
     if touched or (on_u and on_v and _blocked(padded, row - 1, col - 1)):
         return 0.0
+    # the origin's cell is in the grid (any index outside clamps onto the blocked ring) and
+    # free, and the walk only enters free cells, so every neighbour it looks at is in the
+    # padded grid: its cells are read by flat index, without _blocked's clamps
+    cells = padded.reshape(-1)
+    at = (row + 1) * padded.shape[1] + col + 1
+    step_col, step_row = sx, sy * padded.shape[1]
     for _ in range(iters):
         t = min(next_x, next_y)
         across_x, across_y = next_x <= t, next_y <= t
-        hit = (across_x and _blocked(padded, row, col + sx)) or (
-            across_y and _blocked(padded, row + sy, col)
-        )
-        hit = hit or (across_x and across_y and _blocked(padded, row + sy, col + sx))
+        hit = (across_x and cells[at + step_col]) or (across_y and cells[at + step_row])
+        hit = hit or (across_x and across_y and cells[at + step_col + step_row])
         if hit and t <= max_range:
             return min(t, max_range)
         if t > max_range:
             return max_range
         if across_x:
-            col += sx
+            at += step_col
             next_x = next_x + step_x
         if across_y:
-            row += sy
+            at += step_row
             next_y = next_y + step_y
     return max_range
 
