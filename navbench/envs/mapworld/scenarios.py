@@ -136,7 +136,8 @@ def map_room(
             "env.spawn_clearance"
         )
     sizes = np.bincount(labels.ravel())[1:]
-    cells = np.argwhere(labels == 1 + int(np.argmax(sizes)))
+    # contiguous: the spawn search reads it every reset (argwhere gives a transposed view)
+    cells = np.ascontiguousarray(np.argwhere(labels == 1 + int(np.argmax(sizes))))
     room = MapRoom(occupancy, obstacles, margin, cells, centre_to_blocked)
     if stations is not None:
         room.stations = load_stations(stations, room)
