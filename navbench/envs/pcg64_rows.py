@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
@@ -123,6 +124,27 @@ def _bitgen(rng: np.random.Generator) -> int:
     return int(_pointer(rng.bit_generator.capsule, b"BitGenerator"))
 
 
+#: The last :data:`_KEPT` PCG64 generators seen and their ``bitgen_t`` addresses, by ``id``
+#: (each held, so no other object can take its id while it is here): a robot's generator
+#: lives for many episodes, and asking its capsule costs ~1.3 us a row.
+_ADDRESSES: OrderedDict[int, tuple[np.random.Generator, int]] = OrderedDict()
+_KEPT = 8192
+
+
+def _pcg64_address(rng: np.random.Generator) -> int | None:
+    """``rng``'s ``bitgen_t`` address if it is a PCG64 generator, else None."""
+    known = _ADDRESSES.get(id(rng))
+    if known is not None and known[0] is rng:
+        return known[1]
+    if type(rng.bit_generator) is not np.random.PCG64:
+        return None
+    address = _bitgen(rng)
+    _ADDRESSES[id(rng)] = (rng, address)
+    while len(_ADDRESSES) > _KEPT:
+        _ADDRESSES.popitem(last=False)
+    return address
+
+
 @functools.cache
 def kernel_matches_numpy() -> bool:
     """Whether :func:`fill_rows` gives numpy's numbers here and leaves a generator where numpy
@@ -153,9 +175,11 @@ def uniform_rows(rngs: Sequence[np.random.Generator], width: int) -> NDArray[np.
     each generator is left as that call leaves it (compiled for PCG64 generators where
     :func:`kernel_matches_numpy`, else numpy's calls)."""
     out = np.empty((len(rngs), width))
-    if kernel_matches_numpy() and all(type(r.bit_generator) is np.random.PCG64 for r in rngs):
-        fill_rows(np.fromiter(map(_bitgen, rngs), np.uint64, len(rngs)), out)
-        return out
+    if kernel_matches_numpy():
+        addresses = [_pcg64_address(r) for r in rngs]
+        if None not in addresses:
+            fill_rows(np.array(addresses, dtype=np.uint64), out)
+            return out
     for rng, row in zip(rngs, out, strict=True):
         rng.random(out=row)
     return out

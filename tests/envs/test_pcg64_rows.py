@@ -44,3 +44,19 @@ def test_generators_of_another_kind_take_numpy_s_calls():
     rngs = [np.random.Generator(np.random.Philox(k)) for k in range(3)]
     twins = [np.random.Generator(np.random.Philox(k)) for k in range(3)]
     assert np.array_equal(uniform_rows(rngs, 5), np.stack([t.random(5) for t in twins]))
+
+
+def test_generators_seen_before_are_looked_up_and_the_memory_stays_bounded(monkeypatch):
+    """Rows from the same generators again continue their streams; a new generator that
+    happens to get a dropped one's id is asked afresh (its own state, not the old one's)."""
+    from collections import OrderedDict
+
+    monkeypatch.setattr(pcg64_rows, "_KEPT", 4)
+    monkeypatch.setattr(pcg64_rows, "_ADDRESSES", OrderedDict())
+    rngs, twins = _pairs(6)
+    for _ in range(3):  # more generators than are kept: every row still numpy's
+        np.testing.assert_array_equal(uniform_rows(rngs, 9), np.stack([t.random(9) for t in twins]))
+    assert len(pcg64_rows._ADDRESSES) <= 4
+    for _ in range(50):  # short-lived generators: ids are reused
+        fresh, twin = np.random.default_rng(7), np.random.default_rng(7)
+        assert np.array_equal(uniform_rows([fresh], 5)[0], twin.random(5))
