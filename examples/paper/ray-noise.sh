@@ -8,11 +8,11 @@
 # Everything goes to MLflow under runs/ (experiment paper-power); the comparisons, retention
 # and figures to $OUT (default examples/paper/power/ray-noise/).
 #
-# Long (six populations of ten agents, 10 000 episodes each; on 2 cores with two workers a
-# point's first 2 000 episodes took 50 minutes and its first 4 000 about two hours, later
-# episodes are longer: most of a day in all) and safe to stop: run it again and the campaign
-# skips its finished grid points and resumes a stopped one from its last checkpoint (stop it
-# with Ctrl-C or SIGTERM: its trainings checkpoint first).
+# Long (six populations of ten agents, 10 000 episodes each; on 2 cores with two workers of
+# one torch thread each, DL-DDPG at 0.02 trained in 1 h 33 min, part of it beside a test run:
+# about five hours in all) and safe to stop: run it again and the campaign skips its finished
+# grid points and resumes a stopped one from its last checkpoint (stop it with Ctrl-C or
+# SIGTERM: its trainings checkpoint first).
 set -euo pipefail
 NB=${NAVBENCH:-.venv/bin/navbench}
 HERE=examples/paper
