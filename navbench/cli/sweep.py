@@ -49,7 +49,8 @@ def sweep(
     result = run_sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )
-    from navbench.tuning.sweep import ROUNDS, finished_trials, tie_note, unfinished
+    from navbench.tuning.results import tie_note
+    from navbench.tuning.sweep import ROUNDS, finished_trials, unfinished
 
     name = result.study_name
     console.print(

@@ -1,11 +1,14 @@
 """Campaigns: a sweep whose ``grid:`` lists the runs to make, shared by any number of workers.
 
 optuna's ``GridSampler`` hands every grid point out once; when all have started, it hands out
-points still running elsewhere. A trial given such a point waits for the earlier trial of that
-point (failing it first if its worker is gone, as optuna's heartbeat says) and then either
-stands down -- the point is done -- or trains it, if the earlier trial failed. A point whose
-trial failed while nobody was waiting is queued again when the campaign is next started. So a
-finished grid point is never trained twice, and a killed worker's point is trained again.
+points still running elsewhere. A trial given such a point stands down at once while other
+work waits (a queued point, or one never started), so its worker takes that instead; with
+nothing else to do it waits for the earlier trial of its point (failing it first if its worker
+is gone, as optuna's heartbeat says) and then either stands down -- the point is done -- or
+trains it, if the earlier trial failed. A point whose trial failed is queued again by the next
+worker that finishes a trial, or when the campaign is next started. So a finished grid point
+is never trained twice, a killed worker's point is trained again, and no worker idles while a
+point waits.
 """
 
 from __future__ import annotations
@@ -42,13 +45,13 @@ def point_of(trial: Any, sweep: Any) -> str:
 
 def claim(trial: Any, sweep: Any, study: Any) -> bool:
     """Whether ``trial`` should train its grid point: False when another trial of the point
-    finished (complete or pruned), after waiting for an earlier one that still runs."""
-    from optuna.exceptions import ExperimentalWarning
-    from optuna.storages import fail_stale_trials
+    finished (complete or pruned), or when an earlier one still runs and other work waits;
+    with no other work, after waiting for the earlier one."""
     from optuna.trial import TrialState
 
     point = point_of(trial, sweep)
     trial.set_user_attr(POINT, point)
+    looked = False  # whether dead workers' trials were failed since the last look
     while True:
         others = [
             t
@@ -66,10 +69,26 @@ def claim(trial: Any, sweep: Any, study: Any) -> bool:
             return True
         if STOP.is_set():  # asked to stop while waiting: take nothing
             raise TrialStoppedError(f"trial {trial.number}: stopped while waiting for its point")
-        with warnings.catch_warnings():  # experimental in optuna 5, stable in behaviour
-            warnings.simplefilter("ignore", ExperimentalWarning)
-            fail_stale_trials(study)  # a killed worker's trial fails here, after its heartbeat
-        time.sleep(WAIT_S)
+        if looked and work_waiting(study, sweep):  # other work for this worker: leave the point
+            trial.set_user_attr(STOOD_DOWN, earlier[0].number)
+            return False
+        if looked:
+            time.sleep(WAIT_S)
+        requeue_failed(study, sweep)  # a killed worker's trial fails, after its heartbeat
+        looked = True
+
+
+def work_waiting(study: Any, sweep: Any) -> bool:
+    """Whether a grid point waits for a worker: a queued trial, or a point no trial started."""
+    from optuna.trial import TrialState
+
+    started = set()
+    for t in study.get_trials(deepcopy=False):
+        if t.state == TrialState.WAITING:
+            return True
+        if set(sweep.grid) <= set(t.params):
+            started.add(tuple(int(t.params[name]) for name in sweep.grid))
+    return len(started) < sweep.grid_size
 
 
 def done_points(study: Any) -> set[str]:

@@ -17,19 +17,17 @@ MLflow: one study run (kind ``sweep``) per study; each trial's training run is i
 from __future__ import annotations
 
 import contextlib
-import json
-import math
 import multiprocessing
 from pathlib import Path
 from typing import Any
 
-from navbench.atomic import atomic_write_text
 from navbench.redaction import mask_uri
-from navbench.spec import RunSpec, build_spec
+from navbench.spec import RunSpec
 from navbench.tuning.campaign import STOOD_DOWN, done_points, grid_sampler, requeue_failed
 from navbench.tuning.pruning import make_pruner
+from navbench.tuning.results import write_results
 from navbench.tuning.stopping import STOP, pass_on_to, stop_when_asked
-from navbench.tuning.sweep_file import SweepSpec, load_sweep, trial_spec
+from navbench.tuning.sweep_file import SweepSpec, load_sweep
 from navbench.tuning.trial import run_trial, say
 
 __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
@@ -182,8 +180,12 @@ def run_worker(
         if STOP.is_set():
             study.stop()
 
+    def queue_dead_points(study: Any, trial: Any) -> None:  # taken before the sampler's points
+        if sweep.grid:
+            requeue_failed(study, sweep)
+
     with stop_when_asked():
-        callbacks = [mark_failed, stop_if_asked]
+        callbacks = [mark_failed, stop_if_asked, queue_dead_points]
         study.optimize(objective, n_trials=trials, callbacks=callbacks, catch=(Exception,))
 
 
@@ -318,87 +320,3 @@ def close_failed_runs(study: Any, tracker: Any, experiment_id: str) -> list[str]
             tracker.set_status(run_id, "FAILED")
             closed.append(run_id)
     return closed
-
-
-def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> list[Path]:
-    """``best.yaml`` (the base spec with the best parameters) and the trials table."""
-    import pandas as pd
-    from optuna.trial import TrialState
-
-    rows = []
-    for t in study.get_trials(deepcopy=False):
-        duration = (
-            (t.datetime_complete - t.datetime_start).total_seconds()
-            if (t.datetime_complete and t.datetime_start)
-            else math.nan
-        )
-        rows.append(
-            {
-                "trial": t.number,
-                "state": "STOOD_DOWN" if STOOD_DOWN in t.user_attrs else t.state.name,
-                "value": t.value,
-                "episodes": t.user_attrs.get("episodes"),
-                **{f"param.{k}": _shown(sweep, k, v) for k, v in t.params.items()},
-                "duration_s": duration,
-                "mlflow_run_id": t.user_attrs.get("mlflow_run_id"),
-            }
-        )
-    frame = pd.DataFrame(rows)
-    files = [atomic_write_text(folder / "trials.csv", frame.to_csv(index=False))]
-    files.append(atomic_write_text(folder / "trials.md", _markdown(frame)))
-    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    if complete:
-        best = study.best_trial
-        if "spec" in best.user_attrs:  # exactly what the trial trained (its budget included)
-            data = best.user_attrs["spec"]
-            tracking = {**data["tracking"], "run_name": f"best-of-{sweep.study}"}
-            spec = build_spec({**data, "tracking": tracking})
-        else:  # trials of navbench before 0.2
-            spec = trial_spec(base, best.params, f"best-of-{sweep.study}")
-        header = f"# best of study {sweep.study}: trial {best.number}, objective {best.value:.4f}\n"
-        tie = tie_note(study)
-        header += f"# {tie}\n" if tie else ""
-        files.append(atomic_write_text(folder / "best.yaml", header + spec.to_yaml()))
-    return files
-
-
-def tie_note(study: Any) -> str:
-    """One line when other finished trials of ``study`` scored the same as its best one (then
-    ``best.yaml`` is the first of them, not a better setting; at zero nothing was learned),
-    else ""."""
-    from optuna.trial import TrialState
-
-    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    if not complete:
-        return ""
-    best = study.best_value
-    tied = sum(t.value == best for t in complete)
-    if tied < 2:
-        return ""
-    every = "every finished trial" if tied == len(complete) else f"{tied} finished trials"
-    why = " (nothing learned: train longer with --episodes)" if best == 0 else ""
-    return f"a tie: {every} scored {best:.4f}{why}; this is the first of them, not a better setting"
-
-
-def _shown(sweep: SweepSpec, name: str, value: Any) -> Any:
-    """A trial's parameter as the trials table shows it: a grid field's value, not its index."""
-    if name in sweep.grid:
-        chosen = sweep.grid[name][int(value)]
-        return chosen if isinstance(chosen, (str, int, float, bool)) else json.dumps(chosen)
-    return value
-
-
-def _markdown(frame: Any) -> str:
-    columns = list(frame.columns)
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for _, row in frame.iterrows():
-        cells = []
-        for c in columns:
-            v = row[c]
-            cells.append(
-                f"{v:.4g}"
-                if isinstance(v, float) and v == v
-                else ("-" if v is None or v != v else str(v))
-            )
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"

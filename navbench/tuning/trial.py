@@ -63,7 +63,8 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     values = suggest(trial, sweep)
     if sweep.grid and not claim(trial, sweep, trial.study):
         say(
-            f"trial {trial.number}: its grid point was done by trial {trial.user_attrs[STOOD_DOWN]}"
+            f"trial {trial.number}: stood down for trial {trial.user_attrs[STOOD_DOWN]}, which"
+            " did its grid point or is doing it"
         )
         raise optuna.TrialPruned()
     # a campaign's runs are named as navbench train names them and grouped by configuration:

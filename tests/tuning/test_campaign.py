@@ -114,11 +114,26 @@ def test_a_point_done_elsewhere_is_not_trained_again(tmp_path):
     assert second.user_attrs[campaign.STOOD_DOWN] == first.number
 
 
+def _finish_all_but(study, sweep, points):
+    """Complete a trial of every grid point but ``points``."""
+    for a in (0, 1):
+        for s in (0, 1):
+            if {"algo.name": a, "train.seeds": s} not in points:
+                study.enqueue_trial({"algo.name": a, "train.seeds": s})
+                trial = study.ask()
+                for name in sweep.grid:
+                    trial.suggest_categorical(name, [0, 1])
+                assert campaign.claim(trial, sweep, study)
+                study.tell(trial, 0.5)
+
+
 def test_a_later_trial_waits_for_the_earlier_and_trains_when_it_failed(tmp_path, monkeypatch):
     monkeypatch.setattr(campaign, "WAIT_S", 0.05)
     sweep, _ = load_sweep(_files(tmp_path))
     study = _study(tmp_path, sweep)
-    earlier, later = _two_trials_at(study, sweep, {"algo.name": 1, "train.seeds": 0})
+    point = {"algo.name": 1, "train.seeds": 0}
+    _finish_all_but(study, sweep, [point])  # no other work: the later trial waits
+    earlier, later = _two_trials_at(study, sweep, point)
     assert campaign.claim(earlier, sweep, study)
     threading.Timer(0.3, lambda: study.tell(earlier, state=optuna.trial.TrialState.FAIL)).start()
     start = time.perf_counter()
@@ -128,6 +143,69 @@ def test_a_later_trial_waits_for_the_earlier_and_trains_when_it_failed(tmp_path,
     study.tell(later, state=optuna.trial.TrialState.FAIL)
     assert campaign.requeue_failed(study, sweep) == 1
     assert campaign.requeue_failed(study, sweep) == 0
+
+
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
+def test_a_trial_whose_point_runs_elsewhere_leaves_it_for_a_dead_workers_point(tmp_path):
+    """Seen in the ray-noise campaign: a worker drew a point another worker was training and
+    waited an hour for it while a dead worker's point (its trial failed after its heartbeat)
+    waited for the next round. Now the dead trial is failed, its point queued, and the trial
+    stands down at once, so its worker takes the queued point next."""
+    from navbench.tuning import sweep as sweeping
+
+    campaign_file = _files(tmp_path, {**CAMPAIGN, "study": "busy", "dead_worker_s": 2})
+    sweep, _ = load_sweep(campaign_file)
+    study = sweeping.create_study(sweep, sweeping.default_storage(tmp_path))
+    live_point, dead_point = {"algo.name": 0, "train.seeds": 0}, {"algo.name": 1, "train.seeds": 1}
+    _finish_all_but(study, sweep, [live_point, dead_point])
+    dead, live, later = [], [], []
+    for point, held in ((dead_point, dead), (live_point, live), (live_point, later)):
+        study.enqueue_trial(point)
+        held.append(study.ask())
+        for name in sweep.grid:
+            held[0].suggest_categorical(name, [0, 1])
+    assert campaign.claim(dead[0], sweep, study) and campaign.claim(live[0], sweep, study)
+    study._storage.record_heartbeat(dead[0]._trial_id)
+    time.sleep(3.5)  # the dead worker's beat is stale (the store counts whole seconds)
+    study._storage.record_heartbeat(live[0]._trial_id)  # the live worker beats on
+    start = time.perf_counter()
+    assert not campaign.claim(later[0], sweep, study)
+    assert time.perf_counter() - start < campaign.WAIT_S  # it did not wait for the live one
+    assert later[0].user_attrs[campaign.STOOD_DOWN] == live[0].number
+    assert study.trials[dead[0].number].state.name == "FAIL"
+    waiting = [t.system_attrs["fixed_params"] for t in study.trials if t.state.name == "WAITING"]
+    assert waiting == [dead[0].params]
+    assert campaign.work_waiting(study, sweep)
+
+
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
+def test_a_worker_queues_a_dead_workers_point_after_its_trial(tmp_path):
+    """After each trial a worker queues the points of dead workers' trials, so its next trial
+    is one of them (queued trials come first), not a point the exhausted grid sampler draws."""
+    from navbench.tuning import sweep as sweeping
+
+    out = tmp_path / "runs"
+    out.mkdir()
+    data = {**CAMPAIGN, "study": "next", "evaluate": False, "dead_worker_s": 2}
+    campaign_file = _files(tmp_path, data)
+    sweep, _ = load_sweep(campaign_file)
+    url = sweeping.default_storage(out)
+    study = sweeping.create_study(sweep, url)
+    dead_point = {"algo.name": 1, "train.seeds": 1}
+    _finish_all_but(study, sweep, [dead_point, {"algo.name": 1, "train.seeds": 0}])
+    study.enqueue_trial(dead_point)
+    dead = study.ask()
+    for name in sweep.grid:
+        dead.suggest_categorical(name, [0, 1])
+    assert campaign.claim(dead, sweep, study)
+    study._storage.record_heartbeat(dead._trial_id)
+    time.sleep(3.5)  # its worker is gone (the store counts whole seconds)
+    # a worker of one trial (the sampler's draw): the dead worker's point is queued after it
+    sweeping.run_worker(str(campaign_file), url, 1, str(out), None, None, 0, "next")
+    study = optuna.load_study(study_name="next", storage=url)
+    assert study.trials[dead.number].state.name == "FAIL"
+    assert study.trials[-1].state.name == "WAITING"
+    assert study.trials[-1].system_attrs["fixed_params"] == dead.params
 
 
 def test_a_campaign_gives_a_grid_or_a_space_not_both(tmp_path):
