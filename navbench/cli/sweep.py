@@ -50,6 +50,7 @@ def sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )
     from navbench.tuning.results import tie_note
+    from navbench.tuning.stopping import STOP
     from navbench.tuning.sweep import ROUNDS, finished_trials, unfinished
 
     name = result.study_name
@@ -66,8 +67,10 @@ def sweep(
 
     console.print(f"dashboard: optuna-dashboard {mask_uri(storage or default_storage(out))}")
     left = unfinished(result, loaded, trials)
+    what = "grid points" if loaded.grid else "trials"
+    if left and STOP.is_set():
+        raise fail(f"study {name}: {left} {what} left, stopped; the same command resumes", code=1)
     if left:
-        what = "grid points" if loaded.grid else "trials"
         raise fail(
             f"study {name}: {left} {what} not finished after {ROUNDS} passes in a row that "
             "finished nothing (the trials' errors are above); run the same command again to retry",

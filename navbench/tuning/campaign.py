@@ -1,14 +1,13 @@
 """Campaigns: a sweep whose ``grid:`` lists the runs to make, shared by any number of workers.
 
-optuna's ``GridSampler`` hands every grid point out once; when all have started, it hands out
-points still running elsewhere. A trial given such a point stands down at once while other
-work waits (a queued point, or one never started), so its worker takes that instead; with
-nothing else to do it waits for the earlier trial of its point (failing it first if its worker
-is gone, as optuna's heartbeat says) and then either stands down -- the point is done -- or
-trains it, if the earlier trial failed. A point whose trial failed is queued again by the next
-worker that finishes a trial, or when the campaign is next started. So a finished grid point
-is never trained twice, a killed worker's point is trained again, and no worker idles while a
-point waits.
+The grid's points are handed out through optuna's queue of trials: before each trial a worker
+queues the next open point (:mod:`navbench.tuning.grid_queue`: neither done, running nor
+queued; stopped work first) and stops when none is left. Two trials of one point (queued twice
+by two workers at once, or handed out by the sampler when the queue was empty) settle it in
+:func:`claim`: the later stands down at once while
+other work waits, and otherwise waits for the earlier and stands down -- the point is done --
+or trains it, if the earlier failed. So a finished grid point is never trained twice, a killed
+worker's point is trained again, and no worker idles while a point waits.
 """
 
 from __future__ import annotations
@@ -16,26 +15,34 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-import warnings
 from typing import Any
 
+from navbench.tuning.grid_queue import (
+    POINT,
+    STOOD_DOWN,
+    fail_dead_trials,
+    point_key,
+    queue_next_point,
+)
 from navbench.tuning.stopping import STOP, TrialStoppedError
 
 #: Seconds between two looks at the trial of the same grid point that runs elsewhere.
 WAIT_S = 5.0
-#: The user attribute naming a trial's grid point (the indices of its values, as JSON).
-POINT = "grid_point"
-#: The user attribute of a trial that stood down for an earlier trial of its point.
-STOOD_DOWN = "stood_down_for"
 
 
 def grid_sampler(sweep: Any, seed: int) -> Any:
     """optuna's grid sampler over the indices of each grid field's values (its ``seed`` orders
-    the grid: every worker of a campaign must use the same one)."""
+    the grid: every worker of a campaign must use the same one), which never stops the study:
+    a campaign's worker stops when no queued trial is left (optuna's stops once every grid
+    point has a finished trial, failed ones included, leaving their queued points behind)."""
     import optuna
 
+    class CampaignGrid(optuna.samplers.GridSampler):  # type: ignore[misc]
+        def after_trial(self, study: Any, trial: Any, state: Any, values: Any) -> None:
+            return None
+
     space = {name: list(range(len(values))) for name, values in sweep.grid.items()}
-    return optuna.samplers.GridSampler(space, seed=seed)
+    return CampaignGrid(space, seed=seed)
 
 
 def point_of(trial: Any, sweep: Any) -> str:
@@ -57,7 +64,7 @@ def claim(trial: Any, sweep: Any, study: Any) -> bool:
             t
             for t in study.get_trials(deepcopy=False)
             if t.number != trial.number
-            and t.user_attrs.get(POINT) == point
+            and point_key(t, sweep) == point
             and STOOD_DOWN not in t.user_attrs
         ]
         done = [t for t in others if t.state in (TrialState.COMPLETE, TrialState.PRUNED)]
@@ -69,74 +76,13 @@ def claim(trial: Any, sweep: Any, study: Any) -> bool:
             return True
         if STOP.is_set():  # asked to stop while waiting: take nothing
             raise TrialStoppedError(f"trial {trial.number}: stopped while waiting for its point")
-        if looked and work_waiting(study, sweep):  # other work for this worker: leave the point
-            trial.set_user_attr(STOOD_DOWN, earlier[0].number)
+        if looked and queue_next_point(study, sweep):  # other work for this worker
+            trial.set_user_attr(STOOD_DOWN, earlier[0].number)  # the point is the earlier's
             return False
         if looked:
             time.sleep(WAIT_S)
-        requeue_failed(study, sweep)  # a killed worker's trial fails, after its heartbeat
+        fail_dead_trials(study)
         looked = True
-
-
-def work_waiting(study: Any, sweep: Any) -> bool:
-    """Whether a grid point waits for a worker: a queued trial, or a point no trial started."""
-    from optuna.trial import TrialState
-
-    started = set()
-    for t in study.get_trials(deepcopy=False):
-        if t.state == TrialState.WAITING:
-            return True
-        if set(sweep.grid) <= set(t.params):
-            started.add(tuple(int(t.params[name]) for name in sweep.grid))
-    return len(started) < sweep.grid_size
-
-
-def done_points(study: Any) -> set[str]:
-    """The grid points with a complete or pruned trial."""
-    from optuna.trial import TrialState
-
-    states = (TrialState.COMPLETE, TrialState.PRUNED)
-    return {
-        t.user_attrs[POINT]
-        for t in study.get_trials(deepcopy=False, states=states)
-        if POINT in t.user_attrs and STOOD_DOWN not in t.user_attrs
-    }
-
-
-def requeue_failed(study: Any, sweep: Any) -> int:
-    """Queue again every grid point whose trials all failed and none of which is running or
-    queued; returns how many were queued. A trial whose worker is gone (its heartbeat is
-    older than ``dead_worker_s``) is failed first: a campaign started again after a stop
-    queues the points its dead workers held, instead of leaving them to optuna's grid sampler,
-    which counts every started point as visited and would hand out done points at random."""
-    from optuna.exceptions import ExperimentalWarning
-    from optuna.storages import fail_stale_trials
-    from optuna.trial import TrialState
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExperimentalWarning)
-        fail_stale_trials(study)
-    trials = study.get_trials(deepcopy=False)
-    pending = set()  # points running or queued
-    for t in trials:
-        if t.state == TrialState.RUNNING and POINT in t.user_attrs:
-            pending.add(t.user_attrs[POINT])
-        elif t.state == TrialState.WAITING:
-            fixed = t.system_attrs.get("fixed_params", {})
-            if set(sweep.grid) <= set(fixed):
-                pending.add(json.dumps([int(fixed[name]) for name in sweep.grid]))
-    done = done_points(study)
-    failed = {
-        t.user_attrs[POINT]: t
-        for t in trials
-        if t.state == TrialState.FAIL and POINT in t.user_attrs
-    }
-    queued = 0
-    for point, trial in failed.items():
-        if point not in done and point not in pending:
-            study.enqueue_trial(dict(trial.params))
-            queued += 1
-    return queued
 
 
 def evaluate_trial(run_id: str, tracker: Any, plans: list[Any] | None = None) -> int:

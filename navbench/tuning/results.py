@@ -10,7 +10,7 @@ from typing import Any
 
 from navbench.atomic import atomic_write_text
 from navbench.spec import RunSpec, build_spec
-from navbench.tuning.campaign import STOOD_DOWN
+from navbench.tuning.grid_queue import STOOD_DOWN
 from navbench.tuning.sweep_file import SweepSpec, trial_spec
 
 

@@ -23,18 +23,24 @@ from typing import Any
 
 from navbench.redaction import mask_uri
 from navbench.spec import RunSpec
-from navbench.tuning.campaign import STOOD_DOWN, done_points, grid_sampler, requeue_failed
+from navbench.tuning.campaign import grid_sampler
+from navbench.tuning.grid_queue import (
+    CRASHED,
+    STOOD_DOWN,
+    done_points,
+    queue_next_point,
+    wait_for_points_elsewhere,
+)
 from navbench.tuning.pruning import make_pruner
 from navbench.tuning.results import write_results
-from navbench.tuning.stopping import STOP, pass_on_to, stop_when_asked
+from navbench.tuning.stopping import STOP, TrialStoppedError, pass_on_to, stop_when_asked
 from navbench.tuning.sweep_file import SweepSpec, load_sweep
 from navbench.tuning.trial import run_trial, say
 
 __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
 
 #: Passes in a row that may finish nothing before one command gives up on the work left (a
-#: campaign's grid, or a search's missing trials). Passes that finish something go on: after
-#: failures, optuna's grid sampler lets a worker train only one point per pass.
+#: campaign's grid, or a search's missing trials). Passes that finish something go on.
 ROUNDS = 3
 
 
@@ -146,7 +152,10 @@ def run_worker(
     study_name: str | None = None,
     episodes: int | None = None,
 ) -> None:
-    """One worker: run ``trials`` trials of the study (a process of ``--workers``)."""
+    """One worker: run ``trials`` trials of the study (a process of ``--workers``); a campaign's
+    worker stops sooner when no grid point is left open."""
+    import optuna
+
     from navbench.tracking import Tracker
 
     _quiet_optuna()
@@ -169,7 +178,14 @@ def run_worker(
     study = create_study(sweep, storage_url, sampler_seed)
 
     def objective(trial: Any) -> float:
-        return run_trial(trial, sweep, base, tracker, parent)
+        try:
+            return run_trial(trial, sweep, base, tracker, parent)
+        except (optuna.TrialPruned, TrialStoppedError):
+            raise
+        except Exception:  # a campaign retries a crashed point after the others
+            with contextlib.suppress(Exception):
+                trial.set_user_attr(CRASHED, True)
+            raise
 
     def mark_failed(study: Any, trial: Any) -> None:
         if trial.state.name == "FAIL" and "mlflow_run_id" in trial.user_attrs:
@@ -180,12 +196,14 @@ def run_worker(
         if STOP.is_set():
             study.stop()
 
-    def queue_dead_points(study: Any, trial: Any) -> None:  # taken before the sampler's points
-        if sweep.grid:
-            requeue_failed(study, sweep)
+    def take_next_point(study: Any, trial: Any) -> None:  # a campaign's work is its queue
+        if sweep.grid and not STOP.is_set() and not queue_next_point(study, sweep):
+            study.stop()
 
+    if sweep.grid and not queue_next_point(study, sweep):
+        return  # every open point is taken already
     with stop_when_asked():
-        callbacks = [mark_failed, stop_if_asked, queue_dead_points]
+        callbacks = [mark_failed, stop_if_asked, take_next_point]
         study.optimize(objective, n_trials=trials, callbacks=callbacks, catch=(Exception,))
 
 
@@ -216,10 +234,12 @@ def run_sweep(
     parent = study_run(tracker, experiment_id, sweep, url)
     tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
     worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
-    remaining, stalled = work_left(optuna_study, sweep, trials), 0
+    remaining, stalled = unfinished(optuna_study, sweep, trials), 0
     while remaining > 0 and stalled < ROUNDS and not STOP.is_set():  # again for failed work
         _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
-        before, remaining = remaining, work_left(optuna_study, sweep, trials)
+        if sweep.grid:
+            wait_for_points_elsewhere(optuna_study, sweep, say)
+        before, remaining = remaining, unfinished(optuna_study, sweep, trials)
         stalled = stalled + 1 if remaining >= before else 0
     if STOP.is_set():
         say("sweep stopped: the same command resumes it from the trials' checkpoints")
@@ -229,14 +249,6 @@ def run_sweep(
     # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
     tracker.set_status(parent, "KILLED" if STOP.is_set() else "FINISHED")
     return optuna_study
-
-
-def work_left(optuna_study: Any, sweep: SweepSpec, trials: int) -> int:
-    """Trials still to run (see :func:`unfinished`), a campaign's failed points queued again
-    first."""
-    if sweep.grid:
-        requeue_failed(optuna_study, sweep)
-    return unfinished(optuna_study, sweep, trials)
 
 
 def unfinished(optuna_study: Any, sweep: SweepSpec, trials: int) -> int:
@@ -250,8 +262,8 @@ def unfinished(optuna_study: Any, sweep: SweepSpec, trials: int) -> int:
 def worker_shares(sweep: SweepSpec, remaining: int, workers: int) -> list[int]:
     """How many trials each worker asks for. A search splits its budget evenly. A campaign's
     every worker may take every remaining point: points differ in length, and a worker that
-    ran out of its share would leave its core idle while points remain (once none is left
-    unstarted, a worker waits for the running ones and stands down)."""
+    ran out of its share would leave its core idle while points remain (a worker stops when no
+    queued point is left; the command then waits for points running elsewhere)."""
     if sweep.grid:
         return [remaining] * workers
     return [remaining // workers + (1 if i < remaining % workers else 0) for i in range(workers)]

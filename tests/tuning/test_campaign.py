@@ -14,7 +14,7 @@ from navbench.cli import app
 from navbench.reporting.tables import collect
 from navbench.spec import SpecError
 from navbench.tracking import Tracker
-from navbench.tuning import campaign
+from navbench.tuning import campaign, grid_queue
 from navbench.tuning.sweep_file import load_sweep
 from tests.tiny_specs import tiny_spec
 
@@ -59,10 +59,20 @@ def test_two_workers_train_every_grid_point_once_and_the_report_merges_seeds(tmp
 
 
 def test_more_failed_points_than_workers_are_all_trained_in_the_same_command(tmp_path, monkeypatch):
-    """Every point's first training fails. optuna's grid sampler then counts every point as
-    visited and stops a worker after one trial, so one worker trains one failed point per
-    round: the command goes on while rounds make progress, instead of a fixed number of them."""
+    """Every point's first training fails: the worker queues each failed point again and trains
+    it, within its share of trials, and the command goes on while rounds make progress. (optuna's
+    own grid sampler stopped a worker once every point had a finished trial, failed ones
+    included: one point per round, five rounds here.)"""
     from navbench.training import run
+    from navbench.tuning import sweep as sweeping
+
+    real_rounds, rounds = sweeping._run_workers, []
+
+    def counted_rounds(*args, **kwargs):
+        rounds.append(1)
+        return real_rounds(*args, **kwargs)
+
+    monkeypatch.setattr(sweeping, "_run_workers", counted_rounds)
 
     real_train, calls = run.train, []
 
@@ -83,6 +93,7 @@ def test_more_failed_points_than_workers_are_all_trained_in_the_same_command(tmp
     points = set(zip(ran["param.algo.name"], ran["param.train.seeds"], strict=True))
     assert list(trials["state"]).count("FAIL") == 4, trials
     assert len(ran) == 4 and points == {(a, s) for a in ("td3", "ddpg") for s in ("[0]", "[1]")}
+    assert len(rounds) == 2  # four trials each: the four failures, then the four points
 
 
 def _study(tmp_path, sweep):
@@ -141,8 +152,42 @@ def test_a_later_trial_waits_for_the_earlier_and_trains_when_it_failed(tmp_path,
     assert time.perf_counter() - start >= 0.25
     # a failed point with nobody on it is queued again, once
     study.tell(later, state=optuna.trial.TrialState.FAIL)
-    assert campaign.requeue_failed(study, sweep) == 1
-    assert campaign.requeue_failed(study, sweep) == 0
+    assert grid_queue.queue_next_point(study, sweep) and grid_queue.queue_next_point(study, sweep)
+    assert [t.system_attrs["fixed_params"] for t in _waiting(study)] == [point]
+
+
+def _waiting(study):
+    return study.get_trials(states=(optuna.trial.TrialState.WAITING,))
+
+
+def test_a_worker_resumes_stopped_points_first_and_retries_crashed_ones_last(tmp_path):
+    """The order open points are taken in: stopped work (its checkpoint resumes), then points
+    never started, then crashed ones, fewest crashes first (one that always crashes does not
+    hold up the rest)."""
+    sweep, _ = load_sweep(_files(tmp_path))
+    study = _study(tmp_path, sweep)
+    crashed_twice, crashed_once = (
+        {"algo.name": 0, "train.seeds": 0},
+        {"algo.name": 0, "train.seeds": 1},
+    )
+    stopped, fresh = {"algo.name": 1, "train.seeds": 0}, {"algo.name": 1, "train.seeds": 1}
+    for point, crashed in (
+        (crashed_twice, True),
+        (crashed_twice, True),
+        (crashed_once, True),
+        (stopped, False),
+    ):
+        study.enqueue_trial(point)
+        trial = study.ask()
+        for name in sweep.grid:
+            trial.suggest_categorical(name, [0, 1])
+        assert campaign.claim(trial, sweep, study)
+        if crashed:
+            trial.set_user_attr(grid_queue.CRASHED, True)
+        study.tell(trial, state=optuna.trial.TrialState.FAIL)
+    assert grid_queue.open_points(study, sweep) == [stopped, fresh, crashed_once, crashed_twice]
+    assert grid_queue.queue_next_point(study, sweep)
+    assert [t.system_attrs["fixed_params"] for t in _waiting(study)] == [stopped]
 
 
 @pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
@@ -173,39 +218,51 @@ def test_a_trial_whose_point_runs_elsewhere_leaves_it_for_a_dead_workers_point(t
     assert time.perf_counter() - start < campaign.WAIT_S  # it did not wait for the live one
     assert later[0].user_attrs[campaign.STOOD_DOWN] == live[0].number
     assert study.trials[dead[0].number].state.name == "FAIL"
-    waiting = [t.system_attrs["fixed_params"] for t in study.trials if t.state.name == "WAITING"]
-    assert waiting == [dead[0].params]
-    assert campaign.work_waiting(study, sweep)
+    assert [t.system_attrs["fixed_params"] for t in _waiting(study)] == [dead[0].params]
 
 
 @pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
-def test_a_worker_queues_a_dead_workers_point_after_its_trial(tmp_path):
-    """After each trial a worker queues the points of dead workers' trials, so its next trial
-    is one of them (queued trials come first), not a point the exhausted grid sampler draws."""
+def test_a_worker_trains_a_dead_workers_point_and_leaves_a_live_one(tmp_path):
+    """The incident of the ray-noise campaign: points done, one running on a live worker, one
+    of a dead worker. A worker takes the dead worker's point, then stops (nothing queued)
+    rather than waiting for the live one or drawing done points again."""
     from navbench.tuning import sweep as sweeping
 
     out = tmp_path / "runs"
     out.mkdir()
-    data = {**CAMPAIGN, "study": "next", "evaluate": False, "dead_worker_s": 2}
+    data = {**CAMPAIGN, "study": "incident", "evaluate": False, "dead_worker_s": 2}
     campaign_file = _files(tmp_path, data)
     sweep, _ = load_sweep(campaign_file)
     url = sweeping.default_storage(out)
     study = sweeping.create_study(sweep, url)
-    dead_point = {"algo.name": 1, "train.seeds": 1}
-    _finish_all_but(study, sweep, [dead_point, {"algo.name": 1, "train.seeds": 0}])
-    study.enqueue_trial(dead_point)
-    dead = study.ask()
-    for name in sweep.grid:
-        dead.suggest_categorical(name, [0, 1])
-    assert campaign.claim(dead, sweep, study)
-    study._storage.record_heartbeat(dead._trial_id)
-    time.sleep(3.5)  # its worker is gone (the store counts whole seconds)
-    # a worker of one trial (the sampler's draw): the dead worker's point is queued after it
-    sweeping.run_worker(str(campaign_file), url, 1, str(out), None, None, 0, "next")
-    study = optuna.load_study(study_name="next", storage=url)
-    assert study.trials[dead.number].state.name == "FAIL"
-    assert study.trials[-1].state.name == "WAITING"
-    assert study.trials[-1].system_attrs["fixed_params"] == dead.params
+    live_point, dead_point = {"algo.name": 0, "train.seeds": 0}, {"algo.name": 1, "train.seeds": 1}
+    _finish_all_but(study, sweep, [live_point, dead_point])
+    held = {}
+    for name, point in (("dead", dead_point), ("live", live_point)):
+        study.enqueue_trial(point)
+        held[name] = study.ask()
+        for field in sweep.grid:
+            held[name].suggest_categorical(field, [0, 1])
+        assert campaign.claim(held[name], sweep, study)
+    study._storage.record_heartbeat(held["dead"]._trial_id)
+    beating = threading.Event()
+
+    def beat():  # the live worker
+        while not beating.wait(0.5):
+            study._storage.record_heartbeat(held["live"]._trial_id)
+
+    threading.Thread(target=beat, daemon=True).start()
+    try:
+        time.sleep(3.5)  # the dead worker's beat is stale (the store counts whole seconds)
+        sweeping.run_worker(str(campaign_file), url, 4, str(out), None, None, 0, "incident")
+        study = optuna.load_study(study_name="incident", storage=url)
+        assert study.trials[held["live"].number].state.name == "RUNNING"  # left alone
+    finally:
+        beating.set()
+    assert study.trials[held["dead"].number].state.name == "FAIL"
+    new = study.trials[held["live"].number + 1 :]
+    assert [t.state.name for t in new] == ["COMPLETE"], new  # the dead point, no stand-downs
+    assert campaign.point_key(new[0], sweep) == campaign.point_of(held["dead"], sweep)
 
 
 def test_a_campaign_gives_a_grid_or_a_space_not_both(tmp_path):
@@ -267,10 +324,11 @@ def test_a_dead_workers_point_is_queued_again_when_the_campaign_restarts(tmp_pat
     assert campaign.claim(dead, sweep, study)
     study._storage.record_heartbeat(dead._trial_id)
     time.sleep(3.5)  # no beat for longer than dead_worker_s (the store counts whole seconds)
-    assert campaign.requeue_failed(study, sweep) == 1
+    assert grid_queue.queue_next_point(study, sweep)
     assert study.trials[dead.number].state.name == "FAIL"
-    waiting = [t.system_attrs["fixed_params"] for t in study.trials if t.state.name == "WAITING"]
-    assert waiting == [dead.params]
+    # queued first (before the three points never started), and once
+    assert grid_queue.queue_next_point(study, sweep)
+    assert [t.system_attrs["fixed_params"] for t in _waiting(study)] == [dead.params]
 
 
 def test_a_campaign_evaluates_with_each_of_its_evaluations_and_the_report_compares(tmp_path):
@@ -460,6 +518,7 @@ def test_a_terminated_sweep_stops_its_workers_at_checkpoints_and_resumes_there(t
     first, workers = start_and_terminate()
     assert first.count("stopped at its checkpoint") == 2, first
     assert "sweep stopped: the same command resumes it" in first
+    assert "4 grid points left, stopped; the same command resumes" in first  # not "an error"
     deadline = time.time() + 20  # the workers (and multiprocessing's resource tracker)
     while [p for p in workers if _alive(p)] and time.time() < deadline:
         time.sleep(0.2)
