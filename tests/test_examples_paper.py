@@ -74,17 +74,23 @@ def test_committed_policies_match_the_committed_table(report, name):
     assert cell["low"] - margin <= fresh <= cell["high"] + margin, (fresh, dict(cell))
 
 
-def test_every_power_comparison_follows_from_the_committed_episodes():
+#: The powered answer's report folders: the three campaigns and the ray-only objection
+#: (whose outcomes.csv holds its own rows and the ones it is compared with), with their rows.
+REPORTS = [(POWER, 15), (POWER / "ray-noise", 21)]
+
+
+@pytest.mark.parametrize(("folder", "n_rows"), REPORTS, ids=lambda v: getattr(v, "name", v))
+def test_every_power_comparison_follows_from_the_committed_episodes(folder, n_rows):
     """``comparisons.csv`` is what ``navbench report --outcomes outcomes.csv --compare ...``
     computes from the committed per-episode outcomes: every comparison can be checked."""
     from navbench.reporting.comparison_tables import comparisons_csv
     from navbench.reporting.comparisons import compare_pairs
     from navbench.reporting.outcomes import read_outcomes_csv
 
-    committed = pd.read_csv(POWER / "comparisons.csv")
+    committed = pd.read_csv(folder / "comparisons.csv")
     pairs = list(dict.fromkeys(zip(committed["a"], committed["b"], strict=True)))
     assert pairs
-    rows = read_outcomes_csv(POWER / "outcomes.csv")
+    rows = read_outcomes_csv(folder / "outcomes.csv")
     again = pd.read_csv(io.StringIO(comparisons_csv(compare_pairs(rows, pairs, per_task=True))))
     # recorded on another machine: the same rows, labels and counts exactly; the estimates
     # (printed to 4 decimals) within one unit of the last digit, where a last-bit difference of
@@ -96,22 +102,23 @@ def test_every_power_comparison_follows_from_the_committed_episodes():
     np.testing.assert_allclose(again[estimates], committed[estimates], rtol=0, atol=1.01e-4)
 
 
-def test_every_power_retention_follows_from_the_committed_episodes():
+@pytest.mark.parametrize(("folder", "n_rows"), REPORTS, ids=lambda v: getattr(v, "name", v))
+def test_every_power_retention_follows_from_the_committed_episodes(folder, n_rows):
     """``retention.csv`` (each row's drop from its own clean success at 150 obstacles, and the
     ratio) is what the report computes from the committed outcomes."""
     from navbench.reporting.outcomes import read_outcomes_csv
     from navbench.reporting.retention import retention_csv, retention_rows
 
-    committed = pd.read_csv(POWER / "retention.csv")
+    committed = pd.read_csv(folder / "retention.csv")
     again = pd.read_csv(
-        io.StringIO(retention_csv(retention_rows(read_outcomes_csv(POWER / "outcomes.csv"))))
+        io.StringIO(retention_csv(retention_rows(read_outcomes_csv(folder / "outcomes.csv"))))
     )
     estimates = [c for c in committed.columns if c.endswith(("_value", "_low", "_high"))]
     exact = [c for c in committed.columns if c not in estimates]
     pd.testing.assert_frame_equal(again[exact], committed[exact])
     np.testing.assert_allclose(again[estimates], committed[estimates], rtol=0, atol=1.01e-4)
     # every trained row and baseline, every condition with a fault or sensor noise (11)
-    assert committed.groupby("row").size().eq(11).all() and committed["row"].nunique() == 15
+    assert committed.groupby("row").size().eq(11).all() and committed["row"].nunique() == n_rows
 
 
 def test_the_power_policies_are_the_best_rows_ten_seeds():
