@@ -31,8 +31,8 @@ map: install
 paper: install
 	bash examples/paper/reproduce.sh
 
-# The powered answer behind examples/paper/power/ (three campaigns, ten seeds, comparisons):
-# ~7 hours on 2 cores, safe to stop and run again (examples/paper/power.sh).
+# The powered answer behind examples/paper/power/ (four campaigns, ten seeds, comparisons):
+# ~12 hours on 2 cores, safe to stop and run again (examples/paper/power.sh).
 power: install
 	bash examples/paper/power.sh
 
