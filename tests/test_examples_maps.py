@@ -1,7 +1,8 @@
-"""The committed map results (examples/maps/results/, results-people/): the policies of SAC and
-TD3 trained on the depot and on the Willow office, without and with people, load and
-still score as the report says, on fresh scenarios of both maps (the one each trained on and
-the one it never saw)."""
+"""The committed map results (examples/maps/results/, results-people/, results-ray-noise/): the
+policies of SAC and TD3 trained on the depot and on the Willow office, without and with people,
+load and still score as the report says, on fresh scenarios of both maps (the one each trained
+on and the one it never saw); and those of SAC, TD3 and their DL-* versions trained in the
+office with people, on fresh scenarios of the office."""
 
 from __future__ import annotations
 
@@ -30,10 +31,21 @@ ROWS = [
     ("results-people", "sac-willow-people-train", {"n_pedestrians": 4}),
     ("results-people", "td3-willow-people-train", {"n_pedestrians": 4}),
 ]
+#: The paper's question in the office (trained and evaluated there only, with 4 people)
+OFFICE_ROWS = [
+    ("results-ray-noise", row, {"n_pedestrians": 4})
+    for row in (
+        "sac-willow-people-train",
+        "dl-sac-noise0.02-rays-clipped-willow-people-train",
+        "td3-willow-people-train",
+        "dl-td3-noise0.02-rays-clipped-willow-people-train",
+    )
+]
+CASES = [(*r, place) for r in ROWS for place in ("depot", "willow")]
+CASES += [(*r, "willow") for r in OFFICE_ROWS]
 
 
-@pytest.mark.parametrize("place", ["depot", "willow"])
-@pytest.mark.parametrize(("folder", "row", "world"), ROWS)
+@pytest.mark.parametrize(("folder", "row", "world", "place"), CASES)
 def test_committed_map_policies_match_the_committed_table(folder, row, world, place):
     results = MAPS / folder
     tables = pd.read_csv(results / "tables.csv")

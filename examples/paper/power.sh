@@ -8,8 +8,8 @@
 # It is long (about 7 hours for the first three campaigns on the 2-core project machine of
 # docs/getting-started.md with two workers: the trials' duration_s in power/trials-*.csv add up
 # to 14.4 worker-hours, restarts included; one 10-seed population of 10 000 episodes with its
-# evaluations took about an hour beside another; about 5 more for ray-noise.yaml, whose six
-# points took about 1.5 hours each with one torch thread per worker) and
+# evaluations took about an hour beside another; about 5 more for ray-noise.yaml, whose
+# points took about 1.7 hours each with their evaluations, one torch thread per worker) and
 # safe to stop: run it again and each campaign skips its finished grid points and resumes a
 # stopped one from its last checkpoint; the report is rebuilt from what MLflow holds.
 set -euo pipefail
