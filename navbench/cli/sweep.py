@@ -68,11 +68,11 @@ def sweep(
     console.print(f"dashboard: optuna-dashboard {mask_uri(storage or default_storage(out))}")
     left = unfinished(result, loaded, trials)
     what = "grid points" if loaded.grid else "trials"
-    if left and STOP.is_set():
-        raise fail(f"study {name}: {left} {what} left, stopped; the same command resumes", code=1)
     if left:
         raise fail(
-            f"study {name}: {left} {what} not finished after {ROUNDS} passes in a row that "
+            f"study {name}: {left} {what} left, stopped; the same command resumes"
+            if STOP.is_set()
+            else f"study {name}: {left} {what} not finished after {ROUNDS} passes in a row that "
             "finished nothing (the trials' errors are above); run the same command again to retry",
             code=1,
         )

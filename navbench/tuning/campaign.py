@@ -4,10 +4,10 @@ The grid's points are handed out through optuna's queue of trials: before each t
 queues the next open point (:mod:`navbench.tuning.grid_queue`: neither done, running nor
 queued; stopped work first) and stops when none is left. Two trials of one point (queued twice
 by two workers at once, or handed out by the sampler when the queue was empty) settle it in
-:func:`claim`: the later stands down at once while
-other work waits, and otherwise waits for the earlier and stands down -- the point is done --
-or trains it, if the earlier failed. So a finished grid point is never trained twice, a killed
-worker's point is trained again, and no worker idles while a point waits.
+:func:`claim`: the later stands down at once while other work waits, and otherwise waits for
+the earlier and stands down -- the point is done -- or trains it, if the earlier failed. So
+a finished grid point is never trained twice, a killed worker's point is trained again, and no
+worker idles while a point waits.
 """
 
 from __future__ import annotations
@@ -20,14 +20,12 @@ from typing import Any
 from navbench.tuning.grid_queue import (
     POINT,
     STOOD_DOWN,
+    WAIT_S,
     fail_dead_trials,
     point_key,
     queue_next_point,
 )
 from navbench.tuning.stopping import STOP, TrialStoppedError
-
-#: Seconds between two looks at the trial of the same grid point that runs elsewhere.
-WAIT_S = 5.0
 
 
 def grid_sampler(sweep: Any, seed: int) -> Any:

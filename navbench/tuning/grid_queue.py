@@ -11,14 +11,16 @@ worker is free, not when the campaign starts.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import time
 import warnings
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
-from navbench.tuning.stopping import STOP
+from navbench.tuning.stopping import STOP, TrialStoppedError
 
 #: The user attribute naming a trial's grid point (the indices of its values, as JSON).
 POINT = "grid_point"
@@ -26,7 +28,7 @@ POINT = "grid_point"
 STOOD_DOWN = "stood_down_for"
 #: The user attribute of a trial whose training raised an error (not stopped, not killed).
 CRASHED = "crashed"
-#: Seconds between two looks at points running in another command.
+#: Seconds between two looks at a grid point's trial running elsewhere.
 WAIT_S = 5.0
 
 
@@ -39,6 +41,24 @@ def point_key(trial: Any, sweep: Any) -> str | None:
         if set(sweep.grid) <= set(values):
             return json.dumps([int(values[name]) for name in sweep.grid])
     return None
+
+
+def marking_crashes(objective: Callable[[Any], float]) -> Callable[[Any], float]:
+    """``objective`` that marks its trial :data:`CRASHED` when the training raised an error
+    (not when it was pruned or stopped), so a campaign retries that point after the others."""
+    import optuna
+
+    def marked(trial: Any) -> float:
+        try:
+            return objective(trial)
+        except (optuna.TrialPruned, TrialStoppedError):
+            raise
+        except Exception:
+            with contextlib.suppress(Exception):  # the error itself is what optuna records
+                trial.set_user_attr(CRASHED, True)
+            raise
+
+    return marked
 
 
 def grid_points(sweep: Any) -> list[dict[str, int]]:

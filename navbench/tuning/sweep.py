@@ -25,15 +25,15 @@ from navbench.redaction import mask_uri
 from navbench.spec import RunSpec
 from navbench.tuning.campaign import grid_sampler
 from navbench.tuning.grid_queue import (
-    CRASHED,
     STOOD_DOWN,
     done_points,
+    marking_crashes,
     queue_next_point,
     wait_for_points_elsewhere,
 )
 from navbench.tuning.pruning import make_pruner
 from navbench.tuning.results import write_results
-from navbench.tuning.stopping import STOP, TrialStoppedError, pass_on_to, stop_when_asked
+from navbench.tuning.stopping import STOP, pass_on_to, stop_when_asked
 from navbench.tuning.sweep_file import SweepSpec, load_sweep
 from navbench.tuning.trial import run_trial, say
 
@@ -154,8 +154,6 @@ def run_worker(
 ) -> None:
     """One worker: run ``trials`` trials of the study (a process of ``--workers``); a campaign's
     worker stops sooner when no grid point is left open."""
-    import optuna
-
     from navbench.tracking import Tracker
 
     _quiet_optuna()
@@ -177,15 +175,9 @@ def run_worker(
     parent = study_run(tracker, experiment_id, sweep, storage_url)
     study = create_study(sweep, storage_url, sampler_seed)
 
+    @marking_crashes
     def objective(trial: Any) -> float:
-        try:
-            return run_trial(trial, sweep, base, tracker, parent)
-        except (optuna.TrialPruned, TrialStoppedError):
-            raise
-        except Exception:  # a campaign retries a crashed point after the others
-            with contextlib.suppress(Exception):
-                trial.set_user_attr(CRASHED, True)
-            raise
+        return run_trial(trial, sweep, base, tracker, parent)
 
     def mark_failed(study: Any, trial: Any) -> None:
         if trial.state.name == "FAIL" and "mlflow_run_id" in trial.user_attrs:
