@@ -49,7 +49,7 @@ class BlockDraws:
             for r in empty:
                 self.buffer[r] = rngs[r].standard_normal(shape)
         elif empty.size:  # rng.random(shape) of each, in one call
-            rows = uniform_rows([rngs[r] for r in empty], math.prod(shape))
+            rows = uniform_rows([rngs[r] for r in empty], math.prod(shape), len(self.cursor))
             self.buffer[empty] = rows.reshape(len(empty), *shape)
         self.cursor[empty] = 0
         rows = self.buffer[robots, self.cursor[robots]]

@@ -33,7 +33,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from navbench.compiled import AVAILABLE, _jit
+from navbench.compiled import AVAILABLE, PARALLEL_MIN_ROBOTS, _jit, _loop, prange, use_threads
 
 #: PCG64's 128-bit LCG multiplier (numpy's PCG_DEFAULT_MULTIPLIER_128).
 MULTIPLIER = 0x2360ED051FC65DA44385DF649FCCF645
@@ -114,6 +114,14 @@ def fill_rows(bitgens, out):  # type: ignore[no-untyped-def]
         _fill(bitgens[i], out[i])
 
 
+@_loop
+def fill_rows_apart(bitgens, out):  # type: ignore[no-untyped-def]
+    """:func:`fill_rows` for distinct generators (no address twice), spread over numba's
+    threads: each row's numbers depend on its own generator only."""
+    for i in prange(bitgens.size):
+        _fill(bitgens[i], out[i])
+
+
 _pointer = ctypes.pythonapi.PyCapsule_GetPointer
 _pointer.argtypes = [ctypes.py_object, ctypes.c_char_p]
 _pointer.restype = ctypes.c_void_p
@@ -170,15 +178,25 @@ def kernel_matches_numpy() -> bool:
     )
 
 
-def uniform_rows(rngs: Sequence[np.random.Generator], width: int) -> NDArray[np.float64]:
+def uniform_rows(
+    rngs: Sequence[np.random.Generator], width: int, world: int = 0
+) -> NDArray[np.float64]:
     """``(len(rngs), width)`` uniforms in [0, 1): row ``i`` is ``rngs[i].random(width)``, and
     each generator is left as that call leaves it (compiled for PCG64 generators where
-    :func:`kernel_matches_numpy`, else numpy's calls)."""
+    :func:`kernel_matches_numpy`, else numpy's calls). ``world``: the robots of the world the
+    rows serve; from :data:`~navbench.compiled.PARALLEL_MIN_ROBOTS` on, rows of distinct
+    generators are spread over numba's threads (a big world's resets are a big call even
+    when few of its robots restart)."""
     out = np.empty((len(rngs), width))
     if kernel_matches_numpy():
         addresses = [_pcg64_address(r) for r in rngs]
         if None not in addresses:
-            fill_rows(np.array(addresses, dtype=np.uint64), out)
+            bitgens = np.array(addresses, dtype=np.uint64)
+            if world >= PARALLEL_MIN_ROBOTS and len(set(addresses)) == len(addresses):
+                use_threads(world)
+                fill_rows_apart(bitgens, out)
+            else:
+                fill_rows(bitgens, out)
             return out
     for rng, row in zip(rngs, out, strict=True):
         rng.random(out=row)

@@ -152,7 +152,8 @@ class ScenarioSampler:
         cfg = self.config
         fixed = [check_scenario_options(o, cfg) if o else {} for o in options]
         n_sites = len(self.sites)
-        draws = uniform_rows(rngs, 2 + n_sites + 4 * SPAWN_PAIRS)  # row i: rngs[i].random(...)
+        world = self.cells.num_robots  # sizes the kernels' threads: see use_threads
+        draws = uniform_rows(rngs, 2 + n_sites + 4 * SPAWN_PAIRS, world)  # rngs[i].random(...)
         count = cfg.n_obstacles
         if isinstance(count, tuple):
             counts = count[0] + np.floor(draws[:, 0] * (count[1] - count[0] + 1)).astype(int)
@@ -203,7 +204,7 @@ class ScenarioSampler:
         whole = shape is not None and cells.slots == 1 and shape == (cells.nx, cells.ny)
         if keys.shape[1] and not explicit and whole and cells.compiled and cell_kernels.AVAILABLE:
             occupied = np.empty(keys.shape, dtype=np.bool_)
-            cell_kernels.use_threads(len(robots))
+            cell_kernels.use_threads(self.cells.num_robots)  # a big world's resets
             cell_kernels.lattice_layouts(
                 cells.table, cells.nx_padded, cells.ny_padded, cells.pad,
                 np.ascontiguousarray(robots, dtype=np.int64), np.ascontiguousarray(keys),
@@ -272,7 +273,7 @@ class ScenarioSampler:
         width, height = self.config.arena_size
         found = np.empty(len(robots), dtype=np.bool_)
         pairs = np.zeros((len(robots), 4))
-        cell_kernels.use_threads(len(robots))
+        cell_kernels.use_threads(self.cells.num_robots)  # a big world's resets
         cell_kernels.first_valid_pairs(
             *cell_kernels.clearance_args(self.cells),
             np.ascontiguousarray(robots, dtype=np.int64),

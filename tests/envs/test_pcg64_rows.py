@@ -21,10 +21,11 @@ def test_the_compiled_kernel_is_checked_and_used_here():
     assert kernel_matches_numpy()
 
 
+@pytest.mark.parametrize("world", [0, 1024])  # 1024: a big world's rows, over numba's threads
 @pytest.mark.parametrize("width", [0, 1, 2, 53, 1426])
-def test_rows_are_numpy_s_numbers_and_each_generator_goes_on_as_numpy_s(width):
+def test_rows_are_numpy_s_numbers_and_each_generator_goes_on_as_numpy_s(width, world):
     rngs, twins = _pairs(300, seed=width)
-    rows = uniform_rows(rngs, width)
+    rows = uniform_rows(rngs, width, world)
     assert rows.shape == (300, width)
     assert np.array_equal(rows, np.stack([t.random(width) for t in twins]))
     # the state written back: the next numbers, of every kind, are numpy's
@@ -38,6 +39,27 @@ def test_a_generator_named_twice_continues_where_its_first_row_ended():
     rows = np.empty((2, 10))
     fill_rows(np.array([pcg64_rows._bitgen(rng)] * 2, dtype=np.uint64), rows)
     assert np.array_equal(rows.ravel(), twin.random(20))
+
+
+def test_a_big_world_s_rows_take_the_threaded_kernel_unless_a_generator_is_named_twice(
+    monkeypatch,
+):
+    calls = []
+
+    def spy(bitgens, out):
+        calls.append(len(bitgens))
+        return kernel(bitgens, out)
+
+    kernel = pcg64_rows.fill_rows_apart
+    monkeypatch.setattr(pcg64_rows, "fill_rows_apart", spy)
+    rngs, twins = _pairs(40)
+    assert np.array_equal(uniform_rows(rngs, 8, world=1024), np.stack([t.random(8) for t in twins]))
+    assert calls == [40]
+    (rng,), (twin,) = _pairs(1, seed=3)
+    assert np.array_equal(uniform_rows([rng, rng], 6, world=1024).ravel(), twin.random(12))
+    assert calls == [40]  # the same generator twice: one thread, in order
+    uniform_rows(rngs, 8, world=1023)
+    assert calls == [40]  # a smaller world: one thread
 
 
 def test_generators_of_another_kind_take_numpy_s_calls():

@@ -86,3 +86,22 @@ def test_start_and_goal_are_far_apart_and_clear():
 def test_impossible_distance_is_refused_up_front():
     with pytest.raises(ValueError, match="min_start_goal_distance"):
         IndoorNavConfig(min_start_goal_distance=90.0)
+
+
+def test_a_big_world_draws_each_robot_s_scenarios_as_a_lone_robot_does():
+    """From 1 024 robots the resets' kernels spread over numba's threads: robot k's episodes
+    (first and continued) are still the ones a lone env with its seed draws."""
+    vec = IndoorNavVectorEnv(num_envs=1024, n_obstacles=150)
+    vec.reset(seed=500)
+    picked = [3, 517, 1023]
+    first = [(vec.core.obstacles[k].copy(), vec.core.start[k].copy()) for k in picked]
+    vec.core.reset(np.arange(1024), None, None)  # every robot's next episode, unseeded
+    second = [(vec.core.obstacles[k].copy(), vec.core.start[k].copy()) for k in picked]
+    for k, a, b in zip(picked, first, second, strict=True):
+        env = IndoorNavEnv(n_obstacles=150)
+        env.reset(seed=500 + k)
+        np.testing.assert_array_equal(env.unwrapped.obstacles, a[0])
+        np.testing.assert_array_equal(env.unwrapped.start, a[1])
+        env.reset()
+        np.testing.assert_array_equal(env.unwrapped.obstacles, b[0])
+        np.testing.assert_array_equal(env.unwrapped.start, b[1])
