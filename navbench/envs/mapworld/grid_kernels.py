@@ -136,15 +136,22 @@ def _circle_entry(ox, oy, dx, dy, cx, cy, radius):  # type: ignore[no-untyped-de
 def swept_contact(padded, res, ox, oy, px, py, ux, uy, length, r, max_length, out):  # type: ignore[no-untyped-def]
     """Fill ``out[i]`` with the distance (m) a disc of radius ``r`` travels from ``(px[i],
     py[i])`` along ``(ux[i], uy[i])`` before touching a blocked cell, ``inf`` if it covers
-    ``length[i]`` without contact (``max_length`` bounds every length)."""
+    ``length[i]`` without contact (``max_length`` bounds every length).
+
+    The numpy code searches a square of cells sized by ``max_length``; each disc here searches
+    the cells of its own step's box, with the same margin of cells (a cell beyond it is at
+    least a cell's width from anything the disc sweeps, so it can only give a distance beyond
+    the step): the same result, a slow or axis-aligned step searching fewer cells."""
     k = math.ceil((max_length + 2.0 * r) / res) + 3
     for i in prange(px.shape[0]):
         x, y, dx, dy = px[i], py[i], ux[i], uy[i]
         col0 = math.floor((min(x, x + dx * length[i]) - r - ox) / res)
         row0 = math.floor((min(y, y + dy * length[i]) - r - oy) / res)
+        k_row = min(math.ceil((abs(dy) * length[i] + 2.0 * r) / res) + 3, k)
+        k_col = min(math.ceil((abs(dx) * length[i] + 2.0 * r) / res) + 3, k)
         best = math.inf
-        for a in range(-1, k - 1):
-            for b in range(-1, k - 1):
+        for a in range(-1, k_row - 1):
+            for b in range(-1, k_col - 1):
                 row, col = row0 + a, col0 + b
                 if not _blocked(padded, row, col):
                     continue

@@ -43,10 +43,13 @@ def test_fans_of_rays_are_the_rays_one_by_one(poses, compiled, monkeypatch):
     assert (got < 5.0).mean() > 0.3
 
 
-def test_swept_discs_are_the_numpy_codes(poses):
+@pytest.mark.parametrize("max_length", [0.3, 0.6, 2.0])
+def test_swept_discs_are_the_numpy_codes(poses, max_length):
+    """Each compiled disc searches its own step's box, the numpy code a square sized by
+    ``max_length`` (up to ~7x the steps here): the same contacts."""
     grid, x, y, dx, dy, length = poses
-    compiled = grid.swept_contact(x, y, dx, dy, length, 0.25, 0.3)
-    reference = grid.swept_contact_numpy(x, y, dx, dy, length, 0.25, 0.3)
+    compiled = grid.swept_contact(x, y, dx, dy, length, 0.25, max_length)
+    reference = grid.swept_contact_numpy(x, y, dx, dy, length, 0.25, max_length)
     np.testing.assert_array_equal(compiled, reference)
     assert np.isfinite(compiled).any() and np.isinf(compiled).any()
 
