@@ -252,8 +252,8 @@ def _nearest_square(padded, res, ox, oy, x, y, reach):  # type: ignore[no-untype
             x0, y0 = ox + col * res, oy + row * res
             ex = max(max(x0 - x, x - (x0 + res)), 0.0)
             ey = max(max(y0 - y, y - (y0 + res)), 0.0)
-            best = min(best, math.sqrt(ex * ex + ey * ey))
-    return best
+            best = min(best, ex * ex + ey * ey)
+    return math.sqrt(best)  # one square root: sqrt is correctly rounded, so monotonic
 
 
 def flat(values: Any, shape: tuple[int, ...]) -> np.ndarray:
