@@ -30,6 +30,7 @@ from torch import Tensor
 
 from navbench.agents.common import adam_kernels
 from navbench.agents.common.adam_kernels import matches_torch
+from navbench.agents.common.grad_mode import without_grad
 
 
 def flat_view(tensors: Sequence[Tensor]) -> Tensor | None:
@@ -150,7 +151,7 @@ class StackedAdam:
             for piece, p in zip(flat.split(self._sizes), self.params, strict=True)
         ]
 
-    @torch.no_grad()
+    @without_grad
     def step(self, grads: Sequence[Tensor] | None = None) -> None:
         """Apply one Adam step with ``grads`` (matching ``params``; None: the gradients already
         written into :attr:`grads`)."""

@@ -21,6 +21,7 @@ import torch
 from torch import Tensor
 
 from navbench.agents.common.adam import spread_over
+from navbench.agents.common.grad_mode import without_grad
 
 
 class StackedMLP:
@@ -66,6 +67,7 @@ class StackedMLP:
         """Make ``flat`` the storage of every parameter (views, layer by layer)."""
         self.flat = flat
         self.weights, self.biases = [], []
+        #: each weight's transpose (a view: it follows the weights' in-place updates)
         offset = 0
         for i, o in pairwise(self.sizes):
             pieces = (((self.members, i, o), self.weights), ((self.members, 1, o), self.biases))
@@ -73,6 +75,7 @@ class StackedMLP:
                 size = math.prod(shape)
                 out.append(flat[offset : offset + size].view(shape))
                 offset += size
+        self.weights_t = [w.transpose(1, 2) for w in self.weights]
 
     def parameters(self) -> list[Tensor]:
         """Weights and biases, layer by layer: ``[W0, b0, W1, b1, ...]``."""
@@ -90,7 +93,7 @@ class StackedMLP:
                 x = torch.relu(x)
         return torch.tanh(x) if self.tanh else x
 
-    @torch.no_grad()
+    @without_grad
     def forward_taped(self, x: Tensor, first: int | None = None) -> tuple[Tensor, Tape]:
         """The outputs of :meth:`__call__` (no autograd graph) and the :class:`Tape` that
         :meth:`backward` needs."""
@@ -106,7 +109,7 @@ class StackedMLP:
         out = torch.tanh(x) if self.tanh else x
         return out, Tape(inputs, out, first)
 
-    @torch.no_grad()
+    @without_grad
     def backward(
         self,
         tape: Tape,
@@ -130,8 +133,8 @@ class StackedMLP:
                 torch.sum(d, 1, keepdim=True, out=grads[2 * layer + 1])
             if layer == 0 and not input_grad:
                 break
-            w = self.weights[layer] if tape.first is None else self.weights[layer][: tape.first]
-            d_input = torch.bmm(d, w.transpose(1, 2))
+            w_t = self.weights_t[layer]
+            d_input = torch.bmm(d, w_t if tape.first is None else w_t[: tape.first])
             if layer > 0:
                 d = torch.ops.aten.threshold_backward(d_input, x, 0)
         return d_input
@@ -183,13 +186,25 @@ def per_member(stack: StackedMLP, values: Tensor) -> Tensor:
     return spread_over(values, stack.parameters())
 
 
-@torch.no_grad()
 def soft_update(target: StackedMLP, online: StackedMLP, tau: Tensor) -> None:
     """``target <- (1 - tau) * target + tau * online`` with ``tau`` per member ``(members,)``
     (best kept on the CPU: it is inspected there): one lerp over the whole stack (a member's
-    numbers do not depend on the other members' rates)."""
+    numbers do not depend on the other members' rates). A learner updating the same targets
+    at every step makes the rate once (:func:`target_rate`) and calls :func:`lerp_toward`."""
+    lerp_toward(target, online, target_rate(target, tau))
+
+
+def target_rate(stack: StackedMLP, tau: Tensor) -> float | Tensor:
+    """The lerp weight of :func:`soft_update` for ``tau`` per member of ``stack``: one float
+    when every member's is the same, else each member's spread over :attr:`StackedMLP.flat`."""
     tau = tau.detach().cpu()
     if bool((tau == tau[0]).all()):
-        target.flat.lerp_(online.flat, float(tau[0]))
-        return
-    target.flat.lerp_(online.flat, per_member(target, tau))
+        return float(tau[0])
+    return per_member(stack, tau)
+
+
+@without_grad
+def lerp_toward(target: StackedMLP, online: StackedMLP, rate: float | Tensor) -> None:
+    """``target <- target + rate * (online - target)`` (torch's ``lerp_``) over the whole
+    stack, with ``rate`` from :func:`target_rate`."""
+    target.flat.lerp_(online.flat, rate)

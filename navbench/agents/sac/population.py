@@ -39,7 +39,8 @@ from navbench.agents.common.networks import (
     StackedMLP,
     critic_input,
     critic_values,
-    soft_update,
+    lerp_toward,
+    target_rate,
 )
 from navbench.agents.common.population_state import (
     StateLayout,
@@ -126,6 +127,7 @@ class SACPopulation:
         self.updates = 0
         self._gamma = per_agent("gamma").view(k, 1)
         self._tau = per_agent_tensor(self.configs, "tau")  # on the CPU: see soft_update
+        self._critic_rate = target_rate(self.critic, self._tau.repeat(N_CRITICS))  # made once
         self._target_entropy = (
             torch.tensor(
                 [
@@ -203,7 +205,7 @@ class SACPopulation:
             self.alpha_opt.step([-entropy_gap])  # d alpha_loss / d log(alpha), exactly
 
         with phase("target update"):
-            soft_update(self.critic_target, self.critic, self._tau.repeat(N_CRITICS))
+            lerp_toward(self.critic_target, self.critic, self._critic_rate)
         self.updates += 1
         return {
             "critic_loss": critic_loss.sum(dim=0),

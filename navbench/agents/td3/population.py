@@ -31,7 +31,14 @@ from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
 from navbench.agents.common.critic import fit_critics
-from navbench.agents.common.networks import StackedMLP, critic_input, critic_values, soft_update
+from navbench.agents.common.grad_mode import without_grad
+from navbench.agents.common.networks import (
+    StackedMLP,
+    critic_input,
+    critic_values,
+    lerp_toward,
+    target_rate,
+)
 from navbench.agents.common.population_state import (
     StateLayout,
     load_population_state,
@@ -104,14 +111,16 @@ class TD3Population:
         self.target_generators = agent_streams(self.seeds, TARGET)
         self.replay = PopulationReplay.for_agents(configs, self.seeds, obs_dim, act_dim, device)
         self.updates = 0
-        self._tau = per_agent_tensor(configs, "tau")  # on the CPU: see soft_update
+        self._tau = tau = per_agent_tensor(configs, "tau")  # on the CPU: see soft_update
+        # soft_update's lerp weights, made once: actor, then every critic
+        self._target_rates = target_rate(self.actor, tau), target_rate(self.critic, tau.repeat(nc))
         self._gamma = per_agent["gamma"].view(k, 1)
         self._policy_noise = per_agent["policy_noise"].view(k, 1, 1)
         self._noise_clip = per_agent["noise_clip"].view(k, 1, 1)
         self._exploration = per_agent["exploration_std"].view(k, 1, 1)
 
     # ------------------------------------------------------------------------------ acting
-    @torch.no_grad()
+    @without_grad
     def act(self, obs: Tensor, explore: bool) -> Tensor:
         """Actions ``(K, M, act_dim)`` for observations ``(K, M, obs_dim)``: the actor's, plus
         Gaussian exploration noise (clipped to [-1, 1]) when ``explore``; uniformly random
@@ -148,6 +157,7 @@ class TD3Population:
         """Q-values ``(n_critics, K, B)`` of ``critic`` for ``(K, B, ...)`` inputs."""
         return critic_values(critic, obs, action, self.n_critics)
 
+    @without_grad  # every gradient here is computed by hand
     def update(self, batch: tuple[Tensor, Tensor, Tensor, Tensor, Tensor]) -> dict[str, Tensor]:
         """One TD3 update of every agent on ``batch = (s, a, r, s', done)`` (``(K, B, ...)``).
 
@@ -155,7 +165,7 @@ class TD3Population:
         delayed steps, ``actor_loss``.
         """
         obs, action, reward, next_obs, done = batch
-        with phase("critic update"), torch.no_grad():
+        with phase("critic update"):
             next_action = self.actor_target(next_obs)
             if self.smoothing:
                 shape = next_action.shape[1:]
@@ -195,8 +205,9 @@ class TD3Population:
 
     def soft_update(self) -> None:
         """target <- (1 - tau) * target + tau * online, for the actor and every critic."""
-        soft_update(self.actor_target, self.actor, self._tau)
-        soft_update(self.critic_target, self.critic, self._tau.repeat(self.n_critics))
+        actor_rate, critic_rate = self._target_rates
+        lerp_toward(self.actor_target, self.actor, actor_rate)
+        lerp_toward(self.critic_target, self.critic, critic_rate)
 
     def learn(self) -> dict[str, Tensor] | None:
         """``updates_per_step`` updates on fresh minibatches, if learning has started; returns
