@@ -25,5 +25,10 @@ def standard_normal(
 ) -> Tensor:
     """N(0, 1) draws ``(K, *shape)`` on ``device`` (default CPU): agent k's from
     ``generators[k]`` (CPU generators, so every device draws the same numbers)."""
-    draws = torch.stack([torch.randn(tuple(shape), generator=g) for g in generators])
+    draws = stacked([torch.randn(tuple(shape), generator=g) for g in generators])
     return draws if device is None else draws.to(device)
+
+
+def stacked(tensors: Sequence[Tensor]) -> Tensor:
+    """``torch.stack(tensors)``; a lone agent's tensor gains its axis as a view (no copy)."""
+    return tensors[0].unsqueeze(0) if len(tensors) == 1 else torch.stack(list(tensors))

@@ -13,6 +13,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from navbench.agents.common.acting import stacked
 from navbench.agents.common.replay_noise import ReplayNoise
 from navbench.profiling import phase
 
@@ -126,7 +127,7 @@ class PopulationReplay:
         ``(obs, action, reward, next_obs, done)`` with shapes ``(K, B, ...)``."""
         if self.size == 0:
             raise RuntimeError("sample: the replay buffer is empty")
-        index = torch.stack(
+        index = stacked(
             [torch.randint(self.size, (batch_size,), generator=g) for g in self.generators]
         )
         if not self._on_cpu:
