@@ -59,13 +59,23 @@ def train_table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def readme_block(env: dict[str, Any], train: dict[str, Any], commit: str) -> str:
-    """The whole block between the markers: both tables and how they were made."""
+def readme_block(
+    env: dict[str, Any], train: dict[str, Any], commit: str, long_steps: int | None = None
+) -> str:
+    """The whole block between the markers: both tables and how they were made (training
+    timed over ``long_steps`` steps in one repeat, as ``bench readme --long`` does, or at
+    ``bench train``'s defaults when None)."""
     when = time.strftime("%Y-%m-%d", time.gmtime())
+    flag = " --long" if long_steps else ""
+    timed = (
+        f", each row {long_steps:,} timed steps in one run (deep into training)"
+        if long_steps
+        else ""
+    )
     return "\n".join(
         [
             START,
-            "Measured by `navbench bench readme --write docs/background/speed.md` on "
+            f"Measured by `navbench bench readme{flag} --write docs/background/speed.md` on "
             f"{when} at commit "
             f"{commit[:7]}, on {machine_line(train.get('machine') or machine_info())} (medians; "
             "`navbench bench env --json` and "
@@ -75,7 +85,8 @@ def readme_block(env: dict[str, Any], train: dict[str, Any], commit: str) -> str
             "",
             env_table(env),
             "",
-            "Training throughput, one update per env step, 150 obstacles, one robot per agent:",
+            "Training throughput, one update per env step, 150 obstacles, one robot per "
+            f"agent{timed}:",
             "",
             train_table(train),
             END,

@@ -213,11 +213,20 @@ def bench_readme_command(
             help="Replace the marked speed block of this file (e.g. docs/background/speed.md)."
         ),
     ] = None,
+    long: Annotated[
+        bool,
+        typer.Option(
+            "--long",
+            help=f"Time training as bench train --long does ({LONG_STEPS:,} steps per row, "
+            "one repeat; about 20 minutes).",
+        ),
+    ] = False,
 ) -> None:
     """Both benchmarks at their defaults, as docs/background/speed.md's tables (Markdown).
 
     Prints the block; with --write, replaces the block between the file's
-    '<!-- navbench bench readme: start -->' and '... end -->' lines.
+    '<!-- navbench bench readme: start -->' and '... end -->' lines. With --long the training
+    rows are long runs, where slow-downs deep into training show.
     """
     from navbench.atomic import atomic_write_text
     from navbench.bench import bench_env, bench_train
@@ -229,8 +238,11 @@ def bench_readme_command(
             replace_block(write.read_text(), "")  # the markers must be there before timing
         except (OSError, ValueError) as error:
             raise fail(f"--write: {write}: {error}") from None
-    console.print("[dim]timing the env, then training (a few minutes)...[/]")
-    block = readme_block(bench_env(), bench_train(), git_commit())
+    length = "about 20 minutes" if long else "a few minutes"
+    console.print(f"[dim]timing the env, then training ({length})...[/]")
+    timing = {"steps": LONG_STEPS, "repeats": 1} if long else {}
+    env = bench_env()
+    block = readme_block(env, bench_train(**timing), git_commit(), LONG_STEPS if long else None)
     if write is None:
         print(block)
         return

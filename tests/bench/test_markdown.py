@@ -50,3 +50,31 @@ def test_writing_into_a_file_without_markers_fails_before_timing(tmp_path):
 def test_the_speed_page_has_the_speed_block():
     page = (Path(__file__).parents[2] / "docs" / "background" / "speed.md").read_text()
     replace_block(page, "")  # raises if the markers are missing
+
+
+def test_a_long_block_says_how_its_training_rows_were_timed():
+    block = readme_block(ENV, TRAIN, "0123456789abcdef", long_steps=20_000)
+    assert "`navbench bench readme --long --write docs/background/speed.md`" in block
+    assert "each row 20,000 timed steps in one run" in block
+    assert "--long" not in readme_block(ENV, TRAIN, "0123456789abcdef")
+
+
+def test_bench_readme_long_times_training_deep_and_writes_the_block(monkeypatch, tmp_path):
+    import navbench.bench as bench
+    from navbench.cli.bench import LONG_STEPS
+
+    asked = {}
+
+    def timed(**kwargs):  # the runs themselves take minutes: what they are asked is the point
+        asked.update(kwargs)
+        return TRAIN
+
+    monkeypatch.setattr(bench, "bench_train", timed)
+    monkeypatch.setattr(bench, "bench_env", lambda: ENV)
+    target = tmp_path / "speed.md"
+    target.write_text(f"# Speed\n{START}\nold\n{END}\n")
+    result = CliRunner().invoke(app, ["bench", "readme", "--long", "--write", str(target)])
+    assert result.exit_code == 0, result.output
+    assert (asked["steps"], asked["repeats"]) == (LONG_STEPS, 1)
+    written = target.read_text()
+    assert f"each row {LONG_STEPS:,} timed steps" in written and "old" not in written
