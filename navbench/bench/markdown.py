@@ -67,6 +67,7 @@ def readme_block(
     ``bench train``'s defaults when None)."""
     when = time.strftime("%Y-%m-%d", time.gmtime())
     flag = " --long" if long_steps else ""
+    medians = "the env's figures are medians" if long_steps else "medians"
     timed = (
         f", each row {long_steps:,} timed steps in one run (deep into training)"
         if long_steps
@@ -77,9 +78,10 @@ def readme_block(
             START,
             f"Measured by `navbench bench readme{flag} --write docs/background/speed.md` on "
             f"{when} at commit "
-            f"{commit[:7]}, on {machine_line(train.get('machine') or machine_info())} (medians; "
+            f"{commit[:7]}, on {machine_line(train.get('machine') or machine_info())} "
+            f"({medians}; "
             "`navbench bench env --json` and "
-            "`navbench bench train --json` give the same figures alone).",
+            f"`navbench bench train{flag} --json` give the same figures alone).",
             "",
             "Robot-steps per second at 200 obstacles, uniform random actions:",
             "",

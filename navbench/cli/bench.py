@@ -222,7 +222,8 @@ def bench_readme_command(
         ),
     ] = False,
 ) -> None:
-    """Both benchmarks at their defaults, as docs/background/speed.md's tables (Markdown).
+    """Both benchmarks, as docs/background/speed.md's tables (Markdown): at their defaults, or
+    with training timed as bench train --long does.
 
     Prints the block; with --write, replaces the block between the file's
     '<!-- navbench bench readme: start -->' and '... end -->' lines. With --long the training

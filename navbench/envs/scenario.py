@@ -204,7 +204,10 @@ class ScenarioSampler:
         whole = shape is not None and cells.slots == 1 and shape == (cells.nx, cells.ny)
         if keys.shape[1] and not explicit and whole and cells.compiled and cell_kernels.AVAILABLE:
             occupied = np.empty(keys.shape, dtype=np.bool_)
-            cell_kernels.use_threads(self.cells.num_robots)  # a big world's resets
+            # a big world's resets are a big call; a robot named twice keeps one thread (the
+            # kernel writes each named robot's cells: in order, the last one stays)
+            named_once = len(robots) < 2 or np.unique(robots).size == len(robots)
+            cell_kernels.use_threads(self.cells.num_robots if named_once else 1)
             cell_kernels.lattice_layouts(
                 cells.table, cells.nx_padded, cells.ny_padded, cells.pad,
                 np.ascontiguousarray(robots, dtype=np.int64), np.ascontiguousarray(keys),

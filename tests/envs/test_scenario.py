@@ -105,3 +105,24 @@ def test_a_big_world_draws_each_robot_s_scenarios_as_a_lone_robot_does():
         env.reset()
         np.testing.assert_array_equal(env.unwrapped.obstacles, b[0])
         np.testing.assert_array_equal(env.unwrapped.start, b[1])
+
+
+def test_a_robot_reset_twice_in_one_call_of_a_big_world_keeps_one_thread(monkeypatch):
+    """The layouts kernel writes each named robot's cells; with a robot named twice its rows
+    run in order on one thread (two threads writing one robot's cells would mix layouts)."""
+    from navbench.envs import cell_kernels, scenario
+
+    vec = IndoorNavVectorEnv(num_envs=1024, n_obstacles=150)
+    vec.reset(seed=1)
+    asked = []
+    monkeypatch.setattr(scenario.cell_kernels, "use_threads", asked.append)
+    vec.core.reset(np.array([5, 5, 9]), None, None)
+    twice, asked[:] = asked[:2], []
+    vec.core.reset(np.array([5, 9]), None, None)
+    assert twice == [1, 1024] and asked[:2] == [1024, 1024]  # the layouts, the spawn search
+    cells = vec.core.cells
+    inner = cells._cells[5, cells.pad : cells.pad + cells.nx, cells.pad : cells.pad + cells.ny]
+    drawn = inner[..., 0, :].reshape(-1, 2)
+    placed = drawn[drawn[:, 0] < 1e5]
+    np.testing.assert_array_equal(np.sort(placed, axis=0), np.sort(vec.core.obstacles[5], axis=0))
+    assert cell_kernels.AVAILABLE

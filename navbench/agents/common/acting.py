@@ -16,7 +16,7 @@ def uniform_actions(
     """Uniform actions in [-1, 1], ``(K, count, act_dim)`` on ``device`` (default CPU): agent
     k's from ``generators[k]`` (the random warm-up before learning starts)."""
     shape = (count, act_dim)
-    draws = torch.stack([2.0 * torch.rand(shape, generator=g) - 1.0 for g in generators])
+    draws = stacked([2.0 * torch.rand(shape, generator=g) - 1.0 for g in generators])
     return draws if device is None else draws.to(device)
 
 

@@ -35,6 +35,7 @@ from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
 from navbench.agents.common.critic import fit_critics
+from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.networks import (
     StackedMLP,
     critic_input,
@@ -126,8 +127,8 @@ class SACPopulation:
         self.replay = PopulationReplay.for_agents(configs, self.seeds, obs_dim, act_dim, device)
         self.updates = 0
         self._gamma = per_agent("gamma").view(k, 1)
-        self._tau = per_agent_tensor(self.configs, "tau")  # on the CPU: see soft_update
-        self._critic_rate = target_rate(self.critic, self._tau.repeat(N_CRITICS))  # made once
+        tau = per_agent_tensor(self.configs, "tau")  # on the CPU: see soft_update
+        self._critic_rate = target_rate(self.critic, tau.repeat(N_CRITICS))  # made once
         self._target_entropy = (
             torch.tensor(
                 [
@@ -154,7 +155,7 @@ class SACPopulation:
         u = mean + log_std.exp() * eps
         return torch.tanh(u), squashed_log_prob(u, mean, log_std)
 
-    @torch.no_grad()
+    @without_grad
     def act(self, obs: Tensor, explore: bool) -> Tensor:
         """Actions ``(K, M, act_dim)``: sampled from the policy when ``explore`` (uniformly
         random before learning starts), ``tanh(mean)`` otherwise."""

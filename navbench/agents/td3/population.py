@@ -111,7 +111,7 @@ class TD3Population:
         self.target_generators = agent_streams(self.seeds, TARGET)
         self.replay = PopulationReplay.for_agents(configs, self.seeds, obs_dim, act_dim, device)
         self.updates = 0
-        self._tau = tau = per_agent_tensor(configs, "tau")  # on the CPU: see soft_update
+        tau = per_agent_tensor(configs, "tau")  # on the CPU: see soft_update
         # soft_update's lerp weights, made once: actor, then every critic
         self._target_rates = target_rate(self.actor, tau), target_rate(self.critic, tau.repeat(nc))
         self._gamma = per_agent["gamma"].view(k, 1)
