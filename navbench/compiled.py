@@ -52,9 +52,9 @@ def use_threads(robots: int) -> None:
     """Let the next kernel call for ``robots`` robots (each with its rays) spread them over
     numba's threads: one thread below :data:`PARALLEL_MIN_ROBOTS`, all of them
     (``NUMBA_NUM_THREADS``, default the CPU count) from there. Resets pass their world's
-    robots, not the few restarting: a big world's resets are a big call. Set only when it changes (a
-    setting, and even asking numba for the current one, costs a few microseconds: as much as
-    a small kernel call)."""
+    robots, not the few restarting: a big world's resets are a big call. Set only when it
+    changes (a setting, and even asking numba for the current one, costs a few microseconds:
+    as much as a small kernel call)."""
     if numba is not None:
         many = robots >= PARALLEL_MIN_ROBOTS
         threads = numba.config.NUMBA_NUM_THREADS if many else 1

@@ -79,8 +79,8 @@ def test_committed_policies_match_the_committed_table(report, name):
 REPORTS = [(POWER, 15), (POWER / "ray-noise", 21)]
 
 
-@pytest.mark.parametrize(("folder", "n_rows"), REPORTS, ids=lambda v: getattr(v, "name", v))
-def test_every_power_comparison_follows_from_the_committed_episodes(folder, n_rows):
+@pytest.mark.parametrize("folder", [f for f, _ in REPORTS], ids=lambda f: f.name)
+def test_every_power_comparison_follows_from_the_committed_episodes(folder):
     """``comparisons.csv`` is what ``navbench report --outcomes outcomes.csv --compare ...``
     computes from the committed per-episode outcomes: every comparison can be checked."""
     from navbench.reporting.comparison_tables import comparisons_csv

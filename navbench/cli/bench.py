@@ -241,9 +241,10 @@ def bench_readme_command(
             raise fail(f"--write: {write}: {error}") from None
     length = "about 20 minutes" if long else "a few minutes"
     console.print(f"[dim]timing the env, then training ({length})...[/]")
-    timing = {"steps": LONG_STEPS, "repeats": 1} if long else {}
+    long_steps = LONG_STEPS if long else None
     env = bench_env()
-    block = readme_block(env, bench_train(**timing), git_commit(), LONG_STEPS if long else None)
+    train = bench_train(steps=LONG_STEPS, repeats=1) if long else bench_train()
+    block = readme_block(env, train, git_commit(), long_steps)
     if write is None:
         print(block)
         return

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navbench.compiled import PARALLEL_MIN_ROBOTS
 from navbench.envs import cell_kernels
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.geometry import EMPTY_SLOT, ObstacleCells
@@ -206,8 +207,10 @@ class ScenarioSampler:
             occupied = np.empty(keys.shape, dtype=np.bool_)
             # a big world's resets are a big call; a robot named twice keeps one thread (the
             # kernel writes each named robot's cells: in order, the last one stays)
-            named_once = len(robots) < 2 or np.unique(robots).size == len(robots)
-            cell_kernels.use_threads(self.cells.num_robots if named_once else 1)
+            world = cells.num_robots
+            if world >= PARALLEL_MIN_ROBOTS and len(np.unique(robots)) < len(robots):
+                world = 1
+            cell_kernels.use_threads(world)
             cell_kernels.lattice_layouts(
                 cells.table, cells.nx_padded, cells.ny_padded, cells.pad,
                 np.ascontiguousarray(robots, dtype=np.int64), np.ascontiguousarray(keys),

@@ -67,7 +67,6 @@ class StackedMLP:
         """Make ``flat`` the storage of every parameter (views, layer by layer)."""
         self.flat = flat
         self.weights, self.biases = [], []
-        #: each weight's transpose (a view: it follows the weights' in-place updates)
         offset = 0
         for i, o in pairwise(self.sizes):
             pieces = (((self.members, i, o), self.weights), ((self.members, 1, o), self.biases))
@@ -75,6 +74,7 @@ class StackedMLP:
                 size = math.prod(shape)
                 out.append(flat[offset : offset + size].view(shape))
                 offset += size
+        #: each weight's transpose (a view: it follows the weights' in-place updates)
         self.weights_t = [w.transpose(1, 2) for w in self.weights]
 
     def parameters(self) -> list[Tensor]:
