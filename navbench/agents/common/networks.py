@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cache
 from itertools import pairwise
 
 import torch
@@ -126,15 +127,16 @@ class StackedMLP:
         """
         d = torch.ops.aten.tanh_backward(grad_output, tape.output) if self.tanh else grad_output
         d_input = None
+        narrow = narrow_products_exact()
         for layer in reversed(range(len(self.weights))):
             x = tape.inputs[layer]
             if grads is not None:
-                torch.bmm(x.transpose(1, 2), d, out=grads[2 * layer])
+                weight_grad(x, d, grads[2 * layer], narrow)
                 torch.sum(d, 1, keepdim=True, out=grads[2 * layer + 1])
             if layer == 0 and not input_grad:
                 break
             w_t = self.weights_t[layer]
-            d_input = torch.bmm(d, w_t if tape.first is None else w_t[: tape.first])
+            d_input = input_grad_of(d, w_t if tape.first is None else w_t[: tape.first], narrow)
             if layer > 0:
                 d = torch.ops.aten.threshold_backward(d_input, x, 0)
         return d_input
@@ -149,6 +151,53 @@ class StackedMLP:
     def member(self, m: int) -> list[Tensor]:
         """Member ``m``'s parameters (copies), ``[W0, b0, ...]`` with the member axis dropped."""
         return [p[m].detach().clone() for p in self.parameters()]
+
+
+#: Output widths up to this get :func:`weight_grad`'s transposed product (an actor's actions,
+#: a critic's value): the batched product with a narrow last factor is a slow loop in torch's
+#: CPU path (47 us for a (2, 128, 128) x (2, 128, 1) stack on an AMD EPYC, 9 us transposed).
+NARROW = 2
+
+
+def weight_grad(x: Tensor, d: Tensor, out: Tensor, narrow: bool) -> None:
+    """Write ``x^T d`` (the weight gradient, ``(members, in, out)``) into ``out``. With
+    ``narrow`` and an output width up to :data:`NARROW`, as ``(d^T x)^T``: the same sums in the
+    same order on the CPUs :func:`narrow_products_exact` accepts, several times faster."""
+    width = d.shape[-1]
+    if not narrow or width > NARROW:
+        torch.bmm(x.transpose(1, 2), d, out=out)
+    elif width == 1:  # (members, in, 1) and (members, 1, in) share one memory layout
+        torch.bmm(d.transpose(1, 2), x, out=out.view(out.shape[0], 1, -1))
+    else:
+        out.copy_(torch.bmm(d.transpose(1, 2), x).transpose(1, 2))
+
+
+def input_grad_of(d: Tensor, w_t: Tensor, narrow: bool) -> Tensor:
+    """``d w^T`` (the gradient of a layer's input) for ``w_t`` = the weights transposed; with
+    ``narrow`` and one output column, the broadcast product: a one-term sum is the product,
+    rounded once, which is what the batched product computes (and 8 times slower)."""
+    if narrow and d.shape[-1] == 1:
+        return d * w_t
+    return torch.bmm(d, w_t)
+
+
+@cache
+def narrow_products_exact() -> bool:
+    """Whether :func:`weight_grad` and :func:`input_grad_of`'s narrow forms give this machine's
+    batched products bit for bit, on a probe of stacks, batches and widths (checked once per
+    process; where they do not, the backward keeps ``bmm``, and autograd's numbers)."""
+    generator = torch.Generator().manual_seed(0)
+    for members, batch, width in [(1, 32, 1), (2, 128, 1), (16, 32, 1), (1, 128, 2), (8, 32, 2)]:
+        x = torch.randn(members, batch, 128, generator=generator)
+        d = torch.randn(members, batch, width, generator=generator)
+        w_t = torch.randn(members, width, 128, generator=generator)
+        got = torch.empty(members, 128, width)
+        weight_grad(x, d, got, True)
+        if not torch.equal(got, torch.bmm(x.transpose(1, 2), d)):
+            return False
+        if not torch.equal(input_grad_of(d, w_t, True), torch.bmm(d, w_t)):
+            return False
+    return True
 
 
 @dataclass
