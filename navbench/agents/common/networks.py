@@ -23,6 +23,7 @@ from torch import Tensor
 
 from navbench.agents.common.adam import spread_over
 from navbench.agents.common.grad_mode import without_grad
+from navbench.agents.common.one_column import affine, column, usable
 
 
 class StackedMLP:
@@ -77,6 +78,9 @@ class StackedMLP:
                 offset += size
         #: each weight's transpose (a view: it follows the weights' in-place updates)
         self.weights_t = [w.transpose(1, 2) for w in self.weights]
+        #: a one-column last layer's weights and biases as numpy views, for the compiled sums
+        w, b = self.weights[-1], self.biases[-1]
+        self._column = (w.detach().numpy(), b.detach().numpy()) if usable(w) else None
 
     def parameters(self) -> list[Tensor]:
         """Weights and biases, layer by layer: ``[W0, b0, W1, b1, ...]``."""
@@ -86,13 +90,23 @@ class StackedMLP:
         """Outputs ``(members, batch, sizes[-1])``; with ``first``, only members
         ``0 .. first - 1`` are evaluated (``x`` then holds ``first`` members)."""
         last = len(self.weights) - 1
-        for layer, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            if first is not None:
-                w, b = w[:first], b[:first]
-            x = torch.baddbmm(b, x, w)
+        for layer in range(last + 1):
+            x = self._layer(layer, x, first)
             if layer < last:
                 x = torch.relu(x)
         return torch.tanh(x) if self.tanh else x
+
+    def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
+        """``b + x W`` of ``layer`` (``torch.baddbmm``): a one-column last layer by
+        :func:`~navbench.agents.common.one_column.column`, the same sums for every stack size."""
+        w, b = self.weights[layer], self.biases[layer]
+        if first is not None:
+            w, b = w[:first], b[:first]
+        last = self._column is not None and layer == len(self.weights) - 1
+        if last and not (torch.is_grad_enabled() and (x.requires_grad or w.requires_grad)):
+            w_np, b_np = self._column  # type: ignore[misc]
+            return column(x, w_np[:first], b_np[:first])
+        return affine(b, x, w)
 
     @without_grad
     def forward_taped(self, x: Tensor, first: int | None = None) -> tuple[Tensor, Tape]:
@@ -100,11 +114,9 @@ class StackedMLP:
         :meth:`backward` needs."""
         inputs = []
         last = len(self.weights) - 1
-        for layer, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            if first is not None:
-                w, b = w[:first], b[:first]
+        for layer in range(last + 1):
             inputs.append(x)
-            x = torch.baddbmm(b, x, w)
+            x = self._layer(layer, x, first)
             if layer < last:
                 x = torch.relu(x)
         out = torch.tanh(x) if self.tanh else x
