@@ -6,6 +6,10 @@ layouts, then replayed back to back on fresh tensors of the same layouts and tim
 products are a step's unavoidable arithmetic, so ``agents / floor_seconds`` estimates the
 fastest a population could train on the machine at hand (an estimate: fresh random inputs, a
 warm cache), and a measured rate divided by it says how much of a step is that arithmetic.
+Products navbench computes otherwise are not in it: a critic's one-column last layer (a
+compiled loop, :mod:`navbench.agents.common.one_column`) and a one-column input gradient (a
+broadcast product, :mod:`navbench.agents.common.narrow_grads`), under 1 % of the step's
+multiply-adds.
 """
 
 from __future__ import annotations

@@ -5,15 +5,7 @@ import torch
 
 from navbench.agents.common.adam import _TINY, FLUSH_EVERY, StackedAdam, flat_view
 from navbench.agents.common.critic import fit_critics
-from navbench.agents.common.networks import (
-    StackedMLP,
-    critic_input,
-    input_grad_of,
-    narrow_products_exact,
-    per_member,
-    soft_update,
-    weight_grad,
-)
+from navbench.agents.common.networks import StackedMLP, critic_input, per_member, soft_update
 from navbench.agents.common.seeding import agent_streams
 
 
@@ -21,12 +13,14 @@ def _stack(members, sizes, tanh=False, seed=0):
     return StackedMLP(members, sizes, agent_streams(range(seed, seed + members), 0), tanh=tanh)
 
 
+@pytest.mark.parametrize("hidden", [16, 33])
 @pytest.mark.parametrize("width", [1, 2, 3])
 @pytest.mark.parametrize("tanh", [False, True])
-def test_hand_backward_is_autograd_bit_for_bit(tanh, width):
-    """Output widths 1 and 2 take the narrow products (weight_grad, input_grad_of) where this
-    machine computes them exactly; 3 the plain ones."""
-    net = _stack(4, (6, 16, 16, width), tanh=tanh)
+def test_hand_backward_is_autograd_bit_for_bit(tanh, width, hidden):
+    """Output widths 1 and 2 take the narrow forms of narrow_grads where this machine computes
+    them exactly for the hidden width (33: where the transposed gradient sums otherwise); 3
+    the plain ones."""
+    net = _stack(4, (6, hidden, hidden, width), tanh=tanh)
     g = torch.Generator().manual_seed(1)
     x = torch.randn(4, 32, 6, generator=g, requires_grad=True)
     grad_out = torch.randn(4, 32, width, generator=g)
@@ -39,25 +33,6 @@ def test_hand_backward_is_autograd_bit_for_bit(tanh, width):
     assert torch.equal(grad_x, expected[0])
     for mine, theirs in zip(grads, expected[1:], strict=True):
         assert torch.equal(mine, theirs)
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_narrow_products_equal_the_batched_ones_beyond_the_probe(seed):
-    """Where the probe accepts the narrow forms, they equal ``bmm`` on other stacks, batches
-    and input widths too (the sums run in the same order, not by luck on the probe)."""
-    if not narrow_products_exact():
-        pytest.skip("this machine's batched products round otherwise: the backward uses bmm")
-    g = torch.Generator().manual_seed(seed)
-    for members in (1, 2, 3, 6, 16):
-        for batch, inputs in ((1, 128), (7, 18), (32, 128), (256, 64)):
-            for width in (1, 2):
-                x = torch.randn(members, batch, inputs, generator=g)
-                d = torch.randn(members, batch, width, generator=g)
-                got = torch.empty(members, inputs, width)
-                weight_grad(x, d, got, narrow=True)
-                assert torch.equal(got, torch.bmm(x.transpose(1, 2), d))
-                w_t = torch.randn(members, width, inputs, generator=g)
-                assert torch.equal(input_grad_of(d, w_t, narrow=True), torch.bmm(d, w_t))
 
 
 def test_hand_backward_through_the_first_members_only():

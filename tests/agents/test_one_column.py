@@ -4,7 +4,12 @@ import pytest
 import torch
 
 from navbench.agents import ALGOS
-from navbench.agents.common.one_column import SMALL, affine, column, matches_torch
+from navbench.agents.common.one_column import (
+    TORCH_LOOP_BELOW,
+    affine,
+    column_product,
+    matches_torch,
+)
 
 needs_loop = pytest.mark.skipif(
     not matches_torch(), reason="this machine's torch sums stacks otherwise: baddbmm is kept"
@@ -22,14 +27,16 @@ def _factors(members, rows, inputs, seed=0):
 @needs_loop
 @pytest.mark.parametrize("rows, inputs", [(3, 18), (24, 16), (25, 16), (32, 128), (256, 128)])
 def test_the_loop_is_torch_s_stacked_product_and_a_lone_member_s_too(rows, inputs):
-    """Below and above torch's own-loop size (SMALL multiply-adds), bit for bit; member 1 of
-    the stack alone gives its row of the stack (torch's stack of one does not, above SMALL)."""
+    """Below and above torch's own-loop size (TORCH_LOOP_BELOW multiply-adds), bit for bit;
+    member 1 alone gives its row of the stack (torch's stack of one does not, above it)."""
     x, w, b = _factors(4, rows, inputs)
-    stacked = column(x, w.numpy(), b.numpy())
+    stacked = column_product(x, w.numpy(), b.numpy())
     assert torch.equal(stacked, torch.baddbmm(b, x, w))
-    alone = column(x[1:2], w[1:2].numpy(), b[1:2].numpy())
+    alone = column_product(x[1:2], w[1:2].numpy(), b[1:2].numpy())
     assert torch.equal(alone, stacked[1:2])
-    if rows * inputs >= SMALL:  # what the loop is for: MKL's kernel for one member sums otherwise
+    if (
+        rows * inputs >= TORCH_LOOP_BELOW
+    ):  # what the loop is for: MKL's kernel for one member sums otherwise
         assert not torch.equal(torch.baddbmm(b[1:2], x[1:2], w[1:2]), stacked[1:2])
 
 
@@ -48,6 +55,14 @@ def test_gradients_through_the_loop_are_autograd_s_through_baddbmm():
         strict=True,
     ):
         assert torch.equal(mine, other)
+
+
+def test_a_bias_per_row_keeps_baddbmm():
+    """``baddbmm`` takes a bias ``(S, B, 1)`` too; the loop adds one bias per member, so such
+    a call is left to torch."""
+    x, w, _ = _factors(2, 32, 128)
+    b = torch.randn(2, 32, 1, generator=torch.Generator().manual_seed(5))
+    assert torch.equal(affine(b, x, w), torch.baddbmm(b, x, w))
 
 
 def test_other_widths_and_dtypes_keep_baddbmm():

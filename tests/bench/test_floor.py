@@ -18,6 +18,7 @@ def test_a_stacked_forward_and_backward_count_their_flops():
     assert sum(p.flops for p in forward) == 2 * members * batch * (5 * 11 + 11 * 2)
     out, tape = net.forward_taped(x)
     grads = [torch.empty_like(p) for p in net.parameters()]
+    net.backward(tape, torch.ones_like(out), grads)  # once first: its probes run once a process
     backward = record_products(lambda: net.backward(tape, torch.ones_like(out), grads))
     # weight gradients of both layers, and the hidden layer's input gradient
     assert sum(p.flops for p in backward) == 2 * members * batch * (5 * 11 + 2 * 11 * 2)

@@ -1,8 +1,9 @@
 """Stacked MLPs: the networks of K independent agents as one set of batched weights.
 
 Member ``m`` of a :class:`StackedMLP` has its own weights ``W_l[m]`` and biases ``b_l[m]``;
-the forward pass is one ``baddbmm`` per layer over all members, so K small networks cost about
-as much as one on a CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s
+the forward pass is one batched product per layer over all members (``baddbmm``; a one-column
+last layer by :mod:`~navbench.agents.common.one_column`), so K small networks cost about as
+much as one on a CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s
 weights only.
 
 All parameters of a stack are views into one flat tensor (:attr:`StackedMLP.flat`), so that an
@@ -15,7 +16,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cache
 from itertools import pairwise
 
 import torch
@@ -23,7 +23,8 @@ from torch import Tensor
 
 from navbench.agents.common.adam import spread_over
 from navbench.agents.common.grad_mode import without_grad
-from navbench.agents.common.one_column import affine, column, usable
+from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
+from navbench.agents.common.one_column import affine
 
 
 class StackedMLP:
@@ -80,7 +81,8 @@ class StackedMLP:
         self.weights_t = [w.transpose(1, 2) for w in self.weights]
         #: a one-column last layer's weights and biases as numpy views, for the compiled sums
         w, b = self.weights[-1], self.biases[-1]
-        self._column = (w.detach().numpy(), b.detach().numpy()) if usable(w) else None
+        numpy_views = w.shape[-1] == 1 and w.is_cpu and w.dtype == torch.float32
+        self._column = (w.detach().numpy(), b.detach().numpy()) if numpy_views else None
 
     def parameters(self) -> list[Tensor]:
         """Weights and biases, layer by layer: ``[W0, b0, W1, b1, ...]``."""
@@ -97,16 +99,17 @@ class StackedMLP:
         return torch.tanh(x) if self.tanh else x
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
-        """``b + x W`` of ``layer`` (``torch.baddbmm``): a one-column last layer by
-        :func:`~navbench.agents.common.one_column.column`, the same sums for every stack size."""
+        """``b + x W`` of ``layer`` (``torch.baddbmm``; a one-column last layer by
+        :func:`~navbench.agents.common.one_column.affine`: the same sums for every stack size)."""
         w, b = self.weights[layer], self.biases[layer]
         if first is not None:
             w, b = w[:first], b[:first]
-        last = self._column is not None and layer == len(self.weights) - 1
-        if last and not (torch.is_grad_enabled() and (x.requires_grad or w.requires_grad)):
-            w_np, b_np = self._column  # type: ignore[misc]
-            return column(x, w_np[:first], b_np[:first])
-        return affine(b, x, w)
+        if layer < len(self.weights) - 1:
+            return torch.baddbmm(b, x, w)
+        arrays = (
+            None if self._column is None else (self._column[0][:first], self._column[1][:first])
+        )
+        return affine(b, x, w, arrays)
 
     @without_grad
     def forward_taped(self, x: Tensor, first: int | None = None) -> tuple[Tensor, Tape]:
@@ -134,21 +137,21 @@ class StackedMLP:
         the pass recorded in ``tape``.
 
         Writes d loss / d parameter into ``grads`` (matching :meth:`parameters`; None skips
-        them) and returns d loss / d input if ``input_grad``. The operations are the ones
-        autograd would run, so the numbers are autograd's, without building a graph.
+        them) and returns d loss / d input if ``input_grad``. The numbers are autograd's, without
+        building a graph: its operations, or for a narrow output the forms of
+        :mod:`~navbench.agents.common.narrow_grads`, checked on a probe to equal them.
         """
         d = torch.ops.aten.tanh_backward(grad_output, tape.output) if self.tanh else grad_output
         d_input = None
-        narrow = narrow_products_exact()
         for layer in reversed(range(len(self.weights))):
             x = tape.inputs[layer]
             if grads is not None:
-                weight_grad(x, d, grads[2 * layer], narrow)
+                weight_grad(x, d, grads[2 * layer])
                 torch.sum(d, 1, keepdim=True, out=grads[2 * layer + 1])
             if layer == 0 and not input_grad:
                 break
             w_t = self.weights_t[layer]
-            d_input = input_grad_of(d, w_t if tape.first is None else w_t[: tape.first], narrow)
+            d_input = input_grad_of(d, w_t if tape.first is None else w_t[: tape.first])
             if layer > 0:
                 d = torch.ops.aten.threshold_backward(d_input, x, 0)
         return d_input
@@ -163,53 +166,6 @@ class StackedMLP:
     def member(self, m: int) -> list[Tensor]:
         """Member ``m``'s parameters (copies), ``[W0, b0, ...]`` with the member axis dropped."""
         return [p[m].detach().clone() for p in self.parameters()]
-
-
-#: Output widths up to this get :func:`weight_grad`'s transposed product (an actor's actions,
-#: a critic's value): the batched product with a narrow last factor is a slow loop in torch's
-#: CPU path (47 us for a (2, 128, 128) x (2, 128, 1) stack on an AMD EPYC, 9 us transposed).
-NARROW = 2
-
-
-def weight_grad(x: Tensor, d: Tensor, out: Tensor, narrow: bool) -> None:
-    """Write ``x^T d`` (the weight gradient, ``(members, in, out)``) into ``out``. With
-    ``narrow`` and an output width up to :data:`NARROW`, as ``(d^T x)^T``: the same sums in the
-    same order on the CPUs :func:`narrow_products_exact` accepts, several times faster."""
-    width = d.shape[-1]
-    if not narrow or width > NARROW:
-        torch.bmm(x.transpose(1, 2), d, out=out)
-    elif width == 1:  # (members, in, 1) and (members, 1, in) share one memory layout
-        torch.bmm(d.transpose(1, 2), x, out=out.view(out.shape[0], 1, -1))
-    else:
-        out.copy_(torch.bmm(d.transpose(1, 2), x).transpose(1, 2))
-
-
-def input_grad_of(d: Tensor, w_t: Tensor, narrow: bool) -> Tensor:
-    """``d w^T`` (the gradient of a layer's input) for ``w_t`` = the weights transposed; with
-    ``narrow`` and one output column, the broadcast product: a one-term sum is the product,
-    rounded once, which is what the batched product computes (and 8 times slower)."""
-    if narrow and d.shape[-1] == 1:
-        return d * w_t
-    return torch.bmm(d, w_t)
-
-
-@cache
-def narrow_products_exact() -> bool:
-    """Whether :func:`weight_grad` and :func:`input_grad_of`'s narrow forms give this machine's
-    batched products bit for bit, on a probe of stacks, batches and widths (checked once per
-    process; where they do not, the backward keeps ``bmm``, and autograd's numbers)."""
-    generator = torch.Generator().manual_seed(0)
-    for members, batch, width in [(1, 32, 1), (2, 128, 1), (16, 32, 1), (1, 128, 2), (8, 32, 2)]:
-        x = torch.randn(members, batch, 128, generator=generator)
-        d = torch.randn(members, batch, width, generator=generator)
-        w_t = torch.randn(members, width, 128, generator=generator)
-        got = torch.empty(members, 128, width)
-        weight_grad(x, d, got, True)
-        if not torch.equal(got, torch.bmm(x.transpose(1, 2), d)):
-            return False
-        if not torch.equal(input_grad_of(d, w_t, True), torch.bmm(d, w_t)):
-            return False
-    return True
 
 
 @dataclass

@@ -1,19 +1,21 @@
 """A layer with one output column (a critic's value), the same sums for every stack size.
 
-torch's CPU product ``b + x w`` for a stack ``(S, B, n) x (S, n, 1)`` takes one of two paths.
-For a stack of two or more members it is a loop that sums ``b + x_0 w_0 + x_1 w_1 + ...`` in
-input order, each product and each sum rounded to float32; for a stack of one it is MKL's
-matrix-vector kernel, which sums in another order. On an AMD EPYC (Zen 2) the two disagreed in
-the last bits, so a lone DDPG agent (one critic: a stack of one) drifted from the same agent
-inside a population by about 1e-9 per update.
+torch's CPU product ``b + x w`` for a stack ``(S, B, n) x (S, n, 1)`` takes one of three paths.
+Below 400 multiply-adds per member (``B * n``), for any stack size, it is torch's own loop:
+``x_0 w_0 + x_1 w_1 + ...`` in input order from zero, each product and sum rounded to float32,
+then ``+ b``. At or above it, for a stack of two or more members, it is a loop that starts from
+``b`` and sums in input order; for a stack of one, MKL's matrix-vector kernel, which sums in
+another order. On an AMD EPYC (Zen 2) the last two disagreed in the last bits, so a lone DDPG
+agent (one critic: a stack of one) drifted from the same agent inside a population by about
+1e-9 per update.
 
-:func:`affine` runs the first path's loop, compiled, for every stack size: four rows at a time,
-each row's sum still in input order, so a member's numbers never depend on the stack around
-it. It is 2.6x torch's loop for a TD3 agent's twin critics at batch 128 and 3.1x for eight
-agents' at batch 32; for a stack of one it costs 4-5 us more than MKL's kernel (measured on
-an AMD EPYC, Zen 2). Whether
-this machine's torch sums stacks that way is checked once per process on a probe
-(:func:`matches_torch`); where it does not, torch's product is kept, and so is the drift.
+:func:`column_product` runs the loops of the first two paths, compiled, for every stack size:
+four rows at a time, each row's sum still in input order, so a member's numbers never depend
+on the stack around it. It is 2.6x torch's loop for a TD3 agent's twin critics at batch 128 and
+3.1x for eight agents' at batch 32; for a stack of one it costs 4-5 us more than MKL's kernel
+(measured on an AMD EPYC, Zen 2). Whether this machine's torch sums stacks that way is checked
+once per process on a probe (:func:`matches_torch`); where it does not, torch's product is
+kept, and so is the drift.
 """
 
 from __future__ import annotations
@@ -62,22 +64,30 @@ def _one_column(x, w, b, out, bias_first):  # type: ignore[no-untyped-def]
 
 #: torch's CPU product runs its own loop below this many multiply-adds per member (rows x
 #: inputs), summing from zero and adding the bias last; at or above it, MKL's, from the bias.
-SMALL = 400
+TORCH_LOOP_BELOW = 400
 
 
-def column(x: Tensor, w: np.ndarray, b: np.ndarray) -> Tensor:
+def column_product(x: Tensor, w: np.ndarray, b: np.ndarray) -> Tensor:
     """``b + x w`` ``(S, B, 1)`` by the compiled loop, for ``x`` ``(S, B, n)`` (float32, on
     the CPU, no gradient wanted) and the weights ``w`` ``(S, n, 1)`` and biases ``b``
     ``(S, 1, 1)`` as numpy views (kept by the caller: converting costs more than the sums)."""
     out = np.empty((x.shape[0], x.shape[1], 1), dtype=np.float32)
-    _one_column(x.detach().numpy(), w, b, out, x.shape[1] * x.shape[2] >= SMALL)
+    _one_column(x.detach().numpy(), w, b, out, x.shape[1] * x.shape[2] >= TORCH_LOOP_BELOW)
     return torch.from_numpy(out)
 
 
-def usable(w: Tensor) -> bool:
-    """Whether :func:`column` computes a layer of weights ``w`` ``(S, n, out)``: one output
-    column, float32 on the CPU, on a machine whose torch sums stacks the same way."""
-    return w.shape[-1] == 1 and w.dtype == torch.float32 and w.is_cpu and matches_torch()
+def column_usable(b: Tensor, x: Tensor, w: Tensor) -> bool:
+    """Whether :func:`column_product` computes ``b + x w``: weights ``(S, n, 1)`` and biases
+    ``(S, 1, 1)`` with ``x``, float32 on the CPU, on a machine whose torch sums stacks the
+    same way."""
+    return (
+        w.shape[-1] == 1
+        and tuple(b.shape) == (w.shape[0], 1, 1)
+        and w.dtype == x.dtype == b.dtype == torch.float32
+        and w.is_cpu
+        and x.is_cpu
+        and matches_torch()
+    )
 
 
 class _OneColumn(torch.autograd.Function):
@@ -86,7 +96,7 @@ class _OneColumn(torch.autograd.Function):
     @staticmethod
     def forward(ctx: Any, b: Tensor, x: Tensor, w: Tensor) -> Tensor:
         ctx.save_for_backward(x, w)
-        return column(x, w.detach().numpy(), b.detach().numpy())
+        return column_product(x, w.detach().numpy(), b.detach().numpy())
 
     @staticmethod
     def backward(ctx: Any, grad: Tensor) -> tuple[Tensor, Tensor, Tensor]:
@@ -95,28 +105,33 @@ class _OneColumn(torch.autograd.Function):
         return grad_b, torch.bmm(grad, w.transpose(1, 2)), torch.bmm(x.transpose(1, 2), grad)
 
 
-def affine(b: Tensor, x: Tensor, w: Tensor) -> Tensor:
-    """``torch.baddbmm(b, x, w)`` for ``b`` ``(S, 1, out)``, through :func:`column` where it
-    is :func:`usable` (and differentiable there, as ``baddbmm`` is)."""
-    if not usable(w) or x.dtype != torch.float32 or not x.is_cpu or b.shape[0] != w.shape[0]:
+def affine(
+    b: Tensor, x: Tensor, w: Tensor, arrays: tuple[np.ndarray, np.ndarray] | None = None
+) -> Tensor:
+    """``torch.baddbmm(b, x, w)``, through :func:`column_product` where it is
+    :func:`column_usable` (and differentiable there, as ``baddbmm`` is); ``arrays``: ``w`` and
+    ``b`` as numpy views, if the caller keeps them (converting costs more than the sums)."""
+    if not column_usable(b, x, w):
         return torch.baddbmm(b, x, w)
     if torch.is_grad_enabled() and (b.requires_grad or x.requires_grad or w.requires_grad):
         return _OneColumn.apply(b, x, w)
-    return column(x, w.detach().numpy(), b.detach().numpy())
+    w_np, b_np = arrays if arrays is not None else (w.detach().numpy(), b.detach().numpy())
+    return column_product(x, w_np, b_np)
 
 
 @cache
 def matches_torch() -> bool:
     """Whether the compiled loop gives this machine's stacked ``torch.baddbmm`` bit for bit
-    (stacks of 2 and 16, batches of 1 to 256, 18 and 128 inputs; once per process)."""
+    (stacks of 2 to 16, batches of 4 to 128, 18 to 512 inputs; once per process)."""
     if not AVAILABLE:
         return False
     generator = torch.Generator().manual_seed(0)
-    probes = [(2, 32, 128), (16, 32, 128), (2, 128, 128), (3, 7, 18), (2, 4, 100)]
+    probes = [(2, 32, 128), (16, 32, 128), (2, 128, 128), (3, 7, 18), (2, 4, 100), (2, 32, 33)]
+    probes += [(2, 16, 127), (3, 64, 512)]
     for members, rows, inputs in probes:
         x = torch.randn(members, rows, inputs, generator=generator)
         w = torch.randn(members, inputs, 1, generator=generator) / np.sqrt(inputs)
         b = torch.randn(members, 1, 1, generator=generator)
-        if not torch.equal(column(x, w.numpy(), b.numpy()), torch.baddbmm(b, x, w)):
+        if not torch.equal(column_product(x, w.numpy(), b.numpy()), torch.baddbmm(b, x, w)):
             return False
     return True
