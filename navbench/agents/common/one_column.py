@@ -91,7 +91,7 @@ def column_usable(b: Tensor, x: Tensor, w: Tensor) -> bool:
 
 
 class _OneColumn(torch.autograd.Function):
-    """:func:`column` with the gradients autograd gives ``torch.baddbmm``."""
+    """:func:`column_product` with the gradients autograd gives ``torch.baddbmm``."""
 
     @staticmethod
     def forward(ctx: Any, b: Tensor, x: Tensor, w: Tensor) -> Tensor:
