@@ -31,7 +31,7 @@ def launch_threads() -> None:
     layer the start sets OpenMP's thread count, which torch shares: started after
     ``torch.set_num_threads``, it silently gave a one-thread run numba's thread count (two
     torch threads per worker, so two workers on two cores ran four). Call it before setting
-    torch's threads, as :func:`navbench.training.trainer.configure_torch_threads` does. Not
+    torch's threads, as :func:`navbench.training.threads.configure_torch_threads` does. Not
     at import: GNU OpenMP kills a ``fork``-ed child of a process whose pool has started as
     soon as the child runs a parallel kernel (gymnasium's async vector env forks)."""
     if numba is not None:

@@ -2,7 +2,9 @@
 
 Paper hyperparameters (2 x 128 networks, batch 32, a 100 000-transition buffer) except that
 learning starts after 256 transitions, so that every timed step includes an update; one robot
-per agent; torch threads by :func:`~navbench.training.trainer.configure_torch_threads`.
+per agent; torch threads as a run without ``train.threads`` has them: each population first
+times its own steps at each count (:class:`~navbench.training.threads.ThreadChoice`) and is
+then timed at the count chosen.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ ALGOS = ("td3", "sac")
 def _trainer(algo: str, agents: int, obstacles: int, seed: int) -> Any:
     """A population of ``agents`` agents of ``algo``, past its warm-up (every step learns)."""
     from navbench.agents import ALGOS as REGISTRY
-    from navbench.training.trainer import PopulationTrainer, configure_torch_threads
+    from navbench.training.threads import configure_torch_threads
+    from navbench.training.trainer import PopulationTrainer
 
     configure_torch_threads(agents)
     config = REGISTRY.get(algo).make_config(learning_starts=WARMUP)
@@ -58,17 +61,25 @@ def bench_population(
 ) -> dict[str, Any]:
     """One population's figures: ``sps`` (agent-steps/s, median of ``repeats``), ``floor``
     (agent-steps/s if a step cost only its matrix products), ``matmul_gflops``, ``threads``
-    and, with ``profile``, ``profile`` (ms per step by phase)."""
-    import torch
+    (the count its own timing chose), ``thread_trial`` (ms per step at each count tried) and,
+    with ``profile``, ``profile`` (ms per step by phase)."""
+    from navbench.training.threads import ThreadChoice
 
     trainer = _trainer(algo, agents, obstacles, seed)
+    choice = ThreadChoice()  # as a run's: its own steps, timed at each thread count
+    while not choice.settled:
+        choice.timed(trainer.step)
 
     def run() -> int:
         for _ in range(steps):
             trainer.step()
         return steps * agents
 
-    out: dict[str, Any] = {"sps": median_rate(run, repeats), "threads": torch.get_num_threads()}
+    out: dict[str, Any] = {
+        "sps": median_rate(run, repeats),
+        "threads": choice.chosen,
+        "thread_trial": {str(c): 1e3 * s for c, s in choice.trials[-1].items()},
+    }
 
     def cycle() -> None:
         for _ in range(FLOOR_STEPS):
@@ -94,7 +105,8 @@ def bench_train(
     """Agent-steps per second of training with one gradient update per env step.
 
     Returns ``{"navbench": {str(K): sps}}`` (TD3), ``"sac": {...}`` for each other algorithm
-    timed, ``"floor"``, ``"matmul_gflops"`` and ``"threads"`` (``{algo: {str(K): value}}``),
+    timed, ``"floor"``, ``"matmul_gflops"``, ``"threads"`` and ``"thread_trial"`` (ms per step
+    at each thread count tried) (``{algo: {str(K): value}}``),
     ``"profile"`` with ``profile`` (``{algo: {str(K): {phase: ms per step}}}``), and
     ``"sb3_td3"`` (SB3's TD3 env-steps/s on the same env, networks, batch, buffer, noise and
     update schedule, one thread: its fastest setting here) or ``"sb3_skipped": why``, and
@@ -111,6 +123,7 @@ def bench_train(
         "floor": {},
         "matmul_gflops": {},
         "threads": {},
+        "thread_trial": {},
     }
     if profile:
         extras["profile"] = {}

@@ -190,7 +190,11 @@ class TrainSection(Section):
     ] = 20_000
     threads: Annotated[
         int | None,
-        Field(ge=1, description="torch threads (default: 1 for one seed, else all cores)"),
+        Field(
+            ge=1,
+            description="torch threads (default: chosen by timing the run's own steps at 1,"
+            " half and all cores, checked again every 10 000 steps)",
+        ),
     ] = None
     device: Annotated[
         str,

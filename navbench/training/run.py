@@ -141,7 +141,7 @@ def train(
     check_trainable(spec)
     tracker = tracker or Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
     from navbench import __version__
-    from navbench.training.trainer import configure_torch_threads
+    from navbench.training.threads import configure_torch_threads
 
     experiment = tracker.experiment_id(spec.tracking.experiment)
     config = spec.algo.agent_config()
@@ -189,7 +189,7 @@ def new_trainer(spec: RunSpec) -> Any:
     """A :class:`~navbench.training.trainer.PopulationTrainer` of ``spec`` at its start."""
     from navbench.training.trainer import PopulationTrainer
 
-    return PopulationTrainer(
+    trainer = PopulationTrainer(
         [spec.algo.agent_config()] * len(spec.train.seeds),
         spec.train.seeds,
         spec.env.params(),
@@ -198,6 +198,17 @@ def new_trainer(spec: RunSpec) -> Any:
         algo=spec.algo.name,
         device=spec.train.device,
     )
+    return choose_threads(trainer, spec)
+
+
+def choose_threads(trainer: Any, spec: RunSpec) -> Any:
+    """``trainer``, timing its steps to choose torch's threads
+    (:class:`~navbench.training.threads.ThreadChoice`) unless ``spec.train.threads`` fixes them."""
+    from navbench.training.threads import ThreadChoice
+
+    if spec.train.threads is None:
+        trainer.thread_choice = ThreadChoice()
+    return trainer
 
 
 def _on_device(spec: RunSpec, device: str) -> RunSpec:
@@ -250,7 +261,8 @@ def open_resume(
     # the store it was opened with (spec.yaml holds the URI with its password masked)
     where = {"out": out, "tracking_uri": tracking_uri}
     spec = spec.model_copy(update={"tracking": spec.tracking.model_copy(update=where)})
-    from navbench.training.trainer import PopulationTrainer, configure_torch_threads
+    from navbench.training.threads import configure_torch_threads
+    from navbench.training.trainer import PopulationTrainer
 
     local = run_dir(spec, run_id) / CHECKPOINT_NAME
     restarted = not local.exists() and not _fetch_checkpoint(tracker, run_id, local)
@@ -266,7 +278,7 @@ def open_resume(
         _check_restart(run, spec, len(children), out)
         trainer = new_trainer(spec)
     else:
-        trainer = PopulationTrainer.from_checkpoint(local, spec.train.device)
+        trainer = choose_threads(PopulationTrainer.from_checkpoint(local, spec.train.device), spec)
     return Resumable(spec, tracker, run_id, children, trainer, restarted)
 
 

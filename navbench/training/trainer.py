@@ -45,25 +45,9 @@ from navbench.training.checkpoints import (
     upgrade_trainer_state,
 )
 from navbench.training.seeds import training_env_seed
-
-#: Populations at least this large get all CPU cores for torch; a lone agent one thread
-#: (timed on 2 cores with the same populations at one and two threads: a second thread gains
-#: nothing at K = 1 and 5-35 % from K = 2 on, most with 8 robots per agent and batch 128).
-MULTITHREAD_AGENTS = 2
-
-
-def configure_torch_threads(agents: int, threads: int | None = None) -> int:
-    """Set torch's intra-op threads for a population of ``agents`` (``threads`` overrides the
-    rule above); returns the number set."""
-    import os
-
-    from navbench.compiled import launch_threads
-
-    launch_threads()  # before torch's setting: its start would overwrite it
-    if threads is None:
-        threads = (os.cpu_count() or 1) if agents >= MULTITHREAD_AGENTS else 1
-    torch.set_num_threads(max(1, int(threads)))
-    return torch.get_num_threads()
+from navbench.training.threads import MULTITHREAD_AGENTS as MULTITHREAD_AGENTS
+from navbench.training.threads import ThreadChoice
+from navbench.training.threads import configure_torch_threads as configure_torch_threads
 
 
 @dataclass(frozen=True)
@@ -154,6 +138,8 @@ class PopulationTrainer:
         #: the agents still training, in the population's order (all of them until one retires)
         self.active: list[int] = list(range(k))
         self._rows: np.ndarray | None = None  # their robots, None while every agent is active
+        #: times the learning steps of :meth:`run` to choose torch's threads (None: keep them)
+        self.thread_choice: ThreadChoice | None = None
 
     # -------------------------------------------------------------------------------- loop
     def step(self) -> list[EpisodeRecord]:
@@ -292,7 +278,9 @@ class PopulationTrainer:
             while min(self.progress.episodes) < episodes:
                 if should_stop is not None and should_stop():
                     return False
-                records = [r for r in self.step() if r.episode <= episodes]
+                choice, learning = self.thread_choice, self.population.ready()
+                stepped = self.step() if choice is None else choice.timed(self.step, learning)
+                records = [r for r in stepped if r.episode <= episodes]
                 if callback is not None and records:
                     callback(records)
         finally:

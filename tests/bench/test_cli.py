@@ -7,6 +7,7 @@ import sys
 from typer.testing import CliRunner
 
 from navbench.cli import app
+from navbench.training.threads import MARGIN, candidate_counts, fastest
 
 
 def test_bench_train_without_sb3_skips_its_row_with_one_line(monkeypatch):
@@ -42,7 +43,9 @@ def test_bench_train_profile_prints_where_a_step_goes():
         assert profile[name] > 0.0, name
     assert profile["other"] >= 0.0  # phases are exclusive: they never add up to more than a step
     assert 0.0 < data["floor"]["td3"]["2"] < float("inf")
-    assert data["threads"]["td3"]["2"] == (os.cpu_count() or 1)  # from K = 2: every core
+    trial = data["thread_trial"]["td3"]["2"]  # ms per step at each count: the faster is kept
+    assert set(trial) == {str(c) for c in candidate_counts()} and min(trial.values()) > 0.0
+    assert data["threads"]["td3"]["2"] == fastest({int(c): t for c, t in trial.items()}, MARGIN)
 
 
 def test_bench_train_refuses_a_baseline_in_one_line():
