@@ -26,6 +26,8 @@ from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
 from navbench.agents.common.one_column import affine
 
+_threshold_backward = torch.ops.aten.threshold_backward.grad_input
+
 
 class StackedMLP:
     """``members`` MLPs of layer widths ``sizes`` (input first), ReLU between layers, an
@@ -95,7 +97,7 @@ class StackedMLP:
         for layer in range(last + 1):
             x = self._layer(layer, x, first)
             if layer < last:
-                x = torch.relu(x)
+                x = torch.relu_(x)  # in place: the layer's fresh output (its product needs none)
         return torch.tanh(x) if self.tanh else x
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
@@ -121,7 +123,7 @@ class StackedMLP:
             inputs.append(x)
             x = self._layer(layer, x, first)
             if layer < last:
-                x = torch.relu(x)
+                x = torch.relu_(x)
         out = torch.tanh(x) if self.tanh else x
         return out, Tape(inputs, out, first)
 
@@ -152,8 +154,8 @@ class StackedMLP:
                 break
             w_t = self.weights_t[layer]
             d_input = input_grad_of(d, w_t if tape.first is None else w_t[: tape.first])
-            if layer > 0:
-                d = torch.ops.aten.threshold_backward(d_input, x, 0)
+            if layer > 0:  # in place: d_input is a fresh product, x a ReLU's output
+                d = _threshold_backward(d_input, x, 0, grad_input=d_input)
         return d_input
 
     def clone(self) -> StackedMLP:
