@@ -104,6 +104,7 @@ class TrackedLoop:
         )
         self.last_save = trainer.progress.vector_steps
         self.clock = (time.perf_counter(), trainer.progress.vector_steps)
+        self.threads_logged: int | None = None  # the torch thread count last logged
 
     def run(self, should_stop: Callable[[], bool] | None) -> TrainOutcome:
         """Train until the budget or ``should_stop``; returns the outcome. An exception
@@ -154,6 +155,7 @@ class TrackedLoop:
             (steps - self.clock[1]) * self.trainer.robots_per_agent / max(now - self.clock[0], 1e-9)
         )
         self.clock = (now, steps)
+        self._log_threads(steps)
         every = self.spec.train.validate_every
         for r in records:
             a = r.agent
@@ -170,6 +172,21 @@ class TrackedLoop:
         if steps - self.last_save >= self.spec.train.checkpoint_every:
             self.save()
             self.last_save = steps
+
+    def _log_threads(self, steps: int) -> None:
+        """Log torch's thread count in use (metric ``torch_threads`` of the parent run, step =
+        vector steps) when it differs from the last logged: a
+        :class:`~navbench.training.threads.ThreadChoice`'s choice, else the count set."""
+        import torch
+
+        choice = self.trainer.thread_choice
+        chosen = None if choice is None else choice.chosen
+        threads = torch.get_num_threads() if chosen is None else chosen
+        if choice is not None and chosen is None and self.threads_logged is not None:
+            return  # a first trial is running: its counts come and go
+        if threads != self.threads_logged:
+            self.buffer.add(self.parent, [("torch_threads", float(threads), steps)])
+            self.threads_logged = threads
 
     def validate(self, agent: int, episode: int) -> None:
         """Log agent ``agent``'s success rate on the validation scenarios at ``episode`` (once

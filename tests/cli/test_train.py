@@ -14,6 +14,7 @@ from navbench.evaluation import targets
 from navbench.spec import load_spec
 from navbench.tracking import Tracker
 from navbench.training import run as training_run
+from navbench.training.threads import candidate_counts
 from tests.tiny_specs import tiny_spec
 
 runner = CliRunner()
@@ -61,6 +62,8 @@ def test_train_logs_parent_and_child_runs(trained):
     assert json.loads(parent.data.params["train.seeds"]) == [0, 1]
     artifacts = {a.path for a in tracker.client.list_artifacts(run_id)}
     assert {"spec.yaml", "checkpoints", "policies"} <= artifacts
+    threads = tracker.client.get_metric_history(run_id, "torch_threads")  # what it ran with
+    assert threads and threads[0].value in candidate_counts() and threads[0].step >= 1
     children = tracker.children(run_id, parent.info.experiment_id)
     assert sorted(c.data.tags["seed"] for c in children) == ["0", "1"]
     for child in children:
