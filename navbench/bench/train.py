@@ -78,7 +78,7 @@ def bench_population(
     out: dict[str, Any] = {
         "sps": median_rate(run, repeats),
         "threads": choice.chosen,
-        "thread_trial": {str(c): 1e3 * s for c, s in choice.trials[-1].items()},
+        "thread_trial": {str(c): 1e3 * s for c, s in (choice.trials or [{}])[-1].items()},
     }
 
     def cycle() -> None:

@@ -203,10 +203,11 @@ def new_trainer(spec: RunSpec) -> Any:
 
 def choose_threads(trainer: Any, spec: RunSpec) -> Any:
     """``trainer``, timing its steps to choose torch's threads
-    (:class:`~navbench.training.threads.ThreadChoice`) unless ``spec.train.threads`` fixes them."""
+    (:class:`~navbench.training.threads.ThreadChoice`) unless ``spec.train.threads`` fixes them
+    or it learns off the CPU (a GPU's steps are asynchronous: their wall time is not theirs)."""
     from navbench.training.threads import ThreadChoice
 
-    if spec.train.threads is None:
+    if spec.train.threads is None and spec.train.device == "cpu":
         trainer.thread_choice = ThreadChoice()
     return trainer
 

@@ -1,16 +1,16 @@
 """torch's thread count for training: a fixed rule, and a choice made by timing the loop.
 
-Whether more cores speed a training step up depends on the sizes of its matrix products and on
-the machine at that hour. On one 2-core AMD EPYC (Zen 2), at the same commit: a lone TD3 agent
-(1 robot, batch 32) stepped in 1.54 ms on one thread and 1.73 ms on two; with 8 robots and batch
-128 in 3.97 and 3.45 ms; a population of 8 in 4.99 and 4.22 ms; and an hour earlier the second
-thread gained the 8-robot agent nothing. No fixed rule is right everywhere, so a run that names
-no ``train.threads`` lets a :class:`ThreadChoice` time its own steps at each candidate count
-and keep the fastest.
+Whether more cores speed a training step up depends on the sizes of the step's matrix products
+and on the machine at that hour. ``navbench bench train --json`` at 12b518e on a 2-core AMD EPYC
+(Zen 2) timed a lone TD3 agent (1 robot, batch 32) at 1.54 ms a step on one thread and 1.55 on
+two, a population of 8 at 4.83 and 4.18 ms, of 16 at 9.22 and 7.31 ms; the same kind of machine
+ran one agent with 8 robots and batch 128 faster on two threads at one hour and on one the next.
+No fixed rule is right everywhere, so a run that names no ``train.threads`` lets a
+:class:`ThreadChoice` time its own steps at each candidate count and keep the fastest.
 
 A thread count changes no number, only time: ``tests/training/test_threads.py`` trains TD3,
-SAC and DDPG at one and two threads and compares them bit for bit. The fixed rule relied on it
-already: agent k of a population (all cores) learns as the lone agent (one thread) does.
+SAC and DL-DDPG at one and two threads and compares them bit for bit. The fixed rule relied on
+it already: agent k of a population (all cores) learns as the lone agent (one thread) does.
 """
 
 from __future__ import annotations
@@ -40,15 +40,23 @@ def configure_torch_threads(agents: int, threads: int | None = None) -> int:
 
     launch_threads()  # before torch's setting: its start would overwrite it
     if threads is None:
-        threads = (os.cpu_count() or 1) if agents >= MULTITHREAD_AGENTS else 1
+        threads = usable_cores() if agents >= MULTITHREAD_AGENTS else 1
     torch.set_num_threads(max(1, int(threads)))
     return torch.get_num_threads()
 
 
+def usable_cores() -> int:
+    """The CPU cores this process may run on (its affinity, which a container or ``taskset``
+    narrows; ``os.cpu_count()`` where the platform has none)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
 def candidate_counts(cores: int | None = None) -> tuple[int, ...]:
     """The thread counts a :class:`ThreadChoice` compares on a machine of ``cores`` cores
-    (default: this one's): one, half of them and all of them, each once."""
-    cores = max(1, cores or os.cpu_count() or 1)
+    (default: :func:`usable_cores`): one, half of them and all of them, each once."""
+    cores = max(1, cores or usable_cores())
     return tuple(sorted({1, max(1, cores // 2), cores}))
 
 
@@ -76,16 +84,19 @@ class ThreadChoice:
         set_threads: Callable[[int], None] = torch.set_num_threads,
         clock: Callable[[], float] = time.perf_counter,
     ) -> None:
-        self.counts = tuple(sorted(set(counts or candidate_counts())))
-        if not self.counts or self.counts[0] < 1 or block < 1 or rounds < 1 or recheck < 0:
+        self.counts = tuple(sorted(set(candidate_counts() if counts is None else counts)))
+        if not self.counts or self.counts[0] < 1 or min(block, rounds) < 1 or recheck < 0:
             raise ValueError(
                 f"ThreadChoice: counts {counts}, block {block}, rounds {rounds}, recheck "
                 f"{recheck}: need counts >= 1, block >= 1, rounds >= 1, recheck >= 0"
             )
+        if not 0.0 <= margin < 1.0:
+            raise ValueError(f"ThreadChoice: margin {margin}: need 0 <= margin < 1")
         self.block, self.rounds, self.recheck, self.margin = block, rounds, recheck, margin
         self._set, self._clock = set_threads, clock
-        #: the count in use after the last trial (None before the first trial ends)
-        self.chosen: int | None = None
+        #: the count in use after the last trial (None before the first trial ends; a lone
+        #: candidate is chosen at once)
+        self.chosen: int | None = self.counts[0] if len(self.counts) == 1 else None
         #: every trial's medians, seconds per step by count, oldest first
         self.trials: list[dict[int, float]] = []
         self._plan: list[int] = []  # the counts of the trial's blocks still to run
@@ -93,6 +104,8 @@ class ThreadChoice:
         self._block_seconds = 0.0
         self._block_steps = 0
         self._since_choice = 0
+        if self.chosen is not None:
+            set_threads(self.chosen)
 
     @property
     def settled(self) -> bool:
@@ -102,7 +115,7 @@ class ThreadChoice:
     def timed(self, step: Callable[[], T], counts: bool = True) -> T:
         """Run ``step()`` and return what it returns; if ``counts``, its wall time takes part
         in the trial (one is started when due, and the next count set when a block ends)."""
-        if not counts:
+        if not counts or len(self.counts) == 1:
             return step()
         if not self._plan and (self.chosen is None or self._since_choice >= self.recheck):
             self._start_trial()
@@ -114,6 +127,12 @@ class ThreadChoice:
         else:
             self._since_choice += 1
         return out
+
+    def again(self) -> None:
+        """Run a new trial at the next counted step (the work changed: agents retired), unless
+        one is running."""
+        if self.chosen is not None and len(self.counts) > 1 and not self._plan:
+            self._since_choice = self.recheck
 
     def _start_trial(self) -> None:
         """Plan the trial's blocks and set the first block's count."""

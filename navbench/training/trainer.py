@@ -209,6 +209,8 @@ class PopulationTrainer:
         self.env.pause(np.array([a * m + j for a in retired for j in range(m)], dtype=np.int64))
         self.active = list(agents)
         self._rows = np.array([a * m + j for a in agents for j in range(m)], dtype=np.int64)
+        if self.thread_choice is not None:
+            self.thread_choice.again()  # fewer agents: the fastest count may differ
 
     def _actor_weights(self, agent: int) -> list[torch.Tensor]:
         """Agent ``agent``'s current actor weights (its snapshot once retired)."""

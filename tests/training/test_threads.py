@@ -4,7 +4,12 @@ import pytest
 import torch
 
 from navbench.agents import ALGOS
-from navbench.training.threads import ThreadChoice, candidate_counts, fastest
+from navbench.training.threads import (
+    ThreadChoice,
+    candidate_counts,
+    configure_torch_threads,
+    fastest,
+)
 from navbench.training.trainer import PopulationTrainer
 
 ENV = {
@@ -81,14 +86,61 @@ def test_the_choice_is_checked_again_when_the_machine_changes():
     assert choice.chosen == 2 and len(choice.trials) == 2
 
 
+def test_retired_agents_bring_a_new_trial_at_the_next_learning_step():
+    machine = FakeMachine({1: 1.0, 2: 2.0})
+    choice = _choice(machine, counts=(1, 2), block=2, rounds=1, recheck=1_000)
+    for _ in range(4):
+        choice.timed(machine.step)
+    choice.again()
+    machine.cost = {1: 3.0, 2: 1.0}
+    for _ in range(4):
+        choice.timed(machine.step)
+    assert choice.chosen == 2 and len(choice.trials) == 2
+
+
+def test_a_lone_candidate_is_chosen_at_once():
+    machine = FakeMachine({1: 1.0})
+    choice = _choice(machine, counts=(1,))
+    assert choice.settled and choice.chosen == 1 and machine.history == [1]
+    choice.timed(machine.step)
+    assert choice.trials == [] and machine.history == [1]
+
+
 def test_candidates_and_bad_settings():
     assert candidate_counts(1) == (1,)
     assert candidate_counts(2) == (1, 2)
     assert candidate_counts(16) == (1, 8, 16)
     with pytest.raises(ValueError, match="need counts >= 1, block >= 1"):
         ThreadChoice(counts=(0, 2))
+    with pytest.raises(ValueError, match="counts \\(\\)"):
+        ThreadChoice(counts=())
     with pytest.raises(ValueError, match="block 0"):
         ThreadChoice(block=0)
+    with pytest.raises(ValueError, match=r"margin 1\.5: need 0 <= margin < 1"):
+        ThreadChoice(margin=1.5)
+
+
+def test_the_run_logs_the_count_chosen_not_the_counts_tried():
+    from types import SimpleNamespace
+
+    from navbench.training.tracked_loop import TrackedLoop
+
+    logged = []
+    choice = ThreadChoice(counts=(1, 3), set_threads=lambda n: None)
+    loop = SimpleNamespace(
+        trainer=SimpleNamespace(thread_choice=choice),
+        buffer=SimpleNamespace(add=lambda run, rows: logged.extend(rows)),
+        parent="parent",
+        threads_logged=None,
+    )
+    before = float(torch.get_num_threads())  # the count set before the first trial
+    TrackedLoop._log_threads(loop, 10)
+    choice._plan = [3, 1]  # a trial under way: the counts it tries are not logged
+    TrackedLoop._log_threads(loop, 20)
+    choice._plan, choice.chosen = [], 3
+    TrackedLoop._log_threads(loop, 30)
+    TrackedLoop._log_threads(loop, 40)  # unchanged: not logged again
+    assert logged == [("torch_threads", before, 10), ("torch_threads", 3.0, 30)]
 
 
 def _state(trainer):
@@ -97,11 +149,13 @@ def _state(trainer):
 
 
 def _trained(algo, threads, choice=None, steps=200):
-    torch.set_num_threads(threads)
+    configure_torch_threads(2, threads)  # numba's pool first: its start resets OpenMP's count
     cfg = ALGOS.get(algo).make_config(**PAPER_SIZED)
     trainer = PopulationTrainer([cfg] * 2, [5, 6], ENV, robots_per_agent=2, algo=algo)
     trainer.thread_choice = choice
     trainer.run(episodes=10_000, should_stop=lambda: trainer.progress.vector_steps >= steps)
+    if choice is None:
+        assert torch.get_num_threads() == threads  # it learnt on the threads it was given
     return trainer
 
 
