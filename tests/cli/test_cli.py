@@ -81,7 +81,8 @@ def test_bench_train_json_shape():
     # the keys of navbench 0.1 keep their meaning (TD3, SB3); the rest were added beside them
     assert {"navbench", "sb3_td3"} <= set(data)
     assert set(data["navbench"]) == {"1", "2"} and data["sb3_td3"] > 0
-    keys = {"navbench", "sac", "sb3_td3", "floor", "matmul_gflops", "threads", "machine"}
+    keys = {"navbench", "sac", "sb3_td3", "floor", "matmul_gflops", "threads", "thread_trial"}
+    keys |= {"machine"}
     assert set(data) == keys
     assert set(data["floor"]) == {"td3", "sac"} and set(data["floor"]["sac"]) == {"1", "2"}
 
