@@ -104,7 +104,7 @@ class TrackedLoop:
         )
         self.last_save = trainer.progress.vector_steps
         self.clock = (time.perf_counter(), trainer.progress.vector_steps)
-        self.threads_logged: int | None = None  # the torch thread count last logged
+        self.threads_logged: tuple[int, int] | None = None  # (threads, trials) last logged
 
     def run(self, should_stop: Callable[[], bool] | None) -> TrainOutcome:
         """Train until the budget or ``should_stop``; returns the outcome. An exception
@@ -175,18 +175,20 @@ class TrackedLoop:
 
     def _log_threads(self, steps: int) -> None:
         """Log torch's thread count in use (metric ``torch_threads`` of the parent run, step =
-        vector steps) when it differs from the last logged: a
-        :class:`~navbench.training.threads.ThreadChoice`'s choice, else the count set."""
+        vector steps): the count set at the first call, then each choice of a
+        :class:`~navbench.training.threads.ThreadChoice` as its trial ends (the same count
+        again included, so the record shows every trial), or a change of a fixed count."""
         import torch
 
         choice = self.trainer.thread_choice
         chosen = None if choice is None else choice.chosen
-        threads = torch.get_num_threads() if chosen is None else chosen
         if choice is not None and chosen is None and self.threads_logged is not None:
             return  # a first trial is running: its counts come and go
-        if threads != self.threads_logged:
+        threads = torch.get_num_threads() if chosen is None else chosen
+        state = (threads, 0 if choice is None else len(choice.trials))
+        if state != self.threads_logged:
             self.buffer.add(self.parent, [("torch_threads", float(threads), steps)])
-            self.threads_logged = threads
+            self.threads_logged = state
 
     def validate(self, agent: int, episode: int) -> None:
         """Log agent ``agent``'s success rate on the validation scenarios at ``episode`` (once

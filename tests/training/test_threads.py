@@ -137,10 +137,13 @@ def test_the_run_logs_the_count_chosen_not_the_counts_tried():
     TrackedLoop._log_threads(loop, 10)
     choice._plan = [3, 1]  # a trial under way: the counts it tries are not logged
     TrackedLoop._log_threads(loop, 20)
-    choice._plan, choice.chosen = [], 3
+    choice._plan, choice.chosen, choice.trials = [], 3, [{1: 2.0, 3: 1.0}]
     TrackedLoop._log_threads(loop, 30)
-    TrackedLoop._log_threads(loop, 40)  # unchanged: not logged again
-    assert logged == [("torch_threads", before, 10), ("torch_threads", 3.0, 30)]
+    TrackedLoop._log_threads(loop, 40)  # nothing new: not logged again
+    choice.trials.append({1: 2.0, 3: 1.5})  # a recheck kept the count: logged, to show it ran
+    TrackedLoop._log_threads(loop, 50)
+    expected = [(before, 10), (3.0, 30), (3.0, 50)]
+    assert logged == [("torch_threads", value, step) for value, step in expected]
 
 
 def _state(trainer):
