@@ -280,8 +280,12 @@ class PopulationTrainer:
             while min(self.progress.episodes) < episodes:
                 if should_stop is not None and should_stop():
                     return False
-                choice, learning = self.thread_choice, self.population.ready()
-                stepped = self.step() if choice is None else choice.timed(self.step, learning)
+                choice = self.thread_choice
+                stepped = (
+                    self.step()
+                    if choice is None
+                    else choice.timed(self.step, self.population.ready())
+                )
                 records = [r for r in stepped if r.episode <= episodes]
                 if callback is not None and records:
                     callback(records)
