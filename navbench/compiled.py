@@ -57,7 +57,15 @@ def use_threads(robots: int) -> None:
     as much as a small kernel call)."""
     if numba is not None:
         many = robots >= PARALLEL_MIN_ROBOTS
-        threads = numba.config.NUMBA_NUM_THREADS if many else 1
+        set_threads(numba.config.NUMBA_NUM_THREADS if many else 1)
+
+
+def set_threads(threads: int) -> None:
+    """Let the next parallel kernel calls of this Python thread use ``threads`` of numba's
+    threads (at most ``NUMBA_NUM_THREADS``); set only when it changes (see
+    :func:`use_threads`)."""
+    if numba is not None:
+        threads = max(1, min(threads, numba.config.NUMBA_NUM_THREADS))
         if getattr(_set, "threads", None) != threads:
             numba.set_num_threads(threads)
             _set.threads = threads

@@ -8,6 +8,7 @@ import navbench.agents.common.adam_kernels as kernels
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.networks import StackedMLP
 from navbench.agents.common.seeding import agent_streams
+from navbench.compiled import launch_threads
 
 
 def _train(fused: bool, size: int, steps: int) -> tuple[torch.Tensor, ...]:
@@ -25,11 +26,24 @@ def _train(fused: bool, size: int, steps: int) -> tuple[torch.Tensor, ...]:
     return params, m, v
 
 
+@pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
+def torch_threads(request):
+    """torch (and with it the compiled passes) on 1 or 2 threads for the test, then as before."""
+    before = torch.get_num_threads()
+    launch_threads()  # first: numba's pool start resets the OpenMP count torch shares
+    torch.set_num_threads(request.param)
+    yield request.param
+    torch.set_num_threads(before)
+
+
 @pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
 @pytest.mark.parametrize("size", [3, 31, 1_000, 100_003])
-def test_compiled_passes_are_torchs_operations_bit_for_bit(size):
+def test_compiled_passes_are_torchs_operations_bit_for_bit(size, torch_threads):
+    """On one thread and spread over two (the loops follow torch's thread count)."""
     if not kernels.matches_torch():
         pytest.skip("this machine's torch rounds otherwise: StackedAdam keeps torch's operations")
+    spread = kernels._kernel(kernels._moments_kernels) is kernels._moments_kernels[1]
+    assert spread == (torch_threads > 1)
     fused, reference = _train(True, size, 9), _train(False, size, 9)
     assert bool((reference[1] == 0.0).any())  # the flush and zero gradients were exercised
     for a, b in zip(fused, reference, strict=True):

@@ -14,8 +14,13 @@ rounding: ``lerp_`` with a weight under 0.5 is ``fma(w, end - self, self)``, ``a
 rounded to float32 first, as torch does for a float32 tensor. Whether this machine's torch
 rounds that way is checked once per process on a probe (:func:`matches_torch`); where it does
 not (another build, another CPU), :class:`StackedAdam` keeps its torch operations. Elementwise,
-so member ``m``'s numbers never depend on the other members or on where its slice starts. The
-loops run on one thread: numba's threads beside torch's slowed a K = 8 step down.
+so member ``m``'s numbers never depend on the other members or on where its slice starts, nor
+on how many threads share the loop. The loops run on as many of numba's threads as torch has
+(the count a run's thread choice sets; numba's OpenMP pool is torch's): on an AMD EPYC Zen 5, a
+TD3 K = 8 step on two threads took 1.66-2.00 ms with the loops on both threads against
+1.83-2.25 ms with them on one (two alternations). An earlier session on a Zen 2 found
+the two-thread loops slower; the thread choice times whole steps, so it keeps one thread
+where that holds.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from navbench.compiled import AVAILABLE, _jit
+from navbench.compiled import AVAILABLE, _jit, _loop, prange, set_threads
 
 if AVAILABLE:
     from numba import types
@@ -45,7 +50,7 @@ if AVAILABLE:
 
     def _moments(grad, m, v, denom, weight, beta2, value, tiny, flush, raise_zeros):  # type: ignore[no-untyped-def]
         zero = np.float32(0.0)
-        for i in range(grad.size):
+        for i in prange(grad.size):
             mi, vi, g = m[i], v[i], grad[i]
             if flush:  # masked_fill_(abs() < tiny, 0)
                 if abs(mi) < tiny:
@@ -58,12 +63,23 @@ if AVAILABLE:
             denom[i] = tiny if raise_zeros and vi < tiny else vi  # clamp_min (NaN stays NaN)
 
     def _apply(denom, m, lr, out, bias2_sqrt, eps, alpha, accumulate):  # type: ignore[no-untyped-def]
-        for i in range(out.size):
+        for i in prange(out.size):
             ratio = (m[i] / (denom[i] / bias2_sqrt + eps)) * lr[i]
             out[i] = _fma(ratio, alpha, out[i]) if accumulate else ratio
 
-    _moments_kernel = _jit(_moments)
-    _apply_kernel = _jit(_apply)
+    # compiled twice: one thread (prange is range there), and spread over numba's threads
+    _moments_kernels = _jit(_moments), _loop(_moments)
+    _apply_kernels = _jit(_apply), _loop(_apply)
+
+
+def _kernel(kernels: tuple[Any, Any]) -> Any:
+    """The one-thread kernel of ``kernels`` where torch has one thread, else the spread one
+    with numba's thread count set to torch's."""
+    threads = torch.get_num_threads()
+    if threads == 1:
+        return kernels[0]
+    set_threads(threads)
+    return kernels[1]
 
 
 def _f32(x: float) -> np.float32:
@@ -86,7 +102,7 @@ def moments(
     beta1, beta2 = betas
     arrays = (t.numpy() for t in (grad, m, v, denom))
     scalars = (_f32(1.0 - beta1), _f32(beta2), _f32(1.0 - beta2), _f32(tiny))
-    _moments_kernel(*arrays, *scalars, flush, raise_zeros)
+    _kernel(_moments_kernels)(*arrays, *scalars, flush, raise_zeros)
 
 
 def apply(
@@ -103,7 +119,7 @@ def apply(
     eps)`` when ``accumulate`` (``out``: the flat parameters), else ``out = lr * m / (...)``.
     Flat float32 CPU tensors of one length."""
     arrays = (t.numpy() for t in (denom, m, lr, out))
-    _apply_kernel(*arrays, _f32(bias2_sqrt), _f32(eps), _f32(alpha), accumulate)
+    _kernel(_apply_kernels)(*arrays, _f32(bias2_sqrt), _f32(eps), _f32(alpha), accumulate)
 
 
 def torch_moments(
