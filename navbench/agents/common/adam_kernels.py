@@ -5,7 +5,10 @@ over buffers as long as all the parameters; from K = 8 agents those passes were 
 single item of a training step. Here a step is three passes: :func:`moments` (the subnormal
 flush, the first and second moments and the clamp before the square root, in one loop),
 torch's own ``sqrt_`` (kept: torch's CPU square root is not the correctly rounded one on every
-build, so it is not rewritten), and :func:`apply` (bias corrections, the ratio, the per-member
+build, so it is not rewritten; on an AMD EPYC Zen 5 with AVX-512, torch 2.13's ``sqrt_`` put
+20 % of 200 000 random floats one ulp from the correctly rounded root. One loop with a compiled
+root would take a K = 8 step on one thread there from about 240 to 70 us, with other numbers),
+and :func:`apply` (bias corrections, the ratio, the per-member
 learning rate and the weight update, in one loop).
 
 Each element gets the operations torch's CPU kernels do, in their order and with their
@@ -17,10 +20,11 @@ not (another build, another CPU), :class:`StackedAdam` keeps its torch operation
 so member ``m``'s numbers never depend on the other members or on where its slice starts, nor
 on how many threads share the loop. The loops run on as many of numba's threads as torch has
 (the count a run's thread choice sets; numba's OpenMP pool is torch's): on an AMD EPYC Zen 5, a
-TD3 K = 8 step on two threads took 1.66-2.00 ms with the loops on both threads against
-1.83-2.25 ms with them on one (two alternations). An earlier session on a Zen 2 found
-the two-thread loops slower; the thread choice times whole steps, so it keeps one thread
-where that holds.
+TD3 K = 8 step on two threads took 1.77-1.78 ms with the loops on both threads against
+1.99-2.05 ms with them on one (d461054 against its parent, three alternations), K = 16
+2.63-3.02 against 2.82-3.62 (four). Until then the loops ran on one thread: the commit that
+wrote them (304c9b1, on a Zen 2) found numba's threads beside torch's slower at K = 8. The
+thread choice times whole steps, so where that holds it keeps one thread for both.
 """
 
 from __future__ import annotations
