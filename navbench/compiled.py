@@ -11,6 +11,7 @@ use their numpy code.
 from __future__ import annotations
 
 import threading
+import types
 from typing import Any
 
 try:
@@ -24,6 +25,21 @@ _jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="num
 # the per-point loops, spread over numba's threads (each point's numbers are the same whichever
 # thread computes them)
 _loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy", parallel=True)
+
+
+def spread(kernel: Any) -> Any:
+    """``kernel`` (a plain Python function) compiled as a ``_loop`` kernel under its own name,
+    for a module that also compiles it for one thread: numba names a kernel's cache file by
+    its qualified name and line, not by its options, so the two builds would share one cache
+    entry and both run whichever was compiled first."""
+    if njit is None:
+        return kernel
+    copy = types.FunctionType(
+        kernel.__code__, kernel.__globals__, kernel.__name__, kernel.__defaults__,
+        kernel.__closure__,
+    )  # fmt: skip
+    copy.__qualname__ = f"{kernel.__qualname__}_spread"
+    return _loop(copy)
 
 
 def launch_threads() -> None:

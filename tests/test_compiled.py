@@ -1,3 +1,4 @@
+import os
 import subprocess
 import sys
 import threading
@@ -50,3 +51,41 @@ def test_an_env_runs_in_a_forked_child_of_a_process_that_imported_navbench():
     )
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert done.returncode == 0 and done.stdout.split("\n")[-2] == "(2, 16)", done.stderr
+
+
+KERNELS = """
+from navbench.compiled import _jit, _loop, prange, spread
+
+def add_one(a):
+    for i in prange(a.size):
+        a[i] += 1.0
+
+one_thread, spread_copy, same_name = _jit(add_one), spread(add_one), _loop(add_one)
+"""
+
+SPREAD_AFTER_ONE_THREAD = """
+import sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+import kernels
+a = np.zeros(1000)
+for kernel in (kernels.one_thread, kernels.spread_copy, kernels.same_name):
+    kernel(a)
+for kernel in (kernels.spread_copy, kernels.same_name):
+    metadata = next(iter(kernel.overloads.values())).metadata or {}
+    print(kernel.stats.cache_hits.total(), bool(metadata.get("parfors")))
+"""
+
+
+def test_a_spread_build_is_cached_apart_from_the_one_thread_build(tmp_path):
+    """numba names a cache entry by the function's qualified name and line, not its options: a
+    ``_loop`` build of a function already compiled for one thread loads that one-thread code,
+    while :func:`~navbench.compiled.spread` compiles its own parallel loop (a fresh cache)."""
+    (tmp_path / "kernels.py").write_text(KERNELS)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    out = subprocess.run(
+        [sys.executable, "-c", SPREAD_AFTER_ONE_THREAD, str(tmp_path)],
+        capture_output=True, text=True, env=env, check=True,
+    ).stdout.split("\n")  # fmt: skip
+    assert out[0] == "0 True"  # spread: compiled here, with its parallel loop
+    assert out[1] == "1 False"  # the same name: the one-thread build's entry, loaded

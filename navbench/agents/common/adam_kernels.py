@@ -22,9 +22,11 @@ on how many threads share the loop. The loops run on as many of numba's threads 
 (the count a run's thread choice sets; numba's OpenMP pool is torch's): on an AMD EPYC Zen 5, a
 TD3 K = 8 step on two threads took 1.77-1.78 ms with the loops on both threads against
 1.99-2.05 ms with them on one (d461054 against its parent, three alternations), K = 16
-2.63-3.02 against 2.82-3.62 (four). Until then the loops ran on one thread: the commit that
-wrote them (304c9b1, on a Zen 2) found numba's threads beside torch's slower at K = 8. The
-thread choice times whole steps, so where that holds it keeps one thread for both.
+2.63-3.02 against 2.82-3.62 (four); again with each build cached apart
+(:func:`navbench.compiled.spread`), K = 8 1.68-1.72 against 1.87-2.00 (five). Until then
+the loops ran on one thread: the commit that wrote them (304c9b1, on a Zen 2) found numba's
+threads beside torch's slower at K = 8. The thread choice times whole steps, so where that
+holds it keeps one thread for both.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from navbench.compiled import AVAILABLE, _jit, _loop, prange, set_threads
+from navbench.compiled import AVAILABLE, _jit, prange, set_threads, spread
 
 if AVAILABLE:
     from numba import types
@@ -72,8 +74,8 @@ if AVAILABLE:
             out[i] = _fma(ratio, alpha, out[i]) if accumulate else ratio
 
     # compiled twice: one thread (prange is range there), and spread over numba's threads
-    _moments_kernels = _jit(_moments), _loop(_moments)
-    _apply_kernels = _jit(_apply), _loop(_apply)
+    _moments_kernels = _jit(_moments), spread(_moments)
+    _apply_kernels = _jit(_apply), spread(_apply)
 
 
 def _kernel(kernels: tuple[Any, Any]) -> Any:
