@@ -19,14 +19,13 @@ rounds that way is checked once per process on a probe (:func:`matches_torch`); 
 not (another build, another CPU), :class:`StackedAdam` keeps its torch operations. Elementwise,
 so member ``m``'s numbers never depend on the other members or on where its slice starts, nor
 on how many threads share the loop. The loops run on as many of numba's threads as torch has
-(the count a run's thread choice sets; numba's OpenMP pool is torch's): on an AMD EPYC Zen 5, a
-TD3 K = 8 step on two threads took 1.77-1.78 ms with the loops on both threads against
-1.99-2.05 ms with them on one (d461054 against its parent, three alternations), K = 16
-2.63-3.02 against 2.82-3.62 (four); again with each build cached apart
-(:func:`navbench.compiled.spread`), K = 8 1.68-1.72 against 1.87-2.00 (five). Until then
-the loops ran on one thread: the commit that wrote them (304c9b1, on a Zen 2) found numba's
-threads beside torch's slower at K = 8. The thread choice times whole steps, so where that
-holds it keeps one thread for both.
+(the count a run's thread choice sets; numba's OpenMP pool is torch's; each build cached
+apart by :func:`navbench.compiled.spread`): on an AMD EPYC Zen 5, a TD3 K = 8 step on two
+threads took 1.68-1.72 ms with the loops on both threads against 1.87-2.00 ms with them on
+one (954cf94 against 9a0050c, five alternations). Until then the loops ran on one thread:
+the commit that wrote them (304c9b1, on a Zen 2) found numba's threads beside torch's slower
+at K = 8. The thread choice times whole steps, so where that holds it keeps one thread for
+both.
 """
 
 from __future__ import annotations
