@@ -6,7 +6,10 @@ layouts, then replayed back to back on fresh tensors of the same layouts and tim
 products are a step's unavoidable arithmetic, so ``agents / floor_seconds`` estimates the
 fastest a population could train on the machine at hand (an estimate: fresh random inputs, a
 warm cache), and a measured rate divided by it says how much of a step is that arithmetic.
-Products navbench computes otherwise are not in it: a critic's one-column last layer (a
+Products that run on OpenBLAS's AVX-512 kernels
+(:mod:`~navbench.agents.common.openblas_products`, where torch's MKL runs AVX2) are recorded
+there and replayed the same way, so the floor is the products' cost on the kernels a step
+uses. Products navbench computes otherwise are not in it: a critic's one-column last layer (a
 compiled loop, :mod:`navbench.agents.common.one_column`) and a one-column input gradient (a
 broadcast product, :mod:`navbench.agents.common.narrow_grads`), under 1 % of the step's
 multiply-adds.
@@ -74,10 +77,21 @@ class _Recorder(TorchDispatchMode):
 
 
 def record_products(step: Callable[[], object]) -> list[Product]:
-    """The matrix products one call of ``step`` runs, in order."""
-    with _Recorder() as recorder:
-        step()
-    return recorder.products
+    """The matrix products one call of ``step`` runs: torch's in order, then those run on
+    OpenBLAS (:mod:`~navbench.agents.common.openblas_products`) in order."""
+    from navbench.agents.common import openblas_products
+
+    openblas_products.recorded = on_openblas = []
+    try:
+        with _Recorder() as recorder:
+            step()
+    finally:
+        openblas_products.recorded = None
+    replayed = [
+        Product(openblas_products.replay, layouts, (None, None, None), {})
+        for layouts in on_openblas
+    ]
+    return recorder.products + replayed
 
 
 def _replay_args(product: Product) -> tuple[Any, ...]:

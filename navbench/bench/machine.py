@@ -7,39 +7,12 @@ torch's kernels differently, and shared machines change speed by the hour), so e
 
 from __future__ import annotations
 
-import os
-import platform
 import re
-from pathlib import Path
 from typing import Any
 
-#: The CPU flags that select kernels for the stacked products and the elementwise passes.
-FLAGS = ("sse4_2", "fma", "avx2", "avx512f", "avx512bw", "avx512_vnni", "avx512_bf16", "amx_tile")
+from navbench.cpu import FLAGS, cpu_info
 
-
-def cpu_info(cpuinfo: str | None = None) -> dict[str, Any]:
-    """The CPU's model, vendor, family/model numbers, logical cores and which of
-    :data:`FLAGS` it has, from ``/proc/cpuinfo`` (``cpuinfo``: its text, for tests); the
-    platform's processor name where there is no such file."""
-    if cpuinfo is None:
-        try:
-            cpuinfo = Path("/proc/cpuinfo").read_text()
-        except OSError:
-            cpuinfo = ""
-    fields: dict[str, str] = {}
-    for line in cpuinfo.splitlines():
-        key, sep, value = line.partition(":")
-        if sep and key.strip() not in fields:  # the first processor's
-            fields[key.strip()] = value.strip()
-    flags = set(fields.get("flags", "").split())
-    return {
-        "model": fields.get("model name") or platform.processor() or platform.machine(),
-        "vendor": fields.get("vendor_id", ""),
-        "family": fields.get("cpu family", ""),
-        "model_number": fields.get("model", ""),
-        "cores": os.cpu_count(),
-        "flags": [f for f in FLAGS if f in flags],
-    }
+__all__ = ["FLAGS", "cpu_info", "machine_info", "machine_line", "torch_blas"]
 
 
 def torch_blas(config: str | None = None) -> str:
@@ -62,6 +35,8 @@ def machine_info() -> dict[str, Any]:
     import numpy as np
     import torch
 
+    from navbench.agents.common.openblas_products import kernels
+
     try:
         blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
         numpy_blas = f"{blas.get('name', '?')} {blas.get('version', '')}".strip()
@@ -72,6 +47,7 @@ def machine_info() -> dict[str, Any]:
         "torch": torch.__version__,
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "torch_blas": torch_blas(),
+        "products": kernels(),
         "numpy_blas": numpy_blas,
         "torch_threads": torch.get_num_threads(),
         "torch_interop_threads": torch.get_num_interop_threads(),
@@ -87,12 +63,14 @@ def machine_info() -> dict[str, Any]:
 
 def machine_line(info: dict[str, Any]) -> str:
     """One line naming the machine of a result, for the speed page: CPU, cores, flags, torch's
-    capability and BLAS, threads."""
+    capability and BLAS, threads, and the stacked products' kernels (records from before
+    navbench chose them have none)."""
     cpu = info["cpu"]
     flags = ", ".join(f.upper() for f in cpu["flags"] if f.startswith(("avx", "amx"))) or "none"
     numba = f", numba {info['numba_threads']} threads" if "numba_threads" in info else ""
+    products = f"; stacked products: {info['products']}" if "products" in info else ""
     return (
         f"{cpu['model']} ({cpu['vendor']} family {cpu['family']} model {cpu['model_number']}), "
         f"{cpu['cores']} cores, {flags}; torch {info['torch']} ({info['torch_cpu_capability']}, "
-        f"{info['torch_blas']}, {info['torch_threads']} threads){numba}"
+        f"{info['torch_blas']}, {info['torch_threads']} threads){numba}{products}"
     )

@@ -43,6 +43,10 @@ def test_this_machine_s_record_and_the_speed_page_s_line():
     assert info["torch_threads"] >= 1 and info["cpu"]["cores"] >= 1
     line = machine_line(info)
     assert info["cpu"]["model"] in line and info["torch_blas"] in line
+    assert f"stacked products: {info['products']}" in line
+    assert info["products"] == "torch" or info["products"].startswith("OpenBLAS")
+    older = {k: v for k, v in info.items() if k != "products"}  # a record from before
+    assert machine_line(older) == line.split("; stacked products")[0]
     block = readme_block(
         {"vector": {"1": 1.0}, "single": 1.0},
         {"navbench": {"1": 1.0}, "floor": {}, "threads": {}, "machine": info},

@@ -8,7 +8,8 @@ gradient ``d w^T`` is a one-term sum, which is the broadcast product rounded onc
 narrow forms equal this machine's ``bmm`` bit for bit depends on the input width (on that EPYC
 they did for widths 1 to 5 and every multiple of 4, not for 18, 33 or 127), so it is checked on
 a probe once per process and input width (:func:`narrow_forms_exact`); elsewhere, and off the
-CPU, ``bmm`` is kept. Either way the numbers are autograd's.
+CPU, ``bmm``'s product is kept (:func:`~navbench.agents.common.openblas_products.product`: on
+OpenBLAS where that gives the same numbers). Either way the numbers are autograd's.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from functools import cache
 
 import torch
 from torch import Tensor
+
+from navbench.agents.common.openblas_products import product
 
 #: Output widths up to this take the transposed weight gradient.
 NARROW = 2
@@ -28,7 +31,7 @@ def weight_grad(x: Tensor, d: Tensor, out: Tensor) -> None:
     if d.shape[-1] <= NARROW and d.is_cpu and narrow_forms_exact(x.shape[-1]):
         _transposed_weight_grad(x, d, out)
     else:
-        torch.bmm(x.transpose(1, 2), d, out=out)
+        product(x.transpose(1, 2), d, out=out)
 
 
 def input_grad_of(d: Tensor, w_t: Tensor) -> Tensor:
@@ -36,7 +39,7 @@ def input_grad_of(d: Tensor, w_t: Tensor) -> Tensor:
     broadcast product for one output column where that is exact here."""
     if d.shape[-1] == 1 and d.is_cpu and narrow_forms_exact(w_t.shape[-1]):
         return d * w_t
-    return torch.bmm(d, w_t)
+    return product(d, w_t)
 
 
 def _transposed_weight_grad(x: Tensor, d: Tensor, out: Tensor) -> None:

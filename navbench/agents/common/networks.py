@@ -1,9 +1,10 @@
 """Stacked MLPs: the networks of K independent agents as one set of batched weights.
 
 Member ``m`` of a :class:`StackedMLP` has its own weights ``W_l[m]`` and biases ``b_l[m]``;
-the forward pass is one batched product per layer over all members (``baddbmm``; a one-column
-last layer by :mod:`~navbench.agents.common.one_column`), so K small networks cost about as
-much as one on a CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s
+the forward pass is one batched product per layer over all members (``baddbmm``'s numbers, on
+OpenBLAS's AVX-512 kernels where torch's run AVX2: :mod:`~navbench.agents.common.openblas_products`;
+a one-column last layer by :mod:`~navbench.agents.common.one_column`), so K small networks cost
+about as much as one on a CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s
 weights only.
 
 All parameters of a stack are views into one flat tensor (:attr:`StackedMLP.flat`), so that an
@@ -25,6 +26,7 @@ from navbench.agents.common.adam import spread_over
 from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
 from navbench.agents.common.one_column import affine
+from navbench.agents.common.openblas_products import product
 
 _threshold_backward = torch.ops.aten.threshold_backward.grad_input
 
@@ -101,13 +103,13 @@ class StackedMLP:
         return torch.tanh(x) if self.tanh else x
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
-        """``b + x W`` of ``layer`` (``torch.baddbmm``; a one-column last layer by
+        """``b + x W`` of ``layer`` (``torch.baddbmm``'s numbers; a one-column last layer by
         :func:`~navbench.agents.common.one_column.affine`: the same sums for every stack size)."""
         w, b = self.weights[layer], self.biases[layer]
         if first is not None:
             w, b = w[:first], b[:first]
         if layer < len(self.weights) - 1:
-            return torch.baddbmm(b, x, w)
+            return product(x, w, b)
         arrays = (
             None if self._column is None else (self._column[0][:first], self._column[1][:first])
         )

@@ -1,0 +1,185 @@
+"""OpenBLAS's AVX-512 ``sgemm``, loaded for navbench and called from compiled code.
+
+navbench loads its own copy of OpenBLAS, the ``scipy-openblas32`` package's library (numpy and
+scipy bundle theirs under other names, so nothing else in the process loads this one), with
+its SkylakeX kernels named as it loads (``OPENBLAS_CORETYPE``, which OpenBLAS reads once,
+then; the variable is put back as it was, so an environment that pins numpy's OpenBLAS keeps
+that) and one thread of its own: OpenBLAS's threads beside torch's, on two cores, gave other
+numbers and ran 80 times slower in one trial. Calls go through a compiled loop
+(:func:`stacked_sgemm`), which costs about a microsecond where ``ctypes`` cost three, and which
+spreads a stack's members over numba's threads (torch's OpenMP pool), each run of members one
+single-threaded ``cblas_sgemm_batch_strided``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.util
+import os
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from navbench.compiled import AVAILABLE, _jit, prange, spread
+from navbench.cpu import cpu_info
+
+try:
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+except ImportError:  # pragma: no cover - numba is a dependency; torch's products are the fallback
+    intrinsic = None
+
+#: OpenBLAS's kernel sets with AVX-512 sgemm kernels, as ``openblas_get_corename`` names them.
+AVX512_CORES = ("SkylakeX", "Cooperlake", "SapphireRapids")
+_ROW_MAJOR = 101
+
+
+@dataclass(frozen=True)
+class Library:
+    """The loaded OpenBLAS: the address of its ``cblas_sgemm_batch_strided`` and what it is."""
+
+    sgemm: int
+    description: str
+
+
+def wanted(vendor: str, capability: str, setting: str) -> bool:
+    """Whether to try OpenBLAS for a CPU of ``vendor`` whose torch runs ``capability`` vector
+    kernels, under ``NAVBENCH_BLAS=setting`` (``auto``, ``openblas`` or ``torch``): on AVX-512
+    CPUs other than Intel's (MKL runs AVX-512 code on Intel's only), unless the setting says
+    otherwise."""
+    if setting == "torch" or capability != "AVX512":
+        return False
+    return setting == "openblas" or vendor != "GenuineIntel"
+
+
+def _library_path() -> Path | None:
+    spec = importlib.util.find_spec("scipy_openblas32")  # found, not imported: its import
+    if spec is None or not spec.submodule_search_locations:  # loads the library as detected
+        return None
+    lib = Path(next(iter(spec.submodule_search_locations))) / "lib" / "libscipy_openblas.so"
+    return lib if lib.exists() else None
+
+
+@cache
+def library() -> Library | None:
+    """OpenBLAS with its SkylakeX kernels on one thread, once per process; None where it is
+    not wanted (:func:`wanted`), not installed, or did not take those kernels (the process
+    had loaded it already)."""
+    setting = os.environ.get("NAVBENCH_BLAS", "auto").lower()
+    capability = torch.backends.cpu.get_cpu_capability()
+    if intrinsic is None or not wanted(cpu_info()["vendor"], capability, setting):
+        return None
+    path = _library_path()
+    if path is None:
+        return None
+    chosen = {"OPENBLAS_CORETYPE": "SkylakeX", "OPENBLAS_NUM_THREADS": "1"}
+    saved = {name: os.environ.get(name) for name in chosen}
+    os.environ.update(chosen)
+    try:
+        lib = ctypes.CDLL(str(path))
+    except OSError:
+        return None
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+    lib.scipy_openblas_get_corename.restype = ctypes.c_char_p
+    lib.scipy_openblas_get_config.restype = ctypes.c_char_p
+    core = lib.scipy_openblas_get_corename().decode()
+    if core not in AVX512_CORES or not hasattr(lib, "scipy_cblas_sgemm_batch_strided"):
+        return None
+    lib.scipy_openblas_set_num_threads(1)
+    version = lib.scipy_openblas_get_config().decode().split()[1]
+    address = ctypes.cast(lib.scipy_cblas_sgemm_batch_strided, ctypes.c_void_p).value
+    if address is None:  # pragma: no cover - a symbol ctypes found has an address
+        return None
+    return Library(address, f"OpenBLAS {version} {core} (scipy-openblas32)")
+
+
+if intrinsic is not None:
+
+    @intrinsic
+    def _sgemm(typingctx, address, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, beta, c, count):  # type: ignore[no-untyped-def]
+        """``cblas_sgemm_batch_strided`` at ``address``: row-major, alpha 1, ``count``
+        members of ``c = beta c + op(a) op(b)`` with ``c`` packed; integers and addresses as
+        int64, ``beta`` a float."""
+        sig = types.void(address, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, beta, c, count)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            i32, f32, ptr = ir.IntType(32), ir.FloatType(), ir.IntType(8).as_pointer()
+            arg_types = [i32] * 6 + [f32, ptr, i32, i32, ptr, i32, i32, f32, ptr, i32, i32, i32]
+            function = ir.FunctionType(ir.VoidType(), arg_types)
+            address, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, beta, c, count = args
+
+            def i(v):  # type: ignore[no-untyped-def]
+                return builder.trunc(v, i32)
+
+            def p(v):  # type: ignore[no-untyped-def]
+                return builder.inttoptr(v, ptr)
+
+            call = [ir.Constant(i32, _ROW_MAJOR), i(ta), i(tb), i(m), i(n), i(k)]
+            call += [ir.Constant(f32, 1.0), p(a), i(lda), i(sa), p(b), i(ldb), i(sb)]
+            call += [builder.fptrunc(beta, f32), p(c), i(n), i(builder.mul(m, n)), i(count)]
+            builder.call(builder.inttoptr(address, function.as_pointer()), call)
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    @intrinsic
+    def _copy_floats(typingctx, destination, source, count):  # type: ignore[no-untyped-def]
+        """``memcpy`` of ``count`` floats between two addresses (int64)."""
+        sig = types.void(destination, source, count)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            ptr = ir.IntType(8).as_pointer()
+            destination, source, count = args
+            d, s = builder.inttoptr(destination, ptr), builder.inttoptr(source, ptr)
+            cgutils.raw_memcpy(builder, d, s, count, 4)
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+
+def _stacked(address, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, bias, s_bias, c, members, parts):  # type: ignore[no-untyped-def]
+    """``c[s] = bias[s] + op(a[s]) op(b[s])`` (no bias where ``bias`` is 0) for ``members``
+    members, in ``parts`` runs of consecutive members, each one OpenBLAS call."""
+    per = (members + parts - 1) // parts
+    for part in prange(parts):
+        first = part * per
+        count = min(members, first + per) - first
+        if count <= 0:
+            continue
+        c_first = c + 4 * first * m * n
+        if bias != 0:
+            for s in range(count):
+                for row in range(m):
+                    at = c_first + 4 * (s * m + row) * n
+                    _copy_floats(at, bias + 4 * (first + s) * s_bias, n)
+        _sgemm(
+            address, ta, tb, m, n, k, a + 4 * first * sa, lda, sa, b + 4 * first * sb, ldb, sb,
+            1.0 if bias != 0 else 0.0, c_first, count,
+        )  # fmt: skip
+
+
+#: :func:`_stacked` on one thread and spread over numba's threads (each member's product is
+#: the same one-thread call either way).
+_CALLS: tuple[Any, Any] = (
+    (_jit(_stacked), spread(_stacked)) if AVAILABLE and intrinsic is not None else (None, None)
+)
+
+
+def stacked_sgemm(*args: int, spread_over: int = 1) -> None:
+    """Run :func:`_stacked` (arguments as there, all integers: addresses, sizes, strides in
+    floats, transpose flags, members) on one thread, or spread over ``spread_over`` of
+    numba's threads (already set to that count)."""
+    if spread_over > 1:
+        _CALLS[1](*args, spread_over)
+    else:
+        _CALLS[0](*args, 1)

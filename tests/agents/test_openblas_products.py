@@ -1,0 +1,177 @@
+"""The stacked products on OpenBLAS's AVX-512 kernels give torch's numbers, only where a probe
+found them equal, and a population's training is the same with them as without."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+
+import navbench.agents.common.openblas_products as products
+from navbench.agents.common.openblas_calls import library, wanted
+from navbench.agents.td3.config import TD3Config
+from navbench.agents.td3.population import TD3Population
+from navbench.bench.floor import record_products
+from navbench.compiled import launch_threads
+
+needs_openblas = pytest.mark.skipif(
+    library() is None,
+    reason="OpenBLAS's AVX-512 kernels are not used on this CPU (no AVX-512, or an Intel CPU: "
+    "torch's MKL runs AVX-512 there)",
+)
+
+
+def test_openblas_is_tried_on_avx512_cpus_other_than_intels():
+    assert wanted("AuthenticAMD", "AVX512", "auto")
+    assert not wanted("GenuineIntel", "AVX512", "auto")  # MKL runs AVX-512 code there
+    assert not wanted("AuthenticAMD", "AVX2", "auto")  # no AVX-512 kernels to gain
+    assert not wanted("AuthenticAMD", "AVX512", "torch")
+    assert wanted("GenuineIntel", "AVX512", "openblas")
+    assert not wanted("GenuineIntel", "AVX2", "openblas")
+
+
+@pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
+def torch_threads(request):
+    before = torch.get_num_threads()
+    launch_threads()
+    torch.set_num_threads(request.param)
+    yield request.param
+    torch.set_num_threads(before)
+
+
+def _layouts(members, batch, inputs, width, g):
+    """The products of a stacked layer's forward and backward, as StackedMLP runs them."""
+    x = torch.randn(members, batch, inputs, generator=g)
+    w = torch.randn(members, inputs, width, generator=g) / inputs**0.5
+    b = torch.randn(members, 1, width, generator=g)
+    d = torch.randn(members, batch, width, generator=g)
+    return [
+        ((x, w, b, None), torch.baddbmm(b, x, w)),  # forward
+        ((x.transpose(1, 2), d, None, torch.empty(members, inputs, width)),
+         torch.bmm(x.transpose(1, 2), d)),  # weight gradient, into a buffer
+        ((d, w.transpose(1, 2), None, None), torch.bmm(d, w.transpose(1, 2))),  # input gradient
+    ]  # fmt: skip
+
+
+@needs_openblas
+@pytest.mark.parametrize("members", [1, 2, 16, 32])
+@pytest.mark.parametrize("batch", [32, 128])
+def test_products_are_torchs_bit_for_bit(torch_threads, members, batch):
+    """Beyond the probes' inputs, spread over two threads too (32 members of 128-wide layers
+    are past the spreading threshold); the 128-wide layers run on OpenBLAS here."""
+    g = torch.Generator().manual_seed(members * batch)
+    for inputs in (18, 128):
+        for _ in range(3):
+            for (a, b, bias, out), want in _layouts(members, batch, inputs, 128, g):
+                got = products.product(a, b, bias, out)
+                assert torch.equal(got, want)
+                if out is not None:
+                    assert got is out
+    wide = (torch.Size([members, batch, 128]), (batch * 128, 128, 1))
+    assert any(key[:2] == wide and plan is not None for key, plan in products._plans.items())
+
+
+@needs_openblas
+def test_a_lone_member_gets_its_row_of_a_stack():
+    g = torch.Generator().manual_seed(3)
+    x, w, b = torch.randn(16, 64, 128, generator=g), torch.randn(16, 128, 128, generator=g), None
+    stacked = products.product(x, w, b)
+    for m in (0, 7, 15):
+        assert torch.equal(products.product(x[m : m + 1], w[m : m + 1])[0], stacked[m])
+
+
+@needs_openblas
+def test_a_layout_whose_probe_differs_keeps_torchs_product(monkeypatch):
+    """An OpenBLAS result one ulp off torch's on the probe: the layout stays on torch."""
+    run = products._run
+
+    def off_by_an_ulp(*args):
+        c = run(*args)
+        return torch.nextafter(c, torch.full_like(c, float("inf")))
+
+    monkeypatch.setattr(products, "_run", off_by_an_ulp)
+    monkeypatch.setattr(products, "_plans", {})
+    g = torch.Generator().manual_seed(5)
+    (a, b, bias, out), want = _layouts(3, 64, 128, 128, g)[0]
+    assert torch.equal(products.product(a, b, bias, out), want)
+    assert list(products._plans.values()) == [None]
+
+
+def test_autograd_records_torchs_product():
+    x = torch.randn(2, 32, 128, requires_grad=True)
+    w = torch.randn(2, 128, 128)
+    (grad,) = torch.autograd.grad(products.product(x, w).sum(), [x])
+    assert torch.equal(grad, torch.ones(2, 32, 128) @ w.transpose(1, 2))
+
+
+def _trained(monkeypatch, use_openblas):
+    if not use_openblas:
+        monkeypatch.setattr(products, "library", lambda: None)
+    config = TD3Config(learning_starts=64, batch_size=64)
+    population = TD3Population([config] * 4, [0, 1, 2, 3], obs_dim=16, act_dim=2)
+    g = torch.Generator().manual_seed(9)
+    for _ in range(80):
+        obs = torch.rand(4, 1, 16, generator=g)
+        action = population.act(obs, explore=True)
+        reward, done = torch.rand(4, 1, generator=g), torch.zeros(4, 1)
+        population.store(obs, action, reward, torch.rand(4, 1, 16, generator=g), done)
+        population.learn()
+    monkeypatch.undo()
+    return population
+
+
+@needs_openblas
+def test_a_population_trains_to_the_same_numbers_on_either_kernels(monkeypatch):
+    on_openblas = _trained(monkeypatch, True)
+    on_torch = _trained(monkeypatch, False)
+    assert on_openblas.updates == on_torch.updates > 0
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        assert torch.equal(getattr(on_openblas, name).flat, getattr(on_torch, name).flat)
+
+
+@needs_openblas
+def test_the_floor_records_the_products_run_on_openblas(monkeypatch):
+    population = _trained(monkeypatch, True)
+    batch = population.replay.sample(population.config.batch_size)
+
+    def cycle():  # a whole policy-delay cycle: one update with the actor's, one without
+        population.update(batch)
+        population.update(batch)
+
+    on_openblas = record_products(cycle)
+    monkeypatch.setattr(products, "library", lambda: None)
+    on_torch = record_products(cycle)
+    assert len(on_openblas) == len(on_torch)
+    assert any(p.op is products.replay for p in on_openblas)
+    assert sum(p.flops for p in on_openblas) == sum(p.flops for p in on_torch)
+
+
+def _kernels_in_a_fresh_process(code, **env):
+    script = f"{code}\nfrom navbench.agents.common.openblas_products import kernels\n"
+    script += "import os; print(kernels()); print(os.environ.get('OPENBLAS_CORETYPE'))"
+    environment = {
+        k: v for k, v in os.environ.items() if k not in ("NAVBENCH_BLAS", "OPENBLAS_CORETYPE")
+    }
+    result = subprocess.run(
+        [sys.executable, "-c", script], env=environment | env, capture_output=True, text=True,
+        check=True,
+    )  # fmt: skip
+    return result.stdout.splitlines()
+
+
+@needs_openblas
+def test_loading_names_the_kernels_and_restores_the_environment():
+    described, coretype = _kernels_in_a_fresh_process("", OPENBLAS_CORETYPE="Haswell")
+    assert described.startswith("OpenBLAS 0.3.") and "SkylakeX" in described
+    assert coretype == "Haswell"  # the environment's setting, for numpy's: back as it was
+    assert _kernels_in_a_fresh_process("")[1] == "None"
+    assert _kernels_in_a_fresh_process("", NAVBENCH_BLAS="torch")[0] == "torch"
+
+
+@needs_openblas
+def test_an_openblas_the_process_loaded_first_without_avx512_kernels_is_not_used():
+    """scipy_openblas32's import loads the library as the environment says (here: Haswell's
+    AVX2 kernels); navbench's load then returns that library, and keeps torch's products."""
+    code = "import scipy_openblas32"
+    assert _kernels_in_a_fresh_process(code, OPENBLAS_CORETYPE="Haswell")[0] == "torch"
