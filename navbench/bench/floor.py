@@ -27,6 +27,8 @@ from typing import Any
 import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 
+from navbench.agents.common import openblas_products
+
 _MATMULS = {
     torch.ops.aten.bmm.default,
     torch.ops.aten.baddbmm.default,
@@ -65,7 +67,7 @@ class _Recorder(TorchDispatchMode):
 
     def __torch_dispatch__(self, func, types, args=(), kwargs=None):  # type: ignore[no-untyped-def]
         kwargs = kwargs or {}
-        if func in _MATMULS:
+        if func in _MATMULS and not openblas_products.probing():
             layouts = tuple(
                 (tuple(a.shape), tuple(a.stride())) if isinstance(a, torch.Tensor) else None
                 for a in args
@@ -79,17 +81,10 @@ class _Recorder(TorchDispatchMode):
 def record_products(step: Callable[[], object]) -> list[Product]:
     """The matrix products one call of ``step`` runs: torch's in order, then those run on
     OpenBLAS (:mod:`~navbench.agents.common.openblas_products`) in order."""
-    from navbench.agents.common import openblas_products
-
-    openblas_products.recorded = on_openblas = []
-    try:
-        with _Recorder() as recorder:
-            step()
-    finally:
-        openblas_products.recorded = None
+    with openblas_products.recording() as on_openblas, _Recorder() as recorder:
+        step()
     replayed = [
-        Product(openblas_products.replay, layouts, (None, None, None), {})
-        for layouts in on_openblas
+        Product(openblas_products.replay, layouts, (None,) * 4, {}) for layouts in on_openblas
     ]
     return recorder.products + replayed
 

@@ -79,11 +79,18 @@ def test_a_lone_member_gets_its_row_of_a_stack():
     stacked = products.product(x, w, b)
     for m in (0, 7, 15):
         assert torch.equal(products.product(x[m : m + 1], w[m : m + 1])[0], stacked[m])
+    assert sum(plan is not None for plan in products._plans.values()) >= 2  # both on OpenBLAS
 
 
 @needs_openblas
 def test_a_layout_whose_probe_differs_keeps_torchs_product(monkeypatch):
-    """An OpenBLAS result one ulp off torch's on the probe: the layout stays on torch."""
+    """An OpenBLAS result one ulp off torch's on the probe: the layout stays on torch (and
+    runs on OpenBLAS unpatched)."""
+    g = torch.Generator().manual_seed(5)
+    (a, b, bias, out), want = _layouts(3, 64, 128, 128, g)[0]
+    monkeypatch.setattr(products, "_plans", {})
+    assert torch.equal(products.product(a, b, bias, out), want)
+    assert list(products._plans.values()) != [None]
     run = products._run
 
     def off_by_an_ulp(*args):
@@ -92,10 +99,61 @@ def test_a_layout_whose_probe_differs_keeps_torchs_product(monkeypatch):
 
     monkeypatch.setattr(products, "_run", off_by_an_ulp)
     monkeypatch.setattr(products, "_plans", {})
-    g = torch.Generator().manual_seed(5)
-    (a, b, bias, out), want = _layouts(3, 64, 128, 128, g)[0]
     assert torch.equal(products.product(a, b, bias, out), want)
     assert list(products._plans.values()) == [None]
+
+
+def test_the_probe_compares_bits():
+    assert not products._same_bits(torch.tensor([0.0]), torch.tensor([-0.0]))
+    assert products._same_bits(torch.tensor([1.5, -0.0]), torch.tensor([1.5, -0.0]))
+
+
+@needs_openblas
+def test_odd_layouts_give_torchs_product():
+    """A padded leading dimension (TD3's actor backward reads its action columns of the critic's
+    input gradient), a member stride of 0, a broadcast bias, an out of another layout or size,
+    an empty stack: OpenBLAS where it can, torch's numbers either way."""
+    g = torch.Generator().manual_seed(11)
+    wide = torch.randn(8, 64, 146, generator=g)
+    w = torch.randn(8, 128, 128, generator=g)
+    d = wide[..., 18:]  # (8, 64, 128) with rows 146 apart
+    assert torch.equal(products.product(d, w), torch.bmm(d, w))
+    shared = torch.randn(1, 128, 128, generator=g).expand(8, 128, 128)
+    x = torch.randn(8, 64, 128, generator=g)
+    assert torch.equal(products.product(x, shared), torch.bmm(x, shared))
+    one_bias = torch.randn(1, 1, 128, generator=g)
+    assert torch.equal(products.product(x, w, one_bias), torch.baddbmm(one_bias, x, w))
+    strided_out = torch.empty(8, 128, 64).transpose(1, 2)
+    products.product(x, w, out=strided_out)
+    assert torch.equal(strided_out, torch.bmm(x, w))
+    resized = products.product(x, w, out=torch.empty(0))
+    assert torch.equal(resized, torch.bmm(x, w))
+    empty = torch.empty(0, 64, 128)
+    assert products.product(empty, w[:0]).shape == (0, 64, 128)
+
+
+@needs_openblas
+@pytest.mark.parametrize("tanh", [False, True])
+def test_a_wide_hand_backward_on_openblas_is_autograd_bit_for_bit(tanh):
+    """The learners' 128-wide layers at batch 32: the hand pass runs on OpenBLAS, autograd's
+    on torch's products."""
+    from navbench.agents.common.networks import StackedMLP
+    from navbench.agents.common.seeding import agent_streams
+
+    net = StackedMLP(4, (18, 128, 128, 2), agent_streams(range(4), 0), tanh=tanh)
+    g = torch.Generator().manual_seed(2)
+    x = torch.randn(4, 32, 18, generator=g, requires_grad=True)
+    grad_out = torch.randn(4, 32, 2, generator=g)
+    expected = torch.autograd.grad(net(x), [x, *net.parameters()], grad_out)
+    products._plans.clear()
+    taped, tape = net.forward_taped(x.detach())
+    grads = [torch.empty_like(p) for p in net.parameters()]
+    grad_x = net.backward(tape, grad_out, grads, input_grad=True)
+    assert any(plan is not None for plan in products._plans.values())
+    assert torch.equal(taped, net(x).detach())
+    assert torch.equal(grad_x, expected[0])
+    for mine, theirs in zip(grads, expected[1:], strict=True):
+        assert torch.equal(mine, theirs)
 
 
 def test_autograd_records_torchs_product():
@@ -123,7 +181,9 @@ def _trained(monkeypatch, use_openblas):
 
 @needs_openblas
 def test_a_population_trains_to_the_same_numbers_on_either_kernels(monkeypatch):
+    products._plans.clear()
     on_openblas = _trained(monkeypatch, True)
+    assert sum(plan is not None for plan in products._plans.values()) >= 4
     on_torch = _trained(monkeypatch, False)
     assert on_openblas.updates == on_torch.updates > 0
     for name in ("actor", "critic", "actor_target", "critic_target"):
@@ -147,6 +207,15 @@ def test_the_floor_records_the_products_run_on_openblas(monkeypatch):
     assert sum(p.flops for p in on_openblas) == sum(p.flops for p in on_torch)
 
 
+@needs_openblas
+def test_a_layout_probed_while_the_floor_records_counts_once(monkeypatch):
+    """The probe's own torch products (two per layout) are not the step's."""
+    monkeypatch.setattr(products, "_plans", {})
+    x, w = torch.randn(4, 64, 128), torch.randn(4, 128, 128)
+    recorded = record_products(lambda: products.product(x, w))
+    assert [p.op for p in recorded] == [products.replay]
+
+
 def _kernels_in_a_fresh_process(code, **env):
     script = f"{code}\nfrom navbench.agents.common.openblas_products import kernels\n"
     script += "import os; print(kernels()); print(os.environ.get('OPENBLAS_CORETYPE'))"
@@ -167,6 +236,14 @@ def test_loading_names_the_kernels_and_restores_the_environment():
     assert coretype == "Haswell"  # the environment's setting, for numpy's: back as it was
     assert _kernels_in_a_fresh_process("")[1] == "None"
     assert _kernels_in_a_fresh_process("", NAVBENCH_BLAS="torch")[0] == "torch"
+
+
+@needs_openblas
+def test_without_numbas_compiler_the_products_stay_torchs():
+    code = "import torch; from navbench.agents.common.openblas_products import product\n"
+    code += "x, w = torch.randn(4, 64, 128), torch.randn(4, 128, 128)\n"
+    code += "assert torch.equal(product(x, w), torch.bmm(x, w))"
+    assert _kernels_in_a_fresh_process(code, NUMBA_DISABLE_JIT="1")[0] == "torch"
 
 
 @needs_openblas

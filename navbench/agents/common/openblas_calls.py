@@ -1,14 +1,16 @@
 """OpenBLAS's AVX-512 ``sgemm``, loaded for navbench and called from compiled code.
 
 navbench loads its own copy of OpenBLAS, the ``scipy-openblas32`` package's library (numpy and
-scipy bundle theirs under other names, so nothing else in the process loads this one), with
-its SkylakeX kernels named as it loads (``OPENBLAS_CORETYPE``, which OpenBLAS reads once,
-then; the variable is put back as it was, so an environment that pins numpy's OpenBLAS keeps
-that) and one thread of its own: OpenBLAS's threads beside torch's, on two cores, gave other
-numbers and ran 80 times slower in one trial. Calls go through a compiled loop
+scipy bundle theirs under other names, and none of navbench's dependencies imports this
+package), with its SkylakeX kernels named as it loads (``OPENBLAS_CORETYPE``, which OpenBLAS
+reads once, then; the variable is put back as it was, so an environment that pins numpy's
+OpenBLAS keeps that) and one thread of its own: OpenBLAS's threads beside torch's, on two
+cores, gave other numbers and ran 80 times slower in one trial. Where the process imported
+``scipy_openblas32`` first, the library is already loaded with the kernels of OpenBLAS's own
+detection, and it is used only if those are AVX-512 ones. Calls go through a compiled loop
 (:func:`stacked_sgemm`), which costs about a microsecond where ``ctypes`` cost three, and which
-spreads a stack's members over numba's threads (torch's OpenMP pool), each run of members one
-single-threaded ``cblas_sgemm_batch_strided``.
+spreads a stack's members over numba's threads (torch's OpenMP pool under numba's OpenMP
+layer), each run of members one single-threaded ``cblas_sgemm_batch_strided``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import ctypes
 import importlib.util
 import os
+import re
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -41,10 +44,12 @@ _ROW_MAJOR = 101
 
 @dataclass(frozen=True)
 class Library:
-    """The loaded OpenBLAS: the address of its ``cblas_sgemm_batch_strided`` and what it is."""
+    """The loaded OpenBLAS: the address of its ``cblas_sgemm_batch_strided``, what it is, and
+    its handle (held, so the library stays loaded while the address is in use)."""
 
     sgemm: int
     description: str
+    handle: ctypes.CDLL
 
 
 def wanted(vendor: str, capability: str, setting: str) -> bool:
@@ -72,7 +77,7 @@ def library() -> Library | None:
     had loaded it already)."""
     setting = os.environ.get("NAVBENCH_BLAS", "auto").lower()
     capability = torch.backends.cpu.get_cpu_capability()
-    if intrinsic is None or not wanted(cpu_info()["vendor"], capability, setting):
+    if not _compiled() or not wanted(cpu_info()["vendor"], capability, setting):
         return None
     path = _library_path()
     if path is None:
@@ -96,11 +101,22 @@ def library() -> Library | None:
     if core not in AVX512_CORES or not hasattr(lib, "scipy_cblas_sgemm_batch_strided"):
         return None
     lib.scipy_openblas_set_num_threads(1)
-    version = lib.scipy_openblas_get_config().decode().split()[1]
+    named = re.search(r"OpenBLAS ([\w.]+)", lib.scipy_openblas_get_config().decode())
+    version = named.group(1) if named else "(version unknown)"
     address = ctypes.cast(lib.scipy_cblas_sgemm_batch_strided, ctypes.c_void_p).value
     if address is None:  # pragma: no cover - a symbol ctypes found has an address
         return None
-    return Library(address, f"OpenBLAS {version} {core} (scipy-openblas32)")
+    return Library(address, f"OpenBLAS {version} {core} (scipy-openblas32)", lib)
+
+
+def _compiled() -> bool:
+    """Whether the compiled calls can run: numba and llvmlite present, and numba compiling
+    (``NUMBA_DISABLE_JIT=1`` leaves Python functions, which cannot call an intrinsic)."""
+    if intrinsic is None or not AVAILABLE:
+        return False
+    import numba
+
+    return not numba.config.DISABLE_JIT
 
 
 if intrinsic is not None:

@@ -13,8 +13,9 @@ The numbers stay torch's. A product goes to OpenBLAS only where a probe of its e
 (stack size, rows, columns, inner size, strides, bias) found OpenBLAS's result equal to
 torch's ``bmm`` / ``baddbmm`` bit for bit on random inputs, once per process and layout. On
 that CPU it did for the networks' 128-wide products at batches 32 to 128 (both sum each
-element in the inner index's order with fused multiply-adds, the bias first), and not for
-single rows, 18-wide outputs at batch 32 or inner sizes over 192, which keep torch's. Each
+element in the inner index's order with fused multiply-adds, then add it to the bias), and
+not for single rows, 18-wide outputs at batch 32 or inner sizes of 256 (summed in blocks),
+which keep torch's. Each
 member's product is its own single-threaded ``sgemm``, so a member's numbers never depend on
 the stack around it or on the thread count.
 
@@ -25,6 +26,8 @@ what runs.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import torch
@@ -40,14 +43,18 @@ MIN_MULTIPLY_ADDS = 1 << 15
 #: (smaller ones ran no faster on two: starting the threads costs what the second one saves).
 SPREAD_MIN_MULTIPLY_ADDS = 1 << 21
 _NO_TRANS, _TRANS = 111, 112
+#: OpenBLAS's sizes and offsets are 32-bit integers (scipy-openblas32).
+_BLASINT_END = 1 << 31
 
-#: A layout as the floor records it: shape and strides (None: no bias).
+#: A layout as the floor records it: shape and strides (None: no such operand).
 Layout = tuple[tuple[int, ...], tuple[int, ...]] | None
 #: Each layout's call arguments (None: torch's product), decided once per process.
 _plans: dict[tuple[Any, ...], tuple[int, ...] | None] = {}
-#: While the floor records a step's products (:mod:`navbench.bench.floor`): the layouts of
-#: ``(bias, a, b)`` of each product run on OpenBLAS.
-recorded: list[tuple[Layout, Layout, Layout]] | None = None
+#: While the floor records a step's products: the layouts of ``(bias, out, a, b)`` of each
+#: product run on OpenBLAS (see :func:`recording`).
+_recorded: list[tuple[Layout, Layout, Layout, Layout]] | None = None
+#: Whether a probe is running (its torch products are not the step's).
+_probing = False
 
 
 def kernels() -> str:
@@ -60,38 +67,73 @@ def kernels() -> str:
 def product(a: Tensor, b: Tensor, bias: Tensor | None = None, out: Tensor | None = None) -> Tensor:
     """``bias + a @ b`` for each member of ``(S, M, K)`` and ``(S, K, N)`` stacks (``bias``
     ``(S, 1, N)`` or None), the numbers of torch's ``baddbmm`` / ``bmm``, into ``out`` if
-    given (``(S, M, N)``); on OpenBLAS where this layout's probe passed and no gradient is
-    wanted (autograd records torch's products)."""
+    given; on OpenBLAS where this layout's probe passed, every operand is a float32 CPU tensor
+    (``out`` ``(S, M, N)``) and no gradient is wanted (autograd records torch's products)."""
     lib = library()
+    key = None if lib is None else _key(a, b, bias, out)
     plan = None
-    if lib is not None and a.is_cpu and a.dtype == torch.float32 and not _graphed(a, b, bias):
-        key = (
-            a.shape, a.stride(), b.shape, b.stride(),
-            None if bias is None else (bias.shape, bias.stride()),
-            None if out is None else out.stride(),
-        )  # fmt: skip
+    if key is not None:
         plan = _plans.get(key, ())
         if plan == ():
-            plan = _plans[key] = _plan(lib, a, b, bias, out)
+            plan = _plans[key] = _plan(lib, a, b, bias, out)  # type: ignore[arg-type]
     if plan is None:
         if bias is not None:
             return torch.baddbmm(bias, a, b, out=out)
         return torch.bmm(a, b, out=out)
-    if recorded is not None:
-        recorded.append((_layout(bias), _layout(a), _layout(b)))
+    if _recorded is not None:
+        _recorded.append((_layout(bias), _layout(out), _layout(a), _layout(b)))
     return _run(lib, plan, a, b, bias, out)  # type: ignore[arg-type]
 
 
-def _graphed(a: Tensor, b: Tensor, bias: Tensor | None) -> bool:
-    """Whether autograd would record this product."""
-    if not torch.is_grad_enabled():
-        return False
-    return a.requires_grad or b.requires_grad or (bias is not None and bias.requires_grad)
+_F32 = torch.float32
 
 
-def replay(bias: Tensor | None, a: Tensor, b: Tensor) -> Tensor:
-    """:func:`product` with ``baddbmm``'s argument order, as the floor replays it."""
-    return product(a, b, bias)
+def _key(a: Tensor, b: Tensor, bias: Tensor | None, out: Tensor | None) -> tuple[Any, ...] | None:
+    """The layout's key in :data:`_plans` (shapes, strides, addresses' offsets from 64 bytes,
+    torch's threads), or None where the product is not OpenBLAS's to run: an operand not a
+    float32 CPU tensor, ``out`` not ``(S, M, N)``, or a product autograd records."""
+    if not (a.is_cpu and b.is_cpu and a.dtype == _F32 and b.dtype == _F32):
+        return None
+    grad = torch.is_grad_enabled() and (a.requires_grad or b.requires_grad)
+    bias_key = out_key = None
+    if bias is not None:
+        if not (bias.is_cpu and bias.dtype == _F32):
+            return None
+        grad = grad or (torch.is_grad_enabled() and bias.requires_grad)
+        bias_key = (bias.shape, bias.stride(), bias.data_ptr() % 64)
+    if out is not None:
+        if not (out.is_cpu and out.dtype == _F32) or out.shape != (*a.shape[:2], b.shape[-1]):
+            return None
+        grad = grad or (torch.is_grad_enabled() and out.requires_grad)
+        out_key = (out.stride(), out.data_ptr() % 64)
+    if grad:
+        return None
+    return (
+        a.shape, a.stride(), a.data_ptr() % 64, b.shape, b.stride(), b.data_ptr() % 64,
+        bias_key, out_key, torch.get_num_threads(),
+    )  # fmt: skip
+
+
+@contextmanager
+def recording() -> Iterator[list[tuple[Layout, Layout, Layout, Layout]]]:
+    """Record the layouts ``(bias, out, a, b)`` of the products run on OpenBLAS inside the
+    block (for the floor, :mod:`navbench.bench.floor`)."""
+    global _recorded
+    _recorded = layouts = []
+    try:
+        yield layouts
+    finally:
+        _recorded = None
+
+
+def probing() -> bool:
+    """Whether a probe is running now (the floor leaves its torch products out)."""
+    return _probing
+
+
+def replay(bias: Tensor | None, out: Tensor | None, a: Tensor, b: Tensor) -> Tensor:
+    """:func:`product` with the operands in the order :func:`recording` gives them."""
+    return product(a, b, bias, out)
 
 
 def _layout(t: Tensor | None) -> Layout:
@@ -118,7 +160,7 @@ def _plan(
     members, rows, inner = a.shape
     cols = b.shape[2]
     ops = _operand(a), _operand(b)
-    if ops[0] is None or ops[1] is None or b.dtype != torch.float32 or not b.is_cpu:
+    if ops[0] is None or ops[1] is None:
         return None
     if out is not None and not out.is_contiguous():
         return None
@@ -131,22 +173,46 @@ def _plan(
     stride_b = b.stride(0) if members > 1 else inner * cols
     stride_bias = 0 if bias is None else (bias.stride(0) if members > 1 else cols)
     plan = (ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias)
-    generator = torch.Generator().manual_seed(rows * cols + inner)
+    if max(*plan[2:], rows * cols) * members >= _BLASINT_END:  # OpenBLAS's 32-bit sizes
+        return None
+    global _probing
+    _probing = True
+    try:
+        return plan if _probes_pass(lib, plan, a, b, bias, out) else None
+    finally:
+        _probing = False
+
+
+def _probes_pass(
+    lib: Library, plan: tuple[int, ...], a: Tensor, b: Tensor, bias: Tensor | None,
+    out: Tensor | None,
+) -> bool:  # fmt: skip
+    """Whether OpenBLAS gives torch's product bit for bit on two random inputs in the call's
+    layouts and alignments, and a lone member its row of the stack."""
+    generator = torch.Generator().manual_seed(a.shape[1] * b.shape[2] + a.shape[2])
     for _ in range(2):
         x, y = _like(a, generator), _like(b, generator)
         z = None if bias is None else _like(bias, generator)
+        into = None if out is None else _like(out, generator)
         want = torch.bmm(x, y) if z is None else torch.baddbmm(z, x, y)
-        got = _run(lib, plan, x, y, z, None)
+        got = _run(lib, plan, x, y, z, into)
         lone = _run(lib, plan, x[-1:], y[-1:], None if z is None else z[-1:], None)
-        if not (torch.equal(got, want) and torch.equal(lone[0], got[-1])):
-            return None
-    return plan
+        if not (_same_bits(got, want) and _same_bits(lone[0], got[-1])):
+            return False
+    return True
+
+
+def _same_bits(x: Tensor, y: Tensor) -> bool:
+    """Equal bit for bit (``torch.equal`` takes -0.0 for 0.0)."""
+    return torch.equal(x.contiguous().view(torch.int32), y.contiguous().view(torch.int32))
 
 
 def _like(t: Tensor, generator: torch.Generator) -> Tensor:
-    """Random floats in ``t``'s shape and strides."""
+    """Random floats in ``t``'s shape and strides, at its address's offset from 64 bytes."""
     extent = 1 + sum((n - 1) * s for n, s in zip(t.shape, t.stride(), strict=True))
-    return torch.randn(extent, generator=generator).as_strided(t.shape, t.stride())
+    storage = torch.randn(extent + 16, generator=generator, dtype=torch.float32)
+    shift = (t.data_ptr() - storage.data_ptr()) % 64 // 4
+    return storage.as_strided(t.shape, t.stride(), shift)
 
 
 def _run(
@@ -159,7 +225,7 @@ def _run(
 ) -> Tensor:
     ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias = plan
     members = a.shape[0]
-    c = torch.empty(members, rows, cols) if out is None else out
+    c = torch.empty(members, rows, cols, dtype=torch.float32) if out is None else out
     threads = 1
     if members > 1 and members * rows * cols * inner >= SPREAD_MIN_MULTIPLY_ADDS:
         threads = min(torch.get_num_threads(), members)
