@@ -252,3 +252,19 @@ def test_an_openblas_the_process_loaded_first_without_avx512_kernels_is_not_used
     AVX2 kernels); navbench's load then returns that library, and keeps torch's products."""
     code = "import scipy_openblas32"
     assert _kernels_in_a_fresh_process(code, OPENBLAS_CORETYPE="Haswell")[0] == "torch"
+
+
+@needs_openblas
+def test_a_raised_openblas_thread_count_goes_back_to_one():
+    """threadpoolctl's limits reach every OpenBLAS in the process; the probes ran on one
+    thread, so each call sets it back."""
+    handle = library().handle
+    x, w = torch.randn(4, 64, 128), torch.randn(4, 128, 128)
+    products.product(x, w)  # probed
+    handle.scipy_openblas_set_num_threads(2)
+    try:
+        assert handle.scipy_openblas_get_num_threads() == 2
+        assert torch.equal(products.product(x, w), torch.bmm(x, w))
+        assert handle.scipy_openblas_get_num_threads() == 1
+    finally:
+        handle.scipy_openblas_set_num_threads(1)

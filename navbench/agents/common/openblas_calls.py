@@ -44,10 +44,13 @@ _ROW_MAJOR = 101
 
 @dataclass(frozen=True)
 class Library:
-    """The loaded OpenBLAS: the address of its ``cblas_sgemm_batch_strided``, what it is, and
-    its handle (held, so the library stays loaded while the address is in use)."""
+    """The loaded OpenBLAS: the addresses of its ``cblas_sgemm_batch_strided`` and of its
+    thread count's getter and setter, what it is, and its handle (held, so the library stays
+    loaded while the addresses are in use)."""
 
     sgemm: int
+    get_threads: int
+    set_threads: int
     description: str
     handle: ctypes.CDLL
 
@@ -103,10 +106,11 @@ def library() -> Library | None:
     lib.scipy_openblas_set_num_threads(1)
     named = re.search(r"OpenBLAS ([\w.]+)", lib.scipy_openblas_get_config().decode())
     version = named.group(1) if named else "(version unknown)"
-    address = ctypes.cast(lib.scipy_cblas_sgemm_batch_strided, ctypes.c_void_p).value
-    if address is None:  # pragma: no cover - a symbol ctypes found has an address
+    names = ("cblas_sgemm_batch_strided", "openblas_get_num_threads", "openblas_set_num_threads")
+    addresses = [ctypes.cast(getattr(lib, f"scipy_{n}"), ctypes.c_void_p).value for n in names]
+    if None in addresses:  # pragma: no cover - a symbol ctypes found has an address
         return None
-    return Library(address, f"OpenBLAS {version} {core} (scipy-openblas32)", lib)
+    return Library(*addresses, f"OpenBLAS {version} {core} (scipy-openblas32)", lib)  # type: ignore[arg-type]
 
 
 def _compiled() -> bool:
@@ -149,6 +153,24 @@ if intrinsic is not None:
         return sig, codegen
 
     @intrinsic
+    def _keep_one_thread(typingctx, get_address, set_address):  # type: ignore[no-untyped-def]
+        """Set OpenBLAS's thread count back to 1 if something raised it (threadpoolctl's
+        limits reach every OpenBLAS in a process): the probes ran on one thread, and on more
+        OpenBLAS takes other kernels."""
+        sig = types.void(get_address, set_address)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            i32 = ir.IntType(32)
+            get = builder.inttoptr(args[0], ir.FunctionType(i32, []).as_pointer())
+            put = builder.inttoptr(args[1], ir.FunctionType(ir.VoidType(), [i32]).as_pointer())
+            one = ir.Constant(i32, 1)
+            with builder.if_then(builder.icmp_signed("!=", builder.call(get, []), one)):
+                builder.call(put, [one])
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    @intrinsic
     def _copy_floats(typingctx, destination, source, count):  # type: ignore[no-untyped-def]
         """``memcpy`` of ``count`` floats between two addresses (int64)."""
         sig = types.void(destination, source, count)
@@ -163,9 +185,14 @@ if intrinsic is not None:
         return sig, codegen
 
 
-def _stacked(address, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, bias, s_bias, c, members, parts):  # type: ignore[no-untyped-def]
+def _stacked(  # type: ignore[no-untyped-def]
+    address, getter, setter, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, bias, s_bias, c, members,
+    parts,
+):  # fmt: skip
     """``c[s] = bias[s] + op(a[s]) op(b[s])`` (no bias where ``bias`` is 0) for ``members``
-    members, in ``parts`` runs of consecutive members, each one OpenBLAS call."""
+    members, in ``parts`` runs of consecutive members, each one OpenBLAS call on one of its
+    threads (``getter``, ``setter``: the addresses of its thread count's getter and setter)."""
+    _keep_one_thread(getter, setter)
     per = (members + parts - 1) // parts
     for part in prange(parts):
         first = part * per
@@ -191,11 +218,11 @@ _CALLS: tuple[Any, Any] = (
 )
 
 
-def stacked_sgemm(*args: int, spread_over: int = 1) -> None:
-    """Run :func:`_stacked` (arguments as there, all integers: addresses, sizes, strides in
-    floats, transpose flags, members) on one thread, or spread over ``spread_over`` of
-    numba's threads (already set to that count)."""
+def stacked_sgemm(lib: Library, *args: int, spread_over: int = 1) -> None:
+    """Run :func:`_stacked` with ``lib``'s addresses (the other arguments as there, all
+    integers: addresses, sizes, strides in floats, transpose flags, members) on one thread,
+    or spread over ``spread_over`` of numba's threads (already set to that count)."""
     if spread_over > 1:
-        _CALLS[1](*args, spread_over)
+        _CALLS[1](lib.sgemm, lib.get_threads, lib.set_threads, *args, spread_over)
     else:
-        _CALLS[0](*args, 1)
+        _CALLS[0](lib.sgemm, lib.get_threads, lib.set_threads, *args, 1)

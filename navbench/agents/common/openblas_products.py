@@ -232,7 +232,7 @@ def _run(
         if threads > 1:
             set_threads(threads)
     stacked_sgemm(
-        lib.sgemm, ta, tb, rows, cols, inner, a.data_ptr(), lda, stride_a, b.data_ptr(), ldb,
+        lib, ta, tb, rows, cols, inner, a.data_ptr(), lda, stride_a, b.data_ptr(), ldb,
         stride_b, 0 if bias is None else bias.data_ptr(), stride_bias, c.data_ptr(), members,
         spread_over=threads,
     )  # fmt: skip
