@@ -9,7 +9,7 @@ warm cache), and a measured rate divided by it says how much of a step is that a
 Products that run on OpenBLAS's AVX-512 kernels
 (:mod:`~navbench.agents.common.openblas_products`, where torch's MKL runs AVX2) are recorded
 there and replayed the same way, so the floor is the products' cost on the kernels a step
-uses. Products navbench computes otherwise are not in it: a critic's one-column last layer (a
+uses. Products navbench computes otherwise are not in it: a one- or two-column last layer (a
 compiled loop, :mod:`navbench.agents.common.one_column`) and a one-column input gradient (a
 broadcast product, :mod:`navbench.agents.common.narrow_grads`), under 1 % of the step's
 multiply-adds.

@@ -1,5 +1,7 @@
-"""A one-column layer (a critic's value) sums the same way for every stack size."""
+"""A one- or two-column layer (a critic's value, an actor's actions) sums the same way for every
+stack size."""
 
+import numpy as np
 import pytest
 import torch
 
@@ -16,12 +18,48 @@ needs_loop = pytest.mark.skipif(
 )
 
 
-def _factors(members, rows, inputs, seed=0):
+def _factors(members, rows, inputs, seed=0, width=1):
     g = torch.Generator().manual_seed(seed)
     x = torch.randn(members, rows, inputs, generator=g)
-    w = torch.randn(members, inputs, 1, generator=g) / inputs**0.5
-    b = torch.randn(members, 1, 1, generator=g)
+    w = torch.randn(members, inputs, width, generator=g) / inputs**0.5
+    b = torch.randn(members, 1, width, generator=g)
     return x, w, b
+
+
+def _sums_in_order(x, w, b, bias_first):
+    """The loop's sums written out in float32 scalars: input order, from the bias or from zero
+    with the bias added last."""
+    out = np.empty((x.shape[0], x.shape[1], w.shape[2]), dtype=np.float32)
+    for s, i, j in np.ndindex(out.shape):
+        acc = b[s, 0, j] if bias_first else np.float32(0.0)
+        for k in range(x.shape[2]):
+            acc = np.float32(acc + np.float32(x[s, i, k] * w[s, k, j]))
+        out[s, i, j] = acc if bias_first else np.float32(b[s, 0, j] + acc)
+    return out
+
+
+@pytest.mark.parametrize("rows, width, bias_first", [(12, 2, False), (13, 2, True), (25, 1, True)])
+def test_the_threshold_counts_every_column_s_multiply_adds(rows, width, bias_first):
+    """16 inputs: 12 rows x 2 columns (384 multiply-adds a member) sum from zero, 13 x 2 (416)
+    and 25 x 1 (400) from the bias, as torch's product does."""
+    x, w, b = (t.numpy() for t in _factors(2, rows, 16, seed=rows, width=width))
+    got = column_product(torch.from_numpy(x), w, b).numpy()
+    assert np.array_equal(got, _sums_in_order(x, w, b, bias_first))
+    assert not np.array_equal(got, _sums_in_order(x, w, b, not bias_first))
+
+
+@pytest.mark.skipif(not matches_torch(2), reason="this machine's torch sums two columns otherwise")
+@pytest.mark.parametrize("members", [1, 2, 8])
+@pytest.mark.parametrize("rows, inputs", [(12, 16), (13, 16), (25, 16), (32, 128), (128, 128)])
+def test_two_columns_are_torch_s_stacked_product(members, rows, inputs):
+    """An actor's two actions: torch's loops column by column, its threshold counting both
+    columns' multiply-adds (12 x 16 x 2 = 384 from zero, 13 x 16 x 2 = 416 from the bias)."""
+    x, w, b = _factors(members, rows, inputs, seed=rows, width=2)
+    stacked = column_product(x, w.numpy(), b.numpy())
+    assert torch.equal(stacked, torch.baddbmm(b, x, w))
+    assert torch.equal(affine(b, x, w), stacked)
+    alone = column_product(x[-1:], w[-1:].numpy(), b[-1:].numpy())
+    assert torch.equal(alone, stacked[-1:])
 
 
 @needs_loop

@@ -1,11 +1,11 @@
 """Stacked MLPs: the networks of K independent agents as one set of batched weights.
 
 Member ``m`` of a :class:`StackedMLP` has its own weights ``W_l[m]`` and biases ``b_l[m]``;
-the forward pass is one batched product per layer over all members (``baddbmm``'s numbers, on
-OpenBLAS's AVX-512 kernels where torch's run AVX2: :mod:`~navbench.agents.common.openblas_products`;
-a one-column last layer by :mod:`~navbench.agents.common.one_column`), so K small networks cost
-about as much as one on a CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s
-weights only.
+the forward pass is one batched product per layer over all members (``baddbmm``'s numbers,
+on OpenBLAS's AVX-512 kernels where torch's run AVX2:
+:mod:`~navbench.agents.common.openblas_products`; a one- or two-column last layer by
+:mod:`~navbench.agents.common.one_column`), so K small networks cost about as much as one on a
+CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s weights only.
 
 All parameters of a stack are views into one flat tensor (:attr:`StackedMLP.flat`), so that an
 optimiser step or a target update is a handful of whole-buffer operations (multi-threaded, no
@@ -25,7 +25,7 @@ from torch import Tensor
 from navbench.agents.common.adam import spread_over
 from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
-from navbench.agents.common.one_column import affine
+from navbench.agents.common.one_column import COLUMNS, affine
 from navbench.agents.common.openblas_products import product
 
 _threshold_backward = torch.ops.aten.threshold_backward.grad_input
@@ -83,9 +83,9 @@ class StackedMLP:
                 offset += size
         #: each weight's transpose (a view: it follows the weights' in-place updates)
         self.weights_t = [w.transpose(1, 2) for w in self.weights]
-        #: a one-column last layer's weights and biases as numpy views, for the compiled sums
+        #: a narrow last layer's weights and biases as numpy views, for the compiled sums
         w, b = self.weights[-1], self.biases[-1]
-        numpy_views = w.shape[-1] == 1 and w.is_cpu and w.dtype == torch.float32
+        numpy_views = w.shape[-1] <= COLUMNS and w.is_cpu and w.dtype == torch.float32
         self._column = (w.detach().numpy(), b.detach().numpy()) if numpy_views else None
 
     def parameters(self) -> list[Tensor]:
@@ -103,8 +103,9 @@ class StackedMLP:
         return torch.tanh(x) if self.tanh else x
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
-        """``b + x W`` of ``layer`` (``torch.baddbmm``'s numbers; a one-column last layer by
-        :func:`~navbench.agents.common.one_column.affine`: the same sums for every stack size)."""
+        """``b + x W`` of ``layer`` (``torch.baddbmm``'s numbers; a one- or two-column last
+        layer by :func:`~navbench.agents.common.one_column.affine`: the same sums for every stack
+        size)."""
         w, b = self.weights[layer], self.biases[layer]
         if first is not None:
             w, b = w[:first], b[:first]
