@@ -94,20 +94,20 @@ def _key(a: Tensor, b: Tensor, bias: Tensor | None, out: Tensor | None) -> tuple
     float32 CPU tensor, ``out`` not ``(S, M, N)``, or a product autograd records."""
     if not (a.is_cpu and b.is_cpu and a.dtype == _F32 and b.dtype == _F32):
         return None
-    grad = torch.is_grad_enabled() and (a.requires_grad or b.requires_grad)
+    recorded = torch.is_grad_enabled()  # by autograd, if an operand wants a gradient
+    if recorded and (a.requires_grad or b.requires_grad):
+        return None
     bias_key = out_key = None
     if bias is not None:
-        if not (bias.is_cpu and bias.dtype == _F32):
+        if not (bias.is_cpu and bias.dtype == _F32) or (recorded and bias.requires_grad):
             return None
-        grad = grad or (torch.is_grad_enabled() and bias.requires_grad)
         bias_key = (bias.shape, bias.stride(), bias.data_ptr() % 64)
     if out is not None:
         if not (out.is_cpu and out.dtype == _F32) or out.shape != (*a.shape[:2], b.shape[-1]):
             return None
-        grad = grad or (torch.is_grad_enabled() and out.requires_grad)
+        if recorded and out.requires_grad:
+            return None
         out_key = (out.stride(), out.data_ptr() % 64)
-    if grad:
-        return None
     return (
         a.shape, a.stride(), a.data_ptr() % 64, b.shape, b.stride(), b.data_ptr() % 64,
         bias_key, out_key, torch.get_num_threads(),
