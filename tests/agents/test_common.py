@@ -1,5 +1,7 @@
 """Shared learner parts: hand backpropagation, flat Adam and target updates are exact."""
 
+import copy
+
 import pytest
 import torch
 
@@ -99,6 +101,24 @@ def test_adam_updates_scattered_tensors_like_a_flat_stack():
         loose_opt.step(grads)
     for a, b in zip(net.parameters(), loose, strict=True):
         assert torch.equal(a.detach(), b)
+
+
+def test_a_copied_optimiser_steps_its_own_copy_of_the_parameters():
+    """A deep copy (of a population, say) updates the copied weights, not arrays of its own:
+    the compiled passes' numpy views are made again for the copy; changed learning rates
+    reach them too."""
+    net = _stack(2, (4, 8, 2))
+    opt = StackedAdam(net.parameters(), torch.tensor([1e-2, 1e-3]))
+    twin_net, twin = copy.deepcopy((net, opt))
+    g = torch.Generator().manual_seed(4)
+    for lr in (None, torch.tensor([3e-2, 0.0])):
+        if lr is not None:
+            opt.lr = twin.lr = lr
+        grads = [torch.randn(p.shape, generator=g) for p in net.parameters()]
+        before = twin_net.flat.clone()
+        opt.step(grads)
+        twin.step(grads)
+        assert torch.equal(twin_net.flat, net.flat) and not torch.equal(twin_net.flat, before)
 
 
 def test_subnormal_moments_are_flushed_to_zero_without_changing_a_weight(monkeypatch):

@@ -268,3 +268,60 @@ def test_a_raised_openblas_thread_count_goes_back_to_one():
         assert handle.scipy_openblas_get_num_threads() == 1
     finally:
         handle.scipy_openblas_set_num_threads(1)
+
+
+def _same_bits(x, y):
+    return torch.equal(x.contiguous().view(torch.int32), y.contiguous().view(torch.int32))
+
+
+@needs_openblas
+@pytest.mark.parametrize("members", [1, 2, 16, 32])
+def test_a_product_through_relu_or_its_backward_is_torchs(torch_threads, members):
+    """The fused ReLU and ReLU's backward give ``relu_``'s and ``threshold_backward``'s numbers
+    bit for bit, -0.0 and NaN included, on one thread and spread over two (32 members)."""
+    g = torch.Generator().manual_seed(members)
+    x = torch.randn(members, 32, 128, generator=g)
+    w = torch.randn(members, 128, 128, generator=g) / 128**0.5
+    b = torch.randn(members, 1, 128, generator=g)
+    b[:, 0, 3] = float("nan")
+    want = torch.relu_(torch.baddbmm(b, x, w))
+    got = products.product(x, w, b, relu=True)
+    assert _same_bits(got, want) and got[:, :, 3].isnan().all()
+    gate = torch.randn(members, 32, 128, generator=g).relu_()
+    gate[:, 1, :4] = torch.tensor([0.0, -0.0, float("nan"), 1e-40])  # zeros, NaN, a subnormal
+    d = torch.randn(members, 32, 128, generator=g)
+    raw = torch.bmm(d, w.transpose(1, 2))
+    want = torch.ops.aten.threshold_backward(raw, gate, 0)
+    assert _same_bits(products.product(d, w.transpose(1, 2), gate=gate), want)
+    assert any(plan is not None for plan in products._plans.values())
+
+
+def test_the_fused_steps_keep_torchs_numbers_where_the_product_is_torchs():
+    """A layout OpenBLAS does not run (a single row; a gate not packed) still goes through
+    the ReLU or its backward."""
+    g = torch.Generator().manual_seed(5)
+    x, w = torch.randn(2, 1, 128, generator=g), torch.randn(2, 128, 128, generator=g)
+    b = torch.randn(2, 1, 128, generator=g)
+    assert _same_bits(products.product(x, w, b, relu=True), torch.relu_(torch.baddbmm(b, x, w)))
+    d = torch.randn(2, 32, 128, generator=g)
+    gate = torch.randn(2, 128, 32, generator=g).transpose(1, 2)  # strided: not packed
+    raw = torch.bmm(d, w.transpose(1, 2))
+    want = torch.ops.aten.threshold_backward(raw, gate, 0)
+    assert _same_bits(products.product(d, w.transpose(1, 2), gate=gate), want)
+
+
+@needs_openblas
+def test_the_compiled_relu_and_its_backward_treat_zeros_and_nan_as_torch():
+    """-0.0 and NaN pass ReLU unchanged, as torch's ``relu_`` leaves them; the backward zeroes
+    where the gate is +-0.0 or below and keeps a NaN gate's value, as ``threshold_backward``."""
+    from navbench.agents.common.openblas_calls import GATED, RELU, _after
+
+    values = torch.tensor([-0.0, 0.0, float("nan"), -1e-40, -2.0, 3.0, float("-inf"), 1e-40])
+    got = values.clone()
+    _after(got.data_ptr(), 0, got.numel(), RELU)
+    assert _same_bits(got, torch.relu_(values.clone()))
+    gate = values.flip(0).contiguous()
+    grad = torch.arange(1.0, 9.0)
+    got = grad.clone()
+    _after(got.data_ptr(), gate.data_ptr(), got.numel(), GATED)
+    assert _same_bits(got, torch.ops.aten.threshold_backward(grad, gate, 0))

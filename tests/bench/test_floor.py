@@ -29,7 +29,9 @@ def test_a_two_column_last_layer_is_left_out_where_the_loop_computes_it():
     """An actor's two actions: the compiled loop of one_column, not a matrix product."""
     members, batch = 3, 7
     net = StackedMLP(members, (5, 11, 2), agent_streams(range(members), 0))
-    forward = record_products(lambda: net(torch.randn(members, batch, 5)))
+    x = torch.randn(members, batch, 5)
+    net(x)  # once first: the loop's probe (torch's products) runs once a process
+    forward = record_products(lambda: net(x))
     assert len(forward) == (1 if matches_torch(2) else 2)
 
 

@@ -29,7 +29,7 @@ import torch
 from torch import Tensor
 
 from navbench.agents.common import adam_kernels
-from navbench.agents.common.adam_kernels import matches_torch
+from navbench.agents.common.adam_kernels import Buffer, matches_torch
 from navbench.agents.common.grad_mode import without_grad
 
 
@@ -105,7 +105,6 @@ class StackedAdam:
         self._grad = torch.empty_like(self._exp_avg)
         self._scratch = torch.empty_like(self._exp_avg)
         self._ratio = torch.empty_like(self._exp_avg)
-        self.lr = lr.detach().clone().to(torch.float32)
         # torch's CPU sqrt is ~10x slower on exact zeros, which ReLUs that never fire leave in
         # the second moment; raising them to _TINY first costs one cheap pass and no change
         self._raise_zeros = zero_safe(eps, betas[1])
@@ -118,6 +117,7 @@ class StackedAdam:
             and betas[0] > 0.5
             and matches_torch()
         )
+        self.lr = lr.detach().clone().to(torch.float32)
 
     @property
     def lr(self) -> Tensor:
@@ -128,6 +128,26 @@ class StackedAdam:
     def lr(self, value: Tensor) -> None:
         self._lr = value.detach().to("cpu", torch.float32)
         self._lr_flat = spread_over(self._lr, self.params)
+        self._passes_args = self._buffers()
+
+    def __getstate__(self) -> dict[str, object]:
+        """The state for ``copy`` and ``pickle``: without the numpy views, which would become
+        arrays of their own (:meth:`__setstate__` makes them again, of the copy's tensors)."""
+        state = self.__dict__.copy()
+        del state["_passes_args"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._passes_args = self._buffers()
+
+    def _buffers(self) -> tuple[Buffer, ...]:
+        """``(grad, m, v, denom, lr, out)`` for the passes: numpy views for the compiled ones
+        (made once here), the tensors for torch's (``out``: the flat parameters, or the ratio
+        where the parameters are not one tensor)."""
+        out = self._ratio if self._flat_params is None else self._flat_params
+        buffers = (self._grad, self._exp_avg, self._exp_avg_sq, self._scratch, self._lr_flat, out)
+        return tuple(t.detach().numpy() for t in buffers) if self._fused else buffers
 
     @property
     def grads(self) -> list[Tensor]:
@@ -159,19 +179,17 @@ class StackedAdam:
         self.step_count += 1
         bias1 = 1.0 - beta1**self.step_count
         bias2_sqrt = math.sqrt(1.0 - beta2**self.step_count)
-        grad = self._grad
         if grads is not None:
-            torch.cat([g.reshape(-1) for g in grads], out=grad)
-        m, v, denom, ratio = self._exp_avg, self._exp_avg_sq, self._scratch, self._ratio
+            torch.cat([g.reshape(-1) for g in grads], out=self._grad)
+        grad, m, v, denom, lr, out = self._passes_args
         flush = self.step_count % FLUSH_EVERY == 0
         moments, apply = _FUSED_PASSES if self._fused else _TORCH_PASSES
         moments(grad, m, v, denom, self.betas, _TINY, flush, self._raise_zeros)
-        denom.sqrt_()
+        self._scratch.sqrt_()
         flat, alpha = self._flat_params, -1.0 / bias1
-        apply(denom, m, self._lr_flat, ratio if flat is None else flat, bias2_sqrt, self.eps,
-              alpha, flat is not None)  # fmt: skip
+        apply(denom, m, lr, out, bias2_sqrt, self.eps, alpha, flat is not None)
         if flat is None:
-            for p, piece in zip(self.params, self._split(ratio), strict=True):
+            for p, piece in zip(self.params, self._split(self._ratio), strict=True):
                 p.add_(piece, alpha=alpha)
 
     def state_dict(self) -> dict[str, object]:

@@ -91,11 +91,20 @@ def _f32(x: float) -> np.float32:
     return np.float32(x)
 
 
+#: A flat float32 CPU buffer: a tensor, or the numpy view of one (made once by a caller that
+#: steps often: a tensor's ``.numpy()`` costs about half a microsecond a call).
+Buffer = torch.Tensor | np.ndarray
+
+
+def _array(buffer: Buffer) -> np.ndarray:
+    return buffer if isinstance(buffer, np.ndarray) else buffer.numpy()
+
+
 def moments(
-    grad: torch.Tensor,
-    m: torch.Tensor,
-    v: torch.Tensor,
-    denom: torch.Tensor,
+    grad: Buffer,
+    m: Buffer,
+    v: Buffer,
+    denom: Buffer,
     betas: tuple[float, float],
     tiny: float,
     flush: bool,
@@ -103,18 +112,18 @@ def moments(
 ) -> None:
     """Update the moments ``m``, ``v`` in place from ``grad`` (after flushing moments below
     ``tiny`` to zero when ``flush``) and write ``v`` (raised to ``tiny`` when ``raise_zeros``)
-    into ``denom``, ready for its square root. All flat float32 CPU tensors of one length."""
+    into ``denom``, ready for its square root. All flat float32 CPU buffers of one length."""
     beta1, beta2 = betas
-    arrays = (t.numpy() for t in (grad, m, v, denom))
+    arrays = (_array(t) for t in (grad, m, v, denom))
     scalars = (_f32(1.0 - beta1), _f32(beta2), _f32(1.0 - beta2), _f32(tiny))
     _kernel(_moments_kernels)(*arrays, *scalars, flush, raise_zeros)
 
 
 def apply(
-    denom: torch.Tensor,
-    m: torch.Tensor,
-    lr: torch.Tensor,
-    out: torch.Tensor,
+    denom: Buffer,
+    m: Buffer,
+    lr: Buffer,
+    out: Buffer,
     bias2_sqrt: float,
     eps: float,
     alpha: float,
@@ -122,8 +131,8 @@ def apply(
 ) -> None:
     """With ``denom`` holding ``sqrt(v)``: ``out += alpha * lr * m / (denom / bias2_sqrt +
     eps)`` when ``accumulate`` (``out``: the flat parameters), else ``out = lr * m / (...)``.
-    Flat float32 CPU tensors of one length."""
-    arrays = (t.numpy() for t in (denom, m, lr, out))
+    Flat float32 CPU buffers of one length."""
+    arrays = (_array(t) for t in (denom, m, lr, out))
     _kernel(_apply_kernels)(*arrays, _f32(bias2_sqrt), _f32(eps), _f32(alpha), accumulate)
 
 

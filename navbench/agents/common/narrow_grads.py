@@ -34,12 +34,18 @@ def weight_grad(x: Tensor, d: Tensor, out: Tensor) -> None:
         product(x.transpose(1, 2), d, out=out)
 
 
-def input_grad_of(d: Tensor, w_t: Tensor) -> Tensor:
+def input_grad_of(d: Tensor, w_t: Tensor, gate: Tensor | None = None) -> Tensor:
     """``d w^T`` (the gradient of a layer's input) for ``w_t``, the weights transposed: the
-    broadcast product for one output column where that is exact here."""
+    broadcast product for one output column where that is exact here. With ``gate`` (the
+    input, a ReLU's output), through ReLU's backward too: zero where ``gate <= 0``, torch's
+    ``threshold_backward``."""
     if d.shape[-1] == 1 and d.is_cpu and narrow_forms_exact(w_t.shape[-1]):
-        return d * w_t
-    return product(d, w_t)
+        grad = d * w_t
+        return grad if gate is None else _threshold_backward(grad, gate, 0, grad_input=grad)
+    return product(d, w_t, gate=gate)
+
+
+_threshold_backward = torch.ops.aten.threshold_backward.grad_input
 
 
 def _transposed_weight_grad(x: Tensor, d: Tensor, out: Tensor) -> None:

@@ -28,8 +28,6 @@ from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
 from navbench.agents.common.one_column import COLUMNS, affine
 from navbench.agents.common.openblas_products import product
 
-_threshold_backward = torch.ops.aten.threshold_backward.grad_input
-
 
 class StackedMLP:
     """``members`` MLPs of layer widths ``sizes`` (input first), ReLU between layers, an
@@ -95,22 +93,19 @@ class StackedMLP:
     def __call__(self, x: Tensor, first: int | None = None) -> Tensor:
         """Outputs ``(members, batch, sizes[-1])``; with ``first``, only members
         ``0 .. first - 1`` are evaluated (``x`` then holds ``first`` members)."""
-        last = len(self.weights) - 1
-        for layer in range(last + 1):
+        for layer in range(len(self.weights)):
             x = self._layer(layer, x, first)
-            if layer < last:
-                x = torch.relu_(x)  # in place: the layer's fresh output (its product needs none)
         return torch.tanh(x) if self.tanh else x
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
-        """``b + x W`` of ``layer`` (``torch.baddbmm``'s numbers; a one- or two-column last
-        layer by :func:`~navbench.agents.common.one_column.affine`: the same sums for every stack
-        size)."""
+        """``relu(b + x W)`` of a hidden ``layer``, ``b + x W`` of the last (``torch.baddbmm``'s
+        numbers, then ``relu_``'s; a one- or two-column last layer by
+        :func:`~navbench.agents.common.one_column.affine`: the same sums for every stack size)."""
         w, b = self.weights[layer], self.biases[layer]
         if first is not None:
             w, b = w[:first], b[:first]
         if layer < len(self.weights) - 1:
-            return product(x, w, b)
+            return product(x, w, b, relu=True)
         arrays = (
             None if self._column is None else (self._column[0][:first], self._column[1][:first])
         )
@@ -121,12 +116,9 @@ class StackedMLP:
         """The outputs of :meth:`__call__` (no autograd graph) and the :class:`Tape` that
         :meth:`backward` needs."""
         inputs = []
-        last = len(self.weights) - 1
-        for layer in range(last + 1):
+        for layer in range(len(self.weights)):
             inputs.append(x)
             x = self._layer(layer, x, first)
-            if layer < last:
-                x = torch.relu_(x)
         out = torch.tanh(x) if self.tanh else x
         return out, Tape(inputs, out, first)
 
@@ -156,9 +148,9 @@ class StackedMLP:
             if layer == 0 and not input_grad:
                 break
             w_t = self.weights_t[layer]
-            d_input = input_grad_of(d, w_t if tape.first is None else w_t[: tape.first])
-            if layer > 0:  # in place: d_input is a fresh product, x a ReLU's output
-                d = _threshold_backward(d_input, x, 0, grad_input=d_input)
+            w_t = w_t if tape.first is None else w_t[: tape.first]
+            # below the first layer, through the ReLU whose output x is (ReLU's backward)
+            d = d_input = input_grad_of(d, w_t, gate=x if layer > 0 else None)
         return d_input
 
     def clone(self) -> StackedMLP:

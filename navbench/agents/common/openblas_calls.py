@@ -24,6 +24,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from navbench.compiled import AVAILABLE, _jit, prange, spread
@@ -184,14 +185,46 @@ if intrinsic is not None:
 
         return sig, codegen
 
+    @intrinsic
+    def _floats_at(typingctx, address):  # type: ignore[no-untyped-def]
+        """The float32 pointer at ``address`` (int64), for indexing."""
+        sig = types.CPointer(types.float32)(address)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return sig, codegen
+
+
+#: What :func:`_stacked` does to each product after it: nothing, torch's ``relu_`` (``0`` where
+#: ``0 > x``: -0.0 and NaN stay), or ReLU's backward (torch's ``threshold_backward`` at 0:
+#: ``0`` where the gate is ``<= 0``; a NaN gate keeps the value).
+AS_IS, RELU, GATED = 0, 1, 2
+
+
+def _after(c, gate, count, after):  # type: ignore[no-untyped-def]
+    """Apply ``after`` (:data:`AS_IS`, :data:`RELU`, :data:`GATED`) to ``count`` floats at
+    ``c`` (the gate's at ``gate``), in place."""
+    out, zero = _floats_at(c), np.float32(0.0)
+    if after == RELU:
+        for i in range(count):
+            x = out[i]
+            out[i] = zero if x < zero else x
+    elif after == GATED:
+        gates = _floats_at(gate)
+        for i in range(count):
+            out[i] = zero if gates[i] <= zero else out[i]
+
 
 def _stacked(  # type: ignore[no-untyped-def]
     address, getter, setter, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, bias, s_bias, c, members,
-    parts,
+    after, gate, parts,
 ):  # fmt: skip
     """``c[s] = bias[s] + op(a[s]) op(b[s])`` (no bias where ``bias`` is 0) for ``members``
-    members, in ``parts`` runs of consecutive members, each one OpenBLAS call on one of its
-    threads (``getter``, ``setter``: the addresses of its thread count's getter and setter)."""
+    members, then ``after`` (:data:`AS_IS`, :data:`RELU`, :data:`GATED` by the packed floats
+    at ``gate``), in ``parts`` runs of consecutive members, each one OpenBLAS call on one of
+    its threads (``getter``, ``setter``: the addresses of its thread count's getter and
+    setter)."""
     _keep_one_thread(getter, setter)
     per = (members + parts - 1) // parts
     for part in prange(parts):
@@ -209,7 +242,12 @@ def _stacked(  # type: ignore[no-untyped-def]
             address, ta, tb, m, n, k, a + 4 * first * sa, lda, sa, b + 4 * first * sb, ldb, sb,
             1.0 if bias != 0 else 0.0, c_first, count,
         )  # fmt: skip
+        if after != AS_IS:
+            _after(c_first, gate + 4 * first * m * n, count * m * n, after)
 
+
+if AVAILABLE and intrinsic is not None:
+    _after = _jit(_after)
 
 #: :func:`_stacked` on one thread and spread over numba's threads (each member's product is
 #: the same one-thread call either way).

@@ -33,7 +33,14 @@ from typing import Any
 import torch
 from torch import Tensor
 
-from navbench.agents.common.openblas_calls import Library, library, stacked_sgemm
+from navbench.agents.common.openblas_calls import (
+    AS_IS,
+    GATED,
+    RELU,
+    Library,
+    library,
+    stacked_sgemm,
+)
 from navbench.compiled import set_threads
 
 #: Products with fewer multiply-adds than this stay on torch (the call costs more than
@@ -64,11 +71,23 @@ def kernels() -> str:
     return "torch" if lib is None else f"{lib.description}, where equal to torch's; else torch"
 
 
-def product(a: Tensor, b: Tensor, bias: Tensor | None = None, out: Tensor | None = None) -> Tensor:
+def product(
+    a: Tensor,
+    b: Tensor,
+    bias: Tensor | None = None,
+    out: Tensor | None = None,
+    relu: bool = False,
+    gate: Tensor | None = None,
+) -> Tensor:
     """``bias + a @ b`` for each member of ``(S, M, K)`` and ``(S, K, N)`` stacks (``bias``
     ``(S, 1, N)`` or None), the numbers of torch's ``baddbmm`` / ``bmm``, into ``out`` if
     given; on OpenBLAS where this layout's probe passed, every operand is a float32 CPU tensor
-    (``out`` ``(S, M, N)``) and no gradient is wanted (autograd records torch's products)."""
+    (``out`` ``(S, M, N)``) and no gradient is wanted (autograd records torch's products).
+
+    With ``relu``, the product then goes through torch's ``relu_``; with ``gate`` (a ReLU's
+    output, shaped like the product), through ReLU's backward, torch's ``threshold_backward``
+    at 0 (zero where ``gate <= 0``): in the same compiled call on OpenBLAS (exact elementwise
+    steps, so the numbers are torch's either way)."""
     lib = library()
     key = None if lib is None else _key(a, b, bias, out)
     plan = None
@@ -76,13 +95,32 @@ def product(a: Tensor, b: Tensor, bias: Tensor | None = None, out: Tensor | None
         plan = _plans.get(key, ())
         if plan == ():
             plan = _plans[key] = _plan(lib, a, b, bias, out)  # type: ignore[arg-type]
+    if plan is not None and gate is not None and not _packed_like(gate, a, b):
+        plan = None
     if plan is None:
-        if bias is not None:
-            return torch.baddbmm(bias, a, b, out=out)
-        return torch.bmm(a, b, out=out)
+        c = torch.bmm(a, b, out=out) if bias is None else torch.baddbmm(bias, a, b, out=out)
+        if relu:
+            torch.relu_(c)
+        if gate is not None:
+            _threshold_backward(c, gate, 0, grad_input=c)
+        return c
     if _recorded is not None:
         _recorded.append((_layout(bias), _layout(out), _layout(a), _layout(b)))
-    return _run(lib, plan, a, b, bias, out)  # type: ignore[arg-type]
+    after = GATED if gate is not None else RELU if relu else AS_IS
+    return _run(lib, plan, a, b, bias, out, after, gate)  # type: ignore[arg-type]
+
+
+_threshold_backward = torch.ops.aten.threshold_backward.grad_input
+
+
+def _packed_like(gate: Tensor, a: Tensor, b: Tensor) -> bool:
+    """Whether ``gate`` is a contiguous float32 CPU tensor of the product's shape."""
+    return (
+        gate.is_cpu
+        and gate.dtype == _F32
+        and gate.shape == (*a.shape[:2], b.shape[-1])
+        and gate.is_contiguous()
+    )
 
 
 _F32 = torch.float32
@@ -222,6 +260,8 @@ def _run(
     b: Tensor,
     bias: Tensor | None,
     out: Tensor | None,
+    after: int = AS_IS,
+    gate: Tensor | None = None,
 ) -> Tensor:
     ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias = plan
     members = a.shape[0]
@@ -234,6 +274,6 @@ def _run(
     stacked_sgemm(
         lib, ta, tb, rows, cols, inner, a.data_ptr(), lda, stride_a, b.data_ptr(), ldb,
         stride_b, 0 if bias is None else bias.data_ptr(), stride_bias, c.data_ptr(), members,
-        spread_over=threads,
+        after, 0 if gate is None else gate.data_ptr(), spread_over=threads,
     )  # fmt: skip
     return c
