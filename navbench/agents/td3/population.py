@@ -50,6 +50,7 @@ from navbench.agents.common.seeding import ACT, INIT, TARGET, agent_streams
 from navbench.agents.common.selection import member_rows
 from navbench.agents.interface import ActorArchitecture, check_population_args
 from navbench.agents.td3.config import TD3Config
+from navbench.agents.td3.targets import TD3Targets
 from navbench.profiling import phase
 
 
@@ -114,9 +115,9 @@ class TD3Population:
         tau = per_agent_tensor(configs, "tau")  # on the CPU: see soft_update
         # soft_update's lerp weights, made once: actor, then every critic
         self._target_rates = target_rate(self.actor, tau), target_rate(self.critic, tau.repeat(nc))
-        self._gamma = per_agent["gamma"].view(k, 1)
-        self._policy_noise = per_agent["policy_noise"].view(k, 1, 1)
-        self._noise_clip = per_agent["noise_clip"].view(k, 1, 1)
+        self._targets = TD3Targets(
+            per_agent["policy_noise"], per_agent["noise_clip"], per_agent["gamma"]
+        )  # the smoothing and the target below, in compiled passes with torch's numbers
         self._exploration = per_agent["exploration_std"].view(k, 1, 1)
 
     # ------------------------------------------------------------------------------ acting
@@ -167,13 +168,12 @@ class TD3Population:
         obs, action, reward, next_obs, done = batch
         with phase("critic update"):
             next_action = self.actor_target(next_obs)
-            if self.smoothing:
+            if self.smoothing:  # a' = clip(a' + clip(noise * policy_noise, -clip, clip), -1, 1)
                 shape = next_action.shape[1:]
                 noise = standard_normal(self.target_generators, shape, self.device)
-                noise = torch.clamp(noise * self._policy_noise, -self._noise_clip, self._noise_clip)
-                next_action = (next_action + noise).clamp(-1.0, 1.0)
-            next_q = self.critic_values(self.critic_target, next_obs, next_action).min(dim=0).values
-            target = reward + self._gamma * (1.0 - done) * next_q
+                next_action = self._targets.smoothed(next_action, noise)
+            next_q = self.critic_values(self.critic_target, next_obs, next_action)
+            target = self._targets.target(next_q, reward, done)  # r + gamma (1 - d) min_j Q'_j
 
         with phase("critic update"):
             critic_loss = fit_critics(
