@@ -25,8 +25,19 @@ def standard_normal(
 ) -> Tensor:
     """N(0, 1) draws ``(K, *shape)`` on ``device`` (default CPU): agent k's from
     ``generators[k]`` (CPU generators, so every device draws the same numbers)."""
-    draws = stacked([torch.randn(tuple(shape), generator=g) for g in generators])
+    draws = torch.empty((len(generators), *shape))
+    for row, generator in zip(draws, generators, strict=True):  # randn's numbers, unstacked
+        row.normal_(generator=generator)
     return draws if device is None else draws.to(device)
+
+
+def random_indices(generators: Sequence[torch.Generator], high: int, count: int) -> Tensor:
+    """Integers uniform in ``[0, high)``, ``(K, count)`` int64 on the CPU: agent k's from
+    ``generators[k]`` (``torch.randint``'s numbers)."""
+    draws = torch.empty((len(generators), count), dtype=torch.int64)
+    for row, generator in zip(draws, generators, strict=True):
+        row.random_(0, high, generator=generator)
+    return draws
 
 
 def stacked(tensors: Sequence[Tensor]) -> Tensor:

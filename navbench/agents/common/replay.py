@@ -13,7 +13,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
-from navbench.agents.common.acting import stacked
+from navbench.agents.common.acting import random_indices
 from navbench.agents.common.replay_noise import ReplayNoise
 from navbench.profiling import phase
 
@@ -127,9 +127,7 @@ class PopulationReplay:
         ``(obs, action, reward, next_obs, done)`` with shapes ``(K, B, ...)``."""
         if self.size == 0:
             raise RuntimeError("sample: the replay buffer is empty")
-        index = stacked(
-            [torch.randint(self.size, (batch_size,), generator=g) for g in self.generators]
-        )
+        index = random_indices(self.generators, self.size, batch_size)
         if not self._on_cpu:
             index = index.to(self.device)
         flat = (self._rows * self.capacity + index).view(-1)  # rows of the (K * capacity) view
