@@ -89,3 +89,35 @@ def test_state_round_trip():
     for name in ("obs", "next_obs", "action", "reward", "done"):
         assert torch.equal(getattr(copy, name), getattr(replay, name))
     assert (copy.size, copy.position) == (7, 7)
+
+
+def test_the_compiled_gather_samples_what_index_select_samples(monkeypatch):
+    import copy
+
+    import navbench.agents.common.replay as replay_module
+
+    replay = _replay(3, 50, [0.0] * 3)
+    for step in range(3):  # 60 transitions into 50 slots: the buffer has wrapped
+        replay.add(*_transitions(3, 20, seed=step))
+    twin = copy.deepcopy(replay)
+    got = replay.sample(33)
+    monkeypatch.setattr(replay_module, "AVAILABLE", False)  # index_select's path
+    want = twin.sample(33)
+    for a, b in zip(got, want, strict=True):
+        assert a.shape == b.shape and a.is_contiguous() and torch.equal(a, b)
+
+
+def test_a_copied_buffer_samples_its_own_transitions():
+    """The compiled gather's numpy views are the original's buffers: a deep copy makes its
+    own, so transitions added to the copy are what the copy samples."""
+    import copy
+
+    replay = _replay(1, 8, [0.0])
+    replay.add(*_transitions(1, 8))
+    replay.sample(4)  # the views exist now
+    twin = copy.deepcopy(replay)
+    fresh = _transitions(1, 8, seed=5)
+    twin.add(*fresh)
+    obs = twin.sample(16)[0]
+    stored = {tuple(row.tolist()) for row in fresh[0][0]}
+    assert all(tuple(row.tolist()) in stored for row in obs[0])

@@ -10,11 +10,13 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
 import torch
 from torch import Tensor
 
 from navbench.agents.common.acting import random_indices
 from navbench.agents.common.replay_noise import ReplayNoise
+from navbench.compiled import AVAILABLE, _jit
 from navbench.profiling import phase
 
 
@@ -60,6 +62,7 @@ class PopulationReplay:
         self.size = 0
         self._rows = torch.arange(agents, device=self.device)[:, None]
         self._on_cpu = self.device.type == "cpu"
+        self._arrays: tuple[np.ndarray, ...] | None = None
 
     def add(
         self, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor
@@ -128,6 +131,8 @@ class PopulationReplay:
         if self.size == 0:
             raise RuntimeError("sample: the replay buffer is empty")
         index = random_indices(self.generators, self.size, batch_size)
+        if self._on_cpu and AVAILABLE:
+            return self._gathered(index)
         if not self._on_cpu:
             index = index.to(self.device)
         flat = (self._rows * self.capacity + index).view(-1)  # rows of the (K * capacity) view
@@ -144,6 +149,23 @@ class PopulationReplay:
             gather(self.next_obs),
             gather(self.done),
         )
+
+    def _gathered(self, index: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
+        """The rows ``index`` ``(K, B)`` of every agent's buffer, in one compiled pass (a copy:
+        ``index_select``'s numbers), as :meth:`sample` returns them."""
+        agents, batch = index.shape
+        fields = (self.obs, self.action, self.reward, self.next_obs, self.done)
+        picked = tuple(torch.empty((agents, batch, *f.shape[2:])) for f in fields)
+        if self._arrays is None:  # numpy views of the buffers (made again for a copy)
+            self._arrays = tuple(f.view(agents * self.capacity, -1).numpy() for f in fields)
+        rows = tuple(p.view(agents * batch, -1).numpy() for p in picked)
+        _gather(index.numpy(), self.capacity, self._arrays, rows)
+        return picked  # type: ignore[return-value]
+
+    def __getstate__(self) -> dict[str, object]:
+        """The state for ``copy`` and ``pickle``, without the numpy views of the buffers (a
+        copy's would be arrays of their own)."""
+        return {**self.__dict__, "_arrays": None}
 
     def state_dict(self) -> dict[str, object]:
         """Contents and write position (tensors and ints)."""
@@ -180,3 +202,17 @@ def replay_updates(
             batch = replay.sample(config.batch_size)
         stats = update(batch)
     return stats
+
+
+@_jit
+def _gather(index, capacity, sources, out):  # type: ignore[no-untyped-def]
+    """``out[f][k * B + i] = sources[f][k * capacity + index[k, i]]`` for each field ``f``
+    (2-D float32 arrays, one row per transition)."""
+    agents, batch = index.shape
+    for field in range(len(sources)):
+        source, target = sources[field], out[field]
+        for k in range(agents):
+            for i in range(batch):
+                row, into = k * capacity + index[k, i], k * batch + i
+                for j in range(source.shape[1]):
+                    target[into, j] = source[row, j]
