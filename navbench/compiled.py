@@ -98,3 +98,20 @@ def np_min(a, b):  # type: ignore[no-untyped-def]
 def np_max(a, b):  # type: ignore[no-untyped-def]
     """``np.maximum`` of two floats in a kernel (see :func:`np_min`)."""
     return a if a > b or a != a else b
+
+
+if numba is not None:
+    from numba import types as _types
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def floats_at(typingctx, address):  # type: ignore[no-untyped-def]
+        """In a kernel: the float32 pointer at ``address`` (an int64, a tensor's
+        ``data_ptr()``), to index as an array: no numpy view to make per call (``.numpy()``
+        costs about half a microsecond, as much as a small kernel)."""
+        sig = _types.CPointer(_types.float32)(address)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return sig, codegen

@@ -28,6 +28,9 @@ import numpy as np
 import torch
 
 from navbench.compiled import AVAILABLE, _jit, prange, spread
+
+if AVAILABLE:
+    from navbench.compiled import floats_at
 from navbench.cpu import cpu_info
 
 try:
@@ -185,16 +188,6 @@ if intrinsic is not None:
 
         return sig, codegen
 
-    @intrinsic
-    def _floats_at(typingctx, address):  # type: ignore[no-untyped-def]
-        """The float32 pointer at ``address`` (int64), for indexing."""
-        sig = types.CPointer(types.float32)(address)
-
-        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-
-        return sig, codegen
-
 
 #: What :func:`_stacked` does to each product after it: nothing, torch's ``relu_`` (``0`` where
 #: ``0 > x``: -0.0 and NaN stay), or ReLU's backward (torch's ``threshold_backward`` at 0:
@@ -205,13 +198,13 @@ AS_IS, RELU, GATED = 0, 1, 2
 def _after(c, gate, count, after):  # type: ignore[no-untyped-def]
     """Apply ``after`` (:data:`AS_IS`, :data:`RELU`, :data:`GATED`) to ``count`` floats at
     ``c`` (the gate's at ``gate``), in place."""
-    out, zero = _floats_at(c), np.float32(0.0)
+    out, zero = floats_at(c), np.float32(0.0)
     if after == RELU:
         for i in range(count):
             x = out[i]
             out[i] = zero if x < zero else x
     elif after == GATED:
-        gates = _floats_at(gate)
+        gates = floats_at(gate)
         for i in range(count):
             out[i] = zero if gates[i] <= zero else out[i]
 

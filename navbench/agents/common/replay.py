@@ -17,6 +17,9 @@ from torch import Tensor
 from navbench.agents.common.acting import random_indices
 from navbench.agents.common.replay_noise import ReplayNoise
 from navbench.compiled import AVAILABLE, _jit
+
+if AVAILABLE:
+    from navbench.compiled import floats_at
 from navbench.profiling import phase
 
 
@@ -152,14 +155,14 @@ class PopulationReplay:
 
     def _gathered(self, index: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
         """The rows ``index`` ``(K, B)`` of every agent's buffer, in one compiled pass (a copy:
-        ``index_select``'s numbers), as :meth:`sample` returns them."""
+        ``index_select``'s numbers) into fresh tensors, as :meth:`sample` returns them."""
         agents, batch = index.shape
         fields = (self.obs, self.action, self.reward, self.next_obs, self.done)
-        picked = tuple(torch.empty((agents, batch, *f.shape[2:])) for f in fields)
         if self._arrays is None:  # numpy views of the buffers (made again for a copy)
             self._arrays = tuple(f.view(agents * self.capacity, -1).numpy() for f in fields)
-        rows = tuple(p.view(agents * batch, -1).numpy() for p in picked)
-        _gather(index.numpy(), self.capacity, self._arrays, rows)
+        picked = tuple(torch.empty((agents, batch, *f.shape[2:])) for f in fields)
+        addresses = tuple(p.data_ptr() for p in picked)
+        _gather(index.numpy(), self.capacity, self._arrays, addresses)
         return picked  # type: ignore[return-value]
 
     def __getstate__(self) -> dict[str, object]:
@@ -206,13 +209,15 @@ def replay_updates(
 
 @_jit
 def _gather(index, capacity, sources, out):  # type: ignore[no-untyped-def]
-    """``out[f][k * B + i] = sources[f][k * capacity + index[k, i]]`` for each field ``f``
-    (2-D float32 arrays, one row per transition)."""
+    """For each field ``f`` (2-D float32 arrays, one row per transition), rows
+    ``k * capacity + index[k, i]`` of ``sources[f]`` into the packed float32 rows at address
+    ``out[f]`` (agent-major: row ``k * B + i``)."""
     agents, batch = index.shape
     for field in range(len(sources)):
-        source, target = sources[field], out[field]
+        source, target = sources[field], floats_at(out[field])
+        width = source.shape[1]
         for k in range(agents):
             for i in range(batch):
-                row, into = k * capacity + index[k, i], k * batch + i
-                for j in range(source.shape[1]):
-                    target[into, j] = source[row, j]
+                row, at = k * capacity + index[k, i], (k * batch + i) * width
+                for j in range(width):
+                    target[at + j] = source[row, j]
