@@ -82,3 +82,16 @@ def test_a_population_trains_the_same_with_the_torch_operations(algo):
     assert pops[0].updates == pops[1].updates > 0
     for name in ("actor", "critic", "actor_target", "critic_target"):
         assert torch.equal(getattr(pops[0], name).flat, getattr(pops[1], name).flat)
+
+
+def test_shapes_the_loops_do_not_fit_get_torchs_operations():
+    """A reward broadcast against the critics' values, or noise of another shape, is torch's
+    broadcasting to do (the loops index packed arrays of one shape)."""
+    fused = TD3Targets(torch.tensor([0.2, 0.1]), torch.tensor([0.5, 0.5]), torch.tensor([0.9, 0.8]))
+    q, done = torch.randn(2, 2, 6), torch.zeros(2, 6)
+    reward = torch.randn(2, 1)  # one reward per agent, broadcast
+    want = torch_target(q, reward, done, fused.gamma)
+    assert torch.equal(fused.target(q, reward, done), want)
+    action, noise = torch.zeros(2, 6, 2), torch.randn(2, 1, 2)
+    want = torch_smoothed(action, noise, fused.std, fused.clip)
+    assert torch.equal(fused.smoothed(action.clone(), noise), want)

@@ -27,6 +27,9 @@ from torch import Tensor
 
 from navbench.compiled import AVAILABLE, _jit
 
+if AVAILABLE:
+    from navbench.compiled import floats_at
+
 
 def torch_smoothed(action: Tensor, noise: Tensor, std: Tensor, clip: Tensor) -> Tensor:
     """``clip(action + clip(noise * std, -clip, clip), -1, 1)`` for ``(K, B, A)`` actions and
@@ -42,36 +45,39 @@ def torch_target(q: Tensor, reward: Tensor, done: Tensor, gamma: Tensor) -> Tens
 
 
 @_jit
-def _smooth(action, noise, std, clip):  # type: ignore[no-untyped-def]
-    """:func:`torch_smoothed` into ``action`` (``std``, ``clip``: ``(K,)``)."""
+def _smooth(action, noise, std, clip, rows, width):  # type: ignore[no-untyped-def]
+    """:func:`torch_smoothed` into ``action`` (packed ``(K, rows, width)`` float32 at the
+    addresses ``action`` and ``noise``; ``std``, ``clip``: ``(K,)`` arrays)."""
     low, high = np.float32(-1.0), np.float32(1.0)
-    agents, rows, width = action.shape
-    for k in range(agents):
+    out, draws = floats_at(action), floats_at(noise)
+    per = rows * width
+    for k in range(std.size):
         top, bottom = clip[k], -clip[k]
-        for i in range(rows):
-            for j in range(width):
-                n = noise[k, i, j] * std[k]
-                n = bottom if n < bottom else n
-                n = top if n > top else n
-                a = action[k, i, j] + n
-                a = low if a < low else a
-                action[k, i, j] = high if a > high else a
+        for i in range(k * per, (k + 1) * per):
+            n = draws[i] * std[k]
+            n = bottom if n < bottom else n
+            n = top if n > top else n
+            a = out[i] + n
+            a = low if a < low else a
+            out[i] = high if a > high else a
 
 
 @_jit
-def _target(q, reward, done, gamma, out):  # type: ignore[no-untyped-def]
-    """:func:`torch_target` into ``out`` (``gamma``: ``(K,)``); a NaN among the critics' values
-    is the minimum, as in torch."""
+def _target(q, reward, done, gamma, out, copies, rows):  # type: ignore[no-untyped-def]
+    """:func:`torch_target` into ``out`` (packed float32 at the addresses ``q`` ``(copies, K,
+    rows)``, ``reward``, ``done``, ``out`` ``(K, rows)``; ``gamma``: a ``(K,)`` array); a NaN
+    among the critics' values is the minimum, as in torch."""
     one = np.float32(1.0)
-    copies, agents, rows = q.shape
+    values, r, d, y = floats_at(q), floats_at(reward), floats_at(done), floats_at(out)
+    agents = gamma.size
     for k in range(agents):
-        for i in range(rows):
-            least = q[0, k, i]
+        for i in range(k * rows, (k + 1) * rows):
+            least = values[i]
             for j in range(1, copies):
-                v = q[j, k, i]
+                v = values[j * agents * rows + i]
                 if v < least or v != v:
                     least = v if least == least else least
-            out[k, i] = reward[k, i] + gamma[k] * (one - done[k, i]) * least
+            y[i] = r[i] + gamma[k] * (one - d[i]) * least
 
 
 class TD3Targets:
@@ -92,25 +98,28 @@ class TD3Targets:
     def smoothed(self, action: Tensor, noise: Tensor) -> Tensor:
         """The smoothed target actions (:func:`torch_smoothed`); ``action``, the target actor's
         fresh output, may be overwritten."""
-        if self._arrays is None or not _packed(action, noise):
+        fits = action.shape == noise.shape and action.shape[0] == self.std.shape[0]
+        if self._arrays is None or not fits or not _packed(action, noise):
             return torch_smoothed(action, noise, self.std, self.clip)
         return _compiled_smoothed(action, noise, *self._arrays[:2])
 
     def target(self, q: Tensor, reward: Tensor, done: Tensor) -> Tensor:
         """The critics' target ``(K, B)`` (:func:`torch_target`) for ``q`` ``(copies, K, B)``."""
-        if self._arrays is None or not _packed(q, reward, done):
+        fits = q.shape[1:] == reward.shape == done.shape and q.shape[1] == self.gamma.shape[0]
+        if self._arrays is None or not fits or not _packed(q, reward, done):
             return torch_target(q, reward, done, self.gamma)
         return _compiled_target(q, reward, done, self._arrays[2])
 
 
 def _compiled_smoothed(action: Tensor, noise: Tensor, std: np.ndarray, clip: np.ndarray) -> Tensor:
-    _smooth(action.numpy(), noise.numpy(), std, clip)
+    _smooth(action.data_ptr(), noise.data_ptr(), std, clip, action.shape[1], action.shape[2])
     return action
 
 
 def _compiled_target(q: Tensor, reward: Tensor, done: Tensor, gamma: np.ndarray) -> Tensor:
     out = torch.empty(reward.shape, dtype=torch.float32)
-    _target(q.numpy(), reward.numpy(), done.numpy(), gamma, out.numpy())
+    copies, rows = q.shape[0], q.shape[2]
+    _target(q.data_ptr(), reward.data_ptr(), done.data_ptr(), gamma, out.data_ptr(), copies, rows)
     return out
 
 
