@@ -1,5 +1,6 @@
-"""numba for navbench's compiled kernels (the worlds' geometry, Adam's passes): the decorators
-every kernel module uses, and how many of numba's threads a call gets.
+"""numba for navbench's compiled kernels (the worlds' geometry, Adam's passes, the learners'
+fused steps): the decorators every kernel module uses, how many of numba's threads a call gets,
+and :func:`floats_at`, for a kernel that takes a tensor by its address.
 
 Kernels compile with ``cache=True`` and numpy's error model (``x / 0`` is ``inf``, no
 exception) and without fast-math, so they do the numpy code's floating-point operations

@@ -278,7 +278,8 @@ def _same_bits(x, y):
 @pytest.mark.parametrize("members", [1, 2, 16, 32])
 def test_a_product_through_relu_or_its_backward_is_torchs(torch_threads, members):
     """The fused ReLU and ReLU's backward give ``relu_``'s and ``threshold_backward``'s numbers
-    bit for bit, -0.0 and NaN included, on one thread and spread over two (32 members)."""
+    bit for bit, a NaN bias included, on one thread and spread over two (32 members); the
+    compiled steps' signed zeros: the test after the next."""
     g = torch.Generator().manual_seed(members)
     x = torch.randn(members, 32, 128, generator=g)
     w = torch.randn(members, 128, 128, generator=g) / 128**0.5
@@ -293,16 +294,19 @@ def test_a_product_through_relu_or_its_backward_is_torchs(torch_threads, members
     raw = torch.bmm(d, w.transpose(1, 2))
     want = torch.ops.aten.threshold_backward(raw, gate, 0)
     assert _same_bits(products.product(d, w.transpose(1, 2), gate=gate), want)
-    assert any(plan is not None for plan in products._plans.values())
+    assert products.fused_steps_exact()  # both layouts ran on OpenBLAS, with the fused steps
+    assert products._plans[products._key(x, w, b, None)] is not None
+    assert products._plans[products._key(d, w.transpose(1, 2), None, None)] is not None
 
 
 def test_the_fused_steps_keep_torchs_numbers_where_the_product_is_torchs():
-    """A layout OpenBLAS does not run (a single row; a gate not packed) still goes through
-    the ReLU or its backward."""
+    """A layout OpenBLAS never runs (a bias broadcast over the members; a gate not packed)
+    still goes through the ReLU or its backward."""
     g = torch.Generator().manual_seed(5)
-    x, w = torch.randn(2, 1, 128, generator=g), torch.randn(2, 128, 128, generator=g)
-    b = torch.randn(2, 1, 128, generator=g)
+    x, w = torch.randn(2, 32, 128, generator=g), torch.randn(2, 128, 128, generator=g)
+    b = torch.randn(1, 1, 128, generator=g)  # one bias for both members: torch's product
     assert _same_bits(products.product(x, w, b, relu=True), torch.relu_(torch.baddbmm(b, x, w)))
+    assert products._plans.get(products._key(x, w, b, None), None) is None
     d = torch.randn(2, 32, 128, generator=g)
     gate = torch.randn(2, 128, 32, generator=g).transpose(1, 2)  # strided: not packed
     raw = torch.bmm(d, w.transpose(1, 2))
@@ -314,14 +318,40 @@ def test_the_fused_steps_keep_torchs_numbers_where_the_product_is_torchs():
 def test_the_compiled_relu_and_its_backward_treat_zeros_and_nan_as_torch():
     """-0.0 and NaN pass ReLU unchanged, as torch's ``relu_`` leaves them; the backward zeroes
     where the gate is +-0.0 or below and keeps a NaN gate's value, as ``threshold_backward``."""
-    from navbench.agents.common.openblas_calls import GATED, RELU, _after
+    from navbench.agents.common.openblas_calls import GATED, RELU, run_after
 
     values = torch.tensor([-0.0, 0.0, float("nan"), -1e-40, -2.0, 3.0, float("-inf"), 1e-40])
     got = values.clone()
-    _after(got.data_ptr(), 0, got.numel(), RELU)
+    run_after(got, None, RELU)
     assert _same_bits(got, torch.relu_(values.clone()))
     gate = values.flip(0).contiguous()
     grad = torch.arange(1.0, 9.0)
     got = grad.clone()
-    _after(got.data_ptr(), gate.data_ptr(), got.numel(), GATED)
+    run_after(got, gate, GATED)
     assert _same_bits(got, torch.ops.aten.threshold_backward(grad, gate, 0))
+
+
+@needs_openblas
+def test_where_the_fused_steps_differ_from_torch_torchs_operations_follow(monkeypatch):
+    """A probe that finds the compiled ReLU one ulp off refuses it; the products then run
+    without it and torch's ``relu_`` / ``threshold_backward`` follow."""
+    from navbench.agents.common import openblas_calls
+
+    real = openblas_calls.run_after
+
+    def off(values, gate, after):
+        real(values, gate, after)
+        values.view(torch.int32)[-1] += 1
+
+    monkeypatch.setattr(products, "run_after", off)
+    assert not products.fused_steps_exact.__wrapped__()
+    monkeypatch.setattr(products, "fused_steps_exact", lambda: False)
+    steps = []
+    real_run = products._run
+    monkeypatch.setattr(products, "_run", lambda *args: steps.append(args[6:]) or real_run(*args))
+    g = torch.Generator().manual_seed(8)
+    x, w = torch.randn(2, 32, 128, generator=g), torch.randn(2, 128, 128, generator=g)
+    b = torch.randn(2, 1, 128, generator=g)
+    want = torch.relu_(torch.baddbmm(b, x, w))
+    assert _same_bits(products.product(x, w, b, relu=True), want)
+    assert steps == [()]  # the product alone: no fused step

@@ -1,5 +1,7 @@
 """Replay buffers, and DL-DDPG's perturbation at insert time."""
 
+import copy
+
 import pytest
 import torch
 
@@ -91,17 +93,14 @@ def test_state_round_trip():
     assert (copy.size, copy.position) == (7, 7)
 
 
-def test_the_compiled_gather_samples_what_index_select_samples(monkeypatch):
-    import copy
-
-    import navbench.agents.common.replay as replay_module
+def test_the_compiled_gather_samples_what_index_select_samples():
 
     replay = _replay(3, 50, [0.0] * 3)
     for step in range(3):  # 60 transitions into 50 slots: the buffer has wrapped
         replay.add(*_transitions(3, 20, seed=step))
     twin = copy.deepcopy(replay)
     got = replay.sample(33)
-    monkeypatch.setattr(replay_module, "AVAILABLE", False)  # index_select's path
+    twin._gather_compiled = False  # index_select's path
     want = twin.sample(33)
     for a, b in zip(got, want, strict=True):
         assert a.shape == b.shape and a.is_contiguous() and torch.equal(a, b)
@@ -110,8 +109,6 @@ def test_the_compiled_gather_samples_what_index_select_samples(monkeypatch):
 def test_a_copied_buffer_samples_its_own_transitions():
     """The compiled gather's numpy views are the original's buffers: a deep copy makes its
     own, so transitions added to the copy are what the copy samples."""
-    import copy
-
     replay = _replay(1, 8, [0.0])
     replay.add(*_transitions(1, 8))
     replay.sample(4)  # the views exist now
@@ -121,3 +118,15 @@ def test_a_copied_buffer_samples_its_own_transitions():
     obs = twin.sample(16)[0]
     stored = {tuple(row.tolist()) for row in fresh[0][0]}
     assert all(tuple(row.tolist()) in stored for row in obs[0])
+
+
+def test_a_buffer_with_fewer_streams_than_agents_samples_as_index_select_does():
+    """The compiled gather indexes one row of draws per agent; a buffer built with one stream
+    for two agents (the old code broadcast its draws) keeps index_select's path."""
+    replay = PopulationReplay(2, 10, OBS, ACT, [torch.Generator().manual_seed(0)], [0.0, 0.0])
+    replay.add(*_transitions(2, 10))
+    twin = copy.deepcopy(replay)
+    got = replay.sample(4)
+    twin._gather_compiled = False
+    for a, b in zip(got, twin.sample(4), strict=True):
+        assert a.shape[:2] == (2, 4) and torch.equal(a, b)

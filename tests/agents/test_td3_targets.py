@@ -52,6 +52,7 @@ def test_a_layout_the_loops_do_not_take_gets_torchs_operations():
     assert got is not action and got.requires_grad
 
 
+@compiled
 def test_the_probe_refuses_loops_one_ulp_off(monkeypatch):
     real = targets._compiled_target
 

@@ -242,6 +242,12 @@ def _stacked(  # type: ignore[no-untyped-def]
 if AVAILABLE and intrinsic is not None:
     _after = _jit(_after)
 
+def run_after(values: torch.Tensor, gate: torch.Tensor | None, after: int) -> None:
+    """:func:`_after` on a packed float32 CPU tensor (its probe's entry: the products call it
+    compiled)."""
+    _after(values.data_ptr(), 0 if gate is None else gate.data_ptr(), values.numel(), after)
+
+
 #: :func:`_stacked` on one thread and spread over numba's threads (each member's product is
 #: the same one-thread call either way).
 _CALLS: tuple[Any, Any] = (

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from functools import cache
 from typing import Any
 
 import torch
@@ -39,6 +40,7 @@ from navbench.agents.common.openblas_calls import (
     RELU,
     Library,
     library,
+    run_after,
     stacked_sgemm,
 )
 from navbench.compiled import set_threads
@@ -107,10 +109,30 @@ def product(
     if _recorded is not None:
         _recorded.append((_layout(bias), _layout(out), _layout(a), _layout(b)))
     after = GATED if gate is not None else RELU if relu else AS_IS
-    return _run(lib, plan, a, b, bias, out, after, gate)  # type: ignore[arg-type]
+    if after == AS_IS or fused_steps_exact():
+        return _run(lib, plan, a, b, bias, out, after, gate)  # type: ignore[arg-type]
+    c = _run(lib, plan, a, b, bias, out)  # type: ignore[arg-type]
+    return torch.relu_(c) if gate is None else _threshold_backward(c, gate, 0, grad_input=c)
 
 
 _threshold_backward = torch.ops.aten.threshold_backward.grad_input
+
+
+@cache
+def fused_steps_exact() -> bool:
+    """Whether the compiled ReLU and ReLU's backward give torch's ``relu_`` and
+    ``threshold_backward`` bit for bit here (signed zeros, NaNs, infinities, subnormals and
+    random floats; once per process); where not, the products' results go through torch's."""
+    edges = [0.0, -0.0, float("nan"), float("inf"), float("-inf"), 1e-40, -1e-40, 2.0, -3.0]
+    values = torch.cat([torch.tensor(edges), torch.randn(119, generator=torch.Generator())])
+    gate = values.roll(5)
+    grad = torch.randn(values.numel(), generator=torch.Generator().manual_seed(1))
+    relu, gated = values.clone(), grad.clone()
+    run_after(relu, None, RELU)
+    run_after(gated, gate, GATED)
+    return _same_bits(relu, torch.relu_(values.clone())) and _same_bits(
+        gated, torch.ops.aten.threshold_backward(grad, gate, 0)
+    )
 
 
 def _packed_like(gate: Tensor, a: Tensor, b: Tensor) -> bool:

@@ -65,6 +65,8 @@ class PopulationReplay:
         self.size = 0
         self._rows = torch.arange(agents, device=self.device)[:, None]
         self._on_cpu = self.device.type == "cpu"
+        #: whether minibatches come from the compiled gather (float32 buffers on the CPU)
+        self._gather_compiled = self._on_cpu and AVAILABLE and self.obs.dtype == torch.float32
         self._arrays: tuple[np.ndarray, ...] | None = None
 
     def add(
@@ -134,7 +136,7 @@ class PopulationReplay:
         if self.size == 0:
             raise RuntimeError("sample: the replay buffer is empty")
         index = random_indices(self.generators, self.size, batch_size)
-        if self._on_cpu and AVAILABLE:
+        if self._gather_compiled and index.shape[0] == self.agents:
             return self._gathered(index)
         if not self._on_cpu:
             index = index.to(self.device)
@@ -156,11 +158,11 @@ class PopulationReplay:
     def _gathered(self, index: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
         """The rows ``index`` ``(K, B)`` of every agent's buffer, in one compiled pass (a copy:
         ``index_select``'s numbers) into fresh tensors, as :meth:`sample` returns them."""
-        agents, batch = index.shape
+        agents, batch = self.agents, index.shape[1]
         fields = (self.obs, self.action, self.reward, self.next_obs, self.done)
         if self._arrays is None:  # numpy views of the buffers (made again for a copy)
             self._arrays = tuple(f.view(agents * self.capacity, -1).numpy() for f in fields)
-        picked = tuple(torch.empty((agents, batch, *f.shape[2:])) for f in fields)
+        picked = tuple(torch.empty((agents, batch, *f.shape[2:]), dtype=f.dtype) for f in fields)
         addresses = tuple(p.data_ptr() for p in picked)
         _gather(index.numpy(), self.capacity, self._arrays, addresses)
         return picked  # type: ignore[return-value]
@@ -169,6 +171,11 @@ class PopulationReplay:
         """The state for ``copy`` and ``pickle``, without the numpy views of the buffers (a
         copy's would be arrays of their own)."""
         return {**self.__dict__, "_arrays": None}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self.__dict__.setdefault("_arrays", None)  # buffers pickled before the gather existed
+        self.__dict__.setdefault("_gather_compiled", False)
 
     def state_dict(self) -> dict[str, object]:
         """Contents and write position (tensors and ints)."""

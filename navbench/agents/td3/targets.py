@@ -82,7 +82,9 @@ def _target(q, reward, done, gamma, out, copies, rows):  # type: ignore[no-untyp
 
 class TD3Targets:
     """The two passes for agents with smoothing std, clip and discount ``(K,)`` each: compiled
-    where every tensor is a float32 CPU one and :func:`matches_torch`, else torch's."""
+    where :func:`matches_torch` and the call's tensors are packed float32 CPU ones without a
+    gradient, of the shapes the loops index (``(K, B, A)`` actions and noise; ``(copies, K, B)``
+    values with ``(K, B)`` rewards and flags), else torch's operations."""
 
     def __init__(self, std: Tensor, clip: Tensor, gamma: Tensor) -> None:
         self.std, self.clip = std.view(-1, 1, 1), clip.view(-1, 1, 1)
@@ -98,14 +100,16 @@ class TD3Targets:
     def smoothed(self, action: Tensor, noise: Tensor) -> Tensor:
         """The smoothed target actions (:func:`torch_smoothed`); ``action``, the target actor's
         fresh output, may be overwritten."""
-        fits = action.shape == noise.shape and action.shape[0] == self.std.shape[0]
+        fits = action.dim() == 3 and action.shape == noise.shape
+        fits = fits and action.shape[0] == self.std.shape[0]
         if self._arrays is None or not fits or not _packed(action, noise):
             return torch_smoothed(action, noise, self.std, self.clip)
         return _compiled_smoothed(action, noise, *self._arrays[:2])
 
     def target(self, q: Tensor, reward: Tensor, done: Tensor) -> Tensor:
         """The critics' target ``(K, B)`` (:func:`torch_target`) for ``q`` ``(copies, K, B)``."""
-        fits = q.shape[1:] == reward.shape == done.shape and q.shape[1] == self.gamma.shape[0]
+        fits = q.dim() == 3 and q.shape[0] >= 1 and q.shape[1:] == reward.shape == done.shape
+        fits = fits and q.shape[1] == self.gamma.shape[0]
         if self._arrays is None or not fits or not _packed(q, reward, done):
             return torch_target(q, reward, done, self.gamma)
         return _compiled_target(q, reward, done, self._arrays[2])
@@ -139,7 +143,7 @@ def matches_torch() -> bool:
     if not AVAILABLE:
         return False
     g = torch.Generator().manual_seed(0)
-    std, clip, gamma = torch.tensor([0.2, 0.0, 1.5]), torch.tensor([0.5, 0.3, 0.1]), torch.rand(3)
+    std, clip, gamma = torch.tensor([0.2, 0.0, 1.5]), torch.tensor([0.5, 0.3, 0.0]), torch.rand(3)
     action = torch.rand(3, 64, 2, generator=g) * 2.2 - 1.1
     noise = torch.randn(3, 64, 2, generator=g)
     noise[:, :4] = torch.tensor([[2.5, -2.5], [-0.0, 0.0], [float("nan"), 1.0], [5.0, -5.0]])
