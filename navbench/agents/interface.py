@@ -13,7 +13,7 @@ An agent's deterministic policy is an :class:`ActorArchitecture` plus its weight
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
 
@@ -101,9 +101,10 @@ class Population(Protocol):
         """Whether learning has started (enough transitions stored)."""
         ...
 
-    def learn(self) -> dict[str, Tensor] | None:
+    def learn(self) -> Mapping[str, Tensor] | None:
         """This step's gradient updates, if learning has started; per-agent diagnostics
-        ``(K,)`` of the last one (None before learning starts)."""
+        ``(K,)`` of the last one, by name (a ``dict``, or any mapping; None before learning
+        starts)."""
         ...
 
     @property

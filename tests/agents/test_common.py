@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from navbench.agents.common.adam import _TINY, FLUSH_EVERY, StackedAdam, flat_view
-from navbench.agents.common.critic import fit_critics
+from navbench.agents.common.critic import fit_critics, td_loss
 from navbench.agents.common.networks import StackedMLP, critic_input, per_member, soft_update
 from navbench.agents.common.seeding import agent_streams
 
@@ -81,7 +81,7 @@ def test_fit_critics_is_autograd_and_textbook_adam_bit_for_bit():
     expected = _autograd_adam_critics(critic, lr, obs, action, target, copies, steps=6)
     opt = StackedAdam(critic.parameters(), lr)
     for _ in range(6):
-        loss = fit_critics(critic, opt, obs, action, target, copies)
+        loss = td_loss(fit_critics(critic, opt, obs, action, target, copies))
     assert loss.shape == (copies, k)
     assert any(bool((v == 0).any()) for v in opt.exp_avg_sq)
     for mine, theirs in zip(critic.parameters(), expected, strict=True):

@@ -27,11 +27,18 @@ def fit_critics(
     copies: int,
 ) -> Tensor:
     """One Adam step of the critics towards ``target`` on ``(obs, action)`` (``(K, B, ...)``);
-    returns the loss of each critic of each agent, ``(copies, K)`` (squared TD error)."""
+    returns each critic's TD errors ``Q_j - y``, ``(copies, K, B)`` (:func:`td_loss` makes
+    their loss)."""
     agents, batch = target.shape
     q, tape = critic.forward_taped(critic_input(obs, action, copies))
     error = q.view(copies, agents, batch) - target
     grad_q = (error * (2.0 / batch)).view(copies * agents, batch, 1)
     critic.backward(tape, grad_q, optimizer.grads)
     optimizer.step()
+    return error
+
+
+def td_loss(error: Tensor) -> Tensor:
+    """The loss of each critic of each agent, ``(copies, K)``, for TD errors ``(copies, K, B)``:
+    the mean squared error over the batch."""
     return (error**2).mean(dim=2)

@@ -242,6 +242,7 @@ def _stacked(  # type: ignore[no-untyped-def]
 if AVAILABLE and intrinsic is not None:
     _after = _jit(_after)
 
+
 def run_after(values: torch.Tensor, gate: torch.Tensor | None, after: int) -> None:
     """:func:`_after` on a packed float32 CPU tensor (its probe's entry: the products call it
     compiled)."""

@@ -7,7 +7,7 @@ noise and its minibatch indices from its own generator.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -199,8 +199,8 @@ class PopulationReplay:
 
 
 def replay_updates(
-    replay: PopulationReplay, config: Any, update: Callable[[Any], dict[str, Tensor]]
-) -> dict[str, Tensor] | None:
+    replay: PopulationReplay, config: Any, update: Callable[[Any], Mapping[str, Tensor]]
+) -> Mapping[str, Tensor] | None:
     """``config.updates_per_step`` calls of ``update`` on fresh minibatches of
     ``config.batch_size``, once learning has started (``config.learning_starts``); returns the
     last call's diagnostics (None before learning starts)."""

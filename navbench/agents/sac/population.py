@@ -34,7 +34,7 @@ from torch.nn.functional import softplus
 from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
-from navbench.agents.common.critic import fit_critics
+from navbench.agents.common.critic import fit_critics, td_loss
 from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.networks import (
     StackedMLP,
@@ -195,7 +195,8 @@ class SACPopulation:
             target = reward + self._gamma * (1.0 - done) * soft_value
 
         with phase("critic update"):
-            critic_loss = fit_critics(self.critic, self.critic_opt, obs, action, target, N_CRITICS)
+            errors = fit_critics(self.critic, self.critic_opt, obs, action, target, N_CRITICS)
+            critic_loss = td_loss(errors)
 
         with phase("actor update"):
             actor_loss, log_prob = self.improve_actor(obs, alpha)

@@ -21,7 +21,7 @@ targets are its own. One update, for every agent k at once, reads:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
 import torch
@@ -30,7 +30,8 @@ from torch import Tensor
 from navbench.agents.common.acting import standard_normal, uniform_actions
 from navbench.agents.common.adam import StackedAdam
 from navbench.agents.common.config import per_agent_tensor, shared_config
-from navbench.agents.common.critic import fit_critics
+from navbench.agents.common.critic import fit_critics, td_loss
+from navbench.agents.common.diagnostics import Diagnostics
 from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.networks import (
     StackedMLP,
@@ -159,11 +160,11 @@ class TD3Population:
         return critic_values(critic, obs, action, self.n_critics)
 
     @without_grad  # every gradient here is computed by hand
-    def update(self, batch: tuple[Tensor, Tensor, Tensor, Tensor, Tensor]) -> dict[str, Tensor]:
+    def update(self, batch: tuple[Tensor, Tensor, Tensor, Tensor, Tensor]) -> Diagnostics:
         """One TD3 update of every agent on ``batch = (s, a, r, s', done)`` (``(K, B, ...)``).
 
-        Returns per-agent diagnostics ``(K,)``: ``critic_loss`` (summed over the critics) and, on
-        delayed steps, ``actor_loss``.
+        Returns per-agent diagnostics ``(K,)``: ``critic_loss`` (summed over the critics; made
+        when first read) and, on delayed steps, ``actor_loss``.
         """
         obs, action, reward, next_obs, done = batch
         with phase("critic update"):
@@ -176,10 +177,8 @@ class TD3Population:
             target = self._targets.target(next_q, reward, done)  # r + gamma (1 - d) min_j Q'_j
 
         with phase("critic update"):
-            critic_loss = fit_critics(
-                self.critic, self.critic_opt, obs, action, target, self.n_critics
-            )  # (n_critics, K)
-        stats = {"critic_loss": critic_loss.sum(dim=0)}
+            errors = fit_critics(self.critic, self.critic_opt, obs, action, target, self.n_critics)
+        stats = Diagnostics(critic_loss=lambda: td_loss(errors).sum(dim=0))  # made when read
 
         self.updates += 1
         if self.updates % self.config.policy_delay == 0:
@@ -209,7 +208,7 @@ class TD3Population:
         lerp_toward(self.actor_target, self.actor, actor_rate)
         lerp_toward(self.critic_target, self.critic, critic_rate)
 
-    def learn(self) -> dict[str, Tensor] | None:
+    def learn(self) -> Mapping[str, Tensor] | None:
         """``updates_per_step`` updates on fresh minibatches, if learning has started; returns
         the last update's diagnostics (None before learning starts)."""
         return replay_updates(self.replay, self.config, self.update)
