@@ -83,7 +83,8 @@ def column_product(x: Tensor, w: np.ndarray, b: np.ndarray) -> Tensor:
     ``(S, 1, c)`` as numpy views (kept by the caller: converting costs more than the sums)."""
     out = np.empty((x.shape[0], x.shape[1], w.shape[2]), dtype=np.float32)
     multiply_adds = x.shape[1] * x.shape[2] * w.shape[2]  # per member
-    _one_column(x.detach().numpy(), w, b, out, multiply_adds >= TORCH_LOOP_BELOW)
+    inputs = x.detach().numpy() if x.requires_grad else x.numpy()  # detach: a new tensor
+    _one_column(inputs, w, b, out, multiply_adds >= TORCH_LOOP_BELOW)
     return torch.from_numpy(out)
 
 
