@@ -21,7 +21,10 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency; numpy's code is the fallback
     numba, njit, prange = None, None, range
 
-AVAILABLE = njit is not None
+#: Whether kernels compile: numba installed and not told to run them as Python
+#: (``NUMBA_DISABLE_JIT=1``, a debugging switch: the kernels' intrinsics cannot run as Python,
+#: so every caller then takes its numpy or torch code, as without numba).
+AVAILABLE = njit is not None and not numba.config.DISABLE_JIT
 _jit: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="numpy")
 # the per-point loops, spread over numba's threads (each point's numbers are the same whichever
 # thread computes them)

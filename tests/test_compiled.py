@@ -53,6 +53,26 @@ def test_an_env_runs_in_a_forked_child_of_a_process_that_imported_navbench():
     assert done.returncode == 0 and done.stdout.split("\n")[-2] == "(2, 16)", done.stderr
 
 
+def test_training_runs_with_numbas_jit_disabled():
+    """``NUMBA_DISABLE_JIT=1`` (numba's debugging switch) leaves kernels as Python, which cannot
+    call their intrinsics (Adam's fused multiply-add, a tensor's address): every caller then
+    takes its numpy or torch code, and a TD3 and a SAC population train (this crashed in Adam's
+    probe before)."""
+    script = (
+        "from navbench.compiled import AVAILABLE\n"
+        "from navbench.bench.train import _trainer\n"
+        "for algo in ('td3', 'sac'):\n"
+        "    trainer = _trainer(algo, 2, 150, 0)\n"
+        "    for _ in range(3):\n"
+        "        trainer.step()\n"
+        "print(AVAILABLE, trainer.population.updates > 0)\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split("\n")[-2] == "False True"
+
+
 KERNELS = """
 from navbench.compiled import _jit, _loop, prange, spread
 
