@@ -19,6 +19,10 @@ which keep torch's. Each
 member's product is its own single-threaded ``sgemm``, so a member's numbers never depend on
 the stack around it or on the thread count.
 
+A hidden layer's ReLU, or in the backward ReLU's gate, can run in the product's own compiled
+call (``relu=``, ``gate=`` of :func:`product`): exact steps, checked once per process against
+torch's ``relu_`` and ``threshold_backward`` (:func:`fused_steps_exact`).
+
 ``NAVBENCH_BLAS=torch`` keeps every product on torch; ``NAVBENCH_BLAS=openblas`` tries
 OpenBLAS on any AVX-512 CPU, Intel's too (the probes still decide). :func:`kernels` says
 what runs.
