@@ -119,3 +119,6 @@ if numba is not None:
             return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
 
         return sig, codegen
+
+else:  # pragma: no cover - numba is a dependency; without it no kernel runs
+    floats_at = None

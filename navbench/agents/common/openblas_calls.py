@@ -27,10 +27,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from navbench.compiled import AVAILABLE, _jit, prange, spread
-
-if AVAILABLE:
-    from navbench.compiled import floats_at
+from navbench.compiled import AVAILABLE, _jit, floats_at, prange, spread
 from navbench.cpu import cpu_info
 
 try:
@@ -84,7 +81,9 @@ def library() -> Library | None:
     had loaded it already)."""
     setting = os.environ.get("NAVBENCH_BLAS", "auto").lower()
     capability = torch.backends.cpu.get_cpu_capability()
-    if not _compiled() or not wanted(cpu_info()["vendor"], capability, setting):
+    if intrinsic is None or not AVAILABLE:  # no compiled calls (AVAILABLE: see compiled.py)
+        return None
+    if not wanted(cpu_info()["vendor"], capability, setting):
         return None
     path = _library_path()
     if path is None:
@@ -115,16 +114,6 @@ def library() -> Library | None:
     if None in addresses:  # pragma: no cover - a symbol ctypes found has an address
         return None
     return Library(*addresses, f"OpenBLAS {version} {core} (scipy-openblas32)", lib)  # type: ignore[arg-type]
-
-
-def _compiled() -> bool:
-    """Whether the compiled calls can run: numba and llvmlite present, and numba compiling
-    (``NUMBA_DISABLE_JIT=1`` leaves Python functions, which cannot call an intrinsic)."""
-    if intrinsic is None or not AVAILABLE:
-        return False
-    import numba
-
-    return not numba.config.DISABLE_JIT
 
 
 if intrinsic is not None:

@@ -58,6 +58,7 @@ SPREAD_MIN_MULTIPLY_ADDS = 1 << 21
 _NO_TRANS, _TRANS = 111, 112
 #: OpenBLAS's sizes and offsets are 32-bit integers (scipy-openblas32).
 _BLASINT_END = 1 << 31
+_F32 = torch.float32
 
 #: A layout as the floor records it: shape and strides (None: no such operand).
 Layout = tuple[tuple[int, ...], tuple[int, ...]] | None
@@ -147,9 +148,6 @@ def _packed_like(gate: Tensor, a: Tensor, b: Tensor) -> bool:
         and gate.shape == (*a.shape[:2], b.shape[-1])
         and gate.is_contiguous()
     )
-
-
-_F32 = torch.float32
 
 
 def _key(a: Tensor, b: Tensor, bias: Tensor | None, out: Tensor | None) -> tuple[Any, ...] | None:

@@ -16,10 +16,7 @@ from torch import Tensor
 
 from navbench.agents.common.acting import random_indices
 from navbench.agents.common.replay_noise import ReplayNoise
-from navbench.compiled import AVAILABLE, _jit
-
-if AVAILABLE:
-    from navbench.compiled import floats_at
+from navbench.compiled import AVAILABLE, _jit, floats_at
 from navbench.profiling import phase
 
 

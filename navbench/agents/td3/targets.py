@@ -25,10 +25,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from navbench.compiled import AVAILABLE, _jit
-
-if AVAILABLE:
-    from navbench.compiled import floats_at
+from navbench.compiled import AVAILABLE, _jit, floats_at
 
 
 def torch_smoothed(action: Tensor, noise: Tensor, std: Tensor, clip: Tensor) -> Tensor:
@@ -75,8 +72,8 @@ def _target(q, reward, done, gamma, out, copies, rows):  # type: ignore[no-untyp
             least = values[i]
             for j in range(1, copies):
                 v = values[j * agents * rows + i]
-                if v < least or v != v:
-                    least = v if least == least else least
+                if least == least and (v < least or v != v):  # a NaN stays once it is in
+                    least = v
             y[i] = r[i] + gamma[k] * (one - d[i]) * least
 
 
