@@ -18,15 +18,17 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
+from typing import Any
 
 import torch
 from torch import Tensor
 
 from navbench.agents.common.adam import spread_over
+from navbench.agents.common.forward_chain import ForwardChain, chain_key, make_chain
 from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
 from navbench.agents.common.one_column import COLUMNS, affine
-from navbench.agents.common.openblas_products import product
+from navbench.agents.common.openblas_products import product, recording_products
 
 
 class StackedMLP:
@@ -81,10 +83,25 @@ class StackedMLP:
                 offset += size
         #: each weight's transpose (a view: it follows the weights' in-place updates)
         self.weights_t = [w.transpose(1, 2) for w in self.weights]
-        #: a narrow last layer's weights and biases as numpy views, for the compiled sums
+        self._views()
+
+    def _views(self) -> None:
+        """What is made from the parameters' addresses: a narrow last layer's weights and
+        biases as numpy views (for the compiled sums), and no forward chains yet (made per
+        input layout, :mod:`~navbench.agents.common.forward_chain`)."""
         w, b = self.weights[-1], self.biases[-1]
         numpy_views = w.shape[-1] <= COLUMNS and w.is_cpu and w.dtype == torch.float32
         self._column = (w.detach().numpy(), b.detach().numpy()) if numpy_views else None
+        self._chains: dict[tuple[Any, ...], ForwardChain | None] = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The state for ``copy`` and ``pickle``: without what holds the parameters'
+        addresses (a copy's would be the original's), made again for the copy."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_column", "_chains")}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._views()
 
     def parameters(self) -> list[Tensor]:
         """Weights and biases, layer by layer: ``[W0, b0, W1, b1, ...]``."""
@@ -93,9 +110,30 @@ class StackedMLP:
     def __call__(self, x: Tensor, first: int | None = None) -> Tensor:
         """Outputs ``(members, batch, sizes[-1])``; with ``first``, only members
         ``0 .. first - 1`` are evaluated (``x`` then holds ``first`` members)."""
-        for layer in range(len(self.weights)):
-            x = self._layer(layer, x, first)
+        chained = self._chained(x, first)
+        if chained is not None:
+            x = chained[-1]
+        else:
+            for layer in range(len(self.weights)):
+                x = self._layer(layer, x, first)
         return torch.tanh(x) if self.tanh else x
+
+    def _chained(self, x: Tensor, first: int | None) -> list[Tensor] | None:
+        """Every layer's output by one compiled call (:class:`ForwardChain`, the same numbers
+        as :meth:`_layer`'s), or None where this pass cannot take one: gradients recorded, the
+        floor recording products, or a layer that runs otherwise."""
+        if (torch.is_grad_enabled() and self.weights[0].requires_grad) or recording_products():
+            return None
+        key = chain_key(x, first)
+        if key is None:
+            return None
+        chain = self._chains.get(key, ())
+        if chain == ():
+            w, b = self.weights, self.biases
+            if first is not None:
+                w, b = [p[:first] for p in w], [p[:first] for p in b]
+            chain = self._chains[key] = make_chain(w, b, x)
+        return None if chain is None else chain.run(x)
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
         """``relu(b + x W)`` of a hidden ``layer``, ``b + x W`` of the last (``torch.baddbmm``'s
@@ -115,10 +153,14 @@ class StackedMLP:
     def forward_taped(self, x: Tensor, first: int | None = None) -> tuple[Tensor, Tape]:
         """The outputs of :meth:`__call__` (no autograd graph) and the :class:`Tape` that
         :meth:`backward` needs."""
-        inputs = []
-        for layer in range(len(self.weights)):
-            inputs.append(x)
-            x = self._layer(layer, x, first)
+        chained = self._chained(x, first)
+        if chained is not None:
+            inputs, x = [x, *chained[:-1]], chained[-1]
+        else:
+            inputs = []
+            for layer in range(len(self.weights)):
+                inputs.append(x)
+                x = self._layer(layer, x, first)
         out = torch.tanh(x) if self.tanh else x
         return out, Tape(inputs, out, first)
 

@@ -96,12 +96,7 @@ def product(
     at 0 (zero where ``gate <= 0``): in the same compiled call on OpenBLAS (exact elementwise
     steps, so the numbers are torch's either way)."""
     lib = library()
-    key = None if lib is None else _key(a, b, bias, out)
-    plan = None
-    if key is not None:
-        plan = _plans.get(key, ())
-        if plan == ():
-            plan = _plans[key] = _plan(lib, a, b, bias, out)  # type: ignore[arg-type]
+    plan = None if lib is None else plan_of(a, b, bias, out)
     if plan is not None and gate is not None and not _packed_like(gate, a, b):
         plan = None
     if plan is None:
@@ -121,6 +116,31 @@ def product(
 
 
 _threshold_backward = torch.ops.aten.threshold_backward.grad_input
+
+
+def plan_of(
+    a: Tensor, b: Tensor, bias: Tensor | None = None, out: Tensor | None = None
+) -> tuple[int, ...] | None:
+    """The sizes, flags and strides of the OpenBLAS call that :func:`product` makes for these
+    operands (``(trans_a, trans_b, rows, cols, inner, lda, stride_a, ldb, stride_b,
+    stride_bias)``, strides in floats), decided once per process and layout; None where it
+    runs torch's product."""
+    lib = library()
+    key = None if lib is None else _key(a, b, bias, out)
+    if key is None:
+        return None
+    plan = _plans.get(key, ())
+    if plan == ():
+        plan = _plans[key] = _plan(lib, a, b, bias, out)  # type: ignore[arg-type]
+    return plan  # type: ignore[return-value]
+
+
+def spread_threads(members: int, multiply_adds: int) -> int:
+    """How many of torch's threads a stack of ``members`` products of ``multiply_adds`` in all
+    spreads its members over (1: one call on this thread)."""
+    if members > 1 and multiply_adds >= SPREAD_MIN_MULTIPLY_ADDS:
+        return min(torch.get_num_threads(), members)
+    return 1
 
 
 @cache
@@ -186,6 +206,12 @@ def recording() -> Iterator[list[tuple[Layout, Layout, Layout, Layout]]]:
         yield layouts
     finally:
         _recorded = None
+
+
+def recording_products() -> bool:
+    """Whether :func:`recording` is recording products now (a caller that would make
+    OpenBLAS calls of its own then goes through :func:`product`)."""
+    return _recorded is not None
 
 
 def probing() -> bool:
@@ -290,11 +316,9 @@ def _run(
     ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias = plan
     members = a.shape[0]
     c = torch.empty(members, rows, cols, dtype=torch.float32) if out is None else out
-    threads = 1
-    if members > 1 and members * rows * cols * inner >= SPREAD_MIN_MULTIPLY_ADDS:
-        threads = min(torch.get_num_threads(), members)
-        if threads > 1:
-            set_threads(threads)
+    threads = spread_threads(members, members * rows * cols * inner)
+    if threads > 1:
+        set_threads(threads)
     stacked_sgemm(
         lib, ta, tb, rows, cols, inner, a.data_ptr(), lda, stride_a, b.data_ptr(), ldb,
         stride_b, 0 if bias is None else bias.data_ptr(), stride_bias, c.data_ptr(), members,

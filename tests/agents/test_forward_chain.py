@@ -1,0 +1,127 @@
+"""A stacked MLP's forward pass as one compiled call gives the layer-by-layer pass's numbers,
+and is taken only where every layer's call is one the products would make."""
+
+import copy
+
+import pytest
+import torch
+
+import navbench.agents.common.openblas_products as products
+from navbench.agents.common.forward_chain import make_chain
+from navbench.agents.common.networks import StackedMLP
+from navbench.bench.floor import record_products
+from navbench.compiled import launch_threads
+
+needs_openblas = pytest.mark.skipif(
+    products.library() is None,
+    reason="OpenBLAS's AVX-512 kernels are not used on this CPU (no AVX-512, or an Intel CPU)",
+)
+
+
+@pytest.fixture
+def one_thread():
+    before = torch.get_num_threads()
+    launch_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _stack(members, sizes, tanh=False):
+    generators = [torch.Generator().manual_seed(7 + m) for m in range(members)]
+    return StackedMLP(members, sizes, generators, tanh=tanh)
+
+
+def _layer_by_layer(net, x, first=None):
+    with torch.no_grad():
+        outputs = []
+        for layer in range(len(net.weights)):
+            x = net._layer(layer, x, first)
+            outputs.append(x)
+    return outputs
+
+
+@needs_openblas
+@pytest.mark.parametrize(
+    ("members", "batch", "sizes", "tanh"),
+    [
+        (2, 32, (18, 128, 128, 1), False),  # a TD3 agent's twin critics
+        (1, 128, (16, 128, 128, 2), True),  # an actor at the paper run's batch
+        (16, 32, (18, 128, 128, 1), False),  # eight agents' critics
+        (3, 64, (10, 64, 96, 64, 2), False),  # three hidden layers
+    ],
+)
+def test_a_chained_pass_is_the_layer_by_layer_pass_bit_for_bit(
+    one_thread, members, batch, sizes, tanh
+):
+    net = _stack(members, sizes, tanh)
+    x = torch.randn(members, batch, sizes[0], generator=torch.Generator().manual_seed(1))
+    want = _layer_by_layer(net, x)
+    with torch.no_grad():
+        out = net(x)
+        taped, tape = net.forward_taped(x)
+    assert [chain is not None for chain in net._chains.values()] == [True]
+    last = torch.tanh(want[-1]) if tanh else want[-1]
+    assert torch.equal(out, last) and torch.equal(taped, last)
+    for got, expected in zip(tape.inputs, [x, *want[:-1]], strict=True):
+        assert torch.equal(got, expected)
+
+
+@needs_openblas
+def test_a_chain_of_the_first_members_is_theirs(one_thread):
+    net = _stack(4, (18, 128, 128, 1))
+    x = torch.randn(2, 32, 18, generator=torch.Generator().manual_seed(2))
+    with torch.no_grad():
+        got, _ = net.forward_taped(x, first=2)
+    assert torch.equal(got, _layer_by_layer(net, x, first=2)[-1])
+    assert next(iter(net._chains))[3] == 2  # its own chain, keyed by the members evaluated
+
+
+@needs_openblas
+def test_a_pass_with_a_layer_on_torch_is_not_chained(one_thread):
+    """Single rows (acting) take torch's matrix-vector product: no chain, the same numbers."""
+    net = _stack(1, (16, 128, 128, 2), tanh=True)
+    x = torch.randn(1, 1, 16)
+    assert products.plan_of(torch.empty(1, 1, 128), net.weights[1].detach()) is None
+    with torch.no_grad():
+        assert torch.equal(net(x), torch.tanh(_layer_by_layer(net, x)[-1]))
+    assert list(net._chains.values()) == [None]
+
+
+def test_no_chain_where_products_run_torchs(monkeypatch):
+    monkeypatch.setattr(products, "library", lambda: None)
+    net = _stack(2, (18, 128, 128, 1))
+    assert make_chain(net.weights, net.biases, torch.randn(2, 32, 18)) is None
+
+
+def test_a_pass_autograd_records_is_not_chained():
+    net = _stack(2, (18, 128, 128, 1))
+    x = torch.randn(2, 32, 18)
+    out = net(x)
+    assert out.requires_grad and out.grad_fn is not None
+    assert net._chains == {}
+
+
+@needs_openblas
+def test_the_floor_still_sees_a_chained_pass_products(one_thread):
+    """While the floor records, passes go layer by layer, so it counts their products."""
+    net = _stack(2, (18, 128, 128, 1))
+    x = torch.randn(2, 32, 18)
+    with torch.no_grad():
+        net(x)  # the chain is made
+        recorded = record_products(lambda: net(x))
+    assert sum(p.op is products.replay for p in recorded) == 2  # the two hidden layers
+
+
+def test_a_copied_network_computes_with_its_own_weights(one_thread):
+    """A deep copy's passes read the copy's parameters, not the original's (the chains hold
+    the weights' addresses, and the narrow last layer numpy views of them: both made again)."""
+    net = _stack(2, (18, 128, 128, 1))
+    x = torch.randn(2, 32, 18)
+    with torch.no_grad():
+        net(x)
+        twin = copy.deepcopy(net)
+        twin.flat.mul_(0.5)
+        want = torch.baddbmm(twin.biases[2], _layer_by_layer(twin, x)[1], twin.weights[2])
+        assert torch.equal(twin(x), want)
+        assert not torch.equal(net(x), want)
