@@ -23,8 +23,10 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from navbench.agents.common import backward_chain, forward_chain
 from navbench.agents.common.adam import spread_over
-from navbench.agents.common.forward_chain import ForwardChain, chain_key, make_chain
+from navbench.agents.common.call_chain import Chain
+from navbench.agents.common.forward_chain import chain_key
 from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
 from navbench.agents.common.one_column import COLUMNS, affine
@@ -92,7 +94,7 @@ class StackedMLP:
         w, b = self.weights[-1], self.biases[-1]
         numpy_views = w.shape[-1] <= COLUMNS and w.is_cpu and w.dtype == torch.float32
         self._column = (w.detach().numpy(), b.detach().numpy()) if numpy_views else None
-        self._chains: dict[tuple[Any, ...], ForwardChain | None] = {}
+        self._chains: dict[tuple[Any, ...], Chain | None] = {}
 
     def __getstate__(self) -> dict[str, Any]:
         """The state for ``copy`` and ``pickle``: without what holds the parameters'
@@ -110,7 +112,7 @@ class StackedMLP:
     def __call__(self, x: Tensor, first: int | None = None) -> Tensor:
         """Outputs ``(members, batch, sizes[-1])``; with ``first``, only members
         ``0 .. first - 1`` are evaluated (``x`` then holds ``first`` members)."""
-        chained = self._chained(x, first)
+        chained, _ = self._chained(x, first)
         if chained is not None:
             x = chained[-1]
         else:
@@ -118,22 +120,52 @@ class StackedMLP:
                 x = self._layer(layer, x, first)
         return torch.tanh(x) if self.tanh else x
 
-    def _chained(self, x: Tensor, first: int | None) -> list[Tensor] | None:
-        """Every layer's output by one compiled call (:class:`ForwardChain`, the same numbers
-        as :meth:`_layer`'s), or None where this pass cannot take one: gradients recorded, the
-        floor recording products, or a layer that runs otherwise."""
+    def _chained(self, x: Tensor, first: int | None) -> tuple[list[Tensor] | None, Any]:
+        """Every layer's output by one compiled call (:mod:`~navbench.agents.common.
+        forward_chain`: the same numbers as :meth:`_layer`'s) and the input layout's key, or
+        ``(None, None)`` where this pass cannot take one: gradients recorded, the floor
+        recording products, or a layer that runs otherwise."""
         if (torch.is_grad_enabled() and self.weights[0].requires_grad) or recording_products():
-            return None
+            return None, None
         key = chain_key(x, first)
         if key is None:
-            return None
+            return None, None
         chain = self._chains.get(key, ())
         if chain == ():
             w, b = self.weights, self.biases
             if first is not None:
                 w, b = [p[:first] for p in w], [p[:first] for p in b]
-            chain = self._chains[key] = make_chain(w, b, x)
-        return None if chain is None else chain.run(x)
+            chain = self._chains[key] = forward_chain.make_chain(w, b, x)
+        return (None, None) if chain is None else (chain.run((x.data_ptr(),)), key)
+
+    def _backward_chained(
+        self, tape: Tape, d: Tensor, grads: Sequence[Tensor] | None, input_grad: bool
+    ) -> list[Tensor] | None:
+        """The backward through the hidden layers by one compiled call
+        (:mod:`~navbench.agents.common.backward_chain`: the same numbers as the layer-by-layer
+        pass's), from ``d``, the gradient of the top hidden layer's output; returns each
+        layer's input gradient from the top down, or None where it cannot run so (the tape not
+        from a chained forward pass, the floor recording products, a step that runs
+        otherwise)."""
+        hidden = len(self.weights) - 1
+        if tape.chain is None or hidden < 1 or recording_products():
+            return None
+        key = (tape.chain, d.shape, d.stride(), d.data_ptr() % 64, input_grad,
+               backward_chain.grads_key(grads, 2 * hidden))  # fmt: skip
+        chain = self._chains.get(key, ())
+        if chain == ():
+            w_t = self.weights_t[:hidden]
+            if tape.first is not None:
+                w_t = [w[: tape.first] for w in w_t]
+            inputs = tape.inputs[:hidden]
+            chain = self._chains[key] = backward_chain.make_chain(inputs, w_t, d, grads, input_grad)
+        if chain is None:
+            return None
+        table = [x.data_ptr() for x in tape.inputs[:hidden]]
+        table.append(d.data_ptr())
+        if grads is not None:
+            table += [g.data_ptr() for g in grads[: 2 * hidden]]
+        return chain.run(tuple(table))
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
         """``relu(b + x W)`` of a hidden ``layer``, ``b + x W`` of the last (``torch.baddbmm``'s
@@ -153,7 +185,7 @@ class StackedMLP:
     def forward_taped(self, x: Tensor, first: int | None = None) -> tuple[Tensor, Tape]:
         """The outputs of :meth:`__call__` (no autograd graph) and the :class:`Tape` that
         :meth:`backward` needs."""
-        chained = self._chained(x, first)
+        chained, key = self._chained(x, first)
         if chained is not None:
             inputs, x = [x, *chained[:-1]], chained[-1]
         else:
@@ -162,7 +194,7 @@ class StackedMLP:
                 inputs.append(x)
                 x = self._layer(layer, x, first)
         out = torch.tanh(x) if self.tanh else x
-        return out, Tape(inputs, out, first)
+        return out, Tape(inputs, out, first, key)
 
     @without_grad
     def backward(
@@ -176,13 +208,17 @@ class StackedMLP:
         the pass recorded in ``tape``.
 
         Writes d loss / d parameter into ``grads`` (matching :meth:`parameters`; None skips
-        them) and returns d loss / d input if ``input_grad``. The numbers are autograd's, without
-        building a graph: its operations, or for a narrow output the forms of
-        :mod:`~navbench.agents.common.narrow_grads`, checked on a probe to equal them.
-        """
+        them) and returns d loss / d input if ``input_grad`` (else None). The numbers are
+        autograd's, without building a graph: its operations, or for a narrow output the forms
+        of :mod:`~navbench.agents.common.narrow_grads`, checked on a probe to equal them (the
+        hidden layers' steps in one compiled call where they can:
+        :mod:`~navbench.agents.common.backward_chain`)."""
         d = torch.ops.aten.tanh_backward(grad_output, tape.output) if self.tanh else grad_output
-        d_input = None
         for layer in reversed(range(len(self.weights))):
+            if layer == len(self.weights) - 2:  # below the last layer: the hidden layers
+                chained = self._backward_chained(tape, d, grads, input_grad)
+                if chained is not None:
+                    return chained[-1] if input_grad else None
             x = tape.inputs[layer]
             if grads is not None:
                 weight_grad(x, d, grads[2 * layer])
@@ -192,8 +228,8 @@ class StackedMLP:
             w_t = self.weights_t[layer]
             w_t = w_t if tape.first is None else w_t[: tape.first]
             # below the first layer, through the ReLU whose output x is (ReLU's backward)
-            d = d_input = input_grad_of(d, w_t, gate=x if layer > 0 else None)
-        return d_input
+            d = input_grad_of(d, w_t, gate=x if layer > 0 else None)
+        return d if input_grad else None
 
     def clone(self) -> StackedMLP:
         """An independent copy (e.g. a target network), without gradients."""
@@ -210,11 +246,14 @@ class StackedMLP:
 @dataclass
 class Tape:
     """What :meth:`StackedMLP.backward` needs from a forward pass: each layer's input, the
-    output, and the ``first`` members evaluated (None: all)."""
+    output, the ``first`` members evaluated (None: all), and the key of the forward chain
+    that made it (None: made layer by layer; a chain's hidden outputs are fresh packed
+    tensors, so its backward can be chained too)."""
 
     inputs: list[Tensor]
     output: Tensor
     first: int | None
+    chain: Any = None
 
 
 def flat_size(members: int, sizes: Sequence[int]) -> int:

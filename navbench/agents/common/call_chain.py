@@ -1,0 +1,147 @@
+"""A run of a stacked MLP's calls -- OpenBLAS products, the narrow layer's loop, bias-gradient
+sums -- made from one compiled function: the same calls with the same arguments as made one by
+one from Python, so the same numbers, without the Python between them.
+
+A :class:`Chain` is a program of rows (int64), one call each, prepared once for one layout of
+its operands (:mod:`~navbench.agents.common.forward_chain` and
+:mod:`~navbench.agents.common.backward_chain` make them). A row's operands are addresses: a
+weight's, fixed in the row (valid while the network's storage is), or an entry of the table of
+addresses the caller passes at each run (the inputs, the gradient buffers, fresh outputs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from navbench.agents.common import openblas_products
+from navbench.agents.common.openblas_calls import AS_IS, Library
+from navbench.compiled import AVAILABLE, _jit, floats_at
+
+try:
+    from numba import carray
+except ImportError:  # pragma: no cover - numba is a dependency; calls are then made one by one
+    carray = None
+
+#: What a row runs: an OpenBLAS product (then ``after``: see
+#: :data:`~navbench.agents.common.openblas_calls.AS_IS`), one_column's loop, column_sums' loop.
+SGEMM, COLUMN, COLUMN_SUMS = 0, 1, 2
+#: A row's numbers: the product's (as :func:`~navbench.agents.common.openblas_calls.
+#: stacked_sgemm` takes them; for the loops, rows ``M``, columns ``N`` and inputs ``K``), then
+#: each operand as a table index (``*_AT``, -1: none) or a fixed address (``*_ADDRESS``, used
+#: where the index is -1; 0: none).
+_NAMES = (
+    "KIND", "TA", "TB", "M", "N", "K", "LDA", "SA", "LDB", "SB", "SBIAS", "MEMBERS", "AFTER",
+    "A_AT", "A_ADDRESS", "B_AT", "B_ADDRESS", "BIAS_AT", "BIAS_ADDRESS", "C_AT", "C_ADDRESS",
+    "GATE_AT", "GATE_ADDRESS",
+)  # fmt: skip
+_COLUMNS = {name: i for i, name in enumerate(_NAMES)}
+(_KIND, _TA, _TB, _M, _N, _K, _LDA, _SA, _LDB, _SB, _SBIAS, _MEMBERS, _AFTER, A_AT, A_ADDRESS,
+ B_AT, B_ADDRESS, BIAS_AT, BIAS_ADDRESS, C_AT, C_ADDRESS, GATE_AT,
+ GATE_ADDRESS) = range(len(_NAMES))  # fmt: skip
+_WIDTH = len(_NAMES)
+
+
+def _at(row, column, table):  # type: ignore[no-untyped-def]
+    """The operand of ``row`` whose index is in ``column`` (its fixed address follows it)."""
+    index = row[column]
+    return table[index] if index >= 0 else row[column + 1]
+
+
+def _run_rows(address, getter, setter, program, table):  # type: ignore[no-untyped-def]
+    """Each row of ``program`` in turn, its operands' addresses from ``table`` (a tuple of
+    int64) or the row itself."""
+    for r in range(program.shape[0]):
+        row = program[r]
+        a, c = _at(row, A_AT, table), _at(row, C_AT, table)
+        members, m, n, k = row[_MEMBERS], row[_M], row[_N], row[_K]
+        if row[_KIND] == SGEMM:
+            _stacked(
+                address, getter, setter, row[_TA], row[_TB], m, n, k, a, row[_LDA], row[_SA],
+                _at(row, B_AT, table), row[_LDB], row[_SB], _at(row, BIAS_AT, table),
+                row[_SBIAS], c, members, row[_AFTER], _at(row, GATE_AT, table), 1,
+            )  # fmt: skip
+        elif row[_KIND] == COLUMN:
+            _one_column(
+                carray(floats_at(a), (members, m, k)),
+                carray(floats_at(_at(row, B_AT, table)), (members, k, n)),
+                carray(floats_at(_at(row, BIAS_AT, table)), (members, 1, n)),
+                carray(floats_at(c), (members, m, n)),
+                row[_AFTER] != 0,
+            )
+        else:
+            _column_sums(a, c, members, m, n)
+
+
+_RUN: Any = None
+if AVAILABLE and carray is not None:
+    from navbench.agents.common.column_sums import _column_sums
+    from navbench.agents.common.one_column import _one_column
+    from navbench.agents.common.openblas_calls import _CALLS
+
+    _stacked = _CALLS[0]
+    _at = _jit(_at)
+    _RUN = _jit(_run_rows)
+
+
+def library() -> Library | None:
+    """The OpenBLAS that chains call, or None where there are no chains: no compiled calls, or
+    the products run torch's (:func:`~navbench.agents.common.openblas_products.library`)."""
+    if _RUN is None or not openblas_products.fused_steps_exact():
+        return None
+    return openblas_products.library()
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A program of calls (rows of int64), the shapes of the fresh outputs a run makes (table
+    entries after the caller's), and the library called."""
+
+    program: np.ndarray
+    fresh: tuple[tuple[int, ...], ...]
+    lib: Library
+
+    def run(self, table: tuple[int, ...]) -> list[Tensor]:
+        """Run the program with the caller's addresses ``table``; returns the fresh outputs
+        (their addresses follow the caller's in the table the rows index)."""
+        outputs = [torch.empty(shape) for shape in self.fresh]
+        lib = self.lib
+        table = (*table, *(out.data_ptr() for out in outputs))
+        _RUN(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table)
+        return outputs
+
+
+def row(kind: int, **numbers: int) -> list[int]:
+    """A program row of ``kind``: the named numbers (``M``, ``A_AT``, ... as the columns are
+    named), every other one 0 and every operand index -1."""
+    values = [0] * _WIDTH
+    values[_KIND] = kind
+    for column in (A_AT, B_AT, BIAS_AT, C_AT, GATE_AT):
+        values[column] = -1
+    for name, value in numbers.items():
+        values[_COLUMNS[name]] = value
+    return values
+
+
+def sgemm_row(
+    plan: tuple[int, ...], members: int, after: int = AS_IS, **operands: int
+) -> list[int] | None:
+    """The row of an OpenBLAS product with ``plan``
+    (:func:`~navbench.agents.common.openblas_products.plan_of`), or None if it would spread its
+    members over threads (a chain runs on one)."""
+    ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias = plan
+    if openblas_products.spread_threads(members, members * rows * cols * inner) > 1:
+        return None
+    return row(
+        SGEMM, TA=ta, TB=tb, M=rows, N=cols, K=inner, LDA=lda, SA=stride_a, LDB=ldb,
+        SB=stride_b, SBIAS=stride_bias, MEMBERS=members, AFTER=after, **operands,
+    )  # fmt: skip
+
+
+def program(rows: list[list[int]]) -> np.ndarray:
+    """The rows as a program for :class:`Chain`."""
+    return np.array(rows, dtype=np.int64).reshape(len(rows), _WIDTH)

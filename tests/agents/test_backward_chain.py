@@ -1,0 +1,99 @@
+"""A stacked MLP's backward through its hidden layers as one compiled call gives the
+layer-by-layer backward's numbers, and runs only where each of its steps would."""
+
+import pytest
+import torch
+
+import navbench.agents.common.openblas_products as products
+from navbench.agents.common.networks import StackedMLP
+from navbench.compiled import launch_threads
+
+needs_openblas = pytest.mark.skipif(
+    products.library() is None,
+    reason="OpenBLAS's AVX-512 kernels are not used on this CPU (no AVX-512, or an Intel CPU)",
+)
+
+
+@pytest.fixture
+def one_thread():
+    before = torch.get_num_threads()
+    launch_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _backward(net, x, grad_output, with_grads, input_grad, chained=True):
+    """The gradients (buffers, then the input's) of one taped pass, chained or layer by layer."""
+    net._chains.clear()
+    grads = [torch.zeros_like(p) for p in net.parameters()] if with_grads else None
+    with torch.no_grad():
+        if chained:
+            _, tape = net.forward_taped(x)
+        else:  # a tape made layer by layer: its backward goes layer by layer too
+            _, tape = net.forward_taped(x)
+            tape.chain = None
+        got = net.backward(tape, grad_output, grads, input_grad=input_grad)
+    return grads, got, [chain is not None for chain in net._chains.values()]
+
+
+def _bits(t):
+    return t.contiguous().view(torch.int32)
+
+
+@needs_openblas
+@pytest.mark.parametrize(
+    ("members", "batch", "sizes", "tanh"),
+    [
+        (2, 32, (18, 128, 128, 1), False),  # a TD3 agent's twin critics
+        (1, 128, (16, 128, 128, 2), True),  # an actor at the paper run's batch
+        (16, 32, (18, 128, 128, 1), False),  # eight agents' critics
+        (3, 64, (10, 64, 96, 64, 2), False),  # three hidden layers
+    ],
+)
+@pytest.mark.parametrize("with_grads", [True, False], ids=["grads", "no-grads"])
+def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
+    one_thread, members, batch, sizes, tanh, with_grads
+):
+    generators = [torch.Generator().manual_seed(m) for m in range(members)]
+    net = StackedMLP(members, sizes, generators, tanh=tanh)
+    g = torch.Generator().manual_seed(5)
+    x = torch.randn(members, batch, sizes[0], generator=g)
+    grad_output = torch.randn(members, batch, sizes[-1], generator=g)
+    for input_grad in (False, True):
+        if not (with_grads or input_grad):
+            continue
+        grads, got, made = _backward(net, x, grad_output, with_grads, input_grad)
+        want_grads, want, _ = _backward(net, x, grad_output, with_grads, input_grad, chained=False)
+        if not input_grad:
+            assert made == [True, True]  # the forward's chain and the backward's
+            assert got is None and want is None
+        else:
+            assert torch.equal(_bits(got), _bits(want))
+        for a, b in zip(grads or [], want_grads or [], strict=True):
+            assert torch.equal(_bits(a), _bits(b))
+
+
+@needs_openblas
+def test_a_new_gradient_buffer_gets_its_own_chain(one_thread):
+    """The chain writes into the buffers it was made for: another buffer is another key."""
+    net = StackedMLP(2, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
+    x, grad_output = torch.randn(2, 32, 18), torch.randn(2, 32, 1)
+    first, _, _ = _backward(net, x, grad_output, True, False)
+    with torch.no_grad():
+        _, tape = net.forward_taped(x)
+        grads = [torch.zeros_like(p) for p in net.parameters()]
+        net.backward(tape, grad_output, grads)
+        again = [torch.zeros_like(p) for p in net.parameters()]
+        net.backward(tape, grad_output, again)
+    assert len(net._chains) == 4  # one forward, one backward per buffer
+    for a, b, c in zip(first, grads, again, strict=True):
+        assert torch.equal(a, b) and torch.equal(a, c)
+
+
+def test_a_tape_made_layer_by_layer_is_not_chained(one_thread, monkeypatch):
+    monkeypatch.setattr(products, "library", lambda: None)
+    net = StackedMLP(2, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
+    grads, _, made = _backward(net, torch.randn(2, 32, 18), torch.randn(2, 32, 1), True, False)
+    assert made == [False]  # the forward's: none; no backward chain was tried
+    assert all(g.abs().sum() > 0 for g in grads)
