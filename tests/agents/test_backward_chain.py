@@ -23,6 +23,16 @@ def one_thread():
     torch.set_num_threads(before)
 
 
+@pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
+def threads(request):
+    """torch's threads: on two, a chain's big products spread their members over both."""
+    before = torch.get_num_threads()
+    launch_threads()
+    torch.set_num_threads(request.param)
+    yield request.param
+    torch.set_num_threads(before)
+
+
 def _backward(net, x, grad_output, with_grads, input_grad, chained=True):
     """The gradients (buffers, then the input's) of one taped pass, chained or layer by layer."""
     net._chains.clear()
@@ -53,7 +63,7 @@ def _bits(t):
 )
 @pytest.mark.parametrize("with_grads", [True, False], ids=["grads", "no-grads"])
 def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
-    one_thread, members, batch, sizes, tanh, with_grads
+    threads, members, batch, sizes, tanh, with_grads
 ):
     generators = [torch.Generator().manual_seed(m) for m in range(members)]
     net = StackedMLP(members, sizes, generators, tanh=tanh)

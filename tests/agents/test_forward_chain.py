@@ -27,6 +27,16 @@ def one_thread():
     torch.set_num_threads(before)
 
 
+@pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
+def threads(request):
+    """torch's threads: on two, a chain's big products spread their members over both."""
+    before = torch.get_num_threads()
+    launch_threads()
+    torch.set_num_threads(request.param)
+    yield request.param
+    torch.set_num_threads(before)
+
+
 def _stack(members, sizes, tanh=False):
     generators = [torch.Generator().manual_seed(7 + m) for m in range(members)]
     return StackedMLP(members, sizes, generators, tanh=tanh)
@@ -52,7 +62,7 @@ def _layer_by_layer(net, x, first=None):
     ],
 )
 def test_a_chained_pass_is_the_layer_by_layer_pass_bit_for_bit(
-    one_thread, members, batch, sizes, tanh
+    threads, members, batch, sizes, tanh
 ):
     net = _stack(members, sizes, tanh)
     x = torch.randn(members, batch, sizes[0], generator=torch.Generator().manual_seed(1))
@@ -60,7 +70,10 @@ def test_a_chained_pass_is_the_layer_by_layer_pass_bit_for_bit(
     with torch.no_grad():
         out = net(x)
         taped, tape = net.forward_taped(x)
-    assert [chain is not None for chain in net._chains.values()] == [True]
+    chains = list(net._chains.values())
+    assert [chain is not None for chain in chains] == [True]
+    if threads == 2 and members == 16:  # the 128-wide products spread over both threads
+        assert chains[0].threads == 2
     last = torch.tanh(want[-1]) if tanh else want[-1]
     assert torch.equal(out, last) and torch.equal(taped, last)
     for got, expected in zip(tape.inputs, [x, *want[:-1]], strict=True):

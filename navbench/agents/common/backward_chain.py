@@ -1,15 +1,14 @@
 """A stacked MLP's backward pass through its hidden layers as one compiled call, with the
 numbers of the layer-by-layer pass.
 
-Below the last layer (its narrow forms stay
-:mod:`~navbench.agents.common.narrow_grads`'), each hidden layer's backward is a weight
-gradient ``x^T d`` into the optimiser's buffer, a bias gradient ``sum_batch d`` and, below the
-first, the input's gradient ``d W^T`` through ReLU's backward. Where every one of those products
-runs on OpenBLAS (the probes of :mod:`~navbench.agents.common.openblas_products`) on one thread
-and the sums by :mod:`~navbench.agents.common.column_sums`' loop (torch's order, checked), a
+Below the last layer (its narrow forms stay :mod:`~navbench.agents.common.narrow_grads`'),
+each hidden layer's backward is a weight gradient ``x^T d`` into the optimiser's buffer, a bias
+gradient ``sum_batch d`` and, below the first, the input's gradient ``d W^T`` through ReLU's
+backward. Where every one of those products runs on OpenBLAS (the probes of
+:mod:`~navbench.agents.common.openblas_products`) and the sums by
+:mod:`~navbench.agents.common.column_sums`' loop (torch's order, checked), a
 :class:`~navbench.agents.common.call_chain.Chain` makes the same calls from one compiled
-function, prepared once per layout; elsewhere the layer-by-layer pass runs.
-"""
+function, prepared once per layout; elsewhere the layer-by-layer pass runs."""
 
 from __future__ import annotations
 
@@ -78,7 +77,7 @@ def make_chain(
         current = fresh_at + len(fresh)
         fresh.append((members, batch, weights_t[layer].shape[2]))
         d = torch.empty(fresh[-1])  # the next layer's d: packed, 64-byte aligned
-    return Chain(call_chain.program(rows), tuple(fresh), lib)
+    return Chain.of(rows, fresh, lib)
 
 
 def _gradient_rows(

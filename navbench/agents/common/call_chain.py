@@ -20,7 +20,7 @@ from torch import Tensor
 
 from navbench.agents.common import openblas_products
 from navbench.agents.common.openblas_calls import AS_IS, Library
-from navbench.compiled import AVAILABLE, _jit, floats_at
+from navbench.compiled import AVAILABLE, _jit, floats_at, set_threads
 
 try:
     from numba import carray
@@ -36,12 +36,12 @@ SGEMM, COLUMN, COLUMN_SUMS = 0, 1, 2
 #: where the index is -1; 0: none).
 _NAMES = (
     "KIND", "TA", "TB", "M", "N", "K", "LDA", "SA", "LDB", "SB", "SBIAS", "MEMBERS", "AFTER",
-    "A_AT", "A_ADDRESS", "B_AT", "B_ADDRESS", "BIAS_AT", "BIAS_ADDRESS", "C_AT", "C_ADDRESS",
-    "GATE_AT", "GATE_ADDRESS",
+    "PARTS", "A_AT", "A_ADDRESS", "B_AT", "B_ADDRESS", "BIAS_AT", "BIAS_ADDRESS", "C_AT",
+    "C_ADDRESS", "GATE_AT", "GATE_ADDRESS",
 )  # fmt: skip
 _COLUMNS = {name: i for i, name in enumerate(_NAMES)}
-(_KIND, _TA, _TB, _M, _N, _K, _LDA, _SA, _LDB, _SB, _SBIAS, _MEMBERS, _AFTER, A_AT, A_ADDRESS,
- B_AT, B_ADDRESS, BIAS_AT, BIAS_ADDRESS, C_AT, C_ADDRESS, GATE_AT,
+(_KIND, _TA, _TB, _M, _N, _K, _LDA, _SA, _LDB, _SB, _SBIAS, _MEMBERS, _AFTER, _PARTS, A_AT,
+ A_ADDRESS, B_AT, B_ADDRESS, BIAS_AT, BIAS_ADDRESS, C_AT, C_ADDRESS, GATE_AT,
  GATE_ADDRESS) = range(len(_NAMES))  # fmt: skip
 _WIDTH = len(_NAMES)
 
@@ -60,11 +60,22 @@ def _run_rows(address, getter, setter, program, table):  # type: ignore[no-untyp
         a, c = _at(row, A_AT, table), _at(row, C_AT, table)
         members, m, n, k = row[_MEMBERS], row[_M], row[_N], row[_K]
         if row[_KIND] == SGEMM:
-            _stacked(
-                address, getter, setter, row[_TA], row[_TB], m, n, k, a, row[_LDA], row[_SA],
-                _at(row, B_AT, table), row[_LDB], row[_SB], _at(row, BIAS_AT, table),
-                row[_SBIAS], c, members, row[_AFTER], _at(row, GATE_AT, table), 1,
-            )  # fmt: skip
+            b, bias, gate = (
+                _at(row, B_AT, table),
+                _at(row, BIAS_AT, table),
+                _at(row, GATE_AT, table),
+            )
+            if row[_PARTS] > 1:
+                _spread(
+                    address, getter, setter, row[_TA], row[_TB], m, n, k, a, row[_LDA], row[_SA],
+                    b, row[_LDB], row[_SB], bias, row[_SBIAS], c, members, row[_AFTER], gate,
+                    row[_PARTS],
+                )  # fmt: skip
+            else:
+                _stacked(
+                    address, getter, setter, row[_TA], row[_TB], m, n, k, a, row[_LDA], row[_SA],
+                    b, row[_LDB], row[_SB], bias, row[_SBIAS], c, members, row[_AFTER], gate, 1,
+                )  # fmt: skip
         elif row[_KIND] == COLUMN:
             _one_column(
                 carray(floats_at(a), (members, m, k)),
@@ -83,7 +94,7 @@ if AVAILABLE and carray is not None:
     from navbench.agents.common.one_column import _one_column
     from navbench.agents.common.openblas_calls import _CALLS
 
-    _stacked = _CALLS[0]
+    _stacked, _spread = _CALLS
     _at = _jit(_at)
     _RUN = _jit(_run_rows)
 
@@ -104,6 +115,15 @@ class Chain:
     program: np.ndarray
     fresh: tuple[tuple[int, ...], ...]
     lib: Library
+    #: the most of numba's threads a row spreads its members over
+    threads: int
+
+    @classmethod
+    def of(cls, rows: list[list[int]], fresh: list[tuple[int, ...]], lib: Library) -> Chain:
+        """The chain of program ``rows`` (from :func:`row`, :func:`sgemm_row`)."""
+        program = np.array(rows, dtype=np.int64).reshape(len(rows), _WIDTH)
+        threads = int(program[:, _PARTS].max(initial=1))
+        return cls(program, tuple(fresh), lib, threads)
 
     def run(self, table: tuple[int, ...]) -> list[Tensor]:
         """Run the program with the caller's addresses ``table``; returns the fresh outputs
@@ -111,6 +131,8 @@ class Chain:
         outputs = [torch.empty(shape) for shape in self.fresh]
         lib = self.lib
         table = (*table, *(out.data_ptr() for out in outputs))
+        if self.threads > 1:
+            set_threads(self.threads)
         _RUN(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table)
         return outputs
 
@@ -131,17 +153,11 @@ def sgemm_row(
     plan: tuple[int, ...], members: int, after: int = AS_IS, **operands: int
 ) -> list[int] | None:
     """The row of an OpenBLAS product with ``plan``
-    (:func:`~navbench.agents.common.openblas_products.plan_of`), or None if it would spread its
-    members over threads (a chain runs on one)."""
+    (:func:`~navbench.agents.common.openblas_products.plan_of`), its members spread over
+    torch's threads as :func:`~navbench.agents.common.openblas_products.product` would."""
     ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias = plan
-    if openblas_products.spread_threads(members, members * rows * cols * inner) > 1:
-        return None
+    parts = openblas_products.spread_threads(members, members * rows * cols * inner)
     return row(
         SGEMM, TA=ta, TB=tb, M=rows, N=cols, K=inner, LDA=lda, SA=stride_a, LDB=ldb,
-        SB=stride_b, SBIAS=stride_bias, MEMBERS=members, AFTER=after, **operands,
+        SB=stride_b, SBIAS=stride_bias, MEMBERS=members, AFTER=after, PARTS=parts, **operands,
     )  # fmt: skip
-
-
-def program(rows: list[list[int]]) -> np.ndarray:
-    """The rows as a program for :class:`Chain`."""
-    return np.array(rows, dtype=np.int64).reshape(len(rows), _WIDTH)

@@ -2,16 +2,15 @@
 pass.
 
 Where every hidden layer of a pass runs on OpenBLAS
-(:mod:`~navbench.agents.common.openblas_products`, its probes passed, its members on one
-thread) with its ReLU in the same call, and the last layer either does too or is one or two
-columns wide (:mod:`~navbench.agents.common.one_column`), the pass's calls -- the same
-``cblas_sgemm_batch_strided`` arguments, the same compiled loops -- are made from one compiled
-function (:class:`~navbench.agents.common.call_chain.Chain`), prepared once per input layout.
-The numbers cannot differ; what goes is the Python between the layers: a critic's pass at batch
-32 took 16 us in place of 22 (two critics, one thread, AMD EPYC Zen 5). Anything else (a
-product on torch, members spread over threads, gradients recorded, the floor recording its
-products) keeps the layer-by-layer pass.
-"""
+(:mod:`~navbench.agents.common.openblas_products`, its probes passed) with its ReLU in the same
+call, and the last layer either does too or is one or two columns wide
+(:mod:`~navbench.agents.common.one_column`), the pass's calls -- the same
+``cblas_sgemm_batch_strided`` arguments, the same compiled loops, the same spreading of a big
+product's members over threads -- are made from one compiled function
+(:class:`~navbench.agents.common.call_chain.Chain`), prepared once per input layout. The
+numbers cannot differ; what goes is the Python between the layers: a critic's pass at batch 32
+took 16 us in place of 22 (two critics, one thread, AMD EPYC Zen 5). Anything else (a product
+on torch, gradients recorded, the floor recording its products) keeps the layer-by-layer pass."""
 
 from __future__ import annotations
 
@@ -42,7 +41,7 @@ def make_chain(
     after all but the last when ``hidden_relu``) for inputs laid out as ``x`` ``(S, B, in)``:
     run with the table ``(x's address,)``, it returns each layer's output. None where some
     layer would not run as one of the chain's calls: its product on torch (its layout's probe
-    failed), spread over threads, or no chains here (:func:`~navbench.agents.common.
+    failed), or no chains here (:func:`~navbench.agents.common.
     call_chain.library`)."""
     lib = call_chain.library()
     if lib is None:
@@ -65,7 +64,7 @@ def make_chain(
         rows.append(step)
         shapes.append((members, batch, w.shape[2]))
         a = torch.empty(shapes[-1])  # the next layer's input: packed, 64-byte aligned
-    return Chain(call_chain.program(rows), tuple(shapes), lib)
+    return Chain.of(rows, shapes, lib)
 
 
 def _column_row(a: Tensor, w: Tensor, b: Tensor, operands: dict[str, int]) -> list[int] | None:
