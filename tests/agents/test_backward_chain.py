@@ -75,8 +75,10 @@ def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
             continue
         grads, got, made = _backward(net, x, grad_output, with_grads, input_grad)
         want_grads, want, _ = _backward(net, x, grad_output, with_grads, input_grad, chained=False)
+        # the forward's chain and the backward's (where the input's own gradient runs on
+        # torch, 18 wide at batch 32, the chain stops before it and the network makes it)
+        assert made == [True, True]
         if not input_grad:
-            assert made == [True, True]  # the forward's chain and the backward's
             assert got is None and want is None
         else:
             assert torch.equal(_bits(got), _bits(want))

@@ -2,6 +2,8 @@
 and is taken only where every layer's call is one the products would make."""
 
 import copy
+import subprocess
+import sys
 
 import pytest
 import torch
@@ -138,3 +140,20 @@ def test_a_copied_network_computes_with_its_own_weights(one_thread):
         want = torch.baddbmm(twin.biases[2], _layer_by_layer(twin, x)[1], twin.weights[2])
         assert torch.equal(twin(x), want)
         assert not torch.equal(net(x), want)
+
+
+@needs_openblas
+def test_a_chained_pass_runs_before_numbas_threads_start():
+    """A one-thread chain runs in a process that never started numba's thread pool (its
+    kernel calls no parallel code: one that did crashed there)."""
+    code = (
+        "import torch; torch.set_num_threads(1)\n"
+        "from navbench.agents.common.networks import StackedMLP\n"
+        "net = StackedMLP(2, [18, 128, 128, 1], [torch.Generator() for _ in range(2)])\n"
+        "with torch.no_grad():\n"
+        "    net(torch.randn(2, 32, 18))\n"
+        "print([c is not None for c in net._chains.values()])\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.strip() == "[True]"

@@ -43,7 +43,9 @@ def make_chain(
     transposed; ``d`` the gradient of the top one's output; ``grads`` the gradient buffers,
     ``[W0, b0, W1, b1, ...]``, or None). Run with the table ``(*inputs' addresses, d's, *the
     buffers')``, it returns each layer's input gradient from the top down (the last one layer
-    0's only with ``input_grad``). None where some step would not run as one of its calls."""
+    0's only with ``input_grad``, and only where its product runs on OpenBLAS: elsewhere the
+    caller makes it from the last one, with one fewer output). None where some other step would
+    not run as one of its calls."""
     lib = call_chain.library()
     top = len(inputs) - 1
     if lib is None or not _packed(d):
@@ -71,6 +73,8 @@ def make_chain(
             B_ADDRESS=weights_t[layer].data_ptr(), C_AT=fresh_at + len(fresh),
             GATE_AT=layer if gate is not None else -1,
         )  # fmt: skip
+        if step is None and layer == 0 and rows:
+            break  # the input's own gradient on torch: left to the caller (see above)
         if step is None:
             return None
         rows.append(step)

@@ -11,6 +11,7 @@ addresses the caller passes at each run (the inputs, the gradient buffers, fresh
 
 from __future__ import annotations
 
+import types
 from dataclasses import dataclass
 from typing import Any
 
@@ -88,7 +89,21 @@ def _run_rows(address, getter, setter, program, table):  # type: ignore[no-untyp
             _column_sums(a, c, members, m, n)
 
 
+def _on_one_thread(kernel: Any) -> Any:
+    """``kernel`` (a plain function) with the spread products' calls made by the one-thread
+    build, under its own name (its own numba cache entry): a compiled function that calls a
+    parallel one crashed where numba's thread pool had not started, even when the call was not
+    reached (numba 0.68), and the pool is started only where products spread (see
+    :func:`~navbench.compiled.launch_threads` for why not always)."""
+    names = {**kernel.__globals__, "_spread": kernel.__globals__["_stacked"]}
+    copy = types.FunctionType(kernel.__code__, names, kernel.__name__, kernel.__defaults__)
+    copy.__qualname__ = f"{kernel.__qualname__}_on_one_thread"
+    return _jit(copy)
+
+
+#: The program's kernel for chains that spread no product, and for those that do.
 _RUN: Any = None
+_RUN_SPREAD: Any = None
 if AVAILABLE and carray is not None:
     from navbench.agents.common.column_sums import _column_sums
     from navbench.agents.common.one_column import _one_column
@@ -96,7 +111,7 @@ if AVAILABLE and carray is not None:
 
     _stacked, _spread = _CALLS
     _at = _jit(_at)
-    _RUN = _jit(_run_rows)
+    _RUN, _RUN_SPREAD = _on_one_thread(_run_rows), _jit(_run_rows)
 
 
 def library() -> Library | None:
@@ -131,9 +146,11 @@ class Chain:
         outputs = [torch.empty(shape) for shape in self.fresh]
         lib = self.lib
         table = (*table, *(out.data_ptr() for out in outputs))
+        run = _RUN
         if self.threads > 1:
-            set_threads(self.threads)
-        _RUN(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table)
+            set_threads(self.threads)  # (starts numba's thread pool if need be)
+            run = _RUN_SPREAD
+        run(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table)
         return outputs
 
 

@@ -165,7 +165,11 @@ class StackedMLP:
         table.append(d.data_ptr())
         if grads is not None:
             table += [g.data_ptr() for g in grads[: 2 * hidden]]
-        return chain.run(tuple(table))
+        outputs = chain.run(tuple(table))
+        if input_grad and len(outputs) < hidden:  # the input's gradient is torch's product
+            w_t = self.weights_t[0] if tape.first is None else self.weights_t[0][: tape.first]
+            outputs.append(input_grad_of(outputs[-1], w_t))
+        return outputs
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:
         """``relu(b + x W)`` of a hidden ``layer``, ``b + x W`` of the last (``torch.baddbmm``'s
