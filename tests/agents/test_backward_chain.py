@@ -109,3 +109,25 @@ def test_a_tape_made_layer_by_layer_is_not_chained(one_thread, monkeypatch):
     grads, _, made = _backward(net, torch.randn(2, 32, 18), torch.randn(2, 32, 1), True, False)
     assert made == [False]  # the forward's: none; no backward chain was tried
     assert all(g.abs().sum() > 0 for g in grads)
+
+
+@needs_openblas
+def test_new_buffers_at_every_pass_keep_a_bounded_number_of_chains(one_thread):
+    """A caller passing fresh gradient buffers to every backward gets the same gradients and
+    no growing cache (each buffer is a layout of its own)."""
+    from navbench.agents.common.networks import MAX_CHAINS
+
+    net = StackedMLP(2, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
+    x, grad_output = torch.randn(2, 32, 18), torch.randn(2, 32, 1)
+    want, _, _ = _backward(net, x, grad_output, True, False, chained=False)
+    kept = []
+    with torch.no_grad():
+        for _ in range(MAX_CHAINS + 8):
+            _, tape = net.forward_taped(x)
+            grads = [torch.zeros_like(p) for p in net.parameters()]
+            net.backward(tape, grad_output, grads)
+            kept.append(grads)  # alive, so every pass's buffers have addresses of their own
+            assert len(net._chains) <= MAX_CHAINS
+    for grads in kept:
+        for a, b in zip(grads, want, strict=True):
+            assert torch.equal(a, b)

@@ -32,6 +32,9 @@ from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
 from navbench.agents.common.one_column import COLUMNS, affine
 from navbench.agents.common.openblas_products import product, recording_products
 
+#: The most input and buffer layouts a stack keeps chains for (a run has a handful).
+MAX_CHAINS = 64
+
 
 class StackedMLP:
     """``members`` MLPs of layer widths ``sizes`` (input first), ReLU between layers, an
@@ -135,8 +138,16 @@ class StackedMLP:
             w, b = self.weights, self.biases
             if first is not None:
                 w, b = [p[:first] for p in w], [p[:first] for p in b]
-            chain = self._chains[key] = forward_chain.make_chain(w, b, x)
+            chain = self._remember(key, forward_chain.make_chain(w, b, x))
         return (None, None) if chain is None else (chain.run((x.data_ptr(),)), key)
+
+    def _remember(self, key: tuple[Any, ...], chain: Chain | None) -> Chain | None:
+        """Keep ``chain`` (or that there is none) for ``key``; past :data:`MAX_CHAINS` layouts
+        (a caller passing new gradient buffers at every pass, say) the kept ones go first."""
+        if len(self._chains) >= MAX_CHAINS:
+            self._chains.clear()
+        self._chains[key] = chain
+        return chain
 
     def _backward_chained(
         self, tape: Tape, d: Tensor, grads: Sequence[Tensor] | None, input_grad: bool
@@ -158,7 +169,9 @@ class StackedMLP:
             if tape.first is not None:
                 w_t = [w[: tape.first] for w in w_t]
             inputs = tape.inputs[:hidden]
-            chain = self._chains[key] = backward_chain.make_chain(inputs, w_t, d, grads, input_grad)
+            chain = self._remember(
+                key, backward_chain.make_chain(inputs, w_t, d, grads, input_grad)
+            )
         if chain is None:
             return None
         table = [x.data_ptr() for x in tape.inputs[:hidden]]
