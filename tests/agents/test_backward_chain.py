@@ -131,3 +131,16 @@ def test_new_buffers_at_every_pass_keep_a_bounded_number_of_chains(one_thread):
     for grads in kept:
         for a, b in zip(grads, want, strict=True):
             assert torch.equal(a, b)
+
+
+@needs_openblas
+def test_a_gradient_of_another_dtype_takes_the_layer_by_layer_backward(one_thread):
+    """A chain reads float32 by address: a float64 gradient of the same shape is another
+    layout (torch then raises as it does without chains), not float32 read from its bytes."""
+    net = StackedMLP(2, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
+    x, grad_output = torch.randn(2, 32, 18), torch.randn(2, 32, 1)
+    with torch.no_grad():
+        _, tape = net.forward_taped(x)
+        net.backward(tape, grad_output, input_grad=True)  # the chain is made
+        with pytest.raises(RuntimeError):
+            net.backward(tape, grad_output.double(), input_grad=True)

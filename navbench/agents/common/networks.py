@@ -161,7 +161,8 @@ class StackedMLP:
         hidden = len(self.weights) - 1
         if tape.chain is None or hidden < 1 or recording_products():
             return None
-        key = (tape.chain, d.shape, d.stride(), d.data_ptr() % 64, input_grad,
+        key = (tape.chain, d.shape, d.stride(), d.data_ptr() % 64, d.dtype, d.is_cpu,
+               d.requires_grad, input_grad,
                backward_chain.grads_key(grads, 2 * hidden))  # fmt: skip
         chain = self._chains.get(key, ())
         if chain == ():
