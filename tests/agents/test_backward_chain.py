@@ -6,31 +6,7 @@ import torch
 
 import navbench.agents.common.openblas_products as products
 from navbench.agents.common.networks import StackedMLP
-from navbench.compiled import launch_threads
-
-needs_openblas = pytest.mark.skipif(
-    products.library() is None,
-    reason="OpenBLAS's AVX-512 kernels are not used on this CPU (no AVX-512, or an Intel CPU)",
-)
-
-
-@pytest.fixture
-def one_thread():
-    before = torch.get_num_threads()
-    launch_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
-@pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
-def threads(request):
-    """torch's threads: on two, a chain's big products spread their members over both."""
-    before = torch.get_num_threads()
-    launch_threads()
-    torch.set_num_threads(request.param)
-    yield request.param
-    torch.set_num_threads(before)
+from tests.agents.blas import STACKS, needs_openblas
 
 
 def _backward(net, x, grad_output, with_grads, input_grad, chained=True):
@@ -54,16 +30,11 @@ def _bits(t):
 @needs_openblas
 @pytest.mark.parametrize(
     ("members", "batch", "sizes", "tanh"),
-    [
-        (2, 32, (18, 128, 128, 1), False),  # a TD3 agent's twin critics
-        (1, 128, (16, 128, 128, 2), True),  # an actor at the paper run's batch
-        (16, 32, (18, 128, 128, 1), False),  # eight agents' critics
-        (3, 64, (10, 64, 96, 64, 2), False),  # three hidden layers
-    ],
+    STACKS,
 )
 @pytest.mark.parametrize("with_grads", [True, False], ids=["grads", "no-grads"])
 def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
-    threads, members, batch, sizes, tanh, with_grads
+    torch_threads, members, batch, sizes, tanh, with_grads
 ):
     generators = [torch.Generator().manual_seed(m) for m in range(members)]
     net = StackedMLP(members, sizes, generators, tanh=tanh)
@@ -87,8 +58,8 @@ def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
 
 
 @needs_openblas
-def test_a_new_gradient_buffer_gets_its_own_chain(one_thread):
-    """The chain writes into the buffers it was made for: another buffer is another key."""
+def test_a_new_gradient_buffer_of_the_same_layout_gets_the_gradients(one_thread):
+    """The chain writes into the buffers it is given at each pass (their layout is its key)."""
     net = StackedMLP(2, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
     x, grad_output = torch.randn(2, 32, 18), torch.randn(2, 32, 1)
     first, _, _ = _backward(net, x, grad_output, True, False)
@@ -98,9 +69,41 @@ def test_a_new_gradient_buffer_gets_its_own_chain(one_thread):
         net.backward(tape, grad_output, grads)
         again = [torch.zeros_like(p) for p in net.parameters()]
         net.backward(tape, grad_output, again)
-    assert len(net._chains) == 4  # one forward, one backward per buffer
+    assert len(net._chains) == 2  # one forward, one backward for every buffer of the layout
     for a, b, c in zip(first, grads, again, strict=True):
         assert torch.equal(a, b) and torch.equal(a, c)
+
+
+@needs_openblas
+def test_one_hidden_layer_with_every_gradient(torch_threads):
+    """The input's own gradient on torch (18 wide at batch 32) right after the chain's only
+    hidden layer: the network makes it from the top gradient."""
+    net = StackedMLP(2, (18, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
+    x, grad_output = torch.randn(2, 32, 18), torch.randn(2, 32, 1)
+    grads, got, made = _backward(net, x, grad_output, True, True)
+    want_grads, want, _ = _backward(net, x, grad_output, True, True, chained=False)
+    assert made == [True, True]
+    assert torch.equal(_bits(got), _bits(want))
+    for a, b in zip(grads, want_grads, strict=True):
+        assert torch.equal(_bits(a), _bits(b))
+
+
+@needs_openblas
+def test_a_backward_of_the_first_members_is_theirs(one_thread):
+    """TD3's actor step backpropagates through critic 1 only (``first``)."""
+    net = StackedMLP(4, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(4)])
+    x, grad_output = torch.randn(2, 32, 18), torch.randn(2, 32, 1)
+    results, made = [], []
+    for chained in (True, False):
+        net._chains.clear()
+        with torch.no_grad():
+            _, tape = net.forward_taped(x, first=2)
+            if not chained:
+                tape.chain = None
+            results.append(net.backward(tape, grad_output, input_grad=True))
+        made.append(sum(chain is not None for chain in net._chains.values()))
+    assert torch.equal(_bits(results[0]), _bits(results[1]))
+    assert made == [2, 1]  # forward and backward chained; the forward only
 
 
 def test_a_tape_made_layer_by_layer_is_not_chained(one_thread, monkeypatch):

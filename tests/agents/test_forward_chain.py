@@ -12,31 +12,7 @@ import navbench.agents.common.openblas_products as products
 from navbench.agents.common.forward_chain import make_chain
 from navbench.agents.common.networks import StackedMLP
 from navbench.bench.floor import record_products
-from navbench.compiled import launch_threads
-
-needs_openblas = pytest.mark.skipif(
-    products.library() is None,
-    reason="OpenBLAS's AVX-512 kernels are not used on this CPU (no AVX-512, or an Intel CPU)",
-)
-
-
-@pytest.fixture
-def one_thread():
-    before = torch.get_num_threads()
-    launch_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
-@pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
-def threads(request):
-    """torch's threads: on two, a chain's big products spread their members over both."""
-    before = torch.get_num_threads()
-    launch_threads()
-    torch.set_num_threads(request.param)
-    yield request.param
-    torch.set_num_threads(before)
+from tests.agents.blas import STACKS, needs_openblas
 
 
 def _stack(members, sizes, tanh=False):
@@ -56,15 +32,10 @@ def _layer_by_layer(net, x, first=None):
 @needs_openblas
 @pytest.mark.parametrize(
     ("members", "batch", "sizes", "tanh"),
-    [
-        (2, 32, (18, 128, 128, 1), False),  # a TD3 agent's twin critics
-        (1, 128, (16, 128, 128, 2), True),  # an actor at the paper run's batch
-        (16, 32, (18, 128, 128, 1), False),  # eight agents' critics
-        (3, 64, (10, 64, 96, 64, 2), False),  # three hidden layers
-    ],
+    STACKS,
 )
 def test_a_chained_pass_is_the_layer_by_layer_pass_bit_for_bit(
-    threads, members, batch, sizes, tanh
+    torch_threads, members, batch, sizes, tanh
 ):
     net = _stack(members, sizes, tanh)
     x = torch.randn(members, batch, sizes[0], generator=torch.Generator().manual_seed(1))
@@ -74,7 +45,7 @@ def test_a_chained_pass_is_the_layer_by_layer_pass_bit_for_bit(
         taped, tape = net.forward_taped(x)
     chains = list(net._chains.values())
     assert [chain is not None for chain in chains] == [True]
-    if threads == 2 and members == 16:  # the 128-wide products spread over both threads
+    if torch_threads == 2 and members == 16:  # the 128-wide products spread over both threads
         assert chains[0].threads == 2
     last = torch.tanh(want[-1]) if tanh else want[-1]
     assert torch.equal(out, last) and torch.equal(taped, last)
@@ -115,6 +86,69 @@ def test_a_pass_autograd_records_is_not_chained():
     out = net(x)
     assert out.requires_grad and out.grad_fn is not None
     assert net._chains == {}
+    net.weights[0].requires_grad_(False)  # a frozen first layer: the rest still records
+    net.biases[0].requires_grad_(False)
+    out = net(x)
+    assert out.requires_grad and net._chains == {}
+
+
+def test_a_network_under_torchs_products_makes_no_chain(monkeypatch):
+    monkeypatch.setattr(products, "library", lambda: None)
+    net = _stack(2, (18, 128, 128, 1))
+    x = torch.randn(2, 32, 18)
+    with torch.no_grad():
+        want = _layer_by_layer(net, x)[-1]
+        assert torch.equal(net(x), want)
+    assert list(net._chains.values()) == [None]
+
+
+@needs_openblas
+@pytest.mark.parametrize("width", [4, 12])
+def test_a_wide_last_layer_is_the_layer_by_layer_product(one_thread, width):
+    """A last layer over two columns (SAC's actor: mean and log-std) is a product in both
+    passes: on OpenBLAS where its probe passes, else torch's (then no chain)."""
+    net = _stack(2, (16, 128, 128, width))
+    x = torch.randn(2, 128, 16)
+    want = _layer_by_layer(net, x)[-1]
+    with torch.no_grad():
+        got = net(x)
+    assert torch.equal(got, want)
+    assert torch.equal(
+        want, torch.baddbmm(net.biases[2], _layer_by_layer(net, x)[1], net.weights[2])
+    )
+
+
+@needs_openblas
+def test_a_chain_made_before_the_default_dtype_changed_still_gives_float32(one_thread):
+    net = _stack(2, (18, 128, 128, 1))
+    x = torch.randn(2, 32, 18)
+    with torch.no_grad():
+        want = net(x)
+        before = torch.get_default_dtype()
+        torch.set_default_dtype(torch.float64)
+        try:
+            got = net(x)
+        finally:
+            torch.set_default_dtype(before)
+    assert got.dtype == torch.float32 and torch.equal(got, want)
+
+
+def test_a_pickled_network_keeps_its_views_and_flags():
+    """After ``pickle`` the parameters are views of the flat storage again (an optimiser's
+    update of ``flat`` reaches the passes) and keep ``requires_grad``."""
+    import pickle
+
+    net = _stack(2, (18, 128, 128, 1))
+    net.biases[1].requires_grad_(False)
+    twin = pickle.loads(pickle.dumps(net))
+    x = torch.randn(2, 32, 18)
+    with torch.no_grad():
+        twin.flat.mul_(0.5)
+        net.flat.mul_(0.5)
+        assert torch.equal(twin(x), net(x))
+    assert [p.requires_grad for p in twin.parameters()] == [True] * 3 + [False] + [True] * 2
+    storage = twin.flat.untyped_storage().data_ptr()
+    assert all(p.untyped_storage().data_ptr() == storage for p in twin.parameters())
 
 
 @needs_openblas

@@ -13,13 +13,7 @@ from navbench.agents.common.openblas_calls import library, wanted
 from navbench.agents.td3.config import TD3Config
 from navbench.agents.td3.population import TD3Population
 from navbench.bench.floor import record_products
-from navbench.compiled import launch_threads
-
-needs_openblas = pytest.mark.skipif(
-    library() is None,
-    reason="OpenBLAS's AVX-512 kernels are not used on this CPU (no AVX-512, or an Intel CPU: "
-    "torch's MKL runs AVX-512 there)",
-)
+from tests.agents.blas import needs_openblas
 
 
 def test_openblas_is_tried_on_avx512_cpus_other_than_intels():
@@ -29,15 +23,6 @@ def test_openblas_is_tried_on_avx512_cpus_other_than_intels():
     assert not wanted("AuthenticAMD", "AVX512", "torch")
     assert wanted("GenuineIntel", "AVX512", "openblas")
     assert not wanted("GenuineIntel", "AVX2", "openblas")
-
-
-@pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
-def torch_threads(request):
-    before = torch.get_num_threads()
-    launch_threads()
-    torch.set_num_threads(request.param)
-    yield request.param
-    torch.set_num_threads(before)
 
 
 def _layouts(members, batch, inputs, width, g):

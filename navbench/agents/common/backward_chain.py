@@ -19,16 +19,20 @@ import torch
 from torch import Tensor
 
 from navbench.agents.common import call_chain, column_sums, openblas_products
-from navbench.agents.common.call_chain import COLUMN_SUMS, Chain, row, sgemm_row
+from navbench.agents.common.call_chain import COLUMN_SUMS, Chain, program_row, sgemm_row
 from navbench.agents.common.openblas_calls import AS_IS, GATED
 
 
 def grads_key(grads: Sequence[Tensor] | None, count: int) -> tuple[Any, ...] | None:
-    """The first ``count`` gradient buffers' addresses and layouts (a chain writes into them),
-    or None for no buffers."""
+    """The first ``count`` gradient buffers' layouts (shapes, strides, addresses' offsets from
+    64 bytes, dtypes, devices: a chain writes into them at the addresses it is given), or None
+    for no buffers."""
     if grads is None:
         return None
-    return tuple((g.data_ptr(), g.shape, g.stride(), g.dtype, g.is_cpu) for g in grads[:count])
+    return tuple(
+        (g.shape, g.stride(), g.data_ptr() % 64, g.dtype, g.is_cpu, g.requires_grad)
+        for g in grads[:count]
+    )
 
 
 def make_chain(
@@ -80,7 +84,7 @@ def make_chain(
         rows.append(step)
         current = fresh_at + len(fresh)
         fresh.append((members, batch, weights_t[layer].shape[2]))
-        d = torch.empty(fresh[-1])  # the next layer's d: packed, 64-byte aligned
+        d = torch.empty(fresh[-1], dtype=torch.float32, device="cpu")  # the next d: packed
     return Chain.of(rows, fresh, lib)
 
 
@@ -97,12 +101,11 @@ def _gradient_rows(
     if not (_packed(bias) and bias.shape == (members, 1, width)):
         return None
     product = sgemm_row(plan, members, A_AT=layer, B_AT=d_at, C_AT=grad_at + 2 * layer)
-    if product is None:
-        return None
-    sums = row(COLUMN_SUMS, M=batch, N=width, MEMBERS=members, A_AT=d_at,
+    sums = program_row(COLUMN_SUMS, M=batch, N=width, MEMBERS=members, A_AT=d_at,
                C_AT=grad_at + 2 * layer + 1)  # fmt: skip
     return [product, sums]
 
 
 def _packed(t: Tensor) -> bool:
+    """Whether ``t`` is a contiguous float32 CPU tensor that wants no gradient."""
     return t.is_cpu and t.dtype is torch.float32 and t.is_contiguous() and not t.requires_grad

@@ -41,9 +41,9 @@ _NAMES = (
     "C_ADDRESS", "GATE_AT", "GATE_ADDRESS",
 )  # fmt: skip
 _COLUMNS = {name: i for i, name in enumerate(_NAMES)}
-(_KIND, _TA, _TB, _M, _N, _K, _LDA, _SA, _LDB, _SB, _SBIAS, _MEMBERS, _AFTER, _PARTS, A_AT,
- A_ADDRESS, B_AT, B_ADDRESS, BIAS_AT, BIAS_ADDRESS, C_AT, C_ADDRESS, GATE_AT,
- GATE_ADDRESS) = range(len(_NAMES))  # fmt: skip
+(_KIND, _TA, _TB, _M, _N, _K, _LDA, _SA, _LDB, _SB, _SBIAS, _MEMBERS, _AFTER, _PARTS, _A_AT,
+ _A_ADDRESS, _B_AT, _B_ADDRESS, _BIAS_AT, _BIAS_ADDRESS, _C_AT, _C_ADDRESS, _GATE_AT,
+ _GATE_ADDRESS) = range(len(_NAMES))  # fmt: skip
 _WIDTH = len(_NAMES)
 
 
@@ -58,13 +58,13 @@ def _run_rows(address, getter, setter, program, table):  # type: ignore[no-untyp
     int64) or the row itself."""
     for r in range(program.shape[0]):
         row = program[r]
-        a, c = _at(row, A_AT, table), _at(row, C_AT, table)
+        a, c = _at(row, _A_AT, table), _at(row, _C_AT, table)
         members, m, n, k = row[_MEMBERS], row[_M], row[_N], row[_K]
         if row[_KIND] == SGEMM:
             b, bias, gate = (
-                _at(row, B_AT, table),
-                _at(row, BIAS_AT, table),
-                _at(row, GATE_AT, table),
+                _at(row, _B_AT, table),
+                _at(row, _BIAS_AT, table),
+                _at(row, _GATE_AT, table),
             )
             if row[_PARTS] > 1:
                 _spread(
@@ -80,8 +80,8 @@ def _run_rows(address, getter, setter, program, table):  # type: ignore[no-untyp
         elif row[_KIND] == COLUMN:
             _one_column(
                 carray(floats_at(a), (members, m, k)),
-                carray(floats_at(_at(row, B_AT, table)), (members, k, n)),
-                carray(floats_at(_at(row, BIAS_AT, table)), (members, 1, n)),
+                carray(floats_at(_at(row, _B_AT, table)), (members, k, n)),
+                carray(floats_at(_at(row, _BIAS_AT, table)), (members, 1, n)),
                 carray(floats_at(c), (members, m, n)),
                 row[_AFTER] != 0,
             )
@@ -135,7 +135,7 @@ class Chain:
 
     @classmethod
     def of(cls, rows: list[list[int]], fresh: list[tuple[int, ...]], lib: Library) -> Chain:
-        """The chain of program ``rows`` (from :func:`row`, :func:`sgemm_row`)."""
+        """The chain of program ``rows`` (from :func:`program_row`, :func:`sgemm_row`)."""
         program = np.array(rows, dtype=np.int64).reshape(len(rows), _WIDTH)
         threads = int(program[:, _PARTS].max(initial=1))
         return cls(program, tuple(fresh), lib, threads)
@@ -143,7 +143,7 @@ class Chain:
     def run(self, table: tuple[int, ...]) -> list[Tensor]:
         """Run the program with the caller's addresses ``table``; returns the fresh outputs
         (their addresses follow the caller's in the table the rows index)."""
-        outputs = [torch.empty(shape) for shape in self.fresh]
+        outputs = [torch.empty(shape, dtype=torch.float32, device="cpu") for shape in self.fresh]
         lib = self.lib
         table = (*table, *(out.data_ptr() for out in outputs))
         run = _RUN
@@ -154,12 +154,12 @@ class Chain:
         return outputs
 
 
-def row(kind: int, **numbers: int) -> list[int]:
+def program_row(kind: int, **numbers: int) -> list[int]:
     """A program row of ``kind``: the named numbers (``M``, ``A_AT``, ... as the columns are
     named), every other one 0 and every operand index -1."""
     values = [0] * _WIDTH
     values[_KIND] = kind
-    for column in (A_AT, B_AT, BIAS_AT, C_AT, GATE_AT):
+    for column in (_A_AT, _B_AT, _BIAS_AT, _C_AT, _GATE_AT):
         values[column] = -1
     for name, value in numbers.items():
         values[_COLUMNS[name]] = value
@@ -168,13 +168,13 @@ def row(kind: int, **numbers: int) -> list[int]:
 
 def sgemm_row(
     plan: tuple[int, ...], members: int, after: int = AS_IS, **operands: int
-) -> list[int] | None:
+) -> list[int]:
     """The row of an OpenBLAS product with ``plan``
     (:func:`~navbench.agents.common.openblas_products.plan_of`), its members spread over
     torch's threads as :func:`~navbench.agents.common.openblas_products.product` would."""
     ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias = plan
     parts = openblas_products.spread_threads(members, members * rows * cols * inner)
-    return row(
+    return program_row(
         SGEMM, TA=ta, TB=tb, M=rows, N=cols, K=inner, LDA=lda, SA=stride_a, LDB=ldb,
         SB=stride_b, SBIAS=stride_bias, MEMBERS=members, AFTER=after, PARTS=parts, **operands,
     )  # fmt: skip

@@ -34,28 +34,23 @@ def _column_sums(d, out, members, rows, cols):  # type: ignore[no-untyped-def]
     while (1 << power) < rows:
         power += 1
     power = max(MIN_LEVEL_POWER, power // LEVELS)
-    step, mask = 1 << power, (1 << power) - 1
+    mask = (1 << power) - 1
     acc = np.empty((LEVELS, cols), dtype=np.float32)
     for s in range(members):
         acc[:] = zero
-        base, i = s * rows * cols, 0
-        while i + step <= rows:
-            for _ in range(step):
-                row = base + i * cols
-                for j in range(cols):
-                    acc[0, j] = acc[0, j] + src[row + j]
-                i += 1
-            for level in range(1, LEVELS):
+        for i in range(rows):
+            row = (s * rows + i) * cols
+            for j in range(cols):
+                acc[0, j] = acc[0, j] + src[row + j]
+            done = i + 1
+            if done & mask != 0:  # inside a block (a last, partial one is never passed up)
+                continue
+            for level in range(1, LEVELS):  # a block done: pass the sums up, level by level
                 for j in range(cols):
                     acc[level, j] = acc[level, j] + acc[level - 1, j]
                     acc[level - 1, j] = zero
-                if i & (mask << (level * power)) != 0:
+                if done & (mask << (level * power)) != 0:
                     break
-        while i < rows:
-            row = base + i * cols
-            for j in range(cols):
-                acc[0, j] = acc[0, j] + src[row + j]
-            i += 1
         for level in range(1, LEVELS):
             for j in range(cols):
                 acc[0, j] = acc[0, j] + acc[level, j]
@@ -71,7 +66,7 @@ def column_sums(d: torch.Tensor) -> torch.Tensor:
     """``d.sum(1, keepdim=True)`` by the compiled loop, for a packed float32 CPU ``(S, B, N)``
     stack (torch's numbers where :func:`matches_torch` says so)."""
     members, rows, cols = d.shape
-    out = torch.empty(members, 1, cols)
+    out = torch.empty(members, 1, cols, dtype=torch.float32, device="cpu")
     _column_sums(d.data_ptr(), out.data_ptr(), members, rows, cols)
     return out
 

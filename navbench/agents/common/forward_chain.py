@@ -21,7 +21,7 @@ import torch
 from torch import Tensor
 
 from navbench.agents.common import call_chain, one_column, openblas_products
-from navbench.agents.common.call_chain import COLUMN, Chain, row, sgemm_row
+from navbench.agents.common.call_chain import COLUMN, Chain, program_row, sgemm_row
 from navbench.agents.common.openblas_calls import AS_IS, RELU
 
 
@@ -54,8 +54,9 @@ def make_chain(
         last = layer == len(weights) - 1
         operands = {"A_AT": layer, "B_ADDRESS": w.data_ptr(), "BIAS_ADDRESS": b.data_ptr(),
                     "C_AT": layer + 1}  # fmt: skip
-        step = _column_row(a, w, b, operands) if last else None
-        if step is None:
+        if last and one_column.column_usable(b, a, w):  # the pass's own one_column loop
+            step = _column_row(a, w, b, operands)
+        else:  # its product (a last layer's too: see one_column.affine)
             plan = openblas_products.plan_of(a, w, b)
             after = RELU if hidden_relu and not last else AS_IS
             step = None if plan is None else sgemm_row(plan, members, after, **operands)
@@ -63,19 +64,18 @@ def make_chain(
             return None
         rows.append(step)
         shapes.append((members, batch, w.shape[2]))
-        a = torch.empty(shapes[-1])  # the next layer's input: packed, 64-byte aligned
+        a = torch.empty(shapes[-1], dtype=torch.float32, device="cpu")  # the next input: packed
     return Chain.of(rows, shapes, lib)
 
 
 def _column_row(a: Tensor, w: Tensor, b: Tensor, operands: dict[str, int]) -> list[int] | None:
-    """A one- or two-column last layer by :mod:`~navbench.agents.common.one_column`'s loop
-    (packed input, weights and biases, as :func:`~navbench.agents.common.one_column.affine`
-    takes them there), else None."""
-    if not one_column.column_usable(b, a, w):
-        return None
+    """The row of a one- or two-column last layer by :mod:`~navbench.agents.common.one_column`'s
+    loop, or None where its operands are not packed (the chain's loop indexes them so)."""
     if not (a.is_contiguous() and w.is_contiguous() and b.is_contiguous()):
         return None
     members, batch, inputs = a.shape
     width = w.shape[2]
     bias_first = int(batch * inputs * width >= one_column.TORCH_LOOP_BELOW)
-    return row(COLUMN, M=batch, N=width, K=inputs, MEMBERS=members, AFTER=bias_first, **operands)
+    return program_row(
+        COLUMN, M=batch, N=width, K=inputs, MEMBERS=members, AFTER=bias_first, **operands
+    )

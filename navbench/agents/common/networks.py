@@ -34,6 +34,8 @@ from navbench.agents.common.openblas_products import product, recording_products
 
 #: The most input and buffer layouts a stack keeps chains for (a run has a handful).
 MAX_CHAINS = 64
+#: No chain made yet for a layout (None: none can be).
+_UNMADE = object()
 
 
 class StackedMLP:
@@ -100,13 +102,27 @@ class StackedMLP:
         self._chains: dict[tuple[Any, ...], Chain | None] = {}
 
     def __getstate__(self) -> dict[str, Any]:
-        """The state for ``copy`` and ``pickle``: without what holds the parameters'
-        addresses (a copy's would be the original's), made again for the copy."""
-        return {k: v for k, v in self.__dict__.items() if k not in ("_column", "_chains")}
+        """The state for ``copy`` and ``pickle``: the flat storage and each parameter's
+        ``requires_grad``, not the views of it (``pickle`` would make them tensors of their
+        own) nor what holds its addresses; :meth:`__setstate__` makes those again."""
+        views = ("weights", "biases", "weights_t", "_column", "_chains")
+        state = {k: v for k, v in self.__dict__.items() if k not in views}
+        state["_requires_grad"] = [p.requires_grad for p in self.parameters()]
+        return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._views()
+        """Restore :meth:`__getstate__`'s state (or a pickle's from before it, with views)."""
+        state = dict(state)
+        flags = state.pop("_requires_grad", None)
+        if flags is None:  # pickled with its views, before __getstate__ existed
+            flags = [p.requires_grad for pair in zip(state["weights"], state["biases"],
+                                                     strict=True) for p in pair]  # fmt: skip
+        self.__dict__.update(
+            {k: v for k, v in state.items() if k not in ("weights", "biases", "weights_t")}
+        )
+        self._allocate(self.flat)
+        for p, flag in zip(self.parameters(), flags, strict=True):
+            p.requires_grad_(flag)
 
     def parameters(self) -> list[Tensor]:
         """Weights and biases, layer by layer: ``[W0, b0, W1, b1, ...]``."""
@@ -128,13 +144,15 @@ class StackedMLP:
         forward_chain`: the same numbers as :meth:`_layer`'s) and the input layout's key, or
         ``(None, None)`` where this pass cannot take one: gradients recorded, the floor
         recording products, or a layer that runs otherwise."""
-        if (torch.is_grad_enabled() and self.weights[0].requires_grad) or recording_products():
+        if recording_products() or (
+            torch.is_grad_enabled() and any(p.requires_grad for p in self.parameters())
+        ):
             return None, None
         key = chain_key(x, first)
         if key is None:
             return None, None
-        chain = self._chains.get(key, ())
-        if chain == ():
+        chain = self._chains.get(key, _UNMADE)
+        if chain is _UNMADE:
             w, b = self.weights, self.biases
             if first is not None:
                 w, b = [p[:first] for p in w], [p[:first] for p in b]
@@ -143,7 +161,7 @@ class StackedMLP:
 
     def _remember(self, key: tuple[Any, ...], chain: Chain | None) -> Chain | None:
         """Keep ``chain`` (or that there is none) for ``key``; past :data:`MAX_CHAINS` layouts
-        (a caller passing new gradient buffers at every pass, say) the kept ones go first."""
+        (a caller passing tensors of ever new layouts, say) the kept ones go first."""
         if len(self._chains) >= MAX_CHAINS:
             self._chains.clear()
         self._chains[key] = chain
@@ -164,8 +182,8 @@ class StackedMLP:
         key = (tape.chain, d.shape, d.stride(), d.data_ptr() % 64, d.dtype, d.is_cpu,
                d.requires_grad, input_grad,
                backward_chain.grads_key(grads, 2 * hidden))  # fmt: skip
-        chain = self._chains.get(key, ())
-        if chain == ():
+        chain = self._chains.get(key, _UNMADE)
+        if chain is _UNMADE:
             w_t = self.weights_t[:hidden]
             if tape.first is not None:
                 w_t = [w[: tape.first] for w in w_t]
@@ -182,7 +200,7 @@ class StackedMLP:
         outputs = chain.run(tuple(table))
         if input_grad and len(outputs) < hidden:  # the input's gradient is torch's product
             w_t = self.weights_t[0] if tape.first is None else self.weights_t[0][: tape.first]
-            outputs.append(input_grad_of(outputs[-1], w_t))
+            outputs.append(input_grad_of(outputs[-1] if outputs else d, w_t))
         return outputs
 
     def _layer(self, layer: int, x: Tensor, first: int | None) -> Tensor:

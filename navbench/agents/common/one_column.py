@@ -33,6 +33,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from navbench.agents.common.openblas_products import product
 from navbench.compiled import AVAILABLE, _jit
 
 
@@ -122,10 +123,12 @@ def affine(
     b: Tensor, x: Tensor, w: Tensor, arrays: tuple[np.ndarray, np.ndarray] | None = None
 ) -> Tensor:
     """``torch.baddbmm(b, x, w)``, through :func:`column_product` where it is
-    :func:`column_usable` (and differentiable there, as ``baddbmm`` is); ``arrays``: ``w`` and
+    :func:`column_usable` (and differentiable there, as ``baddbmm`` is), else through
+    :func:`~navbench.agents.common.openblas_products.product` (OpenBLAS where its probe finds
+    torch's numbers, torch's product elsewhere and where autograd records); ``arrays``: ``w`` and
     ``b`` as numpy views, if the caller keeps them (converting costs more than the sums)."""
     if not column_usable(b, x, w):
-        return torch.baddbmm(b, x, w)
+        return product(x, w, b)
     if torch.is_grad_enabled() and (b.requires_grad or x.requires_grad or w.requires_grad):
         return _OneColumn.apply(b, x, w)
     w_np, b_np = arrays if arrays is not None else (w.detach().numpy(), b.detach().numpy())
