@@ -19,7 +19,7 @@ import torch
 from torch import Tensor
 
 from navbench.agents.common import call_chain, column_sums, openblas_products
-from navbench.agents.common.call_chain import COLUMN_SUMS, Chain, program_row, sgemm_row
+from navbench.agents.common.call_chain import COLUMN_SUMS, Chain, packed, program_row, sgemm_row
 from navbench.agents.common.openblas_calls import AS_IS, GATED
 
 
@@ -52,7 +52,7 @@ def make_chain(
     not run as one of its calls."""
     lib = call_chain.library()
     top = len(inputs) - 1
-    if lib is None or not _packed(d):
+    if lib is None or not packed(d):
         return None
     members, batch = d.shape[0], d.shape[1]
     grad_at = top + 2  # the buffers' entries in the table, then the fresh outputs'
@@ -69,7 +69,7 @@ def make_chain(
         if layer == 0 and not input_grad:
             break
         gate = x if layer > 0 else None
-        if gate is not None and not _packed(gate):
+        if gate is not None and not packed(gate):
             return None
         plan = openblas_products.plan_of(d, weights_t[layer])
         step = None if plan is None else sgemm_row(
@@ -98,14 +98,9 @@ def _gradient_rows(
     plan = openblas_products.plan_of(x.transpose(1, 2), d, None, weight)
     if plan is None or not column_sums.matches_torch(batch, width):
         return None
-    if not (_packed(bias) and bias.shape == (members, 1, width)):
+    if not (packed(bias) and bias.shape == (members, 1, width)):
         return None
     product = sgemm_row(plan, members, A_AT=layer, B_AT=d_at, C_AT=grad_at + 2 * layer)
     sums = program_row(COLUMN_SUMS, M=batch, N=width, MEMBERS=members, A_AT=d_at,
                C_AT=grad_at + 2 * layer + 1)  # fmt: skip
     return [product, sums]
-
-
-def _packed(t: Tensor) -> bool:
-    """Whether ``t`` is a contiguous float32 CPU tensor that wants no gradient."""
-    return t.is_cpu and t.dtype is torch.float32 and t.is_contiguous() and not t.requires_grad

@@ -11,7 +11,6 @@ addresses the caller passes at each run (the inputs, the gradient buffers, fresh
 
 from __future__ import annotations
 
-import types
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,7 +20,7 @@ from torch import Tensor
 
 from navbench.agents.common import openblas_products
 from navbench.agents.common.openblas_calls import AS_IS, Library
-from navbench.compiled import AVAILABLE, _jit, floats_at, set_threads
+from navbench.compiled import AVAILABLE, _jit, floats_at, renamed, set_threads
 
 try:
     from numba import carray
@@ -95,10 +94,7 @@ def _on_one_thread(kernel: Any) -> Any:
     parallel one crashed where numba's thread pool had not started, even when the call was not
     reached (numba 0.68), and the pool is started only where products spread (see
     :func:`~navbench.compiled.launch_threads` for why not always)."""
-    names = {**kernel.__globals__, "_spread": kernel.__globals__["_stacked"]}
-    copy = types.FunctionType(kernel.__code__, names, kernel.__name__, kernel.__defaults__)
-    copy.__qualname__ = f"{kernel.__qualname__}_on_one_thread"
-    return _jit(copy)
+    return _jit(renamed(kernel, "on_one_thread", _spread=kernel.__globals__["_stacked"]))
 
 
 #: The program's kernel for chains that spread no product, and for those that do.
@@ -112,6 +108,15 @@ if AVAILABLE and carray is not None:
     _stacked, _spread = _CALLS
     _at = _jit(_at)
     _RUN, _RUN_SPREAD = _on_one_thread(_run_rows), _jit(_run_rows)
+
+
+def packed(*tensors: Tensor) -> bool:
+    """Whether every tensor is a contiguous float32 CPU tensor that wants no gradient: one a
+    compiled kernel may read and write by its address."""
+    return all(
+        t.is_cpu and t.dtype is torch.float32 and t.is_contiguous() and not t.requires_grad
+        for t in tensors
+    )
 
 
 def library() -> Library | None:

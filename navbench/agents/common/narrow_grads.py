@@ -19,7 +19,7 @@ from functools import cache
 import torch
 from torch import Tensor
 
-from navbench.agents.common.openblas_products import product
+from navbench.agents.common.openblas_products import product, relu_backward_
 
 #: Output widths up to this take the transposed weight gradient.
 NARROW = 2
@@ -41,11 +41,8 @@ def input_grad_of(d: Tensor, w_t: Tensor, gate: Tensor | None = None) -> Tensor:
     ``threshold_backward``."""
     if d.shape[-1] == 1 and d.is_cpu and narrow_forms_exact(w_t.shape[-1]):
         grad = d * w_t
-        return grad if gate is None else _threshold_backward(grad, gate, 0, grad_input=grad)
+        return grad if gate is None else relu_backward_(grad, gate)
     return product(d, w_t, gate=gate)
-
-
-_threshold_backward = torch.ops.aten.threshold_backward.grad_input
 
 
 def _transposed_weight_grad(x: Tensor, d: Tensor, out: Tensor) -> None:

@@ -96,7 +96,7 @@ def product(
     at 0 (zero where ``gate <= 0``): in the same compiled call on OpenBLAS (exact elementwise
     steps, so the numbers are torch's either way)."""
     lib = library()
-    plan = None if lib is None else plan_of(a, b, bias, out)
+    plan = None if lib is None else _plan_for(lib, a, b, bias, out)
     if plan is not None and gate is not None and not _packed_like(gate, a, b):
         plan = None
     if plan is None:
@@ -104,7 +104,7 @@ def product(
         if relu:
             torch.relu_(c)
         if gate is not None:
-            _threshold_backward(c, gate, 0, grad_input=c)
+            relu_backward_(c, gate)
         return c
     if _recorded is not None:
         _recorded.append((_layout(bias), _layout(out), _layout(a), _layout(b)))
@@ -112,7 +112,13 @@ def product(
     if after == AS_IS or fused_steps_exact():
         return _run(lib, plan, a, b, bias, out, after, gate)  # type: ignore[arg-type]
     c = _run(lib, plan, a, b, bias, out)  # type: ignore[arg-type]
-    return torch.relu_(c) if gate is None else _threshold_backward(c, gate, 0, grad_input=c)
+    return torch.relu_(c) if gate is None else relu_backward_(c, gate)
+
+
+def relu_backward_(grad: Tensor, gate: Tensor) -> Tensor:
+    """``grad`` through ReLU's backward in place (torch's ``threshold_backward`` at 0: zero
+    where ``gate``, the ReLU's output, is ``<= 0``); returns ``grad``."""
+    return _threshold_backward(grad, gate, 0, grad_input=grad)
 
 
 _threshold_backward = torch.ops.aten.threshold_backward.grad_input
@@ -126,12 +132,18 @@ def plan_of(
     stride_bias)``, strides in floats), decided once per process and layout; None where it
     runs torch's product."""
     lib = library()
-    key = None if lib is None else _key(a, b, bias, out)
+    return None if lib is None else _plan_for(lib, a, b, bias, out)
+
+
+def _plan_for(
+    lib: Library, a: Tensor, b: Tensor, bias: Tensor | None, out: Tensor | None
+) -> tuple[int, ...] | None:
+    key = _key(a, b, bias, out)
     if key is None:
         return None
     plan = _plans.get(key, ())
     if plan == ():
-        plan = _plans[key] = _plan(lib, a, b, bias, out)  # type: ignore[arg-type]
+        plan = _plans[key] = _plan(lib, a, b, bias, out)
     return plan  # type: ignore[return-value]
 
 

@@ -25,6 +25,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from navbench.agents.common.call_chain import packed
 from navbench.compiled import AVAILABLE, _jit, floats_at
 
 
@@ -99,7 +100,7 @@ class TD3Targets:
         fresh output, may be overwritten."""
         fits = action.dim() == 3 and action.shape == noise.shape
         fits = fits and action.shape[0] == self.std.shape[0]
-        if self._arrays is None or not fits or not _packed(action, noise):
+        if self._arrays is None or not fits or not packed(action, noise):
             return torch_smoothed(action, noise, self.std, self.clip)
         return _compiled_smoothed(action, noise, *self._arrays[:2])
 
@@ -107,7 +108,7 @@ class TD3Targets:
         """The critics' target ``(K, B)`` (:func:`torch_target`) for ``q`` ``(copies, K, B)``."""
         fits = q.dim() == 3 and q.shape[0] >= 1 and q.shape[1:] == reward.shape == done.shape
         fits = fits and q.shape[1] == self.gamma.shape[0]
-        if self._arrays is None or not fits or not _packed(q, reward, done):
+        if self._arrays is None or not fits or not packed(q, reward, done):
             return torch_target(q, reward, done, self.gamma)
         return _compiled_target(q, reward, done, self._arrays[2])
 
@@ -122,14 +123,6 @@ def _compiled_target(q: Tensor, reward: Tensor, done: Tensor, gamma: np.ndarray)
     copies, rows = q.shape[0], q.shape[2]
     _target(q.data_ptr(), reward.data_ptr(), done.data_ptr(), gamma, out.data_ptr(), copies, rows)
     return out
-
-
-def _packed(*tensors: Tensor) -> bool:
-    """Whether every tensor is a contiguous float32 CPU tensor without a gradient."""
-    return all(
-        t.is_cpu and t.dtype == torch.float32 and t.is_contiguous() and not t.requires_grad
-        for t in tensors
-    )
 
 
 @cache
