@@ -15,5 +15,6 @@ STACKS = [
     (2, 32, (18, 128, 128, 1), False),  # a TD3 agent's twin critics
     (1, 128, (16, 128, 128, 2), True),  # an actor at the paper run's batch
     (16, 32, (18, 128, 128, 1), False),  # eight agents' critics
+    (5, 64, (18, 128, 128, 1), False),  # spread over two threads in uneven runs (3 and 2)
     (3, 64, (10, 64, 96, 64, 2), False),  # three hidden layers
 ]

@@ -45,7 +45,7 @@ def test_a_chained_pass_is_the_layer_by_layer_pass_bit_for_bit(
         taped, tape = net.forward_taped(x)
     chains = list(net._chains.values())
     assert [chain is not None for chain in chains] == [True]
-    if torch_threads == 2 and members == 16:  # the 128-wide products spread over both threads
+    if torch_threads == 2 and members in (5, 16):  # the whole chain spreads over both threads
         assert chains[0].threads == 2
     last = torch.tanh(want[-1]) if tanh else want[-1]
     assert torch.equal(out, last) and torch.equal(taped, last)

@@ -7,6 +7,15 @@ its operands (:mod:`~navbench.agents.common.forward_chain` and
 :mod:`~navbench.agents.common.backward_chain` make them). A row's operands are addresses: a
 weight's, fixed in the row (valid while the network's storage is), or an entry of the table of
 addresses the caller passes at each run (the inputs, the gradient buffers, fresh outputs).
+
+Where a row's product is big enough to spread its members over torch's threads (as
+:func:`~navbench.agents.common.openblas_products.product` does), the whole chain spreads: each
+thread runs every row for its own run of consecutive members, in one parallel region. Every
+row works on members independently, so a member's calls are those of the one-thread chain;
+what goes is a parallel region per big product, and the one-thread time of the rows too small
+to spread on their own (an 18-wide first layer, the narrow loop, the sums). On an AMD EPYC Zen
+5 at two threads, eight TD3 agents' critic pass at batch 32 took 67 us in place of 113, and its
+backward 154 in place of 191.
 """
 
 from __future__ import annotations
@@ -20,7 +29,7 @@ from torch import Tensor
 
 from navbench.agents.common import openblas_products
 from navbench.agents.common.openblas_calls import AS_IS, Library
-from navbench.compiled import AVAILABLE, _jit, floats_at, renamed, set_threads
+from navbench.compiled import AVAILABLE, _jit, floats_at, prange, set_threads, spread
 
 try:
     from numba import carray
@@ -52,52 +61,60 @@ def _at(row, column, table):  # type: ignore[no-untyped-def]
     return table[index] if index >= 0 else row[column + 1]
 
 
-def _run_rows(address, getter, setter, program, table):  # type: ignore[no-untyped-def]
-    """Each row of ``program`` in turn, its operands' addresses from ``table`` (a tuple of
-    int64) or the row itself."""
+def _shifted(address, floats):  # type: ignore[no-untyped-def]
+    """``address`` moved on by ``floats`` floats, or 0 (no operand) left as it is."""
+    return address + 4 * floats if address != 0 else address
+
+
+def _run_rows(address, getter, setter, program, table, first, count):  # type: ignore[no-untyped-def]
+    """Each row of ``program`` in turn for members ``first .. first + count - 1`` of its
+    stacks, on this thread, its operands' addresses from ``table`` (a tuple of int64) or the
+    row itself, moved on to member ``first`` by the row's strides (the outputs, gates and the
+    loops' operands are packed)."""
     for r in range(program.shape[0]):
         row = program[r]
+        m, n, k = row[_M], row[_N], row[_K]
         a, c = _at(row, _A_AT, table), _at(row, _C_AT, table)
-        members, m, n, k = row[_MEMBERS], row[_M], row[_N], row[_K]
         if row[_KIND] == SGEMM:
             b, bias, gate = (
                 _at(row, _B_AT, table),
                 _at(row, _BIAS_AT, table),
                 _at(row, _GATE_AT, table),
             )
-            if row[_PARTS] > 1:
-                _spread(
-                    address, getter, setter, row[_TA], row[_TB], m, n, k, a, row[_LDA], row[_SA],
-                    b, row[_LDB], row[_SB], bias, row[_SBIAS], c, members, row[_AFTER], gate,
-                    row[_PARTS],
-                )  # fmt: skip
-            else:
-                _stacked(
-                    address, getter, setter, row[_TA], row[_TB], m, n, k, a, row[_LDA], row[_SA],
-                    b, row[_LDB], row[_SB], bias, row[_SBIAS], c, members, row[_AFTER], gate, 1,
-                )  # fmt: skip
+            _stacked(
+                address, getter, setter, row[_TA], row[_TB], m, n, k,
+                _shifted(a, first * row[_SA]), row[_LDA], row[_SA],
+                _shifted(b, first * row[_SB]), row[_LDB], row[_SB],
+                _shifted(bias, first * row[_SBIAS]), row[_SBIAS], _shifted(c, first * m * n),
+                count, row[_AFTER], _shifted(gate, first * m * n), 1,
+            )  # fmt: skip
         elif row[_KIND] == COLUMN:
+            b, bias = _at(row, _B_AT, table), _at(row, _BIAS_AT, table)
             _one_column(
-                carray(floats_at(a), (members, m, k)),
-                carray(floats_at(_at(row, _B_AT, table)), (members, k, n)),
-                carray(floats_at(_at(row, _BIAS_AT, table)), (members, 1, n)),
-                carray(floats_at(c), (members, m, n)),
+                carray(floats_at(_shifted(a, first * m * k)), (count, m, k)),
+                carray(floats_at(_shifted(b, first * k * n)), (count, k, n)),
+                carray(floats_at(_shifted(bias, first * n)), (count, 1, n)),
+                carray(floats_at(_shifted(c, first * m * n)), (count, m, n)),
                 row[_AFTER] != 0,
             )
         else:
-            _column_sums(a, c, members, m, n)
+            _column_sums(_shifted(a, first * m * n), _shifted(c, first * n), count, m, n)
 
 
-def _on_one_thread(kernel: Any) -> Any:
-    """``kernel`` (a plain function) with the spread products' calls made by the one-thread
-    build, under its own name (its own numba cache entry): a compiled function that calls a
-    parallel one crashed where numba's thread pool had not started, even when the call was not
-    reached (numba 0.68), and the pool is started only where products spread (see
-    :func:`~navbench.compiled.launch_threads` for why not always)."""
-    return _jit(renamed(kernel, "on_one_thread", _spread=kernel.__globals__["_stacked"]))
+def _run_parts(address, getter, setter, program, table, parts):  # type: ignore[no-untyped-def]
+    """The whole program for ``parts`` runs of consecutive members at once, each run on one
+    of numba's threads (one parallel region for the chain: each member's calls are those of
+    the one-thread program, on whichever thread)."""
+    members = program[0, _MEMBERS]
+    per = (members + parts - 1) // parts
+    for part in prange(parts):
+        first = part * per
+        count = min(members, first + per) - first
+        if count > 0:
+            _run_rows(address, getter, setter, program, table, first, count)
 
 
-#: The program's kernel for chains that spread no product, and for those that do.
+#: The program's kernel on this thread, and spread over numba's threads.
 _RUN: Any = None
 _RUN_SPREAD: Any = None
 if AVAILABLE and carray is not None:
@@ -105,9 +122,10 @@ if AVAILABLE and carray is not None:
     from navbench.agents.common.one_column import _one_column
     from navbench.agents.common.openblas_calls import _CALLS
 
-    _stacked, _spread = _CALLS
-    _at = _jit(_at)
-    _RUN, _RUN_SPREAD = _on_one_thread(_run_rows), _jit(_run_rows)
+    _stacked = _CALLS[0]
+    _at, _shifted = _jit(_at), _jit(_shifted)
+    _RUN = _run_rows = _jit(_run_rows)
+    _RUN_SPREAD = spread(_run_parts)
 
 
 def packed(*tensors: Tensor) -> bool:
@@ -135,7 +153,7 @@ class Chain:
     program: np.ndarray
     fresh: tuple[tuple[int, ...], ...]
     lib: Library
-    #: the most of numba's threads a row spreads its members over
+    #: numba's threads the chain spreads its members over (the most any row's product would)
     threads: int
 
     @classmethod
@@ -151,11 +169,13 @@ class Chain:
         outputs = [torch.empty(shape, dtype=torch.float32, device="cpu") for shape in self.fresh]
         lib = self.lib
         table = (*table, *(out.data_ptr() for out in outputs))
-        run = _RUN
         if self.threads > 1:
             set_threads(self.threads)  # (starts numba's thread pool if need be)
-            run = _RUN_SPREAD
-        run(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table)
+            _RUN_SPREAD(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table,
+                        self.threads)  # fmt: skip
+        else:
+            _RUN(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table, 0,
+                 int(self.program[0, _MEMBERS]))  # fmt: skip
         return outputs
 
 

@@ -5,12 +5,12 @@ Where every hidden layer of a pass runs on OpenBLAS
 (:mod:`~navbench.agents.common.openblas_products`, its probes passed) with its ReLU in the same
 call, and the last layer either does too or is one or two columns wide
 (:mod:`~navbench.agents.common.one_column`), the pass's calls -- the same
-``cblas_sgemm_batch_strided`` arguments, the same compiled loops, the same spreading of a big
-product's members over threads -- are made from one compiled function
-(:class:`~navbench.agents.common.call_chain.Chain`), prepared once per input layout. The
-numbers cannot differ; what goes is the Python between the layers: a critic's pass at batch 32
-took 16 us in place of 22 (two critics, one thread, AMD EPYC Zen 5). Anything else (a product
-on torch, gradients recorded, the floor recording its products) keeps the layer-by-layer pass."""
+``cblas_sgemm_batch_strided`` arguments for each member, the same compiled loops -- are made
+from one compiled function (:class:`~navbench.agents.common.call_chain.Chain`, which on more
+threads spreads all of them by members), prepared once per input layout. The numbers cannot
+differ; what goes is the Python between the layers: a critic's pass at batch 32 took 16 us in
+place of 22 (two critics, one thread, AMD EPYC Zen 5). Anything else (a product on torch,
+gradients recorded, the floor recording its products) keeps the layer-by-layer pass."""
 
 from __future__ import annotations
 
