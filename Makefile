@@ -47,7 +47,7 @@ test: install
 # The suite without the learning tests, the ones that start real servers and the ones that
 # score the committed policies again.
 test-fast: install
-	$(BIN)/python -m pytest -q -m "not learning and not servers and not results"
+	$(BIN)/python -m pytest -q -m "not learning and not servers and not results and not exhaustive"
 
 lint: install
 	$(BIN)/ruff check navbench tests examples docs/hooks.py

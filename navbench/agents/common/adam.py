@@ -6,7 +6,8 @@ updated independently of each other.
 
 The moments live in flat buffers and a step is three whole-buffer passes on a CPU (the compiled
 loops of :mod:`~navbench.agents.common.adam_kernels` around torch's square root, with torch's
-operations' numbers) or a dozen in-place torch operations elsewhere (nothing is allocated when the
+operations' numbers; one pass where :mod:`~navbench.agents.common.adam_one_pass` reproduces that
+square root) or a dozen in-place torch operations elsewhere (nothing is allocated when the
 gradients are written into :attr:`grads`). Parameters
 that are adjacent views of one tensor -- every
 :class:`~navbench.agents.common.networks.StackedMLP` -- are updated in that tensor directly;
@@ -28,7 +29,7 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor
 
-from navbench.agents.common import adam_kernels
+from navbench.agents.common import adam_kernels, adam_one_pass
 from navbench.agents.common.adam_kernels import Buffer, matches_torch
 from navbench.agents.common.grad_mode import without_grad
 
@@ -117,6 +118,8 @@ class StackedAdam:
             and betas[0] > 0.5
             and matches_torch()
         )
+        #: whether those passes run as one, around MKL's square root (adam_one_pass)
+        self._one_pass = self._fused and adam_one_pass.matches_torch()
         self.lr = lr.detach().clone().to(torch.float32)
 
     @property
@@ -139,6 +142,7 @@ class StackedAdam:
 
     def __setstate__(self, state: dict[str, object]) -> None:
         self.__dict__.update(state)
+        self.__dict__.setdefault("_one_pass", False)  # pickled before the one-pass step
         self._passes_args = self._buffers()
 
     def _buffers(self) -> tuple[Buffer, ...]:
@@ -183,11 +187,15 @@ class StackedAdam:
             torch.cat([g.reshape(-1) for g in grads], out=self._grad)
         grad, m, v, denom, lr, out = self._passes_args
         flush = self.step_count % FLUSH_EVERY == 0
-        moments, apply = _FUSED_PASSES if self._fused else _TORCH_PASSES
-        moments(grad, m, v, denom, self.betas, _TINY, flush, self._raise_zeros)
-        self._scratch.sqrt_()
         flat, alpha = self._flat_params, -1.0 / bias1
-        apply(denom, m, lr, out, bias2_sqrt, self.eps, alpha, flat is not None)
+        if self._one_pass:
+            adam_one_pass.step(self._passes_args, self.betas, _TINY, flush, self._raise_zeros,
+                               (bias2_sqrt, self.eps, alpha), flat is not None)  # fmt: skip
+        else:
+            moments, apply = _FUSED_PASSES if self._fused else _TORCH_PASSES
+            moments(grad, m, v, denom, self.betas, _TINY, flush, self._raise_zeros)
+            self._scratch.sqrt_()
+            apply(denom, m, lr, out, bias2_sqrt, self.eps, alpha, flat is not None)
         if flat is None:
             for p, piece in zip(self.params, self._split(self._ratio), strict=True):
                 p.add_(piece, alpha=alpha)

@@ -1,0 +1,230 @@
+"""Adam's step as one compiled pass, with the square roots of torch's own CPU ``sqrt_``.
+
+:mod:`~navbench.agents.common.adam_kernels` makes a step three passes over buffers as long as
+all the parameters -- its moments loop, torch's ``sqrt_``, its apply loop -- because torch's
+CPU square root is not the correctly rounded one. torch built with MKL calls MKL's vector math
+(``vsSqrt``) for it, and on an AMD CPU MKL runs its generic SSE kernel
+(``mkl_vml_kernel_sSqrt_EXHAynn`` in torch 2.13's library): an ``rsqrtps`` estimate ``r`` and
+one Newton step in float32 operations, each rounded on its own (no fused multiply-adds),
+
+    y = x r,  h = r / 2,  e = 1/2 - y h,  y1 = y e + y,  h1 = e h + h,  root = (x - y1 y1) h1 + y1
+
+for positive normal ``x`` up to ``0x7f7ff000``, and its exact path for the rest (zeros,
+subnormals, infinities, NaNs; negatives give ``+NaN``). On an AMD EPYC Zen 5 that put 16 % of
+random floats one ulp from the correctly rounded root, and it was most of Adam's time: 109 us
+of a 305 000-float step on one thread.
+
+:func:`_roots` does the same steps, eight floats at a time with the same CPU instruction
+(``vrsqrtps``: its estimate is the CPU's own, not a formula, so the steps agree only where the
+estimate does) and the CPU's exact square root elsewhere; on that CPU it gave torch's
+``sqrt_`` for every one of the 2^32 float32 bit patterns (a test of the slow group checks all
+of them), in 57 us. A step then walks the buffers once, in blocks of :data:`BLOCK` floats that
+stay in the core's cache: the moments loop over the block, its roots, the apply loop over it
+(the same compiled loops, on slices), blocks spread over numba's threads as torch's threads
+are set. Whether this machine's torch agrees is checked once per process
+(:func:`matches_torch`: the roots of special floats, of every mantissa of a few exponents and
+of random ones, then whole steps against torch's operations); where it does not (another
+kernel on another CPU, torch without MKL), the three passes run. Elementwise, so a member's
+numbers never depend on the others or on the thread count.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+from typing import Any
+
+import numpy as np
+import torch
+
+from navbench.agents.common import adam_kernels
+from navbench.agents.common.adam_kernels import Buffer, _array, _f32, _kernel
+from navbench.compiled import AVAILABLE, _jit, prange, spread
+
+_TINY = torch.finfo(torch.float32).tiny
+#: Floats per block: five float32 buffers of it (80 KB) stay in a core's L2 cache.
+BLOCK = 4096
+#: The lanes of one :func:`_roots8` call.
+LANES = 8
+#: x's bits plus this, as a signed 32-bit integer, above :data:`_RARE_ABOVE`: the lanes MKL's
+#: kernel sends to its exact path (everything but positive normal floats up to 0x7f7ff000).
+_RARE_SHIFT, _RARE_ABOVE = 0x7F800000, -0x01001000
+_POSITIVE_NAN = 0x7FC00000
+
+
+if AVAILABLE:
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    def _declared(builder: Any, name: str, vector: Any) -> Any:
+        """The LLVM intrinsic ``name`` of one ``vector`` argument and result, declared once."""
+        try:
+            return builder.module.get_global(name)
+        except KeyError:
+            return ir.Function(builder.module, ir.FunctionType(vector, [vector]), name=name)
+
+    @intrinsic
+    def _roots8(typingctx: Any, address: Any) -> Any:
+        """MKL's SSE square root (the steps above) of the eight floats at ``address``, in
+        place."""
+        sig = types.void(address)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            f32, i32 = ir.FloatType(), ir.IntType(32)
+            floats, ints = ir.VectorType(f32, LANES), ir.VectorType(i32, LANES)
+
+            def splat(kind: Any, value: Any) -> Any:
+                vector = floats if kind is f32 else ints
+                return ir.Constant(vector, [ir.Constant(kind, value)] * LANES)
+
+            at = builder.inttoptr(args[0], floats.as_pointer())
+            x = builder.load(at, align=4)
+            r = builder.call(_declared(builder, "llvm.x86.avx.rsqrt.ps.256", floats), [x])
+            mul, add, sub, half = builder.fmul, builder.fadd, builder.fsub, splat(f32, 0.5)
+            y, h = mul(x, r), mul(r, half)
+            e = sub(half, mul(y, h))
+            y1, h1 = add(mul(y, e), y), add(mul(e, h), h)
+            root = add(mul(sub(x, mul(y1, y1)), h1), y1)
+            bits = builder.bitcast(x, ints)
+            shifted = builder.add(bits, splat(i32, _RARE_SHIFT))
+            rare = builder.icmp_signed(">", shifted, splat(i32, _RARE_ABOVE))
+            exact = builder.call(_declared(builder, "llvm.sqrt.v8f32", floats), [x])
+            # a negative x's root is +NaN: chosen by its bits (LLVM takes any NaN for another)
+            negative = builder.fcmp_ordered("<", x, splat(f32, 0.0))
+            positive_nan = splat(i32, _POSITIVE_NAN)
+            exact = builder.select(negative, positive_nan, builder.bitcast(exact, ints))
+            chosen = builder.select(rare, exact, builder.bitcast(root, ints))
+            builder.store(chosen, builder.inttoptr(args[0], ints.as_pointer()), align=4)
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    def _roots(values):  # type: ignore[no-untyped-def]
+        """:func:`_roots8` over the float32 array ``values`` in place (a last part of fewer
+        than eight floats through a padded copy)."""
+        whole = values.size - values.size % LANES
+        address = values.ctypes.data
+        for i in range(0, whole, LANES):
+            _roots8(address + 4 * i)
+        if whole < values.size:
+            rest = np.ones(LANES, dtype=np.float32)
+            rest[: values.size - whole] = values[whole:]
+            _roots8(rest.ctypes.data)
+            values[whole:] = rest[: values.size - whole]
+
+    _roots = _jit(_roots)
+    _moments_one = adam_kernels._moments_kernels[0]
+    _apply_one = adam_kernels._apply_kernels[0]
+
+    def _step(grad, m, v, denom, lr, out, scalars, flags, block):  # type: ignore[no-untyped-def]
+        """Each block of the buffers in turn (spread over numba's threads): the moments,
+        ``denom``'s square roots in place, then the weight update (``scalars``: the moments'
+        and the apply's float32 numbers; ``flags``: flush, raise zeros, accumulate)."""
+        weight, beta2, value, tiny, bias2_sqrt, eps, alpha = scalars
+        flush, raise_zeros, accumulate = flags
+        for b in prange((grad.size + block - 1) // block):
+            lo = b * block
+            hi = min(grad.size, lo + block)
+            d = denom[lo:hi]
+            _moments_one(grad[lo:hi], m[lo:hi], v[lo:hi], d, weight, beta2, value, tiny, flush,
+                         raise_zeros)  # fmt: skip
+            _roots(d)
+            _apply_one(d, m[lo:hi], lr[lo:hi], out[lo:hi], bias2_sqrt, eps, alpha, accumulate)
+
+    _step_kernels = _jit(_step), spread(_step)
+
+
+def usable() -> bool:
+    """Whether the one-pass kernels can be compiled here: numba, and a CPU with AVX (the
+    eight-lane estimate; torch's AVX2 or AVX-512 kernels imply it)."""
+    return AVAILABLE and torch.backends.cpu.get_cpu_capability() in ("AVX2", "AVX512")
+
+
+def roots(values: np.ndarray) -> None:
+    """The square roots of the float32 array ``values`` in place, as MKL's SSE kernel makes
+    them (see the module docstring; needs :func:`usable`)."""
+    _roots(values)
+
+
+def step(
+    state: tuple[Buffer, ...],
+    betas: tuple[float, float],
+    tiny: float,
+    flush: bool,
+    raise_zeros: bool,
+    correction: tuple[float, float, float],
+    accumulate: bool,
+) -> None:
+    """One Adam step over flat float32 CPU buffers ``state = (grad, m, v, denom, lr, out)``:
+    :func:`~navbench.agents.common.adam_kernels.moments`, the square roots, then
+    :func:`~navbench.agents.common.adam_kernels.apply` with ``correction = (bias2_sqrt, eps,
+    alpha)``, block by block (needs :func:`usable`; torch's numbers where
+    :func:`matches_torch`)."""
+    beta1, beta2 = betas
+    bias2_sqrt, eps, alpha = correction
+    scalars = (_f32(1.0 - beta1), _f32(beta2), _f32(1.0 - beta2), _f32(tiny),
+               _f32(bias2_sqrt), _f32(eps), _f32(alpha))  # fmt: skip
+    arrays = tuple(_array(t) for t in state)
+    _kernel(_step_kernels)(*arrays, scalars, (flush, raise_zeros, accumulate), BLOCK)
+
+
+def root_probe() -> torch.Tensor:
+    """Floats whose roots decide :func:`roots_match_torch`: zeros, infinities, NaNs,
+    negatives, every 64th float of [1, 4) (both exponent parities: the estimate's table), the
+    floats about 0x7f7ff000 (where MKL's exact path starts), the smallest and largest
+    subnormals, and 100 003 random bit patterns (about 400 000 floats, a few ms of roots)."""
+    edges = [0.0, -0.0, float("inf"), float("-inf"), float("nan"), -float("nan"), -1.0, -1e-40]
+    bits = [
+        torch.arange(0x3F800000, 0x40800000, 64, dtype=torch.int64),  # [1, 4)
+        torch.arange(0x7F7FE000, 0x7F800000, dtype=torch.int64),
+        torch.arange(1, 1 << 12, dtype=torch.int64),
+        torch.arange(0x007FF000, 0x00800800, dtype=torch.int64),
+        torch.randint(0, 1 << 32, (100_003,), generator=torch.Generator().manual_seed(0)),
+    ]
+    every = torch.cat(bits).to(torch.int32).view(torch.float32)  # the low 32 bits' float
+    return torch.cat([torch.tensor(edges), every])
+
+
+def roots_match_torch(values: torch.Tensor | None = None) -> bool:
+    """Whether :func:`roots` gives torch's ``sqrt`` bit for bit on ``values`` (default
+    :func:`root_probe`'s; NaNs' bits too)."""
+    if not usable():
+        return False
+    values = root_probe() if values is None else values
+    got = values.clone()
+    roots(got.numpy())
+    return torch.equal(got.view(torch.int32), torch.sqrt(values).view(torch.int32))
+
+
+@cache
+def matches_torch() -> bool:
+    """Whether the one-pass step gives torch's operations' numbers bit for bit here: its
+    roots equal torch's (:func:`roots_match_torch`) and a few steps on a probe of three
+    blocks and a bit (random values, zeros, subnormals, two learning rates) equal
+    :func:`~navbench.agents.common.adam_kernels.reference_step`'s torch side; once per
+    process."""
+    if not (adam_kernels.matches_torch() and roots_match_torch()):
+        return False
+    size = 3 * BLOCK + 5
+    generator = torch.Generator().manual_seed(0)
+    start = torch.randn(size, generator=generator) * 0.1
+    lr = torch.full((size,), 1e-3)
+    lr[size // 3 :] = 3e-4
+    sides = []
+    for one_pass in (True, False):
+        params = start.clone()
+        grad, m, v, denom = (torch.zeros(size) for _ in range(4))
+        gen = torch.Generator().manual_seed(1)
+        for count in range(1, 5):
+            grad.copy_(torch.randn(size, generator=gen) * 1e-2)
+            grad[:97], grad[97:131] = 0.0, 1e-37  # ReLUs that never fire; subnormal moments
+            flush = count == 3
+            if one_pass:
+                correction = (math.sqrt(1.0 - 0.999**count), 1e-8, -1.0 / (1.0 - 0.9**count))
+                state = (grad, m, v, denom, lr, params)
+                step(state, (0.9, 0.999), _TINY, flush, True, correction, True)
+            else:
+                adam_kernels.reference_step(False, params, (grad, m, v, denom, lr), count, flush)
+        sides.append((params, m, v))
+    return all(torch.equal(a, b) for a, b in zip(*sides, strict=True))
