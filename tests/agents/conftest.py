@@ -15,7 +15,8 @@ def _threads(count):
 
 @pytest.fixture(params=[1, 2], ids=["1-thread", "2-threads"])
 def torch_threads(request):
-    """torch's threads, 1 then 2 (on two, big products spread their members over both)."""
+    """torch's threads, 1 then 2 (on two, big products and whole chains spread their members
+    over both)."""
     before = _threads(request.param)
     yield request.param
     torch.set_num_threads(before)

@@ -42,7 +42,7 @@ def test_compiled_passes_are_torchs_operations_bit_for_bit(size, torch_threads):
     """On one thread and spread over two (the loops follow torch's thread count)."""
     if not kernels.matches_torch():
         pytest.skip("this machine's torch rounds otherwise: StackedAdam keeps torch's operations")
-    spread = kernels._kernel(kernels._moments_kernels) is kernels._moments_kernels[1]
+    spread = kernels.kernel_for_threads(kernels._moments_kernels) is kernels._moments_kernels[1]
     assert spread == (torch_threads > 1)
     fused, reference = _train(True, size, 9), _train(False, size, 9)
     assert bool((reference[1] == 0.0).any())  # the flush and zero gradients were exercised

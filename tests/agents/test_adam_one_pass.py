@@ -14,44 +14,51 @@ from navbench.agents.common.networks import StackedMLP
 from navbench.agents.common.seeding import agent_streams
 
 needs_torchs_roots = pytest.mark.skipif(
-    not one_pass.roots_match_torch(),
+    not one_pass.matches_torch(),
     reason="this machine's torch takes another square root (not MKL's SSE kernel, or no MKL): "
     "StackedAdam keeps its three passes",
 )
 
 
-def _train(use_one_pass: bool, size: int, steps: int) -> tuple[torch.Tensor, ...]:
-    """Weights and moments after ``steps`` steps from one start, one pass or torch's
-    operations (gradients of many sizes, zeros, subnormal moments, flushes, two rates)."""
+def _steps(use_one_pass: bool, size: int, raise_zeros: bool, accumulate: bool):
+    """Parameters (or, without ``accumulate``, the last ratio) and moments after nine steps
+    from one start, one pass or torch's operations with the same flags (gradients of many
+    sizes, zeros, subnormal moments, a flush every fourth step, two learning rates)."""
     g = torch.Generator().manual_seed(7)
     params = torch.randn(size, generator=g) * 0.2
     lr = torch.where(torch.arange(size) < size // 2, 1e-3, 3e-3)
     grad, m, v, denom = (torch.zeros(size) for _ in range(4))
-    tiny = torch.finfo(torch.float32).tiny
-    for step in range(1, steps + 1):
+    for step in range(1, 10):
         grad.copy_(torch.randn(size, generator=g) * 10.0 ** float(step % 5 - 4))
-        zeros = max(1, size // 10)
-        grad[:zeros] = 0.0
-        grad[zeros : zeros + max(1, size // 50)] = 1e-37
-        flush = step % 4 == 0
+        grad[: max(1, size // 10)] = 0.0
+        grad[size // 10 : size // 10 + max(1, size // 50)] = 1e-37
+        flush, bias2_sqrt, alpha = step % 4 == 0, (1.0 - 0.999**step) ** 0.5, -1 / (1 - 0.9**step)
         if use_one_pass:
-            correction = ((1.0 - 0.999**step) ** 0.5, 1e-8, -1.0 / (1.0 - 0.9**step))
             state = (grad, m, v, denom, lr, params)
-            one_pass.step(state, (0.9, 0.999), tiny, flush, True, correction, True)
+            one_pass.step(state, (0.9, 0.999), 1e-8, bias2_sqrt, alpha, flush=flush,
+                          raise_zeros=raise_zeros, accumulate=accumulate)  # fmt: skip
         else:
-            kernels.reference_step(False, params, (grad, m, v, denom, lr), step, flush)
+            kernels.torch_moments(grad, m, v, denom, (0.9, 0.999), kernels.TINY, flush, raise_zeros)
+            denom.sqrt_()
+            kernels.torch_apply(denom, m, lr, params, bias2_sqrt, 1e-8, alpha, accumulate)
     return params, m, v
 
 
 @needs_torchs_roots
 @pytest.mark.parametrize("size", [3, 31, one_pass.BLOCK + 7, 100_003])
-def test_one_pass_steps_are_torchs_operations_bit_for_bit(size, torch_threads):
+@pytest.mark.parametrize(
+    ("raise_zeros", "accumulate"), [(True, True), (False, True), (True, False)]
+)
+def test_one_pass_steps_are_torchs_operations_bit_for_bit(
+    size, raise_zeros, accumulate, torch_threads
+):
     """On one thread and with the blocks spread over two; sizes under a block, over one and
-    not a multiple of the eight lanes."""
-    mine, torchs = _train(True, size, 9), _train(False, size, 9)
-    assert bool((torchs[1] == 0.0).any())  # the flush and zero gradients were exercised
-    for a, b in zip(mine, torchs, strict=True):
-        assert torch.equal(a.view(torch.int32), b.view(torch.int32))
+    not a multiple of the eight lanes; zeros raised or not, weights updated or the ratio
+    written (parameters that are not one tensor)."""
+    mine = _steps(True, size, raise_zeros, accumulate)
+    torchs = _steps(False, size, raise_zeros, accumulate)
+    assert bool((torchs[2] == 0.0).any())  # second moments of gradients that stayed zero
+    assert kernels.same_runs(mine, torchs)
 
 
 @needs_torchs_roots
@@ -65,23 +72,59 @@ def test_roots_of_signed_zeros_negatives_and_nans_are_torchs():
     assert got.view(torch.int32)[2].item() == 0x7FC00000
 
 
-def test_the_optimiser_takes_one_pass_exactly_where_it_matches_torch():
-    net = StackedMLP(2, (4, 8, 1), agent_streams([0, 1], 0))
-    lr = torch.tensor([1e-3, 1e-3])
-    optimiser = StackedAdam(net.parameters(), lr)
-    assert optimiser._one_pass == (optimiser._fused and one_pass.matches_torch())
-    assert not StackedAdam(net.parameters(), lr, betas=(0.4, 0.999))._one_pass
+@needs_torchs_roots
+def test_the_probe_fails_where_torchs_root_is_the_correctly_rounded_one(monkeypatch):
+    """A torch whose sqrt rounds correctly (another build) is told apart: 16 % of random
+    floats differ from MKL's kernel here."""
+    assert one_pass.roots_match_torch()
+    monkeypatch.setattr(torch, "sqrt", lambda x: x.double().sqrt().float())
+    assert not one_pass.roots_match_torch()
 
 
-def test_an_optimiser_pickled_before_the_one_pass_step_loads_and_steps():
-    """A pickle without ``_one_pass`` (written by an older navbench) takes the three passes."""
-    net = StackedMLP(1, (4, 8, 1), agent_streams([0], 0))
-    optimiser = StackedAdam(net.parameters(), torch.tensor([1e-3]))
+def test_roots_refuse_an_array_they_would_misread():
+    with pytest.raises(ValueError, match="1-D contiguous float32"):
+        one_pass.roots(np.ones(16, dtype=np.float32)[::2])
+    with pytest.raises(ValueError, match="1-D contiguous float32"):
+        one_pass.roots(np.ones(8))
+
+
+def _optimiser(members: int = 2) -> tuple[StackedMLP, StackedAdam]:
+    net = StackedMLP(members, (4, 8, 1), agent_streams(list(range(members)), 0))
+    return net, StackedAdam(net.parameters(), torch.full((members,), 1e-3))
+
+
+@needs_torchs_roots
+def test_the_optimiser_steps_in_one_pass_where_the_probe_passes(monkeypatch):
+    calls = []
+    monkeypatch.setattr(one_pass, "step", lambda *args, **kw: calls.append(kw))
+    net, optimiser = _optimiser()
+    assert optimiser._one_pass
+    optimiser.step([torch.ones_like(p) for p in net.parameters()])
+    assert calls == [{"flush": False, "raise_zeros": True, "accumulate": True}]
+
+
+def test_the_optimiser_keeps_three_passes_where_the_probe_fails(monkeypatch):
+    monkeypatch.setattr(one_pass, "matches_torch", lambda: False)
+    monkeypatch.setattr(one_pass, "step", lambda *args, **kw: pytest.fail("one pass taken"))
+    net, optimiser = _optimiser()
+    assert not optimiser._one_pass
+    optimiser.step([torch.ones_like(p) for p in net.parameters()])
+    assert optimiser.step_count == 1
+    net, optimiser = _optimiser()
+    assert not StackedAdam(net.parameters(), torch.ones(2), betas=(0.4, 0.999))._one_pass
+
+
+def test_a_pickled_optimiser_chooses_its_passes_where_it_is_loaded():
+    """A pickle without the flag (an older navbench), or one that says one pass where the
+    probe fails (another machine), steps as this machine's probes say."""
+    net, optimiser = _optimiser(1)
     state = optimiser.__getstate__()
     del state["_one_pass"]
+    state["_fused"] = False
     old = object.__new__(StackedAdam)
     old.__setstate__(pickle.loads(pickle.dumps(state)))
-    assert old._one_pass is False
+    assert old._fused == kernels.matches_torch()
+    assert old._one_pass == (old._fused and one_pass.matches_torch())
     old.step([torch.ones_like(p) for p in net.parameters()])
     assert old.step_count == 1
 

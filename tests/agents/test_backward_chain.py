@@ -147,3 +147,63 @@ def test_a_gradient_of_another_dtype_takes_the_layer_by_layer_backward(one_threa
         net.backward(tape, grad_output, input_grad=True)  # the chain is made
         with pytest.raises(RuntimeError):
             net.backward(tape, grad_output.double(), input_grad=True)
+
+
+def _strided_inputs():
+    """Five members' inputs whose member stride is not their packed size: one input shared by
+    every member (stride 0), a slice of wider rows, every other member of ten."""
+    g = torch.Generator().manual_seed(3)
+    return {
+        "shared": torch.randn(1, 64, 18, generator=g).expand(5, 64, 18),
+        "sliced": torch.randn(5, 64, 24, generator=g)[..., 3:21],
+        "every-other": torch.randn(10, 64, 18, generator=g)[::2],
+    }
+
+
+@needs_openblas
+@pytest.mark.parametrize("layout", ["shared", "sliced", "every-other"])
+def test_a_spread_chain_of_strided_inputs_is_the_layer_by_layer_pass(torch_threads, layout):
+    """Each thread's members start where their strides put them (a packed stride would read
+    another member's rows); forward and backward, every gradient."""
+    x = _strided_inputs()[layout]
+    net = StackedMLP(5, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(5)])
+    grad_output = torch.randn(5, 64, 1, generator=torch.Generator().manual_seed(4))
+    grads, got, made = _backward(net, x, grad_output, True, True)
+    want_grads, want, _ = _backward(net, x, grad_output, True, True, chained=False)
+    assert made == [True, True]
+    if torch_threads == 2:
+        assert all(chain.threads == 2 for chain in net._chains.values())
+    with torch.no_grad():
+        chained, layered = net(x), x
+        for layer in range(len(net.weights)):
+            layered = net._layer(layer, layered, None)
+    assert torch.equal(_bits(chained), _bits(layered))
+    assert torch.equal(_bits(got), _bits(want))
+    for a, b in zip(grads, want_grads, strict=True):
+        assert torch.equal(_bits(a), _bits(b))
+
+
+@needs_openblas
+def test_a_spread_chain_of_the_first_members_is_theirs(torch_threads):
+    """Six of eight members at batch 64, spread on two threads: their own numbers."""
+    net = StackedMLP(8, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(8)])
+    x, grad_output = torch.randn(6, 64, 18), torch.randn(6, 64, 1)
+    results = []
+    for chained in (True, False):
+        net._chains.clear()
+        with torch.no_grad():
+            out, tape = net.forward_taped(x, first=6)
+            if not chained:
+                tape.chain = None
+            results.append((out, net.backward(tape, grad_output, input_grad=True)))
+    for a, b in zip(*results, strict=True):
+        assert torch.equal(_bits(a), _bits(b))
+
+
+@needs_openblas
+def test_a_backward_of_one_hidden_layer_without_gradients_is_none(torch_threads):
+    """Nothing to compute below the last layer: an empty chain, which runs nothing."""
+    net = StackedMLP(2, (18, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
+    with torch.no_grad():
+        _, tape = net.forward_taped(torch.randn(2, 64, 18))
+        assert net.backward(tape, torch.ones(2, 64, 1)) is None

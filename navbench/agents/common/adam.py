@@ -56,7 +56,7 @@ _FUSED_PASSES = (adam_kernels.moments, adam_kernels.apply)
 #: Steps between two flushes of subnormal moments to zero.
 FLUSH_EVERY = 16
 #: The smallest normal float32: Adam's zero second moments are raised to it before the sqrt.
-_TINY = torch.finfo(torch.float32).tiny
+_TINY = adam_kernels.TINY
 
 
 def zero_safe(eps: float, beta2: float) -> bool:
@@ -110,17 +110,22 @@ class StackedAdam:
         # the second moment; raising them to _TINY first costs one cheap pass and no change
         self._raise_zeros = zero_safe(eps, betas[1])
         self._grad_views = self._split(self._grad)
-        #: whether a step runs as adam_kernels' compiled passes (same numbers, fewer passes)
-        # (torch's lerp_ rounds as the compiled loop does for weights 1 - beta1 under 0.5)
+        self._choose_passes()
+        self.lr = lr.detach().clone().to(torch.float32)
+
+    def _choose_passes(self) -> None:
+        """Decide, on this machine, whether a step runs as adam_kernels' compiled passes
+        (``_fused``: same numbers, fewer passes; torch's lerp_ rounds as the compiled loop
+        does for weights 1 - beta1 under 0.5) and whether those run as one pass
+        (``_one_pass``: :mod:`~navbench.agents.common.adam_one_pass`)."""
+        like = self._exp_avg
         self._fused = (
             like.device.type == "cpu"
             and like.dtype == torch.float32
-            and betas[0] > 0.5
+            and self.betas[0] > 0.5
             and matches_torch()
         )
-        #: whether those passes run as one, around MKL's square root (adam_one_pass)
         self._one_pass = self._fused and adam_one_pass.matches_torch()
-        self.lr = lr.detach().clone().to(torch.float32)
 
     @property
     def lr(self) -> Tensor:
@@ -141,8 +146,11 @@ class StackedAdam:
         return state
 
     def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore a copy or a pickle (of this version or an older one, with or without the
+        one-pass flag), the passes chosen again here: a pickle from another machine says
+        nothing about this one."""
         self.__dict__.update(state)
-        self.__dict__.setdefault("_one_pass", False)  # pickled before the one-pass step
+        self._choose_passes()
         self._passes_args = self._buffers()
 
     def _buffers(self) -> tuple[Buffer, ...]:
@@ -189,8 +197,10 @@ class StackedAdam:
         flush = self.step_count % FLUSH_EVERY == 0
         flat, alpha = self._flat_params, -1.0 / bias1
         if self._one_pass:
-            adam_one_pass.step(self._passes_args, self.betas, _TINY, flush, self._raise_zeros,
-                               (bias2_sqrt, self.eps, alpha), flat is not None)  # fmt: skip
+            adam_one_pass.step(
+                self._passes_args, self.betas, self.eps, bias2_sqrt, alpha, flush=flush,
+                raise_zeros=self._raise_zeros, accumulate=flat is not None,
+            )  # fmt: skip
         else:
             moments, apply = _FUSED_PASSES if self._fused else _TORCH_PASSES
             moments(grad, m, v, denom, self.betas, _TINY, flush, self._raise_zeros)

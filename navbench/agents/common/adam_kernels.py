@@ -4,10 +4,10 @@
 over buffers as long as all the parameters; from K = 8 agents those passes were the largest
 single item of a training step. Here a step is three passes: :func:`moments` (the subnormal
 flush, the first and second moments and the clamp before the square root, in one loop),
-torch's own ``sqrt_`` (kept: torch's CPU square root is not the correctly rounded one on every
-build, so it is not rewritten; on an AMD EPYC Zen 5 with AVX-512, torch 2.13's ``sqrt_`` put
-20 % of 200 000 random floats one ulp from the correctly rounded root. One loop with a compiled
-root would take a K = 8 step on one thread there from about 240 to 70 us, with other numbers),
+torch's own ``sqrt_`` (kept here: torch's CPU square root is not the correctly rounded one on
+every build; on an AMD EPYC Zen 5 with AVX-512, torch 2.13's ``sqrt_`` put 20 % of 200 000
+random floats one ulp from the correctly rounded root. Where that root is MKL's SSE kernel,
+:mod:`~navbench.agents.common.adam_one_pass` reproduces it and makes the three passes one),
 and :func:`apply` (bias corrections, the ratio, the per-member
 learning rate and the weight update, in one loop).
 
@@ -31,7 +31,8 @@ both.
 from __future__ import annotations
 
 import math
-from functools import cache
+from collections.abc import Callable
+from functools import cache, partial
 from typing import Any
 
 import numpy as np
@@ -77,7 +78,11 @@ if AVAILABLE:
     _apply_kernels = _jit(_apply), spread(_apply)
 
 
-def _kernel(kernels: tuple[Any, Any]) -> Any:
+#: The smallest normal float32: Adam's zero second moments are raised to it before the root.
+TINY = float(torch.finfo(torch.float32).tiny)
+
+
+def kernel_for_threads(kernels: tuple[Any, Any]) -> Any:
     """The one-thread kernel of ``kernels`` where torch has one thread, else the spread one
     with numba's thread count set to torch's."""
     threads = torch.get_num_threads()
@@ -87,7 +92,8 @@ def _kernel(kernels: tuple[Any, Any]) -> Any:
     return kernels[1]
 
 
-def _f32(x: float) -> np.float32:
+def f32(x: float) -> np.float32:
+    """``x`` rounded to float32 (as torch rounds a scalar for a float32 tensor)."""
     return np.float32(x)
 
 
@@ -96,7 +102,8 @@ def _f32(x: float) -> np.float32:
 Buffer = torch.Tensor | np.ndarray
 
 
-def _array(buffer: Buffer) -> np.ndarray:
+def as_array(buffer: Buffer) -> np.ndarray:
+    """``buffer`` as a numpy array (a tensor's view; an array as it is)."""
     return buffer if isinstance(buffer, np.ndarray) else buffer.numpy()
 
 
@@ -114,9 +121,9 @@ def moments(
     ``tiny`` to zero when ``flush``) and write ``v`` (raised to ``tiny`` when ``raise_zeros``)
     into ``denom``, ready for its square root. All flat float32 CPU buffers of one length."""
     beta1, beta2 = betas
-    arrays = (_array(t) for t in (grad, m, v, denom))
-    scalars = (_f32(1.0 - beta1), _f32(beta2), _f32(1.0 - beta2), _f32(tiny))
-    _kernel(_moments_kernels)(*arrays, *scalars, flush, raise_zeros)
+    arrays = (as_array(t) for t in (grad, m, v, denom))
+    scalars = (f32(1.0 - beta1), f32(beta2), f32(1.0 - beta2), f32(tiny))
+    kernel_for_threads(_moments_kernels)(*arrays, *scalars, flush, raise_zeros)
 
 
 def apply(
@@ -132,8 +139,8 @@ def apply(
     """With ``denom`` holding ``sqrt(v)``: ``out += alpha * lr * m / (denom / bias2_sqrt +
     eps)`` when ``accumulate`` (``out``: the flat parameters), else ``out = lr * m / (...)``.
     Flat float32 CPU buffers of one length."""
-    arrays = (_array(t) for t in (denom, m, lr, out))
-    _kernel(_apply_kernels)(*arrays, _f32(bias2_sqrt), _f32(eps), _f32(alpha), accumulate)
+    arrays = (as_array(t) for t in (denom, m, lr, out))
+    kernel_for_threads(_apply_kernels)(*arrays, f32(bias2_sqrt), f32(eps), f32(alpha), accumulate)
 
 
 def torch_moments(
@@ -185,34 +192,49 @@ def reference_step(
     """One Adam step (default betas and eps) of flat ``params`` with ``state = (grad, m, v,
     denom, lr)``, through the compiled passes (``fused``) or the torch operations."""
     grad, m, v, denom, lr = state
-    tiny = torch.finfo(torch.float32).tiny
     first, second = (moments, apply) if fused else (torch_moments, torch_apply)
-    first(grad, m, v, denom, (0.9, 0.999), tiny, flush, True)
+    first(grad, m, v, denom, (0.9, 0.999), TINY, flush, True)
     denom.sqrt_()
     bias2_sqrt = math.sqrt(1.0 - 0.999**step)
     second(denom, m, lr, params, bias2_sqrt, 1e-8, -1.0 / (1.0 - 0.9**step), True)
 
 
+#: A reference step: ``(params, state, step, flush)`` as :func:`reference_step` takes them.
+ReferenceStep = Callable[[torch.Tensor, tuple[torch.Tensor, ...], int, bool], None]
+
+
+def probe_run(take_step: ReferenceStep, size: int = 4_099) -> tuple[torch.Tensor, ...]:
+    """Weights and moments ``(params, m, v)`` after four steps of ``take_step`` on a probe of
+    ``size`` floats (random values, zeros, subnormal moments, a flush, two learning rates),
+    the same start every call: two step functions give torch's numbers alike where their
+    results are equal."""
+    generator = torch.Generator().manual_seed(0)
+    params = torch.randn(size, generator=generator) * 0.1
+    lr = torch.full((size,), 1e-3)
+    lr[size // 3 :] = 3e-4
+    grad, m, v, denom = (torch.zeros(size) for _ in range(4))
+    draws = torch.Generator().manual_seed(1)
+    for step in range(1, 5):
+        grad.copy_(torch.randn(size, generator=draws) * 1e-2)
+        grad[:97], grad[97:131] = 0.0, 1e-37  # ReLUs that never fire; subnormal moments
+        take_step(params, (grad, m, v, denom, lr), step, step == 3)
+    return params, m, v
+
+
+def same_runs(a: tuple[torch.Tensor, ...], b: tuple[torch.Tensor, ...]) -> bool:
+    """Whether two :func:`probe_run` results are equal bit for bit."""
+    return all(
+        torch.equal(x.view(torch.int32), y.view(torch.int32)) for x, y in zip(a, b, strict=True)
+    )
+
+
 @cache
 def matches_torch() -> bool:
     """Whether the compiled passes give torch's operations' numbers bit for bit on this
-    machine: a few steps on a probe of random values, zeros and subnormals, its length not a
-    multiple of any vector width, both sides from the same start (about 10 ms, once)."""
+    machine: :func:`probe_run` of both, its length not a multiple of any vector width
+    (about 10 ms, once)."""
     if not AVAILABLE:
         return False
-    size = 4_099
-    generator = torch.Generator().manual_seed(0)
-    start = torch.randn(size, generator=generator) * 0.1
-    lr = torch.full((size,), 1e-3)
-    lr[size // 3 :] = 3e-4
-    sides = []
-    for fused in (True, False):
-        params = start.clone()
-        grad, m, v, denom = (torch.zeros(size) for _ in range(4))
-        gen = torch.Generator().manual_seed(1)
-        for step in range(1, 5):
-            grad.copy_(torch.randn(size, generator=gen) * 1e-2)
-            grad[:97], grad[97:131] = 0.0, 1e-37  # ReLUs that never fire; subnormal moments
-            reference_step(fused, params, (grad, m, v, denom, lr), step, flush=step == 3)
-        sides.append((params, m, v))
-    return all(torch.equal(a, b) for a, b in zip(*sides, strict=True))
+    return same_runs(
+        probe_run(partial(reference_step, True)), probe_run(partial(reference_step, False))
+    )

@@ -14,35 +14,35 @@ subnormals, infinities, NaNs; negatives give ``+NaN``). On an AMD EPYC Zen 5 tha
 random floats one ulp from the correctly rounded root, and it was most of Adam's time: 109 us
 of a 305 000-float step on one thread.
 
-:func:`_roots` does the same steps, eight floats at a time with the same CPU instruction
-(``vrsqrtps``: its estimate is the CPU's own, not a formula, so the steps agree only where the
-estimate does) and the CPU's exact square root elsewhere; on that CPU it gave torch's
-``sqrt_`` for every one of the 2^32 float32 bit patterns (a test of the slow group checks all
-of them), in 57 us. A step then walks the buffers once, in blocks of :data:`BLOCK` floats that
-stay in the core's cache: the moments loop over the block, its roots, the apply loop over it
-(the same compiled loops, on slices), blocks spread over numba's threads as torch's threads
-are set. Whether this machine's torch agrees is checked once per process
-(:func:`matches_torch`: the roots of special floats, of every mantissa of a few exponents and
-of random ones, then whole steps against torch's operations); where it does not (another
-kernel on another CPU, torch without MKL), the three passes run. Elementwise, so a member's
-numbers never depend on the others or on the thread count.
+:func:`_roots` does the same steps, eight floats at a time, with the same instruction for
+the estimate (``rsqrtps``, four lanes: the estimate is the CPU's own, not a formula, so the
+steps agree only where it does) and the CPU's exact square root elsewhere; on that CPU it gave
+torch's ``sqrt_`` for every one of the 2^32 float32 bit patterns (a test marked
+``exhaustive`` checks all of them), in 57 us. A step then walks the buffers once, in blocks
+of :data:`BLOCK` floats that stay in the core's cache: the moments loop over the block, its
+roots, the apply loop over it (the same compiled loops, on slices), blocks spread over
+numba's threads as torch's threads are set. Whether this machine's torch agrees is checked
+once per process (:func:`matches_torch`: the roots of :func:`root_probe`'s floats, then whole
+steps against torch's operations); where it does not (another kernel on another CPU, torch
+without MKL), the three passes run. Elementwise, so a member's numbers never depend on the
+others or on the thread count.
 """
 
 from __future__ import annotations
 
 import math
-from functools import cache
+import platform
+from functools import cache, partial
 from typing import Any
 
 import numpy as np
 import torch
 
 from navbench.agents.common import adam_kernels
-from navbench.agents.common.adam_kernels import Buffer, _array, _f32, _kernel
+from navbench.agents.common.adam_kernels import TINY, Buffer, as_array, f32, kernel_for_threads
 from navbench.compiled import AVAILABLE, _jit, prange, spread
 
-_TINY = torch.finfo(torch.float32).tiny
-#: Floats per block: five float32 buffers of it (80 KB) stay in a core's L2 cache.
+#: Floats per block: the six float32 buffers' blocks (96 KiB) stay in a core's L2 cache.
 BLOCK = 4096
 #: The lanes of one :func:`_roots8` call.
 LANES = 8
@@ -64,6 +64,21 @@ if AVAILABLE:
         except KeyError:
             return ir.Function(builder.module, ir.FunctionType(vector, [vector]), name=name)
 
+    def _estimates(builder: Any, x: Any) -> Any:
+        """``rsqrtps`` of the eight lanes of ``x``, four at a time (SSE's instruction, as in
+        MKL's kernel, on every x86-64 CPU)."""
+        i32, quad = ir.IntType(32), ir.VectorType(ir.FloatType(), 4)
+
+        def lanes(indices: range) -> Any:
+            return ir.Constant(
+                ir.VectorType(i32, len(indices)), [ir.Constant(i32, i) for i in indices]
+            )
+
+        estimate = _declared(builder, "llvm.x86.sse.rsqrt.ps", quad)
+        low = builder.call(estimate, [builder.shuffle_vector(x, x, lanes(range(4)))])
+        high = builder.call(estimate, [builder.shuffle_vector(x, x, lanes(range(4, 8)))])
+        return builder.shuffle_vector(low, high, lanes(range(8)))
+
     @intrinsic
     def _roots8(typingctx: Any, address: Any) -> Any:
         """MKL's SSE square root (the steps above) of the eight floats at ``address``, in
@@ -80,7 +95,7 @@ if AVAILABLE:
 
             at = builder.inttoptr(args[0], floats.as_pointer())
             x = builder.load(at, align=4)
-            r = builder.call(_declared(builder, "llvm.x86.avx.rsqrt.ps.256", floats), [x])
+            r = _estimates(builder, x)
             mul, add, sub, half = builder.fmul, builder.fadd, builder.fsub, splat(f32, 0.5)
             y, h = mul(x, r), mul(r, half)
             e = sub(half, mul(y, h))
@@ -136,37 +151,53 @@ if AVAILABLE:
 
 
 def usable() -> bool:
-    """Whether the one-pass kernels can be compiled here: numba, and a CPU with AVX (the
-    eight-lane estimate; torch's AVX2 or AVX-512 kernels imply it)."""
-    return AVAILABLE and torch.backends.cpu.get_cpu_capability() in ("AVX2", "AVX512")
+    """Whether the one-pass kernels compile here: numba on an x86-64 CPU (SSE's ``rsqrtps``)."""
+    return AVAILABLE and platform.machine().lower() in ("x86_64", "amd64")
 
 
 def roots(values: np.ndarray) -> None:
-    """The square roots of the float32 array ``values`` in place, as MKL's SSE kernel makes
-    them (see the module docstring; needs :func:`usable`)."""
+    """The square roots of the 1-D contiguous float32 array ``values`` in place, as MKL's SSE
+    kernel makes them (see the module docstring; needs :func:`usable`)."""
+    if values.ndim != 1 or values.dtype != np.float32 or not values.flags.c_contiguous:
+        raise ValueError(
+            f"roots: a 1-D contiguous float32 array, not {values.dtype} {values.shape}"
+        )
     _roots(values)
 
 
 def step(
     state: tuple[Buffer, ...],
     betas: tuple[float, float],
-    tiny: float,
+    eps: float,
+    bias2_sqrt: float,
+    alpha: float,
+    *,
     flush: bool,
     raise_zeros: bool,
-    correction: tuple[float, float, float],
     accumulate: bool,
 ) -> None:
-    """One Adam step over flat float32 CPU buffers ``state = (grad, m, v, denom, lr, out)``:
-    :func:`~navbench.agents.common.adam_kernels.moments`, the square roots, then
-    :func:`~navbench.agents.common.adam_kernels.apply` with ``correction = (bias2_sqrt, eps,
-    alpha)``, block by block (needs :func:`usable`; torch's numbers where
-    :func:`matches_torch`)."""
+    """One Adam step over flat float32 CPU buffers ``state = (grad, m, v, denom, lr, out)``,
+    block by block: :func:`~navbench.agents.common.adam_kernels.moments` (betas, ``flush``,
+    ``raise_zeros`` to :data:`~navbench.agents.common.adam_kernels.TINY`), the square roots,
+    then :func:`~navbench.agents.common.adam_kernels.apply` (``bias2_sqrt``, ``eps``,
+    ``alpha``, ``accumulate``). Needs :func:`usable`; torch's numbers where
+    :func:`matches_torch`."""
     beta1, beta2 = betas
-    bias2_sqrt, eps, alpha = correction
-    scalars = (_f32(1.0 - beta1), _f32(beta2), _f32(1.0 - beta2), _f32(tiny),
-               _f32(bias2_sqrt), _f32(eps), _f32(alpha))  # fmt: skip
-    arrays = tuple(_array(t) for t in state)
-    _kernel(_step_kernels)(*arrays, scalars, (flush, raise_zeros, accumulate), BLOCK)
+    scalars = (f32(1.0 - beta1), f32(beta2), f32(1.0 - beta2), f32(TINY), f32(bias2_sqrt),
+               f32(eps), f32(alpha))  # fmt: skip
+    arrays = tuple(as_array(t) for t in state)
+    kernel_for_threads(_step_kernels)(*arrays, scalars, (flush, raise_zeros, accumulate), BLOCK)
+
+
+def reference_step(
+    params: torch.Tensor, state: tuple[torch.Tensor, ...], count: int, flush: bool
+) -> None:
+    """:func:`~navbench.agents.common.adam_kernels.reference_step` as one pass (step
+    ``count``, default betas and eps)."""
+    grad, m, v, denom, lr = state
+    bias2_sqrt, alpha = math.sqrt(1.0 - 0.999**count), -1.0 / (1.0 - 0.9**count)
+    step((grad, m, v, denom, lr, params), (0.9, 0.999), 1e-8, bias2_sqrt, alpha, flush=flush,
+         raise_zeros=True, accumulate=True)  # fmt: skip
 
 
 def root_probe() -> torch.Tensor:
@@ -188,43 +219,30 @@ def root_probe() -> torch.Tensor:
 
 def roots_match_torch(values: torch.Tensor | None = None) -> bool:
     """Whether :func:`roots` gives torch's ``sqrt`` bit for bit on ``values`` (default
-    :func:`root_probe`'s; NaNs' bits too)."""
+    :func:`root_probe`'s, whole and as a 7-float tensor and an odd-offset slice: torch's
+    short and unaligned calls), NaNs' bits too."""
     if not usable():
         return False
     values = root_probe() if values is None else values
-    got = values.clone()
-    roots(got.numpy())
-    return torch.equal(got.view(torch.int32), torch.sqrt(values).view(torch.int32))
+    for part in (values, values[:7], values[3:1003]):
+        got = part.clone()
+        roots(got.numpy())
+        if not torch.equal(got.view(torch.int32), torch.sqrt(part).view(torch.int32)):
+            return False
+    return True
 
 
 @cache
 def matches_torch() -> bool:
-    """Whether the one-pass step gives torch's operations' numbers bit for bit here: its
-    roots equal torch's (:func:`roots_match_torch`) and a few steps on a probe of three
-    blocks and a bit (random values, zeros, subnormals, two learning rates) equal
-    :func:`~navbench.agents.common.adam_kernels.reference_step`'s torch side; once per
-    process."""
-    if not (adam_kernels.matches_torch() and roots_match_torch()):
+    """Whether the one-pass step gives torch's operations' numbers bit for bit here: torch
+    has MKL, the roots equal torch's (:func:`roots_match_torch`), and
+    :func:`~navbench.agents.common.adam_kernels.probe_run` of :func:`reference_step` over
+    three blocks and a bit equals that of torch's operations; once per process (about 20 ms
+    with numba's cache warm)."""
+    if not (torch.backends.mkl.is_available() and adam_kernels.matches_torch()):
+        return False
+    if not roots_match_torch():
         return False
     size = 3 * BLOCK + 5
-    generator = torch.Generator().manual_seed(0)
-    start = torch.randn(size, generator=generator) * 0.1
-    lr = torch.full((size,), 1e-3)
-    lr[size // 3 :] = 3e-4
-    sides = []
-    for one_pass in (True, False):
-        params = start.clone()
-        grad, m, v, denom = (torch.zeros(size) for _ in range(4))
-        gen = torch.Generator().manual_seed(1)
-        for count in range(1, 5):
-            grad.copy_(torch.randn(size, generator=gen) * 1e-2)
-            grad[:97], grad[97:131] = 0.0, 1e-37  # ReLUs that never fire; subnormal moments
-            flush = count == 3
-            if one_pass:
-                correction = (math.sqrt(1.0 - 0.999**count), 1e-8, -1.0 / (1.0 - 0.9**count))
-                state = (grad, m, v, denom, lr, params)
-                step(state, (0.9, 0.999), _TINY, flush, True, correction, True)
-            else:
-                adam_kernels.reference_step(False, params, (grad, m, v, denom, lr), count, flush)
-        sides.append((params, m, v))
-    return all(torch.equal(a, b) for a, b in zip(*sides, strict=True))
+    torchs = adam_kernels.probe_run(partial(adam_kernels.reference_step, False), size)
+    return adam_kernels.same_runs(adam_kernels.probe_run(reference_step, size), torchs)

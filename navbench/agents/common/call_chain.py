@@ -28,7 +28,7 @@ import torch
 from torch import Tensor
 
 from navbench.agents.common import openblas_products
-from navbench.agents.common.openblas_calls import AS_IS, Library
+from navbench.agents.common.openblas_calls import AS_IS, Library, member_run
 from navbench.compiled import AVAILABLE, _jit, floats_at, prange, set_threads, spread
 
 try:
@@ -101,15 +101,12 @@ def _run_rows(address, getter, setter, program, table, first, count):  # type: i
             _column_sums(_shifted(a, first * m * n), _shifted(c, first * n), count, m, n)
 
 
-def _run_parts(address, getter, setter, program, table, parts):  # type: ignore[no-untyped-def]
-    """The whole program for ``parts`` runs of consecutive members at once, each run on one
-    of numba's threads (one parallel region for the chain: each member's calls are those of
-    the one-thread program, on whichever thread)."""
-    members = program[0, _MEMBERS]
-    per = (members + parts - 1) // parts
+def _run_parts(address, getter, setter, program, table, members, parts):  # type: ignore[no-untyped-def]
+    """The whole program for ``parts`` runs of its ``members`` consecutive members at once,
+    each run on one of numba's threads (one parallel region for the chain: each member's calls
+    are those of the one-thread program, on whichever thread)."""
     for part in prange(parts):
-        first = part * per
-        count = min(members, first + per) - first
+        first, count = member_run(members, parts, part)
         if count > 0:
             _run_rows(address, getter, setter, program, table, first, count)
 
@@ -155,13 +152,16 @@ class Chain:
     lib: Library
     #: numba's threads the chain spreads its members over (the most any row's product would)
     threads: int
+    #: the members every row computes (0: no rows)
+    members: int
 
     @classmethod
     def of(cls, rows: list[list[int]], fresh: list[tuple[int, ...]], lib: Library) -> Chain:
         """The chain of program ``rows`` (from :func:`program_row`, :func:`sgemm_row`)."""
         program = np.array(rows, dtype=np.int64).reshape(len(rows), _WIDTH)
         threads = int(program[:, _PARTS].max(initial=1))
-        return cls(program, tuple(fresh), lib, threads)
+        members = int(program[0, _MEMBERS]) if rows else 0
+        return cls(program, tuple(fresh), lib, threads, members)
 
     def run(self, table: tuple[int, ...]) -> list[Tensor]:
         """Run the program with the caller's addresses ``table``; returns the fresh outputs
@@ -169,13 +169,15 @@ class Chain:
         outputs = [torch.empty(shape, dtype=torch.float32, device="cpu") for shape in self.fresh]
         lib = self.lib
         table = (*table, *(out.data_ptr() for out in outputs))
+        if self.members == 0:
+            return outputs
         if self.threads > 1:
             set_threads(self.threads)  # (starts numba's thread pool if need be)
             _RUN_SPREAD(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table,
-                        self.threads)  # fmt: skip
+                        self.members, self.threads)  # fmt: skip
         else:
             _RUN(lib.sgemm, lib.get_threads, lib.set_threads, self.program, table, 0,
-                 int(self.program[0, _MEMBERS]))  # fmt: skip
+                 self.members)  # fmt: skip
         return outputs
 
 

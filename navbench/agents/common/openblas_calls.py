@@ -198,6 +198,14 @@ def _after(c, gate, count, after):  # type: ignore[no-untyped-def]
             out[i] = zero if gates[i] <= zero else out[i]
 
 
+def member_run(members, parts, part):  # type: ignore[no-untyped-def]
+    """``(first, count)``: the consecutive members that part ``part`` of ``parts`` takes of
+    ``members`` (runs of the same length but the last; a count of 0 or less: none)."""
+    per = (members + parts - 1) // parts
+    first = part * per
+    return first, min(members, first + per) - first
+
+
 def _stacked(  # type: ignore[no-untyped-def]
     address, getter, setter, ta, tb, m, n, k, a, lda, sa, b, ldb, sb, bias, s_bias, c, members,
     after, gate, parts,
@@ -208,10 +216,8 @@ def _stacked(  # type: ignore[no-untyped-def]
     its threads (``getter``, ``setter``: the addresses of its thread count's getter and
     setter)."""
     _keep_one_thread(getter, setter)
-    per = (members + parts - 1) // parts
     for part in prange(parts):
-        first = part * per
-        count = min(members, first + per) - first
+        first, count = member_run(members, parts, part)
         if count <= 0:
             continue
         c_first = c + 4 * first * m * n
@@ -229,7 +235,7 @@ def _stacked(  # type: ignore[no-untyped-def]
 
 
 if AVAILABLE and intrinsic is not None:
-    _after = _jit(_after)
+    _after, member_run = _jit(_after), _jit(member_run)
 
 
 def run_after(values: torch.Tensor, gate: torch.Tensor | None, after: int) -> None:
