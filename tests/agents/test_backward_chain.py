@@ -89,20 +89,24 @@ def test_one_hidden_layer_with_every_gradient(torch_threads):
 
 
 @needs_openblas
-def test_a_backward_of_the_first_members_is_theirs(one_thread):
-    """TD3's actor step backpropagates through critic 1 only (``first``)."""
-    net = StackedMLP(4, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(4)])
-    x, grad_output = torch.randn(2, 32, 18), torch.randn(2, 32, 1)
+@pytest.mark.parametrize(("members", "first", "batch"), [(4, 2, 32), (8, 6, 64)])
+def test_a_backward_of_the_first_members_is_theirs(torch_threads, members, first, batch):
+    """TD3's actor step backpropagates through critic 1 only (``first``); six of eight
+    members at batch 64 spread over two threads."""
+    generators = [torch.Generator().manual_seed(m) for m in range(members)]
+    net = StackedMLP(members, (18, 128, 128, 1), generators)
+    x, grad_output = torch.randn(first, batch, 18), torch.randn(first, batch, 1)
     results, made = [], []
     for chained in (True, False):
         net._chains.clear()
         with torch.no_grad():
-            _, tape = net.forward_taped(x, first=2)
+            out, tape = net.forward_taped(x, first=first)
             if not chained:
                 tape.chain = None
-            results.append(net.backward(tape, grad_output, input_grad=True))
+            results.append((out, net.backward(tape, grad_output, input_grad=True)))
         made.append(sum(chain is not None for chain in net._chains.values()))
-    assert torch.equal(_bits(results[0]), _bits(results[1]))
+    for a, b in zip(*results, strict=True):
+        assert torch.equal(_bits(a), _bits(b))
     assert made == [2, 1]  # forward and backward chained; the forward only
 
 
@@ -180,23 +184,6 @@ def test_a_spread_chain_of_strided_inputs_is_the_layer_by_layer_pass(torch_threa
     assert torch.equal(_bits(chained), _bits(layered))
     assert torch.equal(_bits(got), _bits(want))
     for a, b in zip(grads, want_grads, strict=True):
-        assert torch.equal(_bits(a), _bits(b))
-
-
-@needs_openblas
-def test_a_spread_chain_of_the_first_members_is_theirs(torch_threads):
-    """Six of eight members at batch 64, spread on two threads: their own numbers."""
-    net = StackedMLP(8, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(8)])
-    x, grad_output = torch.randn(6, 64, 18), torch.randn(6, 64, 1)
-    results = []
-    for chained in (True, False):
-        net._chains.clear()
-        with torch.no_grad():
-            out, tape = net.forward_taped(x, first=6)
-            if not chained:
-                tape.chain = None
-            results.append((out, net.backward(tape, grad_output, input_grad=True)))
-    for a, b in zip(*results, strict=True):
         assert torch.equal(_bits(a), _bits(b))
 
 
