@@ -33,21 +33,17 @@ _loop: Any = (lambda f: f) if njit is None else njit(cache=True, error_model="nu
 
 def spread(kernel: Any) -> Any:
     """``kernel`` (a plain Python function) compiled as a ``_loop`` kernel under its own name,
-    for a module that also compiles it for one thread (see :func:`renamed`)."""
-    return kernel if njit is None else _loop(renamed(kernel, "spread"))
-
-
-def renamed(kernel: Any, suffix: str, **names: Any) -> Any:
-    """A copy of the plain function ``kernel`` under the qualified name ``<name>_<suffix>``,
-    with the globals ``names`` bound otherwise, for a second build of it: numba names a
-    kernel's cache entry by its qualified name and line, not by its options or globals, so two
-    builds under one name would share one entry and both run whichever was compiled first."""
+    for a module that also compiles it for one thread: numba names a kernel's cache file by
+    its qualified name and line, not by its options, so the two builds would share one cache
+    entry and both run whichever was compiled first."""
+    if njit is None:
+        return kernel
     copy = types.FunctionType(
-        kernel.__code__, {**kernel.__globals__, **names} if names else kernel.__globals__,
-        kernel.__name__, kernel.__defaults__, kernel.__closure__,
+        kernel.__code__, kernel.__globals__, kernel.__name__, kernel.__defaults__,
+        kernel.__closure__,
     )  # fmt: skip
-    copy.__qualname__ = f"{kernel.__qualname__}_{suffix}"
-    return copy
+    copy.__qualname__ = f"{kernel.__qualname__}_spread"
+    return _loop(copy)
 
 
 def launch_threads() -> None:

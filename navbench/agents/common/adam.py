@@ -193,7 +193,6 @@ class StackedAdam:
         bias2_sqrt = math.sqrt(1.0 - beta2**self.step_count)
         if grads is not None:
             torch.cat([g.reshape(-1) for g in grads], out=self._grad)
-        grad, m, v, denom, lr, out = self._passes_args
         flush = self.step_count % FLUSH_EVERY == 0
         flat, alpha = self._flat_params, -1.0 / bias1
         if self._one_pass:
@@ -202,6 +201,7 @@ class StackedAdam:
                 raise_zeros=self._raise_zeros, accumulate=flat is not None,
             )  # fmt: skip
         else:
+            grad, m, v, denom, lr, out = self._passes_args
             moments, apply = _FUSED_PASSES if self._fused else _TORCH_PASSES
             moments(grad, m, v, denom, self.betas, _TINY, flush, self._raise_zeros)
             self._scratch.sqrt_()
