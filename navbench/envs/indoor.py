@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from navbench.envs import arena
+from navbench.envs import arena, lattice_step
 from navbench.envs.config import IndoorNavConfig
 from navbench.envs.core_state import core_state, restore_core_state
 from navbench.envs.geometry import ObstacleCells, clamp
@@ -121,6 +121,9 @@ class IndoorNavCore:
         self._faults_on = config.action_fault != "none" and config.action_fault_prob > 0
         self._max_step = config.max_speed * config.dt
         self.clearance_cap = max(CLEARANCE_CAP, config.reward.proximity_distance)
+        #: whether a step may run as :mod:`~navbench.envs.lattice_step`'s one call where it
+        #: applies (False: always the composed step, the reference; the numbers are the same)
+        self.fused_step = True
 
     # -------------------------------------------------------------------------------- reset
     def reset(
@@ -211,7 +214,11 @@ class IndoorNavCore:
         a = actions[idx]
         if not np.isfinite(a).all():
             raise ValueError("action: contains NaN or infinite values")
-        success, collision = self._move(idx, self._actuate(idx, clamp(a, -1.0, 1.0)))
+        executed = self._actuate(idx, clamp(a, -1.0, 1.0))
+        numbers = lattice_step.prepared(self, IndoorNavCore) if self.fused_step else None
+        if numbers is not None and not restart.size:  # the same numbers, in one call
+            return lattice_step.step(self, idx, executed, numbers)
+        success, collision = self._move(idx, executed)
         self.steps[idx] += 1
         self.is_success[idx] = success
         self.collision[idx] = collision

@@ -90,23 +90,32 @@ def _advance(
 ):  # type: ignore[no-untyped-def]  # fmt: skip
     r2 = tolerance * tolerance
     for i in range(idx.size):
-        row = idx[i]
-        px, py = start_x[i], start_y[i]
-        ocx, ocy = gx[i] - px, gy[i] - py  # ray_circle_entry's operations
-        b = ocx * ux[i] + ocy * uy[i]
-        c = ocx * ocx + ocy * ocy - r2
-        disc = b * b - c
-        if c <= 0.0:
-            reach = 0.0
-        elif disc >= 0.0 and b >= 0.0:
-            reach = b - math.sqrt(np_max(disc, 0.0))
-        else:
-            reach = math.inf
-        hit = contact[i]
-        success[i] = reach <= length[i] and reach <= hit
-        collision[i] = hit <= length[i] and not success[i]
-        travel = np_min(length[i], hit)
-        position[row, 0] = px + travel * ux[i]
-        position[row, 1] = py + travel * uy[i]
-        heading[row] = psi[i]
-        speed[row] = 0.0 if collision[i] else v[i]
+        success[i], collision[i] = advance_row(
+            position, heading, speed, idx[i], start_x[i], start_y[i], psi[i], v[i], ux[i], uy[i],
+            length[i], contact[i], gx[i], gy[i], r2,
+        )  # fmt: skip
+
+
+@_jit
+def advance_row(position, heading, speed, row, px, py, psi, v, ux, uy, length, hit, gx, gy, r2):  # type: ignore[no-untyped-def]
+    """In a kernel: robot ``row``'s end of step (:func:`advance_numpy`'s operations for one
+    robot, ``r2`` the goal tolerance squared), written into ``position``, ``heading`` and
+    ``speed``; returns ``(success, collision)``."""
+    ocx, ocy = gx - px, gy - py  # ray_circle_entry's operations
+    b = ocx * ux + ocy * uy
+    c = ocx * ocx + ocy * ocy - r2
+    disc = b * b - c
+    if c <= 0.0:
+        reach = 0.0
+    elif disc >= 0.0 and b >= 0.0:
+        reach = b - math.sqrt(np_max(disc, 0.0))
+    else:
+        reach = math.inf
+    success = reach <= length and reach <= hit
+    collision = hit <= length and not success
+    travel = np_min(length, hit)
+    position[row, 0] = px + travel * ux
+    position[row, 1] = py + travel * uy
+    heading[row] = psi
+    speed[row] = 0.0 if collision else v
+    return success, collision

@@ -124,23 +124,37 @@ def _observe(
     obs, distance, clearance, idx, x, y, c, s, gx, gy, nearest, speed, readings, noise,
     sensor_range, goal_scale, max_speed, robot_radius, cap, noise_std,
 ):  # type: ignore[no-untyped-def]  # fmt: skip
-    rays = readings.shape[1]
     for i in range(idx.size):
-        row = idx[i]
-        clearance[row] = np_min(np_max(nearest[i] - robot_radius, 0.0), cap)
-        gdx = gx[i] - x[i]
-        gdy = gy[i] - y[i]
-        dist = math.hypot(gdx, gdy)
-        distance[row] = dist
-        forward = c[i] * gdx + s[i] * gdy
-        left = c[i] * gdy - s[i] * gdx
-        sin_b, cos_b = (left / dist, forward / dist) if dist > 0.0 else (0.0, 1.0)
-        for j in range(rays):
-            value = readings[i, j] / sensor_range
-            if noise_std > 0.0:
-                value = np_min(np_max(value + noise_std * noise[i, j], 0.0), 1.0)
-            obs[row, j] = value
-        obs[row, rays] = np_min(dist / goal_scale, 1.0)
-        obs[row, rays + 1] = sin_b
-        obs[row, rays + 2] = cos_b
-        obs[row, rays + 3] = speed[i] / max_speed
+        observe_row(
+            obs, distance, clearance, idx[i], x[i], y[i], c[i], s[i], gx[i], gy[i], nearest[i],
+            speed[i], readings, i, noise, i, sensor_range, goal_scale, max_speed, robot_radius,
+            cap, noise_std,
+        )  # fmt: skip
+
+
+@_jit
+def observe_row(
+    obs, distance, clearance, row, x, y, c, s, gx, gy, nearest, speed, readings, at, noise,
+    noise_at, sensor_range, goal_scale, max_speed, robot_radius, cap, noise_std,
+):  # type: ignore[no-untyped-def]  # fmt: skip
+    """In a kernel: row ``row`` of ``obs``, ``distance`` and ``clearance`` for one robot
+    (:func:`observe_numpy`'s operations), its readings row ``at`` of ``readings`` and, when
+    ``noise_std > 0``, its draws row ``noise_at`` of ``noise``."""
+    rays = readings.shape[1]
+    clearance[row] = np_min(np_max(nearest - robot_radius, 0.0), cap)
+    gdx = gx - x
+    gdy = gy - y
+    dist = math.hypot(gdx, gdy)
+    distance[row] = dist
+    forward = c * gdx + s * gdy
+    left = c * gdy - s * gdx
+    sin_b, cos_b = (left / dist, forward / dist) if dist > 0.0 else (0.0, 1.0)
+    for j in range(rays):
+        value = readings[at, j] / sensor_range
+        if noise_std > 0.0:
+            value = np_min(np_max(value + noise_std * noise[noise_at, j], 0.0), 1.0)
+        obs[row, j] = value
+    obs[row, rays] = np_min(dist / goal_scale, 1.0)
+    obs[row, rays + 1] = sin_b
+    obs[row, rays + 2] = cos_b
+    obs[row, rays + 3] = speed / max_speed

@@ -1,0 +1,102 @@
+"""The lattice room's step in one compiled call gives the composed step's numbers bit for bit
+(observations, rewards, flags, info and the whole state after thousands of random steps), and
+worlds that override a hook keep the composed step."""
+
+import numpy as np
+import pytest
+
+import navbench  # noqa: F401 (registers the worlds)
+from navbench.envs import IndoorNavVectorEnv, make
+from navbench.envs.indoor import IndoorNavCore
+from navbench.envs.lattice_step import prepared
+
+pytestmark = pytest.mark.skipif(
+    not __import__("navbench.envs.cell_kernels", fromlist=["AVAILABLE"]).AVAILABLE,
+    reason="the one-call step is compiled code",
+)
+
+
+def _bits(value):
+    """``value`` (arrays, dicts of them) as comparable bytes: -0.0 and NaN payloads count."""
+    if isinstance(value, dict):
+        return {k: _bits(v) for k, v in value.items()}
+    array = np.ascontiguousarray(value)
+    return (array.dtype.str, array.shape, array.tobytes())
+
+
+def _rollout(fused, robots, steps, mode="SameStep", pause=(), **params):
+    env = IndoorNavVectorEnv(num_envs=robots, autoreset_mode=mode, **params)
+    env.core.fused_step = fused
+    env.reset(seed=list(range(robots)))
+    if pause:
+        env.pause(np.array(pause))
+    rng = np.random.default_rng(7)
+    record = []
+    for _ in range(steps):
+        actions = rng.uniform(-1.3, 1.3, (robots, 2)).astype(np.float32)  # some beyond [-1, 1]
+        obs, reward, terminated, truncated, info = env.step(actions)
+        record.append(_bits({"obs": obs, "reward": reward, "terminated": terminated,
+                             "truncated": truncated, **info}))  # fmt: skip
+    return record, env
+
+
+def _same_state(a, b):
+    return _bits(_plain(a.state_dict())) == _bits(_plain(b.state_dict()))
+
+
+def _plain(state, prefix=""):
+    """A state dict flattened to arrays by key path (generator states as their text)."""
+    flat = {}
+    for key, value in state.items() if isinstance(state, dict) else enumerate(state):
+        path = f"{prefix}/{key}"
+        if isinstance(value, dict | list | tuple) and not isinstance(value, np.ndarray):
+            flat.update(_plain(value, path))
+        else:
+            flat[path] = np.asarray(value if isinstance(value, np.ndarray) else str(value))
+    return flat
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"n_obstacles": [100, 200]},  # the paper's room: many collisions and restarts
+        {},  # the default room
+        {"sensor_noise_std": 0.05, "action_fault": "runaway", "action_fault_prob": 0.2},
+        {"action_fault": "delay", "action_fault_prob": 0.3, "max_steps": 40},  # timeouts too
+    ],
+)
+def test_one_call_steps_give_the_composed_steps_numbers(params):
+    fused, fused_env = _rollout(True, 8, 600, **params)
+    composed, composed_env = _rollout(False, 8, 600, **params)
+    assert prepared(fused_env.core, IndoorNavCore) is not None  # the one call did run
+    assert fused == composed
+    assert _same_state(fused_env, composed_env)
+
+
+def test_paused_robots_and_next_step_restarts_keep_the_numbers():
+    """Paused robots are not stepped (an index list, not all robots); NextStep calls that
+    restart robots take the composed step, the others the one call: both mixed."""
+    for mode, pause in (("SameStep", (1, 4)), ("NextStep", ())):
+        fused, fused_env = _rollout(True, 6, 400, mode=mode, pause=pause, n_obstacles=[60, 90])
+        composed, composed_env = _rollout(False, 6, 400, mode=mode, pause=pause,
+                                          n_obstacles=[60, 90])  # fmt: skip
+        assert fused == composed
+        assert _same_state(fused_env, composed_env)
+
+
+def test_a_big_world_spread_over_threads_gives_the_same_numbers():
+    fused, _ = _rollout(True, 1024, 12, n_obstacles=[100, 200])
+    composed, _ = _rollout(False, 1024, 12, n_obstacles=[100, 200])
+    assert fused == composed
+
+
+def test_worlds_that_override_a_hook_keep_the_composed_step():
+    dynamic = make("navbench/IndoorNavDynamic-v0", num_envs=2, n_pedestrians=2)
+    mapped = make("navbench/IndoorNavMap-v0", num_envs=2, map="willow")
+    for env in (dynamic, mapped):
+        env.reset(seed=[0, 1])
+        assert prepared(env.core, IndoorNavCore) is None
+    lattice = IndoorNavVectorEnv(num_envs=2)
+    lattice.reset(seed=[0, 1])
+    lattice.core.cells.compiled = False  # the numpy reference cells: no compiled step
+    assert prepared(lattice.core, IndoorNavCore) is None
