@@ -130,3 +130,20 @@ def test_a_buffer_with_fewer_streams_than_agents_samples_as_index_select_does():
     twin._gather_compiled = False
     for a, b in zip(got, twin.sample(4), strict=True):
         assert a.shape[:2] == (2, 4) and torch.equal(a, b)
+
+
+def test_the_compiled_scatter_stores_what_slice_assignment_stores():
+    """Steps of 20 transitions into 50 slots wrap around (the third step); a strided source
+    (every other transition of a bigger batch, the second step) takes the slice assignment,
+    and both store the same."""
+    compiled, sliced = _replay(3, 50, [0.0] * 3), _replay(3, 50, [0.0] * 3)
+    sliced._gather_compiled = False  # the slice assignments' path
+    for step in range(4):
+        batch = _transitions(3, 20, seed=step)
+        if step == 1:
+            batch = tuple(t.repeat_interleave(2, dim=1)[:, ::2] for t in _transitions(3, 20, 9))
+        compiled.add(*batch)
+        sliced.add(*batch)
+    for name in ("obs", "next_obs", "action", "reward", "done"):
+        assert torch.equal(getattr(compiled, name), getattr(sliced, name))
+    assert (compiled.position, compiled.size) == (sliced.position, sliced.size) == (30, 50)

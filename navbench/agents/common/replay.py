@@ -83,17 +83,19 @@ class PopulationReplay:
                 if noise.std > 0.0:
                     noise.apply(obs[k], self.generators[k])
                     noise.apply(next_obs[k], self.generators[k])
-        end = self.position + m
-        slots: slice | Tensor = (
-            slice(self.position, end)
-            if end <= self.capacity
-            else torch.arange(self.position, end, device=self.device) % self.capacity
-        )
-        self.obs[:, slots] = obs
-        self.next_obs[:, slots] = next_obs
-        self.action[:, slots] = action
-        self.reward[:, slots] = reward
-        self.done[:, slots] = done
+        fields = (obs, action, reward, next_obs, done)
+        if self._gather_compiled and all(map(_packed_rows, fields, self._fields(), (m,) * 5)):
+            addresses = tuple(f.data_ptr() for f in fields)
+            _scatter(self._views(), addresses, m, self.position, self.capacity)
+        else:
+            end = self.position + m
+            slots: slice | Tensor = (
+                slice(self.position, end)
+                if end <= self.capacity
+                else torch.arange(self.position, end, device=self.device) % self.capacity
+            )
+            for buffer, values in zip(self._fields(), fields, strict=True):
+                buffer[:, slots] = values
         self.position = (self.position + m) % self.capacity
         self.size = min(self.size + m, self.capacity)
 
@@ -156,13 +158,23 @@ class PopulationReplay:
         """The rows ``index`` ``(K, B)`` of every agent's buffer, in one compiled pass (a copy:
         ``index_select``'s numbers) into fresh tensors, as :meth:`sample` returns them."""
         agents, batch = self.agents, index.shape[1]
-        fields = (self.obs, self.action, self.reward, self.next_obs, self.done)
-        if self._arrays is None:  # numpy views of the buffers (made again for a copy)
-            self._arrays = tuple(f.view(agents * self.capacity, -1).numpy() for f in fields)
+        fields = self._fields()
         picked = tuple(torch.empty((agents, batch, *f.shape[2:]), dtype=f.dtype) for f in fields)
         addresses = tuple(p.data_ptr() for p in picked)
-        _gather(index.numpy(), self.capacity, self._arrays, addresses)
+        _gather(index.numpy(), self.capacity, self._views(), addresses)
         return picked  # type: ignore[return-value]
+
+    def _fields(self) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
+        """The buffers in a transition's order: ``(obs, action, reward, next_obs, done)``."""
+        return self.obs, self.action, self.reward, self.next_obs, self.done
+
+    def _views(self) -> tuple[np.ndarray, ...]:
+        """Numpy views of the buffers, one row per slot ``(K * capacity, width)``, as the
+        compiled gather and scatter index them (made again for a copy)."""
+        if self._arrays is None:
+            rows = self.agents * self.capacity
+            self._arrays = tuple(f.view(rows, -1).numpy() for f in self._fields())
+        return self._arrays
 
     def __getstate__(self) -> dict[str, object]:
         """The state for ``copy`` and ``pickle``, without the numpy views of the buffers (a
@@ -209,6 +221,32 @@ def replay_updates(
             batch = replay.sample(config.batch_size)
         stats = update(batch)
     return stats
+
+
+def _packed_rows(values: Tensor, buffer: Tensor, count: int) -> bool:
+    """Whether ``values`` are ``count`` packed float32 rows per agent for ``buffer`` (the
+    compiled scatter reads them by address)."""
+    return (
+        values.is_cpu
+        and values.dtype is torch.float32
+        and values.is_contiguous()
+        and values.shape == (buffer.shape[0], count, *buffer.shape[2:])
+    )
+
+
+@_jit
+def _scatter(targets, sources, count, position, capacity):  # type: ignore[no-untyped-def]
+    """For each field ``f``, agent ``k``'s ``count`` packed float32 rows at address
+    ``sources[f]`` into slots ``position, position + 1, ...`` (modulo ``capacity``) of its
+    rows of ``targets[f]`` (``(K * capacity, width)``): the slice assignment's copy."""
+    for field in range(len(targets)):
+        target, source = targets[field], floats_at(sources[field])
+        rows, width = target.shape
+        for k in range(rows // capacity):
+            for i in range(count):
+                row, at = k * capacity + (position + i) % capacity, (k * count + i) * width
+                for j in range(width):
+                    target[row, j] = source[at + j]
 
 
 @_jit
