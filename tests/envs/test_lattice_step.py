@@ -100,3 +100,17 @@ def test_worlds_that_override_a_hook_keep_the_composed_step():
     lattice.reset(seed=[0, 1])
     lattice.core.cells.compiled = False  # the numpy reference cells: no compiled step
     assert prepared(lattice.core, IndoorNavCore) is None
+
+
+def test_a_robot_named_twice_takes_the_composed_step():
+    """The one call writes each robot once per step; a step naming a robot twice keeps the
+    composed step's fancy-indexed writes (its robot moves once)."""
+    cores = []
+    for fused in (True, False):
+        env = IndoorNavVectorEnv(num_envs=3)
+        env.core.fused_step = fused
+        env.reset(seed=[0, 1, 2])
+        env.core.step(np.full((3, 2), 0.5), robots=np.array([2, 0, 2]))
+        cores.append(env.core)
+    assert cores[0].steps.tolist() == cores[1].steps.tolist() == [1, 0, 1]
+    assert _bits(cores[0].position) == _bits(cores[1].position)
