@@ -16,8 +16,9 @@ def test_each_agents_normal_draws_are_randns_from_its_own_generator():
         assert draws.shape == (3, *shape)
         for k, g in enumerate(_generators(3)):
             assert torch.equal(draws[k], torch.randn(shape, generator=g))
-    lone = standard_normal(_generators(1, base=9), (32, 2))
-    assert torch.equal(lone[0], standard_normal(_generators(3, base=7), (32, 2))[2])
+    for shape in ((1, 2), (32, 2), (5, 3, 4)):  # a lone agent fills its tensor at once
+        lone = standard_normal(_generators(1, base=9), shape)
+        assert torch.equal(lone[0], standard_normal(_generators(3, base=7), shape)[2])
 
 
 def test_each_agents_indices_are_randints_from_its_own_generator():
@@ -26,3 +27,5 @@ def test_each_agents_indices_are_randints_from_its_own_generator():
     for k, g in enumerate(_generators(4)):
         assert torch.equal(draws[k], torch.randint(1000, (64,), generator=g))
     assert int(draws.min()) >= 0 and int(draws.max()) < 1000
+    lone = random_indices(_generators(1, base=10), 1000, 64)
+    assert torch.equal(lone[0], draws[3])

@@ -26,8 +26,11 @@ def standard_normal(
     """N(0, 1) draws ``(K, *shape)`` on ``device`` (default CPU): agent k's from
     ``generators[k]`` (CPU generators, so every device draws the same numbers)."""
     draws = torch.empty((len(generators), *shape))
-    for row, generator in zip(draws, generators, strict=True):  # randn's numbers, unstacked
-        row.normal_(generator=generator)
+    if len(generators) == 1:  # the lone row is the whole tensor: its numbers, 3 us sooner
+        draws.normal_(generator=generators[0])
+    else:
+        for row, generator in zip(draws, generators, strict=True):  # randn's numbers, unstacked
+            row.normal_(generator=generator)
     return draws if device is None else draws.to(device)
 
 
@@ -35,8 +38,11 @@ def random_indices(generators: Sequence[torch.Generator], high: int, count: int)
     """Integers uniform in ``[0, high)``, ``(K, count)`` int64 on the CPU: agent k's from
     ``generators[k]`` (``torch.randint``'s numbers)."""
     draws = torch.empty((len(generators), count), dtype=torch.int64)
-    for row, generator in zip(draws, generators, strict=True):
-        row.random_(0, high, generator=generator)
+    if len(generators) == 1:  # as in standard_normal
+        draws.random_(0, high, generator=generators[0])
+    else:
+        for row, generator in zip(draws, generators, strict=True):
+            row.random_(0, high, generator=generator)
     return draws
 
 
