@@ -216,7 +216,7 @@ class IndoorNavCore:
             raise ValueError("action: contains NaN or infinite values")
         executed = self._actuate(idx, clamp(a, -1.0, 1.0))
         numbers = lattice_step.prepared(self, IndoorNavCore) if self.fused_step else None
-        distinct = robots is None or bool((np.diff(idx) > 0).all())  # one write per robot
+        distinct = robots is None or (idx[0] >= 0 and bool((np.diff(idx) > 0).all()))
         if numbers is not None and distinct and not restart.size:  # the same numbers, one call
             return lattice_step.step(self, idx, executed, numbers)
         success, collision = self._move(idx, executed)

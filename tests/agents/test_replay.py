@@ -5,6 +5,7 @@ import copy
 import pytest
 import torch
 
+from navbench.agents.common import replay as replay_module
 from navbench.agents.common.replay import PopulationReplay
 
 OBS, ACT = 16, 2
@@ -132,12 +133,14 @@ def test_a_buffer_with_fewer_streams_than_agents_samples_as_index_select_does():
         assert a.shape[:2] == (2, 4) and torch.equal(a, b)
 
 
-def test_the_compiled_scatter_stores_what_slice_assignment_stores():
+def test_the_compiled_scatter_stores_what_slice_assignment_stores(monkeypatch):
     """Steps of 20 transitions into 50 slots wrap around (the third step); a strided source
     (every other transition of a bigger batch, the second step) takes the slice assignment,
     and both store the same."""
     compiled, sliced = _replay(3, 50, [0.0] * 3), _replay(3, 50, [0.0] * 3)
     sliced._gather_compiled = False  # the slice assignments' path
+    scatter, calls = replay_module._scatter, []
+    monkeypatch.setattr(replay_module, "_scatter", lambda *a: calls.append(scatter(*a)))
     for step in range(4):
         batch = _transitions(3, 20, seed=step)
         if step == 1:
@@ -147,3 +150,4 @@ def test_the_compiled_scatter_stores_what_slice_assignment_stores():
     for name in ("obs", "next_obs", "action", "reward", "done"):
         assert torch.equal(getattr(compiled, name), getattr(sliced, name))
     assert (compiled.position, compiled.size) == (sliced.position, sliced.size) == (30, 50)
+    assert len(calls) == 3  # every packed step of the compiled buffer, the strided one not

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import navbench  # noqa: F401 (registers the worlds)
-from navbench.envs import IndoorNavVectorEnv, make
+from navbench.envs import IndoorNavVectorEnv, lattice_step, make
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.lattice_step import prepared
 
@@ -22,6 +22,19 @@ def _bits(value):
         return {k: _bits(v) for k, v in value.items()}
     array = np.ascontiguousarray(value)
     return (array.dtype.str, array.shape, array.tobytes())
+
+
+#: A room where every number the one call reads differs from the others (a swapped constant
+#: shows), not square, small enough for robots to reach their goals, with reward weights that
+#: are integers (0: the composed step's +0.0, not -0.0).
+DISTINCT = {
+    "arena_size": (23.0, 17.0), "n_obstacles": 12, "dt": 0.7, "robot_radius": 0.3,
+    "max_speed": 1.9, "max_accel": 1.3, "max_turn": 0.6, "goal_tolerance": 1.7,
+    "min_start_goal_distance": 4.0, "obstacle_radius": 0.45, "lattice_pitch": 2.6,
+    "sensor_range": 6.5, "n_rays": 9, "max_steps": 37,
+    "reward": {"progress": 1.3, "proximity": 0, "proximity_distance": 0.8, "success": 41.0,
+               "collision": 77.0, "time": 0},
+}  # fmt: skip
 
 
 def _rollout(fused, robots, steps, mode="SameStep", pause=(), **params):
@@ -63,14 +76,36 @@ def _plain(state, prefix=""):
         {},  # the default room
         {"sensor_noise_std": 0.05, "action_fault": "runaway", "action_fault_prob": 0.2},
         {"action_fault": "delay", "action_fault_prob": 0.3, "max_steps": 40},  # timeouts too
+        {**DISTINCT, "sensor_noise_std": 0.03},
     ],
 )
-def test_one_call_steps_give_the_composed_steps_numbers(params):
+def test_one_call_steps_give_the_composed_steps_numbers(params, monkeypatch):
+    calls = _count_one_calls(monkeypatch)
     fused, fused_env = _rollout(True, 8, 600, **params)
+    assert calls["n"] > 500  # the one call ran (every step but the few that restart robots)
     composed, composed_env = _rollout(False, 8, 600, **params)
-    assert prepared(fused_env.core, IndoorNavCore) is not None  # the one call did run
+    assert calls["n"] <= 600  # and not for the composed rollout
     assert fused == composed
     assert _same_state(fused_env, composed_env)
+    if "goal_tolerance" in params:  # the small room's episodes end in all three ways
+        ended = [step["final_info"] for step in composed if "final_info" in step]
+        for outcome in ("is_success", "collision", "steps"):
+            flags = [np.frombuffer(end[outcome][2], dtype=end[outcome][0]) for end in ended]
+            hit = [f >= 37 if outcome == "steps" else f for f in flags]  # steps: timeouts
+            assert any(h.any() for h in hit), outcome
+
+
+def _count_one_calls(monkeypatch):
+    """Counts the calls of the one-call step from here on."""
+    calls = {"n": 0}
+    one_call = lattice_step.step
+
+    def counted(*args):
+        calls["n"] += 1
+        return one_call(*args)
+
+    monkeypatch.setattr(lattice_step, "step", counted)
+    return calls
 
 
 def test_paused_robots_and_next_step_restarts_keep_the_numbers():
@@ -111,6 +146,7 @@ def test_a_robot_named_twice_takes_the_composed_step():
         env.core.fused_step = fused
         env.reset(seed=[0, 1, 2])
         env.core.step(np.full((3, 2), 0.5), robots=np.array([2, 0, 2]))
+        env.core.step(np.full((3, 2), 0.5), robots=np.array([-1, 2]))  # increasing, and twice
         cores.append(env.core)
-    assert cores[0].steps.tolist() == cores[1].steps.tolist() == [1, 0, 1]
+    assert cores[0].steps.tolist() == cores[1].steps.tolist() == [1, 0, 2]
     assert _bits(cores[0].position) == _bits(cores[1].position)
