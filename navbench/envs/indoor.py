@@ -215,10 +215,11 @@ class IndoorNavCore:
         if not np.isfinite(a).all():
             raise ValueError("action: contains NaN or infinite values")
         executed = self._actuate(idx, clamp(a, -1.0, 1.0))
-        numbers = lattice_step.prepared(self, IndoorNavCore) if self.fused_step else None
-        distinct = robots is None or (idx[0] >= 0 and bool((np.diff(idx) > 0).all()))
-        if numbers is not None and distinct and not restart.size:  # the same numbers, one call
-            return lattice_step.step(self, idx, executed, numbers)
+        if self.fused_step and not restart.size:  # the same numbers, in one call where it can
+            numbers = lattice_step.prepared(self, IndoorNavCore)
+            distinct = robots is None or (idx[0] >= 0 and bool((np.diff(idx) > 0).all()))
+            if numbers is not None and distinct:
+                return lattice_step.step(self, idx, executed, numbers)
         success, collision = self._move(idx, executed)
         self.steps[idx] += 1
         self.is_success[idx] = success
