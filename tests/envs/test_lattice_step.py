@@ -7,13 +7,11 @@ import pytest
 
 import navbench  # noqa: F401 (registers the worlds)
 from navbench.envs import IndoorNavVectorEnv, lattice_step, make
+from navbench.envs.cell_kernels import AVAILABLE
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.lattice_step import prepared
 
-pytestmark = pytest.mark.skipif(
-    not __import__("navbench.envs.cell_kernels", fromlist=["AVAILABLE"]).AVAILABLE,
-    reason="the one-call step is compiled code",
-)
+pytestmark = pytest.mark.skipif(not AVAILABLE, reason="the one-call step is compiled code")
 
 
 def _bits(value):

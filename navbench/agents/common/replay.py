@@ -15,6 +15,7 @@ import torch
 from torch import Tensor
 
 from navbench.agents.common.acting import random_indices
+from navbench.agents.common.call_chain import packed
 from navbench.agents.common.replay_noise import ReplayNoise
 from navbench.compiled import AVAILABLE, _jit, floats_at
 from navbench.profiling import phase
@@ -62,7 +63,8 @@ class PopulationReplay:
         self.size = 0
         self._rows = torch.arange(agents, device=self.device)[:, None]
         self._on_cpu = self.device.type == "cpu"
-        #: whether minibatches come from the compiled gather (float32 buffers on the CPU)
+        #: whether minibatches come from the compiled gather, and steps go in by the compiled
+        #: scatter (float32 buffers on the CPU)
         self._gather_compiled = self._on_cpu and AVAILABLE and self.obs.dtype == torch.float32
         self._arrays: tuple[np.ndarray, ...] | None = None
 
@@ -226,12 +228,7 @@ def replay_updates(
 def _packed_rows(values: Tensor, buffer: Tensor, count: int) -> bool:
     """Whether ``values`` are ``count`` packed float32 rows per agent for ``buffer`` (the
     compiled scatter reads them by address)."""
-    return (
-        values.is_cpu
-        and values.dtype is torch.float32
-        and values.is_contiguous()
-        and values.shape == (buffer.shape[0], count, *buffer.shape[2:])
-    )
+    return packed(values) and values.shape == (buffer.shape[0], count, *buffer.shape[2:])
 
 
 @_jit
