@@ -8,6 +8,14 @@ tried less often. Sent rows are dropped batch by batch, and a batch sent twice a
 (MLflow keeps one of identical rows with the same time stamp), so every row reaches MLflow
 once. :meth:`MetricBuffer.spool` writes the
 unsent rows beside a checkpoint, :meth:`MetricBuffer.load` takes them back on resume.
+
+With ``background=True`` the timed flushes, while the server answers, hand their batches to a
+:class:`~navbench.training.metric_writer.MetricWriter` (a child process, started at the first
+such flush) and return at once: a paper-setup run spends about 5 % of its time in MLflow's
+writes otherwise. Its batches count as sent once it answers; a batch it gives back unsent
+(the server went away, the store refused it, the process died) is queued again and the flush
+that follows is the in-process one, which says why. :meth:`MetricBuffer.flush` sends through a
+running writer too, and waits for its answers, so what it returns means the same either way.
 """
 
 from __future__ import annotations
@@ -19,9 +27,7 @@ from pathlib import Path
 
 from navbench.atomic import atomic_write_text
 from navbench.tracking import MAX_BATCH, Tracker, is_unreachable
-
-#: One queued row: metric key, value, step, time stamp (ms since the epoch).
-Row = tuple[str, float, int, int]
+from navbench.training.metric_writer import MetricWriter, Row
 
 
 class MetricBuffer:
@@ -29,7 +35,9 @@ class MetricBuffer:
 
     A flush happens when ``flush_every`` seconds have passed since the last one or more than
     ``max_rows`` rows wait, and on :meth:`flush`. While the server is away (see
-    :meth:`outage_s`) the timed flushes are tried every ``retry_every`` seconds.
+    :meth:`outage_s`) the timed flushes are tried every ``retry_every`` seconds. With
+    ``background`` the timed flushes go through a writer process (see the module docstring);
+    :meth:`close` ends it.
     """
 
     def __init__(
@@ -38,31 +46,92 @@ class MetricBuffer:
         flush_every: float = 5.0,
         max_rows: int = 5000,
         retry_every: float = 10.0,
+        background: bool = False,
     ) -> None:
         self.tracker = tracker
         self.flush_every, self.max_rows, self.retry_every = flush_every, max_rows, retry_every
+        self.background = background
+        self.writer: MetricWriter | None = None
         self.rows: dict[str, list[Row]] = {}
+        self.in_flight: dict[int, tuple[str, list[Row]]] = {}  # the writer's, by ticket
         self.last = time.monotonic()
         self.down_since: float | None = None  # monotonic time of the first failed flush
 
     @property
     def count(self) -> int:
-        """Rows waiting to be sent."""
+        """Rows waiting to be sent (queued, or with the writer and not yet answered)."""
+        return self._queued() + sum(len(rows) for _, rows in self.in_flight.values())
+
+    def _queued(self) -> int:
         return sum(len(rows) for rows in self.rows.values())
 
     def add(self, run_id: str, rows: Iterable[tuple[str, float, int]]) -> None:
         """Queue ``(key, value, step)`` rows for ``run_id``, stamped now; flushes if due."""
         now = int(time.time() * 1000)
         self.rows.setdefault(run_id, []).extend((k, float(v), int(s), now) for k, v, s in rows)
+        if self.in_flight and not self._take_answers(wait=False):
+            self.flush()  # a batch came back unsent: the in-process flush finds out why
+            return
         wait = self.flush_every if self.down_since is None else self.retry_every
         if time.monotonic() - self.last > wait or (
-            self.down_since is None and self.count > self.max_rows
+            self.down_since is None and self._queued() > self.max_rows
         ):
-            self.flush()
+            if self.background and self.down_since is None:
+                self._hand_to_writer()
+            else:
+                self.flush()
+
+    def _hand_to_writer(self) -> None:
+        """Give every queued row to the writer, in batches, unless some are still with it
+        (they are answered first); starts the writer at the first call."""
+        if self.in_flight:
+            return
+        self.last = time.monotonic()
+        if self.writer is None:
+            try:
+                self.writer = MetricWriter(self.tracker.uri)
+            except OSError:  # no process to be had: the flushes stay in-process
+                self.background = False
+                self.flush()
+                return
+        for run_id, rows in self.rows.items():
+            for start in range(0, len(rows), MAX_BATCH):
+                batch = rows[start : start + MAX_BATCH]
+                self.in_flight[self.writer.submit(run_id, batch)] = (run_id, batch)
+        self.rows = {}
+
+    def _take_answers(self, wait: bool) -> bool:
+        """Collect the writer's answers (with ``wait``, all of them); returns whether every
+        batch answered was sent. An unsent batch is queued again; a writer that is gone is
+        not used again."""
+        if self.writer is None:
+            return True
+        sent = True
+        for ticket, answer in self.writer.answers(wait=wait):
+            run_id, rows = self.in_flight.pop(ticket)
+            if not answer.ok:
+                sent = False
+                self.rows[run_id] = rows + self.rows.get(run_id, [])
+                self.background = self.background and not answer.gone
+        return sent
+
+    def close(self) -> None:
+        """Wait for the writer's answers and end it (rows it gave back stay queued); later
+        flushes are in-process."""
+        self.background = False
+        if self.writer is not None:
+            self._take_answers(wait=True)
+            self.writer.close()
+            self.writer = None
 
     def flush(self) -> bool:
         """Send everything queued; returns whether nothing is left (False: the server is
-        away, the rows stay queued)."""
+        away, the rows stay queued). A writer that is running sends the rows and is waited
+        for; what it gives back, or everything without one, is sent in-process."""
+        sent = self._take_answers(wait=True)
+        if sent and self.background and self.writer is not None and self.down_since is None:
+            self._hand_to_writer()
+            self._take_answers(wait=True)
         self.last = time.monotonic()
         if not self.tracker.answers():  # a quick look first: the client would retry for minutes
             self.down_since = self.down_since or time.monotonic()
@@ -88,6 +157,7 @@ class MetricBuffer:
 
     def spool(self, path: Path) -> Path:
         """Write the unsent rows to ``path`` (JSON, atomically); returns it."""
+        self._take_answers(wait=True)
         data = {run_id: rows for run_id, rows in self.rows.items() if rows}
         return atomic_write_text(path, json.dumps(data))
 

@@ -6,12 +6,13 @@ the parent run gets the checkpoint (written atomically every ``train.checkpoint_
 vector-env steps, at the end and when stopped) and every policy. A resumed run logs no metric
 step twice: it starts from the last step MLflow already holds.
 
-A tracking server that goes away does not stop training: metrics wait in a
-:class:`~navbench.training.metric_buffer.MetricBuffer`, each checkpoint is written locally with
-the unsent rows beside it (``unsent_metrics.json``) and copied to the run when the server is
-back. After ``tracking.max_outage_s`` seconds without an answer the run stops with its
-checkpoint and :class:`TrackingOutageError`; ``navbench train --resume`` sends the spooled rows
-first and continues.
+While the training runs, metrics are written by a process of their own (see
+:mod:`~navbench.training.metric_buffer`). A tracking server that goes away does not stop
+training: metrics wait in a :class:`~navbench.training.metric_buffer.MetricBuffer`, each
+checkpoint is written locally with the unsent rows beside it (``unsent_metrics.json``) and
+copied to the run when the server is back. After ``tracking.max_outage_s`` seconds without an
+answer the run stops with its checkpoint and :class:`TrackingOutageError`; ``navbench train
+--resume`` sends the spooled rows first and continues.
 """
 
 from __future__ import annotations
@@ -89,7 +90,7 @@ class TrackedLoop:
         self.trainer, self.observer = trainer, observer
         self.checkpoint = run_dir(spec, parent) / CHECKPOINT_NAME
         self.unsent = self.checkpoint.with_name(UNSENT_NAME)
-        self.buffer = MetricBuffer(tracker)
+        self.buffer = MetricBuffer(tracker, background=True)
         self.checkpointed = CHECKPOINTED_TAG in tracker.get_run(parent).data.tags
         if self.unsent.exists():  # a run stopped by an outage: its rows go first
             self.buffer.load(self.unsent)
@@ -123,6 +124,8 @@ class TrackedLoop:
             if self.buffer.flush():
                 self._set_status("KILLED")
             raise
+        finally:
+            self.buffer.close()  # the writer process: what follows is sent in-process
         if finished:
             for agent in self.children:
                 self.validate(agent, total)

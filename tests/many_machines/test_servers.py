@@ -205,6 +205,51 @@ def test_past_its_bound_an_outage_stops_the_run_for_resume(servers, tmp_path, mo
         stop_mlflow(process)
 
 
+def test_the_metric_writer_outlives_a_server_that_goes_away_and_comes_back(
+    servers, tmp_path, monkeypatch
+):
+    """Timed flushes go through the writer process while the server answers; while it is
+    away the rows wait in the loop's process, which finds the server back on the same port and
+    store and sends them; then the same writer takes over again. Every row arrives once."""
+    from navbench.training.metric_buffer import MetricBuffer
+    from tests.servers import start_mlflow, stop_mlflow
+
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
+    backend, artifacts, uri, process = _own_server(servers, tmp_path, "writer")
+    port = int(uri.rsplit(":", 1)[1])
+    tracker = Tracker.connect(uri, tmp_path)
+    run_id = tracker.client.create_run(tracker.experiment_id("writer")).info.run_id
+    sent_here, send = [], tracker.log_stamped
+    monkeypatch.setattr(
+        tracker,
+        "log_stamped",
+        lambda r, rows: (sent_here.extend(s for *_, s, _ in rows), send(r, rows)),
+    )
+    buffer = MetricBuffer(tracker, flush_every=0.0, retry_every=0.0, background=True)
+
+    def add(steps):
+        for step in steps:
+            buffer.add(run_id, [("x", step / 7, step)])
+
+    try:
+        add(range(1, 51))
+        assert buffer.flush()
+        writer = buffer.writer.pid
+        stop_mlflow(process)
+        add(range(51, 101))
+        assert not buffer.flush() and buffer.outage_s() > 0
+        process = start_mlflow(backend, artifacts, port)[1]
+        add(range(101, 151))
+        assert buffer.flush() and buffer.outage_s() == 0
+        assert buffer.writer.pid == writer
+        buffer.close()
+        assert sorted(m.step for m in tracker.metric_history(run_id, "x")) == list(range(1, 151))
+        assert sorted(sent_here) == list(range(51, 102))  # the rest went through the writer
+    finally:
+        buffer.close()
+        stop_mlflow(process)
+
+
 def test_the_papers_campaign_by_two_workers_gives_one_row_per_algorithm(servers, tmp_path):
     """The reproduction's grid (examples/paper/campaign.yaml: 3 algorithms x 3 seeds over the
     shared setup) at a tiny budget, by two workers on PostgreSQL reporting to the server."""

@@ -1,0 +1,107 @@
+"""The metric buffer's timed flushes through the writer process: every row reaches a real
+sqlite store once and none is sent on the loop's thread; a writer that dies, a store that
+refuses and a server that is not there fall back to the in-process flush, losing nothing."""
+
+import json
+import os
+import signal
+import time
+
+import pytest
+
+from navbench.tracking import Tracker
+from navbench.training.metric_buffer import MetricBuffer
+from tests.servers import free_port
+
+KEYS = ["episode_return", "success", "collision"]
+
+
+@pytest.fixture
+def store(tmp_path):
+    """A real local MLflow store and one run in it: (tracker, run id)."""
+    tracker = Tracker.connect(None, tmp_path / "runs")
+    run_id = tracker.client.create_run(tracker.experiment_id("buffer")).info.run_id
+    return tracker, run_id
+
+
+def _in_process(monkeypatch, tracker):
+    """Count the batches the loop's own process sends (they are still sent)."""
+    calls = []
+    send = tracker.log_stamped
+
+    def log_stamped(run_id, rows):
+        calls.append(len(rows))
+        send(run_id, rows)
+
+    monkeypatch.setattr(tracker, "log_stamped", log_stamped)
+    return calls
+
+
+def _episodes(buffer, run_id, episodes):
+    for episode in episodes:
+        buffer.add(run_id, [(key, episode / 7, episode) for key in KEYS])
+
+
+def _logged_once(tracker, run_id, episodes):
+    for key in KEYS:
+        steps = [m.step for m in tracker.metric_history(run_id, key)]
+        assert sorted(steps) == list(episodes), key
+
+
+def test_timed_flushes_go_through_the_writer_and_every_row_arrives_once(store, monkeypatch):
+    tracker, run_id = store
+    sent_here = _in_process(monkeypatch, tracker)
+    buffer = MetricBuffer(tracker, flush_every=0.0, background=True)
+    _episodes(buffer, run_id, range(1, 201))
+    assert buffer.writer is not None and buffer.writer.pid != os.getpid()
+    assert buffer.flush() and buffer.count == 0
+    buffer.close()
+    assert buffer.writer is None and not buffer.background
+    _logged_once(tracker, run_id, range(1, 201))
+    assert sent_here == []  # not one batch on the loop's thread
+
+
+def test_the_writers_death_costs_no_row(store, monkeypatch):
+    tracker, run_id = store
+    sent_here = _in_process(monkeypatch, tracker)
+    buffer = MetricBuffer(tracker, flush_every=0.0, background=True)
+    _episodes(buffer, run_id, range(1, 51))
+    assert buffer.flush()
+    os.kill(buffer.writer.pid, signal.SIGKILL)
+    buffer.writer.process.wait()
+    _episodes(buffer, run_id, range(51, 101))  # handed to a dead writer, given back, resent
+    assert buffer.flush() and buffer.count == 0
+    assert not buffer.background  # a writer that is gone is not used again
+    buffer.close()
+    _logged_once(tracker, run_id, range(1, 101))
+    assert sum(sent_here) == 3 * 50  # what the dead writer was given, and after, in-process
+
+
+def test_a_batch_the_store_refuses_raises_its_error_on_the_loops_thread(store):
+    tracker, _ = store
+    buffer = MetricBuffer(tracker, flush_every=0.0, background=True)
+    missing = "f" * 32
+    try:
+        _episodes(buffer, missing, [1])
+        with pytest.raises(Exception, match=missing):
+            buffer.flush()
+    finally:
+        buffer.close()
+
+
+def test_with_no_server_the_rows_wait_and_spool_whole(tmp_path):
+    """Nothing listens at the tracking URI: the writer says so, the in-process flush marks the
+    outage, and every row stays queued for the checkpoint's spool."""
+    tracker = Tracker(f"http://127.0.0.1:{free_port()}")
+    buffer = MetricBuffer(tracker, flush_every=0.0, retry_every=600.0, background=True)
+    try:
+        _episodes(buffer, "r" * 32, range(1, 4))
+        assert not buffer.flush()
+        assert buffer.outage_s() > 0 and buffer.count == 3 * 3
+        started = time.monotonic()
+        _episodes(buffer, "r" * 32, range(4, 6))  # no flush while the server is away
+        assert time.monotonic() - started < 1.0
+        spooled = json.loads(buffer.spool(tmp_path / "unsent.json").read_text())
+    finally:
+        buffer.close()
+    assert sorted(row[2] for row in spooled["r" * 32]) == [s for s in range(1, 6) for _ in KEYS]

@@ -1,0 +1,77 @@
+"""The metric writer process: batches reach a real sqlite store from another process (none over
+MLflow's limit), a refused batch comes back with the store's error, a writer that died answers
+"gone"."""
+
+import os
+import signal
+import time
+
+import pytest
+
+from navbench.tracking import MAX_BATCH, Tracker
+from navbench.training.metric_writer import MetricWriter
+
+
+@pytest.fixture
+def store(tmp_path):
+    """A real local MLflow store and one run in it: (tracker, run id)."""
+    tracker = Tracker.connect(None, tmp_path / "runs")
+    run_id = tracker.client.create_run(tracker.experiment_id("writer")).info.run_id
+    return tracker, run_id
+
+
+def _rows(key, steps):
+    now = int(time.time() * 1000)
+    return [(key, float(step) / 3, step, now) for step in steps]
+
+
+def test_batches_reach_the_store_from_the_writers_own_process(store):
+    tracker, run_id = store
+    writer = MetricWriter(tracker.uri)
+    try:
+        assert writer.pid != os.getpid()
+        with pytest.raises(ValueError, match=f"at most {MAX_BATCH} rows"):
+            writer.submit(run_id, _rows("a", range(MAX_BATCH + 1)))
+        tickets = [writer.submit(run_id, _rows("a", range(k, k + 700))) for k in (0, 700)]
+        tickets.append(writer.submit(run_id, _rows("b", [5])))
+        got = dict(writer.answers(wait=True))
+        assert sorted(got) == tickets and all(answer.ok for answer in got.values())
+        assert writer.answers(wait=True) == []  # nothing is outstanding any more
+    finally:
+        writer.close()
+    assert writer.process.returncode == 0
+    history = tracker.metric_history(run_id, "a")
+    assert sorted((m.step, m.value) for m in history) == [(s, s / 3) for s in range(1400)]
+    assert [m.value for m in tracker.metric_history(run_id, "b")] == [5 / 3]
+
+
+def test_a_batch_the_store_refuses_comes_back_with_its_error(store):
+    tracker, run_id = store
+    writer = MetricWriter(tracker.uri)
+    try:
+        writer.submit("0" * 32, _rows("a", [1]))  # no such run
+        writer.submit(run_id, _rows("a", [2]))  # the writer goes on after a refusal
+        (_, refused), (_, sent) = writer.answers(wait=True)
+    finally:
+        writer.close()
+    assert not refused.ok and not refused.unreachable and not refused.gone
+    assert "0" * 32 in refused.error
+    assert sent.ok
+    assert [m.step for m in tracker.metric_history(run_id, "a")] == [2]
+
+
+def test_a_writer_whose_process_died_answers_gone_for_every_batch(store):
+    tracker, run_id = store
+    writer = MetricWriter(tracker.uri)
+    try:
+        writer.submit(run_id, _rows("a", [1]))
+        assert writer.answers(wait=True)[0][1].ok
+        os.kill(writer.pid, signal.SIGKILL)
+        writer.process.wait()
+        writer.submit(run_id, _rows("a", [2]))
+        writer.submit(run_id, _rows("a", [3]))
+        answers = [answer for _, answer in writer.answers(wait=True)]
+    finally:
+        writer.close()
+    assert [(a.ok, a.gone) for a in answers] == [(False, True), (False, True)]
+    assert [m.step for m in tracker.metric_history(run_id, "a")] == [1]
