@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -54,6 +55,8 @@ class MetricBuffer:
         self.writer: MetricWriter | None = None
         self.rows: dict[str, list[Row]] = {}
         self.in_flight: dict[int, tuple[str, list[Row]]] = {}  # the writer's, by ticket
+        self.given_back: set[int] = set()  # tickets of in_flight batches that came back unsent
+        self.writer_error = ""  # why the writer is no longer used, if it failed
         self.last = time.monotonic()
         self.down_since: float | None = None  # monotonic time of the first failed flush
 
@@ -63,6 +66,7 @@ class MetricBuffer:
         return self._queued() + sum(len(rows) for _, rows in self.in_flight.values())
 
     def _queued(self) -> int:
+        """Rows queued here (not with the writer)."""
         return sum(len(rows) for rows in self.rows.values())
 
     def add(self, run_id: str, rows: Iterable[tuple[str, float, int]]) -> None:
@@ -77,6 +81,8 @@ class MetricBuffer:
             self.down_since is None and self._queued() > self.max_rows
         ):
             if self.background and self.down_since is None:
+                if self._queued() > self.max_rows:  # the writer is behind: wait for it
+                    self._take_answers(wait=True)
                 self._hand_to_writer()
             else:
                 self.flush()
@@ -84,45 +90,89 @@ class MetricBuffer:
     def _hand_to_writer(self) -> None:
         """Give every queued row to the writer, in batches, unless some are still with it
         (they are answered first); starts the writer at the first call."""
-        if self.in_flight:
+        if self.in_flight or not self.background:
             return
         self.last = time.monotonic()
         if self.writer is None:
             try:
                 self.writer = MetricWriter(self.tracker.uri)
-            except OSError:  # no process to be had: the flushes stay in-process
-                self.background = False
-                self.flush()
+            except OSError as error:  # no process to be had: the flushes stay in-process
+                self._stop_writer(f"it could not start: {error}")
                 return
-        for run_id, rows in self.rows.items():
-            for start in range(0, len(rows), MAX_BATCH):
-                batch = rows[start : start + MAX_BATCH]
-                self.in_flight[self.writer.submit(run_id, batch)] = (run_id, batch)
-        self.rows = {}
+        pending, self.rows = self.rows, {}
+        try:
+            for run_id, rows in pending.items():
+                for start in range(0, len(rows), MAX_BATCH):
+                    batch = rows[start : start + MAX_BATCH]
+                    self.in_flight[self.writer.submit(run_id, batch)] = (run_id, batch)
+        except BaseException:  # an interrupt: every row is queued again, none twice
+            self.in_flight, self.rows = {}, pending
+            self._stop_writer(kill=True)
+            raise
 
     def _take_answers(self, wait: bool) -> bool:
-        """Collect the writer's answers (with ``wait``, all of them); returns whether every
-        batch answered was sent. An unsent batch is queued again; a writer that is gone is
-        not used again."""
+        """Collect the writer's answers (with ``wait``, every outstanding one); returns
+        whether none of them gave a batch back. Once nothing is with the writer, the batches
+        it gave back are queued again, in the order they were given and ahead of newer rows.
+        A writer that is gone or refused a batch is not used again; an interrupt while
+        waiting queues everything it had again and ends it."""
         if self.writer is None:
             return True
+        try:
+            answers = self.writer.answers(wait=wait)
+        except BaseException:
+            self._requeue()
+            self._stop_writer(kill=True)
+            raise
         sent = True
-        for ticket, answer in self.writer.answers(wait=wait):
-            run_id, rows = self.in_flight.pop(ticket)
-            if not answer.ok:
-                sent = False
-                self.rows[run_id] = rows + self.rows.get(run_id, [])
-                self.background = self.background and not answer.gone
+        for ticket, answer in answers:
+            if answer.ok:
+                del self.in_flight[ticket]
+                continue
+            sent = False
+            self.given_back.add(ticket)
+            if not answer.unreachable:
+                self.background = False
+                self.writer_error = answer.error
+        if self.given_back and len(self.given_back) == len(self.in_flight):
+            self._requeue()
+        if not self.background and not self.in_flight:
+            self._stop_writer(self.writer_error)
         return sent
+
+    def _requeue(self) -> None:
+        """Queue every batch still with the writer again, in ticket order, ahead of newer
+        rows (sending a batch twice adds nothing)."""
+        back: dict[str, list[Row]] = {}
+        for ticket in sorted(self.in_flight):
+            run_id, rows = self.in_flight[ticket]
+            back.setdefault(run_id, []).extend(rows)
+        for run_id, rows in self.rows.items():
+            back.setdefault(run_id, []).extend(rows)
+        self.rows, self.in_flight, self.given_back = back, {}, set()
+
+    def _stop_writer(self, why: str = "", kill: bool = False) -> None:
+        """Stop using the writer (its batches must be answered or queued again): end its
+        process, and warn once if it failed (``why``)."""
+        self.background = False
+        writer, self.writer = self.writer, None
+        if writer is not None:
+            writer.kill() if kill else writer.close()
+        if why:
+            warnings.warn(
+                f"navbench: the metric writer process stopped ({why}); the training's own "
+                "process writes the metrics from here on",
+                RuntimeWarning,
+                stacklevel=2,
+            )
 
     def close(self) -> None:
         """Wait for the writer's answers and end it (rows it gave back stay queued); later
         flushes are in-process."""
         self.background = False
-        if self.writer is not None:
-            self._take_answers(wait=True)
-            self.writer.close()
-            self.writer = None
+        self.writer_error = ""
+        self._take_answers(wait=True)
+        self._stop_writer()
 
     def flush(self) -> bool:
         """Send everything queued; returns whether nothing is left (False: the server is

@@ -2,11 +2,12 @@
 
 MLflow's stores spend about 0.1 ms of Python a metric row (its SQLAlchemy models), holding the
 interpreter's lock all the while: a thread would not take that work off the loop, a process
-does. :class:`MetricWriter` starts one child process (``python -m
-navbench.training.metric_writer``, on its own session so a Ctrl-C reaches only its parent) and
-speaks JSON lines with it. The first line is the tracking URI; then each request is one batch,
-``{"run": run_id, "rows": [[key, value, step, ms], ...]}``, answered by ``{"ok": true}`` once
-the store has it, or ``{"ok": false, "unreachable": bool, "error": text}``.
+does. :class:`MetricWriter` starts one child process (this module's :func:`main`, on its own
+session so a Ctrl-C reaches only its parent, ended by the kernel if its parent dies) and
+speaks JSON lines with it. The first line holds the tracking URI and the parent's process id;
+then each request is one batch, ``{"run": run_id, "rows": [[key, value, step, ms], ...]}``,
+answered by ``{"ok": true}`` once the store has it, or ``{"ok": false, "unreachable": bool,
+"error": text}``.
 
 A thread of the parent (the pump) sends one request at a time and waits for its answer in a
 blocking read, which leaves the interpreter's lock to the loop. A batch that is not answered
@@ -17,13 +18,16 @@ its standard input closes: when the parent closes it, or when the parent dies.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import queue
 import subprocess
 import sys
+import tempfile
 import threading
 from dataclasses import dataclass
+from pathlib import Path
 from typing import IO
 
 from navbench.tracking import MAX_BATCH
@@ -44,7 +48,7 @@ class Answer:
     error: str = ""
 
 
-GONE = Answer(ok=False, gone=True, error="the metric writer process ended")
+GONE = Answer(ok=False, gone=True, error="it ended")
 
 
 class MetricWriter:
@@ -53,18 +57,25 @@ class MetricWriter:
     """
 
     def __init__(self, uri: str) -> None:
+        root = str(Path(__file__).resolve().parents[2])  # this navbench, whatever the cwd
+        code = f"import sys; sys.path.insert(0, {root!r}); import {__name__} as m; m.main()"
+        self.errors = tempfile.TemporaryFile()  # noqa: SIM115 (the child's stderr, kept with it)
         self.process = subprocess.Popen(
-            [sys.executable, "-m", __name__],
+            [sys.executable, "-c", code],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            start_new_session=True,
+            stderr=self.errors,
+            start_new_session=True,  # a Ctrl-C reaches the training, not the writes
         )
-        self._send(f"{json.dumps(uri)}\n")
         self.requests: queue.Queue[tuple[int, str, list[Row]] | None] = queue.Queue()
         self.replies: queue.Queue[tuple[int, Answer]] = queue.Queue()
-        self.outstanding = 0  # batches submitted and not yet given back by answers()
+        self.pending: set[int] = set()  # tickets submitted and not yet given back
         self.tickets = 0
+        try:
+            self._send(json.dumps({"uri": uri, "parent": os.getpid()}) + "\n")
+        except OSError:
+            self.kill()
+            raise
         self.pump = threading.Thread(target=self._pump, name="metric-writer", daemon=True)
         self.pump.start()
 
@@ -79,40 +90,63 @@ class MetricWriter:
         if len(rows) > MAX_BATCH:
             raise ValueError(f"a batch holds at most {MAX_BATCH} rows, not {len(rows)}")
         self.tickets += 1
-        self.outstanding += 1
+        self.pending.add(self.tickets)
         self.requests.put((self.tickets, run_id, rows))
         return self.tickets
 
     def answers(self, wait: bool = False) -> list[tuple[int, Answer]]:
         """The answers that came since the last call, as ``(ticket, answer)``; with ``wait``,
         every outstanding batch's (this blocks until the child has answered them all, or is
-        gone)."""
+        gone: a pump thread that died answers :data:`GONE` for what it had)."""
         got = []
-        while self.outstanding:
+        while self.pending:
             try:
-                got.append(self.replies.get(block=wait))
+                ticket, answer = (
+                    self.replies.get(timeout=0.5) if wait else self.replies.get_nowait()
+                )
             except queue.Empty:
-                break
-            self.outstanding -= 1
+                if not wait:
+                    break
+                if not self.pump.is_alive() and self.replies.empty():
+                    got += [(ticket, self._gone()) for ticket in sorted(self.pending)]
+                    self.pending.clear()
+                continue
+            self.pending.discard(ticket)
+            got.append((ticket, answer))
         return got
 
     def close(self, timeout_s: float = 30.0) -> None:
-        """Let the child finish the batches it was given, then end it (killed after
-        ``timeout_s`` seconds)."""
+        """Let the child finish the batches it was given and end it; a child still busy after
+        ``timeout_s`` seconds is killed."""
         self.requests.put(None)
         self.pump.join(timeout_s)
         try:
             if self.process.stdin is not None:
                 self.process.stdin.close()
-        except OSError:
-            pass
-        try:
             self.process.wait(timeout_s)
-        except subprocess.TimeoutExpired:
+        except (OSError, subprocess.TimeoutExpired):
+            pass
+        self.kill()
+
+    def kill(self) -> None:
+        """End the child now (what it was writing is rolled back or done) and close its pipes."""
+        if self.process.poll() is None:
             self.process.kill()
-            self.process.wait()
-        if self.process.stdout is not None:
-            self.process.stdout.close()
+        self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            if stream is not None:
+                with contextlib.suppress(OSError):
+                    stream.close()
+        self.errors.close()
+
+    def _gone(self) -> Answer:
+        """:data:`GONE`, with the last of what the child wrote to stderr, if anything."""
+        try:
+            self.errors.seek(0)
+            said = self.errors.read().decode(errors="replace").strip().splitlines()
+        except (OSError, ValueError):
+            said = []
+        return GONE if not said else Answer(ok=False, gone=True, error=f"{GONE.error}: {said[-1]}")
 
     def _send(self, text: str) -> None:
         stream = self.process.stdin
@@ -126,25 +160,21 @@ class MetricWriter:
         gone = False
         while (request := self.requests.get()) is not None:
             ticket, run_id, rows = request
-            answer = GONE
-            if not gone:
-                answer = self._exchange(run_id, rows)
-                gone = answer.gone
+            answer = self._gone() if gone else self._exchange(run_id, rows)
+            gone = answer.gone
             self.replies.put((ticket, answer))
 
     def _exchange(self, run_id: str, rows: list[Row]) -> Answer:
+        """Send one batch and read the child's answer (:meth:`_gone`'s if it cannot be had)."""
         try:
             self._send(json.dumps({"run": run_id, "rows": rows}) + "\n")
             assert self.process.stdout is not None
-            line = self.process.stdout.readline()
-        except (OSError, ValueError):  # a broken pipe, or a pipe closed by close()
-            return GONE
-        if not line:
-            return GONE
-        said = json.loads(line)
-        if said["ok"]:
-            return Answer(ok=True)
-        return Answer(ok=False, unreachable=said["unreachable"], error=said["error"])
+            said = json.loads(self.process.stdout.readline())
+            if said["ok"]:
+                return Answer(ok=True)
+            return Answer(ok=False, unreachable=bool(said["unreachable"]), error=str(said["error"]))
+        except Exception:  # a broken or closed pipe, an end of file, a line that is not ours
+            return self._gone()
 
 
 def serve(requests: IO[str], replies: IO[str]) -> None:
@@ -152,12 +182,13 @@ def serve(requests: IO[str], replies: IO[str]) -> None:
     docstring) until ``requests`` ends."""
     from navbench.tracking import Tracker, is_unreachable
 
-    uri = json.loads(requests.readline())
+    first = json.loads(requests.readline())
+    _die_with(first["parent"])
     tracker: Tracker | None = None
     while line := requests.readline():
         request = json.loads(line)
         try:
-            tracker = tracker or Tracker(uri)
+            tracker = tracker or Tracker(first["uri"])
             if not tracker.answers():  # the client would retry for minutes
                 said = {"ok": False, "unreachable": True, "error": "the server did not answer"}
             else:
@@ -174,10 +205,25 @@ def serve(requests: IO[str], replies: IO[str]) -> None:
             return
 
 
-if __name__ == "__main__":
-    # the answers get standard output's pipe to themselves: anything printed goes to stderr
+def _die_with(parent: int) -> None:
+    """End this process when ``parent`` ends (Linux: the kernel's parent-death signal), so
+    that no batch of a killed training lands after a resume has read what MLflow holds; exit
+    now if ``parent`` is already gone."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    if os.getppid() != parent:
+        os._exit(0)
+
+
+def main() -> None:
+    """The child process: answers get standard output's pipe to themselves (anything else
+    printed goes to stderr), and it exits without MLflow's exit handlers (a second's work)."""
     answers_out = os.fdopen(os.dup(1), "w")
     os.dup2(2, 1)
     sys.stdout = sys.stderr
     serve(sys.stdin, answers_out)
-    os._exit(0)  # every batch is in the store: MLflow's exit handlers would take a second
+    os._exit(0)

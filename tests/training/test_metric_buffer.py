@@ -69,8 +69,9 @@ def test_the_writers_death_costs_no_row(store, monkeypatch):
     assert buffer.flush()
     os.kill(buffer.writer.pid, signal.SIGKILL)
     buffer.writer.process.wait()
-    _episodes(buffer, run_id, range(51, 101))  # handed to a dead writer, given back, resent
-    assert buffer.flush() and buffer.count == 0
+    with pytest.warns(RuntimeWarning, match="metric writer process stopped \\(it ended"):
+        _episodes(buffer, run_id, range(51, 101))  # handed to a dead writer, given back, resent
+        assert buffer.flush() and buffer.count == 0
     assert not buffer.background  # a writer that is gone is not used again
     buffer.close()
     _logged_once(tracker, run_id, range(1, 101))
@@ -83,7 +84,7 @@ def test_a_batch_the_store_refuses_raises_its_error_on_the_loops_thread(store):
     missing = "f" * 32
     try:
         _episodes(buffer, missing, [1])
-        with pytest.raises(Exception, match=missing):
+        with pytest.raises(Exception, match=missing), pytest.warns(RuntimeWarning, match=missing):
             buffer.flush()
     finally:
         buffer.close()
@@ -105,3 +106,42 @@ def test_with_no_server_the_rows_wait_and_spool_whole(tmp_path):
     finally:
         buffer.close()
     assert sorted(row[2] for row in spooled["r" * 32]) == [s for s in range(1, 6) for _ in KEYS]
+
+
+def test_batches_given_back_are_queued_again_in_the_order_they_were_made(tmp_path):
+    """Three batches of one run come back unsent (no server): they are queued again in their
+    order, ahead of newer rows, so the in-process sends keep episodes in order."""
+    tracker = Tracker(f"http://127.0.0.1:{free_port()}")
+    buffer = MetricBuffer(tracker, flush_every=3600.0, max_rows=2000, background=True)
+    try:
+        buffer.add("r" * 32, [("x", 0.5, step) for step in range(2500)])  # over max_rows
+        assert len(buffer.in_flight) == 3  # handed over in three batches
+        assert not buffer.flush()
+        buffer.add("r" * 32, [("x", 0.5, 2500)])
+        spooled = json.loads(buffer.spool(tmp_path / "unsent.json").read_text())
+    finally:
+        buffer.close()
+    assert [row[2] for row in spooled["r" * 32]] == list(range(2501))
+
+
+def test_a_ctrl_c_while_waiting_for_the_writer_keeps_every_row(store):
+    """SIGINT arrives while a flush waits for the writer (still starting): the flush raises
+    KeyboardInterrupt, the writer is ended, every row is queued again once, and the next
+    flush sends them all in-process."""
+    import threading
+
+    tracker, run_id = store
+    buffer = MetricBuffer(tracker, flush_every=0.0, background=True)
+    _episodes(buffer, run_id, range(1, 31))
+    child = buffer.writer.process
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            buffer.flush()
+    finally:
+        timer.cancel()
+    assert buffer.writer is None and child.poll() is not None
+    assert buffer.in_flight == {} and buffer.count == 30 * len(KEYS)
+    assert buffer.flush() and buffer.count == 0
+    _logged_once(tracker, run_id, range(1, 31))

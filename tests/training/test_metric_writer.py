@@ -75,3 +75,69 @@ def test_a_writer_whose_process_died_answers_gone_for_every_batch(store):
         writer.close()
     assert [(a.ok, a.gone) for a in answers] == [(False, True), (False, True)]
     assert [m.step for m in tracker.metric_history(run_id, "a")] == [1]
+
+
+def test_the_writer_runs_this_navbench_whatever_the_working_folder(store, tmp_path, monkeypatch):
+    """A folder holding another ``navbench`` (one that cannot be imported) is no matter."""
+    tracker, run_id = store
+    (tmp_path / "navbench").mkdir()
+    (tmp_path / "navbench" / "__init__.py").write_text("raise ImportError('not this one')\n")
+    monkeypatch.chdir(tmp_path)
+    writer = MetricWriter(tracker.uri)
+    try:
+        writer.submit(run_id, _rows("a", [1]))
+        ((_, answer),) = writer.answers(wait=True)
+    finally:
+        writer.close()
+    assert answer.ok, answer.error
+
+
+def test_the_writer_ends_with_its_training_process_even_mid_batch(store):
+    """The training process is killed (SIGKILL) while its writer retries a write on a locked
+    store: the writer ends at once, so no batch of the dead training lands after a resume has
+    read what the store holds."""
+    import sqlite3
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    tracker, run_id = store
+    script = (
+        "import sys, time; from navbench.training.metric_writer import MetricWriter; "
+        f"w = MetricWriter({tracker.uri!r}); w.submit({run_id!r}, [('a', 1.0, 1, 1)]); "
+        "assert w.answers(wait=True)[0][1].ok; print(w.pid, flush=True); sys.stdin.readline(); "
+        f"w.submit({run_id!r}, [('a', 2.0, 2, 2)]); time.sleep(300)"
+    )
+    root = str(Path(__file__).resolve().parents[2])
+    training = subprocess.Popen(
+        [sys.executable, "-c", script], stdin=subprocess.PIPE, stdout=subprocess.PIPE, cwd=root
+    )
+    db = sqlite3.connect(tracker.uri.removeprefix("sqlite:///"), isolation_level=None)
+    try:
+        child = int(training.stdout.readline())  # its first batch is in the store
+        db.execute("BEGIN EXCLUSIVE")  # the second waits: sqlite's 5 s, then navbench's retries
+        training.stdin.write(b"go\n")
+        training.stdin.flush()
+        time.sleep(2.0)
+        assert _running(child)
+        training.kill()
+        training.wait()
+        deadline = time.monotonic() + 2.0
+        while _running(child) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _running(child)
+    finally:
+        training.kill()
+        if db.in_transaction:
+            db.execute("ROLLBACK")
+        db.close()
+    assert [m.step for m in tracker.metric_history(run_id, "a")] == [1]
+
+
+def _running(pid):
+    """Whether process ``pid`` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
