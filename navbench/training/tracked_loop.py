@@ -6,13 +6,14 @@ the parent run gets the checkpoint (written atomically every ``train.checkpoint_
 vector-env steps, at the end and when stopped) and every policy. A resumed run logs no metric
 step twice: it starts from the last step MLflow already holds.
 
-While the training runs, metrics are written by a process of their own (see
-:mod:`~navbench.training.metric_buffer`). A tracking server that goes away does not stop
-training: metrics wait in a :class:`~navbench.training.metric_buffer.MetricBuffer`, each
-checkpoint is written locally with the unsent rows beside it (``unsent_metrics.json``) and
-copied to the run when the server is back. After ``tracking.max_outage_s`` seconds without an
-answer the run stops with its checkpoint and :class:`TrackingOutageError`; ``navbench train
---resume`` sends the spooled rows first and continues.
+While the training runs, metrics are written by a process of their own where the training
+may use two cores or more (see :mod:`~navbench.training.metric_buffer`). A tracking server
+that goes away does not stop training: metrics wait in a
+:class:`~navbench.training.metric_buffer.MetricBuffer`, each checkpoint is written locally with
+the unsent rows beside it (``unsent_metrics.json``) and copied to the run when the server is
+back. After ``tracking.max_outage_s`` seconds without an answer the run stops with its
+checkpoint and :class:`TrackingOutageError`; ``navbench train --resume`` sends the spooled rows
+first and continues.
 """
 
 from __future__ import annotations
@@ -29,12 +30,15 @@ from navbench.redaction import mask_uri
 from navbench.spec import RunSpec
 from navbench.tracking import CHECKPOINTED_TAG, Tracker, TrackingError
 from navbench.training.metric_buffer import MetricBuffer
+from navbench.training.threads import usable_cores
 
 CHECKPOINT_NAME = "trainer.pt"
 #: The metrics a checkpoint's run had not sent when it was written (a tracking outage).
 UNSENT_NAME = "unsent_metrics.json"
 #: Seconds between two looks at a tracking server that is away, when nothing else is left.
 WAIT_S = 5.0
+#: Seconds between two timed flushes of the metrics (through the writer process).
+FLUSH_EVERY_S = 5.0
 
 
 class TrackingOutageError(TrackingError):
@@ -90,7 +94,10 @@ class TrackedLoop:
         self.trainer, self.observer = trainer, observer
         self.checkpoint = run_dir(spec, parent) / CHECKPOINT_NAME
         self.unsent = self.checkpoint.with_name(UNSENT_NAME)
-        self.buffer = MetricBuffer(tracker, background=True)
+        # the writer process needs a core of its own: on one it would take the loop's
+        self.buffer = MetricBuffer(
+            tracker, flush_every=FLUSH_EVERY_S, background=usable_cores() > 1
+        )
         self.checkpointed = CHECKPOINTED_TAG in tracker.get_run(parent).data.tags
         if self.unsent.exists():  # a run stopped by an outage: its rows go first
             self.buffer.load(self.unsent)

@@ -1,0 +1,81 @@
+"""A tracked training's metrics through the writer process: every episode once, after a crash
+and its resume too, with most rows written by the writer and the writer ended with the run;
+on one core, no writer."""
+
+import pytest
+
+from navbench.spec import load_spec
+from navbench.tracking import Tracker
+from navbench.training import metric_buffer, tracked_loop
+from navbench.training.run import open_resume, resume, train
+from tests.tiny_specs import tiny_spec
+
+EPISODES = 40
+
+
+def _started_writers(monkeypatch):
+    """Hand the metrics off at every episode; returns the list of writers started."""
+    monkeypatch.setattr(tracked_loop, "FLUSH_EVERY_S", 0.0)
+    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 2)
+    writers = []
+    start_writer = metric_buffer.MetricWriter
+    monkeypatch.setattr(
+        metric_buffer, "MetricWriter", lambda uri: writers.append(start_writer(uri)) or writers[-1]
+    )
+    return writers
+
+
+def _spec(tmp_path, *sets):
+    import yaml
+
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(tiny_spec(EPISODES, 20, 3, "writer")))
+    return load_spec(path, [f"tracking.out={tmp_path / 'runs'}", *sets])
+
+
+def test_a_crashed_run_and_its_resume_log_every_episode_once_through_the_writer(
+    tmp_path, monkeypatch
+):
+    writers, sent_here = _started_writers(monkeypatch), []
+    send = Tracker.log_stamped
+
+    def log_stamped(self, run_id, rows):
+        sent_here.extend(rows)
+        send(self, run_id, rows)
+
+    monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
+    out = tmp_path / "runs"
+    spec = _spec(tmp_path, "train.checkpoint_every=40")
+    calls = {"n": 0}
+
+    def crash():
+        calls["n"] += 1
+        if calls["n"] > 200:
+            raise RuntimeError("simulated crash")
+        return False
+
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        train(spec, should_stop=crash)
+    tracker = Tracker.connect(None, out, create=False)
+    (parent,) = tracker.search_runs(
+        [e.experiment_id for e in tracker.experiments()], "tags.`navbench.kind` = 'train'"
+    )
+    outcome = resume(open_resume(parent.info.run_id, None, out))
+    assert outcome.finished
+    assert len(writers) == 2  # one for each invocation, both ended with their run
+    assert all(writer.process.returncode is not None for writer in writers)
+    episode_rows = 0
+    for seed_run in outcome.child_run_ids.values():
+        steps = [m.step for m in tracker.metric_history(seed_run, "episode_return")]
+        assert sorted(steps) == list(range(1, EPISODES + 1))
+        episode_rows += len(steps)
+    by_loop = sum(1 for key, *_ in sent_here if key == "episode_return")
+    assert by_loop < episode_rows / 2  # most went through the writers
+
+
+def test_on_one_core_the_metrics_are_written_in_process(tmp_path, monkeypatch):
+    """A writer process would take the training's only core: none is started."""
+    writers = _started_writers(monkeypatch)
+    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)
+    outcome = train(_spec(tmp_path, "train.episodes=6"))
+    assert outcome.finished and writers == []
