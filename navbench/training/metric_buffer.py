@@ -13,8 +13,10 @@ With ``background=True`` the timed flushes, while the server answers, hand their
 :class:`~navbench.training.metric_writer.MetricWriter` (a child process, started at the first
 such flush) and return at once: a paper-setup run spends about 5 % of its time in MLflow's
 writes otherwise. Its batches count as sent once it answers; a batch it gives back unsent
-(the server went away, the store refused it, the process died) is queued again and the flush
-that follows is the in-process one, which says why. :meth:`MetricBuffer.flush` sends through a
+(the server went away, the store refused it, the process died) is queued again, with the
+batches after it in its flush (sent only if it was stored, so MLflow always holds a prefix
+of each run's rows, as in-process), and the flush that follows is the in-process one, which
+says why. :meth:`MetricBuffer.flush` sends through a
 running writer too, and waits for its answers, so what it returns means the same either way.
 """
 
@@ -74,7 +76,8 @@ class MetricBuffer:
         now = int(time.time() * 1000)
         self.rows.setdefault(run_id, []).extend((k, float(v), int(s), now) for k, v, s in rows)
         if self.in_flight and not self._take_answers(wait=False):
-            self.flush()  # a batch came back unsent: the in-process flush finds out why
+            self._take_answers(wait=True)  # a batch came back unsent: the rest come back too,
+            self._flush_here()  # and the in-process flush finds out why
             return
         wait = self.flush_every if self.down_since is None else self.retry_every
         if time.monotonic() - self.last > wait or (
@@ -100,11 +103,11 @@ class MetricBuffer:
                 self._stop_writer(f"it could not start: {error}")
                 return
         pending, self.rows = self.rows, {}
-        try:
+        try:  # each batch chained to the one before: they land as a prefix, as in-process
             for run_id, rows in pending.items():
-                for start in range(0, len(rows), MAX_BATCH):
-                    batch = rows[start : start + MAX_BATCH]
-                    self.in_flight[self.writer.submit(run_id, batch)] = (run_id, batch)
+                for batch in step_batches(rows):
+                    ticket = self.writer.submit(run_id, batch, chained=bool(self.in_flight))
+                    self.in_flight[ticket] = (run_id, batch)
         except BaseException:  # an interrupt: every row is queued again, none twice
             self.in_flight, self.rows = {}, pending
             self._stop_writer(kill=True)
@@ -131,7 +134,7 @@ class MetricBuffer:
                 continue
             sent = False
             self.given_back.add(ticket)
-            if not answer.unreachable:
+            if not (answer.unreachable or answer.skipped):
                 self.background = False
                 self.writer_error = answer.error
         if self.given_back and len(self.given_back) == len(self.in_flight):
@@ -182,15 +185,19 @@ class MetricBuffer:
         if sent and self.background and self.writer is not None and self.down_since is None:
             self._hand_to_writer()
             self._take_answers(wait=True)
+        return self._flush_here()
+
+    def _flush_here(self) -> bool:
+        """Send everything queued from this process; returns whether nothing is left."""
         self.last = time.monotonic()
         if not self.tracker.answers():  # a quick look first: the client would retry for minutes
             self.down_since = self.down_since or time.monotonic()
             return False
         try:
             for run_id, rows in self.rows.items():
-                while rows:
-                    self.tracker.log_stamped(run_id, rows[:MAX_BATCH])
-                    del rows[:MAX_BATCH]
+                for batch in step_batches(rows):
+                    self.tracker.log_stamped(run_id, batch)
+                    del rows[: len(batch)]
         except Exception as error:
             if not is_unreachable(error):
                 raise
@@ -217,3 +224,21 @@ class MetricBuffer:
         for run_id, rows in spooled.items():
             queued = self.rows.get(run_id, [])
             self.rows[run_id] = [(str(k), float(v), int(s), int(t)) for k, v, s, t in rows] + queued
+
+
+def step_batches(rows: list[Row]) -> list[list[Row]]:
+    """``rows`` in batches of at most :data:`~navbench.tracking.MAX_BATCH`, each ending where
+    the step changes (unless one step has more rows than that): a batch that lands holds
+    whole episodes, so a resume, which logs from the last step MLflow holds, neither leaves
+    out nor repeats a row of an episode."""
+    batches, start = [], 0
+    while start < len(rows):
+        end = min(start + MAX_BATCH, len(rows))
+        if end < len(rows):
+            cut = end
+            while cut > start and rows[cut - 1][2] == rows[cut][2]:
+                cut -= 1
+            end = cut if cut > start else end
+        batches.append(rows[start:end])
+        start = end
+    return batches

@@ -12,8 +12,11 @@ answered by ``{"ok": true}`` once the store has it, or ``{"ok": false, "unreacha
 A thread of the parent (the pump) sends one request at a time and waits for its answer in a
 blocking read, which leaves the interpreter's lock to the loop. A batch that is not answered
 ``ok`` (the store refused it, the server went away, the child died) comes back to its sender as
-unsent; sending it again adds nothing (MLflow keeps one of identical rows). The child ends when
-its standard input closes: when the parent closes it, or when the parent dies.
+unsent; sending it again adds nothing (MLflow keeps one of identical rows). A batch submitted
+``chained`` is sent only if the one before it was stored (else it comes back
+:data:`NOT_SENT`), so the batches of one flush land as a prefix, in order: a resume reads the
+last step MLflow holds and logs from there. The child ends when its standard input closes:
+when the parent closes it, or when the parent dies.
 """
 
 from __future__ import annotations
@@ -40,15 +43,19 @@ Row = tuple[str, float, int, int]
 class Answer:
     """The child's answer to one batch: ``ok`` once the store has it; otherwise whether the
     tracking server did not answer (``unreachable``), whether the child is gone (``gone``),
-    and the error's text."""
+    whether it was not sent because the batch it follows was not stored (``skipped``), and
+    the error's text."""
 
     ok: bool
     unreachable: bool = False
     gone: bool = False
+    skipped: bool = False
     error: str = ""
 
 
 GONE = Answer(ok=False, gone=True, error="it ended")
+#: The answer to a chained batch whose predecessor was not stored: it was not sent.
+NOT_SENT = Answer(ok=False, skipped=True, error="not sent: the batch before it was not stored")
 
 
 class MetricWriter:
@@ -67,7 +74,7 @@ class MetricWriter:
             stderr=self.errors,
             start_new_session=True,  # a Ctrl-C reaches the training, not the writes
         )
-        self.requests: queue.Queue[tuple[int, str, list[Row]] | None] = queue.Queue()
+        self.requests: queue.Queue[tuple[int, str, list[Row], bool] | None] = queue.Queue()
         self.replies: queue.Queue[tuple[int, Answer]] = queue.Queue()
         self.pending: set[int] = set()  # tickets submitted and not yet given back
         self.tickets = 0
@@ -84,14 +91,15 @@ class MetricWriter:
         """The child process's id."""
         return self.process.pid
 
-    def submit(self, run_id: str, rows: list[Row]) -> int:
-        """Queue one batch (at most :data:`~navbench.tracking.MAX_BATCH` rows) for ``run_id``;
-        returns its ticket, which :meth:`answers` gives back with the child's answer."""
+    def submit(self, run_id: str, rows: list[Row], chained: bool = False) -> int:
+        """Queue one batch (at most :data:`~navbench.tracking.MAX_BATCH` rows) for ``run_id``,
+        to be sent only if the batch submitted before it was stored if ``chained``; returns its
+        ticket, which :meth:`answers` gives back with the child's answer."""
         if len(rows) > MAX_BATCH:
             raise ValueError(f"a batch holds at most {MAX_BATCH} rows, not {len(rows)}")
         self.tickets += 1
         self.pending.add(self.tickets)
-        self.requests.put((self.tickets, run_id, rows))
+        self.requests.put((self.tickets, run_id, rows, chained))
         return self.tickets
 
     def answers(self, wait: bool = False) -> list[tuple[int, Answer]]:
@@ -155,13 +163,19 @@ class MetricWriter:
         stream.flush()
 
     def _pump(self) -> None:
-        """Send each request and wait for its answer; once the child is gone, answer
-        :data:`GONE` for it and for every later request."""
-        gone = False
+        """Send each request and wait for its answer; answer :data:`NOT_SENT` for a chained
+        request after one that was not stored, and once the child is gone, :data:`GONE` for
+        every request."""
+        gone = stored = False
         while (request := self.requests.get()) is not None:
-            ticket, run_id, rows = request
-            answer = self._gone() if gone else self._exchange(run_id, rows)
-            gone = answer.gone
+            ticket, run_id, rows, chained = request
+            if gone:
+                answer = self._gone()
+            elif chained and not stored:
+                answer = NOT_SENT
+            else:
+                answer = self._exchange(run_id, rows)
+            gone, stored = answer.gone, answer.ok
             self.replies.put((ticket, answer))
 
     def _exchange(self, run_id: str, rows: list[Row]) -> Answer:

@@ -2,6 +2,7 @@
 sqlite store once and none is sent on the loop's thread; a writer that dies, a store that
 refuses and a server that is not there fall back to the in-process flush, losing nothing."""
 
+import itertools
 import json
 import os
 import signal
@@ -9,8 +10,8 @@ import time
 
 import pytest
 
-from navbench.tracking import Tracker
-from navbench.training.metric_buffer import MetricBuffer
+from navbench.tracking import MAX_BATCH, Tracker
+from navbench.training.metric_buffer import MetricBuffer, step_batches
 from tests.servers import free_port
 
 KEYS = ["episode_return", "success", "collision"]
@@ -90,13 +91,46 @@ def test_a_batch_the_store_refuses_raises_its_error_on_the_loops_thread(store):
         buffer.close()
 
 
+def test_batches_after_one_that_was_not_stored_are_not_sent(store):
+    """A flush's batches land as a prefix, as in-process: a resume logs from the last step
+    MLflow holds, so rows stored after a batch that was not would leave that batch out."""
+    tracker, run_id = store
+    buffer = MetricBuffer(tracker, flush_every=3600.0, max_rows=100, background=True)
+    missing = "f" * 32
+    try:
+        _episodes(buffer, missing, [1])
+        _episodes(buffer, run_id, range(1, 41))  # over max_rows: both runs to the writer
+        assert len(buffer.in_flight) == 2
+        with pytest.raises(Exception, match=missing), pytest.warns(RuntimeWarning, match=missing):
+            buffer.flush()
+        assert tracker.metric_history(run_id, "success") == []
+        assert buffer.count == 3 + 3 * 40  # every row still queued, none lost
+    finally:
+        buffer.close()
+
+
+def test_batches_end_where_the_step_changes():
+    """A batch that lands holds whole episodes (unless one step has more rows than a batch)."""
+    rows = [("k", 0.0, step, 0) for step in range(700) for _ in range(3)]
+    batches = step_batches(rows)
+    assert [len(batch) for batch in batches] == [999, 999, 102]
+    assert [row for batch in batches for row in batch] == rows
+    assert all(a[-1][2] != b[0][2] for a, b in itertools.pairwise(batches))
+    big = [("k", 0.0, 1, 0)] * (MAX_BATCH + 5) + [("k", 0.0, 2, 0)]
+    assert [len(batch) for batch in step_batches(big)] == [MAX_BATCH, 6]
+
+
 def test_with_no_server_the_rows_wait_and_spool_whole(tmp_path):
     """Nothing listens at the tracking URI: the writer says so, the in-process flush marks the
     outage, and every row stays queued for the checkpoint's spool."""
     tracker = Tracker(f"http://127.0.0.1:{free_port()}")
     buffer = MetricBuffer(tracker, flush_every=0.0, retry_every=600.0, background=True)
     try:
-        _episodes(buffer, "r" * 32, range(1, 4))
+        _episodes(buffer, "r" * 32, [1])  # to the writer
+        while buffer.writer.replies.empty():  # given back: the server is not there
+            time.sleep(0.01)
+        _episodes(buffer, "r" * 32, [2, 3])  # the flush that follows is in-process
+        assert buffer.writer.tickets == 1
         assert not buffer.flush()
         assert buffer.outage_s() > 0 and buffer.count == 3 * 3
         started = time.monotonic()

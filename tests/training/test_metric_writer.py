@@ -1,6 +1,6 @@
 """The metric writer process: batches reach a real sqlite store from another process (none over
-MLflow's limit), a refused batch comes back with the store's error, a writer that died answers
-"gone"."""
+MLflow's limit), a refused batch comes back with the store's error and the batches chained to
+it unsent, a writer that died answers "gone"."""
 
 import os
 import signal
@@ -9,7 +9,7 @@ import time
 import pytest
 
 from navbench.tracking import MAX_BATCH, Tracker
-from navbench.training.metric_writer import MetricWriter
+from navbench.training.metric_writer import NOT_SENT, MetricWriter
 
 
 @pytest.fixture
@@ -58,6 +58,25 @@ def test_a_batch_the_store_refuses_comes_back_with_its_error(store):
     assert "0" * 32 in refused.error
     assert sent.ok
     assert [m.step for m in tracker.metric_history(run_id, "a")] == [2]
+
+
+def test_a_chained_batch_is_sent_only_if_the_one_before_it_was_stored(store):
+    """The batches of one flush land as a prefix: one after a refused batch is not sent."""
+    tracker, run_id = store
+    writer = MetricWriter(tracker.uri)
+    try:
+        writer.submit(run_id, _rows("a", [1]))
+        writer.submit(run_id, _rows("a", [2]), chained=True)  # after a stored one: sent
+        writer.submit("0" * 32, _rows("a", [3]))  # refused
+        writer.submit(run_id, _rows("a", [4]), chained=True)
+        writer.submit(run_id, _rows("a", [5]), chained=True)
+        writer.submit(run_id, _rows("a", [6]))  # a new flush's first batch
+        answers = [answer for _, answer in writer.answers(wait=True)]
+    finally:
+        writer.close()
+    assert [a.ok for a in answers] == [True, True, False, False, False, True]
+    assert not answers[2].skipped and answers[3] == answers[4] == NOT_SENT
+    assert [m.step for m in tracker.metric_history(run_id, "a")] == [1, 2, 6]
 
 
 def test_a_writer_whose_process_died_answers_gone_for_every_batch(store):

@@ -2,6 +2,8 @@
 and its resume too, with most rows written by the writer and the writer ended with the run;
 on one core, no writer."""
 
+import functools
+
 import pytest
 
 from navbench.spec import load_spec
@@ -79,3 +81,47 @@ def test_on_one_core_the_metrics_are_written_in_process(tmp_path, monkeypatch):
     monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)
     outcome = train(_spec(tmp_path, "train.episodes=6"))
     assert outcome.finished and writers == []
+
+
+def test_a_run_killed_after_a_flush_half_sent_resumes_with_every_row_of_every_episode(
+    tmp_path, monkeypatch
+):
+    """Batches end mid-episode; the server goes away after one has landed and the run dies
+    before its next checkpoint: the resume, logging from the last ``episode_return`` MLflow
+    holds, leaves no row of any episode out."""
+    monkeypatch.setattr(tracked_loop, "FLUSH_EVERY_S", 3600.0)
+    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)  # in-process
+    buffer = functools.partial(metric_buffer.MetricBuffer, max_rows=60)  # flushes of 5 episodes
+    monkeypatch.setattr(tracked_loop, "MetricBuffer", buffer)
+    monkeypatch.setattr(metric_buffer, "MAX_BATCH", 25)  # two episodes and a row
+    send, state = Tracker.log_stamped, {"batches": 0, "down": False, "armed": True}
+
+    def log_stamped(self, run_id, rows):
+        if state["down"]:
+            raise RuntimeError(f"API request to {self.uri} failed with exception: refused")
+        send(self, run_id, rows)
+        state["batches"] += 1
+        state["down"] = state["armed"] and state["batches"] == 10  # away mid-flush
+
+    monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
+
+    def crash():
+        if state["down"]:
+            raise RuntimeError("simulated crash")
+        return False
+
+    out = tmp_path / "runs"
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        train(_spec(tmp_path, "train.checkpoint_every=60"), should_stop=crash)
+    state.update(down=False, armed=False)
+    tracker = Tracker.connect(None, out, create=False)
+    (parent,) = tracker.search_runs(
+        [e.experiment_id for e in tracker.experiments()], "tags.`navbench.kind` = 'train'"
+    )
+    assert not list(out.glob("**/unsent_metrics.json"))  # the unsent rows died with the run
+    outcome = resume(open_resume(parent.info.run_id, None, out))
+    assert outcome.finished
+    for seed_run in outcome.child_run_ids.values():
+        for key in ("episode_return", "episode_length", "success", "env_steps"):
+            steps = [m.step for m in tracker.metric_history(seed_run, key)]
+            assert sorted(steps) == list(range(1, EPISODES + 1)), key
