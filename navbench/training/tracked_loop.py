@@ -18,6 +18,7 @@ first and continues.
 
 from __future__ import annotations
 
+import os
 import time
 from collections import deque
 from collections.abc import Callable
@@ -39,6 +40,16 @@ UNSENT_NAME = "unsent_metrics.json"
 WAIT_S = 5.0
 #: Seconds between two timed flushes of the metrics (through the writer process).
 FLUSH_EVERY_S = 5.0
+#: ``NAVBENCH_METRIC_WRITER=0`` writes the metrics in the training's own process (a sweep's
+#: workers do, where they are as many as the cores: a writer would take a busy core).
+WRITER_ENV = "NAVBENCH_METRIC_WRITER"
+
+
+def metric_writer_wanted() -> bool:
+    """Whether a training's metrics go through a writer process: where the training may use
+    two cores or more (on one the writer would take the loop's), unless :data:`WRITER_ENV`
+    is ``0``."""
+    return usable_cores() > 1 and os.environ.get(WRITER_ENV, "1") != "0"
 
 
 class TrackingOutageError(TrackingError):
@@ -94,9 +105,8 @@ class TrackedLoop:
         self.trainer, self.observer = trainer, observer
         self.checkpoint = run_dir(spec, parent) / CHECKPOINT_NAME
         self.unsent = self.checkpoint.with_name(UNSENT_NAME)
-        # the writer process needs a core of its own: on one it would take the loop's
         self.buffer = MetricBuffer(
-            tracker, flush_every=FLUSH_EVERY_S, background=usable_cores() > 1
+            tracker, flush_every=FLUSH_EVERY_S, background=metric_writer_wanted()
         )
         self.checkpointed = CHECKPOINTED_TAG in tracker.get_run(parent).data.tags
         if self.unsent.exists():  # a run stopped by an outage: its rows go first

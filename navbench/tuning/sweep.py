@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
 from pathlib import Path
 from typing import Any
 
@@ -151,10 +152,16 @@ def run_worker(
     sampler_seed: int,
     study_name: str | None = None,
     episodes: int | None = None,
+    metric_writer: bool = True,
 ) -> None:
     """One worker: run ``trials`` trials of the study (a process of ``--workers``); a campaign's
-    worker stops sooner when no grid point is left open."""
+    worker stops sooner when no grid point is left open. Without ``metric_writer`` its
+    trainings write their metrics in-process (workers that fill the cores)."""
     from navbench.tracking import Tracker
+    from navbench.training.tracked_loop import WRITER_ENV
+
+    if not metric_writer:
+        os.environ[WRITER_ENV] = "0"
 
     _quiet_optuna()
     sweep, base = load_sweep(sweep_path, study_name, episodes)
@@ -294,8 +301,11 @@ def _run_workers(
     if len(args) == 1:
         run_worker(*args[0])
     elif args:
+        from navbench.training.threads import usable_cores
+
+        writer = len(args) < usable_cores()  # a writer process each only with a core spare
         context = multiprocessing.get_context("spawn")
-        processes = [context.Process(target=run_worker, args=a) for a in args]
+        processes = [context.Process(target=run_worker, args=(*a, writer)) for a in args]
         for p in processes:
             p.start()
         with pass_on_to(processes, say):

@@ -75,10 +75,15 @@ def test_a_crashed_run_and_its_resume_log_every_episode_once_through_the_writer(
     assert by_loop < episode_rows / 2  # most went through the writers
 
 
-def test_on_one_core_the_metrics_are_written_in_process(tmp_path, monkeypatch):
-    """A writer process would take the training's only core: none is started."""
+@pytest.mark.parametrize("why", ["one core", "NAVBENCH_METRIC_WRITER=0"])
+def test_on_one_core_or_when_told_the_metrics_are_written_in_process(why, tmp_path, monkeypatch):
+    """A writer process would take the training's only core (or a sweep's workers fill the
+    cores and say so): none is started."""
     writers = _started_writers(monkeypatch)
-    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)
+    if why == "one core":
+        monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)
+    else:
+        monkeypatch.setenv("NAVBENCH_METRIC_WRITER", "0")
     outcome = train(_spec(tmp_path, "train.episodes=6"))
     assert outcome.finished and writers == []
 
