@@ -84,8 +84,10 @@ class MetricBuffer:
             self.down_since is None and self._queued() > self.max_rows
         ):
             if self.background and self.down_since is None:
-                if self._queued() > self.max_rows:  # the writer is behind: wait for it
-                    self._take_answers(wait=True)
+                # the writer is behind: wait for it (a batch it gave back: in-process, as above)
+                if self._queued() > self.max_rows and not self._take_answers(wait=True):
+                    self._flush_here()
+                    return
                 self._hand_to_writer()
             else:
                 self.flush()

@@ -17,14 +17,6 @@ from tests.servers import free_port
 KEYS = ["episode_return", "success", "collision"]
 
 
-@pytest.fixture
-def store(tmp_path):
-    """A real local MLflow store and one run in it: (tracker, run id)."""
-    tracker = Tracker.connect(None, tmp_path / "runs")
-    run_id = tracker.client.create_run(tracker.experiment_id("buffer")).info.run_id
-    return tracker, run_id
-
-
 def _in_process(monkeypatch, tracker):
     """Count the batches the loop's own process sends (they are still sent)."""
     calls = []
@@ -140,6 +132,21 @@ def test_with_no_server_the_rows_wait_and_spool_whole(tmp_path):
     finally:
         buffer.close()
     assert sorted(row[2] for row in spooled["r" * 32]) == [s for s in range(1, 6) for _ in KEYS]
+
+
+def test_a_writer_behind_that_gives_batches_back_is_not_given_more(tmp_path):
+    """Over ``max_rows`` while the writer still has a batch (it is starting): the loop waits
+    for it; given back (no server), the rows go in-process, not to the writer again."""
+    tracker = Tracker(f"http://127.0.0.1:{free_port()}")
+    buffer = MetricBuffer(
+        tracker, flush_every=3600.0, max_rows=10, retry_every=600.0, background=True
+    )
+    try:
+        buffer.add("r" * 32, [("x", 0.5, step) for step in range(11)])  # to the writer
+        buffer.add("r" * 32, [("x", 0.5, step) for step in range(11, 22)])  # it is behind
+        assert buffer.writer.tickets == 1 and buffer.outage_s() > 0 and buffer.count == 22
+    finally:
+        buffer.close()
 
 
 def test_batches_given_back_are_queued_again_in_the_order_they_were_made(tmp_path):

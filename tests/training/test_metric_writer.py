@@ -8,16 +8,8 @@ import time
 
 import pytest
 
-from navbench.tracking import MAX_BATCH, Tracker
+from navbench.tracking import MAX_BATCH
 from navbench.training.metric_writer import NOT_SENT, MetricWriter
-
-
-@pytest.fixture
-def store(tmp_path):
-    """A real local MLflow store and one run in it: (tracker, run id)."""
-    tracker = Tracker.connect(None, tmp_path / "runs")
-    run_id = tracker.client.create_run(tracker.experiment_id("writer")).info.run_id
-    return tracker, run_id
 
 
 def _rows(key, steps):
