@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 import time
 import warnings
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from navbench.atomic import atomic_write_text
@@ -39,7 +39,8 @@ class MetricBuffer:
     A flush happens when ``flush_every`` seconds have passed since the last one or more than
     ``max_rows`` rows wait, and on :meth:`flush`. While the server is away (see
     :meth:`outage_s`) the timed flushes are tried every ``retry_every`` seconds. With
-    ``background`` the timed flushes go through a writer process (see the module docstring);
+    ``background`` the timed flushes go through a writer process (see the module docstring)
+    whenever ``writer_now()`` says so (default: always), the others are in-process;
     :meth:`close` ends it.
     """
 
@@ -50,10 +51,12 @@ class MetricBuffer:
         max_rows: int = 5000,
         retry_every: float = 10.0,
         background: bool = False,
+        writer_now: Callable[[], bool] | None = None,
     ) -> None:
         self.tracker = tracker
         self.flush_every, self.max_rows, self.retry_every = flush_every, max_rows, retry_every
         self.background = background
+        self.writer_now = writer_now or (lambda: True)
         self.writer: MetricWriter | None = None
         self.rows: dict[str, list[Row]] = {}
         self.in_flight: dict[int, tuple[str, list[Row]]] = {}  # the writer's, by ticket
@@ -83,14 +86,15 @@ class MetricBuffer:
         if time.monotonic() - self.last > wait or (
             self.down_since is None and self._queued() > self.max_rows
         ):
-            if self.background and self.down_since is None:
+            if self.background and self.down_since is None and self.writer_now():
                 # the writer is behind: wait for it (a batch it gave back: in-process, as above)
                 if self._queued() > self.max_rows and not self._take_answers(wait=True):
                     self._flush_here()
                     return
                 self._hand_to_writer()
             else:
-                self.flush()
+                self._take_answers(wait=True)  # what the writer still has comes first
+                self._flush_here()
 
     def _hand_to_writer(self) -> None:
         """Give every queued row to the writer, in batches, unless some are still with it

@@ -52,6 +52,15 @@ def metric_writer_wanted() -> bool:
     return usable_cores() > 1 and os.environ.get(WRITER_ENV, "1") != "0"
 
 
+def core_spare() -> bool:
+    """Whether torch's threads leave a core free for the writer process: where they take
+    every core, a flush is in-process (on 2 cores the writer slowed the two-thread phases of
+    a paper-setup run by about 4 %, more than it saved)."""
+    import torch
+
+    return torch.get_num_threads() < usable_cores()
+
+
 class TrackingOutageError(TrackingError):
     """The tracking server has not answered for longer than ``tracking.max_outage_s``."""
 
@@ -106,7 +115,10 @@ class TrackedLoop:
         self.checkpoint = run_dir(spec, parent) / CHECKPOINT_NAME
         self.unsent = self.checkpoint.with_name(UNSENT_NAME)
         self.buffer = MetricBuffer(
-            tracker, flush_every=FLUSH_EVERY_S, background=metric_writer_wanted()
+            tracker,
+            flush_every=FLUSH_EVERY_S,
+            background=metric_writer_wanted(),
+            writer_now=core_spare,
         )
         self.checkpointed = CHECKPOINTED_TAG in tracker.get_run(parent).data.tags
         if self.unsent.exists():  # a run stopped by an outage: its rows go first

@@ -54,6 +54,24 @@ def test_timed_flushes_go_through_the_writer_and_every_row_arrives_once(store, m
     assert sent_here == []  # not one batch on the loop's thread
 
 
+def test_a_timed_flush_is_in_process_while_the_writer_is_not_wanted(store, monkeypatch):
+    """``writer_now`` is asked at each timed flush (torch on every core: no)."""
+    tracker, run_id = store
+    sent_here = _in_process(monkeypatch, tracker)
+    wanted = [False]
+    buffer = MetricBuffer(tracker, flush_every=0.0, background=True, writer_now=lambda: wanted[0])
+    _episodes(buffer, run_id, range(1, 11))
+    assert buffer.writer is None and sum(sent_here) == 3 * 10
+    wanted[0] = True
+    _episodes(buffer, run_id, range(11, 21))
+    assert buffer.writer is not None and buffer.flush()
+    wanted[0] = False
+    _episodes(buffer, run_id, range(21, 31))  # the writer stays, unused
+    buffer.close()
+    _logged_once(tracker, run_id, range(1, 31))
+    assert sum(sent_here) == 3 * 20
+
+
 def test_the_writers_death_costs_no_row(store, monkeypatch):
     tracker, run_id = store
     sent_here = _in_process(monkeypatch, tracker)

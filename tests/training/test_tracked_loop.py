@@ -47,7 +47,7 @@ def test_a_crashed_run_and_its_resume_log_every_episode_once_through_the_writer(
 
     monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
     out = tmp_path / "runs"
-    spec = _spec(tmp_path, "train.checkpoint_every=40")
+    spec = _spec(tmp_path, "train.checkpoint_every=40", "train.threads=1")  # a core spare
     calls = {"n": 0}
 
     def crash():
@@ -75,16 +75,21 @@ def test_a_crashed_run_and_its_resume_log_every_episode_once_through_the_writer(
     assert by_loop < episode_rows / 2  # most went through the writers
 
 
-@pytest.mark.parametrize("why", ["one core", "NAVBENCH_METRIC_WRITER=0"])
-def test_on_one_core_or_when_told_the_metrics_are_written_in_process(why, tmp_path, monkeypatch):
-    """A writer process would take the training's only core (or a sweep's workers fill the
+@pytest.mark.parametrize("why", ["one core", "torch on every core", "NAVBENCH_METRIC_WRITER=0"])
+def test_with_no_core_spare_or_when_told_the_metrics_are_written_in_process(
+    why, tmp_path, monkeypatch
+):
+    """A writer process would take a core the training uses (or a sweep's workers fill the
     cores and say so): none is started."""
     writers = _started_writers(monkeypatch)
+    threads = "train.threads=1"
     if why == "one core":
         monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)
+    elif why == "torch on every core":
+        threads = "train.threads=2"
     else:
         monkeypatch.setenv("NAVBENCH_METRIC_WRITER", "0")
-    outcome = train(_spec(tmp_path, "train.episodes=6"))
+    outcome = train(_spec(tmp_path, "train.episodes=6", threads))
     assert outcome.finished and writers == []
 
 
