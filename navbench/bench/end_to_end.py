@@ -7,14 +7,18 @@ Stable-Baselines3's side (TD3 and DDPG specs) is its ``TD3`` / ``DDPG`` with the
 hyperparameters (its one learning rate: the actor's) on ``make_vec_env`` of the spec's world,
 as many copies as the spec has robots per agent, learning for as many robot-steps as
 navbench's run took, on one thread (its fastest setting here), with no validation or logging:
-a comparison that favours SB3.
+a comparison that favours SB3. ``--repeats`` runs the two sides in pairs, the order turned
+around each pair, and reports the medians: on a shared machine one pair's ratio moves with the
+hour.
 """
 
 from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from statistics import median
 from typing import Any
 
 #: The algorithms Stable-Baselines3 runs beside navbench (its class names).
@@ -103,19 +107,68 @@ def time_sb3(spec: Any, seed: int, robot_steps: int) -> dict[str, Any]:
         torch.set_num_threads(threads)
 
 
+def timed_pairs(
+    spec: Any,
+    seed: int,
+    episodes: int | None,
+    sb3: bool,
+    repeats: int,
+    said: Callable[[str], None] | None = None,
+) -> list[dict[str, Any]]:
+    """``repeats`` pairs of navbench's run and (with ``sb3``) SB3's on as many robot-steps:
+    navbench first in even pairs, SB3 first in odd ones (on the first pair's robot-steps: the
+    training is deterministic). Each pair is ``{"first", "navbench", "sb3", "speedup"}`` (the
+    last two with ``sb3``); ``said`` is told what starts."""
+    pairs: list[dict[str, Any]] = []
+    steps = 0
+    for index in range(repeats):
+        pair: dict[str, Any] = {"first": "sb3" if sb3 and index % 2 else "navbench"}
+        order = ["navbench", "sb3"] if sb3 else ["navbench"]
+        for side in order if pair["first"] == "navbench" else order[::-1]:
+            if said is not None:
+                said(f"pair {index + 1} of {repeats}: {side}")
+            if side == "sb3":
+                pair["sb3"] = time_sb3(spec, seed, steps)
+                continue
+            with tempfile.TemporaryDirectory(prefix="navbench-bench-run-") as folder:
+                pair["navbench"] = time_navbench(one_seed(spec, seed, episodes, Path(folder)))
+            ran = pair["navbench"]["robot_steps"]
+            if steps and ran != steps:  # SB3's runs would not do the same work
+                raise RuntimeError(f"navbench's runs took {steps} and {ran} robot-steps")
+            steps = ran
+        if sb3:
+            pair["speedup"] = pair["sb3"]["seconds"] / pair["navbench"]["seconds"]
+        pairs.append(pair)
+    return pairs
+
+
 def bench_end_to_end(
-    spec: Any, seed: int = 0, episodes: int | None = None, sb3: bool = True
+    spec: Any,
+    seed: int = 0,
+    episodes: int | None = None,
+    sb3: bool = True,
+    repeats: int = 1,
+    said: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Both sides' wall seconds and robot-steps, ``speedup`` (SB3's seconds over navbench's,
-    when SB3 ran), what was run and the machine (JSON-ready)."""
+    when SB3 ran), ``pairs`` (each repeat's seconds and ratio), what was run and the machine
+    (JSON-ready).
+
+    With ``repeats`` > 1 the sides run that many times in pairs, the order turned around each
+    pair (:func:`timed_pairs`), so that a machine drifting one way during the runs favours
+    neither side: each side's ``seconds`` is then the median of its runs and ``speedup`` the
+    median of the pairs' ratios. ``said`` is told what starts (one line)."""
     from navbench.bench.machine import machine_info
 
-    if seed < 0 or (episodes is not None and episodes < 1):
-        raise ValueError(f"seed {seed} and episodes {episodes}: need seed >= 0, episodes >= 1")
+    if seed < 0 or (episodes is not None and episodes < 1) or repeats < 1:
+        raise ValueError(
+            f"seed {seed}, episodes {episodes}, repeats {repeats}: need seed >= 0, "
+            "episodes >= 1, repeats >= 1"
+        )
     if spec.algo.name not in SB3_ALGOS:
         sb3 = False
-    with tempfile.TemporaryDirectory(prefix="navbench-bench-run-") as folder:
-        ours = time_navbench(one_seed(spec, seed, episodes, Path(folder)))
+    pairs = timed_pairs(spec, seed, episodes, sb3, repeats, said)
+    ours = {**pairs[0]["navbench"], "seconds": median(p["navbench"]["seconds"] for p in pairs)}
     result: dict[str, Any] = {
         "algo": spec.algo.name,
         "seed": seed,
@@ -123,7 +176,12 @@ def bench_end_to_end(
         "navbench": ours,
     }
     if sb3:
-        theirs = time_sb3(spec, seed, ours["robot_steps"])
-        result["sb3"] = theirs
-        result["speedup"] = theirs["seconds"] / ours["seconds"]
+        seconds = median(p["sb3"]["seconds"] for p in pairs)
+        result["sb3"] = {**pairs[0]["sb3"], "seconds": seconds}
+        result["speedup"] = median(p["speedup"] for p in pairs)
+    result["pairs"] = [
+        {"first": p["first"], "navbench_s": p["navbench"]["seconds"]}
+        | ({"sb3_s": p["sb3"]["seconds"], "speedup": p["speedup"]} if sb3 else {})
+        for p in pairs
+    ]
     return {**result, "machine": machine_info()}

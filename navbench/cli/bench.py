@@ -162,12 +162,19 @@ def bench_run_command(
     sb3: Annotated[
         bool, typer.Option(help="Then Stable-Baselines3 on as many robot-steps (TD3, DDPG).")
     ] = True,
+    repeats: Annotated[
+        int,
+        typer.Option(
+            min=1, help="Pairs of runs, the order turned each pair; medians are reported."
+        ),
+    ] = 1,
     set_: SetOption = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
 ) -> None:
     """One seed of a spec trained end to end (validations, logging, checkpoints; a temporary
     store), then Stable-Baselines3's TD3 or DDPG with the spec's settings on as many
-    robot-steps, one after the other: wall times and the ratio."""
+    robot-steps, one after the other: wall times and the ratio (with --repeats, the medians
+    of that many pairs)."""
     from navbench.bench.end_to_end import SB3_ALGOS, bench_end_to_end
     from navbench.bench.sb3 import SB3_MISSING, sb3_installed
     from navbench.spec import load_spec
@@ -185,12 +192,24 @@ def bench_run_command(
     if not as_json:
         then = ", then SB3" if sb3 else ""
         console.print(f"[dim]training {spec_file} with seed {seed}{then} (minutes)...[/]")
-    result = bench_end_to_end(spec, seed=seed, episodes=episodes, sb3=sb3)
+
+    def said(line: str) -> None:
+        if not as_json and repeats > 1:
+            console.print(f"[dim]{line}[/]")
+
+    result = bench_end_to_end(spec, seed, episodes, sb3, repeats, said)
     if as_json:
         print(json.dumps(result))
         return
+    if repeats > 1:
+        console.print(pairs_table(result["pairs"]))
     table = Table(
-        "trainer", "wall s", "robot-steps", "robot-steps/s", "vs SB3", title=str(spec_file)
+        "trainer",
+        "wall s",
+        "robot-steps",
+        "robot-steps/s",
+        "vs SB3",
+        title=str(spec_file) + (f", medians of {repeats} pairs" if repeats > 1 else ""),
     )
     for name in ("navbench", "sb3"):
         if name in result:
@@ -203,6 +222,21 @@ def bench_run_command(
                 name, f"{side['seconds']:.1f}", f"{side['robot_steps']:,}", f"{rate:,.0f}", ratio
             )
     console.print(table)
+
+
+def pairs_table(pairs: list[dict[str, Any]]) -> Table:
+    """The pairs of ``navbench bench run --repeats``: who ran first, seconds, ratio."""
+    table = Table("pair", "first", "navbench s", "SB3 s", "vs SB3", title="pairs")
+    for i, pair in enumerate(pairs, 1):
+        sb3_s, ratio = pair.get("sb3_s"), pair.get("speedup")
+        table.add_row(
+            str(i),
+            pair["first"],
+            f"{pair['navbench_s']:.1f}",
+            "" if sb3_s is None else f"{sb3_s:.1f}",
+            "" if ratio is None else f"{ratio:.2f}x",
+        )
+    return table
 
 
 @bench_app.command("readme")
