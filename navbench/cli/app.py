@@ -8,6 +8,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
+import click
 import typer
 from rich.console import Console
 from rich.markup import escape
@@ -31,13 +32,35 @@ COMMAND_ORDER = (
 
 class WorkflowGroup(TyperGroup):
     """The top-level command group, listing its commands in :data:`COMMAND_ORDER` (any other
-    after them, in the order they were added)."""
+    after them, in the order they were added), their help's paragraphs reflowed
+    (:func:`reflow_help`)."""
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        reflow_help(self)
 
     def list_commands(self, ctx: typer.Context) -> list[str]:  # type: ignore[override]
         """The command names in workflow order."""
         names = super().list_commands(ctx)
         rank = {name: i for i, name in enumerate(COMMAND_ORDER)}
         return sorted(names, key=lambda name: rank.get(name, len(rank)))
+
+
+def reflow_help(command: click.Command) -> None:
+    """Join the lines of each paragraph of ``command``'s help, and of every command under it,
+    into one: typer's rich help keeps a docstring's line breaks after its first paragraph,
+    which break a terminal's lines raggedly at any other width. Paragraphs holding a list
+    (a line starting ``-`` or ``*``) keep their lines."""
+    if command.help:
+        paragraphs = command.help.split("\n\n")
+        command.help = "\n\n".join(
+            p
+            if any(line.lstrip()[:2] in ("- ", "* ") for line in p.splitlines())
+            else " ".join(line.strip() for line in p.splitlines())
+            for p in paragraphs
+        )
+    for sub in getattr(command, "commands", {}).values():
+        reflow_help(sub)
 
 
 app = typer.Typer(

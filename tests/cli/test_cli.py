@@ -221,3 +221,14 @@ def test_spec_validate_refuses_what_train_refuses(tmp_path):
     result = runner.invoke(app, ["spec", "validate", str(spec)])
     assert result.exit_code == 2
     assert "oracle is a baseline and does not train" in result.output
+
+
+def test_a_commands_help_paragraphs_are_reflowed_not_broken_at_the_docstrings_lines():
+    """typer's rich help kept a docstring's line breaks after the first paragraph: at 200
+    columns the evaluate help broke after "when given"."""
+    result = CliRunner().invoke(app, ["evaluate", "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0
+    line = "results go to the training run when given one (or to a run of their own for a"
+    assert line in result.output
+    result = CliRunner().invoke(app, ["bench", "train", "--help"], env={"COLUMNS": "200"})
+    assert "(the step's matrix products alone, timed on this machine)" in result.output
