@@ -21,6 +21,11 @@ from pathlib import Path
 from statistics import median
 from typing import Any
 
+
+class UnequalRunsError(RuntimeError):
+    """navbench's repeated runs of one spec and seed took different robot-steps."""
+
+
 #: The algorithms Stable-Baselines3 runs beside navbench (its class names).
 SB3_ALGOS = {"td3": "TD3", "ddpg": "DDPG"}
 
@@ -134,7 +139,10 @@ def timed_pairs(
                 pair["navbench"] = time_navbench(one_seed(spec, seed, episodes, Path(folder)))
             ran = pair["navbench"]["robot_steps"]
             if steps and ran != steps:  # SB3's runs would not do the same work
-                raise RuntimeError(f"navbench's runs took {steps} and {ran} robot-steps")
+                raise UnequalRunsError(
+                    f"navbench's runs took {steps} and {ran} robot-steps: its training is not "
+                    "deterministic on this machine, so the pairs would not do the same work"
+                )
             steps = ran
         if sb3:
             pair["speedup"] = pair["sb3"]["seconds"] / pair["navbench"]["seconds"]

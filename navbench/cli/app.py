@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import contextlib
+import re
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
@@ -46,18 +47,22 @@ class WorkflowGroup(TyperGroup):
         return sorted(names, key=lambda name: rank.get(name, len(rank)))
 
 
+#: A line that makes its paragraph keep its lines: a list item (``-``, ``*``, ``+``, ``1.``,
+#: ``a)``) or an indented line (code, a continued item).
+KEEP_LINES = re.compile(r"\s*([-*+]|\w[.)]|\d+[.)])\s|\s")
+
+
 def reflow_help(command: click.Command) -> None:
     """Join the lines of each paragraph of ``command``'s help, and of every command under it,
     into one: typer's rich help keeps a docstring's line breaks after its first paragraph,
-    which break a terminal's lines raggedly at any other width. Paragraphs holding a list
-    (a line starting ``-`` or ``*``) keep their lines."""
+    which break a terminal's lines raggedly at any other width. A paragraph that starts with
+    click's ``\\b`` (keep as written) or holds a list or indented lines keeps its lines."""
     if command.help:
-        paragraphs = command.help.split("\n\n")
         command.help = "\n\n".join(
             p
-            if any(line.lstrip()[:2] in ("- ", "* ") for line in p.splitlines())
+            if p.startswith("\b") or any(KEEP_LINES.match(line) for line in p.splitlines())
             else " ".join(line.strip() for line in p.splitlines())
-            for p in paragraphs
+            for p in command.help.split("\n\n")
         )
     for sub in getattr(command, "commands", {}).values():
         reflow_help(sub)

@@ -175,7 +175,7 @@ def bench_run_command(
     store), then Stable-Baselines3's TD3 or DDPG with the spec's settings on as many
     robot-steps, one after the other: wall times and the ratio (with --repeats, the medians
     of that many pairs)."""
-    from navbench.bench.end_to_end import SB3_ALGOS, bench_end_to_end
+    from navbench.bench.end_to_end import SB3_ALGOS, UnequalRunsError, bench_end_to_end
     from navbench.bench.sb3 import SB3_MISSING, sb3_installed
     from navbench.spec import load_spec
     from navbench.training.run import check_trainable
@@ -197,20 +197,23 @@ def bench_run_command(
         if not as_json and repeats > 1:
             console.print(f"[dim]{line}[/]")
 
-    result = bench_end_to_end(spec, seed, episodes, sb3, repeats, said)
+    try:
+        result = bench_end_to_end(spec, seed, episodes, sb3, repeats, said)
+    except UnequalRunsError as error:
+        raise fail(f"--repeats: {error}", code=1) from None
     if as_json:
         print(json.dumps(result))
         return
     if repeats > 1:
         console.print(pairs_table(result["pairs"]))
-    table = Table(
-        "trainer",
-        "wall s",
-        "robot-steps",
-        "robot-steps/s",
-        "vs SB3",
-        title=str(spec_file) + (f", medians of {repeats} pairs" if repeats > 1 else ""),
-    )
+    console.print(result_table(result, spec_file, repeats))
+
+
+def result_table(result: dict[str, Any], spec_file: Path, repeats: int) -> Table:
+    """``navbench bench run``'s result: each side's wall seconds (medians of ``repeats``),
+    robot-steps, robot-steps per second and navbench's ratio to SB3."""
+    title = str(spec_file) + (f", medians of {repeats} pairs" if repeats > 1 else "")
+    table = Table("trainer", "wall s", "robot-steps", "robot-steps/s", "vs SB3", title=title)
     for name in ("navbench", "sb3"):
         if name in result:
             side = result[name]
@@ -221,21 +224,20 @@ def bench_run_command(
             table.add_row(
                 name, f"{side['seconds']:.1f}", f"{side['robot_steps']:,}", f"{rate:,.0f}", ratio
             )
-    console.print(table)
+    return table
 
 
 def pairs_table(pairs: list[dict[str, Any]]) -> Table:
-    """The pairs of ``navbench bench run --repeats``: who ran first, seconds, ratio."""
-    table = Table("pair", "first", "navbench s", "SB3 s", "vs SB3", title="pairs")
+    """The pairs of ``navbench bench run --repeats``: who ran first, seconds, ratio (the SB3
+    columns where SB3 ran)."""
+    with_sb3 = "sb3_s" in pairs[0]
+    columns = ["pair", "first", "navbench s"] + (["SB3 s", "vs SB3"] if with_sb3 else [])
+    table = Table(*columns, title="pairs")
     for i, pair in enumerate(pairs, 1):
-        sb3_s, ratio = pair.get("sb3_s"), pair.get("speedup")
-        table.add_row(
-            str(i),
-            pair["first"],
-            f"{pair['navbench_s']:.1f}",
-            "" if sb3_s is None else f"{sb3_s:.1f}",
-            "" if ratio is None else f"{ratio:.2f}x",
-        )
+        row = [str(i), pair["first"], f"{pair['navbench_s']:.1f}"]
+        if with_sb3:
+            row += [f"{pair['sb3_s']:.1f}", f"{pair['speedup']:.2f}x"]
+        table.add_row(*row)
     return table
 
 

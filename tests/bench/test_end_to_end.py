@@ -103,6 +103,7 @@ def test_two_real_pairs_take_the_same_robot_steps_and_the_ratio_is_their_median(
     assert data["speedup"] == pytest.approx(sum(ratios) / 2)
 
 
+@pytest.mark.skipif(not sb3_installed(), reason="stable-baselines3 is a dev extra")
 def test_the_pairs_are_printed_with_who_ran_first(monkeypatch):
     from navbench.bench import end_to_end
 
@@ -137,5 +138,9 @@ def test_runs_of_different_lengths_are_not_compared(monkeypatch):
     monkeypatch.setattr(
         end_to_end, "time_sb3", lambda spec, seed, n: {"seconds": 2.0, "robot_steps": n}
     )
-    with pytest.raises(RuntimeError, match="took 800 and 808 robot-steps"):
+    with pytest.raises(end_to_end.UnequalRunsError, match="took 800 and 808 robot-steps"):
         end_to_end.bench_end_to_end(load_spec(TD3), repeats=2)
+    steps = iter([800, 808])
+    result = CliRunner().invoke(app, ["bench", "run", TD3, "--no-sb3", "--repeats", "2"])
+    assert result.exit_code == 1 and "Traceback" not in result.output
+    assert "error: --repeats: navbench's runs took 800 and 808 robot-steps" in result.output

@@ -231,4 +231,23 @@ def test_a_commands_help_paragraphs_are_reflowed_not_broken_at_the_docstrings_li
     line = "results go to the training run when given one (or to a run of their own for a"
     assert line in result.output
     result = CliRunner().invoke(app, ["bench", "train", "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0
     assert "(the step's matrix products alone, timed on this machine)" in result.output
+
+
+def test_reflowing_keeps_lists_indented_lines_and_click_verbatim_blocks():
+    import click
+
+    from navbench.cli.app import reflow_help
+
+    help_text = (
+        "First line.\n\nprose that\ngoes on.\n\n- an item\n- another\n\n1. one\n2. two"
+        "\n\nsee:\n    code line\n\n\b\nkept\nas is"
+    )
+    command = click.Group(commands=[click.Command("sub", help="a\nb")], help=help_text)
+    reflow_help(command)
+    assert command.help == (
+        "First line.\n\nprose that goes on.\n\n- an item\n- another\n\n1. one\n2. two"
+        "\n\nsee:\n    code line\n\n\b\nkept\nas is"
+    )
+    assert command.commands["sub"].help == "a b"
