@@ -33,13 +33,8 @@ SB3_ALGOS = {"td3": "TD3", "ddpg": "DDPG"}
 def one_seed(spec: Any, seed: int, episodes: int | None, out: Path) -> Any:
     """``spec`` for a lone ``seed`` (and ``episodes`` per seed if given), tracked under ``out``."""
     train = {"seeds": [seed], **({"episodes": episodes} if episodes else {})}
-    tracking = {"out": out, "tracking_uri": None}
-    return spec.model_copy(
-        update={
-            "train": spec.train.model_copy(update=train),
-            "tracking": spec.tracking.model_copy(update=tracking),
-        }
-    )
+    one = spec.model_copy(update={"train": spec.train.model_copy(update=train)})
+    return one.with_tracking(out=out, tracking_uri=None)
 
 
 def time_navbench(spec: Any) -> dict[str, Any]:

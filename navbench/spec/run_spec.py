@@ -51,6 +51,11 @@ class RunSpec(Section):
         data["tracking"]["tracking_uri"] = mask_uri(data["tracking"].get("tracking_uri"))
         return data
 
+    def with_tracking(self, **fields: Any) -> RunSpec:
+        """This spec with those fields of its ``tracking`` section replaced (not validated
+        again, as ``model_copy``)."""
+        return self.model_copy(update={"tracking": self.tracking.model_copy(update=fields)})
+
     def flat(self) -> dict[str, str]:
         """``{"section.field": value}`` strings (MLflow params; credentials masked)."""
         out: dict[str, str] = {}

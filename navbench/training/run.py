@@ -260,8 +260,7 @@ def open_resume(
 
     spec = build_spec(yaml.safe_load(text))
     # the store it was opened with (spec.yaml holds the URI with its password masked)
-    where = {"out": out, "tracking_uri": tracking_uri}
-    spec = spec.model_copy(update={"tracking": spec.tracking.model_copy(update=where)})
+    spec = spec.with_tracking(out=out, tracking_uri=tracking_uri)
     from navbench.training.threads import configure_torch_threads
     from navbench.training.trainer import PopulationTrainer
 

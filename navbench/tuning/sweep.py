@@ -142,19 +142,6 @@ def study_run(tracker: Any, experiment_id: str, sweep: SweepSpec, storage_url: s
     )
 
 
-def tracked_at(
-    base: RunSpec, out: Path, tracking_uri: str | None, experiment: str | None
-) -> RunSpec:
-    """``base`` with its tracking section set to ``out``, ``tracking_uri`` and ``experiment``
-    (its own experiment where that is None)."""
-    update = {
-        "out": out,
-        "tracking_uri": tracking_uri,
-        "experiment": experiment or base.tracking.experiment,
-    }
-    return base.model_copy(update={"tracking": base.tracking.model_copy(update=update)})
-
-
 def run_worker(
     sweep_path: str,
     storage_url: str,
@@ -179,7 +166,8 @@ def run_worker(
     _quiet_optuna()
     sweep, base = load_sweep(sweep_path, study_name, episodes)
     out_path = Path(out)
-    base = tracked_at(base, out_path, tracking_uri, experiment)
+    experiment = experiment or base.tracking.experiment
+    base = base.with_tracking(out=out_path, tracking_uri=tracking_uri, experiment=experiment)
     tracker = Tracker.connect(tracking_uri, out_path)
     experiment_id = tracker.experiment_id(base.tracking.experiment)
     parent = study_run(tracker, experiment_id, sweep, storage_url)

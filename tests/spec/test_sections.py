@@ -39,3 +39,15 @@ def test_a_declared_bound_reaches_the_section_and_its_error():
 def test_a_bad_env_value_is_named_by_its_field():
     with pytest.raises(Exception, match=r"env\.max_speed"):
         load_spec(sets=["env.max_speed=-1"])
+
+
+def test_with_tracking_replaces_those_fields_and_keeps_the_rest():
+    from pathlib import Path
+
+    from navbench.spec import RunSpec
+
+    spec = RunSpec().with_tracking(experiment="first")
+    moved = spec.with_tracking(out=Path("elsewhere"), tracking_uri=None)
+    assert moved.tracking.out == Path("elsewhere") and moved.tracking.tracking_uri is None
+    assert moved.tracking.experiment == "first" and moved.train == spec.train
+    assert spec.tracking.out != Path("elsewhere")  # the spec it came from is unchanged
