@@ -59,6 +59,19 @@ def bench_env_command(
 LONG_STEPS = 20_000
 
 
+def _learners(algos: str) -> list[str]:
+    """The algorithm names of a comma-separated ``--algos``; fails (one line) on a name that
+    is not a registered learning algorithm."""
+    from navbench.agents import ALGOS
+
+    names = [a.strip() for a in algos.split(",") if a.strip()]
+    for name in names:
+        if name not in ALGOS or not ALGOS.get(name).learning:
+            learners = ", ".join(n for n in ALGOS.names() if ALGOS.get(n).learning)
+            raise fail(f"--algos: {name!r} is not a learning algorithm (one of: {learners})")
+    return names
+
+
 @bench_app.command("train")
 def bench_train_command(
     obstacles: Annotated[int, typer.Option(help="Cylinders per world.")] = 150,
@@ -87,15 +100,10 @@ def bench_train_command(
     env in the same run. --long times 20 000 steps, where short runs miss what happens deep
     into training.
     """
-    from navbench.agents import ALGOS
     from navbench.bench import bench_train
 
     counts = parse_counts(sizes, "--sizes")
-    names = [a.strip() for a in algos.split(",") if a.strip()]
-    for name in names:
-        if name not in ALGOS or not ALGOS.get(name).learning:
-            learners = ", ".join(n for n in ALGOS.names() if ALGOS.get(n).learning)
-            raise fail(f"--algos: {name!r} is not a learning algorithm (one of: {learners})")
+    names = _learners(algos)
     if long:
         steps, repeats = LONG_STEPS, 1
     if not as_json:

@@ -93,6 +93,19 @@ Videos = Annotated[
 ]
 
 
+def _print_tables(summary_rows: list[dict]) -> None:
+    """Print the evaluation's tables: the summary, then the motion and pedestrian metrics
+    where any condition has them (100 columns wide when the output is not a terminal)."""
+    from navbench.cli.display import evaluation_table
+
+    screen = console if console.is_terminal else Console(width=100)
+    screen.print(evaluation_table(summary_rows))
+    for kind in ("motion", "pedestrians"):
+        table = evaluation_table(summary_rows, kind)
+        if len(table.columns) > 3:  # more than who and where
+            screen.print(table)
+
+
 @app.command()
 def evaluate(
     target: Target = None,
@@ -139,15 +152,9 @@ def evaluate(
     episode_rows, summary_rows = evaluate_agents(
         resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note, spl=spl
     )
-    from navbench.cli.display import evaluation_table
     from navbench.evaluation.conditions import write_csvs
 
-    screen = console if console.is_terminal else Console(width=100)
-    screen.print(evaluation_table(summary_rows))
-    for kind in ("motion", "pedestrians"):
-        table = evaluation_table(summary_rows, kind)
-        if len(table.columns) > 3:  # more than who and where
-            screen.print(table)
+    _print_tables(summary_rows)
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     if resolved.tracker is not None:
         record_evaluation(resolved, episode_rows, summary_rows, files)

@@ -3,12 +3,31 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from navbench.cli.app import OLD_OUT as OLD
 from navbench.cli.app import app, bad_input, console, fail
+
+
+def _print_study(result: Any, out: Path, storage: str) -> None:
+    """Print what the sweep left: the study's finished trials, the files written under
+    ``out``, a note on tied best trials, and the dashboard command for ``storage``."""
+    from navbench.redaction import mask_uri
+    from navbench.tuning.results import tie_note
+    from navbench.tuning.sweep import finished_trials
+
+    name = result.study_name
+    console.print(
+        f"study {name}: {finished_trials(result)} finished trials ({len(result.trials)} in all)"
+    )
+    for file in sorted((out / "sweeps" / name).glob("*")):
+        console.print(f"wrote {file}")
+    tie = tie_note(result)
+    if tie:
+        console.print(f"[yellow]{tie}[/]", highlight=False)
+    console.print(f"dashboard: optuna-dashboard {mask_uri(storage)}")
 
 
 @app.command()
@@ -49,23 +68,11 @@ def sweep(
     result = run_sweep(
         sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
     )
-    from navbench.tuning.results import tie_note
     from navbench.tuning.stopping import STOP
-    from navbench.tuning.sweep import ROUNDS, finished_trials, unfinished
+    from navbench.tuning.sweep import ROUNDS, unfinished
 
     name = result.study_name
-    console.print(
-        f"study {name}: {finished_trials(result)} finished trials ({len(result.trials)} in all)"
-    )
-    folder = out / "sweeps" / name
-    for file in sorted(folder.glob("*")):
-        console.print(f"wrote {file}")
-    tie = tie_note(result)
-    if tie:
-        console.print(f"[yellow]{tie}[/]", highlight=False)
-    from navbench.redaction import mask_uri
-
-    console.print(f"dashboard: optuna-dashboard {mask_uri(storage or default_storage(out))}")
+    _print_study(result, out, storage or default_storage(out))
     left = unfinished(result, loaded, trials)
     what = "grid points" if loaded.grid else "trials"
     if left:

@@ -54,18 +54,18 @@ def nearest_hit(
     return np.fmin.reduce(t, axis=1, initial=np.inf)
 
 
-def cast_traversal(
+def _traversal_start(
     cells: ObstacleCells,
     robots: NDArray[np.int64],
     ox: FloatArray,
     oy: FloatArray,
     dx: FloatArray,
     dy: FloatArray,
-    max_range: float,
-) -> FloatArray:
-    """Distance (m) along each flat ray to the first cylinder of ``cells`` (see
-    :meth:`~navbench.envs.geometry.ObstacleCells.cast_rays`): the cells' traversal as
-    whole-array passes."""
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """The traversal's working set at the rays' origins: ``state`` (9, rays) -- origin (m),
+    direction, ray length (m) to the next x and y cell boundary, length per cell along x and
+    y, nearest hit so far (inf) -- and ``moves`` (4, rays) -- ray index, current cell's row in
+    the table, row change for a step along x minus that along y, row change along y."""
     h = cells.cell_size
     ix = np.floor(ox / h).astype(np.int64)
     iy = np.floor(oy / h).astype(np.int64)
@@ -85,6 +85,22 @@ def cast_traversal(
     moves[1] = cells.cell_row(robots, ix, iy)  # current cell
     moves[3] = np.where(dy > 0.0, 1, -1)  # row change for a step along y
     moves[2] = np.where(dx > 0.0, cells.ny_padded, -cells.ny_padded) - moves[3]
+    return state, moves
+
+
+def cast_traversal(
+    cells: ObstacleCells,
+    robots: NDArray[np.int64],
+    ox: FloatArray,
+    oy: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    max_range: float,
+) -> FloatArray:
+    """Distance (m) along each flat ray to the first cylinder of ``cells`` (see
+    :meth:`~navbench.envs.geometry.ObstacleCells.cast_rays`): the cells' traversal as
+    whole-array passes."""
+    state, moves = _traversal_start(cells, robots, ox, oy, dx, dy)
     result = np.full(ox.size, np.inf)
     slots = np.arange(cells.slots)
     table = cells.table

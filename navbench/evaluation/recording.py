@@ -10,7 +10,8 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-from navbench.evaluation.targets import EVAL_ENV_TAG, EvaluationTarget, world_label
+from navbench.evaluation.targets import EvaluationTarget
+from navbench.evaluation.world_label import EVAL_ENV_TAG, world_label
 
 
 def log_evaluation(

@@ -51,34 +51,7 @@ def to_markdown(
             "",
         ]
     for table in tables:
-        out += [f"## {table.title}", ""]
-        if table.empty:
-            hint = f": `{table.empty_hint}`" if table.empty_hint else ""
-            out += [f"Nothing evaluated for this table yet{hint}.", ""]
-            continue
-        paper = " | paper" if table.with_paper else ""
-        header = ["run"] + [f"{c} (95 % CI; seeds, episodes){paper}" for c in table.columns]
-        out.append("| " + " | ".join(header) + " |")
-        out.append("|" + "---|" * (1 + (1 + table.with_paper) * len(table.columns)))
-        for label, cells in table.cells.items():
-            line = [label]
-            for col in table.columns:
-                cell = cells.get(col)
-                if cell is None:
-                    line += ["-", "-"] if table.with_paper else ["-"]
-                    continue
-                digits = 2 if table.unit == "SPL / %" and col.startswith("SPL") else 1
-                digits = table.digits.get(col, digits)
-                interval = (
-                    f"[{cell.low:.{digits}f}, {cell.high:.{digits}f}]"
-                    if cell.low == cell.low
-                    else "[no interval]"  # one seed of a statistic without its own interval
-                )
-                line.append(f"{cell.mean:.{digits}f} {interval}; {cell.seeds}, {cell.episodes}")
-                if table.with_paper:
-                    line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
-            out.append("| " + " | ".join(line) + " |")
-        out.append("")
+        out += _table_lines(table)
     notes = [f"- {row.label}: {note}" for row in rows for note in row.notes]
     if notes:
         out += ["## Which evaluation each number uses", "", *notes, ""]
@@ -90,20 +63,54 @@ def to_markdown(
     if unseen:
         title = "## Maps never trained on (their columns measure generalization)"
         out += [title, "", *unseen, ""]
-    out += ["## Runs behind these numbers", ""]
-    for row in rows:
-        seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})
-        if row.kind in ("baseline", "external"):  # one row made of several evaluation runs
-            listed = "evaluation runs " + ", ".join(f"`{rid}`" for _, rid in seeds)
-            what = "baseline" if row.kind == "baseline" else "not trained by navbench"
-            out.append(f"- {row.label} ({row.algo}, {what}): {listed}{_worlds(row)}")
-            continue
-        listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
-        what = row.algo if row.variant in ("", row.algo) else f"{row.algo} as {row.variant}"
-        runs = ", ".join(f"`{rid}`" for rid in row.run_ids or [row.run_id])
-        maps = f"; trained on maps: {', '.join(row.trained_on)}" if row.trained_on else ""
-        out.append(f"- {row.label} ({what}): {runs}; {listed}{_worlds(row)}{maps}")
+    out += ["## Runs behind these numbers", "", *(_runs_line(row) for row in rows)]
     return "\n".join(out) + "\n"
+
+
+def _table_lines(table: Table) -> list[str]:
+    """One paper table's Markdown lines: its title, then a line per row (mean, 95 % interval,
+    seeds and episodes per column, and the paper's figure beside it where it has one)."""
+    out = [f"## {table.title}", ""]
+    if table.empty:
+        hint = f": `{table.empty_hint}`" if table.empty_hint else ""
+        return [*out, f"Nothing evaluated for this table yet{hint}.", ""]
+    paper = " | paper" if table.with_paper else ""
+    header = ["run"] + [f"{c} (95 % CI; seeds, episodes){paper}" for c in table.columns]
+    out.append("| " + " | ".join(header) + " |")
+    out.append("|" + "---|" * (1 + (1 + table.with_paper) * len(table.columns)))
+    for label, cells in table.cells.items():
+        line = [label]
+        for col in table.columns:
+            cell = cells.get(col)
+            if cell is None:
+                line += ["-", "-"] if table.with_paper else ["-"]
+                continue
+            digits = 2 if table.unit == "SPL / %" and col.startswith("SPL") else 1
+            digits = table.digits.get(col, digits)
+            interval = (
+                f"[{cell.low:.{digits}f}, {cell.high:.{digits}f}]"
+                if cell.low == cell.low
+                else "[no interval]"  # one seed of a statistic without its own interval
+            )
+            line.append(f"{cell.mean:.{digits}f} {interval}; {cell.seeds}, {cell.episodes}")
+            if table.with_paper:
+                line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
+        out.append("| " + " | ".join(line) + " |")
+    return [*out, ""]
+
+
+def _runs_line(row: ReportRow) -> str:
+    """The line under "Runs behind these numbers" naming ``row``'s runs and seeds."""
+    seeds = sorted({(s.seed, s.run_id) for res in row.conditions.values() for s in res})
+    if row.kind in ("baseline", "external"):  # one row made of several evaluation runs
+        listed = "evaluation runs " + ", ".join(f"`{rid}`" for _, rid in seeds)
+        what = "baseline" if row.kind == "baseline" else "not trained by navbench"
+        return f"- {row.label} ({row.algo}, {what}): {listed}{_worlds(row)}"
+    listed = ", ".join(f"seed {seed} `{rid}`" for seed, rid in seeds)
+    what = row.algo if row.variant in ("", row.algo) else f"{row.algo} as {row.variant}"
+    runs = ", ".join(f"`{rid}`" for rid in row.run_ids or [row.run_id])
+    maps = f"; trained on maps: {', '.join(row.trained_on)}" if row.trained_on else ""
+    return f"- {row.label} ({what}): {runs}; {listed}{_worlds(row)}{maps}"
 
 
 def to_csv(tables: Sequence[Table]) -> str:

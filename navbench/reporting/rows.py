@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from navbench.evaluation.conditions import POOLED, Condition, evaluation_metrics
-from navbench.evaluation.targets import EVAL_ENV_TAG, SOURCE_TAG
+from navbench.evaluation.targets import SOURCE_TAG
+from navbench.evaluation.world_label import EVAL_ENV_TAG
 from navbench.redaction import mask_uri
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError

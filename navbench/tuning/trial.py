@@ -49,24 +49,11 @@ class TrialPruning:
         return self.pruned or STOP.is_set()
 
 
-def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> float:
-    """Train the spec ``trial`` samples from ``sweep``'s space over ``base`` as a child of the
-    study run ``parent``; returns the objective (the seeds' mean final validation success).
-    Raises ``optuna.TrialPruned`` when pruned; the run's ``navbench.trial_state`` tag says
-    which."""
-    import optuna
+def _trial_run_spec(trial: Any, sweep: Any, base: Any, values: dict[str, Any]) -> Any:
+    """The spec trial ``trial`` trains (``base`` with the sampled ``values``), recorded on the
+    trial (its episode budget, the spec itself) and announced."""
+    from navbench.tuning.sweep_file import trial_spec
 
-    from navbench.training.run import train
-    from navbench.tuning.campaign import STOOD_DOWN, claim
-    from navbench.tuning.sweep_file import suggest, trial_spec
-
-    values = suggest(trial, sweep)
-    if sweep.grid and not claim(trial, sweep, trial.study):
-        say(
-            f"trial {trial.number}: stood down for trial {trial.user_attrs[STOOD_DOWN]}, which"
-            " did its grid point or is doing it"
-        )
-        raise optuna.TrialPruned()
     # a campaign's runs are named as navbench train names them and grouped by configuration:
     # its seeds make one report row; a search's trials are numbered
     fields = dict(values)
@@ -79,6 +66,28 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
         f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items()
     )
     say(f"trial {trial.number} started: {shown} ({spec.train.episodes} episodes)")
+    return spec
+
+
+def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> float:
+    """Train the spec ``trial`` samples from ``sweep``'s space over ``base`` as a child of the
+    study run ``parent``; returns the objective (the seeds' mean final validation success).
+    Raises ``optuna.TrialPruned`` when pruned; the run's ``navbench.trial_state`` tag says
+    which."""
+    import optuna
+
+    from navbench.training.run import train
+    from navbench.tuning.campaign import STOOD_DOWN, claim
+    from navbench.tuning.sweep_file import suggest
+
+    values = suggest(trial, sweep)
+    if sweep.grid and not claim(trial, sweep, trial.study):
+        say(
+            f"trial {trial.number}: stood down for trial {trial.user_attrs[STOOD_DOWN]}, which"
+            " did its grid point or is doing it"
+        )
+        raise optuna.TrialPruned()
+    spec = _trial_run_spec(trial, sweep, base, values)
     pruning = TrialPruning(trial, len(spec.train.seeds), tracker)
     quiet_s = min(QUIET_S, sweep.dead_worker_s / 2)
     earlier = earlier_runs(trial, spec, tracker) if sweep.grid else []
