@@ -139,5 +139,5 @@ def test_a_new_evaluation_of_a_committed_policy_shows_the_new_metrics(tmp_path):
     for title in ("sSPL", "BARN", "jerk v", "Δcmd"):
         assert title in shown, title
     summary = pd.read_csv(out / "summary.csv").iloc[0]
-    assert 0.0 < summary["soft_spl"] <= 1.0 and 0.0 < summary["barn_score"] <= 0.5
+    assert 0.0 < summary["soft_spl"] <= 1.0 and 0.0 < summary["barn_score"] <= 0.25
     assert 0.0 < summary["path_efficiency"] <= 1.0 and summary["speed_jerk_mps3"] >= 0.0

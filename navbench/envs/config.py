@@ -21,6 +21,14 @@ def _require(ok: bool, name: str, message: str) -> None:
         raise ValueError(f"{name}: {message}")
 
 
+def _numbers(value: Any) -> tuple[Any, ...]:
+    """``value``'s entries as a tuple, or () for a value that has none (None, a number)."""
+    try:
+        return tuple(value)
+    except TypeError:
+        return ()
+
+
 def param(default: Any, description: str, **bounds: float) -> Any:
     """A parameter, declared once: its default, what it is (with its unit) and its bounds
     (``gt``, ``ge``, ``le``), which the checks below and the run spec's ``env:`` section
@@ -82,7 +90,10 @@ class IndoorNavConfig:
     robot_radius: float = param(0.25, "robot disc radius (m)", gt=0)
     max_speed: float = param(2.0, "top speed (m/s)", gt=0)
     dt: float = param(1.0, "time step (s)", gt=0)
-    max_accel: float = param(1.0, "speed change per step at |a0| = 1 (m/s^2)", gt=0)
+    max_accel: float = param(
+        1.0, "acceleration at |a0| = 1 (m/s^2): a step changes the speed by a0 * max_accel * dt",
+        gt=0,
+    )  # fmt: skip
     max_turn: float = param(math.pi / 4, "heading change per step at |a1| = 1 (rad)", gt=0)
     spawn_clearance: float = param(0.5, "spare clearance at start/goal (m)", ge=0)
     min_start_goal_distance: float = param(50.0, "least start-goal distance (m)", ge=0)
@@ -103,7 +114,7 @@ class IndoorNavConfig:
         _require(
             isinstance(self.reward, RewardConfig), "reward", "must be a RewardConfig or a dict"
         )
-        size = tuple(self.arena_size)
+        size = _numbers(self.arena_size)
         _require(
             len(size) == 2 and all(_positive(v) for v in size),
             "arena_size",

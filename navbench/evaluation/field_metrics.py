@@ -8,8 +8,9 @@
 - pedestrians (as CrowdNav reports them): time within 0.5 m of one (s and fraction of steps)
   and the smallest separation (m);
 - decision time: the agent's compute time per decision (ms);
-- BARN's score: success x optimal time / clip(actual time, 2 x optimal, 8 x optimal), the
-  optimal time being the shortest path at the speed limit.
+- BARN's score: success x optimal time / clip(actual time, 4 x optimal, 8 x optimal), the
+  optimal time being the shortest path at the speed limit (as the BARN Challenge's own
+  evaluation script computes it, so at most 0.25).
 
 "Shortest path" is the oracle's plan on the static map (worlds whose obstacles move have none:
 the metrics that need it are undefined there, NaN).
@@ -28,6 +29,8 @@ from navbench.evaluation.metric import NAN, Metric
 
 #: The range of a ratio or a fraction.
 UNIT = (0.0, 1.0)
+#: The range of a magnitude (a jerk, a time): its t interval is not let below 0.
+NONNEGATIVE = (0.0, math.inf)
 #: A pedestrian nearer than this (m, surface to surface) is too close (CrowdNav's discomfort).
 PEDESTRIAN_COMFORT_M = 0.5
 
@@ -113,12 +116,12 @@ def decision_time(t: Trajectory) -> float:
 
 
 def barn_score(t: Trajectory) -> float:
-    """BARN's score: success x optimal time / clip(time, 2 x optimal, 8 x optimal), optimal
-    time = shortest path / speed limit (0 for a failure; NaN unplanned)."""
+    """BARN's score: success x optimal time / clip(time, 4 x optimal, 8 x optimal), optimal
+    time = shortest path / speed limit (0 for a failure; NaN unplanned; at most 0.25)."""
     if not _planned(t):
         return NAN
     optimal = t.shortest_path_m / t.max_speed
-    return float(t.success) * optimal / float(np.clip(t.time_s, 2 * optimal, 8 * optimal))
+    return float(t.success) * optimal / float(np.clip(t.time_s, 4 * optimal, 8 * optimal))
 
 
 def _declare(
@@ -141,17 +144,18 @@ FIELD_METRICS: tuple[Metric, ...] = (
              path_efficiency, "eff", "path efficiency", digits=2, limits=UNIT),
     _declare("soft_spl", "SoftSPL: progress to the goal x path efficiency, every episode",
              soft_spl, "sSPL", "SoftSPL", digits=2, limits=UNIT),
-    _declare("barn_score", "BARN's score: success x optimal time / clip(time, 2x, 8x optimal)"
-             " (at most 0.5)", barn_score, "BARN", "BARN score", digits=2, limits=(0.0, 0.5)),
+    _declare("barn_score", "BARN's score: success x optimal time / clip(time, 4x, 8x optimal)"
+             " (at most 0.25)", barn_score, "BARN", "BARN score", digits=2, limits=(0.0, 0.25)),
     _declare("speed_jerk_mps3", "mean absolute jerk of the speed (m/s^3)",
-             speed_jerk, "jerk v", "speed jerk (m/s^3)", unit="m/s^3"),
+             speed_jerk, "jerk v", "speed jerk (m/s^3)", unit="m/s^3", limits=NONNEGATIVE),
     _declare("heading_jerk_rads3", "mean absolute jerk of the heading (rad/s^3)",
-             heading_jerk, "jerk h", "heading jerk (rad/s^3)", unit="rad/s^3"),
+             heading_jerk, "jerk h", "heading jerk (rad/s^3)", unit="rad/s^3",
+             limits=NONNEGATIVE),
     _declare("command_change", "mean |change of command| per step (command units)",
-             command_change, "Δcmd", "command change"),
+             command_change, "Δcmd", "command change", limits=NONNEGATIVE),
     _declare("pedestrian_close_s", "time within 0.5 m of a pedestrian (s)",
              pedestrian_close_time, "near s", "near pedestrian (s)", unit="s", digits=1,
-             table="pedestrians"),
+             limits=NONNEGATIVE, table="pedestrians"),
     _declare("pedestrian_close_fraction", "fraction of steps within 0.5 m of a pedestrian",
              pedestrian_close_fraction, "near %", "near pedestrian (% of steps)",
              scale=100.0, digits=1, limits=UNIT, table="pedestrians"),
@@ -160,5 +164,5 @@ FIELD_METRICS: tuple[Metric, ...] = (
              table="pedestrians"),
     _declare("decision_ms", "the agent's compute time per decision (ms): its call's wall "
              "time shared among the robots it acted for", decision_time, "ms",
-             "decision time (ms)", unit="ms", digits=3),
+             "decision time (ms)", unit="ms", digits=3, limits=NONNEGATIVE),
 )  # fmt: skip

@@ -3,7 +3,9 @@ over a condition's episodes, its unit, its interval and its titles;
 :func:`navbench.evaluation.metrics.register_metric` adds it, and every output follows from the
 declaration: ``navbench evaluate``'s tables,
 ``episodes.csv`` (the per-episode value), ``summary.csv`` and MLflow
-(``eval/<condition>/<name>``, with ``<name>_low`` / ``<name>_high``), and the report's tables.
+(``eval/<condition>/<name>``, with its bounds ``<name>_low`` / ``<name>_high``; the success
+rate's and the completion time's keep navbench 0.2's names, ``success_low`` / ``success_high``
+and ``time_low_s`` / ``time_high_s``), and the report's tables.
 
 A metric with a per-episode value (``episode``) needs nothing else::
 

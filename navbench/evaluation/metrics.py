@@ -48,9 +48,15 @@ def _success(results: Sequence[EpisodeResult]) -> Columns:
     return {"success_rate": _rate(wins, len(results)), "success_low": low, "success_high": high}
 
 
+def _not_below_zero(bound: float) -> float:
+    """A t interval's lower bound of a quantity that cannot be negative, clipped at 0 (NaN
+    kept)."""
+    return bound if bound != bound else max(bound, 0.0)
+
+
 def _time(results: Sequence[EpisodeResult]) -> Columns:
     mean, low, high = mean_interval([r.time_s for r in results if r.success])
-    return {"mean_time_s": mean, "time_low_s": low, "time_high_s": high}
+    return {"mean_time_s": mean, "time_low_s": _not_below_zero(low), "time_high_s": high}
 
 
 def _path(results: Sequence[EpisodeResult]) -> Columns:
@@ -64,15 +70,21 @@ def _min_clearance(results: Sequence[EpisodeResult]) -> Columns:
 
 
 def _mean_min_clearance(results: Sequence[EpisodeResult]) -> Columns:
-    return aggregate("mean_min_clearance_m", [r.min_clearance_m for r in results], "t")
+    columns = aggregate("mean_min_clearance_m", [r.min_clearance_m for r in results], "t")
+    columns["mean_min_clearance_m_low"] = _not_below_zero(columns["mean_min_clearance_m_low"])
+    return columns
 
 
 def _spl(results: Sequence[EpisodeResult]) -> Columns:
+    """SPL over the solvable episodes whose plan has a length (a start already at the goal
+    has no path to weigh: left out, as the field metrics leave it out), and the fraction of
+    the planned episodes that are solvable."""
     planned = [r for r in results if not math.isnan(r.shortest_path_m)]
     solvable = [r for r in planned if math.isfinite(r.shortest_path_m)]
     scores = [
         (r.shortest_path_m / max(r.path_length_m, r.shortest_path_m)) if r.success else 0.0
         for r in solvable
+        if r.shortest_path_m > 0
     ]
     return {
         "spl": float(np.mean(scores)) if scores else NAN,
@@ -104,7 +116,16 @@ def _percent(name: str) -> Callable[[dict[str, Any]], str]:
 
 
 def _count(name: str) -> Callable[[Sequence[EpisodeResult]], Columns]:
-    return lambda r: {f"{name}_rate": _rate(sum(getattr(e, name) for e in r), len(r))}
+    """The columns of the rate of episodes whose field ``name`` is true: ``<name>_rate`` and
+    its Wilson interval, ``<name>_rate_low`` / ``<name>_rate_high``."""
+
+    def columns(results: Sequence[EpisodeResult]) -> Columns:
+        hits = sum(bool(getattr(e, name)) for e in results)
+        low, high = wilson_interval(hits, len(results))
+        rate = f"{name}_rate"
+        return {rate: _rate(hits, len(results)), f"{rate}_low": low, f"{rate}_high": high}
+
+    return columns
 
 
 #: The outcome metrics, in the order of the summary's first columns (navbench 0.2's).
@@ -128,7 +149,7 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     ),
     Metric(
         "collision_rate",
-        "fraction ending in contact",
+        "fraction ending in contact, with its Wilson interval",
         _count("collision"),
         "coll %",
         _percent("collision_rate"),
@@ -137,7 +158,7 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     ),
     Metric(
         "timeout_rate",
-        "fraction reaching the step limit",
+        "fraction reaching the step limit, with its Wilson interval",
         _count("timeout"),
         "t/o %",
         _percent("timeout_rate"),

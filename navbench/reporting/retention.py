@@ -115,9 +115,12 @@ def drop_difference(
     """A's drop minus B's (pp), mean over ``tasks``, by the given seeds of each, with its 95 %
     interval (seeds drawn once per replicate for every task, each task's scenarios once for
     both rows and both conditions), and each seed's drop; None unless both rows have every
-    task's clean reference on the same scenarios."""
+    task's clean reference on the same scenarios, for every one of the given seeds."""
     if not tasks or not all(has_reference(r, t) for r in (a, b) for t in tasks):
         return None
+    for row, chosen in zip((a, b), seeds, strict=True):
+        if not set(chosen) <= set(row.seeds([reference(t) for t in tasks])):
+            return None  # a seed evaluated under the condition but not clean: it has no drop
     rng = np.random.default_rng(zlib.crc32(f"drop|{a.label}|{b.label}|{tasks}".encode()))
     picks = [seed_draws(len(s), replicates, rng) for s in seeds]
     per_task = []

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from navbench.evaluation.conditions import POOLED, Condition, evaluation_metrics
+from navbench.evaluation.conditions import POOLED, Condition, evaluation_metrics, parse_metric
 from navbench.evaluation.targets import SOURCE_TAG
 from navbench.evaluation.world_label import EVAL_ENV_TAG
 from navbench.redaction import mask_uri
@@ -78,7 +78,8 @@ class ReportRow:
 
 
 #: The statistics pooled over maps, weighted by episodes (per-episode rates and means);
-#: ``mean_time_s`` is weighted by successes. Others (intervals, medians) are not pooled.
+#: ``spl`` (a mean over the solvable episodes) is weighted by solvable episodes and
+#: ``mean_time_s`` by successes. Others (intervals, medians) are not pooled.
 POOLED_BY_EPISODE = ("success_rate", "collision_rate", "timeout_rate", "spl")
 
 
@@ -86,8 +87,8 @@ def pooled_conditions(
     conds: dict[Condition, list[SeedResult]],
 ) -> dict[Condition, list[SeedResult]]:
     """Each condition played on two or more maps, pooled over them (its map :data:`POOLED`):
-    per seed run that played it on every one of those maps, the episodes together (rates and
-    SPL weighted by episodes, the completion time by successes)."""
+    per seed run that played it on every one of those maps, the episodes together (rates
+    weighted by episodes, SPL by solvable episodes, the completion time by successes)."""
     groups: dict[Condition, list[list[SeedResult]]] = {}
     for cond, results in conds.items():
         if cond.map and cond.map != POOLED:
@@ -104,6 +105,14 @@ def pooled_conditions(
     return out
 
 
+def _pooling_weights(key: str, results: list[SeedResult], episodes: np.ndarray) -> np.ndarray:
+    """Each map's weight in the pooled ``key``: its episodes, or for SPL (a mean over the
+    solvable episodes) its solvable episodes where every map logged its solvable rate."""
+    if key == "spl" and all("solvable_rate" in r.stats for r in results):
+        return episodes * np.array([r.stats["solvable_rate"] for r in results])
+    return episodes
+
+
 def _pooled(results: list[SeedResult]) -> SeedResult:
     """One seed run's results on several maps as one (see :func:`pooled_conditions`)."""
     episodes = np.array([r.stats.get("episodes", 0.0) for r in results], dtype=float)
@@ -111,7 +120,9 @@ def _pooled(results: list[SeedResult]) -> SeedResult:
     for key in POOLED_BY_EPISODE:
         if all(key in r.stats for r in results):
             values = np.array([r.stats[key] for r in results])
-            stats[key] = float((values * episodes).sum() / episodes.sum())
+            weights = _pooling_weights(key, results, episodes)
+            if weights.sum() > 0:
+                stats[key] = float((values * weights).sum() / weights.sum())
     wins = episodes * np.array([r.stats.get("success_rate", 0.0) for r in results])
     pairs = zip(wins, results, strict=True)
     timed = [(w, r.stats["mean_time_s"]) for w, r in pairs if "mean_time_s" in r.stats]
@@ -212,7 +223,7 @@ def seed_conditions(tracker: Tracker, run: Any, row: ReportRow) -> dict[Conditio
     records which one was used."""
     merged: dict[Condition, dict[str, float]] = {}
     written: dict[Condition, Condition] = {}  # the condition as logged, of each kept one
-    for cond, stats in sorted(evaluation_metrics(run.data.metrics).items()):
+    for cond, stats in sorted(evaluation_metrics(latest_evaluations(run)).items()):
         same = cond.normalised()
         if same not in merged:
             merged[same], written[same] = stats, cond
@@ -232,6 +243,26 @@ def seed_conditions(tracker: Tracker, run: Any, row: ReportRow) -> dict[Conditio
         if note not in row.notes:
             row.notes.append(note)
     return merged
+
+
+def latest_evaluations(run: Any) -> dict[str, float]:
+    """``run``'s metrics less the statistics a newer evaluation of their condition did not
+    log again: an undefined statistic (NaN: no success to time, no solvable episode) is not
+    logged, so the value of an earlier evaluation would stand beside the newer episode
+    count. An evaluation logs all its condition's statistics at one time stamp, so a
+    statistic stamped before its condition's ``episodes`` is an earlier evaluation's."""
+    metrics = dict(run.data.metrics)
+    if not hasattr(run.data, "to_proto"):  # not MLflow's RunData: values without stamps
+        return metrics
+    stamps = {m.key: m.timestamp for m in run.data.to_proto().metrics}
+    for key in list(metrics):
+        parsed = parse_metric(key)
+        if parsed is None:
+            continue
+        episodes = stamps.get(parsed[0].metric("episodes"))
+        if episodes is not None and stamps.get(key, episodes) < episodes:
+            del metrics[key]
+    return metrics
 
 
 def _logged_at(tracker: Tracker, run: Any, cond: Condition) -> int:

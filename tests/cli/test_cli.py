@@ -223,6 +223,16 @@ def test_spec_validate_refuses_what_train_refuses(tmp_path):
     assert "oracle is a baseline and does not train" in result.output
 
 
+def test_a_null_arena_size_is_one_line_naming_the_field_not_a_traceback():
+    """The schema allows null (the map world's size is its map's); IndoorNav-v0 refuses it."""
+    result = runner.invoke(
+        app, ["spec", "validate", "examples/quick.yaml", "--set", "env.arena_size=null"]
+    )
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith("error: env.arena_size: must be two numbers > 0")
+
+
 def test_a_commands_help_paragraphs_are_reflowed_not_broken_at_the_docstrings_lines():
     """typer's rich help kept a docstring's line breaks after the first paragraph: at 200
     columns the evaluate help broke after "when given"."""

@@ -21,6 +21,8 @@ from navbench.envs import ENV_ID, IndoorNavConfig, IndoorNavEnv
         ({"sensor_noise_std": -0.1}, "sensor_noise_std"),
         ({"max_steps": 0}, "max_steps"),
         ({"arena_size": (60.0, -1.0)}, "arena_size"),
+        ({"arena_size": None}, "arena_size"),  # the map world's leave-it-out is not this one's
+        ({"arena_size": 60.0}, "arena_size"),
         ({"reward": {"success": -5.0}}, "reward.success"),
     ],
 )

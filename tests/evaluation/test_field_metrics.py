@@ -54,9 +54,10 @@ def test_soft_spl_credits_a_failure_with_its_progress():
 
 @pytest.mark.parametrize(
     ("seconds", "expected"),
-    [(25, 10 / 25), (15, 10 / 20), (100, 10 / 80)],  # optimal 20 m / 2 m/s = 10 s
+    [(50, 10 / 50), (25, 10 / 40), (15, 10 / 40), (100, 10 / 80)],  # optimal 20 m / 2 m/s = 10 s
 )
-def test_barn_score_clips_the_time_between_twice_and_eight_times_the_optimal(seconds, expected):
+def test_barn_score_clips_the_time_between_four_and_eight_times_the_optimal(seconds, expected):
+    # as the BARN Challenge's evaluation script: optimal / clip(actual, 4 optimal, 8 optimal)
     t = _trajectory(np.linspace(0, 20, seconds + 1), shortest=20.0)
     assert t.time_s == seconds and fm.barn_score(t) == pytest.approx(expected)
     failed = _trajectory(np.linspace(0, 20, seconds + 1), success=False, shortest=20.0)

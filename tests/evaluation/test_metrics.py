@@ -1,6 +1,7 @@
 """Metrics declared once, and a condition's MLflow key written and read in one module."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -135,3 +136,26 @@ def test_a_metric_name_is_registered_once():
         metrics.register_metric(metrics.Metric("t", "", lambda r: {"t": 0.0, "time_low_s": 0.0}))
     with pytest.raises(ValueError, match="letters, digits and _ only"):
         metrics.register_metric(metrics.Metric("eval/x", "a slash would split the MLflow key"))
+
+
+def test_collision_and_timeout_rates_have_their_wilson_bounds():
+    from navbench.evaluation.stats import wilson_interval
+
+    results = [_episode(False, collision=True)] * 3 + [_episode(False)] + [_episode(True)] * 6
+    row = metrics.summarize(results)
+    assert (row["collision_rate_low"], row["collision_rate_high"]) == wilson_interval(3, 10)
+    assert (row["timeout_rate_low"], row["timeout_rate_high"]) == wilson_interval(1, 10)
+    assert {"collision_rate_low", "timeout_rate_high"} <= set(metrics.logged_columns())
+
+
+def test_a_t_interval_of_a_time_or_clearance_does_not_go_below_zero():
+    # two successes, 1 s and 100 s: the t interval (12.7 on one degree of freedom) spans 0
+    row = metrics.summarize([_episode(True, 1, clearance=0.01), _episode(True, 100, clearance=3)])
+    assert row["time_low_s"] == 0.0 and row["time_high_s"] > 100.0
+    assert row["mean_min_clearance_m_low"] == 0.0
+
+
+def test_spl_leaves_out_an_episode_whose_plan_has_no_length():
+    at_goal = replace(_episode(True), shortest_path_m=0.0, path_length_m=0.0)
+    row = metrics.summarize([at_goal, _episode(True, path=20.0)])
+    assert row["spl"] == pytest.approx(16 / 20) and row["solvable_rate"] == 1.0

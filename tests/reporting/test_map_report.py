@@ -127,6 +127,18 @@ def test_pooling_weights_each_map_by_its_episodes():
     assert set(row.by_condition()) == {depot}
 
 
+def test_pooled_spl_weights_each_map_by_its_solvable_episodes():
+    # SPL is a mean over the solvable episodes: 100 of 100 at 0.8 and 50 of 100 at 0.2 pool
+    # to (100 x 0.8 + 50 x 0.2) / 150, not to the mean of 0.8 and 0.2
+    depot, office = (Condition(0, "none", 0.0, 0.0, m) for m in ("depot", "office"))
+    stats = [{"episodes": 100, "spl": spl, "solvable_rate": s} for spl, s in ((0.8, 1), (0.2, 0.5))]
+    pooled = pooled_conditions(
+        {depot: [SeedResult("r", "0", stats[0])], office: [SeedResult("r", "0", stats[1])]}
+    )
+    (result,) = pooled[depot._replace(map=POOLED)]
+    assert result.stats["spl"] == pytest.approx(90 / 150)
+
+
 def test_outcomes_with_maps_round_trip_and_files_without_the_column_still_load(report, tmp_path):
     from navbench.reporting.outcomes import RowOutcomes
 

@@ -59,3 +59,12 @@ def test_comparisons_under_noise_compare_the_drops_and_the_clean_scope_does_not(
     assert clean.drop_difference is None and clean.drop_tests_agree is None
     assert clean.difference.value == pytest.approx(-10.0)
     assert clean.p_permutation == pytest.approx(2 / 252)  # the two extreme splits of 10 seeds
+
+
+def test_a_seed_evaluated_under_noise_but_not_clean_gives_no_drop_and_no_error():
+    a = _row("a", [800, 810], [700, 712])
+    a.conditions[NOISY]["2"] = _codes(690)  # seed 2: under noise only
+    b = _row("b", [900, 910, 890], [700, 708, 690])
+    noisy = compare(a, b, [NOISY], "sensor noise")
+    assert (noisy.seeds_a, noisy.seeds_b) == (3, 3) and noisy.drop_difference is None
+    assert retention(a, NOISY).seeds == 2  # its retention is of the seeds evaluated in both

@@ -84,3 +84,26 @@ def test_rows_of_one_configuration_keep_the_run_id():
         "td3-train (world -) [bbbbbbbb]",
         "td3-train (world X)",
     ]
+
+
+def test_a_statistic_a_newer_evaluation_left_undefined_is_not_the_older_ones(tmp_path):
+    """Evaluated again, a seed with no success logs no completion time (NaN is not logged):
+    the older evaluation's time must not stand beside the newer success rate (a real store)."""
+    import time
+
+    from navbench.evaluation.conditions import Condition
+    from navbench.reporting.rows import ReportRow, seed_conditions
+    from navbench.tracking import Tracker
+
+    tracker = Tracker(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    run_id = tracker.start_run(tracker.experiment_id("stale"), "seed", {}, {})
+    cond = Condition(150, "none", 0.0, 0.0)
+    first = {"episodes": 10, "success_rate": 0.5, "mean_time_s": 31.0, "other_stat": 1.0}
+    tracker.log_metrics(run_id, [(cond.metric(k), v, 0) for k, v in first.items()])
+    time.sleep(0.01)  # the second evaluation's stamp is later
+    second = {"episodes": 20, "success_rate": 0.0, "other_stat": 2.0}
+    tracker.log_metrics(run_id, [(cond.metric(k), v, 0) for k, v in second.items()])
+    tracker.log_metrics(run_id, [("episode_return", 5.0, 3)])  # a training metric, not an eval's
+    run = tracker.get_run(run_id)
+    stats = seed_conditions(tracker, run, ReportRow("x", "td3", run_id, "train"))
+    assert stats == {cond: second}
