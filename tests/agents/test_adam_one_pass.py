@@ -132,10 +132,10 @@ def test_a_pickled_optimiser_chooses_its_passes_where_it_is_loaded():
 @pytest.mark.exhaustive
 @needs_torchs_roots
 def test_roots_are_torchs_sqrt_for_every_float32():
-    """All 2^32 bit patterns, in chunks of 2^24 (about 30 s)."""
+    """All 2^32 bit patterns, in chunks of 2^24 (about 15 s)."""
     chunk = 1 << 24
     for start in range(0, 1 << 32, chunk):
-        bits = np.arange(start, start + chunk, dtype=np.uint64).astype(np.uint32)
+        bits = np.arange(start, start + chunk, dtype=np.uint32)  # (the last one ends at 2^32 - 1)
         values = torch.from_numpy(bits.view(np.float32))
         got = values.clone()
         one_pass.roots(got.numpy())
