@@ -121,6 +121,8 @@ def test_the_scripts_observation_is_navbench_deploys():
         full = trial % 2 == 0
         start = 0.0 if full else -math.pi / 2 - 0.01
         increment = (2 * math.pi if full else math.pi + 0.05) / count
+        if trial % 4 == 0:  # as a LaserScan holds it (float32): a full circle just under 2 pi
+            increment = float(np.float32(increment))
         ranges = rng.uniform(0.0, 15.0, count)
         ranges[rng.random(count) < 0.1] = rng.choice([np.inf, -np.inf, np.nan])
         goal = tuple(rng.uniform(-80, 80, 2))

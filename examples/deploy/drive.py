@@ -51,11 +51,11 @@ def observation(
     (no return) is the full range; -inf, NaN and readings below ``range_min`` are 0 m (REP
     117)."""
     sensor = layout["sensor_range_m"]
-    if range_max < sensor:
+    if range_max < sensor * (1 - 1e-6):  # LaserScan's fields are float32
         raise ValueError(f"range_max: {range_max} m is below the policy's {sensor} m")
     ranges = np.asarray(ranges, dtype=np.float64)
     offset = np.asarray(layout["ray_angles_rad"]) - angle_min
-    full_circle = len(ranges) * angle_increment >= 2 * math.pi - 1e-9
+    full_circle = len(ranges) * angle_increment >= 2 * math.pi - angle_increment / 2
     if full_circle:
         offset = np.mod(offset, 2 * math.pi)
     beams = np.rint(offset / angle_increment).astype(int)

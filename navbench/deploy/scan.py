@@ -20,6 +20,10 @@ from numpy.typing import NDArray
 
 from navbench.deploy.layout import ObservationLayout
 
+#: Relative slack in comparing a scan's ``range_max`` (float32 in ``sensor_msgs/LaserScan``:
+#: 5.6 arrives as 5.5999999) with the policy's sensor range.
+FLOAT32_TOLERANCE = 1e-6
+
 
 def scan_observation(
     layout: ObservationLayout,
@@ -46,7 +50,7 @@ def scan_observation(
         raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
     if not angle_increment > 0:
         raise ValueError(f"angle_increment: must be > 0 (rad), got {angle_increment}")
-    if range_max < layout.sensor_range_m:
+    if range_max < layout.sensor_range_m * (1 - FLOAT32_TOLERANCE):
         raise ValueError(
             f"range_max: {range_max:g} m is below the policy's sensor range "
             f"{layout.sensor_range_m:g} m; train with env.sensor_range={range_max:g}"
@@ -71,7 +75,8 @@ def _nearest_beams(
     half a beam outside the scan."""
     angles = np.asarray(layout.ray_angles_rad)
     offset = angles - angle_min
-    full_circle = count * angle_increment >= 2.0 * math.pi - 1e-9
+    # LaserScan's fields are float32: 360 beams of 2 pi / 360 add up to just under 2 pi
+    full_circle = count * angle_increment >= 2.0 * math.pi - angle_increment / 2
     if full_circle:  # a 360-degree scanner may start anywhere (0 to 2 pi, say)
         offset = np.mod(offset, 2.0 * math.pi)
     beams = np.rint(offset / angle_increment).astype(np.int64)

@@ -2,6 +2,7 @@
 the robot's frame and its speed, gives the world's own observation; bad scans get one line."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -121,3 +122,22 @@ def test_non_finite_inputs_are_named():
         args = {"range_max": 12.0, "goal_xy": (1.0, 0.0), "speed": 0.0, **kwargs}
         with pytest.raises(ValueError, match=f"^{field}: must be finite"):
             scan_observation(layout, scan, -math.pi / 2, math.pi / 180, **args)
+
+
+def test_a_laserscans_float32_fields_are_taken_as_the_driver_meant_them():
+    """LaserScan holds angle_increment and range_max as float32: TurtleBot3's 360 beams of
+    2 pi / 360 add up to just under 2 pi, and a range_max of 5.6 arrives as 5.5999999."""
+    layout = _layout()
+    increment = float(np.float32(2 * math.pi / 360))
+    angles = increment * np.arange(360)
+    ranges = 1.0 + np.abs(np.sin(angles))
+    obs = scan_observation(layout, ranges, 0.0, increment, 12.0, (1.0, 0.0), 0.0)
+    assert obs[0] == pytest.approx(2.0 / 10.0, abs=1e-3)  # -90 degrees: beam 270, the far end
+    # trained with env.sensor_range=5.6 (a Hokuyo URG-04LX's), scanned at 5.6 in float32
+    urg = replace(layout, sensor_range_m=5.6)
+    range_max = float(np.float32(5.6))
+    assert range_max < 5.6
+    obs = scan_observation(urg, ranges, 0.0, increment, range_max, (1.0, 0.0), 0.0)
+    assert obs[0] == pytest.approx(2.0 / 5.6, abs=1e-3)
+    with pytest.raises(ValueError, match=r"^range_max: 5.59 m is below"):
+        scan_observation(urg, ranges, 0.0, increment, 5.59, (1.0, 0.0), 0.0)

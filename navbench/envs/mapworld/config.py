@@ -45,38 +45,73 @@ def map_path(name: str) -> Path:
 
 
 @functools.lru_cache(maxsize=32)
-def _cached_map(path: str, mtime: float) -> OccupancyMap:
-    del mtime  # part of the key: an edited file is read again
+def _cached_map(path: str, version: tuple[float, ...]) -> OccupancyMap:
+    del version  # part of the key: an edited file is read again
     return load_map(path)
 
 
-def occupancy_of(name: str) -> OccupancyMap:
-    """The loaded map a ``map`` entry names (read once per file version); ``MapError``
-    naming the file and the fix when it cannot be read."""
+def _version(path: Path) -> tuple[float, ...]:
+    """The modification times (s) of a map YAML and of the image it names: editing either
+    (a wall painted into the PGM, say) makes a new version."""
+    import yaml
+
+    stamps = [path.stat().st_mtime]
+    try:
+        image = yaml.safe_load(path.read_text())["image"]
+        stamps.append((path.parent / image).stat().st_mtime)
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        pass  # load_map names what is wrong with the file
+    return tuple(stamps)
+
+
+def _located(name: str) -> tuple[str, tuple[float, ...]]:
+    """The YAML file a ``map`` entry names and its version; ``MapError`` naming the entry
+    and the fix when there is no such file."""
     path = map_path(name)
     try:
-        mtime = path.stat().st_mtime
+        return str(path), _version(path)
     except OSError:
         known = ", ".join(PACKAGED_MAPS)
         raise MapError(
             f"{name}: no such map file; give a map YAML's path or a packaged map ({known})"
         ) from None
-    return _cached_map(str(path), mtime)
 
 
-@functools.lru_cache(maxsize=32)
+def occupancy_of(name: str) -> OccupancyMap:
+    """The loaded map a ``map`` entry names (read once per version of its YAML and image);
+    ``MapError`` naming the file and the fix when it cannot be read."""
+    return _cached_map(*_located(name))
+
+
 def room_of(
     name: str, robot_radius: float, spawn_clearance: float, stations: str | None = None
 ) -> MapRoom:
     """The room (where a robot fits) of the map a ``map`` entry names, with its stations
-    (computed once per map and robot); ``MapError`` naming the file and the fix when there is
-    none."""
-    return map_room(
-        occupancy_of(name),
-        robot_radius,
-        spawn_clearance,
-        None if stations is None else map_path(stations),
-    )
+    (computed once per version of the map's files and of the stations file, and per robot);
+    ``MapError`` naming the file and the fix when there is none."""
+    stations_path = None if stations is None else map_path(stations)
+    stamp = _mtime(stations_path) if stations_path is not None else None
+    return _room(*_located(name), robot_radius, spawn_clearance, stations_path, stamp)
+
+
+def _mtime(path: Path) -> float | None:
+    try:
+        return path.stat().st_mtime
+    except OSError:
+        return None  # map_room names the missing file
+
+
+@functools.lru_cache(maxsize=32)
+def _room(
+    path: str,
+    version: tuple[float, ...],
+    robot_radius: float,
+    spawn_clearance: float,
+    stations: Path | None,
+    stations_version: float | None,
+) -> MapRoom:
+    del stations_version  # part of the key: an edited stations file is read again
+    return map_room(_cached_map(path, version), robot_radius, spawn_clearance, stations)
 
 
 def _delivery_reward() -> RewardConfig:

@@ -25,6 +25,7 @@ Every problem of a map file is one :class:`MapError` line naming the file and th
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,6 +111,12 @@ def _settings(path: Path, data: Any) -> dict[str, Any]:
     if not isinstance(origin, (list, tuple)) or len(origin) != 3:
         raise MapError(f"{path}: origin: expected [x, y, yaw], got {origin!r}")
     out["origin"] = tuple(_number(path, "origin", value) for value in origin)
+    if out["origin"][2] != 0:
+        warnings.warn(
+            f"{path}: origin: a yaw of {out['origin'][2]:g} rad is ignored (as Nav2's costmaps "
+            "ignore it): the grid is laid out unrotated in the map frame",
+            stacklevel=4,
+        )
     negate = data["negate"]
     if negate not in (0, 1) or isinstance(negate, float):
         raise MapError(f"{path}: negate: expected 0 or 1, got {negate!r}")

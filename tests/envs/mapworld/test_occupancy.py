@@ -13,6 +13,8 @@ from navbench.envs.mapworld.occupancy import FREE, OCCUPIED, UNKNOWN, MapError, 
 NAV2 = Path(__file__).resolve().parents[2] / "data" / "nav2-testmap"
 MAPS = Path(__file__).resolve().parents[3] / "navbench" / "data" / "maps"
 EXPECTED = np.loadtxt(NAV2 / "expected_grid.csv", delimiter=",", comments="#", dtype=np.int8)
+#: Nav2's test map has a yaw of 1 rad, which its test (and navbench) lays out unrotated
+pytestmark = pytest.mark.filterwarnings("ignore:.*origin. a yaw of 1 rad is ignored:UserWarning")
 
 
 def _map_file(folder, image, **keys):
@@ -121,3 +123,10 @@ def test_a_missing_key_or_file_is_named(tmp_path):
         load_map(path)
     with pytest.raises(MapError, match="cannot read the map file"):
         load_map(tmp_path / "absent.yaml")
+
+
+def test_a_yaw_in_the_origin_loads_unrotated_and_says_so(tmp_path):
+    Image.fromarray(np.full((4, 6), 254, dtype=np.uint8)).save(tmp_path / "m.png")
+    with pytest.warns(UserWarning, match=r"origin: a yaw of 0.5 rad is ignored"):
+        rotated = load_map(_map_file(tmp_path, "m.png", origin=[1.0, 2.0, 0.5]))
+    assert rotated.grid.shape == (4, 6) and rotated.origin == (1.0, 2.0, 0.5)

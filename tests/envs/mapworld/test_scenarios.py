@@ -80,3 +80,26 @@ def test_stations_make_a_delivery_round_and_one_in_a_wall_is_named(tmp_path):
     (tmp_path / "stations.yaml").write_text(yaml.safe_dump(stops))
     with pytest.raises(MapError, match=r"stations.yaml: station 'lift' at \(1.02, 0\) m is not"):
         map_room(occupancy, 0.2, 0.0, tmp_path / "stations.yaml")
+
+
+def test_a_map_whose_image_is_edited_is_read_again_with_its_room(tmp_path):
+    """Fixing a map is usually painting the PGM (or PNG): the YAML is untouched, and an env
+    built afterwards in the same process must see the new wall."""
+    import os
+
+    from navbench.envs.mapworld.config import occupancy_of, room_of
+
+    free = np.zeros((40, 40), dtype=bool)
+    free[2:-2, 2:-2] = True
+    _map(tmp_path, free)
+    name = str(tmp_path / "m.yaml")
+    before = room_of(name, 0.2, 0.1)
+    assert (occupancy_of(name).grid == 0).sum() == 36 * 36
+    free[:, 20] = False  # a wall down the middle, painted into the image only
+    Image.fromarray(np.where(np.flipud(free), 254, 0).astype(np.uint8)).save(tmp_path / "m.png")
+    stamp = (tmp_path / "m.png").stat().st_mtime + 5
+    os.utime(tmp_path / "m.png", (stamp, stamp))  # (a file system's mtime may be coarse)
+    assert (occupancy_of(name).grid == 0).sum() == 36 * 35
+    after = room_of(name, 0.2, 0.1)
+    assert after is not before and len(after.cells) < len(before.cells)
+    assert room_of(name, 0.2, 0.1) is after  # read once per version
