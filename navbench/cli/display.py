@@ -150,7 +150,10 @@ class TrainDisplay:
 
     def summary(self, outcome: Any) -> None:
         """The closing lines: run id, where things are, what to run next."""
+        from navbench.training.tracked_loop import store_flags
+
         run = outcome.parent_run_id
+        flags = store_flags(outcome.checkpoint, outcome.tracking_uri)
         if outcome.finished:
             self.console.print(
                 f"[green]finished[/] MLflow run [bold]{run}[/]", highlight=False, soft_wrap=True
@@ -159,7 +162,7 @@ class TrainDisplay:
             self.console.print(
                 f"[yellow]stopped[/] (episodes per seed: {', '.join(map(str, outcome.episodes))}); "
                 "checkpoint saved. "
-                f"Continue with: navbench train --resume {run}",
+                f"Continue with: navbench train --resume {run}{flags}",
                 highlight=False,
                 soft_wrap=True,
             )
@@ -169,7 +172,7 @@ class TrainDisplay:
             self.console.print(f"policy: {path}", highlight=False, soft_wrap=True)
         if outcome.finished:
             self.console.print(
-                f"next: navbench evaluate {run}{_runs_flag(outcome.checkpoint)}   (the run's eval: "
+                f"next: navbench evaluate {run}{flags}   (the run's eval: "
                 "section: episodes, obstacle counts, faults, noise; flags override)",
                 highlight=False,
                 soft_wrap=True,
@@ -232,13 +235,6 @@ def evaluation_table(rows: list[dict[str, Any]], kind: str = "outcome") -> Table
         who = [r["algo"], "-" if r["seed"] is None else str(r["seed"]), condition]
         table.add_row(*who, *(m.cell(r) for m in shown))
     return table
-
-
-def _runs_flag(checkpoint: Path) -> str:
-    """`` --runs DIR`` when the store is not the default ``runs/`` (the checkpoint lies in
-    ``DIR/checkpoints/<run id>/``), else ""."""
-    runs = checkpoint.parent.parent.parent
-    return "" if runs == Path("runs") else f" --runs {runs}"
 
 
 def phase_table(totals: dict[str, float], seconds: float) -> Table:

@@ -28,8 +28,8 @@ from typing import Any
 
 from navbench.profiling import phase
 from navbench.redaction import mask_uri
-from navbench.spec import RunSpec
-from navbench.tracking import CHECKPOINTED_TAG, Tracker, TrackingError
+from navbench.spec import DEFAULT_RUNS_DIR, RunSpec
+from navbench.tracking import CHECKPOINTED_TAG, Tracker, TrackingError, default_tracking_uri
 from navbench.training.metric_buffer import MetricBuffer
 from navbench.training.threads import usable_cores
 
@@ -59,6 +59,18 @@ def core_spare() -> bool:
     import torch
 
     return torch.get_num_threads() < usable_cores()
+
+
+def store_flags(checkpoint: Path, tracking_uri: str) -> str:
+    """The options a command needs to find a run's store again (`` --runs DIR`` where the
+    store is not ``runs/``, `` --tracking-uri URI`` with its password masked where it is not
+    the store a command finds by default), from the run's checkpoint path (its store's
+    ``checkpoints/<run id>/``) and tracking URI; "" for the defaults."""
+    runs = checkpoint.parent.parent.parent
+    flags = "" if runs == DEFAULT_RUNS_DIR else f" --runs {runs}"
+    if tracking_uri and tracking_uri != default_tracking_uri(runs):
+        flags += f" --tracking-uri {mask_uri(tracking_uri)}"
+    return flags
 
 
 class TrackingOutageError(TrackingError):
@@ -244,13 +256,13 @@ class TrackedLoop:
         the tracking server is away, write the unsent metrics beside it instead."""
         sent = self.buffer.flush()
         with phase("checkpoint"):
+            if not sent:  # the rows first: killed between the two writes, the older
+                self.buffer.spool(self.unsent)  # checkpoint replays rows already spooled
             self.trainer.save(self.checkpoint)
             if sent:
                 self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
                 self.unsent.unlink(missing_ok=True)
                 self._mark_checkpointed()
-            else:
-                self.buffer.spool(self.unsent)
         self.observer.checkpointed(self.checkpoint)
 
     def _mark_checkpointed(self) -> None:
@@ -271,7 +283,7 @@ class TrackedLoop:
                     f"tracking.max_outage_s: the MLflow server at {mask_uri(self.tracker.uri)} "
                     f"has not answered for {self.buffer.outage_s():.0f} s; training stopped at "
                     f"its checkpoint {self.checkpoint}; when the server is back: navbench train "
-                    f"--resume {self.parent}"
+                    f"--resume {self.parent}{store_flags(self.checkpoint, self.tracker.uri)}"
                 )
             time.sleep(WAIT_S)
         if self.unsent.exists():  # metrics sent: the checkpoint written meanwhile goes too

@@ -90,11 +90,14 @@ def create_study(sweep: SweepSpec, storage_url: str, sampler_seed: int | None = 
 
 def check_budget(sweep: SweepSpec, base: RunSpec, storage_url: str) -> None:
     """Refuse (``SpecError``, one line) to resume a study with another per-trial budget than
-    its trials ran with: budgets would be mixed in one study."""
+    its trials ran with: budgets would be mixed in one study (unless its space or grid varies
+    ``train.episodes``: then each trial's budget is its own)."""
     import optuna
 
     from navbench.spec import SpecError
 
+    if "train.episodes" in {*sweep.space, *(sweep.grid or {})}:
+        return
     _quiet_optuna()
     if storage_url.startswith("sqlite:///") and not Path(storage_url[10:]).exists():
         return  # no store yet: nothing to resume (and nothing is created here)
@@ -232,7 +235,12 @@ def run_sweep(
         before, remaining = remaining, unfinished(optuna_study, sweep, trials)
         stalled = stalled + 1 if remaining >= before else 0
     if STOP.is_set():
-        say("sweep stopped: the same command resumes it from the trials' checkpoints")
+        say(
+            "sweep stopped: the same command resumes it from the grid points' checkpoints"
+            if sweep.grid
+            else "sweep stopped: the same command goes on with new trials (a search samples "
+            "afresh; its stopped trials are not resumed)"
+        )
     optuna_study = create_study(sweep, url)
     close_failed_runs(optuna_study, tracker, experiment_id)
     write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)

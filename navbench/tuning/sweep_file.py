@@ -164,7 +164,8 @@ def load_sweep(
             try:
                 build_spec(apply_overrides(base_data, [(name.split("."), value)]))
             except SpecError as error:
-                raise SpecError([f"sweep.space.{name}: {line}" for line in error.lines]) from None
+                where = "grid" if name in (sweep.grid or {}) else "space"
+                raise SpecError([f"sweep.{where}.{name}: {line}" for line in error.lines]) from None
     return sweep, base
 
 

@@ -103,7 +103,8 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
         )
     run = outcome.parent_run_id
     if not outcome.finished and not pruning.pruned:
-        say(f"trial {trial.number}: stopped at its checkpoint (run again to resume it)")
+        again = "run again to resume it" if sweep.grid else "a search does not resume it"
+        say(f"trial {trial.number}: stopped at its checkpoint ({again})")
         raise TrialStoppedError(f"trial {trial.number} stopped")
     if pruning.pruned:
         tracker.set_tag(run, "navbench.trial_state", "PRUNED")

@@ -135,3 +135,69 @@ def test_a_run_killed_after_a_flush_half_sent_resumes_with_every_row_of_every_ep
         for key in ("episode_return", "episode_length", "success", "env_steps"):
             steps = [m.step for m in tracker.metric_history(seed_run, key)]
             assert sorted(steps) == list(range(1, EPISODES + 1)), key
+
+
+def test_a_run_killed_while_saving_its_checkpoint_in_an_outage_loses_no_episode(
+    tmp_path, monkeypatch
+):
+    """With the server away, a checkpoint is written with the unsent rows beside it; a run
+    killed between the two writes must not leave a newer checkpoint beside older rows (the
+    resume would go on from the checkpoint, and the episodes in between would never be sent)."""
+    from navbench.training.trainer import PopulationTrainer
+
+    monkeypatch.setattr(tracked_loop, "FLUSH_EVERY_S", 3600.0)  # flushes at checkpoints only
+    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)  # in-process
+    send, state = Tracker.log_stamped, {"batches": 0, "down": False, "saves": 0}
+
+    def log_stamped(self, run_id, rows):
+        if state["down"]:
+            raise RuntimeError(f"API request to {self.uri} failed with exception: refused")
+        send(self, run_id, rows)
+        state["batches"] += 1
+
+    save = PopulationTrainer.save
+
+    def save_then_die(self, path):
+        written = save(self, path)
+        state["saves"] += 1
+        state["down"] = True  # away after the first checkpoint's rows landed
+        if state["saves"] == 3:  # the second checkpoint of the outage: killed right after it
+            raise RuntimeError("simulated crash")
+        return written
+
+    monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
+    monkeypatch.setattr(PopulationTrainer, "save", save_then_die)
+    out = tmp_path / "runs"
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        train(_spec(tmp_path, "train.checkpoint_every=10"))
+    state["down"] = False
+    monkeypatch.setattr(PopulationTrainer, "save", save)
+    tracker = Tracker.connect(None, out, create=False)
+    (parent,) = tracker.search_runs(
+        [e.experiment_id for e in tracker.experiments()], "tags.`navbench.kind` = 'train'"
+    )
+    outcome = resume(open_resume(parent.info.run_id, None, out))
+    assert outcome.finished
+    for seed_run in outcome.child_run_ids.values():
+        steps = [m.step for m in tracker.metric_history(seed_run, "episode_return")]
+        assert sorted(steps) == list(range(1, EPISODES + 1))
+
+
+def test_the_printed_resume_command_names_the_store_the_run_is_in(tmp_path, monkeypatch):
+    """``navbench train --resume ID`` alone looks in ./runs (or MLFLOW_TRACKING_URI): the
+    command printed at a stop or an outage must say where the run is when it is elsewhere."""
+    from pathlib import Path
+
+    from navbench.tracking import default_tracking_uri
+    from navbench.training.tracked_loop import store_flags
+
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    here = Path("runs") / "checkpoints" / "abc" / "trainer.pt"
+    assert store_flags(here, default_tracking_uri(Path("runs"))) == ""
+    there = tmp_path / "store" / "checkpoints" / "abc" / "trainer.pt"
+    local = default_tracking_uri(tmp_path / "store")
+    assert store_flags(there, local) == f" --runs {tmp_path / 'store'}"
+    server = "http://bob:secret@host:5000"
+    assert store_flags(here, server) == " --tracking-uri http://bob:***@host:5000"
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", server)  # a plain command finds it
+    assert store_flags(here, server) == ""

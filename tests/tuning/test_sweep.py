@@ -98,6 +98,11 @@ def test_a_bad_search_dimension_is_refused(tmp_path):
         app, ["sweep", str(_files(tmp_path, inverted)), "--out", str(tmp_path / "runs")]
     )
     assert result.exit_code == 2 and "low <= high" in result.output
+    grid = {k: v for k, v in SWEEP.items() if k != "space"} | {"grid": {"algo.actr_lr": [0.1]}}
+    result = runner.invoke(
+        app, ["sweep", str(_files(tmp_path, grid)), "--out", str(tmp_path / "runs")]
+    )
+    assert result.exit_code == 2 and "sweep.grid.algo.actr_lr: " in result.output
 
 
 def test_a_misspelt_sweep_key_gets_the_nearest_key_as_a_spec_key_does(tmp_path):
@@ -267,3 +272,26 @@ def test_a_budget_with_time_to_learn_gets_no_warning():
     assert 1 < exploration_episodes(spec) < 10
     assert budget_warning(spec, 100) is None
     assert "at about episode" in budget_warning(spec, int(exploration_episodes(spec)) + 2)
+
+
+def test_a_study_whose_space_varies_the_episodes_is_resumed_without_a_budget_refusal(tmp_path):
+    """Each trial's budget is its own when the space (or a grid) varies train.episodes: the
+    trials ran with several, and running the study again is not mixing budgets."""
+    import optuna
+
+    from navbench.spec import SpecError
+    from navbench.tuning.sweep import check_budget, load_sweep
+
+    budgets = {"type": "categorical", "choices": [100, 200]}
+    varied = {**SWEEP, "space": {**SWEEP["space"], "train.episodes": budgets}}
+    storage = f"sqlite:///{tmp_path / 'optuna.db'}"
+    study = optuna.create_study(study_name="tiny", storage=storage)
+    for episodes in (100, 200):
+        trial = study.ask()
+        trial.set_user_attr("episodes", episodes)
+        study.tell(trial, 0.5)
+    sweep, base = load_sweep(_files(tmp_path, varied), None, None)
+    check_budget(sweep, base, storage)  # its trials' budgets are the space's
+    fixed, base = load_sweep(_files(tmp_path, SWEEP), None, None)
+    with pytest.raises(SpecError, match="would mix budgets"):
+        check_budget(fixed, base, storage)
