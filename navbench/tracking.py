@@ -64,8 +64,33 @@ def sqlite_path(uri: str) -> Path | None:
     return Path(uri[len(prefix) :]) if uri.startswith(prefix) else None
 
 
+#: The tracking URI schemes MLflow takes ("" is a local folder; a database scheme may name
+#: its driver, ``postgresql+psycopg://``).
+TRACKING_SCHEMES = (
+    "", "file", "http", "https", "sqlite", "postgresql", "mysql", "mssql", "databricks",
+    "databricks-uc", "uc",
+)  # fmt: skip
+
+
+def scheme_problem(uri: str) -> str | None:
+    """What is wrong with ``uri``'s scheme (one line, without the field's name), or None for
+    a scheme MLflow takes."""
+    scheme = uri.split("://", 1)[0].split("+", 1)[0].lower() if "://" in uri else ""
+    if scheme in TRACKING_SCHEMES:
+        return None
+    return (
+        f"{mask_uri(uri)} is not a tracking URI MLflow takes (http(s)://host:port, "
+        "sqlite:///file.db, postgresql://..., a folder); fix it, or leave it unset for the "
+        "local store"
+    )
+
+
 def check_reachable(uri: str, timeout_s: float = 3.0) -> None:
-    """Raise :class:`TrackingError` if an HTTP(S) tracking server does not answer."""
+    """Raise :class:`TrackingError` if ``uri`` is not a tracking URI MLflow takes, or names
+    an HTTP(S) tracking server that does not answer."""
+    problem = scheme_problem(uri)
+    if problem is not None:
+        raise TrackingError(f"tracking.tracking_uri: {problem}")
     if not uri.startswith(("http://", "https://")):
         return
     try:

@@ -6,7 +6,7 @@ import json
 from typing import Any
 
 import yaml
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from navbench.spec.algo import AlgoSection
 from navbench.spec.sections import (
@@ -37,6 +37,20 @@ class RunSpec(Section):
     train: TrainSection = Field(default_factory=TrainSection)
     eval: EvalSection = Field(default_factory=EvalSection)
     tracking: TrackingSection = Field(default_factory=TrackingSection)
+
+    @model_validator(mode="after")
+    def _evaluation_can_run(self) -> RunSpec:
+        """The ``eval:`` conditions must be ones ``navbench evaluate`` can run (probabilities
+        in [0, 1] with a fault to apply them, noise >= 0): said when the spec is read, not by
+        the evaluation after its training (a sweep file's ``evaluate:`` entries are checked
+        as its own)."""
+        from navbench.evaluation.conditions import plan_conditions
+
+        try:
+            plan_conditions(self.eval)
+        except ValueError as error:
+            raise ValueError(f"eval.{error}") from None
+        return self
 
     def to_yaml(self) -> str:
         """The resolved spec as YAML (loadable by :func:`load_spec`), a password in the

@@ -222,7 +222,9 @@ class EvalSection(Section):
     """Defaults of ``navbench evaluate`` (held-out scenarios, the same for every algorithm)."""
 
     episodes: Annotated[int, Field(ge=1, description="episodes per scenario")] = 1000
-    obstacles: Annotated[list[int], Field(min_length=1, description="obstacle counts")] = [
+    obstacles: Annotated[
+        list[Annotated[int, Field(ge=0)]], Field(min_length=1, description="obstacle counts")
+    ] = [
         100,
         150,
         200,
@@ -273,3 +275,13 @@ class TrackingSection(Section):
             "seeds, whatever their names and specs (default: same name and spec apart from seeds)"
         ),
     ] = None
+
+    @field_validator("tracking_uri")
+    @classmethod
+    def _scheme(cls, uri: str | None) -> str | None:
+        from navbench.tracking import scheme_problem
+
+        problem = None if uri is None else scheme_problem(uri)
+        if problem is not None:
+            raise ValueError(problem)
+        return uri

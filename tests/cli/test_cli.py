@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from navbench.cli import app
@@ -231,6 +232,21 @@ def test_a_null_arena_size_is_one_line_naming_the_field_not_a_traceback():
     assert result.exit_code == 2, result.output
     (line,) = result.output.strip().splitlines()
     assert line.startswith("error: env.arena_size: must be two numbers > 0")
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["report", "--experiment", "x"],
+        ["evaluate", "--algo", "reactive", "--env-from", "examples/quick.yaml"],
+        ["train", "examples/quick.yaml"],
+    ],
+)
+def test_a_tracking_uri_mlflow_cannot_take_is_one_line_not_mlflows_traceback(command, tmp_path):
+    result = runner.invoke(app, [*command, "--tracking-uri", "foo://x", "--runs", str(tmp_path)])
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith("error: tracking.tracking_uri: foo://x is not a tracking URI")
 
 
 def test_a_commands_help_paragraphs_are_reflowed_not_broken_at_the_docstrings_lines():

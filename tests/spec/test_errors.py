@@ -104,3 +104,24 @@ def test_a_field_set_aside_is_not_blamed_again_for_its_default():
     assert refused.value.lines == [
         "algo.learning_starts: 5000 exceeds buffer_size 2000; learning could never start (td3)"
     ]
+
+
+@pytest.mark.parametrize(
+    ("evaluation", "line"),
+    [
+        ({"fault_probs": [2.0]}, "eval.fault_probs: probabilities must be in [0, 1], got 2"),
+        ({"fault_probs": [0.3]}, "eval.fault_probs: set fault to delay or runaway with it"),
+        ({"sensor_noise": [-1.0]}, "eval.sensor_noise: must be >= 0, got -1"),
+        ({"obstacles": [10, -5]}, "eval.obstacles.1: Input should be greater than or equal to 0"),
+    ],
+)
+def test_an_eval_section_navbench_evaluate_could_not_run_is_refused_when_read(evaluation, line):
+    """It was accepted, trained on, and refused only by the evaluate after the training."""
+    assert _lines({"eval": evaluation}) == [line]
+
+
+def test_a_tracking_uri_mlflow_cannot_take_is_one_line_and_a_database_driver_is_fine():
+    (line,) = _lines({"tracking": {"tracking_uri": "foo://bob:secret@x"}})
+    assert line.startswith("tracking.tracking_uri: foo://bob:***@x is not a tracking URI")
+    spec = build_spec({"tracking": {"tracking_uri": "postgresql+psycopg://u:p@h/db"}})
+    assert spec.tracking.tracking_uri == "postgresql+psycopg://u:p@h/db"

@@ -270,7 +270,7 @@ def test_a_campaign_gives_a_grid_or_a_space_not_both(tmp_path):
     with pytest.raises(SpecError, match="exactly one of them"):
         load_sweep(_files(tmp_path, both))
     bad = {**CAMPAIGN, "grid": {"algo.name": ["td3", "ppo"]}}
-    with pytest.raises(SpecError, match=r"sweep\.space\.algo\.name"):
+    with pytest.raises(SpecError, match=r"sweep\.grid\.algo\.name"):
         load_sweep(_files(tmp_path, bad))
 
 
