@@ -172,7 +172,7 @@ class TrackedLoop:
                 self.validate(agent, total)
         self.save()
         # a finished run waits for an absent server up to the limit, a stopped one does not
-        self._await_tracking(self.spec.tracking.max_outage_s if finished else 0.0)
+        self._await_tracking(self.spec.tracking.max_outage_s if finished else 0.0, should_stop)
         policies = self.save_policies() if finished else {}
         self.buffer.flush()
         self._set_status("FINISHED" if finished else "KILLED")
@@ -271,18 +271,22 @@ class TrackedLoop:
             self.tracker.set_tag(self.parent, CHECKPOINTED_TAG, "1")
             self.checkpointed = True
 
-    def _await_tracking(self, limit: float | None = None) -> None:
+    def _await_tracking(
+        self, limit: float | None = None, should_stop: Callable[[], bool] | None = None
+    ) -> None:
         """Return once every queued metric is sent and the last checkpoint copied to the run;
         raise :class:`TrackingOutageError` when the server has been away for longer than
-        ``limit`` seconds (default ``tracking.max_outage_s``; the checkpoint and the unsent
-        metrics stay on disk)."""
+        ``limit`` seconds (default ``tracking.max_outage_s``) or ``should_stop`` says so (a
+        Ctrl-C while waiting; the checkpoint and the unsent metrics stay on disk)."""
         limit = self.spec.tracking.max_outage_s if limit is None else limit
         while not self.buffer.flush():
-            if self.buffer.outage_s() > limit:
+            asked = bool(should_stop and should_stop())
+            if asked or self.buffer.outage_s() > limit:
+                why = "stopped while waiting" if asked else "tracking.max_outage_s"
                 raise TrackingOutageError(
-                    f"tracking.max_outage_s: the MLflow server at {mask_uri(self.tracker.uri)} "
-                    f"has not answered for {self.buffer.outage_s():.0f} s; training stopped at "
-                    f"its checkpoint {self.checkpoint}; when the server is back: navbench train "
+                    f"{why}: the MLflow server at {mask_uri(self.tracker.uri)} has not "
+                    f"answered for {self.buffer.outage_s():.0f} s; training stopped at its "
+                    f"checkpoint {self.checkpoint}; when the server is back: navbench train "
                     f"--resume {self.parent}{store_flags(self.checkpoint, self.tracker.uri)}"
                 )
             time.sleep(WAIT_S)

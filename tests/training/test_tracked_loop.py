@@ -201,3 +201,34 @@ def test_the_printed_resume_command_names_the_store_the_run_is_in(tmp_path, monk
     assert store_flags(here, server) == " --tracking-uri http://bob:***@host:5000"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", server)  # a plain command finds it
     assert store_flags(here, server) == ""
+
+
+def test_a_stop_asked_while_a_finished_run_waits_for_the_server_ends_the_wait(
+    tmp_path, monkeypatch
+):
+    """A finished training waits up to tracking.max_outage_s (an hour by default) for an
+    absent server to take its last rows; Ctrl-C then stopped nothing ("stopping after this
+    step") until the hour was over. Asked to stop, it ends the wait with the resume line."""
+    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)  # in-process
+    monkeypatch.setattr(tracked_loop, "WAIT_S", 0.05)
+    send, state = Tracker.log_stamped, {"down": False, "stop": False}
+
+    def log_stamped(self, run_id, rows):
+        if state["down"]:
+            raise RuntimeError(f"API request to {self.uri} failed with exception: refused")
+        send(self, run_id, rows)
+
+    validate = tracked_loop.TrackedLoop.validate
+
+    def validate_then_lose_the_server(self, agent, episode):
+        validate(self, agent, episode)
+        if episode == EPISODES:  # the training is over: the server goes, the user presses ^C
+            state.update(down=True, stop=True)
+
+    monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
+    monkeypatch.setattr(tracked_loop.TrackedLoop, "validate", validate_then_lose_the_server)
+    spec = _spec(tmp_path, "tracking.max_outage_s=30")
+    with pytest.raises(tracked_loop.TrackingOutageError, match=r"^stopped while waiting: ") as e:
+        train(spec, should_stop=lambda: state["stop"])
+    assert "navbench train --resume " in str(e.value)
+    assert list((tmp_path / "runs").glob("**/unsent_metrics.json"))  # the rows are kept
