@@ -72,8 +72,21 @@ def check_trainable(spec: RunSpec) -> None:
     """Raise :class:`SpecError` if ``spec``'s algorithm cannot be trained, its environment
     does not meet navbench's contract (:mod:`navbench.envs.contract`), or its learner does not
     meet the population contract (:mod:`navbench.agents.contract`)."""
-    from navbench.agents import ALGOS
     from navbench.envs.contract import EnvContractError, check_env_contract
+
+    check_learns(spec)
+    try:
+        check_env_contract(spec.env.name, spec.env.params())
+    except EnvContractError as error:
+        raise SpecError([str(error)]) from None
+    check_learner(spec)
+
+
+def check_learns(spec: RunSpec) -> None:
+    """Raise :class:`SpecError` (one line) if ``spec``'s algorithm is a baseline (it trains
+    nothing) or its device is not on this machine: the part of :func:`check_trainable` that
+    takes no time (a sweep checks it for every value of its grid)."""
+    from navbench.agents import ALGOS
     from navbench.spec.algo import evaluate_baseline_hint
 
     if not ALGOS.get(spec.algo.name).learning:
@@ -83,11 +96,6 @@ def check_trainable(spec: RunSpec) -> None:
                 + evaluate_baseline_hint(spec.algo.name)
             ]
         )
-    try:
-        check_env_contract(spec.env.name, spec.env.params())
-    except EnvContractError as error:
-        raise SpecError([str(error)]) from None
-    check_learner(spec)
     check_device(spec.train.device)
 
 

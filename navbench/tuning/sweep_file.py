@@ -158,15 +158,33 @@ def load_sweep(
     base = build_spec(base_data)
     if sweep.prune and sweep.pruner == "hyperband" and not sweep.grid:
         _resolve_rungs(sweep, base)
+    _check_dimensions(sweep, base_data, base)
+    return sweep, base
+
+
+#: The fields that decide whether a spec can train at all (a baseline does not; a GPU must
+#: be there).
+TRAINABILITY = ("algo.name", "train.device")
+
+
+def _check_dimensions(sweep: SweepSpec, base_data: dict[str, Any], base: RunSpec) -> None:
+    """Every value of every search dimension and grid field must make a valid spec over the
+    base, and every trial one that learns, on a device this machine has: refused before any
+    trial, not by each trial in turn. Raises :class:`SpecError`."""
+    from navbench.training.run import check_learns
+
     checks = {name: param.values() for name, param in sweep.space.items()} | sweep.grid
     for name, values in checks.items():
+        where = "grid" if name in (sweep.grid or {}) else "space"
         for value in values:
             try:
-                build_spec(apply_overrides(base_data, [(name.split("."), value)]))
+                spec = build_spec(apply_overrides(base_data, [(name.split("."), value)]))
+                if name in TRAINABILITY:
+                    check_learns(spec)
             except SpecError as error:
-                where = "grid" if name in (sweep.grid or {}) else "space"
                 raise SpecError([f"sweep.{where}.{name}: {line}" for line in error.lines]) from None
-    return sweep, base
+    if not set(checks) & set(TRAINABILITY):
+        check_learns(base)  # one line naming the base's field
 
 
 def _resolve_rungs(sweep: SweepSpec, base: RunSpec) -> None:

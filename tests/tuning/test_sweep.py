@@ -295,3 +295,22 @@ def test_a_study_whose_space_varies_the_episodes_is_resumed_without_a_budget_ref
     fixed, base = load_sweep(_files(tmp_path, SWEEP), None, None)
     with pytest.raises(SpecError, match="would mix budgets"):
         check_budget(fixed, base, storage)
+
+
+def test_a_sweep_whose_trials_could_not_train_is_refused_before_any_trial(tmp_path):
+    """A baseline trains nothing: each trial crashed in turn (a traceback, three passes)."""
+    (tmp_path / "base.yaml").write_text("algo:\n  name: reactive\ntrain:\n  episodes: 10\n")
+    space = {"env.max_steps": {"type": "int", "low": 100, "high": 200}}
+    (tmp_path / "s.yaml").write_text(
+        yaml.safe_dump({"base": "base.yaml", "study": "s", "space": space})
+    )
+    out = tmp_path / "runs"
+    result = runner.invoke(app, ["sweep", str(tmp_path / "s.yaml"), "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith("error: algo.name: reactive is a baseline and does not train")
+    grid = {"base": "base.yaml", "study": "g", "grid": {"algo.name": ["td3", "oracle"]}}
+    (tmp_path / "g.yaml").write_text(yaml.safe_dump(grid))
+    result = runner.invoke(app, ["sweep", str(tmp_path / "g.yaml"), "--out", str(out)])
+    assert result.exit_code == 2 and "sweep.grid.algo.name: algo.name: oracle is a" in result.output
+    assert not out.exists()
