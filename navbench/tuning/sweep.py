@@ -228,12 +228,13 @@ def run_sweep(
     tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
     worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
     remaining, stalled = unfinished(optuna_study, sweep, trials), 0
-    while remaining > 0 and stalled < ROUNDS and not STOP.is_set():  # again for failed work
-        _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
-        if sweep.grid:
-            wait_for_points_elsewhere(optuna_study, sweep, say)
-        before, remaining = remaining, unfinished(optuna_study, sweep, trials)
-        stalled = stalled + 1 if remaining >= before else 0
+    with stop_when_asked():  # between the workers' passes too (a wait for points elsewhere)
+        while remaining > 0 and stalled < ROUNDS and not STOP.is_set():  # again for failures
+            _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
+            if sweep.grid:
+                wait_for_points_elsewhere(optuna_study, sweep, say)
+            before, remaining = remaining, unfinished(optuna_study, sweep, trials)
+            stalled = stalled + 1 if remaining >= before else 0
     if STOP.is_set():
         say(
             "sweep stopped: the same command resumes it from the grid points' checkpoints"

@@ -532,3 +532,34 @@ def _alive(pid: int) -> bool:
     """Whether process ``pid`` still runs (a zombie does not)."""
     status = Path(f"/proc/{pid}/status")
     return status.exists() and "zombie" not in status.read_text().lower()
+
+
+def test_a_ctrl_c_between_passes_stops_the_study_and_leaves_nothing_running(
+    tmp_path, monkeypatch
+):
+    """Ctrl-C while the parent waits for points running elsewhere (hours, on several
+    machines) raised KeyboardInterrupt there: the study's run stayed RUNNING, no trials table."""
+    import os
+    import signal
+
+    from navbench.tuning import sweep as sweep_module
+    from navbench.tuning.stopping import STOP
+
+    wait = sweep_module.wait_for_points_elsewhere
+
+    def interrupted_wait(study, sweep, say):
+        os.kill(os.getpid(), signal.SIGINT)  # the terminal's Ctrl-C, in this process
+        wait(study, sweep, say)
+
+    monkeypatch.setattr(sweep_module, "wait_for_points_elsewhere", interrupted_wait)
+    one_point = {**CAMPAIGN, "evaluate": False, "grid": {"algo.name": ["td3"]}}
+    out = tmp_path / "runs"
+    try:
+        sweep_module.run_sweep(_files(tmp_path, one_point), trials=1, out=out)
+    finally:
+        STOP.clear()  # (the process goes on with other tests)
+    tracker = Tracker.connect(None, out, create=False)
+    experiment = tracker.experiment_by_name("campaign")
+    (study,) = tracker.search_runs([experiment.experiment_id], "tags.`navbench.kind` = 'sweep'")
+    assert study.info.status == "KILLED"
+    assert (out / "sweeps" / "grid" / "trials.csv").exists()
