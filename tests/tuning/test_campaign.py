@@ -534,9 +534,7 @@ def _alive(pid: int) -> bool:
     return status.exists() and "zombie" not in status.read_text().lower()
 
 
-def test_a_ctrl_c_between_passes_stops_the_study_and_leaves_nothing_running(
-    tmp_path, monkeypatch
-):
+def test_a_ctrl_c_between_passes_stops_the_study_and_leaves_nothing_running(tmp_path, monkeypatch):
     """Ctrl-C while the parent waits for points running elsewhere (hours, on several
     machines) raised KeyboardInterrupt there: the study's run stayed RUNNING, no trials table."""
     import os
