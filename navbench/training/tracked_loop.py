@@ -29,7 +29,13 @@ from typing import Any
 from navbench.profiling import phase
 from navbench.redaction import mask_uri
 from navbench.spec import DEFAULT_RUNS_DIR, RunSpec
-from navbench.tracking import CHECKPOINTED_TAG, Tracker, TrackingError, default_tracking_uri
+from navbench.tracking import (
+    CHECKPOINTED_TAG,
+    Tracker,
+    TrackingError,
+    default_tracking_uri,
+    is_unreachable,
+)
 from navbench.training.metric_buffer import MetricBuffer
 from navbench.training.threads import usable_cores
 
@@ -260,9 +266,14 @@ class TrackedLoop:
                 self.buffer.spool(self.unsent)  # checkpoint replays rows already spooled
             self.trainer.save(self.checkpoint)
             if sent:
-                self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
-                self.unsent.unlink(missing_ok=True)
-                self._mark_checkpointed()
+                try:
+                    self.tracker.log_artifact(self.parent, self.checkpoint, "checkpoints")
+                    self.unsent.unlink(missing_ok=True)
+                    self._mark_checkpointed()
+                except Exception as error:
+                    if not is_unreachable(error):
+                        raise
+                    self.buffer.spool(self.unsent)  # gone mid-upload: copied once it is back
         self.observer.checkpointed(self.checkpoint)
 
     def _mark_checkpointed(self) -> None:

@@ -232,3 +232,27 @@ def test_a_stop_asked_while_a_finished_run_waits_for_the_server_ends_the_wait(
         train(spec, should_stop=lambda: state["stop"])
     assert "navbench train --resume " in str(e.value)
     assert list((tmp_path / "runs").glob("**/unsent_metrics.json"))  # the rows are kept
+
+
+def test_a_server_gone_while_a_checkpoint_uploads_costs_the_training_nothing(tmp_path, monkeypatch):
+    """The rows had just been sent when the server went away in the checkpoint's upload:
+    that was a traceback and runs left RUNNING. Now the training goes on and the checkpoint
+    reaches the run once the server answers again."""
+    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)  # in-process
+    upload, state = Tracker.log_artifact, {"failed": 0}
+
+    def log_artifact(self, run_id, path, folder=None):
+        if folder == "checkpoints" and state["failed"] == 0:
+            state["failed"] += 1
+            raise RuntimeError(f"API request to {self.uri} failed with exception: reset")
+        return upload(self, run_id, path, folder)
+
+    monkeypatch.setattr(Tracker, "log_artifact", log_artifact)
+    outcome = train(_spec(tmp_path, "train.checkpoint_every=10"))
+    assert outcome.finished and state["failed"] == 1
+    tracker = Tracker.connect(None, tmp_path / "runs", create=False)
+    names = [a.path for a in tracker.list_artifacts(outcome.parent_run_id, "checkpoints")]
+    assert names == ["checkpoints/trainer.pt"]
+    for seed_run in outcome.child_run_ids.values():
+        steps = [m.step for m in tracker.metric_history(seed_run, "episode_return")]
+        assert sorted(steps) == list(range(1, EPISODES + 1))
