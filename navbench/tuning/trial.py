@@ -8,6 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from navbench.tracking import is_unreachable
 from navbench.tuning.stopping import STOP, TrialStoppedError
 
 
@@ -22,6 +23,8 @@ class TrialPruning:
         self.run_id = ""
         self.rates: dict[int, list[float]] = {}
         self.pruned = False
+        #: ``intermediate_value`` rows a tracking server that was away has not taken yet
+        self.unsent: list[tuple[str, float, int]] = []
 
     def started(self, spec: Any, parent_id: str, episodes_done: list[int]) -> None:
         self.run_id = parent_id
@@ -40,9 +43,24 @@ class TrialPruning:
             mean = sum(rates) / len(rates)
             self.trial.report(mean, step=episode)
             say(f"trial {self.trial.number} episode {episode}: validation success {mean:.2f}")
-            self.tracker.log_metrics(self.run_id, [("intermediate_value", mean, episode)])
+            self.unsent.append(("intermediate_value", mean, episode))
+            self.send()
             if self.trial.should_prune():
                 self.pruned = True
+
+    def send(self) -> None:
+        """Log the intermediate values MLflow does not have yet; a server that is away keeps
+        them for the next validation or the trial's end (the training goes on, as its own
+        metrics do)."""
+        if not self.unsent:
+            return
+        try:
+            self.tracker.log_metrics(self.run_id, self.unsent)
+        except Exception as error:
+            if not is_unreachable(error):
+                raise
+            return
+        self.unsent = []
 
     def should_stop(self) -> bool:
         """Whether the training should stop now: pruned, or the worker asked to stop."""
@@ -102,6 +120,7 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
             extra_tags={"navbench.trial": str(trial.number), "navbench.study": sweep.study},
         )
     run = outcome.parent_run_id
+    pruning.send()  # the training waited for the server: what it missed goes now
     if not outcome.finished and not pruning.pruned:
         again = "run again to resume it" if sweep.grid else "a search does not resume it"
         say(f"trial {trial.number}: stopped at its checkpoint ({again})")

@@ -314,3 +314,27 @@ def test_a_sweep_whose_trials_could_not_train_is_refused_before_any_trial(tmp_pa
     result = runner.invoke(app, ["sweep", str(tmp_path / "g.yaml"), "--out", str(out)])
     assert result.exit_code == 2 and "sweep.grid.algo.name: algo.name: oracle is a" in result.output
     assert not out.exists()
+
+
+def test_a_trials_intermediate_values_outlive_a_tracking_server_away(tmp_path, monkeypatch):
+    """The trial's own ``intermediate_value`` went straight to MLflow: a server away at a
+    validation killed the training. Now it is kept and sent once the server answers."""
+    send, state = Tracker.log_stamped, {"down": True}
+
+    def log_stamped(self, run_id, rows):
+        if state["down"]:
+            raise RuntimeError(f"API request to {self.uri} failed with exception: refused")
+        send(self, run_id, rows)
+
+    tracker = Tracker(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    run_id = tracker.start_run(tracker.experiment_id("trials"), "trial", {}, {})
+    monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
+    trial = _FakeTrial(prune_below=0.0)
+    pruning = TrialPruning(trial, seeds=1, tracker=tracker)
+    pruning.started(None, run_id, [0])
+    pruning.validated(0, 100, 0.5)  # the server is away: the training goes on
+    state["down"] = False
+    pruning.validated(0, 200, 0.75)
+    history = tracker.metric_history(run_id, "intermediate_value")
+    assert sorted((m.step, m.value) for m in history) == [(100, 0.5), (200, 0.75)]
+    assert trial.reported == [(100, 0.5), (200, 0.75)]
