@@ -138,11 +138,29 @@ for _name in RETRIED:
     setattr(ResilientRDBStorage, _name, _retried(getattr(RDBStorage, _name)))
 
 
+def check_storage_url(url: str) -> None:
+    """``ValueError`` (one line naming ``--storage``, the password masked) unless ``url`` is
+    a database URL whose dialect SQLAlchemy can load here."""
+    from sqlalchemy.engine import make_url
+
+    from navbench.redaction import mask_uri
+
+    try:
+        make_url(url).get_dialect()
+    except (sqlalchemy_exc.ArgumentError, sqlalchemy_exc.NoSuchModuleError):
+        raise ValueError(
+            f"--storage: {mask_uri(url)} is not a database URL optuna takes "
+            "(sqlite:///file.db, postgresql://user@host/db, mysql://...); fix it, or leave it "
+            "out for the local store"
+        ) from None
+
+
 def open_storage(url: str, dead_worker_s: int = 120, retry_s: float = RETRY_S) -> Any:
     """The study storage at ``url`` (any optuna RDB URL), with connection checks and retries
     as the module docstring says, and heartbeats: a running trial whose worker has not beaten
     for ``dead_worker_s`` seconds is failed by the next worker that looks. The first
     connection is retried too (a database that is restarting when a worker starts)."""
+    check_storage_url(url)
     engine_kwargs: dict[str, Any] = {}
     if not url.startswith("sqlite"):
         engine_kwargs["pool_pre_ping"] = True

@@ -338,3 +338,24 @@ def test_a_trials_intermediate_values_outlive_a_tracking_server_away(tmp_path, m
     history = tracker.metric_history(run_id, "intermediate_value")
     assert sorted((m.step, m.value) for m in history) == [(100, 0.5), (200, 0.75)]
     assert trial.reported == [(100, 0.5), (200, 0.75)]
+
+
+@pytest.mark.parametrize(
+    ("options", "env", "start"),
+    [
+        (["--storage", "foo://bob:pw@x"], {}, "error: --storage: foo://bob:***@x is not a"),
+        ([], {"MLFLOW_TRACKING_URI": "http://127.0.0.1:9"}, "error: tracking.tracking_uri: "),
+    ],
+)
+def test_a_store_a_sweep_cannot_use_is_one_line_before_anything_is_made(
+    options, env, start, tmp_path
+):
+    """A storage URL SQLAlchemy has no dialect for was its traceback; an unreachable
+    MLFLOW_TRACKING_URI was found only after optuna.db was made."""
+    out = tmp_path / "runs"
+    result = runner.invoke(
+        app, ["sweep", str(_files(tmp_path)), *options, "--out", str(out)], env=env
+    )
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith(start) and not out.exists()
