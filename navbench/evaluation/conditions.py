@@ -248,22 +248,14 @@ def parse_conditions(
     ``"100,150"``, ``"runaway"``, ``"0,0.1"``, ``"0"``); ``ValueError`` naming the input as
     ``names`` calls it (the options by default)."""
     from navbench.spec import parse_float_list, parse_int_list
+    from navbench.spec.conditions import FAULTS, check_condition_values
 
-    if fault not in ("none", "delay", "runaway"):
+    if fault not in FAULTS:
         raise ValueError(f"{names['fault']}: must be none, delay or runaway, got {fault!r}")
     counts = parse_int_list(obstacles, names["obstacles"])
     probs = parse_float_list(fault_probs, names["fault_probs"])
     noises = parse_float_list(sensor_noise, names["sensor_noise"])
-    if any(not 0 <= p <= 1 for p in probs):
-        raise ValueError(
-            f"{names['fault_probs']}: probabilities must be in [0, 1], got {fault_probs}"
-        )
-    if any(p > 0 for p in probs) and fault == "none":
-        raise ValueError(
-            f"{names['fault_probs']}: set {names['fault']} to delay or runaway with it"
-        )
-    if any(s < 0 for s in noises):
-        raise ValueError(f"{names['sensor_noise']}: must be >= 0, got {sensor_noise}")
+    check_condition_values(fault, probs, noises, names)
     return conditions(counts, fault, probs, noises)
 
 

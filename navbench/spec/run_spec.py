@@ -44,12 +44,11 @@ class RunSpec(Section):
         in [0, 1] with a fault to apply them, noise >= 0): said when the spec is read, not by
         the evaluation after its training (a sweep file's ``evaluate:`` entries are checked
         as its own)."""
-        from navbench.evaluation.conditions import plan_conditions
+        from navbench.spec.conditions import check_condition_values
 
-        try:
-            plan_conditions(self.eval)
-        except ValueError as error:
-            raise ValueError(f"eval.{error}") from None
+        names = {name: f"eval.{name}" for name in ("fault", "fault_probs", "sensor_noise")}
+        plan = self.eval
+        check_condition_values(plan.fault, plan.fault_probs, plan.sensor_noise, names)
         return self
 
     def to_yaml(self) -> str:

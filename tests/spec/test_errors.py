@@ -110,7 +110,7 @@ def test_a_field_set_aside_is_not_blamed_again_for_its_default():
     ("evaluation", "line"),
     [
         ({"fault_probs": [2.0]}, "eval.fault_probs: probabilities must be in [0, 1], got 2"),
-        ({"fault_probs": [0.3]}, "eval.fault_probs: set fault to delay or runaway with it"),
+        ({"fault_probs": [0.3]}, "eval.fault_probs: set eval.fault to delay or runaway with it"),
         ({"sensor_noise": [-1.0]}, "eval.sensor_noise: must be >= 0, got -1"),
         ({"obstacles": [10, -5]}, "eval.obstacles.1: Input should be greater than or equal to 0"),
     ],
