@@ -72,11 +72,18 @@ TRACKING_SCHEMES = (
 )  # fmt: skip
 
 
+def _plugin_schemes() -> set[str]:
+    """The schemes installed MLflow plugins add (the ``mlflow.tracking_store`` entry points)."""
+    from importlib.metadata import entry_points
+
+    return {point.name.lower() for point in entry_points(group="mlflow.tracking_store")}
+
+
 def scheme_problem(uri: str) -> str | None:
     """What is wrong with ``uri``'s scheme (one line, without the field's name), or None for
     a scheme MLflow takes."""
     scheme = uri.split("://", 1)[0].split("+", 1)[0].lower() if "://" in uri else ""
-    if scheme in TRACKING_SCHEMES:
+    if scheme in TRACKING_SCHEMES or scheme in _plugin_schemes():
         return None
     return (
         f"{mask_uri(uri)} is not a tracking URI MLflow takes (http(s)://host:port, "

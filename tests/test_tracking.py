@@ -107,3 +107,20 @@ def test_report_sweep_and_evaluation_calls_survive_a_locked_store(tmp_path: Path
     tracker.set_tag(run, "navbench.trial_state", "COMPLETE")
     assert tracker.metric_history(baseline, "eval/obstacles_0/none_0/noise_0/episodes")
     assert {"get_experiment_by_name", "search_runs", "search_experiments"} <= tracker.client.failed
+
+
+def test_a_scheme_an_installed_mlflow_plugin_adds_is_a_tracking_uri(tmp_path, monkeypatch):
+    """MLflow plugins add tracking-store schemes through entry points (azureml://, say): the
+    fixed list of MLflow's own would refuse them."""
+    from navbench.tracking import scheme_problem
+
+    assert scheme_problem("azureml://workspace") is not None
+    info = tmp_path / "mlflow_store_plugin-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: mlflow-store-plugin\nVersion: 0.1\n"
+    )
+    (info / "entry_points.txt").write_text("[mlflow.tracking_store]\nazureml = plugin:Store\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert scheme_problem("azureml://workspace") is None
+    assert scheme_problem("postgresql+psycopg://u@h/db") is None and scheme_problem("runs") is None

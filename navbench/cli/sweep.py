@@ -51,11 +51,13 @@ def sweep(
 ) -> None:
     """Tune a run spec with optuna (TPE; median or Hyperband pruning); re-run to resume."""
     from navbench.tracking import check_reachable, default_tracking_uri
+    from navbench.tuning.storage import check_storage_url
     from navbench.tuning.sweep import check_budget, default_storage, load_sweep, run_sweep
 
     with bad_input():
         loaded, base = load_sweep(sweep_file, study, episodes)
         check_reachable(tracking_uri or default_tracking_uri(out))  # MLFLOW_TRACKING_URI too
+        check_storage_url(storage or default_storage(out))
         check_budget(loaded, base, storage or default_storage(out))
     from navbench.training.budget import budget_warning
     from navbench.tuning.pruning import describe

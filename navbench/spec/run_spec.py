@@ -6,7 +6,7 @@ import json
 from typing import Any
 
 import yaml
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from navbench.spec.algo import AlgoSection
 from navbench.spec.sections import (
@@ -37,19 +37,6 @@ class RunSpec(Section):
     train: TrainSection = Field(default_factory=TrainSection)
     eval: EvalSection = Field(default_factory=EvalSection)
     tracking: TrackingSection = Field(default_factory=TrackingSection)
-
-    @model_validator(mode="after")
-    def _evaluation_can_run(self) -> RunSpec:
-        """The ``eval:`` conditions must be ones ``navbench evaluate`` can run (probabilities
-        in [0, 1] with a fault to apply them, noise >= 0): said when the spec is read, not by
-        the evaluation after its training (a sweep file's ``evaluate:`` entries are checked
-        as its own)."""
-        from navbench.spec.conditions import check_condition_values
-
-        names = {name: f"eval.{name}" for name in ("fault", "fault_probs", "sensor_noise")}
-        plan = self.eval
-        check_condition_values(plan.fault, plan.fault_probs, plan.sensor_noise, names)
-        return self
 
     def to_yaml(self) -> str:
         """The resolved spec as YAML (loadable by :func:`load_spec`), a password in the

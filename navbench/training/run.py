@@ -84,10 +84,20 @@ def check_trainable(spec: RunSpec) -> None:
 
 def check_learns(spec: RunSpec) -> None:
     """Raise :class:`SpecError` (one line) if ``spec``'s algorithm is a baseline (it trains
-    nothing) or its device is not on this machine: the part of :func:`check_trainable` that
-    takes no time (a sweep checks it for every value of its grid)."""
+    nothing), its device is not on this machine, or its ``eval:`` conditions are ones
+    ``navbench evaluate`` could not run (said before the training, not by the evaluation
+    after it; a stored spec is not held to it: an old run still resumes): the part of
+    :func:`check_trainable` that takes no time (a sweep checks it for every grid value)."""
     from navbench.agents import ALGOS
     from navbench.spec.algo import evaluate_baseline_hint
+    from navbench.spec.conditions import check_condition_values
+
+    names = {name: f"eval.{name}" for name in ("fault", "fault_probs", "sensor_noise")}
+    plan = spec.eval
+    try:
+        check_condition_values(plan.fault, plan.fault_probs, plan.sensor_noise, names)
+    except ValueError as error:
+        raise SpecError([str(error)]) from None
 
     if not ALGOS.get(spec.algo.name).learning:
         raise SpecError(

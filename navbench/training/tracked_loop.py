@@ -287,11 +287,13 @@ class TrackedLoop:
     ) -> None:
         """Return once every queued metric is sent and the last checkpoint copied to the run;
         raise :class:`TrackingOutageError` when the server has been away for longer than
-        ``limit`` seconds (default ``tracking.max_outage_s``) or ``should_stop`` says so (a
-        Ctrl-C while waiting; the checkpoint and the unsent metrics stay on disk)."""
+        ``limit`` seconds (default ``tracking.max_outage_s``) or ``should_stop`` turns true
+        while it waits (a Ctrl-C; not a sweep's trial pruned before the wait began; the
+        checkpoint and the unsent metrics stay on disk)."""
         limit = self.spec.tracking.max_outage_s if limit is None else limit
+        before = bool(should_stop and should_stop())
         while not self.buffer.flush():
-            asked = bool(should_stop and should_stop())
+            asked = not before and bool(should_stop and should_stop())
             if asked or self.buffer.outage_s() > limit:
                 why = "stopped while waiting" if asked else "tracking.max_outage_s"
                 raise TrackingOutageError(

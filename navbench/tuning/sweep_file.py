@@ -179,10 +179,16 @@ def _check_dimensions(sweep: SweepSpec, base_data: dict[str, Any], base: RunSpec
         for value in values:
             try:
                 spec = build_spec(apply_overrides(base_data, [(name.split("."), value)]))
-                if name in TRAINABILITY:
-                    check_learns(spec)
             except SpecError as error:
                 raise SpecError([f"sweep.{where}.{name}: {line}" for line in error.lines]) from None
+            if name in TRAINABILITY:
+                try:
+                    check_learns(spec)
+                except SpecError as error:  # the grid's value, or the base's own field
+                    raise SpecError(
+                        [f"sweep.{where}.{name}: {line}" if line.startswith(f"{name}:") else line
+                         for line in error.lines]
+                    ) from None  # fmt: skip
     if not set(checks) & set(TRAINABILITY):
         check_learns(base)  # one line naming the base's field
 

@@ -52,7 +52,7 @@ class TrialPruning:
         """Log the intermediate values MLflow does not have yet; a server that is away keeps
         them for the next validation or the trial's end (the training goes on, as its own
         metrics do)."""
-        if not self.unsent:
+        if not self.unsent or not self.tracker.answers():  # (the client's retries take minutes)
             return
         try:
             self.tracker.log_metrics(self.run_id, self.unsent)

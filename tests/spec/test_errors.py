@@ -115,9 +115,21 @@ def test_a_field_set_aside_is_not_blamed_again_for_its_default():
         ({"obstacles": [10, -5]}, "eval.obstacles.1: Input should be greater than or equal to 0"),
     ],
 )
-def test_an_eval_section_navbench_evaluate_could_not_run_is_refused_when_read(evaluation, line):
-    """It was accepted, trained on, and refused only by the evaluate after the training."""
-    assert _lines({"eval": evaluation}) == [line]
+def test_an_eval_section_navbench_evaluate_could_not_run_is_refused_before_training(
+    evaluation, line
+):
+    """It was accepted, trained on, and refused only by the evaluate after the training. The
+    check is train's and spec validate's (check_learns), not the spec's own: a run stored
+    with such a section still resumes."""
+    from navbench.training.run import check_learns
+
+    if "obstacles" in evaluation:  # a count below 0 is the field's own bound
+        assert _lines({"eval": evaluation}) == [line]
+        return
+    stored = build_spec({"eval": evaluation})
+    with pytest.raises(SpecError) as caught:
+        check_learns(stored)
+    assert caught.value.lines == [line]
 
 
 def test_a_tracking_uri_mlflow_cannot_take_is_one_line_and_a_database_driver_is_fine():

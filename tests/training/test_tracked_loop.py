@@ -211,25 +211,30 @@ def test_a_stop_asked_while_a_finished_run_waits_for_the_server_ends_the_wait(
     step") until the hour was over. Asked to stop, it ends the wait with the resume line."""
     monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)  # in-process
     monkeypatch.setattr(tracked_loop, "WAIT_S", 0.05)
-    send, state = Tracker.log_stamped, {"down": False, "stop": False}
+    send, state = Tracker.log_stamped, {"down": False, "asked": 0}
 
     def log_stamped(self, run_id, rows):
         if state["down"]:
             raise RuntimeError(f"API request to {self.uri} failed with exception: refused")
         send(self, run_id, rows)
 
-    validate = tracked_loop.TrackedLoop.validate
+    save = tracked_loop.TrackedLoop.save
 
-    def validate_then_lose_the_server(self, agent, episode):
-        validate(self, agent, episode)
-        if episode == EPISODES:  # the training is over: the server goes, the user presses ^C
-            state.update(down=True, stop=True)
+    def lose_the_server_then_save(self):
+        if min(self.trainer.progress.episodes) >= EPISODES:  # the training is over
+            state["down"] = True
+        save(self)
+
+    def should_stop():  # ^C once the wait has begun (a stop asked before it is a pruned trial's)
+        if state["down"]:
+            state["asked"] += 1
+        return state["asked"] > 1
 
     monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
-    monkeypatch.setattr(tracked_loop.TrackedLoop, "validate", validate_then_lose_the_server)
-    spec = _spec(tmp_path, "tracking.max_outage_s=30")
+    monkeypatch.setattr(tracked_loop.TrackedLoop, "save", lose_the_server_then_save)
+    spec = _spec(tmp_path, "tracking.max_outage_s=30", f"train.checkpoint_every={EPISODES}")
     with pytest.raises(tracked_loop.TrackingOutageError, match=r"^stopped while waiting: ") as e:
-        train(spec, should_stop=lambda: state["stop"])
+        train(spec, should_stop=should_stop)
     assert "navbench train --resume " in str(e.value)
     assert list((tmp_path / "runs").glob("**/unsent_metrics.json"))  # the rows are kept
 
@@ -256,3 +261,33 @@ def test_a_server_gone_while_a_checkpoint_uploads_costs_the_training_nothing(tmp
     for seed_run in outcome.child_run_ids.values():
         steps = [m.step for m in tracker.metric_history(seed_run, "episode_return")]
         assert sorted(steps) == list(range(1, EPISODES + 1))
+
+
+def test_a_stop_already_asked_when_the_wait_begins_still_waits_for_the_server(
+    tmp_path, monkeypatch
+):
+    """A sweep's trial pruned at its last validation says "stop" from then on: that must not
+    cut the finished run's wait for a server that is away for a moment."""
+    monkeypatch.setattr(tracked_loop, "usable_cores", lambda: 1)  # in-process
+    monkeypatch.setattr(tracked_loop, "WAIT_S", 0.05)
+    send, state = Tracker.log_stamped, {"down": False, "refused": 0}
+
+    def log_stamped(self, run_id, rows):
+        if state["down"]:
+            state["refused"] += 1
+            state["down"] = state["refused"] < 3  # back after three refusals
+            raise RuntimeError(f"API request to {self.uri} failed with exception: refused")
+        send(self, run_id, rows)
+
+    save = tracked_loop.TrackedLoop.save
+
+    def lose_the_server_then_save(self):
+        if min(self.trainer.progress.episodes) >= EPISODES:  # the training is over
+            state.update(down=True, pruned=True)
+        save(self)
+
+    monkeypatch.setattr(Tracker, "log_stamped", log_stamped)
+    monkeypatch.setattr(tracked_loop.TrackedLoop, "save", lose_the_server_then_save)
+    spec = _spec(tmp_path, "tracking.max_outage_s=30", f"train.checkpoint_every={EPISODES}")
+    outcome = train(spec, should_stop=lambda: state.get("pruned", False))
+    assert outcome.finished and state["refused"] == 3

@@ -144,6 +144,9 @@ class _FakeTracker:
     def log_metrics(self, run_id, rows):
         self.rows.extend(rows)
 
+    def answers(self):
+        return True
+
 
 def test_pruning_reports_the_mean_over_seeds_once_all_seeds_validated():
     trial = _FakeTrial(prune_below=0.5)
@@ -359,3 +362,30 @@ def test_a_store_a_sweep_cannot_use_is_one_line_before_anything_is_made(
     assert result.exit_code == 2, result.output
     (line,) = result.output.strip().splitlines()
     assert line.startswith(start) and not out.exists()
+
+
+def test_a_bad_storage_is_one_line_when_the_space_varies_the_episodes_too(tmp_path):
+    """The budget check (which opened the storage) is skipped for such a study: the storage
+    URL is checked on its own."""
+    budgets = {"type": "categorical", "choices": [10, 20]}
+    varied = {**SWEEP, "space": {**SWEEP["space"], "train.episodes": budgets}}
+    out = tmp_path / "runs"
+    result = runner.invoke(
+        app, ["sweep", str(_files(tmp_path, varied)), "--storage", "foo://x", "--out", str(out)]
+    )
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith("error: --storage: foo://x is not a database URL")
+
+
+def test_a_bases_own_field_is_not_blamed_on_the_grid(tmp_path):
+    from navbench.spec import SpecError
+    from navbench.tuning.sweep import load_sweep
+
+    (tmp_path / "base.yaml").write_text("train:\n  episodes: 10\n  device: cuda:7\n")
+    grid = {"base": "base.yaml", "study": "g", "grid": {"algo.name": ["td3", "sac"]}}
+    (tmp_path / "g.yaml").write_text(yaml.safe_dump(grid))
+    with pytest.raises(SpecError) as caught:
+        load_sweep(tmp_path / "g.yaml")
+    (line,) = caught.value.lines
+    assert line.startswith("train.device: cuda:7 ")
