@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from navbench.evaluation.conditions import POOLED, Condition, evaluation_metrics, parse_metric
+from navbench.evaluation.conditions import POOLED, Condition, evaluation_metrics
 from navbench.evaluation.targets import SOURCE_TAG
 from navbench.evaluation.world_label import EVAL_ENV_TAG
 from navbench.redaction import mask_uri
@@ -223,7 +223,7 @@ def seed_conditions(tracker: Tracker, run: Any, row: ReportRow) -> dict[Conditio
     records which one was used."""
     merged: dict[Condition, dict[str, float]] = {}
     written: dict[Condition, Condition] = {}  # the condition as logged, of each kept one
-    for cond, stats in sorted(evaluation_metrics(latest_evaluations(run)).items()):
+    for cond, stats in sorted(latest_evaluations(run).items()):
         same = cond.normalised()
         if same not in merged:
             merged[same], written[same] = stats, cond
@@ -245,24 +245,23 @@ def seed_conditions(tracker: Tracker, run: Any, row: ReportRow) -> dict[Conditio
     return merged
 
 
-def latest_evaluations(run: Any) -> dict[str, float]:
-    """``run``'s metrics less the statistics a newer evaluation of their condition did not
-    log again: an undefined statistic (NaN: no success to time, no solvable episode) is not
-    logged, so the value of an earlier evaluation would stand beside the newer episode
-    count. An evaluation logs all its condition's statistics at one time stamp, so a
-    statistic stamped before its condition's ``episodes`` is an earlier evaluation's."""
-    metrics = dict(run.data.metrics)
+def latest_evaluations(run: Any) -> dict[Condition, dict[str, float]]:
+    """``run``'s evaluation statistics by condition (:func:`evaluation_metrics`) less those
+    a newer evaluation of their condition did not log again: an undefined statistic (NaN:
+    no success to time, no solvable episode) is not logged, so the value of an earlier
+    evaluation would stand beside the newer episode count. An evaluation logs all its
+    condition's statistics at one time stamp, so a statistic stamped before its condition's
+    ``episodes`` is an earlier evaluation's."""
+    per_condition = evaluation_metrics(run.data.metrics)
     if not hasattr(run.data, "to_proto"):  # not MLflow's RunData: values without stamps
-        return metrics
+        return per_condition
     stamps = {m.key: m.timestamp for m in run.data.to_proto().metrics}
-    for key in list(metrics):
-        parsed = parse_metric(key)
-        if parsed is None:
-            continue
-        episodes = stamps.get(parsed[0].metric("episodes"))
-        if episodes is not None and stamps.get(key, episodes) < episodes:
-            del metrics[key]
-    return metrics
+    for cond, stats in per_condition.items():
+        episodes = stamps.get(cond.metric("episodes"))
+        if episodes is not None:
+            for name in [n for n in stats if stamps.get(cond.metric(n), episodes) < episodes]:
+                del stats[name]
+    return per_condition
 
 
 def _logged_at(tracker: Tracker, run: Any, cond: Condition) -> int:
