@@ -8,7 +8,7 @@ from typing import Annotated, Any
 import typer
 
 from navbench.cli.app import OLD_OUT as OLD
-from navbench.cli.app import app, bad_input, console, fail
+from navbench.cli.app import app, bad_input, console, errors, fail
 
 
 def _print_study(result: Any, out: Path, storage: str) -> None:
@@ -28,6 +28,16 @@ def _print_study(result: Any, out: Path, storage: str) -> None:
     if tie:
         console.print(f"[yellow]{tie}[/]", highlight=False)
     console.print(f"dashboard: optuna-dashboard {mask_uri(storage)}")
+
+
+def _say_waiting(error: BaseException) -> None:
+    from navbench.tuning.storage import RETRY_S, first_line
+
+    errors.print(
+        f"[yellow]waiting:[/] the study database does not answer ({first_line(error)}); "
+        f"trying again for up to {RETRY_S:.0f} s (Ctrl-C stops)",
+        highlight=False,
+    )
 
 
 @app.command()
@@ -51,13 +61,14 @@ def sweep(
 ) -> None:
     """Tune a run spec with optuna (TPE; median or Hyperband pruning); re-run to resume."""
     from navbench.tracking import check_reachable, default_tracking_uri
-    from navbench.tuning.storage import check_storage_url
+    from navbench.tuning.storage import check_storage
     from navbench.tuning.sweep import check_budget, default_storage, load_sweep, run_sweep
 
     with bad_input():
         loaded, base = load_sweep(sweep_file, study, episodes)
         check_reachable(tracking_uri or default_tracking_uri(out))  # MLFLOW_TRACKING_URI too
-        check_storage_url(storage or default_storage(out))
+        if storage is not None:  # the default (under --runs) is made by the sweep
+            check_storage(storage, _say_waiting)
         check_budget(loaded, base, storage or default_storage(out))
     from navbench.training.budget import budget_warning
     from navbench.tuning.pruning import describe

@@ -16,10 +16,16 @@ from __future__ import annotations
 import functools
 import threading
 import time
+import warnings
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any, TypeVar
 
-from optuna.exceptions import UpdateFinishedTrialError
+from optuna.exceptions import (
+    ExperimentalWarning,
+    StorageInternalError,
+    UpdateFinishedTrialError,
+)
 from optuna.storages import RDBStorage
 from optuna.trial import TrialState
 from sqlalchemy import exc as sqlalchemy_exc
@@ -66,10 +72,15 @@ def is_disconnect(error: BaseException) -> bool:
 _local = threading.local()
 
 
-def with_retries(call: Callable[[], T], retry_s: float = RETRY_S) -> T:
+def with_retries(
+    call: Callable[[], T],
+    retry_s: float = RETRY_S,
+    on_wait: Callable[[BaseException], None] | None = None,
+) -> T:
     """``call()``, called again while it fails with a lost connection (:func:`is_disconnect`),
-    pausing 0.5 s, 1 s, 2 s ... up to 10 s between tries, for at most ``retry_s`` seconds.
-    Only the outermost of nested retried calls retries. Returns what ``call`` returns."""
+    pausing 0.5 s, 1 s, 2 s ... up to 10 s between tries, for at most ``retry_s`` seconds;
+    ``on_wait`` is given the first such error before the first pause. Only the outermost of
+    nested retried calls retries. Returns what ``call`` returns."""
     if getattr(_local, "retrying", False):
         return call()
     _local.retrying = True
@@ -81,6 +92,8 @@ def with_retries(call: Callable[[], T], retry_s: float = RETRY_S) -> T:
             except Exception as error:
                 if not is_disconnect(error) or time.monotonic() + pause > deadline:
                     raise
+                if on_wait is not None and pause == 0.5:
+                    on_wait(error)
             time.sleep(pause)
             pause = min(pause * 2, 10.0)
     finally:
@@ -155,11 +168,67 @@ def check_storage_url(url: str) -> None:
         ) from None
 
 
-def open_storage(url: str, dead_worker_s: int = 120, retry_s: float = RETRY_S) -> Any:
+def first_line(error: BaseException) -> str:
+    """The first line of the database driver's own message in ``error`` (SQLAlchemy wraps it
+    as ``orig``), for a one-line error."""
+    seen: BaseException = error
+    while not isinstance(seen, sqlalchemy_exc.DBAPIError) and (seen.__cause__ or seen.__context__):
+        seen = seen.__cause__ or seen.__context__  # type: ignore[assignment]
+    text = str(getattr(seen, "orig", None) or seen).strip()
+    return text.splitlines()[0] if text else type(seen).__name__
+
+
+def check_storage(
+    url: str,
+    on_wait: Callable[[BaseException], None] | None = None,
+    retry_s: float | None = None,
+) -> None:
+    """``ValueError`` (one line naming ``--storage``, the password masked) unless ``url`` is
+    a database URL optuna takes (:func:`check_storage_url`) that can be used: a SQLite
+    file's folder exists (nothing is created); a server's database is connected to, retried
+    while it refuses for ``retry_s`` seconds (:data:`RETRY_S` by default) with ``on_wait``
+    told why before the first pause, and its tables made as :func:`open_storage` makes them."""
+    from sqlalchemy.engine import make_url
+
+    from navbench.redaction import mask_uri
+
+    check_storage_url(url)
+    parsed, shown = make_url(url), mask_uri(url)
+    if parsed.get_backend_name() == "sqlite":
+        folder = Path(parsed.database or ":memory:").parent
+        if parsed.database not in (None, "", ":memory:") and not folder.is_dir():
+            raise ValueError(
+                f"--storage: {shown}: folder {folder} does not exist; create it, or give a "
+                "file in a folder that does"
+            )
+        return
+    wait_s = RETRY_S if retry_s is None else retry_s
+    try:
+        storage = open_storage(url, retry_s=wait_s, on_wait=on_wait)
+    except (sqlalchemy_exc.SQLAlchemyError, StorageInternalError) as error:
+        why = first_line(error)
+        if is_disconnect(error):
+            raise ValueError(
+                f"--storage: {shown} did not answer for {wait_s:.0f} s ({why}); start the "
+                "database, or fix the host and port"
+            ) from None
+        raise ValueError(
+            f"--storage: {shown}: {why}; fix the URL's user, password or database name"
+        ) from None
+    storage.engine.dispose()
+
+
+def open_storage(
+    url: str,
+    dead_worker_s: int = 120,
+    retry_s: float = RETRY_S,
+    on_wait: Callable[[BaseException], None] | None = None,
+) -> Any:
     """The study storage at ``url`` (any optuna RDB URL), with connection checks and retries
     as the module docstring says, and heartbeats: a running trial whose worker has not beaten
     for ``dead_worker_s`` seconds is failed by the next worker that looks. The first
-    connection is retried too (a database that is restarting when a worker starts)."""
+    connection is retried too (a database that is restarting when a worker starts; ``on_wait``
+    is told why before the first pause)."""
     check_storage_url(url)
     engine_kwargs: dict[str, Any] = {}
     if not url.startswith("sqlite"):
@@ -168,13 +237,15 @@ def open_storage(url: str, dead_worker_s: int = 120, retry_s: float = RETRY_S) -
             engine_kwargs["connect_args"] = {"connect_timeout": CONNECT_TIMEOUT_S}
 
     def connect() -> Any:
-        return ResilientRDBStorage(
-            url,
-            engine_kwargs=engine_kwargs,
-            heartbeat_interval=min(HEARTBEAT_S, max(1, dead_worker_s // 4)),
-            grace_period=dead_worker_s,
-        )
+        with warnings.catch_warnings():  # heartbeats are "experimental" in optuna's words
+            warnings.simplefilter("ignore", ExperimentalWarning)
+            return ResilientRDBStorage(
+                url,
+                engine_kwargs=engine_kwargs,
+                heartbeat_interval=min(HEARTBEAT_S, max(1, dead_worker_s // 4)),
+                grace_period=dead_worker_s,
+            )
 
-    storage = with_retries(connect, retry_s)
+    storage = with_retries(connect, retry_s, on_wait)
     storage.retry_s = retry_s
     return storage

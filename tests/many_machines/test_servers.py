@@ -40,6 +40,23 @@ def test_train_evaluate_and_report_through_the_tracking_server(servers, tmp_path
     assert run.info.status == "FINISHED" and run.data.params["train.episodes"] == "6"
 
 
+def test_a_sweep_on_a_database_the_server_lacks_is_one_line(servers, tmp_path):
+    """The server answers, but the URL names no database of it: optuna's traceback before."""
+    spec = tiny_spec(episodes=6, validate_every=3, validation_episodes=3, experiment="x")
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(spec))
+    tau = {"type": "categorical", "choices": [0.001, 0.01]}
+    sweep = {"base": "tiny.yaml", "study": "s", "space": {"algo.tau": tau}}
+    (tmp_path / "sweep.yaml").write_text(yaml.safe_dump(sweep))
+    url = f"{servers.postgres}/no_such_database"
+    out = tmp_path / "runs"
+    args = ["sweep", tmp_path / "sweep.yaml", "--storage", url, "--runs", out]
+    result = runner.invoke(app, [str(a) for a in args])
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith("error: --storage: postgresql") and "no_such_database" in line
+    assert "does not exist" in line and not out.exists()
+
+
 def test_a_campaign_of_two_workers_on_postgres(servers, tmp_path):
     create_database(servers.postgres, "campaign")
     base = tiny_spec(episodes=6, validate_every=3, validation_episodes=3, experiment="campaign")

@@ -348,13 +348,20 @@ def test_a_trials_intermediate_values_outlive_a_tracking_server_away(tmp_path, m
     [
         (["--storage", "foo://bob:pw@x"], {}, "error: --storage: foo://bob:***@x is not a"),
         ([], {"MLFLOW_TRACKING_URI": "http://127.0.0.1:9"}, "error: tracking.tracking_uri: "),
+        (
+            ["--storage", "sqlite:////no-such-navbench-folder/optuna.db"],
+            {},
+            "error: --storage: sqlite:////no-such-navbench-folder/optuna.db: folder "
+            "/no-such-navbench-folder does not exist",
+        ),
     ],
 )
 def test_a_store_a_sweep_cannot_use_is_one_line_before_anything_is_made(
     options, env, start, tmp_path
 ):
-    """A storage URL SQLAlchemy has no dialect for was its traceback; an unreachable
-    MLFLOW_TRACKING_URI was found only after optuna.db was made."""
+    """A storage URL SQLAlchemy has no dialect for was its traceback, and so was a SQLite
+    file in a folder that does not exist; an unreachable MLFLOW_TRACKING_URI was found only
+    after optuna.db was made."""
     out = tmp_path / "runs"
     result = runner.invoke(
         app, ["sweep", str(_files(tmp_path)), *options, "--out", str(out)], env=env
@@ -376,6 +383,23 @@ def test_a_bad_storage_is_one_line_when_the_space_varies_the_episodes_too(tmp_pa
     assert result.exit_code == 2, result.output
     (line,) = result.output.strip().splitlines()
     assert line.startswith("error: --storage: foo://x is not a database URL")
+
+
+def test_a_database_that_never_answers_is_waited_for_then_one_line(tmp_path, monkeypatch):
+    """A PostgreSQL that refuses (nothing listens on the port) was retried in silence for ten
+    minutes, then a traceback: now the wait is said, and its end is one line."""
+    from navbench.tuning import storage
+
+    monkeypatch.setattr(storage, "RETRY_S", 2.0)
+    out = tmp_path / "runs"
+    url = "postgresql://bob:pw@127.0.0.1:9/optuna"
+    args = ["sweep", str(_files(tmp_path)), "--storage", url, "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2, result.output
+    waiting, line = result.output.strip().splitlines()
+    assert waiting.startswith("waiting: the study database does not answer (") and "2 s" in waiting
+    assert line.startswith("error: --storage: postgresql://bob:***@127.0.0.1:9/optuna did not ")
+    assert "refused" in line and not out.exists()
 
 
 def test_a_bases_own_field_is_not_blamed_on_the_grid(tmp_path):
