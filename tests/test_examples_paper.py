@@ -141,3 +141,16 @@ def test_a_new_evaluation_of_a_committed_policy_shows_the_new_metrics(tmp_path):
     summary = pd.read_csv(out / "summary.csv").iloc[0]
     assert 0.0 < summary["soft_spl"] <= 1.0 and 0.0 < summary["barn_score"] <= 0.25
     assert 0.0 < summary["path_efficiency"] <= 1.0 and summary["speed_jerk_mps3"] >= 0.0
+
+
+def test_the_holm_corrected_family_follows_from_the_committed_comparisons(tmp_path):
+    """``power/holm.md`` is what ``python examples/paper/holm.py`` makes of the committed
+    comparisons: the docs' corrected p-values can be checked, and a regenerated report that
+    changes them shows here."""
+    import runpy
+
+    script = runpy.run_path(str(PAPER / "holm.py"))
+    tests = script["family"]()
+    assert set(tests.test) == {"difference", "drop difference"}
+    assert not tests.a.str.contains("preset").any() and (tests.scope != "clean").any()
+    assert (POWER / "holm.md").read_text() == script["holm_markdown"]()

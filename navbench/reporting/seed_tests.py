@@ -66,3 +66,17 @@ def agree_about_zero(bootstrap: Estimate, welch: Estimate | None, p: float | Non
     if welch is None or p is None:
         return None
     return bootstrap.excludes_zero == welch.excludes_zero == (p < ALPHA)
+
+
+def holm_adjusted(p_values: np.ndarray) -> np.ndarray:
+    """Holm's step-down adjustment of ``p_values`` (one family of tests; NaN for a test not
+    made, left out of the family's size): the i-th smallest of m p-values becomes the
+    largest of ``min(1, (m - j + 1) p_(j))`` over j <= i. A test is told from zero at level
+    alpha, the family's error rate held at alpha, when its adjusted p is below alpha."""
+    p = np.asarray(p_values, dtype=float)
+    adjusted = np.full(p.shape, np.nan)
+    made = np.flatnonzero(~np.isnan(p))
+    order = made[np.argsort(p[made], kind="stable")]
+    scaled = (len(order) - np.arange(len(order))) * p[order]
+    adjusted[order] = np.minimum(1.0, np.maximum.accumulate(scaled))
+    return adjusted

@@ -5,7 +5,12 @@ import pytest
 from scipy import stats
 
 from navbench.reporting.bootstrap import Estimate
-from navbench.reporting.seed_tests import agree_about_zero, permutation_p, welch_interval
+from navbench.reporting.seed_tests import (
+    agree_about_zero,
+    holm_adjusted,
+    permutation_p,
+    welch_interval,
+)
 
 
 def test_welch_interval_is_the_textbook_one():
@@ -50,3 +55,18 @@ def test_the_tests_agree_only_when_all_three_say_the_same_about_zero():
     assert agree_about_zero(apart, across, 0.055) is False  # the bootstrap alone tells it from zero
     assert agree_about_zero(apart, apart, 0.06) is False
     assert agree_about_zero(apart, None, None) is None
+
+
+def test_holm_steps_down_and_leaves_untested_ones_out():
+    """Four tests made (the NaN is not one): 4 x 0.005, 3 x 0.01, then 2 x 0.03 = 0.06, which
+    the last one (1 x 0.04) may not undercut: adjusted p never falls as raw p rises."""
+    got = holm_adjusted(np.array([0.01, 0.04, 0.03, 0.005, np.nan]))
+    np.testing.assert_allclose(got, [0.03, 0.06, 0.06, 0.02, np.nan])
+    assert holm_adjusted(np.array([0.6, 0.7]))[1] == 1.0  # capped at 1
+
+
+def test_holm_matches_statsmodels():
+    multitest = pytest.importorskip("statsmodels.stats.multitest")
+    p = np.random.default_rng(3).uniform(0, 0.2, size=40)
+    expected = multitest.multipletests(p, method="holm")[1]
+    np.testing.assert_allclose(holm_adjusted(p), expected)
