@@ -16,11 +16,19 @@ MASK = "***"
 _QUERY_SECRET = re.compile(r"(?i)((?:^|[?&;])(?:password|passwd|pwd|secret|token)=)[^&;]*")
 
 
+#: ``scheme://user:PASSWORD@`` as SQLAlchemy reads it: the password runs to the first ``@``
+#: and may hold ``/``, ``?`` and ``#``, where a URL parser would end the host part.
+_DATABASE_CREDENTIALS = re.compile(r"^([\w+.-]+://[^:/@?#]*:)([^@]*)@")
+
+
 def mask_uri(uri: str | None) -> str | None:
     """``uri`` with its password (``scheme://user:PASSWORD@host``, or a ``password=`` query
     parameter) replaced by ``***``; anything else is returned unchanged."""
     if not uri or "://" not in uri:
         return uri
+    found = _DATABASE_CREDENTIALS.match(uri)
+    if found and any(c in found[2] for c in "/?#"):  # a URL parser would show part of it
+        uri = f"{found[1]}{MASK}@{uri[found.end() :]}"
     parts = urlsplit(uri)
     netloc = parts.netloc
     if "@" in netloc:

@@ -19,6 +19,10 @@ from navbench.tuning.sweep_file import SweepSpec
         ("postgresql://db/optuna?user=a&password=x", "postgresql://db/optuna?user=a&password=***"),
         ("postgresql://alice@db/optuna", "postgresql://alice@db/optuna"),  # no password in it
         ("sqlite:///runs/mlflow.db", "sqlite:///runs/mlflow.db"),  # exactly as given
+        # SQLAlchemy takes /, ? and # in a password, where urlsplit ends the host: all shown
+        ("postgresql://bob:pa/ss@db:9/optuna", "postgresql://bob:***@db:9/optuna"),
+        ("postgresql://bob:p?a#s@db/optuna", "postgresql://bob:***@db/optuna"),
+        ("postgresql://bob:pw@db/optuna?options=a@b", "postgresql://bob:***@db/optuna?options=a@b"),
         (None, None),
     ],
 )

@@ -195,26 +195,30 @@ def check_storage(
     check_storage_url(url)
     parsed, shown = make_url(url), mask_uri(url)
     if parsed.get_backend_name() == "sqlite":
-        folder = Path(parsed.database or ":memory:").parent
-        if parsed.database not in (None, "", ":memory:") and not folder.is_dir():
+        database = parsed.database or ":memory:"
+        folder = Path(database).parent
+        if database != ":memory:" and not database.startswith("file:") and not folder.is_dir():
             raise ValueError(
                 f"--storage: {shown}: folder {folder} does not exist; create it, or give a "
                 "file in a folder that does"
             )
         return
-    wait_s = RETRY_S if retry_s is None else retry_s
+    wait_s, start = RETRY_S if retry_s is None else retry_s, time.monotonic()
     try:
         storage = open_storage(url, retry_s=wait_s, on_wait=on_wait)
-    except (sqlalchemy_exc.SQLAlchemyError, StorageInternalError) as error:
-        why = first_line(error)
+    except ImportError as error:  # the dialect's driver (mysqlclient, psycopg2, ...)
+        raise ValueError(
+            f"--storage: {shown}: its database driver is not installed ({first_line(error)}); "
+            "install it with pip, or name one that is (postgresql+psycopg://...)"
+        ) from None
+    except (sqlalchemy_exc.SQLAlchemyError, StorageInternalError, RuntimeError) as error:
+        why = first_line(error)  # RuntimeError: optuna's table schema of another version
         if is_disconnect(error):
             raise ValueError(
-                f"--storage: {shown} did not answer for {wait_s:.0f} s ({why}); start the "
-                "database, or fix the host and port"
+                f"--storage: {shown} did not answer for {time.monotonic() - start:.0f} s "
+                f"({why}); start the database, or fix the host and port"
             ) from None
-        raise ValueError(
-            f"--storage: {shown}: {why}; fix the URL's user, password or database name"
-        ) from None
+        raise ValueError(f"--storage: {shown}: {why}; fix the URL or the database") from None
     storage.engine.dispose()
 
 

@@ -354,6 +354,12 @@ def test_a_trials_intermediate_values_outlive_a_tracking_server_away(tmp_path, m
             "error: --storage: sqlite:////no-such-navbench-folder/optuna.db: folder "
             "/no-such-navbench-folder does not exist",
         ),
+        (  # a dialect whose driver is not installed (MySQLdb) was optuna's ImportError
+            ["--storage", "mysql://bob:pw@127.0.0.1/optuna"],
+            {},
+            "error: --storage: mysql://bob:***@127.0.0.1/optuna: its database driver is not "
+            "installed (No module named 'MySQLdb')",
+        ),
     ],
 )
 def test_a_store_a_sweep_cannot_use_is_one_line_before_anything_is_made(
