@@ -8,7 +8,8 @@ comparisons (``examples/paper/power/`` and its ``ray-noise/``; the paper's prese
 with both of its seed-level permutation tests (the success difference and, under sensor
 noise and faults, the drop difference). Each p-value is Holm-adjusted over the whole family
 (navbench.reporting.seed_tests.holm_adjusted), so a difference still told from zero at 0.05
-is one whose family error rate is held at 5 %.
+is one whose family error rate is held at 5 %. The p-values are read as the CSV files round
+them (4 decimals), which can move an adjusted p by a few thousandths.
 """
 
 from __future__ import annotations
@@ -50,7 +51,8 @@ def holm_table(tests: pd.DataFrame) -> str:
     """The family as a Markdown table with each test's Holm-adjusted p, and a summary line."""
     adjusted = holm_adjusted(tests.p.to_numpy())
     lines = [
-        f"{len(tests)} permutation tests (seed level); Holm-adjusted over all of them.",
+        f"{len(tests)} permutation tests (seed level), their p as the comparisons.csv files give "
+        "them (4 decimals), each Holm-adjusted over all of them.",
         "",
         "| A | B | scope | test | difference (pp) | p | p (Holm) |",
         "|---|---|---|---|---|---|---|",
@@ -61,12 +63,15 @@ def holm_table(tests: pd.DataFrame) -> str:
             f"| {row.a} | {row.b} | {row.scope} | {row.test} | {row.difference_pp:+.1f} | "
             f"{row.p:.4f} | {p_holm:.4f}{mark} |"
         )
-    raw, held = int((tests.p < ALPHA).sum()), int((adjusted < ALPHA).sum())
-    held_gain = (adjusted < ALPHA) & (tests.difference_pp > 0) & (tests.test == "difference")
+    held = adjusted < ALPHA
+    gains = held & (tests.difference_pp > 0) & (tests.test == "difference")
+    kept = held & (tests.difference_pp < 0) & (tests.test == "drop difference")
     lines += [
         "",
-        f"*: below {ALPHA} after the correction. Below {ALPHA}: {raw} tests raw, {held} after "
-        f"Holm; success gains among those held: {int(held_gain.sum())}.",
+        f"*: below {ALPHA} after the correction. Below {ALPHA}: "
+        f"{int((tests.p < ALPHA).sum())} tests raw, {int(held.sum())} after Holm. Held in A's "
+        f"favour: {int(gains.sum())} success differences (A above B), {int(kept.sum())} drop "
+        "differences (A keeps more of its own clean success).",
     ]
     return "\n".join(lines) + "\n"
 
