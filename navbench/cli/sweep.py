@@ -67,8 +67,8 @@ def sweep(
     with bad_input():
         loaded, base = load_sweep(sweep_file, study, episodes)
         check_reachable(tracking_uri or default_tracking_uri(out))  # MLFLOW_TRACKING_URI too
-        if storage is not None:  # the default (under --runs) is made by the sweep
-            check_storage(storage, _say_waiting)
+        # the default's folder (--runs) is made by the sweep
+        check_storage(storage or default_storage(out), _say_waiting, folder_made=not storage)
         check_budget(loaded, base, storage or default_storage(out))
     from navbench.training.budget import budget_warning
     from navbench.tuning.pruning import describe

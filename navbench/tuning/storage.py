@@ -182,12 +182,15 @@ def check_storage(
     url: str,
     on_wait: Callable[[BaseException], None] | None = None,
     retry_s: float | None = None,
+    folder_made: bool = False,
 ) -> None:
     """``ValueError`` (one line naming ``--storage``, the password masked) unless ``url`` is
     a database URL optuna takes (:func:`check_storage_url`) that can be used: a SQLite
-    file's folder exists (nothing is created); a server's database is connected to, retried
-    while it refuses for ``retry_s`` seconds (:data:`RETRY_S` by default) with ``on_wait``
-    told why before the first pause, and its tables made as :func:`open_storage` makes them."""
+    file's folder exists (unless ``folder_made``: the sweep makes it, as the default's under
+    ``--runs``) and a file already there opens (nothing is created); a server's database is
+    connected to, retried while it refuses for ``retry_s`` seconds (:data:`RETRY_S` by
+    default) with ``on_wait`` told why before the first pause, and its tables made as
+    :func:`open_storage` makes them. Both must hold optuna's current table schema."""
     from sqlalchemy.engine import make_url
 
     from navbench.redaction import mask_uri
@@ -196,13 +199,15 @@ def check_storage(
     parsed, shown = make_url(url), mask_uri(url)
     if parsed.get_backend_name() == "sqlite":
         database = parsed.database or ":memory:"
-        folder = Path(database).parent
-        if database != ":memory:" and not database.startswith("file:") and not folder.is_dir():
+        if database == ":memory:" or database.startswith("file:"):
+            return
+        if not Path(database).parent.is_dir() and not folder_made:
             raise ValueError(
-                f"--storage: {shown}: folder {folder} does not exist; create it, or give a "
-                "file in a folder that does"
+                f"--storage: {shown}: folder {Path(database).parent} does not exist; create "
+                "it, or give a file in a folder that does"
             )
-        return
+        if not Path(database).is_file():
+            return  # a new store: the sweep makes it
     wait_s, start = RETRY_S if retry_s is None else retry_s, time.monotonic()
     try:
         storage = open_storage(url, retry_s=wait_s, on_wait=on_wait)
@@ -211,8 +216,10 @@ def check_storage(
             f"--storage: {shown}: its database driver is not installed ({first_line(error)}); "
             "install it with pip, or name one that is (postgresql+psycopg://...)"
         ) from None
-    except (sqlalchemy_exc.SQLAlchemyError, StorageInternalError, RuntimeError) as error:
-        why = first_line(error)  # RuntimeError: optuna's table schema of another version
+    except RuntimeError as error:  # optuna's tables of another version: the fix is in it
+        raise ValueError(f"--storage: {shown}: {first_line(error)}") from None
+    except (sqlalchemy_exc.SQLAlchemyError, StorageInternalError) as error:
+        why = first_line(error)
         if is_disconnect(error):
             raise ValueError(
                 f"--storage: {shown} did not answer for {time.monotonic() - start:.0f} s "

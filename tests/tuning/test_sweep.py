@@ -391,6 +391,25 @@ def test_a_bad_storage_is_one_line_when_the_space_varies_the_episodes_too(tmp_pa
     assert line.startswith("error: --storage: foo://x is not a database URL")
 
 
+def test_a_store_of_another_optuna_schema_is_one_line(tmp_path):
+    """The default store under --runs, made by an optuna whose table schema differs (its
+    version row changed here), was optuna's RuntimeError traceback."""
+    import sqlite3
+
+    import optuna
+
+    out = tmp_path / "runs"
+    out.mkdir()
+    optuna.storages.RDBStorage(f"sqlite:///{out / 'optuna.db'}")
+    with sqlite3.connect(out / "optuna.db") as db:
+        db.execute("UPDATE alembic_version SET version_num = 'v3.0.0.a'")
+    result = runner.invoke(app, ["sweep", str(_files(tmp_path)), "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith(f"error: --storage: sqlite:///{out / 'optuna.db'}: The runtime optuna")
+    assert "optuna storage upgrade" in line and not (out / "mlflow.db").exists()
+
+
 def test_a_database_that_never_answers_is_waited_for_then_one_line(tmp_path, monkeypatch):
     """A PostgreSQL that refuses (nothing listens on the port) was retried in silence for ten
     minutes, then a traceback: now the wait is said, and its end is one line."""
