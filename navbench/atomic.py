@@ -32,3 +32,21 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; returns the path."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def check_writable_folder(path: str | Path, field: str) -> None:
+    """``ValueError`` (one line naming ``field``) unless files can be written in the folder
+    ``path`` or it can be made: a scratch folder is made and removed in its nearest existing
+    ancestor, so nothing is left behind either way (a file in the way, no permission, a
+    read-only or special file system)."""
+    folder = Path(path).absolute()
+    existing = next(p for p in (folder, *folder.parents) if p.exists())
+    try:
+        if not existing.is_dir():
+            raise NotADirectoryError(20, "Not a directory")
+        os.rmdir(tempfile.mkdtemp(prefix=".navbench-check-", dir=existing))
+    except OSError as error:
+        raise ValueError(
+            f"{field}: cannot write in {path} ({error.strerror or error} at {existing}); give "
+            "a folder this user can write"
+        ) from None

@@ -50,6 +50,18 @@ def quiet_mlflow() -> None:
         logging.getLogger(name).setLevel(logging.ERROR)
 
 
+def make_folder(path: Path, field: str) -> None:
+    """Create the folder ``path`` (and its parents) unless it exists; :class:`TrackingError`
+    naming ``field`` when it cannot be made (a file in the way, no permission)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise TrackingError(
+            f"{field}: cannot make the folder {path} ({error.strerror or error}); give a "
+            "folder this user can write"
+        ) from None
+
+
 def default_tracking_uri(out: Path) -> str:
     """``MLFLOW_TRACKING_URI`` if set, else the sqlite file under ``out``."""
     env = os.environ.get("MLFLOW_TRACKING_URI")
@@ -197,7 +209,8 @@ class Tracker:
                 raise TrackingError(
                     f"tracking: no MLflow store at {db} (nothing was recorded there)"
                 )
-            db.parent.mkdir(parents=True, exist_ok=True)
+            given = tracking_uri or os.environ.get("MLFLOW_TRACKING_URI")
+            make_folder(db.parent, "tracking.tracking_uri" if given else "--runs")
         root = (out / "mlartifacts").resolve() if db is not None else None
         if db is None:
             return cls(uri, root)

@@ -131,6 +131,7 @@ def evaluate(
     one (or to a run of their own for a baseline). Options left out take the training run's
     ``eval:`` section (navbench's defaults for anything else).
     """
+    from navbench.atomic import check_writable_folder
     from navbench.evaluation import targets as exp
     from navbench.evaluation.conditions import evaluate_agents
     from navbench.evaluation.recording import record_evaluation
@@ -138,6 +139,8 @@ def evaluate(
     flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
     flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
     with bad_input():
+        if out is not None:  # before the episodes: their CSVs would be lost
+            check_writable_folder(out, "--out")
         resolved, conds, episodes = exp.prepare_evaluation(
             target, algo, env_from, experiment, tracking_uri, runs, maps, **flags
         )

@@ -61,11 +61,13 @@ def report(
 
     Markdown and CSV with the paper's numbers beside, from the evaluations logged in MLflow.
     """
+    from navbench.atomic import check_writable_folder
     from navbench.reporting.comparisons import compare_pairs, parse_pair
     from navbench.reporting.report import reported_experiment, write_comparisons, write_report
 
     with bad_input():
         formats = check_options(format_, fault, compare or [], outcomes, trajectory_row)
+        check_writable_folder(out, "--out")
         source, labels, experiment = open_source(outcomes, experiment, tracking_uri, runs)
         pairs = [parse_pair(text, labels) for text in compare or []]
         # the comparisons are checked before anything is written: a bad pair leaves no report

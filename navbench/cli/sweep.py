@@ -60,6 +60,7 @@ def sweep(
     ] = Path("runs"),
 ) -> None:
     """Tune a run spec with optuna (TPE; median or Hyperband pruning); re-run to resume."""
+    from navbench.atomic import check_writable_folder
     from navbench.tracking import check_reachable, default_tracking_uri
     from navbench.tuning.storage import check_storage
     from navbench.tuning.sweep import check_budget, default_storage, load_sweep, run_sweep
@@ -70,6 +71,7 @@ def sweep(
         # the default's folder (--runs) is made by the sweep
         check_storage(storage or default_storage(out), _say_waiting, folder_made=not storage)
         check_budget(loaded, base, storage or default_storage(out))
+        check_writable_folder(out, "--runs")
     from navbench.training.budget import budget_warning
     from navbench.tuning.pruning import describe
 

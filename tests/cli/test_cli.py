@@ -277,3 +277,42 @@ def test_reflowing_keeps_lists_indented_lines_and_click_verbatim_blocks():
         "\n\nsee:\n    code line\n\n\b\nkept\nas is"
     )
     assert command.commands["sub"].help == "a b"
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        (["train", "examples/quick.yaml", "--episodes", "2", "--runs", "{file}/runs"], "--runs"),
+        (["sweep", "examples/sweep.yaml", "--trials", "1", "--runs", "{file}/runs"], "--runs"),
+        (
+            [
+                "evaluate",
+                "--algo",
+                "reactive",
+                "--episodes",
+                "2",
+                "--obstacles",
+                "0",
+                "--runs",
+                "{tmp}/runs",
+                "--out",
+                "{file}/evaluation",
+            ],
+            "--out",
+        ),
+        (["report", "--runs", "{tmp}/runs", "--out", "{file}/report"], "--out"),
+    ],
+    ids=["train", "sweep", "evaluate", "report"],
+)
+def test_a_folder_that_cannot_be_written_is_one_line_before_any_work(args, field, tmp_path):
+    """A --runs or --out under a file (or on a read-only disk) was a traceback: after the
+    evaluation's episodes for evaluate --out, losing them and leaving its run RUNNING."""
+    root = Path(__file__).resolve().parents[2]
+    (tmp_path / "afile").write_text("")
+    given = [a.format(file=tmp_path / "afile", tmp=tmp_path) for a in args]
+    given = [str(root / a) if a.startswith("examples/") else a for a in given]
+    result = runner.invoke(app, given)
+    assert result.exit_code == 2, result.output
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith(f"error: {field}: ") and "Not a directory" in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]  # no store, no run

@@ -1,0 +1,29 @@
+"""Writes that cannot be half-done (navbench.atomic), and the check that a folder can be
+written before work whose results it will hold."""
+
+import pytest
+
+from navbench.atomic import atomic_write_text, check_writable_folder
+
+
+def test_an_atomic_write_leaves_only_the_target(tmp_path):
+    target = atomic_write_text(tmp_path / "deep" / "file.txt", "one")
+    atomic_write_text(target, "two")
+    assert target.read_text() == "two" and [p.name for p in target.parent.iterdir()] == [
+        "file.txt"
+    ]
+
+
+def test_a_folder_that_can_be_made_passes_and_nothing_is_left(tmp_path):
+    check_writable_folder(tmp_path, "--out")
+    check_writable_folder(tmp_path / "a" / "b", "--out")  # made later, by the writes
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_file_in_the_way_is_one_line_naming_the_field(tmp_path):
+    (tmp_path / "afile").write_text("")
+    for path in (tmp_path / "afile", tmp_path / "afile" / "runs"):
+        with pytest.raises(ValueError) as caught:
+            check_writable_folder(path, "--runs")
+        (line,) = str(caught.value).splitlines()
+        assert line.startswith(f"--runs: cannot write in {path} (Not a directory at ")
