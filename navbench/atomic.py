@@ -46,7 +46,8 @@ def check_writable_folder(path: str | Path, field: str) -> None:
             raise NotADirectoryError(20, "Not a directory")
         os.rmdir(tempfile.mkdtemp(prefix=".navbench-check-", dir=existing))
     except OSError as error:
+        where = "" if existing == folder else f" at {existing}"
         raise ValueError(
-            f"{field}: cannot write in {path} ({error.strerror or error} at {existing}); give "
-            "a folder this user can write"
+            f"{field}: cannot write in {path} ({error.strerror or error}{where}); give a "
+            "folder this user can write"
         ) from None

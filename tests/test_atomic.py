@@ -26,4 +26,4 @@ def test_a_file_in_the_way_is_one_line_naming_the_field(tmp_path):
         with pytest.raises(ValueError) as caught:
             check_writable_folder(path, "--runs")
         (line,) = str(caught.value).splitlines()
-        assert line.startswith(f"--runs: cannot write in {path} (Not a directory at ")
+        assert line.startswith(f"--runs: cannot write in {path} (Not a directory")

@@ -34,6 +34,7 @@ def export(
 ) -> None:
     """Export a policy's deterministic actor (obs (batch, n_rays + 4) -> action (batch, 2))
     with its metadata, checked against the policy on 10 000 observations of real episodes."""
+    from navbench.atomic import check_writable_folder
     from navbench.deploy.export import FORMATS, ExportError, export_policy, target_policy
 
     try:
@@ -42,9 +43,10 @@ def export(
         policy, source = target_policy(target, seed, tracking_uri, runs)
         suffix = ".onnx" if format_ == "onnx" else ".pt"
         path = out or runs / "export" / f"{policy.algo}{suffix}"
+        check_writable_folder(path.parent, "--out")
         with console.status(f"exporting and checking {policy.algo} as {format_}"):
             result = export_policy(policy, path, format_, source)
-    except ExportError as error:
+    except (ExportError, ValueError) as error:
         raise fail(str(error)) from None
     console.print(
         f"{result.format}: [bold]{result.path}[/] (matches the policy within "

@@ -301,8 +301,10 @@ def test_reflowing_keeps_lists_indented_lines_and_click_verbatim_blocks():
             "--out",
         ),
         (["report", "--runs", "{tmp}/runs", "--out", "{file}/report"], "--out"),
+        (["demo", "--out", "{file}/demo.png"], "--out"),
+        (["render", "--algo", "reactive", "--out", "{file}/film.gif"], "--out"),
     ],
-    ids=["train", "sweep", "evaluate", "report"],
+    ids=["train", "sweep", "evaluate", "report", "demo", "render"],
 )
 def test_a_folder_that_cannot_be_written_is_one_line_before_any_work(args, field, tmp_path):
     """A --runs or --out under a file (or on a read-only disk) was a traceback: after the

@@ -50,6 +50,9 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
     _one_line(result, "--seed:")
     result = runner.invoke(app, ["export", str(DDPG), "--format", "tflite", "--out", str(out)])
     _one_line(result, "--format: expected one of onnx, torchscript")
+    (tmp_path / "afile").write_text("")  # a file where the folder should be: was a traceback
+    result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / "afile" / "x.onnx")])
+    _one_line(result, f"--out: cannot write in {tmp_path / 'afile'} (Not a directory)")
     assert not out.exists()
 
 
