@@ -9,9 +9,7 @@ from navbench.atomic import atomic_write_text, check_writable_folder
 def test_an_atomic_write_leaves_only_the_target(tmp_path):
     target = atomic_write_text(tmp_path / "deep" / "file.txt", "one")
     atomic_write_text(target, "two")
-    assert target.read_text() == "two" and [p.name for p in target.parent.iterdir()] == [
-        "file.txt"
-    ]
+    assert target.read_text() == "two" and [p.name for p in target.parent.iterdir()] == ["file.txt"]
 
 
 def test_a_folder_that_can_be_made_passes_and_nothing_is_left(tmp_path):
