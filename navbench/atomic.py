@@ -37,11 +37,12 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 def check_writable_folder(path: str | Path, field: str) -> None:
     """``ValueError`` (one line naming ``field``) unless files can be written in the folder
     ``path`` or it can be made: a scratch folder is made and removed in its nearest existing
-    ancestor, so nothing is left behind either way (a file in the way, no permission, a
-    read-only or special file system)."""
-    folder = Path(path).absolute()
-    existing = next(p for p in (folder, *folder.parents) if p.exists())
+    ancestor (a link counts as existing, dangling or not), so nothing is left behind either
+    way (a file in the way, no permission, a read-only or special file system)."""
+    folder = existing = Path(path).absolute()
     try:
+        while not (existing.is_symlink() or existing.exists()):
+            existing = existing.parent
         if not existing.is_dir():
             raise NotADirectoryError(20, "Not a directory")
         os.rmdir(tempfile.mkdtemp(prefix=".navbench-check-", dir=existing))

@@ -25,3 +25,10 @@ def test_a_file_in_the_way_is_one_line_naming_the_field(tmp_path):
             check_writable_folder(path, "--runs")
         (line,) = str(caught.value).splitlines()
         assert line.startswith(f"--runs: cannot write in {path} (Not a directory")
+
+
+def test_a_dangling_link_in_the_way_is_refused_not_walked_past(tmp_path):
+    """A link whose target is gone does not "exist", but mkdir cannot make a folder there."""
+    (tmp_path / "gone").symlink_to(tmp_path / "nowhere")
+    with pytest.raises(ValueError, match="Not a directory"):
+        check_writable_folder(tmp_path / "gone" / "runs", "--out")

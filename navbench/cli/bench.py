@@ -273,7 +273,7 @@ def bench_readme_command(
     '<!-- navbench bench readme: start -->' and '... end -->' lines. With --long the training
     rows are long runs, where slow-downs deep into training show.
     """
-    from navbench.atomic import atomic_write_text
+    from navbench.atomic import atomic_write_text, check_writable_folder
     from navbench.bench import bench_env, bench_train
     from navbench.bench.markdown import readme_block, replace_block
     from navbench.tracking import git_commit
@@ -283,6 +283,10 @@ def bench_readme_command(
             replace_block(write.read_text(), "")  # the markers must be there before timing
         except (OSError, ValueError) as error:
             raise fail(f"--write: {write}: {error}") from None
+        try:  # the new file is written beside it (atomically), after the timing
+            check_writable_folder(write.parent, "--write")
+        except ValueError as error:
+            raise fail(str(error)) from None
     length = "about 20 minutes" if long else "a few minutes"
     console.print(f"[dim]timing the env, then training ({length})...[/]")
     long_steps = LONG_STEPS if long else None

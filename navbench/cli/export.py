@@ -43,10 +43,13 @@ def export(
         policy, source = target_policy(target, seed, tracking_uri, runs)
         suffix = ".onnx" if format_ == "onnx" else ".pt"
         path = out or runs / "export" / f"{policy.algo}{suffix}"
-        check_writable_folder(path.parent, "--out")
+        try:
+            check_writable_folder(path.parent, "--out" if out is not None else "--runs")
+        except ValueError as error:
+            raise ExportError(str(error)) from None
         with console.status(f"exporting and checking {policy.algo} as {format_}"):
             result = export_policy(policy, path, format_, source)
-    except (ExportError, ValueError) as error:
+    except ExportError as error:
         raise fail(str(error)) from None
     console.print(
         f"{result.format}: [bold]{result.path}[/] (matches the policy within "

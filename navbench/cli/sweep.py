@@ -61,17 +61,21 @@ def sweep(
 ) -> None:
     """Tune a run spec with optuna (TPE; median or Hyperband pruning); re-run to resume."""
     from navbench.atomic import check_writable_folder
-    from navbench.tracking import check_reachable, default_tracking_uri
+    from navbench.tracking import check_reachable, default_tracking_uri, sqlite_path
     from navbench.tuning.storage import check_storage
     from navbench.tuning.sweep import check_budget, default_storage, load_sweep, run_sweep
 
     with bad_input():
         loaded, base = load_sweep(sweep_file, study, episodes)
-        check_reachable(tracking_uri or default_tracking_uri(out))  # MLFLOW_TRACKING_URI too
+        uri = tracking_uri or default_tracking_uri(out)  # MLFLOW_TRACKING_URI too
+        check_reachable(uri)
+        check_writable_folder(out, "--runs")
+        store = sqlite_path(uri)
+        if store is not None and store.parent != out.resolve():
+            check_writable_folder(store.parent, "tracking.tracking_uri")
         # the default's folder (--runs) is made by the sweep
         check_storage(storage or default_storage(out), _say_waiting, folder_made=not storage)
         check_budget(loaded, base, storage or default_storage(out))
-        check_writable_folder(out, "--runs")
     from navbench.training.budget import budget_warning
     from navbench.tuning.pruning import describe
 

@@ -187,7 +187,8 @@ def check_storage(
     """``ValueError`` (one line naming ``--storage``, the password masked) unless ``url`` is
     a database URL optuna takes (:func:`check_storage_url`) that can be used: a SQLite
     file's folder exists (unless ``folder_made``: the sweep makes it, as the default's under
-    ``--runs``) and a file already there opens (nothing is created); a server's database is
+    ``--runs``) and a file already there opens (optuna stamps its tables into a file that has
+    none; no file is created); a server's database is
     connected to, retried while it refuses for ``retry_s`` seconds (:data:`RETRY_S` by
     default) with ``on_wait`` told why before the first pause, and its tables made as
     :func:`open_storage` makes them. Both must hold optuna's current table schema."""

@@ -303,18 +303,64 @@ def test_reflowing_keeps_lists_indented_lines_and_click_verbatim_blocks():
         (["report", "--runs", "{tmp}/runs", "--out", "{file}/report"], "--out"),
         (["demo", "--out", "{file}/demo.png"], "--out"),
         (["render", "--algo", "reactive", "--out", "{file}/film.gif"], "--out"),
+        # the MLflow store elsewhere: --runs still holds the checkpoints and artifacts
+        (
+            [
+                "train",
+                "examples/quick.yaml",
+                "--episodes",
+                "2",
+                "--runs",
+                "{file}/runs",
+                "--tracking-uri",
+                "sqlite:///{tmp}/store/mlflow.db",
+            ],
+            "--runs",
+        ),
+        (["train", "{tmp}/spec.yaml", "--episodes", "2"], "tracking.out"),  # the spec's own
+        (
+            [
+                "sweep",
+                "examples/sweep.yaml",
+                "--trials",
+                "1",
+                "--runs",
+                "{tmp}/sweep",
+                "--tracking-uri",
+                "sqlite:///{file}/store/mlflow.db",
+            ],
+            "tracking.tracking_uri",
+        ),
+        (["export", "examples/paper/policies/ddpg_seed0.pt", "--runs", "{file}"], "--runs"),
     ],
-    ids=["train", "sweep", "evaluate", "report", "demo", "render"],
+    ids=[
+        "train",
+        "sweep",
+        "evaluate",
+        "report",
+        "demo",
+        "render",
+        "train-store-elsewhere",
+        "train-spec-out",
+        "sweep-store",
+        "export-default-out",
+    ],
 )
-def test_a_folder_that_cannot_be_written_is_one_line_before_any_work(args, field, tmp_path):
+def test_a_folder_that_cannot_be_written_is_one_line_before_any_work(
+    args, field, tmp_path, monkeypatch
+):
     """A --runs or --out under a file (or on a read-only disk) was a traceback: after the
-    evaluation's episodes for evaluate --out, losing them and leaving its run RUNNING."""
+    evaluation's episodes for evaluate --out, losing them and leaving its run RUNNING; after
+    the runs were started for a train whose MLflow store is elsewhere. The line names the
+    option or spec field the path came from."""
     root = Path(__file__).resolve().parents[2]
     (tmp_path / "afile").write_text("")
+    (tmp_path / "spec.yaml").write_text(f"tracking:\n  out: {tmp_path / 'afile' / 'runs'}\n")
+    monkeypatch.chdir(tmp_path)  # a default path (runs/...) made by mistake would show too
     given = [a.format(file=tmp_path / "afile", tmp=tmp_path) for a in args]
     given = [str(root / a) if a.startswith("examples/") else a for a in given]
     result = runner.invoke(app, given)
     assert result.exit_code == 2, result.output
     (line,) = result.output.strip().splitlines()
     assert line.startswith(f"error: {field}: ") and "Not a directory" in line, line
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]  # no store, no run
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "spec.yaml"]  # no store
