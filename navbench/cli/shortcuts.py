@@ -5,7 +5,7 @@ spec fields they set."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -106,3 +106,13 @@ def shortcuts_in(params: dict[str, object]) -> dict[str, object]:
     """:func:`shortcuts` of a command's parameters (its ``locals()``: the other ones are
     ignored)."""
     return shortcuts(**{name: params[name] for name in NAMES})  # type: ignore[arg-type]
+
+
+def check_runs_folder(spec: Any, flags: dict[str, object]) -> None:
+    """``ValueError`` (one line naming ``--runs`` when that flag gave it, else the spec's
+    ``tracking.out``) unless a training of ``spec`` can write its checkpoints and artifacts
+    in ``spec.tracking.out`` (nothing is made)."""
+    from navbench.atomic import check_writable_folder
+
+    given = "--runs" if flags.get("tracking.out") is not None else "tracking.out"
+    check_writable_folder(spec.tracking.out, given)

@@ -23,6 +23,7 @@ from navbench.cli.shortcuts import (
     Out,
     Seeds,
     TrackingUri,
+    check_runs_folder,
     shortcuts_in,
 )
 
@@ -82,7 +83,8 @@ def spec_validate(
         flags = shortcuts_in(locals())
         refuse_sweep_file(spec_file)
         spec = load_spec(spec_file, set_ or [], flags)
-        check_trainable(spec)  # the check navbench train makes: one check for both
+        check_trainable(spec)  # the checks navbench train makes: one check for both
+        check_runs_folder(spec, flags)
     seeds = len(spec.train.seeds)
     console.print(
         f"[green]valid[/]: {spec_file} ({spec.algo.name}, {spec.train.episodes} episodes "

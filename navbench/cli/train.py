@@ -25,6 +25,7 @@ from navbench.cli.shortcuts import (
     Out,
     Seeds,
     TrackingUri,
+    check_runs_folder,
     shortcuts_in,
 )
 
@@ -36,15 +37,13 @@ def _checked_spec(
     spec_file: Path | None, set_: list[str] | None, flags: dict[str, object]
 ) -> tuple[Any, Any]:
     """The spec to train, checked, and a tracker on its store (raises on bad input)."""
-    from navbench.atomic import check_writable_folder
     from navbench.spec import load_spec
     from navbench.tracking import Tracker
     from navbench.training.run import check_trainable
 
     spec = load_spec(spec_file, set_ or [], flags)
     check_trainable(spec)
-    given = "--runs" if flags.get("tracking.out") is not None else "tracking.out"
-    check_writable_folder(spec.tracking.out, given)  # checkpoints and artifacts go there
+    check_runs_folder(spec, flags)  # checkpoints and artifacts go there
     return spec, Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
 
 

@@ -318,6 +318,7 @@ def test_reflowing_keeps_lists_indented_lines_and_click_verbatim_blocks():
             "--runs",
         ),
         (["train", "{tmp}/spec.yaml", "--episodes", "2"], "tracking.out"),  # the spec's own
+        (["spec", "validate", "{tmp}/spec.yaml"], "tracking.out"),  # as train would refuse it
         (
             [
                 "sweep",
@@ -342,6 +343,7 @@ def test_reflowing_keeps_lists_indented_lines_and_click_verbatim_blocks():
         "render",
         "train-store-elsewhere",
         "train-spec-out",
+        "validate-spec-out",
         "sweep-store",
         "export-default-out",
     ],
