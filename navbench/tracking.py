@@ -20,6 +20,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
 
+from navbench.atomic import check_writable_folder
 from navbench.redaction import mask_uri
 
 T = TypeVar("T")
@@ -48,18 +49,6 @@ def quiet_mlflow() -> None:
     os.environ.setdefault("MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT", "true")  # "View run at"
     for name in ("mlflow", "alembic", "sqlalchemy", "urllib3"):
         logging.getLogger(name).setLevel(logging.ERROR)
-
-
-def make_folder(path: Path, field: str) -> None:
-    """Create the folder ``path`` (and its parents) unless it exists; :class:`TrackingError`
-    naming ``field`` when it cannot be made (a file in the way, no permission)."""
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise TrackingError(
-            f"{field}: cannot make the folder {path} ({error.strerror or error}); give a "
-            "folder this user can write"
-        ) from None
 
 
 def default_tracking_uri(out: Path) -> str:
@@ -210,7 +199,8 @@ class Tracker:
                     f"tracking: no MLflow store at {db} (nothing was recorded there)"
                 )
             given = tracking_uri or os.environ.get("MLFLOW_TRACKING_URI")
-            make_folder(db.parent, "tracking.tracking_uri" if given else "--runs")
+            check_writable_folder(db.parent, "tracking.tracking_uri" if given else "--runs")
+            db.parent.mkdir(parents=True, exist_ok=True)
         root = (out / "mlartifacts").resolve() if db is not None else None
         if db is None:
             return cls(uri, root)

@@ -40,6 +40,24 @@ def _say_waiting(error: BaseException) -> None:
     )
 
 
+def _check_stores(out: Path, tracking_uri: str | None, storage: str | None) -> None:
+    """``ValueError`` or ``TrackingError`` (one line) unless the sweep can use its stores: the
+    MLflow one (``MLFLOW_TRACKING_URI`` too) answers and its folder, as ``--runs``, can be
+    written; the study's ``--storage`` can be used (the default's folder is ``--runs``)."""
+    from navbench.atomic import check_writable_folder
+    from navbench.tracking import check_reachable, default_tracking_uri, sqlite_path
+    from navbench.tuning.storage import check_storage
+    from navbench.tuning.sweep import default_storage
+
+    uri = tracking_uri or default_tracking_uri(out)
+    check_reachable(uri)
+    check_writable_folder(out, "--runs")
+    store = sqlite_path(uri)
+    if store is not None and store.parent != out.resolve():
+        check_writable_folder(store.parent, "tracking.tracking_uri")
+    check_storage(storage or default_storage(out), _say_waiting, folder_made=not storage)
+
+
 @app.command()
 def sweep(
     sweep_file: Annotated[Path, typer.Argument(help="Sweep file (base spec, space, budget).")],
@@ -60,21 +78,11 @@ def sweep(
     ] = Path("runs"),
 ) -> None:
     """Tune a run spec with optuna (TPE; median or Hyperband pruning); re-run to resume."""
-    from navbench.atomic import check_writable_folder
-    from navbench.tracking import check_reachable, default_tracking_uri, sqlite_path
-    from navbench.tuning.storage import check_storage
     from navbench.tuning.sweep import check_budget, default_storage, load_sweep, run_sweep
 
     with bad_input():
         loaded, base = load_sweep(sweep_file, study, episodes)
-        uri = tracking_uri or default_tracking_uri(out)  # MLFLOW_TRACKING_URI too
-        check_reachable(uri)
-        check_writable_folder(out, "--runs")
-        store = sqlite_path(uri)
-        if store is not None and store.parent != out.resolve():
-            check_writable_folder(store.parent, "tracking.tracking_uri")
-        # the default's folder (--runs) is made by the sweep
-        check_storage(storage or default_storage(out), _say_waiting, folder_made=not storage)
+        _check_stores(out, tracking_uri, storage)
         check_budget(loaded, base, storage or default_storage(out))
     from navbench.training.budget import budget_warning
     from navbench.tuning.pruning import describe
