@@ -1,7 +1,10 @@
 """Adam's one-pass step gives torch's operations' numbers bit for bit, its square roots are
 torch's ``sqrt``'s, and StackedAdam takes it exactly where the probe says so."""
 
+import os
 import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -143,3 +146,23 @@ def test_roots_are_torchs_sqrt_for_every_float32():
         if not torch.equal(got.view(torch.int32), want.view(torch.int32)):
             wrong = (got.view(torch.int32) != want.view(torch.int32)).nonzero()[0].item()
             pytest.fail(f"root of {hex(int(bits[wrong]))} differs from torch's sqrt")
+
+
+@needs_torchs_roots
+def test_roots_compile_in_a_fresh_process_before_anything_else(tmp_path):
+    """The exact roots are inline assembly, which LLVM aborts the process on unless its
+    parser was started: a process whose first call is ``roots``, compiling with an empty
+    cache, gets torch's roots (the parser starts at import, not at the first probe)."""
+    script = (
+        "import numpy as np, torch\n"
+        "import navbench.agents.common.adam_one_pass as one_pass\n"
+        "x = np.array([4.0, -1.0, 0.0, 2.0] * 5, dtype=np.float32)\n"
+        "want = torch.sqrt(torch.from_numpy(x.copy())).numpy()\n"
+        "one_pass.roots(x)\n"
+        "print(np.array_equal(x.view(np.int32), want.view(np.int32)))\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "True"

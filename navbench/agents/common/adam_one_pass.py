@@ -14,11 +14,14 @@ subnormals, infinities, NaNs; negatives give ``+NaN``). On an AMD EPYC Zen 5 tha
 random floats one ulp from the correctly rounded root, and it was most of Adam's time: 109 us
 of a 305 000-float step on one thread.
 
-:func:`_roots` does the same steps, eight floats at a time, with the same instruction for
-the estimate (``rsqrtps``, four lanes: the estimate is the CPU's own, not a formula, so the
-steps agree only where it does) and the CPU's exact square root elsewhere; on that CPU it gave
-torch's ``sqrt_`` for every one of the 2^32 float32 bit patterns (a test marked
-``exhaustive`` checks all of them), in 57 us. A step then walks the buffers once, in blocks
+:func:`_roots` does the same steps, sixteen floats at a time, with the same instruction for
+the estimate (``rsqrtps``, four lanes at a time: the estimate is the CPU's own, not a formula,
+so the steps agree only where it does) and, for the groups holding a lane that needs it, the
+CPU's exact square root (``sqrtps``, as inline assembly: :func:`_exact_roots` says why); on
+that CPU it gave torch's ``sqrt_`` for every one of the 2^32 float32 bit patterns (a test
+marked ``exhaustive`` checks all of them). Sixteen at a time with the exact roots only where
+needed took 40 us for 305 000 second moments on one thread, eight at a time with the exact
+root of every lane 80 us (back to back, same CPU). A step then walks the buffers once, in blocks
 of :data:`BLOCK` floats that stay in the core's cache: the moments loop over the block, its
 roots, the apply loop over it (the same compiled loops, on slices), blocks spread over
 numba's threads as torch's threads are set. Whether this machine's torch agrees is checked
@@ -44,13 +47,29 @@ from navbench.compiled import AVAILABLE, _jit, prange, spread
 
 #: Floats per block: the six float32 buffers' blocks (96 KiB) stay in a core's L2 cache.
 BLOCK = 4096
-#: The lanes of one :func:`_roots8` call.
-LANES = 8
+#: The lanes of one :func:`_roots_at` call (four ``rsqrtps`` estimates).
+LANES = 16
 #: x's bits plus this, as a signed 32-bit integer, above :data:`_RARE_ABOVE`: the lanes MKL's
 #: kernel sends to its exact path (everything but positive normal floats up to 0x7f7ff000).
 _RARE_SHIFT, _RARE_ABOVE = 0x7F800000, -0x01001000
 _POSITIVE_NAN = 0x7FC00000
 
+
+def _inline_assembly() -> bool:
+    """Whether LLVM can assemble inline assembly here: its native parser, which numba does not
+    start itself, started now (at import, before any kernel here compiles: LLVM aborts the
+    process on inline assembly it cannot parse)."""
+    try:
+        import llvmlite.binding as llvm
+
+        llvm.initialize_native_asmparser()
+    except (AttributeError, RuntimeError):  # an llvmlite without it: the three passes run
+        return False
+    return True
+
+
+#: Whether LLVM takes the inline assembly of :func:`_exact_roots` here.
+_ASSEMBLY = AVAILABLE and _inline_assembly()
 
 if AVAILABLE:
     from llvmlite import ir
@@ -64,25 +83,49 @@ if AVAILABLE:
         except KeyError:
             return ir.Function(builder.module, ir.FunctionType(vector, [vector]), name=name)
 
-    def _estimates(builder: Any, x: Any) -> Any:
-        """``rsqrtps`` of the eight lanes of ``x``, four at a time (SSE's instruction, as in
-        MKL's kernel, on every x86-64 CPU)."""
-        i32, quad = ir.IntType(32), ir.VectorType(ir.FloatType(), 4)
+    def _quads(builder: Any, x: Any, each: Any) -> Any:
+        """``each`` (a function of one ``<4 x float>``) applied to the lanes of ``x`` four at
+        a time, the results put back together in their order."""
+        i32 = ir.IntType(32)
 
         def lanes(indices: range) -> Any:
             return ir.Constant(
                 ir.VectorType(i32, len(indices)), [ir.Constant(i32, i) for i in indices]
             )
 
-        estimate = _declared(builder, "llvm.x86.sse.rsqrt.ps", quad)
-        low = builder.call(estimate, [builder.shuffle_vector(x, x, lanes(range(4)))])
-        high = builder.call(estimate, [builder.shuffle_vector(x, x, lanes(range(4, 8)))])
-        return builder.shuffle_vector(low, high, lanes(range(8)))
+        parts = [each(builder.shuffle_vector(x, x, lanes(range(q, q + 4))))
+                 for q in range(0, LANES, 4)]  # fmt: skip
+        while len(parts) > 1:
+            width = 2 * parts[0].type.count
+            parts = [builder.shuffle_vector(low, high, lanes(range(width)))
+                     for low, high in zip(parts[::2], parts[1::2], strict=True)]  # fmt: skip
+        return parts[0]
+
+    def _estimates(builder: Any, x: Any) -> Any:
+        """``rsqrtps`` of the lanes of ``x``, four at a time (SSE's instruction, as in MKL's
+        kernel, on every x86-64 CPU)."""
+        estimate = _declared(builder, "llvm.x86.sse.rsqrt.ps", ir.VectorType(ir.FloatType(), 4))
+        return _quads(builder, x, lambda quad: builder.call(estimate, [quad]))
+
+    def _exact_roots(builder: Any, x: Any) -> Any:
+        """The CPU's correctly rounded ``sqrtps`` of the lanes of ``x`` (four at a time), as
+        integers, a negative lane's +NaN. The instruction is written as inline assembly, which
+        LLVM cannot see into: with its own square root, LLVM (which takes any NaN for another)
+        folded the +NaN chosen for negative lanes into the CPU's -NaN once the loop around it
+        changed."""
+        quad = ir.VectorType(ir.FloatType(), 4)
+        kind = ir.FunctionType(quad, [quad])
+        exact = _quads(builder, x, lambda q: builder.asm(kind, "sqrtps $1, $0", "=x,x", [q],
+                                                        False, "sqrtps"))  # fmt: skip
+        ints = ir.VectorType(ir.IntType(32), LANES)
+        negative = builder.fcmp_ordered("<", x, ir.Constant(x.type, [0.0] * LANES))
+        positive_nan = ir.Constant(ints, [_POSITIVE_NAN] * LANES)
+        return builder.select(negative, positive_nan, builder.bitcast(exact, ints))
 
     @intrinsic
-    def _roots8(typingctx: Any, address: Any) -> Any:
-        """MKL's SSE square root (the steps above) of the eight floats at ``address``, in
-        place."""
+    def _roots_at(typingctx: Any, address: Any) -> Any:
+        """MKL's SSE square root (the steps above) of the :data:`LANES` floats at
+        ``address``, in place; the exact roots are taken only where a lane needs them."""
         sig = types.void(address)
 
         def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
@@ -93,39 +136,36 @@ if AVAILABLE:
                 vector = floats if kind is f32 else ints
                 return ir.Constant(vector, [ir.Constant(kind, value)] * LANES)
 
-            at = builder.inttoptr(args[0], floats.as_pointer())
-            x = builder.load(at, align=4)
+            at = builder.inttoptr(args[0], ints.as_pointer())
+            bits = builder.load(at, align=4)
+            x = builder.bitcast(bits, floats)
             r = _estimates(builder, x)
             mul, add, sub, half = builder.fmul, builder.fadd, builder.fsub, splat(f32, 0.5)
             y, h = mul(x, r), mul(r, half)
             e = sub(half, mul(y, h))
             y1, h1 = add(mul(y, e), y), add(mul(e, h), h)
-            root = add(mul(sub(x, mul(y1, y1)), h1), y1)
-            bits = builder.bitcast(x, ints)
+            root = builder.bitcast(add(mul(sub(x, mul(y1, y1)), h1), y1), ints)
+            builder.store(root, at, align=4)
             shifted = builder.add(bits, splat(i32, _RARE_SHIFT))
             rare = builder.icmp_signed(">", shifted, splat(i32, _RARE_ABOVE))
-            exact = builder.call(_declared(builder, "llvm.sqrt.v8f32", floats), [x])
-            # a negative x's root is +NaN: chosen by its bits (LLVM takes any NaN for another)
-            negative = builder.fcmp_ordered("<", x, splat(f32, 0.0))
-            positive_nan = splat(i32, _POSITIVE_NAN)
-            exact = builder.select(negative, positive_nan, builder.bitcast(exact, ints))
-            chosen = builder.select(rare, exact, builder.bitcast(root, ints))
-            builder.store(chosen, builder.inttoptr(args[0], ints.as_pointer()), align=4)
+            mask = builder.bitcast(rare, ir.IntType(LANES))
+            with builder.if_then(builder.icmp_unsigned("!=", mask, mask.type(0)), likely=False):
+                builder.store(builder.select(rare, _exact_roots(builder, x), root), at, align=4)
             return context.get_dummy_value()
 
         return sig, codegen
 
     def _roots(values):  # type: ignore[no-untyped-def]
-        """:func:`_roots8` over the float32 array ``values`` in place (a last part of fewer
-        than eight floats through a padded copy)."""
+        """:func:`_roots_at` over the float32 array ``values`` in place (a last part of fewer
+        than :data:`LANES` floats through a padded copy)."""
         whole = values.size - values.size % LANES
         address = values.ctypes.data
         for i in range(0, whole, LANES):
-            _roots8(address + 4 * i)
+            _roots_at(address + 4 * i)
         if whole < values.size:
             rest = np.ones(LANES, dtype=np.float32)
             rest[: values.size - whole] = values[whole:]
-            _roots8(rest.ctypes.data)
+            _roots_at(rest.ctypes.data)
             values[whole:] = rest[: values.size - whole]
 
     _roots = _jit(_roots)
@@ -151,8 +191,9 @@ if AVAILABLE:
 
 
 def usable() -> bool:
-    """Whether the one-pass kernels compile here: numba on an x86-64 CPU (SSE's ``rsqrtps``)."""
-    return AVAILABLE and platform.machine().lower() in ("x86_64", "amd64")
+    """Whether the one-pass kernels compile here: numba on an x86-64 CPU (SSE's ``rsqrtps``
+    and ``sqrtps``, the latter as inline assembly)."""
+    return AVAILABLE and platform.machine().lower() in ("x86_64", "amd64") and _ASSEMBLY
 
 
 def roots(values: np.ndarray) -> None:
