@@ -59,7 +59,7 @@ def _version(path: Path) -> tuple[float, ...]:
     try:
         image = yaml.safe_load(path.read_text())["image"]
         stamps.append((path.parent / image).stat().st_mtime)
-    except (OSError, KeyError, TypeError, yaml.YAMLError):
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
         pass  # load_map names what is wrong with the file
     return tuple(stamps)
 

@@ -13,18 +13,20 @@ without alpha) and saying how to read it:
 - ``mode`` (optional): ``trinary`` (the default), ``scale`` or ``raw``.
 
 Per pixel, the *shade* is the mean of its colour channels in [0, 1] (in ``trinary`` mode an
-image's alpha channel is averaged in too) and ``occ = shade`` if ``negate`` else
-``1 - shade``. ``trinary``: ``occ > occupied_thresh`` is occupied (100), ``occ < free_thresh``
-free (0), anything else unknown (-1). ``scale``: a pixel that is not fully opaque is unknown,
-the thresholds as in ``trinary``, and between them ``rint(100 (occ - free) / (occupied -
-free))``. ``raw``: ``round(255 shade)`` where that is 0-100, else unknown. The grid's row 0 is
-the image's *bottom* row (the map's y grows upward), as Nav2 stores it.
+image's alpha channel is averaged in too; the channels' values are summed and divided as Nav2
+does, so a shade equal to a threshold stays on Nav2's side of it) and ``occ = shade`` if
+``negate`` else ``1 - shade``. ``trinary``: ``occ > occupied_thresh`` is occupied (100), ``occ
+< free_thresh`` free (0), anything else unknown (-1). ``scale``: a pixel that is not fully
+opaque is unknown, the thresholds as in ``trinary``, and between them ``rint(100 (occ - free) /
+(occupied - free))``. ``raw``: ``round(255 shade)`` where that is 0-100, else unknown. The
+grid's row 0 is the image's *bottom* row (the map's y grows upward), as Nav2 stores it.
 
 Every problem of a map file is one :class:`MapError` line naming the file and the fix.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -77,11 +79,12 @@ def load_map(path: str | Path) -> OccupancyMap:
         data = yaml.safe_load(path.read_text())
     except OSError as error:
         raise MapError(f"{path}: cannot read the map file ({error.strerror})") from None
+    except UnicodeDecodeError:
+        raise MapError(f"{path}: not a map YAML file (not UTF-8 text)") from None
     except yaml.YAMLError as error:
         raise MapError(f"{path}: not YAML ({str(error).splitlines()[0]})") from None
     settings = _settings(path, data)
-    shade, alpha = _read_image(path, settings["image"])
-    grid = _occupancy(shade, alpha, settings)
+    grid = _occupancy(_read_image(path, settings["image"]), settings)
     return OccupancyMap(np.flipud(grid).copy(), settings["resolution"], settings["origin"], path)
 
 
@@ -129,35 +132,72 @@ def _settings(path: Path, data: Any) -> dict[str, Any]:
 
 
 def _number(path: Path, key: str, value: Any) -> float:
+    """``value`` as a float; :class:`MapError` naming ``key`` unless it is a finite number."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise MapError(f"{path}: {key}: expected a number, got {value!r}")
+    if not math.isfinite(value):
+        raise MapError(f"{path}: {key}: expected a finite number, got {value!r}")
     return float(value)
 
 
-def _read_image(path: Path, image: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """The image's shade (mean of its colour channels, 0-1, top row first) and its alpha (0-1,
-    None without an alpha channel)."""
+@dataclass(frozen=True)
+class _Pixels:
+    """An image's pixels as Nav2 reads them (top row first): ``colour``, the sum of each
+    pixel's red, green and blue values (a grey pixel's value three times), ``alpha`` (None
+    without an alpha channel or a transparent colour), both in units of which ``top`` is full
+    intensity (255, or 65535 for a 16-bit image)."""
+
+    colour: np.ndarray
+    alpha: np.ndarray | None
+    top: float
+
+
+def _read_image(path: Path, image: Path) -> _Pixels:
+    """The image's pixels; :class:`MapError` for a missing, unreadable or too large image."""
     from PIL import Image, UnidentifiedImageError
 
     try:
         with Image.open(image) as picture:
             if picture.mode.startswith("I"):  # 16-bit grey (PGM or PNG)
-                return np.asarray(picture, dtype=np.float64) / 65535.0, None
+                return _grey16(picture)
             has_alpha = picture.mode in ("LA", "RGBA", "PA") or "transparency" in picture.info
             converted = picture.convert("RGBA" if has_alpha else "RGB")
-            pixels = np.asarray(converted, dtype=np.float64) / 255.0
+            pixels = np.asarray(converted, dtype=np.float64)
     except FileNotFoundError:
         raise MapError(f"{path}: image: no file {image}") from None
+    except Image.DecompressionBombError as error:  # its text: "Image size (N pixels) exceeds ..."
+        size = str(error).split(")")[0].removeprefix("Image size (")
+        raise MapError(
+            f"{path}: image: {image} is too large to read ({size}; Pillow reads at most "
+            f"{2 * Image.MAX_IMAGE_PIXELS} pixels); crop it or lower its resolution"
+        ) from None
     except (OSError, UnidentifiedImageError) as error:
         raise MapError(f"{path}: image: cannot read {image} ({error})") from None
-    return pixels[..., :3].mean(axis=-1), pixels[..., 3] if has_alpha else None
+    alpha = pixels[..., 3] if has_alpha else None
+    return _Pixels(pixels[..., :3].sum(axis=-1), alpha, 255.0)
 
 
-def _occupancy(shade: np.ndarray, alpha: np.ndarray | None, settings: dict[str, Any]) -> np.ndarray:
-    """The int8 grid (top row first) of an image's shade and alpha, by the map's mode."""
+def _grey16(picture: Any) -> _Pixels:
+    """A 16-bit grey image's pixels, its transparent value (a PNG's ``tRNS``) as alpha 0."""
+    values = np.asarray(picture, dtype=np.float64)
+    transparent = picture.info.get("transparency")
+    alpha = None
+    if isinstance(transparent, int):
+        alpha = np.where(values == transparent, 0.0, 65535.0)
+    return _Pixels(3.0 * values, alpha, 65535.0)
+
+
+def _occupancy(pixels: _Pixels, settings: dict[str, Any]) -> np.ndarray:
+    """The int8 grid (top row first) of an image's pixels, by the map's mode. The shade is
+    Nav2's: the channels' values summed, divided by their count, then by full intensity (a
+    mean of shades each rounded on its own put some pixels on the other side of a threshold
+    that equals them)."""
     mode, free, occupied = settings["mode"], settings["free_thresh"], settings["occupied_thresh"]
+    alpha, top = pixels.alpha, pixels.top
     if mode == "trinary" and alpha is not None:  # Nav2 averages alpha in with the colours
-        shade = (3 * shade + alpha) / 4
+        shade = (pixels.colour + alpha) / 4.0 / top
+    else:
+        shade = pixels.colour / 3.0 / top
     occ = shade if settings["negate"] else 1.0 - shade
     grid = np.full(shade.shape, UNKNOWN, dtype=np.int8)
     if mode == "raw":
@@ -171,5 +211,5 @@ def _occupancy(shade: np.ndarray, alpha: np.ndarray | None, settings: dict[str, 
         between = (occ >= free) & (occ <= occupied)
         grid[between] = np.rint((occ[between] - free) / (occupied - free) * 100.0).astype(np.int8)
         if alpha is not None:
-            grid[alpha < 1.0] = UNKNOWN
+            grid[alpha < top] = UNKNOWN
     return grid

@@ -104,12 +104,20 @@ def test_the_shipped_maps_load_with_free_space_and_unknown_outside():
         ({"mode": "fancy"}, "mode: expected one of trinary, scale, raw"),
         ({"negate": 2}, "negate: expected 0 or 1"),
         ({"resolution": "fine"}, "resolution: expected a number"),
+        ({"resolution": float("nan")}, "resolution: expected a finite number"),
+        ({"origin": [0.0, float("inf"), 0.0]}, "origin: expected a finite number"),
+        ({"image": "huge.pgm"}, "huge.pgm is too large to read (200000000 pixels; Pillow"),
+        ({"image": "latin1.yaml"}, "not a map YAML file (not UTF-8 text)"),
     ],
 )
 def test_a_bad_map_is_one_line_naming_the_file_and_the_fix(tmp_path, change, needle):
     (tmp_path / "junk.png").write_bytes(b"not an image")
     Image.fromarray(np.zeros((2, 2), dtype=np.uint8)).save(tmp_path / "ok.png")
+    # a header past PIL's pixel limit (a decompression bomb to PIL; 200 M pixels)
+    (tmp_path / "huge.pgm").write_bytes(b"P5\n20000 10000\n255\n" + bytes(64))
     path = _map_file(tmp_path, change.pop("image", "ok.png"), **change)
+    if "latin1" in str(yaml.safe_load(path.read_text())["image"]):
+        path.write_bytes("image: caf\xe9.png\n".encode("latin-1"))  # not UTF-8
     with pytest.raises(MapError) as refused:
         load_map(path)
     message = str(refused.value)
@@ -130,3 +138,28 @@ def test_a_yaw_in_the_origin_loads_unrotated_and_says_so(tmp_path):
     with pytest.warns(UserWarning, match=r"origin: a yaw of 0.5 rad is ignored"):
         rotated = load_map(_map_file(tmp_path, "m.png", origin=[1.0, 2.0, 0.5]))
     assert rotated.grid.shape == (4, 6) and rotated.origin == (1.0, 2.0, 0.5)
+
+
+def test_a_shade_equal_to_a_threshold_is_on_nav2s_side_of_it(tmp_path):
+    """Nav2 sums a pixel's channels, then divides: grey 204 is a shade of exactly 204 / 255 =
+    0.8, which is not > occupied_thresh 0.8 (unknown). The mean of three shades 0.8 rounded on
+    their own is 0.8000000000000002, which was (occupied)."""
+    Image.fromarray(np.array([[204, 51]], dtype=np.uint8)).save(tmp_path / "edge.pgm")
+    trinary = load_map(_map_file(tmp_path, "edge.pgm", negate=1, occupied_thresh=0.8))
+    assert trinary.grid[0].tolist() == [UNKNOWN, UNKNOWN]
+    # scale: occ 51 / 255 = 0.2 exactly, rint(100 (0.2 - 0.1) / 0.8) = rint(12.5) = 12
+    scale = load_map(_map_file(tmp_path, "edge.pgm", negate=1, mode="scale",
+                              occupied_thresh=0.9, free_thresh=0.1))  # fmt: skip
+    assert scale.grid[0].tolist() == [88, 12]  # rint(100 (0.8 - 0.1) / 0.8) = rint(87.5)
+
+
+def test_a_transparent_pixel_of_a_16_bit_png_is_unknown(tmp_path):
+    """A 16-bit grey PNG's tRNS colour is transparent: Nav2 averages its alpha in (trinary)
+    or makes it unknown (scale); it was read as an opaque white, free space."""
+    picture = np.array([[65535, 52428, 0]], dtype=np.uint16)
+    Image.fromarray(picture).save(tmp_path / "grey16.png", transparency=65535)
+    # trinary shades (3 + 0) / 4 = 0.75, (3 * 0.8 + 1) / 4 = 0.85, (0 + 1) / 4 = 0.25
+    trinary = load_map(_map_file(tmp_path, "grey16.png")).grid[0].tolist()
+    assert trinary == [UNKNOWN, FREE, OCCUPIED]
+    scale = load_map(_map_file(tmp_path, "grey16.png", mode="scale")).grid[0].tolist()
+    assert scale[0] == UNKNOWN and scale[2] == OCCUPIED
