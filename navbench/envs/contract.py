@@ -92,10 +92,14 @@ def contract_gaps(env: Any) -> list[str]:
     gaps += [f"core.{name}" for name in ("position", "goal") if not hasattr(core, name)]
     if gaps:
         return gaps
+    from navbench.envs.mapworld.occupancy import MapError
+
     try:
         env.reset(seed=list(range(env.num_envs)))
         actions = np.zeros((env.num_envs, *env.single_action_space.shape), dtype=np.float32)
         info = env.step(actions)[4]
+    except MapError:
+        raise  # a map too small for its episodes: its own line names the file and the fix
     except Exception as error:
         return [f"reset(seed=[...]) then step(zeros) ({type(error).__name__}: {error})"]
     gaps += [f"info[{key!r}]" for key in INFO_KEYS if key not in info]

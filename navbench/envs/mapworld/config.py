@@ -19,7 +19,7 @@ from typing import Any
 from navbench.envs.config import IndoorNavConfig, RewardConfig, _require, param
 from navbench.envs.dynamic import DynamicNavConfig
 from navbench.envs.mapworld.occupancy import MapError, OccupancyMap, load_map
-from navbench.envs.mapworld.scenarios import MapRoom, map_room
+from navbench.envs.mapworld.scenarios import MapRoom, check_extent, map_room
 
 #: The maps navbench ships (``navbench/data/maps/``), by the name a spec may give instead of
 #: a path.
@@ -187,12 +187,8 @@ class MapNavConfig(DynamicNavConfig):
         without stations, two points of each room lie ``min_start_goal_distance`` apart."""
         for name in names:
             room = room_of(name, self.robot_radius, self.spawn_clearance, self.stations)
-            if not room.stations and room.extent_m < self.min_start_goal_distance:
-                raise MapError(
-                    f"{room.occupancy.source}: no two points of its free space are "
-                    f"{self.min_start_goal_distance:g} m apart (it spans {room.extent_m:.1f} m);"
-                    " use a smaller env.min_start_goal_distance"
-                )
+            if not room.stations:
+                check_extent(room, self.min_start_goal_distance)
 
     @staticmethod
     def _extent(maps: list[OccupancyMap]) -> tuple[float, float]:

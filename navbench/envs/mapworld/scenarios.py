@@ -207,12 +207,7 @@ def draw_many(
         second += second >= first
         places = np.array([(st.x, st.y) for st in room.stations])
         return places[first], places[second], heading
-    if room.extent_m < min_distance:
-        raise MapError(
-            f"{room.occupancy.source}: no two points of its free space are "
-            f"{min_distance:g} m apart (it spans {room.extent_m:.1f} m); use a smaller "
-            "env.min_start_goal_distance"
-        )
+    check_extent(room, min_distance)
     start, goal, found = _first_pairs(room, blocks[:, 1:], min_distance)
     for i in np.flatnonzero(~found):
         for _ in range(ATTEMPTS // PAIRS):
@@ -224,10 +219,25 @@ def draw_many(
         else:
             raise MapError(
                 f"{room.occupancy.source}: {ATTEMPTS} draws found no start and goal "
-                f"{min_distance:g} m apart in its free space; use a smaller "
-                "env.min_start_goal_distance"
+                f"{min_distance:g} m apart where the robot fits with {room.margin:g} m of "
+                f"clearance; {_SMALLER}"
             )
     return start, goal, heading
+
+
+#: The fix for a room too small for the episodes asked of it.
+_SMALLER = "use a smaller env.min_start_goal_distance, env.spawn_clearance or env.robot_radius"
+
+
+def check_extent(room: MapRoom, min_distance: float) -> None:
+    """``MapError`` naming the file and the fix unless two points of ``room`` may lie
+    ``min_distance`` (m) apart."""
+    if room.extent_m < min_distance:
+        raise MapError(
+            f"{room.occupancy.source}: no two points of its free space are {min_distance:g} m "
+            f"apart (where the robot fits with {room.margin:g} m of clearance, it spans "
+            f"{room.extent_m:.1f} m); {_SMALLER}"
+        )
 
 
 def _first_pairs(

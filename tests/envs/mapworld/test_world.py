@@ -197,3 +197,24 @@ def test_a_delivery_round_runs_between_the_stations_of_its_file(tmp_path):
     assert len(pairs) > 3  # different rounds from different seeds
     with pytest.raises(ValueError, match="stations: a stations file belongs to one map"):
         make(MAP_ID, map=["depot", "willow"], stations=str(stations))
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        # the packaged arena with the map world's defaults: too small once clearance is kept
+        ({}, r"0\.45 m of clearance, it spans 2\.0 m\); use a smaller"),
+        # wide enough in a straight line, yet no two places that far apart fit the robot
+        (
+            {"spawn_clearance": 0.0, "min_start_goal_distance": 6.4},
+            r"256 draws found no start and goal 6\.4 m apart where the robot fits with 0\.25 m",
+        ),
+    ],
+)
+def test_a_room_too_small_for_its_episodes_is_one_map_line_naming_every_fix(params, message):
+    from navbench.envs.contract import check_env_contract
+
+    with pytest.raises(MapError, match=message) as caught:
+        check_env_contract(MAP_ID, {"map": "tb3-sandbox", **params})
+    fixes = "env.min_start_goal_distance, env.spawn_clearance or env.robot_radius"
+    assert fixes in str(caught.value) and "contract" not in str(caught.value)
