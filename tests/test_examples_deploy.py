@@ -104,7 +104,8 @@ def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
 
 def test_the_scripts_observation_is_navbench_deploys():
     """drive.py's numpy copy of the scan adapter reads every scan as navbench.deploy does,
-    invalid readings, full circles from 0 and goals behind included."""
+    invalid readings, full circles from 0, partial scans written past pi and goals behind
+    included, and refuses the scans it refuses, naming the same field."""
     import math
     import runpy
 
@@ -120,6 +121,7 @@ def test_the_scripts_observation_is_navbench_deploys():
         count = int(rng.integers(200, 800))
         full = trial % 2 == 0
         start = 0.0 if full else -math.pi / 2 - 0.01
+        start += 2 * math.pi if trial % 3 == 0 else 0.0  # angles counted from 0 to 2 pi
         increment = (2 * math.pi if full else math.pi + 0.05) / count
         if trial % 4 == 0:  # as a LaserScan holds it (float32): a full circle just under 2 pi
             increment = float(np.float32(increment))
@@ -130,3 +132,15 @@ def test_the_scripts_observation_is_navbench_deploys():
         args = (ranges, start, increment, 12.0, goal, speed)
         expected = scan_observation(layout, *args, range_min=0.1)
         np.testing.assert_array_equal(observation(described, *args, range_min=0.1), expected)
+    scan = (np.ones(360), -math.pi, math.pi / 180, 12.0, (1.0, 0.0), 0.0)
+    for field, at, bad in (
+        ("angle_min", 1, math.nan),
+        ("angle_increment", 2, -math.pi / 180),
+        ("angle_increment", 2, math.inf),
+        ("range_max", 3, math.inf),
+        ("angle_min, angle_increment", 2, math.pi / 360),  # covers half a circle
+    ):
+        args = (*scan[:at], bad, *scan[at + 1 :])
+        for adapter, layout_of in ((scan_observation, layout), (observation, described)):
+            with pytest.raises(ValueError, match=f"^{field}: "):
+                adapter(layout_of, *args)

@@ -47,19 +47,25 @@ def observation(
 ):
     """The policy's observation from a scan (``sensor_msgs/LaserScan`` fields), the goal
     ``(x ahead, y left)`` in m and the speed in m/s, as navbench.deploy.scan_observation makes
-    it: each ray reads the beam nearest its angle (a 360-degree scan may start anywhere); +inf
+    it: each ray reads the beam nearest its angle (a scan may start at any angle); +inf
     (no return) is the full range; -inf, NaN and readings below ``range_min`` are 0 m (REP
     117)."""
+    fields = {"angle_min": angle_min, "angle_increment": angle_increment, "range_min": range_min}
+    fields |= {"range_max": range_max, "speed": speed, "goal_xy": goal_xy}
+    for name, value in fields.items():
+        if not np.isfinite(np.asarray(value, dtype=np.float64)).all():
+            raise ValueError(f"{name}: must be finite, got {value!r}")
+    if not angle_increment > 0:
+        raise ValueError(f"angle_increment: must be > 0 (rad), got {angle_increment}")
     sensor = layout["sensor_range_m"]
     if range_max < sensor * (1 - 1e-6):  # LaserScan's fields are float32
         raise ValueError(f"range_max: {range_max} m is below the policy's {sensor} m")
     ranges = np.asarray(ranges, dtype=np.float64)
-    offset = np.asarray(layout["ray_angles_rad"]) - angle_min
-    full_circle = len(ranges) * angle_increment >= 2 * math.pi - angle_increment / 2
-    if full_circle:
-        offset = np.mod(offset, 2 * math.pi)
+    # each ray's angle past angle_min, counter-clockwise, from half a beam before it
+    half = angle_increment / 2
+    offset = np.mod(np.asarray(layout["ray_angles_rad"]) - angle_min + half, 2 * math.pi) - half
     beams = np.rint(offset / angle_increment).astype(int)
-    if full_circle:
+    if len(ranges) * angle_increment >= 2 * math.pi - half:  # a full circle
         beams = np.mod(beams, len(ranges))
     if beams.min() < 0 or beams.max() >= len(ranges):
         raise ValueError("angle_min, angle_increment: the scan does not cover the policy's rays")

@@ -40,8 +40,12 @@ def export(
     try:
         if format_ not in FORMATS:
             raise ExportError(f"--format: expected one of {', '.join(FORMATS)}, got {format_!r}")
-        policy, source = target_policy(target, seed, tracking_uri, runs)
         suffix = ".onnx" if format_ == "onnx" else ".pt"
+        if out is not None and out.is_dir():
+            raise ExportError(
+                f"--out: {out} is a folder; give a file name, e.g. {out / 'policy'}{suffix}"
+            )
+        policy, source = target_policy(target, seed, tracking_uri, runs)
         path = out or runs / "export" / f"{policy.algo}{suffix}"
         try:
             check_writable_folder(path.parent, "--out" if out is not None else "--runs")

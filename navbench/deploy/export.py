@@ -94,8 +94,14 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
     or a file) and navbench's version."""
     import navbench
 
-    env, params = policy_world(policy)
-    layout = observation_layout(env, params)
+    try:
+        env, params = policy_world(policy)
+        layout = observation_layout(env, params)
+    except (ValueError, KeyError, TypeError) as error:  # a world its metadata names wrongly
+        reason = error.args[0] if isinstance(error, KeyError) and error.args else error
+        raise ExportError(
+            f"POLICY: the world its metadata names cannot be built: {reason}"
+        ) from None
     if layout.obs_dim != policy.obs_dim or policy.act_dim != 2:
         raise ExportError(
             f"policy: an actor of {policy.obs_dim} inputs and {policy.act_dim} outputs does "

@@ -42,7 +42,9 @@ def scan_observation(
     naming the field when the scan does not cover the world's rays or reaches less far than
     its sensor (``range_max`` below ``layout.sensor_range_m``: a free beam would read as
     farther than the scanner can see)."""
-    for name, value in (("range_max", range_max), ("speed", speed), ("goal_xy", goal_xy)):
+    fields = {"angle_min": angle_min, "angle_increment": angle_increment, "range_min": range_min}
+    fields |= {"range_max": range_max, "speed": speed, "goal_xy": goal_xy}
+    for name, value in fields.items():
         if not np.isfinite(np.asarray(value, dtype=np.float64)).all():
             raise ValueError(f"{name}: must be finite, got {value!r}")
     ranges = np.asarray(ranges, dtype=np.float64)
@@ -74,11 +76,12 @@ def _nearest_beams(
     """The index of the beam nearest each ray angle; ``ValueError`` when a ray lies more than
     half a beam outside the scan."""
     angles = np.asarray(layout.ray_angles_rad)
-    offset = angles - angle_min
+    # each ray's angle past angle_min, counter-clockwise, in [-half a beam, 2 pi - half a
+    # beam): a scan may start anywhere (0 to 2 pi, say, or a 270-degree one across the back)
+    half = angle_increment / 2
+    offset = np.mod(angles - angle_min + half, 2.0 * math.pi) - half
     # LaserScan's fields are float32: 360 beams of 2 pi / 360 add up to just under 2 pi
-    full_circle = count * angle_increment >= 2.0 * math.pi - angle_increment / 2
-    if full_circle:  # a 360-degree scanner may start anywhere (0 to 2 pi, say)
-        offset = np.mod(offset, 2.0 * math.pi)
+    full_circle = count * angle_increment >= 2.0 * math.pi - half
     beams = np.rint(offset / angle_increment).astype(np.int64)
     if full_circle:
         beams = np.mod(beams, count)

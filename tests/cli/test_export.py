@@ -53,6 +53,32 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
     (tmp_path / "afile").write_text("")  # a file where the folder should be: was a traceback
     result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / "afile" / "x.onnx")])
     _one_line(result, f"--out: cannot write in {tmp_path / 'afile'} (Not a directory)")
+    result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path)])  # a folder
+    _one_line(result, f"--out: {tmp_path} is a folder; give a file name")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"env": "CartPole-v1"}, "env: CartPole-v1 is not one of navbench's worlds"),
+        ({"env": "Foo-v0"}, "unknown environment 'Foo-v0'"),
+        ({"env_params": {"n_rays": 1}}, "n_rays: must be an integer >= 2, got 1"),
+        (
+            {"env": "navbench/IndoorNavMap-v0", "env_params": {"map": "nowhere.yaml"}},
+            "nowhere.yaml: no such map file",
+        ),
+    ],
+)
+def test_a_policy_whose_metadata_names_a_world_that_cannot_be_built_is_one_line(
+    tmp_path, change, message
+):
+    state = torch.load(DDPG, weights_only=True)
+    state["metadata"] = {**state["metadata"], **change}
+    torch.save(state, tmp_path / "edited.pt")
+    out = tmp_path / "x.onnx"
+    result = runner.invoke(app, ["export", str(tmp_path / "edited.pt"), "--out", str(out)])
+    _one_line(result, "POLICY: the world its metadata names cannot be built: " + message)
     assert not out.exists()
 
 

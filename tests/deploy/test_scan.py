@@ -111,17 +111,36 @@ def test_a_full_circle_scan_may_start_anywhere():
     assert from_zero[0] == pytest.approx(2.0 / 10.0)  # -90 degrees is beam 270: 1 + 1
 
 
+def test_a_partial_scan_whose_angles_are_written_past_pi_still_covers_its_rays():
+    """A 270-degree scan from -100 degrees may be written from 260 degrees (its driver counts
+    angles from 0 to 2 pi): the rays from -90 degrees read the same beams either way, and a
+    ray more than half a beam outside it is still refused."""
+    layout = _layout()
+    ranges = 1.0 + np.abs(np.sin(np.deg2rad(np.arange(271))))  # a different reading per beam
+    step = math.pi / 180
+    from_minus = scan_observation(layout, ranges, np.deg2rad(-100), step, 12.0, (1, 0), 0)
+    from_past_pi = scan_observation(layout, ranges, np.deg2rad(260), step, 12.0, (1, 0), 0)
+    np.testing.assert_array_equal(from_minus, from_past_pi)
+    assert from_minus[0] == pytest.approx((1.0 + math.sin(np.deg2rad(10))) / 10.0)
+    with pytest.raises(ValueError, match=r"^angle_min, angle_increment: the scan covers"):
+        scan_observation(layout, ranges[:180], np.deg2rad(-89), step, 12.0, (1, 0), 0)
+
+
 def test_non_finite_inputs_are_named():
     layout = _layout()
     scan = np.ones(181)
     for field, kwargs in (
         ("range_max", {"range_max": math.nan}),
+        ("angle_min", {"angle_min": math.nan}),
+        ("angle_increment", {"angle_increment": math.inf}),
+        ("range_min", {"range_min": math.nan}),
         ("speed", {"speed": math.nan}),
         ("goal_xy", {"goal_xy": (math.inf, 0.0)}),
     ):
-        args = {"range_max": 12.0, "goal_xy": (1.0, 0.0), "speed": 0.0, **kwargs}
+        args = {"angle_min": -math.pi / 2, "angle_increment": math.pi / 180, "range_max": 12.0}
+        args |= {"goal_xy": (1.0, 0.0), "speed": 0.0, **kwargs}
         with pytest.raises(ValueError, match=f"^{field}: must be finite"):
-            scan_observation(layout, scan, -math.pi / 2, math.pi / 180, **args)
+            scan_observation(layout, scan, **args)
 
 
 def test_a_laserscans_float32_fields_are_taken_as_the_driver_meant_them():
