@@ -34,6 +34,14 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def check_writable_file(path: str | Path, field: str) -> None:
+    """``ValueError`` (one line naming ``field``) unless the file ``path`` can be written: not
+    an existing folder, in a folder that can be written or made (:func:`check_writable_folder`)."""
+    if Path(path).is_dir():
+        raise ValueError(f"{field}: {path} is a folder; give a file name in it")
+    check_writable_folder(Path(path).absolute().parent, field)
+
+
 def check_writable_folder(path: str | Path, field: str) -> None:
     """``ValueError`` (one line naming ``field``) unless files can be written in the folder
     ``path`` or it can be made: a scratch folder is made and removed in its nearest existing

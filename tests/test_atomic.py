@@ -3,7 +3,7 @@ written before work whose results it will hold."""
 
 import pytest
 
-from navbench.atomic import atomic_write_text, check_writable_folder
+from navbench.atomic import atomic_write_text, check_writable_file, check_writable_folder
 
 
 def test_an_atomic_write_leaves_only_the_target(tmp_path):
@@ -32,3 +32,12 @@ def test_a_dangling_link_in_the_way_is_refused_not_walked_past(tmp_path):
     (tmp_path / "gone").symlink_to(tmp_path / "nowhere")
     with pytest.raises(ValueError, match="Not a directory"):
         check_writable_folder(tmp_path / "gone" / "runs", "--out")
+
+
+def test_a_file_path_that_is_a_folder_or_under_a_file_is_one_line(tmp_path):
+    check_writable_file(tmp_path / "new" / "out.json", "--out")  # its folder made by the write
+    with pytest.raises(ValueError, match=f"^--out: {tmp_path} is a folder; give a file name"):
+        check_writable_file(tmp_path, "--out")
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(ValueError, match=r"^--out: cannot write in .*afile \(Not a directory"):
+        check_writable_file(tmp_path / "afile" / "out.json", "--out")

@@ -24,11 +24,11 @@ def demo(
     out: Annotated[Path, typer.Option(help="Where to write the PNG.")] = Path("runs/demo.png"),
 ) -> None:
     """Drive one episode with the reactive controller and draw it (map + speed profile)."""
-    from navbench.atomic import check_writable_folder
+    from navbench.atomic import check_writable_file
     from navbench.reporting.demo import run_demo
 
     try:
-        check_writable_folder(out.parent, "--out")
+        check_writable_file(out, "--out")
         result = run_demo(obstacles=obstacles, seed=seed, out=out)
     except ValueError as error:
         raise fail(str(error)) from None

@@ -34,21 +34,17 @@ def export(
 ) -> None:
     """Export a policy's deterministic actor (obs (batch, n_rays + 4) -> action (batch, 2))
     with its metadata, checked against the policy on 10 000 observations of real episodes."""
-    from navbench.atomic import check_writable_folder
+    from navbench.atomic import check_writable_file
     from navbench.deploy.export import FORMATS, ExportError, export_policy, target_policy
 
     try:
         if format_ not in FORMATS:
             raise ExportError(f"--format: expected one of {', '.join(FORMATS)}, got {format_!r}")
         suffix = ".onnx" if format_ == "onnx" else ".pt"
-        if out is not None and out.is_dir():
-            raise ExportError(
-                f"--out: {out} is a folder; give a file name, e.g. {out / 'policy'}{suffix}"
-            )
         policy, source = target_policy(target, seed, tracking_uri, runs)
         path = out or runs / "export" / f"{policy.algo}{suffix}"
         try:
-            check_writable_folder(path.parent, "--out" if out is not None else "--runs")
+            check_writable_file(path, "--out" if out is not None else "--runs")
         except ValueError as error:
             raise ExportError(str(error)) from None
         with console.status(f"exporting and checking {policy.algo} as {format_}"):

@@ -47,7 +47,7 @@ def render(
     """Film any agent navbench evaluates (policy, run, SB3 model, module:function, oracle,
     reactive) on held-out scenarios of its world: floor plan or room, people, the robot with
     its rays, the goal, the path so far, a caption."""
-    from navbench.atomic import check_writable_folder
+    from navbench.atomic import check_writable_file
     from navbench.envs.seeds import evaluation_seeds
     from navbench.evaluation.targets import resolve_agents
     from navbench.evaluation.videos import VIDEO_SUFFIXES, render_agent
@@ -55,7 +55,7 @@ def render(
     with bad_input():
         if out.suffix.lower() not in VIDEO_SUFFIXES:
             raise ValueError(f"--out: a video is .mp4 or .gif, got {out.name}")
-        check_writable_folder(out.parent, "--out")
+        check_writable_file(out, "--out")
         resolved, _ = resolve_agents(target, algo, env_from, tracking_uri, runs, map_)
         agents = resolved.agents
         agent = agents[0] if seed is None else next((a for a in agents if a.seed == seed), None)

@@ -114,7 +114,7 @@ def spec_schema(
 ) -> None:
     """The RunSpec JSON schema (for editors and validators), each algorithm's fields included;
     with --fields, every field as a table: its type and bounds, default and meaning."""
-    from navbench.atomic import atomic_write_text
+    from navbench.atomic import atomic_write_text, check_writable_file
     from navbench.spec import spec_json_schema
 
     if fields:
@@ -129,6 +129,8 @@ def spec_schema(
     if out is None:
         print(text)
     else:
+        with bad_input():
+            check_writable_file(out, "--out")
         atomic_write_text(out, text + "\n")
         console.print(f"schema written to {out}")
 

@@ -29,6 +29,11 @@ def test_demo_writes_a_png(tmp_path):
     assert any(word in result.output for word in ("success", "collision", "timeout"))
 
 
+def test_demo_out_to_a_folder_is_one_line(tmp_path):
+    result = runner.invoke(app, ["demo", "--out", str(tmp_path)])  # was a traceback
+    assert result.exit_code == 2 and f"--out: {tmp_path} is a folder" in result.output
+
+
 def test_demo_rejects_too_many_obstacles(tmp_path):
     out = tmp_path / "demo.png"
     result = runner.invoke(app, ["demo", "--obstacles", "999", "--out", str(out)])

@@ -81,3 +81,16 @@ def test_validate_takes_trains_shortcut_flags():
     baseline = runner.invoke(app, ["spec", "validate", str(quick), "--algo", "oracle"])
     assert baseline.exit_code == 2
     assert "evaluate it with: navbench evaluate --algo oracle" in baseline.output
+
+
+def test_schema_out_to_a_folder_or_under_a_file_is_one_line_and_writes_nothing(tmp_path):
+    # both were tracebacks (the first after a scratch file in the folder's parent)
+    (tmp_path / "afile").write_text("")
+    for out, message in (
+        (tmp_path, f"--out: {tmp_path} is a folder; give a file name"),
+        (tmp_path / "afile" / "s.json", "--out: cannot write in"),
+    ):
+        result = runner.invoke(app, ["spec", "schema", "--out", str(out)])
+        (line,) = result.output.strip().splitlines()
+        assert result.exit_code == 2 and message in line, result.output
+    assert [p.name for p in tmp_path.iterdir()] == ["afile"]
