@@ -85,15 +85,16 @@ def with_retries(
         return call()
     _local.retrying = True
     try:
-        deadline, pause = time.monotonic() + retry_s, 0.5
+        deadline, pause, told = time.monotonic() + retry_s, 0.5, False
         while True:
             try:
                 return call()
             except Exception as error:
                 if not is_disconnect(error) or time.monotonic() + pause > deadline:
                     raise
-                if on_wait is not None and pause == 0.5:
+                if on_wait is not None and not told:
                     on_wait(error)
+                    told = True
             time.sleep(pause)
             pause = min(pause * 2, 10.0)
     finally:
