@@ -38,7 +38,7 @@ def check_writable_file(path: str | Path, field: str) -> None:
     """``ValueError`` (one line naming ``field``) unless the file ``path`` can be written: not
     an existing folder, in a folder that can be written or made (:func:`check_writable_folder`)."""
     if Path(path).is_dir():
-        raise ValueError(f"{field}: {path} is a folder; give a file name in it")
+        raise ValueError(f"{field}: {path} is a folder; give {field} a file name")
     check_writable_folder(Path(path).absolute().parent, field)
 
 

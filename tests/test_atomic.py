@@ -1,6 +1,8 @@
 """Writes that cannot be half-done (navbench.atomic), and the check that a folder can be
 written before work whose results it will hold."""
 
+import re
+
 import pytest
 
 from navbench.atomic import atomic_write_text, check_writable_file, check_writable_folder
@@ -36,7 +38,9 @@ def test_a_dangling_link_in_the_way_is_refused_not_walked_past(tmp_path):
 
 def test_a_file_path_that_is_a_folder_or_under_a_file_is_one_line(tmp_path):
     check_writable_file(tmp_path / "new" / "out.json", "--out")  # its folder made by the write
-    with pytest.raises(ValueError, match=f"^--out: {tmp_path} is a folder; give a file name"):
+    with pytest.raises(
+        ValueError, match=f"^--out: {re.escape(str(tmp_path))} is a folder; give --out"
+    ):
         check_writable_file(tmp_path, "--out")
     (tmp_path / "afile").write_text("")
     with pytest.raises(ValueError, match=r"^--out: cannot write in .*afile \(Not a directory"):

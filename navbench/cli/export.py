@@ -34,7 +34,7 @@ def export(
 ) -> None:
     """Export a policy's deterministic actor (obs (batch, n_rays + 4) -> action (batch, 2))
     with its metadata, checked against the policy on 10 000 observations of real episodes."""
-    from navbench.atomic import check_writable_file
+    from navbench.atomic import check_writable_folder
     from navbench.deploy.export import FORMATS, ExportError, export_policy, target_policy
 
     try:
@@ -43,8 +43,10 @@ def export(
         suffix = ".onnx" if format_ == "onnx" else ".pt"
         policy, source = target_policy(target, seed, tracking_uri, runs)
         path = out or runs / "export" / f"{policy.algo}{suffix}"
+        if path.is_dir():  # the default path too: the fix is a file name given to --out
+            raise ExportError(f"--out: {path} is a folder; give --out a file name")
         try:
-            check_writable_file(path, "--out" if out is not None else "--runs")
+            check_writable_folder(path.parent, "--out" if out is not None else "--runs")
         except ValueError as error:
             raise ExportError(str(error)) from None
         with console.status(f"exporting and checking {policy.algo} as {format_}"):

@@ -139,17 +139,23 @@ def episode_observations(
 ) -> NDArray[np.float32]:
     """``count`` observations ``(count, obs_dim)`` the policy meets driving its own world:
     ``robots`` robots on scenarios from ``seed_base`` on, each observation as the env gives
-    it, step after step (finished robots restart on new scenarios)."""
+    it, step after step (finished robots restart on new scenarios). ``ExportError`` when its
+    world draws no episodes (a map too small for them)."""
     from navbench.envs import make
+    from navbench.envs.mapworld.occupancy import MapError
 
     env_name, params = policy_world(policy)
     env = make(env_name, num_envs=robots, **params)
-    obs, _ = env.reset(seed=[seed_base + i for i in range(robots)])
-    seen = [obs]
-    while sum(len(o) for o in seen) < count:
-        obs, *_ = env.step(policy(obs))
-        seen.append(obs)
-    env.close()
+    try:
+        obs, _ = env.reset(seed=[seed_base + i for i in range(robots)])
+        seen = [obs]
+        while sum(len(o) for o in seen) < count:
+            obs, *_ = env.step(policy(obs))
+            seen.append(obs)
+    except MapError as error:
+        raise ExportError(f"POLICY: its world draws no episodes: {error}") from None
+    finally:
+        env.close()
     return np.concatenate(seen)[:count].astype(np.float32)
 
 

@@ -31,7 +31,9 @@ def test_demo_writes_a_png(tmp_path):
 
 def test_demo_out_to_a_folder_is_one_line(tmp_path):
     result = runner.invoke(app, ["demo", "--out", str(tmp_path)])  # was a traceback
-    assert result.exit_code == 2 and f"--out: {tmp_path} is a folder" in result.output
+    (line,) = result.output.strip().splitlines()
+    assert result.exit_code == 2 and f"--out: {tmp_path} is a folder; give --out" in line
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_demo_rejects_too_many_obstacles(tmp_path):

@@ -54,7 +54,7 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
     result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / "afile" / "x.onnx")])
     _one_line(result, f"--out: cannot write in {tmp_path / 'afile'} (Not a directory)")
     result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path)])  # a folder
-    _one_line(result, f"--out: {tmp_path} is a folder; give a file name")
+    _one_line(result, f"--out: {tmp_path} is a folder; give --out a file name")
     assert not out.exists()
 
 
@@ -80,6 +80,26 @@ def test_a_policy_whose_metadata_names_a_world_that_cannot_be_built_is_one_line(
     result = runner.invoke(app, ["export", str(tmp_path / "edited.pt"), "--out", str(out)])
     _one_line(result, "POLICY: the world its metadata names cannot be built: " + message)
     assert not out.exists()
+
+
+def test_a_policy_whose_map_draws_no_episodes_is_one_line(tmp_path):
+    """The world builds, but its first reset draws no start and goal (a map too small)."""
+    state = torch.load(DDPG, weights_only=True)
+    params = {"map": "tb3-sandbox", "spawn_clearance": 0.0, "min_start_goal_distance": 6.4}
+    state["metadata"] = {**state["metadata"], "env": "navbench/IndoorNavMap-v0"}
+    state["metadata"]["env_params"] = params
+    torch.save(state, tmp_path / "edited.pt")
+    out = tmp_path / "x.onnx"
+    result = runner.invoke(app, ["export", str(tmp_path / "edited.pt"), "--out", str(out)])
+    _one_line(result, "POLICY: its world draws no episodes: ")
+    assert "256 draws found no start and goal 6.4 m apart" in result.output
+    assert not out.exists()
+
+
+def test_a_default_export_path_that_is_a_folder_names_out(tmp_path):
+    (tmp_path / "export" / "ddpg.onnx").mkdir(parents=True)
+    result = runner.invoke(app, ["export", str(DDPG), "--runs", str(tmp_path)])
+    _one_line(result, f"--out: {tmp_path / 'export' / 'ddpg.onnx'} is a folder; give --out a file")
 
 
 def test_a_missing_onnx_package_is_one_line(tmp_path):

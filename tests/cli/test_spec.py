@@ -87,7 +87,7 @@ def test_schema_out_to_a_folder_or_under_a_file_is_one_line_and_writes_nothing(t
     # both were tracebacks (the first after a scratch file in the folder's parent)
     (tmp_path / "afile").write_text("")
     for out, message in (
-        (tmp_path, f"--out: {tmp_path} is a folder; give a file name"),
+        (tmp_path, f"--out: {tmp_path} is a folder; give --out a file name"),
         (tmp_path / "afile" / "s.json", "--out: cannot write in"),
     ):
         result = runner.invoke(app, ["spec", "schema", "--out", str(out)])

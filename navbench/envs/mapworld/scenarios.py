@@ -219,8 +219,7 @@ def draw_many(
         else:
             raise MapError(
                 f"{room.occupancy.source}: {ATTEMPTS} draws found no start and goal "
-                f"{min_distance:g} m apart where the robot fits with {room.margin:g} m of "
-                f"clearance; {_SMALLER}"
+                f"{min_distance:g} m apart where the robot fits ({_kept(room)}); {_SMALLER}"
             )
     return start, goal, heading
 
@@ -233,11 +232,16 @@ def check_extent(room: MapRoom, min_distance: float) -> None:
     """``MapError`` naming the file and the fix unless two points of ``room`` may lie
     ``min_distance`` (m) apart."""
     if room.extent_m < min_distance:
+        spans = math.floor(room.extent_m * 100) / 100  # never printed as far as min_distance
         raise MapError(
             f"{room.occupancy.source}: no two points of its free space are {min_distance:g} m "
-            f"apart (where the robot fits with {room.margin:g} m of clearance, it spans "
-            f"{room.extent_m:.1f} m); {_SMALLER}"
+            f"apart (where the robot fits, {_kept(room)}, it spans {spans:.2f} m); {_SMALLER}"
         )
+
+
+def _kept(room: MapRoom) -> str:
+    """The clearance a start or goal keeps, in words naming its two fields."""
+    return f"{room.margin:g} m from walls: env.robot_radius + env.spawn_clearance"
 
 
 def _first_pairs(

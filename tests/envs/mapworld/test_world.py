@@ -203,11 +203,15 @@ def test_a_delivery_round_runs_between_the_stations_of_its_file(tmp_path):
     ("params", "message"),
     [
         # the packaged arena with the map world's defaults: too small once clearance is kept
-        ({}, r"0\.45 m of clearance, it spans 2\.0 m\); use a smaller"),
+        (
+            {},
+            r"\(where the robot fits, 0\.45 m from walls: env\.robot_radius \+ "
+            r"env\.spawn_clearance, it spans 1\.96 m\); use a smaller",
+        ),
         # wide enough in a straight line, yet no two places that far apart fit the robot
         (
             {"spawn_clearance": 0.0, "min_start_goal_distance": 6.4},
-            r"256 draws found no start and goal 6\.4 m apart where the robot fits with 0\.25 m",
+            r"256 draws found no start and goal 6\.4 m apart where the robot fits \(0\.25 m from",
         ),
     ],
 )
