@@ -139,6 +139,7 @@ def test_the_scripts_observation_is_navbench_deploys():
         ("angle_increment", 2, math.inf),
         ("range_max", 3, math.inf),
         ("angle_min, angle_increment", 2, math.pi / 360),  # covers half a circle
+        ("ranges", 0, np.ones((2, 180))),
     ):
         args = (*scan[:at], bad, *scan[at + 1 :])
         for adapter, layout_of in ((scan_observation, layout), (observation, described)):

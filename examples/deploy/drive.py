@@ -57,10 +57,12 @@ def observation(
             raise ValueError(f"{name}: must be finite, got {value!r}")
     if not angle_increment > 0:
         raise ValueError(f"angle_increment: must be > 0 (rad), got {angle_increment}")
+    ranges = np.asarray(ranges, dtype=np.float64)
+    if ranges.ndim != 1 or ranges.size == 0:
+        raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
     sensor = layout["sensor_range_m"]
     if range_max < sensor * (1 - 1e-6):  # LaserScan's fields are float32
         raise ValueError(f"range_max: {range_max} m is below the policy's {sensor} m")
-    ranges = np.asarray(ranges, dtype=np.float64)
     # each ray's angle past angle_min, counter-clockwise, from half a beam before it
     half = angle_increment / 2
     offset = np.mod(np.asarray(layout["ray_angles_rad"]) - angle_min + half, 2 * math.pi) - half

@@ -51,7 +51,10 @@ def scan_observation(
     if ranges.ndim != 1 or ranges.size == 0:
         raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
     if not angle_increment > 0:
-        raise ValueError(f"angle_increment: must be > 0 (rad), got {angle_increment}")
+        raise ValueError(
+            f"angle_increment: must be > 0 (rad), got {angle_increment}; for a clockwise "
+            "scan reverse ranges and give its last angle as angle_min"
+        )
     if range_max < layout.sensor_range_m * (1 - FLOAT32_TOLERANCE):
         raise ValueError(
             f"range_max: {range_max:g} m is below the policy's sensor range "
@@ -90,7 +93,7 @@ def _nearest_beams(
         angle_max = angle_min + angle_increment * (count - 1)
         raise ValueError(
             f"angle_min, angle_increment: the scan covers {angle_min:.3f} to {angle_max:.3f} "
-            f"rad, the policy's rays {angles.min():.3f} to {angles.max():.3f} rad; use a scan "
-            "that covers them"
+            f"rad, the policy's rays {angles.min():.3f} to {angles.max():.3f} rad (the one at "
+            f"{angles[outside][0]:.3f} is outside it); use a scan that covers them"
         )
     return beams

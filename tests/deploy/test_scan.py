@@ -91,7 +91,9 @@ def test_a_scan_that_misses_the_rays_or_sees_less_far_is_refused_in_one_line():
     layout = _layout()
     front = np.full(91, 3.0)  # -45 to +45 degrees only
     with pytest.raises(
-        ValueError, match=r"^angle_min, angle_increment: the scan covers -0.785 to 0.785 rad"
+        ValueError,
+        match=r"^angle_min, angle_increment: the scan covers -0.785 to 0.785 rad, the policy's "
+        r"rays -1.571 to 1.571 rad \(the one at -1.571 is outside it\)",
     ):
         scan_observation(layout, front, -math.pi / 4, math.pi / 180, 12.0, (1.0, 0.0), 0.0)
     with pytest.raises(ValueError, match=r"^range_max: 3.5 m is below the policy's sensor range"):
