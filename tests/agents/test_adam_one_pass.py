@@ -76,6 +76,19 @@ def test_roots_of_signed_zeros_negatives_and_nans_are_torchs():
 
 
 @needs_torchs_roots
+def test_zeros_among_positive_floats_keep_their_sign_and_the_rest_torchs_roots():
+    """Zeros (a dead unit's second moments) take the estimate path with the positive floats
+    beside them, not the exact one: every lane still equals torch's sqrt bit for bit."""
+    rng = np.random.default_rng(5)
+    values = torch.from_numpy(rng.uniform(1e-12, 10.0, 40_003).astype(np.float32))
+    values[torch.from_numpy(rng.random(values.numel()) < 0.1)] = 0.0
+    values[torch.from_numpy(rng.random(values.numel()) < 0.01)] = -0.0
+    got = values.clone()
+    one_pass.roots(got.numpy())
+    assert got.view(torch.int32).tolist() == torch.sqrt(values).view(torch.int32).tolist()
+
+
+@needs_torchs_roots
 def test_the_probe_fails_where_torchs_root_is_the_correctly_rounded_one(monkeypatch):
     """A torch whose sqrt rounds correctly (another build) is told apart: 16 % of random
     floats differ from MKL's kernel here."""

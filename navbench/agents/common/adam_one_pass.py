@@ -50,9 +50,11 @@ BLOCK = 4096
 #: The lanes of one :func:`_roots_at` call (four ``rsqrtps`` estimates).
 LANES = 16
 #: x's bits plus this, as a signed 32-bit integer, above :data:`_RARE_ABOVE`: the lanes MKL's
-#: kernel sends to its exact path (everything but positive normal floats up to 0x7f7ff000).
+#: kernel sends to its exact path (everything but positive normal floats up to 0x7f7ff000);
+#: :func:`_roots_at` takes the zeros among them itself.
 _RARE_SHIFT, _RARE_ABOVE = 0x7F800000, -0x01001000
 _POSITIVE_NAN = 0x7FC00000
+_MAGNITUDE = 0x7FFFFFFF  # a float's bits but its sign
 
 
 def _inline_assembly() -> bool:
@@ -145,9 +147,15 @@ if AVAILABLE:
             e = sub(half, mul(y, h))
             y1, h1 = add(mul(y, e), y), add(mul(e, h), h)
             root = builder.bitcast(add(mul(sub(x, mul(y1, y1)), h1), y1), ints)
+            # a zero's root is itself (+0 or -0): zeros are common (a dead unit's second
+            # moments), so they keep to this path, not the exact one
+            zero = builder.icmp_unsigned("==", builder.and_(bits, splat(i32, _MAGNITUDE)),
+                                         splat(i32, 0))  # fmt: skip
+            root = builder.select(zero, bits, root)
             builder.store(root, at, align=4)
             shifted = builder.add(bits, splat(i32, _RARE_SHIFT))
             rare = builder.icmp_signed(">", shifted, splat(i32, _RARE_ABOVE))
+            rare = builder.and_(rare, builder.not_(zero))
             mask = builder.bitcast(rare, ir.IntType(LANES))
             with builder.if_then(builder.icmp_unsigned("!=", mask, mask.type(0)), likely=False):
                 builder.store(builder.select(rare, _exact_roots(builder, x), root), at, align=4)
