@@ -146,7 +146,7 @@ def bad_input() -> Iterator[None]:
         yield
     except SpecError as error:
         for line in error.lines:
-            errors.print(f"[bold red]error:[/] {line}", highlight=False)
+            errors.print(f"[bold red]error:[/] {escape(line)}", highlight=False)
         raise typer.Exit(2) from None
     except (TrackingError, ValueError, KeyError) as error:
         message = error.args[0] if isinstance(error, KeyError) and error.args else error

@@ -13,8 +13,9 @@ from navbench.cli.app import app, bad_input, console
 Target = Annotated[
     str | None,
     typer.Argument(
+        metavar="TARGET",
         help="Training run id, 'latest', 'latest:<run name>', a trainer checkpoint, a "
-        "policy file, a Stable-Baselines3 model (.zip) or a module:function controller."
+        "policy file, a Stable-Baselines3 model (.zip) or a module:function controller.",
     ),
 ]
 

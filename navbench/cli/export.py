@@ -21,8 +21,13 @@ def export(
         ),
     ],
     format_: Annotated[
-        str, typer.Option("--format", help="onnx (ONNX Runtime) or torchscript.")
-    ] = "onnx",
+        str | None,
+        typer.Option(
+            "--format",
+            help="onnx (ONNX Runtime) or torchscript (default: torchscript for an --out ending "
+            ".pt or .pth, else onnx).",
+        ),
+    ] = None,
     out: Annotated[
         Path | None, typer.Option(help="File to write (default: runs/export/<algo>.onnx|.pt).")
     ] = None,
@@ -35,11 +40,10 @@ def export(
     """Export a policy's deterministic actor (obs (batch, n_rays + 4) -> action (batch, 2))
     with its metadata, checked against the policy on 10 000 observations of real episodes."""
     from navbench.atomic import check_writable_folder
-    from navbench.deploy.export import FORMATS, ExportError, export_policy, target_policy
+    from navbench.deploy.export import ExportError, export_format, export_policy, target_policy
 
     try:
-        if format_ not in FORMATS:
-            raise ExportError(f"--format: expected one of {', '.join(FORMATS)}, got {format_!r}")
+        format_ = export_format(format_, out)
         suffix = ".onnx" if format_ == "onnx" else ".pt"
         policy, source = target_policy(target, seed, tracking_uri, runs)
         path = out or runs / "export" / f"{policy.algo}{suffix}"

@@ -56,7 +56,7 @@ def render(
         if out.suffix.lower() not in VIDEO_SUFFIXES:
             raise ValueError(f"--out: a video is .mp4 or .gif, got {out.name}")
         check_writable_file(out, "--out")
-        resolved, _ = resolve_agents(target, algo, env_from, tracking_uri, runs, map_)
+        resolved, _ = resolve_agents(target, algo, env_from, tracking_uri, runs, map_, "render")
         agents = resolved.agents
         agent = agents[0] if seed is None else next((a for a in agents if a.seed == seed), None)
         if agent is None:
@@ -73,7 +73,7 @@ def render(
 def _filmed_world(resolved, obstacles: int | None, sensor_noise: float | None) -> dict:
     """The world's parameters in the first of evaluate's conditions, faults off, the obstacle
     count and noise as asked: the world its table counts."""
-    from navbench.evaluation.targets import evaluation_plan
+    from navbench.evaluation.targets import check_conditions, evaluation_plan
 
     conds, _ = evaluation_plan(
         resolved,
@@ -82,6 +82,7 @@ def _filmed_world(resolved, obstacles: int | None, sensor_noise: float | None) -
         fault_probs="0",
         sensor_noise=str(sensor_noise or 0.0),
     )
+    check_conditions(resolved.env_name, resolved.env_params, conds[:1], "render")
     return conds[0].env_params(resolved.env_params, resolved.env_name)
 
 

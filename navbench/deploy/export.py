@@ -5,10 +5,10 @@ kept.
 The model takes ``obs`` ``(batch, obs_dim)`` float32 and gives ``action`` ``(batch, 2)`` in
 [-1, 1], any batch size. It carries its metadata (:func:`export_metadata`: the observation
 layout and action limits, the world and its parameters, the algorithm, the source, navbench's
-version), as ONNX ``metadata_props`` or as TorchScript extra files (``navbench/<key>``). Before
-the file is written, the exported model and the navbench policy act on observations from real
-episodes of the policy's world (:func:`episode_observations`); where they differ by more than
-:data:`TOLERANCE`, nothing is written.
+version), as ONNX ``metadata_props`` (``navbench.<key>``) or as TorchScript extra files
+(``navbench/<key>``). Before the file is written, the exported model and the navbench policy
+act on observations from real episodes of the policy's world (:func:`episode_observations`);
+where they differ by more than :data:`TOLERANCE`, nothing is written.
 """
 
 from __future__ import annotations
@@ -85,6 +85,29 @@ class ActorModule(torch.nn.Module):
                 x = torch.relu(x) if self.relu else torch.tanh(x)
         x = x[:, : self.act_dim]
         return torch.tanh(x) if self.tanh_squash else x.clamp(-1.0, 1.0)
+
+
+#: The file suffixes that name a TorchScript export when no format is given.
+TORCHSCRIPT_SUFFIXES = (".pt", ".pth")
+
+
+def export_format(given: str | None, out: Path | None) -> str:
+    """The format of an export to ``out``: ``given``, else TorchScript for a ``.pt`` / ``.pth``
+    name and ONNX otherwise; ``ExportError`` for an unknown format or one the name contradicts
+    (an ONNX file named ``.pt``)."""
+    named = None if out is None else out.suffix.lower()
+    if given is None:
+        return "torchscript" if named in TORCHSCRIPT_SUFFIXES else "onnx"
+    if given not in FORMATS:
+        raise ExportError(f"--format: expected one of {', '.join(FORMATS)}, got {given!r}")
+    if (given == "onnx" and named in TORCHSCRIPT_SUFFIXES) or (
+        given == "torchscript" and named == ".onnx"
+    ):
+        raise ExportError(
+            f"--out: {out.name} is the name of another format than {given}; name it "
+            f"{'.onnx' if given == 'onnx' else '.pt'} or leave --format out"
+        )
+    return given
 
 
 def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
@@ -275,7 +298,7 @@ def target_policy(
     try:
         resolved = resolve_target(target, tracking_uri, out)
     except (TrackingError, ValueError, OSError) as error:  # evaluate's name for the argument
-        raise ExportError(str(error).replace("RUN_ID_OR_CHECKPOINT", "POLICY")) from None
+        raise ExportError(str(error).replace("TARGET", "POLICY")) from None
     policies = [a for a in resolved.agents if isinstance(a.controller, Policy)]
     if resolved.kind == "external" or not policies:
         raise ExportError(

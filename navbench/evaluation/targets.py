@@ -52,7 +52,7 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
     if looks_like_callable(target):
         return external_target(target)
     if path.suffix in (".pt", ".pth") or "/" in target:
-        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: no file {target}")
+        raise TrackingError(f"TARGET: no file {target}")
     tracker = Tracker.connect(tracking_uri, out, create=False)
     return run_target(tracker, resolve_latest(tracker, target))
 
@@ -149,12 +149,14 @@ def resolve_agents(
     tracking_uri: str | None,
     out: Path,
     maps: str | None = None,
+    command: str = "evaluate",
 ) -> tuple[EvaluationTarget, World | None]:
-    """The agents ``navbench evaluate`` (or ``render``) plays: the target or the baseline
-    ``algo``, in its world or ``env_from_source``'s (returned too), on ``maps`` where given;
-    ``ValueError`` / ``TrackingError`` for what cannot be."""
+    """The agents ``navbench evaluate`` (or ``render``: ``command``, whose map option is
+    ``--map``) plays: the target or the baseline ``algo``, in its world or
+    ``env_from_source``'s (returned too), on ``maps`` where given; ``ValueError`` /
+    ``TrackingError`` for what cannot be."""
     if (target is None) == (algo is None):
-        raise ValueError("evaluate: give a training run / policy file, or --algo BASELINE")
+        raise ValueError(f"{command}: give a training run / policy file, or --algo BASELINE")
     world = env_from(env_from_source, tracking_uri, out) if env_from_source else None
     if algo is not None:
         resolved = baseline_target(algo, *((world.env_name, world.env_params) if world else ()))
@@ -166,21 +168,28 @@ def resolve_agents(
         resolved.env_name, resolved.env_params = world.env_name, dict(world.env_params)
         resolved.eval_defaults = world.eval_defaults
     if maps is not None:
-        resolved.env_params = {**resolved.env_params, "map": maps_option(resolved.env_name, maps)}
+        option = "--maps" if command == "evaluate" else "--map"
+        entry = maps_option(resolved.env_name, maps, option)
+        resolved.env_params = {**resolved.env_params, "map": entry}
     return resolved, world
 
 
-def maps_option(env_name: str, maps: str) -> str | tuple[str, ...]:
-    """The ``map`` parameter ``--maps`` gives (one entry or several); ``ValueError`` naming the
-    option for a world without maps or an empty list."""
+def maps_option(env_name: str, maps: str, option: str = "--maps") -> str | tuple[str, ...]:
+    """The ``map`` parameter ``option`` (``--maps``) gives (one entry or several);
+    ``ValueError`` naming the option for a world without maps or an empty list."""
     from navbench.envs.registration import world_config
 
     config = world_config(env_name)
     if config is None or "map" not in config.__dataclass_fields__:
-        raise ValueError(f"--maps: {env_name} has no maps; it is for navbench/IndoorNavMap-v0")
+        raise ValueError(
+            f"{option}: {env_name} has no maps (navbench/IndoorNavMap-v0 has; a policy plays "
+            "the world it was trained in, a baseline a map world from --env-from SPEC_OR_RUN)"
+        )
     entries = tuple(m.strip() for m in maps.split(",") if m.strip())
     if not entries:
-        raise ValueError("--maps: expected map YAML files or packaged map names, comma-separated")
+        raise ValueError(
+            f"{option}: expected map YAML files or packaged map names, comma-separated"
+        )
     return entries[0] if len(entries) == 1 else entries
 
 
@@ -193,9 +202,12 @@ _KEYWORD_OPTIONS = {
 }
 
 
-def check_conditions(env_name: str, env_params: dict[str, Any], conds: list[Any]) -> None:
-    """``ValueError`` (one line, naming the option) unless every condition is one the world
-    takes (its declared condition keywords) and a valid set of its parameters."""
+def check_conditions(
+    env_name: str, env_params: dict[str, Any], conds: list[Any], command: str = "evaluate"
+) -> None:
+    """``ValueError`` (one line, naming the option and what ``command`` should be given
+    instead) unless every condition is one the world takes (its declared condition keywords)
+    and a valid set of its parameters."""
     from navbench.envs.features import refused_condition_keywords
     from navbench.envs.registration import world_config
 
@@ -207,7 +219,7 @@ def check_conditions(env_name: str, env_params: dict[str, Any], conds: list[Any]
             hint = "--obstacles 0" if option == "--obstacles" else f"no {option}"
             raise ValueError(
                 f"{option}: {env_name} does not take {refused[0]} (its features declare "
-                f"the conditions it takes); evaluate it with {hint}"
+                f"the conditions it takes); {command} it with {hint}"
             )
         if config is not None:
             config(**cond.env_params(env_params, env_name))
@@ -231,7 +243,7 @@ def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
             key=lambda r: int(r.data.tags["agent"]),
         )
     else:
-        raise TrackingError(f"RUN_ID_OR_CHECKPOINT: run {run_id} is not a navbench training run")
+        raise TrackingError(f"TARGET: run {run_id} is not a navbench training run")
     with tempfile.TemporaryDirectory() as tmp:
         algo, env, eval_defaults = run_algo_and_env(tracker, parent_id, Path(tmp))
         agents = []
@@ -242,7 +254,7 @@ def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
                 file = tracker.download(child.info.run_id, name, Path(tmp) / child.info.run_id)
             except Exception:
                 raise TrackingError(
-                    f"RUN_ID_OR_CHECKPOINT: run {child.info.run_id} has no trained policy yet "
+                    f"TARGET: run {child.info.run_id} has no trained policy yet "
                     "(unfinished? resume it with navbench train --resume)"
                 ) from None
             agents.append(Agent(algo, seed, load_policy(file), child.info.run_id))

@@ -92,6 +92,7 @@ class _EnvSectionBase(Section):
 
     @model_validator(mode="after")
     def _contract(self) -> EnvSection:
+        from navbench.envs.mapworld.occupancy import MapError
         from navbench.envs.registration import world_config
 
         config_class = world_config(self.name)
@@ -104,6 +105,8 @@ class _EnvSectionBase(Section):
                 raise ValueError(f"{unknown[0]}: {unknown_key(unknown[0], keys, self.name)}")
             try:
                 config_class(**params)
+            except MapError as error:  # its line names the file: the field is the map
+                raise ValueError(f"map: {error}") from None
             except ValueError as error:
                 raise ValueError(str(error)) from None
         return self

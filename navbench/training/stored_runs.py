@@ -77,7 +77,7 @@ def latest_training_run(
     and is resumed by its id), and with a checkpoint or complete enough to train again
     (:func:`can_resume`). A sweep's trials count only when named. Raises
     :class:`TrackingError` (one line) if there is none."""
-    option = "--resume" if resumable else "RUN_ID_OR_CHECKPOINT"
+    option = "--resume" if resumable else "TARGET"
     experiments = [e.experiment_id for e in tracker.experiments()]
     status = "!=" if resumable else "="
     query = f"tags.`{KIND_TAG}` = 'train' and attributes.status {status} 'FINISHED'"

@@ -50,6 +50,10 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
     _one_line(result, "--seed:")
     result = runner.invoke(app, ["export", str(DDPG), "--format", "tflite", "--out", str(out)])
     _one_line(result, "--format: expected one of onnx, torchscript")
+    pt = tmp_path / "x.pt"  # an ONNX file named .pt: was written as asked, and could not load
+    result = runner.invoke(app, ["export", str(DDPG), "--format", "onnx", "--out", str(pt)])
+    _one_line(result, "--out: x.pt is the name of another format than onnx; name it .onnx")
+    assert not pt.exists()
     (tmp_path / "afile").write_text("")  # a file where the folder should be: was a traceback
     result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / "afile" / "x.onnx")])
     _one_line(result, f"--out: cannot write in {tmp_path / 'afile'} (Not a directory)")
@@ -128,3 +132,11 @@ def test_a_training_runs_seed_exports_with_its_run_as_the_source(tmp_path):
     assert meta["navbench.source"] == f"{run} (seed 1)" and meta["navbench.seed"] == "1"
     layout = json.loads(meta["navbench.layout"])
     assert layout["goal_scale_m"] == pytest.approx(24.0 * 2**0.5)  # the run's 24 m room
+
+
+def test_the_format_follows_the_out_name_when_left_out(tmp_path):
+    """``--out td3.pt`` without ``--format`` wrote ONNX into a file named .pt."""
+    result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / "ddpg.pt")])
+    assert result.exit_code == 0 and result.output.startswith("torchscript: "), result.output
+    module = torch.jit.load(tmp_path / "ddpg.pt", _extra_files={"navbench/algo": ""})
+    assert module(torch.zeros(3, 16)).shape == (3, 2)

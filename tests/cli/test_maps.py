@@ -31,6 +31,25 @@ def test_a_bad_map_is_one_line_naming_the_file_and_nothing_is_made(tmp_path):
         assert not runs.exists()
 
 
+def test_a_bad_maps_line_names_env_map_and_keeps_its_brackets(tmp_path, monkeypatch):
+    """A relative map name was glued onto the field (``env.depo:``, ``env.typo.yaml:``), and
+    the line's ``[x, y, yaw]`` was read as markup and dropped."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "typo.yaml").write_text(
+        "image: m.png\nresolution: 0.05\norigin: [-6.0 -4.0 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    for maps, line in (
+        ("depo", "error: env.map: depo: no such map file"),
+        ("typo.yaml", "error: env.map: typo.yaml: origin: expected [x, y, yaw], got"),
+    ):
+        result = runner.invoke(app, ["train", "--map", maps, "--runs", "runs", "-q"])
+        lines = [ln for ln in result.output.splitlines() if ln.strip()]
+        assert result.exit_code == 2 and len(lines) == 1, result.output
+        assert lines[0].startswith(line), lines[0]
+    assert not (tmp_path / "runs").exists()
+
+
 def test_evaluate_maps_is_refused_in_one_line_for_a_world_without_maps(tmp_path):
     args = ["evaluate", "--algo", "reactive", "--maps", "willow", "--runs", str(tmp_path)]
     result = runner.invoke(app, [*args, "--episodes", "1"])

@@ -39,3 +39,28 @@ def test_evaluate_videos_of_a_policy_file_are_refused_in_one_line(tmp_path):
     result = runner.invoke(app, args)
     assert result.exit_code == 2
     assert result.output.startswith("error: --videos: videos go to an MLflow run")
+
+
+SAC_MAP = POLICY.parents[2] / "maps" / "results" / "policies" / "sac-depot-train" / "sac_seed0.pt"
+
+
+def _one_line(result, start):
+    lines = [ln for ln in result.output.splitlines() if ln.strip()]
+    assert result.exit_code == 2 and len(lines) == 1, result.output
+    assert lines[0].startswith(start), lines[0]
+
+
+def test_render_names_its_own_options_and_refuses_what_the_world_does_not_take(tmp_path):
+    out = tmp_path / "x.gif"
+    # a map world has no cylinder counts: --obstacles 100 was ignored, the depot filmed as is
+    result = runner.invoke(app, ["render", str(SAC_MAP), "--obstacles", "100", "--out", str(out)])
+    _one_line(result, "error: --obstacles: navbench/IndoorNavMap-v0 does not take n_obstacles")
+    assert "render it with --obstacles 0" in result.output
+    result = runner.invoke(app, ["render", str(POLICY), "--map", "depot", "--out", str(out)])
+    _one_line(result, "error: --map: IndoorNav-v0 has no maps")  # was --maps, evaluate's
+    assert "--env-from" in result.output
+    result = runner.invoke(app, ["render", str(tmp_path / "nope.pt"), "--out", str(out)])
+    _one_line(result, f"error: TARGET: no file {tmp_path / 'nope.pt'}")
+    result = runner.invoke(app, ["render", "--out", str(out)])
+    _one_line(result, "error: render: give a training run / policy file, or --algo BASELINE")
+    assert not out.exists()
