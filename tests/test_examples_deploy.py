@@ -100,6 +100,23 @@ def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
     done = _run_clean(site, str(DRIVE), str(other), str(scenario))
     assert done.returncode != 0
     assert done.stderr.strip().endswith("not a navbench export (no navbench.layout metadata)")
+    # a map world's export, a file that is not ONNX, a missing one, a missing scenario: each
+    # was a traceback (or, the map world's, a drive in the wrong world)
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 18)])
+    for key, value in (("navbench.layout", "{}"), ("navbench.env", "navbench/IndoorNavMap-v0")):
+        model.metadata_props.add(key=key, value=value)
+    onnx.save(model, folder / "depot.onnx")
+    (folder / "td3.pt").write_bytes(b"PK\x03\x04 not onnx")
+    for model_path, scenario_path, message in (
+        (folder / "depot.onnx", scenario, "a policy of navbench/IndoorNavMap-v0; this script"),
+        (folder / "td3.pt", scenario, "cannot be loaded as an ONNX model"),
+        (folder / "gone.onnx", scenario, "cannot be loaded as an ONNX model"),
+        (other, folder / "gone.json", "gone.json: cannot read the scenario"),
+        (scenario, other, "other.onnx: cannot read the scenario"),  # the two swapped
+    ):
+        done = _run_clean(site, str(DRIVE), str(model_path), str(scenario_path))
+        lines = done.stderr.strip().splitlines()
+        assert done.returncode != 0 and len(lines) == 1 and message in lines[0], done.stderr
 
 
 def test_the_scripts_observation_is_navbench_deploys():

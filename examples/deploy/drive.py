@@ -25,16 +25,30 @@ from dataclasses import dataclass
 import numpy as np
 import onnxruntime
 
+#: The world this script simulates.
+ROOM = "navbench/IndoorNav-v0"
+
 
 class OnnxPolicy:
     """An exported navbench policy: ``act(obs)`` for observations ``(batch, obs_dim)``, and
     ``layout``, the observation layout and action limits the file carries (physical units)."""
 
     def __init__(self, path: str) -> None:
-        self.session = onnxruntime.InferenceSession(path, providers=["CPUExecutionProvider"])
+        try:
+            self.session = onnxruntime.InferenceSession(path, providers=["CPUExecutionProvider"])
+        except Exception as error:  # onnxruntime's own kinds: NoSuchFile, InvalidProtobuf, ...
+            raise SystemExit(
+                f"{path}: cannot be loaded as an ONNX model ({type(error).__name__}); give a "
+                "file made by navbench export --format onnx"
+            ) from None
         meta = self.session.get_modelmeta().custom_metadata_map
         if "navbench.layout" not in meta:
             raise SystemExit(f"{path}: not a navbench export (no navbench.layout metadata)")
+        world = meta.get("navbench.env", ROOM)
+        if world != ROOM:
+            raise SystemExit(
+                f"{path}: a policy of {world}; this script simulates {ROOM}'s lattice room only"
+            )
         self.layout = json.loads(meta["navbench.layout"])
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -202,8 +216,11 @@ def main(argv=None) -> int:
     parser.add_argument("model", help="an ONNX file made by navbench export")
     parser.add_argument("scenario", help="a scenario JSON (examples/deploy/scenario.py)")
     args = parser.parse_args(argv)
-    with open(args.scenario) as handle:
-        scenario = json.load(handle)
+    try:
+        with open(args.scenario, encoding="utf-8") as handle:
+            scenario = json.load(handle)
+    except (OSError, ValueError) as error:  # a missing file, not JSON, not text
+        raise SystemExit(f"{args.scenario}: cannot read the scenario ({error})") from None
     result = drive(OnnxPolicy(args.model), scenario)
     print(
         json.dumps(

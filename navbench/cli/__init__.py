@@ -7,6 +7,9 @@ libraries (torch, mlflow, gymnasium, matplotlib) are imported inside the command
 """
 
 import sys
+import warnings
+from pathlib import Path
+from typing import Any
 
 from navbench.cli import bench, demo, evaluate, export, lists, render, report, spec, sweep, train
 from navbench.cli.app import app
@@ -31,6 +34,7 @@ def main() -> None:
     """The ``navbench`` command: the typer app, with a usage mistake (an unknown option or
     command, a value out of range) told in one line and exit code 2, as every other bad input
     is; Ctrl-C outside a training exits 130."""
+    _navbench_warnings_in_one_line()
     try:
         code = app(standalone_mode=False)  # a typer.Exit comes back as its exit code
     except KeyboardInterrupt:
@@ -64,3 +68,18 @@ def click_error_kind(error: BaseException) -> str | None:
 
 if __name__ == "__main__":
     main()
+
+
+def _navbench_warnings_in_one_line() -> None:
+    """Show navbench's own warnings (a map's ignored yaw, a plugin that shadows a name) as one
+    ``warning:`` line on stderr, not Python's form with the category and the source line;
+    any other warning as Python shows it."""
+    shown, package = warnings.showwarning, str(Path(__file__).resolve().parents[1])
+
+    def show(message: Any, category: Any, filename: str, lineno: int, *rest: Any) -> None:
+        if str(Path(filename).resolve()).startswith(package) and issubclass(category, UserWarning):
+            print(f"warning: {message}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, *rest)
+
+    warnings.showwarning = show

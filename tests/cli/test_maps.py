@@ -41,7 +41,7 @@ def test_a_bad_maps_line_names_env_map_and_keeps_its_brackets(tmp_path, monkeypa
     )
     for maps, line in (
         ("depo", "error: env.map: depo: no such map file"),
-        ("typo.yaml", "error: env.map: typo.yaml: origin: expected [x, y, yaw], got"),
+        ("typo.yaml", f"error: env.map: {tmp_path / 'typo.yaml'}: origin: expected [x, y, yaw]"),
     ):
         result = runner.invoke(app, ["train", "--map", maps, "--runs", "runs", "-q"])
         lines = [ln for ln in result.output.splitlines() if ln.strip()]
@@ -55,3 +55,26 @@ def test_evaluate_maps_is_refused_in_one_line_for_a_world_without_maps(tmp_path)
     result = runner.invoke(app, [*args, "--episodes", "1"])
     assert result.exit_code == 2
     assert "--maps: navbench/IndoorNav-v0 has no maps" in result.output
+
+
+def test_a_maps_ignored_yaw_is_one_warning_line(tmp_path):
+    """It was Python's warning: the file and line of navbench's code, the category, the source
+    line."""
+    import subprocess
+    import sys
+
+    import yaml
+
+    from tests.envs.mapworld.test_world import _corridor_map
+
+    path = _corridor_map(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    path.write_text(yaml.safe_dump({**data, "origin": [0.0, 0.0, 1.57]}))
+    show = "from navbench.cli import main; main()"
+    args = ["spec", "show", "--map", str(path), "--set", "env.min_start_goal_distance=1"]
+    done = subprocess.run([sys.executable, "-c", show, *args], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    (line,) = [ln for ln in done.stderr.splitlines() if ln.strip()]
+    assert line == f"warning: {path}: origin: a yaw of 1.57 rad is ignored (as Nav2's " + (
+        "costmaps ignore it): the grid is laid out unrotated in the map frame"
+    )
