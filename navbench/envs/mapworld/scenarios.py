@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from navbench.envs.mapworld import grid_kernels
 from navbench.envs.mapworld.grid_geometry import GridObstacles
-from navbench.envs.mapworld.occupancy import MapError, OccupancyMap
+from navbench.envs.mapworld.occupancy import OCCUPIED, MapError, OccupancyMap
 from navbench.envs.pcg64_rows import uniform_rows
 
 #: Candidate pairs per episode before a map is called too tight for its distance (see
@@ -133,7 +133,7 @@ def map_room(
         raise MapError(
             f"{occupancy.source}: no free space where a robot of radius {robot_radius:g} m with "
             f"{spawn_clearance:g} m to spare fits; use a smaller env.robot_radius or "
-            "env.spawn_clearance"
+            f"env.spawn_clearance{_inverted(occupancy)}"
         )
     sizes = np.bincount(labels.ravel())[1:]
     # contiguous: the spawn search reads it every reset (argwhere gives a transposed view)
@@ -236,7 +236,20 @@ def check_extent(room: MapRoom, min_distance: float) -> None:
         raise MapError(
             f"{room.occupancy.source}: no two points of its free space are {min_distance:g} m "
             f"apart (where the robot fits, {_kept(room)}, it spans {spans:.2f} m); {_SMALLER}"
+            f"{_inverted(room.occupancy)}"
         )
+
+
+def _inverted(occupancy: OccupancyMap) -> str:
+    """A hint for a map read inverted (``negate`` the wrong way: its walls read as free and its
+    floor as occupied), when more of its cells read occupied than free; else nothing."""
+    occupied, free = (occupancy.grid == OCCUPIED).mean(), occupancy.free().mean()
+    if occupied <= free:
+        return ""
+    return (
+        f" (or, if the map reads inverted, with {100 * occupied:.0f} % of its cells occupied "
+        f"and {100 * free:.0f} % free, flip its negate)"
+    )
 
 
 def _kept(room: MapRoom) -> str:

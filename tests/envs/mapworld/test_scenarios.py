@@ -60,8 +60,22 @@ def test_a_map_where_no_robot_fits_or_nothing_is_far_enough_apart_is_named(tmp_p
         map_room(_map(tmp_path, free), robot_radius=0.3, spawn_clearance=0.0)
     free[1:9, 1:9] = True  # 0.8 m across
     room = map_room(_map(tmp_path, free), robot_radius=0.1, spawn_clearance=0.0)
-    with pytest.raises(MapError, match=r"no two points of its free space are 5 m apart"):
+    with pytest.raises(MapError, match=r"no two points of its free space are 5 m apart") as e:
         draw(room, np.random.default_rng(0), min_distance=5.0)
+    assert "negate" not in str(e.value)  # more of it is free than occupied: read as meant
+
+
+def test_a_map_read_inverted_is_told_to_flip_its_negate(tmp_path):
+    """A 6 x 4 m room with walls a cell thick, its negate set the wrong way: the walls read as
+    the only free space, which the room-too-small line alone would not explain."""
+    free = np.zeros((40, 60), dtype=bool)
+    free[1:-1, 1:-1] = True
+    _map(tmp_path, free)
+    data = yaml.safe_load((tmp_path / "m.yaml").read_text())
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump({**data, "negate": 1}))
+    inverted = load_map(tmp_path / "m.yaml")
+    with pytest.raises(MapError, match=r"with 92 % of its cells occupied and 8 % free, flip"):
+        map_room(inverted, robot_radius=0.3, spawn_clearance=0.0)
 
 
 def test_stations_make_a_delivery_round_and_one_in_a_wall_is_named(tmp_path):
