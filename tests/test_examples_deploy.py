@@ -107,12 +107,15 @@ def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
         model.metadata_props.add(key=key, value=value)
     onnx.save(model, folder / "depot.onnx")
     (folder / "td3.pt").write_bytes(b"PK\x03\x04 not onnx")
+    empty = folder / "empty.json"
+    empty.write_text("{}")
     for model_path, scenario_path, message in (
         (folder / "depot.onnx", scenario, "a policy of navbench/IndoorNavMap-v0; this script"),
         (folder / "td3.pt", scenario, "cannot be loaded as an ONNX model"),
         (folder / "gone.onnx", scenario, "cannot be loaded as an ONNX model"),
         (other, folder / "gone.json", "gone.json: cannot read the scenario"),
         (scenario, other, "other.onnx: cannot read the scenario"),  # the two swapped
+        (other, empty, "not a scenario of examples/deploy/scenario.py (missing: arena_size_m,"),
     ):
         done = _run_clean(site, str(DRIVE), str(model_path), str(scenario_path))
         lines = done.stderr.strip().splitlines()

@@ -27,6 +27,11 @@ import onnxruntime
 
 #: The world this script simulates.
 ROOM = "navbench/IndoorNav-v0"
+#: What a scenario file (examples/deploy/scenario.py) holds.
+SCENARIO_KEYS = (
+    "arena_size_m", "obstacles_m", "obstacle_radius_m", "robot_radius_m", "start_m",
+    "heading_rad", "goal_m", "goal_tolerance_m", "max_steps",
+)  # fmt: skip
 
 
 class OnnxPolicy:
@@ -221,6 +226,16 @@ def main(argv=None) -> int:
             scenario = json.load(handle)
     except (OSError, ValueError) as error:  # a missing file, not JSON, not text
         raise SystemExit(f"{args.scenario}: cannot read the scenario ({error})") from None
+    missing = (
+        [key for key in SCENARIO_KEYS if key not in scenario]
+        if isinstance(scenario, dict)
+        else ["all"]
+    )
+    if missing:
+        raise SystemExit(
+            f"{args.scenario}: not a scenario of examples/deploy/scenario.py (missing: "
+            f"{', '.join(missing)})"
+        )
     result = drive(OnnxPolicy(args.model), scenario)
     print(
         json.dumps(

@@ -66,20 +66,21 @@ def click_error_kind(error: BaseException) -> str | None:
     return next((kind for kind in CLICK_ERRORS if kind in names), None)
 
 
-if __name__ == "__main__":
-    main()
-
-
 def _navbench_warnings_in_one_line() -> None:
     """Show navbench's own warnings (a map's ignored yaw, a plugin that shadows a name) as one
     ``warning:`` line on stderr, not Python's form with the category and the source line;
     any other warning as Python shows it."""
-    shown, package = warnings.showwarning, str(Path(__file__).resolve().parents[1])
+    shown, package = warnings.showwarning, Path(__file__).resolve().parents[1]
 
     def show(message: Any, category: Any, filename: str, lineno: int, *rest: Any) -> None:
-        if str(Path(filename).resolve()).startswith(package) and issubclass(category, UserWarning):
+        ours = Path(filename).resolve().is_relative_to(package)
+        if ours and issubclass(category, UserWarning):
             print(f"warning: {message}", file=sys.stderr)
         else:
             shown(message, category, filename, lineno, *rest)
 
     warnings.showwarning = show
+
+
+if __name__ == "__main__":
+    main()

@@ -56,6 +56,8 @@ def render(
         if out.suffix.lower() not in VIDEO_SUFFIXES:
             raise ValueError(f"--out: a video is .mp4 or .gif, got {out.name}")
         check_writable_file(out, "--out")
+        if map_ is not None and len([m for m in map_.split(",") if m.strip()]) > 1:
+            raise ValueError(f"--map: a video films one map; give one of {map_}")
         resolved, _ = resolve_agents(target, algo, env_from, tracking_uri, runs, map_, "render")
         agents = resolved.agents
         agent = agents[0] if seed is None else next((a for a in agents if a.seed == seed), None)

@@ -103,9 +103,10 @@ def export_format(given: str | None, out: Path | None) -> str:
     if (given == "onnx" and named in TORCHSCRIPT_SUFFIXES) or (
         given == "torchscript" and named == ".onnx"
     ):
+        named_as = "TorchScript" if given == "onnx" else "ONNX"
         raise ExportError(
-            f"--out: {out.name} is the name of another format than {given}; name it "
-            f"{'.onnx' if given == 'onnx' else '.pt'} or leave --format out"
+            f"--out: {out.name} names a {named_as} file; with --format {given} name it "
+            f"{out.stem}{'.onnx' if given == 'onnx' else '.pt'}, or leave --format out"
         )
     return given
 
@@ -298,7 +299,10 @@ def target_policy(
     try:
         resolved = resolve_target(target, tracking_uri, out)
     except (TrackingError, ValueError, OSError) as error:  # evaluate's name for the argument
-        raise ExportError(str(error).replace("TARGET", "POLICY")) from None
+        message = str(error)
+        if message.startswith("TARGET: "):
+            message = "POLICY: " + message.removeprefix("TARGET: ")
+        raise ExportError(message) from None
     policies = [a for a in resolved.agents if isinstance(a.controller, Policy)]
     if resolved.kind == "external" or not policies:
         raise ExportError(

@@ -98,7 +98,6 @@ class _EnvSectionBase(Section):
         config_class = world_config(self.name)
         if config_class is not None:
             self._take_world_defaults(config_class)
-            self._absolute_files()
             params = self.params()
             keys = ["name", *config_class.__dataclass_fields__]
             unknown = [key for key in params if key not in keys]
@@ -111,26 +110,6 @@ class _EnvSectionBase(Section):
             except ValueError as error:
                 raise ValueError(str(error)) from None
         return self
-
-    def _absolute_files(self) -> None:
-        """A ``map`` or ``stations`` entry naming a file relative to the working folder becomes
-        its absolute path, so the run's resolved spec loads from any folder (a packaged map's
-        name, or a path that names no file, is kept as written)."""
-        from navbench.envs.mapworld.config import PACKAGED_MAPS
-
-        def absolute(entry: Any) -> Any:
-            if not isinstance(entry, str) or entry in PACKAGED_MAPS:
-                return entry
-            path = Path(entry)
-            return str(path.absolute()) if not path.is_absolute() and path.is_file() else entry
-
-        extra = self.__pydantic_extra__ or {}
-        for key in ("map", "stations"):
-            value = extra.get(key)
-            if isinstance(value, (list, tuple)):
-                extra[key] = type(value)(absolute(entry) for entry in value)
-            elif value is not None:
-                extra[key] = absolute(value)
 
     def _take_world_defaults(self, config_class: type[Any]) -> None:
         """Fields the spec leaves out take the world's own defaults where it declares other

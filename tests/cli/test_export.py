@@ -52,7 +52,7 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
     _one_line(result, "--format: expected one of onnx, torchscript")
     pt = tmp_path / "x.pt"  # an ONNX file named .pt: was written as asked, and could not load
     result = runner.invoke(app, ["export", str(DDPG), "--format", "onnx", "--out", str(pt)])
-    _one_line(result, "--out: x.pt is the name of another format than onnx; name it .onnx")
+    _one_line(result, "--out: x.pt names a TorchScript file; with --format onnx name it x.onnx")
     assert not pt.exists()
     (tmp_path / "afile").write_text("")  # a file where the folder should be: was a traceback
     result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / "afile" / "x.onnx")])
@@ -84,6 +84,13 @@ def test_a_policy_whose_metadata_names_a_world_that_cannot_be_built_is_one_line(
     result = runner.invoke(app, ["export", str(tmp_path / "edited.pt"), "--out", str(out)])
     _one_line(result, "POLICY: the world its metadata names cannot be built: " + message)
     assert not out.exists()
+
+
+def test_a_missing_policy_is_named_as_given(tmp_path):
+    """Export renames evaluate's TARGET to its POLICY: in the path too, once."""
+    gone = tmp_path / "TARGET.pt"
+    result = runner.invoke(app, ["export", str(gone), "--out", str(tmp_path / "x.onnx")])
+    _one_line(result, f"POLICY: no file {gone}")
 
 
 def test_a_policy_whose_map_draws_no_episodes_is_one_line(tmp_path):

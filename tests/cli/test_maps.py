@@ -41,7 +41,7 @@ def test_a_bad_maps_line_names_env_map_and_keeps_its_brackets(tmp_path, monkeypa
     )
     for maps, line in (
         ("depo", "error: env.map: depo: no such map file"),
-        ("typo.yaml", f"error: env.map: {tmp_path / 'typo.yaml'}: origin: expected [x, y, yaw]"),
+        ("typo.yaml", "error: env.map: typo.yaml: origin: expected [x, y, yaw], got"),
     ):
         result = runner.invoke(app, ["train", "--map", maps, "--runs", "runs", "-q"])
         lines = [ln for ln in result.output.splitlines() if ln.strip()]

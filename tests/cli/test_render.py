@@ -55,7 +55,9 @@ def test_render_names_its_own_options_and_refuses_what_the_world_does_not_take(t
     # a map world has no cylinder counts: --obstacles 100 was ignored, the depot filmed as is
     result = runner.invoke(app, ["render", str(SAC_MAP), "--obstacles", "100", "--out", str(out)])
     _one_line(result, "error: --obstacles: navbench/IndoorNavMap-v0 does not take n_obstacles")
-    assert "render it with --obstacles 0" in result.output
+    assert "render it with no --obstacles" in result.output
+    args = ["render", "--algo", "reactive", "--map", "depot,willow", "--out", str(out)]
+    _one_line(runner.invoke(app, args), "error: --map: a video films one map; give one of")
     result = runner.invoke(app, ["render", str(POLICY), "--map", "depot", "--out", str(out)])
     _one_line(result, "error: --map: IndoorNav-v0 has no maps")  # was --maps, evaluate's
     assert "--env-from" in result.output

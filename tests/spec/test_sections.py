@@ -51,19 +51,3 @@ def test_with_tracking_replaces_those_fields_and_keeps_the_rest():
     assert moved.tracking.out == Path("elsewhere") and moved.tracking.tracking_uri is None
     assert moved.tracking.experiment == "first" and moved.train == spec.train
     assert spec.tracking.out != Path("elsewhere")  # the spec it came from is unchanged
-
-
-def test_a_relative_map_file_becomes_its_absolute_path_and_names_stay(tmp_path, monkeypatch):
-    """A run trained on ``map: room.yaml`` recorded it as written, so evaluate, export and
-    render of the run failed from any other folder ("no such map file")."""
-    from tests.envs.mapworld.test_world import _corridor_map
-
-    _corridor_map(tmp_path)
-    monkeypatch.chdir(tmp_path)
-    name = "navbench/IndoorNavMap-v0"
-    made = EnvSection(name=name, map="corridor.yaml", min_start_goal_distance=1.0)
-    assert made.params()["map"] == str(tmp_path / "corridor.yaml")
-    both = EnvSection(name=name, map=["depot", "corridor.yaml"], min_start_goal_distance=1.0)
-    assert both.params()["map"] == ["depot", str(tmp_path / "corridor.yaml")]
-    with pytest.raises(ValidationError, match=r"gone\.yaml: no such map file"):
-        EnvSection(name=name, map="gone.yaml")  # named as written
