@@ -34,12 +34,13 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def check_writable_file(path: str | Path, field: str) -> None:
+def check_writable_file(path: str | Path, field: str, folder_field: str | None = None) -> None:
     """``ValueError`` (one line naming ``field``) unless the file ``path`` can be written: not
-    an existing folder, in a folder that can be written or made (:func:`check_writable_folder`)."""
+    an existing folder, in a folder that can be written or made (:func:`check_writable_folder`,
+    its line naming ``folder_field`` where that option gave the folder; default ``field``)."""
     if Path(path).is_dir():
         raise ValueError(f"{field}: {path} is a folder; give {field} a file name")
-    check_writable_folder(Path(path).absolute().parent, field)
+    check_writable_folder(Path(path).absolute().parent, folder_field or field)
 
 
 def check_writable_folder(path: str | Path, field: str) -> None:

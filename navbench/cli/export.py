@@ -39,7 +39,7 @@ def export(
 ) -> None:
     """Export a policy's deterministic actor (obs (batch, n_rays + 4) -> action (batch, 2))
     with its metadata, checked against the policy on 10 000 observations of real episodes."""
-    from navbench.atomic import check_writable_folder
+    from navbench.atomic import check_writable_file
     from navbench.deploy.export import ExportError, export_format, export_policy, target_policy
 
     try:
@@ -47,10 +47,8 @@ def export(
         suffix = ".onnx" if format_ == "onnx" else ".pt"
         policy, source = target_policy(target, seed, tracking_uri, runs)
         path = out or runs / "export" / f"{policy.algo}{suffix}"
-        if path.is_dir():  # the default path too: the fix is a file name given to --out
-            raise ExportError(f"--out: {path} is a folder; give --out a file name")
-        try:
-            check_writable_folder(path.parent, "--out" if out is not None else "--runs")
+        try:  # a folder in the way of the default path too: the fix is a file name for --out
+            check_writable_file(path, "--out", "--out" if out is not None else "--runs")
         except ValueError as error:
             raise ExportError(str(error)) from None
         with console.status(f"exporting and checking {policy.algo} as {format_}"):

@@ -216,9 +216,8 @@ def check_conditions(
         refused = refused_condition_keywords(env_name, cond.env_params(env_params))
         if refused:
             option = _KEYWORD_OPTIONS[refused[0]]
-            hint = "--obstacles 0" if option == "--obstacles" else f"no {option}"
-            if command != "evaluate":
-                hint = f"no {option}"
+            zero = option == "--obstacles" and command == "evaluate"
+            hint = "--obstacles 0" if zero else f"no {option}"
             raise ValueError(
                 f"{option}: {env_name} does not take {refused[0]} (its features declare "
                 f"the conditions it takes); {command} it with {hint}"

@@ -19,9 +19,10 @@ the estimate (``rsqrtps``, four lanes at a time: the estimate is the CPU's own, 
 so the steps agree only where it does) and, for the groups holding a lane that needs it, the
 CPU's exact square root (``sqrtps``, as inline assembly: :func:`_exact_roots` says why); on
 that CPU it gave torch's ``sqrt_`` for every one of the 2^32 float32 bit patterns (a test
-marked ``exhaustive`` checks all of them). Sixteen at a time with the exact roots only where
-needed took 40 us for 305 000 second moments on one thread, eight at a time with the exact
-root of every lane 80 us (back to back, same CPU). A step then walks the buffers once, in blocks
+marked ``exhaustive`` checks all of them). Zeros, common in a training's second moments (dead
+units), stay on the estimate path: on the 305 168 second moments of eight TD3 critics after
+3 000 steps this took 42-59 us on one thread, eight at a time with the exact root of every
+lane 81-95 us (alternating, same CPU). A step then walks the buffers once, in blocks
 of :data:`BLOCK` floats that stay in the core's cache: the moments loop over the block, its
 roots, the apply loop over it (the same compiled loops, on slices), blocks spread over
 numba's threads as torch's threads are set. Whether this machine's torch agrees is checked
