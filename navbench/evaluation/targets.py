@@ -1,15 +1,16 @@
 """What ``navbench evaluate TARGET`` evaluates: policy files, checkpoints, training runs
-(by id, ``latest`` or ``latest:<run name>``) and baselines, and where their results go in
-MLflow (each seed's run for a training run, a run of its own for a baseline).
+(by id, ``latest`` or ``latest:<run name>``: :mod:`navbench.evaluation.run_targets`) and
+baselines, and where their results go in MLflow (each seed's run for a training run, a run of
+its own for a baseline).
 """
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, found_from
 from navbench.evaluation.world_label import EVAL_ENV_TAG, world_label  # noqa: F401 (their home before 0.4)
 from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
 from navbench.training.run import (  # noqa: F401 (latest_training_run: its home before 0.3)
@@ -53,6 +54,8 @@ def resolve_target(target: str, tracking_uri: str | None, out: Path) -> Evaluati
         return external_target(target)
     if path.suffix in (".pt", ".pth") or "/" in target:
         raise TrackingError(f"TARGET: no file {target}")
+    from navbench.evaluation.run_targets import run_target
+
     tracker = Tracker.connect(tracking_uri, out, create=False)
     return run_target(tracker, resolve_latest(tracker, target))
 
@@ -74,12 +77,13 @@ def file_target(path: Path) -> EvaluationTarget:
             Agent(state["algo"], seed, load_policy(path, agent=i))
             for i, seed in enumerate(state["seeds"])
         ]
-        env = env_params_from_file(state["env_params"])
+        env = found_from(env_params_from_file(state["env_params"]), state.get(LAUNCH_DIR_KEY))
         return EvaluationTarget(agents, env, state.get("env_name", "IndoorNav-v0"), None, None)
     policy = load_policy(path)
     seed = policy.metadata.get("seed")
     # the world it was trained in (policy files of navbench 0.1 carry none: the default world)
     env = env_params_from_file(policy.metadata.get("env_params") or {})
+    env = found_from(env, policy.metadata.get(LAUNCH_DIR_KEY))
     world = str(policy.metadata.get("env") or "IndoorNav-v0")
     target = EvaluationTarget([Agent(policy.algo, seed, policy)], env, world, None, None)
     target.experiment = policy.metadata.get("experiment")
@@ -224,66 +228,6 @@ def check_conditions(
             )
         if config is not None:
             config(**cond.env_params(env_params, env_name))
-
-
-def run_target(tracker: Tracker, run_id: str) -> EvaluationTarget:
-    """The policies of a training run (parent: every seed; a seed's run: that seed), on the
-    run's environment; results go to the seeds' runs."""
-    from navbench.evaluation.conditions import Agent
-    from navbench.training.checkpoints import load_policy
-    from navbench.training.tracked_loop import policy_file_name
-
-    run = tracker.get_run(run_id)
-    kind = run.data.tags.get(KIND_TAG)
-    if kind == "seed":
-        parent_id, runs = run.data.tags["mlflow.parentRunId"], [run]
-    elif kind == "train":
-        parent_id = run_id
-        runs = sorted(
-            tracker.children(run_id, run.info.experiment_id),
-            key=lambda r: int(r.data.tags["agent"]),
-        )
-    else:
-        raise TrackingError(f"TARGET: run {run_id} is not a navbench training run")
-    with tempfile.TemporaryDirectory() as tmp:
-        algo, env, eval_defaults = run_algo_and_env(tracker, parent_id, Path(tmp))
-        agents = []
-        for child in runs:
-            seed = int(child.data.tags["seed"])
-            name = f"policy/{policy_file_name(algo, seed)}"
-            try:
-                file = tracker.download(child.info.run_id, name, Path(tmp) / child.info.run_id)
-            except Exception:
-                raise TrackingError(
-                    f"TARGET: run {child.info.run_id} has no trained policy yet "
-                    "(unfinished? resume it with navbench train --resume)"
-                ) from None
-            agents.append(Agent(algo, seed, load_policy(file), child.info.run_id))
-    target = EvaluationTarget(agents, env.params(), env.name, parent_id, tracker)
-    target.eval_defaults = eval_defaults
-    target.experiment = tracker.experiment_name(run.info.experiment_id)
-    return target
-
-
-def run_algo_and_env(tracker: Tracker, run_id: str, folder: Path) -> tuple[str, Any, Any]:
-    """A training run's algorithm name and its validated ``env`` and ``eval`` sections, read
-    from the run's ``spec.yaml`` (downloaded into ``folder``). The algorithm is not validated:
-    a run of an algorithm no longer installed still evaluates (policy files need no code)."""
-    import yaml
-    from pydantic import ValidationError
-
-    from navbench.spec import EnvSection, EvalSection, SpecError, format_validation_error
-
-    raw = yaml.safe_load(tracker.download(run_id, "spec.yaml", folder).read_text()) or {}
-    sections = {}
-    for name, section in (("env", EnvSection), ("eval", EvalSection)):
-        try:
-            sections[name] = section.model_validate(raw.get(name) or {})
-        except ValidationError as error:
-            lines = format_validation_error(error)
-            raise SpecError([f"{name}.{line}" for line in lines]) from None
-    algo = str((raw.get("algo") or {}).get("name", "dl-ddpg"))
-    return algo, sections["env"], sections["eval"]
 
 
 def evaluation_plan(

@@ -167,7 +167,7 @@ def trajectory_figures(tracker: Tracker, row: ReportRow, out: Path, why: str = "
     from navbench.envs.features import world_env_config, world_features
     from navbench.envs.seeds import EVALUATION_SEED_BASE
     from navbench.evaluation.episodes import trace_episode
-    from navbench.evaluation.targets import run_algo_and_env
+    from navbench.evaluation.run_targets import run_algo_and_env
     from navbench.reporting.plots import save_episode_png
     from navbench.training.checkpoints import load_policy
     from navbench.training.tracked_loop import policy_file_name

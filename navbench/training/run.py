@@ -19,6 +19,7 @@ from typing import Any, Protocol
 
 from navbench.agents.registry import NOISE_FIELD, NOISE_KIND_TAG, noise_kind
 from navbench.atomic import atomic_write_bytes
+from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_TAG, launch_folder
 from navbench.spec import RunSpec, SpecError, build_spec
 from navbench.tracking import (
     CHECKPOINTED_TAG,
@@ -178,6 +179,9 @@ def train(
             base_tags[NOISE_KIND_TAG] = kind
     if spec.tracking.group:
         base_tags[GROUP_TAG] = spec.tracking.group
+    launch_dir = launch_folder(spec.env.params())
+    if launch_dir is not None:  # a relative map entry: found from there by a later load
+        base_tags[LAUNCH_DIR_TAG] = launch_dir
     params = spec.flat()
     parent = tracker.start_run(
         experiment,

@@ -34,6 +34,7 @@ import torch
 
 from navbench.agents import ALGOS
 from navbench.agents.policy import Policy
+from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, found_from, launch_folder
 from navbench.profiling import phase
 from navbench.training.checkpoints import (
     TRAINER_FORMAT,
@@ -120,6 +121,8 @@ class PopulationTrainer:
         self.robots_per_agent = m = robots_per_agent
         self.seeds = [int(s) for s in seeds]
         self.env_params = dict(env_params or {})
+        # where a relative map entry is found again from elsewhere (None: there is none)
+        self.launch_dir = launch_folder(self.env_params)
         self.env = make(env_name, num_envs=k * m, autoreset_mode="SameStep", **self.env_params)
         obs_dim = self.env.single_observation_space.shape[0]
         act_dim = self.env.single_action_space.shape[0]
@@ -308,6 +311,8 @@ class PopulationTrainer:
             "env_params": plain_params(self.env_params),
             "config": self.configs[agent].to_dict(),
         }
+        if self.launch_dir is not None:
+            metadata[LAUNCH_DIR_KEY] = self.launch_dir
         return Policy(weights, self.algo, metadata, self.population.architecture)
 
     # ------------------------------------------------------------------------------- state
@@ -322,6 +327,7 @@ class PopulationTrainer:
             "robots_per_agent": self.robots_per_agent,
             "configs": [c.to_dict() for c in self.configs],
             "env_params": plain_params(self.env_params),
+            **({LAUNCH_DIR_KEY: self.launch_dir} if self.launch_dir is not None else {}),
             "population": on_cpu(self.population.state_dict()),
             "env": self.env.state_dict(),
             "obs": self.obs.copy(),
@@ -381,6 +387,7 @@ class PopulationTrainer:
         config_class = ALGOS.get(state["algo"]).config
         configs = [config_class.model_validate(c) for c in state["configs"]]
         env_params = env_params_from_file(state["env_params"])
+        env_params = found_from(env_params, state.get(LAUNCH_DIR_KEY))
         trainer = cls(
             configs,
             state["seeds"],

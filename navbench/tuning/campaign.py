@@ -92,7 +92,8 @@ def evaluate_trial(run_id: str, tracker: Any, plans: list[Any] | None = None) ->
     finished run evaluates only what is missing."""
     from navbench.evaluation.conditions import evaluate_agents
     from navbench.evaluation.recording import record_evaluation
-    from navbench.evaluation.targets import evaluation_plan, run_target
+    from navbench.evaluation.run_targets import run_target
+    from navbench.evaluation.targets import evaluation_plan
 
     target = run_target(tracker, run_id)
     tags = tracker.get_run(run_id).data.tags

@@ -78,3 +78,36 @@ def test_a_maps_ignored_yaw_is_one_warning_line(tmp_path):
     assert line == f"warning: {path}: origin: a yaw of 1.57 rad is ignored (as Nav2's " + (
         "costmaps ignore it): the grid is laid out unrotated in the map frame"
     )
+
+
+def test_a_run_on_a_relative_map_evaluates_and_exports_from_another_folder(tmp_path, monkeypatch):
+    """The entry is recorded as written, so from any folder but the training one the map was
+    not found (``maps/corridor.yaml: no such map file``); it is now found in the folder the
+    run was launched in, and the run's parameters and export still hold the entry as written."""
+    import json
+
+    import onnx
+
+    from tests.envs.mapworld.test_world import _corridor_map
+
+    home, elsewhere = tmp_path / "home", tmp_path / "elsewhere"
+    (home / "maps").mkdir(parents=True)
+    elsewhere.mkdir()
+    _corridor_map(home / "maps")
+    runs = tmp_path / "runs"
+    monkeypatch.chdir(home)
+    args = ["train", "--map", "maps/corridor.yaml", "--algo", "td3", "--episodes", "2"]
+    args += ["--seeds", "0", "--set", "env.min_start_goal_distance=1", "--set", "algo.hidden=[8]"]
+    result = runner.invoke(app, [*args, "--runs", str(runs), "-q"])
+    assert result.exit_code == 0, result.output
+    policy = next(runs.glob("checkpoints/*/policies/td3_seed0.pt"))
+    monkeypatch.chdir(elsewhere)
+    for target in ("latest", str(policy), str(policy.parents[1] / "trainer.pt")):
+        args = ["evaluate", target, "--episodes", "2", "--runs", str(runs), "-q"]
+        result = runner.invoke(app, args)
+        assert result.exit_code == 0, result.output
+    out = elsewhere / "td3.onnx"
+    result = runner.invoke(app, ["export", str(policy), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    meta = {p.key: p.value for p in onnx.load(out).metadata_props}
+    assert json.loads(meta["navbench.env_params"])["map"] == "maps/corridor.yaml"
