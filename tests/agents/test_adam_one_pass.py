@@ -23,10 +23,16 @@ needs_torchs_roots = pytest.mark.skipif(
 )
 
 
-def _steps(use_one_pass: bool, size: int, raise_zeros: bool, accumulate: bool):
+def _correctly_rounded(x: torch.Tensor) -> torch.Tensor:
+    """The correctly rounded float32 square roots of ``x`` (through float64: exact for sqrt)."""
+    return x.double().sqrt().float()
+
+
+def _steps(use_one_pass: bool, size: int, raise_zeros: bool, accumulate: bool, kind=None):
     """Parameters (or, without ``accumulate``, the last ratio) and moments after nine steps
     from one start, one pass or torch's operations with the same flags (gradients of many
-    sizes, zeros, subnormal moments, a flush every fourth step, two learning rates)."""
+    sizes, zeros, subnormal moments, a flush every fourth step, two learning rates); ``kind``
+    :data:`~one_pass.CORRECT`: the correctly rounded roots on both sides."""
     g = torch.Generator().manual_seed(7)
     params = torch.randn(size, generator=g) * 0.2
     lr = torch.where(torch.arange(size) < size // 2, 1e-3, 3e-3)
@@ -39,10 +45,11 @@ def _steps(use_one_pass: bool, size: int, raise_zeros: bool, accumulate: bool):
         if use_one_pass:
             state = (grad, m, v, denom, lr, params)
             one_pass.step(state, (0.9, 0.999), 1e-8, bias2_sqrt, alpha, flush=flush,
-                          raise_zeros=raise_zeros, accumulate=accumulate)  # fmt: skip
+                          raise_zeros=raise_zeros, accumulate=accumulate,
+                          kind=kind or one_pass.MKL_SSE)  # fmt: skip
         else:
             kernels.torch_moments(grad, m, v, denom, (0.9, 0.999), kernels.TINY, flush, raise_zeros)
-            denom.sqrt_()
+            denom.copy_(_correctly_rounded(denom)) if kind else denom.sqrt_()
             kernels.torch_apply(denom, m, lr, params, bias2_sqrt, 1e-8, alpha, accumulate)
     return params, m, v
 
@@ -97,6 +104,55 @@ def test_the_probe_fails_where_torchs_root_is_the_correctly_rounded_one(monkeypa
     assert not one_pass.roots_match_torch()
 
 
+def _cpus_roots(x: torch.Tensor) -> torch.Tensor:
+    """The CPU's own float32 square roots of ``x`` (numpy's: its instruction, its NaNs)."""
+    with np.errstate(invalid="ignore"):
+        return torch.from_numpy(np.sqrt(x.numpy()))
+
+
+#: Each correctly rounded kind and a torch sqrt that gives its roots: the CPU's NaN for a
+#: negative, or MKL's +NaN (float64's, here, through MKL).
+_CORRECT_ROOTS = {one_pass.CORRECT: _cpus_roots, one_pass.CORRECT_MKL_NAN: _correctly_rounded}
+
+
+@pytest.mark.parametrize("size", [3, 31, one_pass.BLOCK + 7, 100_003])
+def test_correct_one_pass_steps_are_the_three_passes_with_correctly_rounded_roots(
+    size, torch_threads
+):
+    """What a torch whose sqrt rounds correctly (no MKL, or an MKL kernel that does) gets
+    from the one pass: its three passes' numbers, bit for bit, at one and two threads."""
+    mine = _steps(True, size, True, True, kind=one_pass.CORRECT)
+    theirs = _steps(False, size, True, True, kind=one_pass.CORRECT)
+    assert kernels.same_runs(mine, theirs)
+
+
+@pytest.mark.parametrize("kind", list(_CORRECT_ROOTS))
+def test_correct_roots_are_the_correctly_rounded_ones_with_their_nans(kind):
+    """Positive floats of every exponent, zeros, subnormals and infinity as float64's rounded
+    roots; negatives and NaNs as the kind's torch gives them."""
+    bits = torch.randint(0, 1 << 32, (200_003,), generator=torch.Generator().manual_seed(3))
+    values = torch.cat([bits.to(torch.int32).view(torch.float32), one_pass.root_probe()])
+    got = values.clone()
+    one_pass.roots(got.numpy(), kind)
+    ordinary = values >= 0
+    want = _correctly_rounded(values[ordinary]).view(torch.int32)
+    assert torch.equal(got[ordinary].view(torch.int32), want)
+    assert torch.equal(got.view(torch.int32), _CORRECT_ROOTS[kind](values).view(torch.int32))
+    assert one_pass.roots_match_torch(kind=kind) == (kind == one_pass.MKL_SSE)  # not here
+
+
+@pytest.mark.parametrize("kind", list(_CORRECT_ROOTS))
+def test_the_correctly_rounded_kind_is_found_where_torchs_sqrt_is(kind, monkeypatch):
+    """Where torch's sqrt (and ``sqrt_``) round correctly the one pass takes those roots,
+    with that torch's NaNs; here, with MKL's SSE kernel, neither kind is taken."""
+    if one_pass.matches_torch():
+        assert one_pass.find_root_kind() == one_pass.MKL_SSE
+    root = _CORRECT_ROOTS[kind]
+    monkeypatch.setattr(torch, "sqrt", root)
+    monkeypatch.setattr(torch.Tensor, "sqrt_", lambda x: x.copy_(root(x)))
+    assert one_pass.find_root_kind() == (kind if kernels.matches_torch() else None)
+
+
 def test_roots_refuse_an_array_they_would_misread():
     with pytest.raises(ValueError, match="1-D contiguous float32"):
         one_pass.roots(np.ones(16, dtype=np.float32)[::2])
@@ -116,11 +172,24 @@ def test_the_optimiser_steps_in_one_pass_where_the_probe_passes(monkeypatch):
     net, optimiser = _optimiser()
     assert optimiser._one_pass
     optimiser.step([torch.ones_like(p) for p in net.parameters()])
-    assert calls == [{"flush": False, "raise_zeros": True, "accumulate": True}]
+    want = {"flush": False, "raise_zeros": True, "accumulate": True, "kind": one_pass.MKL_SSE}
+    assert calls == [want]
+
+
+def test_the_optimiser_takes_the_roots_the_probe_found(monkeypatch):
+    """A machine whose torch rounds its roots correctly steps in one pass with those."""
+    calls = []
+    monkeypatch.setattr(one_pass, "root_kind", lambda: one_pass.CORRECT)
+    monkeypatch.setattr(one_pass, "step", lambda *args, **kw: calls.append(kw["kind"]))
+    net, optimiser = _optimiser()
+    if not optimiser._fused:
+        pytest.skip("the compiled passes do not give torch's numbers here")
+    optimiser.step([torch.ones_like(p) for p in net.parameters()])
+    assert calls == [one_pass.CORRECT]
 
 
 def test_the_optimiser_keeps_three_passes_where_the_probe_fails(monkeypatch):
-    monkeypatch.setattr(one_pass, "matches_torch", lambda: False)
+    monkeypatch.setattr(one_pass, "root_kind", lambda: None)
     monkeypatch.setattr(one_pass, "step", lambda *args, **kw: pytest.fail("one pass taken"))
     net, optimiser = _optimiser()
     assert not optimiser._one_pass

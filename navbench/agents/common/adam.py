@@ -7,9 +7,9 @@ updated independently of each other.
 The moments live in flat buffers and a step is three whole-buffer passes on a CPU (the compiled
 loops of :mod:`~navbench.agents.common.adam_kernels` around torch's square root, with torch's
 operations' numbers; one pass where :mod:`~navbench.agents.common.adam_one_pass` reproduces that
-square root) or a dozen in-place torch operations elsewhere (nothing is allocated when the
-gradients are written into :attr:`grads`). Parameters
-that are adjacent views of one tensor -- every
+square root: MKL's SSE kernel, or the correctly rounded one) or a dozen in-place torch
+operations elsewhere (nothing is allocated when the gradients are written into :attr:`grads`).
+Parameters that are adjacent views of one tensor -- every
 :class:`~navbench.agents.common.networks.StackedMLP` -- are updated in that tensor directly;
 any other list of tensors is gathered into a buffer and written back.
 
@@ -117,7 +117,8 @@ class StackedAdam:
         """Decide, on this machine, whether a step runs as adam_kernels' compiled passes
         (``_fused``: same numbers, fewer passes; torch's lerp_ rounds as the compiled loop
         does for weights 1 - beta1 under 0.5) and whether those run as one pass
-        (``_one_pass``: :mod:`~navbench.agents.common.adam_one_pass`)."""
+        (``_one_pass``: :mod:`~navbench.agents.common.adam_one_pass`, with the square roots
+        of ``_root_kind``, the kind that gives torch's here)."""
         like = self._exp_avg
         self._fused = (
             like.device.type == "cpu"
@@ -125,7 +126,8 @@ class StackedAdam:
             and self.betas[0] > 0.5
             and matches_torch()
         )
-        self._one_pass = self._fused and adam_one_pass.matches_torch()
+        self._root_kind = adam_one_pass.root_kind() if self._fused else None
+        self._one_pass = self._root_kind is not None
 
     @property
     def lr(self) -> Tensor:
@@ -198,7 +200,7 @@ class StackedAdam:
         if self._one_pass:
             adam_one_pass.step(
                 self._passes_args, self.betas, self.eps, bias2_sqrt, alpha, flush=flush,
-                raise_zeros=self._raise_zeros, accumulate=flat is not None,
+                raise_zeros=self._raise_zeros, accumulate=flat is not None, kind=self._root_kind,
             )  # fmt: skip
         else:
             grad, m, v, denom, lr, out = self._passes_args

@@ -30,6 +30,14 @@ once per process (:func:`matches_torch`: the roots of :func:`root_probe`'s float
 steps against torch's operations); where it does not (another kernel on another CPU, torch
 without MKL), the three passes run. Elementwise, so a member's numbers never depend on the
 others or on the thread count.
+
+Where torch's ``sqrt`` is the correctly rounded one instead (the CPU's own instruction: torch
+without MKL, or an MKL kernel that rounds correctly, as Intel's may), the same pass takes
+those roots (:data:`CORRECT`, a compiled loop of LLVM's ``sqrt``, with the CPU's NaN for a
+negative or MKL's +NaN: :data:`CORRECT_MKL_NAN`); :func:`root_kind` says
+which kind, if either, gives torch's numbers here. This AMD machine's torch is MKL's SSE
+kernel, so the correctly rounded kind is checked here against the three passes with a
+correctly rounded root in the middle, not against this torch.
 """
 
 from __future__ import annotations
@@ -178,41 +186,74 @@ if AVAILABLE:
             values[whole:] = rest[: values.size - whole]
 
     _roots = _jit(_roots)
+
+    def _correct_roots(values, positive_nan):  # type: ignore[no-untyped-def]
+        """The correctly rounded square roots of the float32 array ``values`` in place (the
+        CPU's own instruction, LLVM's ``sqrt``), a negative's the CPU's NaN or, with
+        ``positive_nan``, +NaN (MKL's, written through the bits: LLVM takes any NaN for
+        another)."""
+        bits = values.view(np.int32)
+        for i in range(values.size):
+            x = values[i]
+            values[i] = np.sqrt(x)
+            if positive_nan and x < 0:
+                bits[i] = _POSITIVE_NAN
+
+    _correct_roots = _jit(_correct_roots)
     _moments_one = adam_kernels._moments_kernels[0]
     _apply_one = adam_kernels._apply_kernels[0]
 
     def _step(grad, m, v, denom, lr, out, scalars, flags, block):  # type: ignore[no-untyped-def]
         """Each block of the buffers in turn (spread over numba's threads): the moments,
         ``denom``'s square roots in place, then the weight update (``scalars``: the moments'
-        and the apply's float32 numbers; ``flags``: flush, raise zeros, accumulate)."""
+        and the apply's float32 numbers; ``flags``: flush, raise zeros, accumulate, and the
+        roots' kind: 0 MKL's SSE kernel, 1 correctly rounded, 2 that with MKL's +NaN)."""
         weight, beta2, value, tiny, bias2_sqrt, eps, alpha = scalars
-        flush, raise_zeros, accumulate = flags
+        flush, raise_zeros, accumulate, kind = flags
         for b in prange((grad.size + block - 1) // block):
             lo = b * block
             hi = min(grad.size, lo + block)
             d = denom[lo:hi]
             _moments_one(grad[lo:hi], m[lo:hi], v[lo:hi], d, weight, beta2, value, tiny, flush,
                          raise_zeros)  # fmt: skip
-            _roots(d)
+            if kind:
+                _correct_roots(d, kind == 2)
+            else:
+                _roots(d)
             _apply_one(d, m[lo:hi], lr[lo:hi], out[lo:hi], bias2_sqrt, eps, alpha, accumulate)
 
     _step_kernels = _jit(_step), spread(_step)
 
 
-def usable() -> bool:
-    """Whether the one-pass kernels compile here: numba on an x86-64 CPU (SSE's ``rsqrtps``
-    and ``sqrtps``, the latter as inline assembly)."""
+#: The square roots a one-pass step can take: MKL's SSE kernel's (the steps above), the
+#: correctly rounded ones with the CPU's NaN for a negative (torch's where its ``sqrt`` is the
+#: CPU's own instruction), or with MKL's +NaN for a negative (an MKL kernel that rounds
+#: correctly); their codes in the compiled step.
+MKL_SSE, CORRECT, CORRECT_MKL_NAN = "mkl-sse", "correct", "correct-mkl-nan"
+ROOT_KINDS = (MKL_SSE, CORRECT, CORRECT_MKL_NAN)
+
+
+def usable(kind: str = MKL_SSE) -> bool:
+    """Whether the one-pass kernels of ``kind`` (:data:`ROOT_KINDS`) compile here: numba, and
+    for MKL's kernel an x86-64 CPU (SSE's ``rsqrtps`` and ``sqrtps``, the latter as inline
+    assembly)."""
+    if kind != MKL_SSE:
+        return AVAILABLE
     return AVAILABLE and platform.machine().lower() in ("x86_64", "amd64") and _ASSEMBLY
 
 
-def roots(values: np.ndarray) -> None:
+def roots(values: np.ndarray, kind: str = MKL_SSE) -> None:
     """The square roots of the 1-D contiguous float32 array ``values`` in place, as MKL's SSE
-    kernel makes them (see the module docstring; needs :func:`usable`)."""
+    kernel makes them (see the module docstring), or the correctly rounded ones (``kind``
+    :data:`CORRECT` or :data:`CORRECT_MKL_NAN`); needs :func:`usable` of ``kind``."""
     if values.ndim != 1 or values.dtype != np.float32 or not values.flags.c_contiguous:
         raise ValueError(
             f"roots: a 1-D contiguous float32 array, not {values.dtype} {values.shape}"
         )
-    _roots(values)
+    if kind == MKL_SSE:
+        _roots(values)
+    else:
+        _correct_roots(values, kind == CORRECT_MKL_NAN)
 
 
 def step(
@@ -225,29 +266,35 @@ def step(
     flush: bool,
     raise_zeros: bool,
     accumulate: bool,
+    kind: str = MKL_SSE,
 ) -> None:
     """One Adam step over flat float32 CPU buffers ``state = (grad, m, v, denom, lr, out)``,
     block by block: :func:`~navbench.agents.common.adam_kernels.moments` (betas, ``flush``,
-    ``raise_zeros`` to :data:`~navbench.agents.common.adam_kernels.TINY`), the square roots,
-    then :func:`~navbench.agents.common.adam_kernels.apply` (``bias2_sqrt``, ``eps``,
-    ``alpha``, ``accumulate``). Needs :func:`usable`; torch's numbers where
-    :func:`matches_torch`."""
+    ``raise_zeros`` to :data:`~navbench.agents.common.adam_kernels.TINY`), the square roots
+    of ``kind``, then :func:`~navbench.agents.common.adam_kernels.apply` (``bias2_sqrt``,
+    ``eps``, ``alpha``, ``accumulate``). Needs :func:`usable`; torch's numbers where
+    :func:`root_kind` is ``kind``."""
     beta1, beta2 = betas
     scalars = (f32(1.0 - beta1), f32(beta2), f32(1.0 - beta2), f32(TINY), f32(bias2_sqrt),
                f32(eps), f32(alpha))  # fmt: skip
     arrays = tuple(as_array(t) for t in state)
-    kernel_for_threads(_step_kernels)(*arrays, scalars, (flush, raise_zeros, accumulate), BLOCK)
+    flags = (flush, raise_zeros, accumulate, ROOT_KINDS.index(kind))
+    kernel_for_threads(_step_kernels)(*arrays, scalars, flags, BLOCK)
 
 
 def reference_step(
-    params: torch.Tensor, state: tuple[torch.Tensor, ...], count: int, flush: bool
+    params: torch.Tensor,
+    state: tuple[torch.Tensor, ...],
+    count: int,
+    flush: bool,
+    kind: str = MKL_SSE,
 ) -> None:
     """:func:`~navbench.agents.common.adam_kernels.reference_step` as one pass (step
-    ``count``, default betas and eps)."""
+    ``count``, default betas and eps, the roots of ``kind``)."""
     grad, m, v, denom, lr = state
     bias2_sqrt, alpha = math.sqrt(1.0 - 0.999**count), -1.0 / (1.0 - 0.9**count)
     step((grad, m, v, denom, lr, params), (0.9, 0.999), 1e-8, bias2_sqrt, alpha, flush=flush,
-         raise_zeros=True, accumulate=True)  # fmt: skip
+         raise_zeros=True, accumulate=True, kind=kind)  # fmt: skip
 
 
 def root_probe() -> torch.Tensor:
@@ -267,32 +314,49 @@ def root_probe() -> torch.Tensor:
     return torch.cat([torch.tensor(edges), every])
 
 
-def roots_match_torch(values: torch.Tensor | None = None) -> bool:
-    """Whether :func:`roots` gives torch's ``sqrt`` bit for bit on ``values`` (default
-    :func:`root_probe`'s, whole and as a 7-float tensor and an odd-offset slice: torch's
-    short and unaligned calls), NaNs' bits too."""
-    if not usable():
+def roots_match_torch(values: torch.Tensor | None = None, kind: str = MKL_SSE) -> bool:
+    """Whether :func:`roots` of ``kind`` gives torch's ``sqrt`` bit for bit on ``values``
+    (default :func:`root_probe`'s, whole and as a 7-float tensor and an odd-offset slice:
+    torch's short and unaligned calls), NaNs' bits too."""
+    if not usable(kind):
         return False
     values = root_probe() if values is None else values
     for part in (values, values[:7], values[3:1003]):
         got = part.clone()
-        roots(got.numpy())
+        roots(got.numpy(), kind)
         if not torch.equal(got.view(torch.int32), torch.sqrt(part).view(torch.int32)):
             return False
     return True
 
 
-@cache
-def matches_torch() -> bool:
-    """Whether the one-pass step gives torch's operations' numbers bit for bit here: torch
-    has MKL, the roots equal torch's (:func:`roots_match_torch`), and
+def find_root_kind() -> str | None:
+    """The kind of square root (:data:`ROOT_KINDS`) with which the one-pass step gives
+    torch's operations' numbers bit for bit here, or None: the compiled passes match torch's
+    (:func:`~navbench.agents.common.adam_kernels.matches_torch`), the roots equal torch's
+    (:func:`roots_match_torch`; MKL's kernel only where torch has MKL), and
     :func:`~navbench.agents.common.adam_kernels.probe_run` of :func:`reference_step` over
-    three blocks and a bit equals that of torch's operations; once per process (about 20 ms
-    with numba's cache warm)."""
-    if not (torch.backends.mkl.is_available() and adam_kernels.matches_torch()):
-        return False
-    if not roots_match_torch():
-        return False
+    three blocks and a bit equals that of torch's operations."""
+    if not adam_kernels.matches_torch():
+        return None
     size = 3 * BLOCK + 5
-    torchs = adam_kernels.probe_run(partial(adam_kernels.reference_step, False), size)
-    return adam_kernels.same_runs(adam_kernels.probe_run(reference_step, size), torchs)
+    for kind in ROOT_KINDS:
+        if kind == MKL_SSE and not torch.backends.mkl.is_available():
+            continue
+        if not roots_match_torch(kind=kind):
+            continue
+        torchs = adam_kernels.probe_run(partial(adam_kernels.reference_step, False), size)
+        mine = adam_kernels.probe_run(partial(reference_step, kind=kind), size)
+        if adam_kernels.same_runs(mine, torchs):
+            return kind
+    return None
+
+
+@cache
+def root_kind() -> str | None:
+    """:func:`find_root_kind`, once per process (about 20 ms with numba's cache warm)."""
+    return find_root_kind()
+
+
+def matches_torch() -> bool:
+    """Whether a one-pass step gives torch's operations' numbers here (:func:`root_kind`)."""
+    return root_kind() is not None
