@@ -1,4 +1,5 @@
-"""What every test shares: no ambient MLflow server, and the CLI invoked as a user would."""
+"""What every test shares: no ambient MLflow server, no launch folder searched for maps from an
+earlier test, and the CLI invoked as a user would."""
 
 import pytest
 from typer.testing import CliRunner
@@ -8,6 +9,15 @@ from typer.testing import CliRunner
 def _no_ambient_tracking(monkeypatch):
     """A tracking server set in the shell must not receive the tests' runs."""
     monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+
+
+@pytest.fixture(autouse=True)
+def _no_searched_launch_folders(monkeypatch):
+    """A run loaded by one test adds its launch folder to the process's map search path;
+    the next test starts without it."""
+    from navbench.envs.mapworld import launch_folder
+
+    monkeypatch.setattr(launch_folder, "_SEARCHED", [])
 
 
 def invoke_ok(*args) -> str:

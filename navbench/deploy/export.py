@@ -138,8 +138,7 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
         "seed": str(policy.metadata.get("seed", "")),
         "source": source,
         "env": env,
-        # as recorded: a map entry found in the training folder is not written as a home path
-        "env_params": json.dumps(policy.metadata.get("env_params") or {}, default=str),
+        "env_params": json.dumps(params, default=str),
         "layout": json.dumps(layout.describe()),
         "inputs": f"obs: float32 (batch, {policy.obs_dim})",
         "outputs": f"action: float32 (batch, {policy.act_dim}) in [-1, 1]",
@@ -150,13 +149,13 @@ def policy_world(policy: Policy) -> tuple[str, dict[str, Any]]:
     """The world a policy was trained in and its parameters (a policy file of navbench 0.1
     names no parameters: the world's defaults); a relative map entry that the working folder
     lacks is found in the folder the policy was trained in."""
-    from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, found_from
+    from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, search_also
     from navbench.envs.registration import resolve
     from navbench.training.checkpoints import env_params_from_file
 
+    search_also(policy.metadata.get(LAUNCH_DIR_KEY))
     env = resolve(str(policy.metadata.get("env") or "IndoorNav-v0"))
-    params = env_params_from_file(policy.metadata.get("env_params") or {})
-    return env, found_from(params, policy.metadata.get(LAUNCH_DIR_KEY))
+    return env, env_params_from_file(policy.metadata.get("env_params") or {})
 
 
 def episode_observations(

@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_TAG, found_from
+from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_TAG, search_also
 from navbench.evaluation.targets import EvaluationTarget
 from navbench.tracking import KIND_TAG, Tracker, TrackingError
 
@@ -64,9 +64,7 @@ def run_algo_and_env(tracker: Tracker, run_id: str, folder: Path) -> tuple[str, 
     from navbench.spec import EnvSection, EvalSection, SpecError, format_validation_error
 
     raw = yaml.safe_load(tracker.download(run_id, "spec.yaml", folder).read_text()) or {}
-    launch_dir = tracker.get_run(run_id).data.tags.get(LAUNCH_DIR_TAG)
-    if isinstance(raw.get("env"), dict):
-        raw["env"] = found_from(raw["env"], launch_dir)
+    search_also(tracker.get_run(run_id).data.tags.get(LAUNCH_DIR_TAG))
     sections = {}
     for name, section in (("env", EnvSection), ("eval", EvalSection)):
         try:

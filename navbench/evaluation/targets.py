@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, found_from
+from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, search_also
 from navbench.evaluation.world_label import EVAL_ENV_TAG, world_label  # noqa: F401 (their home before 0.4)
 from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
 from navbench.training.run import (  # noqa: F401 (latest_training_run: its home before 0.3)
@@ -77,13 +77,14 @@ def file_target(path: Path) -> EvaluationTarget:
             Agent(state["algo"], seed, load_policy(path, agent=i))
             for i, seed in enumerate(state["seeds"])
         ]
-        env = found_from(env_params_from_file(state["env_params"]), state.get(LAUNCH_DIR_KEY))
+        search_also(state.get(LAUNCH_DIR_KEY))  # where a relative map entry is found
+        env = env_params_from_file(state["env_params"])
         return EvaluationTarget(agents, env, state.get("env_name", "IndoorNav-v0"), None, None)
     policy = load_policy(path)
     seed = policy.metadata.get("seed")
     # the world it was trained in (policy files of navbench 0.1 carry none: the default world)
     env = env_params_from_file(policy.metadata.get("env_params") or {})
-    env = found_from(env, policy.metadata.get(LAUNCH_DIR_KEY))
+    search_also(policy.metadata.get(LAUNCH_DIR_KEY))
     world = str(policy.metadata.get("env") or "IndoorNav-v0")
     target = EvaluationTarget([Agent(policy.algo, seed, policy)], env, world, None, None)
     target.experiment = policy.metadata.get("experiment")

@@ -19,7 +19,7 @@ from typing import Any, Protocol
 
 from navbench.agents.registry import NOISE_FIELD, NOISE_KIND_TAG, noise_kind
 from navbench.atomic import atomic_write_bytes
-from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_TAG, launch_folder
+from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_TAG, launch_folder, search_also
 from navbench.spec import RunSpec, SpecError, build_spec
 from navbench.tracking import (
     CHECKPOINTED_TAG,
@@ -280,6 +280,7 @@ def open_resume(
         text = tracker.download(run_id, "spec.yaml", Path(tmp)).read_text()
     import yaml
 
+    search_also(run.data.tags.get(LAUNCH_DIR_TAG))  # a relative map entry: found from there
     spec = build_spec(yaml.safe_load(text))
     # the store it was opened with (spec.yaml holds the URI with its password masked)
     spec = spec.with_tracking(out=out, tracking_uri=tracking_uri)

@@ -34,7 +34,7 @@ import torch
 
 from navbench.agents import ALGOS
 from navbench.agents.policy import Policy
-from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, found_from, launch_folder
+from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, launch_folder, search_also
 from navbench.profiling import phase
 from navbench.training.checkpoints import (
     TRAINER_FORMAT,
@@ -387,7 +387,7 @@ class PopulationTrainer:
         config_class = ALGOS.get(state["algo"]).config
         configs = [config_class.model_validate(c) for c in state["configs"]]
         env_params = env_params_from_file(state["env_params"])
-        env_params = found_from(env_params, state.get(LAUNCH_DIR_KEY))
+        search_also(state.get(LAUNCH_DIR_KEY))  # a relative map entry: found from there
         trainer = cls(
             configs,
             state["seeds"],

@@ -17,9 +17,9 @@ from navbench.agents.common.networks import StackedMLP
 from navbench.agents.common.seeding import agent_streams
 
 needs_torchs_roots = pytest.mark.skipif(
-    not one_pass.matches_torch(),
-    reason="this machine's torch takes another square root (not MKL's SSE kernel, or no MKL): "
-    "StackedAdam keeps its three passes",
+    one_pass.root_kind() != one_pass.MKL_SSE,
+    reason="this machine's torch takes another square root than MKL's SSE kernel (the "
+    "correctly rounded one, checked below, or one no pass reproduces)",
 )
 
 
@@ -110,9 +110,16 @@ def _cpus_roots(x: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(np.sqrt(x.numpy()))
 
 
+def _mkl_nan_roots(x: torch.Tensor) -> torch.Tensor:
+    """The CPU's roots of ``x`` with MKL's +NaN for a negative."""
+    roots = _cpus_roots(x)
+    roots.view(torch.int32)[x < 0] = 0x7FC00000
+    return roots
+
+
 #: Each correctly rounded kind and a torch sqrt that gives its roots: the CPU's NaN for a
-#: negative, or MKL's +NaN (float64's, here, through MKL).
-_CORRECT_ROOTS = {one_pass.CORRECT: _cpus_roots, one_pass.CORRECT_MKL_NAN: _correctly_rounded}
+#: negative, or MKL's +NaN.
+_CORRECT_ROOTS = {one_pass.CORRECT: _cpus_roots, one_pass.CORRECT_MKL_NAN: _mkl_nan_roots}
 
 
 @pytest.mark.parametrize("size", [3, 31, one_pass.BLOCK + 7, 100_003])
@@ -138,15 +145,13 @@ def test_correct_roots_are_the_correctly_rounded_ones_with_their_nans(kind):
     want = _correctly_rounded(values[ordinary]).view(torch.int32)
     assert torch.equal(got[ordinary].view(torch.int32), want)
     assert torch.equal(got.view(torch.int32), _CORRECT_ROOTS[kind](values).view(torch.int32))
-    assert one_pass.roots_match_torch(kind=kind) == (kind == one_pass.MKL_SSE)  # not here
+    assert one_pass.roots_match_torch(kind=kind) == (one_pass.root_kind() == kind)
 
 
 @pytest.mark.parametrize("kind", list(_CORRECT_ROOTS))
 def test_the_correctly_rounded_kind_is_found_where_torchs_sqrt_is(kind, monkeypatch):
     """Where torch's sqrt (and ``sqrt_``) round correctly the one pass takes those roots,
-    with that torch's NaNs; here, with MKL's SSE kernel, neither kind is taken."""
-    if one_pass.matches_torch():
-        assert one_pass.find_root_kind() == one_pass.MKL_SSE
+    with that torch's NaNs."""
     root = _CORRECT_ROOTS[kind]
     monkeypatch.setattr(torch, "sqrt", root)
     monkeypatch.setattr(torch.Tensor, "sqrt_", lambda x: x.copy_(root(x)))
@@ -172,7 +177,7 @@ def test_the_optimiser_steps_in_one_pass_where_the_probe_passes(monkeypatch):
     net, optimiser = _optimiser()
     assert optimiser._one_pass
     optimiser.step([torch.ones_like(p) for p in net.parameters()])
-    want = {"flush": False, "raise_zeros": True, "accumulate": True, "kind": one_pass.MKL_SSE}
+    want = {"flush": False, "raise_zeros": True, "accumulate": True, "kind": one_pass.root_kind()}
     assert calls == [want]
 
 

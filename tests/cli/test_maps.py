@@ -80,34 +80,70 @@ def test_a_maps_ignored_yaw_is_one_warning_line(tmp_path):
     )
 
 
-def test_a_run_on_a_relative_map_evaluates_and_exports_from_another_folder(tmp_path, monkeypatch):
-    """The entry is recorded as written, so from any folder but the training one the map was
-    not found (``maps/corridor.yaml: no such map file``); it is now found in the folder the
-    run was launched in, and the run's parameters and export still hold the entry as written."""
+def test_a_run_on_a_relative_map_resumes_evaluates_and_exports_from_another_folder(
+    tmp_path, monkeypatch
+):
+    """The entries are recorded as written, so from any folder but the training one the map
+    was not found (``maps/corridor.yaml: no such map file``); it is now found in the folder
+    the run was launched in. The run's policies, labels and export keep the entries as
+    written: a baseline evaluated in its world from either folder is in the same world."""
     import json
 
     import onnx
+    import yaml
 
+    from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY
+    from navbench.evaluation.world_label import EVAL_ENV_TAG
+    from navbench.spec import load_spec
+    from navbench.tracking import Tracker
+    from navbench.training import run as training_run
+    from navbench.training.checkpoints import load_policy
     from tests.envs.mapworld.test_world import _corridor_map
 
     home, elsewhere = tmp_path / "home", tmp_path / "elsewhere"
     (home / "maps").mkdir(parents=True)
     elsewhere.mkdir()
     _corridor_map(home / "maps")
+    stations = [{"name": "a", "x": 1.5, "y": 1.5}, {"name": "b", "x": 4.0, "y": 1.5}]
+    (home / "maps" / "stops.yaml").write_text(yaml.safe_dump(stations))
     runs = tmp_path / "runs"
     monkeypatch.chdir(home)
-    args = ["train", "--map", "maps/corridor.yaml", "--algo", "td3", "--episodes", "2"]
-    args += ["--seeds", "0", "--set", "env.min_start_goal_distance=1", "--set", "algo.hidden=[8]"]
-    result = runner.invoke(app, [*args, "--runs", str(runs), "-q"])
+    sets = [
+        "env.name=navbench/IndoorNavMap-v0",
+        "env.map=maps/corridor.yaml",
+        "env.stations=maps/stops.yaml",
+        "env.min_start_goal_distance=1",
+        "algo.name=td3",
+        "algo.hidden=[8]",
+        "train.episodes=2",
+        "train.seeds=[0]",
+        f"tracking.out={runs}",
+    ]
+    stopped = training_run.train(load_spec(None, sets), should_stop=lambda: True)
+    assert not stopped.finished
+    monkeypatch.chdir(elsewhere)
+    result = runner.invoke(app, ["train", "--resume", "latest", "--runs", str(runs), "-q"])
     assert result.exit_code == 0, result.output
     policy = next(runs.glob("checkpoints/*/policies/td3_seed0.pt"))
-    monkeypatch.chdir(elsewhere)
+    metadata = load_policy(policy).metadata
+    assert metadata[LAUNCH_DIR_KEY] == str(home)  # resumed here, found there
+    assert metadata["env_params"]["map"] == "maps/corridor.yaml"
     for target in ("latest", str(policy), str(policy.parents[1] / "trainer.pt")):
         args = ["evaluate", target, "--episodes", "2", "--runs", str(runs), "-q"]
         result = runner.invoke(app, args)
         assert result.exit_code == 0, result.output
+    for folder in (home, elsewhere):
+        monkeypatch.chdir(folder)
+        args = ["evaluate", "--algo", "reactive", "--env-from", "latest", "--episodes", "1"]
+        result = runner.invoke(app, [*args, "--runs", str(runs), "-q"])
+        assert result.exit_code == 0, result.output
+    tracker = Tracker.connect(None, runs, create=False)
+    ids = [e.experiment_id for e in tracker.experiments()]
+    baselines = tracker.search_runs(ids, "tags.`navbench.kind` = 'baseline'")
+    worlds = {run.data.tags[EVAL_ENV_TAG] for run in baselines}
+    assert len(baselines) == 2 and len(worlds) == 1 and "stations=maps/stops.yaml" in worlds.pop()
     out = elsewhere / "td3.onnx"
     result = runner.invoke(app, ["export", str(policy), "--out", str(out)])
     assert result.exit_code == 0, result.output
     meta = {p.key: p.value for p in onnx.load(out).metadata_props}
-    assert json.loads(meta["navbench.env_params"])["map"] == "maps/corridor.yaml"
+    assert json.loads(meta["navbench.env_params"])["stations"] == "maps/stops.yaml"

@@ -26,18 +26,20 @@ lane 81-95 us (alternating, same CPU). A step then walks the buffers once, in bl
 of :data:`BLOCK` floats that stay in the core's cache: the moments loop over the block, its
 roots, the apply loop over it (the same compiled loops, on slices), blocks spread over
 numba's threads as torch's threads are set. Whether this machine's torch agrees is checked
-once per process (:func:`matches_torch`: the roots of :func:`root_probe`'s floats, then whole
-steps against torch's operations); where it does not (another kernel on another CPU, torch
-without MKL), the three passes run. Elementwise, so a member's numbers never depend on the
-others or on the thread count.
+once per process (:func:`root_kind`: the roots of :func:`root_probe`'s floats, then whole
+steps against torch's operations); where neither this kernel's roots nor the correctly
+rounded ones (below) are torch's, the three passes run. Elementwise, so a member's numbers
+never depend on the others or on the thread count.
 
 Where torch's ``sqrt`` is the correctly rounded one instead (the CPU's own instruction: torch
 without MKL, or an MKL kernel that rounds correctly, as Intel's may), the same pass takes
 those roots (:data:`CORRECT`, a compiled loop of LLVM's ``sqrt``, with the CPU's NaN for a
 negative or MKL's +NaN: :data:`CORRECT_MKL_NAN`); :func:`root_kind` says
 which kind, if either, gives torch's numbers here. This AMD machine's torch is MKL's SSE
-kernel, so the correctly rounded kind is checked here against the three passes with a
-correctly rounded root in the middle, not against this torch.
+kernel, so the correctly rounded kinds are checked here against float64's rounded roots and
+the three passes with such a root in the middle, not against this torch. Neither kind's code
+for a negative can show in a step (a second moment is never negative): only the roots' probe
+tells them apart.
 """
 
 from __future__ import annotations
@@ -338,13 +340,14 @@ def find_root_kind() -> str | None:
     three blocks and a bit equals that of torch's operations."""
     if not adam_kernels.matches_torch():
         return None
-    size = 3 * BLOCK + 5
+    size, torchs = 3 * BLOCK + 5, None
     for kind in ROOT_KINDS:
         if kind == MKL_SSE and not torch.backends.mkl.is_available():
             continue
         if not roots_match_torch(kind=kind):
             continue
-        torchs = adam_kernels.probe_run(partial(adam_kernels.reference_step, False), size)
+        if torchs is None:
+            torchs = adam_kernels.probe_run(partial(adam_kernels.reference_step, False), size)
         mine = adam_kernels.probe_run(partial(reference_step, kind=kind), size)
         if adam_kernels.same_runs(mine, torchs):
             return kind

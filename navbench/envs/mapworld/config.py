@@ -18,6 +18,7 @@ from typing import Any
 
 from navbench.envs.config import IndoorNavConfig, RewardConfig, _require, param
 from navbench.envs.dynamic import DynamicNavConfig
+from navbench.envs.mapworld.launch_folder import located, searched
 from navbench.envs.mapworld.occupancy import MapError, OccupancyMap, load_map
 from navbench.envs.mapworld.scenarios import MapRoom, check_extent, map_room
 
@@ -40,8 +41,9 @@ def _redefault(name: str, value: Any) -> Any:
 
 def map_path(name: str) -> Path:
     """The YAML file a ``map`` entry names: a packaged map's name, or a path (relative to the
-    working directory)."""
-    return MAPS_DIR / PACKAGED_MAPS[name] if name in PACKAGED_MAPS else Path(name)
+    working directory, or else to a loaded run's launch folder:
+    :mod:`~navbench.envs.mapworld.launch_folder`)."""
+    return MAPS_DIR / PACKAGED_MAPS[name] if name in PACKAGED_MAPS else located(name)
 
 
 @functools.lru_cache(maxsize=32)
@@ -72,8 +74,10 @@ def _located(name: str) -> tuple[str, tuple[float, ...]]:
         return str(path), _version(path)
     except OSError:
         known = ", ".join(PACKAGED_MAPS)
+        folders = ", ".join(str(f) for f in searched())
+        also = f" (looked in the working folder and the run's {folders})" if folders else ""
         raise MapError(
-            f"{name}: no such map file; give a map YAML's path or a packaged map ({known})"
+            f"{name}: no such map file{also}; give a map YAML's path or a packaged map ({known})"
         ) from None
 
 

@@ -1,11 +1,14 @@
 """Relative map and stations entries, found again from another folder.
 
-A run trained on ``--map maps/room.yaml`` keeps the entry as written (a sweep's trials match
-across checkouts, report rows do not split by folder, exports carry no home paths), and
-records the folder it was launched in: as policy and checkpoint metadata (``launch_dir``) and
-as the training run's tag :data:`LAUNCH_DIR_TAG`. Evaluating, exporting, rendering or resuming
-it from elsewhere, :func:`found_from` looks for each relative entry that the working folder
-lacks in that launch folder.
+A run trained on ``--map maps/room.yaml`` keeps the entry as written everywhere (its
+parameters, labels, policies and exports: a sweep's trials match across checkouts, report rows
+do not split by folder, no home path is recorded in them), and records the folder the entry
+was found from: as policy and checkpoint metadata (``launch_dir``) and as the training run's
+tag :data:`LAUNCH_DIR_TAG`. Loading such a run, policy or checkpoint (to evaluate, export,
+render, resume or report it) adds that folder to this process's search path
+(:func:`search_also`): a relative entry the working folder lacks is then read from there
+(:func:`located`); the working folder comes first, so an entry given on the command line
+means what it always did.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-#: The folder a training run with relative map or stations entries was launched in.
+#: The folder a training run with relative map or stations entries found them from.
 LAUNCH_DIR_TAG = "navbench.launch_dir"
 
 #: The key of that folder in policy files and trainer checkpoints.
@@ -22,6 +25,9 @@ LAUNCH_DIR_KEY = "launch_dir"
 
 #: The world parameters that hold file paths, read relative to the working folder.
 PATH_PARAMS = ("map", "stations")
+
+#: The recorded launch folders of what this process loaded, the latest first.
+_SEARCHED: list[Path] = []
 
 
 def relative_entries(params: dict[str, Any]) -> list[str]:
@@ -38,32 +44,43 @@ def relative_entries(params: dict[str, Any]) -> list[str]:
     return entries
 
 
+def search_also(folder: str | None) -> None:
+    """Read relative map and stations entries that the working folder lacks from ``folder``
+    too (a recorded launch folder; None: nothing), before the folders added earlier."""
+    if folder is None:
+        return
+    path = Path(folder)
+    if path in _SEARCHED:
+        _SEARCHED.remove(path)
+    _SEARCHED.insert(0, path)
+
+
+def searched() -> list[Path]:
+    """The folders :func:`located` looks in after the working folder, in its order."""
+    return list(_SEARCHED)
+
+
+def located(entry: str) -> Path:
+    """The file a relative (or absolute) map or stations ``entry`` names: from the working
+    folder where it is there, else from the first :func:`searched` folder that holds it, else
+    as written (its reader names it missing)."""
+    path = Path(entry)
+    if path.is_absolute() or path.exists():
+        return path
+    for folder in _SEARCHED:
+        if (folder / path).exists():
+            return folder / path
+    return path
+
+
 def launch_folder(params: dict[str, Any]) -> str | None:
-    """The working folder (absolute) where ``params`` hold a relative entry that a later
-    load from elsewhere must find again; None where they hold none (nothing is recorded)."""
-    return os.getcwd() if relative_entries(params) else None
-
-
-def found_from(params: dict[str, Any], folder: str | None) -> dict[str, Any]:
-    """``params`` with each relative ``map``/``stations`` entry that the working folder lacks
-    but ``folder`` (a recorded launch folder) holds given as its path there; the others,
-    and every entry where ``folder`` is None, as they are (a missing file is then named by
-    the map's own error)."""
-    if folder is None or not relative_entries(params):
-        return params
-    relative = set(relative_entries(params))
-
-    def found(entry: str) -> str:
-        there = Path(folder) / entry
-        if entry in relative and not Path(entry).exists() and there.exists():
-            return str(there)
-        return entry
-
-    out = dict(params)
-    for key in PATH_PARAMS:
-        value = params.get(key)
-        if isinstance(value, str):
-            out[key] = found(value)
-        elif value is not None:
-            out[key] = type(value)(found(e) for e in value)
-    return out
+    """The folder (absolute) from which ``params``' relative entries are read now -- the
+    working folder, or the searched folder a resumed run found them in -- for a later load
+    from elsewhere to find them again; None where they hold no relative entry."""
+    entries = relative_entries(params)
+    if not entries:
+        return None
+    for folder in [Path.cwd(), *_SEARCHED]:
+        if all((folder / e).exists() for e in entries):
+            return str(folder.resolve())
+    return os.getcwd()

@@ -1,7 +1,15 @@
 """Relative map entries are kept as written and found again in the folder a run was launched
 in."""
 
-from navbench.envs.mapworld.launch_folder import found_from, launch_folder, relative_entries
+from navbench.envs.mapworld.config import map_path, occupancy_of
+from navbench.envs.mapworld.launch_folder import (
+    launch_folder,
+    located,
+    relative_entries,
+    search_also,
+    searched,
+)
+from navbench.envs.mapworld.occupancy import MapError
 
 
 def test_relative_entries_are_the_relative_paths_of_map_and_stations_only(tmp_path):
@@ -18,29 +26,48 @@ def test_the_launch_folder_is_recorded_only_for_relative_entries(tmp_path, monke
     assert launch_folder({"n_obstacles": 3}) is None
 
 
-def test_an_entry_missing_here_is_found_in_the_launch_folder(tmp_path, monkeypatch):
+def _two_folders(tmp_path, monkeypatch):
     home, elsewhere = tmp_path / "home", tmp_path / "elsewhere"
     (home / "maps").mkdir(parents=True)
     (home / "maps" / "a.yaml").write_text("x")
-    (home / "st.yaml").write_text("x")
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
-    params = {"map": ["depot", "maps/a.yaml", "maps/gone.yaml"], "stations": "st.yaml", "k": 1}
-    found = found_from(params, str(home))
-    assert found == {
-        "map": ["depot", str(home / "maps" / "a.yaml"), "maps/gone.yaml"],  # gone: named later
-        "stations": str(home / "st.yaml"),
-        "k": 1,
-    }
-    assert found_from(params, None) is params
+    return home, elsewhere
 
 
-def test_an_entry_the_working_folder_holds_is_read_from_here(tmp_path, monkeypatch):
-    """From the launch folder itself (or where the same relative file exists) nothing
-    changes: the entry stays as written."""
-    home = tmp_path / "home"
-    home.mkdir()
-    (tmp_path / "a.yaml").write_text("here")
-    (home / "a.yaml").write_text("there")
-    monkeypatch.chdir(tmp_path)
-    assert found_from({"map": "a.yaml"}, str(home)) == {"map": "a.yaml"}
+def test_an_entry_missing_here_is_found_in_a_searched_launch_folder(tmp_path, monkeypatch):
+    home, _ = _two_folders(tmp_path, monkeypatch)
+    assert located("maps/a.yaml").as_posix() == "maps/a.yaml"  # nothing searched yet
+    search_also(str(home))
+    search_also(None)
+    assert searched() == [home]
+    assert located("maps/a.yaml") == home / "maps" / "a.yaml"
+    assert map_path("maps/a.yaml") == home / "maps" / "a.yaml" and map_path("depot").exists()
+    assert located("maps/gone.yaml").as_posix() == "maps/gone.yaml"  # named missing later
+
+
+def test_a_resumed_run_records_the_folder_its_entries_were_found_in(tmp_path, monkeypatch):
+    """Resumed from elsewhere, its policies must name the training folder, not this one."""
+    home, _ = _two_folders(tmp_path, monkeypatch)
+    search_also(str(home))
+    assert launch_folder({"map": "maps/a.yaml"}) == str(home)
+
+
+def test_the_working_folder_comes_first(tmp_path, monkeypatch):
+    """An entry given on the command line means what it always did: from here."""
+    home, elsewhere = _two_folders(tmp_path, monkeypatch)
+    (elsewhere / "maps").mkdir()
+    (elsewhere / "maps" / "a.yaml").write_text("here")
+    search_also(str(home))
+    assert located("maps/a.yaml").as_posix() == "maps/a.yaml"
+
+
+def test_a_map_in_neither_folder_names_the_folders_looked_in(tmp_path, monkeypatch):
+    home, _ = _two_folders(tmp_path, monkeypatch)
+    search_also(str(home))
+    try:
+        occupancy_of("maps/gone.yaml")
+    except MapError as error:
+        message = str(error)
+    assert message.startswith(f"maps/gone.yaml: no such map file (looked in the working folder "
+                              f"and the run's {home}); give a map YAML's path")  # fmt: skip
