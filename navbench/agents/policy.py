@@ -5,8 +5,8 @@ Any registered actor (TD3's tanh MLP, SAC's squashed Gaussian mean, a plugin's) 
 without the code that trained it. Policy files (the ``format`` key):
 
 - ``navbench-policy/2``: ``algo``, ``metadata`` (seed, episodes, the world and its
-  parameters; ``launch_dir``, the folder it was trained in, where a map entry is a relative
-  path: :mod:`navbench.envs.mapworld.launch_folder`), ``architecture`` (actor kind, layer sizes,
+  parameters; ``launch_dir``, the folder its relative map entries were read from:
+  :mod:`navbench.envs.mapworld.launch_folder`), ``architecture`` (actor kind, layer sizes,
   activation, head, squashing: :class:`~navbench.agents.interface.ActorArchitecture`) and
   ``weights`` ``[W0, b0, ...]``;
 - ``navbench-policy/1`` (no architecture): a ReLU MLP with a tanh output, as every policy of

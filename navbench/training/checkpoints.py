@@ -101,6 +101,11 @@ def load_policy(path: str | Path, agent: int = 0) -> Any:
     weights = final[agent] if agent in final else state["policy"]["weights"][agent]
     arch = ActorArchitecture.from_dict(state["policy"]["architecture"])
     metadata = {"seed": seeds[agent], "agent": agent, "source": str(path)}
+    # the world it was trained in (an export or a render of the checkpoint plays there)
+    metadata["env"] = state.get("env_name", "IndoorNav-v0")
+    metadata["env_params"] = state["env_params"]
+    if state.get("launch_dir") is not None:
+        metadata["launch_dir"] = state["launch_dir"]
     return Policy(weights, state["algo"], metadata, arch)
 
 

@@ -147,3 +147,10 @@ def test_a_run_on_a_relative_map_resumes_evaluates_and_exports_from_another_fold
     assert result.exit_code == 0, result.output
     meta = {p.key: p.value for p in onnx.load(out).metadata_props}
     assert json.loads(meta["navbench.env_params"])["stations"] == "maps/stops.yaml"
+    # a checkpoint's agent exports in its own world (it was the lattice room's, unchecked)
+    checkpoint = policy.parents[1] / "trainer.pt"
+    result = runner.invoke(app, ["export", str(checkpoint), "--seed", "0", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    meta = {p.key: p.value for p in onnx.load(out).metadata_props}
+    assert meta["navbench.env"] == "navbench/IndoorNavMap-v0"
+    assert json.loads(meta["navbench.env_params"])["map"] == "maps/corridor.yaml"

@@ -47,17 +47,18 @@ def map_path(name: str) -> Path:
 
 
 @functools.lru_cache(maxsize=32)
-def _cached_map(path: str, version: tuple[float, ...]) -> OccupancyMap:
+def _cached_map(path: str, version: tuple[str | float, ...]) -> OccupancyMap:
     del version  # part of the key: an edited file is read again
     return load_map(path)
 
 
-def _version(path: Path) -> tuple[float, ...]:
-    """The modification times (s) of a map YAML and of the image it names: editing either
-    (a wall painted into the PGM, say) makes a new version."""
+def _version(path: Path) -> tuple[str | float, ...]:
+    """The file's absolute path and the modification times (s) of a map YAML and of the image
+    it names: editing either (a wall painted into the PGM, say) makes a new version, and the
+    same relative name in another folder (copies keep their times) is another map."""
     import yaml
 
-    stamps = [path.stat().st_mtime]
+    stamps: list[str | float] = [str(path.resolve()), path.stat().st_mtime]
     try:
         image = yaml.safe_load(path.read_text())["image"]
         stamps.append((path.parent / image).stat().st_mtime)
@@ -66,7 +67,7 @@ def _version(path: Path) -> tuple[float, ...]:
     return tuple(stamps)
 
 
-def _located(name: str) -> tuple[str, tuple[float, ...]]:
+def _located(name: str) -> tuple[str, tuple[str | float, ...]]:
     """The YAML file a ``map`` entry names and its version; ``MapError`` naming the entry
     and the fix when there is no such file."""
     path = map_path(name)
@@ -94,13 +95,14 @@ def room_of(
     (computed once per version of the map's files and of the stations file, and per robot);
     ``MapError`` naming the file and the fix when there is none."""
     stations_path = None if stations is None else map_path(stations)
-    stamp = _mtime(stations_path) if stations_path is not None else None
+    stamp = _stamp(stations_path) if stations_path is not None else None
     return _room(*_located(name), robot_radius, spawn_clearance, stations_path, stamp)
 
 
-def _mtime(path: Path) -> float | None:
+def _stamp(path: Path) -> tuple[str, float] | None:
+    """A stations file's absolute path and modification time (s), as a map's version."""
     try:
-        return path.stat().st_mtime
+        return str(path.resolve()), path.stat().st_mtime
     except OSError:
         return None  # map_room names the missing file
 
@@ -108,11 +110,11 @@ def _mtime(path: Path) -> float | None:
 @functools.lru_cache(maxsize=32)
 def _room(
     path: str,
-    version: tuple[float, ...],
+    version: tuple[str | float, ...],
     robot_radius: float,
     spawn_clearance: float,
     stations: Path | None,
-    stations_version: float | None,
+    stations_version: tuple[str, float] | None,
 ) -> MapRoom:
     del stations_version  # part of the key: an edited stations file is read again
     return map_room(_cached_map(path, version), robot_radius, spawn_clearance, stations)

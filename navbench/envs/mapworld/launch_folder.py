@@ -7,8 +7,11 @@ was found from: as policy and checkpoint metadata (``launch_dir``) and as the tr
 tag :data:`LAUNCH_DIR_TAG`. Loading such a run, policy or checkpoint (to evaluate, export,
 render, resume or report it) adds that folder to this process's search path
 (:func:`search_also`): a relative entry the working folder lacks is then read from there
-(:func:`located`); the working folder comes first, so an entry given on the command line
-means what it always did.
+(:func:`located`). The working folder comes first, so a file there is read whatever a run
+recorded; the search path lasts for the process, the latest loaded folder first, and serves
+every relative entry (a ``--maps`` entry missing here too). A command loads one run; a Python
+session that loads several runs whose folders hold different files of one relative name
+should give absolute paths.
 """
 
 from __future__ import annotations

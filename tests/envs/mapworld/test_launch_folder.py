@@ -71,3 +71,26 @@ def test_a_map_in_neither_folder_names_the_folders_looked_in(tmp_path, monkeypat
         message = str(error)
     assert message.startswith(f"maps/gone.yaml: no such map file (looked in the working folder "
                               f"and the run's {home}); give a map YAML's path")  # fmt: skip
+
+
+def test_the_same_relative_name_in_another_folder_is_another_map(tmp_path, monkeypatch):
+    """The cache was keyed by the name as written and the files' times, which copies keep:
+    after a change of folder the first folder's map was served for the second's file."""
+    import os
+
+    from tests.envs.mapworld.test_world import _corridor_map
+
+    small, large = tmp_path / "small", tmp_path / "large"
+    for folder in (small, large):
+        folder.mkdir()
+        _corridor_map(folder)
+    data = (large / "corridor.yaml").read_text().replace("resolution: 0.1", "resolution: 0.2")
+    (large / "corridor.yaml").write_text(data)
+    for name in ("corridor.yaml", "corridor.png"):
+        stamp = (small / name).stat()
+        os.utime(large / name, ns=(stamp.st_atime_ns, stamp.st_mtime_ns))
+    sizes = []
+    for folder in (small, large):
+        monkeypatch.chdir(folder)
+        sizes.append(occupancy_of("corridor.yaml").resolution)
+    assert sizes == [0.1, 0.2]
