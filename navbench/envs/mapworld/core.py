@@ -109,6 +109,14 @@ class MapNavCore(DynamicNavCore):
                     f"options.start: the robot (radius {r} m) at "
                     f"{out['start'].tolist()} overlaps a blocked cell; move it into free space"
                 )
+        if "goal" in out:  # a point: reached from free space unless it lies in a wall
+            obstacles = self.rooms[int(out.get("map", 0))].obstacles
+            x, y = out["goal"][:1], out["goal"][1:]
+            if obstacles.clearance(x, y, obstacles.resolution)[0] <= 0.0:
+                raise ValueError(
+                    f"options.goal: {out['goal'].tolist()} lies in a blocked cell or outside "
+                    "the map, where no episode reaches it; move it into free space"
+                )
         return out
 
     # --------------------------------------------------------------------- the static map

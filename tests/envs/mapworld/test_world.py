@@ -3,6 +3,7 @@ cells, the same observation layout at a map-independent scale, seeding, several 
 pedestrians in free space, the oracle's plans, and bad maps in one line."""
 
 import math
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -222,3 +223,18 @@ def test_a_room_too_small_for_its_episodes_is_one_map_line_naming_every_fix(para
         check_env_contract(MAP_ID, {"map": "tb3-sandbox", **params})
     fixes = "env.min_start_goal_distance, env.spawn_clearance or env.robot_radius"
     assert fixes in str(caught.value) and "contract" not in str(caught.value)
+
+
+def test_a_start_or_goal_given_in_a_wall_or_off_the_map_is_refused(tmp_path):
+    """The start was checked, the goal was not: an episode ran towards a goal in a wall (or
+    outside the map) that it could never reach."""
+    env = make(MAP_ID, num_envs=1, map=str(_corridor_map(tmp_path)), min_start_goal_distance=1.0)
+    env.reset(seed=0, options={"start": [2.0, 1.5], "goal": [8.0, 1.5]})  # either side of the door
+    for key, point, message in (
+        ("start", [5.05, 0.5], "options.start: the robot"),
+        ("goal", [5.05, 0.5], "options.goal: [5.05, 0.5] lies in a blocked cell"),
+        ("goal", [20.0, 1.5], "or outside the map"),
+    ):
+        other = {"goal": [8.0, 1.5]} if key == "start" else {"start": [2.0, 1.5]}
+        with pytest.raises(ValueError, match=re.escape(message)):
+            env.reset(seed=0, options={key: point, **other})
