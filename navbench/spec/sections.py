@@ -105,8 +105,8 @@ class _EnvSectionBase(Section):
                 raise ValueError(f"{unknown[0]}: {unknown_key(unknown[0], keys, self.name)}")
             try:
                 config_class(**params)
-            except MapError as error:  # its line names the file: the field is the map
-                raise ValueError(f"map: {error}") from None
+            except MapError as error:  # its line names the file: the field is the map's
+                raise ValueError(f"{error.field}: {error}") from None
             except ValueError as error:
                 raise ValueError(str(error)) from None
         return self

@@ -154,3 +154,16 @@ def test_a_run_on_a_relative_map_resumes_evaluates_and_exports_from_another_fold
     meta = {p.key: p.value for p in onnx.load(out).metadata_props}
     assert meta["navbench.env"] == "navbench/IndoorNavMap-v0"
     assert json.loads(meta["navbench.env_params"])["map"] == "maps/corridor.yaml"
+
+
+def test_a_bad_stations_file_is_named_as_env_stations(tmp_path):
+    """Its lines named ``env.map``, the field of the other file."""
+    one = tmp_path / "one.yaml"
+    one.write_text("- {name: dock, x: 2.0, y: 3.0}\n")
+    for path, message in ((one, "expected a list of at least two stations"),
+                          (tmp_path / "none.yaml", "cannot read the stations file")):  # fmt: skip
+        args = ["spec", "show", "--map", "depot", "--set", f"env.stations={path}"]
+        result = runner.invoke(app, args)
+        lines = [ln for ln in result.output.splitlines() if ln.strip()]
+        assert result.exit_code == 2 and len(lines) == 1, result.output
+        assert lines[0].startswith(f"error: env.stations: {path}: {message}"), lines[0]

@@ -43,7 +43,16 @@ REQUIRED_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "
 
 
 class MapError(ValueError):
-    """A map file that cannot be read, in one line naming the file and the fix."""
+    """A map file that cannot be read, in one line naming the file and the fix; ``field`` is
+    the world parameter that named the file."""
+
+    field = "map"
+
+
+class StationsError(MapError):
+    """A stations file that cannot be used, in one line naming the file and the fix."""
+
+    field = "stations"
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from navbench.envs.mapworld import grid_kernels
 from navbench.envs.mapworld.grid_geometry import GridObstacles
-from navbench.envs.mapworld.occupancy import OCCUPIED, MapError, OccupancyMap
+from navbench.envs.mapworld.occupancy import OCCUPIED, MapError, OccupancyMap, StationsError
 from navbench.envs.pcg64_rows import uniform_rows
 
 #: Candidate pairs per episode before a map is called too tight for its distance (see
@@ -146,23 +146,23 @@ def map_room(
 
 def load_stations(path: Path, room: MapRoom) -> tuple[Station, ...]:
     """The stations listed in the YAML file at ``path``, each checked to lie in ``room`` with
-    the clearance a start needs; ``MapError`` naming the file (and the station) otherwise."""
+    the clearance a start needs; ``StationsError`` naming the file (and the station) otherwise."""
     import yaml
 
     try:
         data = yaml.safe_load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as error:
-        raise MapError(f"{path}: cannot read the stations file ({error})") from None
+        raise StationsError(f"{path}: cannot read the stations file ({error})") from None
     if not isinstance(data, list) or len(data) < 2:
-        raise MapError(f"{path}: expected a list of at least two stations: - {{name, x, y}}")
+        raise StationsError(f"{path}: expected a list of at least two stations: - {{name, x, y}}")
     found = []
     for i, entry in enumerate(data):
         try:
             station = Station(str(entry["name"]), float(entry["x"]), float(entry["y"]))
         except (KeyError, TypeError, ValueError):
-            raise MapError(f"{path}: station {i + 1}: expected name, x and y (m)") from None
+            raise StationsError(f"{path}: station {i + 1}: expected name, x and y (m)") from None
         if not in_room(room, np.array([station.x]), np.array([station.y]))[0]:
-            raise MapError(
+            raise StationsError(
                 f"{path}: station {station.name!r} at ({station.x:g}, {station.y:g}) m is not in "
                 f"the map's free space with {room.margin:g} m clearance; move it"
             )
