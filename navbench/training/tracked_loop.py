@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -154,6 +155,23 @@ class TrackedLoop:
         self.clock = (time.perf_counter(), trainer.progress.vector_steps)
         self.threads_logged: tuple[int, int] | None = None  # (threads, trials) last logged
 
+    def _warn_if_never_learned(self) -> None:
+        """A ``UserWarning`` (one line) when the budget ran out before learning started: the
+        policies saved are the untrained networks."""
+        population = self.trainer.population
+        if population.ready():
+            return
+        starts = getattr(self.spec.algo.agent_config(), "learning_starts", None)
+        needed = f" ({starts:,})" if isinstance(starts, int) else ""
+        stored = self.trainer.progress.vector_steps * self.trainer.robots_per_agent
+        warnings.warn(
+            f"learning never started: each agent stored {stored:,} transitions, fewer than "
+            f"algo.learning_starts{needed}, so its policy is the untrained network; give "
+            "more train.episodes or a smaller algo.learning_starts",
+            UserWarning,
+            stacklevel=2,
+        )
+
     def run(self, should_stop: Callable[[], bool] | None) -> TrainOutcome:
         """Train until the budget or ``should_stop``; returns the outcome. An exception
         mid-step marks the runs KILLED and keeps the last checkpoint (the state in memory
@@ -176,6 +194,7 @@ class TrackedLoop:
         if finished:
             for agent in self.children:
                 self.validate(agent, total)
+            self._warn_if_never_learned()
         self.save()
         # a finished run waits for an absent server up to the limit, a stopped one does not
         self._await_tracking(self.spec.tracking.max_outage_s if finished else 0.0, should_stop)

@@ -529,3 +529,22 @@ def test_train_profile_says_where_the_time_went(tmp_path):
     table = result.output[result.output.index("where ") :]
     for phase in ("env", "acting", "replay insert", "validation", "checkpoint", "other"):
         assert phase in table, phase
+
+
+def test_a_run_whose_budget_ends_before_learning_starts_says_so(tmp_path):
+    """Its policies are the untrained networks; the run said nothing (a helper's walk trained
+    200 episodes of a spec with learning_starts 4 000 and evaluated the untrained SAC). The
+    warning is one ``warning:`` line on the command line (navbench's warnings' hook)."""
+    import warnings
+
+    from navbench.spec import load_spec
+    from navbench.training import run as training_run
+
+    sets = ["algo.name=td3", "train.episodes=2", "train.seeds=[0]", "env.n_obstacles=0"]
+    sets += ["algo.hidden=[8]", f"tracking.out={tmp_path / 'runs'}"]
+    with pytest.warns(UserWarning, match=r"learning never started: each agent stored \d+ "
+                      r"transitions, fewer than algo.learning_starts \(100,000\)"):  # fmt: skip
+        training_run.train(load_spec(None, [*sets, "algo.learning_starts=100000"]))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message="learning never started")  # it started
+        training_run.train(load_spec(None, [*sets, "algo.learning_starts=10"]))
