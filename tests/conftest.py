@@ -18,6 +18,7 @@ def _no_searched_launch_folders(monkeypatch):
     from navbench.envs.mapworld import launch_folder
 
     monkeypatch.setattr(launch_folder, "_SEARCHED", [])
+    monkeypatch.setattr(launch_folder, "_CHECKED", set())
 
 
 def invoke_ok(*args) -> str:

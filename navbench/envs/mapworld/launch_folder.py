@@ -17,6 +17,7 @@ should give absolute paths.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,8 @@ PATH_PARAMS = ("map", "stations")
 
 #: The recorded launch folders of what this process loaded, the latest first.
 _SEARCHED: list[Path] = []
+#: The (entry, folder) pairs already compared with the working folder's file (once a process).
+_CHECKED: set[tuple[str, str]] = set()
 
 
 def relative_entries(params: dict[str, Any]) -> list[str]:
@@ -68,12 +71,54 @@ def located(entry: str) -> Path:
     folder where it is there, else from the first :func:`searched` folder that holds it, else
     as written (its reader names it missing)."""
     path = Path(entry)
-    if path.is_absolute() or path.exists():
+    if path.is_absolute():
+        return path
+    if path.exists():
+        _warn_if_shadowing(path)
         return path
     for folder in _SEARCHED:
         if (folder / path).exists():
             return folder / path
     return path
+
+
+def _warn_if_shadowing(path: Path) -> None:
+    """A ``UserWarning`` where a searched launch folder holds another file of this relative
+    name: the run plays on the working folder's file (each pair compared once a process)."""
+    for folder in _SEARCHED:
+        there = folder / path
+        key = (str(path), str(folder))
+        if key in _CHECKED or not there.exists() or there.resolve() == path.resolve():
+            continue
+        _CHECKED.add(key)
+        if _same_files(path, there):
+            continue
+        warnings.warn(
+            f"{path}: read from the working folder, which holds another file of that name "
+            f"than the run's folder {folder}; run from there (or give {there}) to play the "
+            "run's own",
+            UserWarning,
+            stacklevel=2,
+        )
+
+
+def _same_files(a: Path, b: Path) -> bool:
+    """Whether two map (or stations) YAML files are the same, with the image each names."""
+    import yaml
+
+    try:
+        if a.read_bytes() != b.read_bytes():
+            return False
+        data = yaml.safe_load(a.read_text())
+    except (OSError, yaml.YAMLError):
+        return False  # a file that does not read is not known to be the same
+    image = data.get("image") if isinstance(data, dict) else None  # a stations file: a list
+    if not isinstance(image, str):
+        return True
+    try:
+        return (a.parent / image).read_bytes() == (b.parent / image).read_bytes()
+    except OSError:
+        return False
 
 
 def launch_folder(params: dict[str, Any]) -> str | None:

@@ -1,6 +1,8 @@
 """Relative map entries are kept as written and found again in the folder a run was launched
 in."""
 
+import pytest
+
 from navbench.envs.mapworld.config import map_path, occupancy_of
 from navbench.envs.mapworld.launch_folder import (
     launch_folder,
@@ -59,7 +61,8 @@ def test_the_working_folder_comes_first(tmp_path, monkeypatch):
     (elsewhere / "maps").mkdir()
     (elsewhere / "maps" / "a.yaml").write_text("here")
     search_also(str(home))
-    assert located("maps/a.yaml").as_posix() == "maps/a.yaml"
+    with pytest.warns(UserWarning, match="another file of that name"):
+        assert located("maps/a.yaml").as_posix() == "maps/a.yaml"
 
 
 def test_a_map_in_neither_folder_names_the_folders_looked_in(tmp_path, monkeypatch):
@@ -94,3 +97,29 @@ def test_the_same_relative_name_in_another_folder_is_another_map(tmp_path, monke
         monkeypatch.chdir(folder)
         sizes.append(occupancy_of("corridor.yaml").resolution)
     assert sizes == [0.1, 0.2]
+
+
+def test_another_file_of_the_name_here_is_read_with_a_warning(tmp_path, monkeypatch):
+    """A helper's walk evaluated a run from a folder holding another ``lab/lab.yaml`` (an
+    empty room): its results went to the run's map column without a word."""
+    import warnings
+
+    from tests.envs.mapworld.test_world import _corridor_map
+
+    home, elsewhere = _two_folders(tmp_path, monkeypatch)
+    (home / "maps" / "a.yaml").unlink()
+    for folder in (home, elsewhere):
+        (folder / "maps").mkdir(exist_ok=True)
+        _corridor_map(folder / "maps", "a")
+    search_also(str(home))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*another file")  # the same files: silent
+        assert located("maps/a.yaml").as_posix() == "maps/a.yaml"
+    image = elsewhere / "maps" / "a.png"
+    image.write_bytes(image.read_bytes() + b"\0")  # the same YAML, another image
+    monkeypatch.setattr("navbench.envs.mapworld.launch_folder._CHECKED", set())
+    with pytest.warns(UserWarning, match=f"another file of that name than the run's folder {home}"):
+        assert located("maps/a.yaml").as_posix() == "maps/a.yaml"
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*another file")  # said once
+        located("maps/a.yaml")
