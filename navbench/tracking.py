@@ -194,11 +194,12 @@ class Tracker:
         check_reachable(uri)
         db = sqlite_path(uri)
         if db is not None:
-            if not create and not db.exists():
-                raise TrackingError(
-                    f"tracking: no MLflow store at {db} (nothing was recorded there)"
-                )
             given = tracking_uri or os.environ.get("MLFLOW_TRACKING_URI")
+            if not create and not db.exists():
+                where = "" if given else "; give --runs FOLDER for another local store"
+                raise TrackingError(
+                    f"tracking: no MLflow store at {db} (nothing was recorded there{where})"
+                )
             check_writable_folder(db.parent, "tracking.tracking_uri" if given else "--runs")
             db.parent.mkdir(parents=True, exist_ok=True)
         root = (out / "mlartifacts").resolve() if db is not None else None

@@ -286,7 +286,7 @@ def _assert_refused(result, out: Path, *needles):
         ),
         (["--algo", "oracle", "--noise-std", "0.1"], ["navbench evaluate --algo oracle"]),
         (["--tracking-uri", "http://127.0.0.1:9"], ["tracking_uri", "cannot reach"]),
-        (["--resume", "0123456789abcdef"], ["no MLflow store"]),
+        (["--resume", "0123456789abcdef"], ["no MLflow store", "give --runs FOLDER"]),
         (["--device", "gpu"], ["train.device", "must be cpu or cuda"]),
         pytest.param(
             ["--device", "cuda"],
