@@ -159,29 +159,11 @@ def train(
     """
     check_trainable(spec)
     tracker = tracker or Tracker.connect(spec.tracking.tracking_uri, spec.tracking.out)
-    from navbench import __version__
     from navbench.training.threads import configure_torch_threads
 
     experiment = tracker.experiment_id(spec.tracking.experiment)
-    config = spec.algo.agent_config()
     variant = spec.algo.variant()
-    base_tags = {
-        KIND_TAG: "train",
-        "navbench.version": __version__,
-        "navbench.git_commit": git_commit(),
-        "algo": spec.algo.name,
-        VARIANT_TAG: variant,
-    }
-    if hasattr(config, NOISE_FIELD):
-        base_tags[NOISE_FIELD] = f"{getattr(config, NOISE_FIELD):g}"
-        kind = noise_kind(config)
-        if kind and getattr(config, NOISE_FIELD) > 0:  # what the noise perturbs, if not all
-            base_tags[NOISE_KIND_TAG] = kind
-    if spec.tracking.group:
-        base_tags[GROUP_TAG] = spec.tracking.group
-    launch_dir = launch_folder(spec.env.params())
-    if launch_dir is not None:  # a relative map entry: found from there by a later load
-        base_tags[LAUNCH_DIR_TAG] = launch_dir
+    base_tags = training_tags(spec)
     params = spec.flat()
     parent = tracker.start_run(
         experiment,
@@ -205,6 +187,32 @@ def train(
     trainer = new_trainer(spec)
     loop = TrackedLoop(spec, tracker, parent, children, trainer, observer or _Silent())
     return loop.run(should_stop)
+
+
+def training_tags(spec: RunSpec) -> dict[str, str]:
+    """The tags of a training run and its seeds' runs: kind, versions, algorithm and variant,
+    replay noise, group, and the launch folder where a map entry is relative."""
+    from navbench import __version__
+
+    config = spec.algo.agent_config()
+    tags = {
+        KIND_TAG: "train",
+        "navbench.version": __version__,
+        "navbench.git_commit": git_commit(),
+        "algo": spec.algo.name,
+        VARIANT_TAG: spec.algo.variant(),
+    }
+    if hasattr(config, NOISE_FIELD):
+        tags[NOISE_FIELD] = f"{getattr(config, NOISE_FIELD):g}"
+        kind = noise_kind(config)
+        if kind and getattr(config, NOISE_FIELD) > 0:  # what the noise perturbs, if not all
+            tags[NOISE_KIND_TAG] = kind
+    if spec.tracking.group:
+        tags[GROUP_TAG] = spec.tracking.group
+    launch_dir = launch_folder(spec.env.params())
+    if launch_dir is not None:  # a relative map entry: found from there by a later load
+        tags[LAUNCH_DIR_TAG] = launch_dir
+    return tags
 
 
 def new_trainer(spec: RunSpec) -> Any:

@@ -310,10 +310,13 @@ class PopulationTrainer:
             # the world it was trained in: evaluating the file uses it (plain values)
             "env_params": plain_params(self.env_params),
             "config": self.configs[agent].to_dict(),
+            **self._launch_metadata(),
         }
-        if self.launch_dir is not None:
-            metadata[LAUNCH_DIR_KEY] = self.launch_dir
         return Policy(weights, self.algo, metadata, self.population.architecture)
+
+    def _launch_metadata(self) -> dict[str, str]:
+        """``launch_dir`` where the world's map entries are relative (else nothing)."""
+        return {} if self.launch_dir is None else {LAUNCH_DIR_KEY: self.launch_dir}
 
     # ------------------------------------------------------------------------------- state
     def state_dict(self) -> dict[str, Any]:
@@ -327,7 +330,7 @@ class PopulationTrainer:
             "robots_per_agent": self.robots_per_agent,
             "configs": [c.to_dict() for c in self.configs],
             "env_params": plain_params(self.env_params),
-            **({LAUNCH_DIR_KEY: self.launch_dir} if self.launch_dir is not None else {}),
+            **self._launch_metadata(),
             "population": on_cpu(self.population.state_dict()),
             "env": self.env.state_dict(),
             "obs": self.obs.copy(),
