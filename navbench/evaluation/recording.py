@@ -7,11 +7,16 @@ from __future__ import annotations
 import tempfile
 import time
 import uuid
+import warnings
 from pathlib import Path
 from typing import Any
 
 from navbench.evaluation.targets import EvaluationTarget
 from navbench.evaluation.world_label import EVAL_ENV_TAG, world_label
+
+#: A seed run's tag prefix (then the condition's key): the largest episode count of the
+#: earlier evaluations of that condition which a smaller one replaced (the report says so).
+EARLIER_EPISODES_TAG = "navbench.earlier_episodes/"
 
 
 def log_evaluation(
@@ -30,6 +35,7 @@ def log_evaluation(
     world = world_label(target.env_name, target.env_params)
     for run_id in {row["run_id"] for row in summary_rows if row["run_id"] is not None}:
         target.tracker.set_tag(run_id, EVAL_ENV_TAG, world)
+    replaced = _mark_replaced(target, summary_rows)
     for row in summary_rows:
         if row["run_id"] is None:
             continue
@@ -43,6 +49,42 @@ def log_evaluation(
     label = evaluation_folder(time.time())
     for file in files:
         target.tracker.log_artifact(target.parent_run_id, file, label)
+    if replaced:
+        warnings.warn(
+            f"{'; '.join(replaced)} (a report uses each condition's newest evaluation);"
+            " evaluate with the earlier --episodes to keep rows comparable",
+            UserWarning,
+            stacklevel=2,
+        )
+
+
+def _mark_replaced(target: EvaluationTarget, summary_rows: list[dict[str, Any]]) -> list[str]:
+    """Tag each seed run whose condition this evaluation plays with fewer episodes than the
+    run's earlier evaluation of it (:data:`EARLIER_EPISODES_TAG`, the largest earlier count),
+    before the new metrics replace the old; returns a line per condition so replaced."""
+    from navbench.evaluation.conditions import Condition
+
+    assert target.tracker is not None
+    runs: dict[str, Any] = {}
+    lines: dict[str, tuple[int, int]] = {}  # condition label -> (episodes now, before)
+    for row in summary_rows:
+        if row["run_id"] is None:
+            continue
+        run = runs.get(row["run_id"]) or target.tracker.get_run(row["run_id"])
+        runs[row["run_id"]] = run
+        cond = Condition.of_row(row)
+        before = run.data.metrics.get(cond.metric("episodes"))
+        if before is None or before <= row["episodes"]:
+            continue
+        tag = EARLIER_EPISODES_TAG + cond.key
+        largest = max(int(before), int(run.data.tags.get(tag, 0)))
+        target.tracker.set_tag(row["run_id"], tag, str(largest))
+        now = int(row["episodes"])
+        lines[cond.label] = (now, max(largest, lines.get(cond.label, (0, 0))[1]))
+    return [
+        f"{label}: {now} episodes a seed replace an earlier {before} in reports"
+        for label, (now, before) in lines.items()
+    ]
 
 
 def evaluation_folder(now: float) -> str:

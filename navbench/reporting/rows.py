@@ -19,12 +19,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from navbench.evaluation.conditions import POOLED, Condition, evaluation_metrics
+from navbench.evaluation.conditions import Condition, evaluation_metrics
+from navbench.evaluation.recording import EARLIER_EPISODES_TAG
 from navbench.evaluation.targets import SOURCE_TAG
 from navbench.evaluation.world_label import EVAL_ENV_TAG
 from navbench.redaction import mask_uri
+from navbench.reporting.pooling import pooled_conditions, uneven_pools
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
@@ -77,61 +77,6 @@ class ReportRow:
         return {**conds, **pooled_conditions(conds)}
 
 
-#: The statistics pooled over maps, weighted by episodes (per-episode rates and means);
-#: ``spl`` (a mean over the solvable episodes) is weighted by solvable episodes and
-#: ``mean_time_s`` by successes. Others (intervals, medians) are not pooled.
-POOLED_BY_EPISODE = ("success_rate", "collision_rate", "timeout_rate", "spl")
-
-
-def pooled_conditions(
-    conds: dict[Condition, list[SeedResult]],
-) -> dict[Condition, list[SeedResult]]:
-    """Each condition played on two or more maps, pooled over them (its map :data:`POOLED`):
-    per seed run that played it on every one of those maps, the episodes together (rates
-    weighted by episodes, SPL by solvable episodes, the completion time by successes)."""
-    groups: dict[Condition, list[list[SeedResult]]] = {}
-    for cond, results in conds.items():
-        if cond.map and cond.map != POOLED:
-            groups.setdefault(cond._replace(map=POOLED), []).append(results)
-    out = {}
-    for cond, per_map in groups.items():
-        if len(per_map) < 2:
-            continue
-        by_run = [{r.run_id: r for r in results} for results in per_map]
-        shared = set.intersection(*(set(runs) for runs in by_run))
-        pooled = [_pooled([runs[run] for runs in by_run]) for run in sorted(shared)]
-        if pooled:
-            out[cond] = sorted(pooled, key=lambda r: r.seed)
-    return out
-
-
-def _pooling_weights(key: str, results: list[SeedResult], episodes: np.ndarray) -> np.ndarray:
-    """Each map's weight in the pooled ``key``: its episodes, or for SPL (a mean over the
-    solvable episodes) its solvable episodes where every map logged its solvable rate."""
-    if key == "spl" and all("solvable_rate" in r.stats for r in results):
-        return episodes * np.array([r.stats["solvable_rate"] for r in results])
-    return episodes
-
-
-def _pooled(results: list[SeedResult]) -> SeedResult:
-    """One seed run's results on several maps as one (see :func:`pooled_conditions`)."""
-    episodes = np.array([r.stats.get("episodes", 0.0) for r in results], dtype=float)
-    stats: dict[str, float] = {"episodes": float(episodes.sum())}
-    for key in POOLED_BY_EPISODE:
-        if all(key in r.stats for r in results):
-            values = np.array([r.stats[key] for r in results])
-            weights = _pooling_weights(key, results, episodes)
-            if weights.sum() > 0:
-                stats[key] = float((values * weights).sum() / weights.sum())
-    wins = episodes * np.array([r.stats.get("success_rate", 0.0) for r in results])
-    pairs = zip(wins, results, strict=True)
-    timed = [(w, r.stats["mean_time_s"]) for w, r in pairs if "mean_time_s" in r.stats]
-    if timed and sum(w for w, _ in timed) > 0:
-        stats["mean_time_s"] = sum(w * t for w, t in timed) / sum(w for w, _ in timed)
-        stats["time_low_s"] = stats["time_high_s"] = float("nan")  # no one seed's own interval
-    return SeedResult(results[0].run_id, results[0].seed, stats)
-
-
 def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     """The experiment's training runs and baselines with their evaluation metrics.
 
@@ -159,6 +104,9 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         per_condition = seed_conditions(tracker, run, row)
         for cond, stats in per_condition.items():
             result = SeedResult(run.info.run_id, seed, stats)
+            earlier = _earlier_episodes(run, cond, row.conditions.get(cond, []), kind)
+            if earlier > stats.get("episodes", 0):
+                _note(row, _replaced_note(cond, seed, earlier, stats))
             if kind in OWN_RUNS:
                 row.conditions[cond] = [result]  # runs come oldest first: the newest stays
             else:
@@ -171,8 +119,37 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         if row.kind == "train" and row.run_id in by_id:
             row.trained_on = training_maps(by_id[row.run_id].data.params)
     found_rows = [r for r in rows.values() if r.conditions]
+    for row in found_rows:
+        conds = {Condition(*c): res for c, res in row.conditions.items()}
+        for note in uneven_pools(conds):
+            _note(row, note)
     labelled = distinct_labels(found_rows, {r.run_id: _settings(r, by_id) for r in found_rows})
     return sorted(labelled, key=lambda r: (r.algo, r.label))
+
+
+def _earlier_episodes(run: Any, cond: Condition, before: list[SeedResult], kind: Any) -> float:
+    """The largest episode count of the evaluations of ``cond`` that ``run``'s replaced: a
+    seed run's earlier ones in its tag (:data:`EARLIER_EPISODES_TAG`), or for a baseline's
+    own run, the row's result so far (an older run's); 0 where none."""
+    if kind in OWN_RUNS:
+        return max((r.stats.get("episodes", 0.0) for r in before), default=0.0)
+    return float(run.data.tags.get(EARLIER_EPISODES_TAG + cond.key, 0))
+
+
+def _replaced_note(cond: Condition, seed: str, earlier: float, stats: dict) -> str:
+    """The note of a condition whose newest evaluation has fewer episodes than an earlier."""
+    who = f"seed {seed} " if seed != "-" else ""  # a baseline: its older run's
+    return (
+        f"{cond.label}: {who}evaluated with {int(earlier)} episodes, later with"
+        f" {int(stats.get('episodes', 0))}; every table uses the later (evaluate again with"
+        f" --episodes {int(earlier)} to compare on equal numbers)"
+    )
+
+
+def _note(row: ReportRow, note: str) -> None:
+    """Add ``note`` to the row's notes once."""
+    if note not in row.notes:
+        row.notes.append(note)
 
 
 def training_maps(params: dict[str, str]) -> tuple[str, ...]:
@@ -240,8 +217,7 @@ def seed_conditions(tracker: Tracker, run: Any, row: ReportRow) -> dict[Conditio
             f" `{newer.key}` ({int(kept.get('episodes', 0))} episodes a seed); every table"
             " uses the later evaluation"
         )
-        if note not in row.notes:
-            row.notes.append(note)
+        _note(row, note)
     return merged
 
 

@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 from navbench.cli import app
 from navbench.evaluation.conditions import POOLED, Condition, map_label, parse_metric
 from navbench.reporting.outcomes import read_outcomes_csv, write_outcomes_csv
+from navbench.reporting.pooling import uneven_pools
 from navbench.reporting.rows import ReportRow, SeedResult, pooled_conditions, training_maps
 
 runner = CliRunner()
@@ -105,26 +106,44 @@ def test_a_map_conditions_key_reads_back_and_keeps_the_paper_repr():
     )
 
 
-def test_pooling_weights_each_map_by_its_episodes():
-    def seed(run, rate, episodes, time):
-        stats = {"success_rate": rate, "episodes": episodes, "mean_time_s": time}
-        return SeedResult(run, "0", stats)
+def _seed(run, rate, episodes, time, seed="0"):
+    stats = {"success_rate": rate, "episodes": episodes, "mean_time_s": time}
+    return SeedResult(run, seed, stats)
 
+
+def test_pooling_weights_each_maps_time_by_its_successes():
     depot, office = (
         Condition(0, "none", 0.0, 0.0, "depot"),
         Condition(0, "none", 0.0, 0.0, "office"),
     )
     pooled = pooled_conditions(
-        {depot: [seed("r", 1.0, 10, 20.0)], office: [seed("r", 0.5, 30, 60.0)]}
+        {depot: [_seed("r", 1.0, 20, 20.0)], office: [_seed("r", 0.25, 20, 60.0)]}
     )
     (result,) = pooled[depot._replace(map=POOLED)]
     assert result.stats["episodes"] == 40
-    assert result.stats["success_rate"] == pytest.approx((10 + 15) / 40)
-    assert result.stats["mean_time_s"] == pytest.approx((10 * 20 + 15 * 60) / 25)
-    alone = pooled_conditions({depot: [seed("r", 1.0, 10, 20.0)]})
+    assert result.stats["success_rate"] == pytest.approx((20 + 5) / 40)
+    assert result.stats["mean_time_s"] == pytest.approx((20 * 20 + 5 * 60) / 25)
+    alone = pooled_conditions({depot: [_seed("r", 1.0, 10, 20.0)]})
     assert alone == {}  # one map: nothing to pool
-    row = ReportRow("x", "td3", "r", "train", conditions={depot: [seed("r", 1.0, 10, 20.0)]})
+    row = ReportRow("x", "td3", "r", "train", conditions={depot: [_seed("r", 1.0, 10, 20.0)]})
     assert set(row.by_condition()) == {depot}
+
+
+def test_a_seed_whose_maps_had_different_episode_counts_is_not_pooled_and_named():
+    # a later 4-episode check of the depot beside the office's 20: its pool would weigh the
+    # depot 4/24 where other rows weigh it 1/2, so "all maps" leaves that seed out and says so
+    depot, office = (Condition(0, "none", 0.0, 0.0, m) for m in ("depot", "office"))
+    conds = {
+        depot: [_seed("a", 1.0, 4, 20.0), _seed("b", 1.0, 20, 20.0, seed="1")],
+        office: [_seed("a", 0.5, 20, 60.0), _seed("b", 0.5, 20, 60.0, seed="1")],
+    }
+    (result,) = pooled_conditions(conds)[depot._replace(map=POOLED)]
+    assert (result.seed, result.stats["episodes"]) == ("1", 40)
+    (line,) = uneven_pools(conds)
+    assert line.startswith("all maps: seed 0 not pooled")
+    assert "(depot 4, office 20;" in line and "one --episodes" in line
+    even = {c: [r for r in res if r.seed == "1"] for c, res in conds.items()}
+    assert uneven_pools(even) == []
 
 
 def test_pooled_spl_weights_each_map_by_its_solvable_episodes():

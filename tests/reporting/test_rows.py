@@ -26,23 +26,35 @@ def _train(folder, out, episodes):
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     """Two trainings of one name (8 and 9 episodes): the first evaluated clean at 2 obstacles
-    (4 episodes), then again with runaway faults at p = 0 and 0.5 (6 episodes); a report."""
+    (4 episodes), then again with runaway faults at p = 0 and 0.5 (6 episodes); the second
+    clean (4 episodes), then again with 2; the reactive baseline with 4, then 2; a report
+    (``.markdown``) and the warnings the evaluations gave (``.warned``)."""
+    import warnings
+    from types import SimpleNamespace
+
     folder = tmp_path_factory.mktemp("rows")
     out = folder / "runs"
     first, second = _train(folder, out, 8), _train(folder, out, 9)
     common = ["--obstacles", "2", "--runs", str(out), "-q"]
-    for args in (
-        [first, "--episodes", "4"],
-        [first, "--episodes", "6", "--fault", "runaway", "--fault-probs", "0,0.5"],
-        [second, "--episodes", "4"],
-    ):
-        result = runner.invoke(app, ["evaluate", *args, *common])
-        assert result.exit_code == 0, result.output
+    reactive = ["--algo", "reactive", "--experiment", EXPERIMENT]
+    with warnings.catch_warnings(record=True) as warned:
+        warnings.simplefilter("always")
+        for args in (
+            [first, "--episodes", "4"],
+            [first, "--episodes", "6", "--fault", "runaway", "--fault-probs", "0,0.5"],
+            [second, "--episodes", "4"],
+            [second, "--episodes", "2"],
+            [*reactive, "--episodes", "4"],
+            [*reactive, "--episodes", "2"],
+        ):
+            result = runner.invoke(app, ["evaluate", *args, *common])
+            assert result.exit_code == 0, result.output
     target = folder / "report"
     args = ["report", "--experiment", EXPERIMENT, "--runs", str(out), "--out", str(target)]
     result = runner.invoke(app, [*args, "--no-figures"])
     assert result.exit_code == 0, result.output
-    return (target / "report.md").read_text()
+    messages = [str(w.message) for w in warned if "replace an earlier" in str(w.message)]
+    return SimpleNamespace(markdown=(target / "report.md").read_text(), warned=messages)
 
 
 def _cells(markdown, title_start, label):
@@ -56,6 +68,7 @@ def test_a_condition_evaluated_twice_has_one_value_in_every_table(report):
     """Seen: Table 2 showed the 4-episode clean evaluation and Table 4's p = 0 column the
     6-episode one of the same agent and condition; both now show the newer one, and the
     report says which evaluation it used."""
+    report = report.markdown
     label = "td3-train (episodes 8)"
     clean = _cells(report, "Table 2", label)[0]
     at_zero = _cells(report, "Table 4", label)[0]
@@ -67,8 +80,29 @@ def test_a_condition_evaluated_twice_has_one_value_in_every_table(report):
 
 def test_rows_of_one_name_are_told_apart_by_what_differs(report):
     """Seen: ``td3-train [183a5a93]`` and ``td3-train [0f2c11de]``, told apart by run id."""
+    report = report.markdown
     assert "| td3-train (episodes 9) |" in report
     assert not re.search(r"td3-train[^|\n]*\[[0-9a-f]{8}\]", report)
+
+
+def test_a_smaller_evaluation_replacing_a_larger_one_is_said_at_evaluate_and_in_the_report(
+    report,
+):
+    """Seen in a walk: a 4-episode ``--videos`` check replaced a 20-episode evaluation without
+    a word, and the report's cell showed the 4 beside other rows' 20."""
+    assert report.warned == [
+        "2 obst.: 2 episodes a seed replace an earlier 4 in reports (a report uses each"
+        " condition's newest evaluation); evaluate with the earlier --episodes to keep rows"
+        " comparable"
+    ]  # a training run's seeds (a baseline's evaluation is a run of its own, found later)
+    assert _cells(report.markdown, "Table 2", "td3-train (episodes 9)")[0].endswith("; 1, 2")
+    notes = report.markdown.split("## Which evaluation each number uses")[1]
+    assert (
+        "- td3-train (episodes 9): 2 obst.: seed 0 evaluated with 4 episodes, later with 2;"
+        " every table uses the later (evaluate again with --episodes 4" in notes
+    )
+    assert "- reactive-evaluate: 2 obst.: evaluated with 4 episodes, later with 2;" in notes
+    assert "td3-train (episodes 8): 2 obst.: seed" not in notes  # 4 then 6: more, no note
 
 
 def test_rows_of_one_configuration_keep_the_run_id():
