@@ -166,6 +166,13 @@ def evaluate(
         console.print(f"logged to MLflow run {resolved.parent_run_id}{where}", highlight=False)
         if videos:
             _log_videos(resolved, conds, videos, episodes)
+    elif not quiet:
+        keep = "" if files else "; --out FOLDER keeps the CSVs"
+        console.print(
+            "[dim]not logged to MLflow: a policy or checkpoint file belongs to no run"
+            f" (evaluate the training run it came from to log the results){keep}[/]",
+            highlight=False,
+        )
     for file in files:
         console.print(f"wrote {file}")
 

@@ -74,16 +74,17 @@ def _table_lines(table: Table) -> list[str]:
     if table.empty:
         hint = f": `{table.empty_hint}`" if table.empty_hint else ""
         return [*out, f"Nothing evaluated for this table yet{hint}.", ""]
-    paper = " | paper" if table.with_paper else ""
+    with_paper = table.shows_paper
+    paper = " | paper" if with_paper else ""
     header = ["run"] + [f"{c} (95 % CI; seeds, episodes){paper}" for c in table.columns]
     out.append("| " + " | ".join(header) + " |")
-    out.append("|" + "---|" * (1 + (1 + table.with_paper) * len(table.columns)))
+    out.append("|" + "---|" * (1 + (1 + with_paper) * len(table.columns)))
     for label, cells in table.cells.items():
         line = [label]
         for col in table.columns:
             cell = cells.get(col)
             if cell is None:
-                line += ["-", "-"] if table.with_paper else ["-"]
+                line += ["-", "-"] if with_paper else ["-"]
                 continue
             digits = 2 if table.unit == "SPL / %" and col.startswith("SPL") else 1
             digits = table.digits.get(col, digits)
@@ -93,7 +94,7 @@ def _table_lines(table: Table) -> list[str]:
                 else "[no interval]"  # one seed of a statistic without its own interval
             )
             line.append(f"{cell.mean:.{digits}f} {interval}; {cell.seeds}, {cell.episodes}")
-            if table.with_paper:
+            if with_paper:
                 line.append("-" if cell.paper is None else f"{cell.paper:.1f}")
         out.append("| " + " | ".join(line) + " |")
     return [*out, ""]

@@ -129,6 +129,13 @@ class Table:
         """Whether no cell holds a number."""
         return not any(c is not None for cells in self.cells.values() for c in cells.values())
 
+    @property
+    def shows_paper(self) -> bool:
+        """Whether the Markdown has a paper column beside each of ours: where the paper has
+        a number for some cell (not in a map world's tables, say, nor beside delay faults)."""
+        cells = (c for cells in self.cells.values() for c in cells.values() if c is not None)
+        return self.with_paper and any(c.paper is not None for c in cells)
+
 
 def build_tables(rows: Sequence[ReportRow], fault: str = "runaway", seed: int = 0) -> list[Table]:
     """Table 2 (success, 100/150/200 obstacles), Table 3 (completion time), Table 4 (success at

@@ -166,6 +166,11 @@ def test_evaluate_a_policy_file_with_faults(trained, tmp_path):
     assert result.exit_code == 0, result.output
     summary = pd.read_csv(tmp_path / "summary.csv")
     assert summary["fault_prob"].tolist() == [0.0, 0.5] and (summary["seed"] == 1).all()
+    # a file belongs to no run: said, not silent (a walk looked for the results in MLflow)
+    assert "not logged to MLflow: a policy or checkpoint file belongs to no run" in result.output
+    assert "--out FOLDER keeps" not in result.output  # it was given
+    bare = runner.invoke(app, ["evaluate", str(policy), "--episodes", "1", "--obstacles", "0"])
+    assert bare.exit_code == 0 and "; --out FOLDER keeps the CSVs" in bare.output
 
 
 def _policy_weights(out, run_id, seed):

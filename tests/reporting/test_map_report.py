@@ -64,6 +64,7 @@ def test_table_2_has_a_column_per_map_and_the_pooled_one(report):
     for place in ("depot", "willow", POOLED):
         assert f"| {place} (95 % CI" in header
     assert "obstacles" not in header  # a map world has no cylinder counts
+    assert "paper" not in header  # nor a paper figure: no column of "-" beside each map's
     oracle = next(ln for ln in markdown.splitlines() if ln.startswith("| oracle-evaluate |"))
     assert "100.0" in oracle and "; 1, 6 |" in oracle  # pooled: the 3 + 3 episodes of its maps
 

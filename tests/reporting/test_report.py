@@ -239,6 +239,15 @@ def test_the_papers_table_4_stands_beside_runaway_faults_only():
     assert delay["p = 0.1"].mean == 70.0 and runaway["p = 0.1"].mean == 60.0
     assert delay["p = 0.1"].paper is None and delay["p = 0"].paper is None
     assert runaway["p = 0"].paper == 81.2 and runaway["p = 0.1"].paper is not None
+    # the Markdown's paper column stands where the paper has a number: not a column of "-"
+    from navbench.reporting.report import to_markdown
+
+    tables = {t.key: t for t in build_tables([row], fault="delay")}
+    text = to_markdown([tables["table4_fault_success"], tables["robustness_sensor_noise"]], [row])
+    assert "| paper" not in text and "| p = 0.1 (95 % CI; seeds, episodes) |" in text
+    runaway_table = build_tables([row], fault="runaway")[2]
+    assert runaway_table.shows_paper
+    assert "| p = 0.1 (95 % CI; seeds, episodes) | paper |" in to_markdown([runaway_table], [row])
 
 
 def test_no_run_vanishes_from_the_report(tmp_path):
