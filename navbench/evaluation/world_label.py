@@ -29,9 +29,9 @@ def world_label(env_name: str, env_params: dict[str, Any]) -> str:
     base = defaults() if defaults is not None else None
     parts = [resolve(env_name)]
     for key, value in sorted(env_params.items()):
-        if key in _CONDITION_PARAMS or (
-            base is not None and _same(getattr(base, key, None), value)
-        ):
+        if value is None or key in _CONDITION_PARAMS:
+            continue  # None: the world's own choice (a map world's arena size, its map's)
+        if base is not None and _same(getattr(base, key, None), value):
             continue
         if isinstance(value, (list, tuple)):
             value = "x".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)
@@ -48,3 +48,10 @@ def _same(default: Any, value: Any) -> bool:
     if is_dataclass(default) and isinstance(value, dict):
         return asdict(default) == value  # type: ignore[arg-type]
     return bool(default == (tuple(value) if isinstance(value, list) else value))
+
+
+def read_world_label(tag: str) -> str:
+    """A world label as tagged (:data:`EVAL_ENV_TAG`) in today's form: labels written up to
+    navbench 0.3.0 named the parameters left to the world as ``key=None`` (every map-world
+    run's ``arena_size=None``), which :func:`world_label` leaves out since."""
+    return " ".join(part for part in tag.split(" ") if not part.endswith("=None"))

@@ -22,7 +22,7 @@ from typing import Any
 from navbench.evaluation.conditions import Condition, evaluation_metrics
 from navbench.evaluation.recording import EARLIER_EPISODES_TAG
 from navbench.evaluation.targets import SOURCE_TAG
-from navbench.evaluation.world_label import EVAL_ENV_TAG
+from navbench.evaluation.world_label import EVAL_ENV_TAG, read_world_label
 from navbench.redaction import mask_uri
 from navbench.reporting.pooling import pooled_conditions, uneven_pools
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys
@@ -100,7 +100,7 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         row = rows[owners[parent]]
         seed = run.data.tags.get("seed", "-")
         if EVAL_ENV_TAG in run.data.tags:
-            row.worlds.add(run.data.tags[EVAL_ENV_TAG])
+            row.worlds.add(read_world_label(run.data.tags[EVAL_ENV_TAG]))
         per_condition = seed_conditions(tracker, run, row)
         for cond, stats in per_condition.items():
             result = SeedResult(run.info.run_id, seed, stats)
@@ -178,7 +178,7 @@ def _rows_of(runs: Sequence[Any]) -> tuple[dict[str, ReportRow], dict[str, str]]
         if kind not in ("train", *OWN_RUNS):
             continue
         source = run.data.tags.get(SOURCE_TAG, "")
-        world = run.data.tags.get(EVAL_ENV_TAG, "")  # a baseline row per world it played
+        world = read_world_label(run.data.tags.get(EVAL_ENV_TAG, ""))  # a row per world
         baseline_key = f"baseline:{algo}:{world}"
         key = {"train": training_keys.get(run.info.run_id, ""), "baseline": baseline_key}
         key = key.get(str(kind)) or f"external:{source}"

@@ -1,7 +1,7 @@
 from dataclasses import asdict
 
 from navbench.envs.config import IndoorNavConfig
-from navbench.evaluation.world_label import world_label
+from navbench.evaluation.world_label import read_world_label, world_label
 
 
 def test_the_default_world_is_its_env_id_whatever_the_conditions():
@@ -20,3 +20,13 @@ def test_a_nested_section_equal_to_its_default_is_the_default_world():
     assert world_label("navbench/IndoorNav-v0", {"reward": reward}) == "navbench/IndoorNav-v0"
     reward["time"] = 0.1
     assert "reward=" in world_label("navbench/IndoorNav-v0", {"reward": reward})
+
+
+def test_a_parameter_left_to_the_world_is_not_named_and_old_labels_read_alike():
+    # seen in a walk: every map-world run's world read `arena_size=None` (the spec's None
+    # against the config's size computed from the map)
+    params = {"map": "depot", "arena_size": None, "n_pedestrians": 4}
+    label = world_label("navbench/IndoorNavMap-v0", params)
+    assert label == "navbench/IndoorNavMap-v0 n_pedestrians=4"
+    old = "navbench/IndoorNavMap-v0 arena_size=None n_pedestrians=4"  # tagged by 0.3.0
+    assert read_world_label(old) == label and read_world_label(label) == label

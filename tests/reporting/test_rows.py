@@ -141,3 +141,24 @@ def test_a_statistic_a_newer_evaluation_left_undefined_is_not_the_older_ones(tmp
     run = tracker.get_run(run_id)
     stats = seed_conditions(tracker, run, ReportRow("x", "td3", run_id, "train"))
     assert stats == {cond: second}
+
+
+def test_a_baseline_tagged_with_an_old_world_label_shares_the_row_of_todays(tmp_path):
+    """Labels written up to 0.3.0 said ``arena_size=None`` for a map world; an evaluation made
+    since (without it) is the same world, so the baseline stays one row, one world."""
+    from navbench.evaluation.conditions import Condition
+    from navbench.evaluation.world_label import EVAL_ENV_TAG
+    from navbench.reporting.rows import collect
+    from navbench.tracking import KIND_TAG, Tracker
+
+    tracker = Tracker(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    experiment = tracker.experiment_id("worlds")
+    world = "navbench/IndoorNavMap-v0 n_pedestrians=4"
+    for label, map_ in ((world.replace(" n_", " arena_size=None n_"), "depot"), (world, "willow")):
+        tags = {KIND_TAG: "baseline", "algo": "oracle", EVAL_ENV_TAG: label}
+        run_id = tracker.start_run(experiment, "oracle-evaluate", tags, {})
+        cond = Condition(0, "none", 0.0, 0.0, map_)
+        stats = {"episodes": 3.0, "success_rate": 1.0}
+        tracker.log_metrics(run_id, [(cond.metric(k), v, 0) for k, v in stats.items()])
+    (row,) = collect(tracker, "worlds")
+    assert row.worlds == {world} and row.maps() == ["depot", "willow"]
