@@ -77,16 +77,27 @@ def _option_row(param: Any) -> str:
 
 
 def spec_reference() -> str:
-    """The run spec's sections and fields (type, default, meaning), then each learning
-    algorithm's hyperparameters as its ``algo:`` section names them."""
+    """The run spec's sections and fields (type, default, meaning), then the keys of
+    navbench's other worlds and each learning algorithm's hyperparameters as its ``algo:``
+    section names them."""
     from navbench.agents import ALGOS
-    from navbench.spec.fields import algo_fields, spec_fields
+    from navbench.envs.registration import NAMESPACE, WORLDS
+    from navbench.spec import EnvSection
+    from navbench.spec.fields import algo_fields, spec_fields, world_fields
 
     out: list[str] = []
     for section, rows in spec_fields().items():
         if section == "algo":
             rows = [r for r in rows if r.key in ("name", "preset")]
         out.extend([f"## `{section}:`", "", *_field_table(rows), ""])
+    out.extend(["## `env:` of each other world", ""])
+    out.extend(["The keys navbench's other worlds take, with the values a spec naming one", ""])
+    out.extend(["starts from (`navbench spec schema --fields --env NAME` prints the same).", ""])
+    for world in WORLDS:
+        name = f"{NAMESPACE}/{world}"
+        if name == EnvSection.model_fields["name"].default:
+            continue
+        out.extend([f"### `{name}`", "", *_field_table(world_fields(name)), ""])
     out.extend(["## `algo:` of each algorithm", ""])
     for entry in ALGOS:
         rows = algo_fields(entry.name)

@@ -106,11 +106,22 @@ FieldsAlgo = Annotated[
 ]
 
 
+FieldsEnv = Annotated[
+    str | None,
+    typer.Option(
+        "--env",
+        help="With --fields: this world's parameters, e.g. navbench/IndoorNavMap-v0 "
+        "(default: the lattice room; navbench list envs).",
+    ),
+]
+
+
 @spec_app.command("schema")
 def spec_schema(
     out: Annotated[Path | None, typer.Option(help="Write the JSON schema here.")] = None,
     fields: Fields = False,
     algo: FieldsAlgo = None,
+    env: FieldsEnv = None,
 ) -> None:
     """The RunSpec JSON schema (for editors and validators), each algorithm's fields included;
     with --fields, every field as a table: its type and bounds, default and meaning."""
@@ -121,10 +132,12 @@ def spec_schema(
         if out is not None:
             raise fail("--out: writes the JSON schema; --fields prints tables, drop one of them")
         with bad_input():
-            _print_fields(algo)
+            _print_fields(algo, env)
         return
     if algo is not None:
         raise fail("--algo: goes with --fields (the JSON schema has every algorithm's fields)")
+    if env is not None:
+        raise fail("--env: goes with --fields (the JSON schema's env section takes any world)")
     text = json.dumps(spec_json_schema(), indent=2)
     if out is None:
         print(text)
@@ -135,15 +148,17 @@ def spec_schema(
         console.print(f"schema written to {out}")
 
 
-def _print_fields(algo: str | None) -> None:
-    """A rich table per spec section; the algo one with ``algo``'s hyperparameters."""
+def _print_fields(algo: str | None, env: str | None = None) -> None:
+    """A rich table per spec section; the algo one with ``algo``'s hyperparameters, the env
+    one with world ``env``'s parameters."""
     from navbench.agents import ALGOS
     from navbench.spec import AlgoSection
     from navbench.spec.fields import spec_fields
 
     name = algo or AlgoSection.model_fields["name"].default
-    for section, rows in spec_fields(name).items():
-        title = f"{section}: ({name})" if section == "algo" else f"{section}:"
+    titles = {"algo": f"algo: ({name})", "env": f"env: ({env})" if env else "env:"}
+    for section, rows in spec_fields(name, env).items():
+        title = titles.get(section, f"{section}:")
         table = Table(title=title, title_justify="left", box=box.SIMPLE_HEAD)
         widest = max((len(row.key) for row in rows), default=5)
         table.add_column("field", no_wrap=True, min_width=widest)
@@ -156,6 +171,7 @@ def _print_fields(algo: str | None) -> None:
     others = ", ".join(entry.name for entry in ALGOS if entry.name != name)
     console.print(
         f"algo: takes the chosen algorithm's own keys; another's: navbench spec schema "
-        f"--fields --algo NAME ({others}). A key left out or null takes the preset's value.",
+        f"--fields --algo NAME ({others}). A key left out or null takes the preset's value."
+        " env: another world's keys: --fields --env NAME (navbench list envs).",
         highlight=False,
     )

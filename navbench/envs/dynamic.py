@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from navbench.envs.config import IndoorNavConfig, _require
+from navbench.envs.config import IndoorNavConfig, _require, param
 from navbench.envs.geometry import ray_circle_entry
 from navbench.envs.indoor import IndoorNavCore
 from navbench.envs.scenario import ScenarioBatch
@@ -51,10 +51,14 @@ SPAWN_BLOCK, SPAWN_BLOCKS = 32, 50
 class DynamicNavConfig(IndoorNavConfig):
     """IndoorNav's parameters plus the pedestrians' (units: m, m/s)."""
 
-    n_pedestrians: int = 8
-    pedestrian_radius: float = 0.3
-    pedestrian_speed: tuple[float, float] = (0.5, 1.5)
-    pedestrian_spawn_distance: float = 3.0
+    n_pedestrians: int = param(8, "walkers per robot's world (0-100)", ge=0, le=100)
+    pedestrian_radius: float = param(0.3, "a walker's disc radius (m)", gt=0)
+    pedestrian_speed: tuple[float, float] = param(
+        (0.5, 1.5), "range (low, high) a walker's speed is drawn from (m/s)"
+    )
+    pedestrian_spawn_distance: float = param(
+        3.0, "least distance of a walker's start from the robot's start and goal (m)", ge=0
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -32,9 +32,11 @@ class FieldRow:
     meaning: str
 
 
-def spec_fields(algo: str | None = None) -> dict[str, list[FieldRow]]:
+def spec_fields(algo: str | None = None, env: str | None = None) -> dict[str, list[FieldRow]]:
     """Every section of a run spec and its fields, in the spec's order; under ``algo``, the
-    hyperparameters of the registered algorithm ``algo`` (default: the spec's default one)."""
+    hyperparameters of the registered algorithm ``algo`` (default: the spec's default one);
+    under ``env``, the parameters of navbench's world ``env`` (:func:`world_fields`; default:
+    the spec's default world, the lattice room)."""
     name = algo or AlgoSection.model_fields["name"].default
     out: dict[str, list[FieldRow]] = {}
     for section, field in RunSpec.model_fields.items():
@@ -42,7 +44,40 @@ def spec_fields(algo: str | None = None) -> dict[str, list[FieldRow]]:
         if section == "algo":  # noise_std is one of the algorithm's hyperparameters
             out[section] = [row for row in out[section] if row.key != "noise_std"]
             out[section] += algo_fields(name)
+        if section == "env" and env is not None:
+            out[section] = world_fields(env)
     return out
+
+
+def world_fields(env: str) -> list[FieldRow]:
+    """The ``env:`` section's fields for navbench's world ``env`` (a gymnasium id or its short
+    name): ``name``, then the world's parameters with its own descriptions and the values a
+    spec naming it starts from (the map world's delivery robot's speed, its ``map`` and
+    ``stations``, ...). ``ValueError`` naming ``--env`` for an unknown world or another
+    package's (whose keys its own documentation gives)."""
+    from pydantic import Field, create_model
+
+    from navbench.envs import ENVS
+    from navbench.envs.registration import world_config
+    from navbench.spec.sections import EnvSection, RewardSection, config_fields
+
+    try:
+        config_class = world_config(ENVS.resolve(env))
+    except KeyError as error:
+        raise ValueError(f"--env: {error.args[0]}") from None
+    if config_class is None:
+        raise ValueError(
+            f"--env: {env} is not one of navbench's worlds; its keys are the ones its"
+            " package documents (navbench passes the env: keys a spec sets to it)"
+        )
+    fields = config_fields(config_class)
+    reward = Field(default_factory=RewardSection, description=fields["reward"][1].description)
+    fields["reward"] = (RewardSection, reward)
+    model = create_model("WorldParams", __base__=BaseModel, **fields)
+    start = EnvSection(name=env).model_dump(mode="json")  # with the world's own defaults
+    name = EnvSection.model_fields["name"]
+    first = FieldRow("name", _type_of(name), _shown(ENVS.resolve(env)), name.description or "")
+    return [first, *_model_rows(model, values=start)]
 
 
 def algo_fields(name: str) -> list[FieldRow]:
@@ -68,14 +103,20 @@ def algo_fields(name: str) -> list[FieldRow]:
     return rows
 
 
-def _model_rows(model: type[BaseModel], prefix: str = "") -> list[FieldRow]:
-    """The rows of a section's fields, a nested section's (``env.reward``) flattened in."""
+def _model_rows(
+    model: type[BaseModel], prefix: str = "", values: dict[str, Any] | None = None
+) -> list[FieldRow]:
+    """The rows of a section's fields, a nested section's (``env.reward``) flattened in; a
+    field's default is its value in ``values`` where that holds one (JSON), else its own."""
     rows = []
     for key, field in model.model_fields.items():
+        value = (values or {}).get(key)
         if isinstance(field.annotation, type) and issubclass(field.annotation, BaseModel):
-            rows += _model_rows(field.annotation, f"{prefix}{key}.")
+            rows += _model_rows(field.annotation, f"{prefix}{key}.", value)
             continue
-        default = _shown(field.get_default(call_default_factory=True))
+        default = _shown(
+            value if values and key in values else field.get_default(call_default_factory=True)
+        )
         rows.append(FieldRow(prefix + key, _type_of(field), default, field.description or ""))
     return rows
 

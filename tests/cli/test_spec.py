@@ -58,6 +58,31 @@ def test_schema_fields_prints_a_table_per_section():
     assert plain.exit_code == 0 and "properties" in json.loads(plain.output)
 
 
+def test_schema_fields_of_another_world_show_its_keys_and_its_defaults():
+    """Seen in a walk: ``--fields`` listed the lattice room's keys only, so a map world's
+    ``map``, ``stations`` and its delivery robot's defaults were found in the source."""
+    args = ["spec", "schema", "--fields", "--env", "navbench/IndoorNavMap-v0"]
+    result = runner.invoke(app, args, env={"COLUMNS": "160"})
+    assert result.exit_code == 0, result.output
+    text = result.output
+    assert "env: (navbench/IndoorNavMap-v0)" in text
+    rows = {line.split()[0]: line for line in text.splitlines() if line.strip()}
+    assert "packaged map names" in rows["map"] and '"depot"' in rows["map"]
+    assert "one map only" in rows["stations"] and "set from the map" in rows["arena_size"]
+    assert " 1.0 " in rows["max_speed"] and " 0 " in rows["n_obstacles"]  # its own defaults
+    assert " 0.3 " in rows["reward.proximity_distance"]  # the map world's, not the room's 1.0
+    assert "int in [0, 100]" in rows["n_pedestrians"] and "walkers" in rows["n_pedestrians"]
+    assert "algo: (dl-ddpg)" in text  # the other sections as before
+    lattice = runner.invoke(app, ["spec", "schema", "--fields"], env={"COLUMNS": "160"})
+    assert "map " not in lattice.output and "--fields --env NAME" in lattice.output
+    for bad, said in (
+        (["--fields", "--env", "Nowhere-v9"], "--env: "),
+        (["--env", "navbench/IndoorNavMap-v0"], "--env: goes with --fields"),
+    ):
+        failed = runner.invoke(app, ["spec", "schema", *bad])
+        assert failed.exit_code == 2 and said in failed.output, failed.output
+
+
 def test_spec_show_takes_trains_shortcut_flags(tmp_path):
     flags = ["--algo", "td3", "--episodes", "7", "--seeds", "4,5", "--obstacles", "10-20"]
     flags += ["--noise-std", "0.1", "--experiment", "x", "--runs", str(tmp_path), "--device", "cpu"]

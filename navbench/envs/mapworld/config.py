@@ -33,9 +33,9 @@ MAPS_DIR = Path(__file__).resolve().parents[2] / "data" / "maps"
 
 
 def _redefault(name: str, value: Any) -> Any:
-    """IndoorNav's declaration of ``name`` (description, bounds) with the map world's
-    default ``value``."""
-    declared = IndoorNavConfig.__dataclass_fields__[name]
+    """IndoorNav's (or the pedestrians') declaration of ``name`` (description, bounds) with
+    the map world's default ``value``."""
+    declared = DynamicNavConfig.__dataclass_fields__[name]
     return field(default=value, metadata=declared.metadata)
 
 
@@ -151,8 +151,8 @@ class MapNavConfig(DynamicNavConfig):
         default_factory=_delivery_reward,
         metadata=IndoorNavConfig.__dataclass_fields__["reward"].metadata,
     )
-    n_pedestrians: int = 0
-    pedestrian_spawn_distance: float = 2.0
+    n_pedestrians: int = _redefault("n_pedestrians", 0)
+    pedestrian_spawn_distance: float = _redefault("pedestrian_spawn_distance", 2.0)
     map: str | tuple[str, ...] = param(
         "depot", "map YAML file(s) (ROS map_server format) or packaged map names"
     )
