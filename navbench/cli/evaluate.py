@@ -70,8 +70,10 @@ SensorNoise = Annotated[
 Maps = Annotated[
     str | None,
     typer.Option(
+        "--maps",
+        "--map",  # render's spelling: one map is a list of one
         help="A map world's maps to play instead of its own, comma-separated (map YAMLs or "
-        "packaged names): maps never trained on (default: the run's maps, each scored apart)."
+        "packaged names): maps never trained on (default: the run's maps, each scored apart).",
     ),
 ]
 Out = Annotated[Path | None, typer.Option(help="Write episodes.csv and summary.csv here.")]

@@ -29,7 +29,10 @@ def render(
         typer.Option(help="Cylinders in the room (default: the first of the run's eval: counts)."),
     ] = None,
     map_: Annotated[
-        str | None, typer.Option("--map", help="A map world's map (YAML or packaged name).")
+        str | None,
+        typer.Option(
+            "--map", "--maps", help="A map world's map (YAML or packaged name); one a video."
+        ),
     ] = None,
     sensor_noise: Annotated[float | None, typer.Option(help="Sensor noise std.")] = None,
     seed: Annotated[

@@ -167,3 +167,14 @@ def test_a_bad_stations_file_is_named_as_env_stations(tmp_path):
         lines = [ln for ln in result.output.splitlines() if ln.strip()]
         assert result.exit_code == 2 and len(lines) == 1, result.output
         assert lines[0].startswith(f"error: env.stations: {path}: {message}"), lines[0]
+
+
+def test_evaluate_takes_trains_and_renders_spelling_of_its_maps(tmp_path):
+    """train and render say --map, evaluate --maps: each takes the other's spelling."""
+    import pandas as pd
+
+    args = ["evaluate", "--algo", "reactive", "--env-from", "examples/maps/depot-quick.yaml"]
+    args += ["--map", "willow", "--episodes", "1", "--out", str(tmp_path), "-q"]
+    result = runner.invoke(app, [*args, "--runs", str(tmp_path / "runs")])
+    assert result.exit_code == 0, result.output
+    assert set(pd.read_csv(tmp_path / "summary.csv")["map"]) == {"willow"}

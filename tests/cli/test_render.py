@@ -58,6 +58,8 @@ def test_render_names_its_own_options_and_refuses_what_the_world_does_not_take(t
     assert "render it with no --obstacles" in result.output
     args = ["render", "--algo", "reactive", "--map", "depot,willow", "--out", str(out)]
     _one_line(runner.invoke(app, args), "error: --map: a video films one map; give one of")
+    args[3] = "--maps"  # evaluate's spelling is taken too
+    _one_line(runner.invoke(app, args), "error: --map: a video films one map; give one of")
     result = runner.invoke(app, ["render", str(POLICY), "--map", "depot", "--out", str(out)])
     _one_line(result, "error: --map: IndoorNav-v0 has no maps")  # was --maps, evaluate's
     assert "--env-from" in result.output
