@@ -91,8 +91,13 @@ def spec_reference() -> str:
             rows = [r for r in rows if r.key in ("name", "preset")]
         out.extend([f"## `{section}:`", "", *_field_table(rows), ""])
     out.extend(["## `env:` of each other world", ""])
-    out.extend(["The keys navbench's other worlds take, with the values a spec naming one", ""])
-    out.extend(["starts from (`navbench spec schema --fields --env NAME` prints the same).", ""])
+    out.extend(
+        [
+            "The keys navbench's other worlds take, with the values a spec naming one starts"
+            " from (`navbench spec schema --fields --env NAME` prints the same).",
+            "",
+        ]
+    )
     for world in WORLDS:
         name = f"{NAMESPACE}/{world}"
         if name == EnvSection.model_fields["name"].default:

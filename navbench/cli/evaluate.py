@@ -137,7 +137,6 @@ def evaluate(
     from navbench.atomic import check_writable_folder
     from navbench.evaluation import targets as exp
     from navbench.evaluation.conditions import evaluate_agents
-    from navbench.evaluation.recording import record_evaluation
 
     flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
     flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
@@ -162,21 +161,29 @@ def evaluate(
 
     _print_tables(summary_rows)
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
+    _record(resolved, (episode_rows, summary_rows, files), quiet)
+    if videos:
+        _log_videos(resolved, conds, videos, episodes)
+    for file in files:
+        console.print(f"wrote {file}")
+
+
+def _record(resolved, results: tuple[list, list, list], quiet: bool) -> None:
+    """Log the evaluation (episodes, summary rows, CSV files) to its MLflow run and say so;
+    a file's evaluation, which belongs to no run, says that it is not logged."""
+    from navbench.evaluation.recording import record_evaluation
+
     if resolved.tracker is not None:
-        record_evaluation(resolved, episode_rows, summary_rows, files)
+        record_evaluation(resolved, *results)
         where = f" (experiment {resolved.experiment})" if resolved.experiment else ""
         console.print(f"logged to MLflow run {resolved.parent_run_id}{where}", highlight=False)
-        if videos:
-            _log_videos(resolved, conds, videos, episodes)
     elif not quiet:
-        keep = "" if files else "; --out FOLDER keeps the CSVs"
+        keep = "" if results[2] else "; --out FOLDER keeps the CSVs"
         console.print(
             "[dim]not logged to MLflow: a policy or checkpoint file belongs to no run"
             f" (evaluate the training run it came from to log the results){keep}[/]",
             highlight=False,
         )
-    for file in files:
-        console.print(f"wrote {file}")
 
 
 def _check_videos(resolved) -> None:

@@ -31,7 +31,7 @@ def render(
     map_: Annotated[
         str | None,
         typer.Option(
-            "--map", "--maps", help="A map world's map (YAML or packaged name); one a video."
+            "--map", "--maps", help="A map world's map to film (YAML or packaged name; one)."
         ),
     ] = None,
     sensor_noise: Annotated[float | None, typer.Option(help="Sensor noise std.")] = None,

@@ -51,7 +51,7 @@ SPAWN_BLOCK, SPAWN_BLOCKS = 32, 50
 class DynamicNavConfig(IndoorNavConfig):
     """IndoorNav's parameters plus the pedestrians' (units: m, m/s)."""
 
-    n_pedestrians: int = param(8, "walkers per robot's world (0-100)", ge=0, le=100)
+    n_pedestrians: int = param(8, "walkers per robot's world", ge=0, le=100)
     pedestrian_radius: float = param(0.3, "a walker's disc radius (m)", gt=0)
     pedestrian_speed: tuple[float, float] = param(
         (0.5, 1.5), "range (low, high) a walker's speed is drawn from (m/s)"

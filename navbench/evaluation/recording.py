@@ -60,30 +60,35 @@ def log_evaluation(
 
 def _mark_replaced(target: EvaluationTarget, summary_rows: list[dict[str, Any]]) -> list[str]:
     """Tag each seed run whose condition this evaluation plays with fewer episodes than the
-    run's earlier evaluation of it (:data:`EARLIER_EPISODES_TAG`, the largest earlier count),
-    before the new metrics replace the old; returns a line per condition so replaced."""
-    from navbench.evaluation.conditions import Condition
+    run's earlier evaluation of it (:data:`EARLIER_EPISODES_TAG`, then the condition as the
+    report merges it: a fault at probability 0 is none; the largest earlier count), before
+    the new metrics replace the old; returns a line per condition so replaced."""
+    from navbench.evaluation.conditions import Condition, evaluation_metrics
 
     assert target.tracker is not None
-    runs: dict[str, Any] = {}
-    lines: dict[str, tuple[int, int]] = {}  # condition label -> (episodes now, before)
+    runs: dict[str, tuple[Any, dict[Condition, float]]] = {}  # id -> run, episodes logged
+    lines: dict[str, tuple[str, int, int]] = {}  # condition key -> (label, now, before)
     for row in summary_rows:
         if row["run_id"] is None:
             continue
-        run = runs.get(row["run_id"]) or target.tracker.get_run(row["run_id"])
-        runs[row["run_id"]] = run
-        cond = Condition.of_row(row)
-        before = run.data.metrics.get(cond.metric("episodes"))
-        if before is None or before <= row["episodes"]:
-            continue
-        tag = EARLIER_EPISODES_TAG + cond.key
-        largest = max(int(before), int(run.data.tags.get(tag, 0)))
-        target.tracker.set_tag(row["run_id"], tag, str(largest))
+        if row["run_id"] not in runs:
+            run = target.tracker.get_run(row["run_id"])
+            logged = evaluation_metrics(run.data.metrics).items()
+            runs[row["run_id"]] = run, {c: s.get("episodes", 0.0) for c, s in logged}
+        run, logged_episodes = runs[row["run_id"]]
+        same = Condition.of_row(row).normalised()
+        before = max((n for c, n in logged_episodes.items() if c.normalised() == same), default=0)
         now = int(row["episodes"])
-        lines[cond.label] = (now, max(largest, lines.get(cond.label, (0, 0))[1]))
+        if before <= now:
+            continue
+        tag = EARLIER_EPISODES_TAG + same.key
+        largest = max(int(before), int(float(run.data.tags.get(tag, 0))))
+        target.tracker.set_tag(row["run_id"], tag, str(largest))
+        label, _, most = lines.get(same.key, (same.label, now, 0))
+        lines[same.key] = (label, now, max(most, largest))
     return [
-        f"{label}: {now} episodes a seed replace an earlier {before} in reports"
-        for label, (now, before) in lines.items()
+        f"{label}: an evaluation of {now} a seed replaces one of {before} episodes in reports"
+        for label, now, before in lines.values()
     ]
 
 

@@ -4,6 +4,7 @@ parameter that differs from the world's defaults (the report groups rows by it).
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 #: The world an evaluation ran in (see :func:`world_label`), on every run it logged to.
@@ -41,6 +42,10 @@ def world_label(env_name: str, env_params: dict[str, Any]) -> str:
     return " ".join(parts)
 
 
+#: A parameter left to the world, as labels up to navbench 0.3.0 wrote it.
+_LEFT_TO_THE_WORLD = re.compile(r"[A-Za-z_]\w*=None")
+
+
 def _same(default: Any, value: Any) -> bool:
     """Whether a parameter ``value`` (as a spec or a file holds it) is the world's default."""
     from dataclasses import asdict, is_dataclass
@@ -54,4 +59,4 @@ def read_world_label(tag: str) -> str:
     """A world label as tagged (:data:`EVAL_ENV_TAG`) in today's form: labels written up to
     navbench 0.3.0 named the parameters left to the world as ``key=None`` (every map-world
     run's ``arena_size=None``), which :func:`world_label` leaves out since."""
-    return " ".join(part for part in tag.split(" ") if not part.endswith("=None"))
+    return " ".join(part for part in tag.split(" ") if not _LEFT_TO_THE_WORLD.fullmatch(part))

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from navbench.evaluation.conditions import POOLED
+from navbench.reporting.replaced import OWN, seed_order
 
 if TYPE_CHECKING:
     from navbench.evaluation.conditions import Condition
@@ -23,45 +24,51 @@ POOLED_BY_EPISODE = ("success_rate", "collision_rate", "timeout_rate", "spl")
 
 
 def pooled_conditions(
-    conds: dict[Condition, list[SeedResult]],
+    conds: dict[Condition, list[SeedResult]], by: str = "run_id"
 ) -> dict[Condition, list[SeedResult]]:
     """Each condition played on two or more maps, pooled over them (its map :data:`POOLED`):
     per seed run that played it on every one of those maps with one episode count, the
     episodes together (rates weighted by episodes, SPL by solvable episodes, the completion
     time by successes). A seed run whose maps had different episode counts is left out (its
-    pool would weigh the maps otherwise than other rows'; :func:`uneven_pools` says which)."""
+    pool would weigh the maps otherwise than other rows'; :func:`uneven_pools` says which).
+    ``by``: the :class:`SeedResult` field that tells a row's results apart (``run_id``: a
+    training row's seed runs; ``seed``: a baseline's one result, from whichever run)."""
     out = {}
-    for cond, per_run in _per_run_on_every_map(conds).items():
+    for cond, per_run in _per_result_on_every_map(conds, by).items():
         pooled = [_pooled(list(on.values())) for on in per_run.values() if not _uneven(on)]
         if pooled:
             out[cond] = sorted(pooled, key=lambda r: r.seed)
     return out
 
 
-def uneven_pools(conds: dict[Condition, list[SeedResult]]) -> list[str]:
+def uneven_pools(conds: dict[Condition, list[SeedResult]], by: str = "run_id") -> list[str]:
     """A line per pooled condition some of whose seed runs played its maps with different
-    episode counts (left out of :func:`pooled_conditions`), naming the seeds and counts."""
+    episode counts (left out of :func:`pooled_conditions`), naming each such seed's counts."""
     lines = []
-    for cond, per_run in sorted(_per_run_on_every_map(conds).items()):
-        uneven = [on for on in per_run.values() if _uneven(on)]
+    for cond, per_run in sorted(_per_result_on_every_map(conds, by).items()):
+        uneven = {next(iter(on.values())).seed: on for on in per_run.values() if _uneven(on)}
         if not uneven:
             continue
-        seeds = ", ".join(sorted({r.seed for on in uneven for r in on.values()}))
-        counts = ", ".join(f"{m} {int(r.stats.get('episodes', 0))}" for m, r in uneven[0].items())
+        counts = [
+            (f"seed {seed}: " if seed != OWN else "")
+            + ", ".join(f"{m} {int(r.stats.get('episodes', 0))}" for m, r in uneven[seed].items())
+            for seed in seed_order(list(uneven))
+        ]
         lines.append(
-            f"{cond.label}: seed {seeds} not pooled, its maps were played with different"
-            f" episode counts a seed ({counts}; a later, smaller evaluation of one map?), so"
-            " its pool would weigh them otherwise than other rows'; evaluate every map with"
+            f"{cond.label}: not pooled where the maps were played with different episode"
+            f" counts a seed ({'; '.join(counts)}: a later, smaller evaluation of one map?), as"
+            " such a pool weighs the maps otherwise than other rows'; evaluate every map with"
             " one --episodes"
         )
     return lines
 
 
-def _per_run_on_every_map(
-    conds: dict[Condition, list[SeedResult]],
+def _per_result_on_every_map(
+    conds: dict[Condition, list[SeedResult]], by: str
 ) -> dict[Condition, dict[str, dict[str, SeedResult]]]:
-    """Per condition played on two or more maps (as its :data:`POOLED` one): per seed run
-    that played it on every one of them, its result on each map (by map name)."""
+    """Per condition played on two or more maps (as its :data:`POOLED` one): per result
+    (told apart by its field ``by``) present on every one of them, its result on each map
+    (by map name)."""
     groups: dict[Condition, dict[str, list[SeedResult]]] = {}
     for cond, results in conds.items():
         if cond.map and cond.map != POOLED:
@@ -70,7 +77,7 @@ def _per_run_on_every_map(
     for cond, per_map in groups.items():
         if len(per_map) < 2:
             continue
-        by_run = {m: {r.run_id: r for r in results} for m, results in per_map.items()}
+        by_run = {m: {getattr(r, by): r for r in results} for m, results in per_map.items()}
         shared = set.intersection(*(set(runs) for runs in by_run.values()))
         out[cond] = {run: {m: runs[run] for m, runs in by_run.items()} for run in sorted(shared)}
     return out

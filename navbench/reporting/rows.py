@@ -20,11 +20,11 @@ from pathlib import Path
 from typing import Any
 
 from navbench.evaluation.conditions import Condition, evaluation_metrics
-from navbench.evaluation.recording import EARLIER_EPISODES_TAG
 from navbench.evaluation.targets import SOURCE_TAG
 from navbench.evaluation.world_label import EVAL_ENV_TAG, read_world_label
 from navbench.redaction import mask_uri
 from navbench.reporting.pooling import pooled_conditions, uneven_pools
+from navbench.reporting.replaced import Replaced
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
@@ -74,7 +74,14 @@ class ReportRow:
         plain ``(obstacles, fault, p, std)`` tuples, as before navbench 0.3, become ones), with
         the conditions played on several maps pooled over them (:func:`pooled_conditions`)."""
         conds = {Condition(*c): res for c, res in self.conditions.items()}
-        return {**conds, **pooled_conditions(conds)}
+        return {**conds, **pooled_conditions(conds, self.pooling_key)}
+
+    @property
+    def pooling_key(self) -> str:
+        """What tells apart the results pooled over maps (:func:`pooled_conditions`): a
+        training row's seed runs; a baseline's or outside agent's one result per condition,
+        whichever of its evaluation runs gave it (one per map, say)."""
+        return "seed" if self.kind in OWN_RUNS else "run_id"
 
 
 def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
@@ -92,6 +99,7 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     runs = tracker.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
     rows, owners = _rows_of(runs)
     evaluated: set[str] = set()  # the runs with evaluated seeds (or their own results)
+    replaced = {key: Replaced() for key in rows}  # smaller evaluations that replaced larger
     for run in runs:
         kind = run.data.tags.get(KIND_TAG)
         parent = run.data.tags.get("mlflow.parentRunId") if kind == "seed" else run.info.run_id
@@ -102,12 +110,12 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
         if EVAL_ENV_TAG in run.data.tags:
             row.worlds.add(read_world_label(run.data.tags[EVAL_ENV_TAG]))
         per_condition = seed_conditions(tracker, run, row)
+        if kind == "seed":
+            replaced[owners[parent]].seed_run(run)
         for cond, stats in per_condition.items():
             result = SeedResult(run.info.run_id, seed, stats)
-            earlier = _earlier_episodes(run, cond, row.conditions.get(cond, []), kind)
-            if earlier > stats.get("episodes", 0):
-                _note(row, _replaced_note(cond, seed, earlier, stats))
             if kind in OWN_RUNS:
+                replaced[owners[parent]].own_result(cond, row.conditions.get(cond, []))
                 row.conditions[cond] = [result]  # runs come oldest first: the newest stays
             else:
                 row.conditions.setdefault(cond, []).append(result)
@@ -118,32 +126,13 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     for row in rows.values():
         if row.kind == "train" and row.run_id in by_id:
             row.trained_on = training_maps(by_id[row.run_id].data.params)
-    found_rows = [r for r in rows.values() if r.conditions]
-    for row in found_rows:
+    for key, row in rows.items():
         conds = {Condition(*c): res for c, res in row.conditions.items()}
-        for note in uneven_pools(conds):
+        for note in [*replaced[key].notes(conds), *uneven_pools(conds, row.pooling_key)]:
             _note(row, note)
+    found_rows = [r for r in rows.values() if r.conditions]
     labelled = distinct_labels(found_rows, {r.run_id: _settings(r, by_id) for r in found_rows})
     return sorted(labelled, key=lambda r: (r.algo, r.label))
-
-
-def _earlier_episodes(run: Any, cond: Condition, before: list[SeedResult], kind: Any) -> float:
-    """The largest episode count of the evaluations of ``cond`` that ``run``'s replaced: a
-    seed run's earlier ones in its tag (:data:`EARLIER_EPISODES_TAG`), or for a baseline's
-    own run, the row's result so far (an older run's); 0 where none."""
-    if kind in OWN_RUNS:
-        return max((r.stats.get("episodes", 0.0) for r in before), default=0.0)
-    return float(run.data.tags.get(EARLIER_EPISODES_TAG + cond.key, 0))
-
-
-def _replaced_note(cond: Condition, seed: str, earlier: float, stats: dict) -> str:
-    """The note of a condition whose newest evaluation has fewer episodes than an earlier."""
-    who = f"seed {seed} " if seed != "-" else ""  # a baseline: its older run's
-    return (
-        f"{cond.label}: {who}evaluated with {int(earlier)} episodes, later with"
-        f" {int(stats.get('episodes', 0))}; every table uses the later (evaluate again with"
-        f" --episodes {int(earlier)} to compare on equal numbers)"
-    )
 
 
 def _note(row: ReportRow, note: str) -> None:

@@ -70,6 +70,8 @@ def world_fields(env: str) -> list[FieldRow]:
             f"--env: {env} is not one of navbench's worlds; its keys are the ones its"
             " package documents (navbench passes the env: keys a spec sets to it)"
         )
+    if ENVS.resolve(env) == EnvSection.model_fields["name"].default:
+        return _model_rows(EnvSection)  # the spec's own section: training's obstacle range
     fields = config_fields(config_class)
     reward = Field(default_factory=RewardSection, description=fields["reward"][1].description)
     fields["reward"] = (RewardSection, reward)

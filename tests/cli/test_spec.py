@@ -75,6 +75,13 @@ def test_schema_fields_of_another_world_show_its_keys_and_its_defaults():
     assert "algo: (dl-ddpg)" in text  # the other sections as before
     lattice = runner.invoke(app, ["spec", "schema", "--fields"], env={"COLUMNS": "160"})
     assert "map " not in lattice.output and "--fields --env NAME" in lattice.output
+    named = ["spec", "schema", "--fields", "--env", "IndoorNav-v0"]
+    assert (
+        runner.invoke(app, named, env={"COLUMNS": "160"}).output.replace(
+            "env: (IndoorNav-v0)", "env:"
+        )
+        == lattice.output
+    )  # the spec's own section: training's [100, 200] obstacles
     for bad, said in (
         (["--fields", "--env", "Nowhere-v9"], "--env: "),
         (["--env", "navbench/IndoorNavMap-v0"], "--env: goes with --fields"),

@@ -30,3 +30,5 @@ def test_a_parameter_left_to_the_world_is_not_named_and_old_labels_read_alike():
     assert label == "navbench/IndoorNavMap-v0 n_pedestrians=4"
     old = "navbench/IndoorNavMap-v0 arena_size=None n_pedestrians=4"  # tagged by 0.3.0
     assert read_world_label(old) == label and read_world_label(label) == label
+    nested = "navbench/IndoorNav-v0 reward=a=1,b=None"  # a value's own None is kept
+    assert read_world_label(nested) == nested

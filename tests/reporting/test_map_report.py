@@ -133,18 +133,33 @@ def test_pooling_weights_each_maps_time_by_its_successes():
 def test_a_seed_whose_maps_had_different_episode_counts_is_not_pooled_and_named():
     # a later 4-episode check of the depot beside the office's 20: its pool would weigh the
     # depot 4/24 where other rows weigh it 1/2, so "all maps" leaves that seed out and says so
-    depot, office = (Condition(0, "none", 0.0, 0.0, m) for m in ("depot", "office"))
+    maps = ("depot", "office", "lab")
+    depot, office, lab = (Condition(0, "none", 0.0, 0.0, m) for m in maps)
+    counts = {"2": (4, 20, 20), "10": (20, 20, 8), "1": (20, 20, 20)}  # seed: per map
     conds = {
-        depot: [_seed("a", 1.0, 4, 20.0), _seed("b", 1.0, 20, 20.0, seed="1")],
-        office: [_seed("a", 0.5, 20, 60.0), _seed("b", 0.5, 20, 60.0, seed="1")],
+        cond: [_seed(f"run{s}", 1.0, n[i], 20.0, seed=s) for s, n in counts.items()]
+        for i, cond in enumerate((depot, office, lab))
     }
     (result,) = pooled_conditions(conds)[depot._replace(map=POOLED)]
-    assert (result.seed, result.stats["episodes"]) == ("1", 40)
+    assert (result.seed, result.stats["episodes"]) == ("1", 60)
     (line,) = uneven_pools(conds)
-    assert line.startswith("all maps: seed 0 not pooled")
-    assert "(depot 4, office 20;" in line and "one --episodes" in line
+    assert line.startswith("all maps: not pooled where the maps were played with different")
+    each = "(seed 2: depot 4, office 20, lab 20; seed 10: depot 20, office 20, lab 8:"
+    assert each in line and "one --episodes" in line  # each seed's own counts, 2 before 10
     even = {c: [r for r in res if r.seed == "1"] for c, res in conds.items()}
     assert uneven_pools(even) == []
+
+
+def test_a_baselines_maps_evaluated_in_runs_of_their_own_are_pooled():
+    # a baseline's row keeps each condition's newest run: `--maps depot` and later
+    # `--maps office` are two runs, which pooling by run id never joined (a review)
+    depot, office = (Condition(0, "none", 0.0, 0.0, m) for m in ("depot", "office"))
+    conds = {depot: [_seed("a", 1.0, 20, 20.0, "-")], office: [_seed("b", 0.5, 20, 60.0, "-")]}
+    assert pooled_conditions(conds) == {}  # a training row's seeds: runs that played both
+    (result,) = pooled_conditions(conds, "seed")[depot._replace(map=POOLED)]
+    assert result.stats["episodes"] == 40 and result.stats["success_rate"] == 0.75
+    row = ReportRow("oracle", "oracle", "a", "baseline", conditions=conds)
+    assert depot._replace(map=POOLED) in row.by_condition()
 
 
 def test_pooled_spl_weights_each_map_by_its_solvable_episodes():

@@ -27,8 +27,9 @@ def _train(folder, out, episodes):
 def report(tmp_path_factory):
     """Two trainings of one name (8 and 9 episodes): the first evaluated clean at 2 obstacles
     (4 episodes), then again with runaway faults at p = 0 and 0.5 (6 episodes); the second
-    clean (4 episodes), then again with 2; the reactive baseline with 4, then 2; a report
-    (``.markdown``) and the warnings the evaluations gave (``.warned``)."""
+    clean (4 episodes), then again with 2, then at runaway p = 0 (the clean condition) with 1;
+    the reactive baseline with 4, 2, then 3; a report (``.markdown``) and the warnings the
+    evaluations gave (``.warned``)."""
     import warnings
     from types import SimpleNamespace
 
@@ -44,8 +45,10 @@ def report(tmp_path_factory):
             [first, "--episodes", "6", "--fault", "runaway", "--fault-probs", "0,0.5"],
             [second, "--episodes", "4"],
             [second, "--episodes", "2"],
+            [second, "--episodes", "1", "--fault", "runaway", "--fault-probs", "0"],
             [*reactive, "--episodes", "4"],
             [*reactive, "--episodes", "2"],
+            [*reactive, "--episodes", "3"],
         ):
             result = runner.invoke(app, ["evaluate", *args, *common])
             assert result.exit_code == 0, result.output
@@ -53,7 +56,7 @@ def report(tmp_path_factory):
     args = ["report", "--experiment", EXPERIMENT, "--runs", str(out), "--out", str(target)]
     result = runner.invoke(app, [*args, "--no-figures"])
     assert result.exit_code == 0, result.output
-    messages = [str(w.message) for w in warned if "replace an earlier" in str(w.message)]
+    messages = [str(w.message) for w in warned if "episodes in reports" in str(w.message)]
     return SimpleNamespace(markdown=(target / "report.md").read_text(), warned=messages)
 
 
@@ -89,19 +92,24 @@ def test_a_smaller_evaluation_replacing_a_larger_one_is_said_at_evaluate_and_in_
     report,
 ):
     """Seen in a walk: a 4-episode ``--videos`` check replaced a 20-episode evaluation without
-    a word, and the report's cell showed the 4 beside other rows' 20."""
+    a word, and the report's cell showed the 4 beside other rows' 20. A fault at p = 0 is the
+    clean condition, so its smaller evaluation replaces the clean one too (a review)."""
+    tail = (
+        " (a report uses each condition's newest evaluation); evaluate with the earlier"
+        " --episodes to keep rows comparable"
+    )
     assert report.warned == [
-        "2 obst.: 2 episodes a seed replace an earlier 4 in reports (a report uses each"
-        " condition's newest evaluation); evaluate with the earlier --episodes to keep rows"
-        " comparable"
+        f"2 obst.: an evaluation of 2 a seed replaces one of 4 episodes in reports{tail}",
+        f"2 obst.: an evaluation of 1 a seed replaces one of 4 episodes in reports{tail}",
     ]  # a training run's seeds (a baseline's evaluation is a run of its own, found later)
-    assert _cells(report.markdown, "Table 2", "td3-train (episodes 9)")[0].endswith("; 1, 2")
+    assert _cells(report.markdown, "Table 2", "td3-train (episodes 9)")[0].endswith("; 1, 1")
     notes = report.markdown.split("## Which evaluation each number uses")[1]
     assert (
-        "- td3-train (episodes 9): 2 obst.: seed 0 evaluated with 4 episodes, later with 2;"
+        "- td3-train (episodes 9): 2 obst.: seed 0 evaluated with 4 episodes, later with 1;"
         " every table uses the later (evaluate again with --episodes 4" in notes
     )
-    assert "- reactive-evaluate: 2 obst.: evaluated with 4 episodes, later with 2;" in notes
+    assert "later with 2" not in notes  # neither the seed's nor the baseline's 2 stands now
+    assert "- reactive-evaluate: 2 obst.: evaluated with 4 episodes, later with 3;" in notes
     assert "td3-train (episodes 8): 2 obst.: seed" not in notes  # 4 then 6: more, no note
 
 
