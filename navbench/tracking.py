@@ -308,6 +308,10 @@ class Tracker:
         """Every logged value of metric ``key`` (MLflow ``Metric`` objects)."""
         return when_unlocked(lambda: self.client.get_metric_history(run_id, key))
 
+    def delete_run(self, run_id: str) -> None:
+        """Delete a run (MLflow's soft delete: searches and the UI leave it out)."""
+        when_unlocked(lambda: self.client.delete_run(run_id))
+
     def set_status(self, run_id: str, status: str) -> None:
         """Mark a run FINISHED, KILLED, FAILED or RUNNING."""
         if status == "RUNNING":

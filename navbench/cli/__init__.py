@@ -38,6 +38,7 @@ def main() -> None:
     try:
         code = app(standalone_mode=False)  # a typer.Exit comes back as its exit code
     except KeyboardInterrupt:
+        print("stopped (Ctrl-C)", file=sys.stderr)  # before a command ran (typer's own: 130)
         sys.exit(130)
     except Exception as error:
         kind = click_error_kind(error)

@@ -90,6 +90,11 @@ OLD_OUT = "; --out: its old spelling, kept for this release"
 errors = Console(stderr=True, soft_wrap=True)
 
 
+#: The exit status of a command stopped when asked (Ctrl-C, SIGTERM) before its end: 128 +
+#: SIGINT, as shells expect.
+INTERRUPTED = 130
+
+
 def fail(message: str, code: int = 2) -> typer.Exit:
     """Print one error line to stderr and return the Exit to raise (exit code 2 = bad input);
     the message is printed as it is (a row label's ``[1a2b3c4d]`` is no markup tag)."""

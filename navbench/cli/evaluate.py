@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from navbench.cli.app import app, bad_input, console
+from navbench.cli.app import INTERRUPTED, app, bad_input, console, errors
 
 Target = Annotated[
     str | None,
@@ -137,6 +137,7 @@ def evaluate(
     from navbench.atomic import check_writable_folder
     from navbench.evaluation import targets as exp
     from navbench.evaluation.conditions import evaluate_agents
+    from navbench.evaluation.recording import discarded_if_unfinished
 
     flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
     flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
@@ -154,9 +155,15 @@ def evaluate(
             who = agent.algo if agent.seed is None else f"{agent.algo} seed {agent.seed}"
             console.print(f"[dim]{who}: {cond.label}[/]", highlight=False)
 
-    episode_rows, summary_rows = evaluate_agents(
-        resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note, spl=spl
-    )
+    try:
+        with discarded_if_unfinished(resolved):
+            episode_rows, summary_rows = evaluate_agents(
+                resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note,
+                spl=spl,
+            )  # fmt: skip
+    except KeyboardInterrupt:  # results are logged and written at the end, all of them
+        errors.print("evaluate stopped (Ctrl-C): nothing logged to MLflow or written")
+        raise typer.Exit(INTERRUPTED) from None
     from navbench.evaluation.conditions import write_csvs
 
     _print_tables(summary_rows)

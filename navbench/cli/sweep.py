@@ -7,8 +7,8 @@ from typing import Annotated, Any
 
 import typer
 
+from navbench.cli.app import INTERRUPTED, app, bad_input, console, errors, fail
 from navbench.cli.app import OLD_OUT as OLD
-from navbench.cli.app import app, bad_input, console, errors, fail
 
 
 def _print_study(result: Any, out: Path, storage: str) -> None:
@@ -92,9 +92,13 @@ def sweep(
     short = None if varied else budget_warning(base, base.train.episodes)  # the base's budget
     if short is not None:  # e.g. --episodes 150 with 2 000 transitions to start
         console.print(f"[yellow]warning:[/] each trial's {short}", highlight=False)
-    result = run_sweep(
-        sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
-    )
+    try:
+        result = run_sweep(
+            sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
+        )
+    except KeyboardInterrupt:  # outside its trials (opening the stores): no handler there
+        errors.print("sweep stopped (Ctrl-C) outside its trials; the same command goes on")
+        raise typer.Exit(INTERRUPTED) from None
     from navbench.tuning.stopping import STOP
     from navbench.tuning.sweep import ROUNDS, unfinished
 
@@ -102,11 +106,12 @@ def sweep(
     _print_study(result, out, storage or default_storage(out))
     left = unfinished(result, loaded, trials)
     what = "grid points" if loaded.grid else "trials"
+    if left and STOP.is_set():  # stopped when asked: no error, and 130 as train's Ctrl-C
+        console.print(f"study {name}: stopped with {left} {what} to go; the same command goes on")
+        raise typer.Exit(INTERRUPTED)
     if left:
         raise fail(
-            f"study {name}: {left} {what} left, stopped; the same command resumes"
-            if STOP.is_set()
-            else f"study {name}: {left} {what} not finished after {ROUNDS} passes in a row that "
+            f"study {name}: {left} {what} not finished after {ROUNDS} passes in a row that "
             "finished nothing (the trials' errors are above); run the same command again to retry",
             code=1,
         )

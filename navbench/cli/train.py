@@ -12,7 +12,7 @@ from typing import Annotated, Any
 
 import typer
 
-from navbench.cli.app import SetOption, SpecFile, app, bad_input, console, fail
+from navbench.cli.app import INTERRUPTED, SetOption, SpecFile, app, bad_input, console, fail
 from navbench.cli.display import phase_table
 from navbench.cli.shortcuts import (
     Algo,
@@ -28,9 +28,6 @@ from navbench.cli.shortcuts import (
     check_runs_folder,
     shortcuts_in,
 )
-
-#: The exit status of a training stopped before its budget (128 + SIGINT, as shells expect).
-INTERRUPTED = 130
 
 
 def _checked_spec(

@@ -4,10 +4,12 @@ baseline's own run) in a folder of their own."""
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 import time
 import uuid
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -117,3 +119,17 @@ def record_evaluation(
         log_evaluation(target, summary_rows, logged)
     if target.own_run:
         target.tracker.set_status(target.parent_run_id, "FINISHED")
+
+
+@contextlib.contextmanager
+def discarded_if_unfinished(target: EvaluationTarget) -> Iterator[None]:
+    """Around an evaluation: where it raises (Ctrl-C, an error), a baseline's or outside
+    agent's own run, made for its results and holding none yet, is deleted, so no empty
+    RUNNING run is left behind (a training run is only logged to at the end: untouched)."""
+    try:
+        yield
+    except BaseException:
+        if target.own_run and target.tracker is not None and target.parent_run_id is not None:
+            with contextlib.suppress(Exception):  # the error that stopped it is the one to see
+                target.tracker.delete_run(target.parent_run_id)
+        raise

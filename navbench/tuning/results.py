@@ -12,6 +12,7 @@ from navbench.atomic import atomic_write_text
 from navbench.spec import RunSpec, build_spec
 from navbench.tuning.grid_queue import STOOD_DOWN
 from navbench.tuning.sweep_file import SweepSpec, trial_spec
+from navbench.tuning.trial import STOPPED
 
 
 def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> list[Path]:
@@ -29,9 +30,10 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
         rows.append(
             {
                 "trial": t.number,
-                "state": "STOOD_DOWN" if STOOD_DOWN in t.user_attrs else t.state.name,
+                "state": _state(t),
                 "value": t.value,
-                "episodes": t.user_attrs.get("episodes"),
+                "episodes": t.user_attrs.get("episodes"),  # its budget
+                "trained": t.user_attrs.get("trained"),  # episodes a seed trained
                 **{f"param.{k}": _shown(sweep, k, v) for k, v in t.params.items()},
                 "duration_s": duration,
                 "mlflow_run_id": t.user_attrs.get("mlflow_run_id"),
@@ -54,6 +56,16 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
         header += f"# {tie}\n" if tie else ""
         files.append(atomic_write_text(folder / "best.yaml", header + spec.to_yaml()))
     return files
+
+
+def _state(trial: Any) -> str:
+    """A trial's state in the table: optuna's, or ``STOOD_DOWN`` (another trial did its grid
+    point) or ``STOPPED`` (stopped when asked: optuna's FAIL, but no error)."""
+    if STOOD_DOWN in trial.user_attrs:
+        return "STOOD_DOWN"
+    if trial.state.name == "FAIL" and trial.user_attrs.get(STOPPED):
+        return "STOPPED"
+    return str(trial.state.name)
 
 
 def tie_note(study: Any) -> str:

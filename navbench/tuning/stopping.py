@@ -10,6 +10,7 @@ they did since their last checkpoint is lost, as with any kill).
 from __future__ import annotations
 
 import contextlib
+import logging
 import signal
 import threading
 from collections.abc import Iterator, Sequence
@@ -22,6 +23,32 @@ _SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
 class TrialStoppedError(RuntimeError):
     """The worker was asked to stop; the trial's training stopped at a checkpoint."""
+
+
+class QuietStops(logging.Filter):
+    """Drops optuna's warning and traceback for a trial failed by :class:`TrialStoppedError`
+    (and its "failed with value None" line): a stop asked for is no error, and navbench says
+    it in one line of its own."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.stopped: set[str] = set()  # "Trial N" of the trials stopped
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        """Whether optuna's ``record`` is shown."""
+        message = record.getMessage()
+        trial = message.split(" failed", 1)[0]
+        if record.exc_info and isinstance(record.exc_info[1], TrialStoppedError):
+            self.stopped.add(trial)
+            return False
+        return not (message.startswith(f"{trial} failed with value") and trial in self.stopped)
+
+
+def quiet_stops() -> None:
+    """Install :class:`QuietStops` on optuna's trial loop (once a process)."""
+    logger = logging.getLogger("optuna.study._optimize")
+    if not any(isinstance(f, QuietStops) for f in logger.filters):
+        logger.addFilter(QuietStops())
 
 
 def _install(handler: Any) -> dict[int, Any]:

@@ -61,8 +61,11 @@ def _quiet_optuna() -> None:
 
     import optuna
 
+    from navbench.tuning.stopping import quiet_stops
+
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    quiet_stops()
 
 
 def create_study(sweep: SweepSpec, storage_url: str, sampler_seed: int | None = None) -> Any:

@@ -11,6 +11,9 @@ from typing import Any
 from navbench.tracking import is_unreachable
 from navbench.tuning.stopping import STOP, TrialStoppedError
 
+#: A trial's user attribute: it was stopped when asked (a FAIL that is no error).
+STOPPED = "stopped"
+
 
 class TrialPruning:
     """Reports the seeds' mean validation success at each validation point to optuna (and to
@@ -121,9 +124,16 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
         )
     run = outcome.parent_run_id
     pruning.send()  # the training waited for the server: what it missed goes now
+    if outcome.episodes:  # for the trials table: what it trained, where it stopped early
+        trial.set_user_attr("trained", min(outcome.episodes))
     if not outcome.finished and not pruning.pruned:
-        again = "run again to resume it" if sweep.grid else "a search does not resume it"
-        say(f"trial {trial.number}: stopped at its checkpoint ({again})")
+        trial.set_user_attr(STOPPED, True)
+        again = (
+            "at its checkpoint: the same command resumes it"
+            if sweep.grid
+            else "(a search samples afresh: the same command starts new trials)"
+        )
+        say(f"trial {trial.number}: stopped {again}")
         raise TrialStoppedError(f"trial {trial.number} stopped")
     if pruning.pruned:
         tracker.set_tag(run, "navbench.trial_state", "PRUNED")

@@ -513,12 +513,14 @@ def test_a_terminated_sweep_stops_its_workers_at_checkpoints_and_resumes_there(t
         ]
         sweep.send_signal(signal.SIGTERM)
         rest, _ = sweep.communicate(timeout=120)
+        assert sweep.returncode == 130, rest  # 128 + SIGINT, as train's
         return "".join(lines) + rest, workers
 
     first, workers = start_and_terminate()
-    assert first.count("stopped at its checkpoint") == 2, first
+    assert first.count("stopped at its checkpoint: the same command resumes it") == 2, first
     assert "sweep stopped: the same command resumes it" in first
-    assert "4 grid points left, stopped; the same command resumes" in first  # not "an error"
+    assert "stopped with 4 grid points to go; the same command goes on" in first
+    assert "error" not in first and "Traceback" not in first  # a stop asked for is no error
     deadline = time.time() + 20  # the workers (and multiprocessing's resource tracker)
     while [p for p in workers if _alive(p)] and time.time() < deadline:
         time.sleep(0.2)
