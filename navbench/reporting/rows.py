@@ -26,6 +26,7 @@ from navbench.redaction import mask_uri
 from navbench.reporting.pooling import pooled_conditions, uneven_pools
 from navbench.reporting.replaced import Replaced
 from navbench.reporting.row_keys import NOT_CONFIGURATION, training_row_keys
+from navbench.spec.keys import did_you_mean
 from navbench.tracking import KIND_TAG, VARIANT_TAG, Tracker, TrackingError
 
 #: Kinds of evaluation runs of their own (deterministic controllers, one row per agent).
@@ -95,7 +96,8 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     found = tracker.experiment_by_name(experiment)
     if found is None:
         where = mask_uri(tracker.uri)
-        raise TrackingError(f"--experiment: no experiment {experiment!r} in {where}")
+        meant = did_you_mean(experiment, (e.name for e in tracker.experiments()))
+        raise TrackingError(f"--experiment: no experiment {experiment!r} in {where}{meant}")
     runs = tracker.search_runs([found.experiment_id], order_by=["attributes.start_time ASC"])
     rows, owners = _rows_of(runs)
     evaluated: set[str] = set()  # the runs with evaluated seeds (or their own results)

@@ -110,5 +110,16 @@ def latest_training_run(
                 f"{option}: no stopped {which} that can be resumed in the store (nothing to "
                 f"resume{hint})"
             )
-        raise TrackingError(f"{option}: no finished {which} in the store yet")
+        meant = "" if run_name is None else _nearest_run_name(tracker, experiments, run_name)
+        raise TrackingError(f"{option}: no finished {which} in the store yet{meant}")
     return found
+
+
+def _nearest_run_name(tracker: Tracker, experiments: list[str], name: str) -> str:
+    """``"; did you mean NAME?"`` for the finished training run whose name is nearest
+    ``name`` (a typo in ``latest:NAME``), or ""."""
+    from navbench.spec.keys import did_you_mean
+
+    query = f"tags.`{KIND_TAG}` = 'train' and attributes.status = 'FINISHED'"
+    runs = tracker.search_runs(experiments, query, max_results=1000)
+    return did_you_mean(name, {r.info.run_name for r in runs if r.info.run_name})

@@ -143,23 +143,38 @@ def load_sweep(
     except ValidationError as error:
         lines = format_validation_error(error, SweepSpec, owner="a sweep file", see=None)
         raise SpecError([f"sweep.{line}" for line in lines]) from None
-    base_data: dict[str, Any] = {}
-    if sweep.base is not None:
-        base_path = (
-            (Path(path).parent / sweep.base)
-            if not Path(sweep.base).is_absolute()
-            else (Path(sweep.base))
-        )
-        base_data = read_spec_file(base_path)
+    base_data = _base_data(sweep, Path(path))
     overrides = [(k.split("."), v) for k, v in sweep.set.items()]
     if sweep.episodes is not None:
         overrides.append((["train", "episodes"], sweep.episodes))
     base_data = apply_overrides(base_data, overrides)
-    base = build_spec(base_data)
+    try:
+        base = build_spec(base_data)
+    except SpecError as error:  # a key of the sweep file's set: is named as the file's
+        set_keys = tuple(f"{key}:" for key in sweep.set)
+        raise SpecError(
+            [f"sweep.set.{line}" if line.startswith(set_keys) else line for line in error.lines]
+        ) from None
     if sweep.prune and sweep.pruner == "hyperband" and not sweep.grid:
         _resolve_rungs(sweep, base)
     _check_dimensions(sweep, base_data, base)
     return sweep, base
+
+
+def _base_data(sweep: SweepSpec, path: Path) -> dict[str, Any]:
+    """The raw base spec a sweep file names (``base:``, relative to the file's folder; none:
+    navbench's defaults); :class:`SpecError` naming ``sweep.base`` for a file not there."""
+    if sweep.base is None:
+        return {}
+    base_path = Path(sweep.base) if Path(sweep.base).is_absolute() else path.parent / sweep.base
+    if not base_path.is_file():
+        raise SpecError(
+            [
+                f"sweep.base: {sweep.base} does not exist (a base spec is read from the sweep"
+                f" file's folder: {base_path})"
+            ]
+        )
+    return read_spec_file(base_path)
 
 
 #: The fields that decide whether a spec can train at all (a baseline does not; a GPU must

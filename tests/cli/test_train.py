@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 from navbench.cli import app
 from navbench.evaluation import targets
 from navbench.spec import load_spec
-from navbench.tracking import Tracker
+from navbench.tracking import Tracker, TrackingError
 from navbench.training import run as training_run
 from navbench.training.threads import candidate_counts
 from tests.tiny_specs import tiny_spec
@@ -141,6 +141,10 @@ def test_latest_and_a_run_name_resolve_to_the_newest_finished_training_run(train
     _, out, run_id, _ = trained
     for target in ("latest", "latest:td3-train"):
         assert targets.resolve_target(target, None, out).parent_run_id == run_id
+    # a typo in the name is told the nearest one (a walk had to ask MLflow for it)
+    with pytest.raises(TrackingError) as caught:
+        targets.resolve_target("latest:td3-trian", None, out)
+    assert str(caught.value).endswith("named 'td3-trian' in the store yet; did you mean td3-train?")
 
 
 def test_evaluate_a_policy_file_with_faults(trained, tmp_path):

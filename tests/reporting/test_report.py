@@ -160,6 +160,7 @@ def test_bad_report_input(store, tmp_path):
     _, out, _, _ = store
     for args, needle in (
         (["--experiment", "nope"], "no experiment"),
+        (["--experiment", "report-tset"], "; did you mean report-test?"),  # a typo
         (["--format", "pdf"], "--format"),
         (["--fault", "stuck"], "--fault"),
         # a baseline drives no policy: the error lists the trained rows to choose from

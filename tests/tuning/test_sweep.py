@@ -440,6 +440,27 @@ def test_a_bases_own_field_is_not_blamed_on_the_grid(tmp_path):
     assert line.startswith("train.device: cuda:7 ")
 
 
+def test_a_missing_base_and_a_bad_set_key_are_named_as_the_sweep_files(tmp_path):
+    """Seen in a walk: ``base: quik.yaml`` said "spec file: quik.yaml does not exist" and a typo
+    under ``set:`` was named as a spec's key, with no word of the sweep file."""
+    from navbench.spec import SpecError
+    from navbench.tuning.sweep import load_sweep
+
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({**SWEEP, "base": "quik.yaml"}))
+    with pytest.raises(SpecError) as caught:
+        load_sweep(path)
+    (line,) = caught.value.lines
+    assert line.startswith("sweep.base: quik.yaml does not exist (a base spec is read from the")
+    assert str(tmp_path / "quik.yaml") in line
+    _files(tmp_path)
+    path.write_text(yaml.safe_dump({**SWEEP, "set": {"train.validate_evry": 5}}))
+    with pytest.raises(SpecError) as caught:
+        load_sweep(path)
+    (line,) = caught.value.lines
+    assert line.startswith("sweep.set.train.validate_evry: ") and "validate_every" in line
+
+
 def test_a_search_stopped_with_ctrl_c_says_so_in_its_own_words_and_exits_130(tmp_path):
     """Seen in a walk: Ctrl-C of a search printed optuna's warning and traceback, called the
     stop an error (exit 1), and the trials table said FAIL and the episode budget."""
