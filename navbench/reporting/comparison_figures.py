@@ -116,22 +116,35 @@ def profile_figure(rows: Sequence[RowOutcomes], cond: Condition) -> Any:
 
 
 def write_comparison_figures(
-    rows: Sequence[RowOutcomes], out: Path, profile_obstacles: int = 200
+    rows: Sequence[RowOutcomes], out: Path, profile_obstacles: int | None = None
 ) -> list[Path]:
     """The noise-curve figure (when there is a curve) and the performance profile at
     ``profile_obstacles`` (of the trained rows evaluated there, replay noise 0 or the DL
-    default) into ``out``; returns the files."""
+    default; None: :func:`profile_count`) into ``out``; returns the files."""
     files = []
     curves = noise_curves(rows)
     if curves and clean_conditions([r for c in curves.values() for r in c]):
         files.append(save_figure(noise_curve_figure(curves), out / "replay_noise.png"))
-    cond = (profile_obstacles, "none", 0.0, 0.0)
     # one line per algorithm: trained rows at no replay noise or the DL default (the noise
     # curve's other levels are its figure's)
-    profiled = [
-        row for row in rows if cond in row.conditions and row.setup and "-noise" not in row.variant
-    ]
+    profiled = [row for row in rows if row.setup and "-noise" not in row.variant]
+    count = profile_obstacles if profile_obstacles is not None else profile_count(profiled)
+    cond = (count, "none", 0.0, 0.0)
+    profiled = [row for row in profiled if cond in row.conditions]
     if profiled:
-        path = out / f"performance_profile_{profile_obstacles}.png"
+        path = out / f"performance_profile_{count}.png"
         files.append(save_figure(profile_figure(profiled, cond), path))
     return files
+
+
+def profile_count(rows: Sequence[RowOutcomes]) -> int:
+    """The obstacle count of the performance profile: the paper's 200 where a row was
+    evaluated there clean, else the largest clean count of a lattice room the rows were
+    evaluated at (a small room's), else 200 (a map world's rows: none drawn)."""
+    counts = {c[0] for row in rows for c in row.conditions if _clean_lattice(c)}
+    return 200 if 200 in counts or not counts else max(counts)
+
+
+def _clean_lattice(cond: tuple) -> bool:
+    """Whether a condition (a plain tuple or a Condition) is clean and in no map."""
+    return tuple(cond[1:4]) == ("none", 0.0, 0.0) and not (len(cond) > 4 and cond[4])

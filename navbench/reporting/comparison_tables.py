@@ -70,7 +70,7 @@ def _cells(c: Comparison, drops: bool = False) -> str:
         f"{c.seeds_a}, {c.seeds_b}",
         f"{c.difference}{'' if c.tests_agree is not False else ' ' + DISAGREE}",
         _or_dash(c.welch),
-        _p_text(c.p_permutation),
+        _p_text(c.p_permutation, c),
         _improvement_text(c),
         str(c.iqm_a),
         str(c.iqm_b),
@@ -78,7 +78,7 @@ def _cells(c: Comparison, drops: bool = False) -> str:
     if drops:
         mark = "" if c.drop_tests_agree is not False else " " + DISAGREE
         drop = "-" if c.drop_difference is None else f"{c.drop_difference}{mark}"
-        cells += [drop, _or_dash(c.drop_welch), _p_text(c.drop_p)]
+        cells += [drop, _or_dash(c.drop_welch), _p_text(c.drop_p, c)]
     return " | ".join(cells)
 
 
@@ -86,10 +86,18 @@ def _or_dash(estimate: Estimate | None) -> str:
     return "-" if estimate is None else str(estimate)
 
 
-def _p_text(p: float | None) -> str:
+def _p_text(p: float | None, c: Comparison) -> str:
+    """A permutation p-value as its cell; where the seeds are too few for it ever to fall
+    below :data:`~navbench.reporting.seed_tests.ALPHA`, the least it could be beside it."""
+    from navbench.reporting.seed_tests import ALPHA, smallest_p
+
     if p is None:
         return "-"
-    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+    text = "< 0.001" if p < 0.001 else f"{p:.3f}"
+    least = smallest_p(c.seeds_a, c.seeds_b)
+    if least >= ALPHA:
+        text += f" (never below {least:.3f} with {c.seeds_a} and {c.seeds_b} seeds)"
+    return text
 
 
 def _improvement_text(c: Comparison) -> str:

@@ -260,6 +260,10 @@ def parse_pair(text: str, labels: Sequence[str]) -> tuple[str, str]:
             ambiguous.append(error)
             continue
         if found[0] is not None and found[1] is not None:
+            if found[0] == found[1]:
+                raise ValueError(
+                    f"--compare: {text!r} compares row {found[0]!r} with itself; give two rows"
+                )
             return found[0], found[1]
     if ambiguous:
         raise ambiguous[0]

@@ -59,6 +59,14 @@ def permutation_p(a: np.ndarray, b: np.ndarray, key: str) -> float | None:
     return float(result.pvalue)
 
 
+def smallest_p(seeds_a: int, seeds_b: int) -> float:
+    """The smallest two-sided p-value :func:`permutation_p` can give with ``seeds_a`` and
+    ``seeds_b`` seeds: 2 / C(seeds_a + seeds_b, seeds_a), the observed split and its mirror
+    the most extreme of all (1/3 with 2 and 2 seeds, 0.1 with 3 and 3; at or above
+    :data:`ALPHA` the test can tell no difference from zero)."""
+    return min(1.0, 2.0 / math.comb(seeds_a + seeds_b, seeds_a))
+
+
 def agree_about_zero(bootstrap: Estimate, welch: Estimate | None, p: float | None) -> bool | None:
     """Whether the bootstrap interval, Welch's interval and the permutation test all say the
     same about zero (each: the difference is or is not told apart from zero); None when the

@@ -194,6 +194,8 @@ def test_a_pair_is_read_against_the_rows_so_labels_may_hold_colons():
     assert parse_pair("td3-train:ddpg-train", labels) == ("td3-train", "ddpg-train")
     with pytest.raises(ValueError, match=r"--compare: no evaluated row 'sac-train'"):
         parse_pair("sac-train:td3-train", labels)
+    with pytest.raises(ValueError, match=r"compares row 'td3-train' with itself; give two rows"):
+        parse_pair("td3-train:td3-train", labels)  # a walk got a difference of 0.0 [-10, 9]
 
 
 def test_a_pair_that_shares_no_condition_is_named():

@@ -72,6 +72,19 @@ def test_noise_curves_need_three_levels_of_one_algorithm_and_setup(tmp_path, mon
     assert "dl-ddpg-0.2" not in drawn and "dl-ddpg" in drawn
 
 
+def test_a_small_rooms_profile_is_drawn_at_its_largest_clean_count(tmp_path):
+    """Seen in a walk: the docs promise performance_profile_200.png, and a small room's report
+    (0, 6 and 12 obstacles) drew no profile and said nothing."""
+    rows = [_row("td3", "td3", 0.0), _row("ddpg", "ddpg", 0.0)]
+    for row in rows:
+        codes = row.conditions.pop(CLEAN_200)
+        for n in (0, 6, 12):
+            row.conditions[(n, "none", 0.0, 0.0)] = codes
+    files = write_comparison_figures(rows, tmp_path)
+    assert [f.name for f in files] == ["performance_profile_12.png"]
+    assert files[0].stat().st_size > 10_000
+
+
 def test_ray_only_noise_makes_its_own_curve_from_the_same_noiseless_row():
     rows = [_row("td3", "td3", 0.0)]
     for noise in (0.02, 0.05, 0.1):

@@ -41,6 +41,16 @@ def test_the_permutation_p_value_is_exact_for_few_seeds():
     assert permutation_p(np.array([1.0]), np.array([4.0, 5]), "k") is None
 
 
+def test_the_smallest_permutation_p_is_that_of_the_most_extreme_split():
+    from navbench.reporting.seed_tests import smallest_p
+
+    for n_a, n_b in ((2, 2), (3, 3), (2, 5), (5, 5)):
+        apart = permutation_p(np.arange(n_a) + 0.0, np.arange(n_b) + 100.0, "k")
+        assert smallest_p(n_a, n_b) == pytest.approx(apart)  # attained by seeds far apart
+    assert smallest_p(2, 2) == pytest.approx(1 / 3) and smallest_p(3, 3) == pytest.approx(0.1)
+    assert smallest_p(4, 4) < 0.05  # from four seeds a side it can tell a difference
+
+
 def test_many_seeds_draw_relabellings_from_a_generator_seeded_by_the_key():
     rng = np.random.default_rng(0)
     a, b = rng.normal(0.5, 0.1, 12), rng.normal(0.7, 0.1, 12)  # 2.7 million relabellings
