@@ -50,6 +50,7 @@ class TrainDisplay:
         self.progress: Progress | None = None
         self.tasks: dict[int, Any] = {}
         self.total = 0
+        self.run_name = ""  # the training run's name in MLflow (known when it starts)
         self.seeds: list[int] = []
         self.next_line: dict[int, int] = {}
         self.started_at = time.monotonic()
@@ -85,8 +86,11 @@ class TrainDisplay:
 
     # observer
     def started(self, spec: Any, parent_id: str, episodes_done: list[int]) -> None:
+        from navbench.training.run import training_run_name
+
         self.total = spec.train.episodes
         self.seeds = list(spec.train.seeds)
+        self.run_name = training_run_name(spec)
         resumed = any(episodes_done)
         if not self.quiet:
             verb = "resuming" if resumed else "training"
@@ -94,7 +98,7 @@ class TrainDisplay:
             what = spec.algo.name if variant == spec.algo.name else f"{variant} ({spec.algo.name})"
             self.console.print(
                 f"{verb} {what} on {spec.env.name}: {len(self.seeds)} seed(s) x "
-                f"{self.total} episodes; MLflow run [bold]{parent_id}[/] "
+                f"{self.total} episodes; MLflow run [bold]{parent_id}[/] named {self.run_name} "
                 f"(experiment {spec.tracking.experiment})",
                 highlight=False,
                 soft_wrap=True,
@@ -172,8 +176,8 @@ class TrainDisplay:
             self.console.print(f"policy: {path}", highlight=False, soft_wrap=True)
         if outcome.finished:
             self.console.print(
-                f"next: navbench evaluate {run}{flags}   (the run's eval: "
-                "section: episodes, obstacle counts, faults, noise; flags override)",
+                f"next: navbench evaluate {run}{flags}   (or latest:{self.run_name}; the run's"
+                " eval: section: episodes, obstacle counts, faults, noise; flags override)",
                 highlight=False,
                 soft_wrap=True,
             )

@@ -167,7 +167,7 @@ def train(
     params = spec.flat()
     parent = tracker.start_run(
         experiment,
-        (spec.tracking.run_name or "{variant}-train").replace("{variant}", variant),
+        training_run_name(spec),
         {**base_tags, **(extra_tags or {})},
         params,
         parent=parent_run_id,
@@ -187,6 +187,12 @@ def train(
     trainer = new_trainer(spec)
     loop = TrackedLoop(spec, tracker, parent, children, trainer, observer or _Silent())
     return loop.run(should_stop)
+
+
+def training_run_name(spec: RunSpec) -> str:
+    """The name of ``spec``'s training run in MLflow (what ``latest:NAME`` takes): its
+    ``tracking.run_name`` (``{variant}`` replaced) or ``<variant>-train``."""
+    return (spec.tracking.run_name or "{variant}-train").replace("{variant}", spec.algo.variant())
 
 
 def training_tags(spec: RunSpec) -> dict[str, str]:

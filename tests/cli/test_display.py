@@ -15,7 +15,7 @@ def _spec(episodes):
         algo=algo,
         train=train,
         env=SimpleNamespace(name="w"),
-        tracking=SimpleNamespace(experiment="e"),
+        tracking=SimpleNamespace(experiment="e", run_name=None),
     )
 
 
@@ -38,3 +38,19 @@ def test_a_plain_progress_line_has_elapsed_time_time_left_and_a_smoothed_speed(m
 
 def test_durations_read_as_people_write_them():
     assert [shown.duration(s) for s in (4.4, 185, 3720)] == ["4 s", "3 min 05 s", "1 h 02 min"]
+
+
+def test_the_run_is_named_as_mlflow_and_latest_know_it(tmp_path):
+    """Seen in a walk: ``train best.yaml`` printed ``training dl-ddpg-noise0.00035``; MLflow
+    called the run ``best-of-walk-dl-ddpg``, which ``latest:NAME`` needed."""
+    out = io.StringIO()
+    display = shown.TrainDisplay(Console(file=out, width=300), quiet=False)
+    spec = _spec(10)
+    spec.tracking.run_name = "best-of-{variant}"
+    display.started(spec, "abc123", [0])
+    checkpoint = tmp_path / "runs" / "checkpoints" / "abc123" / "trainer.pt"
+    display.summary(SimpleNamespace(parent_run_id="abc123", finished=True, checkpoint=checkpoint,
+                                    tracking_uri="", artifact_uri="", policies={}))  # fmt: skip
+    text = out.getvalue()
+    assert "MLflow run abc123 named best-of-td3 (experiment e)" in text
+    assert "   (or latest:best-of-td3; the run's eval:" in text  # after its --runs
