@@ -129,15 +129,15 @@ def training_curves_figure(
     return fig
 
 
-#: Line styles taken in turn once the ten colours are used up.
+#: Line styles, taken in turn curve by curve.
 LINE_STYLES = ("-", "--", ":", "-.")
 
 
 def curve_style(k: int) -> tuple[str, str]:
-    """Colour and line style of curve ``k``: the ten colours of ``tab10``, then each again
-    with the next line style, so 40 curves look different (a report of many rows had two runs
-    in one blue)."""
-    return f"C{k % 10}", LINE_STYLES[(k // 10) % len(LINE_STYLES)]
+    """Colour and line style of curve ``k``: the ten colours of ``tab10`` and the line styles
+    in turn, shifted by one for each ten curves, so neighbours differ in both (in grey print
+    too) and 40 curves look different (a report of many rows had two runs in one blue)."""
+    return f"C{k % 10}", LINE_STYLES[(k + k // 10) % len(LINE_STYLES)]
 
 
 def save_figure(fig: Any, path: str | Path) -> Path:

@@ -154,3 +154,14 @@ def test_the_comparison_figures_legends_cover_no_curve():
         legend = legends[0].get_window_extent(renderer)
         for ax in fig.axes:
             assert not _overlap(legend, ax.get_window_extent(renderer))
+
+
+def test_each_training_curve_has_its_own_colour_and_line_style():
+    """The docs say so; a walk's two curves were both solid (styles changed only after ten)."""
+    from itertools import pairwise
+
+    from navbench.reporting.plots import curve_style
+
+    styles = [curve_style(k) for k in range(40)]
+    assert len(set(styles)) == 40  # 40 curves told apart
+    assert all(a[0] != b[0] and a[1] != b[1] for a, b in pairwise(styles))  # neighbours
