@@ -1,18 +1,13 @@
-"""Ctrl-C during training: a checkpoint is saved and the exit status says it did not finish."""
+"""Ctrl-C during training: a checkpoint is saved and the exit status says it did not finish;
+during an evaluation: nothing logged, and said."""
 
-import os
 import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import pytest
 import yaml
 
+from tests.stopping import stop_once_started
 from tests.tiny_specs import tiny_spec
-
-NAVBENCH = Path(sys.executable).with_name("navbench")
 
 
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
@@ -21,26 +16,9 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path, stop):
     # a SIGTERM (a scheduler, `kill`) was answered with "Ctrl-C again to abort"
     spec = tmp_path / "long.yaml"
     spec.write_text(yaml.safe_dump(tiny_spec(100_000, 0, 3, "interrupt")))
-    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
-    env["PYTHONUNBUFFERED"] = "1"
-    process = subprocess.Popen(
-        [str(NAVBENCH), "train", str(spec), "--out", str(tmp_path / "runs")],
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    seen = []
-    for line in process.stdout:  # wait until training has started
-        seen.append(line)
-        if line.startswith("training td3"):
-            break
-    time.sleep(1.0)
-    process.send_signal(stop)
-    rest, _ = process.communicate(timeout=120)
-    output = "".join(seen) + rest
-    assert process.returncode == 130, output
+    args = ["train", str(spec), "--out", str(tmp_path / "runs")]
+    code, output = stop_once_started(args, tmp_path, "training td3", stop)
+    assert code == 130, output
     assert list((tmp_path / "runs").glob("checkpoints/*/trainer.pt")), output
     assert "--resume" in output
     said = "terminated: stopping after this step" if stop == signal.SIGTERM else "Ctrl-C again"
@@ -52,27 +30,9 @@ def test_ctrl_c_during_an_evaluation_says_nothing_was_logged_and_leaves_no_run(t
     own run (made for its results) stayed RUNNING and empty in the store."""
     from navbench.tracking import Tracker
 
-    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
-    env["PYTHONUNBUFFERED"] = "1"
-    command = [str(NAVBENCH), "evaluate", "--algo", "reactive", "--episodes", "100000"]
-    process = subprocess.Popen(
-        [*command, "--obstacles", "0", "--runs", str(tmp_path / "runs")],
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    seen = []
-    for line in process.stdout:  # wait until the episodes are being played
-        seen.append(line)
-        if line.startswith("reactive: 0 obst."):
-            break
-    time.sleep(1.0)
-    process.send_signal(signal.SIGINT)
-    rest, _ = process.communicate(timeout=120)
-    output = "".join(seen) + rest
-    assert process.returncode == 130, output
+    args = ["evaluate", "--algo", "reactive", "--episodes", "100000", "--obstacles", "0"]
+    code, output = stop_once_started([*args, "--runs", "runs"], tmp_path, "reactive: 0 obst.")
+    assert code == 130, output
     assert "evaluate stopped (Ctrl-C): nothing logged to MLflow or written" in output
     tracker = Tracker.connect(None, tmp_path / "runs", create=False)
     runs = [r for e in tracker.experiments() for r in tracker.search_runs([e.experiment_id])]

@@ -464,29 +464,14 @@ def test_a_missing_base_and_a_bad_set_key_are_named_as_the_sweep_files(tmp_path)
 def test_a_search_stopped_with_ctrl_c_says_so_in_its_own_words_and_exits_130(tmp_path):
     """Seen in a walk: Ctrl-C of a search printed optuna's warning and traceback, called the
     stop an error (exit 1), and the trials table said FAIL and the episode budget."""
-    import signal
-    import subprocess
-    import sys
-    import time
-    from pathlib import Path
+    from tests.stopping import stop_once_started
 
     long = {**BASE, "train": {**BASE["train"], "episodes": 100_000, "checkpoint_every": 10**6}}
     (tmp_path / "base.yaml").write_text(yaml.safe_dump(long))
     (tmp_path / "sweep.yaml").write_text(yaml.safe_dump(SWEEP))
-    navbench = str(Path(sys.executable).parent / "navbench")
-    command = [navbench, "sweep", "sweep.yaml", "--trials", "2", "--runs", "runs"]
-    sweep = subprocess.Popen(
-        command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-    )
-    lines = []
-    while not any("started:" in line for line in lines):
-        lines.append(sweep.stdout.readline())
-        assert sweep.poll() is None, "".join(lines)
-    time.sleep(3)
-    sweep.send_signal(signal.SIGINT)
-    rest, _ = sweep.communicate(timeout=120)
-    output = "".join(lines) + rest
-    assert sweep.returncode == 130, output
+    args = ["sweep", "sweep.yaml", "--trials", "2", "--runs", "runs"]
+    code, output = stop_once_started(args, tmp_path, "started:", wait_s=3.0)
+    assert code == 130, output
     assert "trial 0: stopped (a search samples afresh" in output
     assert "study tiny: stopped with 2 trials to go; the same command goes on" in output
     assert "Traceback" not in output and "failed with" not in output and "error" not in output
