@@ -26,10 +26,19 @@ from numpy.typing import NDArray
 
 from navbench.agents.interface import ActorArchitecture
 
+#: Rows a batch of observations is padded to (with zeros) when it has fewer. BLAS's products
+#: of a few rows take other summation orders than those of many (here, on an AMD EPYC with
+#: MKL, 1-3, 5-7 and 9-11 rows), so an observation's action, and at a near-tie a scenario's
+#: outcome, changed with the batch it was computed in: ``evaluate --episodes 3`` against
+#: ``--episodes 10``, ``render`` against ``evaluate``.
+MIN_ROWS = 64
+
 
 class Policy:
     """A deterministic policy: observations ``(N, obs_dim)`` -> actions ``(N, act_dim)`` in
-    [-1, 1] (float32 numpy), the trained actor without exploration noise.
+    [-1, 1] (float32 numpy), the trained actor without exploration noise. A batch of fewer
+    than :data:`MIN_ROWS` rows is computed as one of that many, so each row's action is the
+    one a large batch gives it (``tests/agents/test_policy.py`` checks that on this CPU).
 
     Attributes:
         architecture: how the weights are run; ``algo``: the algorithm that trained it;
@@ -64,6 +73,9 @@ class Policy:
         x = torch.as_tensor(np.asarray(obs, dtype=np.float32))
         if x.ndim != 2 or x.shape[1] != self.obs_dim:
             raise ValueError(f"obs: expected shape (N, {self.obs_dim}), got {tuple(x.shape)}")
+        rows = x.shape[0]
+        if rows < MIN_ROWS:
+            x = torch.cat([x, x.new_zeros(MIN_ROWS - rows, self.obs_dim)])
         arch = self.architecture
         hidden = torch.relu if arch.activation == "relu" else torch.tanh
         layers = len(self.weights) // 2
@@ -74,7 +86,7 @@ class Policy:
         if arch.head == "gaussian":
             x = x[:, : self.act_dim]
         x = torch.tanh(x) if arch.squash == "tanh" else x.clamp(-1.0, 1.0)
-        return x.numpy()
+        return x[:rows].numpy()
 
     def save(self, path: str | Path) -> Path:
         """Write the policy file (format 2) atomically; returns the path."""
