@@ -159,9 +159,14 @@ def test_the_scripts_observation_is_navbench_deploys():
         ("angle_increment", 2, math.inf),
         ("range_max", 3, math.inf),
         ("angle_min, angle_increment", 2, math.pi / 360),  # covers half a circle
+        ("angle_increment", 2, 1.0),  # a degree written as 1: 360 beams span 360 rad
         ("ranges", 0, np.ones((2, 180))),
     ):
         args = (*scan[:at], bad, *scan[at + 1 :])
         for adapter, layout_of in ((scan_observation, layout), (observation, described)):
             with pytest.raises(ValueError, match=f"^{field}: "):
                 adapter(layout_of, *args)
+    two_beams = (np.ones(2), -math.pi, math.pi, 12.0, (1.0, 0.0), 0.0)  # wider than the rays
+    for adapter, layout_of in ((scan_observation, layout), (observation, described)):
+        with pytest.raises(ValueError, match=r"^angle_increment: "):
+            adapter(layout_of, *two_beams)

@@ -79,6 +79,12 @@ def observation(
     ranges = np.asarray(ranges, dtype=np.float64)
     if ranges.ndim != 1 or ranges.size == 0:
         raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
+    if len(ranges) * angle_increment > 2 * math.pi * (1 + 1e-3):
+        raise ValueError("angle_increment: the beams span more than a turn (angles are in rad)")
+    if angle_increment > np.min(np.diff(sorted(layout["ray_angles_rad"]))) * (1 + 1e-6):
+        raise ValueError("angle_increment: beams wider apart than the policy's rays")
+    if range_min > range_max:
+        raise ValueError(f"range_min: {range_min} m is above range_max ({range_max} m)")
     sensor = layout["sensor_range_m"]
     if range_max < sensor * (1 - 1e-6):  # LaserScan's fields are float32
         raise ValueError(f"range_max: {range_max} m is below the policy's {sensor} m")

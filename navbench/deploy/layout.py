@@ -13,7 +13,9 @@ heading change of ``a[1] * max_turn`` (rad), over one step of ``dt`` seconds.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import json
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 
@@ -29,6 +31,20 @@ class ObservationLayout:
     max_accel_mps2: float
     max_turn_rad: float  # per step
     dt_s: float
+
+    @classmethod
+    def from_metadata(cls, layout: Mapping[str, Any] | str) -> ObservationLayout:
+        """The layout an export carries (its ``navbench.layout`` metadata: the mapping
+        :meth:`describe` made, or its JSON text), so a robot needs the file alone; a field
+        missing is a ``ValueError`` naming it."""
+        data = json.loads(layout) if isinstance(layout, str) else dict(layout)
+        names = [f.name for f in fields(cls)]
+        missing = [name for name in names if name not in data]
+        if missing:
+            raise ValueError(f"layout: no {missing[0]} (give an export's navbench.layout)")
+        values = {name: data[name] for name in names}
+        values["ray_angles_rad"] = tuple(float(a) for a in values["ray_angles_rad"])
+        return cls(**values)
 
     @property
     def n_rays(self) -> int:

@@ -12,7 +12,7 @@ read as 0 m, an obstacle at the robot: a driver should stop rather than drive bl
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,7 @@ FLOAT32_TOLERANCE = 1e-6
 
 
 def scan_observation(
-    layout: ObservationLayout,
+    layout: ObservationLayout | Mapping[str, Any],
     ranges: Sequence[float] | NDArray[Any],
     angle_min: float,
     angle_increment: float,
@@ -38,28 +38,21 @@ def scan_observation(
     """The observation ``(layout.obs_dim,)`` of a scan (``ranges`` in m from ``angle_min``,
     ``angle_increment`` rad apart, counter-clockwise from the heading), the goal at
     ``goal_xy`` (m; x ahead, y to the left) and the robot's ``speed`` (m/s; the observation
-    clips it to [0, max_speed], as the goal range to at most 1). ``ValueError``
-    naming the field when the scan does not cover the world's rays or reaches less far than
-    its sensor (``range_max`` below ``layout.sensor_range_m``: a free beam would read as
-    farther than the scanner can see)."""
-    fields = {"angle_min": angle_min, "angle_increment": angle_increment, "range_min": range_min}
-    fields |= {"range_max": range_max, "speed": speed, "goal_xy": goal_xy}
-    for name, value in fields.items():
-        if not np.isfinite(np.asarray(value, dtype=np.float64)).all():
-            raise ValueError(f"{name}: must be finite, got {value!r}")
-    ranges = np.asarray(ranges, dtype=np.float64)
-    if ranges.ndim != 1 or ranges.size == 0:
-        raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
-    if not angle_increment > 0:
-        raise ValueError(
-            f"angle_increment: must be > 0 (rad), got {angle_increment}; for a clockwise "
-            "scan reverse ranges and give its last angle as angle_min"
-        )
-    if range_max < layout.sensor_range_m * (1 - FLOAT32_TOLERANCE):
-        raise ValueError(
-            f"range_max: {range_max:g} m is below the policy's sensor range "
-            f"{layout.sensor_range_m:g} m; train with env.sensor_range={range_max:g}"
-        )
+    clips it to [0, max_speed], as the goal range to at most 1). ``layout``: the policy's
+    :class:`ObservationLayout`, or the ``navbench.layout`` mapping its export carries.
+    ``ValueError`` naming the field when the scan does not cover the world's rays, reaches
+    less far than its sensor (``range_max`` below ``layout.sensor_range_m``: a free beam would
+    read as farther than the scanner can see), spans more than a turn (angles in degrees?),
+    has beams farther apart than the policy's rays, or ``range_min`` above ``range_max``."""
+    if not isinstance(layout, ObservationLayout):
+        layout = ObservationLayout.from_metadata(layout)
+    ranges = _checked_scan(layout, ranges, angle_min, angle_increment, range_max, range_min)
+    if np.shape(goal_xy) != (2,):
+        raise ValueError(f"goal_xy: expected two numbers (m: x ahead, y left), got {goal_xy!r}")
+    if not np.isfinite(np.asarray(goal_xy, np.float64)).all():
+        raise ValueError(f"goal_xy: must be finite, got {goal_xy!r}")
+    if not math.isfinite(speed):
+        raise ValueError(f"speed: must be finite, got {speed!r}")
     beams = _nearest_beams(layout, ranges.size, angle_min, angle_increment)
     read = ranges[beams]
     read = np.where(np.isposinf(read), layout.sensor_range_m, read)
@@ -71,6 +64,51 @@ def scan_observation(
     tail = [min(dist / layout.goal_scale_m, 1.0), sin_b, cos_b, speed / layout.max_speed_mps]
     obs = np.concatenate([readings, np.clip(tail, [0.0, -1.0, -1.0, 0.0], 1.0)])
     return obs.astype(np.float32)
+
+
+def _checked_scan(
+    layout: ObservationLayout,
+    ranges: Sequence[float] | NDArray[Any],
+    angle_min: float,
+    angle_increment: float,
+    range_max: float,
+    range_min: float,
+) -> NDArray[np.float64]:
+    """The scan's readings as float64, once its fields make a scan the policy can read
+    (see :func:`scan_observation`); ``ValueError`` naming the first field that does not."""
+    fields = {"angle_min": angle_min, "angle_increment": angle_increment, "range_min": range_min}
+    for name, value in (fields | {"range_max": range_max}).items():
+        if not math.isfinite(value):
+            raise ValueError(f"{name}: must be finite, got {value!r}")
+    read = np.asarray(ranges, dtype=np.float64)
+    if read.ndim != 1 or read.size == 0:
+        raise ValueError(f"ranges: expected one scan of readings, got shape {read.shape}")
+    if not angle_increment > 0:
+        raise ValueError(
+            f"angle_increment: must be > 0 (rad), got {angle_increment}; for a clockwise "
+            "scan reverse ranges and give its last angle as angle_min"
+        )
+    span = read.size * angle_increment
+    if span > 2.0 * math.pi * (1 + 1e-3):
+        raise ValueError(
+            f"angle_increment: {read.size} beams {angle_increment:g} rad apart span {span:.1f}"
+            " rad, more than a turn (2 pi); angles are in radians (ROS's LaserScan's are)"
+        )
+    spacing = float(np.min(np.diff(sorted(layout.ray_angles_rad)), initial=math.inf))
+    if angle_increment > spacing * (1 + 1e-6):
+        raise ValueError(
+            f"angle_increment: beams {angle_increment:.4f} rad apart, wider than the policy's"
+            f" rays ({spacing:.4f} rad apart): rays would read beams far from their angles;"
+            " use a denser scan"
+        )
+    if range_min > range_max:
+        raise ValueError(f"range_min: {range_min:g} m is above range_max ({range_max:g} m)")
+    if range_max < layout.sensor_range_m * (1 - FLOAT32_TOLERANCE):
+        raise ValueError(
+            f"range_max: {range_max:g} m is below the policy's sensor range "
+            f"{layout.sensor_range_m:g} m; train with env.sensor_range={range_max:g}"
+        )
+    return read
 
 
 def _nearest_beams(

@@ -2,6 +2,7 @@
 the robot's frame and its speed, gives the world's own observation; bad scans get one line."""
 
 import math
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -98,6 +99,43 @@ def test_a_scan_that_misses_the_rays_or_sees_less_far_is_refused_in_one_line():
         scan_observation(layout, front, -math.pi / 4, math.pi / 180, 12.0, (1.0, 0.0), 0.0)
     with pytest.raises(ValueError, match=r"^range_max: 3.5 m is below the policy's sensor range"):
         scan_observation(layout, np.ones(360), -math.pi, math.pi / 180, 3.5, (1.0, 0.0), 0.0)
+
+
+def test_a_scan_whose_geometry_cannot_be_the_robots_is_refused_in_one_line():
+    """Seen in a walk: angles in degrees (360 beams 1 rad apart), 720 beams of 1 degree, two
+    beams over a turn, range_min above range_max and a 3-value goal all gave an observation."""
+    layout = _layout()
+    deg = math.pi / 180
+    for args, said in (
+        ((np.full(360, 5.0), -180.0, 1.0, 12.0, (3, 0)), "angle_increment: 360 beams 1 rad apart"),
+        ((np.full(720, 5.0), -math.pi, deg, 12.0, (3, 0)), "span 12.6 rad, more than a turn"),
+        ((np.full(2, 5.0), -math.pi, math.pi, 12.0, (3, 0)), "wider than the policy's rays"),
+        ((np.full(8, 5.0), -math.pi, math.pi / 4, 12.0, (3, 0)), "use a denser scan"),
+        ((np.full(360, 5.0), -math.pi, deg, 12.0, (3, 0, 1)), "goal_xy: expected two numbers"),
+    ):
+        with pytest.raises(ValueError, match=re.escape(said)):
+            scan_observation(layout, *args, 0.0)
+    with pytest.raises(ValueError, match=r"^range_min: 20 m is above range_max \(12 m\)"):
+        scan_observation(layout, np.ones(360), -math.pi, deg, 12.0, (3, 0), 0.0, range_min=20)
+
+
+def test_the_layout_an_export_carries_is_taken_as_it_is():
+    """Seen in a walk: the ``navbench.layout`` metadata of an ONNX file (a dict, or its JSON)
+    could not be given to scan_observation: only drive.py's own copy read it."""
+    import json
+
+    from navbench.deploy.layout import ObservationLayout
+
+    layout = _layout()
+    carried = json.loads(json.dumps(layout.describe()))  # as the file holds it
+    assert ObservationLayout.from_metadata(carried) == layout
+    assert ObservationLayout.from_metadata(json.dumps(carried)) == layout
+    scan = 1.0 + np.abs(np.sin(np.deg2rad(np.arange(360))))
+    args = (scan, -math.pi, math.pi / 180, 12.0, (3.0, 1.0), 0.5)
+    np.testing.assert_array_equal(scan_observation(carried, *args), scan_observation(layout, *args))
+    less = {k: v for k, v in carried.items() if k != "sensor_range_m"}
+    with pytest.raises(ValueError, match=r"^layout: no sensor_range_m"):
+        ObservationLayout.from_metadata(less)
 
 
 def test_a_full_circle_scan_may_start_anywhere():
