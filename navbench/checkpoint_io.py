@@ -52,7 +52,15 @@ def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    """Read a file written by :func:`save_checkpoint` (``weights_only=True``)."""
+    """Read a file written by :func:`save_checkpoint` (``weights_only=True``); ``ValueError``
+    in one line for another file (an export of a policy, which navbench does not run, named
+    as such)."""
+    export = export_kind(Path(path))
+    if export is not None:
+        raise ValueError(
+            f"{path}: {export}, an export that navbench does not run; give the navbench"
+            " policy file (.pt) it was exported from"
+        )
     try:
         state = torch.load(Path(path), map_location="cpu", weights_only=True)
     except FileNotFoundError:
@@ -66,3 +74,19 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     if not isinstance(state, dict):
         raise ValueError(f"{path}: not a navbench policy or checkpoint (no navbench format)")
     return _unpack(state)
+
+
+def export_kind(path: Path) -> str | None:
+    """What export ``path`` is (``a TorchScript module``: a zip archive with TorchScript's
+    code; ``an ONNX model``: a ``.onnx`` file), or None for any other file."""
+    import zipfile
+
+    if path.suffix.lower() == ".onnx" and path.is_file():
+        return "an ONNX model"
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+    except (OSError, zipfile.BadZipFile):
+        return None
+    scripted = any(n.split("/", 1)[-1].startswith(("code/", "constants.pkl")) for n in names)
+    return "a TorchScript module" if scripted else None

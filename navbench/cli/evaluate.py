@@ -39,7 +39,11 @@ Experiment = Annotated[
 
 Episodes = Annotated[
     int | None,
-    typer.Option(min=1, help="Episodes per scenario (default: the run's eval: section, or 1000)."),
+    typer.Option(
+        min=1,
+        help="Held-out episodes per condition and seed (default: the run's eval: section, or "
+        "1000).",
+    ),
 ]
 
 Obstacles = Annotated[
@@ -211,4 +215,5 @@ def _log_videos(resolved, conds, count: int, episodes: int) -> None:
 
     with bad_input(), console.status(f"filming {count} episode(s) per condition and seed"):
         logged = log_videos(resolved, conds, count, episodes)
-    console.print(f"logged {len(logged)} videos under videos/", highlight=False)
+    videos = "video" if len(logged) == 1 else "videos"
+    console.print(f"logged {len(logged)} {videos} under videos/", highlight=False)

@@ -103,9 +103,9 @@ def export_format(given: str | None, out: Path | None) -> str:
     if (given == "onnx" and named in TORCHSCRIPT_SUFFIXES) or (
         given == "torchscript" and named == ".onnx"
     ):
-        named_as = "TorchScript" if given == "onnx" else "ONNX"
+        named_as = "a TorchScript" if given == "onnx" else "an ONNX"
         raise ExportError(
-            f"--out: {out.name} names a {named_as} file; with --format {given} name it "
+            f"--out: {out.name} names {named_as} file; with --format {given} name it "
             f"{out.stem}{'.onnx' if given == 'onnx' else '.pt'}, or leave --format out"
         )
     return given
@@ -117,10 +117,18 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
     (``env_params``), the algorithm, the actor's architecture, the seed, the source (a run id
     or a file) and navbench's version."""
     import navbench
+    from navbench.envs.mapworld.occupancy import MapError
 
     try:
         env, params = policy_world(policy)
         layout = observation_layout(env, params)
+    except MapError as error:  # its map moved: export has no option to give another
+        where = str(error).split("; give a map YAML")[0]
+        raise ExportError(
+            f"POLICY: its world's map cannot be read ({where}); export builds that world to"
+            " check the file on its observations: run it where the policy's map path leads"
+            " (its training's folder), or put the map back there"
+        ) from None
     except (ValueError, KeyError, TypeError) as error:  # a world its metadata names wrongly
         reason = error.args[0] if isinstance(error, KeyError) and error.args else error
         raise ExportError(

@@ -54,6 +54,8 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
     result = runner.invoke(app, ["export", str(DDPG), "--format", "onnx", "--out", str(pt)])
     _one_line(result, "--out: x.pt names a TorchScript file; with --format onnx name it x.onnx")
     assert not pt.exists()
+    result = runner.invoke(app, ["export", str(DDPG), "--format", "torchscript", "--out", str(out)])
+    _one_line(result, "--out: x.onnx names an ONNX file; with --format torchscript name it x.pt")
     (tmp_path / "afile").write_text("")  # a file where the folder should be: was a traceback
     result = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / "afile" / "x.onnx")])
     _one_line(result, f"--out: cannot write in {tmp_path / 'afile'} (Not a directory)")
@@ -68,10 +70,6 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path):
         ({"env": "CartPole-v1"}, "env: CartPole-v1 is not one of navbench's worlds"),
         ({"env": "Foo-v0"}, "unknown environment 'Foo-v0'"),
         ({"env_params": {"n_rays": 1}}, "n_rays: must be an integer >= 2, got 1"),
-        (
-            {"env": "navbench/IndoorNavMap-v0", "env_params": {"map": "nowhere.yaml"}},
-            "nowhere.yaml: no such map file",
-        ),
     ],
 )
 def test_a_policy_whose_metadata_names_a_world_that_cannot_be_built_is_one_line(
@@ -84,6 +82,19 @@ def test_a_policy_whose_metadata_names_a_world_that_cannot_be_built_is_one_line(
     result = runner.invoke(app, ["export", str(tmp_path / "edited.pt"), "--out", str(out)])
     _one_line(result, "POLICY: the world its metadata names cannot be built: " + message)
     assert not out.exists()
+
+
+def test_a_policy_whose_map_moved_is_told_what_export_needs(tmp_path):
+    """Seen in a walk: the line said to give a map YAML's path, which export has no option for."""
+    state = torch.load(DDPG, weights_only=True)
+    where = {"env": "navbench/IndoorNavMap-v0", "env_params": {"map": "nowhere.yaml"}}
+    state["metadata"] = {**state["metadata"], **where}
+    torch.save(state, tmp_path / "moved.pt")
+    out = tmp_path / "x.onnx"
+    result = runner.invoke(app, ["export", str(tmp_path / "moved.pt"), "--out", str(out)])
+    _one_line(result, "POLICY: its world's map cannot be read (nowhere.yaml: no such map file)")
+    assert "run it where the policy's map path leads" in result.output
+    assert "give a map YAML" not in result.output and not out.exists()
 
 
 def test_a_missing_policy_is_named_as_given(tmp_path):
@@ -147,3 +158,17 @@ def test_the_format_follows_the_out_name_when_left_out(tmp_path):
     assert result.exit_code == 0 and result.output.startswith("torchscript: "), result.output
     module = torch.jit.load(tmp_path / "ddpg.pt", _extra_files={"navbench/algo": ""})
     assert module(torch.zeros(3, 16)).shape == (3, 2)
+
+
+def test_an_export_given_where_a_policy_goes_is_named_as_an_export(tmp_path):
+    """Seen in a walk: exporting or evaluating a TorchScript or ONNX export printed torch's
+    warning about TorchScript archives and 'not a navbench policy or checkpoint (unreadable)'."""
+    for name in ("x.pt", "x.onnx"):
+        made = runner.invoke(app, ["export", str(DDPG), "--out", str(tmp_path / name)])
+        assert made.exit_code == 0, made.output
+    kinds = {"x.pt": "a TorchScript module", "x.onnx": "an ONNX model"}
+    for name, kind in kinds.items():
+        for command in (["export", str(tmp_path / name)], ["evaluate", str(tmp_path / name)]):
+            result = runner.invoke(app, [*command, "--out", str(tmp_path / "again")])
+            _one_line(result, f"{tmp_path / name}: {kind}, an export that navbench does not run")
+            assert "policy file (.pt) it was exported from" in result.output

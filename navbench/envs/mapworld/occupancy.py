@@ -180,7 +180,7 @@ def _read_image(path: Path, image: Path) -> _Pixels:
             f"{path}: image: {image} is too large to read ({size}; Pillow reads at most "
             f"{2 * Image.MAX_IMAGE_PIXELS} pixels); crop it or lower its resolution"
         ) from None
-    except (OSError, UnidentifiedImageError) as error:
+    except (OSError, UnidentifiedImageError, ValueError) as error:  # Pillow's header parse
         raise MapError(f"{path}: image: cannot read {image} ({error})") from None
     alpha = pixels[..., 3] if has_alpha else None
     return _Pixels(pixels[..., :3].sum(axis=-1), alpha, 255.0)

@@ -130,9 +130,11 @@ def map_room(
     fits = centre_to_blocked - res * math.sqrt(2) >= margin
     labels, count = ndimage.label(fits)
     if count == 0:
+        width, height = occupancy.size_m
         raise MapError(
             f"{occupancy.source}: no free space where a robot of radius {robot_radius:g} m with "
-            f"{spawn_clearance:g} m to spare fits; use a smaller env.robot_radius or "
+            f"{spawn_clearance:g} m to spare fits in its {width:.3g} x {height:.3g} m (cells of "
+            f"{res:g} m: is resolution in metres a cell?); use a smaller env.robot_radius or "
             f"env.spawn_clearance{_inverted(occupancy)}"
         )
     sizes = np.bincount(labels.ravel())[1:]

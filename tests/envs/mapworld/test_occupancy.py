@@ -98,6 +98,7 @@ def test_the_shipped_maps_load_with_free_space_and_unknown_outside():
     [
         ({"image": "nothere.png"}, "image: no file"),
         ({"image": "junk.png"}, "image: cannot read"),
+        ({"image": "garbled.pgm"}, "garbled.pgm (invalid literal"),  # once a raw int() error
         ({"resolution": 0}, "resolution: must be > 0"),
         ({"free_thresh": 0.7}, "need 0 <= free_thresh < occupied_thresh <= 1"),
         ({"origin": [0, 0]}, "origin: expected [x, y, yaw]"),
@@ -112,6 +113,7 @@ def test_the_shipped_maps_load_with_free_space_and_unknown_outside():
 )
 def test_a_bad_map_is_one_line_naming_the_file_and_the_fix(tmp_path, change, needle):
     (tmp_path / "junk.png").write_bytes(b"not an image")
+    (tmp_path / "garbled.pgm").write_bytes(b"P5 garbage\n")  # a PGM header Pillow cannot parse
     Image.fromarray(np.zeros((2, 2), dtype=np.uint8)).save(tmp_path / "ok.png")
     # a header past PIL's pixel limit (a decompression bomb to PIL; 200 M pixels)
     (tmp_path / "huge.pgm").write_bytes(b"P5\n20000 10000\n255\n" + bytes(64))

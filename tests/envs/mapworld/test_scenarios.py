@@ -58,6 +58,9 @@ def test_a_map_where_no_robot_fits_or_nothing_is_far_enough_apart_is_named(tmp_p
     free[4:6, 4:6] = True  # 0.2 m of free space
     with pytest.raises(MapError, match=r"m.yaml: no free space where a robot of radius 0.3 m"):
         map_room(_map(tmp_path, free), robot_radius=0.3, spawn_clearance=0.0)
+    # its size in metres, for a resolution off by a factor (a walk's 0.005 for 0.05)
+    with pytest.raises(MapError, match=r"fits in its 1 x 1 m \(cells of 0.1 m: is resolution in"):
+        map_room(_map(tmp_path, free), robot_radius=0.3, spawn_clearance=0.0)
     free[1:9, 1:9] = True  # 0.8 m across
     room = map_room(_map(tmp_path, free), robot_radius=0.1, spawn_clearance=0.0)
     with pytest.raises(MapError, match=r"no two points of its free space are 5 m apart") as e:
