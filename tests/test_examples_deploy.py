@@ -170,3 +170,44 @@ def test_the_scripts_observation_is_navbench_deploys():
     for adapter, layout_of in ((scan_observation, layout), (observation, described)):
         with pytest.raises(ValueError, match=r"^angle_increment: "):
             adapter(layout_of, *two_beams)
+
+
+def test_a_policy_of_another_room_drives_the_room_scenario_py_makes_from_it(clean, tmp_path):
+    """Seen in a walk: a 24 m room's policy was driven in the default 60 m room for 300 steps
+    without a word, and scenario.py could make no other room (nor said a bad count in one
+    line)."""
+    import torch
+
+    _folder, site = clean
+    state = torch.load(POLICY, weights_only=True)
+    room = {"arena_size": [24.0, 24.0], "max_steps": 60, "n_obstacles": [0, 12]}
+    room["min_start_goal_distance"] = 10.0  # as examples/quick.yaml
+    state["metadata"] = {**state["metadata"], "env_params": room}
+    torch.save(state, tmp_path / "small.pt")
+    policy = load_policy(tmp_path / "small.pt")
+    model = export_policy(policy, tmp_path / "small.onnx").path
+    scenario = ROOT / "examples" / "deploy" / "scenario.py"
+    seed = evaluation_seeds(3)[2]
+
+    def made(*args: str) -> subprocess.CompletedProcess[str]:
+        command = [sys.executable, str(scenario), "--seed", str(seed), *args]
+        return subprocess.run(command, capture_output=True, text=True, timeout=600)
+
+    default, own = tmp_path / "default.json", tmp_path / "own.json"
+    assert made("--out", str(default)).returncode == 0
+    assert made("--policy", str(tmp_path / "small.pt"), "--out", str(own)).returncode == 0
+    refused = _run_clean(site, str(DRIVE), str(model), str(default))
+    assert refused.returncode != 0
+    assert "arena_size_m is [60.0, 60.0], the policy was trained with arena_size [24.0, 24.0]" in (
+        refused.stderr
+    )
+    done = _run_clean(site, str(DRIVE), str(model), str(own))
+    assert done.returncode == 0, done.stderr
+    (episode,) = run_episodes(policy, [seed], {**room, "n_obstacles": 0}, "navbench/IndoorNav-v0")
+    driven = json.loads(done.stdout)
+    outcome = "success" if episode.success else "collision" if episode.collision else "timeout"
+    assert (driven["outcome"], driven["steps"]) == (outcome, episode.steps)
+    bad = made("--obstacles", "-3", "--out", str(tmp_path / "bad.json"))
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines() == [
+        "error: n_obstacles: must be an integer >= 0 or a (low, high) range, got -3"
+    ]

@@ -27,6 +27,13 @@ import onnxruntime
 
 #: The world this script simulates.
 ROOM = "navbench/IndoorNav-v0"
+#: The policy's world parameters (its export's ``navbench.env_params``) a scenario's room
+#: must have, by the scenario's field.
+ROOM_FIELDS = {
+    "arena_size": "arena_size_m", "obstacle_radius": "obstacle_radius_m",
+    "robot_radius": "robot_radius_m", "goal_tolerance": "goal_tolerance_m",
+    "max_steps": "max_steps",
+}  # fmt: skip
 #: What a scenario file (examples/deploy/scenario.py) holds.
 SCENARIO_KEYS = (
     "arena_size_m", "obstacles_m", "obstacle_radius_m", "robot_radius_m", "start_m",
@@ -55,6 +62,18 @@ class OnnxPolicy:
                 f"{path}: a policy of {world}; this script simulates {ROOM}'s lattice room only"
             )
         self.layout = json.loads(meta["navbench.layout"])
+        self.env_params = json.loads(meta.get("navbench.env_params") or "{}")
+
+    def check_room(self, scenario: dict, name: str) -> None:
+        """``SystemExit`` naming the first field where the scenario's room is not the one the
+        policy was trained in (its size, time limit, robot), with the fix."""
+        for key, field in ROOM_FIELDS.items():
+            trained, given = self.env_params.get(key), scenario[field]
+            if trained is not None and not np.allclose(trained, given):
+                raise SystemExit(
+                    f"{name}: {field} is {given}, the policy was trained with {key} {trained}; "
+                    "make the scenario with scenario.py --policy POLICY.pt"
+                )
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Actions ``(batch, 2)`` in [-1, 1]."""
@@ -242,7 +261,9 @@ def main(argv=None) -> int:
             f"{args.scenario}: not a scenario of examples/deploy/scenario.py (missing: "
             f"{', '.join(missing)})"
         )
-    result = drive(OnnxPolicy(args.model), scenario)
+    policy = OnnxPolicy(args.model)
+    policy.check_room(scenario, args.scenario)
+    result = drive(policy, scenario)
     print(
         json.dumps(
             {"seed": scenario.get("seed"), "outcome": result["outcome"], "steps": result["steps"]}
