@@ -4,12 +4,13 @@ people, the robot with its rays and heading, the goal, the path so far and a cap
 scenario, step, time, speed and, at the end, the outcome). :func:`write_video` encodes them
 with imageio: MP4 (H.264 through imageio-ffmpeg) or GIF.
 
-An episode of ``steps`` steps makes ``steps`` frames, frame ``k`` the world after step ``k +
-1``. The scenarios are navbench evaluate's (robot ``i`` of a batch seeded ``s`` plays
-scenario ``s``); played in the evaluation's own batch (``evaluate --videos``) a video is the
-very episode a table counts, and filmed in a batch of another size (``navbench render``) the
-same scenario, where a learned policy's products may round differently (its episode can end
-apart from the counted one after a long drive).
+An episode of ``steps`` steps makes ``steps + 1`` frames, frame ``k`` the world after step
+``k`` (frame 0: the start). The scenarios are navbench evaluate's (robot ``i`` of a batch
+seeded ``s`` plays scenario ``s``): a video is the very episode a table counts, in the
+evaluation's own batch (``evaluate --videos``) or alone (``navbench render``: a navbench
+policy acts alike in a batch of any size, :data:`~navbench.agents.policy.MIN_ROWS`; an
+outside agent's products may round otherwise in another batch, and its episode end apart
+after a long drive).
 """
 
 from __future__ import annotations
@@ -187,8 +188,8 @@ class FrameDrawer:
         return np.column_stack([shown[:, 0], FRAME_PX - shown[:, 1]])
 
     def frame(self, k: int) -> NDArray[np.uint8]:
-        """Frame ``k`` (0 to ``steps - 1``): the world after step ``k + 1``."""
-        film, step = self.film, k + 1
+        """Frame ``k`` (0 to ``steps``): the world after step ``k`` (0: the start)."""
+        film, step = self.film, k
         x, y = film.trace.path[step]
         psi = film.heading[step]
         angles = psi + np.asarray(self.config.ray_angles)
@@ -225,8 +226,8 @@ class FrameDrawer:
         return "  |  ".join(parts)
 
     def frames(self) -> Iterator[NDArray[np.uint8]]:
-        """Every frame of the episode, in order."""
-        for k in range(self.film.steps):
+        """Every frame of the episode, in order: the start, then one per step."""
+        for k in range(self.film.steps + 1):
             yield self.frame(k)
 
 

@@ -19,7 +19,7 @@ def test_render_films_chosen_scenarios_of_a_policy(tmp_path):
     assert result.exit_code == 0, result.output
     assert "scenario 1000000003: collision after 23 steps" in result.output
     assert "scenario 1000000000: success after 47 steps" in result.output
-    assert len(iio.imread(out, index=None)) == 23 + 47
+    assert len(iio.imread(out, index=None)) == (1 + 23) + (1 + 47)  # each start, then its steps
 
 
 def test_evaluate_logs_videos_per_condition(tmp_path):

@@ -40,27 +40,29 @@ def test_films_are_the_episodes_evaluate_counts(td3):
         assert driven == pytest.approx(episode.path_length_m)
 
 
-def test_a_gif_has_a_frame_per_step_with_the_robot_where_the_trace_says(td3, tmp_path):
+def test_a_gif_has_the_start_and_a_frame_per_step_with_the_robot_where_the_trace_says(
+    td3, tmp_path
+):
     (film,) = film_episodes(td3, evaluation_seeds(1), ROOM, "navbench/IndoorNav-v0")
     config = world_env_config("navbench/IndoorNav-v0", ROOM)
     path = write_video(tmp_path / "td3.gif", config, [film], "td3")
     frames = iio.imread(path, index=None)
-    assert frames.shape == (film.steps, 640, 640, 3)
+    assert frames.shape == (film.steps + 1, 640, 640, 3)  # the start had no frame (a walk)
     drawer = FrameDrawer(config, film)
-    expected = drawer.to_pixels(film.trace.path[1:])
+    expected = drawer.to_pixels(film.trace.path)
     seen = np.array([_robot_pixels(f) for f in frames])
     assert np.abs(seen - expected).max() < 2.0  # pixels, every frame
     assert np.abs(np.diff(expected, axis=0)).max() > 2.0  # and the robot does move
 
 
-def test_an_mp4_decodes_to_one_frame_per_step(td3, tmp_path):
+def test_an_mp4_decodes_to_the_start_and_one_frame_per_step(td3, tmp_path):
     films = film_episodes(td3, evaluation_seeds(2), ROOM, "navbench/IndoorNav-v0")
     config = world_env_config("navbench/IndoorNav-v0", ROOM)
     path = write_video(tmp_path / "two.mp4", config, films)
     frames = iio.imread(path, plugin="FFMPEG", index=None)
-    assert frames.shape == (sum(f.steps for f in films), 640, 640, 3)
+    assert frames.shape == (sum(f.steps + 1 for f in films), 640, 640, 3)
     first = _robot_pixels(frames[0])
-    expected = FrameDrawer(config, films[0]).to_pixels(films[0].trace.path[1])[0]
+    expected = FrameDrawer(config, films[0]).to_pixels(films[0].trace.path[0])[0]  # its start
     assert np.abs(first - expected).max() < 3.0  # H.264 keeps the robot where it was
 
 
