@@ -309,8 +309,8 @@ def log_videos(
     of ``target`` (an :class:`~navbench.evaluation.targets.EvaluationTarget` with a tracker)
     and condition of ``conds``, and log each as an MP4 artifact of its MLflow run
     (``videos/<condition key>/<algo>[_seed<k>]_scenario<seed>.mp4``); returns the artifact
-    paths. The whole evaluation batch is played (a policy's products round differently at
-    other batch sizes), so the videos are the counted episodes exactly."""
+    paths. The whole evaluation batch is played (an outside agent's products may round
+    otherwise at other batch sizes), so the videos are the counted episodes exactly."""
     import tempfile
 
     from navbench.envs.features import world_env_config

@@ -87,9 +87,10 @@ def test_render_refuses_a_bad_file_name_in_one_line(tmp_path):
 
 
 def test_evaluate_videos_film_the_evaluations_own_batch(td3):
-    """A policy's matrix products round differently at other batch sizes (scenario 1000000002
-    ends a step apart filmed in a batch of 3 and of 20), so evaluate --videos films the
-    evaluation's whole batch and keeps the first: those are the counted episodes exactly."""
+    """evaluate --videos films the evaluation's whole batch and keeps the first: those are the
+    counted episodes exactly (an outside agent's products may round otherwise in another
+    batch). A navbench policy's are the same alone: scenario 1000000002 ended a step apart
+    filmed in a batch of 3 and of 20 before a small batch was computed as one of 64."""
     seeds = evaluation_seeds(20)
     counted = run_episodes(td3, seeds, ROOM, "navbench/IndoorNav-v0")
     in_batch = film_episodes(td3, seeds, ROOM, "navbench/IndoorNav-v0")[:3]
@@ -100,3 +101,4 @@ def test_evaluate_videos_film_the_evaluations_own_batch(td3):
         assert driven == pytest.approx(episode.path_length_m, rel=1e-12)
         np.testing.assert_array_equal(single.trace.start, batch.trace.start)  # one scenario
         np.testing.assert_array_equal(single.trace.goal, batch.trace.goal)
+        np.testing.assert_array_equal(single.trace.path, batch.trace.path)  # one episode
