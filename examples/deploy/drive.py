@@ -98,9 +98,9 @@ def observation(
     ranges = np.asarray(ranges, dtype=np.float64)
     if ranges.ndim != 1 or ranges.size == 0:
         raise ValueError(f"ranges: expected one scan of readings, got shape {ranges.shape}")
-    if len(ranges) * angle_increment > 2 * math.pi * (1 + 1e-3):
+    if (len(ranges) - 1) * angle_increment > 2 * math.pi * (1 + 1e-3):  # first beam to last
         raise ValueError("angle_increment: the beams span more than a turn (angles are in rad)")
-    if angle_increment > np.min(np.diff(sorted(layout["ray_angles_rad"]))) * (1 + 1e-6):
+    if angle_increment > np.min(np.diff(sorted(layout["ray_angles_rad"]))) * 1.05:
         raise ValueError("angle_increment: beams wider apart than the policy's rays")
     if range_min > range_max:
         raise ValueError(f"range_min: {range_min} m is above range_max ({range_max} m)")
@@ -118,6 +118,8 @@ def observation(
     read = ranges[beams]
     read = np.where(np.isposinf(read), sensor, read)
     read = np.where(np.isfinite(read) & (read >= range_min), read, 0.0)
+    if np.shape(goal_xy) != (2,):
+        raise ValueError(f"goal_xy: expected two numbers (m: x ahead, y left), got {goal_xy!r}")
     gx, gy = goal_xy
     dist = math.hypot(gx, gy)
     sin_b, cos_b = (gy / dist, gx / dist) if dist > 0 else (0.0, 1.0)

@@ -26,19 +26,20 @@ from numpy.typing import NDArray
 
 from navbench.agents.interface import ActorArchitecture
 
-#: Rows a batch of observations is padded to (with zeros) when it has fewer. BLAS's products
-#: of a few rows take other summation orders than those of many (here, on an AMD EPYC with
-#: MKL, 1-3, 5-7 and 9-11 rows), so an observation's action, and at a near-tie a scenario's
-#: outcome, changed with the batch it was computed in: ``evaluate --episodes 3`` against
-#: ``--episodes 10``, ``render`` against ``evaluate``.
-MIN_ROWS = 64
+#: Rows of each product a batch of observations is computed in (the last chunk padded with
+#: zeros). BLAS's products of a few rows take other summation orders than those of many (here,
+#: on an AMD EPYC with MKL, 1-3, 5-7 and 9-11 rows), so an observation's action, and at a
+#: near-tie a scenario's outcome, changed with the batch it came in: ``evaluate --episodes 3``
+#: against ``--episodes 10``, ``render`` against ``evaluate``. In chunks of one size, a row's
+#: action is the same in any batch on any CPU whose products treat rows alike.
+CHUNK_ROWS = 64
 
 
 class Policy:
     """A deterministic policy: observations ``(N, obs_dim)`` -> actions ``(N, act_dim)`` in
-    [-1, 1] (float32 numpy), the trained actor without exploration noise. A batch of fewer
-    than :data:`MIN_ROWS` rows is computed as one of that many, so each row's action is the
-    one a large batch gives it (``tests/agents/test_policy.py`` checks that on this CPU).
+    [-1, 1] (float32 numpy), the trained actor without exploration noise. A batch is
+    computed :data:`CHUNK_ROWS` rows at a time, so each row's action is the same whatever
+    batch it comes in (``tests/agents/test_policy.py``).
 
     Attributes:
         architecture: how the weights are run; ``algo``: the algorithm that trained it;
@@ -74,8 +75,15 @@ class Policy:
         if x.ndim != 2 or x.shape[1] != self.obs_dim:
             raise ValueError(f"obs: expected shape (N, {self.obs_dim}), got {tuple(x.shape)}")
         rows = x.shape[0]
-        if rows < MIN_ROWS:
-            x = torch.cat([x, x.new_zeros(MIN_ROWS - rows, self.obs_dim)])
+        if rows == 0:
+            return np.zeros((0, self.act_dim), dtype=np.float32)
+        padded = torch.cat([x, x.new_zeros((-rows) % CHUNK_ROWS, self.obs_dim)])
+        actions = torch.cat([self._act(chunk) for chunk in padded.split(CHUNK_ROWS)])
+        return actions[:rows].numpy()
+
+    def _act(self, x: torch.Tensor) -> torch.Tensor:
+        """Actions ``(rows, act_dim)`` of observations ``(rows, obs_dim)``, one product a
+        layer."""
         arch = self.architecture
         hidden = torch.relu if arch.activation == "relu" else torch.tanh
         layers = len(self.weights) // 2
@@ -85,8 +93,7 @@ class Policy:
                 x = hidden(x)
         if arch.head == "gaussian":
             x = x[:, : self.act_dim]
-        x = torch.tanh(x) if arch.squash == "tanh" else x.clamp(-1.0, 1.0)
-        return x[:rows].numpy()
+        return torch.tanh(x) if arch.squash == "tanh" else x.clamp(-1.0, 1.0)
 
     def save(self, path: str | Path) -> Path:
         """Write the policy file (format 2) atomically; returns the path."""

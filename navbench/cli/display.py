@@ -17,6 +17,7 @@ from types import TracebackType
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -98,8 +99,8 @@ class TrainDisplay:
             what = spec.algo.name if variant == spec.algo.name else f"{variant} ({spec.algo.name})"
             self.console.print(
                 f"{verb} {what} on {spec.env.name}: {len(self.seeds)} seed(s) x "
-                f"{self.total} episodes; MLflow run [bold]{parent_id}[/] named {self.run_name} "
-                f"(experiment {spec.tracking.experiment})",
+                f"{self.total} episodes; MLflow run [bold]{parent_id}[/] named "
+                f"{escape(self.run_name)} (experiment {escape(spec.tracking.experiment)})",
                 highlight=False,
                 soft_wrap=True,
             )
@@ -176,8 +177,9 @@ class TrainDisplay:
             self.console.print(f"policy: {path}", highlight=False, soft_wrap=True)
         if outcome.finished:
             self.console.print(
-                f"next: navbench evaluate {run}{flags}   (or latest:{self.run_name}; the run's"
-                " eval: section: episodes, obstacle counts, faults, noise; flags override)",
+                f"next: navbench evaluate {run}{flags}   (or latest:{escape(self.run_name)};"
+                " the run's eval: section: episodes, obstacle counts, faults, noise; flags"
+                " override)",
                 highlight=False,
                 soft_wrap=True,
             )

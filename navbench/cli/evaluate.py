@@ -140,7 +140,6 @@ def evaluate(
     """
     from navbench.atomic import check_writable_folder
     from navbench.evaluation import targets as exp
-    from navbench.evaluation.conditions import evaluate_agents
     from navbench.evaluation.recording import discarded_if_unfinished
 
     flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
@@ -154,29 +153,36 @@ def evaluate(
         if videos:
             _check_videos(resolved)
 
+    try:
+        with discarded_if_unfinished(resolved):  # a baseline's own run, unless all is logged
+            files = _evaluated(resolved, conds, episodes, out, spl, quiet)
+    except KeyboardInterrupt:  # results are logged and written at the end, all of them
+        errors.print("evaluate stopped (Ctrl-C): nothing logged to MLflow or written")
+        raise typer.Exit(INTERRUPTED) from None
+    if videos:
+        _log_videos(resolved, conds, videos, episodes)
+    for file in files:
+        console.print(f"wrote {file}")
+
+
+def _evaluated(resolved, conds, episodes: int, out: Path | None, spl: bool, quiet: bool) -> list:
+    """Play the evaluation, print its tables, write its CSVs (under ``out``) and log it;
+    returns the files written."""
+    from navbench.evaluation.conditions import evaluate_agents, write_csvs
+
     def note(agent, cond) -> None:
         if not quiet:
             who = agent.algo if agent.seed is None else f"{agent.algo} seed {agent.seed}"
             console.print(f"[dim]{who}: {cond.label}[/]", highlight=False)
 
-    try:
-        with discarded_if_unfinished(resolved):
-            episode_rows, summary_rows = evaluate_agents(
-                resolved.agents, conds, episodes, resolved.env_params, resolved.env_name, note,
-                spl=spl,
-            )  # fmt: skip
-    except KeyboardInterrupt:  # results are logged and written at the end, all of them
-        errors.print("evaluate stopped (Ctrl-C): nothing logged to MLflow or written")
-        raise typer.Exit(INTERRUPTED) from None
-    from navbench.evaluation.conditions import write_csvs
-
+    params, world = resolved.env_params, resolved.env_name
+    episode_rows, summary_rows = evaluate_agents(
+        resolved.agents, conds, episodes, params, world, note, spl=spl
+    )
     _print_tables(summary_rows)
     files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
     _record(resolved, (episode_rows, summary_rows, files), quiet)
-    if videos:
-        _log_videos(resolved, conds, videos, episodes)
-    for file in files:
-        console.print(f"wrote {file}")
+    return files
 
 
 def _record(resolved, results: tuple[list, list, list], quiet: bool) -> None:

@@ -126,8 +126,9 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
         where = str(error).split("; give a map YAML")[0]
         raise ExportError(
             f"POLICY: its world's map cannot be read ({where}); export builds that world to"
-            " check the file on its observations: run it where the policy's map path leads"
-            " (its training's folder), or put the map back there"
+            " check the file on its observations: put the map back where its path leads"
+            " (a relative one from the working folder or the training's), or export from a"
+            " folder where it does"
         ) from None
     except (ValueError, KeyError, TypeError) as error:  # a world its metadata names wrongly
         reason = error.args[0] if isinstance(error, KeyError) and error.args else error

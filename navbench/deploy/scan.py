@@ -20,6 +20,10 @@ from numpy.typing import NDArray
 
 from navbench.deploy.layout import ObservationLayout
 
+#: How much wider than the policy's rays a scan's beams may be apart (a ray then reads a beam
+#: at most about half a beam from its angle; Gazebo's 360 beams over 2 pi / 359 beside rays a
+#: degree apart).
+SPACING_SLACK = 0.05
 #: Relative slack in comparing a scan's ``range_max`` (float32 in ``sensor_msgs/LaserScan``:
 #: 5.6 arrives as 5.5999999) with the policy's sensor range.
 FLOAT32_TOLERANCE = 1e-6
@@ -88,14 +92,14 @@ def _checked_scan(
             f"angle_increment: must be > 0 (rad), got {angle_increment}; for a clockwise "
             "scan reverse ranges and give its last angle as angle_min"
         )
-    span = read.size * angle_increment
-    if span > 2.0 * math.pi * (1 + 1e-3):
+    span = (read.size - 1) * angle_increment  # first beam to last (a full circle's n - 1 gaps
+    if span > 2.0 * math.pi * (1 + 1e-3):  # or n: Gazebo's and some drivers' 2 pi / (n - 1))
         raise ValueError(
-            f"angle_increment: {read.size} beams {angle_increment:g} rad apart span {span:.1f}"
-            " rad, more than a turn (2 pi); angles are in radians (ROS's LaserScan's are)"
+            f"angle_increment: {read.size} beams {angle_increment:g} rad apart span {span:.3f}"
+            " rad, more than a turn (6.283); angles are in radians (ROS's LaserScan's are)"
         )
     spacing = float(np.min(np.diff(sorted(layout.ray_angles_rad)), initial=math.inf))
-    if angle_increment > spacing * (1 + 1e-6):
+    if angle_increment > spacing * (1 + SPACING_SLACK):
         raise ValueError(
             f"angle_increment: beams {angle_increment:.4f} rad apart, wider than the policy's"
             f" rays ({spacing:.4f} rad apart): rays would read beams far from their angles;"

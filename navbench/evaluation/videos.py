@@ -8,7 +8,7 @@ An episode of ``steps`` steps makes ``steps + 1`` frames, frame ``k`` the world 
 ``k`` (frame 0: the start). The scenarios are navbench evaluate's (robot ``i`` of a batch
 seeded ``s`` plays scenario ``s``): a video is the very episode a table counts, in the
 evaluation's own batch (``evaluate --videos``) or alone (``navbench render``: a navbench
-policy acts alike in a batch of any size, :data:`~navbench.agents.policy.MIN_ROWS`; an
+policy acts alike in a batch of any size, :data:`~navbench.agents.policy.CHUNK_ROWS`; an
 outside agent's products may round otherwise in another batch, and its episode end apart
 after a long drive).
 """

@@ -40,6 +40,8 @@ def write_results(study: Any, sweep: SweepSpec, base: RunSpec, folder: Path) -> 
             }
         )
     frame = pd.DataFrame(rows)
+    for column in ("episodes", "trained"):  # counts, some missing: 12345, not 1.234e+04
+        frame[column] = frame[column].astype("Int64")
     files = [atomic_write_text(folder / "trials.csv", frame.to_csv(index=False))]
     files.append(atomic_write_text(folder / "trials.md", _markdown(frame)))
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))

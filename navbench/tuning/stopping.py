@@ -41,7 +41,10 @@ class QuietStops(logging.Filter):
         if record.exc_info and isinstance(record.exc_info[1], TrialStoppedError):
             self.stopped.add(trial)
             return False
-        return not (message.startswith(f"{trial} failed with value") and trial in self.stopped)
+        if message.startswith(f"{trial} failed with value") and trial in self.stopped:
+            self.stopped.discard(trial)  # its second line: another study's trial N is its own
+            return False
+        return True
 
 
 def quiet_stops() -> None:

@@ -36,7 +36,7 @@ from navbench.tuning.pruning import make_pruner
 from navbench.tuning.results import write_results
 from navbench.tuning.stopping import STOP, pass_on_to, stop_when_asked
 from navbench.tuning.sweep_file import SweepSpec, load_sweep
-from navbench.tuning.trial import run_trial, say
+from navbench.tuning.trial import STOPPED, run_trial, say
 
 __all__ = ["SweepSpec", "create_study", "default_storage", "load_sweep", "run_sweep"]
 
@@ -185,8 +185,9 @@ def run_worker(
 
     def mark_failed(study: Any, trial: Any) -> None:
         if trial.state.name == "FAIL" and "mlflow_run_id" in trial.user_attrs:
+            state = "STOPPED" if trial.user_attrs.get(STOPPED) else "FAIL"  # asked, no error
             with contextlib.suppress(Exception):
-                tracker.set_tag(trial.user_attrs["mlflow_run_id"], "navbench.trial_state", "FAIL")
+                tracker.set_tag(trial.user_attrs["mlflow_run_id"], "navbench.trial_state", state)
 
     def stop_if_asked(study: Any, trial: Any) -> None:
         if STOP.is_set():
@@ -238,7 +239,8 @@ def run_sweep(
                 wait_for_points_elsewhere(optuna_study, sweep, say)
             before, remaining = remaining, unfinished(optuna_study, sweep, trials)
             stalled = stalled + 1 if remaining >= before else 0
-    if STOP.is_set():
+    stopped = STOP.is_set() and remaining > 0  # a stop as the last trial ended stops nothing
+    if stopped:
         say(
             "sweep stopped: the same command resumes it from the grid points' checkpoints"
             if sweep.grid
@@ -249,7 +251,7 @@ def run_sweep(
     close_failed_runs(optuna_study, tracker, experiment_id)
     write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
     # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
-    tracker.set_status(parent, "KILLED" if STOP.is_set() else "FINISHED")
+    tracker.set_status(parent, "KILLED" if stopped else "FINISHED")
     return optuna_study
 
 

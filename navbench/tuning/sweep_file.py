@@ -166,14 +166,12 @@ def _base_data(sweep: SweepSpec, path: Path) -> dict[str, Any]:
     navbench's defaults); :class:`SpecError` naming ``sweep.base`` for a file not there."""
     if sweep.base is None:
         return {}
-    base_path = Path(sweep.base) if Path(sweep.base).is_absolute() else path.parent / sweep.base
+    relative = not Path(sweep.base).is_absolute()
+    base_path = path.parent / sweep.base if relative else Path(sweep.base)
     if not base_path.is_file():
-        raise SpecError(
-            [
-                f"sweep.base: {sweep.base} does not exist (a base spec is read from the sweep"
-                f" file's folder: {base_path})"
-            ]
-        )
+        what = "is a folder, not a spec file" if base_path.is_dir() else "does not exist"
+        where = f" (read from the sweep file's folder: {base_path})" if relative else ""
+        raise SpecError([f"sweep.base: {sweep.base} {what}{where}"])
     return read_spec_file(base_path)
 
 

@@ -127,7 +127,8 @@ def run_trial(trial: Any, sweep: Any, base: Any, tracker: Any, parent: str) -> f
     if outcome.episodes:  # for the trials table: what it trained, where it stopped early
         trial.set_user_attr("trained", min(outcome.episodes))
     if not outcome.finished and not pruning.pruned:
-        trial.set_user_attr(STOPPED, True)
+        if STOP.is_set():  # asked (else the tracking server's outage limit stopped it)
+            trial.set_user_attr(STOPPED, True)
         again = (
             "at its checkpoint: the same command resumes it"
             if sweep.grid
@@ -205,7 +206,8 @@ def continue_run(
             take_over(run_id, trial, tracker)
             say(f"trial {trial.number}: run {run_id} of its grid point finished training; kept")
             children = children_by_agent(tracker, run_id, run.info.experiment_id)
-            return TrainOutcome(run_id, children, True, Path())
+            budget = [spec.train.episodes] * len(children)  # it trained them all
+            return TrainOutcome(run_id, children, True, Path(), episodes=budget)
     logs = {run.info.run_id: episodes_logged(tracker, run) for run in runs}
     for run in runs:  # a run that stopped itself (KILLED) has no worker left
         if run.info.status == "RUNNING" and time.time() - logs[run.info.run_id][0] < quiet_s:

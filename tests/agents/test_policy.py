@@ -25,3 +25,4 @@ def test_an_observations_action_does_not_depend_on_its_batch(file):
     for rows in [*range(1, 80), 100, 129, 513]:
         assert np.array_equal(policy(obs[:rows]), full[:rows]), rows
     assert np.array_equal(policy(obs[7:8]), full[7:8])  # a row alone, as render and drive give
+    assert policy(obs[:0]).shape == (0, 2)

@@ -46,11 +46,11 @@ def test_the_run_is_named_as_mlflow_and_latest_know_it(tmp_path):
     out = io.StringIO()
     display = shown.TrainDisplay(Console(file=out, width=300), quiet=False)
     spec = _spec(10)
-    spec.tracking.run_name = "best-of-{variant}"
+    spec.tracking.run_name = "best-of-{variant}-[v2]"  # brackets: no rich markup
     display.started(spec, "abc123", [0])
     checkpoint = tmp_path / "runs" / "checkpoints" / "abc123" / "trainer.pt"
     display.summary(SimpleNamespace(parent_run_id="abc123", finished=True, checkpoint=checkpoint,
                                     tracking_uri="", artifact_uri="", policies={}))  # fmt: skip
     text = out.getvalue()
-    assert "MLflow run abc123 named best-of-td3 (experiment e)" in text
-    assert "   (or latest:best-of-td3; the run's eval:" in text  # after its --runs
+    assert "MLflow run abc123 named best-of-td3-[v2] (experiment e)" in text
+    assert "   (or latest:best-of-td3-[v2]; the run's eval:" in text  # after its --runs

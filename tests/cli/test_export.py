@@ -93,7 +93,7 @@ def test_a_policy_whose_map_moved_is_told_what_export_needs(tmp_path):
     out = tmp_path / "x.onnx"
     result = runner.invoke(app, ["export", str(tmp_path / "moved.pt"), "--out", str(out)])
     _one_line(result, "POLICY: its world's map cannot be read (nowhere.yaml: no such map file)")
-    assert "run it where the policy's map path leads" in result.output
+    assert "put the map back where its path leads" in result.output
     assert "give a map YAML" not in result.output and not out.exists()
 
 

@@ -108,7 +108,7 @@ def test_a_scan_whose_geometry_cannot_be_the_robots_is_refused_in_one_line():
     deg = math.pi / 180
     for args, said in (
         ((np.full(360, 5.0), -180.0, 1.0, 12.0, (3, 0)), "angle_increment: 360 beams 1 rad apart"),
-        ((np.full(720, 5.0), -math.pi, deg, 12.0, (3, 0)), "span 12.6 rad, more than a turn"),
+        ((np.full(720, 5.0), -math.pi, deg, 12.0, (3, 0)), "span 12.549 rad, more than a turn"),
         ((np.full(2, 5.0), -math.pi, math.pi, 12.0, (3, 0)), "wider than the policy's rays"),
         ((np.full(8, 5.0), -math.pi, math.pi / 4, 12.0, (3, 0)), "use a denser scan"),
         ((np.full(360, 5.0), -math.pi, deg, 12.0, (3, 0, 1)), "goal_xy: expected two numbers"),
@@ -117,6 +117,17 @@ def test_a_scan_whose_geometry_cannot_be_the_robots_is_refused_in_one_line():
             scan_observation(layout, *args, 0.0)
     with pytest.raises(ValueError, match=r"^range_min: 20 m is above range_max \(12 m\)"):
         scan_observation(layout, np.ones(360), -math.pi, deg, 12.0, (3, 0), 0.0, range_min=20)
+
+
+def test_a_full_circle_whose_increment_counts_n_minus_1_gaps_is_a_scan():
+    """Gazebo's (TurtleBot3's model: 360 samples to 6.28 rad) and some drivers' increments
+    are a turn over n - 1 gaps: 360 of them come to just over 2 pi, and must not be refused
+    (a review: the first check of the span was)."""
+    layout = _layout()
+    increment = float(np.float32(6.28 / 359))
+    ranges = 1.0 + np.abs(np.sin(increment * np.arange(360)))
+    obs = scan_observation(layout, ranges, 0.0, increment, 12.0, (1.0, 0.0), 0.0)
+    assert obs.shape == (layout.obs_dim,) and obs[0] == pytest.approx(0.2, abs=2e-3)
 
 
 def test_the_layout_an_export_carries_is_taken_as_it_is():

@@ -451,8 +451,16 @@ def test_a_missing_base_and_a_bad_set_key_are_named_as_the_sweep_files(tmp_path)
     with pytest.raises(SpecError) as caught:
         load_sweep(path)
     (line,) = caught.value.lines
-    assert line.startswith("sweep.base: quik.yaml does not exist (a base spec is read from the")
-    assert str(tmp_path / "quik.yaml") in line
+    folder = f"read from the sweep file's folder: {tmp_path / 'quik.yaml'}"
+    assert line == f"sweep.base: quik.yaml does not exist ({folder})"
+    for base, said in (
+        (tmp_path, "is a folder, not a spec file"),
+        (tmp_path / "no.yaml", "does not exist"),
+    ):
+        path.write_text(yaml.safe_dump({**SWEEP, "base": str(base)}))  # absolute: no folder said
+        with pytest.raises(SpecError) as caught:
+            load_sweep(path)
+        assert caught.value.lines == [f"sweep.base: {base} {said}"]
     _files(tmp_path)
     path.write_text(yaml.safe_dump({**SWEEP, "set": {"train.validate_evry": 5}}))
     with pytest.raises(SpecError) as caught:
@@ -477,3 +485,29 @@ def test_a_search_stopped_with_ctrl_c_says_so_in_its_own_words_and_exits_130(tmp
     assert "Traceback" not in output and "failed with" not in output and "error" not in output
     (trial,) = pd.read_csv(tmp_path / "runs" / "sweeps" / "tiny" / "trials.csv").itertuples()
     assert trial.state == "STOPPED" and trial.episodes == 100_000 and 0 < trial.trained < 1000
+    tracker = Tracker.connect(None, tmp_path / "runs", create=False)
+    run = tracker.get_run(trial.mlflow_run_id)
+    assert run.data.tags["navbench.trial_state"] == "STOPPED"  # as trials.csv says, not FAIL
+    table = (tmp_path / "runs" / "sweeps" / "tiny" / "trials.md").read_text()
+    assert "| 100000 |" in table and "e+05" not in table  # a count, not 1e+05
+
+
+def test_optuna_hears_no_stop_but_a_failure_of_its_own():
+    """Only a stop asked for is kept quiet, both its lines; another study's trial of the same
+    number that fails is shown whole."""
+    import logging
+
+    from navbench.tuning.stopping import QuietStops, TrialStoppedError
+
+    def record(message, error=None):
+        exc = (type(error), error, None) if error else None
+        return logging.LogRecord("optuna", logging.WARNING, "", 0, message, (), exc)
+
+    quiet = QuietStops()
+    stop = TrialStoppedError("trial 0 stopped")
+    assert not quiet.filter(record("Trial 0 failed with parameters: {} because of ...", stop))
+    assert not quiet.filter(record("Trial 0 failed with value None."))
+    crash = ValueError("boom")
+    assert quiet.filter(record("Trial 0 failed with parameters: {} because of ...", crash))
+    assert quiet.filter(record("Trial 0 failed with value None."))  # the crash's own line
+    assert quiet.filter(record("Trial 3 finished with value: 0.5"))
