@@ -97,16 +97,17 @@ def _shown(sweep: SweepSpec, name: str, value: Any) -> Any:
 
 
 def _markdown(frame: Any) -> str:
+    """The trials table as Markdown: floats to 4 significant digits, counts as integers, a
+    missing value (None, NaN, pandas' NA) as ``-``."""
+    import pandas as pd
+
     columns = list(frame.columns)
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for _, row in frame.iterrows():
         cells = []
         for c in columns:
             v = row[c]
-            cells.append(
-                f"{v:.4g}"
-                if isinstance(v, float) and v == v
-                else ("-" if v is None or v != v else str(v))
-            )
+            missing = v is None or (pd.api.types.is_scalar(v) and bool(pd.isna(v)))
+            cells.append("-" if missing else f"{v:.4g}" if isinstance(v, float) else str(v))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -161,4 +161,4 @@ def test_render_films_an_sb3_model_and_a_callable(tmp_path, sb3_model, monkeypat
         result = runner.invoke(app, ["render", target, "--obstacles", "5", "--out", str(out)])
         assert result.exit_code == 0, result.output
         steps = int(re.search(r"after (\d+) steps", result.output)[1])
-        assert len(iio.imread(out, index=None)) == steps
+        assert len(iio.imread(out, index=None)) == 1 + steps  # the start, then each step

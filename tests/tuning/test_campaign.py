@@ -561,5 +561,7 @@ def test_a_ctrl_c_between_passes_stops_the_study_and_leaves_nothing_running(tmp_
     tracker = Tracker.connect(None, out, create=False)
     experiment = tracker.experiment_by_name("campaign")
     (study,) = tracker.search_runs([experiment.experiment_id], "tags.`navbench.kind` = 'sweep'")
-    assert study.info.status == "KILLED"
+    # not RUNNING; and FINISHED, since its one point was done when the Ctrl-C came (a stop
+    # that leaves no work undone stops nothing: a review)
+    assert study.info.status == "FINISHED"
     assert (out / "sweeps" / "grid" / "trials.csv").exists()

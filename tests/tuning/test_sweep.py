@@ -511,3 +511,20 @@ def test_optuna_hears_no_stop_but_a_failure_of_its_own():
     assert quiet.filter(record("Trial 0 failed with parameters: {} because of ...", crash))
     assert quiet.filter(record("Trial 0 failed with value None."))  # the crash's own line
     assert quiet.filter(record("Trial 3 finished with value: 0.5"))
+
+
+def test_the_trials_table_writes_counts_as_integers_and_a_missing_one_as_a_dash():
+    """A trial with no ``trained`` (stood down, crashed, or from before the column) made the
+    counts float (12345 as 1.234e+04), and then pandas' NA broke the Markdown."""
+    from navbench.tuning.results import _markdown
+
+    frame = pd.DataFrame(
+        [
+            {"trial": 0, "state": "COMPLETE", "value": 0.5, "episodes": 12345, "trained": None},
+            {"trial": 1, "state": "FAIL", "value": None, "episodes": 20000, "trained": 7},
+        ]
+    )
+    for column in ("episodes", "trained"):
+        frame[column] = frame[column].astype("Int64")
+    lines = _markdown(frame).splitlines()
+    assert lines[2:] == ["| 0 | COMPLETE | 0.5 | 12345 | - |", "| 1 | FAIL | - | 20000 | 7 |"]
