@@ -31,8 +31,10 @@ from navbench.agents.interface import ActorArchitecture
 #: on an AMD EPYC with MKL, 1-3, 5-7 and 9-11 rows), so an observation's action, and at a
 #: near-tie a scenario's outcome, changed with the batch it came in: ``evaluate --episodes 3``
 #: against ``--episodes 10``, ``render`` against ``evaluate``. In chunks of one size, a row's
-#: action is the same in any batch on any CPU whose products treat rows alike.
-CHUNK_ROWS = 64
+#: action is the same in any batch on any CPU whose products treat rows alike. 256 rows: a
+#: batch of 1 000 costs 451 us against 339 in one product (64 rows: 912 us), one row 147 us
+#: against 21 (AMD EPYC Zen 5, two threads, ad hoc).
+CHUNK_ROWS = 256
 
 
 class Policy:

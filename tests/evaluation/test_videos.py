@@ -90,7 +90,7 @@ def test_evaluate_videos_film_the_evaluations_own_batch(td3):
     """evaluate --videos films the evaluation's whole batch and keeps the first: those are the
     counted episodes exactly (an outside agent's products may round otherwise in another
     batch). A navbench policy's are the same alone: scenario 1000000002 ended a step apart
-    filmed in a batch of 3 and of 20 before a small batch was computed as one of 64."""
+    filmed in a batch of 3 and of 20 before batches were computed in chunks of one size."""
     seeds = evaluation_seeds(20)
     counted = run_episodes(td3, seeds, ROOM, "navbench/IndoorNav-v0")
     in_batch = film_episodes(td3, seeds, ROOM, "navbench/IndoorNav-v0")[:3]
