@@ -10,6 +10,12 @@ import typer
 from navbench.cli.app import app, bad_input, console
 from navbench.cli.evaluate import Baseline, EnvFrom, Runs, Target, TrackingUri
 
+#: ``--map`` (``--maps``, evaluate's spelling, taken too): the one map a video films.
+FilmedMap = Annotated[
+    str | None,
+    typer.Option("--map", "--maps", help="A map world's map to film (YAML or packaged name; one)."),
+]
+
 
 @app.command()
 def render(
@@ -28,12 +34,7 @@ def render(
         int | None,
         typer.Option(help="Cylinders in the room (default: the first of the run's eval: counts)."),
     ] = None,
-    map_: Annotated[
-        str | None,
-        typer.Option(
-            "--map", "--maps", help="A map world's map to film (YAML or packaged name; one)."
-        ),
-    ] = None,
+    map_: FilmedMap = None,
     sensor_noise: Annotated[float | None, typer.Option(help="Sensor noise std.")] = None,
     seed: Annotated[
         int | None, typer.Option(help="Which seed of a run or checkpoint (default: its first).")

@@ -30,8 +30,10 @@ class Replaced:
     def seed_run(self, run: Any) -> None:
         """Take the counts a seed run's tags hold (keys as evaluated or normalised)."""
         for key, value in run.data.tags.items():
+            if not key.startswith(EARLIER_EPISODES_TAG):
+                continue
             cond = Condition.from_key(key.removeprefix(EARLIER_EPISODES_TAG))
-            if key.startswith(EARLIER_EPISODES_TAG) and cond is not None:
+            if cond is not None:
                 self._keep(cond.normalised(), run.info.run_id, float(value))
 
     def own_result(self, cond: Condition, before: list[SeedResult]) -> None:
