@@ -52,7 +52,7 @@ def render(
     reactive) on held-out scenarios of its world: floor plan or room, people, the robot with
     its rays, the goal, the path so far, a caption."""
     from navbench.atomic import check_writable_file
-    from navbench.envs.seeds import evaluation_seeds
+    from navbench.envs.seeds import evaluation_seeds, seen_in_training
     from navbench.evaluation.targets import resolve_agents
     from navbench.evaluation.videos import VIDEO_SUFFIXES, render_agent
 
@@ -72,7 +72,9 @@ def render(
         with console.status(f"filming {len(seeds)} episode(s)"):
             path, films = render_agent(agent, resolved.env_name, params, seeds, out, fps)
     for film in films:
-        console.print(f"scenario {film.seed}: {film.trace.outcome} after {film.steps} steps")
+        seen = seen_in_training(film.seed)
+        note = f" [yellow](a {seen} scenario: not held out)[/]" if seen else ""
+        console.print(f"scenario {film.seed}: {film.trace.outcome} after {film.steps} steps{note}")
     console.print(f"video: [bold]{path}[/]")
 
 

@@ -21,3 +21,12 @@ VALIDATION_SEED_BASE = 2_000_000_000
 def evaluation_seeds(episodes: int, base: int = EVALUATION_SEED_BASE) -> list[int]:
     """The held-out scenario seeds ``base, base + 1, ...`` (disjoint from training seeds)."""
     return list(range(base, base + episodes))
+
+
+def seen_in_training(seed: int) -> str | None:
+    """What training did with scenario ``seed``: ``"validation"`` (a validation scenario: the
+    policy kept may have been chosen on it), ``"training"`` (a training robot's seed), or
+    None (never played in training: evaluation's seeds, and any below them)."""
+    if seed >= TRAINING_SEED_FLOOR:
+        return "training"
+    return "validation" if seed >= VALIDATION_SEED_BASE else None

@@ -9,6 +9,7 @@ across agents and conditions. Per condition the statistics are the success rate 
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -23,6 +24,8 @@ _KEY = re.compile(
     r"^obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
     r"/noise_(?P<noise>[0-9.e+-]+)(?:/map_(?P<map>[A-Za-z0-9_.-]+))?$"
 )
+#: The stem ROS ``map_saver`` gives a map by default: such a file is named by its folder.
+SAVED_MAP_NAME = "map"
 #: The place of the conditions pooled over every map a row was evaluated on (the report's).
 POOLED = "all maps"
 
@@ -164,11 +167,29 @@ def place_order(place: int | str) -> tuple[int, int, str]:
 
 def map_label(entry: str) -> str:
     """The name of a map in condition keys and tables: a packaged map's name, else the YAML
-    file's stem (``maps/office.yaml`` -> ``office``), with characters other than letters,
+    file's stem (``maps/office.yaml`` -> ``office``) -- or, for a file named ``map.yaml`` (ROS
+    ``map_saver``'s default name, so one per building), its folder's name
+    (``buildings/office/map.yaml`` -> ``office``) -- with characters other than letters,
     digits, ``_``, ``.`` and ``-`` as ``_``."""
-    return re.sub(
-        r"[^A-Za-z0-9_.-]", "_", Path(entry).stem if entry.endswith((".yaml", ".yml")) else entry
-    )
+    name = entry
+    if entry.endswith((".yaml", ".yml")):
+        name = Path(entry).stem
+        if name == SAVED_MAP_NAME:
+            name = Path(os.path.abspath(entry)).parent.name or name
+    return _key_safe(name)
+
+
+def legacy_map_label(entry: str) -> str:
+    """The name a map had before a ``map.yaml`` was named by its folder (navbench 0.3.0 until
+    2026-12-25): the YAML file's stem, so every ``map.yaml`` was ``map``. Evaluations logged
+    then keep it; it still finds its file (:func:`map_entry`) and counts as a training map."""
+    return _key_safe(Path(entry).stem if entry.endswith((".yaml", ".yml")) else entry)
+
+
+def _key_safe(name: str) -> str:
+    """``name`` with characters other than letters, digits, ``_``, ``.`` and ``-`` as ``_``
+    (what a condition key may hold)."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", name)
 
 
 def map_entry(maps: Any, label: str) -> str:
@@ -178,6 +199,9 @@ def map_entry(maps: Any, label: str) -> str:
     for entry in entries:
         if map_label(entry) == label:
             return str(entry)
+    legacy = [e for e in entries if legacy_map_label(e) == label]
+    if len(legacy) == 1:  # a map named as evaluations logged before 2026-12-25 named it
+        return str(legacy[0])
     raise ValueError(f"map {label!r}: not one of this world's maps ({', '.join(entries)})")
 
 
@@ -187,7 +211,10 @@ def with_maps(conds: Sequence[Condition], maps: Any) -> list[Condition]:
     entries = [maps] if isinstance(maps, str) else list(maps)
     labels = [map_label(e) for e in entries]
     if len(set(labels)) != len(labels):
-        raise ValueError(f"--maps: two maps share a name ({', '.join(entries)}); rename one file")
+        raise ValueError(
+            f"--maps: two maps share a name ({', '.join(entries)}); rename one file"
+            " (a map.yaml: its folder)"
+        )
     return [c._replace(map=label) for c in conds for label in labels]
 
 

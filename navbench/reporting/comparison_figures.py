@@ -125,16 +125,25 @@ def write_comparison_figures(
     curves = noise_curves(rows)
     if curves and clean_conditions([r for c in curves.values() for r in c]):
         files.append(save_figure(noise_curve_figure(curves), out / "replay_noise.png"))
-    # one line per algorithm: trained rows at no replay noise or the DL default (the noise
-    # curve's other levels are its figure's)
-    profiled = [row for row in rows if row.setup and "-noise" not in row.variant]
-    count = profile_obstacles if profile_obstacles is not None else profile_count(profiled)
-    cond = (count, "none", 0.0, 0.0)
-    profiled = [row for row in profiled if cond in row.conditions]
+    cond, profiled, _ = profile_selection(rows, profile_obstacles)
     if profiled:
-        path = out / f"performance_profile_{count}.png"
+        path = out / f"performance_profile_{cond[0]}.png"
         files.append(save_figure(profile_figure(profiled, cond), path))
     return files
+
+
+def profile_selection(
+    rows: Sequence[RowOutcomes], profile_obstacles: int | None = None
+) -> tuple[tuple, list[RowOutcomes], list[str]]:
+    """The performance profile's clean condition (at ``profile_obstacles``; None:
+    :func:`profile_count`), the rows it draws -- one line per algorithm: trained rows at no
+    replay noise or the DL default (the noise curve's other levels are its figure's) -- and
+    the labels of such rows it leaves out, not evaluated there."""
+    candidates = [row for row in rows if row.setup and "-noise" not in row.variant]
+    count = profile_obstacles if profile_obstacles is not None else profile_count(candidates)
+    cond = (count, "none", 0.0, 0.0)
+    drawn = [row for row in candidates if cond in row.conditions]
+    return cond, drawn, [row.label for row in candidates if cond not in row.conditions]
 
 
 def profile_count(rows: Sequence[RowOutcomes]) -> int:

@@ -205,6 +205,19 @@ def write_report(
     return files
 
 
+def _profile_note(outcomes: Sequence[RowOutcomes]) -> str:
+    """A line naming the rows the performance profile leaves out (none: ``""``)."""
+    from navbench.reporting.comparison_figures import profile_selection
+
+    cond, drawn, left_out = profile_selection(outcomes)
+    if not drawn or not left_out:
+        return ""
+    return (
+        f"\nThe performance profile at {cond[0]} obstacles leaves out {', '.join(left_out)}:"
+        f" not evaluated there clean (`navbench evaluate RUN --obstacles {cond[0]}`).\n"
+    )
+
+
 def write_comparisons(
     outcomes: Sequence[RowOutcomes],
     comparisons: Sequence[Comparison],
@@ -227,6 +240,7 @@ def write_comparisons(
     if files:
         text += "\n### Figures of the comparisons\n\n"
         text += "".join(f"![{p.stem}]({p.name})\n" for p in files)
+        text += _profile_note(outcomes)
     if retention:
         text += "\n" + retention_markdown(retention)
     if "md" in formats:

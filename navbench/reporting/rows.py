@@ -14,12 +14,17 @@ row's :attr:`ReportRow.notes` say so.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from navbench.evaluation.conditions import Condition, evaluation_metrics
+from navbench.evaluation.conditions import (
+    Condition,
+    evaluation_metrics,
+    legacy_map_label,
+    map_label,
+)
 from navbench.evaluation.targets import SOURCE_TAG
 from navbench.evaluation.world_label import EVAL_ENV_TAG, read_world_label
 from navbench.redaction import mask_uri
@@ -58,13 +63,14 @@ class ReportRow:
     worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
     notes: list[str] = field(default_factory=list)  # which evaluation a cell uses, and why
     trained_on: tuple[str, ...] = ()  # a map world's training maps (their names)
+    trained_as: tuple[str, ...] = ()  # ... and the names older evaluations gave them
 
     def unseen_maps(self) -> list[str]:
         """The maps it was evaluated on but never trained on (a trained row of a map world:
         the generalization protocol's held-out maps)."""
         if not self.trained_on:
             return []
-        return sorted(set(self.maps()) - set(self.trained_on))
+        return sorted(set(self.maps()) - {*self.trained_on, *self.trained_as})
 
     def maps(self) -> list[str]:
         """The maps it was evaluated on, by name (none in a world without maps)."""
@@ -127,7 +133,9 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     _keep_evaluated_runs(rows.values(), evaluated, by_id)
     for row in rows.values():
         if row.kind == "train" and row.run_id in by_id:
-            row.trained_on = training_maps(by_id[row.run_id].data.params)
+            params = by_id[row.run_id].data.params
+            row.trained_on = training_maps(params)
+            row.trained_as = training_maps(params, legacy_map_label)
     for key, row in rows.items():
         conds = {Condition(*c): res for c, res in row.conditions.items()}
         for note in [*replaced[key].notes(conds), *uneven_pools(conds, row.pooling_key)]:
@@ -143,18 +151,18 @@ def _note(row: ReportRow, note: str) -> None:
         row.notes.append(note)
 
 
-def training_maps(params: dict[str, str]) -> tuple[str, ...]:
-    """The names of the maps a training run's logged ``env.map`` parameter names (one entry,
-    or a list as MLflow logs it); none for a world without maps."""
+def training_maps(
+    params: dict[str, str], label: Callable[[str], str] = map_label
+) -> tuple[str, ...]:
+    """The names (by ``label``) of the maps a training run's logged ``env.map`` parameter names
+    (one entry, or a list as MLflow logs it); none for a world without maps."""
     import ast
-
-    from navbench.evaluation.conditions import map_label
 
     value = params.get("env.map")
     if not value:
         return ()
     entries = ast.literal_eval(value) if value.startswith(("[", "(")) else [value]
-    return tuple(map_label(str(e)) for e in entries)
+    return tuple(label(str(e)) for e in entries)
 
 
 def _rows_of(runs: Sequence[Any]) -> tuple[dict[str, ReportRow], dict[str, str]]:

@@ -22,6 +22,17 @@ def test_render_films_chosen_scenarios_of_a_policy(tmp_path):
     assert len(iio.imread(out, index=None)) == (1 + 23) + (1 + 47)  # each start, then its steps
 
 
+def test_render_says_when_a_scenario_is_a_validation_one(tmp_path):
+    """A validation scenario (2000000000 on) may be where the kept policy was chosen: a video
+    of it is not a held-out episode, and said nothing."""
+    args = ["render", "--algo", "reactive", "--obstacles", "0", "--scenarios", "2000000000,5"]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path / "v.gif")])
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert "(a validation scenario: not held out)" in next(ln for ln in lines if "2000000000" in ln)
+    assert "held out" not in next(ln for ln in lines if ln.startswith("scenario 5:"))
+
+
 def test_evaluate_logs_videos_per_condition(tmp_path):
     runs = tmp_path / "runs"
     args = ["evaluate", "--algo", "reactive", "--episodes", "2", "--obstacles", "0,150"]

@@ -199,3 +199,54 @@ def test_the_report_splits_each_maps_success_by_detour(report):
     oracle = next(ln for ln in section.splitlines() if ln.startswith("| oracle-evaluate |"))
     counts = [int(m) for m in re.findall(r"; 1, (\d+)", oracle)]
     assert sum(counts) == 6  # each map's 3 scenarios fall in one class or another
+
+
+def _saved_map(folder, building):
+    """The depot's map saved as ROS ``map_saver`` names it: ``<building>/map.yaml``."""
+    from navbench.envs.mapworld.config import MAPS_DIR
+
+    target = folder / building
+    target.mkdir()
+    (target / "map.pgm").write_bytes((MAPS_DIR / "depot" / "depot.pgm").read_bytes())
+    text = (MAPS_DIR / "depot" / "depot.yaml").read_text().replace("depot.pgm", "map.pgm")
+    (target / "map.yaml").write_text(text)
+    return target / "map.yaml"
+
+
+def test_a_map_yaml_is_named_by_its_folder_and_old_names_still_find_it(tmp_path, monkeypatch):
+    from navbench.evaluation.conditions import legacy_map_label, map_entry
+
+    assert map_label("buildings/office/map.yaml") == "office"
+    assert map_label("buildings/office/office.yaml") == "office"
+    monkeypatch.chdir(tmp_path)
+    assert map_label("map.yaml") == tmp_path.name  # the folder it is read from
+    # evaluations logged before were keyed 'map': the same file is still found by that name
+    assert legacy_map_label("a/office/map.yaml") == "map"
+    assert map_entry(["a/office/map.yaml", "depot"], "map") == "a/office/map.yaml"
+    with pytest.raises(ValueError, match="not one of"):  # two such files: which one is unknown
+        map_entry(["a/office/map.yaml", "b/depot/map.yaml"], "map")
+    # ... and counts as a map the row trained on, not one it never saw
+    row = ReportRow("r", "td3", "id", "train", trained_on=("office",), trained_as=("map",))
+    row.conditions = {Condition(0, "none", 0.0, 0.0, m): [] for m in ("map", "office", "depot")}
+    assert row.unseen_maps() == ["depot"]
+
+
+def test_two_buildings_saved_as_map_yaml_are_two_columns(tmp_path):
+    """ROS saves every building as map.yaml: they were one condition 'map' (refused together,
+    and evaluated apart each replaced the other in the report)."""
+    first, second = _saved_map(tmp_path, "east-wing"), _saved_map(tmp_path, "west-wing")
+    out, experiment = tmp_path / "runs", "saved-maps"
+    spec = tmp_path / "world.yaml"
+    spec.write_text(yaml.safe_dump({"env": {"name": "navbench/IndoorNavMap-v0", "map": "depot"}}))
+    common = ["--episodes", "2", "--runs", str(out), "--experiment", experiment, "-q"]
+    for maps in (f"{first},{second}", str(second)):  # together, then one again on its own
+        args = ["evaluate", "--algo", "oracle", "--env-from", str(spec)]
+        result = runner.invoke(app, [*args, "--maps", maps, *common])
+        assert result.exit_code == 0, result.output
+    target = tmp_path / "report"
+    args = ["report", "--experiment", experiment, "--runs", str(out), "--out", str(target)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    header = _header((target / "report.md").read_text(), "Table 2")
+    assert "| east-wing (95 % CI" in header and "| west-wing (95 % CI" in header
+    assert "| map (95 % CI" not in header

@@ -165,3 +165,16 @@ def test_seeds_of_one_condition_must_share_their_scenarios_and_probability_0_is_
         ValueError, match=r"a: seed 1 played scenarios from 7 in .*other seeds from 9"
     ):
         row.add((150, "none", 0.0, 0.0), "1", "SS", 7)
+
+
+def test_the_comparisons_name_the_rows_the_profile_leaves_out(tmp_path):
+    """The profile drew the rows evaluated at its count and left the others out silently."""
+    from navbench.reporting.report import write_comparisons
+
+    rows = [_row("td3", "td3", 0.0), _row("ddpg", "ddpg", 0.0), _row("sac", "sac", 0.0)]
+    del rows[2].conditions[CLEAN_200]  # sac: evaluated under the fault only
+    files, text = write_comparisons(rows, [], tmp_path, formats=("md",))
+    assert "performance_profile_200.png" in {f.name for f in files}
+    assert "The performance profile at 200 obstacles leaves out sac: not evaluated there" in text
+    _, text = write_comparisons(rows[:2], [], tmp_path, formats=("md",))
+    assert "leaves out" not in text
