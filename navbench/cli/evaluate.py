@@ -155,20 +155,31 @@ def evaluate(
 
     try:
         with discarded_if_unfinished(resolved):  # a baseline's own run, unless all is logged
-            files = _evaluated(resolved, conds, episodes, out, spl, quiet)
+            files, stopped = _evaluated(resolved, conds, episodes, out, spl, quiet)
     except KeyboardInterrupt:  # results are logged and written at the end, all of them
         errors.print("evaluate stopped (Ctrl-C): nothing logged to MLflow or written")
         raise typer.Exit(INTERRUPTED) from None
-    if videos:
+    if videos and not stopped:
         _log_videos(resolved, conds, videos, episodes)
     for file in files:
         console.print(f"wrote {file}")
+    if stopped:  # a Ctrl-C while the results were written: held until they were whole
+        errors.print(f"evaluate stopped (Ctrl-C) once its results were logged{_no_videos(videos)}")
+        raise typer.Exit(INTERRUPTED)
 
 
-def _evaluated(resolved, conds, episodes: int, out: Path | None, spl: bool, quiet: bool) -> list:
-    """Play the evaluation, print its tables, write its CSVs (under ``out``) and log it;
-    returns the files written."""
+def _no_videos(videos: int) -> str:
+    return "; no videos made" if videos else ""
+
+
+def _evaluated(
+    resolved, conds, episodes: int, out: Path | None, spl: bool, quiet: bool
+) -> tuple[list, bool]:
+    """Play the evaluation, print its tables, write its CSVs (under ``out``) and log it, a
+    Ctrl-C while it writes held until all is written; returns the files written and whether
+    a Ctrl-C was held."""
     from navbench.evaluation.conditions import evaluate_agents, write_csvs
+    from navbench.interrupts import held_interrupt
 
     def note(agent, cond) -> None:
         if not quiet:
@@ -180,9 +191,10 @@ def _evaluated(resolved, conds, episodes: int, out: Path | None, spl: bool, quie
         resolved.agents, conds, episodes, params, world, note, spl=spl
     )
     _print_tables(summary_rows)
-    files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
-    _record(resolved, (episode_rows, summary_rows, files), quiet)
-    return files
+    with held_interrupt(errors.print, "writing the results") as held:
+        files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
+        _record(resolved, (episode_rows, summary_rows, files), quiet)
+    return files, held.interrupted
 
 
 def _record(resolved, results: tuple[list, list, list], quiet: bool) -> None:

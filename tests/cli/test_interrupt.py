@@ -1,5 +1,6 @@
 """Ctrl-C during training: a checkpoint is saved and the exit status says it did not finish;
-during an evaluation: nothing logged, and said."""
+during an evaluation: nothing logged, and said; while its results are logged: held until they
+are whole."""
 
 import signal
 
@@ -37,3 +38,34 @@ def test_ctrl_c_during_an_evaluation_says_nothing_was_logged_and_leaves_no_run(t
     tracker = Tracker.connect(None, tmp_path / "runs", create=False)
     runs = [r for e in tracker.experiments() for r in tracker.search_runs([e.experiment_id])]
     assert runs == []  # the baseline's run, empty, is gone
+
+
+def test_ctrl_c_while_an_evaluation_is_logged_is_held_until_it_is_whole(tmp_path, monkeypatch):
+    """A Ctrl-C between two seeds' metrics left some logged and said "nothing logged"."""
+    import os
+
+    from typer.testing import CliRunner
+
+    from navbench.cli import app
+    from navbench.evaluation.conditions import evaluation_metrics
+    from navbench.tracking import Tracker
+
+    real = Tracker.log_metrics
+    calls = []
+
+    def log_metrics(self, run_id, metrics):
+        calls.append(run_id)
+        if len(calls) == 1:  # the first condition's metrics: Ctrl-C before the next ones
+            os.kill(os.getpid(), signal.SIGINT)
+        return real(self, run_id, metrics)
+
+    monkeypatch.setattr(Tracker, "log_metrics", log_metrics)
+    args = ["evaluate", "--algo", "reactive", "--episodes", "2", "--obstacles", "0,6"]
+    result = CliRunner().invoke(app, [*args, "--runs", str(tmp_path / "runs"), "-q"])
+    assert result.exit_code == 130, result.output
+    assert "finishing writing the results first" in result.output
+    assert "evaluate stopped (Ctrl-C) once its results were logged" in result.output
+    assert len(calls) == 2  # both conditions' metrics
+    tracker = Tracker.connect(None, tmp_path / "runs", create=False)
+    (run,) = [r for e in tracker.experiments() for r in tracker.search_runs([e.experiment_id])]
+    assert run.info.status == "FINISHED" and len(evaluation_metrics(run.data.metrics)) == 2
