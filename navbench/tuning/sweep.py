@@ -229,29 +229,30 @@ def run_sweep(
     tracker = Tracker.connect(tracking_uri, out)
     experiment_id = tracker.experiment_id(experiment or base.tracking.experiment)
     parent = study_run(tracker, experiment_id, sweep, url)
-    tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
     worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
-    remaining, stalled = unfinished(optuna_study, sweep, trials), 0
+    # from the RUNNING mark to the last status, a Ctrl-C is a stop asked for: the run is closed
     with stop_when_asked():  # between the workers' passes too (a wait for points elsewhere)
+        tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
+        remaining, stalled = unfinished(optuna_study, sweep, trials), 0
         while remaining > 0 and stalled < ROUNDS and not STOP.is_set():  # again for failures
             _run_workers(sweep, optuna_study, remaining, workers, *worker_args)
             if sweep.grid:
                 wait_for_points_elsewhere(optuna_study, sweep, say)
             before, remaining = remaining, unfinished(optuna_study, sweep, trials)
             stalled = stalled + 1 if remaining >= before else 0
-    stopped = STOP.is_set() and remaining > 0  # a stop as the last trial ended stops nothing
-    if stopped:
-        say(
-            "sweep stopped: the same command resumes it from the grid points' checkpoints"
-            if sweep.grid
-            else "sweep stopped: the same command goes on with new trials (a search samples "
-            "afresh; its stopped trials are not resumed)"
-        )
-    optuna_study = create_study(sweep, url)
-    close_failed_runs(optuna_study, tracker, experiment_id)
-    write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
-    # the study run is done for now (a re-run marks it RUNNING again): nothing stays RUNNING
-    tracker.set_status(parent, "KILLED" if stopped else "FINISHED")
+        stopped = STOP.is_set() and remaining > 0  # a stop as the last trial ended stops nothing
+        if stopped:
+            say(
+                "sweep stopped: the same command resumes it from the grid points' checkpoints"
+                if sweep.grid
+                else "sweep stopped: the same command goes on with new trials (a search "
+                "samples afresh; its stopped trials are not resumed)"
+            )
+        optuna_study = create_study(sweep, url)
+        close_failed_runs(optuna_study, tracker, experiment_id)
+        write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)
+        # the study run is done for now (a re-run marks it RUNNING again): none stays RUNNING
+        tracker.set_status(parent, "KILLED" if stopped else "FINISHED")
     return optuna_study
 
 

@@ -565,3 +565,32 @@ def test_a_ctrl_c_between_passes_stops_the_study_and_leaves_nothing_running(tmp_
     # that leaves no work undone stops nothing: a review)
     assert study.info.status == "FINISHED"
     assert (out / "sweeps" / "grid" / "trials.csv").exists()
+
+
+def test_a_ctrl_c_while_the_results_are_written_still_closes_the_study(tmp_path, monkeypatch):
+    """Past the trials' handler, a Ctrl-C as the trials table was written raised there: the
+    study's run stayed RUNNING."""
+    import os
+    import signal
+
+    from navbench.tuning import sweep as sweep_module
+    from navbench.tuning.stopping import STOP
+
+    write = sweep_module.write_results
+
+    def interrupted_write(*args):
+        os.kill(os.getpid(), signal.SIGINT)
+        return write(*args)
+
+    monkeypatch.setattr(sweep_module, "write_results", interrupted_write)
+    one_point = {**CAMPAIGN, "evaluate": False, "grid": {"algo.name": ["td3"]}}
+    out = tmp_path / "runs"
+    try:
+        sweep_module.run_sweep(_files(tmp_path, one_point), trials=1, out=out)
+    finally:
+        STOP.clear()
+    tracker = Tracker.connect(None, out, create=False)
+    experiment = tracker.experiment_by_name("campaign")
+    (study,) = tracker.search_runs([experiment.experiment_id], "tags.`navbench.kind` = 'sweep'")
+    assert study.info.status == "FINISHED"
+    assert (out / "sweeps" / "grid" / "trials.csv").exists()
