@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -152,6 +153,8 @@ def evaluate(
         )
         if videos:
             _check_videos(resolved)
+    if target is not None and target.startswith("latest") and not quiet:
+        _say_which(resolved, target)
 
     try:
         with discarded_if_unfinished(resolved):  # a baseline's own run, unless all is logged
@@ -168,6 +171,23 @@ def evaluate(
         raise typer.Exit(INTERRUPTED)
 
 
+def _say_which(resolved, target: str) -> None:
+    """Name the run ``latest`` (or ``latest:NAME``) resolved to: the newest of the whole store,
+    whichever experiment it is in."""
+    import datetime
+
+    from rich.markup import escape
+
+    run = resolved.tracker.get_run(resolved.parent_run_id)
+    started = datetime.datetime.fromtimestamp(run.info.start_time / 1000).strftime("%Y-%m-%d %H:%M")
+    console.print(
+        f"{escape(target)}: run {run.info.run_id} named {escape(run.info.run_name)}, experiment"
+        f" {escape(resolved.experiment or '-')}, started {started}",
+        highlight=False,
+        soft_wrap=True,
+    )
+
+
 def _no_videos(videos: int) -> str:
     return "; no videos made" if videos else ""
 
@@ -181,10 +201,16 @@ def _evaluated(
     from navbench.evaluation.conditions import evaluate_agents, write_csvs
     from navbench.interrupts import held_interrupt
 
+    total, started = len(resolved.agents) * len(conds), time.monotonic()
+    done = [0]
+
     def note(agent, cond) -> None:
+        done[0] += 1
         if not quiet:
             who = agent.algo if agent.seed is None else f"{agent.algo} seed {agent.seed}"
-            console.print(f"[dim]{who}: {cond.label}[/]", highlight=False)
+            left = _time_left(time.monotonic() - started, done[0] - 1, total)
+            line = f"[dim]{who}: {cond.label} ({done[0]} of {total}{left})[/]"
+            console.print(line, highlight=False)
 
     params, world = resolved.env_params, resolved.env_name
     episode_rows, summary_rows = evaluate_agents(
@@ -195,6 +221,15 @@ def _evaluated(
         files = write_csvs(out, episode_rows, summary_rows) if out is not None else []
         _record(resolved, (episode_rows, summary_rows, files), quiet)
     return files, held.interrupted
+
+
+def _time_left(elapsed_s: float, finished: int, total: int) -> str:
+    """``"; about N s left"`` at the pace of the ``finished`` of ``total`` evaluations so far
+    (minutes past 2 minutes); "" before the first has finished."""
+    if finished == 0:
+        return ""
+    left = elapsed_s / finished * (total - finished)
+    return f"; about {left / 60:.0f} min left" if left >= 120 else f"; about {left:.0f} s left"
 
 
 def _record(resolved, results: tuple[list, list, list], quiet: bool) -> None:

@@ -9,7 +9,7 @@ import tempfile
 import time
 import uuid
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,13 +31,19 @@ def log_evaluation(
     if target.tracker is None or target.parent_run_id is None:
         return
     from navbench.evaluation.conditions import Condition
+    from navbench.evaluation.map_identity import fingerprint_tags, map_fingerprints
     from navbench.evaluation.metrics import logged_columns
 
     stats = logged_columns()
     world = world_label(target.env_name, target.env_params)
     for run_id in {row["run_id"] for row in summary_rows if row["run_id"] is not None}:
         target.tracker.set_tag(run_id, EVAL_ENV_TAG, world)
-    replaced = _mark_replaced(target, summary_rows)
+    played = {Condition.of_row(row) for row in summary_rows}
+    for key, value in fingerprint_tags(map_fingerprints(target.env_params, played)).items():
+        target.tracker.set_tag(target.parent_run_id, key, value)
+    _mark_replaced(
+        target, [(r["run_id"], Condition.of_row(r), r["episodes"]) for r in summary_rows]
+    )
     for row in summary_rows:
         if row["run_id"] is None:
             continue
@@ -51,47 +57,74 @@ def log_evaluation(
     label = evaluation_folder(time.time())
     for file in files:
         target.tracker.log_artifact(target.parent_run_id, file, label)
+
+
+def warn_if_replacing(target: EvaluationTarget, conds: Sequence[Any], episodes: int) -> None:
+    """Warn, before an evaluation of ``episodes`` a seed plays ``conds``, where it will replace
+    a larger earlier evaluation of a training run's seeds in reports (a quick check that
+    would replace a long evaluation: Ctrl-C keeps it)."""
+    if target.tracker is None:
+        return
+    plays = [(a.run_id, c, episodes) for a in target.agents for c in conds if a.run_id]
+    replaced = _replacements(target, plays)
     if replaced:
+        lines = [
+            f"{label}: {now} episode{'s' * (now != 1)} a seed will replace the earlier"
+            f" {before} in reports"
+            for label, now, before in replaced.values()
+        ]
+        worst = max(before for _, _, before in replaced.values())
         warnings.warn(
-            f"{'; '.join(replaced)} (a report uses each condition's newest evaluation);"
-            " evaluate with the earlier --episodes to keep rows comparable",
+            f"{'; '.join(lines)} (a report uses each condition's newest evaluation; Ctrl-C"
+            f" keeps the earlier, --episodes {worst} keeps rows comparable)",
             UserWarning,
             stacklevel=2,
         )
 
 
-def _mark_replaced(target: EvaluationTarget, summary_rows: list[dict[str, Any]]) -> list[str]:
+def _mark_replaced(target: EvaluationTarget, plays: list[tuple[Any, Any, Any]]) -> None:
     """Tag each seed run whose condition this evaluation plays with fewer episodes than the
     run's earlier evaluation of it (:data:`EARLIER_EPISODES_TAG`, then the condition as the
     report merges it: a fault at probability 0 is none; the largest earlier count), before
-    the new metrics replace the old; returns a line per condition so replaced."""
-    from navbench.evaluation.conditions import Condition, evaluation_metrics
+    the new metrics replace the old; ``plays`` are ``(run id, condition, episodes)``."""
+    assert target.tracker is not None
+    for (run_id, key), largest in _replacements(target, plays, by_run=True).items():
+        target.tracker.set_tag(run_id, EARLIER_EPISODES_TAG + key, str(largest))
+
+
+def _replacements(
+    target: EvaluationTarget, plays: list[tuple[Any, Any, Any]], by_run: bool = False
+) -> dict[Any, Any]:
+    """Where ``plays`` (``(run id, condition, episodes)``; a None run id: none) evaluate a
+    seed run's condition with fewer episodes than its earlier evaluations: by condition key,
+    ``(label, episodes now, largest earlier)``; ``by_run``: by ``(run id, key)``, the
+    largest earlier count (the run's tag of an even earlier one included)."""
+    from navbench.evaluation.conditions import evaluation_metrics
 
     assert target.tracker is not None
-    runs: dict[str, tuple[Any, dict[Condition, float]]] = {}  # id -> run, episodes logged
-    lines: dict[str, tuple[str, int, int]] = {}  # condition key -> (label, now, before)
-    for row in summary_rows:
-        if row["run_id"] is None:
+    runs: dict[str, tuple[Any, dict[Any, float]]] = {}  # id -> run, episodes logged
+    found: dict[Any, Any] = {}
+    for run_id, cond, episodes in plays:
+        if run_id is None:
             continue
-        if row["run_id"] not in runs:
-            run = target.tracker.get_run(row["run_id"])
+        if run_id not in runs:
+            run = target.tracker.get_run(run_id)
             logged = evaluation_metrics(run.data.metrics).items()
-            runs[row["run_id"]] = run, {c: s.get("episodes", 0.0) for c, s in logged}
-        run, logged_episodes = runs[row["run_id"]]
-        same = Condition.of_row(row).normalised()
+            runs[run_id] = run, {c: s.get("episodes", 0.0) for c, s in logged}
+        run, logged_episodes = runs[run_id]
+        same, now = cond.normalised(), int(episodes)
         before = max((n for c, n in logged_episodes.items() if c.normalised() == same), default=0)
-        now = int(row["episodes"])
         if before <= now:
             continue
-        tag = EARLIER_EPISODES_TAG + same.key
-        largest = max(int(before), int(float(run.data.tags.get(tag, 0))))
-        target.tracker.set_tag(row["run_id"], tag, str(largest))
-        label, _, most = lines.get(same.key, (same.label, now, 0))
-        lines[same.key] = (label, now, max(most, largest))
-    return [
-        f"{label}: an evaluation of {now} a seed replaces one of {before} episodes in reports"
-        for label, now, before in lines.values()
-    ]
+        largest = max(
+            int(before), int(float(run.data.tags.get(EARLIER_EPISODES_TAG + same.key, 0)))
+        )
+        if by_run:
+            found[(run_id, same.key)] = largest
+        else:
+            label, _, most = found.get(same.key, (same.label, now, 0))
+            found[same.key] = (label, now, max(most, largest))
+    return found
 
 
 def evaluation_folder(now: float) -> str:

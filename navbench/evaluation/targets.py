@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_KEY, search_also
+from navbench.envs.mapworld.occupancy import MapError
 from navbench.evaluation.world_label import EVAL_ENV_TAG, world_label  # noqa: F401 (their home before 0.4)
 from navbench.tracking import KIND_TAG, Tracker, TrackingError, git_commit
 from navbench.training.run import (  # noqa: F401 (latest_training_run: its home before 0.3)
@@ -36,6 +37,7 @@ class EvaluationTarget:
     eval_defaults: Any = None  # a training run's EvalSection (its spec's eval: block)
     source: str = ""  # an external agent's file or module:function
     experiment: str | None = None  # the MLflow experiment it was trained in, where known
+    trained_maps: Any = None  # a trained agent's own maps (its world's map), before --maps
 
 
 def resolve_target(target: str, tracking_uri: str | None, out: Path) -> EvaluationTarget:
@@ -139,7 +141,23 @@ def prepare_evaluation(
     world's). Raises ``ValueError`` / ``TrackingError`` / ``SpecError`` before anything runs."""
     resolved, world = resolve_agents(target, algo, env_from_source, tracking_uri, out, maps)
     conds, episodes = evaluation_plan(resolved, **flags)
-    check_conditions(resolved.env_name, resolved.env_params, conds)
+    try:
+        check_conditions(resolved.env_name, resolved.env_params, conds)
+    except MapError as error:
+        if resolved.kind != "train" or "env." not in str(error):
+            raise
+        raise MapError(  # its env settings are its training's, not evaluate's to change
+            f"{error} (a trained policy plays with its training's env settings: train one with"
+            " them to evaluate on this map)"
+        ) from None
+    if resolved.tracker is not None and resolved.parent_run_id is not None:
+        from navbench.evaluation.map_identity import check_same_maps, map_fingerprints
+        from navbench.evaluation.recording import warn_if_replacing
+
+        tags = resolved.tracker.get_run(resolved.parent_run_id).data.tags
+        prints = map_fingerprints(resolved.env_params, conds)
+        check_same_maps(tags, resolved.trained_maps, resolved.env_params, prints)
+        warn_if_replacing(resolved, conds, episodes)
     if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
         name = experiment or (world.experiment if world else "navbench")
         attach_baseline_run(resolved, tracking_uri, out, name, conds, episodes)
@@ -172,16 +190,22 @@ def resolve_agents(
             raise ValueError("--env-from: a trained agent plays its own world; drop it")
         resolved.env_name, resolved.env_params = world.env_name, dict(world.env_params)
         resolved.eval_defaults = world.eval_defaults
+    if resolved.kind == "train":
+        resolved.trained_maps = resolved.env_params.get("map")
     if maps is not None:
         option = "--maps" if command == "evaluate" else "--map"
-        entry = maps_option(resolved.env_name, maps, option)
+        entry = maps_option(resolved.env_name, maps, option, resolved.env_params.get("map"))
         resolved.env_params = {**resolved.env_params, "map": entry}
     return resolved, world
 
 
-def maps_option(env_name: str, maps: str, option: str = "--maps") -> str | tuple[str, ...]:
-    """The ``map`` parameter ``option`` (``--maps``) gives (one entry or several);
-    ``ValueError`` naming the option for a world without maps or an empty list."""
+def maps_option(
+    env_name: str, maps: str, option: str = "--maps", own: Any = None
+) -> str | tuple[str, ...]:
+    """The ``map`` parameter ``option`` (``--maps``) gives (one entry or several), a name the
+    tables give one of the world's ``own`` maps (its ``map`` parameter) standing for its
+    entry (``east-wing`` for ``buildings/east-wing/map.yaml``); ``ValueError`` naming the
+    option for a world without maps or an empty list."""
     from navbench.envs.registration import world_config
 
     config = world_config(env_name)
@@ -190,12 +214,26 @@ def maps_option(env_name: str, maps: str, option: str = "--maps") -> str | tuple
             f"{option}: {env_name} has no maps (navbench/IndoorNavMap-v0 has; a policy plays "
             "the world it was trained in, a baseline a map world from --env-from SPEC_OR_RUN)"
         )
-    entries = tuple(m.strip() for m in maps.split(",") if m.strip())
+    entries = tuple(_own_entry(m.strip(), own) for m in maps.split(",") if m.strip())
     if not entries:
         raise ValueError(
             f"{option}: expected map YAML files or packaged map names, comma-separated"
         )
     return entries[0] if len(entries) == 1 else entries
+
+
+def _own_entry(entry: str, own: Any) -> str:
+    """The entry of the world's ``own`` maps that ``entry`` names by its table name, else
+    ``entry`` (a file, a packaged map: as given)."""
+    from navbench.envs.mapworld.config import PACKAGED_MAPS
+    from navbench.evaluation.conditions import map_entry
+
+    if own is None or entry in PACKAGED_MAPS or entry.endswith((".yaml", ".yml")):
+        return entry
+    try:
+        return map_entry(own, entry)
+    except ValueError:  # not one of them: read as a path (and named so if there is none)
+        return entry
 
 
 #: The option that sets each condition keyword, for errors.

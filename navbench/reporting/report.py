@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from navbench.atomic import atomic_write_text
+from navbench.evaluation.map_identity import differing_maps
 from navbench.reporting.figures import trajectory_note, trajectory_row, write_figures
 from navbench.reporting.outcomes import RowOutcomes
 from navbench.reporting.tables import ReportRow, Table, build_tables, collect, map_places
@@ -50,6 +51,8 @@ def to_markdown(
             + "): compare a column only between rows of one world (listed under each run below).",
             "",
         ]
+    out += [f"{line}.\n" for line in differing_maps([(r.label, r.map_prints) for r in rows])]
+    out += _pooled_maps_note(rows)
     for table in tables:
         out += _table_lines(table)
     notes = [f"- {row.label}: {note}" for row in rows for note in row.notes]
@@ -65,6 +68,26 @@ def to_markdown(
         out += [title, "", *unseen, ""]
     out += ["## Runs behind these numbers", "", *(_runs_line(row) for row in rows)]
     return "\n".join(out) + "\n"
+
+
+def _pooled_maps_note(rows: Sequence[ReportRow]) -> list[str]:
+    """A paragraph where the rows' "all maps" cells pool different maps (each row pools the
+    maps it was evaluated on), naming each row's; else none."""
+    from navbench.evaluation.conditions import POOLED
+
+    pooled = {}
+    for row in rows:
+        conds = row.by_condition()
+        if any(c.map == POOLED and c.clean for c in conds):
+            pooled[row.label] = sorted({c.map for c in conds if c.clean} - {"", POOLED})
+    if len({tuple(maps) for maps in pooled.values()}) < 2:
+        return []
+    each = "; ".join(f"{label}: {', '.join(maps)}" for label, maps in pooled.items())
+    return [
+        f'**The rows\' "{POOLED}" cells pool different maps** ({each}): compare them only'
+        " between rows of the same maps, or evaluate every row on every map.",
+        "",
+    ]
 
 
 def _table_lines(table: Table) -> list[str]:

@@ -25,6 +25,7 @@ from navbench.evaluation.conditions import (
     legacy_map_label,
     map_label,
 )
+from navbench.evaluation.map_identity import tagged_fingerprints
 from navbench.evaluation.targets import SOURCE_TAG
 from navbench.evaluation.world_label import EVAL_ENV_TAG, read_world_label
 from navbench.redaction import mask_uri
@@ -64,6 +65,13 @@ class ReportRow:
     notes: list[str] = field(default_factory=list)  # which evaluation a cell uses, and why
     trained_on: tuple[str, ...] = ()  # a map world's training maps (their names)
     trained_as: tuple[str, ...] = ()  # ... and the names older evaluations gave them
+    #: the fingerprints of the maps it was evaluated on, by name (several: they differed)
+    map_prints: dict[str, set[str]] = field(default_factory=dict)
+
+    def add_map_prints(self, tags: dict[str, str]) -> None:
+        """Add the map fingerprints an evaluation run's ``tags`` hold."""
+        for name, fingerprint in tagged_fingerprints(tags).items():
+            self.map_prints.setdefault(name, set()).add(fingerprint)
 
     def unseen_maps(self) -> list[str]:
         """The maps it was evaluated on but never trained on (a trained row of a map world:
@@ -115,6 +123,8 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
             continue
         row = rows[owners[parent]]
         seed = run.data.tags.get("seed", "-")
+        if kind in OWN_RUNS:
+            row.add_map_prints(run.data.tags)
         if EVAL_ENV_TAG in run.data.tags:
             row.worlds.add(read_world_label(run.data.tags[EVAL_ENV_TAG]))
         per_condition = seed_conditions(tracker, run, row)
@@ -134,6 +144,7 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
     for row in rows.values():
         if row.kind == "train" and row.run_id in by_id:
             params = by_id[row.run_id].data.params
+            row.add_map_prints(by_id[row.run_id].data.tags)
             row.trained_on = training_maps(params)
             row.trained_as = training_maps(params, legacy_map_label)
     for key, row in rows.items():

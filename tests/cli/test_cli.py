@@ -172,7 +172,11 @@ def test_the_evaluation_table_fits_100_columns(tmp_path):
     assert max(len(line) for line in lines) <= 100 and "…" not in result.output
     # conditions named as people write them (the MLflow key was obstacles_100/runaway_0.1/...),
     # in the progress lines and the table (where the longest wraps rather than being cut)
-    assert "reactive: 100 obst., runaway 0.1, noise 0.05" in lines
+    progress = [line for line in lines if line.startswith("reactive: 100 obst.")]
+    assert progress[0] == "reactive: 100 obst. (1 of 4)"  # nothing finished: no time left yet
+    assert re.fullmatch(
+        r"reactive: 100 obst\., runaway 0\.1, noise 0\.05 \(4 of 4; about \d+ s left\)", progress[3]
+    )
     assert any(line.startswith("reactive") and "100 obst., noise 0.05 " in line for line in lines)
     assert "obstacles_100" not in result.output
 

@@ -1,6 +1,8 @@
 """The second world through the CLI: trained, evaluated and reported, with pedestrians drawn and
 SPL marked not applicable."""
 
+import re
+
 import pandas as pd
 import yaml
 from typer.testing import CliRunner
@@ -23,6 +25,8 @@ def test_the_dynamic_world_trains_evaluates_and_reports(tmp_path):
         "evaluate", "latest", "--episodes", "6", "--obstacles", "0,5", "--runs", out, "--out", csvs
     )
     assert "n/a" in output  # SPL: the oracle's static-map plan does not apply
+    # which run 'latest' is (the newest of the store, whichever experiment: a walk's surprise)
+    assert re.search(r"latest: run \w{32} named sac-train, experiment worlds, started ", output)
     summary = pd.read_csv(csvs / "summary.csv")
     assert not summary["spl_applicable"].any() and summary["spl"].isna().all()
     report = tmp_path / "report"

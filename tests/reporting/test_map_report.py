@@ -206,7 +206,7 @@ def _saved_map(folder, building):
     from navbench.envs.mapworld.config import MAPS_DIR
 
     target = folder / building
-    target.mkdir()
+    target.mkdir(parents=True)
     (target / "map.pgm").write_bytes((MAPS_DIR / "depot" / "depot.pgm").read_bytes())
     text = (MAPS_DIR / "depot" / "depot.yaml").read_text().replace("depot.pgm", "map.pgm")
     (target / "map.yaml").write_text(text)
@@ -250,3 +250,96 @@ def test_two_buildings_saved_as_map_yaml_are_two_columns(tmp_path):
     header = _header((target / "report.md").read_text(), "Table 2")
     assert "| east-wing (95 % CI" in header and "| west-wing (95 % CI" in header
     assert "| map (95 % CI" not in header
+
+
+def _saved_willow(folder, building):
+    """The Willow office saved as ``<building>/map.yaml``."""
+    from navbench.envs.mapworld.config import MAPS_DIR
+
+    target = folder / building
+    target.mkdir(parents=True)
+    source = MAPS_DIR / "willow"
+    text = (source / "willow-full.yaml").read_text()
+    image = yaml.safe_load(text)["image"]
+    (target / "map.pgm").write_bytes((source / image).read_bytes())
+    (target / "map.yaml").write_text(text.replace(image, "map.pgm"))
+    return target / "map.yaml"
+
+
+def test_a_name_stands_for_one_map_of_a_run_and_names_its_own_map(tmp_path, monkeypatch):
+    """Seen in a walk: evaluated on another building's east-wing/map.yaml, a run trained on
+    its own east-wing scored 0 % there under its own map's name; and the report's hint
+    `--maps east-wing` was refused as no such file."""
+    monkeypatch.chdir(tmp_path)
+    _saved_map(tmp_path, "east-wing")
+    spec = yaml.safe_load(_spec(tmp_path).read_text())
+    spec["env"]["map"] = "east-wing/map.yaml"
+    (tmp_path / "maps.yaml").write_text(yaml.safe_dump(spec))
+    result = runner.invoke(app, ["train", "maps.yaml", "--seeds", "0", "-q"])
+    assert result.exit_code == 0, result.output
+    run = re.search(r"finished MLflow run (\w+)", result.output)[1]
+    common = ["--episodes", "2", "--no-spl", "-q"]
+    result = runner.invoke(app, ["evaluate", run, "--maps", "east-wing", *common])
+    assert result.exit_code == 0, result.output  # the name its tables give its own map
+    _saved_willow(tmp_path / "siteB", "east-wing")
+    result = runner.invoke(app, ["evaluate", run, "--maps", "siteB/east-wing/map.yaml", *common])
+    assert result.exit_code == 2, result.output
+    assert (
+        "--maps: siteB/east-wing/map.yaml is named east-wing in tables, as another map this run"
+        " trained on; rename its file (a map.yaml: its folder)" in " ".join(result.output.split())
+    )
+    _saved_willow(tmp_path, "office")
+    result = runner.invoke(app, ["evaluate", run, "--maps", "office/map.yaml", *common])
+    assert result.exit_code == 0, result.output
+    _saved_map(tmp_path / "siteC", "office")  # another office: the depot's cells
+    result = runner.invoke(app, ["evaluate", run, "--maps", "siteC/office/map.yaml", *common])
+    assert result.exit_code == 2 and "this run was evaluated on" in result.output, result.output
+    # too small for its episodes: the env.* fix named is the training's, and said so
+    result = runner.invoke(app, ["evaluate", run, "--maps", "tb3-sandbox", *common])
+    assert result.exit_code == 2 and "no two points" in result.output, result.output
+    said = " ".join(result.output.split())
+    assert "(a trained policy plays with its training's env settings: train one with" in said
+
+
+def test_the_report_says_where_one_name_stood_for_different_maps(tmp_path):
+    """Two oracle evaluations on different files named east-wing made one row of 3 episodes,
+    the first map's results gone, without a word."""
+    _saved_map(tmp_path, "east-wing")
+    _saved_willow(tmp_path / "siteB", "east-wing")
+    out, experiment = tmp_path / "runs", "clash"
+    spec = tmp_path / "world.yaml"
+    spec.write_text(yaml.safe_dump({"env": {"name": "navbench/IndoorNavMap-v0", "map": "depot"}}))
+    common = ["--episodes", "2", "--runs", str(out), "--experiment", experiment, "--no-spl", "-q"]
+    for maps in ("east-wing/map.yaml", "siteB/east-wing/map.yaml"):
+        args = ["evaluate", "--algo", "oracle", "--env-from", str(spec), "--maps"]
+        result = runner.invoke(app, [*args, str(tmp_path / maps), *common])
+        assert result.exit_code == 0, result.output
+    target = tmp_path / "report"
+    args = ["report", "--experiment", experiment, "--runs", str(out), "--out", str(target)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    text = (target / "report.md").read_text()
+    line = next(ln for ln in text.splitlines() if ln.startswith("**east-wing names 2 different"))
+    assert re.search(r"\(map \w{6}: oracle-evaluate; map \w{6}: oracle-evaluate\)", line), line
+
+
+def test_the_report_says_when_rows_pool_different_maps(tmp_path):
+    """Seen in a walk: one row's "all maps" pooled two maps, another's three, in one column."""
+    extra = _saved_map(tmp_path, "east-wing")
+    out, experiment = tmp_path / "runs", "pools"
+    spec = tmp_path / "world.yaml"
+    spec.write_text(yaml.safe_dump({"env": {"name": "navbench/IndoorNavMap-v0", "map": "depot"}}))
+    common = ["--episodes", "2", "--runs", str(out), "--experiment", experiment, "--no-spl", "-q"]
+    for algo, maps in (("oracle", "depot,willow"), ("reactive", f"depot,willow,{extra}")):
+        args = ["evaluate", "--algo", algo, "--env-from", str(spec), "--maps", maps, *common]
+        result = runner.invoke(app, args)
+        assert result.exit_code == 0, result.output
+    target = tmp_path / "report"
+    args = ["report", "--experiment", experiment, "--runs", str(out), "--out", str(target)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    text = " ".join((target / "report.md").read_text().split())
+    assert (
+        '**The rows\' "all maps" cells pool different maps** (oracle-evaluate: depot, willow;'
+        " reactive-evaluate: depot, east-wing, willow)" in text
+    )

@@ -56,7 +56,7 @@ def report(tmp_path_factory):
     args = ["report", "--experiment", EXPERIMENT, "--runs", str(out), "--out", str(target)]
     result = runner.invoke(app, [*args, "--no-figures"])
     assert result.exit_code == 0, result.output
-    messages = [str(w.message) for w in warned if "episodes in reports" in str(w.message)]
+    messages = [str(w.message) for w in warned if "in reports" in str(w.message)]
     return SimpleNamespace(markdown=(target / "report.md").read_text(), warned=messages)
 
 
@@ -95,13 +95,13 @@ def test_a_smaller_evaluation_replacing_a_larger_one_is_said_at_evaluate_and_in_
     a word, and the report's cell showed the 4 beside other rows' 20. A fault at p = 0 is the
     clean condition, so its smaller evaluation replaces the clean one too (a review)."""
     tail = (
-        " (a report uses each condition's newest evaluation); evaluate with the earlier"
-        " --episodes to keep rows comparable"
+        " (a report uses each condition's newest evaluation; Ctrl-C keeps the earlier,"
+        " --episodes 4 keeps rows comparable)"
     )
     assert report.warned == [
-        f"2 obst.: an evaluation of 2 a seed replaces one of 4 episodes in reports{tail}",
-        f"2 obst.: an evaluation of 1 a seed replaces one of 4 episodes in reports{tail}",
-    ]  # a training run's seeds (a baseline's evaluation is a run of its own, found later)
+        f"2 obst.: 2 episodes a seed will replace the earlier 4 in reports{tail}",
+        f"2 obst.: 1 episode a seed will replace the earlier 4 in reports{tail}",
+    ]  # said before they play; a training run's seeds (a baseline's run is its own)
     assert _cells(report.markdown, "Table 2", "td3-train (episodes 9)")[0].endswith("; 1, 1")
     notes = report.markdown.split("## Which evaluation each number uses")[1]
     assert (

@@ -10,6 +10,7 @@ width and height of the maps given) and ``n_obstacles`` is 0: a map's obstacles 
 
 from __future__ import annotations
 
+import difflib
 import functools
 import math
 from dataclasses import dataclass, field
@@ -71,15 +72,35 @@ def _located(name: str) -> tuple[str, tuple[str | float, ...]]:
     """The YAML file a ``map`` entry names and its version; ``MapError`` naming the entry
     and the fix when there is no such file."""
     path = map_path(name)
+    if path.is_dir():
+        inside = sorted(p.name for p in path.glob("*.y*ml"))
+        hint = f"; its map: {Path(name) / inside[0]}" if len(inside) == 1 else ""
+        raise MapError(f"{name}: a folder, not a map YAML{hint}")
     try:
         return str(path), _version(path)
     except OSError:
         known = ", ".join(PACKAGED_MAPS)
         folders = ", ".join(str(f) for f in searched())
         also = f" (looked in the working folder and the run's {folders})" if folders else ""
+        nearest = _nearest(name)
+        fix = f"did you mean {nearest}? (" if nearest else "give "
         raise MapError(
-            f"{name}: no such map file{also}; give a map YAML's path or a packaged map ({known})"
+            f"{name}: no such map file{also}; {fix}a map YAML's path or a packaged map: {known}"
+            + (")" if nearest else "")
         ) from None
+
+
+def _nearest(name: str) -> str:
+    """The packaged map or map YAML beside where ``name`` points (a sibling folder's
+    ``map.yaml`` too) nearest ``name``: a likely typo's fix; "" where none is close."""
+    path = Path(name)
+    known = list(PACKAGED_MAPS)
+    for folder in {path.parent, path.parent.parent}:
+        if folder.is_dir():
+            found = [*folder.glob("*.y*ml"), *folder.glob("*/map.y*ml")]
+            known += [str(p) for p in found]
+    close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+    return close[0] if close else ""
 
 
 def occupancy_of(name: str) -> OccupancyMap:

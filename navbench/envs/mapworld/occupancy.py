@@ -26,6 +26,7 @@ Every problem of a map file is one :class:`MapError` line naming the file and th
 
 from __future__ import annotations
 
+import hashlib
 import math
 import warnings
 from collections.abc import Mapping
@@ -75,6 +76,13 @@ class OccupancyMap:
     def free(self) -> np.ndarray:
         """Which cells are free (bool, the grid's shape): unknown space is not drivable."""
         return self.grid == FREE
+
+    def fingerprint(self) -> str:
+        """12 hex digits of a hash of what the robot meets: the grid's cells and shape, the
+        resolution and the origin (not the file's name or place: a copy is the same map)."""
+        digest = hashlib.sha256(np.ascontiguousarray(self.grid).tobytes())
+        digest.update(repr((self.grid.shape, self.resolution, tuple(self.origin))).encode())
+        return digest.hexdigest()[:12]
 
 
 def load_map(path: str | Path) -> OccupancyMap:

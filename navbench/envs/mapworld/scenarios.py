@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -122,6 +123,15 @@ def map_room(
 
     blocked = blocked_cells(occupancy)
     res = occupancy.resolution
+    if res > 2 * robot_radius:  # a metre a cell read as 0.05 m, say: a building kilometres wide
+        width, height = occupancy.size_m
+        warnings.warn(
+            f"{occupancy.source}: cells of {res:g} m are wider than the robot ({2 * robot_radius:g}"
+            f" m across) and the map {width:.3g} x {height:.3g} m: is resolution in metres a"
+            " cell (a building's map: about 0.05)?",
+            UserWarning,
+            stacklevel=2,
+        )
     obstacles = GridObstacles(blocked, res, occupancy.origin[:2])
     margin = robot_radius + spawn_clearance
     centre_to_blocked = obstacles.centre_distance[1:-1, 1:-1]  # outside the grid is blocked

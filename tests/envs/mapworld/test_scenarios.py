@@ -120,3 +120,14 @@ def test_a_map_whose_image_is_edited_is_read_again_with_its_room(tmp_path):
     after = room_of(name, 0.2, 0.1)
     assert after is not before and len(after.cells) < len(before.cells)
     assert room_of(name, 0.2, 0.1) is after  # read once per version
+
+
+def test_cells_wider_than_the_robot_are_warned_of(tmp_path, recwarn):
+    """Seen in a walk: `resolution: 5` (for 0.05) made the depot 3 x 1.5 km, trained on
+    without a word."""
+    free = np.zeros((40, 80), dtype=bool)
+    free[2:38, 2:78] = True
+    map_room(_map(tmp_path, free, resolution=0.1), robot_radius=0.25, spawn_clearance=0.0)
+    assert not [w for w in recwarn if "cells of" in str(w.message)]
+    with pytest.warns(UserWarning, match=r"m.yaml: cells of 5 m are wider than the robot \(0.5 m"):
+        map_room(_map(tmp_path, free, resolution=5.0), robot_radius=0.25, spawn_clearance=0.0)
