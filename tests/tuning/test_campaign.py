@@ -536,22 +536,26 @@ def _alive(pid: int) -> bool:
     return status.exists() and "zombie" not in status.read_text().lower()
 
 
-def test_a_ctrl_c_between_passes_stops_the_study_and_leaves_nothing_running(tmp_path, monkeypatch):
+@pytest.mark.parametrize("during", ["wait_for_points_elsewhere", "write_results"])
+def test_a_ctrl_c_outside_the_trials_stops_the_study_and_leaves_nothing_running(
+    tmp_path, monkeypatch, during
+):
     """Ctrl-C while the parent waits for points running elsewhere (hours, on several
-    machines) raised KeyboardInterrupt there: the study's run stayed RUNNING, no trials table."""
+    machines) raised KeyboardInterrupt there: the study's run stayed RUNNING, no trials table;
+    so did one as the trials table was written (past the trials' handler)."""
     import os
     import signal
 
     from navbench.tuning import sweep as sweep_module
     from navbench.tuning.stopping import STOP
 
-    wait = sweep_module.wait_for_points_elsewhere
+    real = getattr(sweep_module, during)
 
-    def interrupted_wait(study, sweep, say):
+    def interrupted(*args):
         os.kill(os.getpid(), signal.SIGINT)  # the terminal's Ctrl-C, in this process
-        wait(study, sweep, say)
+        return real(*args)
 
-    monkeypatch.setattr(sweep_module, "wait_for_points_elsewhere", interrupted_wait)
+    monkeypatch.setattr(sweep_module, during, interrupted)
     one_point = {**CAMPAIGN, "evaluate": False, "grid": {"algo.name": ["td3"]}}
     out = tmp_path / "runs"
     try:
@@ -563,34 +567,5 @@ def test_a_ctrl_c_between_passes_stops_the_study_and_leaves_nothing_running(tmp_
     (study,) = tracker.search_runs([experiment.experiment_id], "tags.`navbench.kind` = 'sweep'")
     # not RUNNING; and FINISHED, since its one point was done when the Ctrl-C came (a stop
     # that leaves no work undone stops nothing: a review)
-    assert study.info.status == "FINISHED"
-    assert (out / "sweeps" / "grid" / "trials.csv").exists()
-
-
-def test_a_ctrl_c_while_the_results_are_written_still_closes_the_study(tmp_path, monkeypatch):
-    """Past the trials' handler, a Ctrl-C as the trials table was written raised there: the
-    study's run stayed RUNNING."""
-    import os
-    import signal
-
-    from navbench.tuning import sweep as sweep_module
-    from navbench.tuning.stopping import STOP
-
-    write = sweep_module.write_results
-
-    def interrupted_write(*args):
-        os.kill(os.getpid(), signal.SIGINT)
-        return write(*args)
-
-    monkeypatch.setattr(sweep_module, "write_results", interrupted_write)
-    one_point = {**CAMPAIGN, "evaluate": False, "grid": {"algo.name": ["td3"]}}
-    out = tmp_path / "runs"
-    try:
-        sweep_module.run_sweep(_files(tmp_path, one_point), trials=1, out=out)
-    finally:
-        STOP.clear()
-    tracker = Tracker.connect(None, out, create=False)
-    experiment = tracker.experiment_by_name("campaign")
-    (study,) = tracker.search_runs([experiment.experiment_id], "tags.`navbench.kind` = 'sweep'")
     assert study.info.status == "FINISHED"
     assert (out / "sweeps" / "grid" / "trials.csv").exists()
