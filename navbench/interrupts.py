@@ -1,8 +1,8 @@
 """Work that a Ctrl-C must not cut in half: logging a finished evaluation, say.
 
 Inside :func:`held_interrupt` a first Ctrl-C (SIGINT) is held: the work goes on to its end,
-so what it writes is whole, and the caller then stops as asked. A second Ctrl-C raises at
-once, as a user who insists expects.
+so what it writes is whole, and the caller then stops as asked. A second Ctrl-C stops it at
+once (:class:`StoppedHalfDone`), as a user who insists expects.
 """
 
 from __future__ import annotations
@@ -12,6 +12,10 @@ import signal
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
+
+
+class StoppedHalfDone(KeyboardInterrupt):
+    """A second Ctrl-C inside :func:`held_interrupt`: the work stopped part way."""
 
 
 @dataclass
@@ -25,13 +29,13 @@ class Held:
 def held_interrupt(say: Callable[[str], None], doing: str) -> Iterator[Held]:
     """Hold a first Ctrl-C until the block ends; yields a :class:`Held` whose ``interrupted``
     says whether one came (the caller stops then). ``say`` is told once (``doing`` names the
-    work: "logging the evaluation"). A second Ctrl-C raises ``KeyboardInterrupt`` at once.
+    work: "logging the evaluation"). A second Ctrl-C raises :class:`StoppedHalfDone` at once.
     Outside the main thread (no signal handlers there) the block runs as it is."""
     held = Held()
 
     def handler(signum: int, frame: Any) -> None:
         if held.interrupted:
-            raise KeyboardInterrupt
+            raise StoppedHalfDone
         held.interrupted = True
         say(f"Ctrl-C: finishing {doing} first (Ctrl-C again to stop at once, half done)")
 
@@ -42,5 +46,5 @@ def held_interrupt(say: Callable[[str], None], doing: str) -> Iterator[Held]:
         return
     try:
         yield held
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    finally:  # (None: a handler installed outside Python, which cannot be put back)
+        signal.signal(signal.SIGINT, signal.default_int_handler if previous is None else previous)

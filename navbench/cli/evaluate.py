@@ -141,7 +141,6 @@ def evaluate(
     """
     from navbench.atomic import check_writable_folder
     from navbench.evaluation import targets as exp
-    from navbench.evaluation.recording import discarded_if_unfinished
 
     flags = {"obstacles": obstacles, "fault": fault, "fault_probs": fault_prob}
     flags |= {"sensor_noise": sensor_noise, "episodes": episodes}
@@ -153,15 +152,11 @@ def evaluate(
         )
         if videos:
             _check_videos(resolved)
-    if target is not None and target.startswith("latest") and not quiet:
+    latest = target == "latest" or (target or "").startswith("latest:")
+    if latest and resolved.tracker is not None and not quiet:
         _say_which(resolved, target)
 
-    try:
-        with discarded_if_unfinished(resolved):  # a baseline's own run, unless all is logged
-            files, stopped = _evaluated(resolved, conds, episodes, out, spl, quiet)
-    except KeyboardInterrupt:  # results are logged and written at the end, all of them
-        errors.print("evaluate stopped (Ctrl-C): nothing logged to MLflow or written")
-        raise typer.Exit(INTERRUPTED) from None
+    files, stopped = _played(resolved, conds, episodes, out, spl, quiet)
     if videos and not stopped:
         _log_videos(resolved, conds, videos, episodes)
     for file in files:
@@ -169,6 +164,26 @@ def evaluate(
     if stopped:  # a Ctrl-C while the results were written: held until they were whole
         errors.print(f"evaluate stopped (Ctrl-C) once its results were logged{_no_videos(videos)}")
         raise typer.Exit(INTERRUPTED)
+
+
+def _played(resolved, conds, episodes: int, out: Path | None, spl: bool, quiet: bool) -> tuple:
+    """:func:`_evaluated`'s files and held Ctrl-C; a Ctrl-C that stopped it is said in one
+    line (what was logged) and exits 130."""
+    from navbench.evaluation.recording import discarded_if_unfinished
+    from navbench.interrupts import StoppedHalfDone
+
+    try:
+        with discarded_if_unfinished(resolved):  # a baseline's own run, unless all is logged
+            return _evaluated(resolved, conds, episodes, out, spl, quiet)
+    except StoppedHalfDone:  # a second Ctrl-C while they were written
+        errors.print(
+            "evaluate stopped (a second Ctrl-C) while its results were written: a training"
+            " run's seeds may hold some of them (evaluate again to make them whole)"
+        )
+        raise typer.Exit(INTERRUPTED) from None
+    except KeyboardInterrupt:  # results are logged and written at the end, all of them
+        errors.print("evaluate stopped (Ctrl-C): nothing logged to MLflow or written")
+        raise typer.Exit(INTERRUPTED) from None
 
 
 def _say_which(resolved, target: str) -> None:

@@ -73,7 +73,7 @@ def render(
             path, films = render_agent(agent, resolved.env_name, params, seeds, out, fps)
     for film in films:
         seen = seen_in_training(film.seed)
-        note = f" [yellow](a {seen} scenario: not held out)[/]" if seen else ""
+        note = f" [yellow](among the {seen} scenarios' seeds: not held out)[/]" if seen else ""
         console.print(f"scenario {film.seed}: {film.trace.outcome} after {film.steps} steps{note}")
     console.print(f"video: [bold]{path}[/]")
 

@@ -96,7 +96,7 @@ def sweep(
         result = run_sweep(
             sweep_file, trials, workers, storage, out, tracking_uri, experiment, study, episodes
         )
-    except KeyboardInterrupt:  # outside its trials (opening the stores): no handler there
+    except KeyboardInterrupt:  # outside its trials (the stores' opening; a second as it closes)
         errors.print("sweep stopped (Ctrl-C) outside its trials; the same command goes on")
         raise typer.Exit(INTERRUPTED) from None
     from navbench.tuning.stopping import STOP

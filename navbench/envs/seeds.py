@@ -24,9 +24,10 @@ def evaluation_seeds(episodes: int, base: int = EVALUATION_SEED_BASE) -> list[in
 
 
 def seen_in_training(seed: int) -> str | None:
-    """What training did with scenario ``seed``: ``"validation"`` (a validation scenario: the
-    policy kept may have been chosen on it), ``"training"`` (a training robot's seed), or
-    None (never played in training: evaluation's seeds, and any below them)."""
+    """Which of training's seeds ``seed`` is among: ``"validation"`` (from
+    :data:`VALIDATION_SEED_BASE`: a run's first ``validation_episodes`` of them chose the policy
+    it kept), ``"training"`` (a training robot's), or None (never training's: evaluation's
+    seeds, and any below them)."""
     if seed >= TRAINING_SEED_FLOOR:
         return "training"
     return "validation" if seed >= VALIDATION_SEED_BASE else None

@@ -9,13 +9,17 @@ across agents and conditions. Per condition the statistics are the success rate 
 
 from __future__ import annotations
 
-import os
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from navbench.envs.mapworld.names import (  # noqa: F401 (map_label: its home before 0.4)
+    legacy_map_label,
+    legacy_renames,
+    map_label,
+)
 from navbench.evaluation.episodes import Controller, run_episodes
 from navbench.evaluation.metrics import summarize
 from navbench.evaluation.seeds import evaluation_seeds
@@ -24,8 +28,6 @@ _KEY = re.compile(
     r"^obstacles_(?P<obstacles>\d+)/(?P<fault>[a-z]+)_(?P<prob>[0-9.e+-]+)"
     r"/noise_(?P<noise>[0-9.e+-]+)(?:/map_(?P<map>[A-Za-z0-9_.-]+))?$"
 )
-#: The stem ROS ``map_saver`` gives a map by default: such a file is named by its folder.
-SAVED_MAP_NAME = "map"
 #: The place of the conditions pooled over every map a row was evaluated on (the report's).
 POOLED = "all maps"
 
@@ -163,33 +165,6 @@ def place_order(place: int | str) -> tuple[int, int, str]:
     if isinstance(place, int):
         return (0, place, "")
     return (2, 0, place) if place == POOLED else (1, 0, place)
-
-
-def map_label(entry: str) -> str:
-    """The name of a map in condition keys and tables: a packaged map's name, else the YAML
-    file's stem (``maps/office.yaml`` -> ``office``) -- or, for a file named ``map.yaml`` (ROS
-    ``map_saver``'s default name, so one per building), its folder's name
-    (``buildings/office/map.yaml`` -> ``office``) -- with characters other than letters,
-    digits, ``_``, ``.`` and ``-`` as ``_``."""
-    name = entry
-    if entry.endswith((".yaml", ".yml")):
-        name = Path(entry).stem
-        if name == SAVED_MAP_NAME:
-            name = Path(os.path.abspath(entry)).parent.name or name
-    return _key_safe(name)
-
-
-def legacy_map_label(entry: str) -> str:
-    """The name a map had before a ``map.yaml`` was named by its folder (navbench 0.3.0 until
-    2026-12-25): the YAML file's stem, so every ``map.yaml`` was ``map``. Evaluations logged
-    then keep it; it still finds its file (:func:`map_entry`) and counts as a training map."""
-    return _key_safe(Path(entry).stem if entry.endswith((".yaml", ".yml")) else entry)
-
-
-def _key_safe(name: str) -> str:
-    """``name`` with characters other than letters, digits, ``_``, ``.`` and ``-`` as ``_``
-    (what a condition key may hold)."""
-    return re.sub(r"[^A-Za-z0-9_.-]", "_", name)
 
 
 def map_entry(maps: Any, label: str) -> str:

@@ -1,24 +1,21 @@
 """Which map a map's name stood for in an evaluation, so that two files of one name are never
 scored as one map.
 
-Tables name a map by its file or, for a ``map.yaml``, its folder
-(:func:`~navbench.evaluation.conditions.map_label`); two buildings can still share a name
-(``siteA/east-wing/map.yaml``, ``siteB/east-wing/map.yaml``). An evaluation tags the run it
-logs to with each map's fingerprint (:meth:`~navbench.envs.mapworld.occupancy.OccupancyMap.
-fingerprint`: the cells, resolution and origin) under :data:`MAP_TAG` and the name; a run's
-evaluation on another map of a name it already knows (trained on, or evaluated on) is refused
-before it plays, and the report says where rows' maps of one name differ.
+A run holds each map it played as a tag (:data:`~navbench.envs.mapworld.names.MAP_TAG`, then
+the name: the map's fingerprint and entry), from its training and from every evaluation. An
+evaluation of a run on another file of a name the run already knows is refused before it
+plays; the same file edited since is played, with a warning; and the report says where rows'
+maps of one name differ (:func:`differing_maps`).
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from navbench.envs.mapworld.names import MAP_TAG, tagged_maps
 from navbench.evaluation.conditions import Condition, map_entry
-
-#: A run's tag prefix (then a map's name): the fingerprint of the map evaluated under that name.
-MAP_TAG = "navbench.map/"
 
 
 def map_fingerprints(env_params: dict[str, Any], conds: Iterable[Condition]) -> dict[str, str]:
@@ -37,42 +34,57 @@ def map_fingerprints(env_params: dict[str, Any], conds: Iterable[Condition]) -> 
 def check_same_maps(
     tags: Mapping[str, str], trained: Any, env_params: dict[str, Any], prints: dict[str, str]
 ) -> None:
-    """``ValueError`` naming ``--maps`` where a map about to be evaluated has the name of
-    another map the run knows: one it was evaluated on (its ``tags``) or trained on
-    (``trained``, its world's ``map`` parameter; a file that cannot be read is not compared)."""
+    """``ValueError`` naming ``--maps`` where a map about to be evaluated is another file of
+    the name of a map the run knows (its ``tags``; for a run tagged before fingerprints,
+    ``trained``, its world's ``map`` parameter, read now); a warning where it is the same entry,
+    edited since."""
+    known_maps = tagged_maps(dict(tags))
     for label, fingerprint in prints.items():
-        known, how = _trained_fingerprint(trained, label), "trained on"
-        if known is None:
-            known, how = tags.get(MAP_TAG + label), "was evaluated on"
-        if known is not None and known != fingerprint:
-            entry = map_entry(env_params.get("map"), label)
-            raise ValueError(
-                f"--maps: {entry} is named {label} in tables, as another map this run {how};"
-                " rename its file (a map.yaml: its folder) to keep their results apart"
+        entry = map_entry(env_params.get("map"), label)
+        known, known_entry = known_maps.get(label) or _trained_now(trained, label)
+        if known is None or known == fingerprint:
+            continue
+        if known_entry == entry:
+            warnings.warn(
+                f"{entry} changed since this run last played it (its cells, resolution or"
+                f" origin): its results under {label} will be the edited map's",
+                UserWarning,
+                stacklevel=2,
             )
+            continue
+        raise ValueError(
+            f"--maps: {entry} is named {label} in tables, as {known_entry}, another map this"
+            " run trained or was evaluated on; rename its file (a map.yaml: its folder) to"
+            " keep their results apart"
+        )
 
 
-def _trained_fingerprint(trained: Any, label: str) -> str | None:
-    """The fingerprint of the training map named ``label`` (None: none, or unreadable)."""
+def _trained_now(trained: Any, label: str) -> tuple[str | None, str | None]:
+    """The fingerprint (read now) and entry of the training map named ``label``; ``(None,
+    None)`` where there is none or it cannot be read."""
     from navbench.envs.mapworld.config import occupancy_of
     from navbench.envs.mapworld.occupancy import MapError
 
     if not trained:
-        return None
+        return None, None
     try:
-        return occupancy_of(map_entry(trained, label)).fingerprint()
+        entry = map_entry(trained, label)
+        return occupancy_of(entry).fingerprint(), entry
     except (ValueError, MapError):
-        return None
+        return None, None
 
 
-def fingerprint_tags(prints: dict[str, str]) -> dict[str, str]:
-    """The tags that record ``prints`` (name -> fingerprint) on a run."""
-    return {MAP_TAG + label: fingerprint for label, fingerprint in prints.items()}
+def played_tags(env_params: dict[str, Any], prints: dict[str, str]) -> dict[str, str]:
+    """The tags that record the maps of ``prints`` (name -> fingerprint) on a run."""
+    return {
+        MAP_TAG + label: f"{fingerprint} {map_entry(env_params.get('map'), label)}"
+        for label, fingerprint in prints.items()
+    }
 
 
 def tagged_fingerprints(tags: Mapping[str, str]) -> dict[str, str]:
-    """A run's map fingerprints by name, from its :data:`MAP_TAG` tags."""
-    return {k.removeprefix(MAP_TAG): v for k, v in tags.items() if k.startswith(MAP_TAG)}
+    """A run's map fingerprints by name, from its tags."""
+    return {name: print_ for name, (print_, _) in tagged_maps(dict(tags)).items()}
 
 
 def differing_maps(rows: Sequence[tuple[str, Mapping[str, set[str]]]]) -> list[str]:

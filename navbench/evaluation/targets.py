@@ -146,7 +146,7 @@ def prepare_evaluation(
     except MapError as error:
         if resolved.kind != "train" or "env." not in str(error):
             raise
-        raise MapError(  # its env settings are its training's, not evaluate's to change
+        raise type(error)(  # its env settings are its training's, not evaluate's to change
             f"{error} (a trained policy plays with its training's env settings: train one with"
             " them to evaluate on this map)"
         ) from None

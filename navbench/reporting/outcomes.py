@@ -124,13 +124,17 @@ def load_outcomes(tracker: Tracker, rows: Sequence[ReportRow]) -> list[RowOutcom
         out = RowOutcomes(row.label, row.algo, row.variant or row.algo, noise, _setup(params))
         out.replay_noise_kind = first.tags.get(NOISE_KIND_TAG, "") if noise > 0 else ""
         for run_id in runs:
-            _add_run(tracker, run_id, out)
+            _add_run(tracker, run_id, out, row.renamed_maps)
         if out.conditions:
             found.append(out)
     return found
 
 
-def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
+def _add_run(
+    tracker: Tracker, run_id: str, out: RowOutcomes, renamed: dict[str, str] | None = None
+) -> None:
+    """Add the episodes of each of ``run_id``'s evaluations to ``out`` (the newest of a
+    condition stays), a map under a legacy name (``renamed``: to today's) under today's."""
     import pandas as pd
 
     folders = sorted(
@@ -146,7 +150,7 @@ def _add_run(tracker: Tracker, run_id: str, out: RowOutcomes) -> None:
         frame["seed"] = frame["seed"].fillna("-")
         if "map" not in frame.columns:  # a world without maps (and every navbench before 0.4)
             frame["map"] = ""
-        frame["map"] = frame["map"].fillna("").astype(str)
+        frame["map"] = frame["map"].fillna("").astype(str).replace(renamed or {})
         keys = ["seed", "obstacles", "fault", "fault_prob", "sensor_noise", "map"]
         for (seed, obstacles, fault, prob, noise, where), group in frame.groupby(keys, sort=False):
             group = group.sort_values("scenario_seed")

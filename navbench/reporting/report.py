@@ -51,7 +51,8 @@ def to_markdown(
             + "): compare a column only between rows of one world (listed under each run below).",
             "",
         ]
-    out += [f"{line}.\n" for line in differing_maps([(r.label, r.map_prints) for r in rows])]
+    played = [(r.label, {n: p for n, p in r.map_prints.items() if n in r.maps()}) for r in rows]
+    out += [f"{line}.\n" for line in differing_maps(played)]
     out += _pooled_maps_note(rows)
     for table in tables:
         out += _table_lines(table)

@@ -14,7 +14,7 @@ row's :attr:`ReportRow.notes` say so.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,7 +22,7 @@ from typing import Any
 from navbench.evaluation.conditions import (
     Condition,
     evaluation_metrics,
-    legacy_map_label,
+    legacy_renames,
     map_label,
 )
 from navbench.evaluation.map_identity import tagged_fingerprints
@@ -64,7 +64,8 @@ class ReportRow:
     worlds: set[str] = field(default_factory=set)  # where it was evaluated (world_label)
     notes: list[str] = field(default_factory=list)  # which evaluation a cell uses, and why
     trained_on: tuple[str, ...] = ()  # a map world's training maps (their names)
-    trained_as: tuple[str, ...] = ()  # ... and the names older evaluations gave them
+    #: the names evaluations before 2026-12-25 gave its training maps, to today's
+    renamed_maps: dict[str, str] = field(default_factory=dict)
     #: the fingerprints of the maps it was evaluated on, by name (several: they differed)
     map_prints: dict[str, set[str]] = field(default_factory=dict)
 
@@ -78,7 +79,7 @@ class ReportRow:
         the generalization protocol's held-out maps)."""
         if not self.trained_on:
             return []
-        return sorted(set(self.maps()) - {*self.trained_on, *self.trained_as})
+        return sorted(set(self.maps()) - set(self.trained_on))
 
     def maps(self) -> list[str]:
         """The maps it was evaluated on, by name (none in a world without maps)."""
@@ -146,7 +147,8 @@ def collect(tracker: Tracker, experiment: str) -> list[ReportRow]:
             params = by_id[row.run_id].data.params
             row.add_map_prints(by_id[row.run_id].data.tags)
             row.trained_on = training_maps(params)
-            row.trained_as = training_maps(params, legacy_map_label)
+            row.renamed_maps = legacy_renames(training_entries(params))
+            _join_renamed(row)
     for key, row in rows.items():
         conds = {Condition(*c): res for c, res in row.conditions.items()}
         for note in [*replaced[key].notes(conds), *uneven_pools(conds, row.pooling_key)]:
@@ -162,18 +164,33 @@ def _note(row: ReportRow, note: str) -> None:
         row.notes.append(note)
 
 
-def training_maps(
-    params: dict[str, str], label: Callable[[str], str] = map_label
-) -> tuple[str, ...]:
-    """The names (by ``label``) of the maps a training run's logged ``env.map`` parameter names
-    (one entry, or a list as MLflow logs it); none for a world without maps."""
+def training_maps(params: dict[str, str]) -> tuple[str, ...]:
+    """The names of the maps a training run's logged ``env.map`` parameter names; none for a
+    world without maps."""
+    return tuple(map_label(e) for e in training_entries(params))
+
+
+def training_entries(params: dict[str, str]) -> tuple[str, ...]:
+    """The entries of a training run's logged ``env.map`` parameter (one entry, or a list as
+    MLflow logs it); none for a world without maps."""
     import ast
 
     value = params.get("env.map")
     if not value:
         return ()
     entries = ast.literal_eval(value) if value.startswith(("[", "(")) else [value]
-    return tuple(label(str(e)) for e in entries)
+    return tuple(str(e) for e in entries)
+
+
+def _join_renamed(row: ReportRow) -> None:
+    """Move the row's results under a legacy map name (:attr:`ReportRow.renamed_maps`) to
+    today's, where a seed has none there yet (today's are the newer): one map, one column."""
+    for cond in [c for c in row.conditions if Condition(*c).map in row.renamed_maps]:
+        old = Condition(*cond)
+        new = old._replace(map=row.renamed_maps[old.map])
+        legacy = row.conditions.pop(cond)
+        kept = row.conditions.setdefault(new, [])
+        kept += [r for r in legacy if r.run_id not in {k.run_id for k in kept}]
 
 
 def _rows_of(runs: Sequence[Any]) -> tuple[dict[str, ReportRow], dict[str, str]]:

@@ -11,6 +11,7 @@ the numbers of an uninterrupted run, and never logs a metric step twice.
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,6 +21,8 @@ from typing import Any, Protocol
 from navbench.agents.registry import NOISE_FIELD, NOISE_KIND_TAG, noise_kind
 from navbench.atomic import atomic_write_bytes
 from navbench.envs.mapworld.launch_folder import LAUNCH_DIR_TAG, launch_folder, search_also
+from navbench.envs.mapworld.names import fingerprint_tags
+from navbench.envs.mapworld.occupancy import MapError
 from navbench.spec import RunSpec, SpecError, build_spec
 from navbench.tracking import (
     CHECKPOINTED_TAG,
@@ -218,6 +221,10 @@ def training_tags(spec: RunSpec) -> dict[str, str]:
     launch_dir = launch_folder(spec.env.params())
     if launch_dir is not None:  # a relative map entry: found from there by a later load
         tags[LAUNCH_DIR_TAG] = launch_dir
+    maps = spec.env.params().get("map")
+    if maps:  # which map each name stands for (evaluate refuses another file of the name)
+        with contextlib.suppress(MapError):  # the world says so, once it is made
+            tags |= fingerprint_tags(maps)
     return tags
 
 

@@ -22,6 +22,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from navbench.interrupts import held_interrupt
 from navbench.redaction import mask_uri
 from navbench.spec import RunSpec
 from navbench.tuning.campaign import grid_sampler
@@ -230,7 +231,8 @@ def run_sweep(
     experiment_id = tracker.experiment_id(experiment or base.tracking.experiment)
     parent = study_run(tracker, experiment_id, sweep, url)
     worker_args = (sweep_path, url, out, tracking_uri, experiment, episodes)
-    # from the RUNNING mark to the last status, a Ctrl-C is a stop asked for: the run is closed
+    # from the RUNNING mark to the last status a Ctrl-C stops the trials, and then the run is
+    # closed (a second Ctrl-C there stops at once: a server that does not answer, say)
     with stop_when_asked():  # between the workers' passes too (a wait for points elsewhere)
         tracker.set_status(parent, "RUNNING")  # a resumed study's run runs again
         remaining, stalled = unfinished(optuna_study, sweep, trials), 0
@@ -248,6 +250,7 @@ def run_sweep(
                 else "sweep stopped: the same command goes on with new trials (a search "
                 "samples afresh; its stopped trials are not resumed)"
             )
+    with held_interrupt(say, "writing the trials table and closing the study's run"):
         optuna_study = create_study(sweep, url)
         close_failed_runs(optuna_study, tracker, experiment_id)
         write_results(optuna_study, sweep, base, out / "sweeps" / sweep.study)

@@ -377,3 +377,16 @@ def test_a_folder_that_cannot_be_written_is_one_line_before_any_work(
     (line,) = result.output.strip().splitlines()
     assert line.startswith(f"error: {field}: ") and "Not a directory" in line, line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "spec.yaml"]  # no store
+
+
+def test_a_policy_file_named_latest_something_is_a_file(tmp_path, monkeypatch):
+    """`evaluate latest_td3.pt` was taken for `latest` and crashed naming its run."""
+    import shutil
+
+    root = Path(__file__).resolve().parents[2]
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(root / "examples" / "paper" / "policies" / "td3_seed0.pt", "latest_td3.pt")
+    args = ["evaluate", "latest_td3.pt", "--episodes", "1", "--obstacles", "0", "--no-spl"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "latest_td3.pt: run" not in result.output

@@ -69,3 +69,27 @@ def test_ctrl_c_while_an_evaluation_is_logged_is_held_until_it_is_whole(tmp_path
     tracker = Tracker.connect(None, tmp_path / "runs", create=False)
     (run,) = [r for e in tracker.experiments() for r in tracker.search_runs([e.experiment_id])]
     assert run.info.status == "FINISHED" and len(evaluation_metrics(run.data.metrics)) == 2
+
+
+def test_a_second_ctrl_c_while_the_results_are_logged_says_some_may_be(tmp_path, monkeypatch):
+    """It raised in the middle of the logging and said "nothing logged"."""
+    import os
+
+    from typer.testing import CliRunner
+
+    from navbench.cli import app
+    from navbench.tracking import Tracker
+
+    real = Tracker.log_metrics
+
+    def log_metrics(self, run_id, metrics):
+        os.kill(os.getpid(), signal.SIGINT)  # twice over the two conditions: stops at once
+        return real(self, run_id, metrics)
+
+    monkeypatch.setattr(Tracker, "log_metrics", log_metrics)
+    args = ["evaluate", "--algo", "reactive", "--episodes", "2", "--obstacles", "0,6"]
+    result = CliRunner().invoke(app, [*args, "--runs", str(tmp_path / "runs"), "-q"])
+    assert result.exit_code == 130, result.output
+    said = " ".join(result.output.split())
+    assert "evaluate stopped (a second Ctrl-C) while its results were written" in said
+    assert "nothing logged" not in said

@@ -31,6 +31,26 @@ def test_a_bad_map_is_one_line_naming_the_file_and_nothing_is_made(tmp_path):
         assert not runs.exists()
 
 
+def test_a_maps_folder_or_typo_is_answered_with_the_map_meant(tmp_path, monkeypatch):
+    """Seen in a walk: a ROS map's folder as --map said "Is a directory", and a typo got no
+    hint."""
+    monkeypatch.chdir(tmp_path)
+    wing = tmp_path / "buildings" / "east-wing"
+    wing.mkdir(parents=True)
+    (wing / "map.yaml").write_text("image: map.pgm\n")
+    (wing / "stations.yaml").write_text("[]\n")  # beside it: the map is still map.yaml
+    for maps, line in (
+        ("buildings/east-wing", "buildings/east-wing: a folder, not a map YAML; its map:"
+         " buildings/east-wing/map.yaml"),
+        ("buildings/east-wnig/map.yaml", "buildings/east-wnig/map.yaml: no such map file; did"
+         " you mean buildings/east-wing/map.yaml?"),
+        ("depto", "depto: no such map file; did you mean depot?"),
+    ):  # fmt: skip
+        result = runner.invoke(app, ["train", "--map", maps, "--runs", "runs", "-q"])
+        assert result.exit_code == 2 and line in " ".join(result.output.split()), result.output
+    assert not (tmp_path / "runs").exists()
+
+
 def test_a_bad_maps_line_names_env_map_and_keeps_its_brackets(tmp_path, monkeypatch):
     """A relative map name was glued onto the field (``env.depo:``, ``env.typo.yaml:``), and
     the line's ``[x, y, yaw]`` was read as markup and dropped."""
@@ -40,7 +60,7 @@ def test_a_bad_maps_line_names_env_map_and_keeps_its_brackets(tmp_path, monkeypa
         "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
     )
     for maps, line in (
-        ("depo", "error: env.map: depo: no such map file"),
+        ("depo", "error: env.map: depo: no such map file; did you mean depot?"),
         ("typo.yaml", "error: env.map: typo.yaml: origin: expected [x, y, yaw], got"),
     ):
         result = runner.invoke(app, ["train", "--map", maps, "--runs", "runs", "-q"])

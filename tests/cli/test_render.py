@@ -29,7 +29,8 @@ def test_render_says_when_a_scenario_is_a_validation_one(tmp_path):
     result = runner.invoke(app, [*args, "--out", str(tmp_path / "v.gif")])
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
-    assert "(a validation scenario: not held out)" in next(ln for ln in lines if "2000000000" in ln)
+    seen = next(ln for ln in lines if "2000000000" in ln)
+    assert "(among the validation scenarios' seeds: not held out)" in seen
     assert "held out" not in next(ln for ln in lines if ln.startswith("scenario 5:"))
 
 

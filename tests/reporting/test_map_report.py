@@ -213,22 +213,39 @@ def _saved_map(folder, building):
     return target / "map.yaml"
 
 
-def test_a_map_yaml_is_named_by_its_folder_and_old_names_still_find_it(tmp_path, monkeypatch):
-    from navbench.evaluation.conditions import legacy_map_label, map_entry
+def test_a_map_yaml_is_named_by_its_folder_and_old_names_still_find_it():
+    from navbench.evaluation.conditions import legacy_map_label, legacy_renames, map_entry
 
     assert map_label("buildings/office/map.yaml") == "office"
     assert map_label("buildings/office/office.yaml") == "office"
-    monkeypatch.chdir(tmp_path)
-    assert map_label("map.yaml") == tmp_path.name  # the folder it is read from
+    # the entry as written names it, wherever the command runs (a bare map.yaml: map)
+    assert map_label("map.yaml") == map_label("../map.yaml") == "map"
+    assert map_label("../site/map.yaml") == "site"
     # evaluations logged before were keyed 'map': the same file is still found by that name
     assert legacy_map_label("a/office/map.yaml") == "map"
     assert map_entry(["a/office/map.yaml", "depot"], "map") == "a/office/map.yaml"
     with pytest.raises(ValueError, match="not one of"):  # two such files: which one is unknown
         map_entry(["a/office/map.yaml", "b/depot/map.yaml"], "map")
-    # ... and counts as a map the row trained on, not one it never saw
-    row = ReportRow("r", "td3", "id", "train", trained_on=("office",), trained_as=("map",))
-    row.conditions = {Condition(0, "none", 0.0, 0.0, m): [] for m in ("map", "office", "depot")}
-    assert row.unseen_maps() == ["depot"]
+    assert legacy_renames(["a/office/map.yaml", "depot"]) == {"map": "office"}
+    assert legacy_renames(["a/office/map.yaml", "b/depot/map.yaml"]) == {}
+
+
+def test_a_rows_results_under_the_old_name_join_todays():
+    """A run evaluated as 'map' before and as 'office' since had both columns, and pooled the
+    one map twice in "all maps"."""
+    from navbench.reporting.rows import _join_renamed
+
+    row = ReportRow("r", "td3", "id", "train", trained_on=("office", "depot"))
+    row.renamed_maps = {"map": "office"}
+    row.conditions = {
+        Condition(0, "none", 0.0, 0.0, "map"): [_seed("a", 1.0, 5, 9.0), _seed("b", 0.0, 5, 0.0)],
+        Condition(0, "none", 0.0, 0.0, "office"): [_seed("a", 0.2, 5, 9.0)],
+        Condition(0, "none", 0.0, 0.0, "depot"): [_seed("a", 0.0, 5, 0.0)],
+    }
+    _join_renamed(row)
+    office = row.conditions[Condition(0, "none", 0.0, 0.0, "office")]
+    assert [(r.run_id, r.stats["success_rate"]) for r in office] == [("a", 0.2), ("b", 0.0)]
+    assert row.maps() == ["depot", "office"] and row.unseen_maps() == []
 
 
 def test_two_buildings_saved_as_map_yaml_are_two_columns(tmp_path):
@@ -278,6 +295,10 @@ def test_a_name_stands_for_one_map_of_a_run_and_names_its_own_map(tmp_path, monk
     result = runner.invoke(app, ["train", "maps.yaml", "--seeds", "0", "-q"])
     assert result.exit_code == 0, result.output
     run = re.search(r"finished MLflow run (\w+)", result.output)[1]
+    from navbench.tracking import Tracker
+
+    tags = Tracker.connect(None, tmp_path / "runs", create=False).get_run(run).data.tags
+    assert re.fullmatch(r"[0-9a-f]{12} east-wing/map.yaml", tags["navbench.map/east-wing"])
     common = ["--episodes", "2", "--no-spl", "-q"]
     result = runner.invoke(app, ["evaluate", run, "--maps", "east-wing", *common])
     assert result.exit_code == 0, result.output  # the name its tables give its own map
@@ -285,15 +306,33 @@ def test_a_name_stands_for_one_map_of_a_run_and_names_its_own_map(tmp_path, monk
     result = runner.invoke(app, ["evaluate", run, "--maps", "siteB/east-wing/map.yaml", *common])
     assert result.exit_code == 2, result.output
     assert (
-        "--maps: siteB/east-wing/map.yaml is named east-wing in tables, as another map this run"
-        " trained on; rename its file (a map.yaml: its folder)" in " ".join(result.output.split())
+        "--maps: siteB/east-wing/map.yaml is named east-wing in tables, as east-wing/map.yaml,"
+        " another map this run trained or was evaluated on; rename its file (a map.yaml: its"
+        " folder)" in " ".join(result.output.split())
     )
     _saved_willow(tmp_path, "office")
     result = runner.invoke(app, ["evaluate", run, "--maps", "office/map.yaml", *common])
     assert result.exit_code == 0, result.output
     _saved_map(tmp_path / "siteC", "office")  # another office: the depot's cells
     result = runner.invoke(app, ["evaluate", run, "--maps", "siteC/office/map.yaml", *common])
-    assert result.exit_code == 2 and "this run was evaluated on" in result.output, result.output
+    assert result.exit_code == 2 and "as office/map.yaml, another" in result.output, result.output
+    # the same file edited (a wall drawn in): played, with a warning, and tagged anew
+    yaml_text = (tmp_path / "office" / "map.yaml").read_text()
+    (tmp_path / "office" / "map.yaml").write_text(
+        yaml_text.replace("resolution: 0.1", "resolution: 0.11")
+    )
+    with pytest.warns(UserWarning, match=r"office/map.yaml changed since this run last played"):
+        result = runner.invoke(app, ["evaluate", run, "--maps", "office/map.yaml", *common])
+    assert result.exit_code == 0, result.output
+    # its training map, as it was when trained (tagged then), not as the file is now
+    _saved_willow(tmp_path / "moved", "east-wing")
+    for name in ("map.yaml", "map.pgm"):
+        (tmp_path / "east-wing" / name).write_bytes(
+            (tmp_path / "moved/east-wing" / name).read_bytes()
+        )
+    with pytest.warns(UserWarning, match=r"east-wing/map.yaml changed since this run last played"):
+        result = runner.invoke(app, ["evaluate", run, *common])
+    assert result.exit_code == 0, result.output
     # too small for its episodes: the env.* fix named is the training's, and said so
     result = runner.invoke(app, ["evaluate", run, "--maps", "tb3-sandbox", *common])
     assert result.exit_code == 2 and "no two points" in result.output, result.output
@@ -343,3 +382,54 @@ def test_the_report_says_when_rows_pool_different_maps(tmp_path):
         '**The rows\' "all maps" cells pool different maps** (oracle-evaluate: depot, willow;'
         " reactive-evaluate: depot, east-wing, willow)" in text
     )
+
+
+def test_a_runs_evaluation_logged_as_map_before_is_one_column_with_todays(tmp_path, monkeypatch):
+    """Evaluations before 2026-12-25 named east-wing/map.yaml 'map': the report joins them to
+    the folder's name (metrics and episodes alike), so one map is one column."""
+    import time
+
+    import pandas as pd
+
+    from navbench.evaluation.recording import evaluation_folder
+    from navbench.tracking import Tracker
+
+    monkeypatch.chdir(tmp_path)
+    _saved_map(tmp_path, "east-wing")
+    spec = yaml.safe_load(_spec(tmp_path).read_text())
+    spec["env"]["map"] = "east-wing/map.yaml"
+    (tmp_path / "maps.yaml").write_text(yaml.safe_dump(spec))
+    result = runner.invoke(app, ["train", "maps.yaml", "--seeds", "0,1", "-q"])
+    assert result.exit_code == 0, result.output
+    run = re.search(r"finished MLflow run (\w+)", result.output)[1]
+    result = runner.invoke(app, ["evaluate", run, "--episodes", "2", "--no-spl", "-q"])
+    assert result.exit_code == 0, result.output
+    tracker = Tracker.connect(None, tmp_path / "runs", create=False)
+    parent = tracker.get_run(run)
+    (folder,) = [a.path for a in tracker.list_artifacts(run, "evaluation")]
+    episodes = pd.read_csv(tracker.download(run, f"{folder}/episodes.csv", tmp_path / "dl"))
+    # as navbench logged it before: the map as 'map', an hour earlier, seed 1 only there
+    old = episodes.assign(map="map")
+    (tmp_path / "old").mkdir()
+    old.to_csv(tmp_path / "old" / "episodes.csv", index=False)
+    stamp = time.time() - 3600
+    tracker.log_artifact(run, tmp_path / "old" / "episodes.csv", evaluation_folder(stamp))
+    for child in tracker.children(run, parent.info.experiment_id):
+        new = Condition(0, "none", 0.0, 0.0, "east-wing")
+        stats = {k.rsplit("/", 1)[1]: v for k, v in child.data.metrics.items() if new.key in k}
+        legacy = new._replace(map="map")
+        rows = [(legacy.metric(k), v, 0, int(stamp * 1000)) for k, v in stats.items()]
+        tracker.log_stamped(child.info.run_id, rows)
+    oracle = ["evaluate", "--algo", "oracle", "--env-from", run, "--episodes", "2", "--no-spl"]
+    result = runner.invoke(app, [*oracle, "-q"])
+    assert result.exit_code == 0, result.output
+    target = tmp_path / "report"
+    args = ["report", "--experiment", EXPERIMENT, "--out", str(target)]
+    result = runner.invoke(app, [*args, "--compare", "td3-train:oracle-evaluate"])
+    assert result.exit_code == 0, result.output
+    header = _header((target / "report.md").read_text(), "Table 2")
+    assert "| east-wing (95 % CI" in header and "| map (" not in header
+    assert "all maps" not in header  # one map: nothing pooled (it pooled 'map' with itself)
+    assert "Maps never trained on" not in (target / "report.md").read_text()
+    outcomes = read_outcomes_csv(target / "outcomes.csv")
+    assert {Condition(*c).map for row in outcomes for c in row.conditions} == {"east-wing"}

@@ -569,3 +569,27 @@ def test_a_ctrl_c_outside_the_trials_stops_the_study_and_leaves_nothing_running(
     # that leaves no work undone stops nothing: a review)
     assert study.info.status == "FINISHED"
     assert (out / "sweeps" / "grid" / "trials.csv").exists()
+
+
+def test_a_second_ctrl_c_while_the_study_closes_stops_at_once(tmp_path, monkeypatch):
+    """Every Ctrl-C there only asked for a stop: a server that does not answer held the
+    user until a kill."""
+    import os
+    import signal
+
+    from navbench.interrupts import StoppedHalfDone
+    from navbench.tuning import sweep as sweep_module
+    from navbench.tuning.stopping import STOP
+
+    def stalled_write(*args):
+        os.kill(os.getpid(), signal.SIGINT)
+        os.kill(os.getpid(), signal.SIGINT)  # the user insists
+        pytest.fail("went on after the second Ctrl-C")
+
+    monkeypatch.setattr(sweep_module, "write_results", stalled_write)
+    one_point = {**CAMPAIGN, "evaluate": False, "grid": {"algo.name": ["td3"]}}
+    try:
+        with pytest.raises(StoppedHalfDone):
+            sweep_module.run_sweep(_files(tmp_path, one_point), trials=1, out=tmp_path / "runs")
+    finally:
+        STOP.clear()

@@ -74,7 +74,8 @@ def _located(name: str) -> tuple[str, tuple[str | float, ...]]:
     path = map_path(name)
     if path.is_dir():
         inside = sorted(p.name for p in path.glob("*.y*ml"))
-        hint = f"; its map: {Path(name) / inside[0]}" if len(inside) == 1 else ""
+        saved = [f for f in inside if Path(f).stem == "map"] or inside  # ROS's name first
+        hint = f"; its map: {Path(name) / saved[0]}" if len(saved) == 1 else ""
         raise MapError(f"{name}: a folder, not a map YAML{hint}")
     try:
         return str(path), _version(path)
