@@ -140,12 +140,14 @@ def _declare(
 
 #: The field's metrics, in the order of their summary columns.
 FIELD_METRICS: tuple[Metric, ...] = (
-    _declare("path_efficiency", "shortest path / path driven, successful episodes",
+    _declare("path_efficiency", "shortest path (to the goal's centre) / path driven, successful"
+             " episodes, at most 1 (success counts within the goal tolerance: a few drive less)",
              path_efficiency, "eff", "path efficiency", digits=2, limits=UNIT),
     _declare("soft_spl", "SoftSPL: progress to the goal x path efficiency, every episode",
              soft_spl, "sSPL", "SoftSPL", digits=2, limits=UNIT),
     _declare("barn_score", "BARN's score: success x optimal time / clip(time, 4x, 8x optimal)"
-             " (at most 0.25)", barn_score, "BARN", "BARN score", digits=2, limits=(0.0, 0.25)),
+             " (at most 0.25, which every success within 4x the optimal time scores)",
+             barn_score, "BARN", "BARN score", digits=2, limits=(0.0, 0.25)),
     _declare("speed_jerk_mps3", "mean absolute jerk of the speed (m/s^3)",
              speed_jerk, "jerk v", "speed jerk (m/s^3)", unit="m/s^3", limits=NONNEGATIVE),
     _declare("heading_jerk_rads3", "mean absolute jerk of the heading (rad/s^3)",
@@ -163,6 +165,7 @@ FIELD_METRICS: tuple[Metric, ...] = (
              pedestrian_separation, "sep m", "min pedestrian separation (m)", unit="m",
              table="pedestrians"),
     _declare("decision_ms", "the agent's compute time per decision (ms): its call's wall "
-             "time shared among the robots it acted for", decision_time, "ms",
+             "time shared among the robots it acted for (this machine's, at that moment: compare"
+             " it only within one evaluation)", decision_time, "ms",
              "decision time (ms)", unit="ms", digits=3, limits=NONNEGATIVE),
 )  # fmt: skip

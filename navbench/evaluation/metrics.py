@@ -70,8 +70,12 @@ def _min_clearance(results: Sequence[EpisodeResult]) -> Columns:
 
 
 def _mean_min_clearance(results: Sequence[EpisodeResult]) -> Columns:
-    columns = aggregate("mean_min_clearance_m", [r.min_clearance_m for r in results], "t")
+    values = [r.min_clearance_m for r in results]
+    columns = aggregate("mean_min_clearance_m", values, "t")
     columns["mean_min_clearance_m_low"] = _not_below_zero(columns["mean_min_clearance_m_low"])
+    if values:  # the clearance is capped (CLEARANCE_CAP): no mean of it lies past the largest
+        high = columns["mean_min_clearance_m_high"]
+        columns["mean_min_clearance_m_high"] = min(high, max(values)) if high == high else high
     return columns
 
 
@@ -186,7 +190,8 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     ),
     Metric(
         "spl",
-        "success weighted by the oracle's shortest path over the path driven",
+        "success weighted by the oracle's shortest path (to the goal's centre) over the path"
+        " driven, at most 1 a success",
         _spl,
         "SPL",
         _spl_cell,
@@ -194,7 +199,8 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     ),
     Metric(
         "min_clearance_m",
-        "smallest clearance to any surface over all the episodes (m; 0 once one collided)",
+        "smallest clearance to any surface over all the episodes (m; 0 once one collided;"
+        " measured up to 1 m: a clearance past it reads 1)",
         _min_clearance,
         unit="m",
         interval="none",
@@ -202,7 +208,7 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     ),
     Metric(
         "mean_min_clearance_m",
-        "an episode's smallest clearance (m), averaged over the episodes",
+        "an episode's smallest clearance (m, measured up to 1 m), averaged over the episodes",
         _mean_min_clearance,
         "clear m",
         unit="m",

@@ -35,6 +35,7 @@ import numpy as np
 from scipy import stats
 
 from navbench.evaluation.conditions import Condition
+from navbench.evaluation.stats import wilson_interval
 from navbench.reporting.bootstrap import (
     REPLICATES,
     Estimate,
@@ -141,9 +142,11 @@ def compare(
     picks_a = seed_draws(len(seeds_a), replicates, rng)  # one draw per replicate, every task
     picks_b = seed_draws(len(seeds_b), replicates, rng)
     diffs, improvements, scores_a, scores_b = [], [], [], []
-    point_a, point_b = [], []
+    point_a, point_b, played_a, played_b = [], [], [], []
     for cond in tasks:
         sa, sb = a.success(cond, seeds_a), b.success(cond, seeds_b)
+        played_a.append(sa)
+        played_b.append(sb)
         weights = scenario_weights(sa.shape[1], replicates, rng)  # one draw for both rows
         ra, rb = drawn_rates(sa, weights, picks_a), drawn_rates(sb, weights, picks_b)
         diffs.append((ra.mean(axis=1) - rb.mean(axis=1), sa.mean() - sb.mean()))
@@ -164,8 +167,8 @@ def compare(
         min(a.played(cond) for cond in tasks),
         task_mean(diffs, 100.0),
         task_mean(improvements, 1.0),
-        _iqm(point_a, scores_a),
-        _iqm(point_b, scores_b),
+        _iqm(point_a, scores_a, played_a),
+        _iqm(point_b, scores_b, played_b),
         **_second_tests(scores, drop, f"{key}|seeds"),
     )
 
@@ -183,7 +186,7 @@ def _second_tests(
     if drop is not None:
         out |= {
             "drop_difference": drop.estimate,
-            "drop_welch": welch_interval(drop.drops_a, drop.drops_b),
+            "drop_welch": welch_interval(drop.drops_a, drop.drops_b, limit=2.0),  # drops: -1-1
             "drop_p": permutation_p(drop.drops_a, drop.drops_b, f"{key}|drop"),
         }
     return out
@@ -311,11 +314,19 @@ def _improvement(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.asarray(u) / (a.shape[-1] * b.shape[-1])
 
 
-def _iqm(points: list[np.ndarray], replicates: list[np.ndarray]) -> Estimate:
-    """The interquartile mean (%) of per-seed rates over seeds and tasks."""
+def _iqm(
+    points: list[np.ndarray], replicates: list[np.ndarray], played: list[np.ndarray]
+) -> Estimate:
+    """The interquartile mean (%) of per-seed rates over seeds and tasks; where the bootstrap
+    is a point (every seed at 0 % or every one at 100 %: one baseline seed, say), the Wilson
+    interval of all the episodes ``played`` ((seeds, scenarios) successes per task) pooled, as
+    the tables' cells have it, never a zero-width one."""
     value = stats.trim_mean(np.concatenate(points), 0.25)
     resampled = stats.trim_mean(np.concatenate(replicates, axis=1), 0.25, axis=1)
     low, high = np.quantile(resampled, [0.025, 0.975])
+    if low == high:
+        wins, episodes = sum(int(p.sum()) for p in played), sum(p.size for p in played)
+        low, high = wilson_interval(wins, episodes)
     return Estimate(100 * float(value), 100 * float(low), 100 * float(high))
 
 

@@ -63,10 +63,24 @@ def mean_cell(results: Sequence[SeedResult], key: str, scale: float, seed: int) 
     else:
         rng = results_rng(have, seed)
         picks = rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))
-        low, high = (float(q) for q in np.quantile(values[picks].mean(axis=1), [0.025, 0.975]))
+        counts = np.array([int(r.stats.get("episodes", 0)) for r in have])
+        if _is_rate(key) and counts.min() > 0:  # as the success rate's: seeds, then episodes
+            rates = np.clip(values / scale, 0.0, 1.0)
+            drawn = scale * rng.binomial(counts[picks], rates[picks]) / counts[picks]
+        else:  # a mean without its episodes here: across seeds only
+            drawn = values[picks]
+        low, high = (float(q) for q in np.quantile(drawn.mean(axis=1), [0.025, 0.975]))
         if low == high:  # every seed alike: the bootstrap across seeds is a point
             low, high = (scale * b for b in _pooled_interval(have, key, episodes))
     return Cell(float(values.mean()), low, high, len(have), episodes)
+
+
+def _is_rate(key: str) -> bool:
+    """Whether statistic ``key`` is a rate over episodes (its metric's interval is Wilson's)."""
+    from navbench.evaluation.metrics import metric_of_column
+
+    metric = metric_of_column(key)
+    return metric is not None and metric.interval == "wilson"
 
 
 def _pooled_interval(results: Sequence[SeedResult], key: str, episodes: int) -> tuple[float, float]:

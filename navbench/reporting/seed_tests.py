@@ -25,10 +25,13 @@ PERMUTATIONS = 20_000
 ALPHA = 0.05
 
 
-def welch_interval(a: np.ndarray, b: np.ndarray, scale: float = 100.0) -> Estimate | None:
+def welch_interval(
+    a: np.ndarray, b: np.ndarray, scale: float = 100.0, limit: float = 1.0
+) -> Estimate | None:
     """Mean of ``a`` minus mean of ``b`` (per-seed scores, 0-1) times ``scale``, with its
-    95 % Welch t interval (unequal variances); None with fewer than two seeds a side or no
-    spread at all."""
+    95 % Welch t interval (unequal variances) clipped to what such a difference can be,
+    ``[-limit, limit]`` (1 for success rates: a t interval of few seeds runs past 100 pp);
+    None with fewer than two seeds a side or no spread at all."""
     if len(a) < 2 or len(b) < 2 or np.var(a) + np.var(b) == 0.0:
         return None
     with warnings.catch_warnings():  # seeds all alike: no spread, no interval (None below)
@@ -37,7 +40,8 @@ def welch_interval(a: np.ndarray, b: np.ndarray, scale: float = 100.0) -> Estima
     if not (math.isfinite(low) and math.isfinite(high)):
         return None
     point = float(np.mean(a) - np.mean(b))
-    return Estimate(scale * point, scale * float(low), scale * float(high))
+    low, high = max(float(low), -limit), min(float(high), limit)
+    return Estimate(scale * point, scale * low, scale * high)
 
 
 def permutation_p(a: np.ndarray, b: np.ndarray, key: str) -> float | None:

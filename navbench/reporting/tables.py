@@ -210,8 +210,10 @@ def fault_table(
 ) -> Table:
     """Table 4: success (%) per probability of ``fault`` (p = 0 is the clean condition) at
     ``place`` (a map; None: :func:`stress_count` obstacles); for ``runaway`` the paper's
-    columns are paired with ours in increasing order, for ``delay`` no paper number stands
-    beside them (the paper's faults are runaway ones, at 150 obstacles)."""
+    columns are paired with ours in increasing order where ours start at p = 0 (the paper's
+    first column is its Table 2's: p = 0; its others' probabilities are not known), for
+    ``delay`` no paper number stands beside them (the paper's faults are runaway ones, at 150
+    obstacles)."""
     n = place
     if n is None:
         n = stress_count(
@@ -240,7 +242,8 @@ def fault_table(
         table.cells[row.label] = {}
         for i, p in enumerate(probs):
             res = next((r for c, r in row.by_condition().items() if matches(c, p)), None)
-            p4 = paper4.get(paper_name, {}).get(f"runaway_p{i + 1}")
+            anchored = probs[0] == 0.0  # the paper's first column is its clean one (Table 2's)
+            p4 = paper4.get(paper_name, {}).get(f"runaway_p{i + 1}") if anchored else None
             cell = _with_paper(success_cell(res, results_rng(res, seed)), p4) if res else None
             table.cells[row.label][f"p = {p:g}"] = cell
     return table

@@ -155,6 +155,13 @@ def test_a_t_interval_of_a_time_or_clearance_does_not_go_below_zero():
     assert row["mean_min_clearance_m_low"] == 0.0
 
 
+def test_a_mean_clearance_interval_stays_under_the_clearance_cap():
+    """Half the episodes at the 1 m cap gave a mean clearance interval up to 1.037 m (a walk)."""
+    row = metrics.summarize([_episode(True, clearance=c) for c in (1.0, 1.0, 1.0, 0.5, 0.7)])
+    assert row["mean_min_clearance_m"] == pytest.approx(0.84)
+    assert row["mean_min_clearance_m_high"] == 1.0 and row["mean_min_clearance_m_low"] < 0.84
+
+
 def test_spl_leaves_out_an_episode_whose_plan_has_no_length():
     at_goal = replace(_episode(True), shortest_path_m=0.0, path_length_m=0.0)
     row = metrics.summarize([at_goal, _episode(True, path=20.0)])

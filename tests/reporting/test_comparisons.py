@@ -67,6 +67,18 @@ def test_the_interquartile_mean_drops_the_outer_quarters_of_the_seeds():
     assert c.iqm_a.low < 65.0 < c.iqm_a.high
 
 
+def test_an_iqm_of_seeds_all_at_100_or_0_has_the_pooled_wilson_interval():
+    """A one-seed baseline at 100 % showed IQM 100.0 [100.0, 100.0] (a walk): as Table 2's
+    cell, the Wilson interval of its episodes instead."""
+    from navbench.evaluation.stats import wilson_interval
+
+    perfect, none = _row("reactive", [_codes(10, 10)]), _row("td3", [_codes(0, 10)] * 3)
+    c = compare(perfect, none, [CLEAN], "clean")
+    assert (c.iqm_a.low, c.iqm_a.high) == tuple(100 * b for b in wilson_interval(10, 10))
+    assert (c.iqm_b.low, c.iqm_b.high) == tuple(100 * b for b in wilson_interval(0, 30))
+    assert c.iqm_a.low < 100.0 and c.iqm_b.high > 0.0
+
+
 def _two_tasks():
     """Two clean tasks; one seed each of A (90 % then 40 %) and B (80 % then 60 %)."""
     tasks = [(100, "none", 0.0, 0.0), (200, "none", 0.0, 0.0)]

@@ -28,7 +28,9 @@ def test_failures_split_into_collisions_and_time_outs_per_obstacle_count():
     assert cells["collision % at 200"].mean == pytest.approx(4.0)
     assert cells["time-out % at 200"].mean == pytest.approx(6.0)
     timeouts = cells["time-out % at 200"]
-    assert 2.0 <= timeouts.low < 6.0 < timeouts.high <= 10.0
+    # two levels, as the success rate's (seeds, then each one's 1 000 episodes): wider than
+    # the seeds' own 2 % and 10 %, which the bootstrap across seeds alone could not leave
+    assert 0.0 < timeouts.low < 2.0 and 10.0 < timeouts.high < 12.0
     assert (timeouts.seeds, timeouts.episodes) == (2, 2000)
     assert not table.with_paper
 

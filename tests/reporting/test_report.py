@@ -248,6 +248,12 @@ def test_the_papers_table_4_stands_beside_runaway_faults_only():
     assert "| paper" not in text and "| p = 0.1 (95 % CI; seeds, episodes) |" in text
     runaway_table = build_tables([row], fault="runaway")[2]
     assert runaway_table.shows_paper
+    # without p = 0 nothing anchors the paper's columns (its first is its clean one): the
+    # clean 81.2 stood beside p = 0.1 (a walk)
+    del row.conditions[(150, "none", 0.0, 0.0)]
+    row.conditions[(150, "runaway", 0.2, 0.0)] = seeds(0.5)
+    shifted = build_tables([row], fault="runaway")[2].cells["dl-train"]
+    assert [c.paper for c in shifted.values()] == [None, None]
     assert "| p = 0.1 (95 % CI; seeds, episodes) | paper |" in to_markdown([runaway_table], [row])
 
 

@@ -28,6 +28,14 @@ def test_welch_interval_is_the_textbook_one():
     )
 
 
+def test_welch_stays_within_what_a_difference_of_rates_can_be():
+    """Two seeds a side: [-61.0, 147.6] pp, a success difference past 100 (a walk)."""
+    got = welch_interval(np.array([1.0, 0.2]), np.array([0.0, 0.3]))  # t: [-286, 376] pp
+    assert got.value == pytest.approx(45.0) and (got.low, got.high) == (-100.0, 100.0)
+    drops = welch_interval(np.array([1.0, -0.5]), np.array([-0.9, 0.0]), limit=2.0)
+    assert (drops.low, drops.high) == (-200.0, 200.0)  # a drop is a difference: -1 to 1
+
+
 def test_welch_needs_two_seeds_a_side_and_some_spread():
     assert welch_interval(np.array([0.5]), np.array([0.4, 0.6])) is None
     assert welch_interval(np.array([0.5, 0.5]), np.array([0.5, 0.5])) is None
