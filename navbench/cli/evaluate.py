@@ -176,10 +176,13 @@ def _played(resolved, conds, episodes: int, out: Path | None, spl: bool, quiet: 
         with discarded_if_unfinished(resolved):  # a baseline's own run, unless all is logged
             return _evaluated(resolved, conds, episodes, out, spl, quiet)
     except StoppedHalfDone:  # a second Ctrl-C while they were written
-        errors.print(
-            "evaluate stopped (a second Ctrl-C) while its results were written: a training"
-            " run's seeds may hold some of them (evaluate again to make them whole)"
+        kept = (
+            "its own run is deleted, nothing kept"
+            if resolved.own_run
+            else "the training run's seeds may hold some of them (evaluate again to make them"
+            " whole)"
         )
+        errors.print(f"evaluate stopped (a second Ctrl-C) while its results were written: {kept}")
         raise typer.Exit(INTERRUPTED) from None
     except KeyboardInterrupt:  # results are logged and written at the end, all of them
         errors.print("evaluate stopped (Ctrl-C): nothing logged to MLflow or written")

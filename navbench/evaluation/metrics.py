@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from navbench.envs.indoor import CLEARANCE_CAP
 from navbench.evaluation.field_metrics import FIELD_METRICS
 from navbench.evaluation.metric import NAN, Columns, Metric, aggregate
 from navbench.evaluation.stats import mean_interval, wilson_interval
@@ -73,9 +74,11 @@ def _mean_min_clearance(results: Sequence[EpisodeResult]) -> Columns:
     values = [r.min_clearance_m for r in results]
     columns = aggregate("mean_min_clearance_m", values, "t")
     columns["mean_min_clearance_m_low"] = _not_below_zero(columns["mean_min_clearance_m_low"])
-    if values:  # the clearance is capped (CLEARANCE_CAP): no mean of it lies past the largest
+    kept = [v for v in values if v == v]
+    if kept:  # capped (at CLEARANCE_CAP, or a larger proximity distance): no mean lies past it
+        cap = max(CLEARANCE_CAP, max(kept))
         high = columns["mean_min_clearance_m_high"]
-        columns["mean_min_clearance_m_high"] = min(high, max(values)) if high == high else high
+        columns["mean_min_clearance_m_high"] = min(high, cap) if high == high else high
     return columns
 
 
@@ -200,7 +203,8 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     Metric(
         "min_clearance_m",
         "smallest clearance to any surface over all the episodes (m; 0 once one collided;"
-        " measured up to 1 m: a clearance past it reads 1)",
+        " measured up to 1 m, or reward.proximity_distance where larger: a clearance past it"
+        " reads that)",
         _min_clearance,
         unit="m",
         interval="none",
@@ -208,7 +212,8 @@ OUTCOME_METRICS: tuple[Metric, ...] = (
     ),
     Metric(
         "mean_min_clearance_m",
-        "an episode's smallest clearance (m, measured up to 1 m), averaged over the episodes",
+        "an episode's smallest clearance (m, measured up to 1 m or a larger"
+        " reward.proximity_distance), averaged over the episodes",
         _mean_min_clearance,
         "clear m",
         unit="m",

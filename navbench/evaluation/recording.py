@@ -31,15 +31,15 @@ def log_evaluation(
     if target.tracker is None or target.parent_run_id is None:
         return
     from navbench.evaluation.conditions import Condition
-    from navbench.evaluation.map_identity import map_fingerprints, played_tags
+    from navbench.evaluation.map_identity import played_maps, played_tags
     from navbench.evaluation.metrics import logged_columns
 
     stats = logged_columns()
     world = world_label(target.env_name, target.env_params)
     for run_id in {row["run_id"] for row in summary_rows if row["run_id"] is not None}:
         target.tracker.set_tag(run_id, EVAL_ENV_TAG, world)
-    prints = map_fingerprints(target.env_params, {Condition.of_row(r) for r in summary_rows})
-    for key, value in played_tags(target.env_params, prints).items():
+    played = played_maps(target.env_params, {Condition.of_row(r) for r in summary_rows})
+    for key, value in played_tags(played).items():
         target.tracker.set_tag(target.parent_run_id, key, value)
     _mark_replaced(
         target, [(r["run_id"], Condition.of_row(r), r["episodes"]) for r in summary_rows]

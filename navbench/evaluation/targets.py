@@ -151,12 +151,12 @@ def prepare_evaluation(
             " them to evaluate on this map)"
         ) from None
     if resolved.tracker is not None and resolved.parent_run_id is not None:
-        from navbench.evaluation.map_identity import check_same_maps, map_fingerprints
+        from navbench.evaluation.map_identity import check_same_maps, played_maps
         from navbench.evaluation.recording import warn_if_replacing
 
         tags = resolved.tracker.get_run(resolved.parent_run_id).data.tags
-        prints = map_fingerprints(resolved.env_params, conds)
-        check_same_maps(tags, resolved.trained_maps, resolved.env_params, prints)
+        played = played_maps(resolved.env_params, conds)
+        check_same_maps(tags, resolved.trained_maps, resolved.env_params, played)
         warn_if_replacing(resolved, conds, episodes)
     if resolved.kind != "train":  # a baseline or an outside agent: a run of its own
         name = experiment or (world.experiment if world else "navbench")

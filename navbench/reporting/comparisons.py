@@ -317,15 +317,15 @@ def _improvement(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _iqm(
     points: list[np.ndarray], replicates: list[np.ndarray], played: list[np.ndarray]
 ) -> Estimate:
-    """The interquartile mean (%) of per-seed rates over seeds and tasks; where the bootstrap
-    is a point (every seed at 0 % or every one at 100 %: one baseline seed, say), the Wilson
-    interval of all the episodes ``played`` ((seeds, scenarios) successes per task) pooled, as
-    the tables' cells have it, never a zero-width one."""
+    """The interquartile mean (%) of per-seed rates over seeds and tasks; where every episode
+    ``played`` ((seeds, scenarios) successes per task) is a success or every one a failure
+    (one baseline seed at 100 %, say), so the bootstrap is a point, the Wilson interval of them
+    all pooled, as the tables' cells have it, never a zero-width one."""
     value = stats.trim_mean(np.concatenate(points), 0.25)
     resampled = stats.trim_mean(np.concatenate(replicates, axis=1), 0.25, axis=1)
     low, high = np.quantile(resampled, [0.025, 0.975])
-    if low == high:
-        wins, episodes = sum(int(p.sum()) for p in played), sum(p.size for p in played)
+    wins, episodes = sum(int(p.sum()) for p in played), sum(p.size for p in played)
+    if low == high and wins in (0, episodes):  # every episode alike (a trimmed seed may not be)
         low, high = wilson_interval(wins, episodes)
     return Estimate(100 * float(value), 100 * float(low), 100 * float(high))
 

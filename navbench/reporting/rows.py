@@ -185,12 +185,21 @@ def training_entries(params: dict[str, str]) -> tuple[str, ...]:
 def _join_renamed(row: ReportRow) -> None:
     """Move the row's results under a legacy map name (:attr:`ReportRow.renamed_maps`) to
     today's, where a seed has none there yet (today's are the newer): one map, one column."""
+    moved = set()
     for cond in [c for c in row.conditions if Condition(*c).map in row.renamed_maps]:
         old = Condition(*cond)
         new = old._replace(map=row.renamed_maps[old.map])
         legacy = row.conditions.pop(cond)
         kept = row.conditions.setdefault(new, [])
         kept += [r for r in legacy if r.run_id not in {k.run_id for k in kept}]
+        moved.add((old.map, new.map))
+    for old_name, new_name in sorted(moved):
+        _note(
+            row,
+            f"results logged as map `{old_name}` before 2026-12-25 are read as {new_name}'s,"
+            f" the map.yaml it trained on (an evaluation then on another map.yaml was"
+            f" `{old_name}` too: evaluate again to be sure)",
+        )
 
 
 def _rows_of(runs: Sequence[Any]) -> tuple[dict[str, ReportRow], dict[str, str]]:

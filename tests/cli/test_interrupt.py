@@ -92,4 +92,6 @@ def test_a_second_ctrl_c_while_the_results_are_logged_says_some_may_be(tmp_path,
     assert result.exit_code == 130, result.output
     said = " ".join(result.output.split())
     assert "evaluate stopped (a second Ctrl-C) while its results were written" in said
-    assert "nothing logged" not in said
+    assert "its own run is deleted, nothing kept" in said  # a baseline's: discarded whole
+    tracker = Tracker.connect(None, tmp_path / "runs", create=False)
+    assert [r for e in tracker.experiments() for r in tracker.search_runs([e.experiment_id])] == []

@@ -160,6 +160,9 @@ def test_a_mean_clearance_interval_stays_under_the_clearance_cap():
     row = metrics.summarize([_episode(True, clearance=c) for c in (1.0, 1.0, 1.0, 0.5, 0.7)])
     assert row["mean_min_clearance_m"] == pytest.approx(0.84)
     assert row["mean_min_clearance_m_high"] == 1.0 and row["mean_min_clearance_m_low"] < 0.84
+    # below the cap the t interval stands (the mean may lie past the largest value seen)
+    row = metrics.summarize([_episode(True, clearance=c) for c in (0.2, 0.6)])
+    assert row["mean_min_clearance_m_high"] > 0.6
 
 
 def test_spl_leaves_out_an_episode_whose_plan_has_no_length():

@@ -77,6 +77,10 @@ def test_an_iqm_of_seeds_all_at_100_or_0_has_the_pooled_wilson_interval():
     assert (c.iqm_a.low, c.iqm_a.high) == tuple(100 * b for b in wilson_interval(10, 10))
     assert (c.iqm_b.low, c.iqm_b.high) == tuple(100 * b for b in wilson_interval(0, 30))
     assert c.iqm_a.low < 100.0 and c.iqm_b.high > 0.0
+    # a trimmed seed that differs is not "every episode alike": its interval holds the IQM
+    mixed = _row("m", [_codes(10, 10)] * 19 + [_codes(0, 10)])
+    iqm = compare(mixed, none, [CLEAN], "clean").iqm_a
+    assert iqm.low <= iqm.value <= iqm.high
 
 
 def _two_tasks():

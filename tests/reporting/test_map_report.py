@@ -246,6 +246,11 @@ def test_a_rows_results_under_the_old_name_join_todays():
     office = row.conditions[Condition(0, "none", 0.0, 0.0, "office")]
     assert [(r.run_id, r.stats["success_rate"]) for r in office] == [("a", 0.2), ("b", 0.0)]
     assert row.maps() == ["depot", "office"] and row.unseen_maps() == []
+    assert row.notes == [
+        "results logged as map `map` before 2026-12-25 are read as office's, the map.yaml it"
+        " trained on (an evaluation then on another map.yaml was `map` too: evaluate again to"
+        " be sure)"
+    ]
 
 
 def test_two_buildings_saved_as_map_yaml_are_two_columns(tmp_path):
@@ -283,22 +288,29 @@ def _saved_willow(folder, building):
     return target / "map.yaml"
 
 
+def _trained_on_east_wing(folder, monkeypatch, seeds="0"):
+    """The id of a tiny TD3 run trained, from ``folder``, on the depot saved as
+    ``east-wing/map.yaml``."""
+    monkeypatch.chdir(folder)
+    _saved_map(folder, "east-wing")
+    spec = yaml.safe_load(_spec(folder).read_text())
+    spec["env"]["map"] = "east-wing/map.yaml"
+    (folder / "maps.yaml").write_text(yaml.safe_dump(spec))
+    result = runner.invoke(app, ["train", "maps.yaml", "--seeds", seeds, "-q"])
+    assert result.exit_code == 0, result.output
+    return re.search(r"finished MLflow run (\w+)", result.output)[1]
+
+
 def test_a_name_stands_for_one_map_of_a_run_and_names_its_own_map(tmp_path, monkeypatch):
     """Seen in a walk: evaluated on another building's east-wing/map.yaml, a run trained on
     its own east-wing scored 0 % there under its own map's name; and the report's hint
     `--maps east-wing` was refused as no such file."""
-    monkeypatch.chdir(tmp_path)
-    _saved_map(tmp_path, "east-wing")
-    spec = yaml.safe_load(_spec(tmp_path).read_text())
-    spec["env"]["map"] = "east-wing/map.yaml"
-    (tmp_path / "maps.yaml").write_text(yaml.safe_dump(spec))
-    result = runner.invoke(app, ["train", "maps.yaml", "--seeds", "0", "-q"])
-    assert result.exit_code == 0, result.output
-    run = re.search(r"finished MLflow run (\w+)", result.output)[1]
+    run = _trained_on_east_wing(tmp_path, monkeypatch)
     from navbench.tracking import Tracker
 
     tags = Tracker.connect(None, tmp_path / "runs", create=False).get_run(run).data.tags
-    assert re.fullmatch(r"[0-9a-f]{12} east-wing/map.yaml", tags["navbench.map/east-wing"])
+    own = tmp_path.resolve() / "east-wing" / "map.yaml"  # the file read, wherever typed
+    assert re.fullmatch(rf"[0-9a-f]{{12}} {re.escape(str(own))}", tags["navbench.map/east-wing"])
     common = ["--episodes", "2", "--no-spl", "-q"]
     result = runner.invoke(app, ["evaluate", run, "--maps", "east-wing", *common])
     assert result.exit_code == 0, result.output  # the name its tables give its own map
@@ -306,16 +318,23 @@ def test_a_name_stands_for_one_map_of_a_run_and_names_its_own_map(tmp_path, monk
     result = runner.invoke(app, ["evaluate", run, "--maps", "siteB/east-wing/map.yaml", *common])
     assert result.exit_code == 2, result.output
     assert (
-        "--maps: siteB/east-wing/map.yaml is named east-wing in tables, as east-wing/map.yaml,"
-        " another map this run trained or was evaluated on; rename its file (a map.yaml: its"
-        " folder)" in " ".join(result.output.split())
+        f"--maps: siteB/east-wing/map.yaml is named east-wing in tables, as {own}, another map"
+        " this run trained or was evaluated on; rename its file (a map.yaml: its folder)"
+        in " ".join(result.output.split())
     )
+    # typed as its own entry, but read from another folder: another building, refused too
+    monkeypatch.chdir(tmp_path / "siteB")
+    args = ["evaluate", run, "--maps", "east-wing/map.yaml", "--runs", str(tmp_path / "runs")]
+    result = runner.invoke(app, [*args, *common])
+    assert result.exit_code == 2 and "another map this run" in result.output, result.output
+    monkeypatch.chdir(tmp_path)
     _saved_willow(tmp_path, "office")
     result = runner.invoke(app, ["evaluate", run, "--maps", "office/map.yaml", *common])
     assert result.exit_code == 0, result.output
     _saved_map(tmp_path / "siteC", "office")  # another office: the depot's cells
     result = runner.invoke(app, ["evaluate", run, "--maps", "siteC/office/map.yaml", *common])
-    assert result.exit_code == 2 and "as office/map.yaml, another" in result.output, result.output
+    office = tmp_path.resolve() / "office" / "map.yaml"
+    assert result.exit_code == 2 and f"as {office}, another" in " ".join(result.output.split())
     # the same file edited (a wall drawn in): played, with a warning, and tagged anew
     yaml_text = (tmp_path / "office" / "map.yaml").read_text()
     (tmp_path / "office" / "map.yaml").write_text(
@@ -394,21 +413,14 @@ def test_a_runs_evaluation_logged_as_map_before_is_one_column_with_todays(tmp_pa
     from navbench.evaluation.recording import evaluation_folder
     from navbench.tracking import Tracker
 
-    monkeypatch.chdir(tmp_path)
-    _saved_map(tmp_path, "east-wing")
-    spec = yaml.safe_load(_spec(tmp_path).read_text())
-    spec["env"]["map"] = "east-wing/map.yaml"
-    (tmp_path / "maps.yaml").write_text(yaml.safe_dump(spec))
-    result = runner.invoke(app, ["train", "maps.yaml", "--seeds", "0,1", "-q"])
-    assert result.exit_code == 0, result.output
-    run = re.search(r"finished MLflow run (\w+)", result.output)[1]
+    run = _trained_on_east_wing(tmp_path, monkeypatch, seeds="0,1")
     result = runner.invoke(app, ["evaluate", run, "--episodes", "2", "--no-spl", "-q"])
     assert result.exit_code == 0, result.output
     tracker = Tracker.connect(None, tmp_path / "runs", create=False)
     parent = tracker.get_run(run)
     (folder,) = [a.path for a in tracker.list_artifacts(run, "evaluation")]
     episodes = pd.read_csv(tracker.download(run, f"{folder}/episodes.csv", tmp_path / "dl"))
-    # as navbench logged it before: the map as 'map', an hour earlier, seed 1 only there
+    # as navbench logged it before: the map as 'map', an hour earlier
     old = episodes.assign(map="map")
     (tmp_path / "old").mkdir()
     old.to_csv(tmp_path / "old" / "episodes.csv", index=False)

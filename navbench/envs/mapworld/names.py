@@ -4,8 +4,8 @@ Tables name a map by its file or, for a ``map.yaml`` (ROS ``map_saver``'s name f
 map), by its folder (:func:`map_label`). Two buildings can still share a name
 (``siteA/east-wing/map.yaml``, ``siteB/east-wing/map.yaml``), so a run is tagged with each
 map's fingerprint (:meth:`~navbench.envs.mapworld.occupancy.OccupancyMap.fingerprint`) and
-entry under :data:`MAP_TAG` and its name (:func:`fingerprint_tags`): by its training, and by
-each evaluation it is evaluated in.
+the file read for it under :data:`MAP_TAG` and its name (:func:`fingerprint_tags`): by its
+training, and by each evaluation it is evaluated in.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 
 #: The stem ROS ``map_saver`` gives a map by default: such a file is named by its folder.
 SAVED_MAP_NAME = "map"
-#: A run's tag prefix (then a map's name): ``"<fingerprint> <entry>"`` of the map it played
+#: A run's tag prefix (then a map's name): ``"<fingerprint> <file>"`` of the map it played
 #: under that name (the latest; a training run's, its training map's at first).
 MAP_TAG = "navbench.map/"
 
@@ -65,21 +65,28 @@ def _key_safe(name: str) -> str:
 
 def fingerprint_tags(maps: Any) -> dict[str, str]:
     """The :data:`MAP_TAG` tags of ``maps`` (a map world's ``map`` parameter: one entry or a
-    list): each map's fingerprint and entry, by name; ``MapError`` for a map that cannot be
+    list): each map's :func:`map_identity`, by name; ``MapError`` for a map that cannot be
     read."""
+    entries = [maps] if isinstance(maps, str) else list(maps or ())
+    return {MAP_TAG + map_label(str(e)): " ".join(map_identity(str(e))) for e in entries}
+
+
+def map_identity(entry: str) -> tuple[str, str]:
+    """The fingerprint of the map ``entry`` names and the absolute path of the file read for
+    it (a relative entry is read from the working folder, else a loaded run's launch folder);
+    ``MapError`` for a map that cannot be read."""
     from navbench.envs.mapworld.config import occupancy_of
 
-    entries = [maps] if isinstance(maps, str) else list(maps or ())
-    return {
-        MAP_TAG + map_label(str(e)): f"{occupancy_of(str(e)).fingerprint()} {e}" for e in entries
-    }
+    occupancy = occupancy_of(entry)
+    return occupancy.fingerprint(), str(Path(occupancy.source).resolve())
 
 
 def tagged_maps(tags: dict[str, str]) -> dict[str, tuple[str, str]]:
-    """A run's ``(fingerprint, entry)`` by map name, from its :data:`MAP_TAG` tags."""
+    """A run's ``(fingerprint, file)`` by map name, from its :data:`MAP_TAG` tags (the file
+    ``""`` in the tags of the first day's, which held the fingerprint alone)."""
     found = {}
     for key, value in tags.items():
         if key.startswith(MAP_TAG):
-            fingerprint, _, entry = value.partition(" ")
-            found[key.removeprefix(MAP_TAG)] = (fingerprint, entry)
+            fingerprint, _, file = value.partition(" ")
+            found[key.removeprefix(MAP_TAG)] = (fingerprint, file)
     return found
