@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from navbench.envs.mapworld.names import (  # noqa: F401 (map_label: its home before 0.4)
+from navbench.envs.mapworld.names import (  # noqa: F401 (re-exported: here until 2026-12-25)
     legacy_map_label,
     legacy_renames,
     map_label,

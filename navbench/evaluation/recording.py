@@ -66,7 +66,9 @@ def warn_if_replacing(target: EvaluationTarget, conds: Sequence[Any], episodes: 
     if target.tracker is None:
         return
     plays = [(a.run_id, c, episodes) for a in target.agents for c in conds if a.run_id]
-    replaced = _replacements(target, plays)
+    replaced: dict[str, tuple[str, int, int]] = {}  # by condition: the largest it replaces
+    for (_, key), (label, now, largest) in _replacements(target, plays).items():
+        replaced[key] = (label, now, max(largest, replaced.get(key, (label, now, 0))[2]))
     if replaced:
         lines = [
             f"{label}: {now} episode{'s' * (now != 1)} a seed will replace the earlier"
@@ -88,22 +90,22 @@ def _mark_replaced(target: EvaluationTarget, plays: list[tuple[Any, Any, Any]]) 
     report merges it: a fault at probability 0 is none; the largest earlier count), before
     the new metrics replace the old; ``plays`` are ``(run id, condition, episodes)``."""
     assert target.tracker is not None
-    for (run_id, key), largest in _replacements(target, plays, by_run=True).items():
+    for (run_id, key), (_, _, largest) in _replacements(target, plays).items():
         target.tracker.set_tag(run_id, EARLIER_EPISODES_TAG + key, str(largest))
 
 
 def _replacements(
-    target: EvaluationTarget, plays: list[tuple[Any, Any, Any]], by_run: bool = False
-) -> dict[Any, Any]:
+    target: EvaluationTarget, plays: list[tuple[Any, Any, Any]]
+) -> dict[tuple[str, str], tuple[str, int, int]]:
     """Where ``plays`` (``(run id, condition, episodes)``; a None run id: none) evaluate a
-    seed run's condition with fewer episodes than its earlier evaluations: by condition key,
-    ``(label, episodes now, largest earlier)``; ``by_run``: by ``(run id, key)``, the
-    largest earlier count (the run's tag of an even earlier one included)."""
+    seed run's condition with fewer episodes than its earlier evaluations: by ``(run id,
+    condition key)``, ``(label, episodes now, largest earlier)`` (the run's tag of an even
+    earlier one included)."""
     from navbench.evaluation.conditions import evaluation_metrics
 
     assert target.tracker is not None
     runs: dict[str, tuple[Any, dict[Any, float]]] = {}  # id -> run, episodes logged
-    found: dict[Any, Any] = {}
+    found: dict[tuple[str, str], tuple[str, int, int]] = {}
     for run_id, cond, episodes in plays:
         if run_id is None:
             continue
@@ -119,11 +121,7 @@ def _replacements(
         largest = max(
             int(before), int(float(run.data.tags.get(EARLIER_EPISODES_TAG + same.key, 0)))
         )
-        if by_run:
-            found[(run_id, same.key)] = largest
-        else:
-            label, _, most = found.get(same.key, (same.label, now, 0))
-            found[same.key] = (label, now, max(most, largest))
+        found[(run_id, same.key)] = (same.label, now, largest)
     return found
 
 

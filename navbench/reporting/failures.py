@@ -86,10 +86,7 @@ def _is_rate(key: str) -> bool:
 def _pooled_interval(results: Sequence[SeedResult], key: str, episodes: int) -> tuple[float, float]:
     """Where seeds agree exactly: a rate's Wilson interval over all their episodes pooled; no
     interval (NaN bounds) for any other statistic, never a zero-width one."""
-    from navbench.evaluation.metrics import metric_of_column
-
-    metric = metric_of_column(key)
-    if metric is None or metric.interval != "wilson" or not episodes:
+    if not _is_rate(key) or not episodes:
         return NAN, NAN
     count = round(sum(float(r.stats[key]) * r.stats.get("episodes", 0) for r in results))
     return wilson_interval(count, episodes)

@@ -51,7 +51,7 @@ def to_markdown(
             + "): compare a column only between rows of one world (listed under each run below).",
             "",
         ]
-    played = [(r.label, {n: p for n, p in r.map_prints.items() if n in r.maps()}) for r in rows]
+    played = [(r.label, _played_prints(r)) for r in rows]
     out += [f"{line}.\n" for line in differing_maps(played)]
     out += _pooled_maps_note(rows)
     for table in tables:
@@ -69,6 +69,12 @@ def to_markdown(
         out += [title, "", *unseen, ""]
     out += ["## Runs behind these numbers", "", *(_runs_line(row) for row in rows)]
     return "\n".join(out) + "\n"
+
+
+def _played_prints(row: ReportRow) -> dict[str, set[str]]:
+    """The row's map fingerprints of the maps it has results on (not those it only trained on)."""
+    maps = set(row.maps())
+    return {name: prints for name, prints in row.map_prints.items() if name in maps}
 
 
 def _pooled_maps_note(rows: Sequence[ReportRow]) -> list[str]:

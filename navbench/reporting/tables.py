@@ -237,12 +237,12 @@ def fault_table(
     hint = f"navbench evaluate RUN {_where(n)} --fault {fault} --fault-probs 0,0.05,0.1,0.2"
     name = "table4_fault_success" + (f"_{n}" if isinstance(n, str) else "")
     table = Table(name, title, "%", [f"p = {p:g}" for p in probs], {}, hint)
+    anchored = bool(probs) and probs[0] == 0.0  # the paper's first column is its clean one
     for row in rows:
         paper_name = paper_row(row)
         table.cells[row.label] = {}
         for i, p in enumerate(probs):
             res = next((r for c, r in row.by_condition().items() if matches(c, p)), None)
-            anchored = probs[0] == 0.0  # the paper's first column is its clean one (Table 2's)
             p4 = paper4.get(paper_name, {}).get(f"runaway_p{i + 1}") if anchored else None
             cell = _with_paper(success_cell(res, results_rng(res, seed)), p4) if res else None
             table.cells[row.label][f"p = {p:g}"] = cell

@@ -218,10 +218,11 @@ def training_tags(spec: RunSpec) -> dict[str, str]:
             tags[NOISE_KIND_TAG] = kind
     if spec.tracking.group:
         tags[GROUP_TAG] = spec.tracking.group
-    launch_dir = launch_folder(spec.env.params())
+    params = spec.env.params()
+    launch_dir = launch_folder(params)
     if launch_dir is not None:  # a relative map entry: found from there by a later load
         tags[LAUNCH_DIR_TAG] = launch_dir
-    maps = spec.env.params().get("map")
+    maps = params.get("map")
     if maps:  # which map each name stands for (evaluate refuses another file of the name)
         with contextlib.suppress(MapError):  # the world says so, once it is made
             tags |= fingerprint_tags(maps)
