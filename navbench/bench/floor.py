@@ -6,9 +6,9 @@ layouts, then replayed back to back on fresh tensors of the same layouts and tim
 products are a step's unavoidable arithmetic, so ``agents / floor_seconds`` estimates the
 fastest a population could train on the machine at hand (an estimate: fresh random inputs, a
 warm cache), and a measured rate divided by it says how much of a step is that arithmetic.
-Products that run on OpenBLAS's AVX-512 kernels
-(:mod:`~navbench.agents.common.openblas_products`, where torch's MKL runs AVX2) are recorded
-there and replayed the same way, so the floor is the products' cost on the kernels a step
+Products that run on the compiled calls' library (OpenBLAS's AVX-512 kernels where torch's
+MKL runs AVX2, else torch's MKL itself: :mod:`~navbench.agents.common.openblas_products`) are
+recorded there and replayed the same way, so the floor is the products' cost on the kernels a step
 uses. Products navbench computes otherwise are not in it: a one- or two-column last layer (a
 compiled loop, :mod:`navbench.agents.common.one_column`) and a one-column input gradient (a
 broadcast product, :mod:`navbench.agents.common.narrow_grads`), under 1 % of the step's

@@ -298,3 +298,41 @@ def bench_readme_command(
         return
     atomic_write_text(write, replace_block(write.read_text(), block))
     console.print(f"wrote the speed block of {write}")
+
+
+@bench_app.command("blas")
+def bench_blas_command(
+    sizes: Annotated[str, typer.Option(help="Comma-separated population sizes K.")] = "1,8,16",
+    algos: Annotated[str, typer.Option(help="Comma-separated algorithms to time.")] = "td3",
+    blocks: Annotated[
+        int, typer.Option(min=1, help="Timed blocks of 100 steps per side (medians).")
+    ] = 12,
+    obstacles: Annotated[int, typer.Option(help="Cylinders per world.")] = 150,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON only.")] = False,
+) -> None:
+    """The compiled BLAS calls (OpenBLAS's AVX-512 kernels or torch's MKL; NAVBENCH_BLAS
+    picks) against torch's own products: two populations of the same seeds stepping in turns
+    in one process, and whether they end with the same weights."""
+    from navbench.bench.blas import bench_blas
+
+    counts = parse_counts(sizes, "--sizes")
+    names = _learners(algos)
+    if not as_json:
+        console.print(f"[dim]timing torch's products against the compiled calls, {blocks} "
+                      "blocks of 100 steps each...[/]")  # fmt: skip
+    result = bench_blas(sizes=counts, algos=names, blocks=blocks, obstacles=obstacles)
+    if as_json:
+        print(json.dumps(result))
+        return
+    if not result["rows"]:
+        console.print("no compiled BLAS calls here: every product is torch's "
+                      "(NAVBENCH_BLAS=torch, or no numba, or no MKL in torch)")  # fmt: skip
+        return
+    table = Table("trainer", "K", "torch ms/step", "library ms/step", "speed-up", "same weights",
+                  title=f"compiled calls on {result['library']}")  # fmt: skip
+    for algo, rows in result["rows"].items():
+        for k, row in rows.items():
+            same = "yes" if row["same_weights"] else "[red]no[/]"
+            cells = (f"{row['torch_ms']:.3f}", f"{row['library_ms']:.3f}", f"{row['speedup']:.2f}x")
+            table.add_row(f"navbench {algo}", k, *cells, same)
+    console.print(table)

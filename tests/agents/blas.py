@@ -1,11 +1,24 @@
-"""What the tests of the OpenBLAS products and of the chained passes share."""
+"""What the tests of the compiled products and of the chained passes share: the BLAS libraries
+the compiled calls can use here (OpenBLAS's AVX-512 kernels, torch's own MKL), each test of
+them run on every one (:func:`tests.agents.conftest.blas`)."""
 
 import pytest
 
-from navbench.agents.common.openblas_products import library
+from navbench.agents.common import mkl_calls
+from navbench.agents.common.openblas_calls import openblas
+
+#: The libraries the compiled calls can use on this machine, by name.
+LIBRARIES = {
+    name: lib
+    for name, lib in (("openblas", openblas()), ("mkl", mkl_calls.library()))
+    if lib is not None
+}
+
+#: Run the test once on each library (:data:`LIBRARIES`; skipped where there are none).
+on_each_blas = pytest.mark.usefixtures("blas")
 
 needs_openblas = pytest.mark.skipif(
-    library() is None,
+    "openblas" not in LIBRARIES,
     reason="OpenBLAS's AVX-512 kernels are not used on this CPU (no AVX-512, or an Intel CPU: "
     "torch's MKL runs AVX-512 there)",
 )

@@ -3,7 +3,9 @@
 import pytest
 import torch
 
+import navbench.agents.common.openblas_products as products
 from navbench.compiled import launch_threads
+from tests.agents.blas import LIBRARIES
 
 
 def _threads(count):
@@ -28,3 +30,13 @@ def one_thread():
     before = _threads(1)
     yield
     torch.set_num_threads(before)
+
+
+@pytest.fixture(params=list(LIBRARIES))
+def blas(request, monkeypatch):
+    """The stacked products and the chains on each library the compiled calls can use here
+    (``tests.agents.blas.LIBRARIES``), with no layout probed yet: a process uses one."""
+    library = LIBRARIES[request.param]
+    monkeypatch.setattr(products, "library", lambda: library)
+    monkeypatch.setattr(products, "_plans", {})
+    return request.param

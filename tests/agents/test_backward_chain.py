@@ -6,7 +6,7 @@ import torch
 
 import navbench.agents.common.openblas_products as products
 from navbench.agents.common.networks import StackedMLP
-from tests.agents.blas import STACKS, needs_openblas
+from tests.agents.blas import STACKS, on_each_blas
 
 
 def _backward(net, x, grad_output, with_grads, input_grad, chained=True):
@@ -27,14 +27,29 @@ def _bits(t):
     return t.contiguous().view(torch.int32)
 
 
-@needs_openblas
+def _chainable(net, members, batch, sizes, with_grads):
+    """Whether every product of the backward's chain has a plan on the library: each hidden
+    layer's weight gradient ``x^T d`` (with ``with_grads``), and above the first its input's
+    gradient ``d W^T`` (a layout's probe may fail, on MKL say: the chain is then not made)."""
+    products_ok = True
+    for layer in range(len(sizes) - 2):
+        x = torch.zeros(members, batch, sizes[layer])
+        d = torch.zeros(members, batch, sizes[layer + 1])
+        if with_grads:
+            buffer = torch.zeros(members, sizes[layer], sizes[layer + 1])
+            products_ok &= products.plan_of(x.transpose(1, 2), d, None, buffer) is not None
+        if layer > 0:
+            products_ok &= products.plan_of(d, net.weights_t[layer]) is not None
+    return products_ok
+
+
 @pytest.mark.parametrize(
     ("members", "batch", "sizes", "tanh"),
     STACKS,
 )
 @pytest.mark.parametrize("with_grads", [True, False], ids=["grads", "no-grads"])
 def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
-    torch_threads, members, batch, sizes, tanh, with_grads
+    blas, torch_threads, members, batch, sizes, tanh, with_grads
 ):
     generators = [torch.Generator().manual_seed(m) for m in range(members)]
     net = StackedMLP(members, sizes, generators, tanh=tanh)
@@ -46,9 +61,10 @@ def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
             continue
         grads, got, made = _backward(net, x, grad_output, with_grads, input_grad)
         want_grads, want, _ = _backward(net, x, grad_output, with_grads, input_grad, chained=False)
-        # the forward's chain and the backward's (where the input's own gradient runs on
-        # torch, 18 wide at batch 32, the chain stops before it and the network makes it)
-        assert made == [True, True]
+        # the forward's chain and the backward's, where each of its products runs on the
+        # library (where the input's own gradient runs on torch, 18 wide at batch 32, the
+        # chain stops before it and the network makes it)
+        assert made == [True, _chainable(net, members, batch, sizes, with_grads)]
         if not input_grad:
             assert got is None and want is None
         else:
@@ -57,7 +73,7 @@ def test_a_chained_backward_is_the_layer_by_layer_backward_bit_for_bit(
             assert torch.equal(_bits(a), _bits(b))
 
 
-@needs_openblas
+@on_each_blas
 def test_a_new_gradient_buffer_of_the_same_layout_gets_the_gradients(one_thread):
     """The chain writes into the buffers it is given at each pass (their layout is its key)."""
     net = StackedMLP(2, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
@@ -74,7 +90,7 @@ def test_a_new_gradient_buffer_of_the_same_layout_gets_the_gradients(one_thread)
         assert torch.equal(a, b) and torch.equal(a, c)
 
 
-@needs_openblas
+@on_each_blas
 def test_one_hidden_layer_with_every_gradient(torch_threads):
     """The input's own gradient on torch (18 wide at batch 32) right after the chain's only
     hidden layer: the network makes it from the top gradient."""
@@ -88,7 +104,7 @@ def test_one_hidden_layer_with_every_gradient(torch_threads):
         assert torch.equal(_bits(a), _bits(b))
 
 
-@needs_openblas
+@on_each_blas
 @pytest.mark.parametrize(("members", "first", "batch"), [(4, 2, 32), (8, 6, 64)])
 def test_a_backward_of_the_first_members_is_theirs(torch_threads, members, first, batch):
     """TD3's actor step backpropagates through critic 1 only (``first``); six of eight
@@ -118,7 +134,7 @@ def test_a_tape_made_layer_by_layer_is_not_chained(one_thread, monkeypatch):
     assert all(g.abs().sum() > 0 for g in grads)
 
 
-@needs_openblas
+@on_each_blas
 def test_new_buffers_at_every_pass_keep_a_bounded_number_of_chains(one_thread):
     """A caller passing fresh gradient buffers to every backward gets the same gradients and
     no growing cache (each buffer is a layout of its own)."""
@@ -140,7 +156,7 @@ def test_new_buffers_at_every_pass_keep_a_bounded_number_of_chains(one_thread):
             assert torch.equal(a, b)
 
 
-@needs_openblas
+@on_each_blas
 def test_a_gradient_of_another_dtype_takes_the_layer_by_layer_backward(one_thread):
     """A chain reads float32 by address: a float64 gradient of the same shape is another
     layout (torch then raises as it does without chains), not float32 read from its bytes."""
@@ -164,7 +180,7 @@ def _strided_inputs():
     }
 
 
-@needs_openblas
+@on_each_blas
 @pytest.mark.parametrize("layout", ["shared", "sliced", "every-other"])
 def test_a_spread_chain_of_strided_inputs_is_the_layer_by_layer_pass(torch_threads, layout):
     """Each thread's members start where their strides put them (a packed stride would read
@@ -187,7 +203,7 @@ def test_a_spread_chain_of_strided_inputs_is_the_layer_by_layer_pass(torch_threa
         assert torch.equal(_bits(a), _bits(b))
 
 
-@needs_openblas
+@on_each_blas
 def test_a_backward_of_one_hidden_layer_without_gradients_is_none(torch_threads):
     """Nothing to compute below the last layer: an empty chain, which runs nothing."""
     net = StackedMLP(2, (18, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])

@@ -12,7 +12,7 @@ import navbench.agents.common.openblas_products as products
 from navbench.agents.common.forward_chain import make_chain
 from navbench.agents.common.networks import StackedMLP
 from navbench.bench.floor import record_products
-from tests.agents.blas import STACKS, needs_openblas
+from tests.agents.blas import STACKS, on_each_blas
 
 
 def _stack(members, sizes, tanh=False):
@@ -29,7 +29,7 @@ def _layer_by_layer(net, x, first=None):
     return outputs
 
 
-@needs_openblas
+@on_each_blas
 @pytest.mark.parametrize(
     ("members", "batch", "sizes", "tanh"),
     STACKS,
@@ -53,7 +53,7 @@ def test_a_chained_pass_is_the_layer_by_layer_pass_bit_for_bit(
         assert torch.equal(got, expected)
 
 
-@needs_openblas
+@on_each_blas
 def test_a_chain_of_the_first_members_is_theirs(one_thread):
     net = _stack(4, (18, 128, 128, 1))
     x = torch.randn(2, 32, 18, generator=torch.Generator().manual_seed(2))
@@ -63,7 +63,7 @@ def test_a_chain_of_the_first_members_is_theirs(one_thread):
     assert next(iter(net._chains))[3] == 2  # its own chain, keyed by the members evaluated
 
 
-@needs_openblas
+@on_each_blas
 def test_a_pass_with_a_layer_on_torch_is_not_chained(one_thread):
     """Single rows (acting) take torch's matrix-vector product: no chain, the same numbers."""
     net = _stack(1, (16, 128, 128, 2), tanh=True)
@@ -102,7 +102,7 @@ def test_a_network_under_torchs_products_makes_no_chain(monkeypatch):
     assert list(net._chains.values()) == [None]
 
 
-@needs_openblas
+@on_each_blas
 @pytest.mark.parametrize("width", [4, 12])
 def test_a_wide_last_layer_is_the_layer_by_layer_product(one_thread, width):
     """A last layer over two columns (SAC's actor: mean and log-std) is a product in both
@@ -118,7 +118,7 @@ def test_a_wide_last_layer_is_the_layer_by_layer_product(one_thread, width):
     )
 
 
-@needs_openblas
+@on_each_blas
 def test_a_chain_made_before_the_default_dtype_changed_still_gives_float32(one_thread):
     net = _stack(2, (18, 128, 128, 1))
     x = torch.randn(2, 32, 18)
@@ -151,7 +151,7 @@ def test_a_pickled_network_keeps_its_views_and_flags():
     assert all(p.untyped_storage().data_ptr() == storage for p in twin.parameters())
 
 
-@needs_openblas
+@on_each_blas
 def test_the_floor_still_sees_a_chained_pass_products(one_thread):
     """While the floor records, passes go layer by layer, so it counts their products."""
     net = _stack(2, (18, 128, 128, 1))
@@ -176,7 +176,7 @@ def test_a_copied_network_computes_with_its_own_weights(one_thread):
         assert not torch.equal(net(x), want)
 
 
-@needs_openblas
+@on_each_blas
 def test_a_chained_pass_runs_before_numbas_threads_start():
     """A one-thread chain runs in a process that never started numba's thread pool (its
     kernel calls no parallel code: one that did crashed there)."""

@@ -1,5 +1,6 @@
-"""The stacked products on OpenBLAS's AVX-512 kernels give torch's numbers, only where a probe
-found them equal, and a population's training is the same with them as without."""
+"""The stacked products on the compiled calls' library (OpenBLAS's AVX-512 kernels, torch's own
+MKL: each test on each one here) give torch's numbers, only where a probe found them equal, and
+a population's training is the same with them as without."""
 
 import os
 import subprocess
@@ -9,11 +10,11 @@ import pytest
 import torch
 
 import navbench.agents.common.openblas_products as products
-from navbench.agents.common.openblas_calls import library, wanted
+from navbench.agents.common.openblas_calls import wanted
 from navbench.agents.td3.config import TD3Config
 from navbench.agents.td3.population import TD3Population
 from navbench.bench.floor import record_products
-from tests.agents.blas import needs_openblas
+from tests.agents.blas import LIBRARIES, needs_openblas, on_each_blas
 
 
 def test_openblas_is_tried_on_avx512_cpus_other_than_intels():
@@ -39,7 +40,7 @@ def _layouts(members, batch, inputs, width, g):
     ]  # fmt: skip
 
 
-@needs_openblas
+@on_each_blas
 @pytest.mark.parametrize("members", [1, 2, 16, 32])
 @pytest.mark.parametrize("batch", [32, 128])
 def test_products_are_torchs_bit_for_bit(torch_threads, members, batch):
@@ -57,7 +58,7 @@ def test_products_are_torchs_bit_for_bit(torch_threads, members, batch):
     assert any(key[:2] == wide and plan is not None for key, plan in products._plans.items())
 
 
-@needs_openblas
+@on_each_blas
 def test_a_lone_member_gets_its_row_of_a_stack():
     g = torch.Generator().manual_seed(3)
     x, w, b = torch.randn(16, 64, 128, generator=g), torch.randn(16, 128, 128, generator=g), None
@@ -67,7 +68,7 @@ def test_a_lone_member_gets_its_row_of_a_stack():
     assert sum(plan is not None for plan in products._plans.values()) >= 2  # both on OpenBLAS
 
 
-@needs_openblas
+@on_each_blas
 def test_a_layout_whose_probe_differs_keeps_torchs_product(monkeypatch):
     """An OpenBLAS result one ulp off torch's on the probe: the layout stays on torch (and
     runs on OpenBLAS unpatched)."""
@@ -93,7 +94,7 @@ def test_the_probe_compares_bits():
     assert products._same_bits(torch.tensor([1.5, -0.0]), torch.tensor([1.5, -0.0]))
 
 
-@needs_openblas
+@on_each_blas
 def test_odd_layouts_give_torchs_product():
     """A padded leading dimension (TD3's actor backward reads its action columns of the critic's
     input gradient), a member stride of 0, a broadcast bias, an out of another layout or size,
@@ -117,7 +118,7 @@ def test_odd_layouts_give_torchs_product():
     assert products.product(empty, w[:0]).shape == (0, 64, 128)
 
 
-@needs_openblas
+@on_each_blas
 @pytest.mark.parametrize("tanh", [False, True])
 def test_a_wide_hand_backward_on_openblas_is_autograd_bit_for_bit(tanh):
     """The learners' 128-wide layers at batch 32: the hand pass runs on OpenBLAS, autograd's
@@ -148,51 +149,52 @@ def test_autograd_records_torchs_product():
     assert torch.equal(grad, torch.ones(2, 32, 128) @ w.transpose(1, 2))
 
 
-def _trained(monkeypatch, use_openblas):
-    if not use_openblas:
-        monkeypatch.setattr(products, "library", lambda: None)
-    config = TD3Config(learning_starts=64, batch_size=64)
-    population = TD3Population([config] * 4, [0, 1, 2, 3], obs_dim=16, act_dim=2)
-    g = torch.Generator().manual_seed(9)
-    for _ in range(80):
-        obs = torch.rand(4, 1, 16, generator=g)
-        action = population.act(obs, explore=True)
-        reward, done = torch.rand(4, 1, generator=g), torch.zeros(4, 1)
-        population.store(obs, action, reward, torch.rand(4, 1, 16, generator=g), done)
-        population.learn()
-    monkeypatch.undo()
+def _trained(on_library=True):
+    """A TD3 population of four after 80 steps, its products on the compiled calls' library
+    (the test's ``blas``) or, without ``on_library``, all torch's."""
+    with pytest.MonkeyPatch.context() as patch:
+        if not on_library:
+            patch.setattr(products, "library", lambda: None)
+        config = TD3Config(learning_starts=64, batch_size=64)
+        population = TD3Population([config] * 4, [0, 1, 2, 3], obs_dim=16, act_dim=2)
+        g = torch.Generator().manual_seed(9)
+        for _ in range(80):
+            obs = torch.rand(4, 1, 16, generator=g)
+            action = population.act(obs, explore=True)
+            reward, done = torch.rand(4, 1, generator=g), torch.zeros(4, 1)
+            population.store(obs, action, reward, torch.rand(4, 1, 16, generator=g), done)
+            population.learn()
     return population
 
 
-@needs_openblas
-def test_a_population_trains_to_the_same_numbers_on_either_kernels(monkeypatch):
-    products._plans.clear()
-    on_openblas = _trained(monkeypatch, True)
+@on_each_blas
+def test_a_population_trains_to_the_same_numbers_on_either_kernels():
+    on_library = _trained()
     assert sum(plan is not None for plan in products._plans.values()) >= 4
-    on_torch = _trained(monkeypatch, False)
-    assert on_openblas.updates == on_torch.updates > 0
+    on_torch = _trained(on_library=False)
+    assert on_library.updates == on_torch.updates > 0
     for name in ("actor", "critic", "actor_target", "critic_target"):
-        assert torch.equal(getattr(on_openblas, name).flat, getattr(on_torch, name).flat)
+        assert torch.equal(getattr(on_library, name).flat, getattr(on_torch, name).flat)
 
 
-@needs_openblas
-def test_the_floor_records_the_products_run_on_openblas(monkeypatch):
-    population = _trained(monkeypatch, True)
+@on_each_blas
+def test_the_floor_records_the_products_run_on_the_library(monkeypatch):
+    population = _trained()
     batch = population.replay.sample(population.config.batch_size)
 
     def cycle():  # a whole policy-delay cycle: one update with the actor's, one without
         population.update(batch)
         population.update(batch)
 
-    on_openblas = record_products(cycle)
+    on_library = record_products(cycle)
     monkeypatch.setattr(products, "library", lambda: None)
     on_torch = record_products(cycle)
-    assert len(on_openblas) == len(on_torch)
-    assert any(p.op is products.replay for p in on_openblas)
-    assert sum(p.flops for p in on_openblas) == sum(p.flops for p in on_torch)
+    assert len(on_library) == len(on_torch)
+    assert any(p.op is products.replay for p in on_library)
+    assert sum(p.flops for p in on_library) == sum(p.flops for p in on_torch)
 
 
-@needs_openblas
+@on_each_blas
 def test_a_layout_probed_while_the_floor_records_counts_once(monkeypatch):
     """The probe's own torch products (two per layout) are not the step's."""
     monkeypatch.setattr(products, "_plans", {})
@@ -223,7 +225,6 @@ def test_loading_names_the_kernels_and_restores_the_environment():
     assert _kernels_in_a_fresh_process("", NAVBENCH_BLAS="torch")[0] == "torch"
 
 
-@needs_openblas
 def test_without_numbas_compiler_the_products_stay_torchs():
     code = "import torch; from navbench.agents.common.openblas_products import product\n"
     code += "x, w = torch.randn(4, 64, 128), torch.randn(4, 128, 128)\n"
@@ -234,16 +235,35 @@ def test_without_numbas_compiler_the_products_stay_torchs():
 @needs_openblas
 def test_an_openblas_the_process_loaded_first_without_avx512_kernels_is_not_used():
     """scipy_openblas32's import loads the library as the environment says (here: Haswell's
-    AVX2 kernels); navbench's load then returns that library, and keeps torch's products."""
+    AVX2 kernels); navbench's load then returns that library, and takes torch's MKL instead
+    (torch's products where it has none)."""
     code = "import scipy_openblas32"
-    assert _kernels_in_a_fresh_process(code, OPENBLAS_CORETYPE="Haswell")[0] == "torch"
+    described = _kernels_in_a_fresh_process(code, OPENBLAS_CORETYPE="Haswell")[0]
+    assert described.startswith("MKL 20" if "mkl" in LIBRARIES else "torch")
+    forced = _kernels_in_a_fresh_process(
+        code, OPENBLAS_CORETYPE="Haswell", NAVBENCH_BLAS="openblas"
+    )
+    assert forced[0] == "torch"  # OpenBLAS's or nothing
+
+
+@pytest.mark.skipif("mkl" not in LIBRARIES, reason="torch has no MKL here")
+def test_mkl_is_the_compiled_calls_library_where_openblas_is_not_taken():
+    """``NAVBENCH_BLAS=mkl``, or an automatic choice where OpenBLAS is not wanted: torch's own
+    MKL, named with its version."""
+    described = _kernels_in_a_fresh_process("", NAVBENCH_BLAS="mkl")[0]
+    assert described.startswith("MKL 20") and "(torch's), where equal to torch's" in described
+    if "openblas" not in LIBRARIES:
+        assert _kernels_in_a_fresh_process("")[0] == described
 
 
 @needs_openblas
-def test_a_raised_openblas_thread_count_goes_back_to_one():
+def test_a_raised_openblas_thread_count_goes_back_to_one(monkeypatch):
     """threadpoolctl's limits reach every OpenBLAS in the process; the probes ran on one
     thread, so each call sets it back."""
-    handle = library().handle
+    openblas = LIBRARIES["openblas"]
+    monkeypatch.setattr(products, "library", lambda: openblas)
+    monkeypatch.setattr(products, "_plans", {})
+    handle = openblas.handle
     x, w = torch.randn(4, 64, 128), torch.randn(4, 128, 128)
     products.product(x, w)  # probed
     handle.scipy_openblas_set_num_threads(2)
@@ -259,7 +279,7 @@ def _same_bits(x, y):
     return torch.equal(x.contiguous().view(torch.int32), y.contiguous().view(torch.int32))
 
 
-@needs_openblas
+@on_each_blas
 @pytest.mark.parametrize("members", [1, 2, 16, 32])
 def test_a_product_through_relu_or_its_backward_is_torchs(torch_threads, members):
     """The fused ReLU and ReLU's backward give ``relu_``'s and ``threshold_backward``'s numbers
@@ -299,7 +319,6 @@ def test_the_fused_steps_keep_torchs_numbers_where_the_product_is_torchs():
     assert _same_bits(products.product(d, w.transpose(1, 2), gate=gate), want)
 
 
-@needs_openblas
 def test_the_compiled_relu_and_its_backward_treat_zeros_and_nan_as_torch():
     """-0.0 and NaN pass ReLU unchanged, as torch's ``relu_`` leaves them; the backward zeroes
     where the gate is +-0.0 or below and keeps a NaN gate's value, as ``threshold_backward``."""
@@ -316,7 +335,7 @@ def test_the_compiled_relu_and_its_backward_treat_zeros_and_nan_as_torch():
     assert _same_bits(got, torch.ops.aten.threshold_backward(grad, gate, 0))
 
 
-@needs_openblas
+@on_each_blas
 def test_where_the_fused_steps_differ_from_torch_torchs_operations_follow(monkeypatch):
     """A probe that finds the compiled ReLU one ulp off refuses it; the products then run
     without it and torch's ``relu_`` / ``threshold_backward`` follow."""
@@ -331,12 +350,32 @@ def test_where_the_fused_steps_differ_from_torch_torchs_operations_follow(monkey
     monkeypatch.setattr(products, "run_after", off)
     assert not products.fused_steps_exact.__wrapped__()
     monkeypatch.setattr(products, "fused_steps_exact", lambda: False)
-    steps = []
-    real_run = products._run
-    monkeypatch.setattr(products, "_run", lambda *args: steps.append(args[6:]) or real_run(*args))
     g = torch.Generator().manual_seed(8)
     x, w = torch.randn(2, 32, 128, generator=g), torch.randn(2, 128, 128, generator=g)
     b = torch.randn(2, 1, 128, generator=g)
+    products.plan_of(x, w, b)  # probed first (the probe's own calls are not the product's)
+    steps = []
+    real_run = products._run
+    monkeypatch.setattr(products, "_run", lambda *args: steps.append(args[6:]) or real_run(*args))
     want = torch.relu_(torch.baddbmm(b, x, w))
     assert _same_bits(products.product(x, w, b, relu=True), want)
     assert steps == [()]  # the product alone: no fused step
+
+
+@on_each_blas
+def test_inside_torch_products_every_product_and_pass_is_torchs(monkeypatch):
+    """A benchmark's baseline in the process that runs the compiled calls: no plan, no call,
+    no chain inside; the library again after."""
+    from navbench.agents.common import call_chain
+
+    calls = []
+    real_run = products._run
+    monkeypatch.setattr(products, "_run", lambda *args: calls.append(1) or real_run(*args))
+    x, w = torch.randn(4, 64, 128), torch.randn(4, 128, 128)
+    with products.torch_products():
+        assert products.active() is None and call_chain.library() is None
+        assert products.kernels() == "torch" and products.plan_of(x, w) is None
+        assert torch.equal(products.product(x, w), torch.bmm(x, w))
+    assert calls == [] and products._plans == {}
+    assert products.active() is products.library()
+    assert torch.equal(products.product(x, w), torch.bmm(x, w)) and calls

@@ -4,7 +4,7 @@ numbers of the layer-by-layer pass.
 Below the last layer (its narrow forms stay :mod:`~navbench.agents.common.narrow_grads`'),
 each hidden layer's backward is a weight gradient ``x^T d`` into the optimiser's buffer, a bias
 gradient ``sum_batch d`` and, below the first, the input's gradient ``d W^T`` through ReLU's
-backward. Where every one of those products runs on OpenBLAS (the probes of
+backward. Where every one of those products runs on the compiled BLAS calls (the probes of
 :mod:`~navbench.agents.common.openblas_products`) and the sums by
 :mod:`~navbench.agents.common.column_sums`' loop (torch's order, checked), a
 :class:`~navbench.agents.common.call_chain.Chain` makes the same calls from one compiled
@@ -47,7 +47,7 @@ def make_chain(
     transposed; ``d`` the gradient of the top one's output; ``grads`` the gradient buffers,
     ``[W0, b0, W1, b1, ...]``, or None). Run with the table ``(*inputs' addresses, d's, *the
     buffers')``, it returns each layer's input gradient from the top down (the last one layer
-    0's only with ``input_grad``, and only where its product runs on OpenBLAS: elsewhere the
+    0's only with ``input_grad``, and only where its product runs on those calls: elsewhere the
     caller makes it from the last one, with one fewer output). None where some other step would
     not run as one of its calls."""
     lib = call_chain.library()

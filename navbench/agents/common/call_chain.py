@@ -1,6 +1,7 @@
-"""A run of a stacked MLP's calls -- OpenBLAS products, the narrow layer's loop, bias-gradient
-sums -- made from one compiled function: the same calls with the same arguments as made one by
-one from Python, so the same numbers, without the Python between them.
+"""A run of a stacked MLP's calls -- compiled BLAS products (OpenBLAS's or torch's MKL's), the
+narrow layer's loop, bias-gradient sums -- made from one compiled function: the same calls
+with the same arguments as made one by one from Python, so the same numbers, without the
+Python between them.
 
 A :class:`Chain` is a program of rows (int64), one call each, prepared once for one layout of
 its operands (:mod:`~navbench.agents.common.forward_chain` and
@@ -36,7 +37,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency; calls are then made one by one
     carray = None
 
-#: What a row runs: an OpenBLAS product (then ``after``: see
+#: What a row runs: a compiled BLAS product (then ``after``: see
 #: :data:`~navbench.agents.common.openblas_calls.AS_IS`), one_column's loop, column_sums' loop.
 SGEMM, COLUMN, COLUMN_SUMS = 0, 1, 2
 #: A row's numbers: the product's (as :func:`~navbench.agents.common.openblas_calls.
@@ -135,11 +136,12 @@ def packed(*tensors: Tensor) -> bool:
 
 
 def library() -> Library | None:
-    """The OpenBLAS that chains call, or None where there are no chains: no compiled calls, or
-    the products run torch's (:func:`~navbench.agents.common.openblas_products.library`)."""
+    """The BLAS library that chains call (OpenBLAS or torch's MKL), or None where there are no
+    chains: no compiled calls, or the products run torch's
+    (:func:`~navbench.agents.common.openblas_products.active`)."""
     if _RUN is None or not openblas_products.fused_steps_exact():
         return None
-    return openblas_products.library()
+    return openblas_products.active()
 
 
 @dataclass(frozen=True)
@@ -196,7 +198,7 @@ def program_row(kind: int, **numbers: int) -> list[int]:
 def sgemm_row(
     plan: tuple[int, ...], members: int, after: int = AS_IS, **operands: int
 ) -> list[int]:
-    """The row of an OpenBLAS product with ``plan``
+    """The row of a compiled BLAS product with ``plan``
     (:func:`~navbench.agents.common.openblas_products.plan_of`), its members spread over
     torch's threads as :func:`~navbench.agents.common.openblas_products.product` would."""
     ta, tb, rows, cols, inner, lda, stride_a, ldb, stride_b, stride_bias = plan

@@ -1,7 +1,7 @@
 """A stacked MLP's forward pass as one compiled call, with the numbers of its layer-by-layer
 pass.
 
-Where every hidden layer of a pass runs on OpenBLAS
+Where every hidden layer of a pass runs on the compiled BLAS calls
 (:mod:`~navbench.agents.common.openblas_products`, its probes passed) with its ReLU in the same
 call, and the last layer either does too or is one or two columns wide
 (:mod:`~navbench.agents.common.one_column`), the pass's calls -- the same

@@ -2,10 +2,10 @@
 
 Member ``m`` of a :class:`StackedMLP` has its own weights ``W_l[m]`` and biases ``b_l[m]``;
 the forward pass is one batched product per layer over all members (``baddbmm``'s numbers,
-on OpenBLAS's AVX-512 kernels where torch's run AVX2:
-:mod:`~navbench.agents.common.openblas_products`; a one- or two-column last layer by
-:mod:`~navbench.agents.common.one_column`), so K small networks cost about as much as one on a
-CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s weights only.
+on OpenBLAS's AVX-512 kernels where torch's run AVX2, elsewhere through compiled calls to
+torch's own MKL: :mod:`~navbench.agents.common.openblas_products`; a one- or two-column last
+layer by :mod:`~navbench.agents.common.one_column`), so K small networks cost about as much as
+one on a CPU. Members never mix: ``out[m]`` depends on ``x[m]`` and member ``m``'s weights only.
 
 All parameters of a stack are views into one flat tensor (:attr:`StackedMLP.flat`), so that an
 optimiser step or a target update is a handful of whole-buffer operations (multi-threaded, no

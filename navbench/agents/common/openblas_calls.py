@@ -1,4 +1,5 @@
-"""OpenBLAS's AVX-512 ``sgemm``, loaded for navbench and called from compiled code.
+"""OpenBLAS's AVX-512 ``sgemm``, loaded for navbench and called from compiled code (or, where it
+is not loaded, torch's own MKL behind the same calls: :func:`library`).
 
 navbench loads its own copy of OpenBLAS, the ``scipy-openblas32`` package's library (numpy and
 scipy bundle theirs under other names, and none of navbench's dependencies imports this
@@ -45,15 +46,17 @@ _ROW_MAJOR = 101
 
 @dataclass(frozen=True)
 class Library:
-    """The loaded OpenBLAS: the addresses of its ``cblas_sgemm_batch_strided`` and of its
-    thread count's getter and setter, what it is, and its handle (held, so the library stays
-    loaded while the addresses are in use)."""
+    """The BLAS the compiled calls use: the addresses of its ``cblas_sgemm_batch_strided``
+    (or of a function with its arguments: :mod:`~navbench.agents.common.mkl_calls`) and of its
+    thread count's getter and setter, what it is, its handle (held, so the library stays
+    loaded while the addresses are in use) and whatever else those addresses need alive."""
 
     sgemm: int
     get_threads: int
     set_threads: int
     description: str
     handle: ctypes.CDLL
+    keep: tuple[Any, ...] = ()
 
 
 def wanted(vendor: str, capability: str, setting: str) -> bool:
@@ -76,10 +79,27 @@ def _library_path() -> Path | None:
 
 @cache
 def library() -> Library | None:
-    """OpenBLAS with its SkylakeX kernels on one thread, once per process; None where it is
-    not wanted (:func:`wanted`), not installed, or did not take those kernels (the process
-    had loaded it already)."""
+    """The BLAS the compiled calls use, once per process, under ``NAVBENCH_BLAS``: OpenBLAS's
+    AVX-512 kernels where they are wanted (:func:`wanted`) and load, else torch's own MKL
+    (:mod:`~navbench.agents.common.mkl_calls`; ``mkl``: that one only); None (every product
+    torch's) under ``torch``, where nothing compiles, or where neither is there."""
     setting = os.environ.get("NAVBENCH_BLAS", "auto").lower()
+    if intrinsic is None or not AVAILABLE or setting == "torch":
+        return None
+    if setting != "mkl":
+        found = openblas(setting)
+        if found is not None or setting == "openblas":
+            return found
+    from navbench.agents.common import mkl_calls  # (it builds on this module's Library)
+
+    return mkl_calls.library()
+
+
+@cache
+def openblas(setting: str = "auto") -> Library | None:
+    """OpenBLAS with its SkylakeX kernels on one thread, once per process; None where it is
+    not wanted (:func:`wanted`, under ``NAVBENCH_BLAS=setting``), not installed, or did not
+    take those kernels (the process had loaded it already)."""
     capability = torch.backends.cpu.get_cpu_capability()
     if intrinsic is None or not AVAILABLE:  # no compiled calls (AVAILABLE: see compiled.py)
         return None

@@ -23,9 +23,14 @@ A hidden layer's ReLU, or in the backward ReLU's gate, can run in the product's 
 call (``relu=``, ``gate=`` of :func:`product`): exact steps, checked once per process against
 torch's ``relu_`` and ``threshold_backward`` (:func:`fused_steps_exact`).
 
+Where OpenBLAS's AVX-512 kernels are not taken (Intel's CPUs, where MKL runs AVX-512 itself;
+CPUs without AVX-512), the same compiled calls go to torch's own MKL
+(:mod:`~navbench.agents.common.mkl_calls`): its kernels, without the Python between the
+products (the fused steps and the chained passes), under the same probes.
+
 ``NAVBENCH_BLAS=torch`` keeps every product on torch; ``NAVBENCH_BLAS=openblas`` tries
-OpenBLAS on any AVX-512 CPU, Intel's too (the probes still decide). :func:`kernels` says
-what runs.
+OpenBLAS on any AVX-512 CPU, Intel's too (the probes still decide; no MKL calls);
+``NAVBENCH_BLAS=mkl`` takes torch's MKL's calls on any CPU. :func:`kernels` says what runs.
 """
 
 from __future__ import annotations
@@ -69,12 +74,34 @@ _plans: dict[tuple[Any, ...], tuple[int, ...] | None] = {}
 _recorded: list[tuple[Layout, Layout, Layout, Layout]] | None = None
 #: Whether a probe is running (its torch products are not the step's).
 _probing = False
+#: Inside :func:`torch_products`: every product torch's.
+_torch_only = False
+
+
+def active() -> Library | None:
+    """The library the products and chains use now: :func:`library`, or None (torch's
+    products) inside :func:`torch_products`."""
+    return None if _torch_only else library()
+
+
+@contextmanager
+def torch_products() -> Iterator[None]:
+    """Every product inside torch's own, and no chain made (a network made or first run
+    inside keeps none): the baseline of a comparison in the process that also runs the
+    compiled calls (``navbench bench blas``)."""
+    global _torch_only
+    before, _torch_only = _torch_only, True
+    try:
+        yield
+    finally:
+        _torch_only = before
 
 
 def kernels() -> str:
-    """Which kernels the stacked products run on here: ``"torch"``, or OpenBLAS's (named,
-    with version and kernel set) for the layouts whose probes pass and torch's for the rest."""
-    lib = library()
+    """Which kernels the stacked products run on here: ``"torch"``, or the compiled calls'
+    library (OpenBLAS's, named with version and kernel set, or torch's MKL, with its version)
+    for the layouts whose probes pass and torch's for the rest."""
+    lib = active()
     return "torch" if lib is None else f"{lib.description}, where equal to torch's; else torch"
 
 
@@ -95,7 +122,7 @@ def product(
     output, shaped like the product), through ReLU's backward, torch's ``threshold_backward``
     at 0 (zero where ``gate <= 0``): in the same compiled call on OpenBLAS (exact elementwise
     steps, so the numbers are torch's either way)."""
-    lib = library()
+    lib = active()
     plan = None if lib is None else _plan_for(lib, a, b, bias, out)
     if plan is not None and gate is not None and not _packed_like(gate, a, b):
         plan = None
@@ -131,7 +158,7 @@ def plan_of(
     operands (``(trans_a, trans_b, rows, cols, inner, lda, stride_a, ldb, stride_b,
     stride_bias)``, strides in floats), decided once per process and layout; None where it
     runs torch's product."""
-    lib = library()
+    lib = active()
     return None if lib is None else _plan_for(lib, a, b, bias, out)
 
 
