@@ -57,6 +57,8 @@ class TrainDisplay:
         self.started_at = time.monotonic()
         self.done_at_start: dict[int, int] = {}  # episodes each agent had when this began
         self.sps: dict[int, float] = {}  # smoothed robot-steps/s per agent
+        #: per agent: when (monotonic s) and at which episode it was first seen learning
+        self.learning_since: dict[int, tuple[float, int]] = {}
 
     # context manager: the live display exists only while training runs
     def __enter__(self) -> TrainDisplay:
@@ -123,23 +125,32 @@ class TrainDisplay:
                 self.tasks[agent], completed=episodes, success=success, ret=ret, sps=sps
             )
         elif not self.quiet and episodes >= self.next_line.get(agent, 0):
-            elapsed = time.monotonic() - self.started_at
+            now = time.monotonic()
             self.console.print(
                 f"seed {self.seeds[agent]}: {episodes}/{self.total} episodes, recent success "
                 f"{success:.0%}, return {ret:.1f}, {sps:.0f} steps/s, "
-                f"{duration(elapsed)} elapsed, {self._time_left(agent, episodes, elapsed)} left",
+                f"{duration(now - self.started_at)} elapsed, "
+                f"{self._time_left(agent, episodes, now)} left",
                 highlight=False,
                 soft_wrap=True,
             )
             self.next_line[agent] = episodes + max(1, self.total // 10)
 
-    def _time_left(self, agent: int, episodes: int, elapsed: float) -> str:
-        """The time agent ``agent`` needs for the rest of its episodes at this session's pace
-        ("?" before it has finished one here)."""
-        done_here = episodes - self.done_at_start.get(agent, 0)
-        if done_here <= 0:
+    def _time_left(self, agent: int, episodes: int, now: float) -> str:
+        """The time agent ``agent`` needs for the rest of its episodes at its pace since it
+        was first seen learning in this session ("?" before: the random exploration before
+        learning starts runs many times faster than learning)."""
+        since = self.learning_since.get(agent)
+        done_here = 0 if since is None else episodes - since[1]
+        if since is None or done_here <= 0:
             return "?"
-        return duration(elapsed * max(self.total - episodes, 0) / done_here)
+        return duration((now - since[0]) * max(self.total - episodes, 0) / done_here)
+
+    def learning_started(self, agent: int, episode: int) -> None:
+        """Agent ``agent`` is learning as of ``episode`` (at the session's start where it
+        resumes learning): its time left is timed from here."""
+        resumed = episode == self.done_at_start.get(agent)
+        self.learning_since[agent] = (self.started_at if resumed else time.monotonic(), episode)
 
     def validated(self, agent: int, episode: int, success_rate: float) -> None:
         if not self.quiet:

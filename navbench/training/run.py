@@ -45,7 +45,10 @@ from navbench.training.tracked_loop import CHECKPOINT_NAME, TrackedLoop, TrainOu
 
 
 class TrainObserver(Protocol):
-    """What a front end (the CLI's progress display) hears about a training run."""
+    """What a front end (the CLI's progress display) hears about a training run. An observer
+    may also have ``learning_started(agent, episode)``, called once per agent at the first
+    episode it finishes with learning under way (after ``algo.learning_starts``
+    transitions)."""
 
     def started(self, spec: RunSpec, parent_id: str, episodes_done: list[int]) -> None: ...
 

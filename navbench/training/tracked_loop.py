@@ -154,6 +154,7 @@ class TrackedLoop:
         self.last_save = trainer.progress.vector_steps
         self.clock = (time.perf_counter(), trainer.progress.vector_steps)
         self.threads_logged: tuple[int, int] | None = None  # (threads, trials) last logged
+        self.learning_said: set[int] = set()  # agents the observer heard learn (see below)
 
     def _warn_if_never_learned(self) -> None:
         """A ``UserWarning`` (one line) when the budget ran out before learning started: the
@@ -178,6 +179,8 @@ class TrackedLoop:
         is not consistent)."""
         total = self.spec.train.episodes
         self.observer.started(self.spec, self.parent, list(self.trainer.progress.episodes))
+        for agent, episodes in enumerate(self.trainer.progress.episodes):  # a resumed run
+            self._say_if_learning(agent, episodes)  # learns from its first step
         limit = self.spec.tracking.max_outage_s
 
         def stop() -> bool:
@@ -237,10 +240,22 @@ class TrackedLoop:
                 self.validate(a, r.episode)
             recent, returns = self.recent[a], self.returns[a]
             success, mean_return = sum(recent) / len(recent), sum(returns) / len(returns)
+            self._say_if_learning(a, r.episode)
             self.observer.progressed(a, r.episode, success, mean_return, sps)
         if steps - self.last_save >= self.spec.train.checkpoint_every:
             self.save()
             self.last_save = steps
+
+    def _say_if_learning(self, agent: int, episode: int) -> None:
+        """Tell the observer, once per agent, that its learning has begun (its optional
+        ``learning_started(agent, episode)``: a display times what is left from there, not
+        from the fast random exploration before)."""
+        if agent in self.learning_said or not self.trainer.population.ready():
+            return
+        self.learning_said.add(agent)
+        hook = getattr(self.observer, "learning_started", None)
+        if hook is not None:
+            hook(agent, episode)
 
     def _log_threads(self, steps: int) -> None:
         """Log torch's thread count in use (metric ``torch_threads`` of the parent run, step =

@@ -26,6 +26,7 @@ def test_a_plain_progress_line_has_elapsed_time_time_left_and_a_smoothed_speed(m
     out = io.StringIO()
     display = shown.TrainDisplay(Console(file=out, width=200), quiet=False)
     display.started(_spec(100), "run", [20])  # resumed at episode 20
+    display.learning_started(0, 20)  # learning from the start (its buffer was saved)
     display.progressed(0, 30, 0.5, 1.0, 1000.0)  # 10 episodes in 60 s: 70 more take 7 min
     display.progressed(0, 40, 0.5, 1.0, 0.0)
     lines = out.getvalue().splitlines()
@@ -54,3 +55,19 @@ def test_the_run_is_named_as_mlflow_and_latest_know_it(tmp_path):
     text = out.getvalue()
     assert "MLflow run abc123 named best-of-td3-[v2] (experiment e)" in text
     assert "   (or latest:best-of-td3-[v2]; the run's eval:" in text  # after its --runs
+
+
+def test_time_left_is_timed_from_learning_not_from_the_random_exploration(monkeypatch):
+    """Seen in a walk: the first line said "0 s left" (random exploration is many times
+    faster than learning: ten episodes in one second here, then ten in ten)."""
+    clock = iter([0.0, 0.0, 1.0, 1.0, 11.0])
+    monkeypatch.setattr(shown.time, "monotonic", lambda: next(clock))
+    out = io.StringIO()
+    display = shown.TrainDisplay(Console(file=out, width=200), quiet=False)
+    display.started(_spec(100), "run", [0])
+    display.progressed(0, 10, 0.0, -5.0, 9000.0)  # exploring: no pace to tell yet
+    display.learning_started(0, 10)
+    display.progressed(0, 20, 0.1, -4.0, 900.0)  # 10 learning episodes in 10 s: 80 more
+    lines = out.getvalue().splitlines()
+    assert lines[1].endswith("1 s elapsed, ? left")
+    assert lines[2].endswith("11 s elapsed, 1 min 20 s left")  # (not 44 s from 20 in 11)

@@ -9,7 +9,7 @@ import pytest
 from navbench.spec import load_spec
 from navbench.tracking import Tracker
 from navbench.training import metric_buffer, tracked_loop
-from navbench.training.run import open_resume, resume, train
+from navbench.training.run import _Silent, open_resume, resume, train
 from tests.tiny_specs import tiny_spec
 
 EPISODES = 40
@@ -291,3 +291,51 @@ def test_a_stop_already_asked_when_the_wait_begins_still_waits_for_the_server(
     spec = _spec(tmp_path, "tracking.max_outage_s=30", f"train.checkpoint_every={EPISODES}")
     outcome = train(spec, should_stop=lambda: state.get("pruned", False))
     assert outcome.finished and state["refused"] == 3
+
+
+class _Heard:
+    """An observer that keeps what it hears: progress and, optionally, learning's start."""
+
+    def __init__(self):
+        self.progress, self.learning = [], []
+
+    def started(self, spec, parent_id, episodes_done):
+        pass
+
+    def progressed(self, agent, episodes, success, ret, sps):
+        self.progress.append((agent, episodes))
+
+    def validated(self, agent, episode, success_rate):
+        pass
+
+    def checkpointed(self, path):
+        pass
+
+    def learning_started(self, agent, episode):
+        self.learning.append((agent, episode))
+
+
+def test_an_observer_hears_once_per_agent_when_learning_starts_and_at_a_resumed_start(tmp_path):
+    """Seen in a walk: the first progress line said "0 s left" from the random exploration's
+    pace (learning had not started); a display times what is left from this call on."""
+    spec = _spec(tmp_path, "train.checkpoint_every=10", "train.threads=1")
+    heard, calls = _Heard(), {"n": 0}
+
+    def stop_midway():
+        calls["n"] += 1
+        return calls["n"] > 150  # 150 steps of 2 robots: past learning_starts (100)
+
+    outcome = train(spec, observer=heard, should_stop=stop_midway)
+    assert not outcome.finished
+    assert sorted(agent for agent, _ in heard.learning) == [0, 1]  # once each
+    assert all(0 < episode <= max(outcome.episodes) for _, episode in heard.learning)
+    again = _Heard()
+    resumed = resume(open_resume(outcome.parent_run_id, None, tmp_path / "runs"), again)
+    assert resumed.finished
+    assert again.learning == [(0, outcome.episodes[0]), (1, outcome.episodes[1])]
+    never = _Heard()  # a budget that ends before learning starts: nothing heard
+    with pytest.warns(UserWarning, match="learning never started"):
+        train(_spec(tmp_path, "train.episodes=2", "algo.learning_starts=1900"), observer=never)
+    assert never.learning == [] and never.progress
+    spec = _spec(tmp_path, "train.episodes=20", "train.threads=1")
+    assert train(spec, observer=_Silent()).finished  # an observer without the hook
