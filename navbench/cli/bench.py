@@ -312,7 +312,7 @@ def bench_blas_command(
 ) -> None:
     """The compiled BLAS calls (OpenBLAS's AVX-512 kernels or torch's MKL; NAVBENCH_BLAS
     picks) against torch's own products: two populations of the same seeds stepping in turns
-    in one process, and whether they end with the same weights."""
+    in one process, and whether they end with the same weights (exit 1 where not)."""
     from navbench.bench.blas import bench_blas
 
     counts = parse_counts(sizes, "--sizes")
@@ -336,3 +336,10 @@ def bench_blas_command(
             cells = (f"{row['torch_ms']:.3f}", f"{row['library_ms']:.3f}", f"{row['speedup']:.2f}x")
             table.add_row(f"navbench {algo}", k, *cells, same)
     console.print(table)
+    differ = [f"{algo} K = {k}" for algo, rows in result["rows"].items()
+              for k, row in rows.items() if not row["same_weights"]]  # fmt: skip
+    if differ:
+        which = ", ".join(differ)
+        advice = "set NAVBENCH_BLAS=torch here and report it"
+        message = f"the compiled calls trained other weights than torch's products ({which})"
+        raise fail(f"{message}: {advice}", code=1)

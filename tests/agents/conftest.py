@@ -35,7 +35,8 @@ def one_thread():
 @pytest.fixture(params=list(LIBRARIES))
 def blas(request, monkeypatch):
     """The stacked products and the chains on each library the compiled calls can use here
-    (``tests.agents.blas.LIBRARIES``), with no layout probed yet: a process uses one."""
+    (``tests.agents.blas.LIBRARIES``), with no layout probed yet (a process uses one);
+    returns the library's name there."""
     library = LIBRARIES[request.param]
     monkeypatch.setattr(products, "library", lambda: library)
     monkeypatch.setattr(products, "_plans", {})

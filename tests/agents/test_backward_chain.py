@@ -130,7 +130,7 @@ def test_a_tape_made_layer_by_layer_is_not_chained(one_thread, monkeypatch):
     monkeypatch.setattr(products, "library", lambda: None)
     net = StackedMLP(2, (18, 128, 128, 1), [torch.Generator().manual_seed(m) for m in range(2)])
     grads, _, made = _backward(net, torch.randn(2, 32, 18), torch.randn(2, 32, 1), True, False)
-    assert made == [False]  # the forward's: none; no backward chain was tried
+    assert made == []  # no chain tried, forward or backward
     assert all(g.abs().sum() > 0 for g in grads)
 
 
@@ -210,3 +210,14 @@ def test_a_backward_of_one_hidden_layer_without_gradients_is_none(torch_threads)
     with torch.no_grad():
         _, tape = net.forward_taped(torch.randn(2, 64, 18))
         assert net.backward(tape, torch.ones(2, 64, 1)) is None
+
+
+@on_each_blas
+def test_a_td3_agents_critics_backward_chains_on_each_library(one_thread):
+    """The test above expects a chain where each product has a plan; here one is made on
+    every library, so the chained backward is exercised on each."""
+    members, batch, sizes, _ = STACKS[0]
+    net = StackedMLP(members, sizes, [torch.Generator().manual_seed(m) for m in range(members)])
+    x = torch.randn(members, batch, sizes[0])
+    _, _, made = _backward(net, x, torch.randn(members, batch, 1), True, False)
+    assert made == [True, True]

@@ -99,7 +99,7 @@ def test_a_network_under_torchs_products_makes_no_chain(monkeypatch):
     with torch.no_grad():
         want = _layer_by_layer(net, x)[-1]
         assert torch.equal(net(x), want)
-    assert list(net._chains.values()) == [None]
+    assert net._chains == {}  # none made, none tried
 
 
 @on_each_blas
@@ -191,3 +191,29 @@ def test_a_chained_pass_runs_before_numbas_threads_start():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr[-2000:]
     assert result.stdout.strip() == "[True]"
+
+
+@on_each_blas
+def test_inside_torch_products_a_chain_made_before_is_not_run(one_thread, monkeypatch):
+    """A network keeps its chains, each calling the library it was made with: inside
+    torch_products none runs, forward or backward (a review found the forward's ran)."""
+    from navbench.agents.common.call_chain import Chain
+
+    net = _stack(2, (18, 128, 128, 1))
+    x = torch.randn(2, 32, 18)
+    with torch.no_grad():
+        want = net(x)
+        _, tape = net.forward_taped(x)
+    assert any(chain is not None for chain in net._chains.values())  # made outside
+    runs = []
+    real = Chain.run
+    monkeypatch.setattr(Chain, "run", lambda self, table: runs.append(1) or real(self, table))
+    with products.torch_products(), torch.no_grad():
+        assert torch.equal(net(x), want)
+        _, inside = net.forward_taped(x)
+        grads = [torch.zeros_like(p) for p in net.parameters()]
+        net.backward(tape, torch.ones(2, 32, 1), grads)  # a tape from a chained pass
+    assert runs == [] and inside.chain is None
+    with torch.no_grad():
+        net(x)
+    assert runs == [1]  # outside again: the chain

@@ -24,6 +24,7 @@ def test_openblas_is_tried_on_avx512_cpus_other_than_intels():
     assert not wanted("AuthenticAMD", "AVX512", "torch")
     assert wanted("GenuineIntel", "AVX512", "openblas")
     assert not wanted("GenuineIntel", "AVX2", "openblas")
+    assert not wanted("AuthenticAMD", "AVX512", "mkl")  # torch's MKL's calls only
 
 
 def _layouts(members, batch, inputs, width, g):
@@ -379,3 +380,42 @@ def test_inside_torch_products_every_product_and_pass_is_torchs(monkeypatch):
     assert calls == [] and products._plans == {}
     assert products.active() is products.library()
     assert torch.equal(products.product(x, w), torch.bmm(x, w)) and calls
+
+
+@pytest.mark.skipif("mkl" not in LIBRARIES, reason="torch has no MKL here")
+def test_a_stack_of_more_members_than_an_mkl_call_takes_is_torchs_bit_for_bit(
+    one_thread, monkeypatch
+):
+    """MKL's calls take at most CHUNK members (the pointer arrays on the stack); a stack of
+    CHUNK + 1 on one thread is two calls, the second from member CHUNK on."""
+    from navbench.agents.common.mkl_calls import CHUNK
+
+    mkl = LIBRARIES["mkl"]
+    monkeypatch.setattr(products, "library", lambda: mkl)
+    monkeypatch.setattr(products, "_plans", {})
+    g = torch.Generator().manual_seed(13)
+    members = CHUNK + 1
+    x, w = torch.randn(members, 32, 64, generator=g), torch.randn(members, 64, 48, generator=g)
+    b = torch.randn(members, 1, 48, generator=g)
+    assert products.plan_of(x, w, b) is not None
+    assert products.spread_threads(members, members * 32 * 64 * 48) == 1  # one thread: one run
+    assert _same_bits(products.product(x, w, b), torch.baddbmm(b, x, w))
+    assert _same_bits(products.product(x.transpose(1, 2).contiguous().transpose(1, 2), w),
+                      torch.bmm(x, w))  # fmt: skip
+
+
+def test_an_unknown_navbench_blas_setting_warns_and_is_taken_as_auto():
+    script = "import warnings; warnings.simplefilter('always')\n"
+    script += "from navbench.agents.common.openblas_products import kernels; print(kernels())"
+    environment = {k: v for k, v in os.environ.items() if k != "NAVBENCH_BLAS"}
+    run = subprocess.run(
+        [sys.executable, "-c", script], env=environment | {"NAVBENCH_BLAS": "off"},
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    assert "NAVBENCH_BLAS='off' is not one of auto, openblas, mkl, torch: taken as auto" in (
+        run.stderr
+    )
+    auto = subprocess.run(
+        [sys.executable, "-c", script], env=environment, capture_output=True, text=True, check=True
+    )
+    assert run.stdout == auto.stdout

@@ -69,3 +69,16 @@ def test_bench_blas_prints_a_row_per_population_and_json():
     assert data["machine"]["cpu"]["cores"] >= 1
     bad = CliRunner().invoke(app, ["bench", "blas", "--algos", "ppo"])
     assert bad.exit_code != 0 and "--algos: 'ppo' is not a learning algorithm" in bad.output
+
+
+def test_weights_that_differ_fail_the_command(monkeypatch):
+    """A library that trains other numbers on some CPU must not pass a script's check."""
+    import navbench.bench.blas as blas
+
+    row = {"torch_ms": 1.0, "library_ms": 0.9, "speedup": 1.1, "same_weights": False}
+    result = {"library": "MKL 2024.2 (torch's)", "rows": {"td3": {"8": row}}, "machine": {}}
+    monkeypatch.setattr(blas, "bench_blas", lambda **_: result)
+    out = CliRunner().invoke(app, ["bench", "blas", "--sizes", "8"])
+    assert out.exit_code == 1
+    assert "trained other weights than torch's products (td3 K = 8)" in out.output
+    assert "NAVBENCH_BLAS=torch here and report it" in out.output

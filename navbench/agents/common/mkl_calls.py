@@ -10,9 +10,9 @@ makes the pointer arrays on its stack and calls MKL's ``cblas_sgemm_batch``, :da
 members a call. Only the Python between the products goes, as on OpenBLAS; the kernels are
 torch's own. Whether a layout's products give torch's numbers bit for bit is still each
 layout's probe's to say (:mod:`~navbench.agents.common.openblas_products`): on an AMD EPYC
-Zen 5, where MKL runs its AVX2 code as on CPUs without AVX-512, 12 of a lone TD3 agent's 17
-product layouts and 14 of eight agents' 17 passed (the rest are single rows, which keep
-torch's products).
+Zen 5, where MKL runs its AVX2 code as on CPUs without AVX-512, every layout of a TD3
+population's step big enough for a call passed (12 of a lone agent's 17 layouts, 14 of eight
+agents'; the rest, below ``MIN_MULTIPLY_ADDS``, stay torch's without a probe).
 
 MKL's threads are its own business: inside a compiled call spread over numba's threads (an
 OpenMP parallel region) MKL runs each call on the calling thread, and outside one it uses
@@ -24,6 +24,7 @@ setting MKL's thread count would change torch's own products' too.
 from __future__ import annotations
 
 import ctypes
+import os
 import re
 from functools import cache
 from pathlib import Path
@@ -46,6 +47,13 @@ CHUNK = 64
 #: The name MKL's ``cblas_sgemm_batch`` is registered under for the compiled code (resolved
 #: when the code is loaded, so numba's cache holds no address from another process).
 SYMBOL = "navbench_mkl_cblas_sgemm_batch"
+
+
+def _lp64() -> bool:
+    """Whether MKL takes 32-bit integers, as the adapter passes them: not where a dynamically
+    linked MKL is told to take 64-bit ones (``MKL_INTERFACE_LAYER=ILP64``; torch's wheels link
+    MKL in, with 32-bit integers)."""
+    return "ILP64" not in os.environ.get("MKL_INTERFACE_LAYER", "").upper()
 
 
 def _libtorch() -> ctypes.CDLL | None:
@@ -126,11 +134,13 @@ def _keep(threads):  # type: ignore[no-untyped-def]
 def library() -> Library | None:
     """torch's MKL behind ``cblas_sgemm_batch_strided``'s signature, once per process; None
     where torch has no MKL (or no ``cblas_sgemm_batch`` to call) or nothing compiles here."""
-    if intrinsic is None or not AVAILABLE or not torch.backends.mkl.is_available():
+    if intrinsic is None or not AVAILABLE or not torch.backends.mkl.is_available() or not _lp64():
         return None
     lib = _libtorch()
     if lib is None or not hasattr(lib, "cblas_sgemm_batch"):
         return None
+    # the symbol first: the compiled adapter below (and _strided, which only it calls) is
+    # loaded from numba's cache with a reference to it, resolved as it loads
     binding.add_symbol(SYMBOL, ctypes.cast(lib.cblas_sgemm_batch, ctypes.c_void_p).value)
     i32, f32, address = types.int32, types.float32, types.voidptr
     signature = types.void(
@@ -159,6 +169,8 @@ if AVAILABLE and intrinsic is not None:
 
 
 def _version(lib: ctypes.CDLL) -> str:
+    if not hasattr(lib, "MKL_Get_Version_String"):
+        return "(version unknown)"
     text = ctypes.create_string_buffer(256)
     lib.MKL_Get_Version_String(text, len(text))
     named = re.search(r"Version ([\w.]+)", text.value.decode(errors="replace"))

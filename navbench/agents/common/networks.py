@@ -30,7 +30,7 @@ from navbench.agents.common.forward_chain import chain_key
 from navbench.agents.common.grad_mode import without_grad
 from navbench.agents.common.narrow_grads import input_grad_of, weight_grad
 from navbench.agents.common.one_column import COLUMNS, affine
-from navbench.agents.common.openblas_products import product, recording_products
+from navbench.agents.common.openblas_products import active, product, recording_products
 
 #: The most input and buffer layouts a stack keeps chains for (a run has a handful).
 MAX_CHAINS = 64
@@ -143,9 +143,13 @@ class StackedMLP:
         """Every layer's output by one compiled call (:mod:`~navbench.agents.common.
         forward_chain`: the same numbers as :meth:`_layer`'s) and the input layout's key, or
         ``(None, None)`` where this pass cannot take one: gradients recorded, the floor
-        recording products, or a layer that runs otherwise."""
-        if recording_products() or (
-            torch.is_grad_enabled() and any(p.requires_grad for p in self.parameters())
+        recording products, every product torch's for now (a chain made before included:
+        :func:`~navbench.agents.common.openblas_products.torch_products`), or a layer that runs
+        otherwise."""
+        if (
+            recording_products()
+            or active() is None
+            or (torch.is_grad_enabled() and any(p.requires_grad for p in self.parameters()))
         ):
             return None, None
         key = chain_key(x, first)
@@ -174,10 +178,10 @@ class StackedMLP:
         (:mod:`~navbench.agents.common.backward_chain`: the same numbers as the layer-by-layer
         pass's), from ``d``, the gradient of the top hidden layer's output; returns each
         layer's input gradient from the top down, or None where it cannot run so (the tape not
-        from a chained forward pass, the floor recording products, a step that runs
-        otherwise)."""
+        from a chained forward pass, the floor recording products, every product torch's for
+        now, a step that runs otherwise)."""
         hidden = len(self.weights) - 1
-        if tape.chain is None or hidden < 1 or recording_products():
+        if tape.chain is None or hidden < 1 or recording_products() or active() is None:
             return None
         key = (tape.chain, d.shape, d.stride(), d.data_ptr() % 64, d.dtype, d.is_cpu,
                d.requires_grad, input_grad,

@@ -20,6 +20,7 @@ import ctypes
 import importlib.util
 import os
 import re
+import warnings
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -39,6 +40,8 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency; torch's products are the fallback
     intrinsic = None
 
+#: The values of ``NAVBENCH_BLAS`` (see :func:`library`).
+SETTINGS = ("auto", "openblas", "mkl", "torch")
 #: OpenBLAS's kernel sets with AVX-512 sgemm kernels, as ``openblas_get_corename`` names them.
 AVX512_CORES = ("SkylakeX", "Cooperlake", "SapphireRapids")
 _ROW_MAJOR = 101
@@ -61,10 +64,10 @@ class Library:
 
 def wanted(vendor: str, capability: str, setting: str) -> bool:
     """Whether to try OpenBLAS for a CPU of ``vendor`` whose torch runs ``capability`` vector
-    kernels, under ``NAVBENCH_BLAS=setting`` (``auto``, ``openblas`` or ``torch``): on AVX-512
-    CPUs other than Intel's (MKL runs AVX-512 code on Intel's only), unless the setting says
-    otherwise."""
-    if setting == "torch" or capability != "AVX512":
+    kernels, under ``NAVBENCH_BLAS=setting`` (one of :data:`SETTINGS`): on AVX-512 CPUs
+    other than Intel's (MKL runs AVX-512 code on Intel's only), unless the setting says
+    otherwise (``torch``, ``mkl``: never; ``openblas``: Intel's too)."""
+    if setting in ("torch", "mkl") or capability != "AVX512":
         return False
     return setting == "openblas" or vendor != "GenuineIntel"
 
@@ -84,6 +87,13 @@ def library() -> Library | None:
     (:mod:`~navbench.agents.common.mkl_calls`; ``mkl``: that one only); None (every product
     torch's) under ``torch``, where nothing compiles, or where neither is there."""
     setting = os.environ.get("NAVBENCH_BLAS", "auto").lower()
+    if setting not in SETTINGS:
+        warnings.warn(
+            f"NAVBENCH_BLAS={setting!r} is not one of {', '.join(SETTINGS)}: taken as auto",
+            UserWarning,
+            stacklevel=2,
+        )
+        setting = "auto"
     if intrinsic is None or not AVAILABLE or setting == "torch":
         return None
     if setting != "mkl":

@@ -35,6 +35,7 @@ OpenBLAS on any AVX-512 CPU, Intel's too (the probes still decide; no MKL calls)
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import cache
@@ -74,27 +75,28 @@ _plans: dict[tuple[Any, ...], tuple[int, ...] | None] = {}
 _recorded: list[tuple[Layout, Layout, Layout, Layout]] | None = None
 #: Whether a probe is running (its torch products are not the step's).
 _probing = False
-#: Inside :func:`torch_products`: every product torch's.
-_torch_only = False
+#: ``on`` inside :func:`torch_products` (per Python thread): every product torch's.
+_torch_only = threading.local()
 
 
 def active() -> Library | None:
-    """The library the products and chains use now: :func:`library`, or None (torch's
-    products) inside :func:`torch_products`."""
-    return None if _torch_only else library()
+    """The library the products and chains use now on this Python thread: :func:`library`,
+    or None (torch's products) inside :func:`torch_products`."""
+    return None if getattr(_torch_only, "on", False) else library()
 
 
 @contextmanager
 def torch_products() -> Iterator[None]:
-    """Every product inside torch's own, and no chain made (a network made or first run
-    inside keeps none): the baseline of a comparison in the process that also runs the
-    compiled calls (``navbench bench blas``)."""
-    global _torch_only
-    before, _torch_only = _torch_only, True
+    """On this Python thread, every product inside torch's own and no chain run (chains made
+    before stay unused; a network first run inside keeps none for that layout): the baseline
+    of a comparison in the process that also runs the compiled calls (``navbench bench
+    blas``)."""
+    before = getattr(_torch_only, "on", False)
+    _torch_only.on = True
     try:
         yield
     finally:
-        _torch_only = before
+        _torch_only.on = before
 
 
 def kernels() -> str:
