@@ -116,10 +116,47 @@ def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
         (other, folder / "gone.json", "gone.json: cannot read the scenario"),
         (scenario, other, "other.onnx: cannot read the scenario"),  # the two swapped
         (other, empty, "not a scenario of examples/deploy/scenario.py (missing: arena_size_m,"),
+        (other, _changed(folder, scenario, obstacles_m="x"), "obstacles_m must be [x, y] pairs"),
+        (other, _changed(folder, scenario, start_m=[1.0]), "start_m must be two numbers, finite"),
+        (other, _changed(folder, scenario, max_steps=None), "max_steps must be a number, finite"),
     ):
         done = _run_clean(site, str(DRIVE), str(model_path), str(scenario_path))
         lines = done.stderr.strip().splitlines()
         assert done.returncode != 0 and len(lines) == 1 and message in lines[0], done.stderr
+
+
+def _changed(folder: Path, scenario: Path, **fields: object) -> Path:
+    """A copy of ``scenario`` with ``fields`` set (a walk's malformed scenarios were
+    tracebacks)."""
+    changed = folder / f"changed_{'_'.join(fields)}.json"
+    changed.write_text(json.dumps({**json.loads(scenario.read_text()), **fields}))
+    return changed
+
+
+def test_an_old_policy_files_export_says_its_room_and_drive_refuses_another(clean, tmp_path):
+    """Seen in a walk: the paper policy (a navbench 0.1 file, naming no parameters) exported
+    with env_params {}, so drive.py drove it in a 24 m room without a word."""
+    import onnx
+
+    _folder, site = clean
+    model = export_policy(str(POLICY), tmp_path / "td3.onnx").path  # a file, by the API
+    meta = {p.key: p.value for p in onnx.load(model).metadata_props}
+    assert json.loads(meta["navbench.env_params"])["arena_size"] == [60.0, 60.0]
+    assert "names no world parameters (navbench 0.1)" in meta["navbench.env_params_note"]
+    assert meta["navbench.source"] == str(POLICY)
+    small = tmp_path / "small.json"
+    small.write_text(json.dumps(scenario_of(evaluation_seeds(1)[0], {"arena_size": (24.0, 24.0),
+                                "n_obstacles": 0, "min_start_goal_distance": 10.0})))  # fmt: skip
+    refused = _run_clean(site, str(DRIVE), str(model), str(small))
+    assert refused.returncode != 0
+    assert "arena_size_m is [24.0, 24.0], the policy was trained with arena_size [60.0, 60.0]" in (
+        refused.stderr
+    )
+    scenario = ROOT / "examples" / "deploy" / "scenario.py"
+    folder = subprocess.run([sys.executable, str(scenario), "--out", str(tmp_path)],
+                            capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert folder.returncode == 2  # was a traceback (IsADirectoryError)
+    assert folder.stderr.strip() == f"error: --out: {tmp_path} is a folder; give --out a file name"
 
 
 def test_the_scripts_observation_is_navbench_deploys():

@@ -39,6 +39,11 @@ SCENARIO_KEYS = (
     "arena_size_m", "obstacles_m", "obstacle_radius_m", "robot_radius_m", "start_m",
     "heading_rad", "goal_m", "goal_tolerance_m", "max_steps",
 )  # fmt: skip
+#: Each scenario field's shape (-1: any length; ``obstacles_m`` holds ``[x, y]`` pairs).
+SCENARIO_SHAPES = {
+    "arena_size_m": (2,), "obstacles_m": (-1, 2), "obstacle_radius_m": (), "robot_radius_m": (),
+    "start_m": (2,), "heading_rad": (), "goal_m": (2,), "goal_tolerance_m": (), "max_steps": (),
+}  # fmt: skip
 
 
 class OnnxPolicy:
@@ -243,8 +248,31 @@ def drive(policy: OnnxPolicy, scenario: dict) -> dict:
     return {"outcome": "timeout", "steps": scenario["max_steps"], "path": path}
 
 
+def check_numbers(scenario: dict, name: str) -> None:
+    """``SystemExit`` naming the first field of ``scenario`` that is not finite numbers of its
+    shape (:data:`SCENARIO_SHAPES`)."""
+    for key, shape in SCENARIO_SHAPES.items():
+        try:
+            values = np.asarray(scenario[key], dtype=np.float64)
+        except (TypeError, ValueError):
+            values = None
+        if values is not None and shape == (-1, 2) and values.size == 0:
+            continue  # an empty room
+        fits = (
+            values is not None
+            and values.ndim == len(shape)
+            and all(want in (-1, got) for want, got in zip(shape, values.shape, strict=True))
+        )
+        if not fits or not np.isfinite(values).all():
+            what = "[x, y] pairs" if shape == (-1, 2) else "two numbers" if shape else "a number"
+            raise SystemExit(
+                f"{name}: {key} must be {what}, finite, got {scenario[key]!r} (make the "
+                "scenario with examples/deploy/scenario.py)"
+            )
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     parser.add_argument("model", help="an ONNX file made by navbench export")
     parser.add_argument("scenario", help="a scenario JSON (examples/deploy/scenario.py)")
     args = parser.parse_args(argv)
@@ -263,6 +291,7 @@ def main(argv=None) -> int:
             f"{args.scenario}: not a scenario of examples/deploy/scenario.py (missing: "
             f"{', '.join(missing)})"
         )
+    check_numbers(scenario, args.scenario)
     policy = OnnxPolicy(args.model)
     policy.check_room(scenario, args.scenario)
     result = drive(policy, scenario)

@@ -16,7 +16,7 @@ import argparse
 import json
 import sys
 
-from navbench.atomic import atomic_write_text
+from navbench.atomic import atomic_write_text, check_writable_file
 from navbench.deploy.scenario import scenario_of
 
 
@@ -46,14 +46,19 @@ def world_of(policy_file: str | None, obstacles: int | None) -> tuple[str, dict]
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=1_000_000_000, help="scenario seed")
-    parser.add_argument("--obstacles", type=int, help="cylinders in the room (default 150)")
+    parser.add_argument(
+        "--obstacles", type=int,
+        help="cylinders in the room (default 150; with --policy its training's count, the low "
+        "end of a range)",
+    )  # fmt: skip
     parser.add_argument("--policy", help="a navbench policy file: the room it was trained in")
     parser.add_argument("--out", default="scenario.json", help="the JSON file to write")
     args = parser.parse_args(argv)
     try:
+        check_writable_file(args.out, "--out")
         env, params = world_of(args.policy, args.obstacles)
         scenario = scenario_of(args.seed, params, env)
-    except (OSError, ValueError) as error:  # a field of the room, a policy file
+    except (OSError, ValueError) as error:  # a field of the room, a policy file, --out
         print(f"error: {error}", file=sys.stderr)
         return 2
     atomic_write_text(args.out, json.dumps(scenario, indent=1))

@@ -31,6 +31,11 @@ from navbench.agents.policy import Policy
 from navbench.atomic import atomic_write_bytes
 from navbench.deploy.layout import observation_layout
 
+#: ``navbench.env_params_note`` of an export whose policy file named no parameters.
+DEFAULTS_NOTE = (
+    "the policy file names no world parameters (navbench 0.1): env_params are the world's "
+    "defaults, which its export was checked in"
+)
 #: The formats :func:`export_policy` writes.
 FORMATS = ("onnx", "torchscript")
 #: The largest |difference| (per action component) allowed between export and policy.
@@ -115,13 +120,17 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
     """The metadata an export carries, as strings (JSON for structured values): the observation
     layout and action limits (``layout``), the world (``env``) and its parameters
     (``env_params``), the algorithm, the actor's architecture, the seed, the source (a run id
-    or a file) and navbench's version."""
+    or a file) and navbench's version. A policy file that names no world parameters
+    (navbench 0.1's) gets the world's defaults written out, with ``env_params_note`` saying
+    so: the parameters its checks ran in, so that a robot's loop can check its room."""
     import navbench
     from navbench.envs.mapworld.occupancy import MapError
 
     try:
         env, params = policy_world(policy)
         layout = observation_layout(env, params)
+        named = bool(params)
+        params = params or world_defaults(env)
     except MapError as error:  # its map moved: export has no option to give another
         where = str(error).split("; give a map YAML")[0]
         raise ExportError(
@@ -148,10 +157,23 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
         "source": source,
         "env": env,
         "env_params": json.dumps(params, default=str),
+        **({} if named else {"env_params_note": DEFAULTS_NOTE}),
         "layout": json.dumps(layout.describe()),
         "inputs": f"obs: float32 (batch, {policy.obs_dim})",
         "outputs": f"action: float32 (batch, {policy.act_dim}) in [-1, 1]",
     }
+
+
+def world_defaults(env: str) -> dict[str, Any]:
+    """Every parameter of navbench world ``env`` at its default (empty for another world)."""
+    import dataclasses
+
+    from navbench.envs.registration import world_config
+
+    config_class = world_config(env)
+    if config_class is None:
+        return {}
+    return dataclasses.asdict(config_class())
 
 
 def policy_world(policy: Policy) -> tuple[str, dict[str, Any]]:
@@ -196,19 +218,25 @@ def episode_observations(
 
 
 def export_policy(
-    policy: Policy,
+    policy: Policy | str | Path,
     out: str | Path,
-    fmt: str = "onnx",
+    fmt: str | None = None,
     source: str = "",
     observations: NDArray[np.float32] | None = None,
 ) -> ExportResult:
-    """Export ``policy`` to ``out`` as ``fmt`` (:data:`FORMATS`) with its metadata, after
-    checking the export against the policy on ``observations`` (default:
-    :func:`episode_observations`); the file is written atomically, and not at all when the
-    check fails (:class:`ExportError`, one line, as for a missing ``onnx`` package)."""
-    if fmt not in FORMATS:
-        raise ExportError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
+    """Export ``policy`` (a :class:`~navbench.agents.policy.Policy` or its file) to ``out`` as
+    ``fmt`` (:data:`FORMATS`; None: by the name, as ``navbench export``'s ``--format``:
+    :func:`export_format`) with its metadata, after checking the export against the policy on
+    ``observations`` (default: :func:`episode_observations`); the file is written atomically,
+    and not at all when the check fails (:class:`ExportError`, one line, as for a missing
+    ``onnx`` package or a format the name contradicts)."""
     out = Path(out)
+    fmt = export_format(fmt, out)
+    if not isinstance(policy, Policy):
+        from navbench.training.checkpoints import load_policy
+
+        source = source or str(policy)
+        policy = load_policy(policy)
     if fmt == "onnx":
         _onnx_packages()  # a missing package is told before any episode runs
     metadata = export_metadata(policy, source)

@@ -33,10 +33,13 @@ class ObservationLayout:
     dt_s: float
 
     @classmethod
-    def from_metadata(cls, layout: Mapping[str, Any] | str) -> ObservationLayout:
+    def from_metadata(cls, layout: Mapping[str, Any] | str | bytes) -> ObservationLayout:
         """The layout an export carries (its ``navbench.layout`` metadata: the mapping
-        :meth:`describe` made, or its JSON text), so a robot needs the file alone; a field
-        missing is a ``ValueError`` naming it."""
+        :meth:`describe` made, or its JSON text, as a string or as the bytes TorchScript's
+        ``_extra_files`` give), so a robot needs the file alone; a field missing is a
+        ``ValueError`` naming it."""
+        if isinstance(layout, bytes | bytearray):
+            layout = layout.decode("utf-8")
         data = json.loads(layout) if isinstance(layout, str) else dict(layout)
         names = [f.name for f in fields(cls)]
         missing = [name for name in names if name not in data]

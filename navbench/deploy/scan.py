@@ -30,7 +30,7 @@ FLOAT32_TOLERANCE = 1e-6
 
 
 def scan_observation(
-    layout: ObservationLayout | Mapping[str, Any],
+    layout: ObservationLayout | Mapping[str, Any] | str | bytes,
     ranges: Sequence[float] | NDArray[Any],
     angle_min: float,
     angle_increment: float,
@@ -43,7 +43,8 @@ def scan_observation(
     ``angle_increment`` rad apart, counter-clockwise from the heading), the goal at
     ``goal_xy`` (m; x ahead, y to the left) and the robot's ``speed`` (m/s; the observation
     clips it to [0, max_speed], as the goal range to at most 1). ``layout``: the policy's
-    :class:`ObservationLayout`, or the ``navbench.layout`` mapping its export carries.
+    :class:`ObservationLayout`, or the ``navbench.layout`` metadata its export carries (a
+    mapping, its JSON, or the bytes a TorchScript file's ``_extra_files`` give).
     ``ValueError`` naming the field when the scan does not cover the world's rays, reaches
     less far than its sensor (``range_max`` below ``layout.sensor_range_m``: a free beam would
     read as farther than the scanner can see), spans more than a turn (angles in degrees?),

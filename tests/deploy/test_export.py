@@ -16,6 +16,8 @@ from navbench import load_policy
 from navbench.deploy import export as export_module
 from navbench.deploy import export_policy, observation_layout
 from navbench.deploy.export import ExportError, episode_observations
+from navbench.deploy.layout import ObservationLayout
+from navbench.deploy.scan import scan_observation
 
 ROOT = Path(__file__).resolve().parents[2]
 TD3 = ROOT / "examples" / "paper" / "policies" / "td3_seed0.pt"
@@ -73,6 +75,12 @@ def test_torchscript_export_acts_as_the_policy_and_carries_the_metadata(td3, fre
     assert extra["navbench/algo"] == b"td3"  # extra files come back as bytes
     assert json.loads(extra["navbench/layout"])["sensor_range_m"] == 10.0
     assert zipfile.is_zipfile(result.path)
+    # the layout from the file alone, as TorchScript gives it (bytes: a walk's TypeError)
+    layout = ObservationLayout.from_metadata(extra["navbench/layout"])
+    assert layout == observation_layout("navbench/IndoorNav-v0")  # the paper policy's world
+    scan = (np.full(360, 5.0), -np.pi, np.pi / 180, 12.0)
+    obs = scan_observation(extra["navbench/layout"], *scan, (3.0, 1.0), 0.5)
+    assert obs.shape == (layout.obs_dim,)
 
 
 def test_sacs_export_is_its_mean_action_on_its_map(tmp_path):
@@ -98,3 +106,21 @@ def test_an_export_that_does_not_match_is_refused_and_nothing_is_written(
     with pytest.raises(ExportError, match=r"differs from the policy by up to .* not written"):
         export_policy(td3, target, "onnx")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_python_export_takes_its_format_from_the_name_as_the_command_does(td3, tmp_path):
+    """Seen in a walk: export_policy(policy, "x.pt") wrote ONNX into a .pt file, and a path in
+    place of a policy was an AttributeError."""
+    observations = episode_observations(td3, count=200, robots=20)
+    result = export_policy(td3, tmp_path / "x.pt", observations=observations)
+    assert result.format == "torchscript" and zipfile.is_zipfile(result.path)
+    with pytest.raises(ExportError, match=r"y\.pt names a TorchScript file; with --format onnx"):
+        export_policy(td3, tmp_path / "y.pt", "onnx", observations=observations)
+    assert not (tmp_path / "y.pt").exists()
+    from_file = export_policy(TD3, tmp_path / "z.onnx", observations=observations)
+    assert from_file.format == "onnx"
+    meta = {p.key: p.value for p in onnx.load(from_file.path).metadata_props}
+    assert meta["navbench.source"] == str(TD3)
+    sac = export_policy(SAC_MAP, tmp_path / "sac.onnx", observations=None)  # names its params
+    sac_meta = {p.key: p.value for p in onnx.load(sac.path).metadata_props}
+    assert "navbench.env_params_note" not in sac_meta
