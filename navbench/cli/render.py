@@ -57,9 +57,9 @@ def render(
     from navbench.evaluation.videos import VIDEO_SUFFIXES, render_agent
 
     with bad_input():
+        check_writable_file(out, "--out")  # a folder first: it has no suffix to name
         if out.suffix.lower() not in VIDEO_SUFFIXES:
             raise ValueError(f"--out: a video is .mp4 or .gif, got {out.name}")
-        check_writable_file(out, "--out")
         if map_ is not None and len([m for m in map_.split(",") if m.strip()]) > 1:
             raise ValueError(f"--map: a video films one map; give one of {map_}")
         resolved, _ = resolve_agents(target, algo, env_from, tracking_uri, runs, map_, "render")

@@ -101,6 +101,7 @@ def export_format(given: str | None, out: Path | None) -> str:
     name and ONNX otherwise; ``ExportError`` for an unknown format or one the name contradicts
     (an ONNX file named ``.pt``)."""
     named = None if out is None else out.suffix.lower()
+    given = None if given is None else given.lower()  # as the name's suffix: ONNX, onnx
     if given is None:
         return "torchscript" if named in TORCHSCRIPT_SUFFIXES else "onnx"
     if given not in FORMATS:

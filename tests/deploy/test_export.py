@@ -114,6 +114,8 @@ def test_the_python_export_takes_its_format_from_the_name_as_the_command_does(td
     observations = episode_observations(td3, count=200, robots=20)
     result = export_policy(td3, tmp_path / "x.pt", observations=observations)
     assert result.format == "torchscript" and zipfile.is_zipfile(result.path)
+    upper = export_policy(td3, tmp_path / "u.onnx", "ONNX", observations=observations)
+    assert upper.format == "onnx"  # as --out x.ONNX is (a walk's --format ONNX was refused)
     with pytest.raises(ExportError, match=r"y\.pt names a TorchScript file; with --format onnx"):
         export_policy(td3, tmp_path / "y.pt", "onnx", observations=observations)
     assert not (tmp_path / "y.pt").exists()

@@ -84,6 +84,11 @@ def test_render_refuses_a_bad_file_name_in_one_line(tmp_path):
     assert result.exit_code == 2
     assert result.output.strip() == "error: --out: a video is .mp4 or .gif, got episode.avi"
     assert not out.exists()
+    folder = tmp_path / "films"  # a walk's: "a video is .mp4 or .gif, got films"
+    folder.mkdir()
+    result = CliRunner().invoke(app, ["render", "--algo", "reactive", "--out", str(folder)])
+    assert result.exit_code == 2
+    assert result.output.strip() == f"error: --out: {folder} is a folder; give --out a file name"
 
 
 def test_evaluate_videos_film_the_evaluations_own_batch(td3):
