@@ -266,7 +266,12 @@ def check_conditions(
                 f"the conditions it takes); {command} it with {hint}"
             )
         if config is not None:
-            config(**cond.env_params(env_params, env_name))
+            try:
+                config(**cond.env_params(env_params, env_name))
+            except ValueError as error:  # a condition's value: named by the option that set it
+                key, _, rest = str(error).partition(": ")
+                option = _KEYWORD_OPTIONS.get(key)
+                raise (ValueError(f"{option} ({key}): {rest}") if option else error) from None
 
 
 def evaluation_plan(

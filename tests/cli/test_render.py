@@ -80,3 +80,20 @@ def test_render_names_its_own_options_and_refuses_what_the_world_does_not_take(t
     result = runner.invoke(app, ["render", "--out", str(out)])
     _one_line(result, "error: render: give a training run / policy file, or --algo BASELINE")
     assert not out.exists()
+
+
+def test_an_obstacle_count_the_room_cannot_hold_names_the_option(tmp_path):
+    """Seen in a walk: ``--obstacles 500`` was told as ``n_obstacles: ...``, a spec field the
+    user never wrote; evaluate and render name the option (and the field it sets)."""
+    from typer.testing import CliRunner
+
+    from navbench.cli import app
+
+    want = "error: --obstacles (n_obstacles): 500 exceeds the 400 lattice sites of a 60x60 m"
+    film = str(tmp_path / "e.gif")
+    render = ["render", "--algo", "reactive", "--obstacles", "500", "--out", film]
+    evaluate = ["evaluate", "--algo", "reactive", "--obstacles", "500", "--episodes", "2"]
+    for args in (render, [*evaluate, "--runs", str(tmp_path / "runs")]):
+        result = CliRunner().invoke(app, args)
+        assert result.exit_code == 2 and result.output.startswith(want), result.output
+    assert not (tmp_path / "e.gif").exists() and not (tmp_path / "runs").exists()
