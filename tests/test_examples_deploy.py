@@ -119,6 +119,10 @@ def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
         (other, _changed(folder, scenario, obstacles_m="x"), "obstacles_m must be [x, y] pairs"),
         (other, _changed(folder, scenario, start_m=[1.0]), "start_m must be two numbers, finite"),
         (other, _changed(folder, scenario, max_steps=None), "max_steps must be a number, finite"),
+        (other, _changed(folder, scenario, max_steps="300"), "max_steps must be a number, finite"),
+        (other, _changed(folder, scenario, max_steps=300.0), "max_steps must be a whole number"),
+        (other, _changed(folder, scenario, arena_size_m=["60", 60]), "arena_size_m must be two"),
+        (other, _changed(folder, scenario, heading_rad=True), "heading_rad must be a number"),
     ):
         done = _run_clean(site, str(DRIVE), str(model_path), str(scenario_path))
         lines = done.stderr.strip().splitlines()
@@ -128,7 +132,7 @@ def test_a_file_that_is_not_a_navbench_export_is_one_line(clean):
 def _changed(folder: Path, scenario: Path, **fields: object) -> Path:
     """A copy of ``scenario`` with ``fields`` set (a walk's malformed scenarios were
     tracebacks)."""
-    changed = folder / f"changed_{'_'.join(fields)}.json"
+    changed = folder / f"changed_{len(list(folder.glob('changed_*')))}.json"
     changed.write_text(json.dumps({**json.loads(scenario.read_text()), **fields}))
     return changed
 
@@ -142,7 +146,9 @@ def test_an_old_policy_files_export_says_its_room_and_drive_refuses_another(clea
     model = export_policy(str(POLICY), tmp_path / "td3.onnx").path  # a file, by the API
     meta = {p.key: p.value for p in onnx.load(model).metadata_props}
     assert json.loads(meta["navbench.env_params"])["arena_size"] == [60.0, 60.0]
-    assert "names no world parameters (navbench 0.1)" in meta["navbench.env_params_note"]
+    note = meta["navbench.env_params_note"]
+    assert note.startswith("the policy file does not name arena_size, obstacle_radius,")
+    assert "not necessarily the training's" in note
     assert meta["navbench.source"] == str(POLICY)
     small = tmp_path / "small.json"
     small.write_text(json.dumps(scenario_of(evaluation_seeds(1)[0], {"arena_size": (24.0, 24.0),

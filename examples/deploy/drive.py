@@ -252,8 +252,8 @@ def check_numbers(scenario: dict, name: str) -> None:
     """``SystemExit`` naming the first field of ``scenario`` that is not finite numbers of its
     shape (:data:`SCENARIO_SHAPES`)."""
     for key, shape in SCENARIO_SHAPES.items():
-        try:
-            values = np.asarray(scenario[key], dtype=np.float64)
+        try:  # numbers only: numpy would read "300" or True as one
+            values = None if _has_non_number(scenario[key]) else np.asarray(scenario[key], float)
         except (TypeError, ValueError):
             values = None
         if values is not None and shape == (-1, 2) and values.size == 0:
@@ -269,6 +269,16 @@ def check_numbers(scenario: dict, name: str) -> None:
                 f"{name}: {key} must be {what}, finite, got {scenario[key]!r} (make the "
                 "scenario with examples/deploy/scenario.py)"
             )
+    steps = scenario["max_steps"]
+    if not isinstance(steps, int) or steps < 1:
+        raise SystemExit(f"{name}: max_steps must be a whole number >= 1, got {steps!r}")
+
+
+def _has_non_number(value) -> bool:
+    """Whether ``value`` (a JSON value) holds anything but numbers: text, true/false, null."""
+    if isinstance(value, list):
+        return any(_has_non_number(item) for item in value)
+    return isinstance(value, bool) or not isinstance(value, int | float)
 
 
 def main(argv=None) -> int:

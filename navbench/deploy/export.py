@@ -31,10 +31,11 @@ from navbench.agents.policy import Policy
 from navbench.atomic import atomic_write_bytes
 from navbench.deploy.layout import observation_layout
 
-#: ``navbench.env_params_note`` of an export whose policy file named no parameters.
+#: ``navbench.env_params_note`` of an export whose policy file leaves parameters out (``{}``:
+#: the keys filled in).
 DEFAULTS_NOTE = (
-    "the policy file names no world parameters (navbench 0.1): env_params are the world's "
-    "defaults, which its export was checked in"
+    "the policy file does not name {}: env_params hold the world's defaults there, which the "
+    "export was checked in and which are not necessarily the training's"
 )
 #: The formats :func:`export_policy` writes.
 FORMATS = ("onnx", "torchscript")
@@ -121,17 +122,18 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
     """The metadata an export carries, as strings (JSON for structured values): the observation
     layout and action limits (``layout``), the world (``env``) and its parameters
     (``env_params``), the algorithm, the actor's architecture, the seed, the source (a run id
-    or a file) and navbench's version. A policy file that names no world parameters
-    (navbench 0.1's) gets the world's defaults written out, with ``env_params_note`` saying
-    so: the parameters its checks ran in, so that a robot's loop can check its room."""
+    or a file) and navbench's version. ``env_params`` holds every parameter of the world: a
+    policy file that leaves some out (navbench 0.1's name none; a policy saved from Python
+    may name a few) gets the world's defaults for them, the parameters its checks ran in, so
+    that a robot's loop can check its room, with ``env_params_note`` naming those keys."""
     import navbench
     from navbench.envs.mapworld.occupancy import MapError
 
     try:
         env, params = policy_world(policy)
         layout = observation_layout(env, params)
-        named = bool(params)
-        params = params or world_defaults(env)
+        filled = [key for key in world_defaults(env) if key not in params]
+        params = {**world_defaults(env), **params}
     except MapError as error:  # its map moved: export has no option to give another
         where = str(error).split("; give a map YAML")[0]
         raise ExportError(
@@ -158,7 +160,7 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
         "source": source,
         "env": env,
         "env_params": json.dumps(params, default=str),
-        **({} if named else {"env_params_note": DEFAULTS_NOTE}),
+        **({"env_params_note": DEFAULTS_NOTE.format(", ".join(filled))} if filled else {}),
         "layout": json.dumps(layout.describe()),
         "inputs": f"obs: float32 (batch, {policy.obs_dim})",
         "outputs": f"action: float32 (batch, {policy.act_dim}) in [-1, 1]",
@@ -166,15 +168,17 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
 
 
 def world_defaults(env: str) -> dict[str, Any]:
-    """Every parameter of navbench world ``env`` at its default (empty for another world)."""
+    """Every parameter of navbench world ``env`` at its default (empty for another world, or
+    one that takes no defaults alone)."""
     import dataclasses
 
     from navbench.envs.registration import world_config
 
     config_class = world_config(env)
-    if config_class is None:
+    try:
+        return {} if config_class is None else dataclasses.asdict(config_class())
+    except (TypeError, ValueError):  # a required parameter (a map, say)
         return {}
-    return dataclasses.asdict(config_class())
 
 
 def policy_world(policy: Policy) -> tuple[str, dict[str, Any]]:
@@ -237,7 +241,10 @@ def export_policy(
         from navbench.training.checkpoints import load_policy
 
         source = source or str(policy)
-        policy = load_policy(policy)
+        try:
+            policy = load_policy(policy)
+        except (OSError, ValueError, KeyError) as error:  # as the command says it, in one line
+            raise ExportError(f"POLICY: {source}: {error}") from None
     if fmt == "onnx":
         _onnx_packages()  # a missing package is told before any episode runs
     metadata = export_metadata(policy, source)

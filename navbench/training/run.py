@@ -48,7 +48,8 @@ class TrainObserver(Protocol):
     """What a front end (the CLI's progress display) hears about a training run. An observer
     may also have ``learning_started(agent, episode)``, called once per agent at the first
     episode it finishes with learning under way (after ``algo.learning_starts``
-    transitions)."""
+    transitions), or at the start of a resumed run that learns already (``episode``: its
+    episodes so far)."""
 
     def started(self, spec: RunSpec, parent_id: str, episodes_done: list[int]) -> None: ...
 

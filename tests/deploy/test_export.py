@@ -123,6 +123,25 @@ def test_the_python_export_takes_its_format_from_the_name_as_the_command_does(td
     assert from_file.format == "onnx"
     meta = {p.key: p.value for p in onnx.load(from_file.path).metadata_props}
     assert meta["navbench.source"] == str(TD3)
-    sac = export_policy(SAC_MAP, tmp_path / "sac.onnx", observations=None)  # names its params
+    sac = export_policy(SAC_MAP, tmp_path / "sac.onnx", observations=None)  # names its room
     sac_meta = {p.key: p.value for p in onnx.load(sac.path).metadata_props}
-    assert "navbench.env_params_note" not in sac_meta
+    sac_note = sac_meta["navbench.env_params_note"]  # the people's parameters came later
+    assert "n_pedestrians" in sac_note and "arena_size" not in sac_note
+    with pytest.raises(ExportError, match=r"^POLICY: .*nowhere\.pt: "):
+        export_policy(tmp_path / "nowhere.pt", tmp_path / "n.onnx")
+
+
+def test_a_policy_naming_a_few_parameters_exports_them_with_the_rest_filled(td3, tmp_path):
+    """A review's case: a policy saved from Python with a partial env_params exported only
+    those, so drive.py's room check checked nothing."""
+    import copy
+
+    partial = copy.copy(td3)
+    partial.metadata = {**td3.metadata, "env_params": {"n_obstacles": [100, 200]}}
+    observations = episode_observations(td3, count=200, robots=20)
+    result = export_policy(partial, tmp_path / "p.onnx", observations=observations)
+    meta = {p.key: p.value for p in onnx.load(result.path).metadata_props}
+    params = json.loads(meta["navbench.env_params"])
+    assert params["n_obstacles"] == [100, 200] and params["arena_size"] == [60.0, 60.0]
+    note = meta["navbench.env_params_note"]
+    assert "arena_size" in note and "n_obstacles" not in note
