@@ -56,8 +56,8 @@ def scan_observation(
         raise ValueError(f"goal_xy: expected two numbers (m: x ahead, y left), got {goal_xy!r}")
     if not np.isfinite(np.asarray(goal_xy, np.float64)).all():
         raise ValueError(f"goal_xy: must be finite, got {goal_xy!r}")
-    if not math.isfinite(speed):
-        raise ValueError(f"speed: must be finite, got {speed!r}")
+    if not _finite_number(speed):
+        raise ValueError(f"speed: must be a finite number, got {speed!r}")
     beams = _nearest_beams(layout, ranges.size, angle_min, angle_increment)
     read = ranges[beams]
     read = np.where(np.isposinf(read), layout.sensor_range_m, read)
@@ -69,6 +69,14 @@ def scan_observation(
     tail = [min(dist / layout.goal_scale_m, 1.0), sin_b, cos_b, speed / layout.max_speed_mps]
     obs = np.concatenate([readings, np.clip(tail, [0.0, -1.0, -1.0, 0.0], 1.0)])
     return obs.astype(np.float32)
+
+
+def _finite_number(value: Any) -> bool:
+    """Whether ``value`` is a finite real number (not text, not None)."""
+    try:
+        return math.isfinite(value)
+    except TypeError:
+        return False
 
 
 def _checked_scan(
@@ -83,9 +91,12 @@ def _checked_scan(
     (see :func:`scan_observation`); ``ValueError`` naming the first field that does not."""
     fields = {"angle_min": angle_min, "angle_increment": angle_increment, "range_min": range_min}
     for name, value in (fields | {"range_max": range_max}).items():
-        if not math.isfinite(value):
-            raise ValueError(f"{name}: must be finite, got {value!r}")
-    read = np.asarray(ranges, dtype=np.float64)
+        if not _finite_number(value):
+            raise ValueError(f"{name}: must be a finite number, got {value!r}")
+    try:
+        read = np.asarray(ranges, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"ranges: expected numbers (m), got {ranges!r:.80}") from None
     if read.ndim != 1 or read.size == 0:
         raise ValueError(f"ranges: expected one scan of readings, got shape {read.shape}")
     if not angle_increment > 0:

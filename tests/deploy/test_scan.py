@@ -187,11 +187,17 @@ def test_non_finite_inputs_are_named():
         ("range_min", {"range_min": math.nan}),
         ("speed", {"speed": math.nan}),
         ("goal_xy", {"goal_xy": (math.inf, 0.0)}),
+        ("range_max", {"range_max": None}),  # a walk's: a TypeError from math.isfinite
+        ("angle_min", {"angle_min": "0"}),
+        ("speed", {"speed": None}),
     ):
         args = {"angle_min": -math.pi / 2, "angle_increment": math.pi / 180, "range_max": 12.0}
         args |= {"goal_xy": (1.0, 0.0), "speed": 0.0, **kwargs}
-        with pytest.raises(ValueError, match=f"^{field}: must be finite"):
+        with pytest.raises(ValueError, match=f"^{field}: must be (a )?finite"):
             scan_observation(layout, scan, **args)
+    text = ["1.0"] * 180 + ["a"]  # a walk's: "could not convert string to float: 'a'"
+    with pytest.raises(ValueError, match=r"^ranges: expected numbers \(m\), got \['1.0'"):
+        scan_observation(layout, text, -math.pi / 2, math.pi / 180, 12.0, (1.0, 0.0), 0.0)
 
 
 def test_a_laserscans_float32_fields_are_taken_as_the_driver_meant_them():
