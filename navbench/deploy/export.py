@@ -132,8 +132,9 @@ def export_metadata(policy: Policy, source: str = "") -> dict[str, str]:
     try:
         env, params = policy_world(policy)
         layout = observation_layout(env, params)
-        filled = [key for key in world_defaults(env) if key not in params]
-        params = {**world_defaults(env), **params}
+        defaults = world_defaults(env)
+        filled = [key for key in defaults if key not in params]
+        params = {**defaults, **params}
     except MapError as error:  # its map moved: export has no option to give another
         where = str(error).split("; give a map YAML")[0]
         raise ExportError(
